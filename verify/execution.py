@@ -1,0 +1,134 @@
+"""Executors for sweeps: serial, a process pool, or dask.distributed, behind one interface.
+
+Every task receives its own child of one :class:`numpy.random.SeedSequence` (see
+:func:`child_seeds`), so a run's numbers do not depend on the executor or on the number of workers.
+:func:`run_tasks` yields results as they finish; on ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM
+turned into it by :func:`sigterm_as_interrupt`) it cancels what has not started, so a caller that
+saves each result as it arrives loses at most the tasks in flight.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import os
+import signal
+from typing import Any, Callable, Iterable, Iterator
+
+import numpy as np
+
+__all__ = ["SerialExecutor", "executor", "child_seeds", "run_tasks", "sigterm_as_interrupt"]
+
+
+class SerialExecutor(cf.Executor):
+    """Runs each task in the calling process when it is submitted (the ``--workers 1`` case)."""
+
+    def submit(self, fn, /, *args, **kwargs):  # noqa: D401 - Executor API
+        fut: cf.Future = cf.Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 - forwarded to the caller through the future
+            fut.set_exception(exc)
+        return fut
+
+
+def child_seeds(seed: int | None, n: int) -> list[np.random.SeedSequence]:
+    """``n`` independent children of ``SeedSequence(seed)``, one per task, in task order."""
+    return np.random.SeedSequence(seed).spawn(int(n))
+
+
+@contextlib.contextmanager
+def executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf.Executor]:
+    """Yield a ``concurrent.futures`` executor.
+
+    ``dask="local"`` starts a ``LocalCluster`` with ``workers`` (default 2) single-threaded
+    worker processes; any other ``dask`` string is a scheduler address to join. Otherwise
+    ``workers > 1`` gives a ``ProcessPoolExecutor`` and ``workers in (None, 1)`` a serial executor.
+    An unreachable scheduler raises ``ValueError`` naming the address.
+    """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1):
+        raise ValueError(f"workers={workers!r} must be a whole number >= 1")
+    if dask:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:  # pragma: no cover - depends on the installation
+            raise ValueError(f"dask={dask!r} needs dask.distributed: pip install 'zeta-theory[dask]'") from None
+        cluster = None
+        try:
+            if dask == "local":
+                cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+                client = Client(cluster)
+            else:
+                client = Client(dask, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            if cluster is not None:
+                cluster.close()
+            raise ValueError(f"dask={dask!r}: cannot reach the scheduler ({exc})") from None
+        try:
+            yield client.get_executor()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    elif workers is not None and workers > 1:
+        import multiprocessing as mp
+
+        with cf.ProcessPoolExecutor(max_workers=int(workers), mp_context=mp.get_context("spawn")) as ex:
+            try:
+                yield ex
+            except BaseException:
+                ex.shutdown(wait=False, cancel_futures=True)
+                raise
+    else:
+        yield SerialExecutor()
+
+
+def run_tasks(fn: Callable[..., Any], tasks: Iterable[tuple[Any, tuple]], ex: cf.Executor) -> Iterator[tuple[Any, Any]]:
+    """Submit ``fn(*args)`` for each ``(key, args)`` and yield ``(key, result)`` as each finishes.
+
+    With the serial executor the tasks run one after another in order, so each result can be saved
+    before the next task starts. On an interrupt, pending futures are cancelled and the interrupt
+    propagates.
+    """
+    if isinstance(ex, SerialExecutor):
+        for key, args in tasks:
+            yield key, fn(*args)
+        return
+    futures = {}
+    try:
+        for key, args in tasks:
+            futures[ex.submit(fn, *args)] = key
+        for fut in cf.as_completed(futures):
+            yield futures[fut], fut.result()
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Within the block, SIGTERM raises ``KeyboardInterrupt`` like Ctrl-C (main thread only)."""
+    def handler(signum, frame):  # noqa: ARG001
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def default_workers() -> int:
+    """The number of usable cores."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover
+        return os.cpu_count() or 1
