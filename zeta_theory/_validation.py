@@ -1,0 +1,135 @@
+"""Argument validation in one place.
+
+Every public function validates through these helpers, so every bad argument raises a
+``ValueError`` or ``TypeError`` whose message names the argument, its value and what is allowed,
+in the form ``"name=value must be ..."``.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any, Iterable
+
+import numpy as np
+
+__all__ = [
+    "short_repr",
+    "check_counts",
+    "check_probability_vector",
+    "check_int",
+    "check_real",
+    "check_choice",
+    "as_rng",
+]
+
+
+def short_repr(value: Any, limit: int = 60) -> str:
+    """``repr`` of ``value`` cut to ``limit`` characters (arrays are summarised)."""
+    if isinstance(value, np.ndarray):
+        text = np.array2string(value, threshold=8, edgeitems=2, separator=", ").replace("\n", "")
+        text = f"array({text}, shape={value.shape})" if value.ndim > 1 or value.size > 8 else text
+    else:
+        text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _as_float_array(x: Any, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(x)
+    except Exception as exc:  # ragged lists and the like
+        raise TypeError(f"{name}={short_repr(x)} must be an array of numbers ({exc})") from None
+    if arr.dtype == bool or not (np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        raise TypeError(f"{name}={short_repr(x)} must be an array of real numbers, got dtype {arr.dtype}")
+    return arr.astype(np.float64, copy=False)
+
+
+def check_counts(x: Any, name: str = "counts", *, min_ndim: int = 1) -> np.ndarray:
+    """Counts over the last axis: finite, non-negative whole numbers (int or float dtype).
+
+    Returns a float64 array (a view when the input already is one).
+    """
+    arr = _as_float_array(x, name)
+    if arr.ndim < min_ndim:
+        raise ValueError(f"{name}={short_repr(x)} must have at least {min_ndim} dimension(s) "
+                         f"(the last axis indexes successors), got shape {arr.shape}")
+    if arr.shape[-1:] == (0,):
+        raise ValueError(f"{name}={short_repr(x)} must have at least one successor on its last axis")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise ValueError(f"{name}={short_repr(x)} must be finite, found {arr[bad].flat[0]!r}")
+    if (arr < 0).any():
+        raise ValueError(f"{name}={short_repr(x)} must be non-negative, found {arr[arr < 0].flat[0]!r}")
+    frac = arr != np.floor(arr)
+    if frac.any():
+        raise ValueError(f"{name}={short_repr(x)} must hold whole numbers, found {arr[frac].flat[0]!r}")
+    return arr
+
+
+def check_probability_vector(p: Any, name: str = "p", *, atol: float = 1e-9) -> np.ndarray:
+    """A 1-D probability vector: finite, entries >= 0, summing to 1 within ``atol``.
+
+    Returns a float64 copy renormalised to sum exactly to 1 (up to rounding).
+    """
+    arr = _as_float_array(p, name)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"{name}={short_repr(p)} must be a non-empty 1-D probability vector, got shape {arr.shape}")
+    if not np.isfinite(arr).all() or (arr < 0).any():
+        raise ValueError(f"{name}={short_repr(p)} must lie on the probability simplex: entries finite and >= 0")
+    total = float(arr.sum())
+    if abs(total - 1.0) > atol:
+        raise ValueError(f"{name}={short_repr(p)} must lie on the probability simplex: sums to {total!r}, not 1")
+    return arr / total
+
+
+def check_int(x: Any, name: str, *, low: int | None = None, high: int | None = None) -> int:
+    """A whole number (Python or numpy integer, or an integral float) in ``[low, high]``."""
+    if isinstance(x, (bool, np.bool_)):
+        raise TypeError(f"{name}={x!r} must be an integer, not a bool")
+    if isinstance(x, numbers.Integral):
+        v = int(x)
+    elif isinstance(x, numbers.Real) and float(x).is_integer():
+        v = int(x)
+    else:
+        raise TypeError(f"{name}={short_repr(x)} must be an integer")
+    if low is not None and v < low:
+        raise ValueError(f"{name}={v!r} must be >= {low}")
+    if high is not None and v > high:
+        raise ValueError(f"{name}={v!r} must be <= {high}")
+    return v
+
+
+def check_real(x: Any, name: str, *, low: float | None = None, high: float | None = None,
+               low_open: bool = False, high_open: bool = False) -> float:
+    """A finite real number in the interval given by ``low``/``high`` (closed unless ``*_open``)."""
+    if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
+        raise TypeError(f"{name}={short_repr(x)} must be a real number")
+    v = float(x)
+    if not np.isfinite(v):
+        raise ValueError(f"{name}={v!r} must be finite")
+    lo = "(" if low_open else "["
+    hi = ")" if high_open else "]"
+    interval = f"{lo}{'-inf' if low is None else low}, {'inf' if high is None else high}{hi}"
+    if low is not None and (v < low or (low_open and v == low)):
+        raise ValueError(f"{name}={v!r} must be in {interval}")
+    if high is not None and (v > high or (high_open and v == high)):
+        raise ValueError(f"{name}={v!r} must be in {interval}")
+    return v
+
+
+def check_choice(x: Any, name: str, choices: Iterable[str]) -> str:
+    """One of ``choices``."""
+    choices = tuple(choices)
+    if x not in choices:
+        raise ValueError(f"{name}={x!r} must be one of {', '.join(map(repr, choices))}")
+    return x
+
+
+def as_rng(rng: Any = None, name: str = "rng") -> np.random.Generator:
+    """``np.random.default_rng(rng)``, with a clear error for anything it does not accept."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if rng is None or isinstance(rng, (np.random.SeedSequence, np.random.BitGenerator)) or (
+        isinstance(rng, numbers.Integral) and not isinstance(rng, bool) and int(rng) >= 0
+    ):
+        return np.random.default_rng(rng)
+    raise TypeError(f"{name}={short_repr(rng)} must be None, a non-negative int, a SeedSequence or a Generator")
