@@ -1,0 +1,266 @@
+"""Cases and budgets: what a check is run on, and how much effort it may spend.
+
+A :class:`Case` is a frozen description of one empirical question: the true successor distribution
+``p``, the learner (a Dirichlet prior, or any object with ``predict(counts)``), the number ``k`` of
+most recent samples that ``zeta_hat`` leaves out, the grid of data sizes ``n`` and the claims to check.
+Case files are TOML (``[[case]]`` tables), read with :func:`load_cases`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from zeta_theory._validation import check_int, check_probability_vector, check_real, short_repr
+
+__all__ = ["CLAIMS", "Case", "Budget", "BUDGETS", "get_budget", "builtin_cases", "load_cases",
+           "parse_case", "CASE_KEYS"]
+
+#: The paper's claims that have a check, in report order.
+CLAIMS = ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
+
+#: Keys allowed in a ``[[case]]`` table of a case file.
+CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")
+
+
+def _check_claims(claims: Any, name: str = "claims") -> tuple[str, ...]:
+    if isinstance(claims, str):
+        claims = (claims,)
+    try:
+        claims = tuple(claims)
+    except TypeError:
+        raise TypeError(f"{name}={short_repr(claims)} must be a list of claim names") from None
+    for c in claims:
+        if c not in CLAIMS:
+            raise ValueError(f"{name}: unknown claim {c!r}; known claims are {', '.join(CLAIMS)}")
+    if not claims:
+        raise ValueError(f"{name}=[] must name at least one claim")
+    return tuple(dict.fromkeys(claims))
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case: distribution ``p``, learner, ``k`` and a grid of data sizes ``n``.
+
+    Parameters
+    ----------
+    name : str
+        Label used in reports and file names.
+    p : sequence of float
+        True successor distribution (on the simplex; zero entries allowed).
+    prior : float or sequence of float
+        Dirichlet pseudo-count(s) ``a >= 0``; used when ``learner`` is None (the paper's learner).
+    k : int
+        Number of most recent samples left out by ``zeta_hat`` (``1 <= k < min(n)``).
+    n : sequence of int
+        Data sizes, strictly increasing after sorting; each must exceed ``k``.
+    claims : sequence of str
+        Subset of :data:`CLAIMS` to check.
+    learner : object, optional
+        Anything with ``predict(counts)`` (the core ``Learner`` protocol). None means
+        ``DirichletLearner(prior)``. Checks that need the Dirichlet closed forms (the constant
+        ``k*C1`` of Lemma 1, exact means from binomial marginals) report them as not applicable
+        for other learners and fall back to enumeration or Monte-Carlo.
+    deltas : sequence of float
+        Failure probabilities for Lemma 3 (``alpha = Phi^{-1}(1 - delta)``).
+    """
+
+    name: str
+    p: tuple[float, ...]
+    prior: float | tuple[float, ...] = 1.0
+    k: int = 1
+    n: tuple[int, ...] = (10, 20, 40, 80)
+    claims: tuple[str, ...] = CLAIMS
+    learner: Any = field(default=None, compare=False)
+    deltas: tuple[float, ...] = (0.05, 0.1, 0.2)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise TypeError(f"name={self.name!r} must be a non-empty string")
+        p = check_probability_vector(self.p, "p", atol=1e-6)
+        object.__setattr__(self, "p", tuple(float(x) for x in p))
+        S = len(p)
+        if np.ndim(self.prior) == 0:
+            prior: Any = check_real(self.prior, "prior", low=0.0)
+        else:
+            arr = np.asarray(self.prior, dtype=float)
+            if arr.shape != (S,):
+                raise ValueError(f"prior={short_repr(self.prior)} must be a number or a list of {S} numbers (one per successor)")
+            prior = tuple(check_real(float(x), "prior", low=0.0) for x in arr)
+        object.__setattr__(self, "prior", prior)
+        k = check_int(self.k, "k", low=1)
+        object.__setattr__(self, "k", k)
+        if isinstance(self.n, (int, np.integer)):
+            raise TypeError(f"n={self.n!r} must be a list of data sizes")
+        ns = sorted({check_int(x, "n", low=1) for x in self.n})
+        if not ns:
+            raise ValueError("n=[] must hold at least one data size")
+        if ns[0] <= k:
+            raise ValueError(f"k={k} must be < every n (got n={ns[0]}): zeta_hat needs n > k")
+        object.__setattr__(self, "n", tuple(ns))
+        object.__setattr__(self, "claims", _check_claims(self.claims))
+        ds = tuple(check_real(float(d), "deltas", low=0.0, high=1.0, low_open=True, high_open=True)
+                   for d in self.deltas)
+        object.__setattr__(self, "deltas", ds)
+        if self.learner is not None and not callable(getattr(self.learner, "predict", None)):
+            raise TypeError(f"learner={short_repr(self.learner)} must have a predict(counts) method")
+
+    # -- learner -------------------------------------------------------------------------------
+    def get_learner(self):
+        """The learner object (``DirichletLearner(prior)`` when none was given)."""
+        if self.learner is not None:
+            return self.learner
+        from zeta_theory import DirichletLearner
+
+        return DirichletLearner(np.asarray(self.prior) if isinstance(self.prior, tuple) else self.prior)
+
+    @property
+    def is_dirichlet(self) -> bool:
+        """True when the learner is exactly the core ``DirichletLearner`` (closed forms apply)."""
+        if self.learner is None:
+            return True
+        from zeta_theory import DirichletLearner
+
+        return type(self.learner) is DirichletLearner
+
+    @property
+    def prior_vector(self) -> np.ndarray:
+        """The pseudo-counts as a length-S vector (Dirichlet learners only)."""
+        if self.learner is not None:
+            prior = getattr(self.learner, "prior")
+        else:
+            prior = self.prior
+        return np.broadcast_to(np.asarray(prior, dtype=float), (len(self.p),)).copy()
+
+    @property
+    def S(self) -> int:
+        return len(self.p)
+
+    # -- identity ------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        d = {"name": self.name, "p": list(self.p),
+             "prior": list(self.prior) if isinstance(self.prior, tuple) else self.prior,
+             "k": self.k, "n": list(self.n), "claims": list(self.claims), "deltas": list(self.deltas)}
+        d["learner"] = "DirichletLearner" if self.learner is None else repr(self.learner)
+        return d
+
+    def key(self) -> str:
+        """A stable file-name-safe identifier (name plus a hash of the content)."""
+        blob = json.dumps(self.to_dict(), sort_keys=True).encode()
+        safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in self.name)[:60]
+        return f"{safe}-{hashlib.sha256(blob).hexdigest()[:10]}"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much work a check may do.
+
+    ``max_enumeration``: largest number of (head, tail) count pairs enumerated exactly; beyond
+    it the sampler uses ``mc_replicates`` Monte-Carlo datasets. ``alpha``: the error level of a
+    Monte-Carlo "fails" (family-wise over the n grid of a check, and Holm over the checks of a run).
+    ``search_examples``: hypothesis examples per claim in the counterexample search.
+    """
+
+    name: str
+    mc_replicates: int
+    max_enumeration: int
+    search_examples: int
+    alpha: float = 0.01
+    chunk: int = 200_000
+
+
+BUDGETS = {
+    "quick": Budget("quick", mc_replicates=40_000, max_enumeration=300_000, search_examples=30),
+    "standard": Budget("standard", mc_replicates=400_000, max_enumeration=3_000_000, search_examples=200),
+    "full": Budget("full", mc_replicates=4_000_000, max_enumeration=30_000_000, search_examples=2000),
+}
+
+
+def get_budget(budget: str | Budget) -> Budget:
+    if isinstance(budget, Budget):
+        return budget
+    if budget not in BUDGETS:
+        raise ValueError(f"budget={budget!r} must be one of {', '.join(map(repr, BUDGETS))}")
+    return BUDGETS[budget]
+
+
+def builtin_cases() -> list[Case]:
+    """The built-in table run by ``zeta-verify`` with no arguments.
+
+    Chosen to span regimes where the bounds hold comfortably and where they are known to be
+    fragile (near-degenerate p, small n, sparse support, small priors).
+    """
+    return [
+        Case("uniform3-a1-k2", p=(1 / 3, 1 / 3, 1 / 3), prior=1.0, k=2, n=(5, 8, 12, 20, 32, 50, 80, 128)),
+        Case("skewed3-a1-k5", p=(0.7, 0.2, 0.1), prior=1.0, k=5, n=(8, 12, 20, 32, 50, 80, 128, 200)),
+        Case("neardeg2-a0.5-k2", p=(0.95, 0.05), prior=0.5, k=2, n=(4, 6, 8, 12, 16, 24, 32, 64, 128, 256)),
+        Case("sparse4-a0.1-k3", p=(0.6, 0.4, 0.0, 0.0), prior=0.1, k=3, n=(6, 10, 16, 25, 40, 64, 100)),
+        Case("paper4-a1-k10", p=(0.4, 0.3, 0.2, 0.1), prior=1.0, k=10, n=(15, 20, 30, 50, 80, 130, 200, 400)),
+        Case("binary-a0.05-k1", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6, 10, 16, 30, 60, 120)),
+    ]
+
+
+def parse_case(table: Any, index: int = 0) -> Case:
+    """A :class:`Case` from one ``[[case]]`` table; ValueError/TypeError naming the problem."""
+    where = f"case #{index + 1}"
+    if not isinstance(table, dict):
+        raise ValueError(f"{where} must be a table")
+    unknown = [key for key in table if key not in CASE_KEYS]
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(CASE_KEYS)})")
+    missing = [key for key in ("p", "k", "n") if key not in table]
+    if missing:
+        raise ValueError(f"{where}: missing key {missing[0]!r}")
+    kwargs = dict(table)
+    kwargs.setdefault("name", f"case{index + 1}")
+    kwargs.setdefault("prior", 1.0)
+    for key in ("p", "n", "claims", "deltas"):
+        if key in kwargs and not isinstance(kwargs[key], list):
+            raise ValueError(f"{where}: {key}={kwargs[key]!r} must be a list")
+    for key in ("p", "n", "claims", "deltas"):
+        if key in kwargs:
+            kwargs[key] = tuple(kwargs[key])
+    if isinstance(kwargs.get("prior"), list):
+        kwargs["prior"] = tuple(kwargs["prior"])
+    try:
+        return Case(**kwargs)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{where} ({kwargs.get('name')}): {exc}") from None
+
+
+def load_cases(path: str | Path) -> list[Case]:
+    """Read a TOML case file: an array of ``[[case]]`` tables."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as fh:
+            doc = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ValueError(f"cases={str(path)!r}: no such file") from None
+    except OSError as exc:
+        raise ValueError(f"cases={str(path)!r}: cannot read ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"cases={str(path)!r}: malformed TOML ({exc})") from None
+    extra = [key for key in doc if key != "case"]
+    if extra:
+        raise ValueError(f"cases={str(path)!r}: unknown top-level key {extra[0]!r} (expected [[case]] tables)")
+    tables = doc.get("case")
+    if not isinstance(tables, list) or not tables:
+        raise ValueError(f"cases={str(path)!r}: no [[case]] tables")
+    cases = [parse_case(t, i) for i, t in enumerate(tables)]
+    names = [c.name for c in cases]
+    dup = [x for x in names if names.count(x) > 1]
+    if dup:
+        raise ValueError(f"cases={str(path)!r}: duplicate case name {dup[0]!r}")
+    return cases
+
+
+def enumeration_size(S: int, n: int, k: int) -> int:
+    """Number of (head, tail) count-vector pairs for S successors, n samples, k in the tail."""
+    return math.comb(n - k + S - 1, S - 1) * math.comb(k + S - 1, S - 1)

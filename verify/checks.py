@@ -1,0 +1,628 @@
+"""The claim checks: one small function per claim of the paper, each returning a :class:`CheckResult`.
+
+In the spirit of scikit-learn's ``estimator_checks``: ``check_<claim>(case, *, budget, rng)`` can be
+called alone; :data:`CHECKS` maps claim names to them; :func:`run_checks` runs the claims of a case
+on one shared :class:`~verify.samplers.SampleCache`. Verdict rules (see each docstring):
+
+* **exact** data (enumeration, or binomial marginals for the Dirichlet learner): the bound is
+  compared directly (floating-point tolerance only): ``fails`` or ``holds``; ``inconclusive`` only
+  when the quantity is undefined (infinite moments) or the grid does not reach the asymptotic regime.
+* **Monte-Carlo** data: ``fails`` when the violation is significant at level ``budget.alpha``
+  after Holm's correction over the grid points of the check; ``holds`` when every grid point's
+  one-sided upper confidence bound (Bonferroni over the grid) is inside the bound; else
+  ``inconclusive``. ``p_fail`` (the smallest Holm-adjusted p-value) lets a run correct across checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+from scipy import stats as sps
+
+from .cases import CLAIMS, Budget, Case, get_budget
+from .samplers import SampleCache
+from .stats import (REL_TOL, Estimate, binom_p_greater, clopper_pearson, holm, ks_normal, mean,
+                    p_greater, proportion, var_ratio, variance, wls_fit, z_quantile)
+
+__all__ = ["CheckResult", "CHECKS", "VERDICTS", "check_lemma1", "check_eq11", "check_eq12",
+           "check_lemma2", "check_lemma3", "run_checks", "apply_holm", "LEMMA1_SLOPE_TOL",
+           "LEMMA2_MIN_DECAY"]
+
+VERDICTS = ("holds", "fails", "inconclusive")
+
+#: Lemma 1: a fitted exponent above -2 + this on the asymptotic range counts as slower than n^-2.
+LEMMA1_SLOPE_TOL = 0.25
+#: Lemma 2: the model error must decay at least like n^-LEMMA2_MIN_DECAY on the upper grid.
+LEMMA2_MIN_DECAY = 0.1
+#: Lemma 1: local exponents closer than this (plus 2 s.e.) to the last one form the asymptotic range.
+STABLE_SLOPE_TOL = 0.25
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Outcome of one check on one case.
+
+    Attributes
+    ----------
+    claim : str
+        One of :data:`~verify.cases.CLAIMS`.
+    case : Case
+    verdict : str
+        ``"holds"``, ``"fails"`` or ``"inconclusive"``.
+    statistic : float
+        The claim's headline number (see the check's docstring).
+    ci : (float, float)
+        Its confidence interval (a point interval when exact).
+    details : dict
+        Everything else: per-n rows (``details["curves"]``), methods, reasons, sub-results.
+    counterexample : dict or None
+        When the verdict is ``fails``: the smallest failing configuration found in the case.
+    p_fail : float
+        p-value of "the bound is violated" (0 or 1 when exact); used for Holm across checks.
+    """
+
+    claim: str
+    case: Case
+    verdict: str
+    statistic: float
+    ci: tuple[float, float]
+    details: Mapping[str, Any] = field(default_factory=dict)
+    counterexample: Mapping[str, Any] | None = None
+    p_fail: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict={self.verdict!r} must be one of {VERDICTS}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"claim": self.claim, "case": self.case.to_dict(), "verdict": self.verdict,
+                "statistic": self.statistic, "ci": list(self.ci), "p_fail": self.p_fail,
+                "counterexample": self.counterexample, "details": dict(self.details)}
+
+
+# ----------------------------------------------------------------------------------------------
+def _prepare(case: Case, budget, rng, cache):
+    if not isinstance(case, Case):
+        raise TypeError(f"case={case!r} must be a verify.cases.Case")
+    budget = get_budget(budget)
+    if cache is None:
+        cache = SampleCache(case, budget, rng)
+    return budget, cache
+
+
+def _methods(rows) -> str:
+    ms = sorted({r["method"] for r in rows})
+    return "+".join(ms)
+
+
+def _case_point(case: Case, **extra) -> dict[str, Any]:
+    d = {"case": case.name, "p": list(case.p),
+         "prior": list(case.prior) if isinstance(case.prior, tuple) else case.prior, "k": case.k}
+    d.update(extra)
+    return d
+
+
+def _grid_verdict(ests: list[Estimate], bound: float, alpha: float):
+    """Holm over grid points for "value > bound"; holds if all Bonferroni upper bounds < bound.
+
+    Returns (verdict, p_fail, per-point adjusted p, reject mask, undefined mask).
+    """
+    undefined = np.array([not math.isfinite(e.value) and not (e.value == math.inf) for e in ests])
+    pv = [p_greater(e, bound) if not u else 1.0 for e, u in zip(ests, undefined)]
+    reject, adj = holm(pv, alpha)
+    m = max(1, len(ests))
+    if reject.any():
+        verdict = "fails"
+    elif undefined.any():
+        verdict = "inconclusive"
+    elif all(e.upper(alpha / m) < bound or (e.exact and e.value <= bound + REL_TOL * max(1, abs(bound)))
+             for e in ests):
+        verdict = "holds"
+    else:
+        verdict = "inconclusive"
+    return verdict, float(np.min(adj)) if len(adj) else 1.0, adj, reject, undefined
+
+
+# ------------------------------------------------------------------------------------ lemma 1
+def _c1(case: Case) -> float:
+    p = np.asarray(case.p)
+    a = case.prior_vector
+    return (np.count_nonzero(p > 0) - 1) / 2 + float(a[p == 0].sum())
+
+
+def _core_c1(case: Case) -> float:
+    try:
+        from zeta_theory.asymptotics import c1
+
+        return float(c1(np.asarray(case.p), case.prior_vector))
+    except ImportError:  # pragma: no cover - the core is always there in a release
+        return _c1(case)
+
+
+def _mean_rows(case: Case, cache: SampleCache, budget: Budget):
+    """<zeta_hat> and <||T_hat - T||_1> per n, exact (marginals / enumeration) or Monte-Carlo."""
+    rows = []
+    for n in case.n:
+        if case.is_dirichlet:
+            mm = cache.marginal(n)
+            mz = Estimate(mm.mean_zeta_hat, 0.0, True)
+            me = Estimate(mm.mean_l1_error, 0.0, True)
+            ks = mm.ks_normal
+            method = "exact-marginal"
+        else:
+            s = cache.get(n)
+            mz = mean(s.zeta_hat, s.w)
+            me = mean(s.l1, s.w)
+            p = np.asarray(case.p)
+            ks = max((ks_normal(s.dev[:, j], s.dev_w, math.sqrt(p[j] * (1 - p[j])))
+                      for j in range(len(p)) if 0 < p[j] < 1), default=math.nan)
+            method = s.method
+        rows.append({"n": n, "method": method, "mz": mz, "me": me, "ks": ks})
+    return rows
+
+
+def _asymptotic_range(ns, ests, alpha):
+    """Indices of the asymptotic range of |<zeta_hat>|: after the last resolved sign change, where
+    the local log-log exponent has stabilised. Also returns sign-change points and zero flags."""
+    zq = z_quantile(alpha / 2)
+    signs = []
+    for e in ests:
+        v = e.value
+        if not math.isfinite(v):
+            signs.append(None)
+        elif e.exact:
+            signs.append(0 if abs(v) <= 1e-15 else int(np.sign(v)))
+        else:
+            signs.append(int(np.sign(v)) if abs(v) > zq * e.se else 0)
+    changes = []
+    last_sign, last_idx = 0, None
+    for i, s in enumerate(signs):
+        if s in (1, -1):
+            if last_sign and s != last_sign:
+                changes.append({"between_n": [ns[last_idx], ns[i]]})
+            last_sign, last_idx = s, i
+    start = 0
+    if changes:
+        start = ns.index(changes[-1]["between_n"][1])
+    cand = [i for i in range(start, len(ns)) if signs[i] in (1, -1)]
+    # the tail of candidates must be contiguous resolved points
+    tail = []
+    for i in reversed(range(start, len(ns))):
+        if signs[i] in (1, -1):
+            tail.append(i)
+        else:
+            break
+    tail = sorted(tail)
+    if len(tail) < 2:
+        return [], signs, changes
+    x = np.log(np.asarray(ns, float)[tail])
+    y = np.log(np.abs([ests[i].value for i in tail]))
+    sey = np.array([0.0 if ests[i].exact else ests[i].se / abs(ests[i].value) for i in tail])
+    local = np.diff(y) / np.diff(x)
+    local_se = np.sqrt(sey[1:] ** 2 + sey[:-1] ** 2) / np.diff(x)
+    ref = local[-1]
+    i0 = len(local) - 1
+    while i0 > 0 and abs(local[i0 - 1] - ref) <= STABLE_SLOPE_TOL + 2 * (local_se[i0 - 1] + local_se[-1]):
+        i0 -= 1
+    return tail[i0:], signs, changes
+
+
+def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+    """Lemma 1: ``<zeta_hat> = O(1/n^2)``.
+
+    Statistic: the exponent ``b`` of a log-log fit ``|<zeta_hat>| ~ n^b`` (statsmodels WLS, weights
+    from the Monte-Carlo standard errors; OLS on exact values) over the *asymptotic range*: the grid
+    points after the last sign change of ``<zeta_hat>`` where the local exponent between
+    neighbours has stabilised (within 0.25 of the last one, plus 2 s.e.). Verdict: ``fails`` when the
+    CI (level 1 - 2 alpha) lies above ``-2 + 0.25`` (decay clearly slower than n^-2), ``holds`` when
+    it lies below, ``inconclusive`` when it straddles or fewer than 3 points are in range.
+    ``<zeta_hat>`` identically zero holds trivially. For the Dirichlet learner also
+    ``n^2 <zeta_hat>`` against ``k C1`` (extrapolated limit with CI) and where the pre-asymptotic
+    regime ends (first n from which ``<zeta_hat>`` stays within 10% of ``C1 (1/(n-k) - 1/n)``); for
+    other learners that part is "not applicable".
+    """
+    budget, cache = _prepare(case, budget, rng, cache)
+    alpha = budget.alpha
+    rows = _mean_rows(case, cache, budget)
+    ns = [r["n"] for r in rows]
+    ests = [r["mz"] for r in rows]
+    rng_idx, signs, changes = _asymptotic_range(ns, ests, alpha)
+    dirichlet = case.is_dirichlet
+    c1 = _core_c1(case) if dirichlet else math.nan
+    kc1 = case.k * c1 if dirichlet else math.nan
+    curve = []
+    for r, s in zip(rows, signs):
+        n, e = r["n"], r["mz"]
+        lo, hi = e.ci(1 - alpha)
+        pred = c1 * (1 / (n - case.k) - 1 / n) if dirichlet else math.nan
+        curve.append({"n": n, "method": r["method"], "mean_zeta_hat": e.value, "se": e.se,
+                      "ci_low": lo, "ci_high": hi, "abs_mean": abs(e.value),
+                      "n2_mean": n * n * e.value, "n2_ci_low": n * n * lo, "n2_ci_high": n * n * hi,
+                      "predicted_first_order": pred, "predicted_kC1_over_n2": kc1 / n ** 2 if dirichlet else math.nan,
+                      "sign": s, "in_asymptotic_range": ns.index(n) in rng_idx})
+    details: dict[str, Any] = {"method": _methods(rows), "sign_changes": changes, "curves": {"lemma1": curve},
+                               "slope_tolerance": LEMMA1_SLOPE_TOL}
+    finite = [e for e in ests if math.isfinite(e.value)]
+    zero_everywhere = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
+    statistic, ci, verdict, p_fail = math.nan, (math.nan, math.nan), "inconclusive", 1.0
+    counter = None
+    if len(finite) < len(ests) and len(finite) < 3:
+        details["reason"] = "<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)"
+    elif zero_everywhere:
+        statistic, ci, verdict, p_fail = -math.inf, (-math.inf, -math.inf), "holds", 1.0
+        details["reason"] = "<zeta_hat> is identically zero on the grid"
+    elif len(rng_idx) < 3:
+        details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) after the "
+                             "last sign change with a stable exponent (need 3)")
+    else:
+        x = np.log(np.asarray(ns, float)[rng_idx])
+        y = np.log(np.abs([ests[i].value for i in rng_idx]))
+        exact = all(ests[i].exact for i in rng_idx)
+        se = None if exact else np.array([max(ests[i].se, 1e-300) / abs(ests[i].value) for i in rng_idx])
+        fit = wls_fit(x, y, se, level=1 - 2 * alpha)
+        statistic, ci = fit.slope, fit.ci
+        thr = -2 + LEMMA1_SLOPE_TOL
+        if exact:
+            # no sampling error: the interval is the range of local exponents on the asymptotic range
+            local = np.diff(y) / np.diff(x)
+            ci = (float(local.min()), float(local.max()))
+            details["ci_kind"] = "range of local exponents (exact values)"
+        else:
+            details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
+        if ci[0] > thr:
+            verdict = "fails"
+            counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=fit.slope)
+        elif ci[1] < thr:
+            verdict = "holds"
+        else:
+            details["reason"] = f"the exponent's CI {ci} straddles {thr}"
+        if exact:
+            p_fail = 0.0 if verdict == "fails" else 1.0
+        else:
+            dof = max(fit.n_points - 2, 1)
+            p_fail = float(sps.t.sf((fit.slope - thr) / fit.se, dof)) if fit.se > 0 else float(fit.slope <= thr)
+        details["asymptotic_range"] = [ns[i] for i in rng_idx]
+        details["fit_points"] = fit.n_points
+        details["fit_intercept"] = fit.params[0] if fit.params else math.nan
+    if dirichlet:
+        const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
+        end = None
+        for i in range(len(ns)):
+            pred = curve[i]["predicted_first_order"]
+            if all(abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
+                   if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"]) else False
+                   for j in range(i, len(ns))):
+                end = ns[i]
+                break
+        const["pre_asymptotic_ends_at_n"] = end
+        const["n2_mean_at_largest_n"] = curve[-1]["n2_mean"]
+        const["ratio_to_kC1_at_largest_n"] = curve[-1]["n2_mean"] / kc1 if kc1 else math.nan
+        idx = rng_idx if len(rng_idx) >= 3 else list(range(max(0, len(ns) - 3), len(ns)))
+        xs = 1 / np.asarray(ns, float)[idx]
+        ys = np.array([curve[i]["n2_mean"] for i in idx])
+        if np.isfinite(ys).all() and len(idx) >= 3:
+            import statsmodels.api as sm
+
+            res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
+            b0, s0 = float(res.params[0]), float(res.bse[0])
+            q = sps.t.ppf(1 - alpha, len(idx) - 2)
+            const["limit_estimate"] = b0
+            const["limit_ci"] = [b0 - q * s0, b0 + q * s0]
+            tol = max(q * s0, 0.05 * abs(kc1), 1e-12)
+            const["consistent_with_kC1"] = bool(abs(b0 - kc1) <= tol)
+        details["constant"] = const
+    else:
+        details["constant"] = {"status": "not applicable",
+                               "reason": "k*C1 is the Dirichlet learner's closed form; this learner has none"}
+    details["pre_asymptotic_ends_at_n"] = (details["constant"].get("pre_asymptotic_ends_at_n")
+                                           if dirichlet else (details.get("asymptotic_range") or [None])[0])
+    return CheckResult("lemma1", case, verdict, statistic, tuple(ci), details, counter, p_fail)
+
+
+# --------------------------------------------------------------------------------- eqs 11, 12
+def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) -> CheckResult:
+    alpha = budget.alpha
+    factor = 1.0 if claim == "eq11" else 2.0
+    ests, rows = [], []
+    for n in case.n:
+        s = cache.get(n)
+        x = s.cv if claim == "eq11" else s.zeta_hat
+        r = var_ratio(x, s.nu, s.w, factor)
+        v = variance(x, s.w)
+        with np.errstate(invalid="ignore"):
+            mask = factor * s.nu < v.value if math.isfinite(v.value) else np.zeros(len(x), bool)
+        share, cnt, tot = proportion(mask, s.w)
+        sh_lo, sh_hi = (share, share) if s.exact else clopper_pearson(cnt, tot, 2 * alpha)
+        mnu = mean(s.nu, s.w)
+        ests.append(r)
+        lo, hi = r.ci(1 - 2 * alpha)
+        rows.append({"n": n, "method": s.method, "size": s.size, "ratio": r.value, "se": r.se,
+                     "ci_low": lo, "ci_high": hi, "var": v.value, "var_se": v.se, "mean_nu": mnu.value,
+                     "mean_nu_se": mnu.se, f"share_var_gt_{'' if factor == 1 else '2'}nu": share,
+                     "share_ci_low": sh_lo, "share_ci_high": sh_hi})
+    verdict, p_fail, adj, reject, undefined = _grid_verdict(ests, 1.0, alpha)
+    for row, a in zip(rows, adj):
+        row["p_adjusted"] = float(a)
+    finite = [i for i, e in enumerate(ests) if math.isfinite(e.value) or e.value == math.inf]
+    details: dict[str, Any] = {"method": _methods(rows), "bound": f"Var {'CV' if claim == 'eq11' else 'zeta_hat'} <= {factor:g} <nu>",
+                               "curves": {claim: rows}}
+    counter = None
+    if finite:
+        i = max(finite, key=lambda j: ests[j].value)
+        statistic = ests[i].value
+        ci = ests[i].ci(1 - 2 * alpha)
+        details["argmax_n"] = case.n[i]
+    else:
+        statistic, ci = math.nan, (math.nan, math.nan)
+        details["reason"] = "the moments are not finite (infinite LOO losses with positive probability)"
+    if verdict == "fails":
+        j = int(np.flatnonzero(reject)[0])
+        counter = _case_point(case, n=case.n[j], ratio=ests[j].value, method=rows[j]["method"])
+    elif verdict == "inconclusive" and undefined.any():
+        details["reason"] = "ratio undefined at n=" + ",".join(str(case.n[i]) for i in np.flatnonzero(undefined))
+    elif verdict == "inconclusive":
+        details["reason"] = "some upper confidence bound reaches 1 without a significant violation"
+    # tightness: ratio at the largest n
+    details["ratio_at_largest_n"] = rows[-1]["ratio"]
+    return CheckResult(claim, case, verdict, float(statistic), tuple(ci), details, counter, p_fail)
+
+
+def check_eq11(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+    """Eq. 11: ``Var_D CV(D) <= <nu(D)>`` at every n of the case.
+
+    Statistic: the largest ratio ``Var CV / <nu>`` over n (CI: delta method for Monte-Carlo,
+    a point when exact). Also per n: the ratio with CI and the share of datasets with
+    ``Var CV > nu(D)``. Verdict rules as in the module docstring, bound 1.
+    """
+    budget, cache = _prepare(case, budget, rng, cache)
+    return _variance_check(case, budget, cache, "eq11")
+
+
+def check_eq12(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+    """Eq. 12: ``Var_D zeta_hat <= 2 <nu(D)>`` at every n of the case.
+
+    Statistic: the largest ratio ``Var zeta_hat / (2 <nu>)`` over n. Also per n: the ratio with CI
+    and the share of datasets with ``Var zeta_hat > 2 nu(D)`` (the bound read per dataset; reported,
+    not used in the verdict). Verdict rules as in the module docstring, bound 1.
+    """
+    budget, cache = _prepare(case, budget, rng, cache)
+    return _variance_check(case, budget, cache, "eq12")
+
+
+# ------------------------------------------------------------------------------------ lemma 2
+def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+    """Lemma 2: a small ``|<zeta_hat>|`` implies a small model error ``E||T_hat - T||_1``.
+
+    Over the n grid: ``e_n = E||T_hat - T||_1`` against ``m_n = |<zeta_hat>|``. Statistic: the
+    exponent ``beta`` of ``e_n ~ n^beta`` on the upper half of the grid (at least 3 points; WLS with
+    CI), i.e. how fast the error vanishes as ``|<zeta_hat>|`` does. Verdict: ``fails`` when the CI
+    lies above ``-0.1`` (the error does not vanish: no threshold eps' on ``|<zeta_hat>|`` can
+    guarantee an error below every eps), or when some exact ``<zeta_hat>`` is 0 while the error is
+    positive (the certificate collapses to eps' = 0); ``holds`` when the CI lies below ``-0.1``;
+    ``inconclusive`` otherwise. Reported: the certificate ``eps'(eps) = min{|<zeta_hat>_n| :
+    e_n >= eps}`` on an eps grid (the largest threshold that guarantees error < eps on this grid),
+    the exponent of ``e`` against ``|<zeta_hat>|``, and the Kolmogorov distance of
+    ``sqrt(n)(T_hat_j - p_j)`` to ``N(0, p_j(1-p_j))`` per n (asymptotic normality).
+    """
+    budget, cache = _prepare(case, budget, rng, cache)
+    alpha = budget.alpha
+    rows = _mean_rows(case, cache, budget)
+    ns = [r["n"] for r in rows]
+    curve = []
+    for r in rows:
+        lo, hi = r["me"].ci(1 - 2 * alpha)
+        curve.append({"n": r["n"], "method": r["method"], "mean_l1_error": r["me"].value, "l1_se": r["me"].se,
+                      "l1_ci_low": lo, "l1_ci_high": hi, "abs_mean_zeta_hat": abs(r["mz"].value),
+                      "zeta_se": r["mz"].se, "ks_normal": r["ks"]})
+    e = np.array([c["mean_l1_error"] for c in curve])
+    m = np.array([c["abs_mean_zeta_hat"] for c in curve])
+    # certificate
+    cert = []
+    if np.isfinite(e).all() and np.isfinite(m).all() and e.max() > 0:
+        pos = e[e > 0]
+        for eps in np.unique(np.concatenate([np.geomspace(pos.min(), e.max() * 1.5, 12), e[e > 0]])):
+            hit = m[e >= eps]
+            cert.append({"eps": float(eps), "eps_prime": float(hit.min()) if hit.size else math.inf,
+                         "n_at_eps_prime": int(np.asarray(ns)[e >= eps][np.argmin(hit)]) if hit.size else None})
+    details: dict[str, Any] = {"method": _methods(rows), "curves": {"lemma2": curve, "lemma2_certificate": cert},
+                               "min_decay": LEMMA2_MIN_DECAY}
+    verdict, statistic, ci, p_fail, counter = "inconclusive", math.nan, (math.nan, math.nan), 1.0, None
+    exact = all(r["me"].exact for r in rows)
+    collapse = [i for i, r in enumerate(rows) if r["mz"].exact and r["mz"].value == 0.0 and r["me"].value > 1e-12]
+    idx = list(range(len(ns) // 2, len(ns)))
+    if len(idx) < 3:
+        idx = list(range(max(0, len(ns) - 3), len(ns)))
+    if not (np.isfinite(e).all() and np.isfinite(m).all()):
+        details["reason"] = "the means are not finite"
+    elif collapse:
+        verdict, p_fail = "fails", 0.0
+        i = collapse[0]
+        counter = _case_point(case, n=ns[i], mean_zeta_hat=0.0, mean_l1_error=float(e[i]))
+        details["reason"] = "<zeta_hat> = 0 while the model error is positive: eps' = 0"
+    if len(idx) >= 3 and (e[idx] > 0).all():
+        x = np.log(np.asarray(ns, float)[idx])
+        y = np.log(e[idx])
+        se = None if exact else np.array([max(rows[i]["me"].se, 1e-300) / e[i] for i in idx])
+        fit = wls_fit(x, y, se, level=1 - 2 * alpha)
+        statistic, ci = fit.slope, fit.ci
+        if exact:
+            local = np.diff(y) / np.diff(x)
+            ci = (float(local.min()), float(local.max()))
+            details["ci_kind"] = "range of local exponents (exact values)"
+        else:
+            details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
+        details["fit_range"] = [ns[i] for i in idx]
+        if verdict != "fails" and np.isfinite(e).all():
+            if ci[0] > -LEMMA2_MIN_DECAY:
+                verdict = "fails"
+                counter = _case_point(case, n=[ns[i] for i in idx], error_exponent=fit.slope,
+                                      mean_l1_error_at_largest_n=float(e[-1]))
+                details["reason"] = "the model error does not vanish along the grid while |<zeta_hat>| does"
+            elif ci[1] < -LEMMA2_MIN_DECAY:
+                verdict = "holds"
+            else:
+                details["reason"] = f"the error exponent's CI {ci} straddles {-LEMMA2_MIN_DECAY}"
+            if exact:
+                p_fail = 0.0 if verdict == "fails" else 1.0
+            elif fit.se > 0:
+                p_fail = float(sps.t.sf((fit.slope + LEMMA2_MIN_DECAY) / fit.se, max(fit.n_points - 2, 1)))
+        mpos = m[idx] > 0
+        if mpos.all():
+            g = wls_fit(np.log(m[idx]), y, None)
+            details["error_vs_zeta_exponent"] = g.slope
+    elif len(idx) < 3:
+        details.setdefault("reason", "fewer than 3 grid points")
+    elif (e[idx] == 0).all():
+        verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
+        details["reason"] = "the model error is zero on the upper grid"
+    details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]
+    return CheckResult("lemma2", case, verdict, float(statistic), tuple(ci), details, counter, p_fail)
+
+
+# ------------------------------------------------------------------------------------ lemma 3
+COVERAGE_ALPHAS = tuple(np.round(np.linspace(0.0, 3.0, 13), 3))
+MARGINS = {"paper": 1.0, "eq12": 2.0}
+
+
+def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+    """Lemma 3: ``|zeta_hat| + alpha sqrt(nu) < eps  =>  |<zeta_hat>| < eps`` w.p. ``1 - delta``,
+    with ``alpha = Phi^{-1}(1 - delta)`` (DESIGN §2).
+
+    The false-known rate ``FK(eps) = P(|zeta_hat| + alpha sqrt(nu) < eps  and  |<zeta_hat>| >= eps)``
+    is increasing in eps on ``(0, |<zeta_hat>|]`` and 0 beyond, so its supremum over eps is at
+    ``eps* = |<zeta_hat>|``: ``FK* = P(|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|)`` (ties count as not
+    known). Checked for every n and delta of the case, for the paper's margin ``alpha sqrt(nu)``
+    (the verdict) and the eq. 12 margin ``alpha sqrt(2 nu)`` (``details["eq12_margin"]``).
+    Statistic: the largest excess ``FK* - delta``; CI from Clopper-Pearson (Monte-Carlo).
+    Exact: fails iff some ``FK* > delta``. Monte-Carlo: one-sided exact binomial tests, Holm over
+    (n, delta); holds when every Clopper-Pearson upper bound (Bonferroni) is <= delta.
+    ``<zeta_hat>`` is exact for the Dirichlet learner, else estimated from the same sample.
+    Also: coverage curves ``P(<zeta_hat> <= zeta_hat + alpha sqrt(c nu))`` against ``Phi(alpha)``.
+    """
+    budget, cache = _prepare(case, budget, rng, cache)
+    a_lvl = budget.alpha
+    rows, cov_rows = [], []
+    per_margin: dict[str, dict[str, list]] = {mg: {"p": [], "excess": [], "ci": [], "upper_ok": [], "exact": [],
+                                                    "undefined": []} for mg in MARGINS}
+    m_tests = len(case.n) * len(case.deltas)
+    for n in case.n:
+        s = cache.get(n)
+        if case.is_dirichlet:
+            mz = cache.marginal(n).mean_zeta_hat
+        else:
+            mz = mean(s.zeta_hat, s.w).value
+        eps = abs(mz)
+        absz = np.abs(s.zeta_hat)
+        with np.errstate(invalid="ignore"):
+            sq = np.sqrt(s.nu)
+        for delta in case.deltas:
+            al = float(sps.norm.isf(delta))
+            for mg, fac in MARGINS.items():
+                undefined = not math.isfinite(eps)
+                with np.errstate(invalid="ignore"):
+                    ev = (absz + al * math.sqrt(fac) * sq) < eps * (1 - 1e-9) if not undefined else np.zeros(len(absz), bool)
+                ev = np.where(np.isnan(absz) | np.isnan(sq), False, ev)
+                rate, cnt, tot = proportion(ev, s.w)
+                if s.exact:
+                    lo = hi = rate
+                    p = 0.0 if rate > delta + 1e-12 else 1.0
+                    ok = rate <= delta + 1e-12
+                else:
+                    lo, hi = clopper_pearson(cnt, tot, 2 * a_lvl)
+                    p = binom_p_greater(cnt, tot, delta)
+                    ok = clopper_pearson(cnt, tot, 2 * a_lvl / m_tests)[1] <= delta
+                d = per_margin[mg]
+                d["p"].append(1.0 if undefined else p)
+                d["excess"].append(rate - delta)
+                d["ci"].append((lo - delta, hi - delta))
+                d["upper_ok"].append(ok)
+                d["exact"].append(s.exact)
+                d["undefined"].append(undefined)
+                rows.append({"n": n, "method": s.method, "delta": delta, "alpha": al, "margin": mg,
+                             "eps_star": eps, "false_known_rate": rate, "ci_low": lo, "ci_high": hi,
+                             "count": cnt, "replicates": tot if not s.exact else s.size})
+        for al in COVERAGE_ALPHAS:
+            for mg, fac in MARGINS.items():
+                with np.errstate(invalid="ignore"):
+                    ev = mz <= s.zeta_hat + al * math.sqrt(fac) * sq
+                cov, cnt, tot = proportion(ev, s.w)
+                lo, hi = (cov, cov) if s.exact else clopper_pearson(cnt, tot, 2 * a_lvl)
+                cov_rows.append({"n": n, "method": s.method, "alpha": float(al), "margin": mg, "coverage": cov,
+                                 "ci_low": lo, "ci_high": hi, "nominal": float(sps.norm.cdf(al))})
+    details: dict[str, Any] = {"method": _methods([{"method": r["method"]} for r in rows]),
+                               "eps": "eps* = |<zeta_hat>| (the worst case over eps)",
+                               "curves": {"lemma3": rows, "lemma3_coverage": cov_rows}}
+    out = {}
+    for mg, d in per_margin.items():
+        reject, adj = holm(d["p"], a_lvl)
+        if reject.any():
+            v = "fails"
+        elif any(d["undefined"]):
+            v = "inconclusive"
+        elif all(d["upper_ok"]):
+            v = "holds"
+        else:
+            v = "inconclusive"
+        i = int(np.argmax(d["excess"]))
+        out[mg] = {"verdict": v, "statistic": d["excess"][i], "ci": d["ci"][i],
+                   "p_fail": float(adj.min()) if len(adj) else 1.0, "reject": reject,
+                   "worst": rows[[r["margin"] for r in rows].index(mg) + 0] if False else None, "i": i}
+    paper = out["paper"]
+    # map the flat index back to (n, delta)
+    combos = [(n, d) for n in case.n for d in case.deltas]
+    counter = None
+    if paper["verdict"] == "fails":
+        j = int(np.flatnonzero(paper["reject"])[0])
+        n, delta = combos[j]
+        rate = paper["statistic"] if j == paper["i"] else per_margin["paper"]["excess"][j] + delta
+        counter = _case_point(case, n=n, delta=delta, false_known_rate=float(per_margin["paper"]["excess"][j] + delta),
+                              margin="paper")
+    e12 = out["eq12"]
+    details["eq12_margin"] = {"verdict": e12["verdict"], "statistic": e12["statistic"], "ci": list(e12["ci"]),
+                              "p_fail": e12["p_fail"], "worst_n_delta": list(combos[e12["i"]])}
+    details["worst_n_delta"] = list(combos[paper["i"]])
+    exact_all = all(per_margin["paper"]["exact"])
+    p_fail = (0.0 if paper["verdict"] == "fails" else 1.0) if exact_all else paper["p_fail"]
+    return CheckResult("lemma3", case, paper["verdict"], float(paper["statistic"]), tuple(paper["ci"]), details,
+                       counter, p_fail)
+
+
+# ----------------------------------------------------------------------------------- registry
+CHECKS: dict[str, Callable[..., CheckResult]] = {
+    "lemma1": check_lemma1,
+    "eq11": check_eq11,
+    "eq12": check_eq12,
+    "lemma2": check_lemma2,
+    "lemma3": check_lemma3,
+}
+assert tuple(CHECKS) == CLAIMS
+
+
+def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[CheckResult]:
+    """Run ``claims`` (default: the case's) on one shared sample cache."""
+    budget = get_budget(budget)
+    cache = SampleCache(case, budget, rng)
+    claims = case.claims if claims is None else tuple(c for c in claims if c in case.claims)
+    return [CHECKS[c](case, budget=budget, cache=cache) for c in claims]
+
+
+def apply_holm(results: list[CheckResult], alpha: float) -> list[CheckResult]:
+    """Holm over the ``p_fail`` of all checks of a run: a "fails" whose adjusted p-value exceeds
+    ``alpha`` becomes "inconclusive" (exact fails have p = 0 and always stay)."""
+    if not results:
+        return []
+    reject, adj = holm([r.p_fail for r in results], alpha)
+    out = []
+    for r, rej, a in zip(results, reject, adj):
+        details = dict(r.details)
+        details["holm_adjusted_p_fail"] = float(a)
+        verdict, counter = r.verdict, r.counterexample
+        if r.verdict == "fails" and not rej:
+            verdict = "inconclusive"
+            details["reason"] = f"violation not significant after Holm over {len(results)} checks (adjusted p={a:.3g})"
+        out.append(dataclasses.replace(r, verdict=verdict, details=details, counterexample=counter))
+    return out

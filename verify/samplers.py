@@ -1,0 +1,254 @@
+"""Samplers: the distribution of the estimators over random data ``D`` for one case and one n.
+
+Two ways to get it, chosen automatically per (case, n) and recorded in every result:
+
+* **exact** — enumerate every pair of count vectors ``head ~ Mult(n-k, p)``,
+  ``tail ~ Mult(k, p)`` over the support of ``p`` with its multinomial probability, and evaluate the
+  core estimators on all of them at once. This gives the full joint law of
+  ``(zeta_hat, CV, nu, ||T_hat - T||_1)`` per dataset, which the joint events of eq. 12 and
+  Lemma 3 need (``zeta_theory.exact.moments`` gives the moments; the tests check that both agree).
+* **mc** — draw ``head`` and ``tail`` counts directly (never sequences), vectorised over
+  replicates in chunks; every statistic then carries a standard error.
+
+For the core ``DirichletLearner`` the per-successor LOO loss depends on ``c_j`` alone, so the means
+``<CV_m>`` and ``<||T_hat - T||_1>`` are sums over binomial marginals (:func:`dirichlet_marginal`):
+exact at any n in O(n S). Lemma 1 and Lemma 2 use them for the Dirichlet learner, whatever the n.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy import special, stats as sps
+
+from .cases import Budget, Case
+
+__all__ = ["Sample", "SampleCache", "compositions", "support_enumeration_size", "exact_sample",
+           "mc_sample", "sample", "dirichlet_marginal", "MarginalMoments"]
+
+
+@functools.lru_cache(maxsize=64)
+def _compositions(m: int, S: int) -> np.ndarray:
+    if S == 1:
+        out = np.array([[m]], dtype=np.int64)
+    else:
+        parts = []
+        for first in range(m, -1, -1):
+            rest = _compositions(m - first, S - 1)
+            parts.append(np.column_stack([np.full(len(rest), first, dtype=np.int64), rest]))
+        out = np.vstack(parts)
+    out.setflags(write=False)
+    return out
+
+
+def compositions(m: int, S: int) -> np.ndarray:
+    """All count vectors of length ``S`` summing to ``m`` (shape ``(C(m+S-1, S-1), S)``)."""
+    return _compositions(int(m), int(S))
+
+
+def support_enumeration_size(p, n: int, k: int) -> int:
+    """Number of (head, tail) pairs over the support of ``p``."""
+    s = int(np.count_nonzero(np.asarray(p) > 0))
+    return math.comb(n - k + s - 1, s - 1) * math.comb(k + s - 1, s - 1)
+
+
+def _log_multinomial(c: np.ndarray, logp: np.ndarray) -> np.ndarray:
+    m = c.sum(-1)
+    return special.gammaln(m + 1) - special.gammaln(c + 1).sum(-1) + (c * logp).sum(-1)
+
+
+@dataclass
+class Sample:
+    """Per-dataset values of the estimators for one (case, n), exact or Monte-Carlo.
+
+    ``w`` holds the probabilities of the enumerated datasets (exact) or is None (Monte-Carlo,
+    equal weights). Arrays: ``zeta_hat``, ``cv`` (of D), ``cv_head`` (of D^{-k}), ``nu`` (of D),
+    ``l1`` (``||T_hat(D) - p||_1``); ``dev`` = ``sqrt(n) (T_hat(D) - p)`` (for Monte-Carlo only on
+    the first chunk, at most 50 000 rows, with its own weights ``dev_w``).
+    """
+
+    n: int
+    k: int
+    method: str
+    size: int
+    w: np.ndarray | None
+    zeta_hat: np.ndarray
+    cv: np.ndarray
+    cv_head: np.ndarray
+    nu: np.ndarray
+    l1: np.ndarray
+    dev: np.ndarray
+    dev_w: np.ndarray | None = None
+
+    @property
+    def exact(self) -> bool:
+        return self.method == "exact"
+
+
+def _evaluate(head: np.ndarray, tail: np.ndarray, learner, p: np.ndarray, n: int, head_index=None, cv_head=None):
+    from zeta_theory import cv_loss, cv_variance
+
+    full = head + tail
+    with np.errstate(all="ignore"):
+        if cv_head is None:
+            cvh = np.asarray(cv_loss(head, learner), dtype=float)
+        else:
+            cvh = cv_head[head_index]
+        cv = np.asarray(cv_loss(full, learner), dtype=float)
+        nu = np.asarray(cv_variance(full, learner), dtype=float)
+        z = cvh - cv
+        pred = np.asarray(learner.predict(full), dtype=float)
+        l1 = np.abs(pred - p).sum(-1)
+        dev = math.sqrt(n) * (pred - p)
+    return z, cv, cvh, nu, l1, dev
+
+
+def exact_sample(case: Case, n: int) -> Sample:
+    """Enumerate all (head, tail) pairs over the support of ``p`` (see the module docstring)."""
+    p = np.asarray(case.p)
+    k = case.k
+    supp = np.flatnonzero(p > 0)
+    s = len(supp)
+    logp = np.log(p[supp])
+    Hs = compositions(n - k, s)
+    Ts = compositions(k, s)
+    wh = np.exp(_log_multinomial(Hs, logp))
+    wt = np.exp(_log_multinomial(Ts, logp))
+    S = len(p)
+    H = np.zeros((len(Hs), S))
+    H[:, supp] = Hs
+    T = np.zeros((len(Ts), S))
+    T[:, supp] = Ts
+    learner = case.get_learner()
+    from zeta_theory import cv_loss
+
+    with np.errstate(all="ignore"):
+        cvh_unique = np.asarray(cv_loss(H, learner), dtype=float)
+    hi = np.repeat(np.arange(len(H)), len(T))
+    ti = np.tile(np.arange(len(T)), len(H))
+    z, cv, cvh, nu, l1, dev = _evaluate(H[hi], T[ti], learner, p, n, head_index=hi, cv_head=cvh_unique)
+    w = (wh[:, None] * wt[None, :]).ravel()
+    w = w / w.sum()
+    return Sample(n, k, "exact", len(w), w, z, cv, cvh, nu, l1, dev, w)
+
+
+def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chunk: int = 200_000) -> Sample:
+    """``replicates`` datasets: head ~ Mult(n-k, p) and tail ~ Mult(k, p) drawn as counts."""
+    p = np.asarray(case.p)
+    learner = case.get_learner()
+    out: dict[str, list] = {key: [] for key in ("z", "cv", "cvh", "nu", "l1")}
+    dev = None
+    done = 0
+    while done < replicates:
+        m = min(chunk, replicates - done)
+        head = rng.multinomial(n - case.k, p, size=m).astype(float)
+        tail = rng.multinomial(case.k, p, size=m).astype(float)
+        z, cv, cvh, nu, l1, d = _evaluate(head, tail, learner, p, n)
+        for key, val in zip(("z", "cv", "cvh", "nu", "l1"), (z, cv, cvh, nu, l1)):
+            out[key].append(val)
+        if dev is None:
+            dev = d[:50_000]
+        done += m
+    cat = {key: np.concatenate(v) for key, v in out.items()}
+    return Sample(n, case.k, "mc", replicates, None, cat["z"], cat["cv"], cat["cvh"], cat["nu"], cat["l1"], dev, None)
+
+
+def sample(case: Case, n: int, budget: Budget, rng: np.random.Generator) -> Sample:
+    """Exact when the enumeration fits ``budget.max_enumeration``, Monte-Carlo otherwise."""
+    if support_enumeration_size(case.p, n, case.k) <= budget.max_enumeration:
+        return exact_sample(case, n)
+    return mc_sample(case, n, budget.mc_replicates, rng, budget.chunk)
+
+
+@dataclass(frozen=True)
+class MarginalMoments:
+    """Exact Dirichlet-learner quantities from binomial marginals (any n)."""
+
+    n: int
+    k: int
+    mean_cv: float
+    mean_cv_head: float
+    mean_zeta_hat: float
+    mean_l1_error: float
+    ks_normal: float  # largest KS distance of sqrt(n)(T_hat_j - p_j) to N(0, p_j(1-p_j))
+
+
+def _mean_cv_marginal(p: np.ndarray, a: np.ndarray, m: int) -> float:
+    A = float(a.sum())
+    total = 0.0
+    c = np.arange(1, m + 1, dtype=float)
+    with np.errstate(all="ignore"):
+        for j in np.flatnonzero(p > 0):
+            pm = sps.binom.pmf(c, m, p[j])
+            ell = -np.log((c - 1 + a[j]) / (m - 1 + A))
+            keep = pm > 0
+            total += float(np.sum(pm[keep] * c[keep] * ell[keep]))
+    return total / m
+
+
+def dirichlet_marginal(p, prior, n: int, k: int) -> MarginalMoments:
+    """Exact ``<CV>``, ``<zeta_hat>``, ``<||T_hat - p||_1>`` and the normality distance for a
+    Dirichlet learner, from the binomial marginals ``c_j ~ Bin(n, p_j)``.
+
+    Valid because the Dirichlet LOO loss of successor j is ``-log((c_j - 1 + a_j)/(n - 1 + A))``,
+    a function of ``c_j`` only, and ``T_hat_j = (c_j + a_j)/(n + A)``.
+    """
+    p = np.asarray(p, dtype=float)
+    a = np.broadcast_to(np.asarray(prior, dtype=float), p.shape)
+    A = float(a.sum())
+    cv_n = _mean_cv_marginal(p, a, n)
+    cv_h = _mean_cv_marginal(p, a, n - k)
+    c = np.arange(0, n + 1, dtype=float)
+    l1 = 0.0
+    ks = 0.0
+    for j in range(len(p)):
+        pm = sps.binom.pmf(c, n, p[j])
+        that = (c + a[j]) / (n + A)
+        l1 += float(np.sum(pm * np.abs(that - p[j])))
+        if 0 < p[j] < 1:
+            x = math.sqrt(n) * (that - p[j])
+            F = np.cumsum(pm)
+            Fm = np.concatenate([[0.0], F[:-1]])
+            G = sps.norm.cdf(x / math.sqrt(p[j] * (1 - p[j])))
+            ks = max(ks, float(np.max(np.maximum(np.abs(F - G), np.abs(Fm - G)))))
+    with np.errstate(invalid="ignore"):
+        mz = cv_h - cv_n
+    return MarginalMoments(n, k, cv_n, cv_h, float(mz), l1, ks)
+
+
+@dataclass
+class SampleCache:
+    """Samples of one case, one per n, built on first use and shared by the checks of the case.
+
+    Each n gets its own child generator of ``rng`` (spawned once, in grid order), so a sample does
+    not depend on which claims are checked or in which order.
+    """
+
+    case: Case
+    budget: Budget
+    rng: Any = None
+    _samples: dict = field(default_factory=dict)
+    _marginal: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        from zeta_theory._validation import as_rng
+
+        gen = as_rng(self.rng)
+        self._children = dict(zip(self.case.n, gen.spawn(len(self.case.n))))
+
+    def get(self, n: int) -> Sample:
+        if n not in self._samples:
+            self._samples[n] = sample(self.case, n, self.budget, self._children[n])
+        return self._samples[n]
+
+    def marginal(self, n: int) -> MarginalMoments:
+        if n not in self._marginal:
+            self._marginal[n] = dirichlet_marginal(self.case.p, self.case.prior_vector, n, self.case.k)
+        return self._marginal[n]
+
+    def method(self, n: int) -> str:
+        return "exact" if support_enumeration_size(self.case.p, n, self.case.k) <= self.budget.max_enumeration else "mc"
