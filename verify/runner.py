@@ -1,0 +1,203 @@
+"""Running many cases: seeds, executors, per-case atomic files, resume, Holm, outputs.
+
+Flow: ``cases -> run_case (one task per case, its own SeedSequence child) -> out/cases/<key>.json``
+(written atomically as each case finishes) ``-> Holm over all checks -> counterexample search ->
+results.json, report.md, curves/*.csv, plots/*.png`` (all atomic). An interrupt (Ctrl-C, SIGTERM)
+loses at most the cases in flight; ``resume=True`` reuses every finished case file whose seed,
+budget, claims and case match.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from ._io import atomic_write_json, ensure_out_dir, to_jsonable, versions, write_csv
+from .cases import CLAIMS, Budget, Case, get_budget
+from .execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
+from .stats import holm
+
+__all__ = ["run_case", "run", "RunSummary", "apply_holm_dicts", "CASE_FILE_VERSION"]
+
+CASE_FILE_VERSION = 1
+
+
+def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.random.SeedSequence,
+             index: int, seed_root: int | None) -> dict[str, Any]:
+    """Run the claims of one case (a picklable top-level function for executors)."""
+    from .checks import run_checks
+
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    results = run_checks(case, claims=claims, budget=budget, rng=rng)
+    return to_jsonable({
+        "version": CASE_FILE_VERSION, "key": case.key(), "index": index, "seed": seed_root,
+        "budget": budget.name, "claims": list(claims), "case": case.to_dict(),
+        "wall_time_s": time.perf_counter() - t0,
+        "checks": [r.to_dict() for r in results],
+    })
+
+
+def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> bool:
+    return (isinstance(doc, dict) and doc.get("version") == CASE_FILE_VERSION and doc.get("key") == case.key()
+            and doc.get("budget") == budget.name and doc.get("seed") == seed and doc.get("index") == index
+            and doc.get("claims") == list(claims) and isinstance(doc.get("checks"), list))
+
+
+def apply_holm_dicts(checks: list[dict], alpha: float) -> list[dict]:
+    """Holm over ``p_fail`` of all checks: a Monte-Carlo "fails" not significant after the
+    correction becomes "inconclusive" (exact fails have ``p_fail = 0`` and stay)."""
+    if not checks:
+        return checks
+    pv = [float(c["p_fail"]) if isinstance(c.get("p_fail"), (int, float)) else 1.0 for c in checks]
+    reject, adj = holm(pv, alpha)
+    out = []
+    for c, rej, a in zip(checks, reject, adj):
+        c = dict(c)
+        c["verdict_before_holm"] = c["verdict"]
+        c["holm_adjusted_p_fail"] = float(a)
+        if c["verdict"] == "fails" and not rej:
+            c["verdict"] = "inconclusive"
+            d = dict(c["details"])
+            d["reason"] = (f"violation not significant after Holm over {len(checks)} checks "
+                           f"(adjusted p={a:.3g} > {alpha})")
+            c["details"] = d
+            c["counterexample"] = None
+        out.append(c)
+    return out
+
+
+@dataclass
+class RunSummary:
+    out: Path
+    checks: list[dict]
+    meta: dict
+    search: list[dict] = field(default_factory=list)
+
+    def verdict_table(self) -> str:
+        from .report import verdict_table_text
+
+        return verdict_table_text(self.checks)
+
+
+def _progress(total: int, enabled: bool | None):
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover
+        return None
+    disable = (not sys.stderr.isatty()) if enabled is None else (not enabled)
+    return tqdm(total=total, file=sys.stderr, disable=disable, desc="cases", unit="case")
+
+
+def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: str | Budget = "quick",
+        seed: int | None = 0, out: str | os.PathLike = "zeta-report", workers: int | None = None,
+        dask: str | None = None, resume: bool = False, progress: bool | None = None,
+        search: bool = True, plots: bool = True, command: str | None = None) -> RunSummary:
+    """Run ``claims`` on ``cases`` and write every output under ``out``.
+
+    ``seed``: root of the SeedSequence; case i gets child i, so numbers do not depend on the
+    executor or the number of workers. Raises ValueError/TypeError on bad input before writing
+    anything; KeyboardInterrupt after saving every finished case.
+    """
+    t_start = time.time()
+    budget = get_budget(budget)
+    cases = list(cases)
+    if not cases:
+        raise ValueError("cases=[] must hold at least one case")
+    for c in cases:
+        if not isinstance(c, Case):
+            raise TypeError(f"cases must hold verify.cases.Case objects, got {type(c).__name__}")
+    keys = [c.key() for c in cases]
+    if len(set(keys)) != len(keys):
+        raise ValueError("cases: two cases are identical (same name and content)")
+    want = tuple(CLAIMS) if claims is None else tuple(dict.fromkeys(claims))
+    for cl in want:
+        if cl not in CLAIMS:
+            raise ValueError(f"claim={cl!r} is unknown; known claims are {', '.join(CLAIMS)}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise ValueError(f"seed={seed!r} must be a non-negative integer")
+    out_existed = Path(out).exists()
+    out = ensure_out_dir(out)
+    cases_dir = out / "cases"
+    seeds = child_seeds(seed, len(cases))
+    per_case_claims = [tuple(cl for cl in c.claims if cl in want) for c in cases]
+    docs: dict[int, dict] = {}
+    tasks = []
+    for i, (c, cl) in enumerate(zip(cases, per_case_claims)):
+        if not cl:
+            continue
+        path = cases_dir / f"{keys[i]}.json"
+        if resume and path.exists():
+            try:
+                doc = json.loads(path.read_text())
+            except (OSError, ValueError):
+                doc = None
+            if _matches(doc, c, cl, budget, seed, i):
+                docs[i] = doc
+                continue
+        tasks.append((i, (c, cl, budget, seeds[i], i, seed)))
+    n_resumed = len(docs)
+    try:
+        ex_cm = executor(workers, dask)
+        ex = ex_cm.__enter__()
+    except BaseException:
+        if not out_existed:
+            try:
+                os.rmdir(out)  # only if still empty: nothing half-written
+            except OSError:
+                pass
+        raise
+    cases_dir.mkdir(exist_ok=True)
+    bar = _progress(len(tasks), progress) if tasks else None
+    exc_info = (None, None, None)
+    try:
+        with sigterm_as_interrupt():
+            for i, doc in run_tasks(run_case, tasks, ex):
+                atomic_write_json(cases_dir / f"{keys[i]}.json", doc)
+                docs[i] = doc
+                if bar is not None:
+                    bar.update(1)
+    except BaseException as exc:
+        exc_info = (type(exc), exc, exc.__traceback__)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        ex_cm.__exit__(*exc_info)
+    checks = []
+    for i in sorted(docs):
+        for chk in docs[i]["checks"]:
+            chk = dict(chk)
+            chk["case_key"] = docs[i]["key"]
+            chk["case_wall_time_s"] = docs[i]["wall_time_s"]
+            checks.append(chk)
+    checks = apply_holm_dicts(checks, budget.alpha)
+    search_results: list[dict] = []
+    if search and budget.search_examples > 0:
+        from .search import search_all
+
+        search_results = search_all(want, budget=budget, seed=seed)
+    meta = {
+        "versions": versions(), "seed": seed, "budget": asdict(budget), "claims": list(want),
+        "n_cases": len(cases), "n_cases_run": len(tasks), "n_cases_resumed": n_resumed,
+        "executor": {"workers": workers, "dask": dask}, "alpha_familywise": budget.alpha,
+        "multiple_testing": "Holm over the p_fail of all checks (statsmodels multipletests)",
+        "mc_retry": "none: a failed Monte-Carlo check is not retried",
+        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),
+        "command": command,
+    }
+    from .report import write_outputs
+
+    meta["wall_time_s"] = time.time() - t_start
+    write_outputs(out, checks, meta, search_results, plots=plots)
+    meta["wall_time_s"] = time.time() - t_start
+    atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
+    return RunSummary(out, checks, meta, search_results)
