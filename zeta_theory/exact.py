@@ -1,0 +1,228 @@
+"""Exact moments of the estimators under i.i.d. data, by enumerating count vectors.
+
+With i.i.d. successors from ``p``, the head (first ``n - k`` samples) and the tail (last ``k``) have
+independent counts ``head ~ Multinomial(n - k, p)`` and ``tail ~ Multinomial(k, p)``, and every
+estimator is a function of these counts. So the exact distribution of ``zeta_hat`` is a finite sum
+over pairs of count vectors, and that of ``CV(D)`` and ``nu(D)`` a sum over ``Multinomial(n, p)``
+count vectors. Only the support of ``p`` is enumerated (a zero-probability successor never occurs),
+which makes near-degenerate distributions cheap.
+
+The enumeration is linear in ``C(n-k+S+-1, S+-1) * C(k+S+-1, S+-1)``; S+ <= 4 with n <= 60 takes
+seconds. A case larger than ``max_size`` raises ``ValueError`` naming the size.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from math import comb
+from typing import Any
+
+import numpy as np
+from scipy.special import gammaln
+
+from ._validation import check_int, check_probability_vector, check_real
+from .estimators import _cv_nu_unchecked
+from .learners import DirichletLearner, check_learner_object
+
+__all__ = ["ExactMoments", "moments", "compositions", "multinomial_pmf", "enumeration_size"]
+
+DEFAULT_MAX_SIZE = 50_000_000
+
+
+def compositions(m: int, parts: int) -> np.ndarray:
+    """All vectors of ``parts`` non-negative integers summing to ``m``, shape (C(m+parts-1, parts-1), parts)."""
+    m = check_int(m, "m", low=0)
+    parts = check_int(parts, "parts", low=1)
+    if parts == 1:
+        return np.array([[m]], dtype=np.int64)
+    bars = np.fromiter(itertools.chain.from_iterable(itertools.combinations(range(m + parts - 1), parts - 1)),
+                       dtype=np.int64).reshape(-1, parts - 1)
+    ends = np.empty((bars.shape[0], parts + 1), dtype=np.int64)
+    ends[:, 0] = -1
+    ends[:, 1:-1] = bars
+    ends[:, -1] = m + parts - 1
+    return np.diff(ends, axis=1) - 1
+
+
+def multinomial_pmf(counts: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """``Multinomial(n, p)`` probabilities of count vectors (rows), ``p > 0`` on every column."""
+    counts = np.asarray(counts, dtype=np.float64)
+    m = counts.sum(axis=-1)
+    logp = gammaln(m + 1) - gammaln(counts + 1).sum(axis=-1) + counts @ np.log(p)
+    return np.exp(logp)
+
+
+def enumeration_size(p: Any, n: int, k: int) -> int:
+    """Number of (head, tail) count-vector pairs :func:`moments` enumerates for this case."""
+    sp = int(np.count_nonzero(np.asarray(p, dtype=float) > 0))
+    return comb(n - k + sp - 1, sp - 1) * comb(k + sp - 1, sp - 1)
+
+
+def _weighted_moments(values: np.ndarray, probs: np.ndarray) -> tuple[float, float]:
+    """Mean and variance of a finite distribution; inf/NaN-safe (never turns an inf into NaN)."""
+    live = probs > 0
+    v, w = values[live], probs[live]
+    if np.isnan(v).any():
+        return float("nan"), float("nan")
+    if np.isinf(v).any():
+        has_pos, has_neg = np.isposinf(v).any(), np.isneginf(v).any()
+        mean = float("nan") if (has_pos and has_neg) else (float("inf") if has_pos else float("-inf"))
+        return mean, float("inf")
+    mean = float(np.dot(w, v) / w.sum())
+    d = v - mean
+    return mean, float(np.dot(w, d * d) / w.sum())
+
+
+def _distribution(values: np.ndarray, probs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge equal values: sorted unique values and their total probabilities (NaN kept last)."""
+    uniq, inv = np.unique(values, return_inverse=True, equal_nan=True)
+    return uniq, np.bincount(inv.ravel(), weights=probs.ravel(), minlength=uniq.size)
+
+
+@dataclass(frozen=True)
+class ExactMoments:
+    """Exact moments of the estimators for ``n`` i.i.d. samples from ``p`` (``k`` in the tail).
+
+    ``cv`` and ``nu`` are of the full data D (``n`` samples), ``cv_head`` of ``D^{-k}``.
+    ``zeta_hat_dist`` and ``nu_dist`` are ``(values, probabilities)`` with equal values merged.
+    ``mean_l1_error`` is ``E ||T_hat(D) - p||_1``. Moments of a distribution with an infinite
+    value with positive probability are ``inf`` (the mean NaN if both signs occur).
+    """
+
+    p: np.ndarray
+    n: int
+    k: int
+    learner: Any
+    mean_zeta_hat: float
+    var_zeta_hat: float
+    mean_cv: float
+    var_cv: float
+    mean_cv_head: float
+    var_cv_head: float
+    cov_cv_head_cv: float
+    mean_nu: float
+    var_nu: float
+    mean_l1_error: float
+    zeta_hat_dist: tuple[np.ndarray, np.ndarray] = field(repr=False)
+    nu_dist: tuple[np.ndarray, np.ndarray] = field(repr=False)
+    cv_dist: tuple[np.ndarray, np.ndarray] = field(repr=False)
+    enumeration_size: int = 0
+
+    @property
+    def sd_zeta_hat(self) -> float:
+        return float(np.sqrt(self.var_zeta_hat))
+
+    def prob_nu_below(self, threshold: float) -> float:
+        """``P(nu(D) < threshold)``, e.g. the share of datasets with ``Var zeta_hat > 2 nu(D)``."""
+        v, w = self.nu_dist
+        return float(w[v < threshold].sum())
+
+
+def moments(p: Any, n: int, k: int, learner: Any, *, max_size: float = DEFAULT_MAX_SIZE,
+            distributions: bool = True) -> ExactMoments:
+    """Exact moments of CV, nu and zeta_hat by enumerating head and tail count vectors.
+
+    Parameters
+    ----------
+    p : array_like (S,)
+        True successor distribution (on the simplex; zeros allowed).
+    n : int
+        Number of samples, ``n > k``.
+    k : int
+        Tail length, ``1 <= k < n``.
+    learner : Learner
+        Any count-based learner (closed form for :class:`DirichletLearner`, generic otherwise).
+    max_size : float
+        Largest number of (head, tail) pairs to enumerate; larger cases raise ``ValueError``.
+    distributions : bool
+        Also build the merged distribution of zeta_hat (costs a sort of all pairs).
+    """
+    p = check_probability_vector(p, "p")
+    n = check_int(n, "n", low=2)
+    k = check_int(k, "k", low=1)
+    if k >= n:
+        raise ValueError(f"k={k} must be < n={n}: D^{{-k}} may not be empty")
+    check_learner_object(learner)
+    max_size = check_real(max_size, "max_size", low=1.0)
+    S = p.size
+    if isinstance(learner, DirichletLearner):
+        learner.pseudo_counts(S)
+    support = np.flatnonzero(p > 0)
+    sp = support.size
+    size = enumeration_size(p, n, k)
+    if size > max_size:
+        raise ValueError(
+            f"enumeration size {size:,} (= {comb(n - k + sp - 1, sp - 1):,} head x {comb(k + sp - 1, sp - 1):,} "
+            f"tail count vectors for S+={sp}, n={n}, k={k}) exceeds max_size={max_size:,.0f}; "
+            "use a Monte-Carlo sampler for this case")
+    ps = p[support]
+
+    def embed(c: np.ndarray) -> np.ndarray:
+        out = np.zeros((c.shape[0], S))
+        out[:, support] = c
+        return out
+
+    heads, tails, fulls = compositions(n - k, sp), compositions(k, sp), compositions(n, sp)
+    ph, pt, pc = multinomial_pmf(heads, ps), multinomial_pmf(tails, ps), multinomial_pmf(fulls, ps)
+    cv_h = _cv_nu_unchecked(embed(heads), learner)[0]
+    full_counts = embed(fulls)
+    cv_c, nu_c = _cv_nu_unchecked(full_counts, learner)
+    probs_c = np.asarray(learner.predict(full_counts), dtype=np.float64)
+    l1 = np.abs(probs_c - p).sum(axis=-1)
+
+    # Index of head + tail among the full compositions: a linear key in base n + 1.
+    base = (n + 1) ** np.arange(sp, dtype=np.int64)
+    key_c = fulls @ base
+    order = np.argsort(key_c)
+    key_sorted = key_c[order]
+    key_h, key_t = heads @ base, tails @ base
+
+    mean_cv_head, var_cv_head = _weighted_moments(cv_h, ph)
+    mean_cv, var_cv = _weighted_moments(cv_c, pc)
+    mean_nu, var_nu = _weighted_moments(nu_c, pc)
+    mean_l1, _ = _weighted_moments(l1, pc)
+    with np.errstate(invalid="ignore"):
+        mean_zh = mean_cv_head - mean_cv
+
+    # Second pass over all pairs, in chunks of heads: variance, covariance, distribution.
+    chunk = max(1, int(2_000_000 // max(1, tails.shape[0])))
+    var_acc = cov_acc = 0.0
+    any_nan = any_inf = False
+    z_parts, w_parts = [], []
+    finite_mean = np.isfinite(mean_zh) and np.isfinite(mean_cv_head) and np.isfinite(mean_cv)
+    for start in range(0, heads.shape[0], chunk):
+        sl = slice(start, start + chunk)
+        idx = order[np.searchsorted(key_sorted, key_h[sl, None] + key_t[None, :])]
+        cvc = cv_c[idx]
+        with np.errstate(invalid="ignore"):
+            z = cv_h[sl, None] - cvc
+        w = ph[sl, None] * pt[None, :]
+        live = w > 0
+        any_nan |= bool(np.isnan(z[live]).any())
+        any_inf |= bool(np.isinf(z[live]).any())
+        if finite_mean and not (any_nan or any_inf):
+            d = z - mean_zh
+            var_acc += float(np.sum(w * d * d))
+            cov_acc += float(np.sum(w * (cv_h[sl, None] - mean_cv_head) * (cvc - mean_cv)))
+        if distributions:
+            z_parts.append(z.ravel())
+            w_parts.append(w.ravel())
+    if any_nan:
+        mean_zh, var_zh, cov = float("nan"), float("nan"), float("nan")
+    elif any_inf or not finite_mean:
+        var_zh, cov = float("inf"), float("nan")
+    else:
+        var_zh, cov = var_acc, cov_acc
+    if distributions:
+        zeta_dist = _distribution(np.concatenate(z_parts), np.concatenate(w_parts))
+    else:
+        zeta_dist = (np.empty(0), np.empty(0))
+    return ExactMoments(
+        p=p, n=n, k=k, learner=learner,
+        mean_zeta_hat=float(mean_zh), var_zeta_hat=float(var_zh),
+        mean_cv=mean_cv, var_cv=var_cv, mean_cv_head=mean_cv_head, var_cv_head=var_cv_head,
+        cov_cv_head_cv=float(cov), mean_nu=mean_nu, var_nu=var_nu, mean_l1_error=mean_l1,
+        zeta_hat_dist=zeta_dist, nu_dist=_distribution(nu_c, pc), cv_dist=_distribution(cv_c, pc),
+        enumeration_size=size,
+    )
