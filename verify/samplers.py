@@ -90,7 +90,7 @@ class Sample:
 
 
 def _evaluate(head: np.ndarray, tail: np.ndarray, learner, p: np.ndarray, n: int, head_index=None, cv_head=None):
-    from zeta_theory import cv_loss, cv_variance
+    from zeta_theory import cv_and_variance, cv_loss
 
     full = head + tail
     with np.errstate(all="ignore"):
@@ -98,8 +98,7 @@ def _evaluate(head: np.ndarray, tail: np.ndarray, learner, p: np.ndarray, n: int
             cvh = np.asarray(cv_loss(head, learner), dtype=float)
         else:
             cvh = cv_head[head_index]
-        cv = np.asarray(cv_loss(full, learner), dtype=float)
-        nu = np.asarray(cv_variance(full, learner), dtype=float)
+        cv, nu = (np.asarray(x, dtype=float) for x in cv_and_variance(full, learner))
         z = cvh - cv
         pred = np.asarray(learner.predict(full), dtype=float)
         l1 = np.abs(pred - p).sum(-1)

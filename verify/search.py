@@ -1,0 +1,105 @@
+"""Counterexample search: hypothesis explores the case space (p, n, k, prior) with the exact oracle
+and shrinks a violation to a minimal case.
+
+The space comes from the shared strategies of :mod:`verify.strategies` (``probability_vectors``,
+``priors``, ``sizes``). For eq. 11, eq. 12 and Lemma 3 a candidate is a single n (the bound is
+checked at that n by exact enumeration); for Lemma 1 and Lemma 2, which are statements about a
+rate, a candidate is the geometric grid ``n, 2n, 4n, 8n, 16n`` (exact binomial-marginal means of
+the Dirichlet learner). A candidate counts as a violation only when its check returns ``fails`` on
+exact data. When nothing is found, the result says so together with the number of examples tried.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from dataclasses import replace
+from typing import Any, Iterable
+
+import numpy as np
+
+from .cases import Budget, Case, get_budget
+from .samplers import support_enumeration_size
+
+__all__ = ["search_claim", "search_all", "case_candidates", "SEARCH_SPACE"]
+
+#: Bounds of the searched space (documented in every search result).
+SEARCH_SPACE = {"max_successors": 3, "max_n": 24, "max_k": 6, "max_prior": 3.0, "grid_factor": 2, "grid_points": 5}
+
+_SINGLE_N = ("eq11", "eq12", "lemma3")
+
+
+def case_candidates(claim: str):
+    """A hypothesis strategy of exact-checkable :class:`Case` objects for ``claim``."""
+    from hypothesis import strategies as st
+
+    from .strategies import priors, probability_vectors, sizes
+
+    sp = SEARCH_SPACE
+
+    @st.composite
+    def build(draw):
+        S, n, k = draw(sizes(max_successors=sp["max_successors"], min_n=2, max_n=sp["max_n"], max_k=sp["max_k"]))
+        S = max(S, 2)
+        p = draw(probability_vectors(min_size=S, max_size=S))
+        prior = draw(priors(S, allow_zero=False, max_value=sp["max_prior"]))
+        prior = tuple(float(x) for x in prior) if np.ndim(prior) else float(prior)
+        if claim in _SINGLE_N:
+            ns: tuple[int, ...] = (n,)
+        else:
+            ns = tuple(n * sp["grid_factor"] ** i for i in range(sp["grid_points"]))
+        return Case(f"search-{claim}", p=tuple(float(x) for x in p), prior=prior, k=k, n=ns, claims=(claim,))
+
+    return build()
+
+
+def _exact_budget(budget: Budget) -> Budget:
+    return replace(budget, name=f"{budget.name}-search", mc_replicates=1, max_enumeration=10 ** 12)
+
+
+def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_examples: int | None = None) -> dict[str, Any]:
+    """Search for a minimal exact violation of ``claim``; a JSON-able record of what was done."""
+    from hypothesis import HealthCheck, Phase, find, settings
+    from hypothesis.errors import NoSuchExample
+
+    from .checks import CHECKS
+
+    budget = get_budget(budget)
+    n_ex = budget.search_examples if max_examples is None else int(max_examples)
+    exact_budget = _exact_budget(budget)
+    calls = {"n": 0}
+    found_any = {"v": None}
+
+    def violated(case: Case) -> bool:
+        calls["n"] += 1
+        res = CHECKS[claim](case, budget=exact_budget, rng=0)
+        if res.verdict == "fails":
+            found_any["v"] = res
+            return True
+        return False
+
+    t0 = time.perf_counter()
+    record: dict[str, Any] = {"claim": claim, "max_examples": n_ex, "space": dict(SEARCH_SPACE),
+                              "oracle": "exact (enumeration / binomial marginals)", "learner": "DirichletLearner"}
+    try:
+        case = find(case_candidates(claim), violated,
+                    settings=settings(max_examples=n_ex, database=None, deadline=None,
+                                      suppress_health_check=list(HealthCheck),
+                                      phases=[Phase.generate, Phase.shrink]),
+                    random=random.Random(seed))
+        res = CHECKS[claim](case, budget=exact_budget, rng=0)
+        record.update(found=True, counterexample=case.to_dict(), statistic=res.statistic,
+                      detail=res.counterexample)
+        record["summary"] = (f"{claim} fails at p={list(case.p)}, prior={case.prior}, k={case.k}, "
+                             f"n={list(case.n)} (statistic {res.statistic:.4g})")
+    except NoSuchExample:
+        record.update(found=False, counterexample=None,
+                      summary=f"{claim}: no violation in {n_ex} examples of the searched space")
+    record["evaluations"] = calls["n"]
+    record["wall_time_s"] = time.perf_counter() - t0
+    return record
+
+
+def search_all(claims: Iterable[str], *, budget="quick", seed: int | None = 0) -> list[dict[str, Any]]:
+    return [search_claim(c, budget=budget, seed=seed) for c in claims]
