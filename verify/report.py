@@ -1,0 +1,183 @@
+"""Reports of a run: tidy CSVs of every curve, the verdict table, report.md (all atomic writes)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from ._io import atomic_write_text, to_jsonable, write_csv
+from .cases import CLAIMS
+
+__all__ = ["write_outputs", "verdict_table_text", "verdict_rows"]
+
+_ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
+
+
+def _fmt(x: Any, digits: int = 4) -> str:
+    if isinstance(x, str):
+        return x
+    if x is None:
+        return "-"
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:.{digits}g}"
+
+
+def _case_order(checks: list[dict]) -> list[str]:
+    return list(dict.fromkeys(c["case"]["name"] for c in checks))
+
+
+def verdict_rows(checks: list[dict]) -> list[dict]:
+    return [{"case": c["case"]["name"], "claim": c["claim"], "verdict": c["verdict"],
+             "verdict_before_holm": c.get("verdict_before_holm", c["verdict"]), "statistic": c["statistic"],
+             "ci_low": c["ci"][0], "ci_high": c["ci"][1], "p_fail": c.get("p_fail"),
+             "holm_adjusted_p_fail": c.get("holm_adjusted_p_fail"), "method": c["details"].get("method"),
+             "reason": c["details"].get("reason", "")} for c in checks]
+
+
+def verdict_table_text(checks: list[dict]) -> str:
+    """A plain-text table: one row per case, one column per claim."""
+    claims = [cl for cl in CLAIMS if any(c["claim"] == cl for c in checks)]
+    names = _case_order(checks)
+    table = {(c["case"]["name"], c["claim"]): c for c in checks}
+    w0 = max([4] + [len(n) for n in names])
+    head = "case".ljust(w0) + "  " + "  ".join(cl.ljust(22) for cl in claims)
+    lines = [head, "-" * len(head)]
+    for n in names:
+        cells = []
+        for cl in claims:
+            c = table.get((n, cl))
+            cells.append("-".ljust(22) if c is None else
+                         f"{_ABBR[c['verdict']]} ({_fmt(c['statistic'], 3)})".ljust(22))
+        lines.append(n.ljust(w0) + "  " + "  ".join(cells))
+    counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
+    lines.append(f"{len(checks)} checks: {counts['holds']} holds, {counts['fails']} fails, "
+                 f"{counts['inconclusive']} inconclusive")
+    return "\n".join(lines)
+
+
+_STAT = {"lemma1": "fitted exponent of |<zeta_hat>| in n",
+         "eq11": "max over n of Var CV / <nu>",
+         "eq12": "max over n of Var zeta_hat / (2 <nu>)",
+         "lemma2": "exponent of E||T_hat - T||_1 in n (upper grid)",
+         "lemma3": "max over (n, delta) of false-known rate - delta (paper margin)"}
+
+
+def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: dict[str, dict], out: Path) -> str:
+    L = ["# zeta-verify report", ""]
+    L.append(f"- budget: **{meta['budget']['name']}**, seed {meta['seed']}, {meta['n_cases']} case(s) "
+             f"({meta['n_cases_resumed']} resumed), wall time {_fmt(meta.get('wall_time_s'), 3)} s")
+    L.append(f"- family-wise level {meta['alpha_familywise']} ({meta['multiple_testing']}); {meta['mc_retry']}")
+    L.append("- versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items() if k != "platform"))
+    L.append("")
+    L.append("## Verdicts")
+    L.append("")
+    claims = [cl for cl in CLAIMS if any(c["claim"] == cl for c in checks)]
+    L.append("| case | " + " | ".join(claims) + " |")
+    L.append("|---|" + "---|" * len(claims))
+    table = {(c["case"]["name"], c["claim"]): c for c in checks}
+    for n in _case_order(checks):
+        cells = []
+        for cl in claims:
+            c = table.get((n, cl))
+            cells.append("-" if c is None else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({_fmt(c['statistic'], 3)})")
+        L.append(f"| {n} | " + " | ".join(cells) + " |")
+    L.append("")
+    for cl in claims:
+        L.append(f"## {cl}")
+        L.append("")
+        L.append(f"Statistic: {_STAT[cl]}.")
+        L.append("")
+        L.append("| case | verdict | statistic | CI | method | note |")
+        L.append("|---|---|---|---|---|---|")
+        for c in checks:
+            if c["claim"] != cl:
+                continue
+            d = c["details"]
+            note = d.get("reason", "")
+            if cl == "lemma1":
+                const = d.get("constant", {})
+                if const.get("status") == "applicable":
+                    note += (f" n^2<zeta_hat> at largest n = {_fmt(const.get('n2_mean_at_largest_n'))} vs kC1 = "
+                             f"{_fmt(const.get('kC1'))}; limit {_fmt(const.get('limit_estimate'))}; "
+                             f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}")
+                else:
+                    note += " k*C1: not applicable (non-Dirichlet learner)"
+                if d.get("sign_changes"):
+                    note += f"; sign changes {d['sign_changes']}"
+            if cl == "lemma3":
+                e12 = d.get("eq12_margin", {})
+                note += f" eq12 margin: {e12.get('verdict')} ({_fmt(e12.get('statistic'), 3)})"
+            if cl == "eq12":
+                rows = d["curves"]["eq12"]
+                note += " max share Var>2nu(D): " + _fmt(max((r.get("share_var_gt_2nu", 0) for r in rows
+                                                             if isinstance(r.get("share_var_gt_2nu"), (int, float))),
+                                                            default=float("nan")), 3)
+            L.append(f"| {c['case']['name']} | {c['verdict']} | {_fmt(c['statistic'])} | "
+                     f"[{_fmt(c['ci'][0])}, {_fmt(c['ci'][1])}] | {d.get('method')} | {note.strip()} |")
+        L.append("")
+    L.append("## Counterexamples in the cases")
+    L.append("")
+    fails = [c for c in checks if c["verdict"] == "fails" and c.get("counterexample")]
+    if not fails:
+        L.append("No check failed.")
+    for c in fails:
+        L.append(f"- **{c['claim']}** on {c['case']['name']}: `{to_jsonable(c['counterexample'])}`")
+    L.append("")
+    L.append("## Counterexample search (hypothesis, exact oracle, shrunk)")
+    L.append("")
+    if not search:
+        L.append("Not run (budget without search, or disabled).")
+    for s in search:
+        if s["found"]:
+            L.append(f"- **{s['claim']}**: minimal violation found: {s['summary']} "
+                     f"({s['evaluations']} evaluations).")
+        else:
+            L.append(f"- **{s['claim']}**: held everywhere searched: {s['max_examples']} examples over "
+                     f"{s['space']} ({s['evaluations']} evaluations).")
+    L.append("")
+    L.append("## Plots")
+    L.append("")
+    for name, kinds in plot_paths.items():
+        links = ", ".join(f"[{k}]({Path(p).relative_to(out).as_posix()})" for k, p in kinds.items())
+        L.append(f"- {name}: {links}")
+    L.append("")
+    L.append("## Data")
+    L.append("")
+    L.append("`results.json` (all checks with details), `curves/*.csv` (tidy tables of every curve), "
+             "`verdicts.csv`, `cases/*.json` (one file per finished case, used by `--resume`).")
+    return "\n".join(L) + "\n"
+
+
+def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict], *, plots: bool = True) -> None:
+    """curves/*.csv, verdicts.csv, plots/*.png and report.md (results.json is written by the runner)."""
+    out = Path(out)
+    curves: dict[str, list[dict]] = {}
+    for c in checks:
+        for name, rows in c["details"].get("curves", {}).items():
+            for r in rows:
+                curves.setdefault(name, []).append({"case": c["case"]["name"], **r})
+    (out / "curves").mkdir(exist_ok=True)
+    for name, rows in curves.items():
+        write_csv(out / "curves" / f"{name}.csv", rows)
+    write_csv(out / "verdicts.csv", verdict_rows(checks))
+    if search:
+        write_csv(out / "search.csv", [{"claim": s["claim"], "found": s["found"], "max_examples": s["max_examples"],
+                                        "evaluations": s["evaluations"], "summary": s["summary"]} for s in search])
+    plot_paths: dict[str, dict] = {}
+    if plots:
+        from .plots import plot_case
+
+        by_case: dict[str, list[dict]] = {}
+        for c in checks:
+            by_case.setdefault(c.get("case_key", c["case"]["name"]), []).append(c)
+        for key, cs in by_case.items():
+            plot_paths[cs[0]["case"]["name"]] = plot_case(cs, out / "plots", key)
+    atomic_write_text(out / "report.md", _markdown(checks, meta, search, plot_paths, out))
