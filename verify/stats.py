@@ -107,8 +107,8 @@ def var_ratio(x: np.ndarray, y: np.ndarray, w: np.ndarray | None, factor: float 
     u = (x - x.mean()) ** 2 * (R / (R - 1))
     v = y * factor
     mu, mv = float(u.mean()), float(v.mean())
-    if mv <= 0.0:
-        return Estimate(0.0 if mu == 0 else math.inf, 0.0 if mu == 0 else math.inf, False)
+    if mv <= 0.0:  # every sampled nu is 0: the ratio is 0 (no variability) or +inf
+        return Estimate(0.0 if mu == 0 else math.inf, 0.0, False)
     r = mu / mv
     cu = np.cov(np.vstack([u, v]))
     var_r = (cu[0, 0] - 2 * r * cu[0, 1] + r * r * cu[1, 1]) / (mv * mv * R)
@@ -136,8 +136,9 @@ def p_greater(est: Estimate, bound: float) -> float:
     Exact estimates: 0 when the value exceeds ``bound`` beyond :data:`REL_TOL`, else 1.
     """
     if not math.isfinite(est.value):
-        if est.value == math.inf and (est.exact or est.se == math.inf):
-            return 0.0 if est.exact else 1.0
+        # +inf with no uncertainty (e.g. a variance over a mean of exactly 0) is a violation
+        if est.value == math.inf and (est.exact or est.se == 0.0):
+            return 0.0
         return 1.0
     if est.exact:
         return 0.0 if est.value > bound + REL_TOL * max(1.0, abs(bound)) else 1.0

@@ -1,0 +1,245 @@
+"""Checks: verdicts follow exact computations, Monte-Carlo verdicts follow the truth within their
+uncertainty, saboteur learners are caught, and the result record is complete."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy import stats as sps
+
+import zeta_theory as zt
+from verify._io import to_jsonable
+from verify.cases import Budget, Case
+from verify.checks import (CHECKS, CheckResult, apply_holm, check_eq11, check_eq12, check_lemma1, check_lemma2,
+                           check_lemma3, run_checks)
+from verify.strategies import priors, probability_vectors, sizes
+
+EXACT = Budget("exact-test", mc_replicates=10, max_enumeration=10 ** 9, search_examples=0)
+MC = Budget("mc-test", mc_replicates=40_000, max_enumeration=0, search_examples=0)
+
+
+class PlainDirichlet:
+    """Correct Dirichlet learner behind predict() only (generic LOO, no closed forms)."""
+
+    def __init__(self, prior):
+        self.prior = prior
+        self._d = zt.DirichletLearner(prior)
+
+    def predict(self, counts):
+        return self._d.predict(counts)
+
+
+class UniformLearner:
+    """Saboteur: ignores the data."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return np.full(c.shape, 1.0 / c.shape[-1])
+
+
+class GrowingPriorLearner:
+    """Saboteur: pseudo-count growing like n^0.8, so the CV excess is ~n^-0.4 and <zeta_hat> ~ n^-1.4."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        n = c.sum(-1, keepdims=True)
+        b = np.maximum(n, 1.0) ** 0.8
+        return (c + b) / (n + c.shape[-1] * b)
+
+
+# ------------------------------------------------------------------ exact verdicts vs the core
+@settings(max_examples=30, deadline=None)
+@given(p=probability_vectors(min_size=2, max_size=3), snk=sizes(max_successors=3, min_n=2, max_n=12, max_k=4),
+       prior=priors(allow_zero=False, max_value=3.0))
+def test_exact_variance_verdicts_equal_the_core_exact_comparison(p, snk, prior):
+    _, n, k = snk
+    case = Case("h", p=tuple(p), prior=float(prior), k=k, n=(n,))
+    m = zt.moments(case.p, n, k, case.get_learner())
+    r11 = check_eq11(case, budget=EXACT, rng=0)
+    r12 = check_eq12(case, budget=EXACT, rng=0)
+    tol = 1e-9
+
+    def expect(var, bound):
+        if bound <= 0:
+            return "holds" if var <= 1e-12 else "fails"
+        return "fails" if var / bound > 1 + tol else "holds"
+
+    assert r11.verdict == expect(m.var_cv, m.mean_nu)
+    assert r12.verdict == expect(m.var_zeta_hat, 2 * m.mean_nu)
+    if m.mean_nu > 0:
+        assert r12.statistic == pytest.approx(m.var_zeta_hat / (2 * m.mean_nu), rel=1e-8, abs=1e-12)
+        assert r11.statistic == pytest.approx(m.var_cv / m.mean_nu, rel=1e-8, abs=1e-12)
+
+
+def _brute_false_known(p, prior, n, k, delta, factor):
+    """Independent FK* from the core's own enumeration helpers and estimators."""
+    p = np.asarray(p)
+    supp = np.flatnonzero(p > 0)
+    L = zt.DirichletLearner(prior)
+    H = zt.exact.compositions(n - k, len(supp))
+    T = zt.exact.compositions(k, len(supp))
+    wh = zt.exact.multinomial_pmf(H, p[supp])
+    wt = zt.exact.multinomial_pmf(T, p[supp])
+    S = len(p)
+    Hf = np.zeros((len(H), S)); Hf[:, supp] = H
+    Tf = np.zeros((len(T), S)); Tf[:, supp] = T
+    h = np.repeat(Hf, len(T), 0); t = np.tile(Tf, (len(H), 1)); w = np.outer(wh, wt).ravel()
+    z = zt.zeta_hat(h, t, L)
+    nu = zt.cv_variance(h + t, L)
+    mz = zt.moments(p, n, k, L).mean_zeta_hat
+    alpha = sps.norm.isf(delta)
+    ev = np.abs(z) + alpha * np.sqrt(factor * nu) < abs(mz) * (1 - 1e-9)
+    return float(w[ev].sum())
+
+
+@pytest.mark.parametrize("p,prior,k,n", [((0.5, 0.5), 0.05, 1, 6), ((0.6, 0.4, 0.0, 0.0), 0.1, 3, 6),
+                                         ((0.7, 0.2, 0.1), 1.0, 2, 8), ((0.9, 0.1), 0.5, 2, 10)])
+def test_lemma3_exact_rate_equals_brute_force(p, prior, k, n):
+    case = Case("l3", p=p, prior=prior, k=k, n=(n,), deltas=(0.05, 0.2))
+    r = check_lemma3(case, budget=EXACT, rng=0)
+    rows = r.details["curves"]["lemma3"]
+    for row in rows:
+        fac = 1.0 if row["margin"] == "paper" else 2.0
+        assert row["false_known_rate"] == pytest.approx(_brute_false_known(p, prior, n, k, row["delta"], fac), abs=1e-12)
+    worst = max(row["false_known_rate"] - row["delta"] for row in rows if row["margin"] == "paper")
+    assert r.statistic == pytest.approx(worst)
+    assert r.verdict == ("fails" if worst > 1e-12 else "holds")
+    assert r.details["eq12_margin"]["verdict"] in ("holds", "fails")
+
+
+def test_lemma3_known_failure_and_success():
+    fail = check_lemma3(Case("f", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)), budget=EXACT, rng=0)
+    assert fail.verdict == "fails" and fail.counterexample["n"] in (3, 4, 6)
+    ok = check_lemma3(Case("o", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(20, 30)), budget=EXACT, rng=0)
+    assert ok.verdict == "holds" and ok.statistic < 0
+
+
+# --------------------------------------------------------------------------------- lemma 1 / 2
+def test_lemma1_dirichlet_holds_and_constant_matches_kC1():
+    case = Case("d", p=(0.4, 0.3, 0.2, 0.1), prior=1.0, k=10, n=(50, 100, 200, 400, 800, 1600))
+    r = check_lemma1(case, budget=EXACT, rng=0)
+    assert r.verdict == "holds" and -2.1 < r.statistic < -1.9
+    const = r.details["constant"]
+    assert const["kC1"] == pytest.approx(zt.zeta_hat_limit(case.p, case.k, 1.0))
+    assert const["consistent_with_kC1"] is True
+    assert abs(const["ratio_to_kC1_at_largest_n"] - 1) < 0.02
+
+
+def test_lemma1_growing_prior_saboteur_fails():
+    case = Case("s", p=(0.7, 0.3), prior=1.0, k=2, n=(20, 40, 80, 160, 320, 640), learner=GrowingPriorLearner())
+    r = check_lemma1(case, budget=EXACT, rng=0)
+    assert r.verdict == "fails", r.details
+    assert r.statistic > -1.75
+    assert r.details["constant"]["status"] == "not applicable"
+    assert r.counterexample is not None
+
+
+def test_lemma2_uniform_saboteur_fails_and_dirichlet_holds():
+    bad = check_lemma2(Case("u", p=(0.7, 0.2, 0.1), k=1, n=(5, 10, 20), learner=UniformLearner()),
+                       budget=EXACT, rng=0)
+    assert bad.verdict == "fails" and bad.counterexample is not None
+    good = check_lemma2(Case("g", p=(0.7, 0.2, 0.1), prior=1.0, k=2, n=(10, 20, 40, 80, 160)), budget=EXACT, rng=0)
+    assert good.verdict == "holds" and -0.7 < good.statistic < -0.3
+    cert = good.details["curves"]["lemma2_certificate"]
+    assert cert and all(c["eps_prime"] > 0 for c in cert)
+    # eps'(eps) is non-decreasing in eps
+    eps_p = [c["eps_prime"] for c in cert]
+    assert all(b >= a for a, b in zip(eps_p, eps_p[1:]))
+
+
+def test_generic_learner_runs_every_check_with_generic_loo():
+    case = Case("g", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16, 32), learner=PlainDirichlet(1.0))
+    ref = Case("g", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16, 32))
+    res = run_checks(case, budget=EXACT, rng=0)
+    ref_res = run_checks(ref, budget=EXACT, rng=0)
+    for a, b in zip(res, ref_res):
+        assert a.verdict == b.verdict, a.claim
+        if math.isfinite(b.statistic):
+            assert a.statistic == pytest.approx(b.statistic, rel=1e-6, abs=1e-9)
+    assert res[0].details["constant"]["status"] == "not applicable"
+
+
+# ------------------------------------------------------------------------------ Monte-Carlo
+def test_mc_detects_a_real_eq11_violation_and_confirms_a_holding_bound():
+    bad = check_eq11(Case("b", p=(0.9, 0.1), prior=1.0, k=1, n=(3, 4, 8)), budget=MC, rng=1)
+    assert bad.details["method"] == "mc"
+    assert bad.verdict == "fails" and bad.counterexample["n"] == 3
+    assert bad.p_fail < 1e-6
+    good = check_eq12(Case("g", p=(0.5, 0.5), prior=0.1, k=1, n=(5, 8, 12)), budget=MC, rng=1)
+    assert good.verdict == "holds"
+    lo, hi = good.ci
+    assert lo <= good.statistic <= hi
+
+
+def test_mc_near_the_bound_is_inconclusive_not_a_verdict():
+    # exact ratio 1.011 at n=4: 2000 replicates cannot resolve a 1% violation
+    small = dataclasses.replace(MC, mc_replicates=2000)
+    r = check_eq11(Case("n", p=(0.95, 0.05), prior=0.5, k=1, n=(4,)), budget=small, rng=0)
+    assert r.verdict == "inconclusive"
+    exact = check_eq11(Case("n", p=(0.95, 0.05), prior=0.5, k=1, n=(4,)), budget=EXACT, rng=0)
+    assert exact.verdict == "fails" and exact.statistic == pytest.approx(1.011, abs=1e-3)
+
+
+def test_mc_lemma3_with_generic_learner():
+    case = Case("m", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4), learner=PlainDirichlet(0.05))
+    r = check_lemma3(case, budget=MC, rng=2)
+    assert r.details["method"] == "mc"
+    assert r.verdict == "fails"
+    rows = r.details["curves"]["lemma3"]
+    assert all(0 <= row["ci_low"] <= row["false_known_rate"] <= row["ci_high"] <= 1 for row in rows)
+
+
+def test_holm_demotes_weak_monte_carlo_fails_only():
+    case = Case("x", p=(0.5, 0.5), k=1, n=(3,))
+    weak = CheckResult("eq11", case, "fails", 1.1, (1.0, 1.2), {}, {"n": 3}, p_fail=0.004)
+    exact = CheckResult("eq12", case, "fails", 2.0, (2.0, 2.0), {}, {"n": 3}, p_fail=0.0)
+    ok = [CheckResult("lemma1", case, "holds", -2.0, (-2.1, -1.9), {}, None, 1.0) for _ in range(8)]
+    out = apply_holm([weak, exact, *ok], alpha=0.01)
+    assert out[0].verdict == "inconclusive" and "Holm" in out[0].details["reason"]
+    assert out[1].verdict == "fails"
+    assert all(o.verdict == "holds" for o in out[2:])
+
+
+# ------------------------------------------------------------------------------ the record
+def test_check_results_are_frozen_complete_and_jsonable():
+    case = Case("r", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16))
+    for claim, fn in CHECKS.items():
+        r = fn(case, budget="quick", rng=0)
+        assert r.claim == claim and r.case is case
+        assert r.verdict in ("holds", "fails", "inconclusive")
+        assert isinstance(r.ci, tuple) and len(r.ci) == 2
+        assert "method" in r.details and "curves" in r.details
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            r.verdict = "holds"
+        json.dumps(to_jsonable(r.to_dict()), allow_nan=False)
+
+
+def test_checks_are_deterministic_given_rng():
+    case = Case("det", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(30, 60))
+    a = run_checks(case, budget=MC, rng=5)
+    b = run_checks(case, budget=MC, rng=5)
+    assert [to_jsonable(x.to_dict()) for x in a] == [to_jsonable(x.to_dict()) for x in b]
+
+
+def test_infinite_moments_are_inconclusive_not_nan_verdicts():
+    ml = Case("ml", p=(0.5, 0.5), prior=0.0, k=1, n=(3, 4, 5))
+    r = check_eq12(ml, budget=EXACT, rng=0)
+    assert r.verdict == "inconclusive"
+    r1 = check_lemma1(ml, budget=EXACT, rng=0)
+    assert r1.verdict == "inconclusive"
+
+
+def test_bad_case_arguments_raise_named_errors():
+    with pytest.raises(ValueError, match="p="):
+        Case("b", p=(0.5, 0.6), k=1, n=(3,))
+    with pytest.raises(ValueError, match="k=3"):
+        Case("b", p=(0.5, 0.5), k=3, n=(3, 5))
+    with pytest.raises(ValueError, match="unknown claim"):
+        Case("b", p=(0.5, 0.5), k=1, n=(3,), claims=("lemma9",))
+    with pytest.raises(TypeError, match="learner"):
+        Case("b", p=(0.5, 0.5), k=1, n=(3,), learner=object())
+    with pytest.raises(TypeError):
+        check_eq11("not a case", budget="quick", rng=0)
