@@ -1,0 +1,119 @@
+"""Runner: identical numbers whatever the executor, atomic per-case files, resume, a real
+interrupted run (SIGTERM / SIGINT) followed by --resume, and the results.json schema."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from verify.cases import Budget, Case
+from verify.runner import run
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = Budget("small", mc_replicates=3000, max_enumeration=400, search_examples=0)
+CASES = [
+    Case("a", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 20, 40)),
+    Case("b", p=(0.9, 0.1), prior=0.5, k=1, n=(3, 30, 300)),
+    Case("c", p=(0.4, 0.3, 0.2, 0.1), prior=0.2, k=3, n=(10, 25), claims=("eq12", "lemma3")),
+]
+
+
+def _strip(checks):
+    return [{k: v for k, v in c.items() if k != "case_wall_time_s"} for c in checks]
+
+
+def _load(out):
+    return json.loads((Path(out) / "results.json").read_text())
+
+
+def test_results_identical_serial_processes_and_dask(tmp_path):
+    serial = run(CASES, budget=SMALL, seed=3, out=tmp_path / "s", search=False, plots=False)
+    procs = run(CASES, budget=SMALL, seed=3, out=tmp_path / "p", workers=2, search=False, plots=False)
+    dask = run(CASES, budget=SMALL, seed=3, out=tmp_path / "d", workers=2, dask="local", search=False, plots=False)
+    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks)
+    assert any("mc" in c["details"]["method"] for c in serial.checks)  # the seed actually matters
+    other = run(CASES, budget=SMALL, seed=4, out=tmp_path / "o", search=False, plots=False)
+    assert _strip(other.checks) != _strip(serial.checks)
+
+
+def test_outputs_schema_and_resume(tmp_path):
+    out = tmp_path / "r"
+    first = run(CASES, budget=SMALL, seed=0, out=out, search=False)
+    doc = _load(out)
+    assert set(doc) >= {"meta", "checks"}
+    meta = doc["meta"]
+    for key in ("versions", "seed", "budget", "wall_time_s", "claims", "n_cases"):
+        assert key in meta
+    assert meta["seed"] == 0 and meta["budget"]["name"] == "small"
+    assert len(doc["checks"]) == 5 + 5 + 2
+    for c in doc["checks"]:
+        assert {"claim", "case", "verdict", "statistic", "ci", "details"} <= set(c)
+    for name in ("lemma1", "eq11", "eq12", "lemma2", "lemma2_certificate", "lemma3", "lemma3_coverage"):
+        assert (out / "curves" / f"{name}.csv").read_text().startswith("case,")
+    assert len(list((out / "plots").glob("*.png"))) == 4 + 4 + 2
+    report = (out / "report.md").read_text()
+    assert "## Verdicts" in report and "plots/" in report
+    assert len(list((out / "cases").glob("*.json"))) == 3
+    again = run(CASES, budget=SMALL, seed=0, out=out, resume=True, search=False, plots=False)
+    assert again.meta["n_cases_resumed"] == 3 and again.meta["n_cases_run"] == 0
+    assert _strip(again.checks) == _strip(first.checks)
+    # a different seed does not reuse the files
+    other = run(CASES, budget=SMALL, seed=1, out=out, resume=True, search=False, plots=False)
+    assert other.meta["n_cases_resumed"] == 0
+
+
+def test_corrupt_case_file_is_recomputed_on_resume(tmp_path):
+    out = tmp_path / "c"
+    run(CASES[:1], budget=SMALL, seed=0, out=out, search=False, plots=False)
+    f = next((out / "cases").glob("*.json"))
+    f.write_text("{not json")
+    again = run(CASES[:1], budget=SMALL, seed=0, out=out, resume=True, search=False, plots=False)
+    assert again.meta["n_cases_run"] == 1
+    json.loads(f.read_text())
+
+
+def test_bad_input_writes_nothing(tmp_path):
+    with pytest.raises(ValueError, match="claim"):
+        run(CASES, claims=["lemma9"], out=tmp_path / "x")
+    with pytest.raises(ValueError, match="seed"):
+        run(CASES, seed=-1, out=tmp_path / "y", budget=SMALL)
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+SLOW_TOML = "\n".join(
+    f"[[case]]\nname = \"slow{i}\"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [60, 120, 240]\n"
+    f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(8))
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_interrupted_run_then_resume(tmp_path, sig):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(SLOW_TOML)
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "verify", "lemmas", "--cases", str(cases), "--out", str(out), "--budget",
+           "quick", "--no-search", "--no-plots"]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "cases").glob("*.json"))) < 1:
+        time.sleep(0.05)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "resume" in err
+    done = list((out / "cases").glob("*.json"))
+    assert 1 <= len(done) < 8
+    for f in done:
+        json.loads(f.read_text())  # complete, never half-written
+    assert not list(out.rglob("*.tmp"))
+    assert not (out / "results.json").exists()
+    res = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    meta = _load(out)["meta"]
+    assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 8 - len(done)
+    assert len(_load(out)["checks"]) == 24
