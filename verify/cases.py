@@ -177,9 +177,9 @@ class Budget:
 
 
 BUDGETS = {
-    "quick": Budget("quick", mc_replicates=40_000, max_enumeration=300_000, search_examples=30),
-    "standard": Budget("standard", mc_replicates=400_000, max_enumeration=3_000_000, search_examples=200),
-    "full": Budget("full", mc_replicates=4_000_000, max_enumeration=30_000_000, search_examples=2000),
+    "quick": Budget("quick", mc_replicates=40_000, max_enumeration=1_000_000, search_examples=30),
+    "standard": Budget("standard", mc_replicates=400_000, max_enumeration=5_000_000, search_examples=200),
+    "full": Budget("full", mc_replicates=4_000_000, max_enumeration=20_000_000, search_examples=2000),
 }
 
 

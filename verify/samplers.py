@@ -106,7 +106,7 @@ def _evaluate(head: np.ndarray, tail: np.ndarray, learner, p: np.ndarray, n: int
     return z, cv, cvh, nu, l1, dev
 
 
-def exact_sample(case: Case, n: int) -> Sample:
+def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
     """Enumerate all (head, tail) pairs over the support of ``p`` (see the module docstring)."""
     p = np.asarray(case.p)
     k = case.k
@@ -127,10 +127,18 @@ def exact_sample(case: Case, n: int) -> Sample:
 
     with np.errstate(all="ignore"):
         cvh_unique = np.asarray(cv_loss(H, learner), dtype=float)
-    hi = np.repeat(np.arange(len(H)), len(T))
-    ti = np.tile(np.arange(len(T)), len(H))
-    z, cv, cvh, nu, l1, dev = _evaluate(H[hi], T[ti], learner, p, n, head_index=hi, cv_head=cvh_unique)
-    w = (wh[:, None] * wt[None, :]).ravel()
+    # evaluate in chunks of heads so that peak memory stays ~ chunk_pairs rows of temporaries
+    parts: dict[str, list] = {key: [] for key in ("z", "cv", "cvh", "nu", "l1", "dev", "w")}
+    step = max(1, chunk_pairs // max(1, len(T)))
+    for h0 in range(0, len(H), step):
+        hs = np.arange(h0, min(len(H), h0 + step))
+        hi = np.repeat(hs, len(T))
+        ti = np.tile(np.arange(len(T)), len(hs))
+        z, cv, cvh, nu, l1, dev = _evaluate(H[hi], T[ti], learner, p, n, head_index=hi, cv_head=cvh_unique)
+        for key, val in zip(("z", "cv", "cvh", "nu", "l1", "dev"), (z, cv, cvh, nu, l1, dev)):
+            parts[key].append(val)
+        parts["w"].append((wh[hs, None] * wt[None, :]).ravel())
+    z, cv, cvh, nu, l1, dev, w = (np.concatenate(parts[key]) for key in ("z", "cv", "cvh", "nu", "l1", "dev", "w"))
     w = w / w.sum()
     return Sample(n, k, "exact", len(w), w, z, cv, cvh, nu, l1, dev, w)
 
