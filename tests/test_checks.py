@@ -141,7 +141,7 @@ def test_lemma2_uniform_saboteur_fails_and_dirichlet_holds():
     bad = check_lemma2(Case("u", p=(0.7, 0.2, 0.1), k=1, n=(5, 10, 20), learner=UniformLearner()),
                        budget=EXACT, rng=0)
     assert bad.verdict == "fails" and bad.counterexample is not None
-    good = check_lemma2(Case("g", p=(0.7, 0.2, 0.1), prior=1.0, k=2, n=(10, 20, 40, 80, 160)), budget=EXACT, rng=0)
+    good = check_lemma2(Case("g", p=(0.7, 0.2, 0.1), prior=1.0, k=2, n=(10, 20, 40, 80, 160, 320)), budget=EXACT, rng=0)
     assert good.verdict == "holds" and -0.7 < good.statistic < -0.3
     cert = good.details["curves"]["lemma2_certificate"]
     assert cert and all(c["eps_prime"] > 0 for c in cert)

@@ -40,6 +40,15 @@ LEMMA1_SLOPE_TOL = 0.25
 LEMMA2_MIN_DECAY = 0.1
 #: Lemma 1: local exponents closer than this (plus 2 s.e.) to the last one form the asymptotic range.
 STABLE_SLOPE_TOL = 0.25
+#: Lemmas 1-2 are asymptotic: only n with n * (smallest non-zero p_j) >= this count (the usual
+#: rule of thumb for the normal approximation of multinomial counts) can be in the asymptotic range.
+MIN_EXPECTED_COUNT = 5.0
+
+
+def asymptotic_n_min(case: Case) -> float:
+    """Smallest n of the asymptotic regime: every supported successor expected >= 5 times."""
+    p = np.asarray(case.p)
+    return MIN_EXPECTED_COUNT / float(p[p > 0].min())
 
 
 @dataclass(frozen=True)
@@ -152,30 +161,35 @@ def _mean_rows(case: Case, cache: SampleCache, budget: Budget):
             mz = Estimate(mm.mean_zeta_hat, 0.0, True)
             me = Estimate(mm.mean_l1_error, 0.0, True)
             ks = mm.ks_normal
+            mcv = mm.mean_cv
             method = "exact-marginal"
         else:
             s = cache.get(n)
             mz = mean(s.zeta_hat, s.w)
             me = mean(s.l1, s.w)
+            mcv = mean(s.cv, s.w).value
             p = np.asarray(case.p)
             ks = max((ks_normal(s.dev[:, j], s.dev_w, math.sqrt(p[j] * (1 - p[j])))
                       for j in range(len(p)) if 0 < p[j] < 1), default=math.nan)
             method = s.method
-        rows.append({"n": n, "method": method, "mz": mz, "me": me, "ks": ks})
+        # <zeta_hat> is a difference of two CVs: below this it is 0 up to rounding
+        ztol = 64 * np.finfo(float).eps * max(1.0, abs(mcv)) if math.isfinite(mcv) else 0.0
+        rows.append({"n": n, "method": method, "mz": mz, "me": me, "ks": ks, "ztol": ztol})
     return rows
 
 
-def _asymptotic_range(ns, ests, alpha):
+def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     """Indices of the asymptotic range of |<zeta_hat>|: after the last resolved sign change, where
     the local log-log exponent has stabilised. Also returns sign-change points and zero flags."""
     zq = z_quantile(alpha / 2)
     signs = []
-    for e in ests:
+    ztols = ztols or [0.0] * len(ests)
+    for e, zt_ in zip(ests, ztols):
         v = e.value
         if not math.isfinite(v):
             signs.append(None)
         elif e.exact:
-            signs.append(0 if abs(v) <= 1e-15 else int(np.sign(v)))
+            signs.append(0 if abs(v) <= zt_ else int(np.sign(v)))
         else:
             signs.append(int(np.sign(v)) if abs(v) > zq * e.se else 0)
     changes = []
@@ -192,7 +206,7 @@ def _asymptotic_range(ns, ests, alpha):
     # the tail of candidates must be contiguous resolved points
     tail = []
     for i in reversed(range(start, len(ns))):
-        if signs[i] in (1, -1):
+        if signs[i] in (1, -1) and ns[i] >= n_min:
             tail.append(i)
         else:
             break
@@ -230,7 +244,8 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     rows = _mean_rows(case, cache, budget)
     ns = [r["n"] for r in rows]
     ests = [r["mz"] for r in rows]
-    rng_idx, signs, changes = _asymptotic_range(ns, ests, alpha)
+    n_min = asymptotic_n_min(case)
+    rng_idx, signs, changes = _asymptotic_range(ns, ests, alpha, n_min, [r["ztol"] for r in rows])
     dirichlet = case.is_dirichlet
     c1 = _core_c1(case) if dirichlet else math.nan
     kc1 = case.k * c1 if dirichlet else math.nan
@@ -245,7 +260,7 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                       "predicted_first_order": pred, "predicted_kC1_over_n2": kc1 / n ** 2 if dirichlet else math.nan,
                       "sign": s, "in_asymptotic_range": ns.index(n) in rng_idx})
     details: dict[str, Any] = {"method": _methods(rows), "sign_changes": changes, "curves": {"lemma1": curve},
-                               "slope_tolerance": LEMMA1_SLOPE_TOL}
+                               "slope_tolerance": LEMMA1_SLOPE_TOL, "asymptotic_n_min": n_min}
     finite = [e for e in ests if math.isfinite(e.value)]
     zero_everywhere = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
     statistic, ci, verdict, p_fail = math.nan, (math.nan, math.nan), "inconclusive", 1.0
@@ -256,8 +271,9 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         statistic, ci, verdict, p_fail = -math.inf, (-math.inf, -math.inf), "holds", 1.0
         details["reason"] = "<zeta_hat> is identically zero on the grid"
     elif len(rng_idx) < 3:
-        details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) after the "
-                             "last sign change with a stable exponent (need 3)")
+        details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
+                             f"n >= {n_min:.3g} (5 / min p), after the last sign change and with a stable "
+                             "exponent (need 3)")
     else:
         x = np.log(np.asarray(ns, float)[rng_idx])
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
@@ -432,10 +448,13 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                                "min_decay": LEMMA2_MIN_DECAY}
     verdict, statistic, ci, p_fail, counter = "inconclusive", math.nan, (math.nan, math.nan), 1.0, None
     exact = all(r["me"].exact for r in rows)
-    collapse = [i for i, r in enumerate(rows) if r["mz"].exact and r["mz"].value == 0.0 and r["me"].value > 1e-12]
-    idx = list(range(len(ns) // 2, len(ns)))
+    collapse = [i for i, r in enumerate(rows)
+                if r["mz"].exact and abs(r["mz"].value) <= r["ztol"] and r["me"].value > 1e-12]
+    n_min = asymptotic_n_min(case)
+    details["asymptotic_n_min"] = n_min
+    idx = [i for i in range(len(ns) // 2, len(ns)) if ns[i] >= n_min]
     if len(idx) < 3:
-        idx = list(range(max(0, len(ns) - 3), len(ns)))
+        idx = [i for i in range(max(0, len(ns) - 3), len(ns)) if ns[i] >= n_min]
     if not (np.isfinite(e).all() and np.isfinite(m).all()):
         details["reason"] = "the means are not finite"
     elif collapse:
@@ -475,7 +494,7 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             g = wls_fit(np.log(m[idx]), y, None)
             details["error_vs_zeta_exponent"] = g.slope
     elif len(idx) < 3:
-        details.setdefault("reason", "fewer than 3 grid points")
+        details.setdefault("reason", f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p)")
     elif (e[idx] == 0).all():
         verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
         details["reason"] = "the model error is zero on the upper grid"
