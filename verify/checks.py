@@ -519,7 +519,10 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     Statistic: the largest excess ``FK* - delta``; CI from Clopper-Pearson (Monte-Carlo).
     Exact: fails iff some ``FK* > delta``. Monte-Carlo: one-sided exact binomial tests, Holm over
     (n, delta); holds when every Clopper-Pearson upper bound (Bonferroni) is <= delta.
-    ``<zeta_hat>`` is exact for the Dirichlet learner, else estimated from the same sample.
+    ``<zeta_hat>`` is exact for the Dirichlet learner, else estimated from the same sample; then
+    ``FK*`` jumps where an atom of ``|zeta_hat| + alpha sqrt(nu)`` sits near ``eps*``, so a Monte-Carlo
+    "fails" is tested at the lower confidence bound of ``eps*`` and "holds" needs the
+    Clopper-Pearson bound at its upper confidence bound (else inconclusive).
     Also: coverage curves ``P(<zeta_hat> <= zeta_hat + alpha sqrt(c nu))`` against ``Phi(alpha)``.
     """
     budget, cache = _prepare(case, budget, rng, cache)
@@ -532,28 +535,38 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         s = cache.get(n)
         if case.is_dirichlet:
             mz = cache.marginal(n).mean_zeta_hat
+            eps_lo = eps_hi = abs(mz)
         else:
-            mz = mean(s.zeta_hat, s.w).value
+            mze = mean(s.zeta_hat, s.w)
+            mz = mze.value
+            # eps* is estimated: "fails" must hold at its lower bound, "holds" at its upper bound
+            half = 0.0 if mze.exact else z_quantile(a_lvl / (2 * len(case.n))) * mze.se
+            eps_lo, eps_hi = max(0.0, abs(mz) - half), abs(mz) + half
         eps = abs(mz)
         absz = np.abs(s.zeta_hat)
         with np.errstate(invalid="ignore"):
             sq = np.sqrt(s.nu)
+        bad = np.isnan(absz) | np.isnan(sq)
         for delta in case.deltas:
             al = float(sps.norm.isf(delta))
             for mg, fac in MARGINS.items():
                 undefined = not math.isfinite(eps)
                 with np.errstate(invalid="ignore"):
-                    ev = (absz + al * math.sqrt(fac) * sq) < eps * (1 - 1e-9) if not undefined else np.zeros(len(absz), bool)
-                ev = np.where(np.isnan(absz) | np.isnan(sq), False, ev)
+                    x = absz + al * math.sqrt(fac) * sq
+                ev = np.zeros(len(absz), bool) if undefined else (x < eps * (1 - 1e-9)) & ~bad
                 rate, cnt, tot = proportion(ev, s.w)
                 if s.exact:
                     lo = hi = rate
                     p = 0.0 if rate > delta + 1e-12 else 1.0
                     ok = rate <= delta + 1e-12
                 else:
-                    lo, hi = clopper_pearson(cnt, tot, 2 * a_lvl)
-                    p = binom_p_greater(cnt, tot, delta)
-                    ok = clopper_pearson(cnt, tot, 2 * a_lvl / m_tests)[1] <= delta
+                    ev_lo = np.zeros(len(absz), bool) if undefined else (x < eps_lo * (1 - 1e-9)) & ~bad
+                    ev_hi = np.zeros(len(absz), bool) if undefined else (x < eps_hi * (1 - 1e-9)) & ~bad
+                    c_lo, c_hi = int(ev_lo.sum()), int(ev_hi.sum())
+                    lo = clopper_pearson(c_lo, tot, 2 * a_lvl)[0]
+                    hi = clopper_pearson(c_hi, tot, 2 * a_lvl)[1]
+                    p = binom_p_greater(c_lo, tot, delta)
+                    ok = clopper_pearson(c_hi, tot, 2 * a_lvl / m_tests)[1] <= delta
                 d = per_margin[mg]
                 d["p"].append(1.0 if undefined else p)
                 d["excess"].append(rate - delta)
@@ -562,7 +575,8 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                 d["exact"].append(s.exact)
                 d["undefined"].append(undefined)
                 rows.append({"n": n, "method": s.method, "delta": delta, "alpha": al, "margin": mg,
-                             "eps_star": eps, "false_known_rate": rate, "ci_low": lo, "ci_high": hi,
+                             "eps_star": eps, "eps_star_low": eps_lo, "eps_star_high": eps_hi,
+                             "false_known_rate": rate, "ci_low": lo, "ci_high": hi,
                              "count": cnt, "replicates": tot if not s.exact else s.size})
         for al in COVERAGE_ALPHAS:
             for mg, fac in MARGINS.items():
