@@ -455,7 +455,11 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     idx = [i for i in range(len(ns) // 2, len(ns)) if ns[i] >= n_min]
     if len(idx) < 3:
         idx = [i for i in range(max(0, len(ns) - 3), len(ns)) if ns[i] >= n_min]
-    if not (np.isfinite(e).all() and np.isfinite(m).all()):
+    if np.isfinite(e).all() and (e <= 1e-15).all():
+        verdict, statistic, ci, p_fail = "holds", -math.inf, (-math.inf, -math.inf), 1.0
+        details["reason"] = "the model error is zero on the grid"
+        idx = []
+    elif not (np.isfinite(e).all() and np.isfinite(m).all()):
         details["reason"] = "the means are not finite"
     elif collapse:
         verdict, p_fail = "fails", 0.0
@@ -493,9 +497,9 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         if mpos.all():
             g = wls_fit(np.log(m[idx]), y, None)
             details["error_vs_zeta_exponent"] = g.slope
-    elif len(idx) < 3:
+    elif len(idx) < 3 and verdict == "inconclusive":
         details.setdefault("reason", f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p)")
-    elif (e[idx] == 0).all():
+    elif len(idx) and (e[idx] == 0).all():
         verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
         details["reason"] = "the model error is zero on the upper grid"
     details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]

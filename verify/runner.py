@@ -94,7 +94,7 @@ def _progress(total: int, enabled: bool | None):
     except ImportError:  # pragma: no cover
         return None
     disable = (not sys.stderr.isatty()) if enabled is None else (not enabled)
-    return tqdm(total=total, file=sys.stderr, disable=disable, desc="cases", unit="case")
+    return tqdm(total=total, file=sys.stderr, disable=disable, desc="cases", unit="case", delay=2.0)
 
 
 def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: str | Budget = "quick",
