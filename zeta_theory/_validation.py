@@ -46,21 +46,34 @@ def _as_float_array(x: Any, name: str) -> np.ndarray:
 def check_counts(x: Any, name: str = "counts", *, min_ndim: int = 1) -> np.ndarray:
     """Counts over the last axis: finite, non-negative whole numbers (int or float dtype).
 
-    Returns a float64 array (a view when the input already is one).
+    Returns a float64 array (the input itself when it already is one). The common case costs two
+    reductions (min and max) plus, for floats, one whole-number comparison; the offending value is
+    looked up only when a check fails.
     """
-    arr = _as_float_array(x, name)
+    if isinstance(x, np.ndarray) and x.dtype.kind in "iu":
+        if x.size and x.min() < 0:
+            raise ValueError(f"{name}={short_repr(x)} must be non-negative, found {x[x < 0].flat[0]!r}")
+        x_int = x
+        arr = x.astype(np.float64)
+    else:
+        x_int = None
+        arr = _as_float_array(x, name)
     if arr.ndim < min_ndim:
         raise ValueError(f"{name}={short_repr(x)} must have at least {min_ndim} dimension(s) "
                          f"(the last axis indexes successors), got shape {arr.shape}")
     if arr.shape[-1:] == (0,):
         raise ValueError(f"{name}={short_repr(x)} must have at least one successor on its last axis")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        raise ValueError(f"{name}={short_repr(x)} must be finite, found {arr[bad].flat[0]!r}")
-    if (arr < 0).any():
+    if arr.size == 0 or x_int is not None:
+        return arr
+    lo, hi = arr.min(), arr.max()
+    if arr.dtype.kind == "f":
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            bad = ~np.isfinite(arr)
+            raise ValueError(f"{name}={short_repr(x)} must be finite, found {arr[bad].flat[0]!r}")
+    if lo < 0:
         raise ValueError(f"{name}={short_repr(x)} must be non-negative, found {arr[arr < 0].flat[0]!r}")
-    frac = arr != np.floor(arr)
-    if frac.any():
+    if arr.dtype.kind == "f" and not np.array_equal(np.floor(arr), arr):
+        frac = arr != np.floor(arr)
         raise ValueError(f"{name}={short_repr(x)} must hold whole numbers, found {arr[frac].flat[0]!r}")
     return arr
 

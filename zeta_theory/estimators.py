@@ -37,41 +37,51 @@ __all__ = [
 MARGINS = {"paper": 1.0, "eq12": 2.0}
 
 
-def _cv_nu_unchecked(counts: np.ndarray, learner: Any) -> tuple[np.ndarray, np.ndarray]:
-    """CV (eq. 6) and nu (eq. 9) of validated float counts; NaN where ``n = 0``."""
-    n = counts.sum(axis=-1)
+def _row_sum(x: np.ndarray) -> np.ndarray:
+    """Sum over the last axis (a matrix-vector product: several times faster than ``sum(-1)``)."""
+    return x @ np.ones(x.shape[-1])
+
+
+def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """CV (eq. 6) and nu (eq. 9) of validated counts; NaN where ``n = 0``; nu None unless wanted."""
+    n = _row_sum(counts)
     with np.errstate(invalid="ignore", divide="ignore"):
         if type(learner) is DirichletLearner:
             # l_j = log(n - 1 + A) - log(c_j - 1 + a_j): CV = log(n-1+A) - mean(log num); nu is the
-            # weighted variance of log num (the constant cancels).
-            log_num, log_den = learner.log_loo_numerators(counts)
-            w = counts / n[..., None]
-            mean_log = np.einsum("...j,...j->...", w, log_num)
+            # weighted variance of log num (the constant cancels). Two-pass for accuracy.
+            log_num, log_den = learner.log_loo_numerators(counts, n)
+            mean_log = np.einsum("...j,...j->...", counts, log_num) / n
             infinite = np.isneginf(mean_log)
             cv = log_den - mean_log
-            dev = log_num - mean_log[..., None]
-            nu = np.einsum("...j,...j->...", w, dev * dev)
+            if want_nu:
+                dev = log_num - mean_log[..., None]
+                dev *= dev
+                nu = np.einsum("...j,...j->...", counts, dev) / n
         else:
             l = loo_losses(counts, learner)
             present = counts > 0
             w = counts / n[..., None]
             cv = np.where(present, w * l, 0.0).sum(axis=-1)
             infinite = np.isposinf(cv)
-            dev = np.where(present, l - cv[..., None], 0.0)
-            nu = np.where(present, w * dev * dev, 0.0).sum(axis=-1)
-    cv = np.where(infinite, np.inf, cv)
-    nu = np.where(infinite, np.inf, nu)
+            if want_nu:
+                dev = np.where(present, l - cv[..., None], 0.0)
+                nu = np.where(present, w * dev * dev, 0.0).sum(axis=-1)
+    if infinite.any():
+        cv = np.where(infinite, np.inf, cv)
+        if want_nu:
+            nu = np.where(infinite, np.inf, nu)
     empty = n == 0
-    if np.any(empty):
+    if empty.any():
         cv = np.where(empty, np.nan, cv)
-        nu = np.where(empty, np.nan, nu)
-    return cv, nu
+        if want_nu:
+            nu = np.where(empty, np.nan, nu)
+    return cv, (nu if want_nu else None)
 
 
 def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
     check_learner_object(learner)
     c = check_counts(counts, name)
-    n = c.sum(axis=-1)
+    n = _row_sum(c)
     if np.any(n < 1):
         raise ValueError(f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
                          f"(found a count vector summing to 0)")
@@ -107,7 +117,7 @@ def cv_variance(counts: Any, learner: Any) -> np.ndarray:
 
 def _insample_unchecked(model_counts: np.ndarray, data_counts: np.ndarray, learner: Any) -> np.ndarray:
     probs = np.asarray(learner.predict(model_counts), dtype=np.float64)
-    n = data_counts.sum(axis=-1)
+    n = _row_sum(data_counts)
     with np.errstate(invalid="ignore"):
         terms = np.where(data_counts > 0, data_counts * _neg_log(probs), 0.0)
     return terms.sum(axis=-1) / n
@@ -125,7 +135,7 @@ def _head_tail(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarr
     t = check_counts(tail, "tail")
     if h.shape != t.shape:
         raise ValueError(f"head and tail must have the same shape, got head.shape={h.shape} and tail.shape={t.shape}")
-    if np.any(h.sum(axis=-1) < 1):
+    if np.any(_row_sum(h) < 1):
         raise ValueError(f"head={short_repr(head)} must hold at least one sample in every dataset "
                          "(zeta_hat needs n > k: D^{-k} may not be empty)")
     if isinstance(learner, DirichletLearner):
@@ -141,7 +151,7 @@ def zeta_hat(head: Any, tail: Any, learner: Any) -> np.ndarray:
     """
     h, t = _head_tail(head, tail, learner)
     with np.errstate(invalid="ignore"):
-        return _cv_nu_unchecked(h, learner)[0] - _cv_nu_unchecked(h + t, learner)[0]
+        return _cv_nu_unchecked(h, learner, False)[0] - _cv_nu_unchecked(h + t, learner, False)[0]
 
 
 def zeta_hat_insample(head: Any, tail: Any, learner: Any) -> np.ndarray:
@@ -163,7 +173,7 @@ def zeta(head: Any, tail: Any, learner: Any, alpha: float, margin: str = "paper"
     alpha = check_real(alpha, "alpha", low=0.0)
     factor = margin_factor(margin)
     h, t = _head_tail(head, tail, learner)
-    cv_h = _cv_nu_unchecked(h, learner)[0]
+    cv_h = _cv_nu_unchecked(h, learner, False)[0]
     cv, nu = _cv_nu_unchecked(h + t, learner)
     with np.errstate(invalid="ignore"):
         return add_margin(cv_h - cv, nu, alpha, factor)

@@ -106,13 +106,16 @@ class DirichletLearner:
             out = num / den
         return np.where(num == 0, 0.0, out)
 
-    def log_loo_numerators(self, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def log_loo_numerators(self, counts: np.ndarray, n: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``log(c_j - 1 + a_j)`` (0 where ``c_j = 0``) and ``log(n - 1 + A)``: the closed form's parts."""
         a, A = self._a(counts)
-        num = np.where(counts > 0, counts - 1.0 + a, 1.0)
-        with np.errstate(divide="ignore"):
-            log_num = np.log(num)
-            log_den = np.log(counts.sum(axis=-1) - 1.0 + A)
+        if n is None:
+            n = counts.sum(axis=-1)
+        shift = (self.prior_array - 1.0) if self.prior_array.ndim == 0 else (a - 1.0)
+        log_num = np.zeros(counts.shape)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            np.log(counts + shift, out=log_num, where=counts > 0)
+            log_den = np.log(n - 1.0 + A)
         return log_num, log_den
 
     def loo_losses(self, counts: np.ndarray) -> np.ndarray:
