@@ -75,7 +75,8 @@ class ProgressTracker:
         self._buf = np.zeros((R, S, A, self.k), dtype=np.int64)
         self._cv = np.full((R, S, A), np.nan)
         self._nu = np.full((R, S, A), np.nan)
-        self._cv_head = np.full((R, S, A), np.nan)
+        self._zeta_hat = np.full((R, S, A), np.nan)
+        self._zeta = np.full((R, S, A), np.nan)
         self._runs = np.arange(R)
 
     # -- ingestion -------------------------------------------------------------------------
@@ -138,8 +139,12 @@ class ProgressTracker:
         self._nu[r, s, a] = nu
         defined = n_old + 1 > self.k
         if defined.any():
-            head = c[defined] - self._tail[r[defined], s[defined], a[defined]]
-            self._cv_head[r[defined], s[defined], a[defined]] = _cv_nu_unchecked(head, self.learner)[0]
+            rd, sd, ad = r[defined], s[defined], a[defined]
+            cv_head = _cv_nu_unchecked(c[defined] - self._tail[rd, sd, ad], self.learner, False)[0]
+            with np.errstate(invalid="ignore"):
+                zh = cv_head - cv[defined]
+                self._zeta_hat[rd, sd, ad] = zh
+                self._zeta[rd, sd, ad] = add_margin(zh, nu[defined], self.alpha, self._factor)
 
     # -- views -------------------------------------------------------------------------------
     def _out(self, x: np.ndarray) -> np.ndarray:
@@ -182,12 +187,8 @@ class ProgressTracker:
 
     @property
     def zeta_hat(self) -> np.ndarray:
-        with np.errstate(invalid="ignore"):
-            zh = np.where(self._n > self.k, self._cv_head - self._cv, np.nan)
-        return self._out(zh)
+        return self._out(self._zeta_hat)
 
     @property
     def zeta(self) -> np.ndarray:
-        zh = self.zeta_hat if self.batched else self.zeta_hat[None]
-        z = add_margin(np.asarray(zh), self._nu, self.alpha, self._factor)
-        return self._out(np.where(self._n > self.k, z, np.nan))
+        return self._out(self._zeta)
