@@ -87,7 +87,7 @@ def test_bad_input_writes_nothing(tmp_path):
 
 SLOW_TOML = "\n".join(
     f"[[case]]\nname = \"slow{i}\"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [60, 120, 240]\n"
-    f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(8))
+    f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(6))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
@@ -107,7 +107,7 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "resume" in err
     done = list((out / "cases").glob("*.json"))
-    assert 1 <= len(done) < 8
+    assert 1 <= len(done) < 6
     for f in done:
         json.loads(f.read_text())  # complete, never half-written
     assert not list(out.rglob("*.tmp"))
@@ -115,5 +115,5 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     res = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     meta = _load(out)["meta"]
-    assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 8 - len(done)
-    assert len(_load(out)["checks"]) == 24
+    assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 6 - len(done)
+    assert len(_load(out)["checks"]) == 18

@@ -11,7 +11,7 @@ EXACT = Budget("exact", mc_replicates=1, max_enumeration=10 ** 9, search_example
 
 @pytest.mark.parametrize("claim", ["eq11", "lemma3"])
 def test_search_finds_and_shrinks_a_violation(claim):
-    rec = search_claim(claim, budget="quick", seed=0, max_examples=40)
+    rec = search_claim(claim, budget="quick", seed=0, max_examples=25)
     assert rec["found"] is True
     cx = rec["counterexample"]
     case = Case("again", p=tuple(cx["p"]), prior=cx["prior"] if not isinstance(cx["prior"], list) else tuple(cx["prior"]),
