@@ -137,11 +137,11 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
         L.append("Not run (budget without search, or disabled).")
     for s in search:
         if s["found"]:
-            L.append(f"- **{s['claim']}**: minimal violation found: {s['summary']} "
+            L.append(f"- **{s['claim']}** (n >= {s['space'].get('min_n', 2)}): minimal violation found: {s['summary']} "
                      f"({s['evaluations']} evaluations).")
         else:
-            L.append(f"- **{s['claim']}**: held everywhere searched: {s['max_examples']} examples over "
-                     f"{s['space']} ({s['evaluations']} evaluations).")
+            L.append(f"- **{s['claim']}** (n >= {s['space'].get('min_n', 2)}): held everywhere searched: "
+                     f"{s['max_examples']} examples over {s['space']} ({s['evaluations']} evaluations).")
     L.append("")
     L.append("## Plots")
     L.append("")
@@ -169,7 +169,8 @@ def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict],
         write_csv(out / "curves" / f"{name}.csv", rows)
     write_csv(out / "verdicts.csv", verdict_rows(checks))
     if search:
-        write_csv(out / "search.csv", [{"claim": s["claim"], "found": s["found"], "max_examples": s["max_examples"],
+        write_csv(out / "search.csv", [{"claim": s["claim"], "min_n": s["space"].get("min_n", 2), "found": s["found"],
+                                        "max_examples": s["max_examples"],
                                         "evaluations": s["evaluations"], "summary": s["summary"]} for s in search])
     plot_paths: dict[str, dict] = {}
     if plots:

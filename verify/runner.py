@@ -46,6 +46,12 @@ def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.rando
     })
 
 
+def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]:
+    from .search import search_claim
+
+    return to_jsonable(search_claim(claim, budget=budget, seed=seed, min_n=min_n))
+
+
 def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> bool:
     return (isinstance(doc, dict) and doc.get("version") == CASE_FILE_VERSION and doc.get("key") == case.key()
             and doc.get("budget") == budget.name and doc.get("seed") == seed and doc.get("index") == index
@@ -165,6 +171,14 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
                 docs[i] = doc
                 if bar is not None:
                     bar.update(1)
+            search_results: list[dict] = []
+            if search and budget.search_examples > 0:
+                # one task per claim, on the same executor; results in claim order
+                from .search import search_plan
+
+                plan = search_plan(want)
+                found = dict(run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex))
+                search_results = [found[key] for key in plan]
     except BaseException as exc:
         exc_info = (type(exc), exc, exc.__traceback__)
         raise
@@ -180,11 +194,6 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
             chk["case_wall_time_s"] = docs[i]["wall_time_s"]
             checks.append(chk)
     checks = apply_holm_dicts(checks, budget.alpha)
-    search_results: list[dict] = []
-    if search and budget.search_examples > 0:
-        from .search import search_all
-
-        search_results = search_all(want, budget=budget, seed=seed)
     meta = {
         "versions": versions(), "seed": seed, "budget": asdict(budget), "claims": list(want),
         "n_cases": len(cases), "n_cases_run": len(tasks), "n_cases_resumed": n_resumed,

@@ -22,7 +22,7 @@ import numpy as np
 from .cases import Budget, Case, get_budget
 from .samplers import support_enumeration_size
 
-__all__ = ["search_claim", "search_all", "case_candidates", "SEARCH_SPACE"]
+__all__ = ["search_claim", "search_all", "search_plan", "case_candidates", "SEARCH_SPACE"]
 
 #: Bounds of the searched space (documented in every search result).
 SEARCH_SPACE = {"max_successors": 3, "max_n": 24, "max_k": 6, "max_prior": 3.0, "grid_factor": 2, "grid_points": 5}
@@ -30,8 +30,8 @@ SEARCH_SPACE = {"max_successors": 3, "max_n": 24, "max_k": 6, "max_prior": 3.0, 
 _SINGLE_N = ("eq11", "eq12", "lemma3")
 
 
-def case_candidates(claim: str):
-    """A hypothesis strategy of exact-checkable :class:`Case` objects for ``claim``."""
+def case_candidates(claim: str, min_n: int = 2):
+    """A hypothesis strategy of exact-checkable :class:`Case` objects for ``claim`` (n >= min_n)."""
     from hypothesis import strategies as st
 
     from .strategies import priors, probability_vectors, sizes
@@ -40,7 +40,7 @@ def case_candidates(claim: str):
 
     @st.composite
     def build(draw):
-        S, n, k = draw(sizes(max_successors=sp["max_successors"], min_n=2, max_n=sp["max_n"], max_k=sp["max_k"]))
+        S, n, k = draw(sizes(max_successors=sp["max_successors"], min_n=min_n, max_n=sp["max_n"], max_k=sp["max_k"]))
         S = max(S, 2)
         p = draw(probability_vectors(min_size=S, max_size=S))
         prior = draw(priors(S, allow_zero=False, max_value=sp["max_prior"]))
@@ -58,8 +58,13 @@ def _exact_budget(budget: Budget) -> Budget:
     return replace(budget, name=f"{budget.name}-search", mc_replicates=1, max_enumeration=10 ** 12)
 
 
-def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_examples: int | None = None) -> dict[str, Any]:
-    """Search for a minimal exact violation of ``claim``; a JSON-able record of what was done."""
+def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_examples: int | None = None,
+                 min_n: int = 2) -> dict[str, Any]:
+    """Search for a minimal exact violation of ``claim``; a JSON-able record of what was done.
+
+    ``min_n=3`` excludes n = 2, where every dataset has nu(D) = 0 and the variance bounds fail
+    trivially; the runner searches both.
+    """
     from hypothesis import HealthCheck, Phase, find, settings
     from hypothesis.errors import NoSuchExample
 
@@ -80,10 +85,10 @@ def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_exampl
         return False
 
     t0 = time.perf_counter()
-    record: dict[str, Any] = {"claim": claim, "max_examples": n_ex, "space": dict(SEARCH_SPACE),
+    record: dict[str, Any] = {"claim": claim, "max_examples": n_ex, "space": dict(SEARCH_SPACE, min_n=min_n),
                               "oracle": "exact (enumeration / binomial marginals)", "learner": "DirichletLearner"}
     try:
-        case = find(case_candidates(claim), violated,
+        case = find(case_candidates(claim, min_n), violated,
                     settings=settings(max_examples=n_ex, database=None, deadline=None,
                                       suppress_health_check=list(HealthCheck),
                                       phases=[Phase.generate, Phase.shrink]),
@@ -91,15 +96,23 @@ def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_exampl
         res = CHECKS[claim](case, budget=exact_budget, rng=0)
         record.update(found=True, counterexample=case.to_dict(), statistic=res.statistic,
                       detail=res.counterexample)
+        note = " (<nu> = 0: nu(D) = 0 for every dataset)" if res.statistic == math.inf else ""
         record["summary"] = (f"{claim} fails at p={list(case.p)}, prior={case.prior}, k={case.k}, "
-                             f"n={list(case.n)} (statistic {res.statistic:.4g})")
+                             f"n={list(case.n)} (statistic {res.statistic:.4g}){note}")
     except NoSuchExample:
         record.update(found=False, counterexample=None,
-                      summary=f"{claim}: no violation in {n_ex} examples of the searched space")
+                      summary=f"{claim}: no violation in {n_ex} examples of the searched space (n >= {min_n})")
     record["evaluations"] = calls["n"]
     record["wall_time_s"] = time.perf_counter() - t0
     return record
 
 
+def search_plan(claims: Iterable[str]) -> list[tuple[str, int]]:
+    """(claim, min_n) searches a run performs: every claim, and the single-n claims again with n >= 3."""
+    plan = [(c, 2) for c in claims]
+    plan += [(c, 3) for c, _ in list(plan) if c in _SINGLE_N]
+    return plan
+
+
 def search_all(claims: Iterable[str], *, budget="quick", seed: int | None = 0) -> list[dict[str, Any]]:
-    return [search_claim(c, budget=budget, seed=seed) for c in claims]
+    return [search_claim(c, budget=budget, seed=seed, min_n=m) for c, m in search_plan(claims)]
