@@ -243,3 +243,15 @@ def test_bad_case_arguments_raise_named_errors():
         Case("b", p=(0.5, 0.5), k=1, n=(3,), learner=object())
     with pytest.raises(TypeError):
         check_eq11("not a case", budget="quick", rng=0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.floats(0, 1), st.sampled_from([0.0, 1.0, 0.001, 0.01])), min_size=1, max_size=30),
+       st.sampled_from([0.01, 0.05, 0.2]))
+def test_holm_equals_statsmodels(pvals, alpha):
+    from verify.stats import holm
+
+    r1, a1 = holm(pvals, alpha)
+    r2, a2 = holm(pvals, alpha, statsmodels=True)
+    np.testing.assert_array_equal(r1, r2)
+    np.testing.assert_allclose(a1, a2, rtol=1e-12, atol=1e-15)

@@ -652,7 +652,7 @@ def apply_holm(results: list[CheckResult], alpha: float) -> list[CheckResult]:
     ``alpha`` becomes "inconclusive" (exact fails have p = 0 and always stay)."""
     if not results:
         return []
-    reject, adj = holm([r.p_fail for r in results], alpha)
+    reject, adj = holm([r.p_fail for r in results], alpha, statsmodels=True)
     out = []
     for r, rej, a in zip(results, reject, adj):
         details = dict(r.details)

@@ -86,7 +86,7 @@ def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
     parser = _Parser(prog=PROG, description="Empirical verification of Lopes et al. (NIPS 2012), Section 3.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     modules = {}
-    chosen = next((a for a in argv if not a.startswith("-")), None)
+    chosen = argv[0] if argv and not argv[0].startswith("-") else None
     for name, (modname, help_) in SUBCOMMANDS.items():
         sp = sub.add_parser(name, help=help_, description=help_)
         if name == chosen:
@@ -104,8 +104,8 @@ def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``zeta-verify`` console script and ``python -m verify``."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv:
-        argv = ["lemmas"]
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+        argv = ["lemmas", *argv]  # options without a command are options of the default, lemmas
     try:
         parser, modules = _build(argv)
         try:

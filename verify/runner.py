@@ -64,7 +64,7 @@ def apply_holm_dicts(checks: list[dict], alpha: float) -> list[dict]:
     if not checks:
         return checks
     pv = [float(c["p_fail"]) if isinstance(c.get("p_fail"), (int, float)) else 1.0 for c in checks]
-    reject, adj = holm(pv, alpha)
+    reject, adj = holm(pv, alpha, statsmodels=True)
     out = []
     for c, rej, a in zip(checks, reject, adj):
         c = dict(c)

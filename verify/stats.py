@@ -199,15 +199,36 @@ def wls_fit(x: np.ndarray, y: np.ndarray, se: np.ndarray | None = None, *, extra
     return Fit(b, (b - q * s, b + q * s), s, npts, tuple(float(v) for v in res.params))
 
 
-def holm(pvalues, alpha: float) -> tuple[np.ndarray, np.ndarray]:
-    """Holm step-down (statsmodels ``multipletests``): ``(reject, adjusted p-values)``."""
-    from statsmodels.stats.multitest import multipletests
+def holm(pvalues, alpha: float, *, statsmodels: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Holm's step-down correction: ``(reject, adjusted p-values)``.
 
+    ``statsmodels=True`` calls ``statsmodels.stats.multitest.multipletests(method="holm")``
+    (used once per run, over all checks). Inside a check the same step-down is computed here:
+    statsmodels' Holm branch runs ``gc.collect()`` on every call, which costs ~0.1 s in a process
+    holding many objects (hypothesis search); ``tests/test_checks.py`` checks both agree.
+    """
     pv = np.asarray(list(pvalues), float)
     if pv.size == 0:
         return np.zeros(0, bool), np.zeros(0)
     pv = np.where(np.isnan(pv), 1.0, pv)
-    reject, adj, _, _ = multipletests(pv, alpha=alpha, method="holm")
+    if statsmodels:
+        from statsmodels.stats.multitest import multipletests
+
+        reject, adj, _, _ = multipletests(pv, alpha=alpha, method="holm")
+        return reject, adj
+    m = pv.size
+    order = np.argsort(pv, kind="mergesort")
+    ps = pv[order]
+    adj_sorted = np.minimum(1.0, np.maximum.accumulate(ps * np.arange(m, 0, -1)))
+    notreject = ps > alpha / np.arange(m, 0, -1)
+    first = np.flatnonzero(notreject)
+    rej_sorted = np.ones(m, bool)
+    if first.size:
+        rej_sorted[first[0]:] = False
+    reject = np.empty(m, bool)
+    adj = np.empty(m)
+    reject[order] = rej_sorted
+    adj[order] = adj_sorted
     return reject, adj
 
 
