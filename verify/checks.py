@@ -606,8 +606,7 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             v = "inconclusive"
         i = int(np.argmax(d["excess"]))
         out[mg] = {"verdict": v, "statistic": d["excess"][i], "ci": d["ci"][i],
-                   "p_fail": float(adj.min()) if len(adj) else 1.0, "reject": reject,
-                   "worst": rows[[r["margin"] for r in rows].index(mg) + 0] if False else None, "i": i}
+                   "p_fail": float(adj.min()) if len(adj) else 1.0, "reject": reject, "i": i}
     paper = out["paper"]
     # map the flat index back to (n, delta)
     combos = [(n, d) for n in case.n for d in case.deltas]
@@ -615,7 +614,6 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     if paper["verdict"] == "fails":
         j = int(np.flatnonzero(paper["reject"])[0])
         n, delta = combos[j]
-        rate = paper["statistic"] if j == paper["i"] else per_margin["paper"]["excess"][j] + delta
         counter = _case_point(case, n=n, delta=delta, false_known_rate=float(per_margin["paper"]["excess"][j] + delta),
                               margin="paper")
     e12 = out["eq12"]
