@@ -255,3 +255,32 @@ def test_holm_equals_statsmodels(pvals, alpha):
     r2, a2 = holm(pvals, alpha, statsmodels=True)
     np.testing.assert_array_equal(r1, r2)
     np.testing.assert_allclose(a1, a2, rtol=1e-12, atol=1e-15)
+
+
+def test_mc_lemma1_with_control_variate_holds_for_a_correct_learner_and_catches_a_saboteur():
+    good = Case("cv", p=(0.6, 0.4), prior=1.0, k=2, n=(15, 30, 60, 120, 240), learner=PlainDirichlet(0.4))
+    r = check_lemma1(good, budget=MC, rng=0)
+    assert r.details["method"] == "mc" and r.verdict == "holds"
+    assert r.ci[0] <= r.statistic <= r.ci[1]
+    bad = Case("s", p=(0.7, 0.3), prior=1.0, k=2, n=(20, 40, 80, 160, 320, 640), learner=GrowingPriorLearner())
+    rb = check_lemma1(bad, budget=MC, rng=0)
+    assert rb.details["method"] == "mc" and rb.verdict == "fails" and rb.statistic > -1.75
+
+
+def test_control_variate_mean_is_unbiased_and_tighter():
+    from verify.samplers import control_variate_mean, exact_sample, mc_sample
+
+    case = Case("cvm", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(10,), learner=PlainDirichlet(0.3))
+    ex = exact_sample(case, 10)
+    truth = float((ex.w * ex.zeta_hat).sum())
+    from verify.samplers import dirichlet_marginal
+    from verify.stats import mean
+
+    ref_mean = dirichlet_marginal(case.p, case.prior_vector, 10, 2).mean_zeta_hat
+    zs = []
+    for seed in range(20):
+        s = mc_sample(case, 10, 5000, np.random.default_rng(seed))
+        est = control_variate_mean(s.zeta_hat, s.zeta_ref, ref_mean)
+        assert est.se < mean(s.zeta_hat, None).se
+        zs.append((est.value - truth) / est.se)
+    assert abs(np.mean(zs)) < 0.8 and 0.5 < np.std(zs) < 1.6

@@ -132,11 +132,9 @@ class Case:
 
     @property
     def prior_vector(self) -> np.ndarray:
-        """The pseudo-counts as a length-S vector (Dirichlet learners only)."""
-        if self.learner is not None:
-            prior = getattr(self.learner, "prior")
-        else:
-            prior = self.prior
+        """The Dirichlet pseudo-counts as a length-S vector: the learner's own for a
+        ``DirichletLearner``, else the case's ``prior`` (that of the Monte-Carlo control variate)."""
+        prior = self.learner.prior if (self.learner is not None and self.is_dirichlet) else self.prior
         return np.broadcast_to(np.asarray(prior, dtype=float), (len(self.p),)).copy()
 
     @property

@@ -24,7 +24,7 @@ import numpy as np
 from scipy import stats as sps
 
 from .cases import CLAIMS, Budget, Case, get_budget
-from .samplers import SampleCache
+from .samplers import SampleCache, control_variate_mean
 from .stats import (REL_TOL, Estimate, binom_p_greater, clopper_pearson, holm, ks_normal, mean,
                     p_greater, proportion, var_ratio, variance, wls_fit, z_quantile)
 
@@ -165,8 +165,13 @@ def _mean_rows(case: Case, cache: SampleCache, budget: Budget):
             method = "exact-marginal"
         else:
             s = cache.get(n)
-            mz = mean(s.zeta_hat, s.w)
-            me = mean(s.l1, s.w)
+            if s.exact:
+                mz = mean(s.zeta_hat, s.w)
+                me = mean(s.l1, s.w)
+            else:  # Dirichlet control variate with exact marginal means
+                mm = cache.marginal(n)
+                mz = control_variate_mean(s.zeta_hat, s.zeta_ref, mm.mean_zeta_hat)
+                me = control_variate_mean(s.l1, s.l1_ref, mm.mean_l1_error)
             mcv = mean(s.cv, s.w).value
             p = np.asarray(case.p)
             ks = max((ks_normal(s.dev[:, j], s.dev_w, math.sqrt(p[j] * (1 - p[j])))
@@ -541,7 +546,8 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             mz = cache.marginal(n).mean_zeta_hat
             eps_lo = eps_hi = abs(mz)
         else:
-            mze = mean(s.zeta_hat, s.w)
+            mze = (mean(s.zeta_hat, s.w) if s.exact else
+                   control_variate_mean(s.zeta_hat, s.zeta_ref, cache.marginal(n).mean_zeta_hat))
             mz = mze.value
             # eps* is estimated: "fails" must hold at its lower bound, "holds" at its upper bound
             half = 0.0 if mze.exact else z_quantile(a_lvl / (2 * len(case.n))) * mze.se

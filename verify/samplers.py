@@ -28,7 +28,7 @@ from scipy import special, stats as sps
 from .cases import Budget, Case
 
 __all__ = ["Sample", "SampleCache", "compositions", "support_enumeration_size", "exact_sample",
-           "mc_sample", "sample", "dirichlet_marginal", "MarginalMoments"]
+           "mc_sample", "sample", "dirichlet_marginal", "MarginalMoments", "control_variate_mean"]
 
 
 @functools.lru_cache(maxsize=64)
@@ -83,6 +83,8 @@ class Sample:
     l1: np.ndarray
     dev: np.ndarray
     dev_w: np.ndarray | None = None
+    zeta_ref: np.ndarray | None = None  # control variate: zeta_hat of DirichletLearner(case.prior)
+    l1_ref: np.ndarray | None = None    # control variate: its L1 error
 
     @property
     def exact(self) -> bool:
@@ -144,10 +146,21 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
 
 
 def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chunk: int = 200_000) -> Sample:
-    """``replicates`` datasets: head ~ Mult(n-k, p) and tail ~ Mult(k, p) drawn as counts."""
+    """``replicates`` datasets: head ~ Mult(n-k, p) and tail ~ Mult(k, p) drawn as counts.
+
+    For a learner other than the core ``DirichletLearner`` the same datasets are also scored by
+    ``DirichletLearner(case.prior)`` (``zeta_ref``, ``l1_ref``): a control variate whose exact
+    means are known from the binomial marginals (see :func:`control_variate_mean`).
+    """
     p = np.asarray(case.p)
     learner = case.get_learner()
-    out: dict[str, list] = {key: [] for key in ("z", "cv", "cvh", "nu", "l1")}
+    ref = None
+    if not case.is_dirichlet:
+        from zeta_theory import DirichletLearner
+
+        ref = DirichletLearner(case.prior_vector)
+    keys = ("z", "cv", "cvh", "nu", "l1", "zr", "lr")
+    out: dict[str, list] = {key: [] for key in keys}
     dev = None
     done = 0
     while done < replicates:
@@ -155,13 +168,42 @@ def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chu
         head = rng.multinomial(n - case.k, p, size=m).astype(float)
         tail = rng.multinomial(case.k, p, size=m).astype(float)
         z, cv, cvh, nu, l1, d = _evaluate(head, tail, learner, p, n)
-        for key, val in zip(("z", "cv", "cvh", "nu", "l1"), (z, cv, cvh, nu, l1)):
+        vals = [z, cv, cvh, nu, l1]
+        if ref is not None:
+            zr, _, _, _, lr, _ = _evaluate(head, tail, ref, p, n)
+            vals += [zr, lr]
+        for key, val in zip(keys, vals):
             out[key].append(val)
         if dev is None:
             dev = d[:50_000]
         done += m
-    cat = {key: np.concatenate(v) for key, v in out.items()}
-    return Sample(n, case.k, "mc", replicates, None, cat["z"], cat["cv"], cat["cvh"], cat["nu"], cat["l1"], dev, None)
+    cat = {key: np.concatenate(v) if v else None for key, v in out.items()}
+    return Sample(n, case.k, "mc", replicates, None, cat["z"], cat["cv"], cat["cvh"], cat["nu"], cat["l1"], dev, None,
+                  zeta_ref=cat["zr"], l1_ref=cat["lr"])
+
+
+def control_variate_mean(x: np.ndarray, ref: np.ndarray | None, ref_mean: float):
+    """Monte-Carlo mean of ``x`` with control variate ``ref`` of known mean ``ref_mean``.
+
+    ``x - beta (ref - ref_mean)`` with ``beta = cov(x, ref) / var(ref)`` estimated from the sample
+    (bias O(1/R)); its standard error replaces the plain one. Falls back to the plain mean when
+    there is no usable reference (None, non-finite, or no variance).
+    """
+    from .stats import Estimate, mean
+
+    plain = mean(x, None)
+    if ref is None or not (np.isfinite(ref).all() and np.isfinite(x).all() and math.isfinite(ref_mean)):
+        return plain
+    vr = float(np.var(ref))
+    if vr <= 0:
+        return plain
+    beta = float(np.mean((x - x.mean()) * (ref - ref.mean()))) / vr
+    y = x - beta * (ref - ref_mean)
+    est = mean(y, None)
+    if est.se >= plain.se:
+        return plain
+    # a perfectly correlated reference gives se 0: keep a floor at rounding level
+    return Estimate(est.value, max(est.se, 1e-13 * abs(est.value) + 1e-300), False)
 
 
 def sample(case: Case, n: int, budget: Budget, rng: np.random.Generator) -> Sample:
