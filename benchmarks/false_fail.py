@@ -40,6 +40,8 @@ class PlainDirichlet:
 def cases():
     return [
         Case("near-eq11", p=(0.8, 0.2), prior=0.5, k=1, n=(4, 5, 6), claims=("eq11", "eq12", "lemma3")),
+        # at the boundary: exact Var CV / <nu> = 0.9974 at n = 4 (the bound holds by 0.3%)
+        Case("boundary-eq11", p=(0.95, 0.05), prior=0.48, k=1, n=(4,), claims=("eq11",)),
         Case("three", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 10, 20), claims=("eq11", "eq12", "lemma3")),
         Case("rates", p=(0.5, 0.5), prior=1.0, k=1, n=(10, 20, 40, 80, 160), learner=PlainDirichlet(1.0),
              claims=("lemma1", "lemma2", "eq11", "eq12", "lemma3")),
