@@ -35,7 +35,12 @@ def test_results_identical_serial_processes_and_dask(tmp_path):
     serial = run(CASES, budget=SMALL, seed=3, out=tmp_path / "s", search=False, plots=False)
     procs = run(CASES, budget=SMALL, seed=3, out=tmp_path / "p", workers=2, search=False, plots=False)
     dask = run(CASES, budget=SMALL, seed=3, out=tmp_path / "d", workers=2, dask="local", search=False, plots=False)
-    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks)
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        joined = run(CASES, budget=SMALL, seed=3, out=tmp_path / "j", dask=cluster.scheduler_address,
+                     search=False, plots=False)
+    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks) == _strip(joined.checks)
     assert any("mc" in c["details"]["method"] for c in serial.checks)  # the seed actually matters
     other = run(CASES, budget=SMALL, seed=4, out=tmp_path / "o", search=False, plots=False)
     assert _strip(other.checks) != _strip(serial.checks)
