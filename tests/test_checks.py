@@ -284,3 +284,24 @@ def test_control_variate_mean_is_unbiased_and_tighter():
         assert est.se < mean(s.zeta_hat, None).se
         zs.append((est.value - truth) / est.se)
     assert abs(np.mean(zs)) < 0.8 and 0.5 < np.std(zs) < 1.6
+
+
+MC_VS_EXACT = [
+    Case("e1", p=(0.9, 0.1), prior=1.0, k=1, n=(3, 4, 8)),
+    Case("e2", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)),
+    Case("e3", p=(0.6, 0.4, 0.0, 0.0), prior=0.1, k=3, n=(6, 10)),
+    Case("e4", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 10, 20)),
+    Case("e5", p=(0.95, 0.05), prior=0.5, k=2, n=(4, 8, 16)),
+    Case("e6", p=(0.7, 0.3), prior=2.0, k=3, n=(5, 9, 17)),
+]
+
+
+@pytest.mark.parametrize("case", MC_VS_EXACT, ids=lambda c: c.name)
+def test_monte_carlo_never_contradicts_the_exact_verdict(case):
+    """MC may be inconclusive, but never says holds where exact says fails, or the reverse."""
+    claims = ("eq11", "eq12", "lemma3")
+    exact = {r.claim: r.verdict for r in run_checks(case, claims=claims, budget=EXACT, rng=0)}
+    small = dataclasses.replace(MC, mc_replicates=20_000)
+    for seed in range(3):
+        for r in run_checks(case, claims=claims, budget=small, rng=seed):
+            assert r.verdict in (exact[r.claim], "inconclusive"), (r.claim, r.verdict, exact[r.claim], r.statistic)
