@@ -122,3 +122,14 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     meta = _load(out)["meta"]
     assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 6 - len(done)
     assert len(_load(out)["checks"]) == 18
+
+
+def test_degenerate_and_infinite_cases_run_to_the_end_with_plots(tmp_path):
+    cases = [Case("ml", p=(0.5, 0.5), prior=0.0, k=1, n=(3, 5, 9)),
+             Case("one", p=(1.0,), prior=1.0, k=1, n=(2, 4, 8)),
+             Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40))]
+    s = run(cases, budget=SMALL, seed=0, out=tmp_path / "d", search=False)
+    assert len(s.checks) == 15
+    assert len(list((tmp_path / "d" / "plots").glob("*.png"))) == 12
+    doc = _load(tmp_path / "d")
+    assert {c["verdict"] for c in doc["checks"] if c["case"]["name"] == "ml"} == {"inconclusive"}

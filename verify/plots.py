@@ -73,6 +73,9 @@ def _plot_lemma1(chk: dict, path: Path) -> Path:
     const = d.get("constant", {})
     if const.get("status") == "applicable" and _num(const.get("kC1")) > 0:
         ax.loglog(n, _num(const["kC1"]) / n ** 2, "--", label=f"k*C1/n^2 (k*C1={_num(const['kC1']):.3g})")
+    if not ok.any():
+        ax.set_yscale("linear")
+        ax.text(0.5, 0.5, "no finite non-zero <zeta_hat>", transform=ax.transAxes, ha="center")
     ax.set_xlabel("n")
     ax.set_ylabel("|<zeta_hat>|")
     ax.set_title(f"Lemma 1 — {chk['case']['name']}")
@@ -83,6 +86,7 @@ def _plot_lemma1(chk: dict, path: Path) -> Path:
 def _plot_variance(chks: dict[str, dict], path: Path) -> Path:
     plt = _fig()
     fig, ax = plt.subplots(figsize=(6, 4.2))
+    drawn = False
     for claim, label in (("eq11", "Var CV / <nu>"), ("eq12", "Var zeta_hat / (2<nu>)")):
         if claim not in chks:
             continue
@@ -91,11 +95,17 @@ def _plot_variance(chks: dict[str, dict], path: Path) -> Path:
         r_ = np.array([_num(r["ratio"]) for r in rows])
         lo = np.array([_num(r["ci_low"]) for r in rows])
         hi = np.array([_num(r["ci_high"]) for r in rows])
-        fin = np.isfinite(r_)
+        fin = np.isfinite(r_) & np.isfinite(lo) & np.isfinite(hi)
+        if not fin.any():
+            continue
+        drawn = True
         ax.errorbar(n[fin], r_[fin], yerr=[np.clip(r_[fin] - lo[fin], 0, None), np.clip(hi[fin] - r_[fin], 0, None)],
                     fmt="o-", capsize=3, label=f"{label} ({chks[claim]['verdict']})")
     ax.axhline(1.0, color="k", lw=1, ls="--", label="bound")
-    ax.set_xscale("log")
+    if drawn:
+        ax.set_xscale("log")
+    else:
+        ax.text(0.5, 0.5, "ratios undefined (infinite moments)", transform=ax.transAxes, ha="center")
     ax.set_xlabel("n")
     ax.set_ylabel("ratio")
     name = next(iter(chks.values()))["case"]["name"]
@@ -152,10 +162,11 @@ def _plot_certificate(chk: dict, path: Path) -> Path:
     if cert:
         eps = np.array([_num(c["eps"]) for c in cert])
         ep = np.array([_num(c["eps_prime"]) for c in cert])
-        fin = np.isfinite(ep) & (ep > 0)
-        a2.step(eps[fin], ep[fin], where="post")
-        a2.set_xscale("log")
-        a2.set_yscale("log")
+        fin = np.isfinite(ep) & (ep > 0) & np.isfinite(eps) & (eps > 0)
+        if fin.any():
+            a2.step(eps[fin], ep[fin], where="post")
+            a2.set_xscale("log")
+            a2.set_yscale("log")
     a2.set_xlabel("eps (model-error target)")
     a2.set_ylabel("eps' (threshold on |<zeta_hat>|)")
     a2.set_title("certificate eps'(eps)")
@@ -163,17 +174,28 @@ def _plot_certificate(chk: dict, path: Path) -> Path:
 
 
 def plot_case(case_checks: list[dict], plots_dir: Path, key: str) -> dict[str, str]:
-    """Draw every figure the checks of one case support; ``{kind: path}``."""
+    """Draw every figure the checks of one case support; ``{kind: path}``.
+
+    A figure that cannot be drawn (e.g. nothing finite to put on a log axis) never stops the run:
+    its entry is ``"not drawn: <reason>"`` and the report says so.
+    """
     plots_dir.mkdir(parents=True, exist_ok=True)
     by = {c["claim"]: c for c in case_checks}
-    out: dict[str, str] = {}
+    jobs = []
     if "lemma1" in by:
-        out["lemma1"] = str(_plot_lemma1(by["lemma1"], plots_dir / f"{key}-lemma1.png"))
+        jobs.append(("lemma1", _plot_lemma1, by["lemma1"]))
     var = {c: by[c] for c in ("eq11", "eq12") if c in by}
     if var:
-        out["variance"] = str(_plot_variance(var, plots_dir / f"{key}-variance.png"))
+        jobs.append(("variance", _plot_variance, var))
     if "lemma3" in by:
-        out["calibration"] = str(_plot_calibration(by["lemma3"], plots_dir / f"{key}-calibration.png"))
+        jobs.append(("calibration", _plot_calibration, by["lemma3"]))
     if "lemma2" in by:
-        out["certificate"] = str(_plot_certificate(by["lemma2"], plots_dir / f"{key}-certificate.png"))
+        jobs.append(("certificate", _plot_certificate, by["lemma2"]))
+    out: dict[str, str] = {}
+    for kind, fn, data in jobs:
+        try:
+            out[kind] = str(fn(data, plots_dir / f"{key}-{kind}.png"))
+        except Exception as exc:  # noqa: BLE001 - a plot must not lose the results
+            _fig().close("all")
+            out[kind] = f"not drawn: {type(exc).__name__}: {exc}"
     return out

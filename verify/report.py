@@ -146,7 +146,8 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L.append("## Plots")
     L.append("")
     for name, kinds in plot_paths.items():
-        links = ", ".join(f"[{k}]({Path(p).relative_to(out).as_posix()})" for k, p in kinds.items())
+        links = ", ".join(f"{k}: {p}" if p.startswith("not drawn") else f"[{k}]({Path(p).relative_to(out).as_posix()})"
+                          for k, p in kinds.items())
         L.append(f"- {name}: {links}")
     L.append("")
     L.append("## Data")
