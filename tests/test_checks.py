@@ -305,3 +305,17 @@ def test_monte_carlo_never_contradicts_the_exact_verdict(case):
     for seed in range(3):
         for r in run_checks(case, claims=claims, budget=small, rng=seed):
             assert r.verdict in (exact[r.claim], "inconclusive"), (r.claim, r.verdict, exact[r.claim], r.statistic)
+
+
+@settings(max_examples=40, deadline=None)
+@given(p=probability_vectors(min_size=1, max_size=4), snk=sizes(max_successors=4, min_n=2, max_n=30, max_k=5),
+       prior=priors(allow_zero=True, max_value=3.0), mult=st.sampled_from([2, 3]))
+def test_every_check_runs_on_arbitrary_cases(p, snk, prior, mult):
+    """No crash, a valid verdict and strict JSON on any case, exact or Monte-Carlo."""
+    _, n, k = snk
+    case = Case("fuzz", p=tuple(p), prior=float(prior), k=k, n=(n, n * mult, n * mult * mult))
+    budget = Budget("fuzz", mc_replicates=500, max_enumeration=3000, search_examples=0)
+    for r in run_checks(case, budget=budget, rng=0):
+        assert r.verdict in ("holds", "fails", "inconclusive")
+        assert (r.verdict == "fails") == (r.counterexample is not None)
+        json.dumps(to_jsonable(r.to_dict()), allow_nan=False)
