@@ -18,7 +18,7 @@ import numpy as np
 
 from ._io import atomic_write_bytes
 
-__all__ = ["plot_case"]
+__all__ = ["plot_case", "render_case", "write_figures"]
 
 
 def _fig():
@@ -30,12 +30,12 @@ def _fig():
     return plt
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, path=None) -> bytes:
+    """The figure as PNG bytes (written to nothing here: see :func:`plot_case`)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
     _fig().close(fig)
-    atomic_write_bytes(path, buf.getvalue())
-    return path
+    return buf.getvalue()
 
 
 def _num(x) -> float:
@@ -44,7 +44,7 @@ def _num(x) -> float:
     return math.nan if x is None else float(x)
 
 
-def _plot_lemma1(chk: dict, path: Path) -> Path:
+def _plot_lemma1(chk: dict) -> bytes:
     plt = _fig()
     rows = chk["details"]["curves"]["lemma1"]
     n = np.array([r["n"] for r in rows], float)
@@ -80,10 +80,10 @@ def _plot_lemma1(chk: dict, path: Path) -> Path:
     ax.set_ylabel("|<zeta_hat>|")
     ax.set_title(f"Lemma 1 — {chk['case']['name']}")
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return _save(fig)
 
 
-def _plot_variance(chks: dict[str, dict], path: Path) -> Path:
+def _plot_variance(chks: dict[str, dict]) -> bytes:
     plt = _fig()
     fig, ax = plt.subplots(figsize=(6, 4.2))
     drawn = False
@@ -111,10 +111,10 @@ def _plot_variance(chks: dict[str, dict], path: Path) -> Path:
     name = next(iter(chks.values()))["case"]["name"]
     ax.set_title(f"eqs. 11-12 — {name}")
     ax.legend(fontsize=7)
-    return _save(fig, path)
+    return _save(fig)
 
 
-def _plot_calibration(chk: dict, path: Path) -> Path:
+def _plot_calibration(chk: dict) -> bytes:
     plt = _fig()
     rows = chk["details"]["curves"]["lemma3"]
     cov = chk["details"]["curves"]["lemma3_coverage"]
@@ -141,10 +141,10 @@ def _plot_calibration(chk: dict, path: Path) -> Path:
     a2.set_ylabel("P(<zeta_hat> <= zeta_hat + margin)")
     a2.set_title("coverage")
     a2.legend(fontsize=7)
-    return _save(fig, path)
+    return _save(fig)
 
 
-def _plot_certificate(chk: dict, path: Path) -> Path:
+def _plot_certificate(chk: dict) -> bytes:
     plt = _fig()
     rows = chk["details"]["curves"]["lemma2"]
     cert = chk["details"]["curves"]["lemma2_certificate"]
@@ -170,16 +170,15 @@ def _plot_certificate(chk: dict, path: Path) -> Path:
     a2.set_xlabel("eps (model-error target)")
     a2.set_ylabel("eps' (threshold on |<zeta_hat>|)")
     a2.set_title("certificate eps'(eps)")
-    return _save(fig, path)
+    return _save(fig)
 
 
-def plot_case(case_checks: list[dict], plots_dir: Path, key: str) -> dict[str, str]:
-    """Draw every figure the checks of one case support; ``{kind: path}``.
+def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
+    """Every figure the checks of one case support, as PNG bytes: ``{kind: bytes}``.
 
     A figure that cannot be drawn (e.g. nothing finite to put on a log axis) never stops the run:
-    its entry is ``"not drawn: <reason>"`` and the report says so.
+    its entry is the string ``"not drawn: <reason>"``. Pure (no files): safe on remote workers.
     """
-    plots_dir.mkdir(parents=True, exist_ok=True)
     by = {c["claim"]: c for c in case_checks}
     jobs = []
     if "lemma1" in by:
@@ -191,11 +190,28 @@ def plot_case(case_checks: list[dict], plots_dir: Path, key: str) -> dict[str, s
         jobs.append(("calibration", _plot_calibration, by["lemma3"]))
     if "lemma2" in by:
         jobs.append(("certificate", _plot_certificate, by["lemma2"]))
-    out: dict[str, str] = {}
+    out: dict[str, bytes | str] = {}
     for kind, fn, data in jobs:
         try:
-            out[kind] = str(fn(data, plots_dir / f"{key}-{kind}.png"))
+            out[kind] = fn(data)
         except Exception as exc:  # noqa: BLE001 - a plot must not lose the results
             _fig().close("all")
             out[kind] = f"not drawn: {type(exc).__name__}: {exc}"
     return out
+
+
+def write_figures(figures: dict[str, bytes | str], plots_dir: Path, key: str) -> dict[str, str]:
+    """Write rendered figures atomically as ``plots_dir/<key>-<kind>.png``; ``{kind: path or reason}``."""
+    plots_dir.mkdir(parents=True, exist_ok=True)
+    out: dict[str, str] = {}
+    for kind, data in figures.items():
+        if isinstance(data, bytes):
+            out[kind] = str(atomic_write_bytes(plots_dir / f"{key}-{kind}.png", data))
+        else:
+            out[kind] = data
+    return out
+
+
+def plot_case(case_checks: list[dict], plots_dir: Path, key: str) -> dict[str, str]:
+    """Render and write the figures of one case; ``{kind: path}`` (or ``"not drawn: ..."``)."""
+    return write_figures(render_case(case_checks), plots_dir, key)

@@ -157,8 +157,13 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     return "\n".join(L) + "\n"
 
 
-def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict], *, plots: bool = True) -> None:
-    """curves/*.csv, verdicts.csv, plots/*.png and report.md (results.json is written by the runner)."""
+def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict], *, plots: bool = True,
+                  plot_paths: dict[str, dict] | None = None) -> None:
+    """curves/*.csv, verdicts.csv, plots/*.png and report.md (results.json is written by the runner).
+
+    ``plot_paths`` (case name -> {kind: path}) when the plots were already drawn (the runner draws
+    them on its executor); else they are drawn here when ``plots``.
+    """
     out = Path(out)
     curves: dict[str, list[dict]] = {}
     for c in checks:
@@ -173,7 +178,10 @@ def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict],
         write_csv(out / "search.csv", [{"claim": s["claim"], "min_n": s["space"].get("min_n", 2), "found": s["found"],
                                         "max_examples": s["max_examples"],
                                         "evaluations": s["evaluations"], "summary": s["summary"]} for s in search])
-    plot_paths: dict[str, dict] = {}
+    if plot_paths is not None:
+        plots = False
+    else:
+        plot_paths = {}
     if plots:
         from .plots import plot_case
 

@@ -46,6 +46,12 @@ def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.rando
     })
 
 
+def _plot_task(case_checks: list[dict]) -> dict:
+    from .plots import render_case
+
+    return render_case(case_checks)
+
+
 def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]:
     from .search import search_claim
 
@@ -179,6 +185,26 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
                 plan = search_plan(want)
                 found = dict(run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex))
                 search_results = [found[key] for key in plan]
+            checks = []
+            for i in sorted(docs):
+                for chk in docs[i]["checks"]:
+                    chk = dict(chk)
+                    chk["case_key"] = docs[i]["key"]
+                    chk["case_wall_time_s"] = docs[i]["wall_time_s"]
+                    checks.append(chk)
+            checks = apply_holm_dicts(checks, budget.alpha)
+            plot_paths: dict[str, dict] | None = None
+            if plots:
+                by_case: dict[str, list[dict]] = {}
+                for c in checks:
+                    by_case.setdefault(c["case_key"], []).append(c)
+                from .plots import write_figures
+
+                # drawn on the executor, written here (workers may not share this filesystem)
+                plot_paths = {}
+                for key, figs in run_tasks(_plot_task, [(key, (cs,)) for key, cs in by_case.items()], ex):
+                    plot_paths[key] = write_figures(figs, out / "plots", key)
+                plot_paths = {by_case[key][0]["case"]["name"]: plot_paths[key] for key in by_case}
     except BaseException as exc:
         exc_info = (type(exc), exc, exc.__traceback__)
         raise
@@ -186,14 +212,6 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
         if bar is not None:
             bar.close()
         ex_cm.__exit__(*exc_info)
-    checks = []
-    for i in sorted(docs):
-        for chk in docs[i]["checks"]:
-            chk = dict(chk)
-            chk["case_key"] = docs[i]["key"]
-            chk["case_wall_time_s"] = docs[i]["wall_time_s"]
-            checks.append(chk)
-    checks = apply_holm_dicts(checks, budget.alpha)
     meta = {
         "versions": versions(), "seed": seed, "budget": asdict(budget), "claims": list(want),
         "n_cases": len(cases), "n_cases_run": len(tasks), "n_cases_resumed": n_resumed,
@@ -208,7 +226,7 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
     meta["wall_time_s"] = time.time() - t_start
     # results first: a failure while drawing or reporting must not lose them
     atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
-    write_outputs(out, checks, meta, search_results, plots=plots)
+    write_outputs(out, checks, meta, search_results, plot_paths=plot_paths)
     meta["wall_time_s"] = time.time() - t_start
     atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
     return RunSummary(out, checks, meta, search_results)
