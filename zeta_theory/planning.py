@@ -1,0 +1,176 @@
+"""Planning in finite MDPs, batched over leading axes of independent problems.
+
+All planners take ``T`` of shape ``(..., S, A, S)`` and an expected immediate reward ``r`` of
+shape ``(..., S, A)`` (see :func:`zeta_theory.mdp.expected_rewards`). Rows of ``T`` may be
+substochastic: a row summing to 0 makes ``Q(s, a) = r[s, a]`` exactly, which is how agents pin an
+unknown pair to an optimistic value (R-MAX's fictitious absorbing state).
+
+* :func:`value_iteration` -- discounted value iteration, warm-startable, stopping when the
+  sup-norm Bellman residual of every problem is below ``tol``; the residual is reported.
+* :func:`policy_iteration` -- exact (Howard) policy iteration by batched linear solves,
+  warm-startable from a policy; it ends with the exact optimal values of the final policy.
+* :func:`backward_induction` -- finite-horizon optimal values and policies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import check_int, check_real
+
+__all__ = ["PlanResult", "bellman_q", "greedy", "value_iteration", "policy_iteration", "backward_induction"]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Result of a discounted planner.
+
+    ``V`` (..., S), ``Q`` (..., S, A), ``policy`` (..., S) greedy actions; ``residual`` (...) the
+    sup-norm Bellman residual ``max_s |(BV)(s) - V(s)|`` of the returned ``V``; ``n_iter`` the
+    number of sweeps (value iteration) or improvement steps (policy iteration); ``converged``
+    whether every problem met the stopping rule.
+    """
+
+    V: np.ndarray
+    Q: np.ndarray
+    policy: np.ndarray
+    residual: np.ndarray
+    n_iter: int
+    converged: bool
+
+
+def _flat(T):
+    S, A = T.shape[-3], T.shape[-2]
+    return T.reshape(T.shape[:-3] + (S * A, T.shape[-1]))
+
+
+def bellman_q(T: np.ndarray, r: np.ndarray, V: np.ndarray, gamma: float) -> np.ndarray:
+    """``Q[..., s, a] = r[..., s, a] + gamma * sum_s' T[..., s, a, s'] V[..., s']``."""
+    S, A = T.shape[-3], T.shape[-2]
+    TV = np.matmul(_flat(T), V[..., None])[..., 0]
+    return r + gamma * TV.reshape(TV.shape[:-1] + (S, A))
+
+
+def greedy(Q: np.ndarray) -> np.ndarray:
+    """Greedy actions (first maximiser on ties)."""
+    return np.argmax(Q, axis=-1)
+
+
+def _check_common(T, r, gamma):
+    T = np.asarray(T, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    if T.ndim < 3 or T.shape[-1] != T.shape[-3]:
+        raise ValueError(f"T must have shape (..., S, A, S), got shape {T.shape}")
+    if r.shape[-2:] != T.shape[-3:-1]:
+        raise ValueError(f"r must have shape (..., S, A) = (..., {T.shape[-3]}, {T.shape[-2]}), got shape {r.shape}")
+    gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
+    batch = np.broadcast_shapes(T.shape[:-3], r.shape[:-2])
+    T = np.broadcast_to(T, batch + T.shape[-3:])
+    r = np.broadcast_to(r, batch + r.shape[-2:])
+    return T, r, gamma, batch
+
+
+def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter: int = 100_000) -> PlanResult:
+    """Discounted value iteration ``V <- max_a (r + gamma T V)``, batched.
+
+    Stops when the sup-norm residual ``max_s |BV - V|`` is below ``tol`` for every problem, or after
+    ``max_iter`` sweeps. ``V0`` (..., S) warm-starts it (for instance from the previous step's values).
+    The returned ``V`` is within ``gamma * tol / (1 - gamma)`` of the optimum in sup norm.
+    """
+    T, r, gamma, batch = _check_common(T, r, gamma)
+    tol = check_real(tol, "tol", low=0.0, low_open=True)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    S = T.shape[-1]
+    V = np.zeros(batch + (S,)) if V0 is None else np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64)
+    Tf = _flat(T)
+    A = T.shape[-2]
+    n = 0
+    residual = np.full(batch, np.inf)
+    while n < max_iter:
+        Q = r + gamma * np.matmul(Tf, V[..., None])[..., 0].reshape(batch + (S, A))
+        V_new = Q.max(axis=-1)
+        residual = np.abs(V_new - V).max(axis=-1)
+        V = V_new
+        n += 1
+        if np.all(residual < tol):
+            break
+    # Q and the residual are those of the returned V
+    Q = bellman_q(T, r, V, gamma)
+    residual = np.abs(Q.max(axis=-1) - V).max(axis=-1)
+    return PlanResult(V, Q, greedy(Q), residual, n, bool(np.all(residual < tol)))
+
+
+def _evaluate(T, r, policy, gamma, eye=None):
+    """Exact values of deterministic policies; T (B, S, A, S), r (B, S, A), policy (B, S)."""
+    B, S = policy.shape
+    bi = np.arange(B)[:, None]
+    si = np.arange(S)[None, :]
+    P = T[bi, si, policy]
+    rp = r[bi, si, policy]
+    M = (np.eye(S) if eye is None else eye) - gamma * P
+    return np.linalg.solve(M, rp[..., None])[..., 0]
+
+
+def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, tol: float = 1e-10) -> PlanResult:
+    """Exact policy iteration, batched: evaluate by linear solve, improve greedily, repeat.
+
+    An action is switched only when it improves ``Q`` by more than ``tol * (1 + |Q|)`` (so ties
+    never cycle). ``policy0`` (..., S) warm-starts it; a warm start close to the answer usually
+    needs one or two improvement steps. The result's ``V`` is the exact value of the returned
+    policy and ``residual`` its Bellman residual.
+    """
+    T, r, gamma, batch = _check_common(T, r, gamma)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    S, A = T.shape[-1], T.shape[-2]
+    B = int(np.prod(batch, dtype=np.int64))
+    Tb = T.reshape((B, S, A, S))
+    rb = r.reshape((B, S, A))
+    if policy0 is None:
+        policy = np.argmax(rb, axis=-1)
+    else:
+        policy = np.array(np.broadcast_to(policy0, batch + (S,)), dtype=np.intp).reshape(B, S)
+    eye = np.eye(S)
+    n = 0
+    converged = False
+    while n < max_iter:
+        V = _evaluate(Tb, rb, policy, gamma, eye)
+        Q = bellman_q(Tb, rb, V, gamma)
+        best = np.argmax(Q, axis=-1)
+        q_cur = np.take_along_axis(Q, policy[..., None], axis=-1)[..., 0]
+        q_best = Q.max(axis=-1)
+        switch = q_best > q_cur + tol * (1.0 + np.abs(q_cur))
+        n += 1
+        if not switch.any():
+            converged = True
+            break
+        policy = np.where(switch, best, policy)
+    residual = np.abs(Q.max(axis=-1) - V).max(axis=-1)
+    return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
+                      residual.reshape(batch), n, converged)
+
+
+def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray, np.ndarray]:
+    """Finite-horizon optimal values and policies (undiscounted), batched.
+
+    Returns ``V`` of shape ``(H + 1, ..., S)`` with ``V[t]`` the optimal value with ``H - t``
+    steps to go (``V[H]`` = ``terminal``, zeros by default) and ``policy`` of shape
+    ``(H, ..., S)`` with ``policy[t]`` the optimal action at time ``t``.
+    """
+    T = np.asarray(T, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    H = check_int(horizon, "horizon", low=0)
+    batch = np.broadcast_shapes(T.shape[:-3], r.shape[:-2])
+    T = np.broadcast_to(T, batch + T.shape[-3:])
+    r = np.broadcast_to(r, batch + r.shape[-2:])
+    S = T.shape[-1]
+    V = np.zeros((H + 1,) + batch + (S,))
+    if terminal is not None:
+        V[H] = terminal
+    pol = np.zeros((H,) + batch + (S,), dtype=np.intp)
+    for t in range(H - 1, -1, -1):
+        Q = bellman_q(T, r, V[t + 1], 1.0)
+        pol[t] = np.argmax(Q, axis=-1)
+        V[t] = Q.max(axis=-1)
+    return V, pol
