@@ -134,18 +134,26 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
     eye = np.eye(S)
     n = 0
     converged = False
-    while n < max_iter:
-        V = _evaluate(Tb, rb, policy, gamma, eye)
-        Q = bellman_q(Tb, rb, V, gamma)
-        best = np.argmax(Q, axis=-1)
-        q_cur = np.take_along_axis(Q, policy[..., None], axis=-1)[..., 0]
-        q_best = Q.max(axis=-1)
-        switch = q_best > q_cur + tol * (1.0 + np.abs(q_cur))
+    V = _evaluate(Tb, rb, policy, gamma, eye)
+    Q = bellman_q(Tb, rb, V, gamma)
+    bi = np.arange(B)[:, None]
+    si = np.arange(S)[None, :]
+    while True:
         n += 1
-        if not switch.any():
+        best = np.argmax(Q, axis=-1)
+        q_cur = Q[bi, si, policy]
+        q_best = Q[bi, si, best]
+        switch = q_best > q_cur + tol * (1.0 + np.abs(q_cur))
+        active = np.nonzero(switch.any(axis=-1))[0]
+        if active.size == 0:
             converged = True
             break
-        policy = np.where(switch, best, policy)
+        if n >= max_iter:
+            break
+        policy[active] = np.where(switch[active], best[active], policy[active])
+        # re-evaluate only the problems whose policy changed
+        V[active] = _evaluate(Tb[active], rb[active], policy[active], gamma, eye)
+        Q[active] = bellman_q(Tb[active], rb[active], V[active], gamma)
     residual = np.abs(Q.max(axis=-1) - V).max(axis=-1)
     return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
                       residual.reshape(batch), n, converged)

@@ -1,0 +1,565 @@
+"""Model-based exploration agents on one core, R independent runs in lockstep.
+
+One :class:`LockstepAgent` holds, for ``R`` independent runs at once (a leading run axis on every
+array), the transition counts, the learned state rewards, the mean model ``T_hat`` and the current
+plan. What distinguishes the paper's five agents is a small *strategy* object that turns the
+agent's data into (i) optional pseudo-counts for the model mean, (ii) a mask of *unknown* pairs
+that are planned optimistically and (iii) an additive reward bonus:
+
+==================  ====================================================================
+strategy            rule
+==================  ====================================================================
+:class:`EpsilonGreedy`  unknown = never tried (optimistic initial values); acts at random w.p. epsilon
+:class:`RMax`           unknown = ``n(s, a) < m(s, a)`` (per-pair thresholds)
+:class:`BEB`            Dirichlet prior ``alpha(s, a, s')`` in the model mean; bonus ``beta / (1 + n)``
+:class:`ZetaRMax`       unknown = ``zeta(s, a) >= m`` (eq. 2), or fewer than ``k + 1`` samples
+:class:`ZetaEB`         bonus ``beta / (1 + 1/sqrt(zeta(s, a)))`` (eq. 3)
+==================  ====================================================================
+
+Planning. Rewards are received on arriving in a state; the agent's reward model ``R_hat(s)`` is
+the reward seen on arriving in ``s`` (0 until visited). The planned MDP has
+``r(s, a) = sum_s' T_hat(s, a, s') R_hat(s') + bonus(s, a)``. An unknown pair is R-MAX's
+optimism: by default (``optimism="absorbing"``) its value is pinned to ``r_max / (1 - gamma)``,
+as if it led to a fictitious absorbing state paying ``r_max`` forever (the classic R-MAX
+construction); ``optimism="reward"`` instead replaces its reward by ``r_max`` for one step and
+keeps the learned transitions (eq. 2 read literally). Planning is exact policy iteration,
+warm-started from the previous policy (``planner="pi"``), or warm-started value iteration with a
+residual stop (``planner="vi"``); ``replan_every`` sets how often (in steps) the acting policy is
+recomputed.
+
+Open choices of the paper (DESIGN section 4), each a named option:
+
+* ``learner_prior`` (zeta agents): the Dirichlet learner's symmetric pseudo-count for CV/zeta,
+  default 0.01 (the value used by the published replication; 0 makes left-out singletons' loss
+  infinite).
+* ``negative`` (zeta agents): a negative zeta is clipped at 0 (``"clip"``, default) or replaced by
+  its absolute value (``"abs"``).
+* ``before_k`` (zeta agents): with ``n <= k`` samples zeta is undefined; ``"unknown"`` (default)
+  treats the pair as maximally promising (zeta = +inf: unknown for zeta-R-MAX, full bonus
+  ``beta`` for zeta-EB); ``"known"`` treats it as zeta = 0.
+* ``bayesian`` (zeta-EB): False (default) plans on the maximum-likelihood mean; True adds the
+  learner's pseudo-counts to the model mean.
+* ``replan_every``: 1 (default: replan after every step).
+* ``unvisited_model``: the mean model of a never-tried pair without a prior: ``"self"`` (default,
+  stays put) or ``"uniform"``.
+
+zeta comes from the online progress statistics of each pair (the counts of all but the last ``k``
+successors, ``head``, and of the last ``k``, ``tail``). ``progress="incremental"`` (default)
+keeps them in a ring buffer and recomputes zeta only for the pair each run just visited (the
+closed-form leave-one-out formulas of DESIGN section 2); ``progress="tracker"`` uses
+:class:`zeta_theory.ProgressTracker` and its estimators for every pair at every step (slower,
+identical numbers; tests compare the two).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import as_rng, check_choice, check_int, check_real
+from .planning import policy_iteration, value_iteration
+
+__all__ = [
+    "Strategy", "EpsilonGreedy", "RMax", "BEB", "ZetaRMax", "ZetaEB",
+    "LockstepAgent", "RunStreams", "zeta_rows", "IncrementalProgress", "AGENT_NAMES",
+]
+
+AGENT_NAMES = ("epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB")
+
+
+# ----------------------------------------------------------------------------- random streams
+class RunStreams:
+    """One independent stream of uniforms per run, drawn in blocks.
+
+    Run ``i`` always consumes its own generator's numbers in the same order, whatever the number
+    of runs simulated alongside it, so lockstep runs equal one-at-a-time runs with the same seeds.
+    """
+
+    def __init__(self, seeds, block: int = 512):
+        self._gens = [as_rng(s) for s in seeds]
+        self._block = int(block)
+        self._buf = np.empty((len(self._gens), 0))
+        self._pos = 0
+
+    def __len__(self):
+        return len(self._gens)
+
+    def next(self) -> np.ndarray:
+        """One uniform per run, shape (R,)."""
+        if self._pos >= self._buf.shape[1]:
+            self._buf = np.stack([g.random(self._block) for g in self._gens]) if self._gens else np.empty((0, self._block))
+            self._pos = 0
+        u = self._buf[:, self._pos]
+        self._pos += 1
+        return u
+
+
+# ----------------------------------------------------------------------------- zeta
+def zeta_rows(head: np.ndarray, tail: np.ndarray, prior: float, alpha: float, margin: str = "paper"):
+    """zeta_hat and zeta (eqs. 7-9) of count rows ``head``, ``tail`` (..., S), closed form.
+
+    ``CV(D) = (1/n) sum_j c_j l_j`` with ``l_j = -log((c_j - 1 + a) / (n - 1 + S a))``,
+    ``nu = (1/n) sum_j c_j (l_j - CV)^2``, ``zeta_hat = CV(head) - CV(head + tail)``,
+    ``zeta = zeta_hat + alpha sqrt(nu)`` (``margin="eq12"``: ``alpha sqrt(2 nu)``).
+    NaN where ``head`` is empty.
+    """
+    head = np.asarray(head, dtype=np.float64)
+    full = head + tail
+    S = head.shape[-1]
+    A_tot = prior * S
+
+    def cv_nu(c):
+        n = c.sum(-1, keepdims=True)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            l = -np.log((c - 1 + prior) / (n - 1 + A_tot))
+            l = np.where(c > 0, l, 0.0)
+            cv = (c * l).sum(-1) / n[..., 0]
+            nu = (c * (l - cv[..., None]) ** 2).sum(-1) / n[..., 0]
+        return cv, nu
+
+    cv_h, _ = cv_nu(head)
+    cv_f, nu_f = cv_nu(full)
+    with np.errstate(invalid="ignore"):
+        zh = cv_h - cv_f
+    factor = 2.0 if margin == "eq12" else 1.0
+    z = zh + alpha * np.sqrt(factor * nu_f)
+    empty = head.sum(-1) <= 0
+    return np.where(empty, np.nan, zh), np.where(empty, np.nan, z)
+
+
+class IncrementalProgress:
+    """Per-pair head/tail successor counts of R runs, with zeta recomputed for visited pairs only."""
+
+    def __init__(self, n_runs, n_states, n_actions, k, prior, alpha, margin="paper"):
+        R, S, A = n_runs, n_states, n_actions
+        self.k, self.prior, self.alpha, self.margin = k, prior, alpha, margin
+        self.head = np.zeros((R, S, A, S))
+        self.tail = np.zeros((R, S, A, S))
+        self.hist = np.zeros((R, S, A, k), dtype=np.intp)
+        self.n = np.zeros((R, S, A), dtype=np.int64)
+        self.zeta = np.full((R, S, A), np.nan)
+        self.zeta_hat = np.full((R, S, A), np.nan)
+        self._ri = np.arange(R)
+
+    def update(self, s, a, s_next):
+        ri, k = self._ri, self.k
+        n = self.n[ri, s, a]
+        slot = n % k
+        full = n >= k
+        old = self.hist[ri, s, a, slot]
+        rf = ri[full]
+        self.tail[rf, s[full], a[full], old[full]] -= 1
+        self.head[rf, s[full], a[full], old[full]] += 1
+        self.tail[ri, s, a, s_next] += 1
+        self.hist[ri, s, a, slot] = s_next
+        self.n[ri, s, a] = n + 1
+        zh, z = zeta_rows(self.head[ri, s, a], self.tail[ri, s, a], self.prior, self.alpha, self.margin)
+        self.zeta_hat[ri, s, a] = zh
+        self.zeta[ri, s, a] = z
+
+
+class _TrackerProgress:
+    """The same statistics through :class:`zeta_theory.ProgressTracker` (full recomputation)."""
+
+    def __init__(self, n_runs, n_states, n_actions, k, prior, alpha, margin="paper"):
+        from . import ProgressTracker  # type: ignore[attr-defined]
+        from .learners import DirichletLearner  # type: ignore[import-not-found]
+
+        self.tracker = ProgressTracker(n_states, n_actions, n_states, k, DirichletLearner(prior), alpha,
+                                       margin=margin, n_runs=n_runs)
+        self.k = k
+
+    def update(self, s, a, s_next):
+        self.tracker.update(s, a, s_next)
+
+    @property
+    def n(self):
+        return self.tracker.n
+
+    @property
+    def zeta(self):
+        return np.asarray(self.tracker.zeta, dtype=np.float64)
+
+    @property
+    def zeta_hat(self):
+        return np.asarray(self.tracker.zeta_hat, dtype=np.float64)
+
+
+# ----------------------------------------------------------------------------- strategies
+@dataclass
+class Strategy:
+    """Base class: what makes an agent explore. Subclasses override the hooks below."""
+
+    name: str = field(default="greedy", init=False)
+    epsilon: float = field(default=0.0, init=False)
+
+    def setup(self, agent: "LockstepAgent") -> None:
+        """Allocate per-run arrays once the agent's shapes are known."""
+
+    def model_prior(self, agent) -> np.ndarray | None:
+        """Pseudo-counts (broadcastable to (R, S, A, S)) added to the counts in the model mean."""
+        return None
+
+    def observe(self, agent, s, a, s_next) -> None:
+        """Called after the agent's counts are updated with one transition per run."""
+
+    def unknown(self, agent) -> np.ndarray | None:
+        """Boolean (R, S, A): pairs planned optimistically."""
+        return None
+
+    def bonus(self, agent) -> np.ndarray | None:
+        """Additive reward bonus (R, S, A)."""
+        return None
+
+    def params(self) -> dict:
+        out = {}
+        for k, v in self.__dict__.items():
+            if k.startswith("_"):
+                continue
+            if isinstance(v, np.ndarray):
+                out[k] = {"shape": list(v.shape), "min": float(v.min()), "max": float(v.max()), "mean": float(v.mean())}
+            else:
+                out[k] = v
+        return out
+
+
+def _per_pair(x, name, agent, *, low, low_open=False, integer=False):
+    arr = np.asarray(x, dtype=np.float64)
+    if arr.ndim == 0:
+        v = check_real(float(arr), name, low=low, low_open=low_open)
+        arr = np.full((agent.n_runs, agent.n_states, agent.n_actions), v)
+    else:
+        try:
+            arr = np.array(np.broadcast_to(arr, (agent.n_runs, agent.n_states, agent.n_actions)))
+        except ValueError:
+            raise ValueError(f"{name} must be a scalar or broadcast to (R, S, A) = "
+                             f"{(agent.n_runs, agent.n_states, agent.n_actions)}, got shape {arr.shape}") from None
+        bad = ~np.isfinite(arr) | (arr <= low if low_open else arr < low)
+        if bad.any():
+            raise ValueError(f"{name}={arr[bad].flat[0]!r} must be {'>' if low_open else '>='} {low} (per-pair array)")
+    return arr
+
+
+@dataclass
+class EpsilonGreedy(Strategy):
+    """Model-based epsilon-greedy with optimistic initial values: a never-tried pair is planned at
+    ``r_max / (1 - gamma)``; with probability ``epsilon`` the agent acts uniformly at random."""
+
+    epsilon: float = 0.1
+    optimistic: bool = True
+
+    def __post_init__(self):
+        self.name = "epsilon-greedy"
+        self.epsilon = check_real(self.epsilon, "epsilon", low=0.0, high=1.0)
+
+    def unknown(self, agent):
+        return agent.n == 0 if self.optimistic else None
+
+
+@dataclass
+class RMax(Strategy):
+    """R-MAX: a pair is unknown while ``n(s, a) + prior_total < m(s, a)``.
+
+    ``m`` is a scalar or a per-pair array broadcastable to (R, S, A) (thresholds matched to each
+    cell's noise, or random ones). ``prior``: optional pseudo-counts (R, S, A, S) added to the
+    counts in the model mean; with ``count_prior=True`` they also count as visits (DESIGN
+    section 4, experiment 2: "translated to counts for R-MAX")."""
+
+    m: object = 10
+    prior: object = None
+    count_prior: bool = True
+
+    def __post_init__(self):
+        self.name = "R-MAX"
+        m = np.asarray(self.m, dtype=np.float64)
+        if not np.isfinite(m).all() or (m < 1).any():
+            raise ValueError(f"m={self.m!r} must be >= 1")
+
+    def setup(self, agent):
+        self._m = _per_pair(self.m, "m", agent, low=1.0)
+        self._prior = None if self.prior is None else np.broadcast_to(
+            np.asarray(self.prior, dtype=np.float64), agent.counts.shape)
+        self._prior_tot = 0.0 if self._prior is None or not self.count_prior else self._prior.sum(-1)
+
+    def model_prior(self, agent):
+        return self._prior
+
+    def unknown(self, agent):
+        return agent.n + self._prior_tot < self._m
+
+
+@dataclass
+class BEB(Strategy):
+    """Bayesian exploration bonus (Kolter & Ng 2009): Dirichlet prior ``prior`` (R, S, A, S) or
+    (S, A, S) in the model mean and bonus ``beta / (1 + n_eff(s, a))`` where ``n_eff`` is the
+    posterior total (``bonus_count="posterior"``: visits + prior total, as in Kolter & Ng) or the
+    visits alone (``"visits"``)."""
+
+    beta: float = 1.0
+    prior: object = None
+    bonus_count: str = "posterior"
+
+    def __post_init__(self):
+        self.name = "BEB"
+        self.beta = check_real(self.beta, "beta", low=0.0)
+        self.bonus_count = check_choice(self.bonus_count, "bonus_count", ("posterior", "visits"))
+        if self.prior is not None:
+            p = np.asarray(self.prior, dtype=np.float64)
+            if not np.isfinite(p).all() or (p < 0).any():
+                raise ValueError("prior must hold finite pseudo-counts >= 0")
+
+    def setup(self, agent):
+        self._prior = None if self.prior is None else np.broadcast_to(
+            np.asarray(self.prior, dtype=np.float64), agent.counts.shape)
+        self._prior_tot = 0.0 if self._prior is None else self._prior.sum(-1)
+
+    def model_prior(self, agent):
+        return self._prior
+
+    def bonus(self, agent):
+        n_eff = agent.n + (self._prior_tot if self.bonus_count == "posterior" else 0.0)
+        return self.beta / (1.0 + n_eff)
+
+
+@dataclass
+class _ZetaBase(Strategy):
+    k: int = 10
+    alpha: float = 0.0
+    learner_prior: float = 0.01
+    negative: str = "clip"
+    before_k: str = "unknown"
+    margin: str = "paper"
+    progress: str = "incremental"
+
+    def _check(self):
+        self.k = check_int(self.k, "k", low=1)
+        self.alpha = check_real(self.alpha, "alpha", low=0.0)
+        self.learner_prior = check_real(self.learner_prior, "learner_prior", low=0.0)
+        self.negative = check_choice(self.negative, "negative", ("clip", "abs"))
+        self.before_k = check_choice(self.before_k, "before_k", ("unknown", "known"))
+        self.margin = check_choice(self.margin, "margin", ("paper", "eq12"))
+        self.progress = check_choice(self.progress, "progress", ("incremental", "tracker"))
+
+    def setup(self, agent):
+        cls = IncrementalProgress if self.progress == "incremental" else _TrackerProgress
+        self._prog = cls(agent.n_runs, agent.n_states, agent.n_actions, self.k, self.learner_prior,
+                         self.alpha, self.margin)
+
+    def observe(self, agent, s, a, s_next):
+        self._prog.update(s, a, s_next)
+
+    def zeta_values(self) -> np.ndarray:
+        """zeta after the negative-value rule, +inf (or 0) where undefined (n <= k)."""
+        z = np.array(self._prog.zeta, dtype=np.float64)
+        z = np.maximum(z, 0.0) if self.negative == "clip" else np.abs(z)
+        undefined = np.asarray(self._prog.n) <= self.k
+        z[undefined | np.isnan(z)] = np.inf if self.before_k == "unknown" else 0.0
+        return z
+
+
+@dataclass
+class ZetaRMax(_ZetaBase):
+    """zeta-R-MAX (eq. 2): a pair is unknown unless ``zeta(s, a) < m``."""
+
+    m: float = 1.0
+
+    def __post_init__(self):
+        self.name = "zeta-R-MAX"
+        self._check()
+        self.m = check_real(self.m, "m", low=0.0, low_open=True)
+
+    def unknown(self, agent):
+        return ~(self.zeta_values() < self.m)
+
+
+@dataclass
+class ZetaEB(_ZetaBase):
+    """zeta-EB (eq. 3): bonus ``beta / (1 + 1/sqrt(zeta))`` (= ``beta`` where zeta is +inf, 0 where 0)."""
+
+    beta: float = 1.0
+    bayesian: bool = False
+
+    def __post_init__(self):
+        self.name = "zeta-EB"
+        self._check()
+        self.beta = check_real(self.beta, "beta", low=0.0)
+
+    def model_prior(self, agent):
+        return self.learner_prior if self.bayesian and self.learner_prior > 0 else None
+
+    def bonus(self, agent):
+        z = self.zeta_values()
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sq = np.sqrt(z)
+            frac = np.where(np.isinf(sq), 1.0, sq / (1.0 + sq))
+        return self.beta * frac
+
+
+# ----------------------------------------------------------------------------- the core
+class LockstepAgent:
+    """R independent runs of one model-based agent, advanced together.
+
+    Parameters
+    ----------
+    n_states, n_actions : sizes of the MDP (the states are known from the start).
+    strategy : a :class:`Strategy` (one per agent; it may hold per-run arrays).
+    gamma : discount in (0, 1).
+    seeds : one seed (int / SeedSequence) per run for the agent's own randomness (epsilon draws).
+    r_max : the optimistic reward (default 1, the goal reward).
+    planner : "pi" (exact policy iteration, warm-started) or "vi" (value iteration, warm-started,
+        residual stop ``vi_tol``).
+    replan_every : recompute the acting policy every this many steps (1 = every step).
+    unvisited_model : mean model of a never-tried pair without prior: "self" or "uniform".
+    optimism : "absorbing" (unknown pair pinned at r_max/(1-gamma)) or "reward" (reward r_max).
+    """
+
+    def __init__(self, n_states: int, n_actions: int, strategy: Strategy, *, gamma: float = 0.95, seeds=(0,),
+                 r_max: float = 1.0, planner: str = "pi", replan_every: int = 1, vi_tol: float = 1e-6,
+                 unvisited_model: str = "self", optimism: str = "absorbing"):
+        self.n_states = S = check_int(n_states, "n_states", low=1)
+        self.n_actions = A = check_int(n_actions, "n_actions", low=1)
+        if not isinstance(strategy, Strategy):
+            raise TypeError(f"strategy={strategy!r} must be a Strategy")
+        self.strategy = strategy
+        self.gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
+        self.r_max = check_real(r_max, "r_max")
+        self.planner = check_choice(planner, "planner", ("pi", "vi"))
+        self.replan_every = check_int(replan_every, "replan_every", low=1)
+        self.vi_tol = check_real(vi_tol, "vi_tol", low=0.0, low_open=True)
+        self.unvisited_model = check_choice(unvisited_model, "unvisited_model", ("self", "uniform"))
+        self.optimism = check_choice(optimism, "optimism", ("absorbing", "reward"))
+        seeds = list(seeds)
+        if not seeds:
+            raise ValueError("seeds=[] must hold one seed per run")
+        self.n_runs = R = len(seeds)
+        self.streams = RunStreams(seeds)
+        self.counts = np.zeros((R, S, A, S))
+        self.n = np.zeros((R, S, A))
+        self.R_hat = np.zeros((R, S))
+        self.T_hat = np.zeros((R, S, A, S))
+        self._ri = np.arange(R)
+        strategy.setup(self)
+        prior = strategy.model_prior(self)
+        self._prior = None if prior is None else np.broadcast_to(np.asarray(prior, dtype=np.float64), (R, S, A, S))
+        self._prior_tot = None if self._prior is None else self._prior.sum(-1)
+        self._init_model()
+        self.policy = np.zeros((R, S), dtype=np.intp)
+        self.model_policy = np.zeros((R, S), dtype=np.intp)
+        self.V = np.zeros((R, S))
+        self.last_residual = np.zeros(R)
+        self._steps_since_plan = 0
+        self.n_plans = 0
+        self.plan()
+
+    # -- model
+    def _default_rows(self):
+        S = self.n_states
+        if self.unvisited_model == "uniform":
+            return np.full((self.n_runs, S, self.n_actions, S), 1.0 / S)
+        rows = np.zeros((self.n_runs, S, self.n_actions, S))
+        idx = np.arange(S)
+        rows[:, idx, :, idx] = 1.0
+        return rows
+
+    def _init_model(self):
+        if self._prior is None:
+            self.T_hat = self._default_rows()
+        else:
+            tot = self._prior_tot[..., None]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                T = np.where(tot > 0, self._prior / np.where(tot > 0, tot, 1.0), 0.0)
+            self.T_hat = np.where(tot > 0, T, self._default_rows())
+
+    def _update_rows(self, s, a):
+        ri = self._ri
+        c = self.counts[ri, s, a]
+        n = self.n[ri, s, a][:, None]
+        if self._prior is None:
+            self.T_hat[ri, s, a] = c / n
+        else:
+            p = self._prior[ri, s, a]
+            self.T_hat[ri, s, a] = (c + p) / (n + self._prior_tot[ri, s, a][:, None])
+
+    # -- acting
+    def act(self, states) -> np.ndarray:
+        """Actions (R,) for the current states (R,), epsilon-random where the strategy says so."""
+        states = np.asarray(states, dtype=np.intp)
+        a = self.policy[self._ri, states]
+        eps = self.strategy.epsilon
+        if eps > 0:
+            u = self.streams.next()
+            v = self.streams.next()
+            rand = u < eps
+            a = np.where(rand, np.minimum((v * self.n_actions).astype(np.intp), self.n_actions - 1), a)
+        return a
+
+    def observe(self, s, a, s_next, reward) -> None:
+        """Learn from one transition per run: (R,) arrays; ``reward`` is received on arriving in ``s_next``."""
+        ri = self._ri
+        s = np.asarray(s, dtype=np.intp)
+        a = np.asarray(a, dtype=np.intp)
+        s_next = np.asarray(s_next, dtype=np.intp)
+        self.counts[ri, s, a, s_next] += 1
+        self.n[ri, s, a] += 1
+        self.R_hat[ri, s_next] = reward
+        self._update_rows(s, a)
+        self.strategy.observe(self, s, a, s_next)
+        self._steps_since_plan += 1
+        if self._steps_since_plan >= self.replan_every:
+            self.plan()
+
+    # -- planning
+    def model_rewards(self) -> np.ndarray:
+        """``r_hat(s, a) = sum_s' T_hat(s, a, s') R_hat(s')`` (R, S, A), no bonus."""
+        R, S, A = self.n_runs, self.n_states, self.n_actions
+        return np.matmul(self.T_hat.reshape(R, S * A, S), self.R_hat[..., None])[..., 0].reshape(R, S, A)
+
+    def planning_model(self) -> tuple[np.ndarray, np.ndarray]:
+        """The (T, r) the acting policy is optimal for: model mean, bonus, optimistic unknown pairs."""
+        r = self.model_rewards()
+        b = self.strategy.bonus(self)
+        if b is not None:
+            r = r + b
+        T = self.T_hat
+        unk = self.strategy.unknown(self)
+        if unk is not None and unk.any():
+            if self.optimism == "absorbing":
+                T = np.where(unk[..., None], 0.0, T)
+                r = np.where(unk, self.r_max / (1.0 - self.gamma), r)
+            else:
+                r = np.where(unk, self.r_max, r)
+        return T, r
+
+    def _solve(self, T, r, policy0, V0):
+        if self.planner == "pi":
+            return policy_iteration(T, r, self.gamma, policy0=policy0)
+        return value_iteration(T, r, self.gamma, V0=V0, tol=self.vi_tol)
+
+    def plan(self) -> None:
+        """Recompute the acting policy (warm-started)."""
+        T, r = self.planning_model()
+        res = self._solve(T, r, self.policy, self.V)
+        self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
+        self._steps_since_plan = 0
+        self.n_plans += 1
+
+    def greedy_model_policy(self) -> np.ndarray:
+        """The optimal policy (R, S) of the learned model: mean transitions, learned rewards, no bonus."""
+        res = policy_iteration(self.T_hat, self.model_rewards(), self.gamma, policy0=self.model_policy)
+        self.model_policy = res.policy
+        return res.policy
+
+    def acting_policy(self) -> np.ndarray:
+        """The agent's current behaviour: (R, S) actions, or (R, S, A) probabilities with epsilon > 0."""
+        eps = self.strategy.epsilon
+        if eps <= 0:
+            return self.policy
+        P = np.full((self.n_runs, self.n_states, self.n_actions), eps / self.n_actions)
+        P[self._ri[:, None], np.arange(self.n_states)[None, :], self.policy] += 1.0 - eps
+        return P
+
+    def params(self) -> dict:
+        return {"strategy": self.strategy.name, **self.strategy.params(), "gamma": self.gamma, "r_max": self.r_max,
+                "planner": self.planner, "replan_every": self.replan_every, "unvisited_model": self.unvisited_model,
+                "optimism": self.optimism}

@@ -1,0 +1,398 @@
+"""The paper's three experiments (Section 4; DESIGN section 4), run in lockstep over runs.
+
+* :func:`run_agent` simulates R runs of one agent on an MDP (optionally with a change of dynamics
+  at a given step) and records, every ``record_every`` steps, two policy value errors at the start
+  state, both evaluated exactly (linear solves) in the *true* current model:
+
+  - ``model``: ``V*(s_I) - V^{pi_That}(s_I)`` with ``pi_That`` optimal for the learned model (mean
+    transitions, learned rewards, no bonus) -- the paper's metric;
+  - ``agent``: ``V*(s_I) - V^{pi_agent}(s_I)`` with the agent's own acting policy (bonus,
+    optimism, epsilon) -- the replication's second metric.
+
+* :func:`experiment_agents` builds the five agents of experiment 1, 2 or 3 with the parameters of
+  :data:`AGENT_PARAMS` (see there for how they were chosen), :func:`run_experiment` runs them, and
+  :func:`evaluate_claims` scores the paper's claims with uncertainty.
+
+Seeds. Run ``i`` of experiment ``e`` draws everything from ``SeedSequence(seed, spawn_key=(e, i))``:
+its children are the environment's noise, the agent's noise, the random prior (experiment 2) and
+the change (experiment 3). All agents of an experiment see the same run seeds (common random
+numbers), and results do not depend on the number of workers.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, asdict
+
+import numpy as np
+
+from ._validation import check_choice, check_int, check_real
+from .agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from .gridworld import GAMMA, NOISY, change_all_path_states, change_one_path_state, make_gridworld
+from .mdp import FiniteMDP, expected_rewards, policy_evaluation
+from .planning import policy_iteration
+
+__all__ = [
+    "ExperimentConfig", "AGENT_PARAMS", "run_agent", "run_one", "run_seeds", "experiment_agents", "run_experiment",
+    "summarize", "evaluate_claims", "CLAIMS", "fit_parameters",
+]
+
+#: Agent parameters. Source: the published replication's parameters fitted for the paper's
+#: metric (its ``main.py``, ``agent_param_opt``): epsilon 0.3; R-MAX m = 8 on ordinary cells and
+#: 12 on noisy cells; BEB beta = 7 with informative prior 2 x T; zeta-EB beta = 3, alpha = 0.1;
+#: zeta-R-MAX threshold 2, alpha = 0.3; zeta learner pseudo-count 0.01 for both zeta agents.
+#: ``fit_parameters`` re-runs a grid search around them (grid, budget and seed recorded).
+AGENT_PARAMS = {
+    "epsilon-greedy": {"epsilon": 0.3},
+    "R-MAX": {"m_other": 8, "m_noisy": 12},
+    "BEB": {"beta": 7.0, "prior_scale": 2.0},
+    "zeta-R-MAX": {"m": 2.0, "alpha": 0.3, "learner_prior": 0.01},
+    "zeta-EB": {"beta": 3.0, "alpha": 0.1, "learner_prior": 0.01},
+}
+
+
+@dataclass
+class ExperimentConfig:
+    """Settings of one experiment (defaults: the paper's and DESIGN section 4's)."""
+
+    experiment: int = 1
+    n_runs: int = 20
+    n_steps: int = 3000
+    reset_every: int = 30
+    k: int = 10
+    gamma: float = GAMMA
+    record_every: int = 10
+    change_at: int = 900
+    change: str = "one"          # experiment 3: "one" path state (the paper) or "all" (stronger)
+    converge_tol_fraction: float = 0.02   # converged: final error below this fraction of V*(s_I)
+    final_window_fraction: float = 0.1    # final error: mean over the last 10 % of the steps
+    slowdown_factor: float = 3.0          # "only moderately more steps": settling time ratio <= 3
+    agents: tuple = AGENT_NAMES
+    planner: str = "pi"
+    replan_every: int = 1
+
+    def __post_init__(self):
+        self.experiment = check_int(self.experiment, "experiment", low=1, high=3)
+        self.n_runs = check_int(self.n_runs, "runs", low=1)
+        self.n_steps = check_int(self.n_steps, "steps", low=1)
+        self.reset_every = check_int(self.reset_every, "reset_every", low=1)
+        self.k = check_int(self.k, "k", low=1)
+        self.gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
+        self.record_every = check_int(self.record_every, "record_every", low=1)
+        self.change_at = check_int(self.change_at, "change_at", low=0)
+        self.change = check_choice(self.change, "change", ("one", "all"))
+        for a in self.agents:
+            check_choice(a, "agent", AGENT_NAMES)
+        self.agents = tuple(self.agents)
+
+
+def run_seeds(seed: int, experiment: int, n_runs: int):
+    """Per run: (env, agent, prior, change) seed sequences."""
+    return [tuple(np.random.SeedSequence(seed, spawn_key=(experiment, i)).spawn(4)) for i in range(n_runs)]
+
+
+def run_agent(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, n_steps: int, reset_every: int = 30,
+              record_every: int = 10, gamma: float = GAMMA, change_at: int | None = None, T_after=None) -> dict:
+    """Simulate the agent's R runs for ``n_steps`` steps; return the recorded curves.
+
+    ``T_after`` (S, A, S) or (R, S, A, S) replaces the true dynamics from step ``change_at`` on.
+    Returns ``{"steps": (K,), "model_error": (R, K), "agent_error": (R, K), "v_star": (R, K)}``
+    with records at steps 0, record_every, ... and at the last step.
+    """
+    R, S, A = agent.n_runs, mdp.n_states, mdp.n_actions
+    if (agent.n_states, agent.n_actions) != (S, A):
+        raise ValueError(f"agent of shape {(agent.n_states, agent.n_actions)} does not match the MDP {(S, A)}")
+    n_steps = check_int(n_steps, "steps", low=1)
+    reset_every = check_int(reset_every, "reset_every", low=1)
+    record_every = check_int(record_every, "record_every", low=1)
+    env = RunStreams(env_seeds)
+    if len(env) != R:
+        raise ValueError(f"env_seeds has {len(env)} seeds for {R} runs")
+    ri = np.arange(R)
+    start = mdp.start
+    R_state = mdp.R if mdp.R.ndim == 1 else None
+    if R_state is None:
+        raise ValueError("run_agent needs rewards per state received on arrival (R of shape (S,))")
+
+    def set_true(T):
+        T = np.broadcast_to(np.asarray(T, dtype=np.float64), (R, S, A, S))
+        r = expected_rewards(T, R_state, "arrival")
+        opt = policy_iteration(T, r, gamma)
+        return T, np.cumsum(T, axis=-1), r, opt.V[:, start]
+
+    T_true, cdf, r_true, v_star = set_true(mdp.T)
+    steps = list(range(0, n_steps, record_every)) + [n_steps]
+    K = len(steps)
+    model_err = np.empty((R, K))
+    agent_err = np.empty((R, K))
+    vstar_rec = np.empty((R, K))
+    rec = 0
+    states = np.full(R, start, dtype=np.intp)
+
+    def record(j):
+        pm = agent.greedy_model_policy()
+        model_err[:, j] = v_star - policy_evaluation(T_true, r_true, pm, gamma)[:, start]
+        agent_err[:, j] = v_star - policy_evaluation(T_true, r_true, agent.acting_policy(), gamma)[:, start]
+        vstar_rec[:, j] = v_star
+
+    for t in range(n_steps):
+        if change_at is not None and T_after is not None and t == change_at:
+            T_true, cdf, r_true, v_star = set_true(T_after)
+        if t == steps[rec]:
+            record(rec)
+            rec += 1
+        if t > 0 and t % reset_every == 0:
+            states[:] = start
+        a = agent.act(states)
+        u = env.next()
+        row = cdf[ri, states, a]
+        s_next = np.minimum((row < u[:, None]).sum(-1), S - 1)
+        agent.observe(states, a, s_next, R_state[s_next])
+        states = s_next
+    record(rec)
+    return {"steps": np.asarray(steps), "model_error": model_err, "agent_error": agent_err, "v_star": vstar_rec}
+
+
+def _informative_prior(T, scale):
+    return scale * np.asarray(T)
+
+
+def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None) -> dict:
+    """The agents of ``cfg.experiment`` as ``{name: LockstepAgent}``, with per-run parameters.
+
+    Experiment 1 and 3: BEB gets the informative prior ``prior_scale * T`` (T before any change),
+    R-MAX thresholds ``m_noisy`` on noisy cells and ``m_other`` elsewhere. Experiment 2: in each
+    run, BEB's and R-MAX's prior pseudo-counts are i.i.d. uniform between the lowest and highest
+    entries of the informative prior, on every successor; R-MAX counts them as visits ("translated to
+    counts"), and R-MAX's thresholds are uniform integers between the lowest and highest informative
+    thresholds. The zeta agents and epsilon-greedy get no knowledge.
+    """
+    params = {**AGENT_PARAMS, **(params or {})}
+    S, A = mdp.n_states, mdp.n_actions
+    R = cfg.n_runs
+    noisy = list(mdp.meta.get("noisy", NOISY))
+    agent_seeds = [s[1] for s in seeds]
+    out = {}
+    common = dict(gamma=cfg.gamma, seeds=agent_seeds, r_max=float(max(mdp.R.max(), 0.0) or 1.0),
+                  planner=cfg.planner, replan_every=cfg.replan_every)
+    p_rm, p_beb = params["R-MAX"], params["BEB"]
+    m_inf = np.full((S, A), float(p_rm["m_other"]))
+    m_inf[noisy] = float(p_rm["m_noisy"])
+    prior_inf = _informative_prior(mdp.T, p_beb["prior_scale"])
+    if cfg.experiment == 2:
+        lo, hi = float(prior_inf.min()), float(prior_inf.max())
+        m_lo, m_hi = int(m_inf.min()), int(m_inf.max())
+        priors = np.empty((R, S, A, S))
+        m_rand = np.empty((R, S, A))
+        for i, s in enumerate(seeds):
+            g = np.random.default_rng(s[2])
+            priors[i] = g.uniform(lo, hi, size=(S, A, S))
+            m_rand[i] = g.integers(m_lo, m_hi + 1, size=(S, A))
+        rm_strategy = lambda: RMax(m=m_rand, prior=priors, count_prior=True)  # noqa: E731
+        beb_prior = priors
+    else:
+        rm_strategy = lambda: RMax(m=m_inf)  # noqa: E731
+        beb_prior = prior_inf
+    for name in cfg.agents:
+        if name == "epsilon-greedy":
+            strat = EpsilonGreedy(epsilon=params[name]["epsilon"])
+        elif name == "R-MAX":
+            strat = rm_strategy()
+        elif name == "BEB":
+            strat = BEB(beta=p_beb["beta"], prior=beb_prior)
+        elif name == "zeta-R-MAX":
+            p = params[name]
+            strat = ZetaRMax(m=p["m"], alpha=p["alpha"], k=cfg.k, learner_prior=p["learner_prior"])
+        else:
+            p = params[name]
+            strat = ZetaEB(beta=p["beta"], alpha=p["alpha"], k=cfg.k, learner_prior=p["learner_prior"])
+        out[name] = LockstepAgent(S, A, strat, **common)
+    return out
+
+
+def _change(cfg, mdp, seeds):
+    if cfg.experiment != 3:
+        return None, None
+    T_after = np.empty((cfg.n_runs,) + mdp.T.shape)
+    states = []
+    fn = change_one_path_state if cfg.change == "one" else change_all_path_states
+    for i, s in enumerate(seeds):
+        T_after[i], st = fn(mdp, np.random.default_rng(s[3]), gamma=cfg.gamma)
+        states.append(st)
+    return T_after, states
+
+
+def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, params=None) -> dict:
+    """One agent of one experiment (all runs in lockstep): curves, timing and parameters."""
+    cfg = ExperimentConfig(**{**asdict(cfg), "agents": (agent_name,)})
+    seeds = run_seeds(seed, cfg.experiment, cfg.n_runs)
+    agent = experiment_agents(cfg, mdp, seeds, params)[agent_name]
+    T_after, changed = _change(cfg, mdp, seeds)
+    t0 = time.perf_counter()
+    res = run_agent(mdp, agent, [s[0] for s in seeds], n_steps=cfg.n_steps, reset_every=cfg.reset_every,
+                    record_every=cfg.record_every, gamma=cfg.gamma,
+                    change_at=cfg.change_at if cfg.experiment == 3 else None, T_after=T_after)
+    res["seconds"] = time.perf_counter() - t0
+    res["params"] = agent.params()
+    res["changed_states"] = changed
+    res["n_plans"] = agent.n_plans
+    return res
+
+
+def summarize(curves: np.ndarray) -> dict:
+    """Mean, standard deviation (ddof=1) and standard error across runs (axis 0)."""
+    R = curves.shape[0]
+    sd = curves.std(axis=0, ddof=1) if R > 1 else np.zeros(curves.shape[1:])
+    return {"mean": curves.mean(axis=0), "std": sd, "stderr": sd / np.sqrt(R)}
+
+
+def run_experiment(cfg: ExperimentConfig, mdp: FiniteMDP | None = None, seed: int = 0, params=None) -> dict:
+    """All agents of one experiment, serially (see ``verify.experiments_cli`` for parallel runs)."""
+    mdp = make_gridworld() if mdp is None else mdp
+    return {name: run_one(cfg, mdp, name, seed, params) for name in cfg.agents}
+
+
+# ----------------------------------------------------------------------------- claims and verdicts
+#: The paper's Section 4 claims: (experiment, id, text, agents, kind)
+CLAIMS = [
+    (1, "1a", "With correct assumptions R-MAX and BEB converge to the optimal policy", ("R-MAX", "BEB"), "converges"),
+    (1, "1b", "zeta-R-MAX and zeta-EB converge to the correct final policy without that knowledge",
+     ("zeta-R-MAX", "zeta-EB"), "converges"),
+    (1, "1c", "zeta-R-MAX and zeta-EB need only moderately more steps than R-MAX and BEB",
+     ("zeta-R-MAX", "zeta-EB"), "moderately_slower"),
+    (1, "1d", "epsilon-greedy does not find the optimal policy in reasonable time", ("epsilon-greedy",), "fails"),
+    (2, "2a", "With wrong priors/thresholds R-MAX and BEB do not converge to the optimal policy",
+     ("R-MAX", "BEB"), "fails"),
+    (2, "2b", "zeta-R-MAX and zeta-EB again converge to the optimal policy", ("zeta-R-MAX", "zeta-EB"), "converges"),
+    (3, "3a", "After the change at step 900, R-MAX and BEB cannot compensate", ("R-MAX", "BEB"), "fails"),
+    (3, "3b", "After the change, zeta-R-MAX and zeta-EB refocus and recover the optimal policy",
+     ("zeta-R-MAX", "zeta-EB"), "converges"),
+]
+
+
+def _final_errors(res, cfg, metric):
+    steps = res["steps"]
+    w = steps >= (1.0 - cfg.final_window_fraction) * cfg.n_steps
+    return res[metric][:, w].mean(axis=1)
+
+
+def _settling_times(res, cfg, tol, metric):
+    """Per run: first recorded step from which the error stays below ``tol`` (n_steps if never)."""
+    err = res[metric]
+    steps = res["steps"]
+    start = cfg.change_at if cfg.experiment == 3 else 0
+    ok = err <= tol
+    out = np.full(err.shape[0], float(cfg.n_steps))
+    for i in range(err.shape[0]):
+        bad = np.nonzero(~ok[i] | (steps < start))[0]
+        last_bad = bad.max() if bad.size else -1
+        if last_bad + 1 < len(steps):
+            out[i] = steps[last_bad + 1] - start
+    return out
+
+
+def _t_ci(x, confidence=0.95):
+    from scipy import stats
+
+    x = np.asarray(x, dtype=np.float64)
+    m = float(x.mean())
+    if x.size < 2 or np.all(x == x[0]):
+        return m, m, m
+    se = float(x.std(ddof=1) / np.sqrt(x.size))
+    q = float(stats.t.ppf(0.5 + confidence / 2, x.size - 1))
+    return m, m - q * se, m + q * se
+
+
+def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_error", confidence: float = 0.95,
+                    bootstrap: int = 2000, seed: int = 0) -> list[dict]:
+    """Score :data:`CLAIMS` on ``results[experiment][agent]`` (outputs of :func:`run_one`).
+
+    * "converges": the final error (mean over the last ``final_window_fraction`` of the steps, per
+      run) has a ``confidence`` t-interval across runs entirely below ``tol`` (reproduced), entirely
+      above (not reproduced), or straddling it (inconclusive). ``tol`` is
+      ``converge_tol_fraction * V*(s_I)``.
+    * "fails": the mirror image (reproduced when the interval lies above ``tol``).
+    * "moderately_slower": the ratio of mean settling times (zeta agent / its original, runs that
+      never settle count as the full length) with a bootstrap interval over runs; reproduced when
+      the interval lies below ``slowdown_factor``, not reproduced when above, and the zeta agent
+      must also converge.
+    A claim whose experiment or agents were not run is omitted.
+    """
+    rng = np.random.default_rng(seed)
+    out = []
+    partner = {"zeta-R-MAX": "R-MAX", "zeta-EB": "BEB"}
+    for exp, cid, text, agents, kind in CLAIMS:
+        if exp not in results or any(a not in results[exp] for a in agents):
+            continue
+        cfg = cfg_by_exp[exp]
+        rows, verdicts = [], []
+        for a in agents:
+            res = results[exp][a]
+            vstar = float(np.mean(res["v_star"][:, -1]))
+            tol = cfg.converge_tol_fraction * vstar
+            fin = _final_errors(res, cfg, metric)
+            m, lo, hi = _t_ci(fin, confidence)
+            row = {"agent": a, "final_error_mean": m, "ci_low": lo, "ci_high": hi, "tol": tol,
+                   "converged_runs": int((fin <= tol).sum()), "runs": int(fin.size)}
+            if kind == "converges":
+                v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
+            elif kind == "fails":
+                v = "reproduced" if lo > tol else ("not reproduced" if hi < tol else "inconclusive")
+            else:
+                p = partner[a]
+                if p not in results[exp]:
+                    continue
+                t_z = _settling_times(res, cfg, tol, metric)
+                t_o = _settling_times(results[exp][p], cfg, tol, metric)
+                ratios = []
+                for _ in range(bootstrap):
+                    i = rng.integers(t_z.size, size=t_z.size)
+                    j = rng.integers(t_o.size, size=t_o.size)
+                    ratios.append(t_z[i].mean() / max(t_o[j].mean(), cfg.record_every))
+                rlo, rhi = np.quantile(ratios, [(1 - confidence) / 2, (1 + confidence) / 2])
+                ratio = t_z.mean() / max(t_o.mean(), cfg.record_every)
+                row.update({"compared_with": p, "settling_mean": float(t_z.mean()),
+                            "settling_mean_original": float(t_o.mean()), "ratio": float(ratio),
+                            "ratio_ci_low": float(rlo), "ratio_ci_high": float(rhi),
+                            "factor": cfg.slowdown_factor})
+                conv = hi < tol
+                if conv and rhi <= cfg.slowdown_factor:
+                    v = "reproduced"
+                elif lo > tol or rlo > cfg.slowdown_factor:
+                    v = "not reproduced"
+                else:
+                    v = "inconclusive"
+            row["verdict"] = v
+            rows.append(row)
+            verdicts.append(v)
+        if not verdicts:
+            continue
+        if all(v == "reproduced" for v in verdicts):
+            verdict = "reproduced"
+        elif any(v == "not reproduced" for v in verdicts):
+            verdict = "not reproduced"
+        else:
+            verdict = "inconclusive"
+        out.append({"experiment": exp, "id": cid, "claim": text, "kind": kind, "metric": metric,
+                    "verdict": verdict, "per_agent": rows})
+    return out
+
+
+def fit_parameters(agent_name: str, grid: dict, *, experiment: int = 1, n_runs: int = 10, n_steps: int = 1500,
+                   seed: int = 12345, mdp: FiniteMDP | None = None) -> list[dict]:
+    """Grid search of one agent's parameters on one experiment: the score is the mean policy value
+    error (model metric) over all recorded steps (area under the curve, lower is better). The seed
+    is separate from the evaluation seeds. Returns one row per grid point, best first."""
+    import itertools
+
+    mdp = make_gridworld() if mdp is None else mdp
+    keys = sorted(grid)
+    rows = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        p = dict(AGENT_PARAMS[agent_name], **dict(zip(keys, values)))
+        cfg = ExperimentConfig(experiment=experiment, n_runs=n_runs, n_steps=n_steps)
+        res = run_one(cfg, mdp, agent_name, seed, {agent_name: p})
+        rows.append({"agent": agent_name, **p, "score": float(res["model_error"].mean()),
+                     "final": float(res["model_error"][:, -1].mean())})
+    rows.sort(key=lambda r: r["score"])
+    return rows

@@ -1,0 +1,310 @@
+"""The paper's 5x5 grid world (Fig. 1(a)), reconstructed as in DESIGN section 4.
+
+Layout (states numbered row by row from the top-left; I start, G goal, ``#`` negative, ``~`` noisy)::
+
+     I  ~  .  ~  .        0  1  2  3  4
+     .  #  #  #  .        5  6  7  8  9
+     .  ~  #  ~  G       10 11 12 13 14
+     .  .  .  .  .       15 16 17 18 19
+     .  .  .  .  .       20 21 22 23 24
+
+Actions: up, down, left, right, stay. A move lands on the cell itself or a neighbour. Each
+state-action's successor distribution is a Dirichlet sample over the cells reachable from the
+state (itself and its neighbours), rearranged so that the intended cell -- the neighbour in the
+action's direction, or the cell itself for *stay* and for a move into a wall -- gets the largest
+probability (the largest sampled entry is swapped onto the intended cell; the others keep their
+sampled order). Rewards are received on arriving in a state: 1 at the goal, -0.1 on the negative
+cells.
+
+Concentrations: the paper says 0.1 for noisy cells and 1.0 for the others ("literal" reading).
+Read literally, 0.1 gives *less* noisy rows, so later work swapped them ("swapped": noisy 1.0,
+others 0.1; the published replication's instance uses it). Both are available; the reading is
+recorded in every instance's ``meta``. :func:`row_entropy_report` measures both cell types.
+
+The instance (the sampled dynamics) has its own seed (``instance_seed``), kept apart from the
+agents' noise. :data:`DEFAULT_INSTANCE_SEED` is the first seed, searched from 0 upwards, whose
+instance under the default ("swapped") reading has the paper's property (the optimal policy's most
+likely path from I reaches G avoiding the noisy and negative cells); a test checks it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import as_rng, check_choice, check_int, check_real
+from .mdp import FiniteMDP, check_transitions
+from .planning import policy_iteration
+
+__all__ = [
+    "N_ROWS", "N_COLS", "START", "GOAL", "NEGATIVE", "NOISY", "ACTIONS", "READINGS",
+    "DEFAULT_INSTANCE_SEED", "DEFAULT_READING", "GAMMA",
+    "reachable", "intended", "grid_rewards", "grid_transitions", "make_gridworld", "load_instance",
+    "most_likely_path", "has_property", "PropertyShare", "property_share", "find_instance_seed",
+    "derangement", "permute_state_actions", "change_one_path_state", "change_all_path_states",
+    "row_entropy_report",
+]
+
+N_ROWS = 5
+N_COLS = 5
+START = 0
+GOAL = 14
+NEGATIVE = (6, 7, 8, 12)
+NOISY = (1, 3, 11, 13)
+ACTIONS = ("up", "down", "left", "right", "stay")
+GOAL_REWARD = 1.0
+NEGATIVE_REWARD = -0.1
+GAMMA = 0.95
+#: concentration (noisy cells, other cells) for each reading
+READINGS = {"literal": (0.1, 1.0), "swapped": (1.0, 0.1)}
+DEFAULT_READING = "swapped"
+#: first seed >= 0 whose "swapped" instance has the property (found by find_instance_seed(0, "swapped"))
+DEFAULT_INSTANCE_SEED = 34
+
+_MOVES = {0: (-1, 0), 1: (1, 0), 2: (0, -1), 3: (0, 1), 4: (0, 0)}
+
+
+def _rc(s: int) -> tuple[int, int]:
+    return divmod(int(s), N_COLS)
+
+
+def reachable(s: int) -> list[int]:
+    """Cells reachable from ``s`` in one step: itself, then its neighbours (up, down, left, right)."""
+    r, c = _rc(s)
+    out = [int(s)]
+    for a in range(4):
+        dr, dc = _MOVES[a]
+        rr, cc = r + dr, c + dc
+        if 0 <= rr < N_ROWS and 0 <= cc < N_COLS:
+            out.append(rr * N_COLS + cc)
+    return out
+
+
+def intended(s: int, a: int) -> int:
+    """The cell action ``a`` aims at from ``s`` (``s`` itself for stay and for a move into a wall)."""
+    r, c = _rc(s)
+    dr, dc = _MOVES[int(a)]
+    rr, cc = r + dr, c + dc
+    if 0 <= rr < N_ROWS and 0 <= cc < N_COLS:
+        return rr * N_COLS + cc
+    return int(s)
+
+
+def grid_rewards(goal: int = GOAL, negative=NEGATIVE, goal_reward: float = GOAL_REWARD,
+                 negative_reward: float = NEGATIVE_REWARD) -> np.ndarray:
+    R = np.zeros(N_ROWS * N_COLS)
+    R[list(negative)] = negative_reward
+    R[goal] = goal_reward
+    return R
+
+
+def grid_transitions(rng=None, *, reading: str = DEFAULT_READING, noisy=NOISY,
+                     concentrations: tuple[float, float] | None = None) -> np.ndarray:
+    """Sample ``T`` (25, 5, 25) as described in the module docstring.
+
+    ``concentrations=(noisy, other)`` overrides the ``reading``.
+    """
+    reading = check_choice(reading, "reading", READINGS)
+    c_noisy, c_other = READINGS[reading] if concentrations is None else concentrations
+    c_noisy = check_real(c_noisy, "concentration_noisy", low=0.0, low_open=True)
+    c_other = check_real(c_other, "concentration_other", low=0.0, low_open=True)
+    gen = as_rng(rng, "rng")
+    S, A = N_ROWS * N_COLS, len(ACTIONS)
+    T = np.zeros((S, A, S))
+    noisy = set(int(x) for x in noisy)
+    for s in range(S):
+        cells = reachable(s)
+        conc = c_noisy if s in noisy else c_other
+        for a in range(A):
+            p = gen.dirichlet(np.full(len(cells), conc))
+            if not np.isfinite(p).all() or p.sum() <= 0:  # underflow at tiny concentrations
+                p = np.zeros(len(cells))
+                p[0] = 1.0
+            j_int = cells.index(intended(s, a))
+            j_max = int(np.argmax(p))
+            p[j_int], p[j_max] = p[j_max], p[j_int]
+            T[s, a, cells] = p / p.sum()
+    return T
+
+
+def make_gridworld(instance_seed: int = DEFAULT_INSTANCE_SEED, *, reading: str = DEFAULT_READING,
+                   concentrations: tuple[float, float] | None = None) -> FiniteMDP:
+    """The grid world instance drawn with ``instance_seed`` (its own seed, apart from any agent's)."""
+    seed = check_int(instance_seed, "instance_seed", low=0)
+    T = grid_transitions(np.random.default_rng(seed), reading=reading, concentrations=concentrations)
+    conc = READINGS[reading] if concentrations is None else tuple(concentrations)
+    return FiniteMDP(T, grid_rewards(), START, {
+        "name": "lopes2012-grid", "instance_seed": seed, "reading": reading,
+        "concentration_noisy": float(conc[0]), "concentration_other": float(conc[1]),
+        "noisy": list(NOISY), "negative": list(NEGATIVE), "goal": GOAL, "shape": [N_ROWS, N_COLS],
+    })
+
+
+def load_instance(path) -> FiniteMDP:
+    """An MDP from an ``.npz`` with ``T`` (S, A, S) and ``R`` (S,) or (S, A), optional ``start``,
+    ``goal``, ``noisy``, ``negative`` (e.g. ``data/replication_instance.npz``)."""
+    try:
+        d = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"instance={str(path)!r} is not a readable .npz file ({exc})") from None
+    with d:
+        if "T" not in d or "R" not in d:
+            raise ValueError(f"instance={str(path)!r} must contain arrays 'T' and 'R', found {sorted(d.files)}")
+        T = check_transitions(d["T"], "T", atol=1e-6)
+        if T.ndim != 3:
+            raise ValueError(f"T of instance={str(path)!r} must have shape (S, A, S), got {T.shape}")
+        T = T / T.sum(-1, keepdims=True)
+        meta = {"name": str(path), "source": str(path)}
+        for key in ("goal", "noisy", "negative"):
+            if key in d:
+                meta[key] = np.asarray(d[key]).tolist()
+        if "actions" in d:
+            meta["actions"] = [str(x) for x in d["actions"]]
+        if T.shape[0] == N_ROWS * N_COLS:
+            meta.setdefault("shape", [N_ROWS, N_COLS])
+        start = int(d["start"]) if "start" in d else 0
+        return FiniteMDP(T, d["R"], start, meta)
+
+
+def most_likely_path(mdp: FiniteMDP, policy, max_len: int | None = None, stop=None) -> list[int]:
+    """Follow ``policy`` from the start, always to the most likely successor, until ``stop``
+    (default: the goal in ``mdp.meta``), a repeated state, or ``max_len`` states."""
+    policy = np.asarray(policy)
+    goal = mdp.meta.get("goal") if stop is None else stop
+    max_len = max_len or mdp.n_states + 1
+    path = [mdp.start]
+    while len(path) < max_len:
+        s = path[-1]
+        if goal is not None and s == goal:
+            break
+        nxt = int(np.argmax(mdp.T[s, int(policy[s])]))
+        if nxt in path:
+            path.append(nxt)
+            break
+        path.append(nxt)
+    return path
+
+
+def has_property(mdp: FiniteMDP, gamma: float = GAMMA, *, noisy=None, negative=None, goal=None) -> bool:
+    """The paper's property: the optimal policy's most likely path from the start reaches the goal
+    without entering a noisy or a negative cell."""
+    noisy = mdp.meta.get("noisy", NOISY) if noisy is None else noisy
+    negative = mdp.meta.get("negative", NEGATIVE) if negative is None else negative
+    goal = mdp.meta.get("goal", GOAL) if goal is None else goal
+    pol = policy_iteration(mdp.T, mdp.r, gamma).policy
+    path = most_likely_path(mdp, pol, stop=goal)
+    bad = set(int(x) for x in noisy) | set(int(x) for x in negative)
+    return path[-1] == goal and not (set(path) & bad)
+
+
+@dataclass(frozen=True)
+class PropertyShare:
+    """Share of random instances with the property: ``count`` of ``n``, ``share``, and a
+    ``confidence`` interval ``(low, high)`` by ``method`` ("clopper-pearson" or "wilson")."""
+
+    count: int
+    n: int
+    share: float
+    low: float
+    high: float
+    confidence: float
+    method: str
+    reading: str
+    first_seed: int
+
+
+def property_share(n_instances: int = 1000, *, first_seed: int = 0, reading: str = DEFAULT_READING,
+                   gamma: float = GAMMA, confidence: float = 0.95, method: str = "clopper-pearson") -> PropertyShare:
+    """Measure the share of instances (seeds ``first_seed .. first_seed + n - 1``) with the property."""
+    from scipy.stats import binomtest
+
+    n = check_int(n_instances, "n_instances", low=1)
+    first = check_int(first_seed, "first_seed", low=0)
+    confidence = check_real(confidence, "confidence", low=0.0, high=1.0, low_open=True, high_open=True)
+    method = check_choice(method, "method", ("clopper-pearson", "wilson"))
+    count = sum(has_property(make_gridworld(first + i, reading=reading), gamma) for i in range(n))
+    ci = binomtest(count, n).proportion_ci(confidence_level=confidence,
+                                            method="exact" if method == "clopper-pearson" else "wilson")
+    return PropertyShare(int(count), n, count / n, float(ci.low), float(ci.high), confidence, method, reading, first)
+
+
+def find_instance_seed(first_seed: int = 0, reading: str = DEFAULT_READING, gamma: float = GAMMA,
+                       max_tries: int = 10_000) -> int:
+    """The first seed ``>= first_seed`` whose instance has the property."""
+    first = check_int(first_seed, "first_seed", low=0)
+    for seed in range(first, first + check_int(max_tries, "max_tries", low=1)):
+        if has_property(make_gridworld(seed, reading=reading), gamma):
+            return seed
+    raise ValueError(f"max_tries={max_tries!r} must be larger: no instance with the property found")
+
+
+def derangement(n: int, rng=None) -> np.ndarray:
+    """A uniformly random permutation of ``range(n)`` without fixed points (n >= 2)."""
+    n = check_int(n, "n", low=2)
+    gen = as_rng(rng)
+    while True:
+        p = gen.permutation(n)
+        if not (p == np.arange(n)).any():
+            return p
+
+
+def permute_state_actions(T: np.ndarray, states, rng=None) -> np.ndarray:
+    """A copy of ``T`` where, for each state in ``states``, the rows are permuted among the
+    actions so that no action keeps its own row: ``T'[s, a] = T[s, sigma(a)]``, ``sigma(a) != a``."""
+    gen = as_rng(rng)
+    T2 = np.array(T, dtype=np.float64, copy=True)
+    for s in states:
+        sigma = derangement(T2.shape[-2], gen)
+        T2[..., int(s), :, :] = np.asarray(T)[..., int(s), sigma, :]
+    return T2
+
+
+def _path_states(mdp: FiniteMDP, gamma: float, include_goal: bool) -> list[int]:
+    pol = policy_iteration(mdp.T, mdp.r, gamma).policy
+    goal = mdp.meta.get("goal")
+    path = most_likely_path(mdp, pol, stop=goal)
+    return [s for s in dict.fromkeys(path) if include_goal or s != goal]
+
+
+def change_one_path_state(mdp: FiniteMDP, rng=None, *, gamma: float = GAMMA, include_goal: bool = False):
+    """Experiment 3's change: one random state on the optimal path (the most likely path of the
+    optimal policy, without the goal unless ``include_goal``) gets its rows deranged among its
+    actions. Returns ``(T_after, [state])``."""
+    gen = as_rng(rng)
+    states = _path_states(mdp, gamma, include_goal)
+    s = int(states[gen.integers(len(states))])
+    return permute_state_actions(mdp.T, [s], gen), [s]
+
+
+def change_all_path_states(mdp: FiniteMDP, rng=None, *, gamma: float = GAMMA, include_goal: bool = False):
+    """The stronger change: every optimal-path state's rows deranged. Returns ``(T_after, states)``."""
+    gen = as_rng(rng)
+    states = _path_states(mdp, gamma, include_goal)
+    return permute_state_actions(mdp.T, states, gen), states
+
+
+def _entropy_rows(T):
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = -np.where(T > 0, T * np.log(T), 0.0).sum(-1)
+    return h
+
+
+def row_entropy_report(mdp: FiniteMDP) -> dict:
+    """Mean successor entropy (nats) of noisy and of other cells' rows, and the theoretical
+    Dirichlet means for both readings over 5 outcomes."""
+    from scipy.special import digamma
+
+    H = _entropy_rows(mdp.T)
+    noisy = list(mdp.meta.get("noisy", NOISY))
+    other = [s for s in range(mdp.n_states) if s not in noisy]
+
+    def mean_dirichlet_entropy(c, K=5):
+        # E[H] of a symmetric Dirichlet(c) over K outcomes
+        return float(digamma(K * c + 1) - digamma(c + 1))
+
+    return {
+        "measured_mean_entropy_noisy": float(H[noisy].mean()),
+        "measured_mean_entropy_other": float(H[other].mean()),
+        "expected_entropy_5_outcomes": {f"concentration={c}": mean_dirichlet_entropy(c) for c in (0.1, 1.0)},
+    }
