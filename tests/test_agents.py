@@ -1,0 +1,200 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from zeta_theory.agents import (BEB, EpsilonGreedy, IncrementalProgress, LockstepAgent, RMax, ZetaEB, ZetaRMax,
+                                zeta_rows)
+from zeta_theory.experiments import run_agent
+from zeta_theory.gridworld import make_gridworld
+from zeta_theory.mdp import random_mdp
+
+MDP = make_gridworld()
+
+
+def strategies():
+    return {
+        "eps": lambda: EpsilonGreedy(epsilon=0.2),
+        "rmax": lambda: RMax(m=3),
+        "beb": lambda: BEB(beta=2.0, prior=0.5 * MDP.T),
+        "zrmax": lambda: ZetaRMax(m=1.0, alpha=0.3, k=3),
+        "zeb": lambda: ZetaEB(beta=2.0, alpha=0.1, k=3),
+    }
+
+
+def simulate(strategy_factory, seeds, n_steps=120, **kw):
+    seeds = [np.random.SeedSequence(s).spawn(2) for s in seeds]
+    agent = LockstepAgent(25, 5, strategy_factory(), gamma=0.95, seeds=[s[1] for s in seeds], **kw)
+    return run_agent(MDP, agent, [s[0] for s in seeds], n_steps=n_steps, reset_every=30, record_every=10), agent
+
+
+@pytest.mark.parametrize("name", list(strategies()))
+def test_lockstep_equals_one_at_a_time(name):
+    f = strategies()[name]
+    seeds = [3, 8, 21]
+    together, ag = simulate(f, seeds)
+    for i, s in enumerate(seeds):
+        alone, ag1 = simulate(f, [s])
+        assert np.array_equal(together["model_error"][i], alone["model_error"][0])
+        assert np.array_equal(together["agent_error"][i], alone["agent_error"][0])
+        assert np.array_equal(ag.counts[i], ag1.counts[0])
+
+
+@pytest.mark.parametrize("name", list(strategies()))
+def test_same_seed_twice_is_identical(name):
+    a, _ = simulate(strategies()[name], [5, 6])
+    b, _ = simulate(strategies()[name], [5, 6])
+    assert np.array_equal(a["model_error"], b["model_error"]) and np.array_equal(a["agent_error"], b["agent_error"])
+    c, _ = simulate(strategies()[name], [7, 6])
+    assert not (np.array_equal(a["model_error"][0], c["model_error"][0])
+                and np.array_equal(a["agent_error"][0], c["agent_error"][0]))
+
+
+def test_counts_and_model_mean_are_consistent():
+    _, ag = simulate(lambda: RMax(m=2), [1, 2], n_steps=200)
+    assert ag.counts.sum() == 2 * 200
+    assert np.array_equal(ag.counts.sum(-1), ag.n)
+    visited = ag.n > 0
+    assert np.allclose(ag.T_hat[visited], ag.counts[visited] / ag.n[visited][:, None])
+    # every observed transition is possible in the true MDP
+    assert not (ag.counts[:, MDP.T == 0] > 0).any()
+
+
+def test_rmax_unknown_pairs_pinned_optimistic():
+    _, ag = simulate(lambda: RMax(m=5), [4], n_steps=60)
+    T, r = ag.planning_model()
+    unk = ag.n < 5
+    assert np.all(r[unk] == pytest.approx(1.0 / 0.05)) and np.all(T[unk] == 0)
+    assert np.all(r[~unk] <= 1.0 + 1e-12)
+
+
+def test_beb_bonus_and_prior():
+    s = BEB(beta=4.0, prior=2.0 * MDP.T)
+    _, ag = simulate(lambda: s, [9], n_steps=50)
+    assert np.allclose(s.bonus(ag), 4.0 / (1.0 + ag.n + 2.0))
+    vis = ag.n[0] > 0
+    expect = (ag.counts[0] + 2.0 * MDP.T) / (ag.n[0] + 2.0)[..., None]
+    assert np.allclose(ag.T_hat[0][vis], expect[vis])
+    s2 = BEB(beta=4.0, prior=2.0 * MDP.T, bonus_count="visits")
+    _, ag2 = simulate(lambda: s2, [9], n_steps=50)
+    assert np.allclose(s2.bonus(ag2), 4.0 / (1.0 + ag2.n))
+
+
+def loo_oracle(seq, S, prior):
+    """Definition-literal CV: refit without each sample, score it."""
+    seq = list(seq)
+    losses = []
+    for i in range(len(seq)):
+        rest = seq[:i] + seq[i + 1:]
+        c = np.bincount(rest, minlength=S).astype(float)
+        p = (c[seq[i]] + prior) / (len(rest) + S * prior)
+        losses.append(-np.log(p))
+    losses = np.array(losses)
+    return losses.mean(), ((losses - losses.mean()) ** 2).mean()
+
+
+@settings(max_examples=40, deadline=None)
+@given(seq=st.lists(st.integers(0, 4), min_size=2, max_size=25), k=st.integers(1, 6),
+       prior=st.sampled_from([0.01, 0.5, 1.0]), alpha=st.floats(0, 2))
+def test_zeta_rows_matches_definition(seq, k, prior, alpha):
+    if len(seq) <= k:
+        return
+    S = 5
+    head = np.bincount(seq[:-k], minlength=S).astype(float)
+    tail = np.bincount(seq[-k:], minlength=S).astype(float)
+    cv_h, _ = loo_oracle(seq[:-k], S, prior)
+    cv_f, nu_f = loo_oracle(seq, S, prior)
+    zh, z = zeta_rows(head, tail, prior, alpha)
+    assert zh == pytest.approx(cv_h - cv_f, rel=1e-9, abs=1e-9)
+    assert z == pytest.approx(cv_h - cv_f + alpha * np.sqrt(nu_f), rel=1e-9, abs=1e-9)
+
+
+def test_incremental_progress_matches_recount():
+    rng = np.random.default_rng(0)
+    R, S, A, k = 3, 4, 2, 3
+    prog = IncrementalProgress(R, S, A, k, 0.1, 0.5)
+    seqs = {}
+    for _ in range(300):
+        s = rng.integers(S, size=R)
+        a = rng.integers(A, size=R)
+        sn = rng.integers(S, size=R)
+        prog.update(s, a, sn)
+        for r in range(R):
+            seqs.setdefault((r, s[r], a[r]), []).append(sn[r])
+    for (r, s, a), seq in seqs.items():
+        head = np.bincount(seq[:-k], minlength=S) if len(seq) > k else np.zeros(S)
+        tail = np.bincount(seq[-k:], minlength=S)
+        assert np.array_equal(prog.head[r, s, a], head) and np.array_equal(prog.tail[r, s, a], tail)
+        if len(seq) > k:
+            assert prog.zeta[r, s, a] == pytest.approx(zeta_rows(head, tail, 0.1, 0.5)[1])
+        else:
+            assert np.isnan(prog.zeta[r, s, a])
+
+
+def test_zeta_options():
+    s = ZetaEB(beta=2.0, alpha=0.0, k=2, negative="abs")
+    _, ag = simulate(lambda: s, [1], n_steps=200)
+    z = s.zeta_values()
+    undefined = ag.n <= 2
+    assert np.all(np.isinf(z[undefined]))
+    assert np.all(z[~undefined] >= 0)
+    b = s.bonus(ag)
+    assert np.allclose(b[undefined], 2.0)
+    assert np.allclose(b[~undefined], 2.0 * np.sqrt(z[~undefined]) / (1 + np.sqrt(z[~undefined])))
+    s2 = ZetaRMax(m=0.5, k=2, before_k="known")
+    _, ag2 = simulate(lambda: s2, [1], n_steps=50)
+    assert not s2.unknown(ag2)[ag2.n <= 2].any()
+
+
+def test_tracker_progress_equivalence():
+    pytest.importorskip("zeta_theory.tracker")
+    a = ZetaEB(beta=2.0, alpha=0.2, k=3, progress="incremental")
+    b = ZetaEB(beta=2.0, alpha=0.2, k=3, progress="tracker")
+    ra, aa = simulate(lambda: a, [2, 3], n_steps=150)
+    rb, ab = simulate(lambda: b, [2, 3], n_steps=150)
+    assert np.allclose(a.zeta_values(), b.zeta_values(), equal_nan=True)
+    assert np.array_equal(ra["model_error"], rb["model_error"])
+
+
+def test_vi_planner_and_replan_schedule_run():
+    r1, _ = simulate(lambda: RMax(m=3), [1], planner="vi", n_steps=60)
+    r2, ag = simulate(lambda: RMax(m=3), [1], replan_every=5, n_steps=60)
+    assert np.isfinite(r1["model_error"]).all() and np.isfinite(r2["model_error"]).all()
+    assert ag.n_plans == 1 + 60 // 5
+
+
+def test_errors_nonnegative_and_start_value():
+    res, _ = simulate(lambda: EpsilonGreedy(epsilon=0.1), [0, 1], n_steps=40)
+    assert np.all(res["model_error"] >= -1e-9) and np.all(res["agent_error"] >= -1e-9)
+    assert res["v_star"][0, 0] == pytest.approx(MDP.solve(0.95).V[0])
+
+
+def test_random_mdp_runs():
+    m = random_mdp(6, 3, rng=1)
+    seeds = np.random.SeedSequence(0).spawn(4)
+    ag = LockstepAgent(6, 3, ZetaRMax(m=1.0, k=2), seeds=seeds[:2])
+    res = run_agent(m, ag, seeds[2:], n_steps=50)
+    assert res["model_error"].shape == (2, 6)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: BEB(beta=-1.0), "beta="),
+    (lambda: ZetaEB(beta=-0.1), "beta="),
+    (lambda: RMax(m=0.5), "m="),
+    (lambda: ZetaRMax(k=0), "k="),
+    (lambda: ZetaEB(alpha=-1.0), "alpha="),
+    (lambda: ZetaRMax(alpha=-0.5), "alpha="),
+    (lambda: EpsilonGreedy(epsilon=1.5), "epsilon="),
+    (lambda: EpsilonGreedy(epsilon=-0.1), "epsilon="),
+    (lambda: ZetaRMax(negative="zero"), "negative="),
+    (lambda: LockstepAgent(25, 5, RMax(m=2), gamma=1.0), "gamma="),
+    (lambda: LockstepAgent(25, 5, RMax(m=2), gamma=0.0), "gamma="),
+    (lambda: LockstepAgent(25, 5, RMax(m=2), planner="x"), "planner="),
+])
+def test_bad_parameters(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_bad_per_pair_threshold():
+    with pytest.raises(ValueError, match="m="):
+        LockstepAgent(2, 2, RMax(m=np.array([[1.0, 0.0], [2.0, 2.0]])))
