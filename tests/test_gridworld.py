@@ -4,6 +4,15 @@ import pytest
 from zeta_theory import gridworld as gw
 from zeta_theory.planning import policy_iteration
 
+import pathlib
+
+REPLICATION = pathlib.Path(__file__).parent / "data" / "replication_instance.npz"
+
+
+@pytest.fixture
+def replication_path():
+    return REPLICATION
+
 
 def test_replication_instance_value(replication_path):
     m = gw.load_instance(replication_path)

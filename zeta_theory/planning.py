@@ -77,7 +77,7 @@ def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter:
 
     Stops when the sup-norm residual ``max_s |BV - V|`` is below ``tol`` for every problem, or after
     ``max_iter`` sweeps. ``V0`` (..., S) warm-starts it (for instance from the previous step's values).
-    The returned ``V`` is within ``gamma * tol / (1 - gamma)`` of the optimum in sup norm.
+    The returned ``V`` is within ``residual / (1 - gamma)`` of the optimum in sup norm.
     """
     T, r, gamma, batch = _check_common(T, r, gamma)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
