@@ -412,11 +412,13 @@ class LockstepAgent:
     replan_every : recompute the acting policy every this many steps (1 = every step).
     unvisited_model : mean model of a never-tried pair without prior: "self" or "uniform".
     optimism : "absorbing" (unknown pair pinned at r_max/(1-gamma)) or "reward" (reward r_max).
+    reward_kind : "arrival" (rewards of states, received on arriving; the paper's) or
+        "state_action" (rewards of pairs, received when acting).
     """
 
     def __init__(self, n_states: int, n_actions: int, strategy: Strategy, *, gamma: float = 0.95, seeds=(0,),
                  r_max: float = 1.0, planner: str = "pi", replan_every: int = 1, vi_tol: float = 1e-6,
-                 unvisited_model: str = "self", optimism: str = "absorbing"):
+                 unvisited_model: str = "self", optimism: str = "absorbing", reward_kind: str = "arrival"):
         self.n_states = S = check_int(n_states, "n_states", low=1)
         self.n_actions = A = check_int(n_actions, "n_actions", low=1)
         if not isinstance(strategy, Strategy):
@@ -429,6 +431,7 @@ class LockstepAgent:
         self.vi_tol = check_real(vi_tol, "vi_tol", low=0.0, low_open=True)
         self.unvisited_model = check_choice(unvisited_model, "unvisited_model", ("self", "uniform"))
         self.optimism = check_choice(optimism, "optimism", ("absorbing", "reward"))
+        self.reward_kind = check_choice(reward_kind, "reward_kind", ("arrival", "state_action"))
         seeds = list(seeds)
         if not seeds:
             raise ValueError("seeds=[] must hold one seed per run")
@@ -436,7 +439,7 @@ class LockstepAgent:
         self.streams = RunStreams(seeds)
         self.counts = np.zeros((R, S, A, S))
         self.n = np.zeros((R, S, A))
-        self.R_hat = np.zeros((R, S))
+        self.R_hat = np.zeros((R, S) if self.reward_kind == "arrival" else (R, S, A))
         self.T_hat = np.zeros((R, S, A, S))
         self._ri = np.arange(R)
         strategy.setup(self)
@@ -502,7 +505,10 @@ class LockstepAgent:
         s_next = np.asarray(s_next, dtype=np.intp)
         self.counts[ri, s, a, s_next] += 1
         self.n[ri, s, a] += 1
-        self.R_hat[ri, s_next] = reward
+        if self.reward_kind == "arrival":
+            self.R_hat[ri, s_next] = reward
+        else:
+            self.R_hat[ri, s, a] = reward
         self._update_rows(s, a)
         self.strategy.observe(self, s, a, s_next)
         self._steps_since_plan += 1
@@ -511,8 +517,11 @@ class LockstepAgent:
 
     # -- planning
     def model_rewards(self) -> np.ndarray:
-        """``r_hat(s, a) = sum_s' T_hat(s, a, s') R_hat(s')`` (R, S, A), no bonus."""
+        """``r_hat(s, a) = sum_s' T_hat(s, a, s') R_hat(s')`` (R, S, A), no bonus (state-action
+        rewards: the last reward seen for the pair, 0 if never tried)."""
         R, S, A = self.n_runs, self.n_states, self.n_actions
+        if self.reward_kind == "state_action":
+            return self.R_hat.copy()
         return np.matmul(self.T_hat.reshape(R, S * A, S), self.R_hat[..., None])[..., 0].reshape(R, S, A)
 
     def planning_model(self) -> tuple[np.ndarray, np.ndarray]:
@@ -562,4 +571,4 @@ class LockstepAgent:
     def params(self) -> dict:
         return {"strategy": self.strategy.name, **self.strategy.params(), "gamma": self.gamma, "r_max": self.r_max,
                 "planner": self.planner, "replan_every": self.replan_every, "unvisited_model": self.unvisited_model,
-                "optimism": self.optimism}
+                "optimism": self.optimism, "reward_kind": self.reward_kind}

@@ -110,13 +110,14 @@ def run_agent(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, n_steps: int, 
         raise ValueError(f"env_seeds has {len(env)} seeds for {R} runs")
     ri = np.arange(R)
     start = mdp.start
-    R_state = mdp.R if mdp.R.ndim == 1 else None
-    if R_state is None:
-        raise ValueError("run_agent needs rewards per state received on arrival (R of shape (S,))")
+    arrival = mdp.R.ndim == 1
+    if (agent.reward_kind == "arrival") != arrival:
+        raise ValueError(f"agent reward_kind={agent.reward_kind!r} does not match R of shape {mdp.R.shape}")
+    R_state = mdp.R
 
     def set_true(T):
         T = np.broadcast_to(np.asarray(T, dtype=np.float64), (R, S, A, S))
-        r = expected_rewards(T, R_state, "arrival")
+        r = expected_rewards(T, R_state, "arrival" if arrival else "state_action")
         opt = policy_iteration(T, r, gamma)
         return T, np.cumsum(T, axis=-1), r, opt.V[:, start]
 
@@ -147,7 +148,7 @@ def run_agent(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, n_steps: int, 
         u = env.next()
         row = cdf[ri, states, a]
         s_next = np.minimum((row < u[:, None]).sum(-1), S - 1)
-        agent.observe(states, a, s_next, R_state[s_next])
+        agent.observe(states, a, s_next, R_state[s_next] if arrival else R_state[states, a])
         states = s_next
     record(rec)
     return {"steps": np.asarray(steps), "model_error": model_err, "agent_error": agent_err, "v_star": vstar_rec}
@@ -174,7 +175,8 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
     agent_seeds = [s[1] for s in seeds]
     out = {}
     common = dict(gamma=cfg.gamma, seeds=agent_seeds, r_max=float(max(mdp.R.max(), 0.0) or 1.0),
-                  planner=cfg.planner, replan_every=cfg.replan_every)
+                  planner=cfg.planner, replan_every=cfg.replan_every,
+                  reward_kind="arrival" if mdp.R.ndim == 1 else "state_action")
     p_rm, p_beb = params["R-MAX"], params["BEB"]
     m_inf = np.full((S, A), float(p_rm["m_other"]))
     m_inf[noisy] = float(p_rm["m_noisy"])

@@ -1,0 +1,99 @@
+"""Figures for ``zeta-verify experiments`` (matplotlib, Agg backend, PNG files).
+
+* :func:`plot_panels` -- one panel per experiment, each agent's mean policy value error with a
+  +/- one standard deviation band across runs (the layout of the paper's Figure 1(b)-(d)).
+* :func:`plot_environment` -- the grid: cells coloured by kind (noisy, negative, goal, start),
+  each cell's reward, and the optimal policy's most likely path from the start.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ._io import atomic_write_bytes  # noqa: E402
+
+__all__ = ["plot_panels", "plot_environment", "COLORS"]
+
+COLORS = {"epsilon-greedy": "#ff7763", "R-MAX": "#9d02d7", "BEB": "#ffac1e", "zeta-R-MAX": "#0000ff",
+          "zeta-EB": "#009435"}
+TITLES = {1: "Experiment 1: correct assumptions", 2: "Experiment 2: violated assumptions",
+          3: "Experiment 3: change in dynamics"}
+
+
+def _save(fig, path: Path) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def plot_panels(curves: dict, path, *, metric: str = "model_error", ylabel: str = "policy value error",
+                change_at: int | None = None) -> Path:
+    """``curves[experiment][agent] = {"steps": (K,), metric: {"mean": (K,), "std": (K,)}}``."""
+    exps = sorted(curves)
+    fig, axes = plt.subplots(1, len(exps), figsize=(5.2 * len(exps), 4.0), squeeze=False, sharey=True)
+    for ax, e in zip(axes[0], exps):
+        for name, c in curves[e].items():
+            steps = np.asarray(c["steps"])
+            m = np.asarray(c[metric]["mean"], dtype=float)
+            sd = np.asarray(c[metric]["std"], dtype=float)
+            col = COLORS.get(name)
+            ax.plot(steps, m, label=name, color=col, lw=1.4)
+            ax.fill_between(steps, m - sd, m + sd, color=col, alpha=0.15, lw=0)
+        if e == 3 and change_at is not None:
+            ax.axvline(change_at, color="grey", ls="--", lw=1)
+        ax.set_title(TITLES.get(e, f"Experiment {e}"), fontsize=10)
+        ax.set_xlabel("step")
+        ax.grid(ls=":", alpha=0.6)
+    axes[0][0].set_ylabel(ylabel + " (mean ± std)")
+    axes[0][-1].legend(fontsize=8, loc="upper right")
+    return _save(fig, Path(path))
+
+
+def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
+    """The grid world with noisy/negative/goal/start cells and the optimal path."""
+    rows, cols = shape
+    noisy = set(mdp.meta.get("noisy", []))
+    negative = set(mdp.meta.get("negative", []))
+    goal = mdp.meta.get("goal")
+    R = np.asarray(mdp.R) if np.ndim(mdp.R) == 1 else np.asarray(mdp.R).max(axis=1)
+    fig, ax = plt.subplots(figsize=(4.6, 4.6))
+    for s in range(rows * cols):
+        r, c = divmod(s, cols)
+        color = "#f4f4f4"
+        if s in noisy:
+            color = "#9ad69a"
+        if s in negative:
+            color = "#7a7a7a"
+        if s == goal:
+            color = "#ffd54f"
+        ax.add_patch(plt.Rectangle((c, rows - 1 - r), 1, 1, facecolor=color, edgecolor="black", lw=0.8))
+        label = "I" if s == mdp.start else ("G" if s == goal else "")
+        ax.text(c + 0.08, rows - 1 - r + 0.8, str(s), fontsize=7, color="#333333")
+        if label:
+            ax.text(c + 0.5, rows - 1 - r + 0.45, label, ha="center", va="center", fontsize=14, weight="bold")
+        if R[s] != 0:
+            ax.text(c + 0.92, rows - 1 - r + 0.08, f"{R[s]:g}", ha="right", fontsize=7)
+    xy = [(divmod(s, cols)[1] + 0.5, rows - 1 - divmod(s, cols)[0] + 0.5) for s in path_states]
+    if len(xy) > 1:
+        xs, ys = zip(*xy)
+        ax.plot(xs, ys, color="#d32f2f", lw=2.2, marker="o", ms=4)
+        for (x0, y0), (x1, y1) in zip(xy[:-1], xy[1:]):
+            ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
+                        arrowprops=dict(arrowstyle="->", color="#d32f2f", lw=1.6))
+    ax.set_xlim(0, cols)
+    ax.set_ylim(0, rows)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in ("#9ad69a", "#7a7a7a", "#ffd54f")]
+    ax.legend(handles + [plt.Line2D([], [], color="#d32f2f", lw=2)],
+              ["noisy", "negative (-0.1)", "goal (+1)", "optimal path (most likely)"],
+              loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=2, fontsize=7, frameon=False)
+    return _save(fig, Path(path))

@@ -1,0 +1,243 @@
+"""``zeta-verify experiments``: reproduce the paper's Figure 1 (experiments 1-3) and score its claims.
+
+``verify/cli.py`` dispatches the subcommand to :func:`configure_parser` and :func:`run`. Bad input
+raises ``ValueError``/``TypeError`` with a one-line message (the top-level command prints it and
+exits 2).
+
+Outputs in ``--out``:
+
+* ``results.json`` -- ``{"meta": {...}, "experiments": {"1": {...}, ...}}`` (schema in
+  :func:`run`'s docstring and the README), strict JSON;
+* ``curves.csv`` (tidy: experiment, agent, metric, step, mean, std, stderr, runs),
+  ``final_errors.csv`` (per run), ``claims.csv`` (per claim and agent);
+* ``figure1_model_error.png`` and ``figure1_agent_error.png`` (mean +/- std bands, one panel per
+  experiment), ``environment.png``;
+* ``report.md`` -- the paper's Section 4 claims with the measured numbers and a verdict each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from zeta_theory._validation import check_int
+from zeta_theory.agents import AGENT_NAMES
+from zeta_theory.experiments import AGENT_PARAMS, CLAIMS, ExperimentConfig, evaluate_claims, run_one, summarize
+from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, READINGS, has_property, load_instance,
+                                   make_gridworld, most_likely_path, row_entropy_report)
+
+from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, versions, write_csv
+from .execution import executor, run_tasks
+
+__all__ = ["configure_parser", "run"]
+
+METRICS = {"model_error": "greedy policy of the learned model", "agent_error": "the agent's own acting policy"}
+
+
+def configure_parser(parser: argparse.ArgumentParser) -> None:
+    """Add the ``experiments`` options to ``parser``."""
+    parser.add_argument("--experiment", default="all", choices=["1", "2", "3", "all"],
+                        help="which experiment to run (default: all)")
+    parser.add_argument("--runs", type=int, default=20, help="independent runs per agent (default 20)")
+    parser.add_argument("--steps", type=int, default=3000, help="steps per run (default 3000)")
+    parser.add_argument("--seed", type=int, default=0, help="root seed of the agents' and environment's noise")
+    parser.add_argument("--instance", default=None, metavar="FILE.npz",
+                        help="run on this MDP (npz with T (S,A,S), R (S,) or (S,A), optional start) "
+                             "instead of the default grid-world instance")
+    parser.add_argument("--instance-seed", type=int, default=DEFAULT_INSTANCE_SEED,
+                        help=f"seed of the grid-world instance (default {DEFAULT_INSTANCE_SEED}); ignored with --instance")
+    parser.add_argument("--reading", default=DEFAULT_READING, choices=sorted(READINGS),
+                        help="concentration reading for the grid-world instance (default %(default)s)")
+    parser.add_argument("--record-every", type=int, default=10, help="metric stride in steps (default 10)")
+    parser.add_argument("--change", default="one", choices=["one", "all"],
+                        help="experiment 3: permute one optimal-path state (the paper) or all of them")
+    parser.add_argument("--out", default="experiments-out", metavar="DIR", help="output folder")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--workers", type=int, default=None, help="worker processes (default 1: serial)")
+    group.add_argument("--dask", default=None, metavar="ADDRESS|local",
+                       help="run the tasks on a dask.distributed scheduler, or a local cluster")
+
+
+def _task(cfg_dict: dict, mdp, agent: str, seed: int) -> dict:
+    cfg = ExperimentConfig(**cfg_dict)
+    return run_one(cfg, mdp, agent, seed)
+
+
+def _validate(args: argparse.Namespace):
+    runs = check_int(args.runs, "runs", low=1)
+    steps = check_int(args.steps, "steps", low=1)
+    seed = check_int(args.seed, "seed", low=0)
+    record_every = check_int(args.record_every, "record_every", low=1)
+    if args.workers is not None:
+        check_int(args.workers, "workers", low=1)
+    exps = [1, 2, 3] if str(args.experiment) == "all" else [check_int(int(args.experiment), "experiment", low=1, high=3)]
+    if args.instance is not None:
+        if not Path(args.instance).is_file():
+            raise ValueError(f"instance={str(args.instance)!r} must be an existing .npz file")
+        mdp = load_instance(args.instance)
+    else:
+        mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)
+    return runs, steps, seed, record_every, exps, mdp
+
+
+def _instance_meta(mdp, gamma):
+    from zeta_theory.planning import policy_iteration
+
+    opt = policy_iteration(mdp.T, mdp.r, gamma)
+    meta = {k: v for k, v in mdp.meta.items()}
+    meta.update({"n_states": mdp.n_states, "n_actions": mdp.n_actions, "start": mdp.start,
+                 "reward_on_arrival": mdp.reward_on_arrival, "v_star_start": float(opt.V[mdp.start]),
+                 "optimal_policy": opt.policy.tolist()})
+    path = most_likely_path(mdp, opt.policy)
+    meta["optimal_path"] = path
+    if "noisy" in mdp.meta and "negative" in mdp.meta and "goal" in mdp.meta:
+        meta["has_property"] = bool(has_property(mdp, gamma))
+        meta["row_entropy"] = row_entropy_report(mdp)
+    return meta, path
+
+
+def _fmt(x, nd=2):
+    return "nan" if x is None or not np.isfinite(x) else f"{x:.{nd}f}"
+
+
+def _report(meta, exps_out, claims_all) -> str:
+    lines = ["# Reproduction of Figure 1 (Lopes et al., NIPS 2012, Section 4)", ""]
+    inst = meta["instance"]
+    lines += [f"Instance: `{inst.get('name')}` (seed {inst.get('instance_seed', 'n/a')}, reading "
+              f"{inst.get('reading', 'n/a')}); V*(s_I) = {inst['v_star_start']:.3f} with gamma = {meta['gamma']}; "
+              f"property (optimal path avoids noisy and negative cells): {inst.get('has_property', 'n/a')}; "
+              f"optimal path {inst['optimal_path']}.", "",
+              f"{meta['runs']} runs x {meta['steps']} steps, reset every {meta['reset_every']} steps, k = {meta['k']}, "
+              f"metric recorded every {meta['record_every']} steps, root seed {meta['seed']}. "
+              f"Wall time {meta['wall_seconds']:.1f} s.", "",
+              "Verdict rule: a run's final error is its mean policy value error over the last 10 % of the steps; "
+              "'converges' is reproduced when the 95 % t-interval of the mean final error across runs lies below "
+              "tol = 2 % of V*(s_I), not reproduced when it lies above, inconclusive otherwise ('fails' is the "
+              "mirror image). 'Moderately more steps': ratio of mean settling times (first step after which the "
+              "error stays below tol; never = full length) with a 95 % bootstrap interval, reproduced when below 3.",
+              ""]
+    for metric, title in (("model_error", "paper's metric: greedy policy of the learned model"),
+                          ("agent_error", "the agents' own acting policies")):
+        lines += [f"## Claims — {title}", "",
+                  "| exp | claim | agent | final error (95% CI) | converged runs | extra | verdict |",
+                  "|---|---|---|---|---|---|---|"]
+        for c in claims_all[metric]:
+            for j, r in enumerate(c["per_agent"]):
+                extra = ""
+                if "ratio" in r:
+                    extra = (f"settling {r['settling_mean']:.0f} vs {r['settling_mean_original']:.0f} steps "
+                             f"({r['compared_with']}); ratio {_fmt(r['ratio'])} [{_fmt(r['ratio_ci_low'])}, "
+                             f"{_fmt(r['ratio_ci_high'])}]")
+                lines.append(f"| {c['experiment']} | {c['claim'] if j == 0 else ''} | {r['agent']} | "
+                             f"{_fmt(r['final_error_mean'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}] (tol {_fmt(r['tol'])}) | "
+                             f"{r['converged_runs']}/{r['runs']} | {extra} | {r['verdict']} |")
+            lines.append(f"| {c['experiment']} | **overall: {c['id']}** | | | | | **{c['verdict']}** |")
+        lines.append("")
+    lines += ["## Final errors per agent", "", "| exp | agent | model error (mean ± sd) | agent-policy error (mean ± sd) | seconds |",
+              "|---|---|---|---|---|"]
+    for e, eo in exps_out.items():
+        for name, a in eo["agents"].items():
+            lines.append(f"| {e} | {name} | {_fmt(a['final_model_error']['mean'])} ± {_fmt(a['final_model_error']['std'])} | "
+                         f"{_fmt(a['final_agent_error']['mean'])} ± {_fmt(a['final_agent_error']['std'])} | {a['seconds']:.1f} |")
+    lines += ["", "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
+              "`environment.png`. Every parameter and seed is in `results.json`.", ""]
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiments and write the outputs; return 0.
+
+    ``results.json``::
+
+        {"meta": {"command", "created", "versions", "seed", "runs", "steps", "reset_every", "k", "gamma",
+                  "record_every", "change", "workers", "dask", "wall_seconds", "instance": {...},
+                  "agent_params": AGENT_PARAMS, "claims_rule": str},
+         "experiments": {"<e>": {"config": {...}, "changed_states": [[...] per run] | null,
+                                 "agents": {"<agent>": {"params": {...}, "seconds", "n_plans",
+                                     "steps": [...],
+                                     "model_error": {"mean": [...], "std": [...], "stderr": [...]},
+                                     "agent_error": {...},
+                                     "final_model_error": {"mean", "std", "per_run": [...]},
+                                     "final_agent_error": {...}}},
+                                 "claims": {"model_error": [...], "agent_error": [...]}}}}
+    """
+    runs, steps, seed, record_every, exps, mdp = _validate(args)
+    out = ensure_out_dir(args.out, "out")
+    cfgs = {e: ExperimentConfig(experiment=e, n_runs=runs, n_steps=steps, record_every=record_every,
+                                change=args.change, change_at=int(round(0.3 * steps))) for e in exps}
+    inst_meta, path = _instance_meta(mdp, cfgs[exps[0]].gamma)
+    tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed)) for e in exps for a in AGENT_NAMES]
+    results: dict = {e: {} for e in exps}
+    t0 = time.perf_counter()
+    with executor(args.workers, args.dask) as ex:
+        for (e, a), res in run_tasks(_task, tasks, ex):
+            results[e][a] = res
+    wall = time.perf_counter() - t0
+    results = {e: {a: results[e][a] for a in AGENT_NAMES} for e in exps}
+
+    claims_all = {m: evaluate_claims(results, cfgs, metric=m, seed=seed) for m in METRICS}
+    exps_out = {}
+    curve_rows, final_rows, claim_rows = [], [], []
+    for e in exps:
+        cfg = cfgs[e]
+        agents = {}
+        changed = None
+        for name, res in results[e].items():
+            entry = {"params": res["params"], "seconds": res["seconds"], "n_plans": res["n_plans"],
+                     "steps": res["steps"]}
+            changed = res["changed_states"] if res["changed_states"] is not None else changed
+            w = res["steps"] >= (1 - cfg.final_window_fraction) * cfg.n_steps
+            for metric in METRICS:
+                s = summarize(res[metric])
+                entry[metric] = s
+                fin = res[metric][:, w].mean(axis=1)
+                entry["final_" + metric] = {"mean": float(fin.mean()), "std": float(fin.std(ddof=1)) if fin.size > 1 else 0.0,
+                                            "per_run": fin}
+                for j, st in enumerate(res["steps"]):
+                    curve_rows.append({"experiment": e, "agent": name, "metric": metric, "step": int(st),
+                                       "mean": s["mean"][j], "std": s["std"][j], "stderr": s["stderr"][j],
+                                       "runs": runs})
+            for i in range(runs):
+                final_rows.append({"experiment": e, "agent": name, "run": i,
+                                   "final_model_error": entry["final_model_error"]["per_run"][i],
+                                   "final_agent_error": entry["final_agent_error"]["per_run"][i],
+                                   "v_star_final": res["v_star"][i, -1]})
+            agents[name] = entry
+        exps_out[e] = {"config": asdict(cfg), "changed_states": changed, "agents": agents,
+                       "claims": {m: [c for c in claims_all[m] if c["experiment"] == e] for m in METRICS}}
+    for m in METRICS:
+        for c in claims_all[m]:
+            for r in c["per_agent"]:
+                claim_rows.append({"metric": m, "experiment": c["experiment"], "id": c["id"], "claim": c["claim"],
+                                   "overall_verdict": c["verdict"], **r})
+
+    meta = {"command": "experiments", "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+            "versions": versions(), "seed": seed, "runs": runs, "steps": steps,
+            "reset_every": cfgs[exps[0]].reset_every, "k": cfgs[exps[0]].k, "gamma": cfgs[exps[0]].gamma,
+            "record_every": record_every, "change": args.change, "change_at": cfgs[exps[0]].change_at,
+            "workers": args.workers, "dask": args.dask, "wall_seconds": wall, "instance": inst_meta,
+            "agent_params": AGENT_PARAMS, "claims": [list(c) for c in CLAIMS],
+            "claims_rule": "final error = mean over the last 10% of steps per run; 95% t-interval across runs "
+                           "against tol = 2% of V*(s_I); settling-time ratio bootstrap interval against 3"}
+    atomic_write_json(out / "results.json", {"meta": meta, "experiments": {str(e): v for e, v in exps_out.items()}})
+    write_csv(out / "curves.csv", curve_rows)
+    write_csv(out / "final_errors.csv", final_rows)
+    write_csv(out / "claims.csv", claim_rows)
+
+    from .experiment_plots import plot_environment, plot_panels
+
+    curves = {e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in exps_out[e]["agents"].items()}
+              for e in exps}
+    plot_panels(curves, out / "figure1_model_error.png", metric="model_error",
+                ylabel="policy value error (learned-model policy)", change_at=cfgs[exps[0]].change_at)
+    plot_panels(curves, out / "figure1_agent_error.png", metric="agent_error",
+                ylabel="policy value error (agent policy)", change_at=cfgs[exps[0]].change_at)
+    if mdp.n_states == 25:
+        plot_environment(mdp, path, out / "environment.png")
+    atomic_write_text(out / "report.md", _report(meta, exps_out, claims_all))
+    return 0
