@@ -78,7 +78,7 @@ def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
         label = "I" if s == mdp.start else ("G" if s == goal else "")
         ax.text(c + 0.08, rows - 1 - r + 0.8, str(s), fontsize=7, color="#333333")
         if label:
-            ax.text(c + 0.5, rows - 1 - r + 0.45, label, ha="center", va="center", fontsize=14, weight="bold")
+            ax.text(c + 0.78, rows - 1 - r + 0.72, label, ha="center", va="center", fontsize=13, weight="bold")
         if R[s] != 0:
             ax.text(c + 0.92, rows - 1 - r + 0.08, f"{R[s]:g}", ha="right", fontsize=7)
     xy = [(divmod(s, cols)[1] + 0.5, rows - 1 - divmod(s, cols)[0] + 0.5) for s in path_states]

@@ -171,7 +171,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
     params = {**AGENT_PARAMS, **(params or {})}
     S, A = mdp.n_states, mdp.n_actions
     R = cfg.n_runs
-    noisy = list(mdp.meta.get("noisy", NOISY))
+    noisy = [s for s in mdp.meta.get("noisy", []) if 0 <= s < S]
     agent_seeds = [s[1] for s in seeds]
     out = {}
     common = dict(gamma=cfg.gamma, seeds=agent_seeds, r_max=float(max(mdp.R.max(), 0.0) or 1.0),

@@ -1,0 +1,169 @@
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from verify.experiments_cli import configure_parser, run
+from zeta_theory.experiments import (ExperimentConfig, evaluate_claims, fit_parameters, run_experiment, run_one,
+                                     summarize)
+from zeta_theory.gridworld import make_gridworld
+
+MDP = make_gridworld()
+
+
+def parse(*argv):
+    p = argparse.ArgumentParser()
+    configure_parser(p)
+    return p.parse_args(list(argv))
+
+
+def test_run_one_shapes_and_determinism():
+    cfg = ExperimentConfig(experiment=3, n_runs=3, n_steps=120, change_at=60)
+    a = run_one(cfg, MDP, "zeta-EB", seed=4)
+    b = run_one(cfg, MDP, "zeta-EB", seed=4)
+    assert a["model_error"].shape == (3, 13) and list(a["steps"][:3]) == [0, 10, 20] and a["steps"][-1] == 120
+    assert np.array_equal(a["model_error"], b["model_error"])
+    assert a["changed_states"] == b["changed_states"] and len(a["changed_states"]) == 3
+    # V* changes at the change step, not before
+    assert np.all(a["v_star"][:, 0] == a["v_star"][0, 0])
+    c = run_one(cfg, MDP, "zeta-EB", seed=5)
+    assert not np.array_equal(a["model_error"], c["model_error"])
+
+
+def test_runs_are_prefix_stable():
+    # run i of an experiment does not depend on how many runs are simulated
+    small = run_one(ExperimentConfig(experiment=2, n_runs=2, n_steps=60), MDP, "BEB", seed=1)
+    large = run_one(ExperimentConfig(experiment=2, n_runs=4, n_steps=60), MDP, "BEB", seed=1)
+    assert np.array_equal(small["model_error"], large["model_error"][:2])
+
+
+def test_experiment2_priors_are_random_per_run():
+    from zeta_theory.experiments import experiment_agents, run_seeds
+    cfg = ExperimentConfig(experiment=2, n_runs=2, n_steps=10)
+    agents = experiment_agents(cfg, MDP, run_seeds(0, 2, 2))
+    p = agents["BEB"].strategy._prior
+    assert p.shape == (2, 25, 5, 25) and not np.array_equal(p[0], p[1])
+    assert p.min() >= 0 and p.max() <= 2.0 * MDP.T.max()
+    m = agents["R-MAX"].strategy._m
+    assert m.min() >= 8 and m.max() <= 12
+
+
+def test_summarize():
+    x = np.array([[1.0, 2.0], [3.0, 6.0]])
+    s = summarize(x)
+    assert np.allclose(s["mean"], [2, 4]) and np.allclose(s["std"], [np.sqrt(2), np.sqrt(8)])
+    assert np.allclose(s["stderr"], s["std"] / np.sqrt(2))
+
+
+def fake(err, n_steps=100, vstar=10.0):
+    R, K = err.shape
+    return {"steps": np.linspace(0, n_steps, K).astype(int), "model_error": err, "agent_error": err,
+            "v_star": np.full((R, K), vstar)}
+
+
+def test_verdicts_follow_the_data():
+    cfg = ExperimentConfig(experiment=2, n_runs=10, n_steps=100)
+    rng = np.random.default_rng(0)
+    good = fake(np.abs(rng.normal(0, 0.01, (10, 11))))
+    bad = fake(5 + rng.normal(0, 0.1, (10, 11)))
+    noisy = fake(np.where(np.arange(10)[:, None] < 5, 0.0, 0.5) + np.zeros((10, 11)))
+    res = {2: {"R-MAX": bad, "BEB": bad, "zeta-R-MAX": good, "zeta-EB": good}}
+    cl = {c["id"]: c["verdict"] for c in evaluate_claims(res, {2: cfg})}
+    assert cl == {"2a": "reproduced", "2b": "reproduced"}
+    res = {2: {"R-MAX": good, "BEB": good, "zeta-R-MAX": bad, "zeta-EB": bad}}
+    cl = {c["id"]: c["verdict"] for c in evaluate_claims(res, {2: cfg})}
+    assert cl == {"2a": "not reproduced", "2b": "not reproduced"}
+    res = {2: {"R-MAX": noisy, "BEB": noisy, "zeta-R-MAX": noisy, "zeta-EB": noisy}}
+    cl = {c["id"]: c["verdict"] for c in evaluate_claims(res, {2: cfg})}
+    assert cl == {"2a": "inconclusive", "2b": "inconclusive"}
+
+
+def test_slowdown_claim():
+    cfg = ExperimentConfig(experiment=1, n_runs=6, n_steps=100)
+    K = 11
+    fast = np.zeros((6, K)); fast[:, :2] = 5.0
+    slow = np.zeros((6, K)); slow[:, :9] = 5.0
+    res = {1: {"R-MAX": fake(fast), "BEB": fake(fast), "zeta-R-MAX": fake(slow), "zeta-EB": fake(slow),
+               "epsilon-greedy": fake(slow)}}
+    c = {x["id"]: x for x in evaluate_claims(res, {1: cfg})}
+    assert c["1c"]["verdict"] == "not reproduced"
+    assert c["1c"]["per_agent"][0]["ratio"] == pytest.approx(90 / 20)
+    res[1]["zeta-R-MAX"] = fake(fast)
+    res[1]["zeta-EB"] = fake(fast)
+    c = {x["id"]: x for x in evaluate_claims(res, {1: cfg})}
+    assert c["1c"]["verdict"] == "reproduced"
+
+
+def test_cli_end_to_end(tmp_path):
+    out = tmp_path / "out"
+    assert run(parse("--experiment", "3", "--runs", "2", "--steps", "90", "--out", str(out))) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert set(data) == {"meta", "experiments"}
+    assert data["meta"]["seed"] == 0 and data["meta"]["instance"]["instance_seed"] == 34
+    e3 = data["experiments"]["3"]
+    assert set(e3["agents"]) == {"epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB"}
+    assert len(e3["agents"]["BEB"]["model_error"]["mean"]) == 10
+    assert e3["claims"]["model_error"][0]["verdict"] in ("reproduced", "not reproduced", "inconclusive")
+    for f in ("curves.csv", "claims.csv", "final_errors.csv", "figure1_model_error.png", "figure1_agent_error.png",
+              "environment.png", "report.md"):
+        assert (out / f).stat().st_size > 0
+    assert "| 3 |" in (out / "report.md").read_text()
+
+
+def test_cli_user_instance_and_workers(tmp_path):
+    from zeta_theory.mdp import random_mdp
+    m = random_mdp(6, 2, rng=3)
+    path = tmp_path / "mine.npz"
+    np.savez(path, T=m.T, R=m.R, start=2)
+    out = tmp_path / "o"
+    assert run(parse("--experiment", "1", "--runs", "2", "--steps", "40", "--instance", str(path), "--out", str(out),
+                     "--workers", "2")) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert data["meta"]["instance"]["start"] == 2 and data["meta"]["instance"]["n_states"] == 6
+    serial = tmp_path / "s"
+    run(parse("--experiment", "1", "--runs", "2", "--steps", "40", "--instance", str(path), "--out", str(serial)))
+    d2 = json.loads((serial / "results.json").read_text())
+    assert data["experiments"]["1"]["agents"]["zeta-EB"]["model_error"] == d2["experiments"]["1"]["agents"]["zeta-EB"]["model_error"]
+
+
+def test_cli_state_action_rewards(tmp_path):
+    from zeta_theory.mdp import random_mdp
+    m = random_mdp(5, 2, reward="state_action", rng=1)
+    path = tmp_path / "sa.npz"
+    np.savez(path, T=m.T, R=m.R)
+    assert run(parse("--experiment", "2", "--runs", "2", "--steps", "30", "--instance", str(path),
+                     "--out", str(tmp_path / "o"))) == 0
+
+
+@pytest.mark.parametrize("argv, match", [
+    (("--runs", "0"), "runs=0"),
+    (("--steps", "-5"), "steps=-5"),
+    (("--seed", "-1"), "seed=-1"),
+    (("--record-every", "0"), "record_every=0"),
+    (("--workers", "0"), "workers=0"),
+    (("--instance", "/nonexistent.npz"), "instance="),
+])
+def test_cli_bad_input(argv, match, tmp_path):
+    with pytest.raises(ValueError, match=match):
+        run(parse(*argv, "--out", str(tmp_path)))
+
+
+def test_cli_bad_instance_file(tmp_path):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, T=-np.ones((2, 1, 2)), R=np.zeros(2))
+    with pytest.raises(ValueError, match="non-negative"):
+        run(parse("--instance", str(bad), "--out", str(tmp_path / "o")))
+
+
+def test_fit_parameters_small():
+    rows = fit_parameters("zeta-EB", {"beta": [0.5, 3.0]}, n_runs=2, n_steps=60)
+    assert len(rows) == 2 and rows[0]["score"] <= rows[1]["score"]
+
+
+@pytest.mark.slow
+def test_full_experiment_1_claims():
+    cfg = ExperimentConfig(experiment=1)
+    res = run_experiment(cfg, MDP, seed=0)
+    claims = evaluate_claims({1: res}, {1: cfg})
+    assert {c["id"] for c in claims} == {"1a", "1b", "1c", "1d"}
