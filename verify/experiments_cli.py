@@ -171,7 +171,9 @@ def run(args: argparse.Namespace) -> int:
     cfgs = {e: ExperimentConfig(experiment=e, n_runs=runs, n_steps=steps, record_every=record_every,
                                 change=args.change, change_at=int(round(0.3 * steps))) for e in exps}
     inst_meta, path = _instance_meta(mdp, cfgs[exps[0]].gamma)
-    tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed)) for e in exps for a in AGENT_NAMES]
+    # longest tasks first, for load balance over workers
+    order = ("zeta-EB", "BEB", "zeta-R-MAX", "R-MAX", "epsilon-greedy")
+    tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed)) for a in order for e in exps]
     results: dict = {e: {} for e in exps}
     t0 = time.perf_counter()
     with executor(args.workers, args.dask) as ex:

@@ -453,6 +453,11 @@ class LockstepAgent:
         self.last_residual = np.zeros(R)
         self._steps_since_plan = 0
         self.n_plans = 0
+        self._T_plan = None
+        self._unk_prev = None
+        self._touched = []
+        self._P_prev = None
+        self._rp_prev = None
         self.plan()
 
     # -- model
@@ -510,6 +515,7 @@ class LockstepAgent:
         else:
             self.R_hat[ri, s, a] = reward
         self._update_rows(s, a)
+        self._touched.append((s, a))
         self.strategy.observe(self, s, a, s_next)
         self._steps_since_plan += 1
         if self._steps_since_plan >= self.replan_every:
@@ -525,31 +531,59 @@ class LockstepAgent:
         return np.matmul(self.T_hat.reshape(R, S * A, S), self.R_hat[..., None])[..., 0].reshape(R, S, A)
 
     def planning_model(self) -> tuple[np.ndarray, np.ndarray]:
-        """The (T, r) the acting policy is optimal for: model mean, bonus, optimistic unknown pairs."""
+        """The (T, r) the acting policy is optimal for: model mean, bonus, optimistic unknown pairs.
+
+        ``T`` is kept between calls and only the rows whose unknown status changed, or whose
+        counts changed, are rewritten (do not modify the returned array).
+        """
         r = self.model_rewards()
         b = self.strategy.bonus(self)
         if b is not None:
             r = r + b
-        T = self.T_hat
         unk = self.strategy.unknown(self)
-        if unk is not None and unk.any():
-            if self.optimism == "absorbing":
-                T = np.where(unk[..., None], 0.0, T)
-                r = np.where(unk, self.r_max / (1.0 - self.gamma), r)
-            else:
+        if unk is None or self.optimism == "reward":
+            self._touched = []
+            T = self.T_hat
+            if unk is not None and unk.any():
                 r = np.where(unk, self.r_max, r)
-        return T, r
+            return T, r
+        if self._T_plan is None:
+            self._T_plan = np.where(unk[..., None], 0.0, self.T_hat)
+        else:
+            changed = unk != self._unk_prev
+            for ts, ta in self._touched:
+                changed[self._ri, ts, ta] = True
+            idx = np.nonzero(changed)
+            if idx[0].size:
+                self._T_plan[idx] = np.where(unk[idx][:, None], 0.0, self.T_hat[idx])
+        self._unk_prev = unk.copy()
+        self._touched = []
+        r = np.where(unk, self.r_max / (1.0 - self.gamma), r)
+        return self._T_plan, r
 
-    def _solve(self, T, r, policy0, V0):
+    def _solve(self, T, r, policy0, V0, stale=None):
         if self.planner == "pi":
-            return policy_iteration(T, r, self.gamma, policy0=policy0)
+            return policy_iteration(T, r, self.gamma, policy0=policy0, V0=V0, stale=stale)
         return value_iteration(T, r, self.gamma, V0=V0, tol=self.vi_tol)
 
     def plan(self) -> None:
-        """Recompute the acting policy (warm-started)."""
+        """Recompute the acting policy (warm-started).
+
+        With ``planner="pi"`` the runs whose planned rows under the current policy did not change
+        keep their exact values and skip the first evaluation (exact, see
+        :func:`zeta_theory.planning.policy_iteration`)."""
         T, r = self.planning_model()
-        res = self._solve(T, r, self.policy, self.V)
+        bi, si = self._ri[:, None], np.arange(self.n_states)[None, :]
+        stale = None
+        if self._P_prev is not None:
+            P = T[bi, si, self.policy]
+            rp = r[bi, si, self.policy]
+            stale = (P != self._P_prev).any(axis=(1, 2)) | (rp != self._rp_prev).any(axis=1)
+        res = self._solve(T, r, self.policy, self.V, stale)
         self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
+        if self.planner == "pi":
+            self._P_prev = T[bi, si, self.policy]
+            self._rp_prev = r[bi, si, self.policy]
         self._steps_since_plan = 0
         self.n_plans += 1
 

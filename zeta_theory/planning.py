@@ -102,18 +102,26 @@ def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter:
     return PlanResult(V, Q, greedy(Q), residual, n, bool(np.all(residual < tol)))
 
 
-def _evaluate(T, r, policy, gamma, eye=None):
-    """Exact values of deterministic policies; T (B, S, A, S), r (B, S, A), policy (B, S)."""
+def _evaluate(T, r, policy, gamma, eye=None, idx=None):
+    """Exact values of deterministic policies; T (B, S, A, S), r (B, S, A), policy (B, S).
+
+    With ``idx``, only problems ``idx`` are evaluated (rows gathered without copying ``T``)."""
     B, S = policy.shape
-    bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
-    P = T[bi, si, policy]
-    rp = r[bi, si, policy]
+    if idx is None:
+        bi = np.arange(B)[:, None]
+        pol = policy
+    else:
+        bi = idx[:, None]
+        pol = policy[idx]
+    P = T[bi, si, pol]
+    rp = r[bi, si, pol]
     M = (np.eye(S) if eye is None else eye) - gamma * P
     return np.linalg.solve(M, rp[..., None])[..., 0]
 
 
-def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, tol: float = 1e-10) -> PlanResult:
+def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, tol: float = 1e-10,
+                     V0=None, stale=None) -> PlanResult:
     """Exact policy iteration, batched: evaluate by linear solve, improve greedily, repeat.
 
     An action is switched only when it improves ``Q`` by more than ``tol * (1 + |Q|)`` (so ties
@@ -134,7 +142,13 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
     eye = np.eye(S)
     n = 0
     converged = False
-    V = _evaluate(Tb, rb, policy, gamma, eye)
+    if V0 is not None and stale is not None and policy0 is not None:
+        V = np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64).reshape(B, S)
+        idx = np.nonzero(np.broadcast_to(stale, batch).reshape(B))[0]
+        if idx.size:
+            V[idx] = _evaluate(Tb, rb, policy, gamma, eye, idx)
+    else:
+        V = _evaluate(Tb, rb, policy, gamma, eye)
     Q = bellman_q(Tb, rb, V, gamma)
     bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
@@ -152,7 +166,7 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
             break
         policy[active] = np.where(switch[active], best[active], policy[active])
         # re-evaluate only the problems whose policy changed
-        V[active] = _evaluate(Tb[active], rb[active], policy[active], gamma, eye)
+        V[active] = _evaluate(Tb, rb, policy, gamma, eye, active)
         Q[active] = bellman_q(Tb[active], rb[active], V[active], gamma)
     residual = np.abs(Q.max(axis=-1) - V).max(axis=-1)
     return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
