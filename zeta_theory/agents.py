@@ -512,8 +512,8 @@ class LockstepAgent:
         self.n[ri, s, a] += 1
         if self.reward_kind == "arrival":
             self.R_hat[ri, s_next] = reward
-        else:
-            self.R_hat[ri, s, a] = reward
+        else:  # running mean of the rewards seen for the pair
+            self.R_hat[ri, s, a] += (reward - self.R_hat[ri, s, a]) / self.n[ri, s, a]
         self._update_rows(s, a)
         self._touched.append((s, a))
         self.strategy.observe(self, s, a, s_next)
@@ -524,7 +524,7 @@ class LockstepAgent:
     # -- planning
     def model_rewards(self) -> np.ndarray:
         """``r_hat(s, a) = sum_s' T_hat(s, a, s') R_hat(s')`` (R, S, A), no bonus (state-action
-        rewards: the last reward seen for the pair, 0 if never tried)."""
+        rewards: the mean reward seen for the pair, 0 if never tried)."""
         R, S, A = self.n_runs, self.n_states, self.n_actions
         if self.reward_kind == "state_action":
             return self.R_hat.copy()

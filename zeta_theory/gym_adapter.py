@@ -1,0 +1,141 @@
+"""Run the agents on gymnasium environments with Discrete spaces that expose their model.
+
+Toy-text environments (FrozenLake-v1, CliffWalking-v1, Taxi-v4 -- the ``-v0``/``-v3`` ids of older
+gymnasium releases are the same models) publish their dynamics as ``env.unwrapped.P[s][a] =
+[(prob, s_next, reward, terminated), ...]``. :func:`mdp_from_gym` turns that into a
+:class:`~zeta_theory.mdp.FiniteMDP` with state-action rewards ``R[s, a] = sum prob * reward``, in
+which every state entered by a terminating transition is made absorbing with zero reward (the
+episode ends there), so discounted values equal the expected discounted episode return.
+:func:`run_gym` drives :class:`~zeta_theory.agents.LockstepAgent` runs on real environment
+instances (one per run, each seeded) and scores them exactly on that model.
+
+gymnasium is an optional dependency (``pip install 'zeta-theory[gym]'``); this module imports it
+lazily.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import check_int, check_real
+from .agents import LockstepAgent, Strategy
+from .mdp import FiniteMDP, policy_evaluation
+from .planning import policy_iteration
+
+__all__ = ["mdp_from_gym", "run_gym"]
+
+
+def _make(env, **kwargs):
+    if isinstance(env, str):
+        try:
+            import gymnasium as gym
+        except ImportError:  # pragma: no cover - depends on the installation
+            raise ValueError("env needs gymnasium: pip install 'zeta-theory[gym]'") from None
+        return gym.make(env, **kwargs)
+    return env
+
+
+def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
+    """A :class:`FiniteMDP` from a gymnasium env (or env id) exposing ``unwrapped.P``.
+
+    ``meta`` records the env id, the initial-state distribution (``isd``, from
+    ``unwrapped.initial_state_distrib`` when present, else a point mass on the start state) and
+    the terminal states.
+    """
+    env = _make(env, **make_kwargs)
+    from gymnasium.spaces import Discrete
+
+    if not isinstance(env.observation_space, Discrete) or not isinstance(env.action_space, Discrete):
+        raise ValueError(f"env={env!r} must have Discrete observation and action spaces")
+    u = env.unwrapped
+    if not hasattr(u, "P"):
+        raise ValueError(f"env={env!r} must expose its model as env.unwrapped.P")
+    S, A = int(env.observation_space.n), int(env.action_space.n)
+    T = np.zeros((S, A, S))
+    R = np.zeros((S, A))
+    terminal = set()
+    for s in range(S):
+        for a in range(A):
+            for prob, s_next, reward, done in u.P[s][a]:
+                T[s, a, int(s_next)] += prob
+                R[s, a] += prob * reward
+                if done:
+                    terminal.add(int(s_next))
+    for s in terminal:
+        T[s] = 0.0
+        T[s, :, s] = 1.0
+        R[s] = 0.0
+    T /= T.sum(-1, keepdims=True)
+    isd = getattr(u, "initial_state_distrib", None)
+    isd = np.asarray(isd, dtype=np.float64) if isd is not None else None
+    if isd is None or isd.shape != (S,):
+        obs, _ = env.reset(seed=0)
+        isd = np.zeros(S)
+        isd[int(obs)] = 1.0
+    start = int(np.argmax(isd))
+    spec = getattr(env, "spec", None)
+    return FiniteMDP(T, R, start, {"name": getattr(spec, "id", type(u).__name__), "isd": isd.tolist(),
+                                   "terminal": sorted(terminal)})
+
+
+def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed: int = 0, gamma: float = 0.95,
+            record_every: int = 100, **agent_kwargs) -> dict:
+    """Run ``n_runs`` agents (``strategy_factory()`` gives each agent's strategy; the runs are in
+    lockstep in one :class:`LockstepAgent`) on their own instances of ``env`` for ``n_steps``
+    steps, resetting at the end of each episode (termination or truncation).
+
+    Returns ``{"mdp", "steps", "model_error", "agent_error", "returns"}``: the policy value errors
+    ``isd . (V* - V^pi)`` of the learned model's greedy policy and of the acting policy in the exact
+    model, and the undiscounted return of each finished episode per run.
+    """
+    n_runs = check_int(n_runs, "n_runs", low=1)
+    n_steps = check_int(n_steps, "n_steps", low=1)
+    record_every = check_int(record_every, "record_every", low=1)
+    gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
+    envs = [_make(env) for _ in range(n_runs)] if isinstance(env, str) else [env] + [
+        _make(env.spec.id) for _ in range(n_runs - 1)]
+    mdp = mdp_from_gym(envs[0])
+    isd = np.asarray(mdp.meta["isd"])
+    S, A = mdp.n_states, mdp.n_actions
+    ss = np.random.SeedSequence(seed).spawn(n_runs)
+    run_seeds = [x.spawn(2) for x in ss]
+    strategy = strategy_factory()
+    if not isinstance(strategy, Strategy):
+        raise TypeError("strategy_factory() must return a Strategy")
+    agent = LockstepAgent(S, A, strategy, gamma=gamma, seeds=[x[1] for x in run_seeds],
+                          reward_kind="state_action", r_max=float(max(mdp.R.max(), 0.0) or 1.0), **agent_kwargs)
+    opt = policy_iteration(mdp.T, mdp.r, gamma)
+    v_star = float(isd @ opt.V)
+    states = np.array([int(e.reset(seed=int(x[0].generate_state(1)[0]))[0]) for e, x in zip(envs, run_seeds)])
+    steps = list(range(0, n_steps, record_every)) + [n_steps]
+    model_err, agent_err = [], []
+    returns = [[] for _ in range(n_runs)]
+    ep_ret = np.zeros(n_runs)
+
+    def record():
+        pm = agent.greedy_model_policy()
+        model_err.append(v_star - policy_evaluation(mdp.T, mdp.r, pm, gamma) @ isd)
+        agent_err.append(v_star - policy_evaluation(mdp.T, mdp.r, agent.acting_policy(), gamma) @ isd)
+
+    rec = 0
+    for t in range(n_steps):
+        if t == steps[rec]:
+            record()
+            rec += 1
+        actions = agent.act(states)
+        nxt = np.empty(n_runs, dtype=np.intp)
+        rew = np.empty(n_runs)
+        done = np.zeros(n_runs, dtype=bool)
+        for i, e in enumerate(envs):
+            obs, r, term, trunc, _ = e.step(int(actions[i]))
+            nxt[i], rew[i], done[i] = int(obs), r, term or trunc
+        agent.observe(states, actions, nxt, rew)
+        ep_ret += rew
+        for i in np.nonzero(done)[0]:
+            returns[i].append(float(ep_ret[i]))
+            ep_ret[i] = 0.0
+            nxt[i] = int(envs[i].reset()[0])
+        states = nxt
+    record()
+    return {"mdp": mdp, "steps": np.asarray(steps), "model_error": np.stack(model_err, axis=1),
+            "agent_error": np.stack(agent_err, axis=1), "returns": returns, "v_star": v_star}
