@@ -198,3 +198,11 @@ def test_bad_parameters(make, match):
 def test_bad_per_pair_threshold():
     with pytest.raises(ValueError, match="m="):
         LockstepAgent(2, 2, RMax(m=np.array([[1.0, 0.0], [2.0, 2.0]])))
+
+
+def test_plan_is_optimal_for_planning_model():
+    from zeta_theory.planning import value_iteration
+    _, ag = simulate(strategies()["zeb"], [1, 2], n_steps=80)
+    T, r = ag.planning_model()
+    vi = value_iteration(T, r, 0.95, tol=1e-12)
+    assert np.allclose(ag.V, vi.V, atol=1e-8)

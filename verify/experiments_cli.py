@@ -56,6 +56,10 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--record-every", type=int, default=10, help="metric stride in steps (default 10)")
     parser.add_argument("--change", default="one", choices=["one", "all"],
                         help="experiment 3: permute one optimal-path state (the paper) or all of them")
+    parser.add_argument("--replan-every", type=int, default=None,
+                        help="recompute the acting policy every N steps (default: ExperimentConfig's)")
+    parser.add_argument("--planner", default="pi", choices=["pi", "vi"],
+                        help="exact policy iteration (default) or value iteration, both warm-started")
     parser.add_argument("--out", default="experiments-out", metavar="DIR", help="output folder")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--workers", type=int, default=None, help="worker processes (default 1: serial)")
@@ -169,7 +173,10 @@ def run(args: argparse.Namespace) -> int:
     runs, steps, seed, record_every, exps, mdp = _validate(args)
     out = ensure_out_dir(args.out, "out")
     cfgs = {e: ExperimentConfig(experiment=e, n_runs=runs, n_steps=steps, record_every=record_every,
-                                change=args.change, change_at=int(round(0.3 * steps))) for e in exps}
+                                change=args.change, change_at=int(round(0.3 * steps)), planner=args.planner,
+                                **({} if args.replan_every is None else
+                                   {"replan_every": check_int(args.replan_every, "replan_every", low=1)}))
+            for e in exps}
     inst_meta, path = _instance_meta(mdp, cfgs[exps[0]].gamma)
     # longest tasks first, for load balance over workers
     order = ("zeta-EB", "BEB", "zeta-R-MAX", "R-MAX", "epsilon-greedy")

@@ -561,27 +561,26 @@ class LockstepAgent:
         r = np.where(unk, self.r_max / (1.0 - self.gamma), r)
         return self._T_plan, r
 
-    def _solve(self, T, r, policy0, V0, stale=None):
-        if self.planner == "pi":
-            return policy_iteration(T, r, self.gamma, policy0=policy0, V0=V0, stale=stale)
-        return value_iteration(T, r, self.gamma, V0=V0, tol=self.vi_tol)
-
     def plan(self) -> None:
-        """Recompute the acting policy (warm-started).
+        """Recompute the acting policy (warm-started), exactly.
 
-        With ``planner="pi"`` the runs whose planned rows under the current policy did not change
-        keep their exact values and skip the first evaluation (exact, see
-        :func:`zeta_theory.planning.policy_iteration`)."""
+        With ``planner="pi"``: warm-started policy iteration in which the runs whose planned rows
+        under the current policy did not change keep their exact values and skip the first
+        evaluation. With ``planner="vi"``: warm-started value iteration to residual ``vi_tol``."""
         T, r = self.planning_model()
-        bi, si = self._ri[:, None], np.arange(self.n_states)[None, :]
-        stale = None
-        if self._P_prev is not None:
-            P = T[bi, si, self.policy]
-            rp = r[bi, si, self.policy]
-            stale = (P != self._P_prev).any(axis=(1, 2)) | (rp != self._rp_prev).any(axis=1)
-        res = self._solve(T, r, self.policy, self.V, stale)
-        self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
-        if self.planner == "pi":
+        if self.planner == "vi":
+            res = value_iteration(T, r, self.gamma, V0=self.V, tol=self.vi_tol)
+            self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
+        else:
+            # runs whose rows under the current policy did not change keep their exact values
+            bi, si = self._ri[:, None], np.arange(self.n_states)[None, :]
+            stale = None
+            if self._P_prev is not None:
+                P = T[bi, si, self.policy]
+                rp = r[bi, si, self.policy]
+                stale = (P != self._P_prev).any(axis=(1, 2)) | (rp != self._rp_prev).any(axis=1)
+            res = policy_iteration(T, r, self.gamma, policy0=self.policy, V0=self.V, stale=stale)
+            self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
             self._P_prev = T[bi, si, self.policy]
             self._rp_prev = r[bi, si, self.policy]
         self._steps_since_plan = 0
