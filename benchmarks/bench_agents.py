@@ -100,13 +100,24 @@ def bench_vi(n_mdps=200, repeats=3):
         return out
 
     t_tb = best(toolbox)
-    Vt = np.array(toolbox())
+    pols = []
+    for i in range(n_mdps):
+        vi = mtb.ValueIteration(np.transpose(T[i], (1, 0, 2)), r[i], gamma, epsilon=tol, max_iter=100000)
+        vi.max_iter = 100000
+        vi.run()
+        pols.append(np.asarray(vi.policy))
+    # its stopping rule bounds the span of the last change, so its V may be off by a constant:
+    # compare the exact values of its greedy policies with the optimum instead
+    from zeta_theory.mdp import policy_evaluation
+    from zeta_theory.planning import policy_iteration
+
+    gap = np.abs(policy_evaluation(T, r, np.stack(pols), gamma) - policy_iteration(T, r, gamma).V).max()
     print(f"pymdptoolbox loop       : {t_tb * 1e3:8.1f} ms   ratio {t_tb / t_batch:5.1f}x   "
-          f"max |dV| {np.abs(Vb - Vt).max():.1e} (its own stopping rule)")
+          f"max |V^pi - V*| of its policies {gap:.1e} (span-based stopping rule)")
     return t_batch, t_loop, t_tb
 
 
-def bench_figure1(workers=2, serial=True):
+def bench_figure1(workers=2, serial=True, extra=()):
     import argparse as ap
 
     from verify.experiments_cli import configure_parser, run
@@ -116,11 +127,12 @@ def bench_figure1(workers=2, serial=True):
         p = ap.ArgumentParser()
         configure_parser(p)
         with tempfile.TemporaryDirectory() as d:
-            args = p.parse_args(["--out", d] + (["--workers", str(w)] if w > 1 else []))
+            args = p.parse_args(["--out", d] + (["--workers", str(w)] if w > 1 else []) + list(extra))
             t0 = time.perf_counter()
             run(args)
             out[w] = time.perf_counter() - t0
-    print("\n[3] full Figure 1 reproduction: 3 experiments x 5 agents x 20 runs x 3000 steps, metric every 10 steps")
+    print("\n[3] full Figure 1 reproduction: 3 experiments x 5 agents x 20 runs x 3000 steps, metric every 10 steps"
+          + (f" (options {' '.join(extra)})" if extra else " (default options: replan every step)"))
     for w, t in out.items():
         print(f"workers={w}: {t:6.1f} s wall (all outputs written)")
     return out
@@ -138,6 +150,7 @@ def main():
         bench_lockstep()
         bench_vi()
         bench_figure1(a.workers)
+        bench_figure1(a.workers, serial=False, extra=("--replan-every", "3"))
 
 
 if __name__ == "__main__":

@@ -578,7 +578,8 @@ class LockstepAgent:
             if self._P_prev is not None:
                 P = T[bi, si, self.policy]
                 rp = r[bi, si, self.policy]
-                stale = (P != self._P_prev).any(axis=(1, 2)) | (rp != self._rp_prev).any(axis=1)
+                R = self.n_runs
+                stale = (P != self._P_prev).reshape(R, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
             res = policy_iteration(T, r, self.gamma, policy0=self.policy, V0=self.V, stale=stale)
             self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
             self._P_prev = T[bi, si, self.policy]

@@ -53,6 +53,18 @@ def bellman_q(T: np.ndarray, r: np.ndarray, V: np.ndarray, gamma: float) -> np.n
     return r + gamma * TV.reshape(TV.shape[:-1] + (S, A))
 
 
+def _max_last(Q: np.ndarray) -> np.ndarray:
+    """``Q.max(axis=-1)``; for few actions an elementwise maximum over the action slices is much
+    faster than numpy's reduction along a short last axis."""
+    A = Q.shape[-1]
+    if A > 8:
+        return Q.max(axis=-1)
+    out = Q[..., 0].copy()
+    for a in range(1, A):
+        np.maximum(out, Q[..., a], out=out)
+    return out
+
+
 def greedy(Q: np.ndarray) -> np.ndarray:
     """Greedy actions (first maximiser on ties)."""
     return np.argmax(Q, axis=-1)
@@ -82,23 +94,33 @@ def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter:
     T, r, gamma, batch = _check_common(T, r, gamma)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
     max_iter = check_int(max_iter, "max_iter", low=1)
-    S = T.shape[-1]
-    V = np.zeros(batch + (S,)) if V0 is None else np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64)
-    Tf = _flat(T)
-    A = T.shape[-2]
+    S, A = T.shape[-1], T.shape[-2]
+    B = int(np.prod(batch, dtype=np.int64))
+    Tf = _flat(T).reshape((B, S * A, S))
+    rb = r.reshape((B, S, A))
+    V = np.zeros((B, S)) if V0 is None else np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64).reshape(B, S)
     n = 0
-    residual = np.full(batch, np.inf)
-    while n < max_iter:
-        Q = r + gamma * np.matmul(Tf, V[..., None])[..., 0].reshape(batch + (S, A))
-        V_new = Q.max(axis=-1)
-        residual = np.abs(V_new - V).max(axis=-1)
-        V = V_new
+    active = np.arange(B)
+    Ta, ra, Va = Tf, rb, V.copy()
+    # sweep only the problems that have not met the stopping rule yet (compacted when some stop)
+    while n < max_iter and active.size:
+        # einsum beats stacked matmul (one gemv per problem) for batches of small MDPs
+        Q = ra + gamma * np.einsum("bkt,bt->bk", Ta, Va).reshape((active.size, S, A))
+        V_new = _max_last(Q)
+        res = np.abs(V_new - Va).max(axis=-1)
+        Va = V_new
         n += 1
-        if np.all(residual < tol):
-            break
+        done = res < tol
+        if done.any():
+            V[active] = Va
+            keep = ~done
+            active, Ta, ra, Va = active[keep], Ta[keep], ra[keep], Va[keep]
+    if active.size:
+        V[active] = Va
+    V = V.reshape(batch + (S,))
     # Q and the residual are those of the returned V
     Q = bellman_q(T, r, V, gamma)
-    residual = np.abs(Q.max(axis=-1) - V).max(axis=-1)
+    residual = np.abs(_max_last(Q) - V).max(axis=-1)
     return PlanResult(V, Q, greedy(Q), residual, n, bool(np.all(residual < tol)))
 
 
@@ -168,7 +190,7 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
         # re-evaluate only the problems whose policy changed
         V[active] = _evaluate(Tb, rb, policy, gamma, eye, active)
         Q[active] = bellman_q(Tb[active], rb[active], V[active], gamma)
-    residual = np.abs(Q.max(axis=-1) - V).max(axis=-1)
+    residual = np.abs(_max_last(Q) - V).max(axis=-1)
     return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
                       residual.reshape(batch), n, converged)
 
@@ -194,5 +216,5 @@ def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray
     for t in range(H - 1, -1, -1):
         Q = bellman_q(T, r, V[t + 1], 1.0)
         pol[t] = np.argmax(Q, axis=-1)
-        V[t] = Q.max(axis=-1)
+        V[t] = _max_last(Q)
     return V, pol
