@@ -231,6 +231,9 @@ def run(args: argparse.Namespace) -> int:
             "record_every": record_every, "change": args.change, "change_at": cfgs[exps[0]].change_at,
             "workers": args.workers, "dask": args.dask, "wall_seconds": wall, "instance": inst_meta,
             "agent_params": AGENT_PARAMS, "claims": [list(c) for c in CLAIMS],
+            "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
+                           "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
+                           "the same run seeds for every agent",
             "claims_rule": "final error = mean over the last 10% of steps per run; 95% t-interval across runs "
                            "against tol = 2% of V*(s_I); settling-time ratio bootstrap interval against 3"}
     atomic_write_json(out / "results.json", {"meta": meta, "experiments": {str(e): v for e, v in exps_out.items()}})
