@@ -206,3 +206,30 @@ def test_plan_is_optimal_for_planning_model():
     T, r = ag.planning_model()
     vi = value_iteration(T, r, 0.95, tol=1e-12)
     assert np.allclose(ag.V, vi.V, atol=1e-8)
+
+
+STRATS = {
+    "eps": lambda S, A: EpsilonGreedy(epsilon=0.3),
+    "rmax": lambda S, A: RMax(m=2),
+    "beb": lambda S, A: BEB(beta=1.0, prior=np.full((S, A, S), 0.2)),
+    "zrmax": lambda S, A: ZetaRMax(m=0.5, alpha=0.2, k=2),
+    "zeb": lambda S, A: ZetaEB(beta=1.0, alpha=0.1, k=2),
+}
+
+
+@settings(max_examples=15, deadline=None)
+@given(S=st.integers(2, 6), A=st.integers(1, 3), n_runs=st.integers(2, 4), seed=st.integers(0, 2**20),
+       name=st.sampled_from(sorted(STRATS)))
+def test_lockstep_equals_single_runs_on_random_mdps(S, A, n_runs, seed, name):
+    mdp = random_mdp(S, A, concentration=0.7, rng=seed)
+    seeds = [np.random.SeedSequence(seed, spawn_key=(i,)).spawn(2) for i in range(n_runs)]
+
+    def go(idx):
+        ag = LockstepAgent(S, A, STRATS[name](S, A), gamma=0.9, seeds=[seeds[i][1] for i in idx])
+        return run_agent(mdp, ag, [seeds[i][0] for i in idx], n_steps=40, reset_every=7, record_every=5, gamma=0.9)
+
+    together = go(list(range(n_runs)))
+    for i in range(n_runs):
+        alone = go([i])
+        assert np.array_equal(together["model_error"][i], alone["model_error"][0])
+        assert np.array_equal(together["agent_error"][i], alone["agent_error"][0])
