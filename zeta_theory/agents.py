@@ -58,7 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import as_rng, check_choice, check_int, check_real
-from .planning import policy_iteration, value_iteration
+from .planning import _pi_core, policy_iteration, value_iteration
 
 __all__ = [
     "Strategy", "EpsilonGreedy", "RMax", "BEB", "ZetaRMax", "ZetaEB",
@@ -442,6 +442,8 @@ class LockstepAgent:
         self.R_hat = np.zeros((R, S) if self.reward_kind == "arrival" else (R, S, A))
         self.T_hat = np.zeros((R, S, A, S))
         self._ri = np.arange(R)
+        self._si = np.arange(S)[None, :]
+        self._eye = np.eye(S)
         strategy.setup(self)
         prior = strategy.model_prior(self)
         self._prior = None if prior is None else np.broadcast_to(np.asarray(prior, dtype=np.float64), (R, S, A, S))
@@ -573,25 +575,30 @@ class LockstepAgent:
             self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
         else:
             # runs whose rows under the current policy did not change keep their exact values
-            bi, si = self._ri[:, None], np.arange(self.n_states)[None, :]
-            stale = None
-            if self._P_prev is not None:
-                P = T[bi, si, self.policy]
-                rp = r[bi, si, self.policy]
+            bi, si = self._ri[:, None], self._si
+            policy = self.policy.copy()
+            if self._P_prev is None:
+                stale = np.ones(self.n_runs, dtype=bool)
+            else:
+                P = T[bi, si, policy]
+                rp = r[bi, si, policy]
                 R = self.n_runs
                 stale = (P != self._P_prev).reshape(R, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
-            res = policy_iteration(T, r, self.gamma, policy0=self.policy, V0=self.V, stale=stale)
-            self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
-            self._P_prev = T[bi, si, self.policy]
-            self._rp_prev = r[bi, si, self.policy]
+            V, _, policy, residual, _, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye)
+            self.policy, self.V, self.last_residual = policy, V, residual
+            self._P_prev = T[bi, si, policy]
+            self._rp_prev = r[bi, si, policy]
         self._steps_since_plan = 0
         self.n_plans += 1
 
     def greedy_model_policy(self) -> np.ndarray:
         """The optimal policy (R, S) of the learned model: mean transitions, learned rewards, no bonus."""
-        res = policy_iteration(self.T_hat, self.model_rewards(), self.gamma, policy0=self.model_policy)
-        self.model_policy = res.policy
-        return res.policy
+        policy = self.model_policy.copy()
+        _, _, policy, _, _, _ = _pi_core(self.T_hat, self.model_rewards(), self.gamma, policy,
+                                         np.zeros((self.n_runs, self.n_states)),
+                                         np.ones(self.n_runs, dtype=bool), self._eye)
+        self.model_policy = policy
+        return policy
 
     def acting_policy(self) -> np.ndarray:
         """The agent's current behaviour: (R, S) actions, or (R, S, A) probabilities with epsilon > 0."""

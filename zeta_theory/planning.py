@@ -162,18 +162,32 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
     else:
         policy = np.array(np.broadcast_to(policy0, batch + (S,)), dtype=np.intp).reshape(B, S)
     eye = np.eye(S)
-    n = 0
-    converged = False
     if V0 is not None and stale is not None and policy0 is not None:
         V = np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64).reshape(B, S)
-        idx = np.nonzero(np.broadcast_to(stale, batch).reshape(B))[0]
-        if idx.size:
-            V[idx] = _evaluate(Tb, rb, policy, gamma, eye, idx)
+        stale_b = np.broadcast_to(stale, batch).reshape(B)
     else:
-        V = _evaluate(Tb, rb, policy, gamma, eye)
-    Q = bellman_q(Tb, rb, V, gamma)
+        V = np.zeros((B, S))
+        stale_b = np.ones(B, dtype=bool)
+    V, Q, policy, residual, n, converged = _pi_core(Tb, rb, gamma, policy, V, stale_b, eye, max_iter, tol)
+    return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
+                      residual.reshape(batch), n, converged)
+
+
+def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10):
+    """Policy iteration on validated (B, S, A, S) / (B, S, A) arrays; ``policy`` and ``V`` (B, S)
+    are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False."""
+    B, S, A = rb.shape
     bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
+    idx = np.nonzero(stale)[0]
+    if idx.size == B:
+        V = _evaluate(Tb, rb, policy, gamma, eye)
+    elif idx.size:
+        V[idx] = _evaluate(Tb, rb, policy, gamma, eye, idx)
+    Tf = Tb.reshape(B, S * A, S)
+    Q = rb + gamma * np.matmul(Tf, V[..., None])[..., 0].reshape(B, S, A)
+    n = 0
+    converged = False
     while True:
         n += 1
         best = np.argmax(Q, axis=-1)
@@ -186,13 +200,14 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
             break
         if n >= max_iter:
             break
-        policy[active] = np.where(switch[active], best[active], policy[active])
+        sw = switch[active]
+        policy[active] = np.where(sw, best[active], policy[active])
         # re-evaluate only the problems whose policy changed
-        V[active] = _evaluate(Tb, rb, policy, gamma, eye, active)
-        Q[active] = bellman_q(Tb[active], rb[active], V[active], gamma)
+        Va = _evaluate(Tb, rb, policy, gamma, eye, active)
+        V[active] = Va
+        Q[active] = rb[active] + gamma * np.matmul(Tf[active], Va[..., None])[..., 0].reshape(active.size, S, A)
     residual = np.abs(_max_last(Q) - V).max(axis=-1)
-    return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
-                      residual.reshape(batch), n, converged)
+    return V, Q, policy, residual, n, converged
 
 
 def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray, np.ndarray]:
