@@ -21,6 +21,7 @@ It prints, all measured in the same run:
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 
@@ -33,27 +34,28 @@ from zeta_theory.mdp import random_mdp
 from zeta_theory.planning import value_iteration
 
 
-def bench_lockstep(n_runs=20, n_steps=1000):
+def bench_lockstep(n_runs=20, n_steps=3000):
     mdp = make_gridworld()
     cfg = ExperimentConfig(experiment=1, n_runs=n_runs, n_steps=n_steps)
     seeds = run_seeds(0, 1, n_runs)
     rows = []
     for name in AGENT_NAMES:
         agent = experiment_agents(cfg, mdp, seeds)[name]
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         run_agent(mdp, agent, [s[0] for s in seeds], n_steps=n_steps, record_every=n_steps)
-        t_lock = time.perf_counter() - t0
+        t_lock = time.process_time() - t0
         t_single = 0.0
         cfg1 = ExperimentConfig(experiment=1, n_runs=1, n_steps=n_steps)
         for i in range(n_runs):
             a1 = experiment_agents(cfg1, mdp, [seeds[i]])[name]
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             run_agent(mdp, a1, [seeds[i][0]], n_steps=n_steps, record_every=n_steps)
-            t_single += time.perf_counter() - t0
+            t_single += time.process_time() - t0
         lock_sps = n_runs * n_steps / t_lock
         single_sps = n_runs * n_steps / t_single
         rows.append((name, lock_sps, single_sps, lock_sps / single_sps))
-    print(f"\n[1] agent-steps/s, grid world, {n_runs} runs x {n_steps} steps (experiment 1 parameters)")
+    print(f"\n[1] agent-steps per CPU-second, grid world, {n_runs} runs x {n_steps} steps (experiment 1 parameters; "
+          "process CPU time, so that other load on a shared machine does not count)")
     print(f"{'agent':16s} {'lockstep':>12s} {'one-at-a-time':>14s} {'ratio':>7s}")
     for name, a, b, r in rows:
         print(f"{name:16s} {a:12.0f} {b:14.0f} {r:6.1f}x")
@@ -122,6 +124,8 @@ def bench_figure1(workers=2, serial=True, extra=()):
 
     from verify.experiments_cli import configure_parser, run
 
+    import json
+
     out = {}
     for w in ([workers, 1] if serial else [workers]):
         p = ap.ArgumentParser()
@@ -130,11 +134,19 @@ def bench_figure1(workers=2, serial=True, extra=()):
             args = p.parse_args(["--out", d] + (["--workers", str(w)] if w > 1 else []) + list(extra))
             t0 = time.perf_counter()
             run(args)
-            out[w] = time.perf_counter() - t0
+            wall = time.perf_counter() - t0
+            with open(f"{d}/results.json") as fh:
+                cpu = json.load(fh)["meta"]["task_cpu_seconds"]
+            out[w] = (wall, cpu)
     print("\n[3] full Figure 1 reproduction: 3 experiments x 5 agents x 20 runs x 3000 steps, metric every 10 steps"
           + (f" (options {' '.join(extra)})" if extra else " (default options: replan every step)"))
-    for w, t in out.items():
-        print(f"workers={w}: {t:6.1f} s wall (all outputs written)")
+    for w, (t, cpu) in out.items():
+        print(f"workers={w}: {t:6.1f} s wall (all outputs written); tasks' CPU time {cpu:6.1f} s "
+              f"(= {cpu / w:5.1f} s per worker if evenly spread)")
+    try:
+        print(f"load average during the run: {os.getloadavg()}")
+    except OSError:  # pragma: no cover
+        pass
     return out
 
 

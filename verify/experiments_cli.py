@@ -159,7 +159,8 @@ def run(args: argparse.Namespace) -> int:
     ``results.json``::
 
         {"meta": {"command", "created", "versions", "seed", "runs", "steps", "reset_every", "k", "gamma",
-                  "record_every", "change", "workers", "dask", "wall_seconds", "instance": {...},
+                  "record_every", "change", "workers", "dask", "wall_seconds", "task_cpu_seconds",
+                  "instance": {...},
                   "agent_params": AGENT_PARAMS, "claims_rule": str},
          "experiments": {"<e>": {"config": {...}, "changed_states": [[...] per run] | null,
                                  "agents": {"<agent>": {"params": {...}, "seconds", "n_plans",
@@ -197,7 +198,8 @@ def run(args: argparse.Namespace) -> int:
         agents = {}
         changed = None
         for name, res in results[e].items():
-            entry = {"params": res["params"], "seconds": res["seconds"], "n_plans": res["n_plans"],
+            entry = {"params": res["params"], "seconds": res["seconds"], "cpu_seconds": res["cpu_seconds"],
+                     "n_plans": res["n_plans"],
                      "steps": res["steps"]}
             changed = res["changed_states"] if res["changed_states"] is not None else changed
             w = res["steps"] >= (1 - cfg.final_window_fraction) * cfg.n_steps
@@ -229,7 +231,9 @@ def run(args: argparse.Namespace) -> int:
             "versions": versions(), "seed": seed, "runs": runs, "steps": steps,
             "reset_every": cfgs[exps[0]].reset_every, "k": cfgs[exps[0]].k, "gamma": cfgs[exps[0]].gamma,
             "record_every": record_every, "change": args.change, "change_at": cfgs[exps[0]].change_at,
-            "workers": args.workers, "dask": args.dask, "wall_seconds": wall, "instance": inst_meta,
+            "workers": args.workers, "dask": args.dask, "wall_seconds": wall,
+            "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
+            "instance": inst_meta,
             "agent_params": AGENT_PARAMS, "claims": [list(c) for c in CLAIMS],
             "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
                            "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "

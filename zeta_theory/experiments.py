@@ -231,10 +231,12 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
     agent = experiment_agents(cfg, mdp, seeds, params)[agent_name]
     T_after, changed = _change(cfg, mdp, seeds)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     res = run_agent(mdp, agent, [s[0] for s in seeds], n_steps=cfg.n_steps, reset_every=cfg.reset_every,
                     record_every=cfg.record_every, gamma=cfg.gamma,
                     change_at=cfg.change_at if cfg.experiment == 3 else None, T_after=T_after)
     res["seconds"] = time.perf_counter() - t0
+    res["cpu_seconds"] = time.process_time() - c0
     res["params"] = agent.params()
     res["changed_states"] = changed
     res["n_plans"] = agent.n_plans
