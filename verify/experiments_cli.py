@@ -32,7 +32,7 @@ from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, READI
                                    make_gridworld, most_likely_path, row_entropy_report)
 
 from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, versions, write_csv
-from .execution import executor, run_tasks
+from .execution import executor, run_tasks, sigterm_as_interrupt
 
 __all__ = ["configure_parser", "run"]
 
@@ -184,7 +184,8 @@ def run(args: argparse.Namespace) -> int:
     tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed)) for a in order for e in exps]
     results: dict = {e: {} for e in exps}
     t0 = time.perf_counter()
-    with executor(args.workers, args.dask) as ex:
+    # Ctrl-C or SIGTERM cancels the tasks not yet started (no partial output files are written)
+    with sigterm_as_interrupt(), executor(args.workers, args.dask) as ex:
         for (e, a), res in run_tasks(_task, tasks, ex):
             results[e][a] = res
     wall = time.perf_counter() - t0
