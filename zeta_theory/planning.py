@@ -188,24 +188,30 @@ def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10):
     Q = rb + gamma * np.matmul(Tf, V[..., None])[..., 0].reshape(B, S, A)
     n = 0
     converged = False
+    check = None  # problems to test for improvement: all at first, then those just re-evaluated
     while True:
         n += 1
-        best = np.argmax(Q, axis=-1)
-        q_cur = Q[bi, si, policy]
-        q_best = Q[bi, si, best]
+        if check is None:
+            Qc, pc, bc = Q, policy, bi
+        else:
+            Qc, pc, bc = Q[check], policy[check], np.arange(check.size)[:, None]
+        best = np.argmax(Qc, axis=-1)
+        q_cur = Qc[bc, si, pc]
+        q_best = Qc[bc, si, best]
         switch = q_best > q_cur + tol * (1.0 + np.abs(q_cur))
-        active = np.nonzero(switch.any(axis=-1))[0]
-        if active.size == 0:
+        local = np.nonzero(switch.any(axis=-1))[0]
+        if local.size == 0:
             converged = True
             break
         if n >= max_iter:
             break
-        sw = switch[active]
-        policy[active] = np.where(sw, best[active], policy[active])
+        active = local if check is None else check[local]
+        policy[active] = np.where(switch[local], best[local], pc[local])
         # re-evaluate only the problems whose policy changed
         Va = _evaluate(Tb, rb, policy, gamma, eye, active)
         V[active] = Va
         Q[active] = rb[active] + gamma * np.matmul(Tf[active], Va[..., None])[..., 0].reshape(active.size, S, A)
+        check = active
     residual = np.abs(_max_last(Q) - V).max(axis=-1)
     return V, Q, policy, residual, n, converged
 
