@@ -53,12 +53,12 @@ def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: 
         raise ValueError(f"{name}={short_repr(T)} must be finite")
     if (arr < 0).any():
         idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
-        raise ValueError(f"{name}={short_repr(T)} must be non-negative, found {arr[idx]!r} at index {idx}")
+        raise ValueError(f"{name}={short_repr(T)} must be non-negative, found {float(arr[idx])!r} at index {idx}")
     sums = arr.sum(axis=-1)
     bad = (sums > 1 + atol) if substochastic else (np.abs(sums - 1) > atol)
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {sums[idx]!r}")
+        raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}")
     return arr
 
 
