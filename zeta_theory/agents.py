@@ -11,13 +11,15 @@ strategy            rule
 ==================  ====================================================================
 :class:`EpsilonGreedy`  unknown = never tried (optimistic initial values); acts at random w.p. epsilon
 :class:`RMax`           unknown = ``n(s, a) < m(s, a)`` (per-pair thresholds)
-:class:`BEB`            Dirichlet prior ``alpha(s, a, s')`` in the model mean; bonus ``beta / (1 + n)``
+:class:`BEB`            Dirichlet prior ``alpha(s, a, s')`` in the model mean; bonus ``beta / (1 + n + sum alpha)``
+                        (Kolter & Ng's posterior count; ``bonus_count="visits"``: ``beta / (1 + n)``)
 :class:`ZetaRMax`       unknown = ``zeta(s, a) >= m`` (eq. 2), or fewer than ``k + 1`` samples
 :class:`ZetaEB`         bonus ``beta / (1 + 1/sqrt(zeta(s, a)))`` (eq. 3)
 ==================  ====================================================================
 
 Planning. Rewards are received on arriving in a state; the agent's reward model ``R_hat(s)`` is
-the reward seen on arriving in ``s`` (0 until visited). The planned MDP has
+the reward seen on arriving in ``s`` (0 until visited); with ``reward_kind="state_action"`` (for
+MDPs with rewards per pair, e.g. gymnasium's) it is the mean reward seen for each pair. The planned MDP has
 ``r(s, a) = sum_s' T_hat(s, a, s') R_hat(s') + bonus(s, a)``. An unknown pair is R-MAX's
 optimism: by default (``optimism="absorbing"``) its value is pinned to ``r_max / (1 - gamma)``,
 as if it led to a fictitious absorbing state paying ``r_max`` forever (the classic R-MAX
