@@ -115,7 +115,14 @@ def _report(meta, exps_out, claims_all) -> str:
     lines += [f"Instance: `{inst.get('name')}` (seed {inst.get('instance_seed', 'n/a')}, reading "
               f"{inst.get('reading', 'n/a')}); V*(s_I) = {inst['v_star_start']:.3f} with gamma = {meta['gamma']}; "
               f"property (optimal path avoids noisy and negative cells): {inst.get('has_property', 'n/a')}; "
-              f"optimal path {inst['optimal_path']}.", "",
+              f"optimal path {inst['optimal_path']}.", ""]
+    if "row_entropy" in inst:
+        h = inst["row_entropy"]
+        exp_h = ", ".join(f"{k}: {v:.2f}" for k, v in h["expected_entropy_5_outcomes"].items())
+        lines += [f"Measured mean successor entropy: noisy cells {h['measured_mean_entropy_noisy']:.2f} nats, "
+                  f"other cells {h['measured_mean_entropy_other']:.2f} nats (Dirichlet expectation over 5 "
+                  f"outcomes: {exp_h}).", ""]
+    lines += [
               f"{meta['runs']} runs x {meta['steps']} steps, reset every {meta['reset_every']} steps, k = {meta['k']}, "
               f"metric recorded every {meta['record_every']} steps, root seed {meta['seed']}. "
               f"Wall time {meta['wall_seconds']:.1f} s.", "",
