@@ -1,0 +1,241 @@
+"""Planning in finite MDPs, batched over leading axes of independent problems.
+
+All planners take ``T`` of shape ``(..., S, A, S)`` and an expected immediate reward ``r`` of
+shape ``(..., S, A)`` (see :func:`zeta_theory.mdp.expected_rewards`). Rows of ``T`` may be
+substochastic: a row summing to 0 makes ``Q(s, a) = r[s, a]`` exactly, which is how agents pin an
+unknown pair to an optimistic value (R-MAX's fictitious absorbing state).
+
+* :func:`value_iteration` -- discounted value iteration, warm-startable, stopping when the
+  sup-norm Bellman residual of every problem is below ``tol``; the residual is reported.
+* :func:`policy_iteration` -- exact (Howard) policy iteration by batched linear solves,
+  warm-startable from a policy; it ends with the exact optimal values of the final policy.
+* :func:`backward_induction` -- finite-horizon optimal values and policies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import check_int, check_real
+
+__all__ = ["PlanResult", "bellman_q", "greedy", "value_iteration", "policy_iteration", "backward_induction"]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Result of a discounted planner.
+
+    ``V`` (..., S), ``Q`` (..., S, A), ``policy`` (..., S) greedy actions; ``residual`` (...) the
+    sup-norm Bellman residual ``max_s |(BV)(s) - V(s)|`` of the returned ``V``; ``n_iter`` the
+    number of sweeps (value iteration) or improvement steps (policy iteration); ``converged``
+    whether every problem met the stopping rule.
+    """
+
+    V: np.ndarray
+    Q: np.ndarray
+    policy: np.ndarray
+    residual: np.ndarray
+    n_iter: int
+    converged: bool
+
+
+def _flat(T):
+    S, A = T.shape[-3], T.shape[-2]
+    return T.reshape(T.shape[:-3] + (S * A, T.shape[-1]))
+
+
+def bellman_q(T: np.ndarray, r: np.ndarray, V: np.ndarray, gamma: float) -> np.ndarray:
+    """``Q[..., s, a] = r[..., s, a] + gamma * sum_s' T[..., s, a, s'] V[..., s']``."""
+    S, A = T.shape[-3], T.shape[-2]
+    TV = np.matmul(_flat(T), V[..., None])[..., 0]
+    return r + gamma * TV.reshape(TV.shape[:-1] + (S, A))
+
+
+def _max_last(Q: np.ndarray) -> np.ndarray:
+    """``Q.max(axis=-1)``; for few actions an elementwise maximum over the action slices is much
+    faster than numpy's reduction along a short last axis."""
+    A = Q.shape[-1]
+    if A > 8:
+        return Q.max(axis=-1)
+    out = Q[..., 0].copy()
+    for a in range(1, A):
+        np.maximum(out, Q[..., a], out=out)
+    return out
+
+
+def greedy(Q: np.ndarray) -> np.ndarray:
+    """Greedy actions (first maximiser on ties)."""
+    return np.argmax(Q, axis=-1)
+
+
+def _check_common(T, r, gamma):
+    T = np.asarray(T, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    if T.ndim < 3 or T.shape[-1] != T.shape[-3]:
+        raise ValueError(f"T must have shape (..., S, A, S), got shape {T.shape}")
+    if r.shape[-2:] != T.shape[-3:-1]:
+        raise ValueError(f"r must have shape (..., S, A) = (..., {T.shape[-3]}, {T.shape[-2]}), got shape {r.shape}")
+    gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
+    batch = np.broadcast_shapes(T.shape[:-3], r.shape[:-2])
+    T = np.broadcast_to(T, batch + T.shape[-3:])
+    r = np.broadcast_to(r, batch + r.shape[-2:])
+    return T, r, gamma, batch
+
+
+def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter: int = 100_000) -> PlanResult:
+    """Discounted value iteration ``V <- max_a (r + gamma T V)``, batched.
+
+    Stops when the sup-norm residual ``max_s |BV - V|`` is below ``tol`` for every problem, or after
+    ``max_iter`` sweeps. ``V0`` (..., S) warm-starts it (for instance from the previous step's values).
+    The returned ``V`` is within ``residual / (1 - gamma)`` of the optimum in sup norm.
+    """
+    T, r, gamma, batch = _check_common(T, r, gamma)
+    tol = check_real(tol, "tol", low=0.0, low_open=True)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    S, A = T.shape[-1], T.shape[-2]
+    B = int(np.prod(batch, dtype=np.int64))
+    Tf = _flat(T).reshape((B, S * A, S))
+    rb = r.reshape((B, S, A))
+    V = np.zeros((B, S)) if V0 is None else np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64).reshape(B, S)
+    n = 0
+    active = np.arange(B)
+    Ta, ra, Va = Tf, rb, V.copy()
+    # sweep only the problems that have not met the stopping rule yet (compacted when some stop)
+    while n < max_iter and active.size:
+        # einsum beats stacked matmul (one gemv per problem) for batches of small MDPs
+        Q = ra + gamma * np.einsum("bkt,bt->bk", Ta, Va).reshape((active.size, S, A))
+        V_new = _max_last(Q)
+        res = np.abs(V_new - Va).max(axis=-1)
+        Va = V_new
+        n += 1
+        done = res < tol
+        if done.any():
+            V[active] = Va
+            keep = ~done
+            active, Ta, ra, Va = active[keep], Ta[keep], ra[keep], Va[keep]
+    if active.size:
+        V[active] = Va
+    V = V.reshape(batch + (S,))
+    # Q and the residual are those of the returned V
+    Q = bellman_q(T, r, V, gamma)
+    residual = np.abs(_max_last(Q) - V).max(axis=-1)
+    return PlanResult(V, Q, greedy(Q), residual, n, bool(np.all(residual < tol)))
+
+
+def _evaluate(T, r, policy, gamma, eye=None, idx=None):
+    """Exact values of deterministic policies; T (B, S, A, S), r (B, S, A), policy (B, S).
+
+    With ``idx``, only problems ``idx`` are evaluated (rows gathered without copying ``T``)."""
+    B, S = policy.shape
+    si = np.arange(S)[None, :]
+    if idx is None:
+        bi = np.arange(B)[:, None]
+        pol = policy
+    else:
+        bi = idx[:, None]
+        pol = policy[idx]
+    P = T[bi, si, pol]
+    rp = r[bi, si, pol]
+    M = (np.eye(S) if eye is None else eye) - gamma * P
+    return np.linalg.solve(M, rp[..., None])[..., 0]
+
+
+def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, tol: float = 1e-10,
+                     V0=None, stale=None) -> PlanResult:
+    """Exact policy iteration, batched: evaluate by linear solve, improve greedily, repeat.
+
+    An action is switched only when it improves ``Q`` by more than ``tol * (1 + |Q|)`` (so ties
+    never cycle). ``policy0`` (..., S) warm-starts it; a warm start close to the answer usually
+    needs one or two improvement steps. The result's ``V`` is the exact value of the returned
+    policy and ``residual`` its Bellman residual.
+    """
+    T, r, gamma, batch = _check_common(T, r, gamma)
+    max_iter = check_int(max_iter, "max_iter", low=1)
+    S, A = T.shape[-1], T.shape[-2]
+    B = int(np.prod(batch, dtype=np.int64))
+    Tb = T.reshape((B, S, A, S))
+    rb = r.reshape((B, S, A))
+    if policy0 is None:
+        policy = np.argmax(rb, axis=-1)
+    else:
+        policy = np.array(np.broadcast_to(policy0, batch + (S,)), dtype=np.intp).reshape(B, S)
+    eye = np.eye(S)
+    if V0 is not None and stale is not None and policy0 is not None:
+        V = np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64).reshape(B, S)
+        stale_b = np.broadcast_to(stale, batch).reshape(B)
+    else:
+        V = np.zeros((B, S))
+        stale_b = np.ones(B, dtype=bool)
+    V, Q, policy, residual, n, converged = _pi_core(Tb, rb, gamma, policy, V, stale_b, eye, max_iter, tol)
+    return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
+                      residual.reshape(batch), n, converged)
+
+
+def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10):
+    """Policy iteration on validated (B, S, A, S) / (B, S, A) arrays; ``policy`` and ``V`` (B, S)
+    are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False."""
+    B, S, A = rb.shape
+    bi = np.arange(B)[:, None]
+    si = np.arange(S)[None, :]
+    idx = np.nonzero(stale)[0]
+    if idx.size == B:
+        V = _evaluate(Tb, rb, policy, gamma, eye)
+    elif idx.size:
+        V[idx] = _evaluate(Tb, rb, policy, gamma, eye, idx)
+    Tf = Tb.reshape(B, S * A, S)
+    Q = rb + gamma * np.matmul(Tf, V[..., None])[..., 0].reshape(B, S, A)
+    n = 0
+    converged = False
+    check = None  # problems to test for improvement: all at first, then those just re-evaluated
+    while True:
+        n += 1
+        if check is None:
+            Qc, pc, bc = Q, policy, bi
+        else:
+            Qc, pc, bc = Q[check], policy[check], np.arange(check.size)[:, None]
+        best = np.argmax(Qc, axis=-1)
+        q_cur = Qc[bc, si, pc]
+        q_best = Qc[bc, si, best]
+        switch = q_best > q_cur + tol * (1.0 + np.abs(q_cur))
+        local = np.nonzero(switch.any(axis=-1))[0]
+        if local.size == 0:
+            converged = True
+            break
+        if n >= max_iter:
+            break
+        active = local if check is None else check[local]
+        policy[active] = np.where(switch[local], best[local], pc[local])
+        # re-evaluate only the problems whose policy changed
+        Va = _evaluate(Tb, rb, policy, gamma, eye, active)
+        V[active] = Va
+        Q[active] = rb[active] + gamma * np.matmul(Tf[active], Va[..., None])[..., 0].reshape(active.size, S, A)
+        check = active
+    residual = np.abs(_max_last(Q) - V).max(axis=-1)
+    return V, Q, policy, residual, n, converged
+
+
+def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray, np.ndarray]:
+    """Finite-horizon optimal values and policies (undiscounted), batched.
+
+    Returns ``V`` of shape ``(H + 1, ..., S)`` with ``V[t]`` the optimal value with ``H - t``
+    steps to go (``V[H]`` = ``terminal``, zeros by default) and ``policy`` of shape
+    ``(H, ..., S)`` with ``policy[t]`` the optimal action at time ``t``.
+    """
+    T = np.asarray(T, dtype=np.float64)
+    r = np.asarray(r, dtype=np.float64)
+    H = check_int(horizon, "horizon", low=0)
+    batch = np.broadcast_shapes(T.shape[:-3], r.shape[:-2])
+    T = np.broadcast_to(T, batch + T.shape[-3:])
+    r = np.broadcast_to(r, batch + r.shape[-2:])
+    S = T.shape[-1]
+    V = np.zeros((H + 1,) + batch + (S,))
+    if terminal is not None:
+        V[H] = terminal
+    pol = np.zeros((H,) + batch + (S,), dtype=np.intp)
+    for t in range(H - 1, -1, -1):
+        Q = bellman_q(T, r, V[t + 1], 1.0)
+        pol[t] = np.argmax(Q, axis=-1)
+        V[t] = _max_last(Q)
+    return V, pol
