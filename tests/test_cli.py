@@ -184,3 +184,11 @@ def test_quick_builtin_suite_under_60_s_on_2_workers(tmp_path):
     assert r.returncode == 0, r.stderr
     assert wall < 60, wall
     assert "30 checks" in r.stdout
+
+
+def test_real_experiments_subcommand_is_dispatched():
+    pytest.importorskip("verify.experiments_cli")
+    r = _cli("experiments", "--help")
+    assert r.returncode == 0 and "usage: zeta-verify experiments" in r.stdout
+    r = _cli("experiments", "--runs", "-3")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
