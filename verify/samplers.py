@@ -129,6 +129,8 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
 
     with np.errstate(all="ignore"):
         cvh_unique = np.asarray(cv_loss(H, learner), dtype=float)
+    # sqrt(n)(T_hat - p) per dataset is only needed without the Dirichlet closed forms
+    keep_dev = not case.is_dirichlet
     # evaluate in chunks of heads so that peak memory stays ~ chunk_pairs rows of temporaries
     parts: dict[str, list] = {key: [] for key in ("z", "cv", "cvh", "nu", "l1", "dev", "w")}
     step = max(1, chunk_pairs // max(1, len(T)))
@@ -137,12 +139,15 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
         hi = np.repeat(hs, len(T))
         ti = np.tile(np.arange(len(T)), len(hs))
         z, cv, cvh, nu, l1, dev = _evaluate(H[hi], T[ti], learner, p, n, head_index=hi, cv_head=cvh_unique)
-        for key, val in zip(("z", "cv", "cvh", "nu", "l1", "dev"), (z, cv, cvh, nu, l1, dev)):
+        if keep_dev:
+            parts["dev"].append(dev)
+        for key, val in zip(("z", "cv", "cvh", "nu", "l1"), (z, cv, cvh, nu, l1)):
             parts[key].append(val)
         parts["w"].append((wh[hs, None] * wt[None, :]).ravel())
-    z, cv, cvh, nu, l1, dev, w = (np.concatenate(parts[key]) for key in ("z", "cv", "cvh", "nu", "l1", "dev", "w"))
+    z, cv, cvh, nu, l1, w = (np.concatenate(parts[key]) for key in ("z", "cv", "cvh", "nu", "l1", "w"))
+    dev = np.concatenate(parts["dev"]) if keep_dev else np.zeros((0, S))
     w = w / w.sum()
-    return Sample(n, k, "exact", len(w), w, z, cv, cvh, nu, l1, dev, w)
+    return Sample(n, k, "exact", len(w), w, z, cv, cvh, nu, l1, dev, w if keep_dev else None)
 
 
 def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chunk: int = 200_000) -> Sample:
