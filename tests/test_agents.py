@@ -2,8 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from zeta_theory.agents import (BEB, EpsilonGreedy, IncrementalProgress, LockstepAgent, RMax, ZetaEB, ZetaRMax,
-                                zeta_rows)
+from zeta_theory.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax
 from zeta_theory.experiments import run_agent
 from zeta_theory.gridworld import make_gridworld
 from zeta_theory.mdp import random_mdp
@@ -92,42 +91,26 @@ def loo_oracle(seq, S, prior):
     return losses.mean(), ((losses - losses.mean()) ** 2).mean()
 
 
-@settings(max_examples=40, deadline=None)
-@given(seq=st.lists(st.integers(0, 4), min_size=2, max_size=25), k=st.integers(1, 6),
-       prior=st.sampled_from([0.01, 0.5, 1.0]), alpha=st.floats(0, 2))
-def test_zeta_rows_matches_definition(seq, k, prior, alpha):
-    if len(seq) <= k:
-        return
-    S = 5
-    head = np.bincount(seq[:-k], minlength=S).astype(float)
-    tail = np.bincount(seq[-k:], minlength=S).astype(float)
-    cv_h, _ = loo_oracle(seq[:-k], S, prior)
-    cv_f, nu_f = loo_oracle(seq, S, prior)
-    zh, z = zeta_rows(head, tail, prior, alpha)
-    assert zh == pytest.approx(cv_h - cv_f, rel=1e-9, abs=1e-9)
-    assert z == pytest.approx(cv_h - cv_f + alpha * np.sqrt(nu_f), rel=1e-9, abs=1e-9)
-
-
-def test_incremental_progress_matches_recount():
+def test_agent_zeta_matches_definition():
+    """The zeta the agents act on is eq. 8 of each pair's successor sequence, by literal refits."""
     rng = np.random.default_rng(0)
-    R, S, A, k = 3, 4, 2, 3
-    prog = IncrementalProgress(R, S, A, k, 0.1, 0.5)
+    R, S, A, k, prior, alpha = 3, 4, 2, 3, 0.1, 0.5
+    strategy = ZetaRMax(m=1.0, alpha=alpha, k=k, learner_prior=prior, negative="abs", before_k="known")
+    agent = LockstepAgent(S, A, strategy, seeds=list(range(R)))
     seqs = {}
     for _ in range(300):
-        s = rng.integers(S, size=R)
-        a = rng.integers(A, size=R)
-        sn = rng.integers(S, size=R)
-        prog.update(s, a, sn)
+        s, a, sn = rng.integers(S, size=R), rng.integers(A, size=R), rng.integers(S, size=R)
+        strategy.observe(agent, s, a, sn)
         for r in range(R):
             seqs.setdefault((r, s[r], a[r]), []).append(sn[r])
+    z = strategy.zeta_values()
     for (r, s, a), seq in seqs.items():
-        head = np.bincount(seq[:-k], minlength=S) if len(seq) > k else np.zeros(S)
-        tail = np.bincount(seq[-k:], minlength=S)
-        assert np.array_equal(prog.head[r, s, a], head) and np.array_equal(prog.tail[r, s, a], tail)
         if len(seq) > k:
-            assert prog.zeta[r, s, a] == pytest.approx(zeta_rows(head, tail, 0.1, 0.5)[1])
+            cv_h, _ = loo_oracle(seq[:-k], S, prior)
+            cv_f, nu_f = loo_oracle(seq, S, prior)
+            assert z[r, s, a] == pytest.approx(abs(cv_h - cv_f + alpha * np.sqrt(nu_f)), rel=1e-9, abs=1e-12)
         else:
-            assert np.isnan(prog.zeta[r, s, a])
+            assert z[r, s, a] == 0.0  # before_k="known"
 
 
 def test_zeta_options():
@@ -143,16 +126,6 @@ def test_zeta_options():
     s2 = ZetaRMax(m=0.5, k=2, before_k="known")
     _, ag2 = simulate(lambda: s2, [1], n_steps=50)
     assert not s2.unknown(ag2)[ag2.n <= 2].any()
-
-
-def test_tracker_progress_equivalence():
-    pytest.importorskip("zeta_theory.tracker")
-    a = ZetaEB(beta=2.0, alpha=0.2, k=3, progress="incremental")
-    b = ZetaEB(beta=2.0, alpha=0.2, k=3, progress="tracker")
-    ra, aa = simulate(lambda: a, [2, 3], n_steps=150)
-    rb, ab = simulate(lambda: b, [2, 3], n_steps=150)
-    assert np.allclose(a.zeta_values(), b.zeta_values(), equal_nan=True)
-    assert np.array_equal(ra["model_error"], rb["model_error"])
 
 
 def test_vi_planner_and_replan_schedule_run():

@@ -45,12 +45,8 @@ Open choices of the paper (DESIGN section 4), each a named option:
 * ``unvisited_model``: the mean model of a never-tried pair without a prior: ``"self"`` (default,
   stays put) or ``"uniform"``.
 
-zeta comes from the online progress statistics of each pair (the counts of all but the last ``k``
-successors, ``head``, and of the last ``k``, ``tail``). ``progress="tracker"`` (default) uses
-:class:`zeta_theory.ProgressTracker` (the core estimators, updated for the pair each run just
-visited); ``progress="incremental"`` is a small local re-implementation of the same closed form
-(:func:`zeta_rows`, :class:`IncrementalProgress`), kept as an independent cross-check (tests
-compare the two) and about 40 % cheaper per step.
+zeta comes from :class:`zeta_theory.ProgressTracker` (the core estimators, updated for the pair
+each run just visited, R runs in lockstep).
 """
 
 from __future__ import annotations
@@ -60,11 +56,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import as_rng, check_choice, check_int, check_real
+from .learners import DirichletLearner
 from .planning import _pi_core, policy_iteration, value_iteration
+from .tracker import ProgressTracker
 
 __all__ = [
     "Strategy", "EpsilonGreedy", "RMax", "BEB", "ZetaRMax", "ZetaEB",
-    "LockstepAgent", "RunStreams", "zeta_rows", "IncrementalProgress", "AGENT_NAMES",
+    "LockstepAgent", "RunStreams", "AGENT_NAMES",
 ]
 
 AGENT_NAMES = ("epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB")
@@ -95,97 +93,6 @@ class RunStreams:
         u = self._buf[:, self._pos]
         self._pos += 1
         return u
-
-
-# ----------------------------------------------------------------------------- zeta
-def zeta_rows(head: np.ndarray, tail: np.ndarray, prior: float, alpha: float, margin: str = "paper"):
-    """zeta_hat and zeta (eqs. 7-9) of count rows ``head``, ``tail`` (..., S), closed form.
-
-    ``CV(D) = (1/n) sum_j c_j l_j`` with ``l_j = -log((c_j - 1 + a) / (n - 1 + S a))``,
-    ``nu = (1/n) sum_j c_j (l_j - CV)^2``, ``zeta_hat = CV(head) - CV(head + tail)``,
-    ``zeta = zeta_hat + alpha sqrt(nu)`` (``margin="eq12"``: ``alpha sqrt(2 nu)``).
-    NaN where ``head`` is empty.
-    """
-    head = np.asarray(head, dtype=np.float64)
-    full = head + tail
-    S = head.shape[-1]
-    A_tot = prior * S
-
-    def cv_nu(c):
-        n = c.sum(-1, keepdims=True)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            l = -np.log((c - 1 + prior) / (n - 1 + A_tot))
-            l = np.where(c > 0, l, 0.0)
-            cv = (c * l).sum(-1) / n[..., 0]
-            nu = (c * (l - cv[..., None]) ** 2).sum(-1) / n[..., 0]
-        return cv, nu
-
-    cv_h, _ = cv_nu(head)
-    cv_f, nu_f = cv_nu(full)
-    with np.errstate(invalid="ignore"):
-        zh = cv_h - cv_f
-    factor = 2.0 if margin == "eq12" else 1.0
-    z = zh + alpha * np.sqrt(factor * nu_f)
-    empty = head.sum(-1) <= 0
-    return np.where(empty, np.nan, zh), np.where(empty, np.nan, z)
-
-
-class IncrementalProgress:
-    """Per-pair head/tail successor counts of R runs, with zeta recomputed for visited pairs only."""
-
-    def __init__(self, n_runs, n_states, n_actions, k, prior, alpha, margin="paper"):
-        R, S, A = n_runs, n_states, n_actions
-        self.k, self.prior, self.alpha, self.margin = k, prior, alpha, margin
-        self.head = np.zeros((R, S, A, S))
-        self.tail = np.zeros((R, S, A, S))
-        self.hist = np.zeros((R, S, A, k), dtype=np.intp)
-        self.n = np.zeros((R, S, A), dtype=np.int64)
-        self.zeta = np.full((R, S, A), np.nan)
-        self.zeta_hat = np.full((R, S, A), np.nan)
-        self._ri = np.arange(R)
-
-    def update(self, s, a, s_next):
-        ri, k = self._ri, self.k
-        n = self.n[ri, s, a]
-        slot = n % k
-        full = n >= k
-        old = self.hist[ri, s, a, slot]
-        rf = ri[full]
-        self.tail[rf, s[full], a[full], old[full]] -= 1
-        self.head[rf, s[full], a[full], old[full]] += 1
-        self.tail[ri, s, a, s_next] += 1
-        self.hist[ri, s, a, slot] = s_next
-        self.n[ri, s, a] = n + 1
-        zh, z = zeta_rows(self.head[ri, s, a], self.tail[ri, s, a], self.prior, self.alpha, self.margin)
-        self.zeta_hat[ri, s, a] = zh
-        self.zeta[ri, s, a] = z
-
-
-class _TrackerProgress:
-    """The same statistics through :class:`zeta_theory.ProgressTracker` (full recomputation)."""
-
-    def __init__(self, n_runs, n_states, n_actions, k, prior, alpha, margin="paper"):
-        from .learners import DirichletLearner
-        from .tracker import ProgressTracker
-
-        self.tracker = ProgressTracker(n_states, n_actions, n_states, k, DirichletLearner(prior), alpha,
-                                       margin=margin, n_runs=n_runs)
-        self.k = k
-
-    def update(self, s, a, s_next):
-        self.tracker.update(s, a, s_next)
-
-    @property
-    def n(self):
-        return self.tracker.n
-
-    @property
-    def zeta(self):
-        return np.asarray(self.tracker.zeta, dtype=np.float64)
-
-    @property
-    def zeta_hat(self):
-        return np.asarray(self.tracker.zeta_hat, dtype=np.float64)
 
 
 # ----------------------------------------------------------------------------- strategies
@@ -332,7 +239,6 @@ class _ZetaBase(Strategy):
     negative: str = "clip"
     before_k: str = "unknown"
     margin: str = "paper"
-    progress: str = "tracker"
 
     def _check(self):
         self.k = check_int(self.k, "k", low=1)
@@ -341,12 +247,11 @@ class _ZetaBase(Strategy):
         self.negative = check_choice(self.negative, "negative", ("clip", "abs"))
         self.before_k = check_choice(self.before_k, "before_k", ("unknown", "known"))
         self.margin = check_choice(self.margin, "margin", ("paper", "eq12"))
-        self.progress = check_choice(self.progress, "progress", ("incremental", "tracker"))
 
     def setup(self, agent):
-        cls = IncrementalProgress if self.progress == "incremental" else _TrackerProgress
-        self._prog = cls(agent.n_runs, agent.n_states, agent.n_actions, self.k, self.learner_prior,
-                         self.alpha, self.margin)
+        self._prog = ProgressTracker(agent.n_states, agent.n_actions, agent.n_states, self.k,
+                                     DirichletLearner(self.learner_prior), self.alpha, margin=self.margin,
+                                     n_runs=agent.n_runs)
 
     def observe(self, agent, s, a, s_next):
         self._prog.update(s, a, s_next)
