@@ -190,4 +190,17 @@ def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict],
             by_case.setdefault(c.get("case_key", c["case"]["name"]), []).append(c)
         for key, cs in by_case.items():
             plot_paths[cs[0]["case"]["name"]] = plot_case(cs, out / "plots", key)
+    # files of an earlier run in the same folder that this run did not produce would be mistaken
+    # for its own: remove stale curves and plots (only *.csv in curves/, *.png in plots/)
+    keep_csv = {f"{name}.csv" for name in curves}
+    for f in (out / "curves").glob("*.csv"):
+        if f.name not in keep_csv:
+            f.unlink(missing_ok=True)
+    keep_png = {Path(v).name for kinds in plot_paths.values() for v in kinds.values() if not v.startswith("not drawn")}
+    if (out / "plots").is_dir():
+        for f in (out / "plots").glob("*.png"):
+            if f.name not in keep_png:
+                f.unlink(missing_ok=True)
+    if not search and (out / "search.csv").exists():
+        (out / "search.csv").unlink(missing_ok=True)
     atomic_write_text(out / "report.md", _markdown(checks, meta, search, plot_paths, out))
