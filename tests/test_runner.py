@@ -91,7 +91,7 @@ def test_bad_input_writes_nothing(tmp_path):
 
 
 SLOW_TOML = "\n".join(
-    f"[[case]]\nname = \"slow{i}\"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [60, 120, 240]\n"
+    f"[[case]]\nname = \"slow{i}\"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [80, 160, 320]\n"
     f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(6))
 
 
@@ -133,3 +133,9 @@ def test_degenerate_and_infinite_cases_run_to_the_end_with_plots(tmp_path):
     assert len(list((tmp_path / "d" / "plots").glob("*.png"))) == 12
     doc = _load(tmp_path / "d")
     assert {c["verdict"] for c in doc["checks"] if c["case"]["name"] == "ml"} == {"inconclusive"}
+
+
+def test_no_plots_means_no_plots(tmp_path):
+    s = run(CASES[:1], budget=SMALL, seed=0, out=tmp_path / "np", search=False, plots=False)
+    assert not list((tmp_path / "np").rglob("*.png"))
+    assert (tmp_path / "np" / "report.md").exists() and s.checks

@@ -227,7 +227,7 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
         meta["wall_time_s"] = time.time() - t_start
         # results first: a failure while drawing or reporting must not lose them
         atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
-        write_outputs(out, checks, meta, search_results, plot_paths=plot_paths)
+        write_outputs(out, checks, meta, search_results, plots=plots, plot_paths=plot_paths)
         meta["wall_time_s"] = time.time() - t_start
         atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
     return RunSummary(out, checks, meta, search_results)
