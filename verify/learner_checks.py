@@ -1,0 +1,663 @@
+"""Validate your own learner against the paper's lemmas: :func:`check_learner`.
+
+In the spirit of scikit-learn's ``check_estimator``: a learner is any object with
+``predict(counts)`` over the last axis (the core ``Learner`` protocol; ``loo_losses`` is optional,
+the core refits from ``predict`` otherwise). :func:`learner_checks` lists small named checks, each
+callable alone; :func:`check_learner` runs them all and returns one :class:`LearnerCheckStatus`
+per check, ``passed``, ``failed``, ``xfail`` or ``skipped``.
+
+Two kinds of check:
+
+* **contract** (``claim="api"``): ``predict`` keeps the shape, returns finite probabilities that sum
+  to 1, gives a batch the same answers as its rows one by one, is deterministic and leaves its
+  input alone; a learner's own ``loo_losses``, when it has one, equals the leave-one-out refit from
+  ``predict`` (eq. 6).
+* **lemma** checks (``claim`` in :data:`~verify.cases.CLAIMS`): the harness's ``check_<claim>`` on
+  a table of cases (:func:`default_learner_cases`) with the learner in the case. The rate part of
+  Lemma 1 (``lemma1_rate``: the exponent of ``|<zeta_hat>|`` in n) applies to every learner; the
+  constant ``k*C1`` (``lemma1_constant``) is the Dirichlet learner's closed form and is *skipped*
+  for any other learner, with that reason.
+
+Verdicts map to statuses: ``holds`` -> passed, ``fails`` -> failed, ``inconclusive`` -> skipped
+(with the harness's reason: the check could not tell at this budget; it never counts as a pass of a
+refuted claim nor as a failure). Monte-Carlo failures are corrected with Holm over all lemma checks
+of the run (exact failures always stay). The default cases are evaluated exactly (enumeration of
+the count vectors), so for them the verdicts are deterministic.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+import zlib
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from zeta_theory._validation import short_repr
+
+from .cases import CLAIMS, Budget, Case, get_budget
+
+__all__ = ["check_learner", "learner_checks", "default_learner_cases", "LearnerCheck", "LearnerCheckStatus",
+           "LearnerCheckError", "LearnerCheckWarning", "STATUSES", "LEARNER_CLAIMS", "API_CHECKS"]
+
+STATUSES = ("passed", "failed", "xfail", "skipped")
+#: claims accepted by ``check_learner(claims=...)``: the contract checks and the paper's claims.
+LEARNER_CLAIMS = ("api",) + tuple(CLAIMS)
+_ON_FAIL = ("raise", "warn", None)
+
+
+class LearnerCheckError(AssertionError):
+    """Raised by ``check_learner(on_fail="raise")``; ``.statuses`` holds every record."""
+
+    def __init__(self, message: str, statuses: Sequence["LearnerCheckStatus"] = ()):
+        super().__init__(message)
+        self.statuses = list(statuses)
+
+
+class LearnerCheckWarning(UserWarning):
+    """Issued by ``check_learner(on_fail="warn")`` when a check fails."""
+
+
+@dataclass(frozen=True)
+class LearnerCheckStatus:
+    """The outcome of one check of one learner.
+
+    Attributes
+    ----------
+    check : str
+        The check's name, e.g. ``"check_predict_simplex"`` or ``"lemma1_rate[rate-binary]"``.
+    claim : str
+        ``"api"`` or one of :data:`~verify.cases.CLAIMS`.
+    status : str
+        ``"passed"``, ``"failed"``, ``"xfail"`` (failed as declared in ``expected_failures``) or
+        ``"skipped"`` (not applicable, or inconclusive at this budget; see ``reason``).
+    message : str
+        One line naming the claim, the observed statistic, the bound, n and the seed.
+    case : str or None
+        Name of the case for lemma checks.
+    verdict : str or None
+        The harness's verdict (``holds``, ``fails``, ``inconclusive``) for lemma checks.
+    statistic, bound : float
+        The observed headline number and the bound it is compared with.
+    ci : (float, float)
+    n : tuple of int
+        The data sizes the statistic is about.
+    seed : int
+        Root seed of the run (``check_learner(..., rng=seed)`` reproduces it).
+    reason : str or None
+        Why skipped / expected to fail / failed, when there is more to say.
+    result : CheckResult or None
+        The harness's full result (details, curves, counterexample) for lemma checks.
+    """
+
+    check: str
+    claim: str
+    status: str
+    message: str
+    case: str | None = None
+    verdict: str | None = None
+    statistic: float = math.nan
+    bound: float = math.nan
+    ci: tuple[float, float] = (math.nan, math.nan)
+    n: tuple[int, ...] = ()
+    seed: int | None = None
+    reason: str | None = None
+    result: Any = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"status={self.status!r} must be one of {STATUSES}")
+
+    @property
+    def passed(self) -> bool:
+        return self.status == "passed"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "result"}
+        d["n"], d["ci"] = list(self.n), list(self.ci)
+        return d
+
+    def __str__(self) -> str:
+        return self.message
+
+
+# ------------------------------------------------------------------------------------ cases
+def default_learner_cases(budget: str | Budget = "quick") -> list[Case]:
+    """The cases :func:`check_learner` runs when ``cases`` is None.
+
+    Chosen so that every default case is evaluated *exactly* (by enumeration) within the budget's
+    ``max_enumeration``, and to separate correct from broken learners:
+
+    * ``rate-*`` (Lemma 1, Lemma 2, eqs. 11-12) on long geometric n grids: a skewed binary p
+      (a data-ignoring learner is not accidentally right, a bias towards uniform shows), a p with a
+      zero-probability successor (mass put off the support costs ``-log(1 - m) ~ m``, linear in
+      the misplaced mass, so a pseudo-count ``a(n)`` must be ``O(1)`` there for the 1/n^2 rate)
+      and a three-point p with full support.
+    * ``calib-*`` (Lemma 3) from n = 32 on: Lemma 3 rests on the asymptotic normality of
+      ``zeta_hat``; at smaller n it fails for the paper's own Dirichlet learner (for instance
+      ``a = 0.1``, ``p = (0.9, 0.05, 0.05)``, ``n = 16``), which ``zeta-verify lemmas`` reports.
+    """
+    b = get_budget(budget)
+    long = b.max_enumeration >= 3_000_000
+    three_n = (5, 10, 20, 40, 80, 160, 320) + ((640, 1280) if long else ())
+    return [
+        Case("rate-binary", p=(0.8, 0.2), k=2, n=tuple(8 * 2 ** i for i in range(10)),
+             claims=("lemma1", "lemma2", "eq11", "eq12")),
+        Case("rate-sparse", p=(0.7, 0.3, 0.0), k=1, n=tuple(6 * 2 ** i for i in range(11)),
+             claims=("lemma1", "lemma2", "eq11", "eq12")),
+        Case("rate-three", p=(0.5, 0.3, 0.2), k=1, n=three_n, claims=("lemma1", "lemma2", "eq11", "eq12")),
+        Case("calib-binary", p=(0.8, 0.2), k=2, n=(32, 64, 128, 256), claims=("lemma3",)),
+        Case("calib-sparse", p=(0.7, 0.3, 0.0), k=1, n=(32, 64, 128, 256), claims=("lemma3",)),
+        Case("calib-three", p=(0.5, 0.3, 0.2), k=2, n=(32, 64, 128, 256), claims=("lemma3",)),
+    ]
+
+
+# ----------------------------------------------------------------------------- the checks
+@dataclass(frozen=True)
+class LearnerCheck:
+    """One named check, callable alone: ``check(learner, budget=..., rng=...) -> LearnerCheckStatus``.
+
+    ``part`` distinguishes the two halves of Lemma 1 (``"rate"``, ``"constant"``).
+    """
+
+    name: str
+    claim: str
+    case: Case | None = None
+    part: str | None = None
+    func: Callable[..., "LearnerCheckStatus"] | None = field(default=None, repr=False, compare=False)
+
+    def __call__(self, learner: Any, *, budget: str | Budget = "quick", rng: Any = None) -> LearnerCheckStatus:
+        seed = _root_seed(rng)
+        return _run_one(self, learner, get_budget(budget), seed, {})
+
+    @property
+    def base(self) -> str:
+        return self.name.split("[", 1)[0]
+
+
+def _root_seed(rng: Any) -> int:
+    """An integer seed for the run (reported in every message, so a run can be repeated)."""
+    if rng is None:
+        return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
+    if isinstance(rng, np.random.Generator):
+        return int(rng.integers(0, 2 ** 63 - 1))
+    if isinstance(rng, np.random.SeedSequence):
+        return int(rng.generate_state(1, np.uint64)[0] >> np.uint64(1))
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0:
+        return int(rng)
+    raise TypeError(f"rng={short_repr(rng)} must be None, a non-negative int, a SeedSequence or a Generator")
+
+
+def _case_rng(seed: int, case: Case) -> np.random.Generator:
+    # independent of which checks run and in which order
+    return np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(case.name.encode())]))
+
+
+class _ContractFailure(Exception):
+    def __init__(self, message: str, statistic: float = math.nan, bound: float = math.nan):
+        super().__init__(message)
+        self.statistic, self.bound = statistic, bound
+
+
+class _ContractSkip(Exception):
+    pass
+
+
+def _probe_counts(rng: np.random.Generator, S: int, rows: int = 24) -> np.ndarray:
+    """Count vectors with n >= 1: random small and large counts, point masses, zeros."""
+    out = [rng.multinomial(int(rng.integers(1, 40)), rng.dirichlet(np.ones(S))) for _ in range(rows - 6)]
+    pm = np.zeros(S)
+    pm[0] = 1
+    out.append(pm)
+    pm = np.zeros(S)
+    pm[-1] = 17
+    out.append(pm)
+    out.append(np.ones(S))
+    out.append(np.full(S, 1000.0))
+    big = np.zeros(S)
+    big[0], big[-1] = 10 ** 6, 3
+    out.append(big)
+    out.append(np.arange(1, S + 1, dtype=float))
+    return np.asarray(out, dtype=np.float64)
+
+
+def _predict(learner, counts) -> np.ndarray:
+    return np.asarray(learner.predict(counts), dtype=np.float64)
+
+
+def _contract_predict_shape(learner, rng):
+    for S in (2, 3, 5):
+        for shape in ((S,), (4, S), (2, 3, S)):
+            c = rng.integers(0, 6, size=shape).astype(float)
+            c[..., 0] += 1  # n >= 1
+            out = _predict(learner, c)
+            if out.shape != c.shape:
+                raise _ContractFailure(f"predict(counts of shape {c.shape}) returned shape {out.shape}; "
+                                       "it must return a distribution over the last axis, same shape")
+    return math.nan, math.nan, "shapes (S,), (4, S), (2, 3, S) for S = 2, 3, 5 kept"
+
+
+def _contract_predict_simplex(learner, rng):
+    worst = 0.0
+    for S in (2, 3, 5):
+        c = _probe_counts(rng, S)
+        out = _predict(learner, c)
+        if not np.isfinite(out).all():
+            i = int(np.argwhere(~np.isfinite(out))[0][0])
+            raise _ContractFailure(f"predict({c[i].tolist()}) = {out[i].tolist()} is not finite")
+        if (out < -1e-12).any():
+            i = int(np.argwhere(out < -1e-12)[0][0])
+            raise _ContractFailure(f"predict({c[i].tolist()}) = {out[i].tolist()} has a negative probability",
+                                   float(out.min()), 0.0)
+        dev = np.abs(out.sum(-1) - 1.0)
+        if dev.max() > worst:
+            worst = float(dev.max())
+        if dev.max() > 1e-8:
+            i = int(np.argmax(dev))
+            raise _ContractFailure(f"predict({c[i].tolist()}) sums to {out[i].sum()!r}, not 1 "
+                                   f"(|sum - 1| = {dev[i]:.3g} > 1e-08)", float(dev[i]), 1e-8)
+    return worst, 1e-8, f"max |sum - 1| = {worst:.3g} <= 1e-08 on {3 * 24} count vectors (n >= 1)"
+
+
+def _contract_predict_batch(learner, rng):
+    worst = 0.0
+    for S in (2, 3, 5):
+        c = _probe_counts(rng, S, rows=12)
+        batch = _predict(learner, c)
+        rows = np.stack([_predict(learner, row) for row in c])
+        d = float(np.max(np.abs(batch - rows)))
+        worst = max(worst, d)
+        if not np.allclose(batch, rows, rtol=1e-9, atol=1e-12):
+            i = int(np.argmax(np.abs(batch - rows).max(-1)))
+            raise _ContractFailure(f"predict of a batch differs from predict of its rows: row {c[i].tolist()} gives "
+                                   f"{rows[i].tolist()} alone but {batch[i].tolist()} in the batch "
+                                   "(the learner must treat leading axes as independent datasets)", d, 1e-9)
+        c3 = c[:12].reshape(3, 4, S)
+        b3 = _predict(learner, c3)
+        d3 = float(np.max(np.abs(b3.reshape(12, S) - batch[:12])))
+        worst = max(worst, d3)
+        if not np.allclose(b3.reshape(12, S), batch[:12], rtol=1e-9, atol=1e-12):
+            raise _ContractFailure("predict of a (3, 4, S) batch differs from the same rows as a (12, S) batch", d3, 1e-9)
+    return worst, 1e-9, f"batch and row-by-row predictions agree (max difference {worst:.3g})"
+
+
+def _contract_predict_deterministic(learner, rng):
+    c = _probe_counts(rng, 3, rows=12)
+    keep = c.copy()
+    a = _predict(learner, c)
+    if not np.array_equal(c, keep):
+        raise _ContractFailure("predict modified its input counts in place")
+    b = _predict(learner, c.copy())
+    if not np.array_equal(a, b, equal_nan=True):
+        d = float(np.nanmax(np.abs(a - b)))
+        raise _ContractFailure(f"two calls of predict on the same counts differ (max difference {d:.3g}); "
+                               "the lemma checks need a deterministic learner", d, 0.0)
+    return 0.0, 0.0, "same counts, same prediction; input left unchanged"
+
+
+def _contract_loo_losses(learner, rng):
+    from zeta_theory import generic_loo_losses
+
+    fn = getattr(learner, "loo_losses", None)
+    if not callable(fn):
+        raise _ContractSkip("the learner has no loo_losses; the core refits it from predict (eq. 6), "
+                            "so there is no closed form to check")
+    worst = 0.0
+    for S in (2, 3, 5):
+        c = _probe_counts(rng, S)
+        own = np.asarray(fn(c), dtype=np.float64)
+        if own.shape != c.shape:
+            raise _ContractFailure(f"loo_losses(counts of shape {c.shape}) returned shape {own.shape}")
+        ref = generic_loo_losses(c, learner)
+        present = c > 0
+        a, b = own[present], ref[present]
+        same_inf = (np.isinf(a) & np.isinf(b) & (np.sign(a) == np.sign(b)))
+        fin = np.isfinite(a) & np.isfinite(b)
+        bad = ~(same_inf | (fin & np.isclose(a, b, rtol=1e-7, atol=1e-9)))
+        if fin.any():
+            worst = max(worst, float(np.max(np.abs(a[fin] - b[fin]))))
+        if bad.any():
+            idx = np.argwhere(present)[int(np.flatnonzero(bad)[0])]
+            i, j = int(idx[0]), int(idx[1])
+            raise _ContractFailure(
+                f"loo_losses({c[i].tolist()})[{j}] = {float(own[i, j])!r} but refitting predict without one sample of "
+                f"successor {j} gives -log T_hat^-j(j) = {float(ref[i, j])!r} (eq. 6): the closed form is not "
+                "leave-one-out", float(abs(own[i, j] - ref[i, j])) if np.isfinite(own[i, j] - ref[i, j]) else math.inf,
+                1e-7)
+    return worst, 1e-7, f"loo_losses equal the refit from predict (max difference {worst:.3g})"
+
+
+#: The contract checks: name -> function(learner, rng) -> (statistic, bound, summary).
+API_CHECKS: dict[str, Callable] = {
+    "check_predict_shape": _contract_predict_shape,
+    "check_predict_simplex": _contract_predict_simplex,
+    "check_predict_batch": _contract_predict_batch,
+    "check_predict_deterministic": _contract_predict_deterministic,
+    "check_loo_losses": _contract_loo_losses,
+}
+
+_CLAIM_TEXT = {
+    "lemma1_rate": "Lemma 1 <zeta_hat> = O(1/n^2)",
+    "lemma1_constant": "Lemma 1 constant n^2 <zeta_hat> -> k*C1",
+    "eq11": "eq. 11 Var CV <= <nu>",
+    "eq12": "eq. 12 Var zeta_hat <= 2 <nu>",
+    "lemma2": "Lemma 2 small |<zeta_hat>| => small model error",
+    "lemma3": "Lemma 3 alpha-delta calibration",
+    "api": "Learner protocol",
+}
+
+
+def _check_claims(claims) -> tuple[str, ...]:
+    if claims is None:
+        return LEARNER_CLAIMS
+    if isinstance(claims, str):
+        claims = (claims,)
+    claims = tuple(claims)
+    for c in claims:
+        if c not in LEARNER_CLAIMS:
+            raise ValueError(f"claims: unknown claim {c!r}; known claims are {', '.join(LEARNER_CLAIMS)}")
+    if not claims:
+        raise ValueError("claims=[] must name at least one claim")
+    return tuple(dict.fromkeys(claims))
+
+
+def _with_learner(case: Case, learner: Any) -> Case:
+    return dataclasses.replace(case, learner=learner)
+
+
+def learner_checks(learner: Any = None, *, claims: Iterable[str] | None = None,
+                   cases: Sequence[Case] | None = None, budget: str | Budget = "quick") -> list[LearnerCheck]:
+    """The checks :func:`check_learner` runs, in order (contract checks first).
+
+    ``cases``: :class:`~verify.cases.Case` objects (their ``learner`` is replaced by the learner
+    under test; their ``claims`` select which lemma checks run on them), a TOML path, or None for
+    :func:`default_learner_cases`.
+    """
+    from .cases import load_cases
+
+    claims = _check_claims(claims)
+    if cases is None:
+        cases = default_learner_cases(budget)
+    elif isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
+        cases = load_cases(cases)
+    else:
+        cases = list(cases)
+        for c in cases:
+            if not isinstance(c, Case):
+                raise TypeError(f"cases must hold verify.cases.Case objects, got {short_repr(c)}")
+        names = [c.name for c in cases]
+        dup = [x for x in names if names.count(x) > 1]
+        if dup:
+            raise ValueError(f"cases: duplicate case name {dup[0]!r}")
+    out: list[LearnerCheck] = []
+    if "api" in claims:
+        out += [LearnerCheck(name, "api", func=fn) for name, fn in API_CHECKS.items()]
+    for case in cases:
+        for cl in CLAIMS:
+            if cl not in claims or cl not in case.claims:
+                continue
+            if cl == "lemma1":
+                out.append(LearnerCheck(f"lemma1_rate[{case.name}]", cl, case, "rate"))
+                out.append(LearnerCheck(f"lemma1_constant[{case.name}]", cl, case, "constant"))
+            else:
+                out.append(LearnerCheck(f"{cl}[{case.name}]", cl, case))
+    return out
+
+
+# ----------------------------------------------------------------------------- running
+def _fmt(x: Any, d: int = 4) -> str:
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:.{d}g}"
+
+
+def _ns(ns) -> str:
+    ns = list(ns)
+    if not ns:
+        return "-"
+    if len(ns) <= 3:
+        return ",".join(map(str, ns))
+    return f"{ns[0]}..{ns[-1]} ({len(ns)} points)"
+
+
+def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
+    """statistic, bound, ci, n, text for a harness CheckResult."""
+    from .checks import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY
+
+    d = res.details
+    case = res.case
+    method = d.get("method", "?")
+    if chk.claim == "lemma1" and chk.part == "rate":
+        ns = d.get("asymptotic_range") or list(case.n)
+        bound = -2 + LEMMA1_SLOPE_TOL
+        text = (f"exponent of |<zeta_hat>| in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, {_fmt(res.ci[1])}]) "
+                f"vs bound < {_fmt(bound)} (= -2 + {LEMMA1_SLOPE_TOL})")
+        return dict(statistic=res.statistic, bound=bound, ci=res.ci, n=ns, text=text, method=method)
+    if chk.claim == "lemma1":  # constant
+        const = d.get("constant", {})
+        kc1 = const.get("kC1", math.nan)
+        lim = const.get("limit_estimate", const.get("n2_mean_at_largest_n", math.nan))
+        ci = tuple(const.get("limit_ci", (math.nan, math.nan)))
+        text = (f"extrapolated lim n^2 <zeta_hat> = {_fmt(lim)} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs bound "
+                f"k*C1 = {_fmt(kc1)} (within its CI or 5%)")
+        return dict(statistic=lim, bound=kc1, ci=ci, n=list(case.n), text=text, method=method)
+    if chk.claim in ("eq11", "eq12"):
+        f = "" if chk.claim == "eq11" else "2 "
+        var = "CV" if chk.claim == "eq11" else "zeta_hat"
+        ns = [d["argmax_n"]] if "argmax_n" in d else list(case.n)
+        text = (f"max over n of Var {var} / ({f}<nu>) = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
+                f"{_fmt(res.ci[1])}]) vs bound <= 1")
+        return dict(statistic=res.statistic, bound=1.0, ci=res.ci, n=ns, text=text, method=method)
+    if chk.claim == "lemma2":
+        ns = d.get("fit_range") or list(case.n)
+        text = (f"exponent of E||T_hat - T||_1 in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
+                f"{_fmt(res.ci[1])}]) vs bound < {_fmt(-LEMMA2_MIN_DECAY)}")
+        return dict(statistic=res.statistic, bound=-LEMMA2_MIN_DECAY, ci=res.ci, n=ns, text=text, method=method)
+    # lemma3
+    wn = d.get("worst_n_delta", [None, None])
+    ns = [wn[0]] if wn[0] is not None else list(case.n)
+    text = (f"max over (n, delta) of false-known rate - delta = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
+            f"{_fmt(res.ci[1])}]) at delta={_fmt(wn[1])} vs bound <= 0")
+    return dict(statistic=res.statistic, bound=0.0, ci=res.ci, n=ns, text=text, method=method)
+
+
+def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
+    s = _lemma_summary(chk, res)
+    reason = None
+    where = f"case {chk.case.name}, n={_ns(s['n'])}, {s['method']}, seed={seed}"
+    label = _CLAIM_TEXT["lemma1_" + chk.part] if chk.claim == "lemma1" else _CLAIM_TEXT[chk.claim]
+    if chk.claim == "lemma1" and chk.part == "constant":
+        const = res.details.get("constant", {})
+        if const.get("status") != "applicable":
+            reason = const.get("reason", "k*C1 is the Dirichlet learner's closed form; this learner has none")
+            return LearnerCheckStatus(chk.name, chk.claim, "skipped", f"{chk.name} skipped: {label}: not applicable: "
+                                      f"{reason} (the rate part, lemma1_rate, still applies); {where}",
+                                      chk.case.name, "inconclusive", math.nan, math.nan, (math.nan, math.nan),
+                                      tuple(chk.case.n), seed, reason, res)
+        ok = const.get("consistent_with_kC1")
+        if ok is None:
+            verdict, reason = "inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>"
+        else:
+            verdict = "holds" if ok else "fails"
+    else:
+        verdict = res.verdict
+        reason = res.details.get("reason")
+    status = {"holds": "passed", "fails": "failed", "inconclusive": "skipped"}[verdict]
+    word = {"passed": "passed", "failed": "FAILED", "skipped": "skipped (inconclusive)"}[status]
+    msg = f"{chk.name} {word}: {label}: {s['text']}; {where}"
+    if reason and status != "passed":
+        msg += f"; {reason}"
+    if status == "failed" and res.counterexample and chk.part != "constant":
+        from ._io import to_jsonable
+
+        ce = dict(to_jsonable(res.counterexample))
+        if not res.case.is_dirichlet:
+            ce.pop("prior", None)  # the case's prior is not this learner's
+        msg += f"; counterexample {ce}"
+    return LearnerCheckStatus(chk.name, chk.claim, status, msg, chk.case.name, verdict, float(s["statistic"]),
+                              float(s["bound"]), tuple(float(x) for x in s["ci"]),
+                              tuple(int(x) for x in s["n"]), seed, reason, res)
+
+
+def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
+    rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(chk.name.encode())]))
+    label = _CLAIM_TEXT["api"]
+    try:
+        with np.errstate(all="ignore"):
+            stat, bound, summary = chk.func(learner, rng)
+    except _ContractSkip as exc:
+        return LearnerCheckStatus(chk.name, "api", "skipped", f"{chk.name} skipped: {exc}; seed={seed}",
+                                  seed=seed, reason=str(exc))
+    except _ContractFailure as exc:
+        return LearnerCheckStatus(chk.name, "api", "failed", f"{chk.name} FAILED: {label}: {exc}; seed={seed}",
+                                  statistic=exc.statistic, bound=exc.bound, seed=seed, reason=str(exc))
+    except Exception as exc:  # a learner that raises fails the contract
+        reason = f"predict raised {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+        return LearnerCheckStatus(chk.name, "api", "failed", f"{chk.name} FAILED: {label}: {reason}; seed={seed}",
+                                  seed=seed, reason=reason)
+    return LearnerCheckStatus(chk.name, "api", "passed", f"{chk.name} passed: {label}: {summary}; seed={seed}",
+                              statistic=stat, bound=bound, seed=seed)
+
+
+def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict):
+    """The harness CheckResult (or the exception) of a lemma check; shares a cache per case."""
+    from .checks import CHECKS
+    from .samplers import SampleCache
+
+    case = _with_learner(chk.case, learner)
+    key = chk.case.name
+    if key not in caches:
+        caches[key] = SampleCache(case, budget, _case_rng(seed, chk.case))
+    memo_key = ("result", chk.case.name, chk.claim)
+    if memo_key not in caches:
+        try:
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                caches[memo_key] = CHECKS[chk.claim](case, budget=budget, cache=caches[key])
+        except Exception as exc:  # the learner broke the computation: a failure, with the cause
+            caches[memo_key] = exc
+    return caches[memo_key]
+
+
+def _exception_status(chk: LearnerCheck, exc: Exception, seed: int) -> LearnerCheckStatus:
+    reason = f"raised {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    return LearnerCheckStatus(chk.name, chk.claim, "failed",
+                              f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.case.name}, "
+                              f"n={_ns(chk.case.n)}, seed={seed}", chk.case.name, None, n=tuple(chk.case.n),
+                              seed=seed, reason=reason)
+
+
+def _run_one(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict) -> LearnerCheckStatus:
+    if chk.claim == "api":
+        return _run_contract(chk, learner, seed)
+    res = _raw_lemma(chk, learner, budget, seed, caches)
+    if isinstance(res, Exception):
+        return _exception_status(chk, res, seed)
+    return _status_from_result(chk, res, seed)
+
+
+def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerCheck]) -> dict[str, str]:
+    """check name -> reason; a key may be a full check name, its base name or a claim."""
+    if not expected:
+        return {}
+    if not isinstance(expected, Mapping):
+        raise TypeError(f"expected_failures={short_repr(expected)} must map check names to reasons")
+    out: dict[str, str] = {}
+    for key, reason in expected.items():
+        hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
+        if not hits:
+            raise ValueError(f"expected_failures: {key!r} matches no check; checks are "
+                             f"{', '.join(c.name for c in checks)}")
+        for h in hits:
+            out.setdefault(h, str(reason))
+    return out
+
+
+def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: Sequence[Case] | str | None = None,
+                  budget: str | Budget = "quick", rng: Any = None, on_fail: str | None = "raise",
+                  expected_failures: Mapping[str, str] | None = None) -> list[LearnerCheckStatus]:
+    """Run every applicable check on ``learner`` and return one status record per check.
+
+    Parameters
+    ----------
+    learner : object
+        Anything with ``predict(counts)`` over the last axis (the ``Learner`` protocol); an
+        optional ``loo_losses(counts)`` is checked against the refit from ``predict``.
+    claims : iterable of str, optional
+        Subset of :data:`LEARNER_CLAIMS` (``"api"`` and the paper's claims); default all.
+    cases : sequence of Case, path to a TOML case file, or None
+        Default :func:`default_learner_cases` (all evaluated exactly at every budget).
+    budget : {"quick", "standard", "full"} or Budget
+    rng : None, int, SeedSequence or Generator
+        Root of every random draw. The integer seed actually used is in every record and message.
+    on_fail : {"raise", "warn", None}
+        With failures: raise :class:`LearnerCheckError` (an ``AssertionError``) listing them, issue
+        a :class:`LearnerCheckWarning`, or just return the records.
+    expected_failures : mapping, optional
+        Check name (full, e.g. ``"lemma3[calib-three]"``, base, e.g. ``"lemma3"``, or claim) to
+        the reason it is expected to fail. Such a check that fails is ``xfail``; one that passes is
+        ``passed`` and its message says it was expected to fail.
+
+    Returns
+    -------
+    list of LearnerCheckStatus
+    """
+    from zeta_theory.learners import check_learner_object
+
+    check_learner_object(learner)
+    if on_fail not in _ON_FAIL:
+        raise ValueError(f"on_fail={on_fail!r} must be 'raise', 'warn' or None")
+    budget = get_budget(budget)
+    seed = _root_seed(rng)
+    checks = learner_checks(learner, claims=claims, cases=cases, budget=budget)
+    expected = _match_expected(expected_failures, checks)
+    caches: dict = {}
+    raw: dict[str, Any] = {}
+    for chk in checks:
+        if chk.claim != "api":
+            raw[chk.name] = _raw_lemma(chk, learner, budget, seed, caches)
+    # Holm across the Monte-Carlo lemma results of this run (exact failures have p = 0 and stay)
+    results = {k: v for k, v in raw.items() if not isinstance(v, Exception)}
+    uniq = {}
+    for name, r in results.items():
+        uniq.setdefault(id(r), r)
+    if uniq:
+        from .checks import apply_holm
+
+        corrected = dict(zip(uniq, apply_holm(list(uniq.values()), budget.alpha)))
+        results = {k: corrected[id(v)] for k, v in results.items()}
+    statuses = []
+    for chk in checks:
+        if chk.claim == "api":
+            st = _run_contract(chk, learner, seed)
+        elif isinstance(raw[chk.name], Exception):
+            st = _exception_status(chk, raw[chk.name], seed)
+        else:
+            st = _status_from_result(chk, results[chk.name], seed)
+        if chk.name in expected:
+            why = expected[chk.name]
+            if st.status == "failed":
+                st = dataclasses.replace(st, status="xfail", message=st.message.replace(" FAILED:", " xfail:", 1)
+                                         + f"; expected to fail: {why}", reason=why)
+            else:
+                st = dataclasses.replace(st, message=st.message + f"; note: declared as an expected failure ({why}) "
+                                         f"but {st.status}")
+        statuses.append(st)
+    failed = [s for s in statuses if s.status == "failed"]
+    if failed and on_fail is not None:
+        head = (f"{len(failed)} of {len(statuses)} checks failed for {short_repr(learner, 80)} "
+                f"(budget {budget.name}, seed {seed}):")
+        text = "\n".join([head] + [f"  - {s.message}" for s in failed])
+        if on_fail == "raise":
+            raise LearnerCheckError(text, statuses)
+        warnings.warn(text, LearnerCheckWarning, stacklevel=2)
+    return statuses
