@@ -1,0 +1,182 @@
+"""``zeta-verify learner MODULE:OBJECT``: put your own learner through :func:`~verify.check_learner`.
+
+``MODULE:OBJECT`` names a learner instance or a class with a no-argument constructor (``OBJECT`` may
+be a dotted attribute path), importable from the current directory (it is put first on
+``sys.path``). The outputs are those of ``zeta-verify lemmas`` (``results.json``, ``report.md``,
+``verdicts.csv``, ``curves/*.csv``, ``plots/*.png``, written by the same report and plot writers),
+plus ``learner_checks.csv`` and a "Learner checks" section at the top of ``report.md`` with one
+line per check (contract checks included).
+
+Exit status: 0 when no check failed (skipped and expected failures do not count), 1 when any
+failed, 2 for bad usage: unimportable module, missing object, an object without ``predict``, a
+class that cannot be built without arguments, an unknown claim or budget, a bad case file. Errors
+are one line on stderr, without a traceback (``verify.cli.main`` prints them).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import inspect
+import os
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+__all__ = ["configure_parser", "run", "load_learner"]
+
+
+def configure_parser(parser: argparse.ArgumentParser) -> None:
+    """Options of ``zeta-verify learner``."""
+    from .cases import BUDGETS
+    from .learner_checks import LEARNER_CLAIMS
+
+    parser.add_argument("target", metavar="MODULE:OBJECT",
+                        help="a learner instance or a class with a no-argument constructor, e.g. mylearners:Laplace")
+    parser.add_argument("--claim", action="append", metavar="NAME", dest="claims",
+                        help=f"claim to check (repeatable; default all): {', '.join(LEARNER_CLAIMS)}")
+    parser.add_argument("--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: the learner cases)")
+    parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS), help="effort (default quick)")
+    parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    parser.add_argument("--out", default="zeta-report", metavar="DIR", help="output folder (default ./zeta-report)")
+    parser.add_argument("--xfail", action="append", default=[], metavar="CHECK=REASON",
+                        help="declare an expected failure (check name, base name or claim); repeatable")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+
+
+def load_learner(target: str, *, cwd: str | os.PathLike | None = None) -> tuple[Any, str]:
+    """The learner named by ``MODULE:OBJECT`` (instance, or class built without arguments).
+
+    Raises ValueError with a one-line message for every kind of bad target.
+    """
+    if not isinstance(target, str) or target.count(":") != 1 or not all(target.split(":")):
+        raise ValueError(f"learner target {target!r} must have the form MODULE:OBJECT (e.g. mylearners:Laplace)")
+    modname, objpath = target.split(":")
+    here = str(Path(cwd or os.getcwd()).resolve())
+    if here not in sys.path:
+        sys.path.insert(0, here)
+    try:
+        module = importlib.import_module(modname)
+    except ImportError as exc:
+        raise ValueError(f"cannot import module {modname!r} ({type(exc).__name__}: {exc}); "
+                         "it must be importable from the current directory") from None
+    except Exception as exc:  # an error while executing the module
+        raise ValueError(f"importing module {modname!r} raised {type(exc).__name__}: {exc}") from None
+    obj: Any = module
+    for part in objpath.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise ValueError(f"module {modname!r} has no object {objpath!r}") from None
+    label = f"{modname}:{objpath}"
+    if inspect.isclass(obj):
+        try:
+            obj = obj()
+        except Exception as exc:
+            raise ValueError(f"{label} is a class but {objpath}() failed ({type(exc).__name__}: {exc}); "
+                             "name an instance or a class with a no-argument constructor") from None
+    if not callable(getattr(obj, "predict", None)):
+        raise ValueError(f"{label} = {type(obj).__name__} object has no predict(counts) method "
+                         "(the Learner protocol)")
+    return obj, label
+
+
+def _parse_xfail(items) -> dict[str, str]:
+    out = {}
+    for it in items or []:
+        name, sep, reason = it.partition("=")
+        if not name:
+            raise ValueError(f"--xfail {it!r} must be CHECK=REASON")
+        out[name] = reason or "declared with --xfail"
+    return out
+
+
+def _check_dicts(statuses) -> list[dict]:
+    """The harness-style check records (one per lemma CheckResult) for the report writers."""
+    from ._io import to_jsonable
+
+    out, seen = [], set()
+    for s in statuses:
+        r = s.result
+        if r is None or id(r) in seen:
+            continue
+        seen.add(id(r))
+        d = to_jsonable(r.to_dict())
+        d["case_key"] = r.case.key()
+        d["verdict_before_holm"] = d["verdict"]
+        d["holm_adjusted_p_fail"] = r.details.get("holm_adjusted_p_fail", d.get("p_fail"))
+        out.append(d)
+    return out
+
+
+def _learner_section(statuses, label: str, learner_repr: str) -> str:
+    counts = {k: sum(s.status == k for s in statuses) for k in ("passed", "failed", "xfail", "skipped")}
+    L = ["## Learner checks", "",
+         f"Learner `{label}` = `{learner_repr}`: {len(statuses)} checks, {counts['passed']} passed, "
+         f"**{counts['failed']} failed**, {counts['xfail']} xfail, {counts['skipped']} skipped.", "",
+         "| check | status | message |", "|---|---|---|"]
+    for s in statuses:
+        msg = s.message.replace("|", "\\|")
+        st = f"**{s.status}**" if s.status == "failed" else s.status
+        L.append(f"| `{s.check}` | {st} | {msg} |")
+    L.append("")
+    return "\n".join(L)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``zeta-verify learner``; prints one line per check and a summary."""
+    from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, to_jsonable, versions, write_csv
+    from .cases import get_budget
+    from .learner_checks import check_learner, learner_checks
+
+    t0 = time.time()
+    learner, label = load_learner(args.target)
+    budget = get_budget(args.budget)
+    if args.seed is not None and args.seed < 0:
+        raise ValueError(f"--seed {args.seed} must be >= 0")
+    expected = _parse_xfail(getattr(args, "xfail", []))
+    cases = args.cases if args.cases else None
+    # validate claims, cases and --xfail names before writing anything
+    learner_checks(learner, claims=args.claims, cases=cases, budget=budget)
+    statuses = check_learner(learner, claims=args.claims, cases=cases, budget=budget, rng=args.seed,
+                             on_fail=None, expected_failures=expected)
+    out = ensure_out_dir(args.out)
+    checks = _check_dicts(statuses)
+    try:
+        learner_repr = repr(learner)
+    except Exception:  # pragma: no cover - a broken __repr__
+        learner_repr = type(learner).__name__
+    meta = {
+        "versions": versions(), "seed": args.seed, "budget": asdict(budget),
+        "claims": list(args.claims) if args.claims else None, "learner": {"target": label, "repr": learner_repr},
+        "n_cases": len({c["case"]["name"] for c in checks}), "n_cases_run": len({c["case"]["name"] for c in checks}),
+        "n_cases_resumed": 0, "alpha_familywise": budget.alpha,
+        "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
+        "mc_retry": "none: a failed Monte-Carlo check is not retried",
+        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0)),
+        "command": " ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
+    }
+    rows = [s.to_dict() for s in statuses]
+    write_csv(out / "learner_checks.csv", [{k: v for k, v in r.items()} for r in rows])
+    if checks:
+        from .report import write_outputs
+
+        meta["wall_time_s"] = time.time() - t0
+        write_outputs(out, checks, meta, [], plots=not args.no_plots)
+    report = out / "report.md"
+    body = report.read_text() if report.exists() else "# zeta-verify report\n\n"
+    title, _, rest = body.partition("\n")
+    atomic_write_text(report, title + "\n\n" + _learner_section(statuses, label, learner_repr) + rest)
+    meta["wall_time_s"] = time.time() - t0
+    atomic_write_json(out / "results.json", to_jsonable({"meta": meta, "learner_checks": rows, "checks": checks,
+                                                          "search": []}))
+    for s in statuses:
+        print(f"[{s.status.upper():7}] {s.message}")
+    n_fail = sum(s.status == "failed" for s in statuses)
+    counts = {k: sum(s.status == k for s in statuses) for k in ("passed", "failed", "xfail", "skipped")}
+    print(f"{label}: {len(statuses)} checks: {counts['passed']} passed, {counts['failed']} failed, "
+          f"{counts['xfail']} xfail, {counts['skipped']} skipped; wall time {meta['wall_time_s']:.1f} s; "
+          f"report: {report}")
+    return 1 if n_fail else 0
