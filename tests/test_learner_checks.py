@@ -1,0 +1,278 @@
+"""check_learner: correct learners pass, saboteurs are caught by the check that should catch them,
+status records and messages are complete, expected failures, on_fail, seeds."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import zeta_theory as zt
+from verify.cases import Budget, Case
+from verify.learner_checks import (API_CHECKS, LearnerCheckError, LearnerCheckStatus, LearnerCheckWarning,
+                                   check_learner, default_learner_cases, learner_checks)
+from zeta_theory.example_learners import AddConstantLearner, GoodTuringLearner
+
+
+# ----------------------------------------------------------------------------- saboteurs
+class PlainLaplace:
+    """Correct: add-one, written by hand, predict only."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])
+
+
+class InconsistentMixture:
+    """Saboteur: keeps a constant 30% weight on a fixed wrong distribution (all mass on successor 0),
+    so its model error tends to 0.3 * ||delta_0 - p||_1, not 0."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        S = c.shape[-1]
+        q = np.zeros(S)
+        q[0] = 1.0
+        return 0.7 * (c + 0.5) / (c.sum(-1, keepdims=True) + 0.5 * S) + 0.3 * q
+
+
+class SlowPseudoCount:
+    """Saboteur: pseudo-count n^0.75. Bias ~ n^-0.25, CV excess ~ n^-0.5, so <zeta_hat> ~ n^-1.5,
+    slower than 1/n^2. (A pseudo-count sqrt(n) is the boundary: bias^2 ~ 1/n keeps the 1/n^2 rate
+    on a full-support p; see zeta_theory.example_learners.)"""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        n = c.sum(-1, keepdims=True)
+        a = n ** 0.75
+        with np.errstate(invalid="ignore"):
+            out = (c + a) / (n + c.shape[-1] * a)
+        return np.where(n == 0, 1.0 / c.shape[-1], out)
+
+
+class IgnoresData:
+    """Saboteur: always uniform."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return np.full(c.shape, 1.0 / c.shape[-1])
+
+
+class NoLeaveOneOut(zt.DirichletLearner):
+    """Saboteur: a 'closed form' loo_losses that scores the in-sample fit (no leave-one-out)."""
+
+    def loo_losses(self, counts):
+        c = np.asarray(counts, float)
+        return np.where(c > 0, -np.log(self.predict(c)), np.nan)
+
+
+class Unnormalised:
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return (c + 1.0) / (c.sum(-1, keepdims=True) + 1.0)
+
+
+class RowCoupled:
+    """Saboteur: normalises over the whole batch, so a row's answer depends on the other rows."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float) + 1.0
+        return c / c.sum(-1, keepdims=True) * (1 + 0.01 * (c.ndim > 1 and c.shape[0] > 1))
+
+
+class Raises:
+    def predict(self, counts):
+        raise RuntimeError("boom")
+
+
+def _by_name(statuses):
+    return {s.check: s for s in statuses}
+
+
+@pytest.fixture(scope="module")
+def dirichlet_statuses():
+    return check_learner(zt.DirichletLearner(1.0), rng=0, on_fail=None)
+
+
+@pytest.fixture(scope="module")
+def goodturing_statuses():
+    return check_learner(GoodTuringLearner(), rng=0, on_fail=None)
+
+
+# --------------------------------------------------------------------- correct learners pass
+def test_dirichlet_passes_every_check_including_the_constant(dirichlet_statuses):
+    st_ = _by_name(dirichlet_statuses)
+    assert all(s.status == "passed" for s in dirichlet_statuses if s.check != "check_loo_losses"), \
+        [s.message for s in dirichlet_statuses if s.status != "passed"]
+    assert st_["check_loo_losses"].status == "passed"  # DirichletLearner has a closed form: checked
+    consts = [s for s in dirichlet_statuses if s.check.startswith("lemma1_constant")]
+    assert len(consts) == 3 and all(s.status == "passed" for s in consts)
+    c = st_["lemma1_constant[rate-binary]"]
+    assert math.isclose(c.bound, 2 * 0.5, rel_tol=1e-12)  # k*C1 = 2 * (2 - 1)/2
+    assert abs(c.statistic - c.bound) <= 0.05 * c.bound
+
+
+def test_correct_example_learner_passes_and_constant_is_skipped_with_reason(goodturing_statuses):
+    assert not [s.message for s in goodturing_statuses if s.status == "failed"]
+    st_ = _by_name(goodturing_statuses)
+    for case in ("rate-binary", "rate-sparse", "rate-three"):
+        assert st_[f"lemma1_rate[{case}]"].status == "passed"  # the rate part applies
+        const = st_[f"lemma1_constant[{case}]"]
+        assert const.status == "skipped" and "k*C1" in const.reason and "Dirichlet" in const.reason
+    assert st_["check_loo_losses"].status == "skipped"  # no closed form of its own
+
+
+def test_hand_written_laplace_passes_with_the_dirichlet_numbers(dirichlet_statuses):
+    plain = _by_name(check_learner(PlainLaplace(), rng=0, on_fail=None))
+    ref = _by_name(dirichlet_statuses)
+    assert not [s.message for s in plain.values() if s.status == "failed"]
+    for name, s in plain.items():
+        if name.startswith(("lemma1_rate", "eq11", "eq12", "lemma2", "lemma3")):
+            # generic leave-one-out from predict == the Dirichlet closed form (exact data)
+            assert s.statistic == pytest.approx(ref[name].statistic, rel=1e-6, abs=1e-9), name
+
+
+# ---------------------------------------------------------------------- saboteurs are caught
+def _failed(learner, **kw):
+    with pytest.raises(LearnerCheckError) as info:
+        check_learner(learner, rng=0, **kw)
+    failed = {s.check for s in info.value.statuses if s.status == "failed"}
+    assert failed, "a LearnerCheckError must list failures"
+    for name in failed:
+        assert name in str(info.value)
+    return failed, info.value
+
+
+def test_inconsistent_learner_is_caught_by_lemma2():
+    failed, _ = _failed(InconsistentMixture(), claims=["lemma1", "lemma2"])
+    assert {"lemma2[rate-binary]", "lemma2[rate-sparse]", "lemma2[rate-three]"} <= failed
+    assert not any(f.startswith("lemma1_rate") for f in failed)  # its <zeta_hat> is still O(1/n^2)
+
+
+def test_slow_decay_learner_is_caught_by_lemma1_rate():
+    failed, exc = _failed(SlowPseudoCount(), claims=["lemma1", "lemma2"])
+    assert {"lemma1_rate[rate-binary]", "lemma1_rate[rate-sparse]", "lemma1_rate[rate-three]"} <= failed
+    s = _by_name(exc.statuses)["lemma1_rate[rate-binary]"]
+    assert -1.75 < s.statistic < -1.1 and s.bound == -1.75
+
+
+def test_data_ignoring_learner_is_caught_by_lemma2():
+    failed, exc = _failed(IgnoresData(), claims=["lemma2"])
+    assert failed == {"lemma2[rate-binary]", "lemma2[rate-sparse]", "lemma2[rate-three]"}
+
+
+def test_no_leave_one_out_closed_form_is_caught_by_the_contract():
+    failed, exc = _failed(NoLeaveOneOut(1.0), claims=["api"])
+    assert failed == {"check_loo_losses"}
+    assert "not leave-one-out" in _by_name(exc.statuses)["check_loo_losses"].message
+
+
+@pytest.mark.parametrize("learner, check", [(Unnormalised(), "check_predict_simplex"),
+                                            (RowCoupled(), "check_predict_batch")])
+def test_contract_violations_are_caught(learner, check):
+    failed, _ = _failed(learner, claims=["api"])
+    assert check in failed
+
+
+def test_a_learner_that_raises_fails_every_check_without_raising_itself():
+    st_ = check_learner(Raises(), rng=0, on_fail=None, claims=["api", "eq11"])
+    assert all(s.status in ("failed", "skipped") for s in st_)
+    eq = [s for s in st_ if s.claim == "eq11"]
+    assert eq and all(s.status == "failed" and "RuntimeError" in s.reason for s in eq)
+
+
+# ----------------------------------------------------------------------- records and options
+def test_messages_name_claim_statistic_bound_n_and_seed(dirichlet_statuses):
+    for s in dirichlet_statuses:
+        assert isinstance(s, LearnerCheckStatus)
+        assert s.seed == 0 and "seed=0" in s.message and s.check in s.message
+        if s.claim != "api":
+            assert "n=" in s.message and "bound" in s.message and s.n
+            assert s.case is not None and s.verdict in ("holds", "fails", "inconclusive")
+            assert s.result is not None
+    s = _by_name(dirichlet_statuses)["lemma2[rate-three]"]
+    assert "Lemma 2" in s.message and "exponent" in s.message
+    assert s.to_dict()["check"] == "lemma2[rate-three]" and "result" not in s.to_dict()
+
+
+def test_check_names_and_order():
+    names = [c.name for c in learner_checks(zt.DirichletLearner(1.0))]
+    assert names[: len(API_CHECKS)] == list(API_CHECKS)
+    assert len(names) == len(set(names))
+    assert "lemma1_rate[rate-binary]" in names and "lemma3[calib-three]" in names
+    assert [c.name for c in learner_checks(claims=["api"])] == list(API_CHECKS)
+
+
+def test_expected_failures_become_xfail_and_unknown_keys_are_rejected():
+    st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="raise",
+                        expected_failures={"lemma2": "this learner ignores its data on purpose"})
+    assert {s.status for s in st_} == {"xfail"}
+    assert all("ignores its data on purpose" in s.message for s in st_)
+    st2 = check_learner(PlainLaplace(), rng=0, claims=["lemma2"], on_fail="raise",
+                        expected_failures={"lemma2[rate-binary]": "just testing"})
+    assert _by_name(st2)["lemma2[rate-binary]"].status == "passed"
+    assert "expected failure" in _by_name(st2)["lemma2[rate-binary]"].message
+    with pytest.raises(ValueError, match="matches no check"):
+        check_learner(PlainLaplace(), claims=["api"], expected_failures={"lemma9": "typo"})
+
+
+def test_on_fail_warn_and_none():
+    with pytest.warns(LearnerCheckWarning, match="lemma2"):
+        st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="warn")
+    assert {s.status for s in st_} == {"failed"}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail=None)
+    with pytest.raises(ValueError, match="on_fail"):
+        check_learner(PlainLaplace(), on_fail="ignore")
+    with pytest.raises(TypeError, match="predict"):
+        check_learner(object())
+    with pytest.raises(ValueError, match="unknown claim"):
+        check_learner(PlainLaplace(), claims=["lemma7"])
+
+
+def test_a_check_is_callable_alone():
+    chk = next(c for c in learner_checks(claims=["lemma2"]) if c.name == "lemma2[rate-binary]")
+    assert chk(PlainLaplace(), rng=3).status == "passed"
+    assert chk(IgnoresData(), rng=3).status == "failed"
+
+
+MC_BUDGET = Budget("mc-small", mc_replicates=3000, max_enumeration=0, search_examples=0)
+
+
+def test_monte_carlo_runs_are_reproducible_from_the_reported_seed():
+    cases = [Case("mc", p=(0.6, 0.3, 0.1), k=1, n=(10, 20, 40), claims=("eq11", "lemma3"))]
+    a = check_learner(PlainLaplace(), cases=cases, budget=MC_BUDGET, rng=None, on_fail=None)
+    seed = a[0].seed
+    assert all(s.seed == seed for s in a)
+    b = check_learner(PlainLaplace(), cases=cases, budget=MC_BUDGET, rng=seed, on_fail=None)
+    assert [(s.check, s.status, s.statistic) for s in a] == [(s.check, s.status, s.statistic) for s in b]
+    assert any(s.result.details["method"] == "mc" for s in a if s.result is not None)
+
+
+def test_user_cases_replace_the_learner_and_toml_paths_work(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('[[case]]\nname = "mine"\np = [0.9, 0.1]\nk = 1\nn = [8, 16, 32, 64, 128]\nclaims = ["eq11"]\n')
+    st_ = check_learner(PlainLaplace(), cases=str(f), claims=["eq11"], rng=0, on_fail=None)
+    assert [s.check for s in st_] == ["eq11[mine]"] and st_[0].status == "passed"
+
+
+def test_default_cases_are_exact_at_every_budget():
+    from verify.samplers import support_enumeration_size
+    from verify.cases import BUDGETS
+
+    for b in BUDGETS.values():
+        for c in default_learner_cases(b):
+            assert max(support_enumeration_size(c.p, n, c.k) for n in c.n) <= b.max_enumeration, (b.name, c.name)
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.floats(0.05, 5.0))
+def test_add_constant_rule_equals_dirichlet_on_the_contract_and_eq11(a):
+    # identity: a constant rule is the Dirichlet learner, so the same checks give the same numbers
+    cases = [Case("small", p=(0.7, 0.3), k=1, n=(4, 8, 16), claims=("eq11", "eq12"))]
+    x = check_learner(AddConstantLearner(a), cases=cases, claims=["eq11", "eq12"], rng=0, on_fail=None)
+    y = check_learner(zt.DirichletLearner(a), cases=cases, claims=["eq11", "eq12"], rng=0, on_fail=None)
+    for s, t in zip(x, y):
+        assert s.check == t.check and s.status == t.status
+        assert s.statistic == pytest.approx(t.statistic, rel=1e-7, abs=1e-12)
