@@ -28,6 +28,11 @@ The classes:
     ``a(n, S)``. Lemma 1's rate holds for the constant rules and for ``"minimax"``
     (``gamma = 1/2``, the boundary case: the bias is ``O(n^{-1/2})``, its square ``O(1/n)``);
     it fails for ``("power", c, gamma)`` with ``gamma > 1/2``. Lemma 2 holds for ``gamma < 1``.
+    Caveat, measured: when ``p`` has a zero-probability successor the pseudo-count put there is mass
+    lost from the support, and ``-log(1 - m) ~ m`` is *linear* in it; with ``"minimax"`` that is
+    ``~ n^{-1/2}``, so ``<zeta_hat> ~ n^{-3/2}`` and Lemma 1 fails (fitted exponent -1.55 on
+    ``p = (0.7, 0.3, 0)``, n = 12..6144, exact), while it holds on full-support ``p`` (-1.87, -1.91).
+    Lemma 1 on a sparse ``p`` needs the off-support mass to be ``O(1/n)``, i.e. ``a(n) = O(1)``.
 :class:`ShrinkageLearner`
     James-Stein shrinkage of the maximum-likelihood estimate towards the uniform distribution with
     the data-driven intensity of Hausser & Strimmer (2009), ``lambda = (1 - sum theta^2) /
@@ -35,13 +40,18 @@ The classes:
     ``O(1/n)``: Lemma 1's rate and Lemma 2 should hold. The floor (default ``1/(n + 1)``) keeps
     every probability positive: with ``floor=0`` (the pure Hausser-Strimmer rule) leaving out a
     singleton next to a point mass gives ``lambda = 0``, a zero probability and an infinite LOO loss
-    with positive probability, so the moments the lemmas speak of do not exist.
+    with positive probability, so the moments the lemmas speak of do not exist. Measured: Lemma 3
+    (the alpha-delta calibration of ``zeta``) *fails* for it at moderate n where it holds for the
+    Dirichlet learner: false-known rate 0.09 > delta = 0.05 at n = 32 for ``p = (0.5, 0.3, 0.2)``,
+    k = 2 (exact): its data-driven intensity makes ``zeta_hat`` of a dataset small when the data
+    look uniform, whatever ``<zeta_hat>`` is.
 :class:`GoodTuringLearner`
     Good-Turing missing mass: the unseen successors share ``M = (N1 + 1) / (n + 2)`` uniformly
     (``N1`` = number of successors seen exactly once; the ``+1, +2`` keep ``M`` in ``(0, 1)``), the
     seen ones get ``(1 - M) c_j / n``; no missing mass when every successor was seen. Consistent
     (``M -> 0``) with ``O(1/n)`` bias on the support: Lemma 1's rate and Lemma 2 should hold.
     Its LOO losses are always finite (the refit without a singleton puts ``M > 0`` on it).
+    Measured: passes every check of ``check_learner`` at the quick budget.
 
 Deliberately broken learners for demonstrations live in the tests and notebook 04; see
 ``tests/test_learner_checks.py``.
