@@ -1,0 +1,137 @@
+"""zeta-verify learner MODULE:OBJECT: outputs, exit status 0/1/2, one-line errors."""
+
+import json
+import os
+import subprocess
+import sys
+import uuid
+from pathlib import Path
+
+import pytest
+
+from verify.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+
+LEARNERS = '''
+import numpy as np
+
+class Laplace:
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])
+
+class Uniform:
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return np.full(c.shape, 1.0 / c.shape[-1])
+
+class NeedsArgs:
+    def __init__(self, a):
+        self.a = a
+    def predict(self, counts):
+        return counts
+
+laplace = Laplace()
+namespace = type("NS", (), {"inner": Laplace()})
+not_a_learner = 42
+'''
+
+
+@pytest.fixture
+def project(tmp_path, monkeypatch):
+    """A folder with a learner module under a unique name, as the current directory."""
+    name = f"mylearners_{uuid.uuid4().hex[:8]}"
+    (tmp_path / f"{name}.py").write_text(LEARNERS)
+    (tmp_path / "broken_mod.py").write_text("raise RuntimeError('import-time bug')\n")
+    monkeypatch.chdir(tmp_path)
+    yield tmp_path, name
+    sys.modules.pop(name, None)
+    if str(tmp_path) in sys.path:
+        sys.path.remove(str(tmp_path))
+
+
+def test_correct_learner_exits_0_and_writes_the_lemmas_outputs(project, capsys):
+    tmp, mod = project
+    rc = main(["learner", f"{mod}:Laplace", "--out", "rep", "--claim", "api", "--claim", "lemma2",
+               "--claim", "lemma1"])
+    out = capsys.readouterr()
+    assert rc == 0, out.out
+    rep = tmp / "rep"
+    for f in ("results.json", "report.md", "verdicts.csv", "learner_checks.csv", "curves/lemma1.csv",
+              "curves/lemma2.csv"):
+        assert (rep / f).exists(), f
+    assert list((rep / "plots").glob("*.png"))
+    doc = json.loads((rep / "results.json").read_text())
+    assert doc["meta"]["learner"]["target"] == f"{mod}:Laplace"
+    assert {c["claim"] for c in doc["checks"]} == {"lemma1", "lemma2"}
+    statuses = {r["check"]: r["status"] for r in doc["learner_checks"]}
+    assert statuses["lemma2[rate-binary]"] == "passed" and statuses["lemma1_constant[rate-binary]"] == "skipped"
+    report = (rep / "report.md").read_text()
+    assert report.startswith("# zeta-verify report\n\n## Learner checks")
+    assert "## Verdicts" in report  # the lemmas' report follows
+    assert "[PASSED ] lemma2[rate-binary] passed" in out.out
+
+
+def test_instances_and_dotted_paths(project, capsys):
+    tmp, mod = project
+    assert main(["learner", f"{mod}:namespace.inner", "--claim", "api", "--out", "r", "--no-plots"]) == 0
+    assert main(["learner", f"{mod}:laplace", "--claim", "api", "--out", "r", "--no-plots"]) == 0
+
+
+def test_broken_learner_exits_1(project, capsys):
+    tmp, mod = project
+    rc = main(["learner", f"{mod}:Uniform", "--claim", "lemma2", "--out", "rep", "--no-plots"])
+    out = capsys.readouterr().out
+    assert rc == 1
+    assert "[FAILED ] lemma2[rate-binary] FAILED" in out
+    doc = json.loads((tmp / "rep" / "results.json").read_text())
+    assert all(r["status"] == "failed" for r in doc["learner_checks"])
+
+
+def test_xfail_option_turns_a_failure_into_exit_0(project, capsys):
+    tmp, mod = project
+    rc = main(["learner", f"{mod}:Uniform", "--claim", "lemma2", "--out", "rep", "--no-plots",
+               "--xfail", "lemma2=ignores data on purpose"])
+    assert rc == 0
+    assert "xfail" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("target, pattern", [
+    ("nosuchmodule_xyz:Foo", "cannot import module 'nosuchmodule_xyz'"),
+    ("{mod}:Missing", "has no object 'Missing'"),
+    ("{mod}:not_a_learner", "has no predict"),
+    ("{mod}:NeedsArgs", "no-argument constructor"),
+    ("{mod}", "MODULE:OBJECT"),
+    ("broken_mod:X", "RuntimeError: import-time bug"),
+])
+def test_bad_usage_exits_2_with_one_line(project, capsys, target, pattern):
+    tmp, mod = project
+    rc = main(["learner", target.format(mod=mod), "--out", "rep"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert pattern in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp / "rep").exists()  # nothing written
+
+
+@pytest.mark.parametrize("extra, pattern", [(["--claim", "lemma9"], "unknown claim"),
+                                            (["--budget", "huge"], "budget"),
+                                            (["--cases", "missing.toml"], "no such file"),
+                                            (["--xfail", "lemma9=x"], "matches no check")])
+def test_bad_options_exit_2(project, capsys, extra, pattern):
+    tmp, mod = project
+    assert main(["learner", f"{mod}:Laplace", "--out", "rep", *extra]) == 2
+    err = capsys.readouterr().err
+    assert pattern in err and err.count("\n") == 1
+
+
+def test_console_entry_in_a_subprocess(project):
+    tmp, mod = project
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    r = subprocess.run([sys.executable, "-m", "verify", "learner", f"{mod}:Uniform", "--claim", "api",
+                        "--out", "rep", "--no-plots"], cwd=tmp, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr  # the uniform learner keeps the contract; only the lemmas catch it
+    r = subprocess.run([sys.executable, "-m", "verify", "learner", "nosuch:X"], cwd=tmp, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr

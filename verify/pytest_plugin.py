@@ -1,0 +1,185 @@
+"""pytest plugin: the lemma checks of :func:`~verify.check_learner` as tests of your own suite.
+
+Registered as the ``pytest11`` entry point ``zeta_verify`` (or load it with
+``-p verify.pytest_plugin``). It provides
+
+* :func:`parametrize_with_lemma_checks`, like scikit-learn's ``parametrize_with_checks``: every check
+  of every learner becomes its own test, with an id ``<learner>-<check>``::
+
+      from verify.pytest_plugin import parametrize_with_lemma_checks
+      from zeta_theory import DirichletLearner
+
+      @parametrize_with_lemma_checks([DirichletLearner(1.0), MyLearner()])
+      def test_lemmas(learner, check):
+          check(learner)
+
+  A failed check fails its test with the check's message (claim, statistic, bound, n, seed); a
+  skipped one (not applicable, or inconclusive) is reported as skipped with the reason; a check
+  named in ``expected_failures`` that fails is an ``xfail``. The checks of one learner are computed
+  once, on first use, and shared by its tests (so Holm's correction across them is that of
+  :func:`check_learner`).
+* hypothesis profiles ``ci`` (derandomised, no example database), ``dev`` (hypothesis' defaults,
+  no deadline) and ``thorough`` (2000 examples), loaded from ``ZETA_HYPOTHESIS_PROFILE``
+  (default ``ci`` when ``CI`` is set, else ``dev``).
+* ``ZETA_LEMMA_BUDGET`` (``quick``/``standard``/``full``): the default budget of the lemma checks.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Iterable, Mapping, Sequence
+
+__all__ = ["parametrize_with_lemma_checks", "register_hypothesis_profiles", "load_hypothesis_profile",
+           "PROFILES", "PROFILE_ENV", "BUDGET_ENV"]
+
+PROFILE_ENV = "ZETA_HYPOTHESIS_PROFILE"
+BUDGET_ENV = "ZETA_LEMMA_BUDGET"
+#: name -> keyword arguments of ``hypothesis.settings.register_profile``
+PROFILES: dict[str, dict[str, Any]] = {
+    "ci": dict(derandomize=True, database=None, deadline=None, max_examples=60),
+    "dev": dict(deadline=None, max_examples=100),
+    "thorough": dict(deadline=None, max_examples=2000),
+}
+
+
+def register_hypothesis_profiles() -> None:
+    """Register :data:`PROFILES` (idempotent; the same definitions as ``tests/conftest.py``)."""
+    from hypothesis import HealthCheck, settings
+
+    for name, kw in PROFILES.items():
+        kw = dict(kw)
+        if name in ("ci", "thorough"):
+            kw["suppress_health_check"] = [HealthCheck.too_slow]
+        settings.register_profile(name, **kw)
+
+
+def _profile_name() -> str:
+    return os.environ.get(PROFILE_ENV) or ("ci" if os.environ.get("CI") else "dev")
+
+
+def load_hypothesis_profile(name: str | None = None) -> str:
+    """Load profile ``name`` (default from ``ZETA_HYPOTHESIS_PROFILE``); ValueError if unknown."""
+    from hypothesis import settings
+
+    name = name or _profile_name()
+    if name not in PROFILES:
+        raise ValueError(f"{PROFILE_ENV}={name!r} must be one of {', '.join(PROFILES)}")
+    settings.load_profile(name)
+    return name
+
+
+def _budget() -> str:
+    from .cases import BUDGETS
+
+    b = os.environ.get(BUDGET_ENV) or "quick"
+    if b not in BUDGETS:
+        raise ValueError(f"{BUDGET_ENV}={b!r} must be one of {', '.join(BUDGETS)}")
+    return b
+
+
+# ---------------------------------------------------------------------------- pytest hooks
+def pytest_configure(config) -> None:
+    import pytest
+
+    register_hypothesis_profiles()
+    try:
+        load_hypothesis_profile()
+    except ValueError as exc:
+        raise pytest.UsageError(str(exc)) from None
+    config.addinivalue_line("markers", "lemma_check: a check of verify.check_learner (from parametrize_with_lemma_checks)")
+
+
+def pytest_report_header(config) -> str:
+    return f"zeta-verify: hypothesis profile {_profile_name()!r} ({PROFILE_ENV}), lemma budget {os.environ.get(BUDGET_ENV) or 'quick'!r} ({BUDGET_ENV})"
+
+
+# ------------------------------------------------------------------------- parametrization
+class _Suite:
+    """All checks of one learner, run once on first use."""
+
+    def __init__(self, learner, claims, cases, budget, rng, expected_failures):
+        self.learner, self.claims, self.cases = learner, claims, cases
+        self.budget, self.rng, self.expected = budget, rng, expected_failures
+        self._statuses: dict[str, Any] | None = None
+
+    def status(self, name: str):
+        if self._statuses is None:
+            from .learner_checks import check_learner
+
+            budget = self.budget or _budget()
+            res = check_learner(self.learner, claims=self.claims, cases=self.cases, budget=budget, rng=self.rng,
+                                on_fail=None, expected_failures=self.expected)
+            self._statuses = {s.check: s for s in res}
+        return self._statuses[name]
+
+
+class LemmaCheck:
+    """The ``check`` argument of a parametrized test: ``check(learner)`` runs one named check."""
+
+    def __init__(self, name: str, suite: _Suite):
+        self.name, self._suite = name, suite
+
+    def __repr__(self) -> str:
+        return self.name
+
+    def __call__(self, learner: Any = None):
+        import pytest
+
+        from .learner_checks import LearnerCheckError
+
+        if learner is not None and learner is not self._suite.learner:
+            raise ValueError(f"{self.name} was parametrized for {self._suite.learner!r}, not {learner!r}")
+        st = self._suite.status(self.name)
+        if st.status == "failed":
+            raise LearnerCheckError(st.message, [st])
+        if st.status == "skipped":
+            pytest.skip(st.message)
+        if st.status == "xfail":
+            pytest.xfail(st.message)
+        return st
+
+
+def _learner_id(learner: Any) -> str:
+    try:
+        r = repr(learner)
+    except Exception:  # pragma: no cover
+        r = ""
+    if not r or " at 0x" in r or len(r) > 60:
+        return type(learner).__name__
+    return r.replace(" ", "")
+
+
+def parametrize_with_lemma_checks(learners: Any, *, claims: Iterable[str] | None = None,
+                                  cases: Sequence | str | None = None, budget: str | None = None, rng: Any = 0,
+                                  expected_failures: Mapping[str, str] | None = None):
+    """``pytest.mark.parametrize("learner, check", ...)`` over every check of every learner.
+
+    ``learners``: one learner or a list of them. ``claims``, ``cases``, ``expected_failures``: as
+    in :func:`~verify.check_learner`. ``budget``: default ``ZETA_LEMMA_BUDGET`` or ``"quick"``.
+    ``rng``: the root seed (default 0, so a run is reproducible). Test ids are
+    ``<learner>-<check name>``, e.g. ``DirichletLearner(prior=1.0)-lemma1_rate[rate-binary]``.
+    """
+    import pytest
+
+    from .learner_checks import learner_checks
+
+    if isinstance(learners, (list, tuple)):
+        learners = list(learners)
+    else:
+        learners = [learners]
+    if not learners:
+        raise ValueError("learners=[] must hold at least one learner")
+    params = []
+    ids_seen: dict[str, int] = {}
+    for learner in learners:
+        checks = learner_checks(learner, claims=claims, cases=cases, budget=budget or _budget())
+        suite = _Suite(learner, claims, cases, budget, rng, expected_failures)
+        lid = _learner_id(learner)
+        k = ids_seen.get(lid, 0)
+        ids_seen[lid] = k + 1
+        if k:
+            lid = f"{lid}{k}"
+        for chk in checks:
+            params.append(pytest.param(learner, LemmaCheck(chk.name, suite), id=f"{lid}-{chk.name}",
+                                       marks=pytest.mark.lemma_check))
+    return pytest.mark.parametrize("learner, check", params)
