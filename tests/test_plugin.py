@@ -1,0 +1,97 @@
+"""The pytest plugin, run in a separate pytest process (pytester): one test per check, outcomes
+follow the statuses, hypothesis profiles come from ZETA_HYPOTHESIS_PROFILE."""
+
+import os
+from pathlib import Path
+
+import pytest
+
+pytest_plugins = ["pytester"]
+
+REPO = Path(__file__).resolve().parents[1]
+
+SUITE = '''
+import numpy as np
+import pytest
+from verify.pytest_plugin import parametrize_with_lemma_checks
+from zeta_theory import DirichletLearner
+
+
+class Uniform:
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        return np.full(c.shape, 1.0 / c.shape[-1])
+
+
+@parametrize_with_lemma_checks([DirichletLearner(1.0), Uniform()], claims=["api", "lemma2"])
+def test_lemmas(learner, check):
+    check(learner)
+
+
+@parametrize_with_lemma_checks(Uniform(), claims=["lemma2"],
+                               expected_failures={"lemma2[rate-binary]": "ignores its data"})
+def test_expected(learner, check):
+    check(learner)
+'''
+
+
+@pytest.fixture
+def isolated(pytester, monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", str(REPO))
+    monkeypatch.delenv("ZETA_HYPOTHESIS_PROFILE", raising=False)
+    monkeypatch.delenv("CI", raising=False)
+    return pytester
+
+
+def test_each_check_is_its_own_test_with_a_readable_id(isolated):
+    isolated.makepyfile(test_suite=SUITE)
+    r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "--collect-only", "-q")
+    out = r.stdout.str()
+    assert "test_lemmas[DirichletLearner(prior=1.0)-check_predict_simplex]" in out
+    assert "test_lemmas[DirichletLearner(prior=1.0)-lemma2[rate-binary]]" in out
+    assert "test_lemmas[Uniform-lemma2[rate-three]]" in out
+    # 5 contract checks + 3 lemma2 cases, for each of 2 learners; 3 more in test_expected
+    assert "19 tests collected" in out
+
+
+def test_outcomes_follow_the_statuses(isolated):
+    isolated.makepyfile(test_suite=SUITE)
+    r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "-rA")
+    # Dirichlet: 5 contract (its closed-form loo_losses included) + 3 lemma2 pass; Uniform: 4 contract
+    # pass, check_loo_losses skipped (no closed form), lemma2 fails on 3 cases; test_expected: 1 xfail, 2 failed
+    r.assert_outcomes(passed=12, failed=5, skipped=1, xfailed=1)
+    out = r.stdout.str()
+    assert "lemma2[rate-binary] FAILED: Lemma 2" in out and "seed=0" in out
+    assert "ignores its data" in out
+
+
+@pytest.mark.parametrize("profile, examples", [("thorough", 2000), ("ci", 60), ("dev", 100)])
+def test_hypothesis_profile_from_the_environment(isolated, monkeypatch, profile, examples):
+    monkeypatch.setenv("ZETA_HYPOTHESIS_PROFILE", profile)
+    isolated.makepyfile(test_profile=f'''
+from hypothesis import settings
+def test_profile():
+    assert settings.default.max_examples == {examples}
+    assert settings.default.deadline is None
+''')
+    r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin")
+    r.assert_outcomes(passed=1)
+    assert f"hypothesis profile '{profile}'" in r.stdout.str()
+
+
+def test_unknown_profile_is_a_usage_error(isolated, monkeypatch):
+    monkeypatch.setenv("ZETA_HYPOTHESIS_PROFILE", "nope")
+    isolated.makepyfile(test_x="def test_x():\n    pass\n")
+    r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin")
+    assert r.ret == pytest.ExitCode.USAGE_ERROR
+    assert "ZETA_HYPOTHESIS_PROFILE='nope'" in r.stderr.str()
+
+
+def test_profiles_registered_in_process():
+    from hypothesis import settings
+
+    from verify.pytest_plugin import PROFILES, register_hypothesis_profiles
+
+    register_hypothesis_profiles()
+    for name, kw in PROFILES.items():
+        assert settings.get_profile(name).max_examples == kw["max_examples"]
