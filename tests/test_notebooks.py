@@ -1,0 +1,57 @@
+"""The notebooks run top to bottom at the smoke budget (nbclient), and the committed copies carry
+small, clean outputs."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+NB_DIR = ROOT / "notebooks"
+NOTEBOOKS = ["01_convergence_rates.ipynb", "02_variance_and_calibration.ipynb", "04_validate_your_estimator.ipynb"]
+
+nbformat = pytest.importorskip("nbformat")
+pytest.importorskip("nbclient")
+pytest.importorskip("ipykernel")
+
+
+def _runner():
+    spec = importlib.util.spec_from_file_location("run_notebooks", NB_DIR / "run_notebooks.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_notebook_executes_at_smoke_budget(name, monkeypatch):
+    # execute() sets these for the kernel; monkeypatch restores them afterwards
+    monkeypatch.setenv("ZETA_NOTEBOOK_BUDGET", "smoke")
+    monkeypatch.setenv("PYTHONPATH", str(ROOT))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    nb = _runner().execute(NB_DIR / name, budget="smoke", timeout=300, write=False)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(c.get("execution_count") for c in code)
+    errors = [o for c in code for o in c.outputs if o.output_type == "error"]
+    assert not errors, errors
+    pngs = [o for c in code for o in c.outputs if "image/png" in o.get("data", {})]
+    assert len(pngs) == 1
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_committed_notebook_has_small_clean_outputs(name):
+    path = NB_DIR / name
+    assert path.stat().st_size < 120_000
+    nb = nbformat.read(path, as_version=4)
+    nbformat.validate(nb)
+    assert set(nb.metadata) <= {"kernelspec", "language_info"}
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(c.outputs for c in code), "every code cell of a committed notebook shows its output"
+    assert not any("execution" in c.metadata for c in code)
+    assert not any(o.output_type == "error" for c in code for o in c.outputs)
+    text = "".join(o.get("text", "") for c in code for o in c.outputs)
+    assert "Traceback" not in text and "\x1b[" not in text  # no tracebacks, no terminal colours
+    assert sum("image/png" in o.get("data", {}) for c in code for o in c.outputs) == 1
+    for c in code:  # logic lives in the library; a notebook only sets parameters and displays
+        assert "class " not in c.source
+        assert "def " not in c.source or "def test_lemmas" in c.source  # 04 writes a test file as text
