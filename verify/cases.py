@@ -177,9 +177,9 @@ class Budget:
 
 
 BUDGETS = {
-    "quick": Budget("quick", mc_replicates=40_000, max_enumeration=300_000, search_examples=30),
-    "standard": Budget("standard", mc_replicates=400_000, max_enumeration=3_000_000, search_examples=200),
-    "full": Budget("full", mc_replicates=4_000_000, max_enumeration=30_000_000, search_examples=2000),
+    "quick": Budget("quick", mc_replicates=40_000, max_enumeration=1_000_000, search_examples=30),
+    "standard": Budget("standard", mc_replicates=400_000, max_enumeration=5_000_000, search_examples=200),
+    "full": Budget("full", mc_replicates=4_000_000, max_enumeration=20_000_000, search_examples=2000),
 }
 
 
@@ -200,7 +200,7 @@ def builtin_cases() -> list[Case]:
     return [
         Case("uniform3-a1-k2", p=(1 / 3, 1 / 3, 1 / 3), prior=1.0, k=2, n=(5, 8, 12, 20, 32, 50, 80, 128)),
         Case("skewed3-a1-k5", p=(0.7, 0.2, 0.1), prior=1.0, k=5, n=(8, 12, 20, 32, 50, 80, 128, 200)),
-        Case("neardeg2-a0.5-k2", p=(0.95, 0.05), prior=0.5, k=2, n=(4, 6, 8, 12, 16, 24, 32, 64, 128, 256)),
+        Case("neardeg2-a0.5-k2", p=(0.95, 0.05), prior=0.5, k=2, n=(4, 6, 8, 12, 16, 24, 32, 64, 128, 256, 512, 1024)),
         Case("sparse4-a0.1-k3", p=(0.6, 0.4, 0.0, 0.0), prior=0.1, k=3, n=(6, 10, 16, 25, 40, 64, 100)),
         Case("paper4-a1-k10", p=(0.4, 0.3, 0.2, 0.1), prior=1.0, k=10, n=(15, 20, 30, 50, 80, 130, 200, 400)),
         Case("binary-a0.05-k1", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6, 10, 16, 30, 60, 120)),

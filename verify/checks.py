@@ -40,6 +40,15 @@ LEMMA1_SLOPE_TOL = 0.25
 LEMMA2_MIN_DECAY = 0.1
 #: Lemma 1: local exponents closer than this (plus 2 s.e.) to the last one form the asymptotic range.
 STABLE_SLOPE_TOL = 0.25
+#: Lemmas 1-2 are asymptotic: only n with n * (smallest non-zero p_j) >= this count (the usual
+#: rule of thumb for the normal approximation of multinomial counts) can be in the asymptotic range.
+MIN_EXPECTED_COUNT = 5.0
+
+
+def asymptotic_n_min(case: Case) -> float:
+    """Smallest n of the asymptotic regime: every supported successor expected >= 5 times."""
+    p = np.asarray(case.p)
+    return MIN_EXPECTED_COUNT / float(p[p > 0].min())
 
 
 @dataclass(frozen=True)
@@ -152,30 +161,35 @@ def _mean_rows(case: Case, cache: SampleCache, budget: Budget):
             mz = Estimate(mm.mean_zeta_hat, 0.0, True)
             me = Estimate(mm.mean_l1_error, 0.0, True)
             ks = mm.ks_normal
+            mcv = mm.mean_cv
             method = "exact-marginal"
         else:
             s = cache.get(n)
             mz = mean(s.zeta_hat, s.w)
             me = mean(s.l1, s.w)
+            mcv = mean(s.cv, s.w).value
             p = np.asarray(case.p)
             ks = max((ks_normal(s.dev[:, j], s.dev_w, math.sqrt(p[j] * (1 - p[j])))
                       for j in range(len(p)) if 0 < p[j] < 1), default=math.nan)
             method = s.method
-        rows.append({"n": n, "method": method, "mz": mz, "me": me, "ks": ks})
+        # <zeta_hat> is a difference of two CVs: below this it is 0 up to rounding
+        ztol = 64 * np.finfo(float).eps * max(1.0, abs(mcv)) if math.isfinite(mcv) else 0.0
+        rows.append({"n": n, "method": method, "mz": mz, "me": me, "ks": ks, "ztol": ztol})
     return rows
 
 
-def _asymptotic_range(ns, ests, alpha):
+def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     """Indices of the asymptotic range of |<zeta_hat>|: after the last resolved sign change, where
     the local log-log exponent has stabilised. Also returns sign-change points and zero flags."""
     zq = z_quantile(alpha / 2)
     signs = []
-    for e in ests:
+    ztols = ztols or [0.0] * len(ests)
+    for e, zt_ in zip(ests, ztols):
         v = e.value
         if not math.isfinite(v):
             signs.append(None)
         elif e.exact:
-            signs.append(0 if abs(v) <= 1e-15 else int(np.sign(v)))
+            signs.append(0 if abs(v) <= zt_ else int(np.sign(v)))
         else:
             signs.append(int(np.sign(v)) if abs(v) > zq * e.se else 0)
     changes = []
@@ -192,7 +206,7 @@ def _asymptotic_range(ns, ests, alpha):
     # the tail of candidates must be contiguous resolved points
     tail = []
     for i in reversed(range(start, len(ns))):
-        if signs[i] in (1, -1):
+        if signs[i] in (1, -1) and ns[i] >= n_min:
             tail.append(i)
         else:
             break
@@ -230,7 +244,8 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     rows = _mean_rows(case, cache, budget)
     ns = [r["n"] for r in rows]
     ests = [r["mz"] for r in rows]
-    rng_idx, signs, changes = _asymptotic_range(ns, ests, alpha)
+    n_min = asymptotic_n_min(case)
+    rng_idx, signs, changes = _asymptotic_range(ns, ests, alpha, n_min, [r["ztol"] for r in rows])
     dirichlet = case.is_dirichlet
     c1 = _core_c1(case) if dirichlet else math.nan
     kc1 = case.k * c1 if dirichlet else math.nan
@@ -245,7 +260,7 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                       "predicted_first_order": pred, "predicted_kC1_over_n2": kc1 / n ** 2 if dirichlet else math.nan,
                       "sign": s, "in_asymptotic_range": ns.index(n) in rng_idx})
     details: dict[str, Any] = {"method": _methods(rows), "sign_changes": changes, "curves": {"lemma1": curve},
-                               "slope_tolerance": LEMMA1_SLOPE_TOL}
+                               "slope_tolerance": LEMMA1_SLOPE_TOL, "asymptotic_n_min": n_min}
     finite = [e for e in ests if math.isfinite(e.value)]
     zero_everywhere = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
     statistic, ci, verdict, p_fail = math.nan, (math.nan, math.nan), "inconclusive", 1.0
@@ -256,8 +271,9 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         statistic, ci, verdict, p_fail = -math.inf, (-math.inf, -math.inf), "holds", 1.0
         details["reason"] = "<zeta_hat> is identically zero on the grid"
     elif len(rng_idx) < 3:
-        details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) after the "
-                             "last sign change with a stable exponent (need 3)")
+        details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
+                             f"n >= {n_min:.3g} (5 / min p), after the last sign change and with a stable "
+                             "exponent (need 3)")
     else:
         x = np.log(np.asarray(ns, float)[rng_idx])
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
@@ -432,11 +448,18 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                                "min_decay": LEMMA2_MIN_DECAY}
     verdict, statistic, ci, p_fail, counter = "inconclusive", math.nan, (math.nan, math.nan), 1.0, None
     exact = all(r["me"].exact for r in rows)
-    collapse = [i for i, r in enumerate(rows) if r["mz"].exact and r["mz"].value == 0.0 and r["me"].value > 1e-12]
-    idx = list(range(len(ns) // 2, len(ns)))
+    collapse = [i for i, r in enumerate(rows)
+                if r["mz"].exact and abs(r["mz"].value) <= r["ztol"] and r["me"].value > 1e-12]
+    n_min = asymptotic_n_min(case)
+    details["asymptotic_n_min"] = n_min
+    idx = [i for i in range(len(ns) // 2, len(ns)) if ns[i] >= n_min]
     if len(idx) < 3:
-        idx = list(range(max(0, len(ns) - 3), len(ns)))
-    if not (np.isfinite(e).all() and np.isfinite(m).all()):
+        idx = [i for i in range(max(0, len(ns) - 3), len(ns)) if ns[i] >= n_min]
+    if np.isfinite(e).all() and (e <= 1e-15).all():
+        verdict, statistic, ci, p_fail = "holds", -math.inf, (-math.inf, -math.inf), 1.0
+        details["reason"] = "the model error is zero on the grid"
+        idx = []
+    elif not (np.isfinite(e).all() and np.isfinite(m).all()):
         details["reason"] = "the means are not finite"
     elif collapse:
         verdict, p_fail = "fails", 0.0
@@ -474,9 +497,9 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         if mpos.all():
             g = wls_fit(np.log(m[idx]), y, None)
             details["error_vs_zeta_exponent"] = g.slope
-    elif len(idx) < 3:
-        details.setdefault("reason", "fewer than 3 grid points")
-    elif (e[idx] == 0).all():
+    elif len(idx) < 3 and verdict == "inconclusive":
+        details.setdefault("reason", f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p)")
+    elif len(idx) and (e[idx] == 0).all():
         verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
         details["reason"] = "the model error is zero on the upper grid"
     details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]
@@ -500,7 +523,10 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     Statistic: the largest excess ``FK* - delta``; CI from Clopper-Pearson (Monte-Carlo).
     Exact: fails iff some ``FK* > delta``. Monte-Carlo: one-sided exact binomial tests, Holm over
     (n, delta); holds when every Clopper-Pearson upper bound (Bonferroni) is <= delta.
-    ``<zeta_hat>`` is exact for the Dirichlet learner, else estimated from the same sample.
+    ``<zeta_hat>`` is exact for the Dirichlet learner, else estimated from the same sample; then
+    ``FK*`` jumps where an atom of ``|zeta_hat| + alpha sqrt(nu)`` sits near ``eps*``, so a Monte-Carlo
+    "fails" is tested at the lower confidence bound of ``eps*`` and "holds" needs the
+    Clopper-Pearson bound at its upper confidence bound (else inconclusive).
     Also: coverage curves ``P(<zeta_hat> <= zeta_hat + alpha sqrt(c nu))`` against ``Phi(alpha)``.
     """
     budget, cache = _prepare(case, budget, rng, cache)
@@ -513,28 +539,38 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         s = cache.get(n)
         if case.is_dirichlet:
             mz = cache.marginal(n).mean_zeta_hat
+            eps_lo = eps_hi = abs(mz)
         else:
-            mz = mean(s.zeta_hat, s.w).value
+            mze = mean(s.zeta_hat, s.w)
+            mz = mze.value
+            # eps* is estimated: "fails" must hold at its lower bound, "holds" at its upper bound
+            half = 0.0 if mze.exact else z_quantile(a_lvl / (2 * len(case.n))) * mze.se
+            eps_lo, eps_hi = max(0.0, abs(mz) - half), abs(mz) + half
         eps = abs(mz)
         absz = np.abs(s.zeta_hat)
         with np.errstate(invalid="ignore"):
             sq = np.sqrt(s.nu)
+        bad = np.isnan(absz) | np.isnan(sq)
         for delta in case.deltas:
             al = float(sps.norm.isf(delta))
             for mg, fac in MARGINS.items():
                 undefined = not math.isfinite(eps)
                 with np.errstate(invalid="ignore"):
-                    ev = (absz + al * math.sqrt(fac) * sq) < eps * (1 - 1e-9) if not undefined else np.zeros(len(absz), bool)
-                ev = np.where(np.isnan(absz) | np.isnan(sq), False, ev)
+                    x = absz + al * math.sqrt(fac) * sq
+                ev = np.zeros(len(absz), bool) if undefined else (x < eps * (1 - 1e-9)) & ~bad
                 rate, cnt, tot = proportion(ev, s.w)
                 if s.exact:
                     lo = hi = rate
                     p = 0.0 if rate > delta + 1e-12 else 1.0
                     ok = rate <= delta + 1e-12
                 else:
-                    lo, hi = clopper_pearson(cnt, tot, 2 * a_lvl)
-                    p = binom_p_greater(cnt, tot, delta)
-                    ok = clopper_pearson(cnt, tot, 2 * a_lvl / m_tests)[1] <= delta
+                    ev_lo = np.zeros(len(absz), bool) if undefined else (x < eps_lo * (1 - 1e-9)) & ~bad
+                    ev_hi = np.zeros(len(absz), bool) if undefined else (x < eps_hi * (1 - 1e-9)) & ~bad
+                    c_lo, c_hi = int(ev_lo.sum()), int(ev_hi.sum())
+                    lo = clopper_pearson(c_lo, tot, 2 * a_lvl)[0]
+                    hi = clopper_pearson(c_hi, tot, 2 * a_lvl)[1]
+                    p = binom_p_greater(c_lo, tot, delta)
+                    ok = clopper_pearson(c_hi, tot, 2 * a_lvl / m_tests)[1] <= delta
                 d = per_margin[mg]
                 d["p"].append(1.0 if undefined else p)
                 d["excess"].append(rate - delta)
@@ -543,7 +579,8 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                 d["exact"].append(s.exact)
                 d["undefined"].append(undefined)
                 rows.append({"n": n, "method": s.method, "delta": delta, "alpha": al, "margin": mg,
-                             "eps_star": eps, "false_known_rate": rate, "ci_low": lo, "ci_high": hi,
+                             "eps_star": eps, "eps_star_low": eps_lo, "eps_star_high": eps_hi,
+                             "false_known_rate": rate, "ci_low": lo, "ci_high": hi,
                              "count": cnt, "replicates": tot if not s.exact else s.size})
         for al in COVERAGE_ALPHAS:
             for mg, fac in MARGINS.items():
