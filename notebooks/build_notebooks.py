@@ -135,10 +135,12 @@ fails Lemma 3 on the three-point case at n = 32: the margin $\\alpha\\sqrt\\nu$ 
 `expected_failures={"lemma3[calib-three]": "why"}` turns a known failure into `xfail`."""),
 md("""## In your own test suite
 
-The pytest plugin (entry point `zeta_verify`, or `-p verify.pytest_plugin`) gives every check its
+The pytest plugin (entry point `zeta_verify`; from a source checkout `-p verify.pytest_plugin`) gives every check its
 own test id, like scikit-learn's `parametrize_with_checks`. The cell writes such a test file and
 runs it in a separate pytest process."""),
 code('''import pathlib, subprocess, sys, tempfile
+
+from verify.pytest_plugin import plugin_args
 
 test_file = """
 from verify.pytest_plugin import parametrize_with_lemma_checks
@@ -150,8 +152,9 @@ def test_lemmas(learner, check):
 """
 with tempfile.TemporaryDirectory() as tmp:
     pathlib.Path(tmp, "test_my_learner.py").write_text(test_file)
-    run = subprocess.run([sys.executable, "-m", "pytest", "-p", "verify.pytest_plugin", "-v", "--color=no",
-                          "-p", "no:cacheprovider", "test_my_learner.py"], cwd=tmp, capture_output=True, text=True)
+    # plugin_args(): "-p verify.pytest_plugin" unless the zeta_verify entry point is installed
+    run = subprocess.run([sys.executable, "-m", "pytest", *plugin_args(), "-v", "--color=no", "-p", "no:cacheprovider",
+                          "test_my_learner.py"], cwd=tmp, capture_output=True, text=True)
 lines = run.stdout.strip().splitlines()
 print("\\n".join([line.rsplit(" [", 1)[0].strip() for line in lines if "::" in line] + lines[-1:]))'''),
 ], str(HERE / "04_validate_your_estimator.ipynb"))

@@ -38,6 +38,8 @@ def test_expected(learner, check):
 @pytest.fixture
 def isolated(pytester, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", str(REPO))
+    # only the plugins asked for: works whether or not the zeta_verify entry point is installed
+    monkeypatch.setenv("PYTEST_DISABLE_PLUGIN_AUTOLOAD", "1")
     monkeypatch.delenv("ZETA_HYPOTHESIS_PROFILE", raising=False)
     monkeypatch.delenv("CI", raising=False)
     return pytester
@@ -95,3 +97,12 @@ def test_profiles_registered_in_process():
     register_hypothesis_profiles()
     for name, kw in PROFILES.items():
         assert settings.get_profile(name).max_examples == kw["max_examples"]
+
+
+def test_plugin_args_depend_on_the_entry_point(monkeypatch):
+    import verify.pytest_plugin as plug
+
+    monkeypatch.setattr(plug, "plugin_installed", lambda: False)
+    assert plug.plugin_args() == ["-p", "verify.pytest_plugin"]
+    monkeypatch.setattr(plug, "plugin_installed", lambda: True)
+    assert plug.plugin_args() == []

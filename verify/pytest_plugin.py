@@ -1,7 +1,8 @@
 """pytest plugin: the lemma checks of :func:`~verify.check_learner` as tests of your own suite.
 
-Registered as the ``pytest11`` entry point ``zeta_verify`` (or load it with
-``-p verify.pytest_plugin``). It provides
+Registered as the ``pytest11`` entry point ``zeta_verify``; from a source checkout without the entry
+point, load it with ``-p verify.pytest_plugin`` (not both: pytest refuses to register one module
+under two names; :func:`plugin_args` gives the right arguments). It provides
 
 * :func:`parametrize_with_lemma_checks`, like scikit-learn's ``parametrize_with_checks``: every check
   of every learner becomes its own test, with an id ``<learner>-<check>``::
@@ -30,7 +31,7 @@ import os
 from typing import Any, Iterable, Mapping, Sequence
 
 __all__ = ["parametrize_with_lemma_checks", "register_hypothesis_profiles", "load_hypothesis_profile",
-           "PROFILES", "PROFILE_ENV", "BUDGET_ENV"]
+           "plugin_installed", "plugin_args", "PROFILES", "PROFILE_ENV", "BUDGET_ENV"]
 
 PROFILE_ENV = "ZETA_HYPOTHESIS_PROFILE"
 BUDGET_ENV = "ZETA_LEMMA_BUDGET"
@@ -75,6 +76,22 @@ def _budget() -> str:
     if b not in BUDGETS:
         raise ValueError(f"{BUDGET_ENV}={b!r} must be one of {', '.join(BUDGETS)}")
     return b
+
+
+def plugin_installed() -> bool:
+    """Whether this module is registered as a ``pytest11`` entry point (pytest then loads it itself)."""
+    from importlib.metadata import entry_points
+
+    return any(ep.value == __name__ for ep in entry_points(group="pytest11"))
+
+
+def plugin_args() -> list[str]:
+    """``["-p", "verify.pytest_plugin"]`` unless the entry point is installed.
+
+    pytest refuses to register one plugin module under two names, so with the entry point
+    installed an extra ``-p verify.pytest_plugin`` (or ``pytest_plugins = [...]``) is an error.
+    """
+    return [] if plugin_installed() else ["-p", __name__]
 
 
 # ---------------------------------------------------------------------------- pytest hooks
