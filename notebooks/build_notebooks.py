@@ -13,6 +13,8 @@ META = {"kernelspec": {"display_name": "Python 3", "language": "python", "name":
         "language_info": {"name": "python"}}
 
 def save(cells, path):
+    for i, cell in enumerate(cells):  # stable ids: rebuilding gives no spurious diff
+        cell.id = f"cell-{i:02d}"
     nb = new_notebook(cells=cells, metadata=META)
     nbf.write(nb, path)
 
@@ -156,6 +158,7 @@ with tempfile.TemporaryDirectory() as tmp:
     run = subprocess.run([sys.executable, "-m", "pytest", *plugin_args(), "-v", "--color=no", "-p", "no:cacheprovider",
                           "test_my_learner.py"], cwd=tmp, capture_output=True, text=True)
 lines = run.stdout.strip().splitlines()
-print("\\n".join([line.rsplit(" [", 1)[0].strip() for line in lines if "::" in line] + lines[-1:]))'''),
+summary = lines[-1].split(" in ")[0] + " ="  # without the wall time, so reruns do not differ
+print("\\n".join([line.rsplit(" [", 1)[0].strip() for line in lines if "::" in line] + [summary]))'''),
 ], str(HERE / "04_validate_your_estimator.ipynb"))
 print("built")
