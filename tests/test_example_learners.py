@@ -93,8 +93,8 @@ def test_good_turing_missing_mass():
     (AddConstantLearner("jeffreys"), set()),
     # sqrt(n)/S off the support of p: mass ~ n^-1/2 lost linearly -> <zeta_hat> ~ n^-1.5 (docstring)
     (AddConstantLearner("minimax"), {"lemma1_rate[rate-sparse]"}),
-    (AddConstantLearner(("power", 1.0, 0.8)), {"lemma1_rate[rate-binary]", "lemma1_rate[rate-sparse]",
-                                               "lemma1_rate[rate-three]"}),
+    (AddConstantLearner(("power", 1.0, 0.8)), {"lemma1_rate[rate-binary]", "lemma1_rate[rate-skewed]",
+                                               "lemma1_rate[rate-sparse]", "lemma1_rate[rate-three]"}),
 ])
 def test_documented_lemma1_and_lemma2_verdicts(learner, fails):
     st_ = check_learner(learner, claims=["lemma1", "lemma2"], rng=0, on_fail=None)

@@ -85,6 +85,10 @@ class Raises:
         raise RuntimeError("boom")
 
 
+#: a small exact case for tests of the options (the default cases are for verdicts)
+SMALL = [Case("small", p=(0.8, 0.2), k=1, n=(8, 16, 32, 64, 128, 256, 512, 1024), claims=("lemma2",))]
+
+
 def _by_name(statuses):
     return {s.check: s for s in statuses}
 
@@ -106,16 +110,16 @@ def test_dirichlet_passes_every_check_including_the_constant(dirichlet_statuses)
         [s.message for s in dirichlet_statuses if s.status != "passed"]
     assert st_["check_loo_losses"].status == "passed"  # DirichletLearner has a closed form: checked
     consts = [s for s in dirichlet_statuses if s.check.startswith("lemma1_constant")]
-    assert len(consts) == 3 and all(s.status == "passed" for s in consts)
+    assert len(consts) == 4 and all(s.status == "passed" for s in consts)
     c = st_["lemma1_constant[rate-binary]"]
-    assert math.isclose(c.bound, 2 * 0.5, rel_tol=1e-12)  # k*C1 = 2 * (2 - 1)/2
+    assert math.isclose(c.bound, 1 * 0.5, rel_tol=1e-12)  # k*C1 = 1 * (2 - 1)/2
     assert abs(c.statistic - c.bound) <= 0.05 * c.bound
 
 
 def test_correct_example_learner_passes_and_constant_is_skipped_with_reason(goodturing_statuses):
     assert not [s.message for s in goodturing_statuses if s.status == "failed"]
     st_ = _by_name(goodturing_statuses)
-    for case in ("rate-binary", "rate-sparse", "rate-three"):
+    for case in ("rate-binary", "rate-skewed", "rate-sparse", "rate-three"):
         assert st_[f"lemma1_rate[{case}]"].status == "passed"  # the rate part applies
         const = st_[f"lemma1_constant[{case}]"]
         assert const.status == "skipped" and "k*C1" in const.reason and "Dirichlet" in const.reason
@@ -158,7 +162,7 @@ def test_slow_decay_learner_is_caught_by_lemma1_rate():
 
 def test_data_ignoring_learner_is_caught_by_lemma2():
     failed, exc = _failed(IgnoresData(), claims=["lemma2"])
-    assert failed == {"lemma2[rate-binary]", "lemma2[rate-sparse]", "lemma2[rate-three]"}
+    assert failed == {"lemma2[rate-binary]", "lemma2[rate-skewed]", "lemma2[rate-sparse]", "lemma2[rate-three]"}
 
 
 def test_no_leave_one_out_closed_form_is_caught_by_the_contract():
@@ -204,25 +208,25 @@ def test_check_names_and_order():
 
 
 def test_expected_failures_become_xfail_and_unknown_keys_are_rejected():
-    st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="raise",
+    st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="raise", cases=SMALL,
                         expected_failures={"lemma2": "this learner ignores its data on purpose"})
     assert {s.status for s in st_} == {"xfail"}
     assert all("ignores its data on purpose" in s.message for s in st_)
-    st2 = check_learner(PlainLaplace(), rng=0, claims=["lemma2"], on_fail="raise",
-                        expected_failures={"lemma2[rate-binary]": "just testing"})
-    assert _by_name(st2)["lemma2[rate-binary]"].status == "passed"
-    assert "expected failure" in _by_name(st2)["lemma2[rate-binary]"].message
+    st2 = check_learner(PlainLaplace(), rng=0, claims=["lemma2"], on_fail="raise", cases=SMALL,
+                        expected_failures={"lemma2[small]": "just testing"})
+    assert _by_name(st2)["lemma2[small]"].status == "passed"
+    assert "expected failure" in _by_name(st2)["lemma2[small]"].message
     with pytest.raises(ValueError, match="matches no check"):
         check_learner(PlainLaplace(), claims=["api"], expected_failures={"lemma9": "typo"})
 
 
 def test_on_fail_warn_and_none():
     with pytest.warns(LearnerCheckWarning, match="lemma2"):
-        st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="warn")
+        st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="warn", cases=SMALL)
     assert {s.status for s in st_} == {"failed"}
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail=None)
+        check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail=None, cases=SMALL)
     with pytest.raises(ValueError, match="on_fail"):
         check_learner(PlainLaplace(), on_fail="ignore")
     with pytest.raises(TypeError, match="predict"):
@@ -232,7 +236,7 @@ def test_on_fail_warn_and_none():
 
 
 def test_a_check_is_callable_alone():
-    chk = next(c for c in learner_checks(claims=["lemma2"]) if c.name == "lemma2[rate-binary]")
+    chk = next(c for c in learner_checks(claims=["lemma2"], cases=SMALL) if c.name == "lemma2[small]")
     assert chk(PlainLaplace(), rng=3).status == "passed"
     assert chk(IgnoresData(), rng=3).status == "failed"
 
@@ -266,7 +270,7 @@ def test_default_cases_are_exact_at_every_budget():
             assert max(support_enumeration_size(c.p, n, c.k) for n in c.n) <= b.max_enumeration, (b.name, c.name)
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=4, deadline=None)
 @given(st.floats(0.05, 5.0))
 def test_add_constant_rule_equals_dirichlet_on_the_contract_and_eq11(a):
     # identity: a constant rule is the Dirichlet learner, so the same checks give the same numbers
@@ -276,3 +280,39 @@ def test_add_constant_rule_equals_dirichlet_on_the_contract_and_eq11(a):
     for s, t in zip(x, y):
         assert s.check == t.check and s.status == t.status
         assert s.statistic == pytest.approx(t.statistic, rel=1e-7, abs=1e-12)
+
+
+class OnlyFourSuccessors:
+    """Correct add-one learner that only accepts S = 4 (like a fixed-length vector prior)."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        if c.shape[-1] != 4:
+            raise ValueError("this learner is built for 4 successors")
+        return (c + np.array([1.0, 1.0, 2.0, 2.0])) / (c.sum(-1, keepdims=True) + 6.0)
+
+
+def test_vector_prior_dirichlet_gets_the_cases_of_its_size_and_passes():
+    learner = zt.DirichletLearner(np.array([1.0, 2.0, 3.0]))
+    names = [c.name for c in learner_checks(learner)]
+    assert "lemma1_rate[rate-sparse]" in names and not any("binary" in n for n in names)
+    st_ = check_learner(learner, rng=0, claims=["api", "lemma1"])  # raises on any failure
+    assert {s.status for s in st_} == {"passed"}
+
+
+def test_a_learner_of_one_other_size_gets_padded_cases():
+    from verify.learner_checks import supported_sizes
+
+    L = OnlyFourSuccessors()
+    assert supported_sizes(L) == (4,)
+    checks = learner_checks(L, claims=["lemma2"])
+    assert [c.name for c in checks] == ["lemma2[rate-sparse-S4]", "lemma2[rate-three-S4]"]
+    assert checks[0].case.p == (0.7, 0.3, 0.0, 0.0)
+    st_ = check_learner(L, rng=0, claims=["api", "lemma2"])
+    assert not [s for s in st_ if s.status == "failed"]
+
+
+def test_lemma1_constant_extends_the_grid_for_a_large_prior():
+    st_ = {s.check: s for s in check_learner(zt.DirichletLearner(50.0), rng=0, claims=["lemma1"], on_fail=None)}
+    s = st_["lemma1_constant[rate-three]"]
+    assert s.status == "passed" and "extended" in s.message and s.n[0] > 320

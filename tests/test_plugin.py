@@ -52,16 +52,16 @@ def test_each_check_is_its_own_test_with_a_readable_id(isolated):
     assert "test_lemmas[DirichletLearner(prior=1.0)-check_predict_simplex]" in out
     assert "test_lemmas[DirichletLearner(prior=1.0)-lemma2[rate-binary]]" in out
     assert "test_lemmas[Uniform-lemma2[rate-three]]" in out
-    # 5 contract checks + 3 lemma2 cases, for each of 2 learners; 3 more in test_expected
-    assert "19 tests collected" in out
+    # 5 contract checks + 4 lemma2 cases, for each of 2 learners; 4 more in test_expected
+    assert "22 tests collected" in out
 
 
 def test_outcomes_follow_the_statuses(isolated):
     isolated.makepyfile(test_suite=SUITE)
     r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "-rA")
-    # Dirichlet: 5 contract (its closed-form loo_losses included) + 3 lemma2 pass; Uniform: 4 contract
-    # pass, check_loo_losses skipped (no closed form), lemma2 fails on 3 cases; test_expected: 1 xfail, 2 failed
-    r.assert_outcomes(passed=12, failed=5, skipped=1, xfailed=1)
+    # Dirichlet: 5 contract (its closed-form loo_losses included) + 4 lemma2 pass; Uniform: 4 contract
+    # pass, check_loo_losses skipped (no closed form), lemma2 fails on 4 cases; test_expected: 1 xfail, 3 failed
+    r.assert_outcomes(passed=13, failed=7, skipped=1, xfailed=1)
     out = r.stdout.str()
     assert "lemma2[rate-binary] FAILED: Lemma 2" in out and "seed=0" in out
     assert "ignores its data" in out

@@ -40,7 +40,7 @@ from zeta_theory._validation import short_repr
 
 from .cases import CLAIMS, Budget, Case, get_budget
 
-__all__ = ["check_learner", "learner_checks", "default_learner_cases", "LearnerCheck", "LearnerCheckStatus",
+__all__ = ["check_learner", "learner_checks", "default_learner_cases", "supported_sizes", "LearnerCheck", "LearnerCheckStatus",
            "LearnerCheckError", "LearnerCheckWarning", "STATUSES", "LEARNER_CLAIMS", "API_CHECKS"]
 
 STATUSES = ("passed", "failed", "xfail", "skipped")
@@ -125,34 +125,71 @@ class LearnerCheckStatus:
 
 
 # ------------------------------------------------------------------------------------ cases
-def default_learner_cases(budget: str | Budget = "quick") -> list[Case]:
+def supported_sizes(learner: Any, sizes: Iterable[int] = range(2, 9)) -> tuple[int, ...]:
+    """The numbers of successors S for which ``learner.predict`` accepts ``(2, S)`` counts and keeps
+    the shape (a learner with a length-S vector prior supports that S only)."""
+    out = []
+    for S in sizes:
+        c = np.ones((2, S))
+        c[1, 0] = 3
+        try:
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                r = np.asarray(learner.predict(c))
+        except Exception:
+            continue
+        if r.shape == c.shape:
+            out.append(S)
+    return tuple(out)
+
+
+def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] | None = None) -> list[Case]:
     """The cases :func:`check_learner` runs when ``cases`` is None.
 
     Chosen so that every default case is evaluated *exactly* (by enumeration) within the budget's
     ``max_enumeration``, and to separate correct from broken learners:
 
     * ``rate-*`` (Lemma 1, Lemma 2, eqs. 11-12) on long geometric n grids: a skewed binary p
-      (a data-ignoring learner is not accidentally right, a bias towards uniform shows), a p with a
+      (a data-ignoring learner is not accidentally right, a bias towards uniform shows), a nearly
+      degenerate binary p (``(0.95, 0.05)``: far from uniform, so a small constant share of a wrong
+      distribution leaves an error floor well above the sampling error), a p with a
       zero-probability successor (mass put off the support costs ``-log(1 - m) ~ m``, linear in
       the misplaced mass, so a pseudo-count ``a(n)`` must be ``O(1)`` there for the 1/n^2 rate)
-      and a three-point p with full support.
+      and a three-point p with full support. The cases with a support of two successors are
+      cheap to enumerate at any n and run to n = 24576..40960, so that Lemma 2 sees a model error
+      that stops decreasing at the 0.01 level.
     * ``calib-*`` (Lemma 3) from n = 32 on: Lemma 3 rests on the asymptotic normality of
       ``zeta_hat``; at smaller n it fails for the paper's own Dirichlet learner (for instance
       ``a = 0.1``, ``p = (0.9, 0.05, 0.05)``, ``n = 16``), which ``zeta-verify lemmas`` reports.
+
+    ``sizes``: the numbers of successors the learner supports (:func:`supported_sizes`); the
+    binary cases need S = 2, the others S = 3. A learner supporting neither gets the same
+    distributions padded with zero-probability successors to its smallest S.
     """
     b = get_budget(budget)
     long = b.max_enumeration >= 3_000_000
     three_n = (5, 10, 20, 40, 80, 160, 320) + ((640, 1280) if long else ())
-    return [
-        Case("rate-binary", p=(0.8, 0.2), k=2, n=tuple(8 * 2 ** i for i in range(10)),
-             claims=("lemma1", "lemma2", "eq11", "eq12")),
-        Case("rate-sparse", p=(0.7, 0.3, 0.0), k=1, n=tuple(6 * 2 ** i for i in range(11)),
-             claims=("lemma1", "lemma2", "eq11", "eq12")),
-        Case("rate-three", p=(0.5, 0.3, 0.2), k=1, n=three_n, claims=("lemma1", "lemma2", "eq11", "eq12")),
-        Case("calib-binary", p=(0.8, 0.2), k=2, n=(32, 64, 128, 256), claims=("lemma3",)),
-        Case("calib-sparse", p=(0.7, 0.3, 0.0), k=1, n=(32, 64, 128, 256), claims=("lemma3",)),
-        Case("calib-three", p=(0.5, 0.3, 0.2), k=2, n=(32, 64, 128, 256), claims=("lemma3",)),
-    ]
+    rate = ("lemma1", "lemma2", "eq11", "eq12")
+    calib_n = (32, 64, 128, 256)
+    sizes = (2, 3) if sizes is None else tuple(sizes)
+    cases: list[Case] = []
+    if 2 in sizes:
+        cases.append(Case("rate-binary", p=(0.8, 0.2), k=1, n=tuple(8 * 2 ** i for i in range(13)), claims=rate))
+    if 2 in sizes:
+        cases.append(Case("rate-skewed", p=(0.95, 0.05), k=1, n=tuple(20 * 2 ** i for i in range(12)), claims=rate))
+    three = 3 if 3 in sizes else (min([s for s in sizes if s > 3], default=None) if 2 not in sizes else None)
+    if three is not None:
+        pad = (0.0,) * (three - 3)
+        tag = "" if three == 3 else f"-S{three}"
+        cases.append(Case(f"rate-sparse{tag}", p=(0.7, 0.3, 0.0) + pad, k=1, n=tuple(6 * 2 ** i for i in range(13)),
+                          claims=rate))
+        cases.append(Case(f"rate-three{tag}", p=(0.5, 0.3, 0.2) + pad, k=1, n=three_n, claims=rate))
+    if 2 in sizes:
+        cases.append(Case("calib-binary", p=(0.8, 0.2), k=2, n=calib_n, claims=("lemma3",)))
+    if three is not None:
+        cases.append(Case(f"calib-sparse{tag}", p=(0.7, 0.3, 0.0) + pad, k=1, n=calib_n, claims=("lemma3",)))
+        cases.append(Case(f"calib-three{tag}", p=(0.5, 0.3, 0.2) + pad, k=2, n=calib_n, claims=("lemma3",)))
+    return cases
 
 
 # ----------------------------------------------------------------------------- the checks
@@ -228,8 +265,12 @@ def _predict(learner, counts) -> np.ndarray:
     return np.asarray(learner.predict(counts), dtype=np.float64)
 
 
-def _contract_predict_shape(learner, rng):
-    for S in (2, 3, 5):
+def _contract_predict_shape(learner, rng, sizes):
+    if not supported_sizes(learner):
+        c = np.ones((2, 3))
+        _predict(learner, c)  # raises: reported with the learner's own error
+        raise _ContractFailure("predict does not return counts-shaped output for any S in 2..8 successors")
+    for S in sizes:
         for shape in ((S,), (4, S), (2, 3, S)):
             c = rng.integers(0, 6, size=shape).astype(float)
             c[..., 0] += 1  # n >= 1
@@ -237,12 +278,13 @@ def _contract_predict_shape(learner, rng):
             if out.shape != c.shape:
                 raise _ContractFailure(f"predict(counts of shape {c.shape}) returned shape {out.shape}; "
                                        "it must return a distribution over the last axis, same shape")
-    return math.nan, math.nan, "shapes (S,), (4, S), (2, 3, S) for S = 2, 3, 5 kept"
+    return math.nan, math.nan, (f"shapes (S,), (4, S), (2, 3, S) kept for S = {', '.join(map(str, sizes))} "
+                                f"(supported S in 2..8: {', '.join(map(str, supported_sizes(learner)))})")
 
 
-def _contract_predict_simplex(learner, rng):
+def _contract_predict_simplex(learner, rng, sizes):
     worst = 0.0
-    for S in (2, 3, 5):
+    for S in sizes:
         c = _probe_counts(rng, S)
         out = _predict(learner, c)
         if not np.isfinite(out).all():
@@ -259,12 +301,12 @@ def _contract_predict_simplex(learner, rng):
             i = int(np.argmax(dev))
             raise _ContractFailure(f"predict({c[i].tolist()}) sums to {out[i].sum()!r}, not 1 "
                                    f"(|sum - 1| = {dev[i]:.3g} > 1e-08)", float(dev[i]), 1e-8)
-    return worst, 1e-8, f"max |sum - 1| = {worst:.3g} <= 1e-08 on {3 * 24} count vectors (n >= 1)"
+    return worst, 1e-8, f"max |sum - 1| = {worst:.3g} <= 1e-08 on {len(sizes) * 24} count vectors (n >= 1)"
 
 
-def _contract_predict_batch(learner, rng):
+def _contract_predict_batch(learner, rng, sizes):
     worst = 0.0
-    for S in (2, 3, 5):
+    for S in sizes:
         c = _probe_counts(rng, S, rows=12)
         batch = _predict(learner, c)
         rows = np.stack([_predict(learner, row) for row in c])
@@ -284,8 +326,8 @@ def _contract_predict_batch(learner, rng):
     return worst, 1e-9, f"batch and row-by-row predictions agree (max difference {worst:.3g})"
 
 
-def _contract_predict_deterministic(learner, rng):
-    c = _probe_counts(rng, 3, rows=12)
+def _contract_predict_deterministic(learner, rng, sizes):
+    c = _probe_counts(rng, sizes[0], rows=12)
     keep = c.copy()
     a = _predict(learner, c)
     if not np.array_equal(c, keep):
@@ -298,7 +340,7 @@ def _contract_predict_deterministic(learner, rng):
     return 0.0, 0.0, "same counts, same prediction; input left unchanged"
 
 
-def _contract_loo_losses(learner, rng):
+def _contract_loo_losses(learner, rng, sizes):
     from zeta_theory import generic_loo_losses
 
     fn = getattr(learner, "loo_losses", None)
@@ -306,7 +348,7 @@ def _contract_loo_losses(learner, rng):
         raise _ContractSkip("the learner has no loo_losses; the core refits it from predict (eq. 6), "
                             "so there is no closed form to check")
     worst = 0.0
-    for S in (2, 3, 5):
+    for S in sizes:
         c = _probe_counts(rng, S)
         own = np.asarray(fn(c), dtype=np.float64)
         if own.shape != c.shape:
@@ -380,7 +422,8 @@ def learner_checks(learner: Any = None, *, claims: Iterable[str] | None = None,
 
     claims = _check_claims(claims)
     if cases is None:
-        cases = default_learner_cases(budget)
+        sizes = supported_sizes(learner) if learner is not None else None
+        cases = default_learner_cases(budget, sizes if sizes else None)
     elif isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
         cases = load_cases(cases)
     else:
@@ -470,6 +513,37 @@ def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
     return dict(statistic=res.statistic, bound=0.0, ci=res.ci, n=ns, text=text, method=method)
 
 
+def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
+    """For a Dirichlet case whose grid ends before the asymptotic regime of Lemma 1's constant:
+    continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
+    ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
+    consecutive points, then compare ``n^2 <zeta_hat>`` with ``k C1`` (5%)."""
+    from .samplers import dirichlet_marginal
+
+    p, a, k = np.asarray(case.p), case.prior_vector, case.k
+    c1 = (np.count_nonzero(p > 0) - 1) / 2 + float(a[p == 0].sum())
+    kc1 = k * c1
+    if not (kc1 > 0 and math.isfinite(kc1)) or not (a > 0).all():
+        return None
+    n = case.n[-1]
+    close = 0
+    last = None
+    while n < n_max:
+        n *= 2
+        mz = dirichlet_marginal(p, a, n, k).mean_zeta_hat
+        if not math.isfinite(mz):
+            return None
+        pred = c1 * (1 / (n - k) - 1 / n)
+        close = close + 1 if abs(mz / pred - 1) <= 0.10 else 0
+        last = (n, n * n * mz)
+        if close >= 2:
+            ok = abs(last[1] - kc1) <= 0.05 * kc1
+            return {"verdict": "holds" if ok else "fails", "n": last[0], "n2_mean": last[1],
+                    "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1"}
+    return {"verdict": "inconclusive", "n": last[0], "n2_mean": last[1],
+            "reason": f"<zeta_hat> is not within 10% of its first-order prediction up to n={last[0]}"}
+
+
 def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
     s = _lemma_summary(chk, res)
     reason = None
@@ -484,7 +558,15 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
                                       chk.case.name, "inconclusive", math.nan, math.nan, (math.nan, math.nan),
                                       tuple(chk.case.n), seed, reason, res)
         ok = const.get("consistent_with_kC1")
-        if ok is None:
+        ext = None
+        if const.get("pre_asymptotic_ends_at_n") is None:
+            ext = _extend_constant(res.case)
+        if ext is not None:
+            verdict, reason = ext["verdict"], ext["reason"]
+            s = dict(s, statistic=ext["n2_mean"], ci=(ext["n2_mean"], ext["n2_mean"]), n=[ext["n"]],
+                     text=(f"n^2 <zeta_hat> = {_fmt(ext['n2_mean'])} at n={ext['n']} (grid extended with the exact "
+                           f"binomial marginals) vs bound k*C1 = {_fmt(const.get('kC1'))} (within 5%)"))
+        elif ok is None:
             verdict, reason = "inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>"
         else:
             verdict = "holds" if ok else "fails"
@@ -511,9 +593,11 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
 def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
     rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(chk.name.encode())]))
     label = _CLAIM_TEXT["api"]
+    sup = supported_sizes(learner)
+    sizes = tuple(S for S in (2, 3, 5) if S in sup) or sup[:3] or (2, 3, 5)
     try:
         with np.errstate(all="ignore"):
-            stat, bound, summary = chk.func(learner, rng)
+            stat, bound, summary = chk.func(learner, rng, sizes)
     except _ContractSkip as exc:
         return LearnerCheckStatus(chk.name, "api", "skipped", f"{chk.name} skipped: {exc}; seed={seed}",
                                   seed=seed, reason=str(exc))
