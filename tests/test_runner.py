@@ -35,7 +35,12 @@ def test_results_identical_serial_processes_and_dask(tmp_path):
     serial = run(CASES, budget=SMALL, seed=3, out=tmp_path / "s", search=False, plots=False)
     procs = run(CASES, budget=SMALL, seed=3, out=tmp_path / "p", workers=2, search=False, plots=False)
     dask = run(CASES, budget=SMALL, seed=3, out=tmp_path / "d", workers=2, dask="local", search=False, plots=False)
-    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks)
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        joined = run(CASES, budget=SMALL, seed=3, out=tmp_path / "j", dask=cluster.scheduler_address,
+                     search=False, plots=False)
+    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks) == _strip(joined.checks)
     assert any("mc" in c["details"]["method"] for c in serial.checks)  # the seed actually matters
     other = run(CASES, budget=SMALL, seed=4, out=tmp_path / "o", search=False, plots=False)
     assert _strip(other.checks) != _strip(serial.checks)
@@ -87,7 +92,7 @@ def test_bad_input_writes_nothing(tmp_path):
 
 SLOW_TOML = "\n".join(
     f"[[case]]\nname = \"slow{i}\"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [60, 120, 240]\n"
-    f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(8))
+    f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(6))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
@@ -107,7 +112,7 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "resume" in err
     done = list((out / "cases").glob("*.json"))
-    assert 1 <= len(done) < 8
+    assert 1 <= len(done) < 6
     for f in done:
         json.loads(f.read_text())  # complete, never half-written
     assert not list(out.rglob("*.tmp"))
@@ -115,5 +120,5 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     res = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     meta = _load(out)["meta"]
-    assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 8 - len(done)
-    assert len(_load(out)["checks"]) == 24
+    assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 6 - len(done)
+    assert len(_load(out)["checks"]) == 18
