@@ -316,3 +316,20 @@ def test_lemma1_constant_extends_the_grid_for_a_large_prior():
     st_ = {s.check: s for s in check_learner(zt.DirichletLearner(50.0), rng=0, claims=["lemma1"], on_fail=None)}
     s = st_["lemma1_constant[rate-three]"]
     assert s.status == "passed" and "extended" in s.message and s.n[0] > 320
+
+
+def test_package_exports_are_lazy_and_complete():
+    import subprocess
+    import sys
+
+    import verify
+
+    assert verify.check_learner is check_learner
+    assert set(verify.__all__) <= set(dir(verify))
+    for name in verify.__all__:
+        getattr(verify, name)
+    with pytest.raises(AttributeError):
+        verify.no_such_name
+    code = "import sys, verify; print('statsmodels' in sys.modules, 'scipy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]
