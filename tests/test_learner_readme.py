@@ -1,0 +1,38 @@
+"""The "Validate your estimator" README section: its Python blocks run and print what they say.
+
+Read from README.md once the section is there, from INTEGRATION_learner.md until then."""
+
+import contextlib
+import io
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+START, END = "<!-- validate-your-estimator:start -->", "<!-- validate-your-estimator:end -->"
+
+
+def _section() -> str:
+    for name in ("README.md", "INTEGRATION_learner.md"):
+        path = ROOT / name
+        if path.exists() and START in path.read_text():
+            text = path.read_text()
+            return text[text.index(START): text.index(END)]
+    pytest.skip("no 'Validate your estimator' section found")
+
+
+def test_python_blocks_run_and_print_what_the_comments_say():
+    blocks = re.findall(r"```python\n(.*?)```", _section(), re.S)
+    assert len(blocks) >= 2
+    namespace: dict = {"__name__": "readme_example"}
+    for block in blocks:
+        expected = [line[2:] for line in block.splitlines() if line.startswith("# ") and not line.startswith("# E")]
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            exec(compile(block, "<README>", "exec"), namespace)
+        printed = out.getvalue().splitlines()
+        assert printed, "each block prints something"
+        # the first comment line after the code is the expected start of the first printed line
+        first = expected[0].split("...")[0].rstrip()
+        assert printed[0].startswith(first), (printed[0], first)
