@@ -124,7 +124,8 @@ learners = {
 }
 if small:  # the test suite's smoke run: one correct and one broken learner
     learners = {k: learners[k] for k in ("Good-Turing", "add n^0.8 (too much smoothing)")}
-results = {label: check_learner(L, budget=budget, rng=0, on_fail=None) for label, L in learners.items()}
+claims = ["api", "lemma1", "lemma2"] if small else None  # smoke: the rate checks only
+results = {label: check_learner(L, claims=claims, budget=budget, rng=0, on_fail=None) for label, L in learners.items()}
 print(status_table(results))"""),
 code("""display(Image(to_png(plot_learner_rates(results, case="rate-binary"), dpi=60)))"""),
 md("""**Reading.** The Dirichlet and Good-Turing learners pass. A pseudo-count growing like $n^{0.8}$ is

@@ -313,8 +313,10 @@ def test_a_learner_of_one_other_size_gets_padded_cases():
 
 
 def test_lemma1_constant_extends_the_grid_for_a_large_prior():
-    st_ = {s.check: s for s in check_learner(zt.DirichletLearner(50.0), rng=0, claims=["lemma1"], on_fail=None)}
-    s = st_["lemma1_constant[rate-three]"]
+    case = Case("three", p=(0.5, 0.3, 0.2), k=1, n=(5, 10, 20, 40, 80, 160, 320), claims=("lemma1",))
+    st_ = {s.check: s for s in check_learner(zt.DirichletLearner(50.0), rng=0, cases=[case], claims=["lemma1"],
+                                              on_fail=None)}
+    s = st_["lemma1_constant[three]"]
     assert s.status == "passed" and "extended" in s.message and s.n[0] > 320
 
 

@@ -53,8 +53,10 @@ def project(tmp_path, monkeypatch):
 
 def test_correct_learner_exits_0_and_writes_the_lemmas_outputs(project, capsys):
     tmp, mod = project
+    (tmp / "cases.toml").write_text('[[case]]\nname = "bin"\np = [0.8, 0.2]\nk = 1\n'
+                                    'n = [8, 16, 32, 64, 128, 256, 512, 1024]\nclaims = ["lemma1", "lemma2"]\n')
     rc = main(["learner", f"{mod}:Laplace", "--out", "rep", "--claim", "api", "--claim", "lemma2",
-               "--claim", "lemma1"])
+               "--claim", "lemma1", "--cases", "cases.toml"])
     out = capsys.readouterr()
     assert rc == 0, out.out
     rep = tmp / "rep"
@@ -66,11 +68,11 @@ def test_correct_learner_exits_0_and_writes_the_lemmas_outputs(project, capsys):
     assert doc["meta"]["learner"]["target"] == f"{mod}:Laplace"
     assert {c["claim"] for c in doc["checks"]} == {"lemma1", "lemma2"}
     statuses = {r["check"]: r["status"] for r in doc["learner_checks"]}
-    assert statuses["lemma2[rate-binary]"] == "passed" and statuses["lemma1_constant[rate-binary]"] == "skipped"
+    assert statuses["lemma2[bin]"] == "passed" and statuses["lemma1_constant[bin]"] == "skipped"
     report = (rep / "report.md").read_text()
     assert report.startswith("# zeta-verify report\n\n## Learner checks")
     assert "## Verdicts" in report  # the lemmas' report follows
-    assert "[PASSED ] lemma2[rate-binary] passed" in out.out
+    assert "[PASSED ] lemma2[bin] passed" in out.out
 
 
 def test_instances_and_dotted_paths(project, capsys):

@@ -14,7 +14,11 @@ SUITE = '''
 import numpy as np
 import pytest
 from verify.pytest_plugin import parametrize_with_lemma_checks
+from verify.cases import Case
 from zeta_theory import DirichletLearner
+
+CASES = [Case("a", p=(0.8, 0.2), k=1, n=(8, 16, 32, 64, 128, 256, 512, 1024), claims=("lemma2",)),
+         Case("b", p=(0.7, 0.3, 0.0), k=1, n=(6, 12, 24, 48, 96, 192, 384, 768), claims=("lemma2",))]
 
 
 class Uniform:
@@ -23,13 +27,13 @@ class Uniform:
         return np.full(c.shape, 1.0 / c.shape[-1])
 
 
-@parametrize_with_lemma_checks([DirichletLearner(1.0), Uniform()], claims=["api", "lemma2"])
+@parametrize_with_lemma_checks([DirichletLearner(1.0), Uniform()], claims=["api", "lemma2"], cases=CASES)
 def test_lemmas(learner, check):
     check(learner)
 
 
-@parametrize_with_lemma_checks(Uniform(), claims=["lemma2"],
-                               expected_failures={"lemma2[rate-binary]": "ignores its data"})
+@parametrize_with_lemma_checks(Uniform(), claims=["lemma2"], cases=CASES,
+                               expected_failures={"lemma2[a]": "ignores its data"})
 def test_expected(learner, check):
     check(learner)
 '''
@@ -50,20 +54,20 @@ def test_each_check_is_its_own_test_with_a_readable_id(isolated):
     r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "--collect-only", "-q")
     out = r.stdout.str()
     assert "test_lemmas[DirichletLearner(prior=1.0)-check_predict_simplex]" in out
-    assert "test_lemmas[DirichletLearner(prior=1.0)-lemma2[rate-binary]]" in out
-    assert "test_lemmas[Uniform-lemma2[rate-three]]" in out
-    # 5 contract checks + 4 lemma2 cases, for each of 2 learners; 4 more in test_expected
-    assert "22 tests collected" in out
+    assert "test_lemmas[DirichletLearner(prior=1.0)-lemma2[a]]" in out
+    assert "test_lemmas[Uniform-lemma2[b]]" in out
+    # 5 contract checks + 2 lemma2 cases, for each of 2 learners; 2 more in test_expected
+    assert "16 tests collected" in out
 
 
 def test_outcomes_follow_the_statuses(isolated):
     isolated.makepyfile(test_suite=SUITE)
     r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "-rA")
-    # Dirichlet: 5 contract (its closed-form loo_losses included) + 4 lemma2 pass; Uniform: 4 contract
-    # pass, check_loo_losses skipped (no closed form), lemma2 fails on 4 cases; test_expected: 1 xfail, 3 failed
-    r.assert_outcomes(passed=13, failed=7, skipped=1, xfailed=1)
+    # Dirichlet: 5 contract (its closed-form loo_losses included) + 2 lemma2 pass; Uniform: 4 contract
+    # pass, check_loo_losses skipped (no closed form), lemma2 fails on 2 cases; test_expected: 1 xfail, 1 failed
+    r.assert_outcomes(passed=11, failed=3, skipped=1, xfailed=1)
     out = r.stdout.str()
-    assert "lemma2[rate-binary] FAILED: Lemma 2" in out and "seed=0" in out
+    assert "lemma2[a] FAILED: Lemma 2" in out and "seed=0" in out
     assert "ignores its data" in out
 
 
