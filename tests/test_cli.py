@@ -91,7 +91,7 @@ def test_malformed_case_file_exits_2_with_one_line(tmp_path, name):
     (["lemmas", "--cases", "/nonexistent/file.toml"], "no such file"),
     (["lemmas", "--bogus"], "unrecognized"),
     (["frobnicate"], "invalid choice"),
-    (["learner"], "not available"),
+    (["learner"], "MODULE:OBJECT"),  # the learner subcommand exists: its target is required
 ])
 def test_bad_usage_exits_2_in_process(tmp_path, capsys, monkeypatch, args, needle):
     monkeypatch.chdir(tmp_path)
