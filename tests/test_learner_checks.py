@@ -335,3 +335,10 @@ def test_package_exports_are_lazy_and_complete():
     code = "import sys, verify; print('statsmodels' in sys.modules, 'scipy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False"]
+
+
+def test_a_constant_cv_is_zero_over_zero_not_a_ratio_of_rounding_errors():
+    # IgnoresData has CV = log S for every dataset: Var CV = 0 = <nu> exactly, so eq. 11/12 hold
+    # (0/0 = 0); only rounding noise could make them "fail". Lemma 2 is what catches this learner.
+    st_ = check_learner(IgnoresData(), rng=0, on_fail=None, claims=["eq11", "eq12"])
+    assert {s.status for s in st_} == {"passed"} and all(s.statistic == 0.0 for s in st_)

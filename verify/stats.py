@@ -100,6 +100,11 @@ def var_ratio(x: np.ndarray, y: np.ndarray, w: np.ndarray | None, factor: float 
         vx = float(np.sum(w * (x - mx) ** 2))
         my = float(np.sum(w * y)) * factor
         scale = max(1.0, float(np.max(np.abs(x)))) ** 2
+        # both sides at rounding level (e.g. a learner whose CV is the same for every dataset):
+        # 0/0, not a ratio of two rounding errors
+        tiny = (64 * np.finfo(float).eps) ** 2 * scale
+        if vx <= tiny and my <= tiny:
+            return Estimate(0.0, 0.0, True)
         if my <= 0.0:
             return Estimate(0.0 if vx <= 1e-13 * scale else math.inf, 0.0, True)
         return Estimate(vx / my, 0.0, True)
@@ -107,6 +112,9 @@ def var_ratio(x: np.ndarray, y: np.ndarray, w: np.ndarray | None, factor: float 
     u = (x - x.mean()) ** 2 * (R / (R - 1))
     v = y * factor
     mu, mv = float(u.mean()), float(v.mean())
+    tiny = (64 * np.finfo(float).eps) ** 2 * max(1.0, float(np.max(np.abs(x)))) ** 2
+    if mu <= tiny and mv <= tiny:  # rounding level on both sides: 0/0
+        return Estimate(0.0, 0.0, False)
     if mv <= 0.0:  # every sampled nu is 0: the ratio is 0 (no variability) or +inf
         return Estimate(0.0 if mu == 0 else math.inf, 0.0, False)
     r = mu / mv
