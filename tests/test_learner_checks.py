@@ -342,3 +342,20 @@ def test_a_constant_cv_is_zero_over_zero_not_a_ratio_of_rounding_errors():
     # (0/0 = 0); only rounding noise could make them "fail". Lemma 2 is what catches this learner.
     st_ = check_learner(IgnoresData(), rng=0, on_fail=None, claims=["eq11", "eq12"])
     assert {s.status for s in st_} == {"passed"} and all(s.statistic == 0.0 for s in st_)
+
+
+def test_large_dirichlet_prior_is_judged_on_a_grid_that_reaches_its_asymptotic_regime():
+    names = {c.name: c for c in learner_checks(zt.DirichletLearner(200.0), claims=["lemma2", "eq11"])}
+    assert names["lemma2[rate-three]"].case.n[-1] >= 20 * 600  # A = 3 * 200
+    assert names["eq11[rate-three]"].case.n[-1] == 320  # pair enumeration keeps the case's grid
+
+
+class Float32Laplace:
+    def predict(self, counts):
+        c = np.asarray(counts, np.float32)
+        return ((c + 1) / (c.sum(-1, keepdims=True) + c.shape[-1])).astype(np.float32)
+
+
+def test_float32_learner_keeps_the_contract_at_its_precision():
+    st_ = _by_name(check_learner(Float32Laplace(), claims=["api"], rng=0))
+    assert st_["check_predict_simplex"].status == "passed" and st_["check_predict_simplex"].bound > 1e-8

@@ -192,6 +192,32 @@ def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] |
     return cases
 
 
+def _dirichlet_rate_cases(cases: list[Case], learner: Any, factor: float = 20.0) -> list[Case]:
+    """For the core Dirichlet learner Lemmas 1-2 use exact binomial marginals (O(n S) per n), so its
+    rate grids can run until ``n >= factor * A`` (A = total pseudo-count): a large prior stays
+    pre-asymptotic for ``n`` of the order of ``A``, and a grid that ends there cannot judge a
+    statement about ``n -> infinity``. eqs. 11-12 keep the case's own grid (pair enumeration)."""
+    from zeta_theory import DirichletLearner
+
+    if type(learner) is not DirichletLearner:
+        return cases
+    out = []
+    for c in cases:
+        rate = tuple(cl for cl in c.claims if cl in ("lemma1", "lemma2"))
+        A = float(learner.pseudo_counts(c.S).sum())
+        ns = list(c.n)
+        while rate and ns[-1] < factor * A:
+            ns.append(ns[-1] * 2)
+        if not rate or len(ns) == len(c.n):
+            out.append(c)
+            continue
+        out.append(dataclasses.replace(c, n=tuple(ns), claims=rate))
+        rest = tuple(cl for cl in c.claims if cl not in rate)
+        if rest:
+            out.append(dataclasses.replace(c, claims=rest))
+    return out
+
+
 # ----------------------------------------------------------------------------- the checks
 @dataclass(frozen=True)
 class LearnerCheck:
@@ -284,6 +310,9 @@ def _contract_predict_shape(learner, rng, sizes):
 
 def _contract_predict_simplex(learner, rng, sizes):
     worst = 0.0
+    raw = np.asarray(learner.predict(np.ones((1, sizes[0]))))
+    # sums to 1 up to the precision of the learner's own float type (float32: ~1e-7)
+    tol = max(1e-8, 64 * float(np.finfo(raw.dtype).eps)) if np.issubdtype(raw.dtype, np.floating) else 1e-8
     for S in sizes:
         c = _probe_counts(rng, S)
         out = _predict(learner, c)
@@ -297,11 +326,11 @@ def _contract_predict_simplex(learner, rng, sizes):
         dev = np.abs(out.sum(-1) - 1.0)
         if dev.max() > worst:
             worst = float(dev.max())
-        if dev.max() > 1e-8:
+        if dev.max() > tol:
             i = int(np.argmax(dev))
-            raise _ContractFailure(f"predict({c[i].tolist()}) sums to {out[i].sum()!r}, not 1 "
-                                   f"(|sum - 1| = {dev[i]:.3g} > 1e-08)", float(dev[i]), 1e-8)
-    return worst, 1e-8, f"max |sum - 1| = {worst:.3g} <= 1e-08 on {len(sizes) * 24} count vectors (n >= 1)"
+            raise _ContractFailure(f"predict({c[i].tolist()}) sums to {float(out[i].sum())!r}, not 1 "
+                                   f"(|sum - 1| = {dev[i]:.3g} > {tol:.3g})", float(dev[i]), tol)
+    return worst, tol, f"max |sum - 1| = {worst:.3g} <= {tol:.3g} on {len(sizes) * 24} count vectors (n >= 1)"
 
 
 def _contract_predict_batch(learner, rng, sizes):
@@ -424,6 +453,8 @@ def learner_checks(learner: Any = None, *, claims: Iterable[str] | None = None,
     if cases is None:
         sizes = supported_sizes(learner) if learner is not None else None
         cases = default_learner_cases(budget, sizes if sizes else None)
+        if learner is not None and type(learner).__name__ == "DirichletLearner":
+            cases = _dirichlet_rate_cases(cases, learner)
     elif isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
         cases = load_cases(cases)
     else:
@@ -618,10 +649,10 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     from .samplers import SampleCache
 
     case = _with_learner(chk.case, learner)
-    key = chk.case.name
+    key = (chk.case.name, chk.case.n)
     if key not in caches:
         caches[key] = SampleCache(case, budget, _case_rng(seed, chk.case))
-    memo_key = ("result", chk.case.name, chk.claim)
+    memo_key = ("result", chk.case.name, chk.case.n, chk.claim)
     if memo_key not in caches:
         try:
             with np.errstate(all="ignore"), warnings.catch_warnings():
