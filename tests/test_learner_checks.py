@@ -359,3 +359,8 @@ class Float32Laplace:
 def test_float32_learner_keeps_the_contract_at_its_precision():
     st_ = _by_name(check_learner(Float32Laplace(), claims=["api"], rng=0))
     assert st_["check_predict_simplex"].status == "passed" and st_["check_predict_simplex"].bound > 1e-8
+
+
+def test_a_single_case_is_accepted():
+    st_ = check_learner(PlainLaplace(), cases=SMALL[0], claims=["lemma2"], rng=0)
+    assert [s.check for s in st_] == ["lemma2[small]"]

@@ -457,6 +457,8 @@ def learner_checks(learner: Any = None, *, claims: Iterable[str] | None = None,
             cases = _dirichlet_rate_cases(cases, learner)
     elif isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
         cases = load_cases(cases)
+    elif isinstance(cases, Case):
+        cases = [cases]
     else:
         cases = list(cases)
         for c in cases:
