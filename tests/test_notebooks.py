@@ -2,7 +2,6 @@
 small, clean outputs."""
 
 import importlib.util
-import json
 from pathlib import Path
 
 import pytest
@@ -55,3 +54,16 @@ def test_committed_notebook_has_small_clean_outputs(name):
     for c in code:  # logic lives in the library; a notebook only sets parameters and displays
         assert "class " not in c.source
         assert "def " not in c.source or "def test_lemmas" in c.source  # 04 writes a test file as text
+
+
+def test_figure_helpers(monkeypatch):
+    from verify.figures import format_table, notebook_budget, status_counts
+
+    monkeypatch.setenv("ZETA_NOTEBOOK_BUDGET", "smoke")
+    assert notebook_budget() == "smoke"
+    monkeypatch.setenv("ZETA_NOTEBOOK_BUDGET", "huge")
+    with pytest.raises(ValueError, match="ZETA_NOTEBOOK_BUDGET"):
+        notebook_budget()
+    text = format_table([{"a": 1, "b": float("inf")}, {"a": 22, "b": 0.5}])
+    assert text.splitlines()[0].split() == ["a", "b"] and "inf" in text
+    assert status_counts([]) == {"passed": 0, "failed": 0, "xfail": 0, "skipped": 0}

@@ -1,7 +1,6 @@
 """The pytest plugin, run in a separate pytest process (pytester): one test per check, outcomes
 follow the statuses, hypothesis profiles come from ZETA_HYPOTHESIS_PROFILE."""
 
-import os
 from pathlib import Path
 
 import pytest
