@@ -44,7 +44,7 @@ PROFILES: dict[str, dict[str, Any]] = {
 
 
 def register_hypothesis_profiles() -> None:
-    """Register :data:`PROFILES` (idempotent; the same definitions as ``tests/conftest.py``)."""
+    """Register :data:`PROFILES` (idempotent; the project's own tests load them through conftest)."""
     from hypothesis import HealthCheck, settings
 
     for name, kw in PROFILES.items():
