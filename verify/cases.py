@@ -20,11 +20,15 @@ import numpy as np
 
 from zeta_theory._validation import check_int, check_probability_vector, check_real, short_repr
 
-__all__ = ["CLAIMS", "Case", "Budget", "BUDGETS", "get_budget", "builtin_cases", "load_cases",
+__all__ = ["CLAIMS", "RUN_CLAIMS", "ALL_CLAIMS", "Case", "Budget", "BUDGETS", "get_budget", "builtin_cases", "load_cases",
            "parse_case", "CASE_KEYS"]
 
 #: The paper's claims that have a check, in report order.
 CLAIMS = ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
+#: Claims checked once per run on their own problems rather than on a case's p (``verify.lemma4``:
+#: agents on random MDPs); they run only when asked for by name (``--claim lemma4``).
+RUN_CLAIMS = ("lemma4",)
+ALL_CLAIMS = CLAIMS + RUN_CLAIMS
 
 #: Keys allowed in a ``[[case]]`` table of a case file.
 CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")

@@ -38,10 +38,11 @@ class _Parser(argparse.ArgumentParser):
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify lemmas``."""
-    from .cases import BUDGETS, CLAIMS
+    from .cases import ALL_CLAIMS, BUDGETS, CLAIMS
 
     parser.add_argument("--claim", action="append", metavar="NAME", dest="claims",
-                        help=f"claim to check (repeatable; default all): {', '.join(CLAIMS)}")
+                        help=f"claim to check (repeatable; default {', '.join(CLAIMS)}; "
+                             f"also: {', '.join(c for c in ALL_CLAIMS if c not in CLAIMS)})")
     parser.add_argument("--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: built-in table)")
     parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS),
                         help="effort: quick (<= 60 s on 2 cores), standard (<= 10 min), full (cluster)")
@@ -59,7 +60,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify lemmas``; prints the verdict table."""
-    from .cases import CLAIMS, builtin_cases, get_budget, load_cases
+    from .cases import ALL_CLAIMS as CLAIMS, builtin_cases, get_budget, load_cases
     from .runner import run as run_cases
 
     claims = args.claims

@@ -176,4 +176,8 @@ def plot_case(case_checks: list[dict], plots_dir: Path, key: str) -> dict[str, s
         out["calibration"] = str(_plot_calibration(by["lemma3"], plots_dir / f"{key}-calibration.png"))
     if "lemma2" in by:
         out["certificate"] = str(_plot_certificate(by["lemma2"], plots_dir / f"{key}-certificate.png"))
+    if "lemma4" in by:
+        from .lemma4 import plot_lemma4
+
+        out.update(plot_lemma4(by["lemma4"], plots_dir, key))
     return out

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from ._io import atomic_write_text, to_jsonable, write_csv
-from .cases import CLAIMS
+from .cases import ALL_CLAIMS as CLAIMS
 
 __all__ = ["write_outputs", "verdict_table_text", "verdict_rows"]
 
@@ -67,7 +67,8 @@ _STAT = {"lemma1": "fitted exponent of |<zeta_hat>| in n",
          "eq11": "max over n of Var CV / <nu>",
          "eq12": "max over n of Var zeta_hat / (2 <nu>)",
          "lemma2": "exponent of E||T_hat - T||_1 in n (upper grid)",
-         "lemma3": "max over (n, delta) of false-known rate - delta (paper margin)"}
+         "lemma3": "max over (n, delta) of false-known rate - delta (paper margin)",
+         "lemma4": "fitted exponent in |S| of zeta-R-MAX's sample complexity on random MDPs (WLS)"}
 
 
 def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: dict[str, dict], out: Path) -> str:
@@ -115,6 +116,10 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             if cl == "lemma3":
                 e12 = d.get("eq12_margin", {})
                 note += f" eq12 margin: {e12.get('verdict')} ({_fmt(e12.get('statistic'), 3)})"
+            if cl == "lemma4":
+                from .lemma4 import report_note
+
+                note += report_note(c)
             if cl == "eq12":
                 rows = d["curves"]["eq12"]
                 note += " max share Var>2nu(D): " + _fmt(max((r.get("share_var_gt_2nu", 0) for r in rows

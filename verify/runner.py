@@ -21,7 +21,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from ._io import atomic_write_json, ensure_out_dir, to_jsonable, versions, write_csv
-from .cases import CLAIMS, Budget, Case, get_budget
+from .cases import ALL_CLAIMS, CLAIMS, Budget, Case, get_budget
 from .execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
 from .stats import holm
 
@@ -126,8 +126,8 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
         raise ValueError("cases: two cases are identical (same name and content)")
     want = tuple(CLAIMS) if claims is None else tuple(dict.fromkeys(claims))
     for cl in want:
-        if cl not in CLAIMS:
-            raise ValueError(f"claim={cl!r} is unknown; known claims are {', '.join(CLAIMS)}")
+        if cl not in ALL_CLAIMS:
+            raise ValueError(f"claim={cl!r} is unknown; known claims are {', '.join(ALL_CLAIMS)}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise ValueError(f"seed={seed!r} must be a non-negative integer")
     out_existed = Path(out).exists()
@@ -171,12 +171,17 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
                 docs[i] = doc
                 if bar is not None:
                     bar.update(1)
+            run_level = []
+            if "lemma4" in want:  # agents on random MDPs: its own tasks, on the same executor
+                from .lemma4 import run_in_runner
+
+                run_level.append(run_in_runner(out, budget, seed, ex, resume))
             search_results: list[dict] = []
             if search and budget.search_examples > 0:
                 # one task per claim, on the same executor; results in claim order
                 from .search import search_plan
 
-                plan = search_plan(want)
+                plan = search_plan([cl for cl in want if cl in CLAIMS])
                 found = dict(run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex))
                 search_results = [found[key] for key in plan]
     except BaseException as exc:
@@ -193,6 +198,7 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
             chk["case_key"] = docs[i]["key"]
             chk["case_wall_time_s"] = docs[i]["wall_time_s"]
             checks.append(chk)
+    checks.extend(run_level)
     checks = apply_holm_dicts(checks, budget.alpha)
     meta = {
         "versions": versions(), "seed": seed, "budget": asdict(budget), "claims": list(want),
