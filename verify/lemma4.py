@@ -34,7 +34,10 @@ than once), so the interval is indicative.
 
 **Phase diagram.** zeta-R-MAX over a grid of ``(m, alpha)`` on one MDP: the measured share of
 pairs ever known and known at the end, and the sample complexity, beside the prediction that a
-pair whose floor ``alpha * sqrt(varentropy)`` exceeds ``m`` never becomes known.
+pair whose floor ``alpha * sqrt(varentropy)`` exceeds ``m`` never becomes known. The prediction
+is asymptotic (nu -> varentropy): it is scored on (run, pair)s with at least
+:data:`PHASE_MIN_VISITS` visits; pairs marked known after a few visits (a small sample's nu(D) can
+be 0, e.g. counts (2, 2, 2) make every leave-one-out loss equal) are counted apart.
 """
 
 from __future__ import annotations
@@ -279,32 +282,51 @@ def _accuracy(sweep: list[dict], agent: str, case: PACCase) -> dict:
             "note": "events of one run are dependent (a pair can be marked known more than once): CI indicative"}
 
 
+#: Phase diagram: a (run, pair) with at least this many visits at the end is "well sampled": nu(D)
+#: is then close to the row's varentropy and the floor prediction applies.
+PHASE_MIN_VISITS = 100
+#: Phase diagram: a pair is predicted never known when its floor is at least this factor times m
+#: (clear of the boundary, where nu(D) fluctuates around the varentropy).
+PHASE_CLEAR = 1.25
+
+
 def _phase(phase: list[dict]) -> dict:
-    rows, pair_rows = [], []
-    never_pred, never_pred_known, yes_pred, yes_pred_known = 0, 0, 0, 0
+    rows = []
+    tot = {"never_well": 0, "never_well_known": 0, "never_few": 0, "never_few_known": 0,
+           "known_well": 0, "known_well_known": 0}
     for r in sorted(phase, key=lambda r: (r["m"], r["alpha"])):
-        floor = np.asarray(r["floor"], float)
-        known = np.asarray(r["ever_known_any_run"], bool)
-        above = floor >= r["m"]
-        far_above = floor >= 1.25 * r["m"]
+        floor = np.asarray(r["floor"], float)                       # (S, A)
+        kend = np.asarray(r["known_end"], bool)                     # (R, S, A)
+        visits = np.asarray(r["visits"], float)
+        never = np.broadcast_to(floor >= PHASE_CLEAR * r["m"], kend.shape)
+        yes = np.broadcast_to(floor < r["m"], kend.shape)
+        well = visits >= PHASE_MIN_VISITS
         sc = np.asarray(r["sample_complexity"], float)
-        rows.append({"m": r["m"], "alpha": r["alpha"], "predicted_known_share": r["predicted_known_share"],
-                     "ever_known_share": r["ever_known_share"], "known_share_end": r["known_share_end"],
-                     "pairs_floor_above_m": int(above.sum()), "of_which_ever_known": int((above & known).sum()),
-                     "pairs_floor_25pct_above_m": int(far_above.sum()),
-                     "of_which_ever_known_25": int((far_above & known).sum()),
-                     "mean_sample_complexity": float(sc.mean()), "horizon": r["horizon"],
-                     "max_late_increase": float(np.max(r["late_increase"])),
-                     "share_runs_levelled": float(np.mean(np.asarray(r["late_increase"]) <= pac.LEVEL_TOL)),
-                     "floor_min": float(floor.min()), "floor_max": float(floor.max())})
-        never_pred += int(far_above.sum())
-        never_pred_known += int((far_above & known).sum())
-        yes_pred += int((~above).sum())
-        yes_pred_known += int((~above & known).sum())
-    return {"rows": rows, "pairs_predicted_never": never_pred, "of_which_ever_known": never_pred_known,
-            "pairs_predicted_known": yes_pred, "of_which_known": yes_pred_known,
-            "rule": "predicted never known: floor alpha*sqrt(varentropy) >= 1.25 m (clear of the boundary, where "
-                    "nu(D) fluctuates around the varentropy); predicted known: floor < m"}
+        late = np.asarray(r["late_increase"], float)
+        row = {"m": r["m"], "alpha": r["alpha"], "predicted_known_share": r["predicted_known_share"],
+               "ever_known_share": r["ever_known_share"], "known_share_end": r["known_share_end"],
+               "never_pred_well_sampled": int((never & well).sum()),
+               "of_which_known_end": int((never & well & kend).sum()),
+               "never_pred_few_visits": int((never & ~well).sum()),
+               "of_which_known_end_few": int((never & ~well & kend).sum()),
+               "known_pred_well_sampled": int((yes & well).sum()),
+               "of_which_known_end_yes": int((yes & well & kend).sum()),
+               "mean_sample_complexity": float(sc.mean()), "horizon": r["horizon"],
+               "max_late_increase": float(late.max()),
+               "share_runs_levelled": float(np.mean(late <= pac.LEVEL_TOL)),
+               "floor_min": float(floor.min()), "floor_max": float(floor.max())}
+        rows.append(row)
+        tot["never_well"] += row["never_pred_well_sampled"]
+        tot["never_well_known"] += row["of_which_known_end"]
+        tot["never_few"] += row["never_pred_few_visits"]
+        tot["never_few_known"] += row["of_which_known_end_few"]
+        tot["known_well"] += row["known_pred_well_sampled"]
+        tot["known_well_known"] += row["of_which_known_end_yes"]
+    return {"rows": rows, **tot,
+            "rule": (f"per (run, pair) at the end of the horizon: predicted never known when the floor "
+                     f"alpha*sqrt(varentropy) >= {PHASE_CLEAR} m, predicted known when floor < m; "
+                     f"'well' = at least {PHASE_MIN_VISITS} visits (nu(D) near the varentropy). Pairs marked "
+                     f"known after few visits (nu(D) of a small sample can be ~0) are not revisited and stay known.")}
 
 
 def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> CheckResult:
@@ -465,7 +487,8 @@ def _num(x):
 
 def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
     """``sample_complexity`` (count against |S| per |A| and agent, with the fits) and ``phase``
-    (measured share of pairs ever known over (alpha, m), with the predicted boundaries)."""
+    (measured share of pairs known at the end over (alpha, m), mean sample complexity in each cell,
+    with the predicted boundaries m = alpha sqrt(v) for the largest and smallest row varentropy v)."""
     from pathlib import Path
 
     from .plots import _fig, _save
@@ -512,7 +535,7 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
         scg = np.full_like(grid, np.nan)
         for r in ph:
             i, j = ms.index(r["m"]), als.index(r["alpha"])
-            grid[i, j] = _num(r["ever_known_share"])
+            grid[i, j] = _num(r["known_share_end"])
             scg[i, j] = _num(r["mean_sample_complexity"])
         fig, ax = plt.subplots(figsize=(6.5, 4.8))
         im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=1, cmap="viridis",
@@ -536,7 +559,7 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
         ax.set_yticks(range(len(ms)), [f"{m:.3g}" for m in ms])
         ax.set_xlabel("alpha")
         ax.set_ylabel("threshold m")
-        fig.colorbar(im, ax=ax, label="share of pairs ever known")
+        fig.colorbar(im, ax=ax, label="share of pairs known at the end")
         ax.set_title("zeta-R-MAX phase diagram (numbers: mean sample complexity)", fontsize=9)
         ax.legend(fontsize=7, loc="upper left")
         out["phase"] = str(_save(fig, plots_dir / f"{key}-lemma4-phase.png"))
@@ -561,5 +584,7 @@ def report_note(chk: dict) -> str:
             f" |A|^{f(r.get('b_A'))};"
             f" known-implies-accurate: share ||T_hat-T||_1 > {f(ka['tol'])} = {f(ka['share'])}"
             f" [{f(ka['ci'][0])}, {f(ka['ci'][1])}] vs delta {f(ka['delta'])} ({ka['status']}, {ka['events']} events);"
-            f" phase: {ph['of_which_ever_known']} of {ph['pairs_predicted_never']} pairs with floor >= 1.25 m ever"
-            f" known, {ph['of_which_known']} of {ph['pairs_predicted_known']} with floor < m")
+            f" phase (end of horizon, per run and pair): floor >= {PHASE_CLEAR} m and >= {PHASE_MIN_VISITS} visits:"
+            f" {ph['never_well_known']} of {ph['never_well']} known; floor >= {PHASE_CLEAR} m, fewer visits:"
+            f" {ph['never_few_known']} of {ph['never_few']} known; floor < m, >= {PHASE_MIN_VISITS} visits:"
+            f" {ph['known_well_known']} of {ph['known_well']} known")

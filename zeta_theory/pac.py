@@ -375,6 +375,7 @@ def phase_point(m: float, alpha: float, *, n_states: int = 10, n_actions: int = 
         "n_runs": n_runs, "horizon": horizon, "gamma": gamma, "eps": eps, "k": k, "learner_prior": learner_prior,
         "floor": floors.tolist(), "ever_known_any_run": res.ever_known.any(axis=0).tolist(),
         "known_end_any_run": res.known_end.any(axis=0).tolist(),
+        "known_end": res.known_end.tolist(), "visits": res.visits.astype(np.int64).tolist(),
         "ever_known_share": float(res.ever_known.mean()),
         "known_share_end": float(res.known_share.mean()),
         "predicted_known_share": float((floors < m).mean()),

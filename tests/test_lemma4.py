@@ -1,0 +1,158 @@
+"""The lemma4 check (verify.lemma4): verdict rules on synthetic sweeps (both outcomes), the fit,
+a real failing configuration, workers 1 vs 2, the runner/CLI integration with resume, bad input."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from verify import lemma4
+from verify.checks import CHECKS, VERDICTS
+from verify.lemma4 import PACBudget, PACCase
+
+TINY = PACBudget("tiny", sizes_S=(4, 6, 8), sizes_A=(2, 3), instances=1, runs=2, horizon_per_pair=20,
+                 min_horizon=300, phase_m=(0.3, 3.0), phase_alpha=(1.0,), phase_S=5, phase_A=2, phase_runs=2,
+                 phase_horizon=300)
+
+
+def _strip_times(x):
+    if isinstance(x, dict):
+        return {k: _strip_times(v) for k, v in x.items() if "seconds" not in k and "wall_time" not in k}
+    if isinstance(x, list):
+        return [_strip_times(v) for v in x]
+    return x
+
+
+def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (10, 4), (20, 4)), b_S=2.0):
+    """Task results with count curves that level off ("flat") or keep growing ("linear")."""
+    out = []
+    steps = np.arange(1, 101) * 10
+    rng = np.random.default_rng(0)
+    for agent in ("zeta-R-MAX", "R-MAX"):
+        for S, A in sizes:
+            total = 2.0 * S ** b_S * A
+            curves = []
+            for _ in range(runs):
+                level = total * rng.uniform(0.8, 1.2)
+                if kind == "linear" and agent == "zeta-R-MAX" and S == 20 and A == 4:
+                    c = np.round(level * steps / steps[-1])
+                else:
+                    c = np.round(np.minimum(1.0, 2 * steps / steps[-1]) * level)
+                curves.append(c.astype(int).tolist())
+            from zeta_theory.pac import late_increase
+            li = late_increase(np.array(curves), steps)
+            out.append({"agent": agent, "n_states": S, "n_actions": A, "instance": 0, "horizon": 1000, "n_runs": runs,
+                        "sample_complexity": [c[-1] for c in curves], "late_increase": li.tolist(),
+                        "levelled_off": (li <= 0.05).tolist(), "steps": steps.tolist(), "curve": curves,
+                        "known_events": [{"run": 0, "step": 1, "s": 0, "a": 0, "n": 12, "l1_error": e}
+                                         for e in (0.1, 0.2, 0.3, 0.6)],
+                        "known_share": [1.0] * runs, "mdp_meta": {}, "seconds": 0.0})
+    return out
+
+
+def test_verdict_holds_on_levelled_quadratic_growth():
+    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat"), [])
+    assert res.verdict == "holds", res.details["reason"]
+    assert res.statistic == pytest.approx(2.0, abs=0.15)
+    assert res.ci[0] < 2.0 < res.ci[1]
+    assert res.details["fit"]["b_A"] == pytest.approx(1.0, abs=0.2)
+    acc = res.details["known_implies_accurate"]["zeta-R-MAX"]
+    assert acc["events"] == 6 * 4 and acc["share"] == pytest.approx(0.25)
+
+
+def test_verdict_fails_when_a_configuration_keeps_growing():
+    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("linear"), [])
+    assert res.verdict == "fails"
+    assert res.counterexample["n_states"] == 20 and res.counterexample["n_actions"] == 4
+    assert "did not level off" in res.details["reason"]
+    assert res.details["R-MAX"]["verdict"] == "holds"  # only zeta-R-MAX's curves were made to grow
+    assert res.p_fail < 0.01
+
+
+def test_verdict_fails_on_a_high_exponent_and_is_inconclusive_in_between():
+    assert lemma4.analyse(PACCase(), TINY, _fake_sweep("flat", b_S=4.5), []).verdict == "fails"
+    assert lemma4.analyse(PACCase(max_degree_S=2.0), TINY, _fake_sweep("flat"), []).verdict == "inconclusive"
+
+
+def test_real_sweep_fails_when_m_is_below_every_floor():
+    """zeta-R-MAX with m far below the floors: pairs stay unknown, the agent explores for ever and
+    the count does not level off on the configurations where exploring costs anything."""
+    case = PACCase(agent_params={"zeta-R-MAX": {"m": 0.02, "alpha": 3.0, "k": 5, "learner_prior": 0.01},
+                                 "R-MAX": {"m": 5}})
+    b = PACBudget("t", sizes_S=(6, 8), sizes_A=(3,), instances=1, runs=4, horizon_per_pair=40, min_horizon=600,
+                  phase_m=(), phase_alpha=())
+    res = lemma4.check_lemma4(case, budget=b, rng=1)
+    cfg = [c for c in res.details["curves"]["lemma4_configs"] if c["agent"] == "zeta-R-MAX"]
+    assert res.verdict == "fails", (res.details["reason"], cfg)
+    assert res.counterexample["agent_params"]["m"] == 0.02
+
+
+def test_check_runs_alone_and_workers_give_identical_results():
+    from verify.execution import executor
+
+    a = lemma4.check_lemma4(budget=TINY, rng=3)
+    assert a.claim == "lemma4" and a.verdict in VERDICTS
+    assert CHECKS["lemma4"] is not None
+    assert {c["agent"] for c in a.details["curves"]["lemma4_configs"]} == {"zeta-R-MAX", "R-MAX"}
+    assert len(a.details["curves"]["lemma4_phase"]) == 2
+    with executor(2) as ex:
+        b = lemma4.check_lemma4(budget=TINY, rng=3, executor=ex)
+    da, db = _strip_times(a.to_dict()), _strip_times(b.to_dict())
+    assert json.dumps(da, sort_keys=True, default=str) == json.dumps(db, sort_keys=True, default=str)
+    c = CHECKS["lemma4"](budget=TINY, rng=4)
+    assert _strip_times(c.to_dict()) != da
+
+
+def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
+    from verify.cases import builtin_cases
+    from verify.cli import main
+    from verify.runner import run
+
+    monkeypatch.setitem(lemma4.PAC_BUDGETS, "quick", TINY)
+    out = tmp_path / "r"
+    s = run(builtin_cases()[:1], claims=["lemma4"], budget="quick", out=out, search=False, plots=True)
+    doc = json.loads((out / "results.json").read_text())
+    (chk,) = [c for c in doc["checks"] if c["claim"] == "lemma4"]
+    assert chk["verdict"] in VERDICTS and len(chk["ci"]) == 2
+    assert "fit" in chk["details"] and "phase" in chk["details"] and "known_implies_accurate" in chk["details"]
+    assert (out / "curves" / "lemma4_configs.csv").exists()
+    pngs = sorted(p.name for p in (out / "plots").glob("*.png"))
+    assert any("sample-complexity" in p for p in pngs) and any("phase" in p for p in pngs)
+    assert "## lemma4" in (out / "report.md").read_text()
+    assert s.checks[0]["claim"] == "lemma4"
+
+    def boom(*a, **k):
+        raise AssertionError("resume must not rerun finished lemma4 tasks")
+
+    monkeypatch.setattr(lemma4, "run_task", boom)
+    s2 = run(builtin_cases()[:1], claims=["lemma4"], budget="quick", out=out, search=False, plots=False, resume=True)
+    assert _strip_times(s2.checks[0]) == _strip_times(s.checks[0])
+    monkeypatch.undo()
+    assert main(["lemmas", "--claim", "nonsense", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_default_lemmas_run_does_not_include_lemma4():
+    from verify.cases import ALL_CLAIMS, CLAIMS
+
+    assert "lemma4" in ALL_CLAIMS and "lemma4" not in CLAIMS
+
+
+@pytest.mark.parametrize("call, exc, name", [
+    (lambda: PACCase(delta=2.0), ValueError, "delta"),
+    (lambda: PACCase(gamma=1.0), ValueError, "gamma"),
+    (lambda: PACCase(agent_params={"BEB": {}}), ValueError, "agent_params"),
+    (lambda: lemma4.get_pac_budget("huge"), ValueError, "budget"),
+    (lambda: lemma4.run_task("other", {}), ValueError, "kind"),
+    (lambda: lemma4.check_lemma4("p", budget=TINY), TypeError, "case"),
+    (lambda: lemma4.check_lemma4(budget=TINY, rng=-1), ValueError, "rng"),
+])
+def test_bad_input(call, exc, name):
+    with pytest.raises(exc, match=name):
+        call()
+
+
+@pytest.mark.slow
+def test_quick_budget_end_to_end():
+    res = lemma4.check_lemma4(budget="quick", rng=0)
+    assert res.verdict in VERDICTS and math.isfinite(res.statistic)
