@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from verify import lemma4
-from verify.checks import CHECKS, VERDICTS
+from verify.checks import CHECKS, RUN_CHECKS, VERDICTS
 from verify.lemma4 import PACBudget, PACCase
 
 TINY = PACBudget("tiny", sizes_S=(4, 6, 8), sizes_A=(2, 3), instances=1, runs=2, horizon_per_pair=20,
@@ -93,14 +93,14 @@ def test_check_runs_alone_and_workers_give_identical_results():
 
     a = lemma4.check_lemma4(budget=TINY, rng=3)
     assert a.claim == "lemma4" and a.verdict in VERDICTS
-    assert CHECKS["lemma4"] is not None
+    assert "lemma4" in RUN_CHECKS and "lemma4" not in CHECKS
     assert {c["agent"] for c in a.details["curves"]["lemma4_configs"]} == {"zeta-R-MAX", "R-MAX"}
     assert len(a.details["curves"]["lemma4_phase"]) == 2
     with executor(2) as ex:
         b = lemma4.check_lemma4(budget=TINY, rng=3, executor=ex)
     da, db = _strip_times(a.to_dict()), _strip_times(b.to_dict())
     assert json.dumps(da, sort_keys=True, default=str) == json.dumps(db, sort_keys=True, default=str)
-    c = CHECKS["lemma4"](budget=TINY, rng=4)
+    c = RUN_CHECKS["lemma4"](budget=TINY, rng=4)
     assert _strip_times(c.to_dict()) != da
 
 

@@ -29,7 +29,7 @@ from .stats import (REL_TOL, Estimate, binom_p_greater, clopper_pearson, holm, k
                     p_greater, proportion, var_ratio, variance, wls_fit, z_quantile)
 
 __all__ = ["CheckResult", "CHECKS", "VERDICTS", "check_lemma1", "check_eq11", "check_eq12",
-           "check_lemma2", "check_lemma3", "check_lemma4", "run_checks", "apply_holm", "LEMMA1_SLOPE_TOL",
+           "check_lemma2", "check_lemma3", "check_lemma4", "RUN_CHECKS", "run_checks", "apply_holm", "LEMMA1_SLOPE_TOL",
            "LEMMA2_MIN_DECAY"]
 
 VERDICTS = ("holds", "fails", "inconclusive")
@@ -634,6 +634,7 @@ CHECKS: dict[str, Callable[..., CheckResult]] = {
     "lemma2": check_lemma2,
     "lemma3": check_lemma3,
 }
+assert tuple(CHECKS) == CLAIMS
 
 
 def check_lemma4(case=None, *, budget="quick", rng=None, executor=None) -> CheckResult:
@@ -643,7 +644,10 @@ def check_lemma4(case=None, *, budget="quick", rng=None, executor=None) -> Check
     return _check(case, budget=budget, rng=rng, executor=executor)
 
 
-CHECKS["lemma4"] = check_lemma4
+#: Checks of run-level claims (:data:`verify.cases.RUN_CLAIMS`): called as ``fn(case=None, *,
+#: budget, rng, executor=None)`` on their own problems, not on a :class:`Case` (so not in CHECKS,
+#: whose functions all take a Case).
+RUN_CHECKS: dict[str, Callable[..., CheckResult]] = {"lemma4": check_lemma4}
 
 
 def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[CheckResult]:
