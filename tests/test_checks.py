@@ -255,3 +255,67 @@ def test_holm_equals_statsmodels(pvals, alpha):
     r2, a2 = holm(pvals, alpha, statsmodels=True)
     np.testing.assert_array_equal(r1, r2)
     np.testing.assert_allclose(a1, a2, rtol=1e-12, atol=1e-15)
+
+
+def test_mc_lemma1_with_control_variate_holds_for_a_correct_learner_and_catches_a_saboteur():
+    good = Case("cv", p=(0.6, 0.4), prior=1.0, k=2, n=(15, 30, 60, 120, 240), learner=PlainDirichlet(0.4))
+    r = check_lemma1(good, budget=MC, rng=0)
+    assert r.details["method"] == "mc" and r.verdict == "holds"
+    assert r.ci[0] <= r.statistic <= r.ci[1]
+    bad = Case("s", p=(0.7, 0.3), prior=1.0, k=2, n=(20, 40, 80, 160, 320, 640), learner=GrowingPriorLearner())
+    rb = check_lemma1(bad, budget=MC, rng=0)
+    assert rb.details["method"] == "mc" and rb.verdict == "fails" and rb.statistic > -1.75
+
+
+def test_control_variate_mean_is_unbiased_and_tighter():
+    from verify.samplers import control_variate_mean, exact_sample, mc_sample
+
+    case = Case("cvm", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(10,), learner=PlainDirichlet(0.3))
+    ex = exact_sample(case, 10)
+    truth = float((ex.w * ex.zeta_hat).sum())
+    from verify.samplers import dirichlet_marginal
+    from verify.stats import mean
+
+    ref_mean = dirichlet_marginal(case.p, case.prior_vector, 10, 2).mean_zeta_hat
+    zs = []
+    for seed in range(20):
+        s = mc_sample(case, 10, 5000, np.random.default_rng(seed))
+        est = control_variate_mean(s.zeta_hat, s.zeta_ref, ref_mean)
+        assert est.se < mean(s.zeta_hat, None).se
+        zs.append((est.value - truth) / est.se)
+    assert abs(np.mean(zs)) < 0.8 and 0.5 < np.std(zs) < 1.6
+
+
+MC_VS_EXACT = [
+    Case("e1", p=(0.9, 0.1), prior=1.0, k=1, n=(3, 4, 8)),
+    Case("e2", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)),
+    Case("e3", p=(0.6, 0.4, 0.0, 0.0), prior=0.1, k=3, n=(6, 10)),
+    Case("e4", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 10, 20)),
+    Case("e5", p=(0.95, 0.05), prior=0.5, k=2, n=(4, 8, 16)),
+    Case("e6", p=(0.7, 0.3), prior=2.0, k=3, n=(5, 9, 17)),
+]
+
+
+@pytest.mark.parametrize("case", MC_VS_EXACT, ids=lambda c: c.name)
+def test_monte_carlo_never_contradicts_the_exact_verdict(case):
+    """MC may be inconclusive, but never says holds where exact says fails, or the reverse."""
+    claims = ("eq11", "eq12", "lemma3")
+    exact = {r.claim: r.verdict for r in run_checks(case, claims=claims, budget=EXACT, rng=0)}
+    small = dataclasses.replace(MC, mc_replicates=20_000)
+    for seed in range(3):
+        for r in run_checks(case, claims=claims, budget=small, rng=seed):
+            assert r.verdict in (exact[r.claim], "inconclusive"), (r.claim, r.verdict, exact[r.claim], r.statistic)
+
+
+@settings(max_examples=40, deadline=None)
+@given(p=probability_vectors(min_size=1, max_size=4), snk=sizes(max_successors=4, min_n=2, max_n=30, max_k=5),
+       prior=priors(allow_zero=True, max_value=3.0), mult=st.sampled_from([2, 3]))
+def test_every_check_runs_on_arbitrary_cases(p, snk, prior, mult):
+    """No crash, a valid verdict and strict JSON on any case, exact or Monte-Carlo."""
+    _, n, k = snk
+    case = Case("fuzz", p=tuple(p), prior=float(prior), k=k, n=(n, n * mult, n * mult * mult))
+    budget = Budget("fuzz", mc_replicates=500, max_enumeration=3000, search_examples=0)
+    for r in run_checks(case, budget=budget, rng=0):
+        assert r.verdict in ("holds", "fails", "inconclusive")
+        assert (r.verdict == "fails") == (r.counterexample is not None)
+        json.dumps(to_jsonable(r.to_dict()), allow_nan=False)

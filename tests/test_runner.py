@@ -35,7 +35,12 @@ def test_results_identical_serial_processes_and_dask(tmp_path):
     serial = run(CASES, budget=SMALL, seed=3, out=tmp_path / "s", search=False, plots=False)
     procs = run(CASES, budget=SMALL, seed=3, out=tmp_path / "p", workers=2, search=False, plots=False)
     dask = run(CASES, budget=SMALL, seed=3, out=tmp_path / "d", workers=2, dask="local", search=False, plots=False)
-    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks)
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        joined = run(CASES, budget=SMALL, seed=3, out=tmp_path / "j", dask=cluster.scheduler_address,
+                     search=False, plots=False)
+    assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks) == _strip(joined.checks)
     assert any("mc" in c["details"]["method"] for c in serial.checks)  # the seed actually matters
     other = run(CASES, budget=SMALL, seed=4, out=tmp_path / "o", search=False, plots=False)
     assert _strip(other.checks) != _strip(serial.checks)
@@ -117,3 +122,14 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     meta = _load(out)["meta"]
     assert meta["n_cases_resumed"] == len(done) and meta["n_cases_run"] == 6 - len(done)
     assert len(_load(out)["checks"]) == 18
+
+
+def test_degenerate_and_infinite_cases_run_to_the_end_with_plots(tmp_path):
+    cases = [Case("ml", p=(0.5, 0.5), prior=0.0, k=1, n=(3, 5, 9)),
+             Case("one", p=(1.0,), prior=1.0, k=1, n=(2, 4, 8)),
+             Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40))]
+    s = run(cases, budget=SMALL, seed=0, out=tmp_path / "d", search=False)
+    assert len(s.checks) == 15
+    assert len(list((tmp_path / "d" / "plots").glob("*.png"))) == 12
+    doc = _load(tmp_path / "d")
+    assert {c["verdict"] for c in doc["checks"] if c["case"]["name"] == "ml"} == {"inconclusive"}
