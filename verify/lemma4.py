@@ -495,6 +495,7 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
 
     plt = _fig()
     plots_dir = Path(plots_dir)
+    plots_dir.mkdir(parents=True, exist_ok=True)
     d = chk["details"]
     cfgs = d["curves"]["lemma4_configs"]
     fits = {"zeta-R-MAX": d["fit"], "R-MAX": d["R-MAX"]["fit"]}
@@ -519,6 +520,9 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
         f = fits[agent]
         ax.set_xscale("log")
         ax.set_yscale("log")
+        sizes = sorted({c["n_states"] for c in rows})
+        ax.set_xticks(sizes, [str(v) for v in sizes])
+        ax.minorticks_off()
         ax.set_xlabel("|S|")
         ci = f["ci_S"]
         ax.set_title(f"{agent}: |S|^{_num(f['b_S']):.2f} [{_num(ci[0]):.2f}, {_num(ci[1]):.2f}], "
@@ -561,7 +565,7 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
         ax.set_ylabel("threshold m")
         fig.colorbar(im, ax=ax, label="share of pairs known at the end")
         ax.set_title("zeta-R-MAX phase diagram (numbers: mean sample complexity)", fontsize=9)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
         out["phase"] = str(_save(fig, plots_dir / f"{key}-lemma4-phase.png"))
     return out
 
