@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from zeta_theory import pac
-from zeta_theory.agents import LockstepAgent, RMax, RunStreams, ZetaRMax
-from zeta_theory.mdp import FiniteMDP, iterative_policy_evaluation
+from zeta_theory.agents import RunStreams
+from zeta_theory.mdp import iterative_policy_evaluation
 from zeta_theory.planning import value_iteration
 
 

@@ -386,8 +386,10 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> Chec
 
 
 def _seed_from(rng) -> int:
+    """An int root seed: ``rng`` itself, drawn from a SeedSequence/Generator, or fresh entropy
+    for None (like ``SeedSequence(None)``); recorded in ``details["seed"]``."""
     if rng is None:
-        return 0
+        return int(np.random.SeedSequence().generate_state(1)[0])
     if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
         if rng < 0:
             raise ValueError(f"rng={rng!r} must be a non-negative seed or a Generator")
@@ -402,7 +404,8 @@ def _seed_from(rng) -> int:
 def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, executor=None) -> CheckResult:
     """Run the lemma4 sweep (serially unless ``executor`` is given) and return its CheckResult.
 
-    ``rng``: an int seed (the runner passes its root seed), a SeedSequence or a Generator."""
+    ``rng``: an int seed (the runner passes its root seed), a SeedSequence, a Generator, or None
+    (fresh entropy); the seed used is in ``details["seed"]``."""
     from .execution import SerialExecutor, run_tasks
 
     case = PACCase() if case is None else case
@@ -414,7 +417,9 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     res = dict(run_tasks(run_task, tasks, executor or SerialExecutor()))
     sweep = [res[k] for k, _ in tasks if k[0] == "sweep"]
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
-    return analyse(case, b, sweep, phase)
+    out = analyse(case, b, sweep, phase)
+    out.details["seed"] = seed
+    return out
 
 
 def _task_file(out, key) -> str:
@@ -455,7 +460,9 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
         res[key] = to_jsonable(r)
     sweep = [res[k] for k, _ in tasks if k[0] == "sweep"]
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
-    chk = to_jsonable(analyse(case, b, _numeric(sweep), _numeric(phase)).to_dict())
+    result = analyse(case, b, _numeric(sweep), _numeric(phase))
+    result.details["seed"] = seed
+    chk = to_jsonable(result.to_dict())
     chk["case_key"] = case.key()
     chk["case_wall_time_s"] = time.perf_counter() - t0
     return chk

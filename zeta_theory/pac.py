@@ -42,7 +42,7 @@ nothing depends on how tasks are distributed over workers.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
