@@ -31,6 +31,9 @@ from .gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, PropertyShare, c
                         change_one_path_state, has_property, load_instance, make_gridworld, property_share)
 from .agents import BEB, EpsilonGreedy, LockstepAgent, RMax, Strategy, ZetaEB, ZetaRMax
 from .experiments import AGENT_PARAMS, ExperimentConfig, evaluate_claims, run_agent, run_experiment, run_one
+from . import pac
+from .pac import (PACRun, is_communicating, late_increase, levelled_off, measure_sample_complexity, pac_mdp,
+                  row_varentropies, zeta_floors)
 
 __all__ = [
     "__version__",
@@ -66,4 +69,6 @@ __all__ = [
     "Strategy", "EpsilonGreedy", "RMax", "BEB", "ZetaRMax", "ZetaEB", "LockstepAgent",
     "ExperimentConfig", "AGENT_PARAMS", "run_agent", "run_one", "run_experiment", "evaluate_claims",
     "mdp", "planning", "gridworld", "agents", "experiments",
+    "pac", "PACRun", "pac_mdp", "is_communicating", "measure_sample_complexity", "late_increase",
+    "levelled_off", "row_varentropies", "zeta_floors",
 ]
