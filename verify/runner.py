@@ -31,15 +31,18 @@ CASE_FILE_VERSION = 1
 
 
 def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.random.SeedSequence,
-             index: int, seed_root: int | None) -> dict[str, Any]:
-    """Run the claims of one case (a picklable top-level function for executors)."""
+             index: int, seed_root: int | None, key: str | None = None) -> dict[str, Any]:
+    """Run the claims of one case (a picklable top-level function for executors).
+
+    ``key`` is the case key computed by the caller (a learner's repr may differ in a worker).
+    """
     from .checks import run_checks
 
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     results = run_checks(case, claims=claims, budget=budget, rng=rng)
     return to_jsonable({
-        "version": CASE_FILE_VERSION, "key": case.key(), "index": index, "seed": seed_root,
+        "version": CASE_FILE_VERSION, "key": key or case.key(), "index": index, "seed": seed_root,
         "budget": budget.name, "claims": list(claims), "case": case.to_dict(),
         "wall_time_s": time.perf_counter() - t0,
         "checks": [r.to_dict() for r in results],
@@ -155,7 +158,7 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
             if _matches(doc, c, cl, budget, seed, i):
                 docs[i] = doc
                 continue
-        tasks.append((i, (c, cl, budget, seeds[i], i, seed)))
+        tasks.append((i, (c, cl, budget, seeds[i], i, seed, keys[i])))
     n_resumed = len(docs)
     try:
         ex_cm = executor(workers, dask)
