@@ -58,7 +58,7 @@ from .checks import CheckResult
 from .stats import clopper_pearson, holm, wls_fit
 
 __all__ = ["PACBudget", "PAC_BUDGETS", "get_pac_budget", "PACCase", "sweep_tasks", "run_task", "analyse",
-           "check_lemma4", "plot_lemma4", "MAX_DEGREE_S"]
+           "check_lemma4", "plot_lemma4", "render_lemma4", "MAX_DEGREE_S"]
 
 #: The |S| exponent at or above which the measured growth no longer counts as "polynomial of low
 #: degree" (R-MAX's sample-complexity bounds are quadratic in |S|).
@@ -493,16 +493,22 @@ def _num(x):
 
 
 def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
-    """``sample_complexity`` (count against |S| per |A| and agent, with the fits) and ``phase``
-    (measured share of pairs known at the end over (alpha, m), mean sample complexity in each cell,
-    with the predicted boundaries m = alpha sqrt(v) for the largest and smallest row varentropy v)."""
+    """Render (:func:`render_lemma4`) and write ``plots_dir/<key>-lemma4-*.png``; ``{kind: path}``."""
     from pathlib import Path
 
+    from .plots import write_figures
+
+    return write_figures(render_lemma4(chk), Path(plots_dir), key)
+
+
+def render_lemma4(chk: dict) -> dict[str, bytes]:
+    """PNG bytes of ``lemma4-sample-complexity`` (count against |S| per |A| and agent, with the
+    fits) and ``lemma4-phase``
+    (measured share of pairs known at the end over (alpha, m), mean sample complexity in each cell,
+    with the predicted boundaries m = alpha sqrt(v) for the largest and smallest row varentropy v)."""
     from .plots import _fig, _save
 
     plt = _fig()
-    plots_dir = Path(plots_dir)
-    plots_dir.mkdir(parents=True, exist_ok=True)
     d = chk["details"]
     cfgs = d["curves"]["lemma4_configs"]
     fits = {"zeta-R-MAX": d["fit"], "R-MAX": d["R-MAX"]["fit"]}
@@ -537,7 +543,7 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
         ax.legend(fontsize=7, title="x: not levelled off", title_fontsize=7)
     axes[0].set_ylabel("steps not eps-optimal (mean over runs)")
     fig.suptitle(f"Lemma 4 sample complexity ({chk['verdict']} for zeta-R-MAX)", fontsize=10)
-    out = {"sample_complexity": str(_save(fig, plots_dir / f"{key}-lemma4-sample-complexity.png"))}
+    out = {"lemma4-sample-complexity": _save(fig)}
     ph = d["curves"]["lemma4_phase"]
     if ph:
         ms = sorted({r["m"] for r in ph})
@@ -573,7 +579,7 @@ def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
         fig.colorbar(im, ax=ax, label="share of pairs known at the end")
         ax.set_title("zeta-R-MAX phase diagram (numbers: mean sample complexity)", fontsize=9)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
-        out["phase"] = str(_save(fig, plots_dir / f"{key}-lemma4-phase.png"))
+        out["lemma4-phase"] = _save(fig)
     return out
 
 
