@@ -156,3 +156,16 @@ def test_bad_input(call, exc, name):
 def test_quick_budget_end_to_end():
     res = lemma4.check_lemma4(budget="quick", rng=0)
     assert res.verdict in VERDICTS and math.isfinite(res.statistic)
+
+
+def test_dask_executor_gives_the_serial_result():
+    pytest.importorskip("dask.distributed")
+    from verify.execution import executor
+
+    small = PACBudget("d", sizes_S=(4, 6), sizes_A=(2,), instances=1, runs=2, horizon_per_pair=20, min_horizon=200,
+                      phase_m=(1.0,), phase_alpha=(1.0,), phase_S=4, phase_A=2, phase_runs=2, phase_horizon=200)
+    serial = lemma4.check_lemma4(budget=small, rng=9)
+    with executor(2, "local") as ex:
+        dist = lemma4.check_lemma4(budget=small, rng=9, executor=ex)
+    assert json.dumps(_strip_times(serial.to_dict()), sort_keys=True, default=str) == \
+        json.dumps(_strip_times(dist.to_dict()), sort_keys=True, default=str)
