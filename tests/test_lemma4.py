@@ -86,6 +86,7 @@ def test_real_sweep_fails_when_m_is_below_every_floor():
     cfg = [c for c in res.details["curves"]["lemma4_configs"] if c["agent"] == "zeta-R-MAX"]
     assert res.verdict == "fails", (res.details["reason"], cfg)
     assert res.counterexample["agent_params"]["m"] == 0.02
+    assert res.counterexample["seed"] == 1 and res.counterexample["n_actions"] == 3
 
 
 def test_check_runs_alone_and_workers_give_identical_results():

@@ -419,6 +419,8 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
     out = analyse(case, b, sweep, phase)
     out.details["seed"] = seed
+    if out.counterexample is not None:
+        out.counterexample["seed"] = seed
     return out
 
 
@@ -462,6 +464,8 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
     result = analyse(case, b, _numeric(sweep), _numeric(phase))
     result.details["seed"] = seed
+    if result.counterexample is not None:
+        result.counterexample["seed"] = seed
     chk = to_jsonable(result.to_dict())
     chk["case_key"] = case.key()
     chk["case_wall_time_s"] = time.perf_counter() - t0
