@@ -58,7 +58,7 @@ from .checks import CheckResult
 from .stats import clopper_pearson, holm, wls_fit
 
 __all__ = ["PACBudget", "PAC_BUDGETS", "get_pac_budget", "PACCase", "sweep_tasks", "run_task", "analyse",
-           "check_lemma4", "plot_lemma4", "MAX_DEGREE_S"]
+           "check_lemma4", "plot_lemma4", "render_lemma4", "MAX_DEGREE_S"]
 
 #: The |S| exponent at or above which the measured growth no longer counts as "polynomial of low
 #: degree" (R-MAX's sample-complexity bounds are quadratic in |S|).
@@ -419,6 +419,8 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
     out = analyse(case, b, sweep, phase)
     out.details["seed"] = seed
+    if out.counterexample is not None:
+        out.counterexample["seed"] = seed
     return out
 
 
@@ -462,6 +464,8 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
     result = analyse(case, b, _numeric(sweep), _numeric(phase))
     result.details["seed"] = seed
+    if result.counterexample is not None:
+        result.counterexample["seed"] = seed
     chk = to_jsonable(result.to_dict())
     chk["case_key"] = case.key()
     chk["case_wall_time_s"] = time.perf_counter() - t0
@@ -492,11 +496,20 @@ def _num(x):
     return float(x) if not isinstance(x, str) else float(x)
 
 
-def plot_lemma4(chk: dict) -> dict[str, bytes]:
+def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:
+    """Render (:func:`render_lemma4`) and write ``plots_dir/<key>-lemma4-*.png``; ``{kind: path}``."""
+    from pathlib import Path
+
+    from .plots import write_figures
+
+    return write_figures(render_lemma4(chk), Path(plots_dir), key)
+
+
+def render_lemma4(chk: dict) -> dict[str, bytes]:
     """PNG bytes of ``lemma4-sample-complexity`` (count against |S| per |A| and agent, with the
-    fits) and ``lemma4-phase`` (measured share of pairs known at the end over (alpha, m), mean
-    sample complexity in each cell, with the predicted boundaries m = alpha sqrt(v) for the largest
-    and smallest row varentropy v). Pure (no files), like :func:`verify.plots.render_case`."""
+    fits) and ``lemma4-phase``
+    (measured share of pairs known at the end over (alpha, m), mean sample complexity in each cell,
+    with the predicted boundaries m = alpha sqrt(v) for the largest and smallest row varentropy v)."""
     from .plots import _fig, _save
 
     plt = _fig()
