@@ -1,6 +1,6 @@
 """The "Validate your estimator" README section: its Python blocks run and print what they say.
 
-Read from README.md once the section is there, from INTEGRATION_learner.md until then."""
+The section is read from README.md; a README without it fails the test."""
 
 import contextlib
 import io
@@ -14,12 +14,9 @@ START, END = "<!-- validate-your-estimator:start -->", "<!-- validate-your-estim
 
 
 def _section() -> str:
-    for name in ("README.md", "INTEGRATION_learner.md"):
-        path = ROOT / name
-        if path.exists() and START in path.read_text():
-            text = path.read_text()
-            return text[text.index(START): text.index(END)]
-    pytest.skip("no 'Validate your estimator' section found")
+    text = (ROOT / "README.md").read_text()
+    assert START in text and END in text, "README.md has no 'Validate your estimator' section"
+    return text[text.index(START): text.index(END)]
 
 
 def test_python_blocks_run_and_print_what_the_comments_say():

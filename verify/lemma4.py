@@ -86,7 +86,7 @@ class PACBudget:
 
 
 PAC_BUDGETS = {
-    # under a minute on 2 cores (measured in INTEGRATION_pac.md)
+    # under a minute on 2 cores (measured: see the README)
     "quick": PACBudget("quick", sizes_S=(5, 10, 20), sizes_A=(2, 4), instances=1, runs=4),
     "standard": PACBudget("standard", sizes_S=(5, 10, 20, 40, 80), sizes_A=(2, 4, 8), instances=2, runs=4,
                           phase_m=(0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0),
