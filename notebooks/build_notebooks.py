@@ -162,4 +162,62 @@ lines = run.stdout.strip().splitlines()
 summary = lines[-1].split(" in ")[0] + " ="  # without the wall time, so reruns do not differ
 print("\\n".join([line.rsplit(" [", 1)[0].strip() for line in lines if "::" in line] + [summary]))'''),
 ], str(HERE / "04_validate_your_estimator.ipynb"))
+save([
+md("""# 03 — The paper's experiments: the grid world and Figure 1
+
+Section 4 of Lopes et al. (NIPS 2012) compares zeta-R-MAX and zeta-EB with R-MAX, BEB and
+epsilon-greedy on a 5x5 grid world, in three experiments: correct assumptions (Figure 1b), violated
+assumptions (1c) and a change of dynamics at step 900 (1d). Everything below is computed by
+`zeta_theory.gridworld` and by `zeta-verify experiments` (`verify.experiments_cli`), called from
+here; the notebook picks the budget. `ZETA_NOTEBOOK_BUDGET=smoke` (the test suite) runs 3 runs of
+300 steps, which is far too short for the claims: read the verdicts of such a run as a demonstration
+of the pipeline, not as results. The default budget is the paper's (20 runs, 3000 steps)."""),
+code("""import json, pathlib, tempfile
+
+from IPython.display import Image, display
+
+from verify.cli import main as zeta_verify
+from verify.figures import notebook_budget
+from zeta_theory import gridworld, make_gridworld
+
+budget = notebook_budget()
+runs, steps = (3, 300) if budget == "smoke" else (20, 3000)
+mdp = make_gridworld()  # the default instance: its own seed, separate from the agents' noise
+print(f"budget {budget}: {runs} runs x {steps} steps; instance seed {gridworld.DEFAULT_INSTANCE_SEED}, "
+      f"reading {gridworld.DEFAULT_READING!r}")
+print("optimal policy from the start avoids the noisy and negative cells:", gridworld.has_property(mdp))
+print("row entropies (nats):", {k: round(v, 3) if isinstance(v, float) else v
+                                for k, v in gridworld.row_entropy_report(mdp).items()})"""),
+md("""The concentration of the Dirichlet rows: the paper says 0.1 for the noisy cells and 1.0 for the others,
+which read literally makes the "noisy" cells the least noisy (lower entropy). The toolkit offers both
+readings (`reading="literal"` or `"swapped"`); the default and the published replication's instance use
+the swapped one. Only a small share of random instances has the paper's stated property:"""),
+code("""n_inst = 50 if budget == "smoke" else 1000
+for reading in ("swapped", "literal"):
+    share = gridworld.property_share(n_inst, reading=reading)
+    print(f"{reading:8s}: {share.count}/{share.n} instances with the property, "
+          f"95% CI [{share.low:.3f}, {share.high:.3f}]")"""),
+md("""## Figure 1 and the claims
+
+`zeta-verify experiments` runs the three experiments for all five agents (runs in lockstep), writes
+`results.json`, CSVs, the figures and `report.md`. The claims table scores each of the paper's claims
+from the data (final error against 2% of V*(s_I), with a 95% interval across runs)."""),
+code("""out = pathlib.Path(tempfile.mkdtemp(prefix="zeta-experiments-"))
+status = zeta_verify(["experiments", "--runs", str(runs), "--steps", str(steps), "--seed", "0", "--out", str(out)])
+results = json.loads((out / "results.json").read_text())
+print("exit status", status, "| files:", ", ".join(sorted(p.name for p in out.iterdir())))
+for e, exp in results["experiments"].items():
+    for c in exp["claims"]["model_error"]:
+        per = "; ".join(f"{r['agent']} {r['final_error_mean']:.2f}" for r in c["per_agent"])
+        print(f"{c['id']}: {c['verdict']:15s} {c['claim']}  [{per}]")"""),
+code("""from verify.experiment_plots import plot_panels
+
+# the same panels as out/figure1_model_error.png, drawn small for the notebook
+curves = {int(e): exp["agents"] for e, exp in results["experiments"].items()}
+display(Image(str(plot_panels(curves, out / "figure1_small.png", change_at=results["meta"]["change_at"], dpi=55))))"""),
+md("""**Reading.** At the paper's budget (see the README for the measured table) experiment 1's claims and
+experiment 2's "wrong priors break R-MAX and BEB" are reproduced; whether the zeta agents converge in
+experiment 2 and whether R-MAX and BEB fail to compensate in experiment 3 depends on the instance and
+the change, and the report says so (inconclusive) rather than forcing a verdict."""),
+], str(HERE / "03_paper_experiments.ipynb"))
 print("built")

@@ -27,16 +27,17 @@ TITLES = {1: "Experiment 1: correct assumptions", 2: "Experiment 2: violated ass
           3: "Experiment 3: change in dynamics"}
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, path: Path, dpi: int = 110) -> Path:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
 
 
 def plot_panels(curves: dict, path, *, metric: str = "model_error", ylabel: str = "policy value error",
-                change_at: int | None = None) -> Path:
-    """``curves[experiment][agent] = {"steps": (K,), metric: {"mean": (K,), "std": (K,)}}``."""
+                change_at: int | None = None, dpi: int = 110) -> Path:
+    """``curves[experiment][agent] = {"steps": (K,), metric: {"mean": (K,), "std": (K,)}}`` (the
+    layout of ``results.json["experiments"][e]["agents"]``), one panel per experiment."""
     exps = sorted(curves)
     fig, axes = plt.subplots(1, len(exps), figsize=(5.2 * len(exps), 4.0), squeeze=False, sharey=True)
     for ax, e in zip(axes[0], exps):
@@ -54,7 +55,7 @@ def plot_panels(curves: dict, path, *, metric: str = "model_error", ylabel: str 
         ax.grid(ls=":", alpha=0.6)
     axes[0][0].set_ylabel(ylabel + " (mean ± std)")
     axes[0][-1].legend(fontsize=8, loc="upper right")
-    return _save(fig, Path(path))
+    return _save(fig, Path(path), dpi)
 
 
 def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
