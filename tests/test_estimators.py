@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import assume, find, given
+from hypothesis import find, given
 from hypothesis import strategies as st
 
 import zeta_theory as zt

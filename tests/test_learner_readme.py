@@ -7,7 +7,6 @@ import io
 import re
 from pathlib import Path
 
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- validate-your-estimator:start -->", "<!-- validate-your-estimator:end -->"

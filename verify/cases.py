@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -262,7 +261,3 @@ def load_cases(path: str | Path) -> list[Case]:
         raise ValueError(f"cases={str(path)!r}: duplicate case name {dup[0]!r}")
     return cases
 
-
-def enumeration_size(S: int, n: int, k: int) -> int:
-    """Number of (head, tail) count-vector pairs for S successors, n samples, k in the tail."""
-    return math.comb(n - k + S - 1, S - 1) * math.comb(k + S - 1, S - 1)

@@ -207,7 +207,6 @@ def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     start = 0
     if changes:
         start = ns.index(changes[-1]["between_n"][1])
-    cand = [i for i in range(start, len(ns)) if signs[i] in (1, -1)]
     # the tail of candidates must be contiguous resolved points
     tail = []
     for i in reversed(range(start, len(ns))):

@@ -10,7 +10,6 @@ budget, claims and case match.
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import time
@@ -20,7 +19,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from ._io import atomic_write_json, ensure_out_dir, to_jsonable, versions, write_csv
+from ._io import atomic_write_json, ensure_out_dir, to_jsonable, versions
 from .cases import ALL_CLAIMS, CLAIMS, Budget, Case, get_budget
 from .execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
 from .stats import holm

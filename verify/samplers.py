@@ -23,7 +23,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import special, stats as sps
+from scipy import stats as sps
+
+from zeta_theory.exact import compositions as _core_compositions
+from zeta_theory.exact import enumeration_size as _core_enumeration_size
+from zeta_theory.exact import multinomial_pmf
 
 from .cases import Budget, Case
 
@@ -33,32 +37,19 @@ __all__ = ["Sample", "SampleCache", "compositions", "support_enumeration_size", 
 
 @functools.lru_cache(maxsize=64)
 def _compositions(m: int, S: int) -> np.ndarray:
-    if S == 1:
-        out = np.array([[m]], dtype=np.int64)
-    else:
-        parts = []
-        for first in range(m, -1, -1):
-            rest = _compositions(m - first, S - 1)
-            parts.append(np.column_stack([np.full(len(rest), first, dtype=np.int64), rest]))
-        out = np.vstack(parts)
+    out = _core_compositions(m, S)
     out.setflags(write=False)
     return out
 
 
 def compositions(m: int, S: int) -> np.ndarray:
-    """All count vectors of length ``S`` summing to ``m`` (shape ``(C(m+S-1, S-1), S)``)."""
+    """All count vectors of length ``S`` summing to ``m`` (``zeta_theory.exact.compositions``,
+    cached and read-only: the same head and tail sets recur over the cases of a run)."""
     return _compositions(int(m), int(S))
 
 
-def support_enumeration_size(p, n: int, k: int) -> int:
-    """Number of (head, tail) pairs over the support of ``p``."""
-    s = int(np.count_nonzero(np.asarray(p) > 0))
-    return math.comb(n - k + s - 1, s - 1) * math.comb(k + s - 1, s - 1)
-
-
-def _log_multinomial(c: np.ndarray, logp: np.ndarray) -> np.ndarray:
-    m = c.sum(-1)
-    return special.gammaln(m + 1) - special.gammaln(c + 1).sum(-1) + (c * logp).sum(-1)
+#: Number of (head, tail) pairs over the support of ``p`` (the core's count).
+support_enumeration_size = _core_enumeration_size
 
 
 @dataclass
@@ -114,11 +105,10 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
     k = case.k
     supp = np.flatnonzero(p > 0)
     s = len(supp)
-    logp = np.log(p[supp])
     Hs = compositions(n - k, s)
     Ts = compositions(k, s)
-    wh = np.exp(_log_multinomial(Hs, logp))
-    wt = np.exp(_log_multinomial(Ts, logp))
+    wh = multinomial_pmf(Hs, p[supp])
+    wt = multinomial_pmf(Ts, p[supp])
     S = len(p)
     H = np.zeros((len(Hs), S))
     H[:, supp] = Hs

@@ -20,7 +20,6 @@ from typing import Any, Iterable
 import numpy as np
 
 from .cases import Budget, Case, get_budget
-from .samplers import support_enumeration_size
 
 __all__ = ["search_claim", "search_all", "search_plan", "case_candidates", "SEARCH_SPACE"]
 

@@ -57,7 +57,7 @@ import numpy as np
 
 from ._validation import as_rng, check_choice, check_int, check_real
 from .learners import DirichletLearner
-from .planning import _pi_core, policy_iteration, value_iteration
+from .planning import _pi_core, value_iteration
 from .tracker import ProgressTracker
 
 __all__ = [
