@@ -33,7 +33,7 @@ def _fig():
 def _save(fig, path=None) -> bytes:
     """The figure as PNG bytes (written to nothing here: see :func:`plot_case`)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    fig.savefig(buf, format="png", dpi=80)
     _fig().close(fig)
     return buf.getvalue()
 
@@ -51,7 +51,7 @@ def _plot_lemma1(chk: dict) -> bytes:
     m = np.array([_num(r["abs_mean"]) for r in rows])
     lo = np.array([_num(r["ci_low"]) for r in rows])
     hi = np.array([_num(r["ci_high"]) for r in rows])
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
     ok = np.isfinite(m) & (m > 0)
     ax.loglog(n[ok], m[ok], "o-", label="|<zeta_hat>|")
     band_lo = np.where(np.sign(lo) == np.sign(hi), np.minimum(np.abs(lo), np.abs(hi)), np.nan)
@@ -85,7 +85,7 @@ def _plot_lemma1(chk: dict) -> bytes:
 
 def _plot_variance(chks: dict[str, dict]) -> bytes:
     plt = _fig()
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
     drawn = False
     for claim, label in (("eq11", "Var CV / <nu>"), ("eq12", "Var zeta_hat / (2<nu>)")):
         if claim not in chks:
@@ -118,7 +118,7 @@ def _plot_calibration(chk: dict) -> bytes:
     plt = _fig()
     rows = chk["details"]["curves"]["lemma3"]
     cov = chk["details"]["curves"]["lemma3_coverage"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
     ns = sorted({r["n"] for r in rows})
     for mg, ls in (("paper", "-"), ("eq12", "--")):
         for n in ns:
@@ -148,7 +148,7 @@ def _plot_certificate(chk: dict) -> bytes:
     plt = _fig()
     rows = chk["details"]["curves"]["lemma2"]
     cert = chk["details"]["curves"]["lemma2_certificate"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
     m = np.array([_num(r["abs_mean_zeta_hat"]) for r in rows])
     e = np.array([_num(r["mean_l1_error"]) for r in rows])
     ok = np.isfinite(m) & np.isfinite(e) & (m > 0) & (e > 0)
