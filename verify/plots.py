@@ -197,6 +197,14 @@ def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
         except Exception as exc:  # noqa: BLE001 - a plot must not lose the results
             _fig().close("all")
             out[kind] = f"not drawn: {type(exc).__name__}: {exc}"
+    if "lemma4" in by:
+        from .lemma4 import render_lemma4
+
+        try:
+            out.update(render_lemma4(by["lemma4"]))
+        except Exception as exc:  # noqa: BLE001 - a plot must not lose the results
+            _fig().close("all")
+            out["lemma4"] = f"not drawn: {type(exc).__name__}: {exc}"
     return out
 
 
