@@ -120,7 +120,12 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     assert (out / "curves" / "lemma4_configs.csv").exists()
     pngs = sorted(p.name for p in (out / "plots").glob("*.png"))
     assert any("sample-complexity" in p for p in pngs) and any("phase" in p for p in pngs)
-    assert "## lemma4" in (out / "report.md").read_text()
+    md = (out / "report.md").read_text()
+    assert "## lemma4" in md
+    import re
+
+    (row,) = [ln for ln in md.splitlines() if ln.startswith("| random-mdps |") and "simulation" in ln]
+    assert len(re.split(r"(?<!\\)\|", row)) == 8  # 6 cells: no unescaped pipe inside the note
     assert s.checks[0]["claim"] == "lemma4"
 
     def boom(*a, **k):

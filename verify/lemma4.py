@@ -251,13 +251,13 @@ def _verdict(configs, fit, case):
                   f"{case.late_fraction:.0%} of {w['horizon']} steps (share > delta={case.delta})")
         return "fails", reason, min(p_level, 1.0), bad
     if math.isfinite(lo) and lo > case.max_degree_S:
-        return "fails", f"|S| exponent {b:.2f}, CI [{lo:.2f}, {hi:.2f}] above degree {case.max_degree_S}", p_exp, []
+        return "fails", f"exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] above degree {case.max_degree_S}", p_exp, []
     if all(c["status"] == "levelled" for c in configs) and math.isfinite(hi) and hi < case.max_degree_S:
-        return "holds", (f"every configuration levelled off; |S| exponent {b:.2f}, CI [{lo:.2f}, {hi:.2f}] "
+        return "holds", (f"every configuration levelled off; exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] "
                          f"< {case.max_degree_S}"), min(p_level, p_exp), []
     unclear = [f"S={c['n_states']},A={c['n_actions']}" for c in configs if c["status"] == "unclear"]
     why = (f"level-off unclear for {', '.join(unclear)}" if unclear else
-           f"|S| exponent CI [{lo:.2f}, {hi:.2f}] contains degree {case.max_degree_S} or is undefined")
+           f"CI [{lo:.2f}, {hi:.2f}] of the exponent in S contains degree {case.max_degree_S} or is undefined")
     return "inconclusive", why, min(p_level, p_exp), []
 
 
@@ -600,6 +600,10 @@ def report_note(chk: dict) -> str:
     z, r = d["fit"], d["R-MAX"]["fit"]
     ka = d["known_implies_accurate"]["zeta-R-MAX"]
     ph = d["phase"]
+    return _note(d, z, r, ka, ph, f).replace("|", "\\|")  # pipes would end a markdown table cell
+
+
+def _note(d, z, r, ka, ph, f) -> str:
     return (f" |A| exponent {f(z.get('b_A'))} [{f(z['ci_A'][0])}, {f(z['ci_A'][1])}];"
             f" R-MAX: {d['R-MAX']['verdict']}, |S|^{f(r['b_S'])} [{f(r['ci_S'][0])}, {f(r['ci_S'][1])}],"
             f" |A|^{f(r.get('b_A'))};"
