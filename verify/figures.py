@@ -16,6 +16,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 
 from .cases import BUDGETS, Budget, Case
+from .report import format_number
 
 __all__ = ["NOTEBOOK_BUDGET_ENV", "notebook_budget", "format_table", "to_png", "lemma1_constant_table",
            "plot_lemma1_constant", "variance_calibration", "plot_variance_calibration", "status_counts",
@@ -42,24 +43,7 @@ def check_budget(nb_budget: str) -> Budget:
     return BUDGETS[nb_budget]
 
 
-def _fmt(x: Any, d: int = 4) -> str:
-    if isinstance(x, str):
-        return x
-    if x is None:
-        return "-"
-    if isinstance(x, (bool, np.bool_)):
-        return str(bool(x))
-    if isinstance(x, (int, np.integer)):
-        return str(int(x))
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    if math.isnan(v):
-        return "nan"
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    return f"{v:.{d}g}"
+_fmt = format_number
 
 
 def format_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None) -> str:

@@ -39,6 +39,7 @@ import numpy as np
 from zeta_theory._validation import short_repr
 
 from .cases import CLAIMS, Budget, Case, get_budget
+from .report import format_number
 
 __all__ = ["check_learner", "learner_checks", "default_learner_cases", "supported_sizes", "LearnerCheck", "LearnerCheckStatus",
            "LearnerCheckError", "LearnerCheckWarning", "STATUSES", "LEARNER_CLAIMS", "API_CHECKS"]
@@ -484,16 +485,7 @@ def learner_checks(learner: Any = None, *, claims: Iterable[str] | None = None,
 
 
 # ----------------------------------------------------------------------------- running
-def _fmt(x: Any, d: int = 4) -> str:
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    if math.isnan(v):
-        return "nan"
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    return f"{v:.{d}g}"
+_fmt = format_number
 
 
 def _ns(ns) -> str:

@@ -6,19 +6,27 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ._io import atomic_write_text, to_jsonable, write_csv
 from .cases import ALL_CLAIMS as CLAIMS
 
-__all__ = ["write_outputs", "verdict_table_text", "verdict_rows"]
+__all__ = ["write_outputs", "verdict_table_text", "verdict_rows", "format_number"]
 
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
 
 
-def _fmt(x: Any, digits: int = 4) -> str:
+def format_number(x: Any, digits: int = 4) -> str:
+    """A number for a table or a message: ``digits`` significant digits, ``inf``/``-inf``/``nan``
+    spelled out, integers and bools as they are, ``None`` as ``-``, strings unchanged."""
     if isinstance(x, str):
         return x
     if x is None:
         return "-"
+    if isinstance(x, (bool, np.bool_)):
+        return str(bool(x))
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
     try:
         v = float(x)
     except (TypeError, ValueError):
@@ -28,6 +36,9 @@ def _fmt(x: Any, digits: int = 4) -> str:
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
     return f"{v:.{digits}g}"
+
+
+_fmt = format_number
 
 
 def _case_order(checks: list[dict]) -> list[str]:

@@ -22,13 +22,13 @@ numbers), and results do not depend on the number of workers.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, asdict
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from ._validation import check_choice, check_int, check_real
 from .agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
-from .gridworld import GAMMA, NOISY, change_all_path_states, change_one_path_state, make_gridworld
+from .gridworld import GAMMA, change_all_path_states, change_one_path_state, make_gridworld
 from .mdp import FiniteMDP, expected_rewards, policy_evaluation
 from .planning import policy_iteration
 
