@@ -23,18 +23,7 @@ from verify.checks import run_checks
 from verify.stats import clopper_pearson
 
 
-class PlainDirichlet:
-    """The correct Dirichlet learner behind predict() only (generic leave-one-out)."""
-
-    def __init__(self, prior):
-        self.prior = prior
-        self._d = zt.DirichletLearner(prior)
-
-    def predict(self, counts):
-        return self._d.predict(counts)
-
-    def __repr__(self):
-        return f"PlainDirichlet({self.prior!r})"
+from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
 
 
 def cases():

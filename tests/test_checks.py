@@ -21,15 +21,7 @@ EXACT = Budget("exact-test", mc_replicates=10, max_enumeration=10 ** 9, search_e
 MC = Budget("mc-test", mc_replicates=40_000, max_enumeration=0, search_examples=0)
 
 
-class PlainDirichlet:
-    """Correct Dirichlet learner behind predict() only (generic LOO, no closed forms)."""
-
-    def __init__(self, prior):
-        self.prior = prior
-        self._d = zt.DirichletLearner(prior)
-
-    def predict(self, counts):
-        return self._d.predict(counts)
+from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
 
 
 class UniformLearner:

@@ -12,14 +12,7 @@ from verify.strategies import count_vectors, learners, successor_sequences
 S = 4
 
 
-class PredictOnly:
-    """The Dirichlet learner seen only through predict: exercises the generic leave-one-out."""
-
-    def __init__(self, prior):
-        self._inner = zt.DirichletLearner(prior)
-
-    def predict(self, counts):
-        return self._inner.predict(counts)
+from zeta_theory.reference import PredictOnlyDirichlet as PredictOnly
 
 
 def close(a, b, rtol=1e-10, atol=1e-12):

@@ -11,12 +11,7 @@ import zeta_theory as zt
 from verify.strategies import learners, probability_vectors
 
 
-class PredictOnly:
-    def __init__(self, prior):
-        self._inner = zt.DirichletLearner(prior)
-
-    def predict(self, counts):
-        return self._inner.predict(counts)
+from zeta_theory.reference import PredictOnlyDirichlet as PredictOnly
 
 
 def brute_force(p, n, k, learner):

@@ -15,17 +15,7 @@ from verify.stats import mean, var_ratio, variance
 from verify.strategies import priors, probability_vectors, sizes
 
 
-class PlainDirichlet:
-    """The Dirichlet learner seen only through predict(): forces the generic LOO path."""
-
-    def __init__(self, prior):
-        self._d = zt.DirichletLearner(prior)
-
-    def predict(self, counts):
-        return self._d.predict(counts)
-
-    def __repr__(self):
-        return f"PlainDirichlet({self._d.prior!r})"
+from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
 
 
 CASES = [

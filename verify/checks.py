@@ -229,6 +229,18 @@ def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     return tail[i0:], signs, changes
 
 
+def _exponent_fit(x, y, se, exact: bool, alpha: float, details: dict):
+    """The log-log WLS fit, its exponent and the exponent's interval. Exact values have no
+    sampling error: the interval is then the range of the local exponents between neighbours."""
+    fit = wls_fit(x, y, se, level=1 - 2 * alpha)
+    if exact:
+        local = np.diff(y) / np.diff(x)
+        details["ci_kind"] = "range of local exponents (exact values)"
+        return fit, fit.slope, (float(local.min()), float(local.max()))
+    details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
+    return fit, fit.slope, fit.ci
+
+
 def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
     """Lemma 1: ``<zeta_hat> = O(1/n^2)``.
 
@@ -283,16 +295,8 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
         exact = all(ests[i].exact for i in rng_idx)
         se = None if exact else np.array([max(ests[i].se, 1e-300) / abs(ests[i].value) for i in rng_idx])
-        fit = wls_fit(x, y, se, level=1 - 2 * alpha)
-        statistic, ci = fit.slope, fit.ci
+        fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
         thr = -2 + LEMMA1_SLOPE_TOL
-        if exact:
-            # no sampling error: the interval is the range of local exponents on the asymptotic range
-            local = np.diff(y) / np.diff(x)
-            ci = (float(local.min()), float(local.max()))
-            details["ci_kind"] = "range of local exponents (exact values)"
-        else:
-            details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
         if ci[0] > thr:
             verdict = "fails"
             counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=fit.slope)
@@ -474,14 +478,7 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         x = np.log(np.asarray(ns, float)[idx])
         y = np.log(e[idx])
         se = None if exact else np.array([max(rows[i]["me"].se, 1e-300) / e[i] for i in idx])
-        fit = wls_fit(x, y, se, level=1 - 2 * alpha)
-        statistic, ci = fit.slope, fit.ci
-        if exact:
-            local = np.diff(y) / np.diff(x)
-            ci = (float(local.min()), float(local.max()))
-            details["ci_kind"] = "range of local exponents (exact values)"
-        else:
-            details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
+        fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
         details["fit_range"] = [ns[i] for i in idx]
         if verdict != "fails" and np.isfinite(e).all():
             if ci[0] > -LEMMA2_MIN_DECAY:

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["literal_loo_losses", "literal_cv_loss", "literal_cv_variance", "literal_zeta_hat",
+__all__ = ["PredictOnlyDirichlet", "literal_loo_losses", "literal_cv_loss", "literal_cv_variance", "literal_zeta_hat",
            "literal_insample_loss"]
 
 
@@ -57,3 +57,24 @@ def literal_insample_loss(seq: Any, n_successors: int, learner: Any) -> float:
     prob = learner.predict(_fit(seq, n_successors))[seq]
     with np.errstate(divide="ignore"):
         return float(-np.mean(np.log(prob)))
+
+
+class PredictOnlyDirichlet:
+    """The Dirichlet learner seen only through ``predict``: no closed form, so every consumer
+    (estimators, exact moments, the lemma checks) takes its generic leave-one-out path. A test and
+    benchmark tool: the generic path must agree with the closed form."""
+
+    def __init__(self, prior: float | np.ndarray = 1.0):
+        from .learners import DirichletLearner
+
+        self._inner = DirichletLearner(prior)
+        self.prior = self._inner.prior
+
+    def predict(self, counts: Any) -> np.ndarray:
+        return self._inner.predict(counts)
+
+    def __repr__(self) -> str:
+        return f"PredictOnlyDirichlet({self.prior!r})"
+
+    def __reduce__(self):
+        return (PredictOnlyDirichlet, (self.prior,))
