@@ -44,21 +44,26 @@ def bench_lockstep(n_runs=20, n_steps=3000):
         t0 = time.process_time()
         run_agent(mdp, agent, [s[0] for s in seeds], n_steps=n_steps, record_every=n_steps)
         t_lock = time.process_time() - t0
+        checks_lock = agent.n_pi_checks / agent.n_plans
         t_single = 0.0
+        checks_single = 0.0
         cfg1 = ExperimentConfig(experiment=1, n_runs=1, n_steps=n_steps)
         for i in range(n_runs):
             a1 = experiment_agents(cfg1, mdp, [seeds[i]])[name]
             t0 = time.process_time()
             run_agent(mdp, a1, [seeds[i][0]], n_steps=n_steps, record_every=n_steps)
             t_single += time.process_time() - t0
+            checks_single += a1.n_pi_checks / a1.n_plans / n_runs
         lock_sps = n_runs * n_steps / t_lock
         single_sps = n_runs * n_steps / t_single
-        rows.append((name, lock_sps, single_sps, lock_sps / single_sps))
+        rows.append((name, lock_sps, single_sps, lock_sps / single_sps, checks_lock, checks_single))
     print(f"\n[1] agent-steps per CPU-second, grid world, {n_runs} runs x {n_steps} steps (experiment 1 parameters; "
           "process CPU time, so that other load on a shared machine does not count)")
-    print(f"{'agent':16s} {'lockstep':>12s} {'one-at-a-time':>14s} {'ratio':>7s}")
-    for name, a, b, r in rows:
-        print(f"{name:16s} {a:12.0f} {b:14.0f} {r:6.1f}x")
+    print("    PI checks per plan: improvement checks of policy iteration per replanning; in lockstep a plan "
+          "takes as many as its slowest run")
+    print(f"{'agent':16s} {'lockstep':>12s} {'one-at-a-time':>14s} {'ratio':>7s}   {'PI checks per plan: lockstep / alone':>36s}")
+    for name, a, b, r, cl, cs in rows:
+        print(f"{name:16s} {a:12.0f} {b:14.0f} {r:6.1f}x   {cl:20.2f} / {cs:.2f}")
     return rows
 
 

@@ -167,3 +167,33 @@ def test_full_experiment_1_claims():
     res = run_experiment(cfg, MDP, seed=0)
     claims = evaluate_claims({1: res}, {1: cfg})
     assert {c["id"] for c in claims} == {"1a", "1b", "1c", "1d"}
+
+
+@pytest.mark.parametrize("name", ["epsilon-greedy", "zeta-R-MAX"])
+def test_recorded_errors_equal_fresh_evaluations(name):
+    # run_agent re-evaluates only the runs whose policy changed since the last record (and all runs
+    # after the change of dynamics); every recorded error must equal a fresh exact evaluation
+    from zeta_theory.experiments import _change, experiment_agents, run_agent, run_seeds
+    from zeta_theory.mdp import expected_rewards, policy_evaluation
+    from zeta_theory.planning import policy_iteration
+
+    cfg = ExperimentConfig(experiment=3, n_runs=3, n_steps=200, change_at=100, record_every=5)
+    seeds = run_seeds(2, 3, 3)
+    agent = experiment_agents(cfg, MDP, seeds)[name]
+    T_after, _ = _change(cfg, MDP, seeds)
+    log = []
+    greedy, acting = agent.greedy_model_policy, agent.acting_policy
+    agent.greedy_model_policy = lambda: log.append(["model", greedy().copy()]) or log[-1][1]
+    agent.acting_policy = lambda: log.append(["agent", np.array(acting())]) or log[-1][1]
+    res = run_agent(MDP, agent, [s[0] for s in seeds], n_steps=200, reset_every=30, record_every=5,
+                    change_at=100, T_after=T_after)
+    for j, step in enumerate(res["steps"]):
+        T = np.broadcast_to(MDP.T if step < 100 else T_after, (3,) + MDP.T.shape)
+        r = expected_rewards(T, MDP.R, "arrival")
+        v_star = policy_iteration(T, r, 0.95).V[:, MDP.start]
+        (k1, pm), (k2, pa) = log[2 * j], log[2 * j + 1]
+        assert (k1, k2) == ("model", "agent")
+        assert np.allclose(res["model_error"][:, j], v_star - policy_evaluation(T, r, pm, 0.95)[:, MDP.start],
+                           rtol=0, atol=1e-12)
+        assert np.allclose(res["agent_error"][:, j], v_star - policy_evaluation(T, r, pa, 0.95)[:, MDP.start],
+                           rtol=0, atol=1e-12)

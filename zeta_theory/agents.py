@@ -362,6 +362,9 @@ class LockstepAgent:
         self.last_residual = np.zeros(R)
         self._steps_since_plan = 0
         self.n_plans = 0
+        #: policy-iteration improvement checks summed over plans (with R runs in lockstep a plan
+        #: takes as many checks as its slowest run needs)
+        self.n_pi_checks = 0
         self._T_plan = None
         self._unk_prev = None
         self._touched = []
@@ -491,8 +494,9 @@ class LockstepAgent:
                 rp = r[bi, si, policy]
                 R = self.n_runs
                 stale = (P != self._P_prev).reshape(R, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
-            V, _, policy, residual, _, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye)
+            V, _, policy, residual, n, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye)
             self.policy, self.V, self.last_residual = policy, V, residual
+            self.n_pi_checks += n
             self._P_prev = T[bi, si, policy]
             self._rp_prev = r[bi, si, policy]
         self._steps_since_plan = 0

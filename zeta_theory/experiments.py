@@ -130,15 +130,30 @@ def run_agent(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, n_steps: int, 
     rec = 0
     states = np.full(R, start, dtype=np.intp)
 
+    # values at the start state of the last evaluated policies, per run: a run whose policy did not
+    # change since the last record (and the true model neither) keeps its value
+    last = {"model": [None, None], "agent": [None, None]}
+
+    def value_at_start(kind, key, policy):
+        prev_key, val = last[kind]
+        todo = ri if prev_key is None else np.flatnonzero((key != prev_key).any(axis=-1))
+        if prev_key is None:
+            val = np.empty(R)
+        if todo.size:
+            val[todo] = policy_evaluation(T_true[todo], r_true[todo], policy[todo], gamma)[:, start]
+        last[kind] = [key.copy(), val]
+        return val
+
     def record(j):
         pm = agent.greedy_model_policy()
-        model_err[:, j] = v_star - policy_evaluation(T_true, r_true, pm, gamma)[:, start]
-        agent_err[:, j] = v_star - policy_evaluation(T_true, r_true, agent.acting_policy(), gamma)[:, start]
+        model_err[:, j] = v_star - value_at_start("model", pm, pm)
+        agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
         vstar_rec[:, j] = v_star
 
     for t in range(n_steps):
         if change_at is not None and T_after is not None and t == change_at:
             T_true, cdf, r_true, v_star = set_true(T_after)
+            last = {"model": [None, None], "agent": [None, None]}
         if t == steps[rec]:
             record(rec)
             rec += 1
@@ -296,14 +311,14 @@ def _settling_times(res, cfg, tol, metric):
 
 
 def _t_ci(x, confidence=0.95):
-    from scipy import stats
+    from scipy.special import stdtrit  # the t quantile, without importing scipy.stats (1 s)
 
     x = np.asarray(x, dtype=np.float64)
     m = float(x.mean())
     if x.size < 2 or np.all(x == x[0]):
         return m, m, m
     se = float(x.std(ddof=1) / np.sqrt(x.size))
-    q = float(stats.t.ppf(0.5 + confidence / 2, x.size - 1))
+    q = float(stdtrit(x.size - 1, 0.5 + confidence / 2))
     return m, m - q * se, m + q * se
 
 
