@@ -487,18 +487,21 @@ class LockstepAgent:
             # runs whose rows under the current policy did not change keep their exact values
             bi, si = self._ri[:, None], self._si
             policy = self.policy.copy()
+            P = T[bi, si, policy]
+            rp = r[bi, si, policy]
             if self._P_prev is None:
                 stale = np.ones(self.n_runs, dtype=bool)
             else:
-                P = T[bi, si, policy]
-                rp = r[bi, si, policy]
-                R = self.n_runs
-                stale = (P != self._P_prev).reshape(R, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
-            V, _, policy, residual, n, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye)
+                stale = (P != self._P_prev).reshape(self.n_runs, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
+            V, _, policy, residual, n, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye,
+                                                    P0=P, rp0=rp)
+            if n > 1:  # some runs switched actions: their rows under the new policy
+                moved = np.flatnonzero((policy != self.policy).any(axis=1))
+                P[moved] = T[moved[:, None], si, policy[moved]]
+                rp[moved] = r[moved[:, None], si, policy[moved]]
             self.policy, self.V, self.last_residual = policy, V, residual
             self.n_pi_checks += n
-            self._P_prev = T[bi, si, policy]
-            self._rp_prev = r[bi, si, policy]
+            self._P_prev, self._rp_prev = P, rp
         self._steps_since_plan = 0
         self.n_plans += 1
 

@@ -173,14 +173,23 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
                       residual.reshape(batch), n, converged)
 
 
-def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10):
+def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=None, rp0=None):
     """Policy iteration on validated (B, S, A, S) / (B, S, A) arrays; ``policy`` and ``V`` (B, S)
-    are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False."""
+    are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False. ``P0``,
+    ``rp0``: optional rows and rewards (B, S, S) / (B, S) of the initial ``policy`` (the caller
+    has them already)."""
     B, S, A = rb.shape
     bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
     idx = np.nonzero(stale)[0]
-    if idx.size == B:
+    if idx.size and P0 is not None:
+        Pi, rpi = (P0, rp0) if idx.size == B else (P0[idx], rp0[idx])
+        Vi = np.linalg.solve(eye - gamma * Pi, rpi[..., None])[..., 0]
+        if idx.size == B:
+            V = Vi
+        else:
+            V[idx] = Vi
+    elif idx.size == B:
         V = _evaluate(Tb, rb, policy, gamma, eye)
     elif idx.size:
         V[idx] = _evaluate(Tb, rb, policy, gamma, eye, idx)
