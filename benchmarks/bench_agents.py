@@ -4,6 +4,7 @@ Run from the repository root::
 
     PYTHONPATH=. python benchmarks/bench_agents.py            # everything, about 2 minutes on 2 cores
     PYTHONPATH=. python benchmarks/bench_agents.py --quick    # smaller sizes, for a smoke run
+    PYTHONPATH=. python benchmarks/bench_agents.py --parts 1 --runs 40   # part 1 only, 40 lockstep runs
 
 It prints, all measured in the same run:
 
@@ -159,13 +160,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller sizes (smoke run)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--runs", type=int, default=20, help="lockstep runs in part 1 (default 20)")
+    ap.add_argument("--parts", default="1,2,3", help="comma-separated parts to run (default 1,2,3)")
     a = ap.parse_args()
+    parts = set(a.parts.split(","))
     if a.quick:
-        bench_lockstep(n_runs=20, n_steps=200)
+        bench_lockstep(n_runs=a.runs, n_steps=200)
         bench_vi(n_mdps=40, repeats=1)
-    else:
-        bench_lockstep()
+        return
+    if "1" in parts:
+        bench_lockstep(n_runs=a.runs)
+    if "2" in parts:
         bench_vi()
+    if "3" in parts:
         bench_figure1(a.workers)
         bench_figure1(a.workers, serial=False, extra=("--replan-every", "3"))
 
