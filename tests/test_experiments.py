@@ -197,3 +197,62 @@ def test_recorded_errors_equal_fresh_evaluations(name):
                            rtol=0, atol=1e-12)
         assert np.allclose(res["agent_error"][:, j], v_star - policy_evaluation(T, r, pa, 0.95)[:, MDP.start],
                            rtol=0, atol=1e-12)
+
+
+def _curves(out):
+    data = json.loads((out / "results.json").read_text())
+    return {e: {a: v["model_error"]["mean"] + v["agent_error"]["mean"] for a, v in x["agents"].items()}
+            for e, x in data["experiments"].items()}, data["meta"]
+
+
+def test_resume_reuses_matching_tasks_only(tmp_path):
+    out = tmp_path / "out"
+    argv = ("--experiment", "1", "--runs", "2", "--steps", "60", "--out", str(out))
+    assert run(parse(*argv)) == 0
+    first, meta = _curves(out)
+    assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0
+    assert len(list((out / "tasks").glob("*.json"))) == 5
+    (out / "tasks" / "1-BEB.json").write_text("{not json")            # a damaged file is recomputed
+    assert run(parse(*argv, "--resume")) == 0
+    again, meta = _curves(out)
+    assert again == first and meta["n_tasks_run"] == 1 and meta["n_tasks_resumed"] == 4
+    assert run(parse(*argv, "--resume", "--seed", "3")) == 0            # other settings: nothing reused
+    _, meta = _curves(out)
+    assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0
+    assert run(parse(*argv)) == 0                                       # without --resume: all rerun
+    assert _curves(out)[1]["n_tasks_run"] == 5
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_interrupted_experiments_keep_finished_tasks(tmp_path, sig):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "verify", "experiments", "--runs", "3", "--steps", "800", "--out", str(out)]
+    env = dict(os.environ, PYTHONPATH=str(root))
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((out / "tasks").glob("*.json")):
+        time.sleep(0.02)
+    proc.send_signal(getattr(signal, sig))
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "--resume" in err and len(err.strip().splitlines()) == 1
+    done = list((out / "tasks").glob("*.json"))
+    assert 1 <= len(done) < 15
+    for f in done:
+        json.loads(f.read_text())  # complete, never half-written
+    assert not list(out.rglob("*.tmp")) and not (out / "results.json").exists()
+    res = subprocess.run(cmd + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    resumed, meta = _curves(out)
+    assert meta["n_tasks_resumed"] == len(done) and meta["n_tasks_run"] + meta["n_tasks_resumed"] == 15
+    fresh = tmp_path / "fresh"
+    assert subprocess.run(cmd[:-1] + [str(fresh)], env=env, capture_output=True, timeout=300).returncode == 0
+    assert _curves(fresh)[0] == resumed

@@ -85,6 +85,17 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
+def from_jsonable(obj: Any) -> Any:
+    """Undo :func:`to_jsonable`'s strings for non-finite floats (``"inf"``, ``"-inf"``, ``"nan"``)."""
+    if isinstance(obj, dict):
+        return {k: from_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [from_jsonable(v) for v in obj]
+    if obj in ("inf", "-inf", "nan"):
+        return float(obj)
+    return obj
+
+
 def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
     """Write ``obj`` as strict, indented JSON atomically (see :func:`to_jsonable`)."""
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")

@@ -5,7 +5,8 @@ verdict table. Subcommands come from :data:`SUBCOMMANDS`, a small table of
 ``name -> (module, help)``; a module provides ``configure_parser(parser)`` and ``run(args) -> int``
 and is imported only when its subcommand is used. Bad usage or input (including a ``ValueError``
 or ``TypeError`` raised by any subcommand) prints one line on stderr and exits with status 2;
-an interrupted run exits with 130 after saving every finished case.
+an interrupted run exits with 130 and says what it kept (the module's ``INTERRUPT_HINT``:
+``lemmas`` and ``experiments`` save every finished case or task and take ``--resume``).
 """
 
 from __future__ import annotations
@@ -18,6 +19,9 @@ from typing import Sequence
 __all__ = ["main", "SUBCOMMANDS", "configure_parser", "run"]
 
 PROG = "zeta-verify"
+
+#: what an interrupted ``lemmas`` run keeps (a subcommand's module may define its own)
+INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
 
 #: name -> (module providing configure_parser/run, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -107,6 +111,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
         argv = ["lemmas", *argv]  # options without a command are options of the default, lemmas
+    modules: dict = {}
     try:
         parser, modules = _build(argv)
         try:
@@ -125,5 +130,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted; finished cases are saved, rerun with --resume", file=sys.stderr)
+        hint = next((getattr(m, "INTERRUPT_HINT", None) for m in modules.values()), None)
+        print(f"{PROG}: interrupted" + (f"; {hint}" if hint else ""), file=sys.stderr)
         return 130

@@ -12,13 +12,18 @@ Outputs in ``--out``:
   ``final_errors.csv`` (per run), ``claims.csv`` (per claim and agent);
 * ``figure1_model_error.png`` and ``figure1_agent_error.png`` (mean +/- std bands, one panel per
   experiment), ``environment.png``;
-* ``report.md`` -- the paper's Section 4 claims with the measured numbers and a verdict each.
+* ``report.md`` -- the paper's Section 4 claims with the measured numbers and a verdict each;
+* ``tasks/<experiment>-<agent>.json`` -- each (experiment, agent) result, written atomically as
+  it finishes, with the settings it was computed for. An interrupted run (Ctrl-C, SIGTERM) keeps
+  them; ``--resume`` reuses those whose settings match and runs only the rest.
 """
 
 from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import hashlib
+import json
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -31,10 +36,13 @@ from zeta_theory.experiments import AGENT_PARAMS, CLAIMS, ExperimentConfig, eval
 from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, READINGS, has_property, load_instance,
                                    make_gridworld, most_likely_path, row_entropy_report)
 
-from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, versions, write_csv
+from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, from_jsonable, to_jsonable, versions, write_csv
 from .execution import executor, run_tasks, sigterm_as_interrupt
 
 __all__ = ["configure_parser", "run"]
+
+#: printed by the command line when a run is interrupted
+INTERRUPT_HINT = "finished (experiment, agent) tasks are saved under --out/tasks, rerun with --resume"
 
 METRICS = {"model_error": "greedy policy of the learned model", "agent_error": "the agent's own acting policy"}
 
@@ -61,6 +69,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--planner", default="pi", choices=["pi", "vi"],
                         help="exact policy iteration (default) or value iteration, both warm-started")
     parser.add_argument("--out", default="experiments-out", metavar="DIR", help="output folder")
+    parser.add_argument("--resume", action="store_true",
+                        help="reuse the (experiment, agent) results already in --out/tasks computed with the same settings")
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--workers", type=int, default=None, help="worker processes (default 1: serial)")
     group.add_argument("--dask", default=None, metavar="ADDRESS|local",
@@ -70,6 +80,37 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 def _task(cfg_dict: dict, mdp, agent: str, seed: int) -> dict:
     cfg = ExperimentConfig(**cfg_dict)
     return run_one(cfg, mdp, agent, seed)
+
+
+_ARRAYS = {"steps": np.int64, "model_error": np.float64, "agent_error": np.float64, "v_star": np.float64}
+
+
+def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int) -> dict:
+    """What a task's result depends on (a resumed result must match all of it)."""
+    from zeta_theory import __version__
+
+    h = hashlib.sha256()
+    for x in (mdp.T, mdp.R, np.asarray(mdp.start)):
+        h.update(np.ascontiguousarray(x, dtype=np.float64).tobytes())
+    return to_jsonable({"config": asdict(cfg), "agent": agent, "seed": seed, "instance_sha256": h.hexdigest(),
+                        "instance_meta": mdp.meta, "agent_params": AGENT_PARAMS[agent], "zeta_theory": __version__})
+
+
+def _load_task(path: Path, settings: dict) -> dict | None:
+    """A saved task result, or None when missing, unreadable or computed with other settings."""
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(doc, dict) or doc.get("settings") != settings or not isinstance(doc.get("result"), dict):
+        return None
+    res = from_jsonable(doc["result"])
+    try:
+        for k, dtype in _ARRAYS.items():
+            res[k] = np.asarray(res[k], dtype=dtype)
+    except (KeyError, TypeError, ValueError):
+        return None
+    return res
 
 
 def _validate(args: argparse.Namespace):
@@ -166,7 +207,8 @@ def run(args: argparse.Namespace) -> int:
     ``results.json``::
 
         {"meta": {"command", "created", "versions", "seed", "runs", "steps", "reset_every", "k", "gamma",
-                  "record_every", "change", "workers", "dask", "wall_seconds", "task_cpu_seconds",
+                  "record_every", "change", "workers", "dask", "wall_seconds", "n_tasks_run",
+                  "n_tasks_resumed", "task_cpu_seconds",
                   "instance": {...},
                   "agent_params": AGENT_PARAMS, "claims_rule": str},
          "experiments": {"<e>": {"config": {...}, "changed_states": [[...] per run] | null,
@@ -188,12 +230,24 @@ def run(args: argparse.Namespace) -> int:
     inst_meta, path = _instance_meta(mdp, cfgs[exps[0]].gamma)
     # longest tasks first, for load balance over workers
     order = ("zeta-EB", "BEB", "zeta-R-MAX", "R-MAX", "epsilon-greedy")
-    tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed)) for a in order for e in exps]
     results: dict = {e: {} for e in exps}
+    tasks_dir = out / "tasks"
+    tasks_dir.mkdir(exist_ok=True)
+    settings = {(e, a): _task_settings(cfgs[e], mdp, a, seed) for a in order for e in exps}
+    tasks = []
+    for a in order:
+        for e in exps:
+            res = _load_task(tasks_dir / f"{e}-{a}.json", settings[e, a]) if args.resume else None
+            if res is None:
+                tasks.append(((e, a), (asdict(cfgs[e]), mdp, a, seed)))
+            else:
+                results[e][a] = res
+    n_resumed = len(settings) - len(tasks)
     t0 = time.perf_counter()
-    # Ctrl-C or SIGTERM cancels the tasks not yet started (no partial output files are written)
+    # Ctrl-C or SIGTERM cancels the tasks not yet started; each finished task is already saved
     with sigterm_as_interrupt(), executor(args.workers, args.dask) as ex:
         for (e, a), res in run_tasks(_task, tasks, ex):
+            atomic_write_json(tasks_dir / f"{e}-{a}.json", {"settings": settings[e, a], "result": res})
             results[e][a] = res
     wall = time.perf_counter() - t0
     results = {e: {a: results[e][a] for a in AGENT_NAMES} for e in exps}
@@ -240,6 +294,7 @@ def run(args: argparse.Namespace) -> int:
             "reset_every": cfgs[exps[0]].reset_every, "k": cfgs[exps[0]].k, "gamma": cfgs[exps[0]].gamma,
             "record_every": record_every, "change": args.change, "change_at": cfgs[exps[0]].change_at,
             "workers": args.workers, "dask": args.dask, "wall_seconds": wall,
+            "n_tasks_run": len(tasks), "n_tasks_resumed": n_resumed,
             "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
             "instance": inst_meta,
             "agent_params": AGENT_PARAMS, "claims": [list(c) for c in CLAIMS],

@@ -480,15 +480,9 @@ def args_of(tasks, key):
 
 def _numeric(docs):
     """Undo to_jsonable's strings for non-finite floats in task results read back from JSON."""
-    def fix(x):
-        if isinstance(x, dict):
-            return {k: fix(v) for k, v in x.items()}
-        if isinstance(x, list):
-            return [fix(v) for v in x]
-        if x in ("inf", "-inf", "nan"):
-            return float(x)
-        return x
-    return [fix(d) for d in docs]
+    from ._io import from_jsonable
+
+    return [from_jsonable(d) for d in docs]
 
 
 # ----------------------------------------------------------------------------------------- plots
