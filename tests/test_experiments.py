@@ -95,9 +95,11 @@ def test_slowdown_claim():
     assert c["1c"]["verdict"] == "reproduced"
 
 
-def test_cli_end_to_end(tmp_path):
+def test_cli_end_to_end(tmp_path, capsys):
     out = tmp_path / "out"
     assert run(parse("--experiment", "3", "--runs", "2", "--steps", "90", "--out", str(out))) == 0
+    printed = capsys.readouterr().out
+    assert "3a " in printed and "3b " in printed and "1a " not in printed and str(out / "report.md") in printed
     data = json.loads((out / "results.json").read_text())
     assert set(data) == {"meta", "experiments"}
     assert data["meta"]["seed"] == 0 and data["meta"]["instance"]["instance_seed"] == 34

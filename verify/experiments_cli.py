@@ -319,4 +319,9 @@ def run(args: argparse.Namespace) -> int:
     if mdp.n_states == 25:
         plot_environment(mdp, path, out / "environment.png")
     atomic_write_text(out / "report.md", _report(meta, exps_out, claims_all))
+    print(f"{'claim':6s} {'paper metric':15s} {'agent policy':15s} text")
+    agent_verdicts = {(c["experiment"], c["id"]): c["verdict"] for c in claims_all["agent_error"]}
+    for c in claims_all["model_error"]:
+        print(f"{c['id']:6s} {c['verdict']:15s} {agent_verdicts.get((c['experiment'], c['id']), ''):15s} {c['claim']}")
+    print(f"{len(tasks)} tasks run, {n_resumed} resumed, {wall:.1f} s; report: {out / 'report.md'}")
     return 0
