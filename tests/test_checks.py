@@ -160,10 +160,13 @@ def test_mc_detects_a_real_eq11_violation_and_confirms_a_holding_bound():
     assert bad.details["method"] == "mc"
     assert bad.verdict == "fails" and bad.counterexample["n"] == 3
     assert bad.p_fail < 1e-6
-    good = check_eq12(Case("g", p=(0.5, 0.5), prior=0.1, k=1, n=(5, 8, 12)), budget=MC, rng=1)
+    case = Case("g", p=(0.5, 0.5), prior=0.1, k=1, n=(5, 8, 12))
+    good = check_eq12(case, budget=MC, rng=1)
     assert good.verdict == "holds"
+    exact = check_eq12(case, budget="quick", rng=1)          # small n: exact enumeration
+    assert exact.details["method"] == "exact"
     lo, hi = good.ci
-    assert lo <= good.statistic <= hi
+    assert lo <= exact.statistic <= hi                       # the Monte-Carlo interval covers the truth
 
 
 def test_mc_near_the_bound_is_inconclusive_not_a_verdict():
@@ -191,7 +194,8 @@ def test_holm_demotes_weak_monte_carlo_fails_only():
     ok = [CheckResult("lemma1", case, "holds", -2.0, (-2.1, -1.9), {}, None, 1.0) for _ in range(8)]
     out = apply_holm([weak, exact, *ok], alpha=0.01)
     assert out[0].verdict == "inconclusive" and "Holm" in out[0].details["reason"]
-    assert out[1].verdict == "fails"
+    assert out[0].details["verdict_before_holm"] == "fails" and out[0].counterexample is None
+    assert out[1].verdict == "fails" and out[1].counterexample == {"n": 3}
     assert all(o.verdict == "holds" for o in out[2:])
 
 
@@ -253,7 +257,7 @@ def test_mc_lemma1_with_control_variate_holds_for_a_correct_learner_and_catches_
     good = Case("cv", p=(0.6, 0.4), prior=1.0, k=2, n=(15, 30, 60, 120, 240), learner=PlainDirichlet(0.4))
     r = check_lemma1(good, budget=MC, rng=0)
     assert r.details["method"] == "mc" and r.verdict == "holds"
-    assert r.ci[0] <= r.statistic <= r.ci[1]
+    assert -2.3 < r.ci[0] and r.ci[1] < -1.75                # near the predicted -2, clear of the fail rule
     bad = Case("s", p=(0.7, 0.3), prior=1.0, k=2, n=(20, 40, 80, 160, 320, 640), learner=GrowingPriorLearner())
     rb = check_lemma1(bad, budget=MC, rng=0)
     assert rb.details["method"] == "mc" and rb.verdict == "fails" and rb.statistic > -1.75

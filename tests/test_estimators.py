@@ -149,11 +149,11 @@ def test_saboteurs_are_caught(prior):
     def differs(a, b):
         return not close(a, b)
 
-    bad = find(seqs, lambda s: differs(_no_leave_one_out(*zt.split_sequence(s, 2, S), learner),
-                                       ref.literal_zeta_hat(s, 2, S, learner)))
-    assert bad.size >= 5
-    bad = find(seqs, lambda s: differs(_k_off_by_one(s, 2, learner), zt.zeta_hat(*zt.split_sequence(s, 2, S), learner)))
-    assert bad.size >= 5
-    bad = find(seqs, lambda s: differs(_nu_divided_by_n(np.bincount(s, minlength=S), learner),
-                                       ref.literal_cv_variance(s, S, learner)))
-    assert bad.size >= 5
+    # find raises when no sequence tells a saboteur from the definition; the found one must differ
+    sabotaged = [
+        lambda s: differs(_no_leave_one_out(*zt.split_sequence(s, 2, S), learner), ref.literal_zeta_hat(s, 2, S, learner)),
+        lambda s: differs(_k_off_by_one(s, 2, learner), zt.zeta_hat(*zt.split_sequence(s, 2, S), learner)),
+        lambda s: differs(_nu_divided_by_n(np.bincount(s, minlength=S), learner), ref.literal_cv_variance(s, S, learner)),
+    ]
+    for caught in sabotaged:
+        assert caught(find(seqs, caught))

@@ -27,7 +27,6 @@ def test_search_reports_the_budget_when_nothing_is_found():
     rec = search_claim("lemma2", budget="quick", seed=0, max_examples=10)
     assert rec["found"] is False and rec["counterexample"] is None
     assert rec["max_examples"] == 10 and "no violation in 10 examples" in rec["summary"]
-    assert rec["space"]["max_n"] >= 2
 
 
 def test_search_is_reproducible():

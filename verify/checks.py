@@ -29,7 +29,7 @@ from .stats import (REL_TOL, Estimate, binom_p_greater, clopper_pearson, holm, k
                     p_greater, proportion, var_ratio, variance, wls_fit, z_quantile)
 
 __all__ = ["CheckResult", "CHECKS", "VERDICTS", "check_lemma1", "check_eq11", "check_eq12",
-           "check_lemma2", "check_lemma3", "check_lemma4", "RUN_CHECKS", "run_checks", "apply_holm", "LEMMA1_SLOPE_TOL",
+           "check_lemma2", "check_lemma3", "check_lemma4", "RUN_CHECKS", "run_checks", "apply_holm", "holm_outcome", "LEMMA1_SLOPE_TOL",
            "LEMMA2_MIN_DECAY"]
 
 VERDICTS = ("holds", "fails", "inconclusive")
@@ -660,19 +660,28 @@ def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[Che
     return [CHECKS[c](case, budget=budget, cache=cache) for c in claims]
 
 
+def holm_outcome(verdict: str, rejected: bool, adjusted_p: float, n_checks: int, alpha: float) -> tuple[str, str | None]:
+    """One check's verdict after Holm over ``n_checks`` checks: a "fails" whose adjusted p-value
+    is not rejected becomes "inconclusive" (returned with the reason); anything else stays."""
+    if verdict == "fails" and not rejected:
+        return "inconclusive", (f"violation not significant after Holm over {n_checks} checks "
+                                f"(adjusted p={adjusted_p:.3g} > {alpha})")
+    return verdict, None
+
+
 def apply_holm(results: list[CheckResult], alpha: float) -> list[CheckResult]:
-    """Holm over the ``p_fail`` of all checks of a run: a "fails" whose adjusted p-value exceeds
-    ``alpha`` becomes "inconclusive" (exact fails have p = 0 and always stay)."""
+    """Holm over the ``p_fail`` of all checks of a run (:func:`holm_outcome`; exact fails have
+    p = 0 and always stay). ``details`` gains ``holm_adjusted_p_fail`` and ``verdict_before_holm``;
+    a demoted check loses its counterexample."""
     if not results:
         return []
     reject, adj = holm([r.p_fail for r in results], alpha, statsmodels=True)
     out = []
     for r, rej, a in zip(results, reject, adj):
-        details = dict(r.details)
-        details["holm_adjusted_p_fail"] = float(a)
-        verdict, counter = r.verdict, r.counterexample
-        if r.verdict == "fails" and not rej:
-            verdict = "inconclusive"
-            details["reason"] = f"violation not significant after Holm over {len(results)} checks (adjusted p={a:.3g})"
+        details = dict(r.details, holm_adjusted_p_fail=float(a), verdict_before_holm=r.verdict)
+        verdict, reason = holm_outcome(r.verdict, rej, a, len(results), alpha)
+        counter = r.counterexample
+        if reason is not None:
+            details["reason"], counter = reason, None
         out.append(dataclasses.replace(r, verdict=verdict, details=details, counterexample=counter))
     return out

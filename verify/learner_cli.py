@@ -105,7 +105,7 @@ def _check_dicts(statuses) -> list[dict]:
         seen.add(id(r))
         d = to_jsonable(r.to_dict())
         d["case_key"] = r.case.key()
-        d["verdict_before_holm"] = d["verdict"]
+        d["verdict_before_holm"] = r.details.get("verdict_before_holm", d["verdict"])
         d["holm_adjusted_p_fail"] = r.details.get("holm_adjusted_p_fail", d.get("p_fail"))
         out.append(d)
     return out

@@ -67,23 +67,20 @@ def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> 
 
 
 def apply_holm_dicts(checks: list[dict], alpha: float) -> list[dict]:
-    """Holm over ``p_fail`` of all checks: a Monte-Carlo "fails" not significant after the
-    correction becomes "inconclusive" (exact fails have ``p_fail = 0`` and stay)."""
+    """:func:`verify.checks.apply_holm` for check records read back from case files (dicts):
+    ``verdict_before_holm`` and ``holm_adjusted_p_fail`` are added at the top level."""
+    from .checks import holm_outcome
+
     if not checks:
         return checks
     pv = [float(c["p_fail"]) if isinstance(c.get("p_fail"), (int, float)) else 1.0 for c in checks]
     reject, adj = holm(pv, alpha, statsmodels=True)
     out = []
     for c, rej, a in zip(checks, reject, adj):
-        c = dict(c)
-        c["verdict_before_holm"] = c["verdict"]
-        c["holm_adjusted_p_fail"] = float(a)
-        if c["verdict"] == "fails" and not rej:
-            c["verdict"] = "inconclusive"
-            d = dict(c["details"])
-            d["reason"] = (f"violation not significant after Holm over {len(checks)} checks "
-                           f"(adjusted p={a:.3g} > {alpha})")
-            c["details"] = d
+        c = dict(c, verdict_before_holm=c["verdict"], holm_adjusted_p_fail=float(a))
+        c["verdict"], reason = holm_outcome(c["verdict"], rej, a, len(checks), alpha)
+        if reason is not None:
+            c["details"] = dict(c["details"], reason=reason)
             c["counterexample"] = None
         out.append(c)
     return out
