@@ -17,7 +17,6 @@ import time
 
 import numpy as np
 
-import zeta_theory as zt
 from verify.cases import Budget, Case
 from verify.checks import run_checks
 from verify.stats import clopper_pearson

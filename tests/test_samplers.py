@@ -5,11 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
 
 import zeta_theory as zt
-from verify.cases import BUDGETS, Budget, Case
-from verify.samplers import (SampleCache, compositions, dirichlet_marginal, exact_sample, mc_sample, sample,
+from verify.cases import Budget, Case
+from verify.samplers import (SampleCache, compositions, dirichlet_marginal, exact_sample, mc_sample,
                              support_enumeration_size)
 from verify.stats import mean, var_ratio, variance
 from verify.strategies import priors, probability_vectors, sizes

@@ -137,22 +137,13 @@ def _grid_verdict(ests: list[Estimate], bound: float, alpha: float):
 
 
 # ------------------------------------------------------------------------------------ lemma 1
-def _c1(case: Case) -> float:
-    p = np.asarray(case.p)
-    a = case.prior_vector
-    return (np.count_nonzero(p > 0) - 1) / 2 + float(a[p == 0].sum())
-
-
 def _core_c1(case: Case) -> float:
-    try:
-        from zeta_theory.asymptotics import c1
+    from zeta_theory.asymptotics import c1
 
-        return float(c1(np.asarray(case.p), case.prior_vector))
-    except ImportError:  # pragma: no cover - the core is always there in a release
-        return _c1(case)
+    return float(c1(np.asarray(case.p), case.prior_vector))
 
 
-def _mean_rows(case: Case, cache: SampleCache, budget: Budget):
+def _mean_rows(case: Case, cache: SampleCache):
     """<zeta_hat> and <||T_hat - T||_1> per n, exact (marginals / enumeration) or Monte-Carlo."""
     rows = []
     for n in case.n:
@@ -257,7 +248,7 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     """
     budget, cache = _prepare(case, budget, rng, cache)
     alpha = budget.alpha
-    rows = _mean_rows(case, cache, budget)
+    rows = _mean_rows(case, cache)
     ns = [r["n"] for r in rows]
     ests = [r["mz"] for r in rows]
     n_min = asymptotic_n_min(case)
@@ -316,7 +307,6 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
         end = None
         for i in range(len(ns)):
-            pred = curve[i]["predicted_first_order"]
             if all(abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
                    if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"]) else False
                    for j in range(i, len(ns))):
@@ -434,7 +424,7 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     """
     budget, cache = _prepare(case, budget, rng, cache)
     alpha = budget.alpha
-    rows = _mean_rows(case, cache, budget)
+    rows = _mean_rows(case, cache)
     ns = [r["n"] for r in rows]
     curve = []
     for r in rows:

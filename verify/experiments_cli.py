@@ -131,9 +131,7 @@ def _validate(args: argparse.Namespace):
 
 
 def _instance_meta(mdp, gamma):
-    from zeta_theory.planning import policy_iteration
-
-    opt = policy_iteration(mdp.T, mdp.r, gamma)
+    opt = mdp.solve(gamma)
     meta = {k: v for k, v in mdp.meta.items()}
     meta.update({"n_states": mdp.n_states, "n_actions": mdp.n_actions, "start": mdp.start,
                  "reward_on_arrival": mdp.reward_on_arrival, "v_star_start": float(opt.V[mdp.start]),

@@ -424,7 +424,7 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     return out
 
 
-def _task_file(out, key) -> str:
+def _task_file(key) -> str:
     return "-".join(str(k) for k in key).replace(".", "p") + ".json"
 
 
@@ -446,19 +446,20 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     folder = Path(out) / "lemma4"
     folder.mkdir(parents=True, exist_ok=True)
     res, todo = {}, []
+    saved_args = {key: to_jsonable(args) for key, args in tasks}
     for key, args in tasks:
-        path = folder / _task_file(out, key)
+        path = folder / _task_file(key)
         if resume and path.exists():
             try:
                 doc = json.loads(path.read_text())
             except (OSError, ValueError):
                 doc = None
-            if isinstance(doc, dict) and doc.get("args") == to_jsonable(args):
+            if isinstance(doc, dict) and doc.get("args") == saved_args[key]:
                 res[key] = doc["result"]
                 continue
         todo.append((key, args))
     for key, r in run_tasks(run_task, todo, ex):
-        atomic_write_json(folder / _task_file(out, key), {"args": args_of(tasks, key), "result": r})
+        atomic_write_json(folder / _task_file(key), {"args": saved_args[key], "result": r})
         res[key] = to_jsonable(r)
     sweep = [res[k] for k, _ in tasks if k[0] == "sweep"]
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
@@ -472,12 +473,6 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     return chk
 
 
-def args_of(tasks, key):
-    from ._io import to_jsonable
-
-    return to_jsonable(dict(tasks)[key])
-
-
 def _numeric(docs):
     """Undo to_jsonable's strings for non-finite floats in task results read back from JSON."""
     from ._io import from_jsonable
@@ -486,8 +481,7 @@ def _numeric(docs):
 
 
 # ----------------------------------------------------------------------------------------- plots
-def _num(x):
-    return float(x) if not isinstance(x, str) else float(x)
+_num = float  # plotted values may be "inf"/"nan" strings from JSON; float() reads both
 
 
 def plot_lemma4(chk: dict, plots_dir, key: str) -> dict[str, str]:

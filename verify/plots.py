@@ -29,7 +29,7 @@ def _fig():
     return plt
 
 
-def _save(fig, path=None) -> bytes:
+def _save(fig) -> bytes:
     """The figure as PNG bytes (written to nothing here: see :func:`plot_case`)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=80)

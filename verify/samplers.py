@@ -30,6 +30,7 @@ from zeta_theory.exact import enumeration_size as _core_enumeration_size
 from zeta_theory.exact import multinomial_pmf
 
 from .cases import Budget, Case
+from .stats import ks_normal
 
 __all__ = ["Sample", "SampleCache", "compositions", "support_enumeration_size", "exact_sample",
            "mc_sample", "sample", "dirichlet_marginal", "MarginalMoments", "control_variate_mean"]
@@ -254,11 +255,7 @@ def dirichlet_marginal(p, prior, n: int, k: int) -> MarginalMoments:
         that = (c + a[j]) / (n + A)
         l1 += float(np.sum(pm * np.abs(that - p[j])))
         if 0 < p[j] < 1:
-            x = math.sqrt(n) * (that - p[j])
-            F = np.cumsum(pm)
-            Fm = np.concatenate([[0.0], F[:-1]])
-            G = sps.norm.cdf(x / math.sqrt(p[j] * (1 - p[j])))
-            ks = max(ks, float(np.max(np.maximum(np.abs(F - G), np.abs(Fm - G)))))
+            ks = max(ks, ks_normal(math.sqrt(n) * (that - p[j]), pm, math.sqrt(p[j] * (1 - p[j]))))
     with np.errstate(invalid="ignore"):
         mz = cv_h - cv_n
     return MarginalMoments(n, k, cv_n, cv_h, float(mz), l1, ks)

@@ -73,15 +73,10 @@ def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_exampl
     n_ex = budget.search_examples if max_examples is None else int(max_examples)
     exact_budget = _exact_budget(budget)
     calls = {"n": 0}
-    found_any = {"v": None}
 
     def violated(case: Case) -> bool:
         calls["n"] += 1
-        res = CHECKS[claim](case, budget=exact_budget, rng=0)
-        if res.verdict == "fails":
-            found_any["v"] = res
-            return True
-        return False
+        return CHECKS[claim](case, budget=exact_budget, rng=0).verdict == "fails"
 
     t0 = time.perf_counter()
     record: dict[str, Any] = {"claim": claim, "max_examples": n_ex, "space": dict(SEARCH_SPACE, min_n=min_n),

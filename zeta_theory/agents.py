@@ -133,7 +133,7 @@ class Strategy:
         return out
 
 
-def _per_pair(x, name, agent, *, low, low_open=False, integer=False):
+def _per_pair(x, name, agent, *, low, low_open=False):
     arr = np.asarray(x, dtype=np.float64)
     if arr.ndim == 0:
         v = check_real(float(arr), name, low=low, low_open=low_open)

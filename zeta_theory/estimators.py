@@ -107,7 +107,7 @@ def cv_loss(counts: Any, learner: Any) -> np.ndarray:
         Successor counts (whole numbers, int or float dtype), at least one sample per dataset.
     learner : Learner
     """
-    return cv_and_variance(counts, learner)[0]
+    return _cv_nu_unchecked(_checked(counts, "counts", learner), learner, False)[0]
 
 
 def cv_variance(counts: Any, learner: Any) -> np.ndarray:

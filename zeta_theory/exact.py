@@ -165,7 +165,7 @@ def moments(p: Any, n: int, k: int, learner: Any, *, max_size: float = DEFAULT_M
 
     heads, tails, fulls = compositions(n - k, sp), compositions(k, sp), compositions(n, sp)
     ph, pt, pc = multinomial_pmf(heads, ps), multinomial_pmf(tails, ps), multinomial_pmf(fulls, ps)
-    cv_h = _cv_nu_unchecked(embed(heads), learner)[0]
+    cv_h = _cv_nu_unchecked(embed(heads), learner, False)[0]
     full_counts = embed(fulls)
     cv_c, nu_c = _cv_nu_unchecked(full_counts, learner)
     probs_c = np.asarray(learner.predict(full_counts), dtype=np.float64)

@@ -110,7 +110,7 @@ def run_agent(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, n_steps: int, 
         raise ValueError(f"env_seeds has {len(env)} seeds for {R} runs")
     ri = np.arange(R)
     start = mdp.start
-    arrival = mdp.R.ndim == 1
+    arrival = mdp.reward_on_arrival
     if (agent.reward_kind == "arrival") != arrival:
         raise ValueError(f"agent reward_kind={agent.reward_kind!r} does not match R of shape {mdp.R.shape}")
     R_state = mdp.R
@@ -191,7 +191,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
     out = {}
     common = dict(gamma=cfg.gamma, seeds=agent_seeds, r_max=float(max(mdp.R.max(), 0.0) or 1.0),
                   planner=cfg.planner, replan_every=cfg.replan_every,
-                  reward_kind="arrival" if mdp.R.ndim == 1 else "state_action")
+                  reward_kind="arrival" if mdp.reward_on_arrival else "state_action")
     p_rm, p_beb = params["R-MAX"], params["BEB"]
     m_inf = np.full((S, A), float(p_rm["m_other"]))
     m_inf[noisy] = float(p_rm["m_noisy"])

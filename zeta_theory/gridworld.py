@@ -35,7 +35,6 @@ import numpy as np
 
 from ._validation import as_rng, check_choice, check_int, check_real
 from .mdp import FiniteMDP, check_transitions
-from .planning import policy_iteration
 
 __all__ = [
     "N_ROWS", "N_COLS", "START", "GOAL", "NEGATIVE", "NOISY", "ACTIONS", "READINGS",
@@ -192,7 +191,7 @@ def has_property(mdp: FiniteMDP, gamma: float = GAMMA, *, noisy=None, negative=N
     noisy = mdp.meta.get("noisy", NOISY) if noisy is None else noisy
     negative = mdp.meta.get("negative", NEGATIVE) if negative is None else negative
     goal = mdp.meta.get("goal", GOAL) if goal is None else goal
-    pol = policy_iteration(mdp.T, mdp.r, gamma).policy
+    pol = mdp.solve(gamma).policy
     path = most_likely_path(mdp, pol, stop=goal)
     bad = set(int(x) for x in noisy) | set(int(x) for x in negative)
     return path[-1] == goal and not (set(path) & bad)
@@ -261,7 +260,7 @@ def permute_state_actions(T: np.ndarray, states, rng=None) -> np.ndarray:
 
 
 def _path_states(mdp: FiniteMDP, gamma: float, include_goal: bool) -> list[int]:
-    pol = policy_iteration(mdp.T, mdp.r, gamma).policy
+    pol = mdp.solve(gamma).policy
     goal = mdp.meta.get("goal")
     path = most_likely_path(mdp, pol, stop=goal)
     return [s for s in dict.fromkeys(path) if include_goal or s != goal]

@@ -20,7 +20,6 @@ import numpy as np
 from ._validation import check_int, check_real
 from .agents import LockstepAgent, Strategy
 from .mdp import FiniteMDP, policy_evaluation
-from .planning import policy_iteration
 
 __all__ = ["mdp_from_gym", "run_gym"]
 
@@ -104,7 +103,7 @@ def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed
         raise TypeError("strategy_factory() must return a Strategy")
     agent = LockstepAgent(S, A, strategy, gamma=gamma, seeds=[x[1] for x in run_seeds],
                           reward_kind="state_action", r_max=float(max(mdp.R.max(), 0.0) or 1.0), **agent_kwargs)
-    opt = policy_iteration(mdp.T, mdp.r, gamma)
+    opt = mdp.solve(gamma)
     v_star = float(isd @ opt.V)
     states = np.array([int(e.reset(seed=int(x[0].generate_state(1)[0]))[0]) for e, x in zip(envs, run_seeds)])
     steps = list(range(0, n_steps, record_every)) + [n_steps]

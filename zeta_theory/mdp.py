@@ -14,6 +14,8 @@ Conventions
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -205,10 +207,12 @@ class FiniteMDP:
         """True when ``R`` is per state and received on arriving in it."""
         return self.R.ndim == 1
 
-    @property
+    @functools.cached_property
     def r(self) -> np.ndarray:
-        """Expected immediate reward ``r[s, a]``."""
-        return expected_rewards(self.T, self.R, "arrival" if self.R.ndim == 1 else "state_action")
+        """Expected immediate reward ``r[s, a]`` (computed once; read-only like ``T`` and ``R``)."""
+        r = expected_rewards(self.T, self.R, "arrival" if self.reward_on_arrival else "state_action")
+        r.setflags(write=False)
+        return r
 
     @property
     def r_max(self) -> float:

@@ -50,7 +50,7 @@ import numpy as np
 from ._validation import as_rng, check_choice, check_int, check_real
 from .agents import LockstepAgent, RMax, RunStreams, ZetaRMax
 from .mdp import FiniteMDP, random_mdp
-from .planning import policy_iteration
+from .planning import _policy_values, policy_iteration
 
 __all__ = [
     "GAMMA", "EPS_FRACTION", "CONCENTRATION", "MAX_SUCCESSORS", "HORIZON_PER_PAIR", "MIN_HORIZON",
@@ -200,12 +200,9 @@ class PACRun:
 
 
 def _values(T, r, policy, gamma, eye):
-    """Exact V^pi in the true MDP for deterministic policies (B, S): (I - gamma P) V = r_pi."""
-    S = policy.shape[-1]
-    si = np.arange(S)[None, :]
-    P = T[si, policy]
-    rp = r[si, policy]
-    return np.linalg.solve(eye - gamma * P, rp[..., None])[..., 0]
+    """Exact V^pi in the one true MDP T (S, A, S) for deterministic policies (B, S)."""
+    si = np.arange(policy.shape[-1])[None, :]
+    return _policy_values(T[si, policy], r[si, policy], gamma, eye)
 
 
 def measure_sample_complexity(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, horizon: int,

@@ -124,7 +124,12 @@ def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter:
     return PlanResult(V, Q, greedy(Q), residual, n, bool(np.all(residual < tol)))
 
 
-def _evaluate(T, r, policy, gamma, eye=None, idx=None):
+def _policy_values(P, rp, gamma, eye):
+    """``(I - gamma P)^-1 rp`` for rows ``P`` (k, S, S) and rewards ``rp`` (k, S) of policies."""
+    return np.linalg.solve(eye - gamma * P, rp[..., None])[..., 0]
+
+
+def _evaluate(T, r, policy, gamma, eye, idx=None):
     """Exact values of deterministic policies; T (B, S, A, S), r (B, S, A), policy (B, S).
 
     With ``idx``, only problems ``idx`` are evaluated (rows gathered without copying ``T``)."""
@@ -136,14 +141,10 @@ def _evaluate(T, r, policy, gamma, eye=None, idx=None):
     else:
         bi = idx[:, None]
         pol = policy[idx]
-    P = T[bi, si, pol]
-    rp = r[bi, si, pol]
-    M = (np.eye(S) if eye is None else eye) - gamma * P
-    return np.linalg.solve(M, rp[..., None])[..., 0]
+    return _policy_values(T[bi, si, pol], r[bi, si, pol], gamma, eye)
 
 
-def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, tol: float = 1e-10,
-                     V0=None, stale=None) -> PlanResult:
+def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, tol: float = 1e-10) -> PlanResult:
     """Exact policy iteration, batched: evaluate by linear solve, improve greedily, repeat.
 
     An action is switched only when it improves ``Q`` by more than ``tol * (1 + |Q|)`` (so ties
@@ -161,14 +162,8 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
         policy = np.argmax(rb, axis=-1)
     else:
         policy = np.array(np.broadcast_to(policy0, batch + (S,)), dtype=np.intp).reshape(B, S)
-    eye = np.eye(S)
-    if V0 is not None and stale is not None and policy0 is not None:
-        V = np.array(np.broadcast_to(V0, batch + (S,)), dtype=np.float64).reshape(B, S)
-        stale_b = np.broadcast_to(stale, batch).reshape(B)
-    else:
-        V = np.zeros((B, S))
-        stale_b = np.ones(B, dtype=bool)
-    V, Q, policy, residual, n, converged = _pi_core(Tb, rb, gamma, policy, V, stale_b, eye, max_iter, tol)
+    V, Q, policy, residual, n, converged = _pi_core(Tb, rb, gamma, policy, np.zeros((B, S)), np.ones(B, dtype=bool),
+                                                    np.eye(S), max_iter, tol)
     return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
                       residual.reshape(batch), n, converged)
 
@@ -182,19 +177,17 @@ def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=
     bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
     idx = np.nonzero(stale)[0]
-    if idx.size and P0 is not None:
-        Pi, rpi = (P0, rp0) if idx.size == B else (P0[idx], rp0[idx])
-        Vi = np.linalg.solve(eye - gamma * Pi, rpi[..., None])[..., 0]
-        if idx.size == B:
+    whole = idx.size == B
+    if idx.size:
+        if P0 is None:
+            Vi = _evaluate(Tb, rb, policy, gamma, eye, None if whole else idx)
+        else:
+            Vi = _policy_values(P0, rp0, gamma, eye) if whole else _policy_values(P0[idx], rp0[idx], gamma, eye)
+        if whole:
             V = Vi
         else:
             V[idx] = Vi
-    elif idx.size == B:
-        V = _evaluate(Tb, rb, policy, gamma, eye)
-    elif idx.size:
-        V[idx] = _evaluate(Tb, rb, policy, gamma, eye, idx)
-    Tf = Tb.reshape(B, S * A, S)
-    Q = rb + gamma * np.matmul(Tf, V[..., None])[..., 0].reshape(B, S, A)
+    Q = bellman_q(Tb, rb, V, gamma)
     n = 0
     converged = False
     check = None  # problems to test for improvement: all at first, then those just re-evaluated
@@ -219,7 +212,7 @@ def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=
         # re-evaluate only the problems whose policy changed
         Va = _evaluate(Tb, rb, policy, gamma, eye, active)
         V[active] = Va
-        Q[active] = rb[active] + gamma * np.matmul(Tf[active], Va[..., None])[..., 0].reshape(active.size, S, A)
+        Q[active] = bellman_q(Tb[active], rb[active], Va, gamma)
         check = active
     residual = np.abs(_max_last(Q) - V).max(axis=-1)
     return V, Q, policy, residual, n, converged

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_choice, check_int, check_real
-from .estimators import MARGINS, _cv_nu_unchecked, add_margin
+from ._validation import check_int, check_real
+from .estimators import _cv_nu_unchecked, add_margin, margin_factor
 from .learners import DirichletLearner, check_learner_object
 
 __all__ = ["ProgressTracker"]
@@ -64,8 +64,8 @@ class ProgressTracker:
         if isinstance(learner, DirichletLearner):
             learner.pseudo_counts(Sp)
         self.alpha = check_real(alpha, "alpha", low=0.0)
-        self.margin = check_choice(margin, "margin", MARGINS)
-        self._factor = MARGINS[margin]
+        self._factor = margin_factor(margin)
+        self.margin = margin
         self.batched = n_runs is not None
         R = 1 if n_runs is None else check_int(n_runs, "n_runs", low=1)
         self.n_states, self.n_actions, self.n_successors, self.n_runs = S, A, Sp, R
@@ -97,22 +97,18 @@ class ProgressTracker:
         Batched (``n_runs=R``): arrays of shape (R,) (one transition per run, all runs in
         lockstep) or (T, R) (T lockstep steps, applied in order).
         """
-        s_arr = np.asarray(s)
+        shape = np.shape(s)
         if self.batched:
-            if s_arr.ndim not in (1, 2) or s_arr.shape[-1] != self.n_runs:
-                raise ValueError(f"s has shape {s_arr.shape}, must be (n_runs,)=({self.n_runs},) or (T, {self.n_runs})")
-            shape = s_arr.shape
-        else:
-            if s_arr.ndim > 1:
-                raise ValueError(f"s has shape {s_arr.shape}, must be a scalar or 1-D (a batch in order)")
-            shape = s_arr.shape
+            if len(shape) not in (1, 2) or shape[-1] != self.n_runs:
+                raise ValueError(f"s has shape {shape}, must be (n_runs,)=({self.n_runs},) or (T, {self.n_runs})")
+        elif len(shape) > 1:
+            raise ValueError(f"s has shape {shape}, must be a scalar or 1-D (a batch in order)")
         s_arr = self._check_index(s, "s", self.n_states, shape)
         a_arr = self._check_index(a, "a", self.n_actions, shape)
         sn_arr = self._check_index(s_next, "s_next", self.n_successors, shape)
         if self.batched:
-            steps = (s_arr, a_arr, sn_arr) if s_arr.ndim == 1 else None
-            if steps is not None:
-                self._step(*steps)
+            if s_arr.ndim == 1:
+                self._step(s_arr, a_arr, sn_arr)
             else:
                 for t in range(shape[0]):
                     self._step(s_arr[t], a_arr[t], sn_arr[t])
