@@ -112,7 +112,9 @@ def _check_dicts(statuses) -> list[dict]:
 
 
 def _learner_section(statuses, label: str, learner_repr: str) -> str:
-    counts = {k: sum(s.status == k for s in statuses) for k in ("passed", "failed", "xfail", "skipped")}
+    from .figures import status_counts
+
+    counts = status_counts(statuses)
     L = ["## Learner checks", "",
          f"Learner `{label}` = `{learner_repr}`: {len(statuses)} checks, {counts['passed']} passed, "
          f"**{counts['failed']} failed**, {counts['xfail']} xfail, {counts['skipped']} skipped.", "",
@@ -129,7 +131,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify learner``; prints one line per check and a summary."""
     from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, to_jsonable, versions, write_csv
     from .cases import get_budget
-    from .learner_checks import check_learner, learner_checks
+    from .figures import status_counts
+    from .learner_checks import check_learner
 
     t0 = time.time()
     learner, label = load_learner(args.target)
@@ -138,8 +141,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     expected = _parse_xfail(getattr(args, "xfail", []))
     cases = args.cases if args.cases else None
-    # validate claims, cases and --xfail names before writing anything
-    learner_checks(learner, claims=args.claims, cases=cases, budget=budget)
+    # check_learner validates claims and cases before running anything; nothing is written before
     statuses = check_learner(learner, claims=args.claims, cases=cases, budget=budget, rng=args.seed,
                              on_fail=None, expected_failures=expected)
     out = ensure_out_dir(args.out)
@@ -148,10 +150,11 @@ def run(args: argparse.Namespace) -> int:
         learner_repr = repr(learner)
     except Exception:  # pragma: no cover - a broken __repr__
         learner_repr = type(learner).__name__
+    n_cases = len({c["case"]["name"] for c in checks})
     meta = {
         "versions": versions(), "seed": args.seed, "budget": asdict(budget),
         "claims": list(args.claims) if args.claims else None, "learner": {"target": label, "repr": learner_repr},
-        "n_cases": len({c["case"]["name"] for c in checks}), "n_cases_run": len({c["case"]["name"] for c in checks}),
+        "n_cases": n_cases, "n_cases_run": n_cases,
         "n_cases_resumed": 0, "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
@@ -159,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
         "command": " ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
     }
     rows = [s.to_dict() for s in statuses]
-    write_csv(out / "learner_checks.csv", [{k: v for k, v in r.items()} for r in rows])
+    write_csv(out / "learner_checks.csv", rows)
     if checks:
         from .report import write_outputs
 
@@ -174,9 +177,8 @@ def run(args: argparse.Namespace) -> int:
                                                           "search": []}))
     for s in statuses:
         print(f"[{s.status.upper():7}] {s.message}")
-    n_fail = sum(s.status == "failed" for s in statuses)
-    counts = {k: sum(s.status == k for s in statuses) for k in ("passed", "failed", "xfail", "skipped")}
+    counts = status_counts(statuses)
     print(f"{label}: {len(statuses)} checks: {counts['passed']} passed, {counts['failed']} failed, "
           f"{counts['xfail']} xfail, {counts['skipped']} skipped; wall time {meta['wall_time_s']:.1f} s; "
           f"report: {report}")
-    return 1 if n_fail else 0
+    return 1 if counts["failed"] else 0
