@@ -235,3 +235,20 @@ def test_negative_rules_against_the_tracker():
         want = np.maximum(zh + 0.5 * np.sqrt(nu), 0.0) if negative == "clip" else np.abs(zh) + 0.5 * np.sqrt(nu)
         assert defined.sum() > 10 and (zh < 0).any()
         assert np.allclose(s.zeta_values()[defined], want)
+
+
+@settings(max_examples=20, deadline=None)
+@given(S=st.integers(2, 6), A=st.integers(1, 3), n_runs=st.integers(1, 3), seed=st.integers(0, 2**20),
+       kind=st.sampled_from(["arrival", "state_action"]), prior=st.booleans())
+def test_cached_model_rewards_equal_a_full_recomputation(S, A, n_runs, seed, kind, prior):
+    """The agent keeps r_hat = T_hat R_hat up to date row by row; rewards here are random on every
+    visit, so R_hat keeps changing and whole runs must be recomputed too."""
+    rng = np.random.default_rng(seed)
+    strat = BEB(beta=0.5, prior=np.full((S, A, S), 0.3)) if prior else RMax(m=2)
+    ag = LockstepAgent(S, A, strat, gamma=0.9, seeds=list(range(n_runs)), reward_kind=kind)
+    for _ in range(30):
+        s, a, s2 = (rng.integers(0, n, n_runs) for n in (S, A, S))
+        ag.observe(s, a, s2, rng.choice([0.0, 1.0, -0.5], n_runs))
+        want = (np.einsum("rsat,rt->rsa", ag.T_hat, ag.R_hat) if kind == "arrival" else ag.R_hat)
+        assert np.allclose(ag.model_rewards(), want, rtol=1e-12, atol=1e-12)
+        assert np.all(ag.last_residual < 1e-9)

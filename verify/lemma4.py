@@ -432,7 +432,12 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     b = get_pac_budget(budget)
     seed = _seed_from(rng)
     tasks = sweep_tasks(case, b, seed)
-    res = dict(run_tasks(run_task, tasks, executor or SerialExecutor()))
+    return _analyse_tasks(case, b, seed, tasks, dict(run_tasks(run_task, tasks, executor or SerialExecutor())))
+
+
+def _analyse_tasks(case, b, seed, tasks, res) -> CheckResult:
+    """The CheckResult of the sweep ``tasks`` whose results ``res`` are keyed by task key; the
+    root ``seed`` is recorded in the details and in any counterexample."""
     sweep = [res[k] for k, _ in tasks if k[0] == "sweep"]
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
     out = analyse(case, b, sweep, phase)
@@ -453,7 +458,7 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     import time
     from pathlib import Path
 
-    from ._io import atomic_write_json, to_jsonable
+    from ._io import atomic_write_json, from_jsonable, to_jsonable
     from .execution import run_tasks
 
     t0 = time.perf_counter()
@@ -479,23 +484,12 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     for key, r in run_tasks(run_task, todo, ex):
         atomic_write_json(folder / _task_file(key), {"args": saved_args[key], "result": r})
         res[key] = to_jsonable(r)
-    sweep = [res[k] for k, _ in tasks if k[0] == "sweep"]
-    phase = [res[k] for k, _ in tasks if k[0] == "phase"]
-    result = analyse(case, b, _numeric(sweep), _numeric(phase))
-    result.details["seed"] = seed
-    if result.counterexample is not None:
-        result.counterexample["seed"] = seed
+    # non-finite floats come back from JSON as strings
+    result = _analyse_tasks(case, b, seed, tasks, {k: from_jsonable(v) for k, v in res.items()})
     chk = to_jsonable(result.to_dict())
     chk["case_key"] = case.key()
     chk["case_wall_time_s"] = time.perf_counter() - t0
     return chk
-
-
-def _numeric(docs):
-    """Undo to_jsonable's strings for non-finite floats in task results read back from JSON."""
-    from ._io import from_jsonable
-
-    return [from_jsonable(d) for d in docs]
 
 
 # ----------------------------------------------------------------------------------------- plots

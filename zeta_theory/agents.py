@@ -59,7 +59,7 @@ import numpy as np
 from ._validation import as_rng, check_choice, check_int, check_real
 from .estimators import add_margin, margin_factor
 from .learners import DirichletLearner
-from .planning import _pi_core, value_iteration
+from .planning import _max_last, _pi_core, value_iteration
 from .tracker import ProgressTracker
 
 __all__ = [
@@ -262,7 +262,7 @@ class _ZetaBase(Strategy):
                                      n_runs=agent.n_runs)
 
     def observe(self, agent, s, a, s_next):
-        self._prog.update(s, a, s_next)
+        self._prog._step(s, a, s_next)  # indices validated by LockstepAgent.observe
 
     def zeta_values(self) -> np.ndarray:
         """zeta after the negative-value rule, +inf (or 0) where undefined (n <= k)."""
@@ -365,10 +365,12 @@ class LockstepAgent:
         prior = strategy.model_prior(self)
         self._prior, self._prior_tot = _prior_counts(prior, self)
         self._init_model()
+        self._r_hat = self._full_model_rewards()
         self.policy = np.zeros((R, S), dtype=np.intp)
         self.model_policy = np.zeros((R, S), dtype=np.intp)
         self.V = np.zeros((R, S))
-        self.last_residual = np.zeros(R)
+        self._Q = None
+        self._residual = np.zeros(R)
         self._steps_since_plan = 0
         self.n_plans = 0
         #: policy-iteration improvement checks summed over plans (with R runs in lockstep a plan
@@ -443,10 +445,19 @@ class LockstepAgent:
             raise self._out_of_range(s, a, s_next) from None
         self.n[ri, s, a] += 1
         if self.reward_kind == "arrival":
+            old = self.R_hat[ri, s_next]
             self.R_hat[ri, s_next] = reward
+            moved = np.flatnonzero(self.R_hat[ri, s_next] != old)
         else:  # running mean of the rewards seen for the pair
             self.R_hat[ri, s, a] += (reward - self.R_hat[ri, s, a]) / self.n[ri, s, a]
         self._update_rows(s, a)
+        # the model rewards change in the updated rows, and everywhere in a run whose R_hat changed
+        if self.reward_kind == "arrival":
+            self._r_hat[ri, s, a] = np.einsum("rs,rs->r", self.T_hat[ri, s, a], self.R_hat)
+            if moved.size:
+                self._r_hat[moved] = self._full_model_rewards(moved)
+        else:
+            self._r_hat[ri, s, a] = self.R_hat[ri, s, a]
         self._touched.append((s, a))
         self.strategy.observe(self, s, a, s_next)
         self._steps_since_plan += 1
@@ -454,13 +465,27 @@ class LockstepAgent:
             self.plan()
 
     # -- planning
+    def _full_model_rewards(self, runs=None) -> np.ndarray:
+        if self.reward_kind == "state_action":
+            return self.R_hat.copy() if runs is None else self.R_hat[runs]
+        T, Rh = (self.T_hat, self.R_hat) if runs is None else (self.T_hat[runs], self.R_hat[runs])
+        S, A = self.n_states, self.n_actions
+        return np.matmul(T.reshape(-1, S * A, S), Rh[..., None])[..., 0].reshape(-1, S, A)
+
     def model_rewards(self) -> np.ndarray:
         """``r_hat(s, a) = sum_s' T_hat(s, a, s') R_hat(s')`` (R, S, A), no bonus (state-action
-        rewards: the mean reward seen for the pair, 0 if never tried)."""
-        R, S, A = self.n_runs, self.n_states, self.n_actions
-        if self.reward_kind == "state_action":
-            return self.R_hat.copy()
-        return np.matmul(self.T_hat.reshape(R, S * A, S), self.R_hat[..., None])[..., 0].reshape(R, S, A)
+        rewards: the mean reward seen for the pair, 0 if never tried). Kept up to date by
+        :meth:`observe` (the rows just updated, and whole runs whose ``R_hat`` changed)."""
+        return self._r_hat.copy()
+
+    @property
+    def last_residual(self) -> np.ndarray:
+        """Sup-norm Bellman residual (R,) of the last plan's values in the planning model (exact
+        policy iteration: rounding level)."""
+        if self._Q is not None:
+            self._residual = np.abs(_max_last(self._Q) - self.V).max(axis=-1)
+            self._Q = None
+        return self._residual
 
     def planning_model(self) -> tuple[np.ndarray, np.ndarray]:
         """The (T, r) the acting policy is optimal for: model mean, bonus, optimistic unknown pairs.
@@ -502,7 +527,7 @@ class LockstepAgent:
         T, r = self.planning_model()
         if self.planner == "vi":
             res = value_iteration(T, r, self.gamma, V0=self.V, tol=self.vi_tol)
-            self.policy, self.V, self.last_residual = res.policy, res.V, res.residual
+            self.policy, self.V, self._residual, self._Q = res.policy, res.V, res.residual, None
         else:
             # runs whose rows under the current policy did not change keep their exact values
             bi, si = self._ri[:, None], self._si
@@ -513,13 +538,13 @@ class LockstepAgent:
                 stale = np.ones(self.n_runs, dtype=bool)
             else:
                 stale = (P != self._P_prev).reshape(self.n_runs, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
-            V, _, policy, residual, n, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye,
-                                                    P0=P, rp0=rp)
+            V, Q, policy, _, n, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye,
+                                             P0=P, rp0=rp, residual=False)
             if n > 1:  # some runs switched actions: their rows under the new policy
                 moved = np.flatnonzero((policy != self.policy).any(axis=1))
                 P[moved] = T[moved[:, None], si, policy[moved]]
                 rp[moved] = r[moved[:, None], si, policy[moved]]
-            self.policy, self.V, self.last_residual = policy, V, residual
+            self.policy, self.V, self._Q = policy, V, Q  # the residual is computed when asked for
             self.n_pi_checks += n
             self._P_prev, self._rp_prev = P, rp
         self._steps_since_plan = 0

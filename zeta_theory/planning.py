@@ -168,11 +168,11 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
                       residual.reshape(batch), n, converged)
 
 
-def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=None, rp0=None):
+def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=None, rp0=None, residual=True):
     """Policy iteration on validated (B, S, A, S) / (B, S, A) arrays; ``policy`` and ``V`` (B, S)
     are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False. ``P0``,
     ``rp0``: optional rows and rewards (B, S, S) / (B, S) of the initial ``policy`` (the caller
-    has them already)."""
+    has them already). ``residual=False`` skips the final residual (None is returned)."""
     B, S, A = rb.shape
     bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
@@ -214,8 +214,8 @@ def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=
         V[active] = Va
         Q[active] = bellman_q(Tb[active], rb[active], Va, gamma)
         check = active
-    residual = np.abs(_max_last(Q) - V).max(axis=-1)
-    return V, Q, policy, residual, n, converged
+    res = np.abs(_max_last(Q) - V).max(axis=-1) if residual else None
+    return V, Q, policy, res, n, converged
 
 
 def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray, np.ndarray]:
