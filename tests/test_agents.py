@@ -252,3 +252,26 @@ def test_cached_model_rewards_equal_a_full_recomputation(S, A, n_runs, seed, kin
         want = (np.einsum("rsat,rt->rsa", ag.T_hat, ag.R_hat) if kind == "arrival" else ag.R_hat)
         assert np.allclose(ag.model_rewards(), want, rtol=1e-12, atol=1e-12)
         assert np.all(ag.last_residual < 1e-9)
+
+
+def test_observe_terminated_and_bad_input():
+    ag = LockstepAgent(4, 2, RMax(m=3), gamma=0.9, seeds=[0, 1])
+    ag.observe(np.array([0, 0]), np.array([1, 1]), np.array([3, 2]), 1.0, terminated=np.array([True, False]))
+    assert ag.terminal[0, 3] and not ag.terminal[1].any()
+    T, r = ag.planning_model()
+    assert np.all(T[0, 3] == 0) and np.all(r[0, 3] == 0)  # value pinned at 0, not optimistic
+    assert np.all(r[1, 3] == pytest.approx(1 / 0.1))
+    before = ag.counts.copy()
+    for kw, match in (({"reward": np.zeros(3)}, "reward"), ({"terminated": np.array([1, 0])}, "terminated")):
+        args = {"reward": 0.0, **kw}
+        with pytest.raises(ValueError, match=match):
+            ag.observe(np.array([0, 1]), np.array([0, 0]), np.array([1, 1]), args["reward"],
+                       terminated=args.get("terminated"))
+    assert np.array_equal(ag.counts, before)
+    # mixed unsigned and signed indices are fine; states for act are checked
+    ag.observe(np.array([0, 1], dtype=np.uint64), np.array([0, 0]), np.array([1, 1]), 0.0)
+    for bad in ([-1, 0], [0, 4], [0.5, 1.0], [0]):
+        with pytest.raises(ValueError, match="states"):
+            ag.act(np.asarray(bad))
+    with pytest.raises(ValueError, match="prior"):
+        RMax(m=2, prior=-np.ones((4, 2, 4)))

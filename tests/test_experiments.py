@@ -264,8 +264,8 @@ def test_claims_rule_states_the_configured_numbers():
     from zeta_theory.experiments import claims_rule
 
     txt = claims_rule(ExperimentConfig(converge_tol_fraction=0.05, final_window_fraction=0.2, slowdown_factor=2.5))
-    assert "last 20 % of the steps" in txt and "tol = 5 % of V*(s_I)" in txt and "below 2.5" in txt
-    assert "tol = 2 % of V*(s_I)" in claims_rule(ExperimentConfig())
+    assert "last 20 % of the steps" in txt and "tol = 5 % of |V*(s_I)|" in txt and "below 2.5" in txt
+    assert "tol = 2 % of |V*(s_I)|" in claims_rule(ExperimentConfig())
 
 
 def test_agent_options_reach_the_agents_and_partial_overrides_merge():
@@ -361,8 +361,16 @@ def test_cli_unusable_paths_and_huge_sizes_are_one_line_errors(tmp_path):
     r = _cli("experiments", "--experiment", "1", "--runs", "1", "--steps", "20", "--out", str(out))
     assert r.returncode == 2 and "cannot use the path" in r.stderr and "tasks" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
-    r = _cli("experiments", "--experiment", "1", "--runs", "2", "--steps", str(10 ** 14), "--out", str(tmp_path / "m"))
-    assert r.returncode == 2 and "not enough memory" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = _cli("experiments", "--experiment", "1", "--runs", "100000", "--steps", str(10 ** 6), "--out", str(tmp_path / "m"))
+    assert r.returncode == 2 and "needs about" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "m").exists()
+    r = _cli("experiments", "--steps", str(10 ** 20), "--out", str(tmp_path / "m"))
+    assert r.returncode == 2 and "steps=" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    one = tmp_path / "one_action.npz"
+    np.savez(one, T=np.full((3, 1, 3), 1 / 3), R=np.array([0.0, 0.0, 1.0]))
+    r = _cli("experiments", "--instance", str(one), "--out", str(tmp_path / "e3"))
+    assert r.returncode == 2 and "n_actions=1" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "e3").exists()
     r = _cli("experiments", "--replan-every", "0", "--out", str(tmp_path / "never"))
     assert r.returncode == 2 and "replan_every=0" in r.stderr and not (tmp_path / "never").exists()
 
@@ -384,3 +392,22 @@ def test_parameters_the_experiment_sets_are_errors_and_count_prior_reaches_rmax(
     cfg = ExperimentConfig(experiment=2, n_runs=2, n_steps=10)
     rm = experiment_agents(cfg, MDP, run_seeds(0, 2, 2), {"R-MAX": {"count_prior": False}})["R-MAX"]
     assert rm.strategy.count_prior is False and rm.strategy.unknown(rm).all()  # prior no longer counts as visits
+
+
+def test_one_run_or_zero_value_gives_no_verdict_and_negative_values_keep_a_positive_tolerance():
+    rng = np.random.default_rng(1)
+    good = lambda R, v: fake(np.abs(rng.normal(0, 0.01, (R, 11))), vstar=v)  # noqa: E731
+    bad = lambda R, v: fake(5 + rng.normal(0, 0.1, (R, 11)), vstar=v)  # noqa: E731
+    for R, v, want in ((1, 10.0, "inconclusive"), (10, 0.0, "inconclusive"), (10, -10.0, "reproduced")):
+        cfg = ExperimentConfig(experiment=2, n_runs=R, n_steps=100)
+        res = {2: {"R-MAX": bad(R, v), "BEB": bad(R, v), "zeta-R-MAX": good(R, v), "zeta-EB": good(R, v)}}
+        cl = evaluate_claims(res, {2: cfg})
+        assert {c["verdict"] for c in cl} == {want}, (R, v)
+        assert all(r["tol"] >= 0 for c in cl for r in c["per_agent"])
+
+
+def test_claim_text_states_the_configured_change_step():
+    cfg = ExperimentConfig(experiment=3, n_runs=3, n_steps=100, change_at=30)
+    res = {3: {a: fake(np.zeros((3, 11))) for a in ("R-MAX", "BEB", "zeta-R-MAX", "zeta-EB")}}
+    texts = {c["id"]: c["claim"] for c in evaluate_claims(res, {3: cfg})}
+    assert "step 30" in texts["3a"] and "900" not in texts["3a"]

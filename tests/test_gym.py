@@ -55,3 +55,24 @@ def test_run_gym_zeta_agent_runs():
 def test_not_a_discrete_model_env():
     with pytest.raises(ValueError, match="Discrete"):
         mdp_from_gym("CartPole-v1")
+
+
+def test_terminal_states_are_absorbing_for_the_agents():
+    """Without being told which states end episodes, optimistic agents are drawn into the holes
+    forever (a state left by reset is never tried); told, they learn the deterministic lake."""
+    from zeta_theory.agents import BEB, ZetaEB
+
+    for make in (lambda: RMax(m=1), lambda: BEB(beta=1.0), lambda: ZetaEB(k=3)):
+        res = run_gym("FrozenLake-v1", make, n_runs=1, n_steps=3000, seed=0, record_every=1000,
+                      make_kwargs={"is_slippery": False})
+        assert sum(res["returns"][0]) > 100
+        assert res["model_error"][0, -1] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_other_runs_keep_the_env_options():
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    res = run_gym(env, lambda: RMax(m=1), n_runs=2, n_steps=2000, seed=0, record_every=1000)
+    # both runs live in the deterministic lake: both learn it exactly
+    assert np.allclose(res["model_error"][:, -1], 0.0, atol=1e-12)
+    with pytest.raises(ValueError, match="make_kwargs"):
+        run_gym(env, lambda: RMax(m=1), n_runs=2, n_steps=10, make_kwargs={"is_slippery": True})

@@ -97,3 +97,11 @@ def test_bad_gamma():
             value_iteration(T, r, g)
         with pytest.raises(ValueError, match="gamma="):
             policy_iteration(T, r, g)
+
+
+@pytest.mark.parametrize("policy0, match", [([-1, 0, 0], "0..1"), ([2, 0, 0], "0..1"), ([0.5, 0, 0], "integer"),
+                                            ([0, 0], "broadcast")])
+def test_bad_warm_start_policy(policy0, match):
+    T, r = batch(1, 3, 2, 0)
+    with pytest.raises(ValueError, match=match):
+        policy_iteration(T[0], r[0], 0.9, policy0=np.asarray(policy0))

@@ -24,6 +24,7 @@ import argparse
 import datetime as _dt
 import hashlib
 import json
+import os
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -32,10 +33,10 @@ import numpy as np
 
 from zeta_theory._validation import check_int
 from zeta_theory.agents import AGENT_NAMES
-from zeta_theory.experiments import (AGENT_PARAMS, CLAIMS, ExperimentConfig, claims_rule, evaluate_claims, run_one,
-                                     summarize)
-from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, READINGS, has_property, load_instance,
-                                   make_gridworld, most_likely_path, row_entropy_report)
+from zeta_theory.experiments import (AGENT_PARAMS, CLAIMS, MAX_STEPS, ExperimentConfig, claims_rule, evaluate_claims,
+                                     run_one, summarize)
+from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, GAMMA, READINGS, has_property, load_instance,
+                                   make_gridworld, most_likely_path, path_states, row_entropy_report)
 
 from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, from_jsonable, to_jsonable, versions, write_csv
 from .execution import executor, run_tasks, sigterm_as_interrupt
@@ -121,9 +122,24 @@ def _load_task(path: Path, settings: dict) -> dict | None:
 MAX_RUNS = 1_000_000
 
 
+def _check_memory(runs, steps, record_every, mdp, workers):
+    """A ValueError when the tasks running at once would need more memory than is available
+    (estimated: about ten (S, A, S) arrays per run, plus its recorded curves)."""
+    S, A = mdp.n_states, mdp.n_actions
+    per_run = 8 * (10 * S * A * S + 3 * (steps // record_every + 2))
+    need = per_run * runs * workers
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not on this platform
+        return
+    if need > 0.8 * avail:
+        raise ValueError(f"runs={runs} with steps={steps} needs about {need / 2**30:.1f} GiB ({per_run / 2**20:.2f} MiB "
+                         f"per run, {workers} task(s) at once); this machine has {avail / 2**30:.1f} GiB available")
+
+
 def _validate(args: argparse.Namespace):
     runs = check_int(args.runs, "runs", low=1, high=MAX_RUNS)
-    steps = check_int(args.steps, "steps", low=1)
+    steps = check_int(args.steps, "steps", low=1, high=MAX_STEPS)
     seed = check_int(args.seed, "seed", low=0)
     record_every = check_int(args.record_every, "record_every", low=1)
     if args.workers is not None:
@@ -135,6 +151,9 @@ def _validate(args: argparse.Namespace):
         mdp = load_instance(args.instance)
     else:
         mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)
+    if 3 in exps:  # the change must exist before anything runs
+        path_states(mdp, GAMMA, include_goal=False)
+    _check_memory(runs, steps, record_every, mdp, args.workers or 1)
     return runs, steps, seed, record_every, exps, mdp
 
 

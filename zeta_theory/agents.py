@@ -135,6 +135,14 @@ class Strategy:
         return out
 
 
+def _check_prior(prior):
+    """``prior`` must be None or finite pseudo-counts >= 0."""
+    if prior is not None:
+        p = np.asarray(prior, dtype=np.float64)
+        if not np.isfinite(p).all() or (p < 0).any():
+            raise ValueError("prior must hold finite pseudo-counts >= 0")
+
+
 def _prior_counts(prior, agent):
     """Optional pseudo-counts broadcast to the agent's (R, S, A, S) counts, and their totals (R, S, A)
     (0.0 without a prior)."""
@@ -195,6 +203,7 @@ class RMax(Strategy):
         m = np.asarray(self.m, dtype=np.float64)
         if not np.isfinite(m).all() or (m < 1).any():
             raise ValueError(f"m={self.m!r} must be >= 1")
+        _check_prior(self.prior)
 
     def setup(self, agent):
         self._m = _per_pair(self.m, "m", agent, low=1.0)
@@ -223,10 +232,7 @@ class BEB(Strategy):
         self.name = "BEB"
         self.beta = check_real(self.beta, "beta", low=0.0)
         self.bonus_count = check_choice(self.bonus_count, "bonus_count", ("posterior", "visits"))
-        if self.prior is not None:
-            p = np.asarray(self.prior, dtype=np.float64)
-            if not np.isfinite(p).all() or (p < 0).any():
-                raise ValueError("prior must hold finite pseudo-counts >= 0")
+        _check_prior(self.prior)
 
     def setup(self, agent):
         self._prior, self._prior_tot = _prior_counts(self.prior, agent)
@@ -357,6 +363,8 @@ class LockstepAgent:
         self.counts = np.zeros((R, S, A, S))
         self.n = np.zeros((R, S, A))
         self.R_hat = np.zeros((R, S) if self.reward_kind == "arrival" else (R, S, A))
+        #: states each run has seen an episode terminate in (see ``observe(terminated=...)``)
+        self.terminal = np.zeros((R, S), dtype=bool)
         self.T_hat = np.zeros((R, S, A, S))
         self._ri = np.arange(R)
         self._si = np.arange(S)[None, :]
@@ -415,8 +423,13 @@ class LockstepAgent:
     # -- acting
     def act(self, states) -> np.ndarray:
         """Actions (R,) for the current states (R,), epsilon-random where the strategy says so."""
-        states = np.asarray(states, dtype=np.intp)
-        a = self.policy[self._ri, states]
+        states = self._indices(states, "states")
+        try:
+            if (states < 0).any():  # negative indices would wrap around
+                raise IndexError
+            a = self.policy[self._ri, states]
+        except IndexError:
+            raise ValueError(f"states={states!r} must lie in 0..{self.n_states - 1}") from None
         eps = self.strategy.epsilon
         if eps > 0:
             u = self.streams.next()
@@ -425,24 +438,40 @@ class LockstepAgent:
             a = np.where(rand, np.minimum((v * self.n_actions).astype(np.intp), self.n_actions - 1), a)
         return a
 
+    def _indices(self, x, name) -> np.ndarray:
+        """``x`` as (n_runs,) intp indices (range not checked), or a ValueError naming ``name``."""
+        arr = np.asarray(x)
+        if arr.shape != self._ri.shape or arr.dtype.kind not in "iu":
+            raise ValueError(f"{name} of shape {arr.shape} and dtype {arr.dtype} must be integer indices of shape "
+                             f"(n_runs,) = {self._ri.shape}")
+        return arr.astype(np.intp, copy=False)  # unsigned values too large for intp turn negative here
+
     def _out_of_range(self, s, a, s_next) -> ValueError:
         return ValueError(f"s={s!r}, a={a!r}, s_next={s_next!r} must lie in 0..{self.n_states - 1} (states) "
                           f"and 0..{self.n_actions - 1} (actions)")
 
-    def observe(self, s, a, s_next, reward) -> None:
-        """Learn from one transition per run: (R,) arrays; ``reward`` is received on arriving in ``s_next``."""
+    def observe(self, s, a, s_next, reward, terminated=None) -> None:
+        """Learn from one transition per run: (R,) arrays; ``reward`` (scalar or (R,)) is received on
+        arriving in ``s_next``. ``terminated`` (optional (R,) bools): the episode ended on arriving in
+        ``s_next``, which the run then knows as terminal (planned with value 0, never unknown, no
+        bonus). Bad input raises ``ValueError`` before anything is learned."""
         ri = self._ri
-        s, a, s_next = np.asarray(s), np.asarray(a), np.asarray(s_next)
-        for name, x in (("s", s), ("a", a), ("s_next", s_next)):
-            if x.shape != ri.shape or x.dtype.kind not in "iu":
-                raise ValueError(f"{name} of shape {x.shape} and dtype {x.dtype} must be integer indices of shape "
-                                 f"(n_runs,) = {ri.shape}")
+        s, a, s_next = self._indices(s, "s"), self._indices(a, "a"), self._indices(s_next, "s_next")
         if ((s | a | s_next) < 0).any():  # negative indices would wrap around
             raise self._out_of_range(s, a, s_next)
+        try:
+            reward = np.broadcast_to(np.asarray(reward, dtype=np.float64), ri.shape)
+        except (TypeError, ValueError):
+            raise ValueError(f"reward={reward!r} must be a number or {ri.shape[0]} numbers (one per run)") from None
+        term = None if terminated is None else np.asarray(terminated)
+        if term is not None and (term.shape != ri.shape or term.dtype != bool):
+            raise ValueError(f"terminated of shape {term.shape} and dtype {term.dtype} must be {ri.shape[0]} bools")
         try:
             self.counts[ri, s, a, s_next] += 1  # nothing is changed when an index is too large
         except IndexError:
             raise self._out_of_range(s, a, s_next) from None
+        if term is not None and term.any():
+            self.terminal[ri[term], s_next[term]] = True
         self.n[ri, s, a] += 1
         if self.reward_kind == "arrival":
             old = self.R_hat[ri, s_next]
@@ -498,22 +527,28 @@ class LockstepAgent:
         if b is not None:
             r = r + b
         unk = self.strategy.unknown(self)
+        term = self.terminal[..., None] if self.terminal.any() else None
+        if term is not None:  # known terminal states: rows of zeros and reward 0 pin their value at 0
+            r = np.where(term, 0.0, r)
+            if unk is not None:
+                unk = unk & ~term
         if unk is None or self.optimism == "reward":
             self._touched = []
-            T = self.T_hat
+            T = self.T_hat if term is None else np.where(term[..., None], 0.0, self.T_hat)
             if unk is not None and unk.any():
                 r = np.where(unk, self.r_max, r)
             return T, r
+        zero = unk if term is None else unk | term  # the pinned rows
         if self._T_plan is None:
-            self._T_plan = np.where(unk[..., None], 0.0, self.T_hat)
+            self._T_plan = np.where(zero[..., None], 0.0, self.T_hat)
         else:
-            changed = unk != self._unk_prev
+            changed = zero != self._unk_prev
             for ts, ta in self._touched:
                 changed[self._ri, ts, ta] = True
             idx = np.nonzero(changed)
             if idx[0].size:
-                self._T_plan[idx] = np.where(unk[idx][:, None], 0.0, self.T_hat[idx])
-        self._unk_prev = unk.copy()
+                self._T_plan[idx] = np.where(zero[idx][:, None], 0.0, self.T_hat[idx])
+        self._unk_prev = zero.copy()
         self._touched = []
         r = np.where(unk, self.r_max / (1.0 - self.gamma), r)
         return self._T_plan, r
@@ -553,7 +588,11 @@ class LockstepAgent:
     def greedy_model_policy(self) -> np.ndarray:
         """The optimal policy (R, S) of the learned model: mean transitions, learned rewards, no bonus."""
         policy = self.model_policy.copy()
-        _, _, policy, _, _, _ = _pi_core(self.T_hat, self.model_rewards(), self.gamma, policy,
+        T, r = self.T_hat, self.model_rewards()
+        if self.terminal.any():  # known terminal states have value 0
+            T = np.where(self.terminal[..., None, None], 0.0, T)
+            r = np.where(self.terminal[..., None], 0.0, r)
+        _, _, policy, _, _, _ = _pi_core(T, r, self.gamma, policy,
                                          np.zeros((self.n_runs, self.n_states)),
                                          np.ones(self.n_runs, dtype=bool), self._eye)
         self.model_policy = policy

@@ -57,7 +57,7 @@ class ExperimentConfig:
 
     experiment: int = 1
     n_runs: int = 20
-    n_steps: int = 3000
+    n_steps: int = 3000  # at most MAX_STEPS
     reset_every: int = 30
     k: int = 10
     gamma: float = GAMMA
@@ -75,7 +75,7 @@ class ExperimentConfig:
     def __post_init__(self):
         self.experiment = check_int(self.experiment, "experiment", low=1, high=3)
         self.n_runs = check_int(self.n_runs, "runs", low=1)
-        self.n_steps = check_int(self.n_steps, "steps", low=1)
+        self.n_steps = check_int(self.n_steps, "steps", low=1, high=MAX_STEPS)
         self.reset_every = check_int(self.reset_every, "reset_every", low=1)
         self.k = check_int(self.k, "k", low=1)
         self.gamma = check_real(self.gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
@@ -86,6 +86,10 @@ class ExperimentConfig:
         for a in self.agents:
             check_choice(a, "agent", AGENT_NAMES)
         self.agents = tuple(self.agents)
+
+
+#: upper bound of a run's length (a billion steps take days; larger numbers are typing errors)
+MAX_STEPS = 10**9
 
 
 def run_seeds(seed: int, experiment: int, n_runs: int):
@@ -322,7 +326,7 @@ CLAIMS = [
     (2, "2a", "With wrong priors/thresholds R-MAX and BEB do not converge to the optimal policy",
      ("R-MAX", "BEB"), "fails"),
     (2, "2b", "zeta-R-MAX and zeta-EB again converge to the optimal policy", ("zeta-R-MAX", "zeta-EB"), "converges"),
-    (3, "3a", "After the change at step 900, R-MAX and BEB cannot compensate", ("R-MAX", "BEB"), "fails"),
+    (3, "3a", "After the change at step {change_at}, R-MAX and BEB cannot compensate", ("R-MAX", "BEB"), "fails"),
     (3, "3b", "After the change, zeta-R-MAX and zeta-EB refocus and recover the optimal policy",
      ("zeta-R-MAX", "zeta-EB"), "converges"),
 ]
@@ -354,7 +358,9 @@ def _t_ci(x, confidence=0.95):
 
     x = np.asarray(x, dtype=np.float64)
     m = float(x.mean())
-    if x.size < 2 or np.all(x == x[0]):
+    if x.size < 2:  # no spread to estimate
+        return m, float("nan"), float("nan")
+    if np.all(x == x[0]):
         return m, m, m
     se = float(x.std(ddof=1) / np.sqrt(x.size))
     q = float(stdtrit(x.size - 1, 0.5 + confidence / 2))
@@ -366,8 +372,8 @@ def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
     pct = round(100 * confidence)
     return (f"A run's final error is its mean policy value error over the last {100 * cfg.final_window_fraction:g} % "
             f"of the steps; 'converges' is reproduced when the {pct} % t-interval of the mean final error across "
-            f"runs lies below tol = {100 * cfg.converge_tol_fraction:g} % of V*(s_I), not reproduced when it lies "
-            "above, inconclusive otherwise ('fails' is the mirror image). 'Moderately more steps': ratio of mean "
+            f"runs lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not reproduced when it lies "
+            "above, inconclusive otherwise ('fails' is the mirror image; inconclusive with one run or V*(s_I) = 0). 'Moderately more steps': ratio of mean "
             "settling times (first step after which the error stays below tol; never = full length) with a "
             f"{pct} % bootstrap interval, reproduced when below {cfg.slowdown_factor:g} (and the zeta agent "
             "converges), not reproduced when above.")
@@ -380,7 +386,8 @@ def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_err
     * "converges": the final error (mean over the last ``final_window_fraction`` of the steps, per
       run) has a ``confidence`` t-interval across runs entirely below ``tol`` (reproduced), entirely
       above (not reproduced), or straddling it (inconclusive). ``tol`` is
-      ``converge_tol_fraction * V*(s_I)``.
+      ``converge_tol_fraction * |V*(s_I)|``. With one run (no interval) or ``V*(s_I) = 0`` (no
+      tolerance) every claim is inconclusive.
     * "fails": the mirror image (reproduced when the interval lies above ``tol``).
     * "moderately_slower": the ratio of mean settling times (zeta agent / its original, runs that
       never settle count as the full length) with a bootstrap interval over runs; reproduced when
@@ -399,12 +406,16 @@ def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_err
         for a in agents:
             res = results[exp][a]
             vstar = float(np.mean(res["v_star"][:, -1]))
-            tol = cfg.converge_tol_fraction * vstar
+            tol = cfg.converge_tol_fraction * abs(vstar)
             fin = _final_errors(res, cfg, metric)
             m, lo, hi = _t_ci(fin, confidence)
             row = {"agent": a, "final_error_mean": m, "ci_low": lo, "ci_high": hi, "tol": tol,
                    "converged_runs": int((fin <= tol).sum()), "runs": int(fin.size)}
-            if kind == "converges":
+            if fin.size < 2 or not tol > 0:
+                # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
+                row["note"] = "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
+                v = "inconclusive"
+            elif kind == "converges":
                 v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
             elif kind == "fails":
                 v = "reproduced" if lo > tol else ("not reproduced" if hi < tol else "inconclusive")
@@ -443,7 +454,7 @@ def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_err
             verdict = "not reproduced"
         else:
             verdict = "inconclusive"
-        out.append({"experiment": exp, "id": cid, "claim": text, "kind": kind, "metric": metric,
+        out.append({"experiment": exp, "id": cid, "claim": text.format(change_at=cfg.change_at), "kind": kind, "metric": metric,
                     "verdict": verdict, "per_agent": rows})
     return out
 

@@ -41,7 +41,7 @@ __all__ = [
     "DEFAULT_INSTANCE_SEED", "DEFAULT_READING", "GAMMA",
     "reachable", "intended", "grid_rewards", "grid_transitions", "make_gridworld", "load_instance",
     "most_likely_path", "has_property", "PropertyShare", "property_share", "find_instance_seed",
-    "derangement", "permute_state_actions", "change_one_path_state", "change_all_path_states",
+    "derangement", "permute_state_actions", "path_states", "change_one_path_state", "change_all_path_states",
     "noisier_cells", "row_entropy_report",
 ]
 
@@ -273,11 +273,20 @@ def permute_state_actions(T: np.ndarray, states, rng=None) -> np.ndarray:
     return T2
 
 
-def _path_states(mdp: FiniteMDP, gamma: float, include_goal: bool) -> list[int]:
+def path_states(mdp: FiniteMDP, gamma: float = GAMMA, include_goal: bool = False) -> list[int]:
+    """The states experiment 3 may change; a ValueError when there are none or the rows of a state
+    cannot be permuted among its actions (fewer than 2 actions)."""
+    if mdp.n_actions < 2:
+        raise ValueError(f"instance has n_actions={mdp.n_actions}: experiment 3's change permutes a state's rows "
+                         "among its actions and needs at least 2")
     pol = mdp.solve(gamma).policy
     goal = mdp.meta.get("goal")
     path = most_likely_path(mdp, pol, stop=goal)
-    return [s for s in dict.fromkeys(path) if include_goal or s != goal]
+    states = [s for s in dict.fromkeys(path) if include_goal or s != goal]
+    if not states:
+        raise ValueError(f"instance's optimal path {path} has no state besides the goal {goal}: experiment 3 has "
+                         "nothing to change")
+    return states
 
 
 def change_one_path_state(mdp: FiniteMDP, rng=None, *, gamma: float = GAMMA, include_goal: bool = False):
@@ -285,7 +294,7 @@ def change_one_path_state(mdp: FiniteMDP, rng=None, *, gamma: float = GAMMA, inc
     optimal policy, without the goal unless ``include_goal``) gets its rows deranged among its
     actions. Returns ``(T_after, [state])``."""
     gen = as_rng(rng)
-    states = _path_states(mdp, gamma, include_goal)
+    states = path_states(mdp, gamma, include_goal)
     s = int(states[gen.integers(len(states))])
     return permute_state_actions(mdp.T, [s], gen), [s]
 
@@ -293,7 +302,7 @@ def change_one_path_state(mdp: FiniteMDP, rng=None, *, gamma: float = GAMMA, inc
 def change_all_path_states(mdp: FiniteMDP, rng=None, *, gamma: float = GAMMA, include_goal: bool = False):
     """The stronger change: every optimal-path state's rows deranged. Returns ``(T_after, states)``."""
     gen = as_rng(rng)
-    states = _path_states(mdp, gamma, include_goal)
+    states = path_states(mdp, gamma, include_goal)
     return permute_state_actions(mdp.T, states, gen), states
 
 

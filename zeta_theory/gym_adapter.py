@@ -77,11 +77,32 @@ def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
                                    "terminal": sorted(terminal)})
 
 
+def _instances(env, n_runs, make_kwargs):
+    """``n_runs`` environment instances: made from the id with ``make_kwargs``, or ``env`` itself and
+    copies made from its spec (which carries the options it was made with, e.g. ``is_slippery``)."""
+    if isinstance(env, str):
+        return [_make(env, **make_kwargs) for _ in range(n_runs)]
+    if make_kwargs:
+        raise ValueError(f"make_kwargs={make_kwargs!r} apply to an env id only; env={env!r} is already made")
+    spec = getattr(env, "spec", None)
+    if n_runs > 1 and spec is None:
+        raise ValueError(f"env={env!r} has no spec to make the other {n_runs - 1} runs' instances from; "
+                         "pass its id (and make_kwargs) instead")
+    import gymnasium as gym
+
+    return [env] + [gym.make(spec) for _ in range(n_runs - 1)]
+
+
 def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed: int = 0, gamma: float = 0.95,
-            record_every: int = 100, **agent_kwargs) -> dict:
+            record_every: int = 100, make_kwargs: dict | None = None, **agent_kwargs) -> dict:
     """Run ``n_runs`` agents (``strategy_factory()`` gives each agent's strategy; the runs are in
     lockstep in one :class:`LockstepAgent`) on their own instances of ``env`` for ``n_steps``
     steps, resetting at the end of each episode (termination or truncation).
+
+    ``env`` is an env id (made with ``make_kwargs``, e.g. ``{"is_slippery": False}``) or a made
+    env (the other runs' instances are made from its spec, options included). A state in which an
+    episode terminated is told to the agent (``observe(terminated=...)``): it is planned as
+    absorbing with value 0, as in the exact model, instead of as a never-tried (optimistic) state.
 
     Returns ``{"mdp", "steps", "model_error", "agent_error", "returns"}``: the policy value errors
     ``isd . (V* - V^pi)`` of the learned model's greedy policy and of the acting policy in the exact
@@ -91,8 +112,7 @@ def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed
     n_steps = check_int(n_steps, "n_steps", low=1)
     record_every = check_int(record_every, "record_every", low=1)
     gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
-    envs = [_make(env) for _ in range(n_runs)] if isinstance(env, str) else [env] + [
-        _make(env.spec.id) for _ in range(n_runs - 1)]
+    envs = _instances(env, n_runs, dict(make_kwargs or {}))
     mdp = mdp_from_gym(envs[0])
     isd = np.asarray(mdp.meta["isd"])
     S, A = mdp.n_states, mdp.n_actions
@@ -125,10 +145,11 @@ def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed
         nxt = np.empty(n_runs, dtype=np.intp)
         rew = np.empty(n_runs)
         done = np.zeros(n_runs, dtype=bool)
+        terminated = np.zeros(n_runs, dtype=bool)
         for i, e in enumerate(envs):
             obs, r, term, trunc, _ = e.step(int(actions[i]))
-            nxt[i], rew[i], done[i] = int(obs), r, term or trunc
-        agent.observe(states, actions, nxt, rew)
+            nxt[i], rew[i], done[i], terminated[i] = int(obs), r, term or trunc, term
+        agent.observe(states, actions, nxt, rew, terminated=terminated)
         ep_ret += rew
         for i in np.nonzero(done)[0]:
             returns[i].append(float(ep_ret[i]))

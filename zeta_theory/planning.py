@@ -161,7 +161,13 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
     if policy0 is None:
         policy = np.argmax(rb, axis=-1)
     else:
-        policy = np.array(np.broadcast_to(policy0, batch + (S,)), dtype=np.intp).reshape(B, S)
+        p0 = np.asarray(policy0)
+        if p0.dtype.kind not in "iu" or (p0.size and (p0.min() < 0 or p0.max() >= A)):
+            raise ValueError(f"policy0 must hold integer actions in 0..{A - 1}, got {p0!r}")
+        try:
+            policy = np.array(np.broadcast_to(p0, batch + (S,)), dtype=np.intp).reshape(B, S)
+        except ValueError:
+            raise ValueError(f"policy0 of shape {p0.shape} must broadcast to {batch + (S,)}") from None
     V, Q, policy, residual, n, converged = _pi_core(Tb, rb, gamma, policy, np.zeros((B, S)), np.ones(B, dtype=bool),
                                                     np.eye(S), max_iter, tol)
     return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
