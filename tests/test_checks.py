@@ -361,3 +361,16 @@ def test_lemma2_inconclusive_when_the_error_mean_is_undefined_somewhere():
                 claims=("lemma2",))
     r = check_lemma2(case, budget=Budget("b", mc_replicates=2000, max_enumeration=10**6, search_examples=0), rng=0)
     assert r.verdict == "inconclusive" and r.details["reason"] == "the means are not finite"
+
+
+def test_lemma1_large_dirichlet_prior_is_pre_asymptotic_not_a_failure():
+    """A prior of 20 on 3 successors keeps n ~ 60 pre-asymptotic (local exponents -1.58 up to n = 256):
+    on that grid Lemma 1 is inconclusive, not failed; a grid past 10 x the total prior holds."""
+    from verify.cases import Case
+    from verify.checks import check_lemma1
+
+    short = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=(12, 16, 24, 32, 48, 64, 96, 128, 192, 256))
+    r = check_lemma1(short, budget="quick", rng=0)
+    assert r.verdict == "inconclusive" and "10 x its total prior" in r.details["reason"]
+    long = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=tuple(150 * 2 ** i for i in range(8)))
+    assert check_lemma1(long, budget="quick", rng=0).verdict == "holds"

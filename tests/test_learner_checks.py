@@ -131,7 +131,15 @@ def test_hand_written_laplace_passes_with_the_dirichlet_numbers(dirichlet_status
     ref = _by_name(dirichlet_statuses)
     assert not [s.message for s in plain.values() if s.status == "failed"]
     for name, s in plain.items():
-        if name.startswith(("lemma1_rate", "eq11", "eq12", "lemma2", "lemma3")):
+        if name.startswith("lemma1_rate"):
+            # the same <zeta_hat> at every n; the Dirichlet learner's asymptotic range also knows its prior
+            # (n >= 10 x its total pseudo-count), so compare the curves rather than the fitted exponents
+            got = {r["n"]: r["mean_zeta_hat"] for r in s.result.details["curves"]["lemma1"]}
+            want = {r["n"]: r["mean_zeta_hat"] for r in ref[name].result.details["curves"]["lemma1"]}
+            common = sorted(set(got) & set(want))
+            assert len(common) >= 4, name
+            assert np.allclose([got[n] for n in common], [want[n] for n in common], rtol=1e-6, atol=1e-12), name
+        elif name.startswith(("eq11", "eq12", "lemma2", "lemma3")):
             # generic leave-one-out from predict == the Dirichlet closed form (exact data)
             assert s.statistic == pytest.approx(ref[name].statistic, rel=1e-6, abs=1e-9), name
 
@@ -364,3 +372,32 @@ def test_float32_learner_keeps_the_contract_at_its_precision():
 def test_a_single_case_is_accepted():
     st_ = check_learner(PlainLaplace(), cases=SMALL[0], claims=["lemma2"], rng=0)
     assert [s.check for s in st_] == ["lemma2[small]"]
+
+
+def test_lemma1_constant_tests_the_shipped_closed_form(monkeypatch):
+    """A C1 that drops the off-support pseudo-counts must fail the constant part (the grid
+    extension used to recompute its own, correct, C1)."""
+    import zeta_theory as zt
+    from zeta_theory import asymptotics
+    from verify import check_learner
+
+    def wrong_c1(p, prior):
+        return 0.5 * (np.count_nonzero(np.asarray(p) > 0) - 1)
+
+    monkeypatch.setattr(asymptotics, "c1", wrong_c1)
+    res = {r.check: r.status for r in check_learner(zt.DirichletLearner(0.5), claims=["lemma1"], rng=0, on_fail=None)}
+    assert res["lemma1_constant[rate-sparse]"] == "failed"
+    monkeypatch.undo()
+    res = {r.check: r.status for r in check_learner(zt.DirichletLearner(0.5), claims=["lemma1"], rng=0, on_fail=None)}
+    assert res["lemma1_constant[rate-sparse]"] == "passed"
+
+
+def test_decay_like_n_to_the_minus_1_9_does_not_pass_lemma1():
+    """Pseudo-count n^0.1 off the support: <zeta_hat> ~ n^-1.9 with flat local exponents. The plain
+    fit's tolerance (-2 + 0.25) would accept it; the exponent extrapolated with a 1/n term withholds
+    "holds"."""
+    res = {r.check: r for r in check_learner(AddConstantLearner(("power", 1.0, 0.1)), claims=["lemma1"], rng=0,
+                                             on_fail=None)}
+    r = res["lemma1_rate[rate-sparse]"]
+    assert r.status != "passed" and "extrapolated" in r.message
+    assert r.result.details["extrapolated_exponent_ci"][0] > -1.95

@@ -36,6 +36,9 @@ VERDICTS = ("holds", "fails", "inconclusive")
 
 #: Lemma 1: a fitted exponent above -2 + this on the asymptotic range counts as slower than n^-2.
 LEMMA1_SLOPE_TOL = 0.25
+#: Lemma 1: "holds" also needs the exponent extrapolated to n -> infinity (a fit with a 1/n correction
+#: term, which absorbs the pre-asymptotic drift LEMMA1_SLOPE_TOL allows for) not to lie above -2 + this.
+LEMMA1_EXTRAP_TOL = 0.05
 #: Lemma 2: the model error must decay at least like n^-LEMMA2_MIN_DECAY on the upper grid.
 LEMMA2_MIN_DECAY = 0.1
 #: Lemma 1: local exponents closer than this (plus 2 s.e.) to the last one form the asymptotic range.
@@ -43,12 +46,20 @@ STABLE_SLOPE_TOL = 0.25
 #: Lemmas 1-2 are asymptotic: only n with n * (smallest non-zero p_j) >= this count (the usual
 #: rule of thumb for the normal approximation of multinomial counts) can be in the asymptotic range.
 MIN_EXPECTED_COUNT = 5.0
+#: ... and, for the Dirichlet learner, n >= this times its total pseudo-count A: its expansion in 1/n
+#: has corrections of relative order A/n, so a large prior keeps n ~ A pre-asymptotic (a prior of
+#: 20 on 3 successors shows local exponents -1.58 below n = 256, -1.84 at 512, -1.96 at 1024).
+PRIOR_N_FACTOR = 10.0
 
 
 def asymptotic_n_min(case: Case) -> float:
-    """Smallest n of the asymptotic regime: every supported successor expected >= 5 times."""
+    """Smallest n of the asymptotic regime: every supported successor expected >= 5 times and, for
+    the Dirichlet learner, n >= 10 times its total pseudo-count."""
     p = np.asarray(case.p)
-    return MIN_EXPECTED_COUNT / float(p[p > 0].min())
+    n_min = MIN_EXPECTED_COUNT / float(p[p > 0].min())
+    if case.is_dirichlet:
+        n_min = max(n_min, PRIOR_N_FACTOR * float(case.prior_vector.sum()))
+    return n_min
 
 
 @dataclass(frozen=True)
@@ -292,8 +303,8 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         details["reason"] = "<zeta_hat> is identically zero on the grid"
     elif len(rng_idx) < 3:
         details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
-                             f"n >= {n_min:.3g} (5 / min p), after the last sign change and with a stable "
-                             "exponent (need 3)")
+                             f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
+                             "after the last sign change and with a stable exponent (need 3)")
     else:
         x = np.log(np.asarray(ns, float)[rng_idx])
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
@@ -301,9 +312,23 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         se = None if exact else np.array([max(ests[i].se, 1e-300) / abs(ests[i].value) for i in rng_idx])
         fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
         thr = -2 + LEMMA1_SLOPE_TOL
+        # the exponent at n -> infinity: log|<zeta_hat>| = a + b log n + c / n (needs 4 points); a
+        # decay like n^-1.9 has flat local exponents that the plain fit's tolerance would accept
+        ext = wls_fit(x, y, se, extra=1.0 / np.exp(x), level=1 - 2 * alpha) if len(rng_idx) >= 4 else None
+        thr_ext = -2 + LEMMA1_EXTRAP_TOL
+        slow_ext = ext is not None and math.isfinite(ext.slope) and ext.ci[0] > thr_ext
+        if ext is not None:
+            details["extrapolated_exponent"], details["extrapolated_exponent_ci"] = ext.slope, list(ext.ci)
+            details["extrapolated_tolerance"] = LEMMA1_EXTRAP_TOL
         if ci[0] > thr:
             verdict = "fails"
             counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=fit.slope)
+        elif ci[1] < thr and slow_ext:
+            # the extrapolation is a model (corrections in powers of 1/n; some estimators have n^-1/2):
+            # it can withhold "holds" but not establish "fails"
+            details["reason"] = (f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.slope:.3f} "
+                                 f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
+                                 "slower than n^-2")
         elif ci[1] < thr:
             verdict = "holds"
         else:

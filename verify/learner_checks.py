@@ -39,6 +39,7 @@ import numpy as np
 from zeta_theory._validation import short_repr
 
 from .cases import CLAIMS, Budget, Case, get_budget
+from .checks import PRIOR_N_FACTOR
 from .report import format_number
 
 __all__ = ["check_learner", "learner_checks", "default_learner_cases", "supported_sizes", "LearnerCheck", "LearnerCheckStatus",
@@ -193,11 +194,13 @@ def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] |
     return cases
 
 
-def _dirichlet_rate_cases(cases: list[Case], learner: Any, factor: float = 20.0) -> list[Case]:
+def _dirichlet_rate_cases(cases: list[Case], learner: Any, factor: float = 4 * PRIOR_N_FACTOR) -> list[Case]:
     """For the core Dirichlet learner Lemmas 1-2 use exact binomial marginals (O(n S) per n), so its
     rate grids can run until ``n >= factor * A`` (A = total pseudo-count): a large prior stays
-    pre-asymptotic for ``n`` of the order of ``A``, and a grid that ends there cannot judge a
-    statement about ``n -> infinity``. eqs. 11-12 keep the case's own grid (pair enumeration)."""
+    pre-asymptotic for ``n`` of the order of ``A`` (the checks' asymptotic range starts at
+    ``PRIOR_N_FACTOR * A``; doubling up to four times that leaves at least 3 points in it), and a grid
+    that ends there cannot judge a statement about ``n -> infinity``. eqs. 11-12 keep the case's
+    own grid (pair enumeration)."""
     from zeta_theory import DirichletLearner
 
     if type(learner) is not DirichletLearner:
@@ -543,16 +546,18 @@ def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
     continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
     ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
     consecutive points, then compare ``n^2 <zeta_hat>`` with ``k C1`` (5%)."""
+    from zeta_theory import asymptotics
+
     from .samplers import dirichlet_marginal
 
     p, a, k = np.asarray(case.p), case.prior_vector, case.k
-    c1 = (np.count_nonzero(p > 0) - 1) / 2 + float(a[p == 0].sum())
+    c1 = float(asymptotics.c1(p, a))  # the closed form under test, not a copy of it
     kc1 = k * c1
     if not (kc1 > 0 and math.isfinite(kc1)) or not (a > 0).all():
         return None
     n = case.n[-1]
     close = 0
-    last = None
+    hist = []
     while n < n_max:
         n *= 2
         mz = dirichlet_marginal(p, a, n, k).mean_zeta_hat
@@ -560,11 +565,18 @@ def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
             return None
         pred = c1 * (1 / (n - k) - 1 / n)
         close = close + 1 if abs(mz / pred - 1) <= 0.10 else 0
-        last = (n, n * n * mz)
+        hist.append((n, n * n * mz))
         if close >= 2:
+            last = hist[-1]
             ok = abs(last[1] - kc1) <= 0.05 * kc1
             return {"verdict": "holds" if ok else "fails", "n": last[0], "n2_mean": last[1],
                     "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1"}
+    last = hist[-1]
+    # never near the prediction: if n^2 <zeta_hat> has levelled off, its limit is measured and is not k*C1
+    if len(hist) >= 3 and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01 and abs(last[1] - kc1) > 0.05 * kc1:
+        return {"verdict": "fails", "n": last[0], "n2_mean": last[1],
+                "reason": (f"n^2 <zeta_hat> levels off at {last[1]:.4g} (within 1% over the last two doublings, "
+                           f"n={last[0]}), not within 5% of k*C1 = {kc1:.4g}")}
     return {"verdict": "inconclusive", "n": last[0], "n2_mean": last[1],
             "reason": f"<zeta_hat> is not within 10% of its first-order prediction up to n={last[0]}"}
 
