@@ -401,3 +401,23 @@ def test_decay_like_n_to_the_minus_1_9_does_not_pass_lemma1():
     r = res["lemma1_rate[rate-sparse]"]
     assert r.status != "passed" and "extrapolated" in r.message
     assert r.result.details["extrapolated_exponent_ci"][0] > -1.95
+
+
+class SlightlyStubborn:
+    """Saboteur: 1 % of its mass on the uniform distribution whatever the data. Its error levels off
+    near 0.006, below what the grid's decay exponent alone can see."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        S = c.shape[-1]
+        return 0.99 * (c + 0.5) / (c.sum(-1, keepdims=True) + 0.5 * S) + 0.01 / S
+
+
+def test_an_error_floor_withholds_lemma2():
+    res = {r.check: r for r in check_learner(SlightlyStubborn(), claims=["lemma2"], rng=0, on_fail=None)}
+    for name in ("lemma2[rate-binary]", "lemma2[rate-sparse]"):
+        assert res[name].status != "passed" and "levels off" in res[name].message, name
+        assert res[name].result.details["error_floor_ci"][0] > 0
+    # the consistent Laplace learner keeps its verdicts
+    ok = {r.check: r.status for r in check_learner(zt.DirichletLearner(0.5), claims=["lemma2"], rng=0, on_fail=None)}
+    assert set(ok.values()) == {"passed"}

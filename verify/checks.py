@@ -41,6 +41,10 @@ LEMMA1_SLOPE_TOL = 0.25
 LEMMA1_EXTRAP_TOL = 0.05
 #: Lemma 2: the model error must decay at least like n^-LEMMA2_MIN_DECAY on the upper grid.
 LEMMA2_MIN_DECAY = 0.1
+#: Lemma 2: "holds" is withheld when a fit e_n = e_inf + C n^-1/2 + D / n puts a floor e_inf > 0 (CI
+#: above 0) under more than this share of the error at the largest n (an inconsistent learner whose
+#: error levels off still decays on a finite grid).
+LEMMA2_FLOOR_SHARE = 0.25
 #: Lemma 1: local exponents closer than this (plus 2 s.e.) to the last one form the asymptotic range.
 STABLE_SLOPE_TOL = 0.25
 #: Lemmas 1-2 are asymptotic: only n with n * (smallest non-zero p_j) >= this count (the usual
@@ -446,6 +450,29 @@ def check_eq12(case: Case, *, budget="quick", rng=None, cache: SampleCache | Non
 
 
 # ------------------------------------------------------------------------------------ lemma 2
+def _error_floor(n, e, se, alpha):
+    """``(e_inf, CI)`` of the WLS fit ``e_n = e_inf + C n^-1/2 + D/n`` (OLS for exact values), or None
+    with fewer than 4 points: the limit of the model error if its decay is that of a consistent
+    estimator (n^-1/2) plus the next order."""
+    import statsmodels.api as sm
+
+    if len(n) < 4:
+        return None
+    X = np.column_stack([np.ones_like(n), n ** -0.5, 1.0 / n])
+    if se is None:
+        res = sm.OLS(e, X).fit()
+        b, s, dof = float(res.params[0]), float(res.bse[0]), len(n) - 3
+    else:
+        res = sm.WLS(e, X, weights=1.0 / np.maximum(se, 1e-300) ** 2).fit()
+        dof = len(n) - 3
+        scale = max(1.0, float(res.scale)) if dof > 0 else 1.0
+        b, s = float(res.params[0]), float(math.sqrt(res.normalized_cov_params[0, 0] * scale))
+    if not (math.isfinite(b) and math.isfinite(s)):
+        return None
+    q = sps.t.ppf(1 - alpha, max(dof, 1))
+    return b, (b - q * s, b + q * s)
+
+
 def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
     """Lemma 2: a small ``|<zeta_hat>|`` implies a small model error ``E||T_hat - T||_1``.
 
@@ -516,7 +543,16 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         if decided:
             pass
         elif ci[1] < -LEMMA2_MIN_DECAY:
-            verdict = "holds"
+            floor = _error_floor(np.asarray(ns, float)[idx], e[idx], None if exact else se * e[idx], alpha)
+            if floor is not None:
+                details["error_floor"], details["error_floor_ci"] = floor[0], list(floor[1])
+            if floor is not None and floor[1][0] > 0 and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]:
+                details["reason"] = (f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
+                                     f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
+                                     f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}: "
+                                     "the learner may not be consistent")
+            else:
+                verdict = "holds"
         elif ci[0] > -LEMMA2_MIN_DECAY:
             if _zeta_decays(x, m[idx], [rows[i]["mz"] for i in idx], exact, alpha, details):
                 verdict = "fails"
