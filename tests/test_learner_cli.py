@@ -137,3 +137,25 @@ def test_console_entry_in_a_subprocess(project):
     r = subprocess.run([sys.executable, "-m", "verify", "learner", "nosuch:X"], cwd=tmp, env=env,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
+
+
+def test_unusable_out_is_reported_before_any_check_runs(project, capsys):
+    tmp, mod = project
+    (tmp / "counting.py").write_text(
+        "import numpy as np\nfrom pathlib import Path\n"
+        "class Counting:\n"
+        "    def predict(self, counts):\n"
+        "        with open('calls', 'a') as f:\n"
+        "            f.write('.')\n"
+        "        c = np.asarray(counts, float)\n"
+        "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n")
+    (tmp / "blocker").write_text("a file where --out's parent should be")
+    rc = main(["learner", "counting:Counting", "--out", "blocker/rep"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "out=" in err and len(err.strip().splitlines()) == 1
+    probes = len((tmp / "calls").read_text()) if (tmp / "calls").exists() else 0
+    sys.modules.pop("counting", None)
+    # only the cheap probe of which sizes the learner supports ran, not the checks
+    assert main(["learner", "counting:Counting", "--out", "rep", "--claim", "api", "--no-plots"]) == 0
+    assert probes < len((tmp / "calls").read_text()) - probes
+    sys.modules.pop("counting", None)

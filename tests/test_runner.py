@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+import zeta_theory as zt
 from verify.cases import Budget, Case
 from verify.runner import run
 
@@ -139,3 +140,15 @@ def test_no_plots_means_no_plots(tmp_path):
     s = run(CASES[:1], budget=SMALL, seed=0, out=tmp_path / "np", search=False, plots=False)
     assert not list((tmp_path / "np").rglob("*.png"))
     assert (tmp_path / "np" / "report.md").exists() and s.checks
+
+
+def test_resume_ignores_results_of_another_package_version(tmp_path):
+    out = tmp_path / "v"
+    run(CASES[:1], budget=SMALL, seed=0, out=out, search=False, plots=False)
+    f = next((out / "cases").glob("*.json"))
+    doc = json.loads(f.read_text())
+    assert doc["zeta_theory"] == zt.__version__
+    doc["zeta_theory"] = "0.0.0-other"
+    f.write_text(json.dumps(doc))
+    again = run(CASES[:1], budget=SMALL, seed=0, out=out, resume=True, search=False, plots=False)
+    assert again.meta["n_cases_run"] == 1 and again.meta["n_cases_resumed"] == 0

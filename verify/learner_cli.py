@@ -132,7 +132,7 @@ def run(args: argparse.Namespace) -> int:
     from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, to_jsonable, versions, write_csv
     from .cases import get_budget
     from .figures import status_counts
-    from .learner_checks import check_learner
+    from .learner_checks import check_learner, learner_checks
 
     t0 = time.time()
     learner, label = load_learner(args.target)
@@ -141,10 +141,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     expected = _parse_xfail(getattr(args, "xfail", []))
     cases = args.cases if args.cases else None
-    # check_learner validates claims and cases before running anything; nothing is written before
+    # claims and cases are validated first (bad ones write nothing), then --out, then the checks run
+    learner_checks(learner, claims=args.claims, cases=cases, budget=budget)
+    out = ensure_out_dir(args.out)
     statuses = check_learner(learner, claims=args.claims, cases=cases, budget=budget, rng=args.seed,
                              on_fail=None, expected_failures=expected)
-    out = ensure_out_dir(args.out)
     checks = _check_dicts(statuses)
     try:
         learner_repr = repr(learner)

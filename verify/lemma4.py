@@ -469,6 +469,8 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     folder = Path(out) / "lemma4"
     folder.mkdir(parents=True, exist_ok=True)
     res, todo = {}, []
+    from zeta_theory import __version__
+
     saved_args = {key: to_jsonable(args) for key, args in tasks}
     for key, args in tasks:
         path = folder / _task_file(key)
@@ -477,12 +479,13 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
                 doc = json.loads(path.read_text())
             except (OSError, ValueError):
                 doc = None
-            if isinstance(doc, dict) and doc.get("args") == saved_args[key]:
+            # reused only for the same arguments and package version
+            if isinstance(doc, dict) and doc.get("args") == saved_args[key] and doc.get("zeta_theory") == __version__:
                 res[key] = doc["result"]
                 continue
         todo.append((key, args))
     for key, r in run_tasks(run_task, todo, ex):
-        atomic_write_json(folder / _task_file(key), {"args": saved_args[key], "result": r})
+        atomic_write_json(folder / _task_file(key), {"args": saved_args[key], "zeta_theory": __version__, "result": r})
         res[key] = to_jsonable(r)
     # non-finite floats come back from JSON as strings
     result = _analyse_tasks(case, b, seed, tasks, {k: from_jsonable(v) for k, v in res.items()})

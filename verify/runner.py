@@ -29,6 +29,13 @@ __all__ = ["run_case", "run", "RunSummary", "apply_holm_dicts", "CASE_FILE_VERSI
 CASE_FILE_VERSION = 1
 
 
+def _version() -> str:
+    """The package version a saved case result was computed with (``--resume`` reuses only its own)."""
+    from zeta_theory import __version__
+
+    return __version__
+
+
 def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.random.SeedSequence,
              index: int, seed_root: int | None, key: str | None = None) -> dict[str, Any]:
     """Run the claims of one case (a picklable top-level function for executors).
@@ -41,7 +48,7 @@ def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.rando
     rng = np.random.default_rng(seed)
     results = run_checks(case, claims=claims, budget=budget, rng=rng)
     return to_jsonable({
-        "version": CASE_FILE_VERSION, "key": key or case.key(), "index": index, "seed": seed_root,
+        "version": CASE_FILE_VERSION, "zeta_theory": _version(), "key": key or case.key(), "index": index, "seed": seed_root,
         "budget": budget.name, "claims": list(claims), "case": case.to_dict(),
         "wall_time_s": time.perf_counter() - t0,
         "checks": [r.to_dict() for r in results],
@@ -61,7 +68,8 @@ def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]
 
 
 def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> bool:
-    return (isinstance(doc, dict) and doc.get("version") == CASE_FILE_VERSION and doc.get("key") == case.key()
+    return (isinstance(doc, dict) and doc.get("version") == CASE_FILE_VERSION and doc.get("zeta_theory") == _version()
+            and doc.get("key") == case.key()
             and doc.get("budget") == budget.name and doc.get("seed") == seed and doc.get("index") == index
             and doc.get("claims") == list(claims) and isinstance(doc.get("checks"), list))
 
