@@ -110,8 +110,10 @@ def write_csv(path: str | os.PathLike, rows: Iterable[Mapping[str, Any]],
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(fieldnames), lineterminator="\n")
     w.writeheader()
+    plain = (int, str)
     for r in rows:
-        w.writerow({k: to_jsonable(r.get(k, "")) for k in fieldnames})
+        w.writerow({k: v if type(v) in plain or (type(v) is float and math.isfinite(v)) else to_jsonable(v)
+                    for k, v in ((k, r.get(k, "")) for k in fieldnames)})
     return atomic_write_text(path, buf.getvalue())
 
 

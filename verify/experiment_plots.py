@@ -27,9 +27,10 @@ TITLES = {1: "Experiment 1: correct assumptions", 2: "Experiment 2: violated ass
           3: "Experiment 3: change in dynamics"}
 
 
-def _save(fig, path: Path, dpi: int = 110) -> Path:
+def _save(fig, path: Path, dpi: int = 110, tight: bool = True) -> Path:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
+    # a tight bounding box draws the figure twice; the panels set their margins instead
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight" if tight else None)
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
 
@@ -55,7 +56,9 @@ def plot_panels(curves: dict, path, *, metric: str = "model_error", ylabel: str 
         ax.grid(ls=":", alpha=0.6)
     axes[0][0].set_ylabel(ylabel + " (mean ± std)")
     axes[0][-1].legend(fontsize=8, loc="upper right")
-    return _save(fig, Path(path), dpi)
+    width = fig.get_figwidth()  # margins in inches: room for the y label and the ticks
+    fig.subplots_adjust(left=0.8 / width, right=1 - 0.1 / width, bottom=0.12, top=0.92, wspace=0.06)
+    return _save(fig, Path(path), dpi, tight=False)
 
 
 def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
