@@ -405,7 +405,9 @@ def test_decay_like_n_to_the_minus_1_9_does_not_pass_lemma1():
 
 class SlightlyStubborn:
     """Saboteur: 1 % of its mass on the uniform distribution whatever the data. Its error levels off
-    near 0.006, below what the grid's decay exponent alone can see."""
+    near 0.006, below what the grid's decay exponent alone can see. Caught where the error has
+    flattened by the end of the grid (rate-binary: last local exponent -0.16); on rate-sparse (-0.21)
+    it still passes, like a consistent learner of rate n^-1/4 (-0.20) it cannot be told from."""
 
     def predict(self, counts):
         c = np.asarray(counts, float)
@@ -415,9 +417,20 @@ class SlightlyStubborn:
 
 def test_an_error_floor_withholds_lemma2():
     res = {r.check: r for r in check_learner(SlightlyStubborn(), claims=["lemma2"], rng=0, on_fail=None)}
-    for name in ("lemma2[rate-binary]", "lemma2[rate-sparse]"):
-        assert res[name].status != "passed" and "levels off" in res[name].message, name
-        assert res[name].result.details["error_floor_ci"][0] > 0
-    # the consistent Laplace learner keeps its verdicts
-    ok = {r.check: r.status for r in check_learner(zt.DirichletLearner(0.5), claims=["lemma2"], rng=0, on_fail=None)}
-    assert set(ok.values()) == {"passed"}
+    name = "lemma2[rate-binary]"
+    assert res[name].status != "passed" and "levels off" in res[name].message
+    assert res[name].result.details["error_floor_ci"][0] > 0
+    # consistent learners keep their verdicts, a large prior (n^-3/2 terms of order A^2) included
+    for prior in (0.5, 20.0):
+        ok = {r.check: r.status for r in check_learner(zt.DirichletLearner(prior), claims=["lemma2"], rng=0,
+                                                       on_fail=None)}
+        assert set(ok.values()) == {"passed"}, (prior, ok)
+
+
+def test_levelling_constant_fails_only_inside_the_asymptotic_regime():
+    """A successor of probability 1e-9 looks off the support for every n the extension reaches:
+    n^2 <zeta_hat> levels off at the off-support value, which is not a failure of k C1."""
+    case = Case("tiny", p=(0.5, 0.5 - 1e-9, 1e-9), prior=1.0, k=2, n=(32, 64, 128, 256, 512))
+    res = {r.check: r.status for r in check_learner(zt.DirichletLearner(1.0), cases=[case], claims=["lemma1"], rng=0,
+                                                    on_fail=None)}
+    assert res["lemma1_constant[tiny]"] != "failed"

@@ -42,8 +42,10 @@ LEMMA1_EXTRAP_TOL = 0.05
 #: Lemma 2: the model error must decay at least like n^-LEMMA2_MIN_DECAY on the upper grid.
 LEMMA2_MIN_DECAY = 0.1
 #: Lemma 2: "holds" is withheld when a fit e_n = e_inf + C n^-1/2 + D / n puts a floor e_inf > 0 (CI
-#: above 0) under more than this share of the error at the largest n (an inconsistent learner whose
-#: error levels off still decays on a finite grid).
+#: above 0) under more than this share of the error at the largest n, while the error's last local
+#: exponent is above -2 LEMMA2_MIN_DECAY (it flattens): an inconsistent learner whose error levels off
+#: still decays on a finite grid. Without the flattening condition the truncated model misreads
+#: consistent learners with large priors (n^-3/2 terms of order A^2) or slow rates as floors.
 LEMMA2_FLOOR_SHARE = 0.25
 #: Lemma 1: local exponents closer than this (plus 2 s.e.) to the last one form the asymptotic range.
 STABLE_SLOPE_TOL = 0.25
@@ -546,11 +548,15 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             floor = _error_floor(np.asarray(ns, float)[idx], e[idx], None if exact else se * e[idx], alpha)
             if floor is not None:
                 details["error_floor"], details["error_floor_ci"] = floor[0], list(floor[1])
-            if floor is not None and floor[1][0] > 0 and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]:
+            last_local = float(np.diff(y[-2:])[0] / np.diff(x[-2:])[0])
+            details["error_last_local_exponent"] = last_local
+            if (floor is not None and floor[1][0] > 0 and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]
+                    and last_local > -2 * LEMMA2_MIN_DECAY):
                 details["reason"] = (f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
                                      f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
-                                     f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}: "
-                                     "the learner may not be consistent")
+                                     f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}, "
+                                     f"whose last local exponent is {last_local:.3f}: the learner may not be "
+                                     "consistent")
             else:
                 verdict = "holds"
         elif ci[0] > -LEMMA2_MIN_DECAY:
@@ -575,7 +581,8 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             g = wls_fit(np.log(m[idx]), y, None)
             details["error_vs_zeta_exponent"] = g.slope
     elif len(idx) < 3 and verdict == "inconclusive":
-        details.setdefault("reason", f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p)")
+        details.setdefault("reason", f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
+                                     "for the Dirichlet learner also 10 x its total prior)")
     elif len(idx) and (e[idx] == 0).all():
         verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
         details["reason"] = "the model error is zero on the upper grid"

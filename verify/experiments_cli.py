@@ -122,15 +122,30 @@ def _load_task(path: Path, settings: dict) -> dict | None:
 MAX_RUNS = 1_000_000
 
 
+def _available_memory() -> int | None:
+    """Bytes of memory available to new work: MemAvailable (free memory plus reclaimable cache) on
+    Linux, else the free physical pages, else None."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):  # pragma: no cover - not on this platform
+        return None
+
+
 def _check_memory(runs, steps, record_every, mdp, workers):
     """A ValueError when the tasks running at once would need more memory than is available
     (estimated: about ten (S, A, S) arrays per run, plus its recorded curves)."""
     S, A = mdp.n_states, mdp.n_actions
     per_run = 8 * (10 * S * A * S + 3 * (steps // record_every + 2))
     need = per_run * runs * workers
-    try:
-        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, ValueError, OSError):  # pragma: no cover - not on this platform
+    avail = _available_memory()
+    if avail is None:  # pragma: no cover - not on this platform
         return
     if need > 0.8 * avail:
         raise ValueError(f"runs={runs} with steps={steps} needs about {need / 2**30:.1f} GiB ({per_run / 2**20:.2f} MiB "
@@ -153,7 +168,8 @@ def _validate(args: argparse.Namespace):
         mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)
     if 3 in exps:  # the change must exist before anything runs
         path_states(mdp, GAMMA, include_goal=False)
-    _check_memory(runs, steps, record_every, mdp, args.workers or 1)
+    # tasks at once on this machine: the workers, or a local dask cluster's (one per core)
+    _check_memory(runs, steps, record_every, mdp, args.workers or ((os.cpu_count() or 1) if args.dask == "local" else 1))
     return runs, steps, seed, record_every, exps, mdp
 
 
@@ -320,7 +336,8 @@ def run(args: argparse.Namespace) -> int:
             "n_tasks_run": len(tasks), "n_tasks_resumed": n_resumed,
             "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
             "instance": inst_meta,
-            "agent_params": AGENT_PARAMS, "claims": [list(c) for c in CLAIMS],
+            "agent_params": AGENT_PARAMS, "claims": [[e, cid, text.format(change_at=cfgs[exps[0]].change_at), agents, kind]
+                       for e, cid, text, agents, kind in CLAIMS],
             "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
                            "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
                            "the same run seeds for every agent",

@@ -572,8 +572,12 @@ def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
             return {"verdict": "holds" if ok else "fails", "n": last[0], "n2_mean": last[1],
                     "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1"}
     last = hist[-1]
-    # never near the prediction: if n^2 <zeta_hat> has levelled off, its limit is measured and is not k*C1
-    if len(hist) >= 3 and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01 and abs(last[1] - kc1) > 0.05 * kc1:
+    # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
+    # successor of tiny probability looks off the support below 5 / p_j), its limit is not k*C1
+    from .checks import asymptotic_n_min
+
+    if (len(hist) >= 3 and hist[-3][0] >= asymptotic_n_min(case)
+            and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01 and abs(last[1] - kc1) > 0.05 * kc1):
         return {"verdict": "fails", "n": last[0], "n2_mean": last[1],
                 "reason": (f"n^2 <zeta_hat> levels off at {last[1]:.4g} (within 1% over the last two doublings, "
                            f"n={last[0]}), not within 5% of k*C1 = {kc1:.4g}")}

@@ -6,7 +6,7 @@ moments by enumeration and asymptotic predictions; finite MDPs, planners, the pa
 the lockstep agents (epsilon-greedy, R-MAX, BEB, zeta-R-MAX, zeta-EB) and the experiments.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 from . import asymptotics, exact, reference
 from .asymptotics import c1, entropy, predicted_mean_cv, predicted_mean_zeta_hat, varentropy, zeta_hat_limit
