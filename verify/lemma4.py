@@ -284,7 +284,7 @@ def _accuracy(sweep: list[dict], agent: str, case: PACCase) -> dict:
     ns = np.array([e["n"] for r in sweep if r["agent"] == agent for e in r["known_events"]], float)
     rows = []
     for tol in sorted({0.1, 0.25, case.accuracy_tol, 0.75, 1.0}):
-        x, N = int((errs > tol).sum()), int(errs.size)
+        x, N = int((~(errs <= tol)).sum()), int(errs.size)  # an undefined (NaN) error counts as above
         lo, hi = clopper_pearson(x, N, 0.05) if N else (math.nan, math.nan)
         rows.append({"agent": agent, "tol": tol, "events": N, "above": x, "share": x / N if N else math.nan,
                      "ci_low": lo, "ci_high": hi, "delta": case.delta})
