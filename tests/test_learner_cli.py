@@ -159,3 +159,23 @@ def test_unusable_out_is_reported_before_any_check_runs(project, capsys):
     assert main(["learner", "counting:Counting", "--out", "rep", "--claim", "api", "--no-plots"]) == 0
     assert probes < len((tmp / "calls").read_text()) - probes
     sys.modules.pop("counting", None)
+
+
+def test_interrupted_learner_run_keeps_the_finished_checks(project, capsys):
+    tmp, mod = project
+    (tmp / "stopping.py").write_text(
+        "import numpy as np\n"
+        "class Stopping:\n"
+        "    def predict(self, counts):\n"
+        "        c = np.asarray(counts, float)\n"
+        "        if c.shape[-1] == 3 and c.sum(-1).max() >= 100:\n"
+        "            raise KeyboardInterrupt  # as if Ctrl-C arrived during the three-successor cases\n"
+        "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n")
+    rc = main(["learner", "stopping:Stopping", "--claim", "lemma1", "--out", "rep", "--no-plots"])
+    err = capsys.readouterr().err
+    sys.modules.pop("stopping", None)
+    assert rc == 130 and "finished are written to --out" in err
+    doc = json.loads((tmp / "rep" / "results.json").read_text())
+    assert doc["meta"]["interrupted"] is True
+    done = {r["check"] for r in doc["learner_checks"]}
+    assert "lemma1_rate[rate-binary]" in done and "lemma1_rate[rate-three]" not in done

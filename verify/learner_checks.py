@@ -43,7 +43,8 @@ from .checks import PRIOR_N_FACTOR
 from .report import format_number
 
 __all__ = ["check_learner", "learner_checks", "default_learner_cases", "supported_sizes", "LearnerCheck", "LearnerCheckStatus",
-           "LearnerCheckError", "LearnerCheckWarning", "STATUSES", "LEARNER_CLAIMS", "API_CHECKS"]
+           "LearnerCheckError", "LearnerCheckWarning", "LearnerCheckInterrupted", "STATUSES", "LEARNER_CLAIMS",
+           "API_CHECKS"]
 
 STATUSES = ("passed", "failed", "xfail", "skipped")
 #: claims accepted by ``check_learner(claims=...)``: the contract checks and the paper's claims.
@@ -56,6 +57,15 @@ class LearnerCheckError(AssertionError):
 
     def __init__(self, message: str, statuses: Sequence["LearnerCheckStatus"] = ()):
         super().__init__(message)
+        self.statuses = list(statuses)
+
+
+class LearnerCheckInterrupted(KeyboardInterrupt):
+    """Raised by :func:`check_learner` on Ctrl-C: ``.statuses`` holds the records of the checks that
+    finished (Holm over those only), so an interrupted run loses nothing it had finished."""
+
+    def __init__(self, statuses: Sequence["LearnerCheckStatus"] = ()):
+        super().__init__(f"interrupted after {len(statuses)} finished checks")
         self.statuses = list(statuses)
 
 
@@ -747,9 +757,14 @@ def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: S
     expected = _match_expected(expected_failures, checks)
     caches: dict = {}
     raw: dict[str, Any] = {}
-    for chk in checks:
-        if chk.claim != "api":
-            raw[chk.name] = _raw_lemma(chk, learner, budget, seed, caches)
+    interrupted = False
+    try:
+        for chk in checks:
+            if chk.claim != "api":
+                raw[chk.name] = _raw_lemma(chk, learner, budget, seed, caches)
+    except KeyboardInterrupt:  # keep the finished checks (and the contract checks, which are fast)
+        interrupted = True
+        checks = [c for c in checks if c.claim == "api" or c.name in raw]
     # Holm across the Monte-Carlo lemma results of this run (exact failures have p = 0 and stay)
     results = {k: v for k, v in raw.items() if not isinstance(v, Exception)}
     uniq = {}
@@ -777,6 +792,8 @@ def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: S
                 st = dataclasses.replace(st, message=st.message + f"; note: declared as an expected failure ({why}) "
                                          f"but {st.status}")
         statuses.append(st)
+    if interrupted:
+        raise LearnerCheckInterrupted(statuses)
     failed = [s for s in statuses if s.status == "failed"]
     if failed and on_fail is not None:
         head = (f"{len(failed)} of {len(statuses)} checks failed for {short_repr(learner, 80)} "

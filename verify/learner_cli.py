@@ -127,12 +127,16 @@ def _learner_section(statuses, label: str, learner_repr: str) -> str:
     return "\n".join(L)
 
 
+#: what an interrupted ``learner`` run keeps
+INTERRUPT_HINT = "the checks that finished are written to --out (results.json meta.interrupted = true); rerun for all"
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify learner``; prints one line per check and a summary."""
     from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, to_jsonable, versions, write_csv
     from .cases import get_budget
     from .figures import status_counts
-    from .learner_checks import check_learner, learner_checks
+    from .learner_checks import LearnerCheckInterrupted, check_learner, learner_checks
 
     t0 = time.time()
     learner, label = load_learner(args.target)
@@ -144,8 +148,12 @@ def run(args: argparse.Namespace) -> int:
     # claims and cases are validated first (bad ones write nothing), then --out, then the checks run
     learner_checks(learner, claims=args.claims, cases=cases, budget=budget)
     out = ensure_out_dir(args.out)
-    statuses = check_learner(learner, claims=args.claims, cases=cases, budget=budget, rng=args.seed,
-                             on_fail=None, expected_failures=expected)
+    try:
+        statuses = check_learner(learner, claims=args.claims, cases=cases, budget=budget, rng=args.seed,
+                                 on_fail=None, expected_failures=expected)
+        interrupted = False
+    except LearnerCheckInterrupted as exc:  # write what finished, then exit as interrupted
+        statuses, interrupted = exc.statuses, True
     checks = _check_dicts(statuses)
     try:
         learner_repr = repr(learner)
@@ -161,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0)),
         "command": " ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
+        "interrupted": interrupted,
     }
     rows = [s.to_dict() for s in statuses]
     write_csv(out / "learner_checks.csv", rows)
@@ -179,7 +188,10 @@ def run(args: argparse.Namespace) -> int:
     for s in statuses:
         print(f"[{s.status.upper():7}] {s.message}")
     counts = status_counts(statuses)
-    print(f"{label}: {len(statuses)} checks: {counts['passed']} passed, {counts['failed']} failed, "
+    print(f"{label}: {len(statuses)} checks{' (interrupted: only those that finished)' if interrupted else ''}: "
+          f"{counts['passed']} passed, {counts['failed']} failed, "
           f"{counts['xfail']} xfail, {counts['skipped']} skipped; wall time {meta['wall_time_s']:.1f} s; "
           f"report: {report}")
+    if interrupted:
+        raise KeyboardInterrupt
     return 1 if counts["failed"] else 0
