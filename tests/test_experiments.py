@@ -411,3 +411,17 @@ def test_claim_text_states_the_configured_change_step():
     res = {3: {a: fake(np.zeros((3, 11))) for a in ("R-MAX", "BEB", "zeta-R-MAX", "zeta-EB")}}
     texts = {c["id"]: c["claim"] for c in evaluate_claims(res, {3: cfg})}
     assert "step 30" in texts["3a"] and "900" not in texts["3a"]
+
+
+def test_memory_check_counts_the_tasks_that_run_at_once(monkeypatch):
+    from verify import experiments_cli as ec
+    from zeta_theory.gridworld import make_gridworld
+
+    mdp = make_gridworld()
+    monkeypatch.setattr(ec, "_available_memory", lambda: 10 * 2**30)  # 10 GiB
+    ec._check_memory(10_000, 3000, 10, mdp, 2)  # about 2.4 GiB per task: two fit
+    with pytest.raises(ValueError, match="runs=10000.*8 task"):
+        ec._check_memory(10_000, 3000, 10, mdp, 8)
+    args = parse("--runs", "10000", "--dask", "local")
+    monkeypatch.setattr(ec.os, "cpu_count", lambda: 64)  # a local cluster has LOCAL_DASK_WORKERS workers, not one per core
+    assert ec._validate(args)[0] == 10_000

@@ -171,11 +171,16 @@ def test_interrupted_learner_run_keeps_the_finished_checks(project, capsys):
         "        if c.shape[-1] == 3 and c.sum(-1).max() >= 100:\n"
         "            raise KeyboardInterrupt  # as if Ctrl-C arrived during the three-successor cases\n"
         "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n")
-    rc = main(["learner", "stopping:Stopping", "--claim", "lemma1", "--out", "rep", "--no-plots"])
+    # an earlier, complete run in the same --out must not leak into the interrupted run's report
+    assert main(["learner", f"{mod}:Laplace", "--claim", "lemma1", "--out", "rep", "--no-plots"]) == 0
+    rc = main(["learner", "stopping:Stopping", "--out", "rep", "--no-plots"])
     err = capsys.readouterr().err
     sys.modules.pop("stopping", None)
-    assert rc == 130 and "finished are written to --out" in err
+    assert rc == 130 and "writes those that finished to --out" in err
     doc = json.loads((tmp / "rep" / "results.json").read_text())
     assert doc["meta"]["interrupted"] is True
     done = {r["check"] for r in doc["learner_checks"]}
     assert "lemma1_rate[rate-binary]" in done and "lemma1_rate[rate-three]" not in done
+    assert not any(c.startswith("api") for c in done)  # the learner is not called again after the interrupt
+    report = (tmp / "rep" / "report.md").read_text()
+    assert report.count("## Learner checks") == 1 and "**Interrupted**" in report and "stopping:Stopping" in report

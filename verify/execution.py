@@ -18,6 +18,9 @@ import numpy as np
 
 __all__ = ["SerialExecutor", "executor", "child_seeds", "run_tasks", "sigterm_as_interrupt"]
 
+#: workers of ``--dask local`` (a LocalCluster of processes, one thread each)
+LOCAL_DASK_WORKERS = 2
+
 
 class SerialExecutor(cf.Executor):
     """Runs each task in the calling process when it is submitted (the ``--workers 1`` case)."""
@@ -57,7 +60,7 @@ def executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf
         cluster = None
         try:
             if dask == "local":
-                cluster = LocalCluster(n_workers=workers or 2, threads_per_worker=1, processes=True,
+                cluster = LocalCluster(n_workers=workers or LOCAL_DASK_WORKERS, threads_per_worker=1, processes=True,
                                        dashboard_address=None)
                 client = Client(cluster)
             else:

@@ -39,7 +39,7 @@ from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, GAMMA
                                    make_gridworld, most_likely_path, path_states, row_entropy_report)
 
 from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, from_jsonable, to_jsonable, versions, write_csv
-from .execution import executor, run_tasks, sigterm_as_interrupt
+from .execution import LOCAL_DASK_WORKERS, executor, run_tasks, sigterm_as_interrupt
 
 __all__ = ["configure_parser", "run"]
 
@@ -168,8 +168,8 @@ def _validate(args: argparse.Namespace):
         mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)
     if 3 in exps:  # the change must exist before anything runs
         path_states(mdp, GAMMA, include_goal=False)
-    # tasks at once on this machine: the workers, or a local dask cluster's (one per core)
-    _check_memory(runs, steps, record_every, mdp, args.workers or ((os.cpu_count() or 1) if args.dask == "local" else 1))
+    # tasks at once on this machine: the workers, or a local dask cluster's
+    _check_memory(runs, steps, record_every, mdp, args.workers or (LOCAL_DASK_WORKERS if args.dask == "local" else 1))
     return runs, steps, seed, record_every, exps, mdp
 
 

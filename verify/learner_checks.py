@@ -762,9 +762,9 @@ def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: S
         for chk in checks:
             if chk.claim != "api":
                 raw[chk.name] = _raw_lemma(chk, learner, budget, seed, caches)
-    except KeyboardInterrupt:  # keep the finished checks (and the contract checks, which are fast)
+    except KeyboardInterrupt:  # keep the finished lemma checks; the learner is not called again
         interrupted = True
-        checks = [c for c in checks if c.claim == "api" or c.name in raw]
+        checks = [c for c in checks if c.name in raw]
     # Holm across the Monte-Carlo lemma results of this run (exact failures have p = 0 and stay)
     results = {k: v for k, v in raw.items() if not isinstance(v, Exception)}
     uniq = {}

@@ -111,13 +111,15 @@ def _check_dicts(statuses) -> list[dict]:
     return out
 
 
-def _learner_section(statuses, label: str, learner_repr: str) -> str:
+def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool = False) -> str:
     from .figures import status_counts
 
     counts = status_counts(statuses)
     L = ["## Learner checks", "",
          f"Learner `{label}` = `{learner_repr}`: {len(statuses)} checks, {counts['passed']} passed, "
-         f"**{counts['failed']} failed**, {counts['xfail']} xfail, {counts['skipped']} skipped.", "",
+         f"**{counts['failed']} failed**, {counts['xfail']} xfail, {counts['skipped']} skipped."
+         + (" **Interrupted**: only the lemma checks that finished are listed (Holm over those)." if interrupted else ""),
+         "",
          "| check | status | message |", "|---|---|---|"]
     for s in statuses:
         msg = s.message.replace("|", "\\|")
@@ -128,7 +130,8 @@ def _learner_section(statuses, label: str, learner_repr: str) -> str:
 
 
 #: what an interrupted ``learner`` run keeps
-INTERRUPT_HINT = "the checks that finished are written to --out (results.json meta.interrupted = true); rerun for all"
+INTERRUPT_HINT = ("an interrupt during the lemma checks writes those that finished to --out (results.json "
+                  "meta.interrupted = true, said in report.md); rerun for all")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -173,15 +176,16 @@ def run(args: argparse.Namespace) -> int:
     }
     rows = [s.to_dict() for s in statuses]
     write_csv(out / "learner_checks.csv", rows)
+    report = out / "report.md"
+    body = "# zeta-verify report\n\n"  # never the report of an earlier run in the same --out
     if checks:
         from .report import write_outputs
 
         meta["wall_time_s"] = time.time() - t0
-        write_outputs(out, checks, meta, [], plots=not args.no_plots)
-    report = out / "report.md"
-    body = report.read_text() if report.exists() else "# zeta-verify report\n\n"
+        write_outputs(out, checks, meta, [], plots=not (args.no_plots or interrupted))  # an interrupt exits fast
+        body = report.read_text()
     title, _, rest = body.partition("\n")
-    atomic_write_text(report, title + "\n\n" + _learner_section(statuses, label, learner_repr) + rest)
+    atomic_write_text(report, title + "\n\n" + _learner_section(statuses, label, learner_repr, interrupted) + rest)
     meta["wall_time_s"] = time.time() - t0
     atomic_write_json(out / "results.json", to_jsonable({"meta": meta, "learner_checks": rows, "checks": checks,
                                                           "search": []}))
