@@ -456,23 +456,10 @@ def _error_floor(n, e, se, alpha):
     """``(e_inf, CI)`` of the WLS fit ``e_n = e_inf + C n^-1/2 + D/n`` (OLS for exact values), or None
     with fewer than 4 points: the limit of the model error if its decay is that of a consistent
     estimator (n^-1/2) plus the next order."""
-    import statsmodels.api as sm
-
     if len(n) < 4:
         return None
-    X = np.column_stack([np.ones_like(n), n ** -0.5, 1.0 / n])
-    if se is None:
-        res = sm.OLS(e, X).fit()
-        b, s, dof = float(res.params[0]), float(res.bse[0]), len(n) - 3
-    else:
-        res = sm.WLS(e, X, weights=1.0 / np.maximum(se, 1e-300) ** 2).fit()
-        dof = len(n) - 3
-        scale = max(1.0, float(res.scale)) if dof > 0 else 1.0
-        b, s = float(res.params[0]), float(math.sqrt(res.normalized_cov_params[0, 0] * scale))
-    if not (math.isfinite(b) and math.isfinite(s)):
-        return None
-    q = sps.t.ppf(1 - alpha, max(dof, 1))
-    return b, (b - q * s, b + q * s)
+    fit = wls_fit(n ** -0.5, e, se, extra=1.0 / n, level=1 - 2 * alpha, coef=0)
+    return (fit.slope, fit.ci) if math.isfinite(fit.slope) and math.isfinite(fit.se) else None
 
 
 def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:

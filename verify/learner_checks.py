@@ -39,7 +39,7 @@ import numpy as np
 from zeta_theory._validation import short_repr
 
 from .cases import CLAIMS, Budget, Case, get_budget
-from .checks import PRIOR_N_FACTOR
+from .checks import PRIOR_N_FACTOR, asymptotic_n_min
 from .report import format_number
 
 __all__ = ["check_learner", "learner_checks", "default_learner_cases", "supported_sizes", "LearnerCheck", "LearnerCheckStatus",
@@ -584,8 +584,6 @@ def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
     last = hist[-1]
     # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
     # successor of tiny probability looks off the support below 5 / p_j), its limit is not k*C1
-    from .checks import asymptotic_n_min
-
     if (len(hist) >= 3 and hist[-3][0] >= asymptotic_n_min(case)
             and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01 and abs(last[1] - kc1) > 0.05 * kc1):
         return {"verdict": "fails", "n": last[0], "n2_mean": last[1],

@@ -174,8 +174,9 @@ class Fit:
 
 
 def wls_fit(x: np.ndarray, y: np.ndarray, se: np.ndarray | None = None, *, extra: np.ndarray | None = None,
-            level: float = 0.95) -> Fit:
-    """statsmodels WLS of ``y`` on ``[1, x (, extra)]``; the reported coefficient is that of ``x``.
+            level: float = 0.95, coef: int = 1) -> Fit:
+    """statsmodels WLS of ``y`` on ``[1, x (, extra)]``; the reported coefficient is that of ``x``
+    (``coef=0``: the intercept's).
 
     With standard errors ``se`` of ``y`` (Monte-Carlo) the weights are ``1/se^2`` and the
     residual scale is estimated from the fit but never taken below 1 (so the CI is at least as wide
@@ -197,12 +198,12 @@ def wls_fit(x: np.ndarray, y: np.ndarray, se: np.ndarray | None = None, *, extra
         dof = npts - X.shape[1]
         scale = max(1.0, float(res.scale)) if dof > 0 else 1.0
         cov = res.normalized_cov_params * scale
-        b, s = float(res.params[1]), float(math.sqrt(cov[1, 1]))
+        b, s = float(res.params[coef]), float(math.sqrt(cov[coef, coef]))
         q = sps.t.ppf(0.5 + level / 2, dof) if dof > 0 else sps.norm.ppf(0.5 + level / 2)
     else:
         res = sm.OLS(y, X).fit()
         dof = npts - X.shape[1]
-        b, s = float(res.params[1]), float(res.bse[1])
+        b, s = float(res.params[coef]), float(res.bse[coef])
         q = sps.t.ppf(0.5 + level / 2, dof)
     return Fit(b, (b - q * s, b + q * s), s, npts, tuple(float(v) for v in res.params))
 

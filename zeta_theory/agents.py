@@ -373,7 +373,7 @@ class LockstepAgent:
         prior = strategy.model_prior(self)
         self._prior, self._prior_tot = _prior_counts(prior, self)
         self._init_model()
-        self._r_hat = self._full_model_rewards()
+        self._r_hat = self._full_model_rewards() if self.reward_kind == "arrival" else None
         self.policy = np.zeros((R, S), dtype=np.intp)
         self.model_policy = np.zeros((R, S), dtype=np.intp)
         self.V = np.zeros((R, S))
@@ -480,13 +480,10 @@ class LockstepAgent:
         else:  # running mean of the rewards seen for the pair
             self.R_hat[ri, s, a] += (reward - self.R_hat[ri, s, a]) / self.n[ri, s, a]
         self._update_rows(s, a)
-        # the model rewards change in the updated rows, and everywhere in a run whose R_hat changed
-        if self.reward_kind == "arrival":
+        if self.reward_kind == "arrival":  # r_hat changes in the updated rows, and in runs whose R_hat changed
             self._r_hat[ri, s, a] = np.einsum("rs,rs->r", self.T_hat[ri, s, a], self.R_hat)
             if moved.size:
                 self._r_hat[moved] = self._full_model_rewards(moved)
-        else:
-            self._r_hat[ri, s, a] = self.R_hat[ri, s, a]
         self._touched.append((s, a))
         self.strategy.observe(self, s, a, s_next)
         self._steps_since_plan += 1
@@ -495,8 +492,7 @@ class LockstepAgent:
 
     # -- planning
     def _full_model_rewards(self, runs=None) -> np.ndarray:
-        if self.reward_kind == "state_action":
-            return self.R_hat.copy() if runs is None else self.R_hat[runs]
+        """``T_hat R_hat`` (arrival rewards) of all runs or of ``runs``."""
         T, Rh = (self.T_hat, self.R_hat) if runs is None else (self.T_hat[runs], self.R_hat[runs])
         S, A = self.n_states, self.n_actions
         return np.matmul(T.reshape(-1, S * A, S), Rh[..., None])[..., 0].reshape(-1, S, A)
@@ -505,7 +501,7 @@ class LockstepAgent:
         """``r_hat(s, a) = sum_s' T_hat(s, a, s') R_hat(s')`` (R, S, A), no bonus (state-action
         rewards: the mean reward seen for the pair, 0 if never tried). Kept up to date by
         :meth:`observe` (the rows just updated, and whole runs whose ``R_hat`` changed)."""
-        return self._r_hat.copy()
+        return (self.R_hat if self._r_hat is None else self._r_hat).copy()
 
     @property
     def last_residual(self) -> np.ndarray:
