@@ -58,11 +58,17 @@ def bench_lockstep(n_runs=20, n_steps=3000):
         lock_sps = n_runs * n_steps / t_lock
         single_sps = n_runs * n_steps / t_single
         rows.append((name, lock_sps, single_sps, lock_sps / single_sps, checks_lock, checks_single))
-    print(f"\n[1] agent-steps per CPU-second, grid world, {n_runs} runs x {n_steps} steps (experiment 1 parameters; "
-          "process CPU time, so that other load on a shared machine does not count)")
-    print("    PI checks per plan: improvement checks of policy iteration per replanning; in lockstep a plan "
-          "takes as many as its slowest run")
-    print(f"{'agent':16s} {'lockstep':>12s} {'one-at-a-time':>14s} {'ratio':>7s}   {'PI checks per plan: lockstep / alone':>36s}")
+    print(
+        f"\n[1] agent-steps per CPU-second, grid world, {n_runs} runs x {n_steps} steps (experiment 1 parameters; "
+        "process CPU time, so that other load on a shared machine does not count)"
+    )
+    print(
+        "    PI checks per plan: improvement checks of policy iteration per replanning; in lockstep a plan "
+        "takes as many as its slowest run"
+    )
+    print(
+        f"{'agent':16s} {'lockstep':>12s} {'one-at-a-time':>14s} {'ratio':>7s}   {'PI checks per plan: lockstep / alone':>36s}"
+    )
     for name, a, b, r, cl, cs in rows:
         print(f"{name:16s} {a:12.0f} {b:14.0f} {r:6.1f}x   {cl:20.2f} / {cs:.2f}")
     return rows
@@ -90,8 +96,10 @@ def bench_vi(n_mdps=200, repeats=3):
     Vl = np.stack([_plain_vi(T[i], r[i], gamma, tol) for i in range(n_mdps)])
     print(f"\n[2] value iteration, {n_mdps} random MDPs (25 states, 5 actions), gamma {gamma}, tol {tol}")
     print(f"batched value_iteration : {t_batch * 1e3:8.1f} ms")
-    print(f"plain per-MDP numpy loop: {t_loop * 1e3:8.1f} ms   ratio {t_loop / t_batch:5.1f}x   "
-          f"max |dV| {np.abs(Vb - Vl).max():.1e}")
+    print(
+        f"plain per-MDP numpy loop: {t_loop * 1e3:8.1f} ms   ratio {t_loop / t_batch:5.1f}x   "
+        f"max |dV| {np.abs(Vb - Vl).max():.1e}"
+    )
     try:
         import mdptoolbox.mdp as mtb
     except ImportError:
@@ -120,20 +128,21 @@ def bench_vi(n_mdps=200, repeats=3):
     from zeta_theory.planning import policy_iteration
 
     gap = np.abs(policy_evaluation(T, r, np.stack(pols), gamma) - policy_iteration(T, r, gamma).V).max()
-    print(f"pymdptoolbox loop       : {t_tb * 1e3:8.1f} ms   ratio {t_tb / t_batch:5.1f}x   "
-          f"max |V^pi - V*| of its policies {gap:.1e} (span-based stopping rule)")
+    print(
+        f"pymdptoolbox loop       : {t_tb * 1e3:8.1f} ms   ratio {t_tb / t_batch:5.1f}x   "
+        f"max |V^pi - V*| of its policies {gap:.1e} (span-based stopping rule)"
+    )
     return t_batch, t_loop, t_tb
 
 
 def bench_figure1(workers=2, serial=True, extra=()):
     import argparse as ap
+    import json
 
     from verify.experiments_cli import configure_parser, run
 
-    import json
-
     out = {}
-    for w in ([workers, 1] if serial else [workers]):
+    for w in [workers, 1] if serial else [workers]:
         p = ap.ArgumentParser()
         configure_parser(p)
         with tempfile.TemporaryDirectory() as d:
@@ -144,11 +153,15 @@ def bench_figure1(workers=2, serial=True, extra=()):
             with open(f"{d}/results.json") as fh:
                 cpu = json.load(fh)["meta"]["task_cpu_seconds"]
             out[w] = (wall, cpu)
-    print("\n[3] full Figure 1 reproduction: 3 experiments x 5 agents x 20 runs x 3000 steps, metric every 10 steps"
-          + (f" (options {' '.join(extra)})" if extra else " (default options: replan every step)"))
+    print(
+        "\n[3] full Figure 1 reproduction: 3 experiments x 5 agents x 20 runs x 3000 steps, metric every 10 steps"
+        + (f" (options {' '.join(extra)})" if extra else " (default options: replan every step)")
+    )
     for w, (t, cpu) in out.items():
-        print(f"workers={w}: {t:6.1f} s wall (all outputs written); tasks' CPU time {cpu:6.1f} s "
-              f"(= {cpu / w:5.1f} s per worker if evenly spread)")
+        print(
+            f"workers={w}: {t:6.1f} s wall (all outputs written); tasks' CPU time {cpu:6.1f} s "
+            f"(= {cpu / w:5.1f} s per worker if evenly spread)"
+        )
     try:
         print(f"load average during the run: {os.getloadavg()}")
     except OSError:  # pragma: no cover

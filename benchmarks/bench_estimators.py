@@ -45,8 +45,11 @@ def bench_closed_vs_literal(rng, ns, repeats):
         seq = rng.integers(0, 5, n)
         counts = np.bincount(seq, minlength=5)
         t_closed = best_time(lambda: zt.cv_and_variance(counts, learner), repeats)
-        t_lit = best_time(lambda: (ref.literal_cv_loss(seq, 5, learner), ref.literal_cv_variance(seq, 5, learner)),
-                          max(1, repeats // 2), min_time=0.0)
+        t_lit = best_time(
+            lambda: (ref.literal_cv_loss(seq, 5, learner), ref.literal_cv_variance(seq, 5, learner)),
+            max(1, repeats // 2),
+            min_time=0.0,
+        )
         rows.append({"n": n, "closed_s": t_closed, "literal_s": t_lit, "ratio": t_lit / t_closed})
     return rows
 
@@ -62,8 +65,17 @@ def bench_batch(rng, sizes, N, repeats):
         t_log = best_time(lambda: np.log(full + 1.0), repeats)
         t_est = best_time(lambda: (zt.zeta_hat(head, tail, learner), zt.cv_variance(full, learner)), repeats)
         t_zeta = best_time(lambda: zt.zeta(head, tail, learner, 1.0), repeats)
-        rows.append({"S": S, "N": N, "log_pass_s": t_log, "zeta_hat+cv_variance_s": t_est,
-                     "ratio": t_est / t_log, "zeta_s": t_zeta, "zeta_ratio": t_zeta / t_log})
+        rows.append(
+            {
+                "S": S,
+                "N": N,
+                "log_pass_s": t_log,
+                "zeta_hat+cv_variance_s": t_est,
+                "ratio": t_est / t_log,
+                "zeta_s": t_zeta,
+                "zeta_ratio": t_zeta / t_log,
+            }
+        )
     return rows
 
 
@@ -81,8 +93,9 @@ def bench_tracker(rng, T, repeats):
 
         t = best_time(run, repeats, min_time=0.0)
         transitions = T * (1 if R is None else R)
-        rows.append({"runs": 1 if R is None else R, "steps": T, "s_per_step": t / T,
-                     "s_per_transition": t / transitions})
+        rows.append(
+            {"runs": 1 if R is None else R, "steps": T, "s_per_step": t / T, "s_per_transition": t / transitions}
+        )
     return rows
 
 
@@ -100,14 +113,20 @@ def main(argv=None):
     }
     print("closed form vs literal refit (CV + nu of one dataset)")
     for r in out["closed_vs_literal"]:
-        print(f"  n={r['n']:5d}  closed {r['closed_s'] * 1e6:9.1f} us  literal {r['literal_s'] * 1e3:9.2f} ms  ratio {r['ratio']:8.0f}x")
+        print(
+            f"  n={r['n']:5d}  closed {r['closed_s'] * 1e6:9.1f} us  literal {r['literal_s'] * 1e3:9.2f} ms  ratio {r['ratio']:8.0f}x"
+        )
     print("zeta_hat + cv_variance over N count vectors, against one np.log pass")
     for r in out["batch"]:
-        print(f"  S={r['S']:3d} N={r['N']:8d}  log {r['log_pass_s'] * 1e3:8.1f} ms  estimators "
-              f"{r['zeta_hat+cv_variance_s'] * 1e3:8.1f} ms  ratio {r['ratio']:5.1f}x   (zeta alone {r['zeta_ratio']:4.1f}x)")
+        print(
+            f"  S={r['S']:3d} N={r['N']:8d}  log {r['log_pass_s'] * 1e3:8.1f} ms  estimators "
+            f"{r['zeta_hat+cv_variance_s'] * 1e3:8.1f} ms  ratio {r['ratio']:5.1f}x   (zeta alone {r['zeta_ratio']:4.1f}x)"
+        )
     print("ProgressTracker (25 states, 5 actions, k=10)")
     for r in out["tracker"]:
-        print(f"  runs={r['runs']:3d}  {r['s_per_step'] * 1e6:7.1f} us per step  {r['s_per_transition'] * 1e6:7.2f} us per transition")
+        print(
+            f"  runs={r['runs']:3d}  {r['s_per_step'] * 1e6:7.1f} us per step  {r['s_per_transition'] * 1e6:7.2f} us per transition"
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

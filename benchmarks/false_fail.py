@@ -20,8 +20,6 @@ import numpy as np
 from verify.cases import Budget, Case
 from verify.checks import run_checks
 from verify.stats import clopper_pearson
-
-
 from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
 
 
@@ -33,16 +31,30 @@ def cases():
         Case("three", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 10, 20), claims=("eq11", "eq12", "lemma3")),
         # the case prior (0.5) is the control variate's; the learner has a = 1: with equal priors the
         # control variate would be the learner itself and every "Monte-Carlo" mean exact
-        Case("rates", p=(0.5, 0.5), prior=0.5, k=1, n=(10, 20, 40, 80, 160), learner=PlainDirichlet(1.0),
-             claims=("lemma1", "lemma2", "eq11", "eq12", "lemma3")),
+        Case(
+            "rates",
+            p=(0.5, 0.5),
+            prior=0.5,
+            k=1,
+            n=(10, 20, 40, 80, 160),
+            learner=PlainDirichlet(1.0),
+            claims=("lemma1", "lemma2", "eq11", "eq12", "lemma3"),
+        ),
         # the control variate (Dirichlet, a = 1) differs from the learner (a = 0.4): imperfect
-        Case("rates-cv", p=(0.6, 0.4), prior=1.0, k=2, n=(15, 30, 60, 120, 240), learner=PlainDirichlet(0.4),
-             claims=("lemma1", "lemma2", "lemma3")),
+        Case(
+            "rates-cv",
+            p=(0.6, 0.4),
+            prior=1.0,
+            k=2,
+            n=(15, 30, 60, 120, 240),
+            learner=PlainDirichlet(0.4),
+            claims=("lemma1", "lemma2", "lemma3"),
+        ),
     ]
 
 
 def measure(seeds: int, replicates: int, alpha: float = 0.01):
-    exact_b = Budget("exact", mc_replicates=1, max_enumeration=10 ** 9, search_examples=0, alpha=alpha)
+    exact_b = Budget("exact", mc_replicates=1, max_enumeration=10**9, search_examples=0, alpha=alpha)
     mc_b = Budget("mc", mc_replicates=replicates, max_enumeration=0, search_examples=0, alpha=alpha)
     tally: dict[str, list[int]] = {}
     for case in cases():

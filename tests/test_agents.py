@@ -1,6 +1,7 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from zeta_theory.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax
 from zeta_theory.experiments import run_agent
@@ -44,8 +45,10 @@ def test_same_seed_twice_is_identical(name):
     b, _ = simulate(strategies()[name], [5, 6])
     assert np.array_equal(a["model_error"], b["model_error"]) and np.array_equal(a["agent_error"], b["agent_error"])
     c, _ = simulate(strategies()[name], [7, 6])
-    assert not (np.array_equal(a["model_error"][0], c["model_error"][0])
-                and np.array_equal(a["agent_error"][0], c["agent_error"][0]))
+    assert not (
+        np.array_equal(a["model_error"][0], c["model_error"][0])
+        and np.array_equal(a["agent_error"][0], c["agent_error"][0])
+    )
 
 
 def test_counts_and_model_mean_are_consistent():
@@ -83,7 +86,7 @@ def loo_oracle(seq, S, prior):
     seq = list(seq)
     losses = []
     for i in range(len(seq)):
-        rest = seq[:i] + seq[i + 1:]
+        rest = seq[:i] + seq[i + 1 :]
         c = np.bincount(rest, minlength=S).astype(float)
         p = (c[seq[i]] + prior) / (len(rest) + S * prior)
         losses.append(-np.log(p))
@@ -149,20 +152,23 @@ def test_random_mdp_runs():
     assert res["model_error"].shape == (2, 6)
 
 
-@pytest.mark.parametrize("make, match", [
-    (lambda: BEB(beta=-1.0), "beta="),
-    (lambda: ZetaEB(beta=-0.1), "beta="),
-    (lambda: RMax(m=0.5), "m="),
-    (lambda: ZetaRMax(k=0), "k="),
-    (lambda: ZetaEB(alpha=-1.0), "alpha="),
-    (lambda: ZetaRMax(alpha=-0.5), "alpha="),
-    (lambda: EpsilonGreedy(epsilon=1.5), "epsilon="),
-    (lambda: EpsilonGreedy(epsilon=-0.1), "epsilon="),
-    (lambda: ZetaRMax(negative="zero"), "negative="),
-    (lambda: LockstepAgent(25, 5, RMax(m=2), gamma=1.0), "gamma="),
-    (lambda: LockstepAgent(25, 5, RMax(m=2), gamma=0.0), "gamma="),
-    (lambda: LockstepAgent(25, 5, RMax(m=2), planner="x"), "planner="),
-])
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: BEB(beta=-1.0), "beta="),
+        (lambda: ZetaEB(beta=-0.1), "beta="),
+        (lambda: RMax(m=0.5), "m="),
+        (lambda: ZetaRMax(k=0), "k="),
+        (lambda: ZetaEB(alpha=-1.0), "alpha="),
+        (lambda: ZetaRMax(alpha=-0.5), "alpha="),
+        (lambda: EpsilonGreedy(epsilon=1.5), "epsilon="),
+        (lambda: EpsilonGreedy(epsilon=-0.1), "epsilon="),
+        (lambda: ZetaRMax(negative="zero"), "negative="),
+        (lambda: LockstepAgent(25, 5, RMax(m=2), gamma=1.0), "gamma="),
+        (lambda: LockstepAgent(25, 5, RMax(m=2), gamma=0.0), "gamma="),
+        (lambda: LockstepAgent(25, 5, RMax(m=2), planner="x"), "planner="),
+    ],
+)
 def test_bad_parameters(make, match):
     with pytest.raises(ValueError, match=match):
         make()
@@ -175,6 +181,7 @@ def test_bad_per_pair_threshold():
 
 def test_plan_is_optimal_for_planning_model():
     from zeta_theory.planning import value_iteration
+
     _, ag = simulate(strategies()["zeb"], [1, 2], n_steps=80)
     T, r = ag.planning_model()
     vi = value_iteration(T, r, 0.95, tol=1e-12)
@@ -191,8 +198,13 @@ STRATS = {
 
 
 @settings(max_examples=15, deadline=None)
-@given(S=st.integers(2, 6), A=st.integers(1, 3), n_runs=st.integers(2, 4), seed=st.integers(0, 2**20),
-       name=st.sampled_from(sorted(STRATS)))
+@given(
+    S=st.integers(2, 6),
+    A=st.integers(1, 3),
+    n_runs=st.integers(2, 4),
+    seed=st.integers(0, 2**20),
+    name=st.sampled_from(sorted(STRATS)),
+)
 def test_lockstep_equals_single_runs_on_random_mdps(S, A, n_runs, seed, name):
     mdp = random_mdp(S, A, concentration=0.7, rng=seed)
     seeds = [np.random.SeedSequence(seed, spawn_key=(i,)).spawn(2) for i in range(n_runs)]
@@ -208,13 +220,16 @@ def test_lockstep_equals_single_runs_on_random_mdps(S, A, n_runs, seed, name):
         assert np.array_equal(together["agent_error"][i], alone["agent_error"][0])
 
 
-@pytest.mark.parametrize("bad, match", [
-    ({"s": [-1, 0]}, "must lie in"),
-    ({"s_next": [0, 25]}, "must lie in"),
-    ({"a": [0, 5]}, "must lie in"),
-    ({"a": [0.0, 1.0]}, "integer indices"),
-    ({"s": [0]}, r"shape \(n_runs,\) = \(2,\)"),
-])
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"s": [-1, 0]}, "must lie in"),
+        ({"s_next": [0, 25]}, "must lie in"),
+        ({"a": [0, 5]}, "must lie in"),
+        ({"a": [0.0, 1.0]}, "integer indices"),
+        ({"s": [0]}, r"shape \(n_runs,\) = \(2,\)"),
+    ],
+)
 def test_observe_rejects_bad_indices_and_changes_nothing(bad, match):
     ag = LockstepAgent(25, 5, RMax(m=3), gamma=0.95, seeds=[0, 1])
     args = {"s": [0, 1], "a": [0, 1], "s_next": [1, 2], **bad}
@@ -225,10 +240,10 @@ def test_observe_rejects_bad_indices_and_changes_nothing(bad, match):
 
 
 def test_negative_rules_against_the_tracker():
-    """"clip": max(zeta, 0) with zeta = zeta_hat + alpha sqrt(nu); "abs": Lemma 3's |zeta_hat| + alpha sqrt(nu)."""
+    """ "clip": max(zeta, 0) with zeta = zeta_hat + alpha sqrt(nu); "abs": Lemma 3's |zeta_hat| + alpha sqrt(nu)."""
     for negative in ("clip", "abs"):
         s = ZetaRMax(m=1.0, alpha=0.5, k=3, negative=negative)
-        _, ag = simulate(lambda: s, [4], n_steps=300)
+        _, _ag = simulate(lambda s=s: s, [4], n_steps=300)
         prog = s._prog
         defined = np.asarray(prog.n) > 3
         zh, nu = np.asarray(prog.zeta_hat)[defined], np.asarray(prog.nu)[defined]
@@ -238,8 +253,14 @@ def test_negative_rules_against_the_tracker():
 
 
 @settings(max_examples=20, deadline=None)
-@given(S=st.integers(2, 6), A=st.integers(1, 3), n_runs=st.integers(1, 3), seed=st.integers(0, 2**20),
-       kind=st.sampled_from(["arrival", "state_action"]), prior=st.booleans())
+@given(
+    S=st.integers(2, 6),
+    A=st.integers(1, 3),
+    n_runs=st.integers(1, 3),
+    seed=st.integers(0, 2**20),
+    kind=st.sampled_from(["arrival", "state_action"]),
+    prior=st.booleans(),
+)
 def test_cached_model_rewards_equal_a_full_recomputation(S, A, n_runs, seed, kind, prior):
     """The agent keeps r_hat = T_hat R_hat up to date row by row; rewards here are random on every
     visit, so R_hat keeps changing and whole runs must be recomputed too."""
@@ -249,7 +270,7 @@ def test_cached_model_rewards_equal_a_full_recomputation(S, A, n_runs, seed, kin
     for _ in range(30):
         s, a, s2 = (rng.integers(0, n, n_runs) for n in (S, A, S))
         ag.observe(s, a, s2, rng.choice([0.0, 1.0, -0.5], n_runs))
-        want = (np.einsum("rsat,rt->rsa", ag.T_hat, ag.R_hat) if kind == "arrival" else ag.R_hat)
+        want = np.einsum("rsat,rt->rsa", ag.T_hat, ag.R_hat) if kind == "arrival" else ag.R_hat
         assert np.allclose(ag.model_rewards(), want, rtol=1e-12, atol=1e-12)
         assert np.all(ag.last_residual < 1e-9)
 
@@ -265,8 +286,9 @@ def test_observe_terminated_and_bad_input():
     for kw, match in (({"reward": np.zeros(3)}, "reward"), ({"terminated": np.array([1, 0])}, "terminated")):
         args = {"reward": 0.0, **kw}
         with pytest.raises(ValueError, match=match):
-            ag.observe(np.array([0, 1]), np.array([0, 0]), np.array([1, 1]), args["reward"],
-                       terminated=args.get("terminated"))
+            ag.observe(
+                np.array([0, 1]), np.array([0, 0]), np.array([1, 1]), args["reward"], terminated=args.get("terminated")
+            )
     assert np.array_equal(ag.counts, before)
     # mixed unsigned and signed indices are fine; states for act are checked
     ag.observe(np.array([0, 1], dtype=np.uint64), np.array([0, 0]), np.array([1, 1]), 0.0)

@@ -7,19 +7,31 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import stats as sps
 
 import zeta_theory as zt
 from verify._io import to_jsonable
 from verify.cases import Budget, Case
-from verify.checks import (CHECKS, CheckResult, apply_holm, check_eq11, check_eq12, check_lemma1, check_lemma2,
-                           check_lemma3, run_checks)
+from verify.checks import (
+    CHECKS,
+    CheckResult,
+    apply_holm,
+    check_eq11,
+    check_eq12,
+    check_lemma1,
+    check_lemma2,
+    check_lemma3,
+    run_checks,
+)
 from verify.strategies import priors, probability_vectors, sizes
 
-EXACT = Budget("exact-test", mc_replicates=10, max_enumeration=10 ** 9, search_examples=0)
+EXACT = Budget("exact-test", mc_replicates=10, max_enumeration=10**9, search_examples=0)
 MC = Budget("mc-test", mc_replicates=40_000, max_enumeration=0, search_examples=0)
 
+
+import itertools
 
 from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
 
@@ -44,8 +56,11 @@ class GrowingPriorLearner:
 
 # ------------------------------------------------------------------ exact verdicts vs the core
 @settings(max_examples=30, deadline=None)
-@given(p=probability_vectors(min_size=2, max_size=3), snk=sizes(max_successors=3, min_n=2, max_n=12, max_k=4),
-       prior=priors(allow_zero=False, max_value=3.0))
+@given(
+    p=probability_vectors(min_size=2, max_size=3),
+    snk=sizes(max_successors=3, min_n=2, max_n=12, max_k=4),
+    prior=priors(allow_zero=False, max_value=3.0),
+)
 def test_exact_variance_verdicts_equal_the_core_exact_comparison(p, snk, prior):
     _, n, k = snk
     case = Case("h", p=tuple(p), prior=float(prior), k=k, n=(n,))
@@ -76,9 +91,13 @@ def _brute_false_known(p, prior, n, k, delta, factor):
     wh = zt.exact.multinomial_pmf(H, p[supp])
     wt = zt.exact.multinomial_pmf(T, p[supp])
     S = len(p)
-    Hf = np.zeros((len(H), S)); Hf[:, supp] = H
-    Tf = np.zeros((len(T), S)); Tf[:, supp] = T
-    h = np.repeat(Hf, len(T), 0); t = np.tile(Tf, (len(H), 1)); w = np.outer(wh, wt).ravel()
+    Hf = np.zeros((len(H), S))
+    Hf[:, supp] = H
+    Tf = np.zeros((len(T), S))
+    Tf[:, supp] = T
+    h = np.repeat(Hf, len(T), 0)
+    t = np.tile(Tf, (len(H), 1))
+    w = np.outer(wh, wt).ravel()
     z = zt.zeta_hat(h, t, L)
     nu = zt.cv_variance(h + t, L)
     mz = zt.moments(p, n, k, L).mean_zeta_hat
@@ -87,15 +106,24 @@ def _brute_false_known(p, prior, n, k, delta, factor):
     return float(w[ev].sum())
 
 
-@pytest.mark.parametrize("p,prior,k,n", [((0.5, 0.5), 0.05, 1, 6), ((0.6, 0.4, 0.0, 0.0), 0.1, 3, 6),
-                                         ((0.7, 0.2, 0.1), 1.0, 2, 8), ((0.9, 0.1), 0.5, 2, 10)])
+@pytest.mark.parametrize(
+    "p,prior,k,n",
+    [
+        ((0.5, 0.5), 0.05, 1, 6),
+        ((0.6, 0.4, 0.0, 0.0), 0.1, 3, 6),
+        ((0.7, 0.2, 0.1), 1.0, 2, 8),
+        ((0.9, 0.1), 0.5, 2, 10),
+    ],
+)
 def test_lemma3_exact_rate_equals_brute_force(p, prior, k, n):
     case = Case("l3", p=p, prior=prior, k=k, n=(n,), deltas=(0.05, 0.2))
     r = check_lemma3(case, budget=EXACT, rng=0)
     rows = r.details["curves"]["lemma3"]
     for row in rows:
         fac = 1.0 if row["margin"] == "paper" else 2.0
-        assert row["false_known_rate"] == pytest.approx(_brute_false_known(p, prior, n, k, row["delta"], fac), abs=1e-12)
+        assert row["false_known_rate"] == pytest.approx(
+            _brute_false_known(p, prior, n, k, row["delta"], fac), abs=1e-12
+        )
     worst = max(row["false_known_rate"] - row["delta"] for row in rows if row["margin"] == "paper")
     assert r.statistic == pytest.approx(worst)
     assert r.verdict == ("fails" if worst > 1e-12 else "holds")
@@ -130,8 +158,7 @@ def test_lemma1_growing_prior_saboteur_fails():
 
 
 def test_lemma2_uniform_saboteur_fails_and_dirichlet_holds():
-    bad = check_lemma2(Case("u", p=(0.7, 0.2, 0.1), k=1, n=(5, 10, 20), learner=UniformLearner()),
-                       budget=EXACT, rng=0)
+    bad = check_lemma2(Case("u", p=(0.7, 0.2, 0.1), k=1, n=(5, 10, 20), learner=UniformLearner()), budget=EXACT, rng=0)
     assert bad.verdict == "fails" and bad.counterexample is not None
     good = check_lemma2(Case("g", p=(0.7, 0.2, 0.1), prior=1.0, k=2, n=(10, 20, 40, 80, 160, 320)), budget=EXACT, rng=0)
     assert good.verdict == "holds" and -0.7 < good.statistic < -0.3
@@ -139,7 +166,7 @@ def test_lemma2_uniform_saboteur_fails_and_dirichlet_holds():
     assert cert and all(c["eps_prime"] > 0 for c in cert)
     # eps'(eps) is non-decreasing in eps
     eps_p = [c["eps_prime"] for c in cert]
-    assert all(b >= a for a, b in zip(eps_p, eps_p[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(eps_p))
 
 
 def test_generic_learner_runs_every_check_with_generic_loo():
@@ -163,10 +190,10 @@ def test_mc_detects_a_real_eq11_violation_and_confirms_a_holding_bound():
     case = Case("g", p=(0.5, 0.5), prior=0.1, k=1, n=(5, 8, 12))
     good = check_eq12(case, budget=MC, rng=1)
     assert good.verdict == "holds"
-    exact = check_eq12(case, budget="quick", rng=1)          # small n: exact enumeration
+    exact = check_eq12(case, budget="quick", rng=1)  # small n: exact enumeration
     assert exact.details["method"] == "exact"
     lo, hi = good.ci
-    assert lo <= exact.statistic <= hi                       # the Monte-Carlo interval covers the truth
+    assert lo <= exact.statistic <= hi  # the Monte-Carlo interval covers the truth
 
 
 def test_mc_near_the_bound_is_inconclusive_not_a_verdict():
@@ -242,8 +269,10 @@ def test_bad_case_arguments_raise_named_errors():
 
 
 @settings(max_examples=15, deadline=None)  # statsmodels' Holm runs gc.collect() per call: slow here
-@given(st.lists(st.one_of(st.floats(0, 1), st.sampled_from([0.0, 1.0, 0.001, 0.01])), min_size=1, max_size=30),
-       st.sampled_from([0.01, 0.05, 0.2]))
+@given(
+    st.lists(st.one_of(st.floats(0, 1), st.sampled_from([0.0, 1.0, 0.001, 0.01])), min_size=1, max_size=30),
+    st.sampled_from([0.01, 0.05, 0.2]),
+)
 def test_holm_equals_statsmodels(pvals, alpha):
     from verify.stats import holm
 
@@ -257,7 +286,7 @@ def test_mc_lemma1_with_control_variate_holds_for_a_correct_learner_and_catches_
     good = Case("cv", p=(0.6, 0.4), prior=1.0, k=2, n=(15, 30, 60, 120, 240), learner=PlainDirichlet(0.4))
     r = check_lemma1(good, budget=MC, rng=0)
     assert r.details["method"] == "mc" and r.verdict == "holds"
-    assert -2.3 < r.ci[0] and r.ci[1] < -1.75                # near the predicted -2, clear of the fail rule
+    assert r.ci[0] > -2.3 and r.ci[1] < -1.75  # near the predicted -2, clear of the fail rule
     bad = Case("s", p=(0.7, 0.3), prior=1.0, k=2, n=(20, 40, 80, 160, 320, 640), learner=GrowingPriorLearner())
     rb = check_lemma1(bad, budget=MC, rng=0)
     assert rb.details["method"] == "mc" and rb.verdict == "fails" and rb.statistic > -1.75
@@ -304,8 +333,12 @@ def test_monte_carlo_never_contradicts_the_exact_verdict(case):
 
 
 @settings(max_examples=40, deadline=None)
-@given(p=probability_vectors(min_size=1, max_size=4), snk=sizes(max_successors=4, min_n=2, max_n=30, max_k=5),
-       prior=priors(allow_zero=True, max_value=3.0), mult=st.sampled_from([2, 3]))
+@given(
+    p=probability_vectors(min_size=1, max_size=4),
+    snk=sizes(max_successors=4, min_n=2, max_n=30, max_k=5),
+    prior=priors(allow_zero=True, max_value=3.0),
+    mult=st.sampled_from([2, 3]),
+)
 def test_every_check_runs_on_arbitrary_cases(p, snk, prior, mult):
     """No crash, a valid verdict and strict JSON on any case, exact or Monte-Carlo."""
     _, n, k = snk
@@ -330,8 +363,9 @@ class _ParityLearner:
 def test_lemma2_does_not_fail_when_zeta_hat_does_not_decay():
     """The fail rule reads "the error does not vanish while |<zeta_hat>| does": here neither vanishes,
     so the grid never approaches the lemma's premise and the verdict must be inconclusive."""
-    case = Case("parity", p=(0.7, 0.3), prior=1.0, k=1, n=(21, 41, 81, 161, 321), learner=_ParityLearner(),
-                claims=("lemma2",))
+    case = Case(
+        "parity", p=(0.7, 0.3), prior=1.0, k=1, n=(21, 41, 81, 161, 321), learner=_ParityLearner(), claims=("lemma2",)
+    )
     r = check_lemma2(case, budget=Budget("b", mc_replicates=2000, max_enumeration=10**6, search_examples=0), rng=0)
     m = [c["abs_mean_zeta_hat"] for c in r.details["curves"]["lemma2"]]
     assert m[-1] > m[0] and r.details["zeta_exponent_ci"][1] > 0
@@ -357,8 +391,9 @@ class _NaNAtOneSize:
 
 
 def test_lemma2_inconclusive_when_the_error_mean_is_undefined_somewhere():
-    case = Case("nan21", p=(0.7, 0.3), prior=1.0, k=1, n=(21, 41, 81, 161, 321), learner=_NaNAtOneSize(),
-                claims=("lemma2",))
+    case = Case(
+        "nan21", p=(0.7, 0.3), prior=1.0, k=1, n=(21, 41, 81, 161, 321), learner=_NaNAtOneSize(), claims=("lemma2",)
+    )
     r = check_lemma2(case, budget=Budget("b", mc_replicates=2000, max_enumeration=10**6, search_examples=0), rng=0)
     assert r.verdict == "inconclusive" and r.details["reason"] == "the means are not finite"
 
@@ -372,5 +407,5 @@ def test_lemma1_large_dirichlet_prior_is_pre_asymptotic_not_a_failure():
     short = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=(12, 16, 24, 32, 48, 64, 96, 128, 192, 256))
     r = check_lemma1(short, budget="quick", rng=0)
     assert r.verdict == "inconclusive" and "10 x its total prior" in r.details["reason"]
-    long = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=tuple(150 * 2 ** i for i in range(8)))
+    long = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=tuple(150 * 2**i for i in range(8)))
     assert check_lemma1(long, budget="quick", rng=0).verdict == "holds"

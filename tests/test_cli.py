@@ -35,8 +35,9 @@ claims = ["eq11", "lemma3"]
 
 
 def _cli(*args, cwd=None, timeout=120):
-    return subprocess.run([sys.executable, "-m", "verify", *args], env=ENV, capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "verify", *args], env=ENV, capture_output=True, text=True, cwd=cwd, timeout=timeout
+    )
 
 
 def _write(tmp_path, text, name="cases.toml"):
@@ -48,8 +49,21 @@ def _write(tmp_path, text, name="cases.toml"):
 def test_lemmas_run_on_a_case_file(tmp_path):
     f = _write(tmp_path, GOOD)
     out = tmp_path / "rep"
-    r = _cli("lemmas", "--cases", str(f), "--out", str(out), "--claim", "eq11", "--claim", "lemma3",
-             "--seed", "5", "--no-plots", "--no-search")
+    r = _cli(
+        "lemmas",
+        "--cases",
+        str(f),
+        "--out",
+        str(out),
+        "--claim",
+        "eq11",
+        "--claim",
+        "lemma3",
+        "--seed",
+        "5",
+        "--no-plots",
+        "--no-search",
+    )
     assert r.returncode == 0, r.stderr
     assert "tiny" in r.stdout and "vec" in r.stdout and "checks:" in r.stdout
     doc = json.loads((out / "results.json").read_text())
@@ -83,16 +97,19 @@ def test_malformed_case_file_exits_2_with_one_line(tmp_path, name):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["lemmas", "--claim", "lemma9"], "lemma9"),
-    (["lemmas", "--budget", "huge"], "budget"),
-    (["lemmas", "--workers", "0"], "workers"),
-    (["lemmas", "--seed", "-3"], "seed"),
-    (["lemmas", "--cases", "/nonexistent/file.toml"], "no such file"),
-    (["lemmas", "--bogus"], "unrecognized"),
-    (["frobnicate"], "invalid choice"),
-    (["learner"], "MODULE:OBJECT"),  # the learner subcommand exists: its target is required
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["lemmas", "--claim", "lemma9"], "lemma9"),
+        (["lemmas", "--budget", "huge"], "budget"),
+        (["lemmas", "--workers", "0"], "workers"),
+        (["lemmas", "--seed", "-3"], "seed"),
+        (["lemmas", "--cases", "/nonexistent/file.toml"], "no such file"),
+        (["lemmas", "--bogus"], "unrecognized"),
+        (["frobnicate"], "invalid choice"),
+        (["learner"], "MODULE:OBJECT"),  # the learner subcommand exists: its target is required
+    ],
+)
 def test_bad_usage_exits_2_in_process(tmp_path, capsys, monkeypatch, args, needle):
     monkeypatch.chdir(tmp_path)
     rc = cli.main(args)
@@ -123,7 +140,10 @@ def test_unreachable_scheduler_exits_2_and_writes_nothing(tmp_path):
 def test_no_arguments_runs_the_quick_suite_on_the_builtin_table(tmp_path, capsys, monkeypatch):
     import verify.cases as cases
 
-    small = [Case("one", p=(0.6, 0.4), prior=1.0, k=1, n=(3, 5, 8)), Case("two", p=(0.5, 0.5), prior=0.1, k=1, n=(3, 6))]
+    small = [
+        Case("one", p=(0.6, 0.4), prior=1.0, k=1, n=(3, 5, 8)),
+        Case("two", p=(0.5, 0.5), prior=0.1, k=1, n=(3, 6)),
+    ]
     monkeypatch.setattr(cases, "builtin_cases", lambda: small)
     monkeypatch.chdir(tmp_path)
     rc = cli.main([])
@@ -162,8 +182,9 @@ def test_subcommands_dispatch_lazily_and_map_errors(monkeypatch, capsys):
 def test_lemmas_does_not_import_other_subcommands(monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "verify.experiments_cli", None)  # importing it would fail
     f = _write(tmp_path, GOOD)
-    rc = cli.main(["lemmas", "--cases", str(f), "--out", str(tmp_path / "o"), "--claim", "eq12", "--no-search",
-                   "--no-plots"])
+    rc = cli.main(
+        ["lemmas", "--cases", str(f), "--out", str(tmp_path / "o"), "--claim", "eq12", "--no-search", "--no-plots"]
+    )
     assert rc == 0
 
 
@@ -178,8 +199,14 @@ def test_help_exits_0():
 def test_quick_builtin_suite_on_2_workers(tmp_path):
     """The quick suite with 2 workers (its wall time is a benchmark number in the README, not asserted
     here: the machines are shared)."""
-    r = subprocess.run([sys.executable, "-m", "verify", "lemmas", "--workers", "2"], env=ENV, capture_output=True,
-                       text=True, cwd=tmp_path, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-m", "verify", "lemmas", "--workers", "2"],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     assert "30 checks" in r.stdout
 

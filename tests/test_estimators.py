@@ -6,8 +6,8 @@ from hypothesis import find, given
 from hypothesis import strategies as st
 
 import zeta_theory as zt
-from zeta_theory import reference as ref
 from verify.strategies import count_vectors, learners, successor_sequences
+from zeta_theory import reference as ref
 
 S = 4
 
@@ -57,10 +57,11 @@ def test_invariant_under_relabelling(c, learner, perm):
 def test_invariant_under_reordering_within_head_and_tail(seq, learner, data):
     k = data.draw(st.integers(1, seq.size - 1))
     rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
-    shuffled = np.concatenate([rng.permutation(seq[: seq.size - k]), rng.permutation(seq[seq.size - k:])])
+    shuffled = np.concatenate([rng.permutation(seq[: seq.size - k]), rng.permutation(seq[seq.size - k :])])
     assert close(ref.literal_zeta_hat(shuffled, k, S, learner), ref.literal_zeta_hat(seq, k, S, learner))
-    assert close(zt.zeta_hat(*zt.split_sequence(shuffled, k, S), learner),
-                 zt.zeta_hat(*zt.split_sequence(seq, k, S), learner))
+    assert close(
+        zt.zeta_hat(*zt.split_sequence(shuffled, k, S), learner), zt.zeta_hat(*zt.split_sequence(seq, k, S), learner)
+    )
 
 
 @given(count_vectors(S, min_total=1, max_total=60), learners(S))
@@ -128,6 +129,7 @@ def test_split_sequence_follows_the_words():
 
 # --- saboteurs: each broken estimator is caught by the oracle comparison above -----------
 
+
 def _no_leave_one_out(head, tail, learner):
     return zt.insample_loss(head, learner) - zt.insample_loss(head + tail, learner)
 
@@ -151,9 +153,13 @@ def test_saboteurs_are_caught(prior):
 
     # find raises when no sequence tells a saboteur from the definition; the found one must differ
     sabotaged = [
-        lambda s: differs(_no_leave_one_out(*zt.split_sequence(s, 2, S), learner), ref.literal_zeta_hat(s, 2, S, learner)),
+        lambda s: differs(
+            _no_leave_one_out(*zt.split_sequence(s, 2, S), learner), ref.literal_zeta_hat(s, 2, S, learner)
+        ),
         lambda s: differs(_k_off_by_one(s, 2, learner), zt.zeta_hat(*zt.split_sequence(s, 2, S), learner)),
-        lambda s: differs(_nu_divided_by_n(np.bincount(s, minlength=S), learner), ref.literal_cv_variance(s, S, learner)),
+        lambda s: differs(
+            _nu_divided_by_n(np.bincount(s, minlength=S), learner), ref.literal_cv_variance(s, S, learner)
+        ),
     ]
     for caught in sabotaged:
         assert caught(find(seqs, caught))

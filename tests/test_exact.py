@@ -9,8 +9,6 @@ from hypothesis import strategies as st
 
 import zeta_theory as zt
 from verify.strategies import learners, probability_vectors
-
-
 from zeta_theory.reference import PredictOnlyDirichlet as PredictOnly
 
 
@@ -23,14 +21,22 @@ def brute_force(p, n, k, learner):
     z = zt.zeta_hat(head, tail, learner)
     cv, nu = zt.cv_and_variance(head + tail, learner)
     l1 = np.abs(learner.predict(head + tail) - p).sum(-1)
-    mean = lambda v: float(np.dot(probs, v))
-    return dict(mean_zeta_hat=mean(z), var_zeta_hat=mean((z - mean(z)) ** 2), mean_cv=mean(cv),
-                var_cv=mean((cv - mean(cv)) ** 2), mean_nu=mean(nu), mean_l1_error=mean(l1))
+
+    def mean(v):
+        return float(np.dot(probs, v))
+
+    return dict(
+        mean_zeta_hat=mean(z),
+        var_zeta_hat=mean((z - mean(z)) ** 2),
+        mean_cv=mean(cv),
+        var_cv=mean((cv - mean(cv)) ** 2),
+        mean_nu=mean(nu),
+        mean_l1_error=mean(l1),
+    )
 
 
 @settings(max_examples=25)
-@given(probability_vectors(min_size=2, max_size=3), st.integers(3, 7), st.data(),
-       learners(3, allow_ml=False))
+@given(probability_vectors(min_size=2, max_size=3), st.integers(3, 7), st.data(), learners(3, allow_ml=False))
 def test_count_enumeration_equals_sequence_enumeration(p, n, data, learner):
     k = data.draw(st.integers(1, n - 1))
     if np.ndim(learner.prior):
@@ -75,20 +81,23 @@ def test_exact_agrees_with_monte_carlo(p, prior):
     assert abs(z.var(ddof=1) - ex.var_zeta_hat) < 4.5 * se_var
 
 
-@pytest.mark.parametrize("p, prior, k", [
-    ([0.5, 0.5], 1.0, 3),
-    ([0.2, 0.8], 0.5, 5),
-    ([0.6, 0.3, 0.1], 1.0, 4),
-    ([0.5, 0.5, 0.0], 2.0, 3),  # a zero: the prior off the support enters C1
-    ([0.3, 0.3, 0.4], [0.2, 1.0, 3.0], 2),  # a vector prior
-])
+@pytest.mark.parametrize(
+    "p, prior, k",
+    [
+        ([0.5, 0.5], 1.0, 3),
+        ([0.2, 0.8], 0.5, 5),
+        ([0.6, 0.3, 0.1], 1.0, 4),
+        ([0.5, 0.5, 0.0], 2.0, 3),  # a zero: the prior off the support enters C1
+        ([0.3, 0.3, 0.4], [0.2, 1.0, 3.0], 2),  # a vector prior
+    ],
+)
 def test_n2_mean_zeta_hat_approaches_k_c1(p, prior, k):
     learner = zt.DirichletLearner(prior)
     limit = zt.zeta_hat_limit(p, k, prior)
     ns = [40, 80, 160, 320] if len(p) == 2 else [30, 60, 120]
     errors = [abs(n * n * zt.moments(p, n, k, learner, distributions=False).mean_zeta_hat - limit) for n in ns]
     # the deviation shrinks like 1/n: each doubling of n at least cuts it by a third ...
-    assert all(e2 < 0.67 * e1 for e1, e2 in zip(errors, errors[1:])), errors
+    assert all(e2 < 0.67 * e1 for e1, e2 in itertools.pairwise(errors)), errors
     # ... and n * deviation stays bounded (a 1/n correction, not a wrong constant)
     assert errors[-1] * ns[-1] < 3 * errors[0] * ns[0]
 
@@ -100,7 +109,7 @@ def test_the_wrong_constant_is_caught():
     wrong = k * 0.5 * (2 - 1)  # forgets a (S - S+)
     ns = [30, 60, 120]
     errors = [abs(n * n * zt.moments(p, n, k, learner, distributions=False).mean_zeta_hat - wrong) for n in ns]
-    assert not all(e2 < 0.67 * e1 for e1, e2 in zip(errors, errors[1:]))
+    assert not all(e2 < 0.67 * e1 for e1, e2 in itertools.pairwise(errors))
 
 
 def test_nu_tends_to_varentropy():

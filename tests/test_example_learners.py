@@ -5,7 +5,8 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import zeta_theory as zt
 from verify.learner_checks import check_learner
@@ -13,8 +14,14 @@ from verify.strategies import count_vectors, successor_sequences
 from zeta_theory.example_learners import PSEUDO_COUNT_RULES, AddConstantLearner, GoodTuringLearner, ShrinkageLearner
 from zeta_theory.reference import literal_cv_loss, literal_loo_losses
 
-EXAMPLES = [AddConstantLearner("minimax"), AddConstantLearner("jeffreys"), AddConstantLearner(("power", 2.0, 0.3)),
-            ShrinkageLearner(), ShrinkageLearner(floor=0.0), GoodTuringLearner()]
+EXAMPLES = [
+    AddConstantLearner("minimax"),
+    AddConstantLearner("jeffreys"),
+    AddConstantLearner(("power", 2.0, 0.3)),
+    ShrinkageLearner(),
+    ShrinkageLearner(floor=0.0),
+    GoodTuringLearner(),
+]
 
 
 @settings(max_examples=60, deadline=None)
@@ -69,7 +76,7 @@ def test_named_rules_and_bad_rules():
 def test_shrinkage_intensity_matches_the_formula():
     c = np.array([6.0, 3.0, 1.0])
     th = c / 10
-    lam = (1 - (th ** 2).sum()) / (9 * ((1 / 3 - th) ** 2).sum())
+    lam = (1 - (th**2).sum()) / (9 * ((1 / 3 - th) ** 2).sum())
     L = ShrinkageLearner(floor=0.0)
     assert L.intensity(c) == pytest.approx(lam)
     np.testing.assert_allclose(L.predict(c), lam / 3 + (1 - lam) * th)
@@ -88,14 +95,24 @@ def test_good_turing_missing_mass():
     assert np.isfinite(zt.loo_losses(np.array([1.0, 1.0, 1.0]), L)).all()  # refits without a singleton
 
 
-@pytest.mark.parametrize("learner, fails", [
-    (GoodTuringLearner(), set()),
-    (AddConstantLearner("jeffreys"), set()),
-    # sqrt(n)/S off the support of p: mass ~ n^-1/2 lost linearly -> <zeta_hat> ~ n^-1.5 (docstring)
-    (AddConstantLearner("minimax"), {"lemma1_rate[rate-sparse]"}),
-    (AddConstantLearner(("power", 1.0, 0.8)), {"lemma1_rate[rate-binary]", "lemma1_rate[rate-skewed]",
-                                               "lemma1_rate[rate-sparse]", "lemma1_rate[rate-three]"}),
-])
+@pytest.mark.parametrize(
+    "learner, fails",
+    [
+        (GoodTuringLearner(), set()),
+        (AddConstantLearner("jeffreys"), set()),
+        # sqrt(n)/S off the support of p: mass ~ n^-1/2 lost linearly -> <zeta_hat> ~ n^-1.5 (docstring)
+        (AddConstantLearner("minimax"), {"lemma1_rate[rate-sparse]"}),
+        (
+            AddConstantLearner(("power", 1.0, 0.8)),
+            {
+                "lemma1_rate[rate-binary]",
+                "lemma1_rate[rate-skewed]",
+                "lemma1_rate[rate-sparse]",
+                "lemma1_rate[rate-three]",
+            },
+        ),
+    ],
+)
 def test_documented_lemma1_and_lemma2_verdicts(learner, fails):
     st_ = check_learner(learner, claims=["lemma1", "lemma2"], rng=0, on_fail=None)
     assert {s.check for s in st_ if s.status == "failed"} == fails

@@ -5,8 +5,14 @@ import numpy as np
 import pytest
 
 from verify.experiments_cli import configure_parser, run
-from zeta_theory.experiments import (ExperimentConfig, evaluate_claims, fit_parameters, run_experiment, run_one,
-                                     summarize)
+from zeta_theory.experiments import (
+    ExperimentConfig,
+    evaluate_claims,
+    fit_parameters,
+    run_experiment,
+    run_one,
+    summarize,
+)
 from zeta_theory.gridworld import make_gridworld
 
 MDP = make_gridworld()
@@ -40,6 +46,7 @@ def test_runs_are_prefix_stable():
 
 def test_experiment2_priors_are_random_per_run():
     from zeta_theory.experiments import experiment_agents, run_seeds
+
     cfg = ExperimentConfig(experiment=2, n_runs=2, n_steps=10)
     agents = experiment_agents(cfg, MDP, run_seeds(0, 2, 2))
     p = agents["BEB"].strategy._prior
@@ -58,8 +65,12 @@ def test_summarize():
 
 def fake(err, n_steps=100, vstar=10.0):
     R, K = err.shape
-    return {"steps": np.linspace(0, n_steps, K).astype(int), "model_error": err, "agent_error": err,
-            "v_star": np.full((R, K), vstar)}
+    return {
+        "steps": np.linspace(0, n_steps, K).astype(int),
+        "model_error": err,
+        "agent_error": err,
+        "v_star": np.full((R, K), vstar),
+    }
 
 
 def test_verdicts_follow_the_data():
@@ -82,10 +93,19 @@ def test_verdicts_follow_the_data():
 def test_slowdown_claim():
     cfg = ExperimentConfig(experiment=1, n_runs=6, n_steps=100)
     K = 11
-    fast = np.zeros((6, K)); fast[:, :2] = 5.0
-    slow = np.zeros((6, K)); slow[:, :9] = 5.0
-    res = {1: {"R-MAX": fake(fast), "BEB": fake(fast), "zeta-R-MAX": fake(slow), "zeta-EB": fake(slow),
-               "epsilon-greedy": fake(slow)}}
+    fast = np.zeros((6, K))
+    fast[:, :2] = 5.0
+    slow = np.zeros((6, K))
+    slow[:, :9] = 5.0
+    res = {
+        1: {
+            "R-MAX": fake(fast),
+            "BEB": fake(fast),
+            "zeta-R-MAX": fake(slow),
+            "zeta-EB": fake(slow),
+            "epsilon-greedy": fake(slow),
+        }
+    }
     c = {x["id"]: x for x in evaluate_claims(res, {1: cfg})}
     assert c["1c"]["verdict"] == "not reproduced"
     assert c["1c"]["per_agent"][0]["ratio"] == pytest.approx(90 / 20)
@@ -107,45 +127,92 @@ def test_cli_end_to_end(tmp_path, capsys):
     assert set(e3["agents"]) == {"epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB"}
     assert len(e3["agents"]["BEB"]["model_error"]["mean"]) == 10
     assert e3["claims"]["model_error"][0]["verdict"] in ("reproduced", "not reproduced", "inconclusive")
-    for f in ("curves.csv", "claims.csv", "final_errors.csv", "figure1_model_error.png", "figure1_agent_error.png",
-              "environment.png", "report.md"):
+    for f in (
+        "curves.csv",
+        "claims.csv",
+        "final_errors.csv",
+        "figure1_model_error.png",
+        "figure1_agent_error.png",
+        "environment.png",
+        "report.md",
+    ):
         assert (out / f).stat().st_size > 0
     assert "| 3 |" in (out / "report.md").read_text()
 
 
 def test_cli_user_instance_and_workers(tmp_path):
     from zeta_theory.mdp import random_mdp
+
     m = random_mdp(6, 2, rng=3)
     path = tmp_path / "mine.npz"
     np.savez(path, T=m.T, R=m.R, start=2)
     out = tmp_path / "o"
-    assert run(parse("--experiment", "1", "--runs", "2", "--steps", "40", "--instance", str(path), "--out", str(out),
-                     "--workers", "2")) == 0
+    assert (
+        run(
+            parse(
+                "--experiment",
+                "1",
+                "--runs",
+                "2",
+                "--steps",
+                "40",
+                "--instance",
+                str(path),
+                "--out",
+                str(out),
+                "--workers",
+                "2",
+            )
+        )
+        == 0
+    )
     data = json.loads((out / "results.json").read_text())
     assert data["meta"]["instance"]["start"] == 2 and data["meta"]["instance"]["n_states"] == 6
     serial = tmp_path / "s"
     run(parse("--experiment", "1", "--runs", "2", "--steps", "40", "--instance", str(path), "--out", str(serial)))
     d2 = json.loads((serial / "results.json").read_text())
-    assert data["experiments"]["1"]["agents"]["zeta-EB"]["model_error"] == d2["experiments"]["1"]["agents"]["zeta-EB"]["model_error"]
+    assert (
+        data["experiments"]["1"]["agents"]["zeta-EB"]["model_error"]
+        == d2["experiments"]["1"]["agents"]["zeta-EB"]["model_error"]
+    )
 
 
 def test_cli_state_action_rewards(tmp_path):
     from zeta_theory.mdp import random_mdp
+
     m = random_mdp(5, 2, reward="state_action", rng=1)
     path = tmp_path / "sa.npz"
     np.savez(path, T=m.T, R=m.R)
-    assert run(parse("--experiment", "2", "--runs", "2", "--steps", "30", "--instance", str(path),
-                     "--out", str(tmp_path / "o"))) == 0
+    assert (
+        run(
+            parse(
+                "--experiment",
+                "2",
+                "--runs",
+                "2",
+                "--steps",
+                "30",
+                "--instance",
+                str(path),
+                "--out",
+                str(tmp_path / "o"),
+            )
+        )
+        == 0
+    )
 
 
-@pytest.mark.parametrize("argv, match", [
-    (("--runs", "0"), "runs=0"),
-    (("--steps", "-5"), "steps=-5"),
-    (("--seed", "-1"), "seed=-1"),
-    (("--record-every", "0"), "record_every=0"),
-    (("--workers", "0"), "workers=0"),
-    (("--instance", "/nonexistent.npz"), "instance="),
-])
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (("--runs", "0"), "runs=0"),
+        (("--steps", "-5"), "steps=-5"),
+        (("--seed", "-1"), "seed=-1"),
+        (("--record-every", "0"), "record_every=0"),
+        (("--workers", "0"), "workers=0"),
+        (("--instance", "/nonexistent.npz"), "instance="),
+    ],
+)
 def test_cli_bad_input(argv, match, tmp_path):
     with pytest.raises(ValueError, match=match):
         run(parse(*argv, "--out", str(tmp_path)))
@@ -187,24 +254,29 @@ def test_recorded_errors_equal_fresh_evaluations(name):
     greedy, acting = agent.greedy_model_policy, agent.acting_policy
     agent.greedy_model_policy = lambda: log.append(["model", greedy().copy()]) or log[-1][1]
     agent.acting_policy = lambda: log.append(["agent", np.array(acting())]) or log[-1][1]
-    res = run_agent(MDP, agent, [s[0] for s in seeds], n_steps=200, reset_every=30, record_every=5,
-                    change_at=100, T_after=T_after)
+    res = run_agent(
+        MDP, agent, [s[0] for s in seeds], n_steps=200, reset_every=30, record_every=5, change_at=100, T_after=T_after
+    )
     for j, step in enumerate(res["steps"]):
         T = np.broadcast_to(MDP.T if step < 100 else T_after, (3,) + MDP.T.shape)
         r = expected_rewards(T, MDP.R, "arrival")
         v_star = policy_iteration(T, r, 0.95).V[:, MDP.start]
         (k1, pm), (k2, pa) = log[2 * j], log[2 * j + 1]
         assert (k1, k2) == ("model", "agent")
-        assert np.allclose(res["model_error"][:, j], v_star - policy_evaluation(T, r, pm, 0.95)[:, MDP.start],
-                           rtol=0, atol=1e-12)
-        assert np.allclose(res["agent_error"][:, j], v_star - policy_evaluation(T, r, pa, 0.95)[:, MDP.start],
-                           rtol=0, atol=1e-12)
+        assert np.allclose(
+            res["model_error"][:, j], v_star - policy_evaluation(T, r, pm, 0.95)[:, MDP.start], rtol=0, atol=1e-12
+        )
+        assert np.allclose(
+            res["agent_error"][:, j], v_star - policy_evaluation(T, r, pa, 0.95)[:, MDP.start], rtol=0, atol=1e-12
+        )
 
 
 def _curves(out):
     data = json.loads((out / "results.json").read_text())
-    return {e: {a: v["model_error"]["mean"] + v["agent_error"]["mean"] for a, v in x["agents"].items()}
-            for e, x in data["experiments"].items()}, data["meta"]
+    return {
+        e: {a: v["model_error"]["mean"] + v["agent_error"]["mean"] for a, v in x["agents"].items()}
+        for e, x in data["experiments"].items()
+    }, data["meta"]
 
 
 def test_resume_reuses_matching_tasks_only(tmp_path):
@@ -214,14 +286,14 @@ def test_resume_reuses_matching_tasks_only(tmp_path):
     first, meta = _curves(out)
     assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0
     assert len(list((out / "tasks").glob("*.json"))) == 5
-    (out / "tasks" / "1-BEB.json").write_text("{not json")            # a damaged file is recomputed
+    (out / "tasks" / "1-BEB.json").write_text("{not json")  # a damaged file is recomputed
     assert run(parse(*argv, "--resume")) == 0
     again, meta = _curves(out)
     assert again == first and meta["n_tasks_run"] == 1 and meta["n_tasks_resumed"] == 4
-    assert run(parse(*argv, "--resume", "--seed", "3")) == 0            # other settings: nothing reused
+    assert run(parse(*argv, "--resume", "--seed", "3")) == 0  # other settings: nothing reused
     _, meta = _curves(out)
     assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0
-    assert run(parse(*argv)) == 0                                       # without --resume: all rerun
+    assert run(parse(*argv)) == 0  # without --resume: all rerun
     assert _curves(out)[1]["n_tasks_run"] == 5
 
 
@@ -272,9 +344,12 @@ def test_agent_options_reach_the_agents_and_partial_overrides_merge():
     from zeta_theory.experiments import experiment_agents, run_seeds
 
     cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=10)
-    opts = {"zeta-EB": {"beta": 5.0, "bayesian": True, "negative": "abs", "before_k": "known", "margin": "eq12"},
-            "BEB": {"bonus_count": "visits"}, "R-MAX": {"m_noisy": 20, "optimism": "reward"},
-            "epsilon-greedy": {"unvisited_model": "uniform"}}
+    opts = {
+        "zeta-EB": {"beta": 5.0, "bayesian": True, "negative": "abs", "before_k": "known", "margin": "eq12"},
+        "BEB": {"bonus_count": "visits"},
+        "R-MAX": {"m_noisy": 20, "optimism": "reward"},
+        "epsilon-greedy": {"unvisited_model": "uniform"},
+    }
     agents = experiment_agents(cfg, MDP, run_seeds(0, 1, 2), opts)
     z = agents["zeta-EB"].params()
     assert (z["beta"], z["bayesian"], z["negative"], z["before_k"], z["margin"]) == (5.0, True, "abs", "known", "eq12")
@@ -288,10 +363,13 @@ def test_agent_options_reach_the_agents_and_partial_overrides_merge():
     assert a["params"]["bayesian"] is True and b["params"]["bayesian"] is False
 
 
-@pytest.mark.parametrize("params, match", [
-    ({"zeta-EB": {"betta": 1.0}}, r"agent 'zeta-EB'.*betta.*allowed"),
-    ({"zeta": {"beta": 1.0}}, r"params has agents \['zeta'\]"),
-])
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"zeta-EB": {"betta": 1.0}}, r"agent 'zeta-EB'.*betta.*allowed"),
+        ({"zeta": {"beta": 1.0}}, r"params has agents \['zeta'\]"),
+    ],
+)
 def test_unknown_agent_parameters_are_errors(params, match):
     from zeta_theory.experiments import experiment_agents, run_seeds
 
@@ -329,15 +407,18 @@ def test_experiment2_random_prior_support(support):
         assert not agents["R-MAX"].strategy.unknown(agents["R-MAX"]).any()
 
 
-@pytest.mark.parametrize("arrays, match", [
-    ({"T": np.full((2, 1, 2), 0.5 + 0j), "R": np.zeros(2)}, "complex"),
-    ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2) + 0j}, "complex"),
-    ({"T": np.full((2, 1, 2), 0.5), "R": np.array([0.0, 1e308])}, "at most 1e\\+100"),
-    ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "start": np.array(1.7)}, "start=.*integer state index"),
-    ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "start": np.array([0, 1])}, "start=.*integer state index"),
-    ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "goal": np.array(99)}, "goal=.*in 0..1"),
-    ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "noisy": np.array([0, -1])}, "noisy=.*in 0..1"),
-])
+@pytest.mark.parametrize(
+    "arrays, match",
+    [
+        ({"T": np.full((2, 1, 2), 0.5 + 0j), "R": np.zeros(2)}, "complex"),
+        ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2) + 0j}, "complex"),
+        ({"T": np.full((2, 1, 2), 0.5), "R": np.array([0.0, 1e308])}, "at most 1e\\+100"),
+        ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "start": np.array(1.7)}, "start=.*integer state index"),
+        ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "start": np.array([0, 1])}, "start=.*integer state index"),
+        ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "goal": np.array(99)}, "goal=.*in 0..1"),
+        ({"T": np.full((2, 1, 2), 0.5), "R": np.zeros(2), "noisy": np.array([0, -1])}, "noisy=.*in 0..1"),
+    ],
+)
 def test_instance_files_are_validated(arrays, match, tmp_path):
     from zeta_theory.gridworld import load_instance
 
@@ -361,10 +442,12 @@ def test_cli_unusable_paths_and_huge_sizes_are_one_line_errors(tmp_path):
     r = _cli("experiments", "--experiment", "1", "--runs", "1", "--steps", "20", "--out", str(out))
     assert r.returncode == 2 and "cannot use the path" in r.stderr and "tasks" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
-    r = _cli("experiments", "--experiment", "1", "--runs", "100000", "--steps", str(10 ** 6), "--out", str(tmp_path / "m"))
+    r = _cli(
+        "experiments", "--experiment", "1", "--runs", "100000", "--steps", str(10**6), "--out", str(tmp_path / "m")
+    )
     assert r.returncode == 2 and "needs about" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "m").exists()
-    r = _cli("experiments", "--steps", str(10 ** 20), "--out", str(tmp_path / "m"))
+    r = _cli("experiments", "--steps", str(10**20), "--out", str(tmp_path / "m"))
     assert r.returncode == 2 and "steps=" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     one = tmp_path / "one_action.npz"
     np.savez(one, T=np.full((3, 1, 3), 1 / 3), R=np.array([0.0, 0.0, 1.0]))
@@ -377,8 +460,19 @@ def test_cli_unusable_paths_and_huge_sizes_are_one_line_errors(tmp_path):
 
 def test_cli_bad_dask_address_is_one_line_and_writes_nothing(tmp_path):
     pytest.importorskip("dask.distributed")
-    r = _cli("experiments", "--experiment", "1", "--runs", "1", "--steps", "20", "--dask", "foo://x",
-             "--out", str(tmp_path / "d"))
+    r = _cli(
+        "experiments",
+        "--experiment",
+        "1",
+        "--runs",
+        "1",
+        "--steps",
+        "20",
+        "--dask",
+        "foo://x",
+        "--out",
+        str(tmp_path / "d"),
+    )
     assert r.returncode == 2 and "dask='foo://x'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "d").exists()
 
@@ -423,5 +517,7 @@ def test_memory_check_counts_the_tasks_that_run_at_once(monkeypatch):
     with pytest.raises(ValueError, match="runs=10000.*8 task"):
         ec._check_memory(10_000, 3000, 10, mdp, 8)
     args = parse("--runs", "10000", "--dask", "local")
-    monkeypatch.setattr(ec.os, "cpu_count", lambda: 64)  # a local cluster has LOCAL_DASK_WORKERS workers, not one per core
+    monkeypatch.setattr(
+        ec.os, "cpu_count", lambda: 64
+    )  # a local cluster has LOCAL_DASK_WORKERS workers, not one per core
     assert ec._validate(args)[0] == 10_000

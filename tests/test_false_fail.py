@@ -20,6 +20,6 @@ def test_false_fail_rate_at_most_nominal():
 
     tally = measure(seeds=40, replicates=20_000)
     assert set(tally) == {"lemma1", "lemma2", "eq11", "eq12", "lemma3"}
-    for claim, (fails, holds, inconclusive, runs) in tally.items():
+    for claim, (fails, _holds, _inconclusive, runs) in tally.items():
         assert runs > 0
         assert binom_p_greater(fails, runs, 0.01) > 0.001, (claim, fails, runs)

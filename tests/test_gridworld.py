@@ -1,10 +1,10 @@
+import pathlib
+
 import numpy as np
 import pytest
 
 from zeta_theory import gridworld as gw
 from zeta_theory.planning import policy_iteration
-
-import pathlib
 
 REPLICATION = pathlib.Path(__file__).parent / "data" / "replication_instance.npz"
 

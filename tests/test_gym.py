@@ -3,8 +3,8 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-from zeta_theory.agents import RMax, ZetaRMax  # noqa: E402
-from zeta_theory.gym_adapter import mdp_from_gym, run_gym  # noqa: E402
+from zeta_theory.agents import RMax, ZetaRMax
+from zeta_theory.gym_adapter import mdp_from_gym, run_gym
 
 
 def bellman_oracle(P, S, A, gamma, iters=3000):
@@ -34,7 +34,7 @@ def test_frozenlake_model_matches_gym_dynamics():
 def test_frozenlake_deterministic_map():
     m = mdp_from_gym("FrozenLake-v1", is_slippery=False)
     # shortest path is 6 steps; reward 1 on the last one
-    assert m.solve(0.9).V[0] == pytest.approx(0.9 ** 5)
+    assert m.solve(0.9).V[0] == pytest.approx(0.9**5)
 
 
 def test_run_gym_frozenlake_learns_and_is_deterministic():
@@ -63,8 +63,9 @@ def test_terminal_states_are_absorbing_for_the_agents():
     from zeta_theory.agents import BEB, ZetaEB
 
     for make in (lambda: RMax(m=1), lambda: BEB(beta=1.0), lambda: ZetaEB(k=3)):
-        res = run_gym("FrozenLake-v1", make, n_runs=1, n_steps=3000, seed=0, record_every=1000,
-                      make_kwargs={"is_slippery": False})
+        res = run_gym(
+            "FrozenLake-v1", make, n_runs=1, n_steps=3000, seed=0, record_every=1000, make_kwargs={"is_slippery": False}
+        )
         assert sum(res["returns"][0]) > 100
         assert res["model_error"][0, -1] == pytest.approx(0.0, abs=1e-12)
 

@@ -6,12 +6,20 @@ import warnings
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import zeta_theory as zt
 from verify.cases import Budget, Case
-from verify.learner_checks import (API_CHECKS, LearnerCheckError, LearnerCheckStatus, LearnerCheckWarning,
-                                   check_learner, default_learner_cases, learner_checks)
+from verify.learner_checks import (
+    API_CHECKS,
+    LearnerCheckError,
+    LearnerCheckStatus,
+    LearnerCheckWarning,
+    check_learner,
+    default_learner_cases,
+    learner_checks,
+)
 from zeta_theory.example_learners import AddConstantLearner, GoodTuringLearner
 
 
@@ -44,7 +52,7 @@ class SlowPseudoCount:
     def predict(self, counts):
         c = np.asarray(counts, float)
         n = c.sum(-1, keepdims=True)
-        a = n ** 0.75
+        a = n**0.75
         with np.errstate(invalid="ignore"):
             out = (c + a) / (n + c.shape[-1] * a)
         return np.where(n == 0, 1.0 / c.shape[-1], out)
@@ -106,8 +114,9 @@ def goodturing_statuses():
 # --------------------------------------------------------------------- correct learners pass
 def test_dirichlet_passes_every_check_including_the_constant(dirichlet_statuses):
     st_ = _by_name(dirichlet_statuses)
-    assert all(s.status == "passed" for s in dirichlet_statuses if s.check != "check_loo_losses"), \
-        [s.message for s in dirichlet_statuses if s.status != "passed"]
+    assert all(s.status == "passed" for s in dirichlet_statuses if s.check != "check_loo_losses"), [
+        s.message for s in dirichlet_statuses if s.status != "passed"
+    ]
     assert st_["check_loo_losses"].status == "passed"  # DirichletLearner has a closed form: checked
     consts = [s for s in dirichlet_statuses if s.check.startswith("lemma1_constant")]
     assert len(consts) == 4 and all(s.status == "passed" for s in consts)
@@ -169,7 +178,7 @@ def test_slow_decay_learner_is_caught_by_lemma1_rate():
 
 
 def test_data_ignoring_learner_is_caught_by_lemma2():
-    failed, exc = _failed(IgnoresData(), claims=["lemma2"])
+    failed, _exc = _failed(IgnoresData(), claims=["lemma2"])
     assert failed == {"lemma2[rate-binary]", "lemma2[rate-skewed]", "lemma2[rate-sparse]", "lemma2[rate-three]"}
 
 
@@ -179,8 +188,9 @@ def test_no_leave_one_out_closed_form_is_caught_by_the_contract():
     assert "not leave-one-out" in _by_name(exc.statuses)["check_loo_losses"].message
 
 
-@pytest.mark.parametrize("learner, check", [(Unnormalised(), "check_predict_simplex"),
-                                            (RowCoupled(), "check_predict_batch")])
+@pytest.mark.parametrize(
+    "learner, check", [(Unnormalised(), "check_predict_simplex"), (RowCoupled(), "check_predict_batch")]
+)
 def test_contract_violations_are_caught(learner, check):
     failed, _ = _failed(learner, claims=["api"])
     assert check in failed
@@ -216,12 +226,24 @@ def test_check_names_and_order():
 
 
 def test_expected_failures_become_xfail_and_unknown_keys_are_rejected():
-    st_ = check_learner(IgnoresData(), rng=0, claims=["lemma2"], on_fail="raise", cases=SMALL,
-                        expected_failures={"lemma2": "this learner ignores its data on purpose"})
+    st_ = check_learner(
+        IgnoresData(),
+        rng=0,
+        claims=["lemma2"],
+        on_fail="raise",
+        cases=SMALL,
+        expected_failures={"lemma2": "this learner ignores its data on purpose"},
+    )
     assert {s.status for s in st_} == {"xfail"}
     assert all("ignores its data on purpose" in s.message for s in st_)
-    st2 = check_learner(PlainLaplace(), rng=0, claims=["lemma2"], on_fail="raise", cases=SMALL,
-                        expected_failures={"lemma2[small]": "just testing"})
+    st2 = check_learner(
+        PlainLaplace(),
+        rng=0,
+        claims=["lemma2"],
+        on_fail="raise",
+        cases=SMALL,
+        expected_failures={"lemma2[small]": "just testing"},
+    )
     assert _by_name(st2)["lemma2[small]"].status == "passed"
     assert "expected failure" in _by_name(st2)["lemma2[small]"].message
     with pytest.raises(ValueError, match="matches no check"):
@@ -270,8 +292,8 @@ def test_user_cases_replace_the_learner_and_toml_paths_work(tmp_path):
 
 
 def test_default_cases_are_exact_at_every_budget():
-    from verify.samplers import support_enumeration_size
     from verify.cases import BUDGETS
+    from verify.samplers import support_enumeration_size
 
     for b in BUDGETS.values():
         for c in default_learner_cases(b):
@@ -322,8 +344,10 @@ def test_a_learner_of_one_other_size_gets_padded_cases():
 
 def test_lemma1_constant_extends_the_grid_for_a_large_prior():
     case = Case("three", p=(0.5, 0.3, 0.2), k=1, n=(5, 10, 20, 40, 80, 160, 320), claims=("lemma1",))
-    st_ = {s.check: s for s in check_learner(zt.DirichletLearner(50.0), rng=0, cases=[case], claims=["lemma1"],
-                                              on_fail=None)}
+    st_ = {
+        s.check: s
+        for s in check_learner(zt.DirichletLearner(50.0), rng=0, cases=[case], claims=["lemma1"], on_fail=None)
+    }
     s = st_["lemma1_constant[three]"]
     assert s.status == "passed" and "extended" in s.message and s.n[0] > 320
 
@@ -378,8 +402,8 @@ def test_lemma1_constant_tests_the_shipped_closed_form(monkeypatch):
     """A C1 that drops the off-support pseudo-counts must fail the constant part (the grid
     extension used to recompute its own, correct, C1)."""
     import zeta_theory as zt
-    from zeta_theory import asymptotics
     from verify import check_learner
+    from zeta_theory import asymptotics
 
     def wrong_c1(p, prior):
         return 0.5 * (np.count_nonzero(np.asarray(p) > 0) - 1)
@@ -396,8 +420,10 @@ def test_decay_like_n_to_the_minus_1_9_does_not_pass_lemma1():
     """Pseudo-count n^0.1 off the support: <zeta_hat> ~ n^-1.9 with flat local exponents. The plain
     fit's tolerance (-2 + 0.25) would accept it; the exponent extrapolated with a 1/n term withholds
     "holds"."""
-    res = {r.check: r for r in check_learner(AddConstantLearner(("power", 1.0, 0.1)), claims=["lemma1"], rng=0,
-                                             on_fail=None)}
+    res = {
+        r.check: r
+        for r in check_learner(AddConstantLearner(("power", 1.0, 0.1)), claims=["lemma1"], rng=0, on_fail=None)
+    }
     r = res["lemma1_rate[rate-sparse]"]
     assert r.status != "passed" and "extrapolated" in r.message
     assert r.result.details["extrapolated_exponent_ci"][0] > -1.95
@@ -422,8 +448,9 @@ def test_an_error_floor_withholds_lemma2():
     assert res[name].result.details["error_floor_ci"][0] > 0
     # consistent learners keep their verdicts, a large prior (n^-3/2 terms of order A^2) included
     for prior in (0.5, 20.0):
-        ok = {r.check: r.status for r in check_learner(zt.DirichletLearner(prior), claims=["lemma2"], rng=0,
-                                                       on_fail=None)}
+        ok = {
+            r.check: r.status for r in check_learner(zt.DirichletLearner(prior), claims=["lemma2"], rng=0, on_fail=None)
+        }
         assert set(ok.values()) == {"passed"}, (prior, ok)
 
 
@@ -431,6 +458,8 @@ def test_levelling_constant_fails_only_inside_the_asymptotic_regime():
     """A successor of probability 1e-9 looks off the support for every n the extension reaches:
     n^2 <zeta_hat> levels off at the off-support value, which is not a failure of k C1."""
     case = Case("tiny", p=(0.5, 0.5 - 1e-9, 1e-9), prior=1.0, k=2, n=(32, 64, 128, 256, 512))
-    res = {r.check: r.status for r in check_learner(zt.DirichletLearner(1.0), cases=[case], claims=["lemma1"], rng=0,
-                                                    on_fail=None)}
+    res = {
+        r.check: r.status
+        for r in check_learner(zt.DirichletLearner(1.0), cases=[case], claims=["lemma1"], rng=0, on_fail=None)
+    }
     assert res["lemma1_constant[tiny]"] != "failed"

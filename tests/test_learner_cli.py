@@ -13,7 +13,7 @@ from verify.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 
-LEARNERS = '''
+LEARNERS = """
 import numpy as np
 
 class Laplace:
@@ -35,7 +35,7 @@ class NeedsArgs:
 laplace = Laplace()
 namespace = type("NS", (), {"inner": Laplace()})
 not_a_learner = 42
-'''
+"""
 
 
 @pytest.fixture
@@ -53,15 +53,37 @@ def project(tmp_path, monkeypatch):
 
 def test_correct_learner_exits_0_and_writes_the_lemmas_outputs(project, capsys):
     tmp, mod = project
-    (tmp / "cases.toml").write_text('[[case]]\nname = "bin"\np = [0.8, 0.2]\nk = 1\n'
-                                    'n = [8, 16, 32, 64, 128, 256, 512, 1024]\nclaims = ["lemma1", "lemma2"]\n')
-    rc = main(["learner", f"{mod}:Laplace", "--out", "rep", "--claim", "api", "--claim", "lemma2",
-               "--claim", "lemma1", "--cases", "cases.toml"])
+    (tmp / "cases.toml").write_text(
+        '[[case]]\nname = "bin"\np = [0.8, 0.2]\nk = 1\n'
+        'n = [8, 16, 32, 64, 128, 256, 512, 1024]\nclaims = ["lemma1", "lemma2"]\n'
+    )
+    rc = main(
+        [
+            "learner",
+            f"{mod}:Laplace",
+            "--out",
+            "rep",
+            "--claim",
+            "api",
+            "--claim",
+            "lemma2",
+            "--claim",
+            "lemma1",
+            "--cases",
+            "cases.toml",
+        ]
+    )
     out = capsys.readouterr()
     assert rc == 0, out.out
     rep = tmp / "rep"
-    for f in ("results.json", "report.md", "verdicts.csv", "learner_checks.csv", "curves/lemma1.csv",
-              "curves/lemma2.csv"):
+    for f in (
+        "results.json",
+        "report.md",
+        "verdicts.csv",
+        "learner_checks.csv",
+        "curves/lemma1.csv",
+        "curves/lemma2.csv",
+    ):
         assert (rep / f).exists(), f
     assert list((rep / "plots").glob("*.png"))
     doc = json.loads((rep / "results.json").read_text())
@@ -76,7 +98,7 @@ def test_correct_learner_exits_0_and_writes_the_lemmas_outputs(project, capsys):
 
 
 def test_instances_and_dotted_paths(project, capsys):
-    tmp, mod = project
+    _tmp, mod = project
     assert main(["learner", f"{mod}:namespace.inner", "--claim", "api", "--out", "r", "--no-plots"]) == 0
     assert main(["learner", f"{mod}:laplace", "--claim", "api", "--out", "r", "--no-plots"]) == 0
 
@@ -92,21 +114,35 @@ def test_broken_learner_exits_1(project, capsys):
 
 
 def test_xfail_option_turns_a_failure_into_exit_0(project, capsys):
-    tmp, mod = project
-    rc = main(["learner", f"{mod}:Uniform", "--claim", "lemma2", "--out", "rep", "--no-plots",
-               "--xfail", "lemma2=ignores data on purpose"])
+    _tmp, mod = project
+    rc = main(
+        [
+            "learner",
+            f"{mod}:Uniform",
+            "--claim",
+            "lemma2",
+            "--out",
+            "rep",
+            "--no-plots",
+            "--xfail",
+            "lemma2=ignores data on purpose",
+        ]
+    )
     assert rc == 0
     assert "xfail" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("target, pattern", [
-    ("nosuchmodule_xyz:Foo", "cannot import module 'nosuchmodule_xyz'"),
-    ("{mod}:Missing", "has no object 'Missing'"),
-    ("{mod}:not_a_learner", "has no predict"),
-    ("{mod}:NeedsArgs", "no-argument constructor"),
-    ("{mod}", "MODULE:OBJECT"),
-    ("broken_mod:X", "RuntimeError: import-time bug"),
-])
+@pytest.mark.parametrize(
+    "target, pattern",
+    [
+        ("nosuchmodule_xyz:Foo", "cannot import module 'nosuchmodule_xyz'"),
+        ("{mod}:Missing", "has no object 'Missing'"),
+        ("{mod}:not_a_learner", "has no predict"),
+        ("{mod}:NeedsArgs", "no-argument constructor"),
+        ("{mod}", "MODULE:OBJECT"),
+        ("broken_mod:X", "RuntimeError: import-time bug"),
+    ],
+)
 def test_bad_usage_exits_2_with_one_line(project, capsys, target, pattern):
     tmp, mod = project
     rc = main(["learner", target.format(mod=mod), "--out", "rep"])
@@ -117,12 +153,17 @@ def test_bad_usage_exits_2_with_one_line(project, capsys, target, pattern):
     assert not (tmp / "rep").exists()  # nothing written
 
 
-@pytest.mark.parametrize("extra, pattern", [(["--claim", "lemma9"], "unknown claim"),
-                                            (["--budget", "huge"], "budget"),
-                                            (["--cases", "missing.toml"], "no such file"),
-                                            (["--xfail", "lemma9=x"], "matches no check")])
+@pytest.mark.parametrize(
+    "extra, pattern",
+    [
+        (["--claim", "lemma9"], "unknown claim"),
+        (["--budget", "huge"], "budget"),
+        (["--cases", "missing.toml"], "no such file"),
+        (["--xfail", "lemma9=x"], "matches no check"),
+    ],
+)
 def test_bad_options_exit_2(project, capsys, extra, pattern):
-    tmp, mod = project
+    _tmp, mod = project
     assert main(["learner", f"{mod}:Laplace", "--out", "rep", *extra]) == 2
     err = capsys.readouterr().err
     assert pattern in err and err.count("\n") == 1
@@ -131,16 +172,28 @@ def test_bad_options_exit_2(project, capsys, extra, pattern):
 def test_console_entry_in_a_subprocess(project):
     tmp, mod = project
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    r = subprocess.run([sys.executable, "-m", "verify", "learner", f"{mod}:Uniform", "--claim", "api",
-                        "--out", "rep", "--no-plots"], cwd=tmp, env=env, capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "verify", "learner", f"{mod}:Uniform", "--claim", "api", "--out", "rep", "--no-plots"],
+        cwd=tmp,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 0, r.stderr  # the uniform learner keeps the contract; only the lemmas catch it
-    r = subprocess.run([sys.executable, "-m", "verify", "learner", "nosuch:X"], cwd=tmp, env=env,
-                       capture_output=True, text=True, timeout=300)
+    r = subprocess.run(
+        [sys.executable, "-m", "verify", "learner", "nosuch:X"],
+        cwd=tmp,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
 
 
 def test_unusable_out_is_reported_before_any_check_runs(project, capsys):
-    tmp, mod = project
+    tmp, _mod = project
     (tmp / "counting.py").write_text(
         "import numpy as np\nfrom pathlib import Path\n"
         "class Counting:\n"
@@ -148,7 +201,8 @@ def test_unusable_out_is_reported_before_any_check_runs(project, capsys):
         "        with open('calls', 'a') as f:\n"
         "            f.write('.')\n"
         "        c = np.asarray(counts, float)\n"
-        "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n")
+        "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n"
+    )
     (tmp / "blocker").write_text("a file where --out's parent should be")
     rc = main(["learner", "counting:Counting", "--out", "blocker/rep"])
     err = capsys.readouterr().err
@@ -170,7 +224,8 @@ def test_interrupted_learner_run_keeps_the_finished_checks(project, capsys):
         "        c = np.asarray(counts, float)\n"
         "        if c.shape[-1] == 3 and c.sum(-1).max() >= 100:\n"
         "            raise KeyboardInterrupt  # as if Ctrl-C arrived during the three-successor cases\n"
-        "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n")
+        "        return (c + 1.0) / (c.sum(-1, keepdims=True) + c.shape[-1])\n"
+    )
     # an earlier, complete run in the same --out must not leak into the interrupted run's report
     assert main(["learner", f"{mod}:Laplace", "--claim", "lemma1", "--out", "rep", "--no-plots"]) == 0
     rc = main(["learner", "stopping:Stopping", "--out", "rep", "--no-plots"])

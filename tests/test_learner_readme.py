@@ -7,7 +7,6 @@ import io
 import re
 from pathlib import Path
 
-
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- validate-your-estimator:start -->", "<!-- validate-your-estimator:end -->"
 
@@ -15,7 +14,7 @@ START, END = "<!-- validate-your-estimator:start -->", "<!-- validate-your-estim
 def _section() -> str:
     text = (ROOT / "README.md").read_text()
     assert START in text and END in text, "README.md has no 'Validate your estimator' section"
-    return text[text.index(START): text.index(END)]
+    return text[text.index(START) : text.index(END)]
 
 
 def test_python_blocks_run_and_print_what_the_comments_say():

@@ -11,9 +11,21 @@ from verify import lemma4
 from verify.checks import CHECKS, RUN_CHECKS, VERDICTS
 from verify.lemma4 import PACBudget, PACCase
 
-TINY = PACBudget("tiny", sizes_S=(4, 6, 8), sizes_A=(2, 3), instances=1, runs=2, horizon_per_pair=20,
-                 min_horizon=300, phase_m=(0.3, 3.0), phase_alpha=(1.0,), phase_S=5, phase_A=2, phase_runs=2,
-                 phase_horizon=300)
+TINY = PACBudget(
+    "tiny",
+    sizes_S=(4, 6, 8),
+    sizes_A=(2, 3),
+    instances=1,
+    runs=2,
+    horizon_per_pair=20,
+    min_horizon=300,
+    phase_m=(0.3, 3.0),
+    phase_alpha=(1.0,),
+    phase_S=5,
+    phase_A=2,
+    phase_runs=2,
+    phase_horizon=300,
+)
 
 
 def _strip_times(x):
@@ -31,7 +43,7 @@ def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (
     rng = np.random.default_rng(0)
     for agent in ("zeta-R-MAX", "R-MAX"):
         for S, A in sizes:
-            total = 2.0 * S ** b_S * A
+            total = 2.0 * S**b_S * A
             curves = []
             for _ in range(runs):
                 level = total * rng.uniform(0.8, 1.2)
@@ -41,13 +53,29 @@ def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (
                     c = np.round(np.minimum(1.0, 2 * steps / steps[-1]) * level)
                 curves.append(c.astype(int).tolist())
             from zeta_theory.pac import late_increase
+
             li = late_increase(np.array(curves), steps)
-            out.append({"agent": agent, "n_states": S, "n_actions": A, "instance": 0, "horizon": 1000, "n_runs": runs,
-                        "sample_complexity": [c[-1] for c in curves], "late_increase": li.tolist(),
-                        "levelled_off": (li <= 0.05).tolist(), "steps": steps.tolist(), "curve": curves,
-                        "known_events": [{"run": 0, "step": 1, "s": 0, "a": 0, "n": 12, "l1_error": e}
-                                         for e in (0.1, 0.2, 0.3, 0.6)],
-                        "known_share": [1.0] * runs, "mdp_meta": {}, "seconds": 0.0})
+            out.append(
+                {
+                    "agent": agent,
+                    "n_states": S,
+                    "n_actions": A,
+                    "instance": 0,
+                    "horizon": 1000,
+                    "n_runs": runs,
+                    "sample_complexity": [c[-1] for c in curves],
+                    "late_increase": li.tolist(),
+                    "levelled_off": (li <= 0.05).tolist(),
+                    "steps": steps.tolist(),
+                    "curve": curves,
+                    "known_events": [
+                        {"run": 0, "step": 1, "s": 0, "a": 0, "n": 12, "l1_error": e} for e in (0.1, 0.2, 0.3, 0.6)
+                    ],
+                    "known_share": [1.0] * runs,
+                    "mdp_meta": {},
+                    "seconds": 0.0,
+                }
+            )
     return out
 
 
@@ -78,10 +106,20 @@ def test_verdict_fails_on_a_high_exponent_and_is_inconclusive_in_between():
 def test_real_sweep_fails_when_m_is_below_every_floor():
     """zeta-R-MAX with m far below the floors: pairs stay unknown, the agent explores for ever and
     the count does not level off on the configurations where exploring costs anything."""
-    case = PACCase(agent_params={"zeta-R-MAX": {"m": 0.02, "alpha": 3.0, "k": 5, "learner_prior": 0.01},
-                                 "R-MAX": {"m": 5}})
-    b = PACBudget("t", sizes_S=(6, 8), sizes_A=(3,), instances=1, runs=4, horizon_per_pair=40, min_horizon=600,
-                  phase_m=(), phase_alpha=())
+    case = PACCase(
+        agent_params={"zeta-R-MAX": {"m": 0.02, "alpha": 3.0, "k": 5, "learner_prior": 0.01}, "R-MAX": {"m": 5}}
+    )
+    b = PACBudget(
+        "t",
+        sizes_S=(6, 8),
+        sizes_A=(3,),
+        instances=1,
+        runs=4,
+        horizon_per_pair=40,
+        min_horizon=600,
+        phase_m=(),
+        phase_alpha=(),
+    )
     res = lemma4.check_lemma4(case, budget=b, rng=1)
     cfg = [c for c in res.details["curves"]["lemma4_configs"] if c["agent"] == "zeta-R-MAX"]
     assert res.verdict == "fails", (res.details["reason"], cfg)
@@ -144,15 +182,18 @@ def test_default_lemmas_run_does_not_include_lemma4():
     assert "lemma4" in ALL_CLAIMS and "lemma4" not in CLAIMS
 
 
-@pytest.mark.parametrize("call, exc, name", [
-    (lambda: PACCase(delta=2.0), ValueError, "delta"),
-    (lambda: PACCase(gamma=1.0), ValueError, "gamma"),
-    (lambda: PACCase(agent_params={"BEB": {}}), ValueError, "agent_params"),
-    (lambda: lemma4.get_pac_budget("huge"), ValueError, "budget"),
-    (lambda: lemma4.run_task("other", {}), ValueError, "kind"),
-    (lambda: lemma4.check_lemma4("p", budget=TINY), TypeError, "case"),
-    (lambda: lemma4.check_lemma4(budget=TINY, rng=-1), ValueError, "rng"),
-])
+@pytest.mark.parametrize(
+    "call, exc, name",
+    [
+        (lambda: PACCase(delta=2.0), ValueError, "delta"),
+        (lambda: PACCase(gamma=1.0), ValueError, "gamma"),
+        (lambda: PACCase(agent_params={"BEB": {}}), ValueError, "agent_params"),
+        (lambda: lemma4.get_pac_budget("huge"), ValueError, "budget"),
+        (lambda: lemma4.run_task("other", {}), ValueError, "kind"),
+        (lambda: lemma4.check_lemma4("p", budget=TINY), TypeError, "case"),
+        (lambda: lemma4.check_lemma4(budget=TINY, rng=-1), ValueError, "rng"),
+    ],
+)
 def test_bad_input(call, exc, name):
     with pytest.raises(exc, match=name):
         call()
@@ -168,13 +209,27 @@ def test_dask_executor_gives_the_serial_result():
     pytest.importorskip("dask.distributed")
     from verify.execution import executor
 
-    small = PACBudget("d", sizes_S=(4, 6), sizes_A=(2,), instances=1, runs=2, horizon_per_pair=20, min_horizon=200,
-                      phase_m=(1.0,), phase_alpha=(1.0,), phase_S=4, phase_A=2, phase_runs=2, phase_horizon=200)
+    small = PACBudget(
+        "d",
+        sizes_S=(4, 6),
+        sizes_A=(2,),
+        instances=1,
+        runs=2,
+        horizon_per_pair=20,
+        min_horizon=200,
+        phase_m=(1.0,),
+        phase_alpha=(1.0,),
+        phase_S=4,
+        phase_A=2,
+        phase_runs=2,
+        phase_horizon=200,
+    )
     serial = lemma4.check_lemma4(budget=small, rng=9)
     with executor(2, "local") as ex:
         dist = lemma4.check_lemma4(budget=small, rng=9, executor=ex)
-    assert json.dumps(_strip_times(serial.to_dict()), sort_keys=True, default=str) == \
-        json.dumps(_strip_times(dist.to_dict()), sort_keys=True, default=str)
+    assert json.dumps(_strip_times(serial.to_dict()), sort_keys=True, default=str) == json.dumps(
+        _strip_times(dist.to_dict()), sort_keys=True, default=str
+    )
 
 
 def test_standard_error_is_over_mdp_instances():

@@ -1,9 +1,16 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from zeta_theory.mdp import (FiniteMDP, check_transitions, expected_rewards, iterative_policy_evaluation,
-                             policy_evaluation, random_mdp)
+from zeta_theory.mdp import (
+    FiniteMDP,
+    check_transitions,
+    expected_rewards,
+    iterative_policy_evaluation,
+    policy_evaluation,
+    random_mdp,
+)
 
 
 def small_mdp():
@@ -18,7 +25,7 @@ def test_arrival_reward_value_closed_form():
     m = small_mdp()
     V = m.evaluate(np.array([1, 0]), 0.9)
     # from 1: reward 1 on arrival forever -> 1/(1-0.9) = 10; from 0: go to 1 -> 1 + 0.9*10
-    assert V == pytest.approx([10.0, 10.0])
+    assert pytest.approx([10.0, 10.0]) == V
 
 
 def test_state_action_rewards():
@@ -29,8 +36,13 @@ def test_state_action_rewards():
 
 
 @settings(max_examples=30, deadline=None)
-@given(S=st.integers(1, 6), A=st.integers(1, 4), gamma=st.floats(0.05, 0.95), seed=st.integers(0, 2**31),
-       sparse=st.booleans())
+@given(
+    S=st.integers(1, 6),
+    A=st.integers(1, 4),
+    gamma=st.floats(0.05, 0.95),
+    seed=st.integers(0, 2**31),
+    sparse=st.booleans(),
+)
 def test_linear_solve_equals_iterative(S, A, gamma, seed, sparse):
     rng = np.random.default_rng(seed)
     m = random_mdp(S, A, n_successors=max(1, S // 2) if sparse else None, rng=rng)
@@ -38,8 +50,9 @@ def test_linear_solve_equals_iterative(S, A, gamma, seed, sparse):
     assert np.allclose(m.evaluate(pol, gamma), iterative_policy_evaluation(m.T, m.r, pol, gamma), atol=1e-8)
     # stochastic policies too
     P = rng.dirichlet(np.ones(A), size=S)
-    assert np.allclose(policy_evaluation(m.T, m.r, P, gamma),
-                       iterative_policy_evaluation(m.T, m.r, P, gamma), atol=1e-8)
+    assert np.allclose(
+        policy_evaluation(m.T, m.r, P, gamma), iterative_policy_evaluation(m.T, m.r, P, gamma), atol=1e-8
+    )
 
 
 def test_batched_evaluation_matches_single():
@@ -66,13 +79,16 @@ def test_expected_rewards_arrival():
     assert np.allclose(expected_rewards(m.T, m.R), [[0, 1], [1, 1]])
 
 
-@pytest.mark.parametrize("T, match", [
-    (np.full((2, 2, 2), 0.6), "T=.*rows summing to 1"),
-    (np.array([[[1.5, -0.5]], [[0.5, 0.5]]]), "T=.*non-negative"),
-    (np.full((2, 2, 3), 1 / 3), "T=.*shape"),
-    (np.full((2, 2), 0.5), "T=.*shape"),
-    (np.array([[[np.nan, 1.0]], [[0.5, 0.5]]]), "T=.*finite"),
-])
+@pytest.mark.parametrize(
+    "T, match",
+    [
+        (np.full((2, 2, 2), 0.6), "T=.*rows summing to 1"),
+        (np.array([[[1.5, -0.5]], [[0.5, 0.5]]]), "T=.*non-negative"),
+        (np.full((2, 2, 3), 1 / 3), "T=.*shape"),
+        (np.full((2, 2), 0.5), "T=.*shape"),
+        (np.array([[[np.nan, 1.0]], [[0.5, 0.5]]]), "T=.*finite"),
+    ],
+)
 def test_bad_transitions(T, match):
     with pytest.raises(ValueError, match=match):
         FiniteMDP(T, np.zeros(T.shape[0] if T.ndim else 1), 0)

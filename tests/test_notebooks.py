@@ -8,8 +8,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 NB_DIR = ROOT / "notebooks"
-NOTEBOOKS = ["01_convergence_rates.ipynb", "02_variance_and_calibration.ipynb", "03_paper_experiments.ipynb",
-             "04_validate_your_estimator.ipynb"]
+NOTEBOOKS = [
+    "01_convergence_rates.ipynb",
+    "02_variance_and_calibration.ipynb",
+    "03_paper_experiments.ipynb",
+    "04_validate_your_estimator.ipynb",
+]
 
 nbformat = pytest.importorskip("nbformat")
 pytest.importorskip("nbclient")

@@ -21,7 +21,7 @@ def _brute_force(mdp, make_agent, env_seed, horizon, gamma, eps):
     T, r, S = np.asarray(mdp.T), mdp.r, mdp.n_states
     v_star = value_iteration(T, r, gamma, tol=1e-12).V
     s, count, curve = mdp.start, 0, []
-    for t in range(horizon):
+    for _t in range(horizon):
         V = iterative_policy_evaluation(T, r, agent.policy[0], gamma, tol=1e-12)
         count += int(V[s] < v_star[s] - eps)
         curve.append(count)
@@ -65,8 +65,9 @@ def test_lockstep_runs_equal_runs_alone():
 
 def test_known_events_record_true_model_error():
     mdp = _tiny_mdp(1, S=4, A=2)
-    res = pac.measure_sample_complexity(mdp, pac.make_agent("R-MAX", 4, 2, [0, 1], params={"m": 5}), [7, 8],
-                                        horizon=500)
+    res = pac.measure_sample_complexity(
+        mdp, pac.make_agent("R-MAX", 4, 2, [0, 1], params={"m": 5}), [7, 8], horizon=500
+    )
     assert res.known_events, "R-MAX with m=5 must mark pairs known in 500 steps"
     for e in res.known_events:
         assert e["n"] == 5  # R-MAX marks a pair known at exactly m visits
@@ -105,10 +106,10 @@ def test_generator_is_communicating_and_sparse():
 # ------------------------------------------------------------------------------------- level-off
 def test_level_off_on_synthetic_curves():
     steps = np.arange(1, 101) * 10
-    linear = np.arange(1, 101)[None, :] * 3            # never stops: 25 % added in the last quarter
+    linear = np.arange(1, 101)[None, :] * 3  # never stops: 25 % added in the last quarter
     saturating = np.minimum(np.arange(1, 101), 40)[None, :]
     late_blip = saturating.copy()
-    late_blip[0, 90:] += 5                              # 5 of 45 late: 11 % > 5 %
+    late_blip[0, 90:] += 5  # 5 of 45 late: 11 % > 5 %
     zero = np.zeros((1, 100))
     li = pac.late_increase(np.vstack([linear, saturating, late_blip, zero]), steps)
     assert li[0] == pytest.approx(0.25, abs=0.011)
@@ -151,9 +152,9 @@ def test_m_below_floor_never_known_measured():
     low = pac.phase_point(0.5 * floors.min(), alpha, n_states=6, n_actions=2, n_runs=3, horizon=3000, k=5)
     assert low["predicted_known_share"] == 0.0
     known, visits = np.array(low["known_end"]), np.array(low["visits"])
-    assert (visits >= 100).sum() >= 10          # the measurement reaches the asymptotic regime
-    assert not known[visits >= 100].any()       # the prediction, measured
-    assert (visits[known] < 30).all()           # the exceptions: marked known early, never revisited
+    assert (visits >= 100).sum() >= 10  # the measurement reaches the asymptotic regime
+    assert not known[visits >= 100].any()  # the prediction, measured
+    assert (visits[known] < 30).all()  # the exceptions: marked known early, never revisited
     assert low["known_share_end"] < 0.5
     high = pac.phase_point(2.0 * floors.max() + 1.0, alpha, n_states=6, n_actions=2, n_runs=3, horizon=3000, k=5)
     assert high["predicted_known_share"] == 1.0
@@ -161,20 +162,23 @@ def test_m_below_floor_never_known_measured():
 
 
 # ------------------------------------------------------------------------------------- bad input
-@pytest.mark.parametrize("call, name", [
-    (lambda: pac.pac_mdp(0, 2), "n_states"),
-    (lambda: pac.pac_mdp(3, 2, concentration=0.0), "concentration"),
-    (lambda: pac.horizon_for(5, 2, per_pair=0), "per_pair"),
-    (lambda: pac.late_increase(np.zeros((1, 3)), np.array([1, 2, 3]), late_fraction=1.5), "late_fraction"),
-    (lambda: pac.levelled_off(np.zeros((1, 3)), np.array([1, 2, 3]), tol=-0.1), "tol"),
-    (lambda: pac.late_increase(np.zeros((1, 3)), np.array([1, 2])), "steps"),
-    (lambda: pac.late_increase(np.array([[3, 2, 1]]), np.array([1, 2, 3])), "curve"),
-    (lambda: pac.zeta_floors(np.ones((2, 1, 2)) / 2, -1.0), "alpha"),
-    (lambda: pac.make_agent("BEB", 3, 2, [0]), "agent"),
-    (lambda: pac.run_instance(1, 2, 0, "R-MAX"), "n_states"),
-    (lambda: pac.run_instance(3, 2, 0, "R-MAX", n_runs=0), "n_runs"),
-    (lambda: pac.phase_point(0.0, 1.0), "m"),
-])
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: pac.pac_mdp(0, 2), "n_states"),
+        (lambda: pac.pac_mdp(3, 2, concentration=0.0), "concentration"),
+        (lambda: pac.horizon_for(5, 2, per_pair=0), "per_pair"),
+        (lambda: pac.late_increase(np.zeros((1, 3)), np.array([1, 2, 3]), late_fraction=1.5), "late_fraction"),
+        (lambda: pac.levelled_off(np.zeros((1, 3)), np.array([1, 2, 3]), tol=-0.1), "tol"),
+        (lambda: pac.late_increase(np.zeros((1, 3)), np.array([1, 2])), "steps"),
+        (lambda: pac.late_increase(np.array([[3, 2, 1]]), np.array([1, 2, 3])), "curve"),
+        (lambda: pac.zeta_floors(np.ones((2, 1, 2)) / 2, -1.0), "alpha"),
+        (lambda: pac.make_agent("BEB", 3, 2, [0]), "agent"),
+        (lambda: pac.run_instance(1, 2, 0, "R-MAX"), "n_states"),
+        (lambda: pac.run_instance(3, 2, 0, "R-MAX", n_runs=0), "n_runs"),
+        (lambda: pac.phase_point(0.0, 1.0), "m"),
+    ],
+)
 def test_bad_input_names_the_argument(call, name):
     with pytest.raises(ValueError, match=name):
         call()

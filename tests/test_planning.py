@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from zeta_theory.mdp import random_mdp, policy_evaluation
+from zeta_theory.mdp import policy_evaluation, random_mdp
 from zeta_theory.planning import backward_induction, bellman_q, policy_iteration, value_iteration
 
 
@@ -13,8 +14,13 @@ def batch(n, S, A, seed, **kw):
 
 
 @settings(max_examples=25, deadline=None)
-@given(n=st.integers(1, 5), S=st.integers(1, 7), A=st.integers(1, 4), gamma=st.floats(0.1, 0.97),
-       seed=st.integers(0, 2**31))
+@given(
+    n=st.integers(1, 5),
+    S=st.integers(1, 7),
+    A=st.integers(1, 4),
+    gamma=st.floats(0.1, 0.97),
+    seed=st.integers(0, 2**31),
+)
 def test_batched_vi_equals_per_mdp_vi(n, S, A, gamma, seed):
     T, r = batch(n, S, A, seed, concentration=0.5)
     res = value_iteration(T, r, gamma, tol=1e-10)
@@ -25,8 +31,13 @@ def test_batched_vi_equals_per_mdp_vi(n, S, A, gamma, seed):
 
 
 @settings(max_examples=25, deadline=None)
-@given(n=st.integers(1, 4), S=st.integers(1, 7), A=st.integers(1, 4), gamma=st.floats(0.1, 0.97),
-       seed=st.integers(0, 2**31))
+@given(
+    n=st.integers(1, 4),
+    S=st.integers(1, 7),
+    A=st.integers(1, 4),
+    gamma=st.floats(0.1, 0.97),
+    seed=st.integers(0, 2**31),
+)
 def test_policy_iteration_is_optimal_and_matches_vi(n, S, A, gamma, seed):
     T, r = batch(n, S, A, seed)
     pi = policy_iteration(T, r, gamma)
@@ -79,9 +90,10 @@ def test_backward_induction_against_enumeration():
     assert V.shape == (H + 1, 2, 3) and pol.shape == (H, 2, 3)
     # brute force over all deterministic non-stationary policies for H steps from every state
     import itertools
+
     for b in range(2):
         best = np.full(3, -np.inf)
-        for seq in itertools.product(range(2 ** 3), repeat=H):
+        for seq in itertools.product(range(2**3), repeat=H):
             v = np.zeros(3)
             for t in reversed(range(H)):
                 a = np.array([(seq[t] >> s) & 1 for s in range(3)])
@@ -99,8 +111,9 @@ def test_bad_gamma():
             policy_iteration(T, r, g)
 
 
-@pytest.mark.parametrize("policy0, match", [([-1, 0, 0], "0..1"), ([2, 0, 0], "0..1"), ([0.5, 0, 0], "integer"),
-                                            ([0, 0], "broadcast")])
+@pytest.mark.parametrize(
+    "policy0, match", [([-1, 0, 0], "0..1"), ([2, 0, 0], "0..1"), ([0.5, 0, 0], "integer"), ([0, 0], "broadcast")]
+)
 def test_bad_warm_start_policy(policy0, match):
     T, r = batch(1, 3, 2, 0)
     with pytest.raises(ValueError, match=match):

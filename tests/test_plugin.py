@@ -9,7 +9,7 @@ pytest_plugins = ["pytester"]
 
 REPO = Path(__file__).resolve().parents[1]
 
-SUITE = '''
+SUITE = """
 import numpy as np
 import pytest
 from verify.pytest_plugin import parametrize_with_lemma_checks
@@ -35,7 +35,7 @@ def test_lemmas(learner, check):
                                expected_failures={"lemma2[a]": "ignores its data"})
 def test_expected(learner, check):
     check(learner)
-'''
+"""
 
 
 @pytest.fixture
@@ -73,12 +73,14 @@ def test_outcomes_follow_the_statuses(isolated):
 @pytest.mark.parametrize("profile, examples", [("thorough", 2000), ("ci", 60), ("dev", 100)])
 def test_hypothesis_profile_from_the_environment(isolated, monkeypatch, profile, examples):
     monkeypatch.setenv("ZETA_HYPOTHESIS_PROFILE", profile)
-    isolated.makepyfile(test_profile=f'''
+    isolated.makepyfile(
+        test_profile=f"""
 from hypothesis import settings
 def test_profile():
     assert settings.default.max_examples == {examples}
     assert settings.default.deadline is None
-''')
+"""
+    )
     r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin")
     r.assert_outcomes(passed=1)
     assert f"hypothesis profile '{profile}'" in r.stdout.str()

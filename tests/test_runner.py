@@ -39,8 +39,9 @@ def test_results_identical_serial_processes_and_dask(tmp_path):
     from dask.distributed import LocalCluster
 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        joined = run(CASES, budget=SMALL, seed=3, out=tmp_path / "j", dask=cluster.scheduler_address,
-                     search=False, plots=False)
+        joined = run(
+            CASES, budget=SMALL, seed=3, out=tmp_path / "j", dask=cluster.scheduler_address, search=False, plots=False
+        )
     assert _strip(serial.checks) == _strip(procs.checks) == _strip(dask.checks) == _strip(joined.checks)
     assert any("mc" in c["details"]["method"] for c in serial.checks)  # the seed actually matters
     other = run(CASES, budget=SMALL, seed=4, out=tmp_path / "o", search=False, plots=False)
@@ -92,8 +93,10 @@ def test_bad_input_writes_nothing(tmp_path):
 
 
 SLOW_TOML = "\n".join(
-    f"[[case]]\nname = \"slow{i}\"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [80, 160, 320]\n"
-    f"claims = [\"eq11\", \"eq12\", \"lemma3\"]\n" for i in range(6))
+    f'[[case]]\nname = "slow{i}"\np = [0.4, 0.3, 0.2, 0.1]\nprior = {0.5 + i / 10}\nk = 3\nn = [80, 160, 320]\n'
+    f'claims = ["eq11", "eq12", "lemma3"]\n'
+    for i in range(6)
+)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
@@ -102,8 +105,20 @@ def test_interrupted_run_then_resume(tmp_path, sig):
     cases.write_text(SLOW_TOML)
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    cmd = [sys.executable, "-m", "verify", "lemmas", "--cases", str(cases), "--out", str(out), "--budget",
-           "quick", "--no-search", "--no-plots"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "verify",
+        "lemmas",
+        "--cases",
+        str(cases),
+        "--out",
+        str(out),
+        "--budget",
+        "quick",
+        "--no-search",
+        "--no-plots",
+    ]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline and len(list((out / "cases").glob("*.json"))) < 1:
@@ -126,9 +141,11 @@ def test_interrupted_run_then_resume(tmp_path, sig):
 
 
 def test_degenerate_and_infinite_cases_run_to_the_end_with_plots(tmp_path):
-    cases = [Case("ml", p=(0.5, 0.5), prior=0.0, k=1, n=(3, 5, 9)),
-             Case("one", p=(1.0,), prior=1.0, k=1, n=(2, 4, 8)),
-             Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40))]
+    cases = [
+        Case("ml", p=(0.5, 0.5), prior=0.0, k=1, n=(3, 5, 9)),
+        Case("one", p=(1.0,), prior=1.0, k=1, n=(2, 4, 8)),
+        Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40)),
+    ]
     s = run(cases, budget=SMALL, seed=0, out=tmp_path / "d", search=False)
     assert len(s.checks) == 15
     assert len(list((tmp_path / "d" / "plots").glob("*.png"))) == 12

@@ -9,14 +9,17 @@ from hypothesis import given, settings
 
 import zeta_theory as zt
 from verify.cases import Budget, Case
-from verify.samplers import (SampleCache, compositions, dirichlet_marginal, exact_sample, mc_sample,
-                             support_enumeration_size)
+from verify.samplers import (
+    SampleCache,
+    compositions,
+    dirichlet_marginal,
+    exact_sample,
+    mc_sample,
+    support_enumeration_size,
+)
 from verify.stats import mean, var_ratio, variance
 from verify.strategies import priors, probability_vectors, sizes
-
-
 from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
-
 
 CASES = [
     Case("u3", p=(1 / 3, 1 / 3, 1 / 3), prior=1.0, k=2, n=(9,)),
@@ -42,10 +45,14 @@ def test_exact_sample_matches_core_exact_moments(case):
     m = zt.moments(case.p, n, case.k, case.get_learner())
     assert s.size == m.enumeration_size == support_enumeration_size(case.p, n, case.k)
     assert math.isclose(s.w.sum(), 1.0, rel_tol=1e-12)
-    for ours, core in [(mean(s.zeta_hat, s.w).value, m.mean_zeta_hat),
-                       (variance(s.zeta_hat, s.w).value, m.var_zeta_hat),
-                       (mean(s.nu, s.w).value, m.mean_nu), (variance(s.cv, s.w).value, m.var_cv),
-                       (mean(s.cv, s.w).value, m.mean_cv), (mean(s.l1, s.w).value, m.mean_l1_error)]:
+    for ours, core in [
+        (mean(s.zeta_hat, s.w).value, m.mean_zeta_hat),
+        (variance(s.zeta_hat, s.w).value, m.var_zeta_hat),
+        (mean(s.nu, s.w).value, m.mean_nu),
+        (variance(s.cv, s.w).value, m.var_cv),
+        (mean(s.cv, s.w).value, m.mean_cv),
+        (mean(s.l1, s.w).value, m.mean_l1_error),
+    ]:
         assert ours == pytest.approx(core, rel=1e-9, abs=1e-13)
 
 
@@ -133,8 +140,11 @@ def test_cache_samples_do_not_depend_on_access_order():
 
 
 @settings(max_examples=25, deadline=None)
-@given(p=probability_vectors(min_size=2, max_size=3), snk=sizes(max_successors=3, min_n=3, max_n=14, max_k=4),
-       prior=priors(allow_zero=False, max_value=3.0))
+@given(
+    p=probability_vectors(min_size=2, max_size=3),
+    snk=sizes(max_successors=3, min_n=3, max_n=14, max_k=4),
+    prior=priors(allow_zero=False, max_value=3.0),
+)
 def test_marginal_mean_equals_enumeration_everywhere(p, snk, prior):
     _, n, k = snk
     mm = dirichlet_marginal(p, np.full(len(p), prior), n, k)

@@ -2,11 +2,11 @@
 
 import pytest
 
-from verify.checks import CHECKS
 from verify.cases import Budget, Case
+from verify.checks import CHECKS
 from verify.search import case_candidates, search_claim
 
-EXACT = Budget("exact", mc_replicates=1, max_enumeration=10 ** 9, search_examples=0)
+EXACT = Budget("exact", mc_replicates=1, max_enumeration=10**9, search_examples=0)
 
 
 @pytest.mark.parametrize("claim", ["eq11", "lemma3"])
@@ -14,8 +14,13 @@ def test_search_finds_and_shrinks_a_violation(claim):
     rec = search_claim(claim, budget="quick", seed=0, max_examples=25)
     assert rec["found"] is True
     cx = rec["counterexample"]
-    case = Case("again", p=tuple(cx["p"]), prior=cx["prior"] if not isinstance(cx["prior"], list) else tuple(cx["prior"]),
-                k=cx["k"], n=tuple(cx["n"]))
+    case = Case(
+        "again",
+        p=tuple(cx["p"]),
+        prior=cx["prior"] if not isinstance(cx["prior"], list) else tuple(cx["prior"]),
+        k=cx["k"],
+        n=tuple(cx["n"]),
+    )
     # the recorded case really violates the bound on exact data
     assert CHECKS[claim](case, budget=EXACT, rng=0).verdict == "fails"
     # shrunk: tiny n, few successors

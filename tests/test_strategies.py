@@ -42,15 +42,18 @@ def test_head_tail_counts(ht):
     assert head.sum() == 8 and tail.sum() == 4
 
 
-@pytest.mark.parametrize("build", [
-    lambda: vs.probability_vectors(min_size=3, max_size=2),
-    lambda: vs.probability_vectors(max_size=2, min_support=3),
-    lambda: vs.count_vectors(0),
-    lambda: vs.successor_sequences(2, min_size=5, max_size=1),
-    lambda: vs.sizes(min_n=1),
-    lambda: vs.head_tail_counts(2, 5, 5),
-    lambda: vs.priors(max_value=-1),
-])
+@pytest.mark.parametrize(
+    "build",
+    [
+        lambda: vs.probability_vectors(min_size=3, max_size=2),
+        lambda: vs.probability_vectors(max_size=2, min_support=3),
+        lambda: vs.count_vectors(0),
+        lambda: vs.successor_sequences(2, min_size=5, max_size=1),
+        lambda: vs.sizes(min_n=1),
+        lambda: vs.head_tail_counts(2, 5, 5),
+        lambda: vs.priors(max_value=-1),
+    ],
+)
 def test_bad_arguments_fail_when_built(build):
     with pytest.raises(InvalidArgument):
         build()

@@ -12,8 +12,9 @@ NS, NA = 3, 2
 
 
 def transitions(max_size=60):
-    return st.lists(st.tuples(st.integers(0, NS - 1), st.integers(0, NA - 1), st.integers(0, NS - 1)),
-                    min_size=1, max_size=max_size)
+    return st.lists(
+        st.tuples(st.integers(0, NS - 1), st.integers(0, NA - 1), st.integers(0, NS - 1)), min_size=1, max_size=max_size
+    )
 
 
 def recompute(trs, k, learner, alpha, margin):

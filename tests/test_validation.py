@@ -8,27 +8,33 @@ import zeta_theory as zt
 L = zt.DirichletLearner(1.0)
 
 
-@pytest.mark.parametrize("counts, exc, words", [
-    ([1, -1, 2], ValueError, "counts=.*non-negative"),
-    ([1, 0.5, 2], ValueError, "counts=.*whole numbers"),
-    ([1, np.nan, 2], ValueError, "counts=.*finite"),
-    ([1, np.inf, 2], ValueError, "counts=.*finite"),
-    (["a", "b"], TypeError, "counts=.*real numbers"),
-    ([True, False], TypeError, "counts=.*real numbers"),
-    ([0, 0, 0], ValueError, "counts=.*at least one sample"),
-    (3, ValueError, "counts=.*dimension"),
-])
+@pytest.mark.parametrize(
+    "counts, exc, words",
+    [
+        ([1, -1, 2], ValueError, "counts=.*non-negative"),
+        ([1, 0.5, 2], ValueError, "counts=.*whole numbers"),
+        ([1, np.nan, 2], ValueError, "counts=.*finite"),
+        ([1, np.inf, 2], ValueError, "counts=.*finite"),
+        (["a", "b"], TypeError, "counts=.*real numbers"),
+        ([True, False], TypeError, "counts=.*real numbers"),
+        ([0, 0, 0], ValueError, "counts=.*at least one sample"),
+        (3, ValueError, "counts=.*dimension"),
+    ],
+)
 def test_bad_counts(counts, exc, words):
     with pytest.raises(exc, match=words):
         zt.cv_loss(counts, L)
 
 
-@pytest.mark.parametrize("prior, words", [
-    (-0.1, r"prior=-0.1 must be finite and >= 0"),
-    ([1.0, -1.0], "prior=.*>= 0"),
-    (np.nan, "prior=.*finite"),
-    ([[1.0]], "prior=.*scalar or a 1-D"),
-])
+@pytest.mark.parametrize(
+    "prior, words",
+    [
+        (-0.1, r"prior=-0.1 must be finite and >= 0"),
+        ([1.0, -1.0], "prior=.*>= 0"),
+        (np.nan, "prior=.*finite"),
+        ([[1.0]], "prior=.*scalar or a 1-D"),
+    ],
+)
 def test_bad_prior(prior, words):
     with pytest.raises(ValueError, match=words):
         zt.DirichletLearner(prior)
@@ -68,11 +74,14 @@ def test_split_sequence_arguments():
         zt.split_sequence([0.5, 1.0], 1, 2)
 
 
-@pytest.mark.parametrize("p, words", [
-    ([0.5, 0.6], "p=.*simplex: sums to 1.1"),
-    ([1.5, -0.5], "p=.*simplex"),
-    ([[0.5, 0.5]], "p=.*1-D"),
-])
+@pytest.mark.parametrize(
+    "p, words",
+    [
+        ([0.5, 0.6], "p=.*simplex: sums to 1.1"),
+        ([1.5, -0.5], "p=.*simplex"),
+        ([[0.5, 0.5]], "p=.*1-D"),
+    ],
+)
 def test_p_off_the_simplex(p, words):
     with pytest.raises(ValueError, match=words):
         zt.moments(p, 10, 2, L)
@@ -83,5 +92,7 @@ def test_moments_arguments():
         zt.moments([0.5, 0.5], 10, 10, L)
     with pytest.raises(TypeError, match=r"n=2.5 must be an integer"):
         zt.moments([0.5, 0.5], 2.5, 1, L)
-    with pytest.raises(ValueError, match=r"enumeration size 6,700,424,722,992 .*S\+=6, n=200, k=10.*max_size=50,000,000"):
+    with pytest.raises(
+        ValueError, match=r"enumeration size 6,700,424,722,992 .*S\+=6, n=200, k=10.*max_size=50,000,000"
+    ):
         zt.moments(np.full(6, 1 / 6), 200, 10, L)

@@ -15,19 +15,20 @@ import os
 import platform
 import sys
 import tempfile
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 __all__ = [
     "atomic_write_bytes",
-    "atomic_write_text",
     "atomic_write_json",
-    "write_csv",
-    "to_jsonable",
+    "atomic_write_text",
     "ensure_out_dir",
+    "to_jsonable",
     "versions",
+    "write_csv",
 ]
 
 
@@ -101,8 +102,9 @@ def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
     return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
 
 
-def write_csv(path: str | os.PathLike, rows: Iterable[Mapping[str, Any]],
-              fieldnames: Sequence[str] | None = None) -> Path:
+def write_csv(
+    path: str | os.PathLike, rows: Iterable[Mapping[str, Any]], fieldnames: Sequence[str] | None = None
+) -> Path:
     """Write a tidy table (one mapping per row) as CSV, atomically."""
     rows = list(rows)
     if fieldnames is None:
@@ -112,8 +114,12 @@ def write_csv(path: str | os.PathLike, rows: Iterable[Mapping[str, Any]],
     w.writeheader()
     plain = (int, str)
     for r in rows:
-        w.writerow({k: v if type(v) in plain or (type(v) is float and math.isfinite(v)) else to_jsonable(v)
-                    for k, v in ((k, r.get(k, "")) for k in fieldnames)})
+        w.writerow(
+            {
+                k: v if type(v) in plain or (type(v) is float and math.isfinite(v)) else to_jsonable(v)
+                for k, v in ((k, r.get(k, "")) for k in fieldnames)
+            }
+        )
     return atomic_write_text(path, buf.getvalue())
 
 
@@ -122,8 +128,8 @@ def ensure_out_dir(out: str | os.PathLike, name: str = "out") -> Path:
     path = Path(out)
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.NamedTemporaryFile(dir=path, prefix=".write-probe.", delete=True)
-        probe.close()
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-probe.", delete=True):
+            pass
     except OSError as exc:
         raise ValueError(f"{name}={str(out)!r} is not a writable directory ({exc.strerror or exc})") from None
     return path

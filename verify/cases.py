@@ -19,8 +19,19 @@ import numpy as np
 
 from zeta_theory._validation import check_int, check_probability_vector, check_real, short_repr
 
-__all__ = ["CLAIMS", "RUN_CLAIMS", "ALL_CLAIMS", "Case", "Budget", "BUDGETS", "get_budget", "builtin_cases", "load_cases",
-           "parse_case", "CASE_KEYS"]
+__all__ = [
+    "ALL_CLAIMS",
+    "BUDGETS",
+    "CASE_KEYS",
+    "CLAIMS",
+    "RUN_CLAIMS",
+    "Budget",
+    "Case",
+    "builtin_cases",
+    "get_budget",
+    "load_cases",
+    "parse_case",
+]
 
 #: The paper's claims that have a check, in report order.
 CLAIMS = ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
@@ -95,7 +106,9 @@ class Case:
         else:
             arr = np.asarray(self.prior, dtype=float)
             if arr.shape != (S,):
-                raise ValueError(f"prior={short_repr(self.prior)} must be a number or a list of {S} numbers (one per successor)")
+                raise ValueError(
+                    f"prior={short_repr(self.prior)} must be a number or a list of {S} numbers (one per successor)"
+                )
             prior = tuple(check_real(float(x), "prior", low=0.0) for x in arr)
         object.__setattr__(self, "prior", prior)
         k = check_int(self.k, "k", low=1)
@@ -147,9 +160,15 @@ class Case:
 
     # -- identity ------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        d = {"name": self.name, "p": list(self.p),
-             "prior": list(self.prior) if isinstance(self.prior, tuple) else self.prior,
-             "k": self.k, "n": list(self.n), "claims": list(self.claims), "deltas": list(self.deltas)}
+        d = {
+            "name": self.name,
+            "p": list(self.p),
+            "prior": list(self.prior) if isinstance(self.prior, tuple) else self.prior,
+            "k": self.k,
+            "n": list(self.n),
+            "claims": list(self.claims),
+            "deltas": list(self.deltas),
+        }
         d["learner"] = "DirichletLearner" if self.learner is None else repr(self.learner)
         return d
 
@@ -261,4 +280,3 @@ def load_cases(path: str | Path) -> list[Case]:
     if dup:
         raise ValueError(f"cases={str(path)!r}: duplicate case name {dup[0]!r}")
     return cases
-

@@ -17,20 +17,48 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 
 import numpy as np
 from scipy import stats as sps
 
 from .cases import CLAIMS, Budget, Case, get_budget
 from .samplers import SampleCache, control_variate_mean
-from .stats import (REL_TOL, Estimate, binom_p_greater, clopper_pearson, holm, ks_normal, mean,
-                    p_greater, proportion, var_ratio, variance, wls_fit, z_quantile)
+from .stats import (
+    REL_TOL,
+    Estimate,
+    binom_p_greater,
+    clopper_pearson,
+    holm,
+    ks_normal,
+    mean,
+    p_greater,
+    proportion,
+    var_ratio,
+    variance,
+    wls_fit,
+    z_quantile,
+)
 
-__all__ = ["CheckResult", "CHECKS", "VERDICTS", "check_lemma1", "check_eq11", "check_eq12",
-           "check_lemma2", "check_lemma3", "check_lemma4", "RUN_CHECKS", "run_checks", "apply_holm", "holm_outcome", "LEMMA1_SLOPE_TOL",
-           "LEMMA2_MIN_DECAY"]
+__all__ = [
+    "CHECKS",
+    "LEMMA1_SLOPE_TOL",
+    "LEMMA2_MIN_DECAY",
+    "RUN_CHECKS",
+    "VERDICTS",
+    "CheckResult",
+    "apply_holm",
+    "check_eq11",
+    "check_eq12",
+    "check_lemma1",
+    "check_lemma2",
+    "check_lemma3",
+    "check_lemma4",
+    "holm_outcome",
+    "run_checks",
+]
 
 VERDICTS = ("holds", "fails", "inconclusive")
 
@@ -105,9 +133,16 @@ class CheckResult:
             raise ValueError(f"verdict={self.verdict!r} must be one of {VERDICTS}")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"claim": self.claim, "case": self.case.to_dict(), "verdict": self.verdict,
-                "statistic": self.statistic, "ci": list(self.ci), "p_fail": self.p_fail,
-                "counterexample": self.counterexample, "details": dict(self.details)}
+        return {
+            "claim": self.claim,
+            "case": self.case.to_dict(),
+            "verdict": self.verdict,
+            "statistic": self.statistic,
+            "ci": list(self.ci),
+            "p_fail": self.p_fail,
+            "counterexample": self.counterexample,
+            "details": dict(self.details),
+        }
 
 
 # ----------------------------------------------------------------------------------------------
@@ -126,8 +161,12 @@ def _methods(rows) -> str:
 
 
 def _case_point(case: Case, **extra) -> dict[str, Any]:
-    d = {"case": case.name, "p": list(case.p),
-         "prior": list(case.prior) if isinstance(case.prior, tuple) else case.prior, "k": case.k}
+    d = {
+        "case": case.name,
+        "p": list(case.p),
+        "prior": list(case.prior) if isinstance(case.prior, tuple) else case.prior,
+        "k": case.k,
+    }
     d.update(extra)
     return d
 
@@ -137,7 +176,7 @@ def _grid_verdict(ests: list[Estimate], bound: float, alpha: float):
 
     Returns (verdict, p_fail, per-point adjusted p, reject mask, undefined mask).
     """
-    undefined = np.array([not math.isfinite(e.value) and not (e.value == math.inf) for e in ests])
+    undefined = np.array([not math.isfinite(e.value) and e.value != math.inf for e in ests])
     pv = [p_greater(e, bound) if not u else 1.0 for e, u in zip(ests, undefined)]
     reject, adj = holm(pv, alpha)
     m = max(1, len(ests))
@@ -145,8 +184,7 @@ def _grid_verdict(ests: list[Estimate], bound: float, alpha: float):
         verdict = "fails"
     elif undefined.any():
         verdict = "inconclusive"
-    elif all(e.upper(alpha / m) < bound or (e.exact and e.value <= bound + REL_TOL * max(1, abs(bound)))
-             for e in ests):
+    elif all(e.upper(alpha / m) < bound or (e.exact and e.value <= bound + REL_TOL * max(1, abs(bound))) for e in ests):
         verdict = "holds"
     else:
         verdict = "inconclusive"
@@ -182,8 +220,10 @@ def _mean_rows(case: Case, cache: SampleCache):
                 me = control_variate_mean(s.l1, s.l1_ref, mm.mean_l1_error)
             mcv = mean(s.cv, s.w).value
             p = np.asarray(case.p)
-            ks = max((ks_normal(s.dev[:, j], s.dev_w, math.sqrt(p[j] * (1 - p[j])))
-                      for j in range(len(p)) if 0 < p[j] < 1), default=math.nan)
+            ks = max(
+                (ks_normal(s.dev[:, j], s.dev_w, math.sqrt(p[j] * (1 - p[j]))) for j in range(len(p)) if 0 < p[j] < 1),
+                default=math.nan,
+            )
             method = s.method
         # <zeta_hat> is a difference of two CVs: below this it is 0 up to rounding
         ztol = 64 * np.finfo(float).eps * max(1.0, abs(mcv)) if math.isfinite(mcv) else 0.0
@@ -291,13 +331,31 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         n, e = r["n"], r["mz"]
         lo, hi = e.ci(1 - alpha)
         pred = c1 * (1 / (n - case.k) - 1 / n) if dirichlet else math.nan
-        curve.append({"n": n, "method": r["method"], "mean_zeta_hat": e.value, "se": e.se,
-                      "ci_low": lo, "ci_high": hi, "abs_mean": abs(e.value),
-                      "n2_mean": n * n * e.value, "n2_ci_low": n * n * lo, "n2_ci_high": n * n * hi,
-                      "predicted_first_order": pred, "predicted_kC1_over_n2": kc1 / n ** 2 if dirichlet else math.nan,
-                      "sign": s, "in_asymptotic_range": ns.index(n) in rng_idx})
-    details: dict[str, Any] = {"method": _methods(rows), "sign_changes": changes, "curves": {"lemma1": curve},
-                               "slope_tolerance": LEMMA1_SLOPE_TOL, "asymptotic_n_min": n_min}
+        curve.append(
+            {
+                "n": n,
+                "method": r["method"],
+                "mean_zeta_hat": e.value,
+                "se": e.se,
+                "ci_low": lo,
+                "ci_high": hi,
+                "abs_mean": abs(e.value),
+                "n2_mean": n * n * e.value,
+                "n2_ci_low": n * n * lo,
+                "n2_ci_high": n * n * hi,
+                "predicted_first_order": pred,
+                "predicted_kC1_over_n2": kc1 / n**2 if dirichlet else math.nan,
+                "sign": s,
+                "in_asymptotic_range": ns.index(n) in rng_idx,
+            }
+        )
+    details: dict[str, Any] = {
+        "method": _methods(rows),
+        "sign_changes": changes,
+        "curves": {"lemma1": curve},
+        "slope_tolerance": LEMMA1_SLOPE_TOL,
+        "asymptotic_n_min": n_min,
+    }
     finite = [e for e in ests if math.isfinite(e.value)]
     zero_everywhere = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
     statistic, ci, verdict, p_fail = math.nan, (math.nan, math.nan), "inconclusive", 1.0
@@ -308,9 +366,11 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         statistic, ci, verdict, p_fail = -math.inf, (-math.inf, -math.inf), "holds", 1.0
         details["reason"] = "<zeta_hat> is identically zero on the grid"
     elif len(rng_idx) < 3:
-        details["reason"] = (f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
-                             f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
-                             "after the last sign change and with a stable exponent (need 3)")
+        details["reason"] = (
+            f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
+            f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
+            "after the last sign change and with a stable exponent (need 3)"
+        )
     else:
         x = np.log(np.asarray(ns, float)[rng_idx])
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
@@ -332,9 +392,11 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         elif ci[1] < thr and slow_ext:
             # the extrapolation is a model (corrections in powers of 1/n; some estimators have n^-1/2):
             # it can withhold "holds" but not establish "fails"
-            details["reason"] = (f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.slope:.3f} "
-                                 f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
-                                 "slower than n^-2")
+            details["reason"] = (
+                f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.slope:.3f} "
+                f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
+                "slower than n^-2"
+            )
         elif ci[1] < thr:
             verdict = "holds"
         else:
@@ -351,9 +413,12 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
         end = None
         for i in range(len(ns)):
-            if all(abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
-                   if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"]) else False
-                   for j in range(i, len(ns))):
+            if all(
+                abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
+                if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"])
+                else False
+                for j in range(i, len(ns))
+            ):
                 end = ns[i]
                 break
         const["pre_asymptotic_ends_at_n"] = end
@@ -374,10 +439,15 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             const["consistent_with_kC1"] = bool(abs(b0 - kc1) <= tol)
         details["constant"] = const
     else:
-        details["constant"] = {"status": "not applicable",
-                               "reason": "k*C1 is the Dirichlet learner's closed form; this learner has none"}
-    details["pre_asymptotic_ends_at_n"] = (details["constant"].get("pre_asymptotic_ends_at_n")
-                                           if dirichlet else (details.get("asymptotic_range") or [None])[0])
+        details["constant"] = {
+            "status": "not applicable",
+            "reason": "k*C1 is the Dirichlet learner's closed form; this learner has none",
+        }
+    details["pre_asymptotic_ends_at_n"] = (
+        details["constant"].get("pre_asymptotic_ends_at_n")
+        if dirichlet
+        else (details.get("asymptotic_range") or [None])[0]
+    )
     return CheckResult("lemma1", case, verdict, statistic, tuple(ci), details, counter, p_fail)
 
 
@@ -398,16 +468,33 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
         mnu = mean(s.nu, s.w)
         ests.append(r)
         lo, hi = r.ci(1 - 2 * alpha)
-        rows.append({"n": n, "method": s.method, "size": s.size, "ratio": r.value, "se": r.se,
-                     "ci_low": lo, "ci_high": hi, "var": v.value, "var_se": v.se, "mean_nu": mnu.value,
-                     "mean_nu_se": mnu.se, f"share_var_gt_{'' if factor == 1 else '2'}nu": share,
-                     "share_ci_low": sh_lo, "share_ci_high": sh_hi})
+        rows.append(
+            {
+                "n": n,
+                "method": s.method,
+                "size": s.size,
+                "ratio": r.value,
+                "se": r.se,
+                "ci_low": lo,
+                "ci_high": hi,
+                "var": v.value,
+                "var_se": v.se,
+                "mean_nu": mnu.value,
+                "mean_nu_se": mnu.se,
+                f"share_var_gt_{'' if factor == 1 else '2'}nu": share,
+                "share_ci_low": sh_lo,
+                "share_ci_high": sh_hi,
+            }
+        )
     verdict, p_fail, adj, reject, undefined = _grid_verdict(ests, 1.0, alpha)
     for row, a in zip(rows, adj):
         row["p_adjusted"] = float(a)
     finite = [i for i, e in enumerate(ests) if math.isfinite(e.value) or e.value == math.inf]
-    details: dict[str, Any] = {"method": _methods(rows), "bound": f"Var {'CV' if claim == 'eq11' else 'zeta_hat'} <= {factor:g} <nu>",
-                               "curves": {claim: rows}}
+    details: dict[str, Any] = {
+        "method": _methods(rows),
+        "bound": f"Var {'CV' if claim == 'eq11' else 'zeta_hat'} <= {factor:g} <nu>",
+        "curves": {claim: rows},
+    }
     counter = None
     if finite:
         i = max(finite, key=lambda j: ests[j].value)
@@ -458,7 +545,7 @@ def _error_floor(n, e, se, alpha):
     estimator (n^-1/2) plus the next order."""
     if len(n) < 4:
         return None
-    fit = wls_fit(n ** -0.5, e, se, extra=1.0 / n, level=1 - 2 * alpha, coef=0)
+    fit = wls_fit(n**-0.5, e, se, extra=1.0 / n, level=1 - 2 * alpha, coef=0)
     return (fit.slope, fit.ci) if math.isfinite(fit.slope) and math.isfinite(fit.se) else None
 
 
@@ -485,9 +572,19 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     curve = []
     for r in rows:
         lo, hi = r["me"].ci(1 - 2 * alpha)
-        curve.append({"n": r["n"], "method": r["method"], "mean_l1_error": r["me"].value, "l1_se": r["me"].se,
-                      "l1_ci_low": lo, "l1_ci_high": hi, "abs_mean_zeta_hat": abs(r["mz"].value),
-                      "zeta_se": r["mz"].se, "ks_normal": r["ks"]})
+        curve.append(
+            {
+                "n": r["n"],
+                "method": r["method"],
+                "mean_l1_error": r["me"].value,
+                "l1_se": r["me"].se,
+                "l1_ci_low": lo,
+                "l1_ci_high": hi,
+                "abs_mean_zeta_hat": abs(r["mz"].value),
+                "zeta_se": r["mz"].se,
+                "ks_normal": r["ks"],
+            }
+        )
     e = np.array([c["mean_l1_error"] for c in curve])
     m = np.array([c["abs_mean_zeta_hat"] for c in curve])
     # certificate
@@ -496,14 +593,23 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         pos = e[e > 0]
         for eps in np.unique(np.concatenate([np.geomspace(pos.min(), e.max() * 1.5, 12), e[e > 0]])):
             hit = m[e >= eps]
-            cert.append({"eps": float(eps), "eps_prime": float(hit.min()) if hit.size else math.inf,
-                         "n_at_eps_prime": int(np.asarray(ns)[e >= eps][np.argmin(hit)]) if hit.size else None})
-    details: dict[str, Any] = {"method": _methods(rows), "curves": {"lemma2": curve, "lemma2_certificate": cert},
-                               "min_decay": LEMMA2_MIN_DECAY}
+            cert.append(
+                {
+                    "eps": float(eps),
+                    "eps_prime": float(hit.min()) if hit.size else math.inf,
+                    "n_at_eps_prime": int(np.asarray(ns)[e >= eps][np.argmin(hit)]) if hit.size else None,
+                }
+            )
+    details: dict[str, Any] = {
+        "method": _methods(rows),
+        "curves": {"lemma2": curve, "lemma2_certificate": cert},
+        "min_decay": LEMMA2_MIN_DECAY,
+    }
     verdict, statistic, ci, p_fail, counter = "inconclusive", math.nan, (math.nan, math.nan), 1.0, None
     exact = all(r["me"].exact for r in rows)
-    collapse = [i for i, r in enumerate(rows)
-                if r["mz"].exact and abs(r["mz"].value) <= r["ztol"] and r["me"].value > 1e-12]
+    collapse = [
+        i for i, r in enumerate(rows) if r["mz"].exact and abs(r["mz"].value) <= r["ztol"] and r["me"].value > 1e-12
+    ]
     n_min = asymptotic_n_min(case)
     details["asymptotic_n_min"] = n_min
     idx = [i for i in range(len(ns) // 2, len(ns)) if ns[i] >= n_min]
@@ -537,25 +643,34 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                 details["error_floor"], details["error_floor_ci"] = floor[0], list(floor[1])
             last_local = float(np.diff(y[-2:])[0] / np.diff(x[-2:])[0])
             details["error_last_local_exponent"] = last_local
-            if (floor is not None and floor[1][0] > 0 and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]
-                    and last_local > -2 * LEMMA2_MIN_DECAY):
-                details["reason"] = (f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
-                                     f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
-                                     f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}, "
-                                     f"whose last local exponent is {last_local:.3f}: the learner may not be "
-                                     "consistent")
+            if (
+                floor is not None
+                and floor[1][0] > 0
+                and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]
+                and last_local > -2 * LEMMA2_MIN_DECAY
+            ):
+                details["reason"] = (
+                    f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
+                    f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
+                    f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}, "
+                    f"whose last local exponent is {last_local:.3f}: the learner may not be "
+                    "consistent"
+                )
             else:
                 verdict = "holds"
         elif ci[0] > -LEMMA2_MIN_DECAY:
             if _zeta_decays(x, m[idx], [rows[i]["mz"] for i in idx], exact, alpha, details):
                 verdict = "fails"
-                counter = _case_point(case, n=[ns[i] for i in idx], error_exponent=fit.slope,
-                                      mean_l1_error_at_largest_n=float(e[-1]))
+                counter = _case_point(
+                    case, n=[ns[i] for i in idx], error_exponent=fit.slope, mean_l1_error_at_largest_n=float(e[-1])
+                )
                 details["reason"] = "the model error does not vanish along the grid while |<zeta_hat>| does"
             else:
                 premise_missed = True
-                details["reason"] = ("the model error does not vanish, but neither does |<zeta_hat>| along the "
-                                     "grid: the lemma's premise (small |<zeta_hat>|) is not approached")
+                details["reason"] = (
+                    "the model error does not vanish, but neither does |<zeta_hat>| along the "
+                    "grid: the lemma's premise (small |<zeta_hat>|) is not approached"
+                )
         else:
             details["reason"] = f"the error exponent's CI {ci} straddles {-LEMMA2_MIN_DECAY}"
         if not (decided or premise_missed):
@@ -568,8 +683,11 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             g = wls_fit(np.log(m[idx]), y, None)
             details["error_vs_zeta_exponent"] = g.slope
     elif len(idx) < 3 and verdict == "inconclusive":
-        details.setdefault("reason", f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
-                                     "for the Dirichlet learner also 10 x its total prior)")
+        details.setdefault(
+            "reason",
+            f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
+            "for the Dirichlet learner also 10 x its total prior)",
+        )
     elif len(idx) and (e[idx] == 0).all():
         verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
         details["reason"] = "the model error is zero on the upper grid"
@@ -603,8 +721,9 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     budget, cache = _prepare(case, budget, rng, cache)
     a_lvl = budget.alpha
     rows, cov_rows = [], []
-    per_margin: dict[str, dict[str, list]] = {mg: {"p": [], "excess": [], "ci": [], "upper_ok": [], "exact": [],
-                                                    "undefined": []} for mg in MARGINS}
+    per_margin: dict[str, dict[str, list]] = {
+        mg: {"p": [], "excess": [], "ci": [], "upper_ok": [], "exact": [], "undefined": []} for mg in MARGINS
+    }
     m_tests = len(case.n) * len(case.deltas)
     for n in case.n:
         s = cache.get(n)
@@ -612,8 +731,11 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             mz = cache.marginal(n).mean_zeta_hat
             eps_lo = eps_hi = abs(mz)
         else:
-            mze = (mean(s.zeta_hat, s.w) if s.exact else
-                   control_variate_mean(s.zeta_hat, s.zeta_ref, cache.marginal(n).mean_zeta_hat))
+            mze = (
+                mean(s.zeta_hat, s.w)
+                if s.exact
+                else control_variate_mean(s.zeta_hat, s.zeta_ref, cache.marginal(n).mean_zeta_hat)
+            )
             mz = mze.value
             # eps* is estimated: "fails" must hold at its lower bound, "holds" at its upper bound
             half = 0.0 if mze.exact else z_quantile(a_lvl / (2 * len(case.n))) * mze.se
@@ -650,21 +772,46 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                 d["upper_ok"].append(ok)
                 d["exact"].append(s.exact)
                 d["undefined"].append(undefined)
-                rows.append({"n": n, "method": s.method, "delta": delta, "alpha": al, "margin": mg,
-                             "eps_star": eps, "eps_star_low": eps_lo, "eps_star_high": eps_hi,
-                             "false_known_rate": rate, "ci_low": lo, "ci_high": hi,
-                             "count": cnt, "replicates": tot if not s.exact else s.size})
+                rows.append(
+                    {
+                        "n": n,
+                        "method": s.method,
+                        "delta": delta,
+                        "alpha": al,
+                        "margin": mg,
+                        "eps_star": eps,
+                        "eps_star_low": eps_lo,
+                        "eps_star_high": eps_hi,
+                        "false_known_rate": rate,
+                        "ci_low": lo,
+                        "ci_high": hi,
+                        "count": cnt,
+                        "replicates": tot if not s.exact else s.size,
+                    }
+                )
         for al in COVERAGE_ALPHAS:
             for mg, fac in MARGINS.items():
                 with np.errstate(invalid="ignore"):
                     ev = mz <= s.zeta_hat + al * math.sqrt(fac) * sq
                 cov, cnt, tot = proportion(ev, s.w)
                 lo, hi = (cov, cov) if s.exact else clopper_pearson(cnt, tot, 2 * a_lvl)
-                cov_rows.append({"n": n, "method": s.method, "alpha": float(al), "margin": mg, "coverage": cov,
-                                 "ci_low": lo, "ci_high": hi, "nominal": float(sps.norm.cdf(al))})
-    details: dict[str, Any] = {"method": _methods([{"method": r["method"]} for r in rows]),
-                               "eps": "eps* = |<zeta_hat>| (the worst case over eps)",
-                               "curves": {"lemma3": rows, "lemma3_coverage": cov_rows}}
+                cov_rows.append(
+                    {
+                        "n": n,
+                        "method": s.method,
+                        "alpha": float(al),
+                        "margin": mg,
+                        "coverage": cov,
+                        "ci_low": lo,
+                        "ci_high": hi,
+                        "nominal": float(sps.norm.cdf(al)),
+                    }
+                )
+    details: dict[str, Any] = {
+        "method": _methods([{"method": r["method"]} for r in rows]),
+        "eps": "eps* = |<zeta_hat>| (the worst case over eps)",
+        "curves": {"lemma3": rows, "lemma3_coverage": cov_rows},
+    }
     out = {}
     for mg, d in per_margin.items():
         reject, adj = holm(d["p"], a_lvl)
@@ -677,8 +824,14 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         else:
             v = "inconclusive"
         i = int(np.argmax(d["excess"]))
-        out[mg] = {"verdict": v, "statistic": d["excess"][i], "ci": d["ci"][i],
-                   "p_fail": float(adj.min()) if len(adj) else 1.0, "reject": reject, "i": i}
+        out[mg] = {
+            "verdict": v,
+            "statistic": d["excess"][i],
+            "ci": d["ci"][i],
+            "p_fail": float(adj.min()) if len(adj) else 1.0,
+            "reject": reject,
+            "i": i,
+        }
     paper = out["paper"]
     # map the flat index back to (n, delta)
     combos = [(n, d) for n in case.n for d in case.deltas]
@@ -686,16 +839,23 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     if paper["verdict"] == "fails":
         j = int(np.flatnonzero(paper["reject"])[0])
         n, delta = combos[j]
-        counter = _case_point(case, n=n, delta=delta, false_known_rate=float(per_margin["paper"]["excess"][j] + delta),
-                              margin="paper")
+        counter = _case_point(
+            case, n=n, delta=delta, false_known_rate=float(per_margin["paper"]["excess"][j] + delta), margin="paper"
+        )
     e12 = out["eq12"]
-    details["eq12_margin"] = {"verdict": e12["verdict"], "statistic": e12["statistic"], "ci": list(e12["ci"]),
-                              "p_fail": e12["p_fail"], "worst_n_delta": list(combos[e12["i"]])}
+    details["eq12_margin"] = {
+        "verdict": e12["verdict"],
+        "statistic": e12["statistic"],
+        "ci": list(e12["ci"]),
+        "p_fail": e12["p_fail"],
+        "worst_n_delta": list(combos[e12["i"]]),
+    }
     details["worst_n_delta"] = list(combos[paper["i"]])
     exact_all = all(per_margin["paper"]["exact"])
     p_fail = (0.0 if paper["verdict"] == "fails" else 1.0) if exact_all else paper["p_fail"]
-    return CheckResult("lemma3", case, paper["verdict"], float(paper["statistic"]), tuple(paper["ci"]), details,
-                       counter, p_fail)
+    return CheckResult(
+        "lemma3", case, paper["verdict"], float(paper["statistic"]), tuple(paper["ci"]), details, counter, p_fail
+    )
 
 
 # ----------------------------------------------------------------------------------- registry
@@ -730,12 +890,15 @@ def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[Che
     return [CHECKS[c](case, budget=budget, cache=cache) for c in claims]
 
 
-def holm_outcome(verdict: str, rejected: bool, adjusted_p: float, n_checks: int, alpha: float) -> tuple[str, str | None]:
+def holm_outcome(
+    verdict: str, rejected: bool, adjusted_p: float, n_checks: int, alpha: float
+) -> tuple[str, str | None]:
     """One check's verdict after Holm over ``n_checks`` checks: a "fails" whose adjusted p-value
     is not rejected becomes "inconclusive" (returned with the reason); anything else stays."""
     if verdict == "fails" and not rejected:
-        return "inconclusive", (f"violation not significant after Holm over {n_checks} checks "
-                                f"(adjusted p={adjusted_p:.3g} > {alpha})")
+        return "inconclusive", (
+            f"violation not significant after Holm over {n_checks} checks (adjusted p={adjusted_p:.3g} > {alpha})"
+        )
     return verdict, None
 
 

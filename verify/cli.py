@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from typing import Sequence
+from collections.abc import Sequence
 
-__all__ = ["main", "SUBCOMMANDS", "configure_parser", "run"]
+__all__ = ["SUBCOMMANDS", "configure_parser", "main", "run"]
 
 PROG = "zeta-verify"
 
@@ -45,27 +45,45 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify lemmas``."""
     from .cases import ALL_CLAIMS, BUDGETS, CLAIMS
 
-    parser.add_argument("--claim", action="append", metavar="NAME", dest="claims",
-                        help=f"claim to check (repeatable; default {', '.join(CLAIMS)}; "
-                             f"also: {', '.join(c for c in ALL_CLAIMS if c not in CLAIMS)})")
+    parser.add_argument(
+        "--claim",
+        action="append",
+        metavar="NAME",
+        dest="claims",
+        help=f"claim to check (repeatable; default {', '.join(CLAIMS)}; "
+        f"also: {', '.join(c for c in ALL_CLAIMS if c not in CLAIMS)})",
+    )
     parser.add_argument("--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: built-in table)")
-    parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS),
-                        help="effort: quick (<= 60 s on 2 cores), standard (<= 10 min), full (cluster)")
+    parser.add_argument(
+        "--budget",
+        default="quick",
+        metavar="|".join(BUDGETS),
+        help="effort: quick (<= 60 s on 2 cores), standard (<= 10 min), full (cluster)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
     parser.add_argument("--out", default="zeta-report", metavar="DIR", help="output folder (default ./zeta-report)")
     parser.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes")
-    parser.add_argument("--dask", default=None, metavar="ADDRESS|local",
-                        help="run on dask.distributed: 'local' starts a LocalCluster, else a scheduler address")
+    parser.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS|local",
+        help="run on dask.distributed: 'local' starts a LocalCluster, else a scheduler address",
+    )
     parser.add_argument("--resume", action="store_true", help="skip cases already finished in --out")
     parser.add_argument("--no-search", action="store_true", help="skip the hypothesis counterexample search")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress bar on stderr (default: when stderr is a terminal)")
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify lemmas``; prints the verdict table."""
-    from .cases import ALL_CLAIMS as CLAIMS, builtin_cases, get_budget, load_cases
+    from .cases import ALL_CLAIMS as CLAIMS
+    from .cases import builtin_cases, get_budget, load_cases
     from .runner import run as run_cases
 
     claims = args.claims
@@ -79,10 +97,20 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1")
     cases = load_cases(args.cases) if args.cases else builtin_cases()
-    summary = run_cases(cases, claims=claims, budget=budget, seed=args.seed, out=args.out, workers=args.workers,
-                        dask=args.dask, resume=args.resume, progress=args.progress,
-                        search=not args.no_search, plots=not args.no_plots,
-                        command=" ".join([PROG, *getattr(args, "argv", [])]))
+    summary = run_cases(
+        cases,
+        claims=claims,
+        budget=budget,
+        seed=args.seed,
+        out=args.out,
+        workers=args.workers,
+        dask=args.dask,
+        resume=args.resume,
+        progress=args.progress,
+        search=not args.no_search,
+        plots=not args.no_plots,
+        command=" ".join([PROG, *getattr(args, "argv", [])]),
+    )
     print(summary.verdict_table())
     print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
     return 0
@@ -101,7 +129,9 @@ def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
             except ImportError as exc:
                 if exc.name != modname:
                     raise
-                raise UsageError(f"subcommand {name!r} is not available in this installation (no module {modname})") from None
+                raise UsageError(
+                    f"subcommand {name!r} is not available in this installation (no module {modname})"
+                ) from None
             mod.configure_parser(sp)
             modules[name] = mod
     return parser, modules
@@ -135,8 +165,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except MemoryError as exc:
         why = f" ({type(exc).__name__}: {' '.join(str(exc).split())})" if str(exc) else ""
-        print(f"{PROG}: error: not enough memory for this run: a size (--steps, --runs, a case's n) is too "
-              f"large{why}", file=sys.stderr)
+        print(
+            f"{PROG}: error: not enough memory for this run: a size (--steps, --runs, a case's n) is too large{why}",
+            file=sys.stderr,
+        )
         return 2
     except OSError as exc:
         if not getattr(exc, "filename", None):

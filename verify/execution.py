@@ -12,11 +12,12 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import signal
-from typing import Any, Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
 
 import numpy as np
 
-__all__ = ["SerialExecutor", "executor", "child_seeds", "run_tasks", "sigterm_as_interrupt"]
+__all__ = ["SerialExecutor", "child_seeds", "executor", "run_tasks", "sigterm_as_interrupt"]
 
 #: workers of ``--dask local`` (a LocalCluster of processes, one thread each)
 LOCAL_DASK_WORKERS = 2
@@ -25,13 +26,13 @@ LOCAL_DASK_WORKERS = 2
 class SerialExecutor(cf.Executor):
     """Runs each task in the calling process when it is submitted (the ``--workers 1`` case)."""
 
-    def submit(self, fn, /, *args, **kwargs):  # noqa: D401 - Executor API
+    def submit(self, fn, /, *args, **kwargs):
         fut: cf.Future = cf.Future()
         try:
             fut.set_result(fn(*args, **kwargs))
         except KeyboardInterrupt:
             raise
-        except BaseException as exc:  # noqa: BLE001 - forwarded to the caller through the future
+        except BaseException as exc:
             fut.set_exception(exc)
         return fut
 
@@ -60,8 +61,12 @@ def executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf
         cluster = None
         try:
             if dask == "local":
-                cluster = LocalCluster(n_workers=workers or LOCAL_DASK_WORKERS, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+                cluster = LocalCluster(
+                    n_workers=workers or LOCAL_DASK_WORKERS,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                )
                 client = Client(cluster)
             else:
                 client = Client(dask, timeout="10s")
@@ -69,8 +74,9 @@ def executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf
             if cluster is not None:
                 cluster.close()
             why = " ".join(str(exc).split()) or type(exc).__name__
-            raise ValueError(f"dask={dask!r}: cannot reach the scheduler ({why}); give 'local' or an address "
-                             "such as tcp://HOST:8786") from None
+            raise ValueError(
+                f"dask={dask!r}: cannot reach the scheduler ({why}); give 'local' or an address such as tcp://HOST:8786"
+            ) from None
         try:
             yield client.get_executor()
         finally:
@@ -116,7 +122,8 @@ def run_tasks(fn: Callable[..., Any], tasks: Iterable[tuple[Any, tuple]], ex: cf
 @contextlib.contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
     """Within the block, SIGTERM raises ``KeyboardInterrupt`` like Ctrl-C (main thread only)."""
-    def handler(signum, frame):  # noqa: ARG001
+
+    def handler(signum, frame):
         raise KeyboardInterrupt(f"signal {signum}")
 
     try:
@@ -128,4 +135,3 @@ def sigterm_as_interrupt() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, old)
-

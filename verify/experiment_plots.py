@@ -14,17 +14,27 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import itertools
 
-from ._io import atomic_write_bytes  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-__all__ = ["plot_panels", "plot_environment", "COLORS"]
+from ._io import atomic_write_bytes
 
-COLORS = {"epsilon-greedy": "#ff7763", "R-MAX": "#9d02d7", "BEB": "#ffac1e", "zeta-R-MAX": "#0000ff",
-          "zeta-EB": "#009435"}
-TITLES = {1: "Experiment 1: correct assumptions", 2: "Experiment 2: violated assumptions",
-          3: "Experiment 3: change in dynamics"}
+__all__ = ["COLORS", "plot_environment", "plot_panels"]
+
+COLORS = {
+    "epsilon-greedy": "#ff7763",
+    "R-MAX": "#9d02d7",
+    "BEB": "#ffac1e",
+    "zeta-R-MAX": "#0000ff",
+    "zeta-EB": "#009435",
+}
+TITLES = {
+    1: "Experiment 1: correct assumptions",
+    2: "Experiment 2: violated assumptions",
+    3: "Experiment 3: change in dynamics",
+}
 
 
 def _save(fig, path: Path, dpi: int = 110, tight: bool = True) -> Path:
@@ -35,8 +45,15 @@ def _save(fig, path: Path, dpi: int = 110, tight: bool = True) -> Path:
     return atomic_write_bytes(path, buf.getvalue())
 
 
-def plot_panels(curves: dict, path, *, metric: str = "model_error", ylabel: str = "policy value error",
-                change_at: int | None = None, dpi: int = 110) -> Path:
+def plot_panels(
+    curves: dict,
+    path,
+    *,
+    metric: str = "model_error",
+    ylabel: str = "policy value error",
+    change_at: int | None = None,
+    dpi: int = 110,
+) -> Path:
     """``curves[experiment][agent] = {"steps": (K,), metric: {"mean": (K,), "std": (K,)}}`` (the
     layout of ``results.json["experiments"][e]["agents"]``), one panel per experiment."""
     exps = sorted(curves)
@@ -89,15 +106,20 @@ def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
     if len(xy) > 1:
         xs, ys = zip(*xy)
         ax.plot(xs, ys, color="#d32f2f", lw=2.2, marker="o", ms=4)
-        for (x0, y0), (x1, y1) in zip(xy[:-1], xy[1:]):
-            ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
-                        arrowprops=dict(arrowstyle="->", color="#d32f2f", lw=1.6))
+        for (x0, y0), (x1, y1) in itertools.pairwise(xy):
+            ax.annotate("", xy=(x1, y1), xytext=(x0, y0), arrowprops=dict(arrowstyle="->", color="#d32f2f", lw=1.6))
     ax.set_xlim(0, cols)
     ax.set_ylim(0, rows)
     ax.set_aspect("equal")
     ax.axis("off")
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in ("#9ad69a", "#7a7a7a", "#ffd54f")]
-    ax.legend(handles + [plt.Line2D([], [], color="#d32f2f", lw=2)],
-              ["noisy", "negative (-0.1)", "goal (+1)", "optimal path (most likely)"],
-              loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=2, fontsize=7, frameon=False)
+    ax.legend(
+        handles + [plt.Line2D([], [], color="#d32f2f", lw=2)],
+        ["noisy", "negative (-0.1)", "goal (+1)", "optimal path (most likely)"],
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.01),
+        ncol=2,
+        fontsize=7,
+        frameon=False,
+    )
     return _save(fig, Path(path))

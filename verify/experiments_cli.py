@@ -33,10 +33,28 @@ import numpy as np
 
 from zeta_theory._validation import check_int
 from zeta_theory.agents import AGENT_NAMES
-from zeta_theory.experiments import (AGENT_PARAMS, CLAIMS, MAX_STEPS, ExperimentConfig, claims_rule, evaluate_claims,
-                                     run_one, summarize)
-from zeta_theory.gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, GAMMA, READINGS, has_property, load_instance,
-                                   make_gridworld, most_likely_path, path_states, row_entropy_report)
+from zeta_theory.experiments import (
+    AGENT_PARAMS,
+    CLAIMS,
+    MAX_STEPS,
+    ExperimentConfig,
+    claims_rule,
+    evaluate_claims,
+    run_one,
+    summarize,
+)
+from zeta_theory.gridworld import (
+    DEFAULT_INSTANCE_SEED,
+    DEFAULT_READING,
+    GAMMA,
+    READINGS,
+    has_property,
+    load_instance,
+    make_gridworld,
+    most_likely_path,
+    path_states,
+    row_entropy_report,
+)
 
 from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, from_jsonable, to_jsonable, versions, write_csv
 from .execution import LOCAL_DASK_WORKERS, executor, run_tasks, sigterm_as_interrupt
@@ -51,35 +69,71 @@ METRICS = {"model_error": "greedy policy of the learned model", "agent_error": "
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Add the ``experiments`` options to ``parser``."""
-    parser.add_argument("--experiment", default="all", choices=["1", "2", "3", "all"],
-                        help="which experiment to run (default: all)")
+    parser.add_argument(
+        "--experiment", default="all", choices=["1", "2", "3", "all"], help="which experiment to run (default: all)"
+    )
     parser.add_argument("--runs", type=int, default=20, help="independent runs per agent (default 20)")
     parser.add_argument("--steps", type=int, default=3000, help="steps per run (default 3000)")
     parser.add_argument("--seed", type=int, default=0, help="root seed of the agents' and environment's noise")
-    parser.add_argument("--instance", default=None, metavar="FILE.npz",
-                        help="run on this MDP (npz with T (S,A,S), R (S,) or (S,A), optional start) "
-                             "instead of the default grid-world instance")
-    parser.add_argument("--instance-seed", type=int, default=DEFAULT_INSTANCE_SEED,
-                        help=f"seed of the grid-world instance (default {DEFAULT_INSTANCE_SEED}); ignored with --instance")
-    parser.add_argument("--reading", default=DEFAULT_READING, choices=sorted(READINGS),
-                        help="concentration reading for the grid-world instance (default %(default)s)")
+    parser.add_argument(
+        "--instance",
+        default=None,
+        metavar="FILE.npz",
+        help="run on this MDP (npz with T (S,A,S), R (S,) or (S,A), optional start) "
+        "instead of the default grid-world instance",
+    )
+    parser.add_argument(
+        "--instance-seed",
+        type=int,
+        default=DEFAULT_INSTANCE_SEED,
+        help=f"seed of the grid-world instance (default {DEFAULT_INSTANCE_SEED}); ignored with --instance",
+    )
+    parser.add_argument(
+        "--reading",
+        default=DEFAULT_READING,
+        choices=sorted(READINGS),
+        help="concentration reading for the grid-world instance (default %(default)s)",
+    )
     parser.add_argument("--record-every", type=int, default=10, help="metric stride in steps (default 10)")
-    parser.add_argument("--change", default="one", choices=["one", "all"],
-                        help="experiment 3: permute one optimal-path state (the paper) or all of them")
-    parser.add_argument("--prior-support", default="all", choices=["all", "support"],
-                        help="experiment 2: R-MAX's and BEB's random prior on every successor (default, the "
-                             "paper's words) or only on the successors the true model can reach")
-    parser.add_argument("--replan-every", type=int, default=None,
-                        help="recompute the acting policy every N steps (default: ExperimentConfig's)")
-    parser.add_argument("--planner", default="pi", choices=["pi", "vi"],
-                        help="exact policy iteration (default) or value iteration, both warm-started")
+    parser.add_argument(
+        "--change",
+        default="one",
+        choices=["one", "all"],
+        help="experiment 3: permute one optimal-path state (the paper) or all of them",
+    )
+    parser.add_argument(
+        "--prior-support",
+        default="all",
+        choices=["all", "support"],
+        help="experiment 2: R-MAX's and BEB's random prior on every successor (default, the "
+        "paper's words) or only on the successors the true model can reach",
+    )
+    parser.add_argument(
+        "--replan-every",
+        type=int,
+        default=None,
+        help="recompute the acting policy every N steps (default: ExperimentConfig's)",
+    )
+    parser.add_argument(
+        "--planner",
+        default="pi",
+        choices=["pi", "vi"],
+        help="exact policy iteration (default) or value iteration, both warm-started",
+    )
     parser.add_argument("--out", default="experiments-out", metavar="DIR", help="output folder")
-    parser.add_argument("--resume", action="store_true",
-                        help="reuse the (experiment, agent) results already in --out/tasks computed with the same settings")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="reuse the (experiment, agent) results already in --out/tasks computed with the same settings",
+    )
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--workers", type=int, default=None, help="worker processes (default 1: serial)")
-    group.add_argument("--dask", default=None, metavar="ADDRESS|local",
-                       help="run the tasks on a dask.distributed scheduler, or a local cluster")
+    group.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS|local",
+        help="run the tasks on a dask.distributed scheduler, or a local cluster",
+    )
 
 
 def _task(cfg_dict: dict, mdp, agent: str, seed: int) -> dict:
@@ -97,8 +151,17 @@ def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int) -> dict:
     h = hashlib.sha256()
     for x in (mdp.T, mdp.R, np.asarray(mdp.start)):
         h.update(np.ascontiguousarray(x, dtype=np.float64).tobytes())
-    return to_jsonable({"config": asdict(cfg), "agent": agent, "seed": seed, "instance_sha256": h.hexdigest(),
-                        "instance_meta": mdp.meta, "agent_params": AGENT_PARAMS[agent], "zeta_theory": __version__})
+    return to_jsonable(
+        {
+            "config": asdict(cfg),
+            "agent": agent,
+            "seed": seed,
+            "instance_sha256": h.hexdigest(),
+            "instance_meta": mdp.meta,
+            "agent_params": AGENT_PARAMS[agent],
+            "zeta_theory": __version__,
+        }
+    )
 
 
 def _load_task(path: Path, settings: dict) -> dict | None:
@@ -148,8 +211,10 @@ def _check_memory(runs, steps, record_every, mdp, workers):
     if avail is None:  # pragma: no cover - not on this platform
         return
     if need > 0.8 * avail:
-        raise ValueError(f"runs={runs} with steps={steps} needs about {need / 2**30:.1f} GiB ({per_run / 2**20:.2f} MiB "
-                         f"per run, {workers} task(s) at once); this machine has {avail / 2**30:.1f} GiB available")
+        raise ValueError(
+            f"runs={runs} with steps={steps} needs about {need / 2**30:.1f} GiB ({per_run / 2**20:.2f} MiB "
+            f"per run, {workers} task(s) at once); this machine has {avail / 2**30:.1f} GiB available"
+        )
 
 
 def _validate(args: argparse.Namespace):
@@ -159,7 +224,9 @@ def _validate(args: argparse.Namespace):
     record_every = check_int(args.record_every, "record_every", low=1)
     if args.workers is not None:
         check_int(args.workers, "workers", low=1)
-    exps = [1, 2, 3] if str(args.experiment) == "all" else [check_int(int(args.experiment), "experiment", low=1, high=3)]
+    exps = (
+        [1, 2, 3] if str(args.experiment) == "all" else [check_int(int(args.experiment), "experiment", low=1, high=3)]
+    )
     if args.instance is not None:
         if not Path(args.instance).is_file():
             raise ValueError(f"instance={str(args.instance)!r} must be an existing .npz file")
@@ -175,10 +242,17 @@ def _validate(args: argparse.Namespace):
 
 def _instance_meta(mdp, gamma):
     opt = mdp.solve(gamma)
-    meta = {k: v for k, v in mdp.meta.items()}
-    meta.update({"n_states": mdp.n_states, "n_actions": mdp.n_actions, "start": mdp.start,
-                 "reward_on_arrival": mdp.reward_on_arrival, "v_star_start": float(opt.V[mdp.start]),
-                 "optimal_policy": opt.policy.tolist()})
+    meta = dict(mdp.meta.items())
+    meta.update(
+        {
+            "n_states": mdp.n_states,
+            "n_actions": mdp.n_actions,
+            "start": mdp.start,
+            "reward_on_arrival": mdp.reward_on_arrival,
+            "v_star_start": float(opt.V[mdp.start]),
+            "optimal_policy": opt.policy.tolist(),
+        }
+    )
     path = most_likely_path(mdp, opt.policy)
     meta["optimal_path"] = path
     if "noisy" in mdp.meta and "negative" in mdp.meta and "goal" in mdp.meta:
@@ -194,46 +268,74 @@ def _fmt(x, nd=2):
 def _report(meta, exps_out, claims_all) -> str:
     lines = ["# Reproduction of Figure 1 (Lopes et al., NIPS 2012, Section 4)", ""]
     inst = meta["instance"]
-    lines += [f"Instance: `{inst.get('name')}` (seed {inst.get('instance_seed', 'n/a')}, reading "
-              f"{inst.get('reading', 'n/a')}); V*(s_I) = {inst['v_star_start']:.3f} with gamma = {meta['gamma']}; "
-              f"property (optimal path avoids noisy and negative cells): {inst.get('has_property', 'n/a')}; "
-              f"optimal path {inst['optimal_path']}.", ""]
+    lines += [
+        f"Instance: `{inst.get('name')}` (seed {inst.get('instance_seed', 'n/a')}, reading "
+        f"{inst.get('reading', 'n/a')}); V*(s_I) = {inst['v_star_start']:.3f} with gamma = {meta['gamma']}; "
+        f"property (optimal path avoids noisy and negative cells): {inst.get('has_property', 'n/a')}; "
+        f"optimal path {inst['optimal_path']}.",
+        "",
+    ]
     if "row_entropy" in inst:
         h = inst["row_entropy"]
         exp_h = ", ".join(f"{k}: {v:.2f}" for k, v in h["expected_entropy_5_outcomes"].items())
-        lines += [f"Measured mean successor entropy: noisy cells {h['measured_mean_entropy_noisy']:.2f} nats, "
-                  f"other cells {h['measured_mean_entropy_other']:.2f} nats (Dirichlet expectation over 5 "
-                  f"outcomes: {exp_h}).", ""]
+        lines += [
+            f"Measured mean successor entropy: noisy cells {h['measured_mean_entropy_noisy']:.2f} nats, "
+            f"other cells {h['measured_mean_entropy_other']:.2f} nats (Dirichlet expectation over 5 "
+            f"outcomes: {exp_h}).",
+            "",
+        ]
     lines += [
-              f"{meta['runs']} runs x {meta['steps']} steps, reset every {meta['reset_every']} steps, k = {meta['k']}, "
-              f"metric recorded every {meta['record_every']} steps, root seed {meta['seed']}. "
-              f"Wall time {meta['wall_seconds']:.1f} s.", "",
-              f"Verdict rule: {meta['claims_rule']}", ""]
-    for metric, title in (("model_error", "paper's metric: greedy policy of the learned model"),
-                          ("agent_error", "the agents' own acting policies")):
-        lines += [f"## Claims — {title}", "",
-                  "| exp | claim | agent | final error (95% CI) | converged runs | extra | verdict |",
-                  "|---|---|---|---|---|---|---|"]
+        f"{meta['runs']} runs x {meta['steps']} steps, reset every {meta['reset_every']} steps, k = {meta['k']}, "
+        f"metric recorded every {meta['record_every']} steps, root seed {meta['seed']}. "
+        f"Wall time {meta['wall_seconds']:.1f} s.",
+        "",
+        f"Verdict rule: {meta['claims_rule']}",
+        "",
+    ]
+    for metric, title in (
+        ("model_error", "paper's metric: greedy policy of the learned model"),
+        ("agent_error", "the agents' own acting policies"),
+    ):
+        lines += [
+            f"## Claims — {title}",
+            "",
+            "| exp | claim | agent | final error (95% CI) | converged runs | extra | verdict |",
+            "|---|---|---|---|---|---|---|",
+        ]
         for c in claims_all[metric]:
             for j, r in enumerate(c["per_agent"]):
                 extra = ""
                 if "ratio" in r:
-                    extra = (f"settling {r['settling_mean']:.0f} vs {r['settling_mean_original']:.0f} steps "
-                             f"({r['compared_with']}); ratio {_fmt(r['ratio'])} [{_fmt(r['ratio_ci_low'])}, "
-                             f"{_fmt(r['ratio_ci_high'])}]")
-                lines.append(f"| {c['experiment']} | {c['claim'] if j == 0 else ''} | {r['agent']} | "
-                             f"{_fmt(r['final_error_mean'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}] (tol {_fmt(r['tol'])}) | "
-                             f"{r['converged_runs']}/{r['runs']} | {extra} | {r['verdict']} |")
+                    extra = (
+                        f"settling {r['settling_mean']:.0f} vs {r['settling_mean_original']:.0f} steps "
+                        f"({r['compared_with']}); ratio {_fmt(r['ratio'])} [{_fmt(r['ratio_ci_low'])}, "
+                        f"{_fmt(r['ratio_ci_high'])}]"
+                    )
+                lines.append(
+                    f"| {c['experiment']} | {c['claim'] if j == 0 else ''} | {r['agent']} | "
+                    f"{_fmt(r['final_error_mean'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}] (tol {_fmt(r['tol'])}) | "
+                    f"{r['converged_runs']}/{r['runs']} | {extra} | {r['verdict']} |"
+                )
             lines.append(f"| {c['experiment']} | **overall: {c['id']}** | | | | | **{c['verdict']}** |")
         lines.append("")
-    lines += ["## Final errors per agent", "", "| exp | agent | model error (mean ± sd) | agent-policy error (mean ± sd) | seconds |",
-              "|---|---|---|---|---|"]
+    lines += [
+        "## Final errors per agent",
+        "",
+        "| exp | agent | model error (mean ± sd) | agent-policy error (mean ± sd) | seconds |",
+        "|---|---|---|---|---|",
+    ]
     for e, eo in exps_out.items():
         for name, a in eo["agents"].items():
-            lines.append(f"| {e} | {name} | {_fmt(a['final_model_error']['mean'])} ± {_fmt(a['final_model_error']['std'])} | "
-                         f"{_fmt(a['final_agent_error']['mean'])} ± {_fmt(a['final_agent_error']['std'])} | {a['seconds']:.1f} |")
-    lines += ["", "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
-              "`environment.png`. Every parameter and seed is in `results.json`.", ""]
+            lines.append(
+                f"| {e} | {name} | {_fmt(a['final_model_error']['mean'])} ± {_fmt(a['final_model_error']['std'])} | "
+                f"{_fmt(a['final_agent_error']['mean'])} ± {_fmt(a['final_agent_error']['std'])} | {a['seconds']:.1f} |"
+            )
+    lines += [
+        "",
+        "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
+        "`environment.png`. Every parameter and seed is in `results.json`.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -257,12 +359,24 @@ def run(args: argparse.Namespace) -> int:
                                  "claims": {"model_error": [...], "agent_error": [...]}}}}
     """
     runs, steps, seed, record_every, exps, mdp = _validate(args)
-    cfgs = {e: ExperimentConfig(experiment=e, n_runs=runs, n_steps=steps, record_every=record_every,
-                                change=args.change, change_at=int(round(0.3 * steps)), planner=args.planner,
-                                random_prior_support=args.prior_support,
-                                **({} if args.replan_every is None else
-                                   {"replan_every": check_int(args.replan_every, "replan_every", low=1)}))
-            for e in exps}
+    cfgs = {
+        e: ExperimentConfig(
+            experiment=e,
+            n_runs=runs,
+            n_steps=steps,
+            record_every=record_every,
+            change=args.change,
+            change_at=round(0.3 * steps),
+            planner=args.planner,
+            random_prior_support=args.prior_support,
+            **(
+                {}
+                if args.replan_every is None
+                else {"replan_every": check_int(args.replan_every, "replan_every", low=1)}
+            ),
+        )
+        for e in exps
+    }
     inst_meta, path = _instance_meta(mdp, cfgs[exps[0]].gamma)
     # longest tasks first, for load balance over workers
     order = ("zeta-EB", "BEB", "zeta-R-MAX", "R-MAX", "epsilon-greedy")
@@ -298,50 +412,100 @@ def run(args: argparse.Namespace) -> int:
         agents = {}
         changed = None
         for name, res in results[e].items():
-            entry = {"params": res["params"], "seconds": res["seconds"], "cpu_seconds": res["cpu_seconds"],
-                     "n_plans": res["n_plans"],
-                     "steps": res["steps"]}
+            entry = {
+                "params": res["params"],
+                "seconds": res["seconds"],
+                "cpu_seconds": res["cpu_seconds"],
+                "n_plans": res["n_plans"],
+                "steps": res["steps"],
+            }
             changed = res["changed_states"] if res["changed_states"] is not None else changed
             w = res["steps"] >= (1 - cfg.final_window_fraction) * cfg.n_steps
             for metric in METRICS:
                 s = summarize(res[metric])
                 entry[metric] = s
                 fin = res[metric][:, w].mean(axis=1)
-                entry["final_" + metric] = {"mean": float(fin.mean()), "std": float(fin.std(ddof=1)) if fin.size > 1 else 0.0,
-                                            "per_run": fin}
+                entry["final_" + metric] = {
+                    "mean": float(fin.mean()),
+                    "std": float(fin.std(ddof=1)) if fin.size > 1 else 0.0,
+                    "per_run": fin,
+                }
                 for j, st in enumerate(res["steps"]):
-                    curve_rows.append({"experiment": e, "agent": name, "metric": metric, "step": int(st),
-                                       "mean": s["mean"][j], "std": s["std"][j], "stderr": s["stderr"][j],
-                                       "runs": runs})
+                    curve_rows.append(
+                        {
+                            "experiment": e,
+                            "agent": name,
+                            "metric": metric,
+                            "step": int(st),
+                            "mean": s["mean"][j],
+                            "std": s["std"][j],
+                            "stderr": s["stderr"][j],
+                            "runs": runs,
+                        }
+                    )
             for i in range(runs):
-                final_rows.append({"experiment": e, "agent": name, "run": i,
-                                   "final_model_error": entry["final_model_error"]["per_run"][i],
-                                   "final_agent_error": entry["final_agent_error"]["per_run"][i],
-                                   "v_star_final": res["v_star"][i, -1]})
+                final_rows.append(
+                    {
+                        "experiment": e,
+                        "agent": name,
+                        "run": i,
+                        "final_model_error": entry["final_model_error"]["per_run"][i],
+                        "final_agent_error": entry["final_agent_error"]["per_run"][i],
+                        "v_star_final": res["v_star"][i, -1],
+                    }
+                )
             agents[name] = entry
-        exps_out[e] = {"config": asdict(cfg), "changed_states": changed, "agents": agents,
-                       "claims": {m: [c for c in claims_all[m] if c["experiment"] == e] for m in METRICS}}
+        exps_out[e] = {
+            "config": asdict(cfg),
+            "changed_states": changed,
+            "agents": agents,
+            "claims": {m: [c for c in claims_all[m] if c["experiment"] == e] for m in METRICS},
+        }
     for m in METRICS:
         for c in claims_all[m]:
             for r in c["per_agent"]:
-                claim_rows.append({"metric": m, "experiment": c["experiment"], "id": c["id"], "claim": c["claim"],
-                                   "overall_verdict": c["verdict"], **r})
+                claim_rows.append(
+                    {
+                        "metric": m,
+                        "experiment": c["experiment"],
+                        "id": c["id"],
+                        "claim": c["claim"],
+                        "overall_verdict": c["verdict"],
+                        **r,
+                    }
+                )
 
-    meta = {"command": "experiments", "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-            "versions": versions(), "seed": seed, "runs": runs, "steps": steps,
-            "reset_every": cfgs[exps[0]].reset_every, "k": cfgs[exps[0]].k, "gamma": cfgs[exps[0]].gamma,
-            "record_every": record_every, "change": args.change, "change_at": cfgs[exps[0]].change_at,
-            "prior_support": args.prior_support,
-            "workers": args.workers, "dask": args.dask, "wall_seconds": wall,
-            "n_tasks_run": len(tasks), "n_tasks_resumed": n_resumed,
-            "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
-            "instance": inst_meta,
-            "agent_params": AGENT_PARAMS, "claims": [[e, cid, text.format(change_at=cfgs[exps[0]].change_at), agents, kind]
-                       for e, cid, text, agents, kind in CLAIMS],
-            "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
-                           "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
-                           "the same run seeds for every agent",
-            "claims_rule": claims_rule(cfgs[exps[0]])}
+    meta = {
+        "command": "experiments",
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "versions": versions(),
+        "seed": seed,
+        "runs": runs,
+        "steps": steps,
+        "reset_every": cfgs[exps[0]].reset_every,
+        "k": cfgs[exps[0]].k,
+        "gamma": cfgs[exps[0]].gamma,
+        "record_every": record_every,
+        "change": args.change,
+        "change_at": cfgs[exps[0]].change_at,
+        "prior_support": args.prior_support,
+        "workers": args.workers,
+        "dask": args.dask,
+        "wall_seconds": wall,
+        "n_tasks_run": len(tasks),
+        "n_tasks_resumed": n_resumed,
+        "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
+        "instance": inst_meta,
+        "agent_params": AGENT_PARAMS,
+        "claims": [
+            [e, cid, text.format(change_at=cfgs[exps[0]].change_at), agents, kind]
+            for e, cid, text, agents, kind in CLAIMS
+        ],
+        "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
+        "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
+        "the same run seeds for every agent",
+        "claims_rule": claims_rule(cfgs[exps[0]]),
+    }
     atomic_write_json(out / "results.json", {"meta": meta, "experiments": {str(e): v for e, v in exps_out.items()}})
     write_csv(out / "curves.csv", curve_rows)
     write_csv(out / "final_errors.csv", final_rows)
@@ -349,12 +513,24 @@ def run(args: argparse.Namespace) -> int:
 
     from .experiment_plots import plot_environment, plot_panels
 
-    curves = {e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in exps_out[e]["agents"].items()}
-              for e in exps}
-    plot_panels(curves, out / "figure1_model_error.png", metric="model_error",
-                ylabel="policy value error (learned-model policy)", change_at=cfgs[exps[0]].change_at)
-    plot_panels(curves, out / "figure1_agent_error.png", metric="agent_error",
-                ylabel="policy value error (agent policy)", change_at=cfgs[exps[0]].change_at)
+    curves = {
+        e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in exps_out[e]["agents"].items()}
+        for e in exps
+    }
+    plot_panels(
+        curves,
+        out / "figure1_model_error.png",
+        metric="model_error",
+        ylabel="policy value error (learned-model policy)",
+        change_at=cfgs[exps[0]].change_at,
+    )
+    plot_panels(
+        curves,
+        out / "figure1_agent_error.png",
+        metric="agent_error",
+        ylabel="policy value error (agent policy)",
+        change_at=cfgs[exps[0]].change_at,
+    )
     if mdp.n_states == 25:
         plot_environment(mdp, path, out / "environment.png")
     atomic_write_text(out / "report.md", _report(meta, exps_out, claims_all))

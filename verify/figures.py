@@ -11,16 +11,27 @@ from __future__ import annotations
 import io
 import math
 import os
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from .cases import BUDGETS, Budget, Case
 from .report import format_number
 
-__all__ = ["NOTEBOOK_BUDGET_ENV", "notebook_budget", "format_table", "to_png", "lemma1_constant_table",
-           "plot_lemma1_constant", "variance_calibration", "plot_variance_calibration", "status_counts",
-           "status_table", "plot_learner_rates"]
+__all__ = [
+    "NOTEBOOK_BUDGET_ENV",
+    "format_table",
+    "lemma1_constant_table",
+    "notebook_budget",
+    "plot_learner_rates",
+    "plot_lemma1_constant",
+    "plot_variance_calibration",
+    "status_counts",
+    "status_table",
+    "to_png",
+    "variance_calibration",
+]
 
 NOTEBOOK_BUDGET_ENV = "ZETA_NOTEBOOK_BUDGET"
 _NB_BUDGETS = ("smoke",) + tuple(BUDGETS)
@@ -75,8 +86,14 @@ def _figure(w: float, h: float, ncols: int = 1):
 
 
 # ----------------------------------------------------------------------- notebook 01: Lemma 1
-def lemma1_constant_table(distributions: Mapping[str, Sequence[float]], priors: Iterable[float], *, k: int,
-                          n: Sequence[int], budget: str | Budget = "quick") -> list[dict[str, Any]]:
+def lemma1_constant_table(
+    distributions: Mapping[str, Sequence[float]],
+    priors: Iterable[float],
+    *,
+    k: int,
+    n: Sequence[int],
+    budget: str | Budget = "quick",
+) -> list[dict[str, Any]]:
     """Lemma 1 for the Dirichlet learner over distributions x priors (exact binomial marginals).
 
     One row per (distribution, prior): the fitted exponent and verdict of
@@ -92,22 +109,31 @@ def lemma1_constant_table(distributions: Mapping[str, Sequence[float]], priors: 
             case = Case(f"{name}-a{a:g}", p=tuple(p), prior=float(a), k=k, n=tuple(n), claims=("lemma1",))
             r = check_lemma1(case, budget=budget, rng=0)
             const = r.details["constant"]
-            rows.append({"p": name, "prior": a, "verdict": r.verdict, "exponent": r.statistic,
-                         "n2_mean_at_max_n": const.get("n2_mean_at_largest_n"),
-                         "limit": const.get("limit_estimate"), "kC1": const.get("kC1"),
-                         "limit_matches_kC1": const.get("consistent_with_kC1"),
-                         "pre_asymptotic_ends_at_n": const.get("pre_asymptotic_ends_at_n"), "result": r})
+            rows.append(
+                {
+                    "p": name,
+                    "prior": a,
+                    "verdict": r.verdict,
+                    "exponent": r.statistic,
+                    "n2_mean_at_max_n": const.get("n2_mean_at_largest_n"),
+                    "limit": const.get("limit_estimate"),
+                    "kC1": const.get("kC1"),
+                    "limit_matches_kC1": const.get("consistent_with_kC1"),
+                    "pre_asymptotic_ends_at_n": const.get("pre_asymptotic_ends_at_n"),
+                    "result": r,
+                }
+            )
     return rows
 
 
 def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
     """``n^2 <zeta_hat>`` against n per row, with its predicted limit ``k*C1`` dashed."""
     fig, (ax,) = _figure(6.0, 3.6)
-    for i, row in enumerate(rows):
+    for _i, row in enumerate(rows):
         curve = row["result"].details["curves"]["lemma1"]
         n = np.array([c["n"] for c in curve], float)
         y = np.array([c["n2_mean"] for c in curve], float)
-        line, = ax.semilogx(n, y, "o-", ms=3, lw=1.2, label=f"{row['p']}, a={row['prior']:g}")
+        (line,) = ax.semilogx(n, y, "o-", ms=3, lw=1.2, label=f"{row['p']}, a={row['prior']:g}")
         ax.axhline(row["kC1"], color=line.get_color(), ls="--", lw=0.8)
     ax.set_xlabel("n")
     ax.set_ylabel("n^2 <zeta_hat>")
@@ -118,7 +144,9 @@ def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
 
 
 # ----------------------------------------------------------- notebook 02: eqs. 11-12, Lemma 3
-def variance_calibration(cases: Sequence[Case], *, budget: str | Budget = "quick", rng: Any = 0) -> list[dict[str, Any]]:
+def variance_calibration(
+    cases: Sequence[Case], *, budget: str | Budget = "quick", rng: Any = 0
+) -> list[dict[str, Any]]:
     """eq. 11, eq. 12 and Lemma 3 per case (one shared sample per case): a row per case with the
     three verdicts and statistics, the share of datasets with ``Var zeta_hat > 2 nu(D)``, and the
     CheckResults (``row["results"]``)."""
@@ -150,7 +178,7 @@ def plot_variance_calibration(rows: Sequence[Mapping[str, Any]]):
         color = None
         if "eq11" in res:
             c = res["eq11"].details["curves"]["eq11"]
-            line, = a1.loglog([r["n"] for r in c], [r["ratio"] for r in c], "o-", ms=3, lw=1, label=row["case"])
+            (line,) = a1.loglog([r["n"] for r in c], [r["ratio"] for r in c], "o-", ms=3, lw=1, label=row["case"])
             color = line.get_color()
         if "eq12" in res:
             c = res["eq12"].details["curves"]["eq12"]
@@ -159,8 +187,15 @@ def plot_variance_calibration(rows: Sequence[Mapping[str, Any]]):
             c = [r for r in res["lemma3"].details["curves"]["lemma3"] if r["margin"] == "paper"]
             d0 = min(r["delta"] for r in c)
             pts = sorted((r["n"], r["false_known_rate"]) for r in c if r["delta"] == d0)
-            a2.semilogx([x for x, _ in pts], [f for _, f in pts], "o-", ms=3, lw=1, color=color,
-                        label=f"{row['case']} (delta={d0:g})")
+            a2.semilogx(
+                [x for x, _ in pts],
+                [f for _, f in pts],
+                "o-",
+                ms=3,
+                lw=1,
+                color=color,
+                label=f"{row['case']} (delta={d0:g})",
+            )
             deltas.add(d0)
     a1.axhline(1.0, color="k", lw=0.8)
     a1.set_xlabel("n")
@@ -213,10 +248,11 @@ def plot_learner_rates(statuses_by_learner: Mapping[str, Sequence[Any]], case: s
         r2 = by.get(f"lemma2[{case}]")
         if r2 is not None and r2.result is not None:
             c = r2.result.details["curves"]["lemma2"]
-            a2.loglog([r["n"] for r in c], [r["mean_l1_error"] for r in c], "o-", ms=3, lw=1,
-                      label=f"{label}: {r2.status}")
+            a2.loglog(
+                [r["n"] for r in c], [r["mean_l1_error"] for r in c], "o-", ms=3, lw=1, label=f"{label}: {r2.status}"
+            )
     if ref_n is not None:
-        a1.loglog(ref_n, 0.5 * ref_n[0] ** 2 * a1.get_ylim()[1] / ref_n ** 2 / 2, "k--", lw=0.8, label="n^-2")
+        a1.loglog(ref_n, 0.5 * ref_n[0] ** 2 * a1.get_ylim()[1] / ref_n**2 / 2, "k--", lw=0.8, label="n^-2")
     a1.set_xlabel("n")
     a1.set_ylabel("|<zeta_hat>|")
     a1.set_title(f"Lemma 1 rate ({case})", fontsize=9)

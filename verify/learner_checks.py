@@ -31,8 +31,9 @@ import dataclasses
 import math
 import warnings
 import zlib
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -42,9 +43,20 @@ from .cases import CLAIMS, Budget, Case, get_budget
 from .checks import PRIOR_N_FACTOR, asymptotic_n_min
 from .report import format_number
 
-__all__ = ["check_learner", "learner_checks", "default_learner_cases", "supported_sizes", "LearnerCheck", "LearnerCheckStatus",
-           "LearnerCheckError", "LearnerCheckWarning", "LearnerCheckInterrupted", "STATUSES", "LEARNER_CLAIMS",
-           "API_CHECKS"]
+__all__ = [
+    "API_CHECKS",
+    "LEARNER_CLAIMS",
+    "STATUSES",
+    "LearnerCheck",
+    "LearnerCheckError",
+    "LearnerCheckInterrupted",
+    "LearnerCheckStatus",
+    "LearnerCheckWarning",
+    "check_learner",
+    "default_learner_cases",
+    "learner_checks",
+    "supported_sizes",
+]
 
 STATUSES = ("passed", "failed", "xfail", "skipped")
 #: claims accepted by ``check_learner(claims=...)``: the contract checks and the paper's claims.
@@ -55,7 +67,7 @@ _ON_FAIL = ("raise", "warn", None)
 class LearnerCheckError(AssertionError):
     """Raised by ``check_learner(on_fail="raise")``; ``.statuses`` holds every record."""
 
-    def __init__(self, message: str, statuses: Sequence["LearnerCheckStatus"] = ()):
+    def __init__(self, message: str, statuses: Sequence[LearnerCheckStatus] = ()):
         super().__init__(message)
         self.statuses = list(statuses)
 
@@ -64,7 +76,7 @@ class LearnerCheckInterrupted(KeyboardInterrupt):
     """Raised by :func:`check_learner` on Ctrl-C: ``.statuses`` holds the records of the checks that
     finished (Holm over those only), so an interrupted run loses nothing it had finished."""
 
-    def __init__(self, statuses: Sequence["LearnerCheckStatus"] = ()):
+    def __init__(self, statuses: Sequence[LearnerCheckStatus] = ()):
         super().__init__(f"interrupted after {len(statuses)} finished checks")
         self.statuses = list(statuses)
 
@@ -186,15 +198,16 @@ def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] |
     sizes = (2, 3) if sizes is None else tuple(sizes)
     cases: list[Case] = []
     if 2 in sizes:
-        cases.append(Case("rate-binary", p=(0.8, 0.2), k=1, n=tuple(8 * 2 ** i for i in range(13)), claims=rate))
+        cases.append(Case("rate-binary", p=(0.8, 0.2), k=1, n=tuple(8 * 2**i for i in range(13)), claims=rate))
     if 2 in sizes:
-        cases.append(Case("rate-skewed", p=(0.95, 0.05), k=1, n=tuple(20 * 2 ** i for i in range(12)), claims=rate))
+        cases.append(Case("rate-skewed", p=(0.95, 0.05), k=1, n=tuple(20 * 2**i for i in range(12)), claims=rate))
     three = 3 if 3 in sizes else (min([s for s in sizes if s > 3], default=None) if 2 not in sizes else None)
     if three is not None:
         pad = (0.0,) * (three - 3)
         tag = "" if three == 3 else f"-S{three}"
-        cases.append(Case(f"rate-sparse{tag}", p=(0.7, 0.3, 0.0) + pad, k=1, n=tuple(6 * 2 ** i for i in range(13)),
-                          claims=rate))
+        cases.append(
+            Case(f"rate-sparse{tag}", p=(0.7, 0.3, 0.0) + pad, k=1, n=tuple(6 * 2**i for i in range(13)), claims=rate)
+        )
         cases.append(Case(f"rate-three{tag}", p=(0.5, 0.3, 0.2) + pad, k=1, n=three_n, claims=rate))
     if 2 in sizes:
         cases.append(Case("calib-binary", p=(0.8, 0.2), k=2, n=calib_n, claims=("lemma3",)))
@@ -244,7 +257,7 @@ class LearnerCheck:
     claim: str
     case: Case | None = None
     part: str | None = None
-    func: Callable[..., "LearnerCheckStatus"] | None = field(default=None, repr=False, compare=False)
+    func: Callable[..., LearnerCheckStatus] | None = field(default=None, repr=False, compare=False)
 
     def __call__(self, learner: Any, *, budget: str | Budget = "quick", rng: Any = None) -> LearnerCheckStatus:
         seed = _root_seed(rng)
@@ -260,7 +273,7 @@ def _root_seed(rng: Any) -> int:
     if rng is None:
         return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
     if isinstance(rng, np.random.Generator):
-        return int(rng.integers(0, 2 ** 63 - 1))
+        return int(rng.integers(0, 2**63 - 1))
     if isinstance(rng, np.random.SeedSequence):
         return int(rng.generate_state(1, np.uint64)[0] >> np.uint64(1))
     if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0:
@@ -295,7 +308,7 @@ def _probe_counts(rng: np.random.Generator, S: int, rows: int = 24) -> np.ndarra
     out.append(np.ones(S))
     out.append(np.full(S, 1000.0))
     big = np.zeros(S)
-    big[0], big[-1] = 10 ** 6, 3
+    big[0], big[-1] = 10**6, 3
     out.append(big)
     out.append(np.arange(1, S + 1, dtype=float))
     return np.asarray(out, dtype=np.float64)
@@ -316,10 +329,18 @@ def _contract_predict_shape(learner, rng, sizes):
             c[..., 0] += 1  # n >= 1
             out = _predict(learner, c)
             if out.shape != c.shape:
-                raise _ContractFailure(f"predict(counts of shape {c.shape}) returned shape {out.shape}; "
-                                       "it must return a distribution over the last axis, same shape")
-    return math.nan, math.nan, (f"shapes (S,), (4, S), (2, 3, S) kept for S = {', '.join(map(str, sizes))} "
-                                f"(supported S in 2..8: {', '.join(map(str, supported_sizes(learner)))})")
+                raise _ContractFailure(
+                    f"predict(counts of shape {c.shape}) returned shape {out.shape}; "
+                    "it must return a distribution over the last axis, same shape"
+                )
+    return (
+        math.nan,
+        math.nan,
+        (
+            f"shapes (S,), (4, S), (2, 3, S) kept for S = {', '.join(map(str, sizes))} "
+            f"(supported S in 2..8: {', '.join(map(str, supported_sizes(learner)))})"
+        ),
+    )
 
 
 def _contract_predict_simplex(learner, rng, sizes):
@@ -335,15 +356,20 @@ def _contract_predict_simplex(learner, rng, sizes):
             raise _ContractFailure(f"predict({c[i].tolist()}) = {out[i].tolist()} is not finite")
         if (out < -1e-12).any():
             i = int(np.argwhere(out < -1e-12)[0][0])
-            raise _ContractFailure(f"predict({c[i].tolist()}) = {out[i].tolist()} has a negative probability",
-                                   float(out.min()), 0.0)
+            raise _ContractFailure(
+                f"predict({c[i].tolist()}) = {out[i].tolist()} has a negative probability", float(out.min()), 0.0
+            )
         dev = np.abs(out.sum(-1) - 1.0)
         if dev.max() > worst:
             worst = float(dev.max())
         if dev.max() > tol:
             i = int(np.argmax(dev))
-            raise _ContractFailure(f"predict({c[i].tolist()}) sums to {float(out[i].sum())!r}, not 1 "
-                                   f"(|sum - 1| = {dev[i]:.3g} > {tol:.3g})", float(dev[i]), tol)
+            raise _ContractFailure(
+                f"predict({c[i].tolist()}) sums to {float(out[i].sum())!r}, not 1 "
+                f"(|sum - 1| = {dev[i]:.3g} > {tol:.3g})",
+                float(dev[i]),
+                tol,
+            )
     return worst, tol, f"max |sum - 1| = {worst:.3g} <= {tol:.3g} on {len(sizes) * 24} count vectors (n >= 1)"
 
 
@@ -357,15 +383,21 @@ def _contract_predict_batch(learner, rng, sizes):
         worst = max(worst, d)
         if not np.allclose(batch, rows, rtol=1e-9, atol=1e-12):
             i = int(np.argmax(np.abs(batch - rows).max(-1)))
-            raise _ContractFailure(f"predict of a batch differs from predict of its rows: row {c[i].tolist()} gives "
-                                   f"{rows[i].tolist()} alone but {batch[i].tolist()} in the batch "
-                                   "(the learner must treat leading axes as independent datasets)", d, 1e-9)
+            raise _ContractFailure(
+                f"predict of a batch differs from predict of its rows: row {c[i].tolist()} gives "
+                f"{rows[i].tolist()} alone but {batch[i].tolist()} in the batch "
+                "(the learner must treat leading axes as independent datasets)",
+                d,
+                1e-9,
+            )
         c3 = c[:12].reshape(3, 4, S)
         b3 = _predict(learner, c3)
         d3 = float(np.max(np.abs(b3.reshape(12, S) - batch[:12])))
         worst = max(worst, d3)
         if not np.allclose(b3.reshape(12, S), batch[:12], rtol=1e-9, atol=1e-12):
-            raise _ContractFailure("predict of a (3, 4, S) batch differs from the same rows as a (12, S) batch", d3, 1e-9)
+            raise _ContractFailure(
+                "predict of a (3, 4, S) batch differs from the same rows as a (12, S) batch", d3, 1e-9
+            )
     return worst, 1e-9, f"batch and row-by-row predictions agree (max difference {worst:.3g})"
 
 
@@ -378,8 +410,12 @@ def _contract_predict_deterministic(learner, rng, sizes):
     b = _predict(learner, c.copy())
     if not np.array_equal(a, b, equal_nan=True):
         d = float(np.nanmax(np.abs(a - b)))
-        raise _ContractFailure(f"two calls of predict on the same counts differ (max difference {d:.3g}); "
-                               "the lemma checks need a deterministic learner", d, 0.0)
+        raise _ContractFailure(
+            f"two calls of predict on the same counts differ (max difference {d:.3g}); "
+            "the lemma checks need a deterministic learner",
+            d,
+            0.0,
+        )
     return 0.0, 0.0, "same counts, same prediction; input left unchanged"
 
 
@@ -388,8 +424,10 @@ def _contract_loo_losses(learner, rng, sizes):
 
     fn = getattr(learner, "loo_losses", None)
     if not callable(fn):
-        raise _ContractSkip("the learner has no loo_losses; the core refits it from predict (eq. 6), "
-                            "so there is no closed form to check")
+        raise _ContractSkip(
+            "the learner has no loo_losses; the core refits it from predict (eq. 6), "
+            "so there is no closed form to check"
+        )
     worst = 0.0
     for S in sizes:
         c = _probe_counts(rng, S)
@@ -399,7 +437,7 @@ def _contract_loo_losses(learner, rng, sizes):
         ref = generic_loo_losses(c, learner)
         present = c > 0
         a, b = own[present], ref[present]
-        same_inf = (np.isinf(a) & np.isinf(b) & (np.sign(a) == np.sign(b)))
+        same_inf = np.isinf(a) & np.isinf(b) & (np.sign(a) == np.sign(b))
         fin = np.isfinite(a) & np.isfinite(b)
         bad = ~(same_inf | (fin & np.isclose(a, b, rtol=1e-7, atol=1e-9)))
         if fin.any():
@@ -410,8 +448,10 @@ def _contract_loo_losses(learner, rng, sizes):
             raise _ContractFailure(
                 f"loo_losses({c[i].tolist()})[{j}] = {float(own[i, j])!r} but refitting predict without one sample of "
                 f"successor {j} gives -log T_hat^-j(j) = {float(ref[i, j])!r} (eq. 6): the closed form is not "
-                "leave-one-out", float(abs(own[i, j] - ref[i, j])) if np.isfinite(own[i, j] - ref[i, j]) else math.inf,
-                1e-7)
+                "leave-one-out",
+                float(abs(own[i, j] - ref[i, j])) if np.isfinite(own[i, j] - ref[i, j]) else math.inf,
+                1e-7,
+            )
     return worst, 1e-7, f"loo_losses equal the refit from predict (max difference {worst:.3g})"
 
 
@@ -453,8 +493,13 @@ def _with_learner(case: Case, learner: Any) -> Case:
     return dataclasses.replace(case, learner=learner)
 
 
-def learner_checks(learner: Any = None, *, claims: Iterable[str] | None = None,
-                   cases: Sequence[Case] | None = None, budget: str | Budget = "quick") -> list[LearnerCheck]:
+def learner_checks(
+    learner: Any = None,
+    *,
+    claims: Iterable[str] | None = None,
+    cases: Sequence[Case] | None = None,
+    budget: str | Budget = "quick",
+) -> list[LearnerCheck]:
     """The checks :func:`check_learner` runs, in order (contract checks first).
 
     ``cases``: :class:`~verify.cases.Case` objects (their ``learner`` is replaced by the learner
@@ -520,38 +565,48 @@ def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
     if chk.claim == "lemma1" and chk.part == "rate":
         ns = d.get("asymptotic_range") or list(case.n)
         bound = -2 + LEMMA1_SLOPE_TOL
-        text = (f"exponent of |<zeta_hat>| in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, {_fmt(res.ci[1])}]) "
-                f"vs bound < {_fmt(bound)} (= -2 + {LEMMA1_SLOPE_TOL})")
+        text = (
+            f"exponent of |<zeta_hat>| in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, {_fmt(res.ci[1])}]) "
+            f"vs bound < {_fmt(bound)} (= -2 + {LEMMA1_SLOPE_TOL})"
+        )
         return dict(statistic=res.statistic, bound=bound, ci=res.ci, n=ns, text=text, method=method)
     if chk.claim == "lemma1":  # constant
         const = d.get("constant", {})
         kc1 = const.get("kC1", math.nan)
         lim = const.get("limit_estimate", const.get("n2_mean_at_largest_n", math.nan))
         ci = tuple(const.get("limit_ci", (math.nan, math.nan)))
-        text = (f"extrapolated lim n^2 <zeta_hat> = {_fmt(lim)} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs bound "
-                f"k*C1 = {_fmt(kc1)} (within its CI or 5%)")
+        text = (
+            f"extrapolated lim n^2 <zeta_hat> = {_fmt(lim)} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs bound "
+            f"k*C1 = {_fmt(kc1)} (within its CI or 5%)"
+        )
         return dict(statistic=lim, bound=kc1, ci=ci, n=list(case.n), text=text, method=method)
     if chk.claim in ("eq11", "eq12"):
         f = "" if chk.claim == "eq11" else "2 "
         var = "CV" if chk.claim == "eq11" else "zeta_hat"
         ns = [d["argmax_n"]] if "argmax_n" in d else list(case.n)
-        text = (f"max over n of Var {var} / ({f}<nu>) = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
-                f"{_fmt(res.ci[1])}]) vs bound <= 1")
+        text = (
+            f"max over n of Var {var} / ({f}<nu>) = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
+            f"{_fmt(res.ci[1])}]) vs bound <= 1"
+        )
         return dict(statistic=res.statistic, bound=1.0, ci=res.ci, n=ns, text=text, method=method)
     if chk.claim == "lemma2":
         ns = d.get("fit_range") or list(case.n)
-        text = (f"exponent of E||T_hat - T||_1 in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
-                f"{_fmt(res.ci[1])}]) vs bound < {_fmt(-LEMMA2_MIN_DECAY)}")
+        text = (
+            f"exponent of E||T_hat - T||_1 in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
+            f"{_fmt(res.ci[1])}]) vs bound < {_fmt(-LEMMA2_MIN_DECAY)}"
+        )
         return dict(statistic=res.statistic, bound=-LEMMA2_MIN_DECAY, ci=res.ci, n=ns, text=text, method=method)
     # lemma3
     wn = d.get("worst_n_delta", [None, None])
     ns = [wn[0]] if wn[0] is not None else list(case.n)
-    text = (f"max over (n, delta) of false-known rate - delta = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
-            f"{_fmt(res.ci[1])}]) at delta={_fmt(wn[1])} vs bound <= 0")
+    text = (
+        f"max over (n, delta) of false-known rate - delta = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
+        f"{_fmt(res.ci[1])}]) at delta={_fmt(wn[1])} vs bound <= 0"
+    )
     return dict(statistic=res.statistic, bound=0.0, ci=res.ci, n=ns, text=text, method=method)
 
 
-def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
+def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
     """For a Dirichlet case whose grid ends before the asymptotic regime of Lemma 1's constant:
     continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
     ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
@@ -579,18 +634,36 @@ def _extend_constant(case: Case, n_max: int = 2 ** 21) -> dict[str, Any] | None:
         if close >= 2:
             last = hist[-1]
             ok = abs(last[1] - kc1) <= 0.05 * kc1
-            return {"verdict": "holds" if ok else "fails", "n": last[0], "n2_mean": last[1],
-                    "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1"}
+            return {
+                "verdict": "holds" if ok else "fails",
+                "n": last[0],
+                "n2_mean": last[1],
+                "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1",
+            }
     last = hist[-1]
     # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
     # successor of tiny probability looks off the support below 5 / p_j), its limit is not k*C1
-    if (len(hist) >= 3 and hist[-3][0] >= asymptotic_n_min(case)
-            and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01 and abs(last[1] - kc1) > 0.05 * kc1):
-        return {"verdict": "fails", "n": last[0], "n2_mean": last[1],
-                "reason": (f"n^2 <zeta_hat> levels off at {last[1]:.4g} (within 1% over the last two doublings, "
-                           f"n={last[0]}), not within 5% of k*C1 = {kc1:.4g}")}
-    return {"verdict": "inconclusive", "n": last[0], "n2_mean": last[1],
-            "reason": f"<zeta_hat> is not within 10% of its first-order prediction up to n={last[0]}"}
+    if (
+        len(hist) >= 3
+        and hist[-3][0] >= asymptotic_n_min(case)
+        and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01
+        and abs(last[1] - kc1) > 0.05 * kc1
+    ):
+        return {
+            "verdict": "fails",
+            "n": last[0],
+            "n2_mean": last[1],
+            "reason": (
+                f"n^2 <zeta_hat> levels off at {last[1]:.4g} (within 1% over the last two doublings, "
+                f"n={last[0]}), not within 5% of k*C1 = {kc1:.4g}"
+            ),
+        }
+    return {
+        "verdict": "inconclusive",
+        "n": last[0],
+        "n2_mean": last[1],
+        "reason": f"<zeta_hat> is not within 10% of its first-order prediction up to n={last[0]}",
+    }
 
 
 def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
@@ -602,19 +675,38 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
         const = res.details.get("constant", {})
         if const.get("status") != "applicable":
             reason = const.get("reason", "k*C1 is the Dirichlet learner's closed form; this learner has none")
-            return LearnerCheckStatus(chk.name, chk.claim, "skipped", f"{chk.name} skipped: {label}: not applicable: "
-                                      f"{reason} (the rate part, lemma1_rate, still applies); {where}",
-                                      chk.case.name, "inconclusive", math.nan, math.nan, (math.nan, math.nan),
-                                      tuple(chk.case.n), seed, reason, res)
+            return LearnerCheckStatus(
+                chk.name,
+                chk.claim,
+                "skipped",
+                f"{chk.name} skipped: {label}: not applicable: "
+                f"{reason} (the rate part, lemma1_rate, still applies); {where}",
+                chk.case.name,
+                "inconclusive",
+                math.nan,
+                math.nan,
+                (math.nan, math.nan),
+                tuple(chk.case.n),
+                seed,
+                reason,
+                res,
+            )
         ok = const.get("consistent_with_kC1")
         ext = None
         if const.get("pre_asymptotic_ends_at_n") is None:
             ext = _extend_constant(res.case)
         if ext is not None:
             verdict, reason = ext["verdict"], ext["reason"]
-            s = dict(s, statistic=ext["n2_mean"], ci=(ext["n2_mean"], ext["n2_mean"]), n=[ext["n"]],
-                     text=(f"n^2 <zeta_hat> = {_fmt(ext['n2_mean'])} at n={ext['n']} (grid extended with the exact "
-                           f"binomial marginals) vs bound k*C1 = {_fmt(const.get('kC1'))} (within 5%)"))
+            s = dict(
+                s,
+                statistic=ext["n2_mean"],
+                ci=(ext["n2_mean"], ext["n2_mean"]),
+                n=[ext["n"]],
+                text=(
+                    f"n^2 <zeta_hat> = {_fmt(ext['n2_mean'])} at n={ext['n']} (grid extended with the exact "
+                    f"binomial marginals) vs bound k*C1 = {_fmt(const.get('kC1'))} (within 5%)"
+                ),
+            )
         elif ok is None:
             verdict, reason = "inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>"
         else:
@@ -634,9 +726,21 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
         if not res.case.is_dirichlet:
             ce.pop("prior", None)  # the case's prior is not this learner's
         msg += f"; counterexample {ce}"
-    return LearnerCheckStatus(chk.name, chk.claim, status, msg, chk.case.name, verdict, float(s["statistic"]),
-                              float(s["bound"]), tuple(float(x) for x in s["ci"]),
-                              tuple(int(x) for x in s["n"]), seed, reason, res)
+    return LearnerCheckStatus(
+        chk.name,
+        chk.claim,
+        status,
+        msg,
+        chk.case.name,
+        verdict,
+        float(s["statistic"]),
+        float(s["bound"]),
+        tuple(float(x) for x in s["ci"]),
+        tuple(int(x) for x in s["n"]),
+        seed,
+        reason,
+        res,
+    )
 
 
 def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
@@ -648,17 +752,34 @@ def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
         with np.errstate(all="ignore"):
             stat, bound, summary = chk.func(learner, rng, sizes)
     except _ContractSkip as exc:
-        return LearnerCheckStatus(chk.name, "api", "skipped", f"{chk.name} skipped: {exc}; seed={seed}",
-                                  seed=seed, reason=str(exc))
+        return LearnerCheckStatus(
+            chk.name, "api", "skipped", f"{chk.name} skipped: {exc}; seed={seed}", seed=seed, reason=str(exc)
+        )
     except _ContractFailure as exc:
-        return LearnerCheckStatus(chk.name, "api", "failed", f"{chk.name} FAILED: {label}: {exc}; seed={seed}",
-                                  statistic=exc.statistic, bound=exc.bound, seed=seed, reason=str(exc))
+        return LearnerCheckStatus(
+            chk.name,
+            "api",
+            "failed",
+            f"{chk.name} FAILED: {label}: {exc}; seed={seed}",
+            statistic=exc.statistic,
+            bound=exc.bound,
+            seed=seed,
+            reason=str(exc),
+        )
     except Exception as exc:  # a learner that raises fails the contract
         reason = f"predict raised {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
-        return LearnerCheckStatus(chk.name, "api", "failed", f"{chk.name} FAILED: {label}: {reason}; seed={seed}",
-                                  seed=seed, reason=reason)
-    return LearnerCheckStatus(chk.name, "api", "passed", f"{chk.name} passed: {label}: {summary}; seed={seed}",
-                              statistic=stat, bound=bound, seed=seed)
+        return LearnerCheckStatus(
+            chk.name, "api", "failed", f"{chk.name} FAILED: {label}: {reason}; seed={seed}", seed=seed, reason=reason
+        )
+    return LearnerCheckStatus(
+        chk.name,
+        "api",
+        "passed",
+        f"{chk.name} passed: {label}: {summary}; seed={seed}",
+        statistic=stat,
+        bound=bound,
+        seed=seed,
+    )
 
 
 def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict):
@@ -683,10 +804,18 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
 
 def _exception_status(chk: LearnerCheck, exc: Exception, seed: int) -> LearnerCheckStatus:
     reason = f"raised {type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
-    return LearnerCheckStatus(chk.name, chk.claim, "failed",
-                              f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.case.name}, "
-                              f"n={_ns(chk.case.n)}, seed={seed}", chk.case.name, None, n=tuple(chk.case.n),
-                              seed=seed, reason=reason)
+    return LearnerCheckStatus(
+        chk.name,
+        chk.claim,
+        "failed",
+        f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.case.name}, "
+        f"n={_ns(chk.case.n)}, seed={seed}",
+        chk.case.name,
+        None,
+        n=tuple(chk.case.n),
+        seed=seed,
+        reason=reason,
+    )
 
 
 def _run_one(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict) -> LearnerCheckStatus:
@@ -708,16 +837,24 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
     for key, reason in expected.items():
         hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
         if not hits:
-            raise ValueError(f"expected_failures: {key!r} matches no check; checks are "
-                             f"{', '.join(c.name for c in checks)}")
+            raise ValueError(
+                f"expected_failures: {key!r} matches no check; checks are {', '.join(c.name for c in checks)}"
+            )
         for h in hits:
             out.setdefault(h, str(reason))
     return out
 
 
-def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: Sequence[Case] | str | None = None,
-                  budget: str | Budget = "quick", rng: Any = None, on_fail: str | None = "raise",
-                  expected_failures: Mapping[str, str] | None = None) -> list[LearnerCheckStatus]:
+def check_learner(
+    learner: Any,
+    *,
+    claims: Iterable[str] | None = None,
+    cases: Sequence[Case] | str | None = None,
+    budget: str | Budget = "quick",
+    rng: Any = None,
+    on_fail: str | None = "raise",
+    expected_failures: Mapping[str, str] | None = None,
+) -> list[LearnerCheckStatus]:
     """Run every applicable check on ``learner`` and return one status record per check.
 
     Parameters
@@ -766,7 +903,7 @@ def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: S
     # Holm across the Monte-Carlo lemma results of this run (exact failures have p = 0 and stay)
     results = {k: v for k, v in raw.items() if not isinstance(v, Exception)}
     uniq = {}
-    for name, r in results.items():
+    for r in results.values():
         uniq.setdefault(id(r), r)
     if uniq:
         from .checks import apply_holm
@@ -784,18 +921,25 @@ def check_learner(learner: Any, *, claims: Iterable[str] | None = None, cases: S
         if chk.name in expected:
             why = expected[chk.name]
             if st.status == "failed":
-                st = dataclasses.replace(st, status="xfail", message=st.message.replace(" FAILED:", " xfail:", 1)
-                                         + f"; expected to fail: {why}", reason=why)
+                st = dataclasses.replace(
+                    st,
+                    status="xfail",
+                    message=st.message.replace(" FAILED:", " xfail:", 1) + f"; expected to fail: {why}",
+                    reason=why,
+                )
             else:
-                st = dataclasses.replace(st, message=st.message + f"; note: declared as an expected failure ({why}) "
-                                         f"but {st.status}")
+                st = dataclasses.replace(
+                    st, message=st.message + f"; note: declared as an expected failure ({why}) but {st.status}"
+                )
         statuses.append(st)
     if interrupted:
         raise LearnerCheckInterrupted(statuses)
     failed = [s for s in statuses if s.status == "failed"]
     if failed and on_fail is not None:
-        head = (f"{len(failed)} of {len(statuses)} checks failed for {short_repr(learner, 80)} "
-                f"(budget {budget.name}, seed {seed}):")
+        head = (
+            f"{len(failed)} of {len(statuses)} checks failed for {short_repr(learner, 80)} "
+            f"(budget {budget.name}, seed {seed}):"
+        )
         text = "\n".join([head] + [f"  - {s.message}" for s in failed])
         if on_fail == "raise":
             raise LearnerCheckError(text, statuses)

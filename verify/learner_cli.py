@@ -25,7 +25,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-__all__ = ["configure_parser", "run", "load_learner"]
+__all__ = ["configure_parser", "load_learner", "run"]
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
@@ -33,16 +33,31 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     from .cases import BUDGETS
     from .learner_checks import LEARNER_CLAIMS
 
-    parser.add_argument("target", metavar="MODULE:OBJECT",
-                        help="a learner instance or a class with a no-argument constructor, e.g. mylearners:Laplace")
-    parser.add_argument("--claim", action="append", metavar="NAME", dest="claims",
-                        help=f"claim to check (repeatable; default all): {', '.join(LEARNER_CLAIMS)}")
-    parser.add_argument("--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: the learner cases)")
+    parser.add_argument(
+        "target",
+        metavar="MODULE:OBJECT",
+        help="a learner instance or a class with a no-argument constructor, e.g. mylearners:Laplace",
+    )
+    parser.add_argument(
+        "--claim",
+        action="append",
+        metavar="NAME",
+        dest="claims",
+        help=f"claim to check (repeatable; default all): {', '.join(LEARNER_CLAIMS)}",
+    )
+    parser.add_argument(
+        "--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: the learner cases)"
+    )
     parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS), help="effort (default quick)")
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
     parser.add_argument("--out", default="zeta-report", metavar="DIR", help="output folder (default ./zeta-report)")
-    parser.add_argument("--xfail", action="append", default=[], metavar="CHECK=REASON",
-                        help="declare an expected failure (check name, base name or claim); repeatable")
+    parser.add_argument(
+        "--xfail",
+        action="append",
+        default=[],
+        metavar="CHECK=REASON",
+        help="declare an expected failure (check name, base name or claim); repeatable",
+    )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
 
 
@@ -60,8 +75,10 @@ def load_learner(target: str, *, cwd: str | os.PathLike | None = None) -> tuple[
     try:
         module = importlib.import_module(modname)
     except ImportError as exc:
-        raise ValueError(f"cannot import module {modname!r} ({type(exc).__name__}: {exc}); "
-                         "it must be importable from the current directory") from None
+        raise ValueError(
+            f"cannot import module {modname!r} ({type(exc).__name__}: {exc}); "
+            "it must be importable from the current directory"
+        ) from None
     except Exception as exc:  # an error while executing the module
         raise ValueError(f"importing module {modname!r} raised {type(exc).__name__}: {exc}") from None
     obj: Any = module
@@ -75,18 +92,19 @@ def load_learner(target: str, *, cwd: str | os.PathLike | None = None) -> tuple[
         try:
             obj = obj()
         except Exception as exc:
-            raise ValueError(f"{label} is a class but {objpath}() failed ({type(exc).__name__}: {exc}); "
-                             "name an instance or a class with a no-argument constructor") from None
+            raise ValueError(
+                f"{label} is a class but {objpath}() failed ({type(exc).__name__}: {exc}); "
+                "name an instance or a class with a no-argument constructor"
+            ) from None
     if not callable(getattr(obj, "predict", None)):
-        raise ValueError(f"{label} = {type(obj).__name__} object has no predict(counts) method "
-                         "(the Learner protocol)")
+        raise ValueError(f"{label} = {type(obj).__name__} object has no predict(counts) method (the Learner protocol)")
     return obj, label
 
 
 def _parse_xfail(items) -> dict[str, str]:
     out = {}
     for it in items or []:
-        name, sep, reason = it.partition("=")
+        name, _sep, reason = it.partition("=")
         if not name:
             raise ValueError(f"--xfail {it!r} must be CHECK=REASON")
         out[name] = reason or "declared with --xfail"
@@ -115,12 +133,18 @@ def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool 
     from .figures import status_counts
 
     counts = status_counts(statuses)
-    L = ["## Learner checks", "",
-         f"Learner `{label}` = `{learner_repr}`: {len(statuses)} checks, {counts['passed']} passed, "
-         f"**{counts['failed']} failed**, {counts['xfail']} xfail, {counts['skipped']} skipped."
-         + (" **Interrupted**: only the lemma checks that finished are listed (Holm over those)." if interrupted else ""),
-         "",
-         "| check | status | message |", "|---|---|---|"]
+    L = [
+        "## Learner checks",
+        "",
+        f"Learner `{label}` = `{learner_repr}`: {len(statuses)} checks, {counts['passed']} passed, "
+        f"**{counts['failed']} failed**, {counts['xfail']} xfail, {counts['skipped']} skipped."
+        + (
+            " **Interrupted**: only the lemma checks that finished are listed (Holm over those)." if interrupted else ""
+        ),
+        "",
+        "| check | status | message |",
+        "|---|---|---|",
+    ]
     for s in statuses:
         msg = s.message.replace("|", "\\|")
         st = f"**{s.status}**" if s.status == "failed" else s.status
@@ -130,8 +154,10 @@ def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool 
 
 
 #: what an interrupted ``learner`` run keeps
-INTERRUPT_HINT = ("an interrupt during the lemma checks writes those that finished to --out (results.json "
-                  "meta.interrupted = true, said in report.md); rerun for all")
+INTERRUPT_HINT = (
+    "an interrupt during the lemma checks writes those that finished to --out (results.json "
+    "meta.interrupted = true, said in report.md); rerun for all"
+)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -152,8 +178,15 @@ def run(args: argparse.Namespace) -> int:
     learner_checks(learner, claims=args.claims, cases=cases, budget=budget)
     out = ensure_out_dir(args.out)
     try:
-        statuses = check_learner(learner, claims=args.claims, cases=cases, budget=budget, rng=args.seed,
-                                 on_fail=None, expected_failures=expected)
+        statuses = check_learner(
+            learner,
+            claims=args.claims,
+            cases=cases,
+            budget=budget,
+            rng=args.seed,
+            on_fail=None,
+            expected_failures=expected,
+        )
         interrupted = False
     except LearnerCheckInterrupted as exc:  # write what finished, then exit as interrupted
         statuses, interrupted = exc.statuses, True
@@ -164,10 +197,15 @@ def run(args: argparse.Namespace) -> int:
         learner_repr = type(learner).__name__
     n_cases = len({c["case"]["name"] for c in checks})
     meta = {
-        "versions": versions(), "seed": args.seed, "budget": asdict(budget),
-        "claims": list(args.claims) if args.claims else None, "learner": {"target": label, "repr": learner_repr},
-        "n_cases": n_cases, "n_cases_run": n_cases,
-        "n_cases_resumed": 0, "alpha_familywise": budget.alpha,
+        "versions": versions(),
+        "seed": args.seed,
+        "budget": asdict(budget),
+        "claims": list(args.claims) if args.claims else None,
+        "learner": {"target": label, "repr": learner_repr},
+        "n_cases": n_cases,
+        "n_cases_run": n_cases,
+        "n_cases_resumed": 0,
+        "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0)),
@@ -187,15 +225,18 @@ def run(args: argparse.Namespace) -> int:
     title, _, rest = body.partition("\n")
     atomic_write_text(report, title + "\n\n" + _learner_section(statuses, label, learner_repr, interrupted) + rest)
     meta["wall_time_s"] = time.time() - t0
-    atomic_write_json(out / "results.json", to_jsonable({"meta": meta, "learner_checks": rows, "checks": checks,
-                                                          "search": []}))
+    atomic_write_json(
+        out / "results.json", to_jsonable({"meta": meta, "learner_checks": rows, "checks": checks, "search": []})
+    )
     for s in statuses:
         print(f"[{s.status.upper():7}] {s.message}")
     counts = status_counts(statuses)
-    print(f"{label}: {len(statuses)} checks{' (interrupted: only those that finished)' if interrupted else ''}: "
-          f"{counts['passed']} passed, {counts['failed']} failed, "
-          f"{counts['xfail']} xfail, {counts['skipped']} skipped; wall time {meta['wall_time_s']:.1f} s; "
-          f"report: {report}")
+    print(
+        f"{label}: {len(statuses)} checks{' (interrupted: only those that finished)' if interrupted else ''}: "
+        f"{counts['passed']} passed, {counts['failed']} failed, "
+        f"{counts['xfail']} xfail, {counts['skipped']} skipped; wall time {meta['wall_time_s']:.1f} s; "
+        f"report: {report}"
+    )
     if interrupted:
         raise KeyboardInterrupt
     return 1 if counts["failed"] else 0

@@ -57,8 +57,18 @@ from zeta_theory._validation import check_real
 from .checks import CheckResult
 from .stats import clopper_pearson, holm, wls_fit
 
-__all__ = ["PACBudget", "PAC_BUDGETS", "get_pac_budget", "PACCase", "sweep_tasks", "run_task", "analyse",
-           "check_lemma4", "render_lemma4", "MAX_DEGREE_S"]
+__all__ = [
+    "MAX_DEGREE_S",
+    "PAC_BUDGETS",
+    "PACBudget",
+    "PACCase",
+    "analyse",
+    "check_lemma4",
+    "get_pac_budget",
+    "render_lemma4",
+    "run_task",
+    "sweep_tasks",
+]
 
 #: The |S| exponent at or above which the measured growth no longer counts as "polynomial of low
 #: degree" (R-MAX's sample-complexity bounds are quadratic in |S|).
@@ -88,14 +98,29 @@ class PACBudget:
 PAC_BUDGETS = {
     # under a minute on 2 cores (measured: see the README)
     "quick": PACBudget("quick", sizes_S=(5, 10, 20), sizes_A=(2, 4), instances=1, runs=4),
-    "standard": PACBudget("standard", sizes_S=(5, 10, 20, 40, 80), sizes_A=(2, 4, 8), instances=2, runs=4,
-                          phase_m=(0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0),
-                          phase_alpha=(0.0, 0.5, 1.0, 1.2815515655446004, 2.0, 3.0), phase_horizon=4000),
-    "full": PACBudget("full", sizes_S=(5, 10, 20, 40, 80), sizes_A=(2, 4, 8), instances=5, runs=8,
-                      horizon_per_pair=200, min_horizon=4000,
-                      phase_m=(0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0),
-                      phase_alpha=(0.0, 0.5, 1.0, 1.2815515655446004, 1.645, 2.0, 2.5, 3.0),
-                      phase_runs=8, phase_horizon=8000),
+    "standard": PACBudget(
+        "standard",
+        sizes_S=(5, 10, 20, 40, 80),
+        sizes_A=(2, 4, 8),
+        instances=2,
+        runs=4,
+        phase_m=(0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0),
+        phase_alpha=(0.0, 0.5, 1.0, 1.2815515655446004, 2.0, 3.0),
+        phase_horizon=4000,
+    ),
+    "full": PACBudget(
+        "full",
+        sizes_S=(5, 10, 20, 40, 80),
+        sizes_A=(2, 4, 8),
+        instances=5,
+        runs=8,
+        horizon_per_pair=200,
+        min_horizon=4000,
+        phase_m=(0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0),
+        phase_alpha=(0.0, 0.5, 1.0, 1.2815515655446004, 1.645, 2.0, 2.5, 3.0),
+        phase_runs=8,
+        phase_horizon=8000,
+    ),
 }
 
 
@@ -142,9 +167,14 @@ class PACCase:
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["generator"] = {"function": "zeta_theory.pac.pac_mdp", "concentration": pac.CONCENTRATION,
-                          "n_successors": f"min(S, {pac.MAX_SUCCESSORS})", "rewards": "state, U[0, 1], on arrival",
-                          "start": 0, "communicating": "redrawn until the support graph is strongly connected"}
+        d["generator"] = {
+            "function": "zeta_theory.pac.pac_mdp",
+            "concentration": pac.CONCENTRATION,
+            "n_successors": f"min(S, {pac.MAX_SUCCESSORS})",
+            "rewards": "state, U[0, 1], on arrival",
+            "start": 0,
+            "communicating": "redrawn until the support graph is strongly connected",
+        }
         d["eps"] = pac.accuracy_eps(self.eps_fraction, self.gamma)
         return d
 
@@ -162,17 +192,39 @@ def sweep_tasks(case: PACCase, budget, seed: int) -> list[tuple[tuple, tuple]]:
         for A in b.sizes_A:
             for i in range(b.instances):
                 for agent in pac.AGENTS:
-                    kw = dict(n_states=S, n_actions=A, instance=i, agent_name=agent, seed=seed, n_runs=b.runs,
-                              gamma=case.gamma, eps_fraction=case.eps_fraction, horizon_per_pair=b.horizon_per_pair,
-                              min_horizon=b.min_horizon, params=case.agent_params.get(agent),
-                              late_fraction=case.late_fraction, level_tol=case.level_tol)
+                    kw = dict(
+                        n_states=S,
+                        n_actions=A,
+                        instance=i,
+                        agent_name=agent,
+                        seed=seed,
+                        n_runs=b.runs,
+                        gamma=case.gamma,
+                        eps_fraction=case.eps_fraction,
+                        horizon_per_pair=b.horizon_per_pair,
+                        min_horizon=b.min_horizon,
+                        params=case.agent_params.get(agent),
+                        late_fraction=case.late_fraction,
+                        level_tol=case.level_tol,
+                    )
                     tasks.append((("sweep", S, A, i, agent), ("sweep", kw)))
     zp = case.agent_params.get("zeta-R-MAX", {})
     for m in b.phase_m:
         for al in b.phase_alpha:
-            kw = dict(m=m, alpha=al, n_states=b.phase_S, n_actions=b.phase_A, instance=0, seed=seed,
-                      n_runs=b.phase_runs, gamma=case.gamma, eps_fraction=case.eps_fraction, horizon=b.phase_horizon,
-                      k=zp.get("k", 10), learner_prior=zp.get("learner_prior", 0.01))
+            kw = dict(
+                m=m,
+                alpha=al,
+                n_states=b.phase_S,
+                n_actions=b.phase_A,
+                instance=0,
+                seed=seed,
+                n_runs=b.phase_runs,
+                gamma=case.gamma,
+                eps_fraction=case.eps_fraction,
+                horizon=b.phase_horizon,
+                k=zp.get("k", 10),
+                learner_prior=zp.get("learner_prior", 0.01),
+            )
             tasks.append((("phase", m, al), ("phase", kw)))
     return tasks
 
@@ -217,35 +269,63 @@ def _configs(sweep: list[dict], agent: str, case: PACCase, level: float) -> list
         x = int(N - np.sum(d["lev"]))
         p = float(sps.binomtest(x, N, case.delta, alternative="greater").pvalue) if N else 1.0
         means = np.asarray(d["by_instance"])
-        out.append({"agent": agent, "n_states": S, "n_actions": A, "pairs": S * A, "horizon": d["horizon"],
-                    "runs": N, "instances": int(means.size), "mean": float(means.mean()),
-                    "se": _se_of_mean(means, sc), "se_runs": _se(sc),
-                    "median": float(np.median(sc)), "min": float(sc.min()), "max": float(sc.max()),
-                    "max_late_increase": float(np.max(d["late"])), "not_levelled": x, "p_not_levelled": p})
+        out.append(
+            {
+                "agent": agent,
+                "n_states": S,
+                "n_actions": A,
+                "pairs": S * A,
+                "horizon": d["horizon"],
+                "runs": N,
+                "instances": int(means.size),
+                "mean": float(means.mean()),
+                "se": _se_of_mean(means, sc),
+                "se_runs": _se(sc),
+                "median": float(np.median(sc)),
+                "min": float(sc.min()),
+                "max": float(sc.max()),
+                "max_late_increase": float(np.max(d["late"])),
+                "not_levelled": x,
+                "p_not_levelled": p,
+            }
+        )
     reject, adj = holm([c["p_not_levelled"] for c in out], level)
     for c, rj, a in zip(out, reject, adj):
         c["p_not_levelled_holm"] = float(a)
-        c["status"] = ("levelled" if c["not_levelled"] <= case.delta * c["runs"] else
-                       "not levelled" if rj else "unclear")
+        c["status"] = "levelled" if c["not_levelled"] <= case.delta * c["runs"] else "not levelled" if rj else "unclear"
     return out
 
 
 def _fit(configs: list[dict]) -> dict:
     pts = [c for c in configs if c["mean"] > 0]
     if len(pts) < 4 or len({c["n_states"] for c in pts}) < 2:
-        return {"b_S": math.nan, "ci_S": [math.nan, math.nan], "se_S": math.nan, "b_A": math.nan,
-                "ci_A": [math.nan, math.nan], "se_A": math.nan, "intercept": math.nan, "n_points": len(pts),
-                "note": "too few configurations with a positive count to fit"}
+        return {
+            "b_S": math.nan,
+            "ci_S": [math.nan, math.nan],
+            "se_S": math.nan,
+            "b_A": math.nan,
+            "ci_A": [math.nan, math.nan],
+            "se_A": math.nan,
+            "intercept": math.nan,
+            "n_points": len(pts),
+            "note": "too few configurations with a positive count to fit",
+        }
     lS = np.log([c["n_states"] for c in pts])
     lA = np.log([c["n_actions"] for c in pts])
     y = np.log([c["mean"] for c in pts])
     se = np.array([max(c["se"], 0.5 / math.sqrt(c["runs"])) / c["mean"] for c in pts])
     vary_A = len(set(lA)) > 1
     fs = wls_fit(lS, y, se, extra=lA if vary_A else None)
-    out = {"b_S": fs.slope, "ci_S": list(fs.ci), "se_S": fs.se, "intercept": fs.params[0] if fs.params else math.nan,
-           "n_points": fs.n_points, "dof": fs.n_points - (3 if vary_A else 2),
-           "method": "statsmodels WLS of log mean count on [1, log S, log A], weights from the standard "
-                     "error over MDP instances, 95% t CI"}
+    out = {
+        "b_S": fs.slope,
+        "ci_S": list(fs.ci),
+        "se_S": fs.se,
+        "intercept": fs.params[0] if fs.params else math.nan,
+        "n_points": fs.n_points,
+        "dof": fs.n_points - (3 if vary_A else 2),
+        "method": "statsmodels WLS of log mean count on [1, log S, log A], weights from the standard "
+        "error over MDP instances, 95% t CI",
+    }
     if vary_A:
         fa = wls_fit(lA, y, se, extra=lS)
         out.update({"b_A": fa.slope, "ci_A": list(fa.ci), "se_A": fa.se})
@@ -264,18 +344,27 @@ def _verdict(configs, fit, case):
     p_exp = float(t_law.sf((b - case.max_degree_S) / se)) if math.isfinite(b) and se > 0 else 1.0
     if bad:
         w = max(bad, key=lambda c: c["not_levelled"] / c["runs"])
-        reason = (f"{len(bad)} configuration(s) did not level off, e.g. S={w['n_states']}, A={w['n_actions']}: "
-                  f"{w['not_levelled']} of {w['runs']} runs still growing over the last "
-                  f"{case.late_fraction:.0%} of {w['horizon']} steps (share > delta={case.delta})")
+        reason = (
+            f"{len(bad)} configuration(s) did not level off, e.g. S={w['n_states']}, A={w['n_actions']}: "
+            f"{w['not_levelled']} of {w['runs']} runs still growing over the last "
+            f"{case.late_fraction:.0%} of {w['horizon']} steps (share > delta={case.delta})"
+        )
         return "fails", reason, min(p_level, 1.0), bad
     if math.isfinite(lo) and lo > case.max_degree_S:
         return "fails", f"exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] above degree {case.max_degree_S}", p_exp, []
     if all(c["status"] == "levelled" for c in configs) and math.isfinite(hi) and hi < case.max_degree_S:
-        return "holds", (f"every configuration levelled off; exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] "
-                         f"< {case.max_degree_S}"), min(p_level, p_exp), []
+        return (
+            "holds",
+            (f"every configuration levelled off; exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] < {case.max_degree_S}"),
+            min(p_level, p_exp),
+            [],
+        )
     unclear = [f"S={c['n_states']},A={c['n_actions']}" for c in configs if c["status"] == "unclear"]
-    why = (f"level-off unclear for {', '.join(unclear)}" if unclear else
-           f"CI [{lo:.2f}, {hi:.2f}] of the exponent in S contains degree {case.max_degree_S} or is undefined")
+    why = (
+        f"level-off unclear for {', '.join(unclear)}"
+        if unclear
+        else f"CI [{lo:.2f}, {hi:.2f}] of the exponent in S contains degree {case.max_degree_S} or is undefined"
+    )
     return "inconclusive", why, min(p_level, p_exp), []
 
 
@@ -286,18 +375,43 @@ def _accuracy(sweep: list[dict], agent: str, case: PACCase) -> dict:
     for tol in sorted({0.1, 0.25, case.accuracy_tol, 0.75, 1.0}):
         x, N = int((~(errs <= tol)).sum()), int(errs.size)  # an undefined (NaN) error counts as above
         lo, hi = clopper_pearson(x, N, 0.05) if N else (math.nan, math.nan)
-        rows.append({"agent": agent, "tol": tol, "events": N, "above": x, "share": x / N if N else math.nan,
-                     "ci_low": lo, "ci_high": hi, "delta": case.delta})
+        rows.append(
+            {
+                "agent": agent,
+                "tol": tol,
+                "events": N,
+                "above": x,
+                "share": x / N if N else math.nan,
+                "ci_low": lo,
+                "ci_high": hi,
+                "delta": case.delta,
+            }
+        )
     main = next(r for r in rows if r["tol"] == case.accuracy_tol)
     N = main["events"]
     p = float(sps.binomtest(main["above"], N, case.delta, alternative="greater").pvalue) if N else 1.0
-    status = ("no events" if not N else "share above delta" if p < 0.05 else
-              "share below delta" if main["ci_high"] < case.delta else "consistent with delta")
-    return {"tol": case.accuracy_tol, "events": N, "share": main["share"], "ci": [main["ci_low"], main["ci_high"]],
-            "delta": case.delta, "p_share_gt_delta": p, "status": status,
-            "median_n_at_known": float(np.median(ns)) if N else math.nan,
-            "mean_l1_error": float(errs.mean()) if N else math.nan, "rows": rows,
-            "note": "events of one run are dependent (a pair can be marked known more than once): CI indicative"}
+    status = (
+        "no events"
+        if not N
+        else "share above delta"
+        if p < 0.05
+        else "share below delta"
+        if main["ci_high"] < case.delta
+        else "consistent with delta"
+    )
+    return {
+        "tol": case.accuracy_tol,
+        "events": N,
+        "share": main["share"],
+        "ci": [main["ci_low"], main["ci_high"]],
+        "delta": case.delta,
+        "p_share_gt_delta": p,
+        "status": status,
+        "median_n_at_known": float(np.median(ns)) if N else math.nan,
+        "mean_l1_error": float(errs.mean()) if N else math.nan,
+        "rows": rows,
+        "note": "events of one run are dependent (a pair can be marked known more than once): CI indicative",
+    }
 
 
 #: Phase diagram: a (run, pair) with at least this many visits at the end is "well sampled": nu(D)
@@ -310,29 +424,42 @@ PHASE_CLEAR = 1.25
 
 def _phase(phase: list[dict]) -> dict:
     rows = []
-    tot = {"never_well": 0, "never_well_known": 0, "never_few": 0, "never_few_known": 0,
-           "known_well": 0, "known_well_known": 0}
+    tot = {
+        "never_well": 0,
+        "never_well_known": 0,
+        "never_few": 0,
+        "never_few_known": 0,
+        "known_well": 0,
+        "known_well_known": 0,
+    }
     for r in sorted(phase, key=lambda r: (r["m"], r["alpha"])):
-        floor = np.asarray(r["floor"], float)                       # (S, A)
-        kend = np.asarray(r["known_end"], bool)                     # (R, S, A)
+        floor = np.asarray(r["floor"], float)  # (S, A)
+        kend = np.asarray(r["known_end"], bool)  # (R, S, A)
         visits = np.asarray(r["visits"], float)
         never = np.broadcast_to(floor >= PHASE_CLEAR * r["m"], kend.shape)
         yes = np.broadcast_to(floor < r["m"], kend.shape)
         well = visits >= PHASE_MIN_VISITS
         sc = np.asarray(r["sample_complexity"], float)
         late = np.asarray(r["late_increase"], float)
-        row = {"m": r["m"], "alpha": r["alpha"], "predicted_known_share": r["predicted_known_share"],
-               "ever_known_share": r["ever_known_share"], "known_share_end": r["known_share_end"],
-               "never_pred_well_sampled": int((never & well).sum()),
-               "of_which_known_end": int((never & well & kend).sum()),
-               "never_pred_few_visits": int((never & ~well).sum()),
-               "of_which_known_end_few": int((never & ~well & kend).sum()),
-               "known_pred_well_sampled": int((yes & well).sum()),
-               "of_which_known_end_yes": int((yes & well & kend).sum()),
-               "mean_sample_complexity": float(sc.mean()), "horizon": r["horizon"],
-               "max_late_increase": float(late.max()),
-               "share_runs_levelled": float(np.mean(late <= pac.LEVEL_TOL)),
-               "floor_min": float(floor.min()), "floor_max": float(floor.max())}
+        row = {
+            "m": r["m"],
+            "alpha": r["alpha"],
+            "predicted_known_share": r["predicted_known_share"],
+            "ever_known_share": r["ever_known_share"],
+            "known_share_end": r["known_share_end"],
+            "never_pred_well_sampled": int((never & well).sum()),
+            "of_which_known_end": int((never & well & kend).sum()),
+            "never_pred_few_visits": int((never & ~well).sum()),
+            "of_which_known_end_few": int((never & ~well & kend).sum()),
+            "known_pred_well_sampled": int((yes & well).sum()),
+            "of_which_known_end_yes": int((yes & well & kend).sum()),
+            "mean_sample_complexity": float(sc.mean()),
+            "horizon": r["horizon"],
+            "max_late_increase": float(late.max()),
+            "share_runs_levelled": float(np.mean(late <= pac.LEVEL_TOL)),
+            "floor_min": float(floor.min()),
+            "floor_max": float(floor.max()),
+        }
         rows.append(row)
         tot["never_well"] += row["never_pred_well_sampled"]
         tot["never_well_known"] += row["of_which_known_end"]
@@ -340,11 +467,16 @@ def _phase(phase: list[dict]) -> dict:
         tot["never_few_known"] += row["of_which_known_end_few"]
         tot["known_well"] += row["known_pred_well_sampled"]
         tot["known_well_known"] += row["of_which_known_end_yes"]
-    return {"rows": rows, **tot,
-            "rule": (f"per (run, pair) at the end of the horizon: predicted never known when the floor "
-                     f"alpha*sqrt(varentropy) >= {PHASE_CLEAR} m, predicted known when floor < m; "
-                     f"'well' = at least {PHASE_MIN_VISITS} visits (nu(D) near the varentropy). Pairs marked "
-                     f"known after few visits (nu(D) of a small sample can be ~0) are not revisited and stay known.")}
+    return {
+        "rows": rows,
+        **tot,
+        "rule": (
+            f"per (run, pair) at the end of the horizon: predicted never known when the floor "
+            f"alpha*sqrt(varentropy) >= {PHASE_CLEAR} m, predicted known when floor < m; "
+            f"'well' = at least {PHASE_MIN_VISITS} visits (nu(D) near the varentropy). Pairs marked "
+            f"known after few visits (nu(D) of a small sample can be ~0) are not revisited and stay known."
+        ),
+    }
 
 
 def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> CheckResult:
@@ -355,52 +487,95 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> Chec
         cfg = _configs(sweep, agent, case, b.level)
         fit = _fit(cfg)
         v, reason, p_fail, bad = _verdict(cfg, fit, case)
-        per_agent[agent] = {"configs": cfg, "fit": fit, "verdict": v, "reason": reason, "p_fail": p_fail, "bad": bad,
-                            "accuracy": _accuracy(sweep, agent, case)}
+        per_agent[agent] = {
+            "configs": cfg,
+            "fit": fit,
+            "verdict": v,
+            "reason": reason,
+            "p_fail": p_fail,
+            "bad": bad,
+            "accuracy": _accuracy(sweep, agent, case),
+        }
     z = per_agent["zeta-R-MAX"]
     counter = None
     if z["verdict"] == "fails":
         if z["bad"]:
             w = min(z["bad"], key=lambda c: (c["pairs"], c["n_states"]))
-            counter = {"n_states": w["n_states"], "n_actions": w["n_actions"], "horizon": w["horizon"],
-                       "runs": w["runs"], "not_levelled": w["not_levelled"], "max_late_increase": w["max_late_increase"],
-                       "agent_params": case.agent_params.get("zeta-R-MAX"), "gamma": case.gamma,
-                       "eps": case.eps_fraction / (1 - case.gamma), "seed_spawn_key": [w["n_states"], w["n_actions"]]}
+            counter = {
+                "n_states": w["n_states"],
+                "n_actions": w["n_actions"],
+                "horizon": w["horizon"],
+                "runs": w["runs"],
+                "not_levelled": w["not_levelled"],
+                "max_late_increase": w["max_late_increase"],
+                "agent_params": case.agent_params.get("zeta-R-MAX"),
+                "gamma": case.gamma,
+                "eps": case.eps_fraction / (1 - case.gamma),
+                "seed_spawn_key": [w["n_states"], w["n_actions"]],
+            }
         else:
             counter = {"b_S": z["fit"]["b_S"], "ci_S": z["fit"]["ci_S"], "max_degree_S": case.max_degree_S}
-    run_rows = [{"agent": r["agent"], "n_states": r["n_states"], "n_actions": r["n_actions"], "instance": r["instance"],
-                 "run": j, "horizon": r["horizon"], "sample_complexity": sc, "late_increase": li, "levelled_off": lv,
-                 "known_share_end": (r["known_share"] or [math.nan] * r["n_runs"])[j], "seconds": r["seconds"]}
-                for r in sweep for j, (sc, li, lv) in enumerate(zip(r["sample_complexity"], r["late_increase"],
-                                                                   r["levelled_off"]))]
-    curve_rows = [{"agent": r["agent"], "n_states": r["n_states"], "n_actions": r["n_actions"],
-                   "instance": r["instance"], "step": st, "mean_count": float(np.mean([c[k] for c in r["curve"]]))}
-                  for r in sweep for k, st in enumerate(r["steps"])]
+    run_rows = [
+        {
+            "agent": r["agent"],
+            "n_states": r["n_states"],
+            "n_actions": r["n_actions"],
+            "instance": r["instance"],
+            "run": j,
+            "horizon": r["horizon"],
+            "sample_complexity": sc,
+            "late_increase": li,
+            "levelled_off": lv,
+            "known_share_end": (r["known_share"] or [math.nan] * r["n_runs"])[j],
+            "seconds": r["seconds"],
+        }
+        for r in sweep
+        for j, (sc, li, lv) in enumerate(zip(r["sample_complexity"], r["late_increase"], r["levelled_off"]))
+    ]
+    curve_rows = [
+        {
+            "agent": r["agent"],
+            "n_states": r["n_states"],
+            "n_actions": r["n_actions"],
+            "instance": r["instance"],
+            "step": st,
+            "mean_count": float(np.mean([c[k] for c in r["curve"]])),
+        }
+        for r in sweep
+        for k, st in enumerate(r["steps"])
+    ]
     ph = _phase(phase)
     details = {
         "method": "simulation (exact policy values by linear solve)",
         "reason": z["reason"],
         "budget": asdict(b),
         "statistic_is": "fitted exponent of zeta-R-MAX's sample complexity in |S| (WLS, 95% CI)",
-        "fit": z["fit"], "configs_not_levelled": [f"S={c['n_states']},A={c['n_actions']}" for c in z["bad"]],
+        "fit": z["fit"],
+        "configs_not_levelled": [f"S={c['n_states']},A={c['n_actions']}" for c in z["bad"]],
         "R-MAX": {k: v for k, v in per_agent["R-MAX"].items() if k not in ("configs", "bad")},
-        "known_implies_accurate": {a: {k: v for k, v in per_agent[a]["accuracy"].items() if k != "rows"}
-                                   for a in pac.AGENTS},
+        "known_implies_accurate": {
+            a: {k: v for k, v in per_agent[a]["accuracy"].items() if k != "rows"} for a in pac.AGENTS
+        },
         "phase": {k: v for k, v in ph.items() if k != "rows"},
-        "instance_meta": [{"n_states": r["n_states"], "n_actions": r["n_actions"], "instance": r["instance"],
-                           **r["mdp_meta"]} for r in sweep if r["agent"] == "zeta-R-MAX"],
+        "instance_meta": [
+            {"n_states": r["n_states"], "n_actions": r["n_actions"], "instance": r["instance"], **r["mdp_meta"]}
+            for r in sweep
+            if r["agent"] == "zeta-R-MAX"
+        ],
         "cpu_task_seconds": float(sum(r["seconds"] for r in sweep) + sum(r["seconds"] for r in phase)),
         "curves": {
             "lemma4_configs": per_agent["zeta-R-MAX"]["configs"] + per_agent["R-MAX"]["configs"],
             "lemma4_runs": run_rows,
             "lemma4_count_curves": curve_rows,
-            "lemma4_known_accuracy": per_agent["zeta-R-MAX"]["accuracy"]["rows"] + per_agent["R-MAX"]["accuracy"]["rows"],
+            "lemma4_known_accuracy": per_agent["zeta-R-MAX"]["accuracy"]["rows"]
+            + per_agent["R-MAX"]["accuracy"]["rows"],
             "lemma4_phase": ph["rows"],
         },
     }
     fit = z["fit"]
-    return CheckResult("lemma4", case, z["verdict"], float(fit["b_S"]), tuple(fit["ci_S"]), details, counter,
-                       float(z["p_fail"]))
+    return CheckResult(
+        "lemma4", case, z["verdict"], float(fit["b_S"]), tuple(fit["ci_S"]), details, counter, float(z["p_fail"])
+    )
 
 
 def _seed_from(rng) -> int:
@@ -536,8 +711,11 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         ax.minorticks_off()
         ax.set_xlabel("|S|")
         ci = f["ci_S"]
-        ax.set_title(f"{agent}: |S|^{_num(f['b_S']):.2f} [{_num(ci[0]):.2f}, {_num(ci[1]):.2f}], "
-                     f"|A|^{_num(f.get('b_A', math.nan)):.2f}", fontsize=9)
+        ax.set_title(
+            f"{agent}: |S|^{_num(f['b_S']):.2f} [{_num(ci[0]):.2f}, {_num(ci[1]):.2f}], "
+            f"|A|^{_num(f.get('b_A', math.nan)):.2f}",
+            fontsize=9,
+        )
         ax.legend(fontsize=7, title="x: not levelled off", title_fontsize=7)
     axes[0].set_ylabel("steps not eps-optimal (mean over runs)")
     fig.suptitle(f"Lemma 4 sample complexity ({chk['verdict']} for zeta-R-MAX)", fontsize=10)
@@ -553,12 +731,26 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
             grid[i, j] = _num(r["known_share_end"])
             scg[i, j] = _num(r["mean_sample_complexity"])
         fig, ax = plt.subplots(figsize=(6.5, 4.8))
-        im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=1, cmap="viridis",
-                       extent=(-0.5, len(als) - 0.5, -0.5, len(ms) - 0.5))
+        im = ax.imshow(
+            grid,
+            origin="lower",
+            aspect="auto",
+            vmin=0,
+            vmax=1,
+            cmap="viridis",
+            extent=(-0.5, len(als) - 0.5, -0.5, len(ms) - 0.5),
+        )
         for i in range(len(ms)):
             for j in range(len(als)):
-                ax.text(j, i, f"{scg[i, j]:.0f}", ha="center", va="center", fontsize=7,
-                        color="white" if grid[i, j] < 0.5 else "black")
+                ax.text(
+                    j,
+                    i,
+                    f"{scg[i, j]:.0f}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="white" if grid[i, j] < 0.5 else "black",
+                )
         # predicted boundaries m = alpha * sqrt(v) for the largest and smallest row varentropy
         fl = [r for r in ph if r["alpha"] > 0]
         if fl:
@@ -566,7 +758,10 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
             vmax, vmin = (r0["floor_max"] / r0["alpha"]) ** 2, (r0["floor_min"] / r0["alpha"]) ** 2
             ja = np.linspace(0, len(als) - 1, 200)
             a_c = np.interp(ja, np.arange(len(als)), als)
-            for v, ls, lab in ((vmax, "-", "m = alpha sqrt(max varentropy)"), (vmin, "--", "m = alpha sqrt(min varentropy)")):
+            for v, ls, lab in (
+                (vmax, "-", "m = alpha sqrt(max varentropy)"),
+                (vmin, "--", "m = alpha sqrt(min varentropy)"),
+            ):
                 mm = a_c * math.sqrt(v)
                 im_ = np.interp(mm, ms, np.arange(len(ms)), left=np.nan, right=np.nan)
                 ax.plot(ja, im_, ls, color="red", lw=1.5, label=lab)
@@ -598,12 +793,14 @@ def report_note(chk: dict) -> str:
 
 
 def _note(d, z, r, ka, ph, f) -> str:
-    return (f" |A| exponent {f(z.get('b_A'))} [{f(z['ci_A'][0])}, {f(z['ci_A'][1])}];"
-            f" R-MAX: {d['R-MAX']['verdict']}, |S|^{f(r['b_S'])} [{f(r['ci_S'][0])}, {f(r['ci_S'][1])}],"
-            f" |A|^{f(r.get('b_A'))};"
-            f" known-implies-accurate: share ||T_hat-T||_1 > {f(ka['tol'])} = {f(ka['share'])}"
-            f" [{f(ka['ci'][0])}, {f(ka['ci'][1])}] vs delta {f(ka['delta'])} ({ka['status']}, {ka['events']} events);"
-            f" phase (end of horizon, per run and pair): floor >= {PHASE_CLEAR} m and >= {PHASE_MIN_VISITS} visits:"
-            f" {ph['never_well_known']} of {ph['never_well']} known; floor >= {PHASE_CLEAR} m, fewer visits:"
-            f" {ph['never_few_known']} of {ph['never_few']} known; floor < m, >= {PHASE_MIN_VISITS} visits:"
-            f" {ph['known_well_known']} of {ph['known_well']} known")
+    return (
+        f" |A| exponent {f(z.get('b_A'))} [{f(z['ci_A'][0])}, {f(z['ci_A'][1])}];"
+        f" R-MAX: {d['R-MAX']['verdict']}, |S|^{f(r['b_S'])} [{f(r['ci_S'][0])}, {f(r['ci_S'][1])}],"
+        f" |A|^{f(r.get('b_A'))};"
+        f" known-implies-accurate: share ||T_hat-T||_1 > {f(ka['tol'])} = {f(ka['share'])}"
+        f" [{f(ka['ci'][0])}, {f(ka['ci'][1])}] vs delta {f(ka['delta'])} ({ka['status']}, {ka['events']} events);"
+        f" phase (end of horizon, per run and pair): floor >= {PHASE_CLEAR} m and >= {PHASE_MIN_VISITS} visits:"
+        f" {ph['never_well_known']} of {ph['never_well']} known; floor >= {PHASE_CLEAR} m, fewer visits:"
+        f" {ph['never_few_known']} of {ph['never_few']} known; floor < m, >= {PHASE_MIN_VISITS} visits:"
+        f" {ph['known_well_known']} of {ph['known_well']} known"
+    )

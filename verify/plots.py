@@ -57,21 +57,27 @@ def _plot_lemma1(chk: dict) -> bytes:
     band_hi = np.maximum(np.abs(lo), np.abs(hi))
     bok = ok & np.isfinite(band_hi)
     if bok.any():
-        ax.fill_between(n[bok], np.where(np.isfinite(band_lo[bok]), band_lo[bok], m[bok] * 1e-3), band_hi[bok],
-                        alpha=0.25, label="CI")
+        ax.fill_between(
+            n[bok],
+            np.where(np.isfinite(band_lo[bok]), band_lo[bok], m[bok] * 1e-3),
+            band_hi[bok],
+            alpha=0.25,
+            label="CI",
+        )
     d = chk["details"]
     rng = d.get("asymptotic_range")
     slope = _num(chk["statistic"])
     if rng and math.isfinite(slope) and "fit_intercept" in d:
         xs = np.array(rng, float)
-        ax.loglog(xs, np.exp(_num(d["fit_intercept"])) * xs ** slope, "-", lw=2,
-                  label=f"fit: n^{slope:.2f} ({chk['verdict']})")
+        ax.loglog(
+            xs, np.exp(_num(d["fit_intercept"])) * xs**slope, "-", lw=2, label=f"fit: n^{slope:.2f} ({chk['verdict']})"
+        )
     if ok.any():
         j = np.flatnonzero(ok)[-1]
         ax.loglog(n, m[j] * (n / n[j]) ** -2.0, ":", color="grey", label="n^-2 reference")
     const = d.get("constant", {})
     if const.get("status") == "applicable" and _num(const.get("kC1")) > 0:
-        ax.loglog(n, _num(const["kC1"]) / n ** 2, "--", label=f"k*C1/n^2 (k*C1={_num(const['kC1']):.3g})")
+        ax.loglog(n, _num(const["kC1"]) / n**2, "--", label=f"k*C1/n^2 (k*C1={_num(const['kC1']):.3g})")
     if not ok.any():
         ax.set_yscale("linear")
         ax.text(0.5, 0.5, "no finite non-zero <zeta_hat>", transform=ax.transAxes, ha="center")
@@ -98,8 +104,14 @@ def _plot_variance(chks: dict[str, dict]) -> bytes:
         if not fin.any():
             continue
         drawn = True
-        ax.errorbar(n[fin], r_[fin], yerr=[np.clip(r_[fin] - lo[fin], 0, None), np.clip(hi[fin] - r_[fin], 0, None)],
-                    fmt="o-", capsize=3, label=f"{label} ({chks[claim]['verdict']})")
+        ax.errorbar(
+            n[fin],
+            r_[fin],
+            yerr=[np.clip(r_[fin] - lo[fin], 0, None), np.clip(hi[fin] - r_[fin], 0, None)],
+            fmt="o-",
+            capsize=3,
+            label=f"{label} ({chks[claim]['verdict']})",
+        )
     ax.axhline(1.0, color="k", lw=1, ls="--", label="bound")
     if drawn:
         ax.set_xscale("log")
@@ -122,8 +134,14 @@ def _plot_calibration(chk: dict) -> bytes:
     for mg, ls in (("paper", "-"), ("eq12", "--")):
         for n in ns:
             rr = [r for r in rows if r["n"] == n and r["margin"] == mg]
-            a1.plot([r["delta"] for r in rr], [_num(r["false_known_rate"]) for r in rr], ls, marker="o", ms=3,
-                    label=f"n={n} {mg}" if len(ns) <= 6 or n in (ns[0], ns[-1]) else None)
+            a1.plot(
+                [r["delta"] for r in rr],
+                [_num(r["false_known_rate"]) for r in rr],
+                ls,
+                marker="o",
+                ms=3,
+                label=f"n={n} {mg}" if len(ns) <= 6 or n in (ns[0], ns[-1]) else None,
+            )
     dl = sorted({r["delta"] for r in rows})
     a1.plot([0, max(dl)], [0, max(dl)], "k:", label="rate = delta")
     a1.set_xlabel("delta")
@@ -133,8 +151,14 @@ def _plot_calibration(chk: dict) -> bytes:
     nmax = max(r["n"] for r in cov)
     for mg, ls in (("paper", "-"), ("eq12", "--")):
         rr = [r for r in cov if r["n"] == nmax and r["margin"] == mg]
-        a2.plot([r["nominal"] for r in rr], [_num(r["coverage"]) for r in rr], ls, marker="o", ms=3,
-                label=f"{mg} margin, n={nmax}")
+        a2.plot(
+            [r["nominal"] for r in rr],
+            [_num(r["coverage"]) for r in rr],
+            ls,
+            marker="o",
+            ms=3,
+            label=f"{mg} margin, n={nmax}",
+        )
     a2.plot([0.5, 1], [0.5, 1], "k:", label="Phi(alpha)")
     a2.set_xlabel("Phi(alpha)")
     a2.set_ylabel("P(<zeta_hat> <= zeta_hat + margin)")
@@ -193,7 +217,7 @@ def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
     for kind, fn, data in jobs:
         try:
             out[kind] = fn(data)
-        except Exception as exc:  # noqa: BLE001 - a plot must not lose the results
+        except Exception as exc:
             _fig().close("all")
             out[kind] = f"not drawn: {type(exc).__name__}: {exc}"
     if "lemma4" in by:
@@ -201,7 +225,7 @@ def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
 
         try:
             out.update(render_lemma4(by["lemma4"]))
-        except Exception as exc:  # noqa: BLE001 - a plot must not lose the results
+        except Exception as exc:
             _fig().close("all")
             out["lemma4"] = f"not drawn: {type(exc).__name__}: {exc}"
     return out

@@ -28,10 +28,19 @@ under two names; :func:`plugin_args` gives the right arguments). It provides
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
-__all__ = ["parametrize_with_lemma_checks", "register_hypothesis_profiles", "load_hypothesis_profile",
-           "plugin_installed", "plugin_args", "PROFILES", "PROFILE_ENV", "BUDGET_ENV"]
+__all__ = [
+    "BUDGET_ENV",
+    "PROFILES",
+    "PROFILE_ENV",
+    "load_hypothesis_profile",
+    "parametrize_with_lemma_checks",
+    "plugin_args",
+    "plugin_installed",
+    "register_hypothesis_profiles",
+]
 
 PROFILE_ENV = "ZETA_HYPOTHESIS_PROFILE"
 BUDGET_ENV = "ZETA_LEMMA_BUDGET"
@@ -103,7 +112,9 @@ def pytest_configure(config) -> None:
         load_hypothesis_profile()
     except ValueError as exc:
         raise pytest.UsageError(str(exc)) from None
-    config.addinivalue_line("markers", "lemma_check: a check of verify.check_learner (from parametrize_with_lemma_checks)")
+    config.addinivalue_line(
+        "markers", "lemma_check: a check of verify.check_learner (from parametrize_with_lemma_checks)"
+    )
 
 
 def pytest_report_header(config) -> str:
@@ -124,8 +135,15 @@ class _Suite:
             from .learner_checks import check_learner
 
             budget = self.budget or _budget()
-            res = check_learner(self.learner, claims=self.claims, cases=self.cases, budget=budget, rng=self.rng,
-                                on_fail=None, expected_failures=self.expected)
+            res = check_learner(
+                self.learner,
+                claims=self.claims,
+                cases=self.cases,
+                budget=budget,
+                rng=self.rng,
+                on_fail=None,
+                expected_failures=self.expected,
+            )
             self._statuses = {s.check: s for s in res}
         return self._statuses[name]
 
@@ -166,9 +184,15 @@ def _learner_id(learner: Any) -> str:
     return r.replace(" ", "")
 
 
-def parametrize_with_lemma_checks(learners: Any, *, claims: Iterable[str] | None = None,
-                                  cases: Sequence | str | None = None, budget: str | None = None, rng: Any = 0,
-                                  expected_failures: Mapping[str, str] | None = None):
+def parametrize_with_lemma_checks(
+    learners: Any,
+    *,
+    claims: Iterable[str] | None = None,
+    cases: Sequence | str | None = None,
+    budget: str | None = None,
+    rng: Any = 0,
+    expected_failures: Mapping[str, str] | None = None,
+):
     """``pytest.mark.parametrize("learner, check", ...)`` over every check of every learner.
 
     ``learners``: one learner or a list of them. ``claims``, ``cases``, ``expected_failures``: as
@@ -197,6 +221,9 @@ def parametrize_with_lemma_checks(learners: Any, *, claims: Iterable[str] | None
         if k:
             lid = f"{lid}{k}"
         for chk in checks:
-            params.append(pytest.param(learner, LemmaCheck(chk.name, suite), id=f"{lid}-{chk.name}",
-                                       marks=pytest.mark.lemma_check))
+            params.append(
+                pytest.param(
+                    learner, LemmaCheck(chk.name, suite), id=f"{lid}-{chk.name}", marks=pytest.mark.lemma_check
+                )
+            )
     return pytest.mark.parametrize("learner, check", params)

@@ -11,7 +11,7 @@ import numpy as np
 from ._io import atomic_write_text, to_jsonable, write_csv
 from .cases import ALL_CLAIMS as CLAIMS
 
-__all__ = ["write_outputs", "verdict_table_text", "verdict_rows", "format_number"]
+__all__ = ["format_number", "verdict_rows", "verdict_table_text", "write_outputs"]
 
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
 
@@ -46,11 +46,22 @@ def _case_order(checks: list[dict]) -> list[str]:
 
 
 def verdict_rows(checks: list[dict]) -> list[dict]:
-    return [{"case": c["case"]["name"], "claim": c["claim"], "verdict": c["verdict"],
-             "verdict_before_holm": c.get("verdict_before_holm", c["verdict"]), "statistic": c["statistic"],
-             "ci_low": c["ci"][0], "ci_high": c["ci"][1], "p_fail": c.get("p_fail"),
-             "holm_adjusted_p_fail": c.get("holm_adjusted_p_fail"), "method": c["details"].get("method"),
-             "reason": c["details"].get("reason", "")} for c in checks]
+    return [
+        {
+            "case": c["case"]["name"],
+            "claim": c["claim"],
+            "verdict": c["verdict"],
+            "verdict_before_holm": c.get("verdict_before_holm", c["verdict"]),
+            "statistic": c["statistic"],
+            "ci_low": c["ci"][0],
+            "ci_high": c["ci"][1],
+            "p_fail": c.get("p_fail"),
+            "holm_adjusted_p_fail": c.get("holm_adjusted_p_fail"),
+            "method": c["details"].get("method"),
+            "reason": c["details"].get("reason", ""),
+        }
+        for c in checks
+    ]
 
 
 def verdict_table_text(checks: list[dict]) -> str:
@@ -65,27 +76,31 @@ def verdict_table_text(checks: list[dict]) -> str:
         cells = []
         for cl in claims:
             c = table.get((n, cl))
-            cells.append("-".ljust(22) if c is None else
-                         f"{_ABBR[c['verdict']]} ({_fmt(c['statistic'], 3)})".ljust(22))
+            cells.append("-".ljust(22) if c is None else f"{_ABBR[c['verdict']]} ({_fmt(c['statistic'], 3)})".ljust(22))
         lines.append(n.ljust(w0) + "  " + "  ".join(cells))
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
-    lines.append(f"{len(checks)} checks: {counts['holds']} holds, {counts['fails']} fails, "
-                 f"{counts['inconclusive']} inconclusive")
+    lines.append(
+        f"{len(checks)} checks: {counts['holds']} holds, {counts['fails']} fails, {counts['inconclusive']} inconclusive"
+    )
     return "\n".join(lines)
 
 
-_STAT = {"lemma1": "fitted exponent of |<zeta_hat>| in n",
-         "eq11": "max over n of Var CV / <nu>",
-         "eq12": "max over n of Var zeta_hat / (2 <nu>)",
-         "lemma2": "exponent of E||T_hat - T||_1 in n (upper grid)",
-         "lemma3": "max over (n, delta) of false-known rate - delta (paper margin)",
-         "lemma4": "fitted exponent in |S| of zeta-R-MAX's sample complexity on random MDPs (WLS)"}
+_STAT = {
+    "lemma1": "fitted exponent of |<zeta_hat>| in n",
+    "eq11": "max over n of Var CV / <nu>",
+    "eq12": "max over n of Var zeta_hat / (2 <nu>)",
+    "lemma2": "exponent of E||T_hat - T||_1 in n (upper grid)",
+    "lemma3": "max over (n, delta) of false-known rate - delta (paper margin)",
+    "lemma4": "fitted exponent in |S| of zeta-R-MAX's sample complexity on random MDPs (WLS)",
+}
 
 
 def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: dict[str, dict], out: Path) -> str:
     L = ["# zeta-verify report", ""]
-    L.append(f"- budget: **{meta['budget']['name']}**, seed {meta['seed']}, {meta['n_cases']} case(s) "
-             f"({meta['n_cases_resumed']} resumed), wall time {_fmt(meta.get('wall_time_s'), 3)} s")
+    L.append(
+        f"- budget: **{meta['budget']['name']}**, seed {meta['seed']}, {meta['n_cases']} case(s) "
+        f"({meta['n_cases_resumed']} resumed), wall time {_fmt(meta.get('wall_time_s'), 3)} s"
+    )
     L.append(f"- family-wise level {meta['alpha_familywise']} ({meta['multiple_testing']}); {meta['mc_retry']}")
     L.append("- versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items() if k != "platform"))
     L.append("")
@@ -99,7 +114,11 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
         cells = []
         for cl in claims:
             c = table.get((n, cl))
-            cells.append("-" if c is None else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({_fmt(c['statistic'], 3)})")
+            cells.append(
+                "-"
+                if c is None
+                else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({_fmt(c['statistic'], 3)})"
+            )
         L.append(f"| {n} | " + " | ".join(cells) + " |")
     L.append("")
     for cl in claims:
@@ -117,9 +136,11 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             if cl == "lemma1":
                 const = d.get("constant", {})
                 if const.get("status") == "applicable":
-                    note += (f" n^2<zeta_hat> at largest n = {_fmt(const.get('n2_mean_at_largest_n'))} vs kC1 = "
-                             f"{_fmt(const.get('kC1'))}; limit {_fmt(const.get('limit_estimate'))}; "
-                             f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}")
+                    note += (
+                        f" n^2<zeta_hat> at largest n = {_fmt(const.get('n2_mean_at_largest_n'))} vs kC1 = "
+                        f"{_fmt(const.get('kC1'))}; limit {_fmt(const.get('limit_estimate'))}; "
+                        f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}"
+                    )
                 else:
                     note += " k*C1: not applicable (non-Dirichlet learner)"
                 if d.get("sign_changes"):
@@ -133,11 +154,21 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
                 note += report_note(c)
             if cl == "eq12":
                 rows = d["curves"]["eq12"]
-                note += " max share Var>2nu(D): " + _fmt(max((r.get("share_var_gt_2nu", 0) for r in rows
-                                                             if isinstance(r.get("share_var_gt_2nu"), (int, float))),
-                                                            default=float("nan")), 3)
-            L.append(f"| {c['case']['name']} | {c['verdict']} | {_fmt(c['statistic'])} | "
-                     f"[{_fmt(c['ci'][0])}, {_fmt(c['ci'][1])}] | {d.get('method')} | {note.strip()} |")
+                note += " max share Var>2nu(D): " + _fmt(
+                    max(
+                        (
+                            r.get("share_var_gt_2nu", 0)
+                            for r in rows
+                            if isinstance(r.get("share_var_gt_2nu"), (int, float))
+                        ),
+                        default=float("nan"),
+                    ),
+                    3,
+                )
+            L.append(
+                f"| {c['case']['name']} | {c['verdict']} | {_fmt(c['statistic'])} | "
+                f"[{_fmt(c['ci'][0])}, {_fmt(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
+            )
         L.append("")
     L.append("## Counterexamples in the cases")
     L.append("")
@@ -153,30 +184,45 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
         L.append("Not run (budget without search, or disabled).")
     for s in search:
         if s["found"]:
-            L.append(f"- **{s['claim']}** (n >= {s['space'].get('min_n', 2)}): minimal violation found: {s['summary']} "
-                     f"({s['evaluations']} evaluations).")
+            L.append(
+                f"- **{s['claim']}** (n >= {s['space'].get('min_n', 2)}): minimal violation found: {s['summary']} "
+                f"({s['evaluations']} evaluations)."
+            )
         else:
             v = s.get("verdicts", {})
-            L.append(f"- **{s['claim']}** (n >= {s['space'].get('min_n', 2)}): no violation in "
-                     f"{s['max_examples']} examples over {s['space']} ({s['evaluations']} evaluations: "
-                     f"{v.get('holds', '?')} held, {v.get('inconclusive', '?')} inconclusive, which could not fail).")
+            L.append(
+                f"- **{s['claim']}** (n >= {s['space'].get('min_n', 2)}): no violation in "
+                f"{s['max_examples']} examples over {s['space']} ({s['evaluations']} evaluations: "
+                f"{v.get('holds', '?')} held, {v.get('inconclusive', '?')} inconclusive, which could not fail)."
+            )
     L.append("")
     L.append("## Plots")
     L.append("")
     for name, kinds in plot_paths.items():
-        links = ", ".join(f"{k}: {p}" if p.startswith("not drawn") else f"[{k}]({Path(p).relative_to(out).as_posix()})"
-                          for k, p in kinds.items())
+        links = ", ".join(
+            f"{k}: {p}" if p.startswith("not drawn") else f"[{k}]({Path(p).relative_to(out).as_posix()})"
+            for k, p in kinds.items()
+        )
         L.append(f"- {name}: {links}")
     L.append("")
     L.append("## Data")
     L.append("")
-    L.append("`results.json` (all checks with details), `curves/*.csv` (tidy tables of every curve), "
-             "`verdicts.csv`, `cases/*.json` (one file per finished case, used by `--resume`).")
+    L.append(
+        "`results.json` (all checks with details), `curves/*.csv` (tidy tables of every curve), "
+        "`verdicts.csv`, `cases/*.json` (one file per finished case, used by `--resume`)."
+    )
     return "\n".join(L) + "\n"
 
 
-def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict], *, plots: bool = True,
-                  plot_paths: dict[str, dict] | None = None) -> None:
+def write_outputs(
+    out: Path,
+    checks: list[dict],
+    meta: dict,
+    search: list[dict],
+    *,
+    plots: bool = True,
+    plot_paths: dict[str, dict] | None = None,
+) -> None:
     """curves/*.csv, verdicts.csv, plots/*.png and report.md (results.json is written by the runner).
 
     ``plot_paths`` (case name -> {kind: path}) when the plots were already drawn (the runner draws
@@ -193,9 +239,20 @@ def write_outputs(out: Path, checks: list[dict], meta: dict, search: list[dict],
         write_csv(out / "curves" / f"{name}.csv", rows)
     write_csv(out / "verdicts.csv", verdict_rows(checks))
     if search:
-        write_csv(out / "search.csv", [{"claim": s["claim"], "min_n": s["space"].get("min_n", 2), "found": s["found"],
-                                        "max_examples": s["max_examples"],
-                                        "evaluations": s["evaluations"], "summary": s["summary"]} for s in search])
+        write_csv(
+            out / "search.csv",
+            [
+                {
+                    "claim": s["claim"],
+                    "min_n": s["space"].get("min_n", 2),
+                    "found": s["found"],
+                    "max_examples": s["max_examples"],
+                    "evaluations": s["evaluations"],
+                    "summary": s["summary"],
+                }
+                for s in search
+            ],
+        )
     if plot_paths is not None:
         plots = False
     else:

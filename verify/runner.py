@@ -13,9 +13,10 @@ import json
 import os
 import sys
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from .cases import ALL_CLAIMS, CLAIMS, Budget, Case, get_budget
 from .execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
 from .stats import holm
 
-__all__ = ["run_case", "run", "RunSummary", "apply_holm_dicts", "CASE_FILE_VERSION"]
+__all__ = ["CASE_FILE_VERSION", "RunSummary", "apply_holm_dicts", "run", "run_case"]
 
 CASE_FILE_VERSION = 1
 
@@ -36,8 +37,15 @@ def _version() -> str:
     return __version__
 
 
-def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.random.SeedSequence,
-             index: int, seed_root: int | None, key: str | None = None) -> dict[str, Any]:
+def run_case(
+    case: Case,
+    claims: tuple[str, ...],
+    budget: Budget,
+    seed: np.random.SeedSequence,
+    index: int,
+    seed_root: int | None,
+    key: str | None = None,
+) -> dict[str, Any]:
     """Run the claims of one case (a picklable top-level function for executors).
 
     ``key`` is the case key computed by the caller (a learner's repr may differ in a worker).
@@ -47,12 +55,20 @@ def run_case(case: Case, claims: tuple[str, ...], budget: Budget, seed: np.rando
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     results = run_checks(case, claims=claims, budget=budget, rng=rng)
-    return to_jsonable({
-        "version": CASE_FILE_VERSION, "zeta_theory": _version(), "key": key or case.key(), "index": index, "seed": seed_root,
-        "budget": budget.name, "claims": list(claims), "case": case.to_dict(),
-        "wall_time_s": time.perf_counter() - t0,
-        "checks": [r.to_dict() for r in results],
-    })
+    return to_jsonable(
+        {
+            "version": CASE_FILE_VERSION,
+            "zeta_theory": _version(),
+            "key": key or case.key(),
+            "index": index,
+            "seed": seed_root,
+            "budget": budget.name,
+            "claims": list(claims),
+            "case": case.to_dict(),
+            "wall_time_s": time.perf_counter() - t0,
+            "checks": [r.to_dict() for r in results],
+        }
+    )
 
 
 def _plot_task(case_checks: list[dict]) -> dict:
@@ -68,10 +84,17 @@ def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]
 
 
 def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> bool:
-    return (isinstance(doc, dict) and doc.get("version") == CASE_FILE_VERSION and doc.get("zeta_theory") == _version()
-            and doc.get("key") == case.key()
-            and doc.get("budget") == budget.name and doc.get("seed") == seed and doc.get("index") == index
-            and doc.get("claims") == list(claims) and isinstance(doc.get("checks"), list))
+    return (
+        isinstance(doc, dict)
+        and doc.get("version") == CASE_FILE_VERSION
+        and doc.get("zeta_theory") == _version()
+        and doc.get("key") == case.key()
+        and doc.get("budget") == budget.name
+        and doc.get("seed") == seed
+        and doc.get("index") == index
+        and doc.get("claims") == list(claims)
+        and isinstance(doc.get("checks"), list)
+    )
 
 
 def apply_holm_dicts(checks: list[dict], alpha: float) -> list[dict]:
@@ -116,10 +139,21 @@ def _progress(total: int, enabled: bool | None):
     return tqdm(total=total, file=sys.stderr, disable=disable, desc="cases", unit="case", delay=2.0)
 
 
-def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: str | Budget = "quick",
-        seed: int | None = 0, out: str | os.PathLike = "zeta-report", workers: int | None = None,
-        dask: str | None = None, resume: bool = False, progress: bool | None = None,
-        search: bool = True, plots: bool = True, command: str | None = None) -> RunSummary:
+def run(
+    cases: Sequence[Case],
+    *,
+    claims: Iterable[str] | None = None,
+    budget: str | Budget = "quick",
+    seed: int | None = 0,
+    out: str | os.PathLike = "zeta-report",
+    workers: int | None = None,
+    dask: str | None = None,
+    resume: bool = False,
+    progress: bool | None = None,
+    search: bool = True,
+    plots: bool = True,
+    command: str | None = None,
+) -> RunSummary:
     """Run ``claims`` on ``cases`` and write every output under ``out``.
 
     ``seed``: root of the SeedSequence; case i gets child i, so numbers do not depend on the
@@ -226,9 +260,15 @@ def run(cases: Sequence[Case], *, claims: Iterable[str] | None = None, budget: s
             bar.close()
         ex_cm.__exit__(*exc_info)
     meta = {
-        "versions": versions(), "seed": seed, "budget": asdict(budget), "claims": list(want),
-        "n_cases": len(cases), "n_cases_run": len(tasks), "n_cases_resumed": n_resumed,
-        "executor": {"workers": workers, "dask": dask}, "alpha_familywise": budget.alpha,
+        "versions": versions(),
+        "seed": seed,
+        "budget": asdict(budget),
+        "claims": list(want),
+        "n_cases": len(cases),
+        "n_cases_run": len(tasks),
+        "n_cases_resumed": n_resumed,
+        "executor": {"workers": workers, "dask": dask},
+        "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),

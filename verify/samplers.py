@@ -32,8 +32,18 @@ from zeta_theory.exact import multinomial_pmf
 from .cases import Budget, Case
 from .stats import ks_normal
 
-__all__ = ["Sample", "SampleCache", "compositions", "support_enumeration_size", "exact_sample",
-           "mc_sample", "sample", "dirichlet_marginal", "MarginalMoments", "control_variate_mean"]
+__all__ = [
+    "MarginalMoments",
+    "Sample",
+    "SampleCache",
+    "compositions",
+    "control_variate_mean",
+    "dirichlet_marginal",
+    "exact_sample",
+    "mc_sample",
+    "sample",
+    "support_enumeration_size",
+]
 
 
 @functools.lru_cache(maxsize=64)
@@ -76,15 +86,23 @@ class Sample:
     dev: np.ndarray
     dev_w: np.ndarray | None = None
     zeta_ref: np.ndarray | None = None  # control variate: zeta_hat of DirichletLearner(case.prior)
-    l1_ref: np.ndarray | None = None    # control variate: its L1 error
+    l1_ref: np.ndarray | None = None  # control variate: its L1 error
 
     @property
     def exact(self) -> bool:
         return self.method == "exact"
 
 
-def _evaluate(head: np.ndarray, tail: np.ndarray, learner, p: np.ndarray, n: int, head_index=None, cv_head=None,
-              want_dev: bool = True):
+def _evaluate(
+    head: np.ndarray,
+    tail: np.ndarray,
+    learner,
+    p: np.ndarray,
+    n: int,
+    head_index=None,
+    cv_head=None,
+    want_dev: bool = True,
+):
     from zeta_theory import cv_and_variance, cv_loss
 
     full = head + tail
@@ -130,8 +148,9 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
         hs = np.arange(h0, min(len(H), h0 + step))
         hi = np.repeat(hs, len(T))
         ti = np.tile(np.arange(len(T)), len(hs))
-        z, cv, cvh, nu, l1, dev = _evaluate(H[hi], T[ti], learner, p, n, head_index=hi, cv_head=cvh_unique,
-                                            want_dev=keep_dev)
+        z, cv, cvh, nu, l1, dev = _evaluate(
+            H[hi], T[ti], learner, p, n, head_index=hi, cv_head=cvh_unique, want_dev=keep_dev
+        )
         if keep_dev:
             parts["dev"].append(dev)
         for key, val in zip(("z", "cv", "cvh", "nu", "l1"), (z, cv, cvh, nu, l1)):
@@ -176,8 +195,22 @@ def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chu
             dev = d[:50_000].copy()  # not a view that keeps the whole chunk alive
         done += m
     cat = {key: np.concatenate(v) if v else None for key, v in out.items()}
-    return Sample(n, case.k, "mc", replicates, None, cat["z"], cat["cv"], cat["cvh"], cat["nu"], cat["l1"], dev, None,
-                  zeta_ref=cat["zr"], l1_ref=cat["lr"])
+    return Sample(
+        n,
+        case.k,
+        "mc",
+        replicates,
+        None,
+        cat["z"],
+        cat["cv"],
+        cat["cvh"],
+        cat["nu"],
+        cat["l1"],
+        dev,
+        None,
+        zeta_ref=cat["zr"],
+        l1_ref=cat["lr"],
+    )
 
 
 def control_variate_mean(x: np.ndarray, ref: np.ndarray | None, ref_mean: float):

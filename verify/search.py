@@ -16,14 +16,15 @@ from __future__ import annotations
 import math
 import random
 import time
+from collections.abc import Iterable
 from dataclasses import replace
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 
 from .cases import Budget, Case, get_budget
 
-__all__ = ["search_claim", "search_all", "search_plan", "case_candidates", "SEARCH_SPACE"]
+__all__ = ["SEARCH_SPACE", "case_candidates", "search_all", "search_claim", "search_plan"]
 
 #: Bounds of the searched space (documented in every search result).
 SEARCH_SPACE = {"max_successors": 3, "max_n": 24, "max_k": 6, "max_prior": 3.0, "grid_factor": 2, "grid_points": 5}
@@ -56,11 +57,12 @@ def case_candidates(claim: str, min_n: int = 2):
 
 
 def _exact_budget(budget: Budget) -> Budget:
-    return replace(budget, name=f"{budget.name}-search", mc_replicates=1, max_enumeration=10 ** 12)
+    return replace(budget, name=f"{budget.name}-search", mc_replicates=1, max_enumeration=10**12)
 
 
-def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_examples: int | None = None,
-                 min_n: int = 2) -> dict[str, Any]:
+def search_claim(
+    claim: str, *, budget="quick", seed: int | None = 0, max_examples: int | None = None, min_n: int = 2
+) -> dict[str, Any]:
     """Search for a minimal exact violation of ``claim``; a JSON-able record of what was done.
 
     ``min_n=3`` excludes n = 2, where every dataset has nu(D) = 0 and the variance bounds fail
@@ -84,25 +86,43 @@ def search_claim(claim: str, *, budget="quick", seed: int | None = 0, max_exampl
         return v == "fails"
 
     t0 = time.perf_counter()
-    record: dict[str, Any] = {"claim": claim, "max_examples": n_ex, "space": dict(SEARCH_SPACE, min_n=min_n),
-                              "oracle": "exact (enumeration / binomial marginals)", "learner": "DirichletLearner"}
+    record: dict[str, Any] = {
+        "claim": claim,
+        "max_examples": n_ex,
+        "space": dict(SEARCH_SPACE, min_n=min_n),
+        "oracle": "exact (enumeration / binomial marginals)",
+        "learner": "DirichletLearner",
+    }
     try:
-        case = find(case_candidates(claim, min_n), violated,
-                    settings=settings(max_examples=n_ex, database=None, deadline=None,
-                                      suppress_health_check=list(HealthCheck),
-                                      phases=[Phase.generate, Phase.shrink]),
-                    random=random.Random(seed))
+        case = find(
+            case_candidates(claim, min_n),
+            violated,
+            settings=settings(
+                max_examples=n_ex,
+                database=None,
+                deadline=None,
+                suppress_health_check=list(HealthCheck),
+                phases=[Phase.generate, Phase.shrink],
+            ),
+            random=random.Random(seed),
+        )
         res = CHECKS[claim](case, budget=exact_budget, rng=0)
-        record.update(found=True, counterexample=case.to_dict(), statistic=res.statistic,
-                      detail=res.counterexample)
+        record.update(found=True, counterexample=case.to_dict(), statistic=res.statistic, detail=res.counterexample)
         note = " (<nu> = 0: nu(D) = 0 for every dataset)" if res.statistic == math.inf else ""
-        record["summary"] = (f"{claim} fails at p={list(case.p)}, prior={case.prior}, k={case.k}, "
-                             f"n={list(case.n)} (statistic {res.statistic:.4g}){note}")
+        record["summary"] = (
+            f"{claim} fails at p={list(case.p)}, prior={case.prior}, k={case.k}, "
+            f"n={list(case.n)} (statistic {res.statistic:.4g}){note}"
+        )
     except NoSuchExample:
-        record.update(found=False, counterexample=None,
-                      summary=(f"{claim}: no violation in {n_ex} examples of the searched space (n >= {min_n}); "
-                               f"{verdicts['holds']} held, {verdicts['inconclusive']} were inconclusive "
-                               "(those could not have failed)"))
+        record.update(
+            found=False,
+            counterexample=None,
+            summary=(
+                f"{claim}: no violation in {n_ex} examples of the searched space (n >= {min_n}); "
+                f"{verdicts['holds']} held, {verdicts['inconclusive']} were inconclusive "
+                "(those could not have failed)"
+            ),
+        )
     record["evaluations"] = calls["n"]
     record["verdicts"] = verdicts  # of every candidate evaluated (generation and shrinking)
     record["wall_time_s"] = time.perf_counter() - t0

@@ -14,8 +14,20 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats as sps
 
-__all__ = ["Estimate", "mean", "variance", "var_ratio", "proportion", "clopper_pearson",
-           "p_greater", "wls_fit", "holm", "z_quantile", "ks_normal", "REL_TOL"]
+__all__ = [
+    "REL_TOL",
+    "Estimate",
+    "clopper_pearson",
+    "holm",
+    "ks_normal",
+    "mean",
+    "p_greater",
+    "proportion",
+    "var_ratio",
+    "variance",
+    "wls_fit",
+    "z_quantile",
+]
 
 #: relative tolerance for exact comparisons (floating point, not statistics)
 REL_TOL = 1e-9
@@ -81,7 +93,7 @@ def variance(x: np.ndarray, w: np.ndarray | None) -> Estimate:
     R = len(x)
     d = x - x.mean()
     v = float(np.sum(d * d) / (R - 1))
-    m4 = float(np.mean(d ** 4))
+    m4 = float(np.mean(d**4))
     se = math.sqrt(max(m4 - v * v, 0.0) / R)
     return Estimate(v, se, False)
 
@@ -127,7 +139,7 @@ def proportion(mask: np.ndarray, w: np.ndarray | None) -> tuple[float, int, int]
     """``(P(event), count, replicates)``; for exact samples count/replicates are 0."""
     if w is not None:
         return float(np.sum(w[mask])), 0, 0
-    return float(np.mean(mask)), int(np.sum(mask)), int(len(mask))
+    return float(np.mean(mask)), int(np.sum(mask)), len(mask)
 
 
 def clopper_pearson(count: int, total: int, alpha: float = 0.05) -> tuple[float, float]:
@@ -173,8 +185,15 @@ class Fit:
     params: tuple[float, ...]
 
 
-def wls_fit(x: np.ndarray, y: np.ndarray, se: np.ndarray | None = None, *, extra: np.ndarray | None = None,
-            level: float = 0.95, coef: int = 1) -> Fit:
+def wls_fit(
+    x: np.ndarray,
+    y: np.ndarray,
+    se: np.ndarray | None = None,
+    *,
+    extra: np.ndarray | None = None,
+    level: float = 0.95,
+    coef: int = 1,
+) -> Fit:
     """statsmodels WLS of ``y`` on ``[1, x (, extra)]``; the reported coefficient is that of ``x``
     (``coef=0``: the intercept's).
 
@@ -233,7 +252,7 @@ def holm(pvalues, alpha: float, *, statsmodels: bool = False) -> tuple[np.ndarra
     first = np.flatnonzero(notreject)
     rej_sorted = np.ones(m, bool)
     if first.size:
-        rej_sorted[first[0]:] = False
+        rej_sorted[first[0] :] = False
     reject = np.empty(m, bool)
     adj = np.empty(m)
     reject[order] = rej_sorted

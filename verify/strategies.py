@@ -20,13 +20,13 @@ from hypothesis.errors import InvalidArgument
 from zeta_theory import DirichletLearner
 
 __all__ = [
-    "probability_vectors",
     "count_vectors",
-    "successor_sequences",
-    "priors",
-    "learners",
-    "sizes",
     "head_tail_counts",
+    "learners",
+    "priors",
+    "probability_vectors",
+    "sizes",
+    "successor_sequences",
 ]
 
 
@@ -52,8 +52,9 @@ _weights = st.one_of(
 )
 
 
-def probability_vectors(*, min_size: int = 1, max_size: int = 6, allow_zeros: bool = True,
-                        min_support: int = 1) -> st.SearchStrategy[np.ndarray]:
+def probability_vectors(
+    *, min_size: int = 1, max_size: int = 6, allow_zeros: bool = True, min_support: int = 1
+) -> st.SearchStrategy[np.ndarray]:
     """Probability vectors (1-D float64, sum 1) with zeros and near-degenerate entries.
 
     ``min_support`` is the least number of non-zero entries.
@@ -64,7 +65,11 @@ def probability_vectors(*, min_size: int = 1, max_size: int = 6, allow_zeros: bo
     _check_range(min_size, max_size, "min_size", "max_size")
     if min_support > max_size:
         raise InvalidArgument(f"min_support={min_support} must be <= max_size={max_size}")
-    w = _weights if allow_zeros else st.one_of(st.floats(min_value=0.05, max_value=1.0), st.sampled_from([1e-9, 1e-6, 1e-3]))
+    w = (
+        _weights
+        if allow_zeros
+        else st.one_of(st.floats(min_value=0.05, max_value=1.0), st.sampled_from([1e-9, 1e-6, 1e-3]))
+    )
 
     @st.composite
     def build(draw):
@@ -80,8 +85,9 @@ def probability_vectors(*, min_size: int = 1, max_size: int = 6, allow_zeros: bo
     return build()
 
 
-def count_vectors(n_successors: int | None = None, *, min_total: int = 1, max_total: int = 40,
-                  max_successors: int = 6) -> st.SearchStrategy[np.ndarray]:
+def count_vectors(
+    n_successors: int | None = None, *, min_total: int = 1, max_total: int = 40, max_successors: int = 6
+) -> st.SearchStrategy[np.ndarray]:
     """Integer count vectors over ``n_successors`` (drawn in ``1..max_successors`` when None)."""
     if n_successors is not None:
         n_successors = _check_int(n_successors, "n_successors", 1)
@@ -109,7 +115,8 @@ def successor_sequences(n_successors: int, *, min_size: int = 2, max_size: int =
     max_size = _check_int(max_size, "max_size", 0)
     _check_range(min_size, max_size, "min_size", "max_size")
     return st.lists(st.integers(0, n_successors - 1), min_size=min_size, max_size=max_size).map(
-        lambda xs: np.array(xs, dtype=np.int64))
+        lambda xs: np.array(xs, dtype=np.int64)
+    )
 
 
 def priors(n_successors: int | None = None, *, allow_zero: bool = True, max_value: float = 5.0):
@@ -160,5 +167,7 @@ def head_tail_counts(n_successors: int, n: int, k: int):
     k = _check_int(k, "k", 1)
     if k >= n:
         raise InvalidArgument(f"k={k} must be < n={n}")
-    return st.tuples(count_vectors(n_successors, min_total=n - k, max_total=n - k),
-                     count_vectors(n_successors, min_total=k, max_total=k))
+    return st.tuples(
+        count_vectors(n_successors, min_total=n - k, max_total=n - k),
+        count_vectors(n_successors, min_total=k, max_total=k),
+    )

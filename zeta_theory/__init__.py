@@ -8,7 +8,8 @@ the lockstep agents (epsilon-greedy, R-MAX, BEB, zeta-R-MAX, zeta-EB) and the ex
 
 __version__ = "0.2.0"
 
-from . import asymptotics, exact, reference
+from . import agents, asymptotics, exact, experiments, gridworld, mdp, pac, planning, reference
+from .agents import BEB, EpsilonGreedy, LockstepAgent, RMax, Strategy, ZetaEB, ZetaRMax
 from .asymptotics import c1, entropy, predicted_mean_cv, predicted_mean_zeta_hat, varentropy, zeta_hat_limit
 from .estimators import (
     MARGINS,
@@ -22,53 +23,103 @@ from .estimators import (
     zeta_hat_insample,
 )
 from .exact import ExactMoments, moments
-from .learners import DirichletLearner, Learner, generic_loo_losses, loo_losses
-from .tracker import ProgressTracker
-from . import agents, experiments, gridworld, mdp, planning
-from .mdp import FiniteMDP, check_transitions, expected_rewards, policy_evaluation, random_mdp
-from .planning import PlanResult, backward_induction, policy_iteration, value_iteration
-from .gridworld import (DEFAULT_INSTANCE_SEED, DEFAULT_READING, PropertyShare, change_all_path_states,
-                        change_one_path_state, has_property, load_instance, make_gridworld, property_share)
-from .agents import BEB, EpsilonGreedy, LockstepAgent, RMax, Strategy, ZetaEB, ZetaRMax
 from .experiments import AGENT_PARAMS, ExperimentConfig, evaluate_claims, run_agent, run_experiment, run_one
-from . import pac
-from .pac import (PACRun, is_communicating, late_increase, levelled_off, measure_sample_complexity, pac_mdp,
-                  row_varentropies, zeta_floors)
+from .gridworld import (
+    DEFAULT_INSTANCE_SEED,
+    DEFAULT_READING,
+    PropertyShare,
+    change_all_path_states,
+    change_one_path_state,
+    has_property,
+    load_instance,
+    make_gridworld,
+    property_share,
+)
+from .learners import DirichletLearner, Learner, generic_loo_losses, loo_losses
+from .mdp import FiniteMDP, check_transitions, expected_rewards, policy_evaluation, random_mdp
+from .pac import (
+    PACRun,
+    is_communicating,
+    late_increase,
+    levelled_off,
+    measure_sample_complexity,
+    pac_mdp,
+    row_varentropies,
+    zeta_floors,
+)
+from .planning import PlanResult, backward_induction, policy_iteration, value_iteration
+from .tracker import ProgressTracker
 
 __all__ = [
-    "__version__",
-    "Learner",
+    "AGENT_PARAMS",
+    "BEB",
+    "DEFAULT_INSTANCE_SEED",
+    "DEFAULT_READING",
+    "MARGINS",
     "DirichletLearner",
-    "loo_losses",
-    "generic_loo_losses",
+    "EpsilonGreedy",
+    "ExactMoments",
+    "ExperimentConfig",
+    "FiniteMDP",
+    "Learner",
+    "LockstepAgent",
+    "PACRun",
+    "PlanResult",
+    "ProgressTracker",
+    "PropertyShare",
+    "RMax",
+    "Strategy",
+    "ZetaEB",
+    "ZetaRMax",
+    "__version__",
+    "agents",
+    "asymptotics",
+    "backward_induction",
+    "c1",
+    "change_all_path_states",
+    "change_one_path_state",
+    "check_transitions",
+    "cv_and_variance",
     "cv_loss",
     "cv_variance",
-    "cv_and_variance",
+    "entropy",
+    "evaluate_claims",
+    "exact",
+    "expected_rewards",
+    "experiments",
+    "generic_loo_losses",
+    "gridworld",
+    "has_property",
     "insample_loss",
+    "is_communicating",
+    "late_increase",
+    "levelled_off",
+    "load_instance",
+    "loo_losses",
+    "make_gridworld",
+    "mdp",
+    "measure_sample_complexity",
+    "moments",
+    "pac",
+    "pac_mdp",
+    "planning",
+    "policy_evaluation",
+    "policy_iteration",
+    "predicted_mean_cv",
+    "predicted_mean_zeta_hat",
+    "property_share",
+    "random_mdp",
+    "reference",
+    "row_varentropies",
+    "run_agent",
+    "run_experiment",
+    "run_one",
+    "split_sequence",
+    "value_iteration",
+    "varentropy",
+    "zeta",
+    "zeta_floors",
     "zeta_hat",
     "zeta_hat_insample",
-    "zeta",
-    "split_sequence",
-    "MARGINS",
-    "ProgressTracker",
-    "ExactMoments",
-    "moments",
-    "c1",
-    "entropy",
-    "varentropy",
     "zeta_hat_limit",
-    "predicted_mean_zeta_hat",
-    "predicted_mean_cv",
-    "exact",
-    "asymptotics",
-    "reference",
-    "FiniteMDP", "check_transitions", "expected_rewards", "policy_evaluation", "random_mdp",
-    "PlanResult", "value_iteration", "policy_iteration", "backward_induction",
-    "make_gridworld", "load_instance", "has_property", "property_share", "PropertyShare",
-    "change_one_path_state", "change_all_path_states", "DEFAULT_INSTANCE_SEED", "DEFAULT_READING",
-    "Strategy", "EpsilonGreedy", "RMax", "BEB", "ZetaRMax", "ZetaEB", "LockstepAgent",
-    "ExperimentConfig", "AGENT_PARAMS", "run_agent", "run_one", "run_experiment", "evaluate_claims",
-    "mdp", "planning", "gridworld", "agents", "experiments",
-    "pac", "PACRun", "pac_mdp", "is_communicating", "measure_sample_complexity", "late_increase",
-    "levelled_off", "row_varentropies", "zeta_floors",
 ]

@@ -8,18 +8,19 @@ in the form ``"name=value must be ..."``.
 from __future__ import annotations
 
 import numbers
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
 __all__ = [
-    "short_repr",
-    "check_counts",
-    "check_probability_vector",
-    "check_int",
-    "check_real",
-    "check_choice",
     "as_rng",
+    "check_choice",
+    "check_counts",
+    "check_int",
+    "check_probability_vector",
+    "check_real",
+    "short_repr",
 ]
 
 
@@ -59,17 +60,18 @@ def check_counts(x: Any, name: str = "counts", *, min_ndim: int = 1) -> np.ndarr
         x_int = None
         arr = _as_float_array(x, name)
     if arr.ndim < min_ndim:
-        raise ValueError(f"{name}={short_repr(x)} must have at least {min_ndim} dimension(s) "
-                         f"(the last axis indexes successors), got shape {arr.shape}")
+        raise ValueError(
+            f"{name}={short_repr(x)} must have at least {min_ndim} dimension(s) "
+            f"(the last axis indexes successors), got shape {arr.shape}"
+        )
     if arr.shape[-1:] == (0,):
         raise ValueError(f"{name}={short_repr(x)} must have at least one successor on its last axis")
     if arr.size == 0 or x_int is not None:
         return arr
     lo, hi = arr.min(), arr.max()
-    if arr.dtype.kind == "f":
-        if not (np.isfinite(lo) and np.isfinite(hi)):
-            bad = ~np.isfinite(arr)
-            raise ValueError(f"{name}={short_repr(x)} must be finite, found {arr[bad].flat[0]!r}")
+    if arr.dtype.kind == "f" and not (np.isfinite(lo) and np.isfinite(hi)):
+        bad = ~np.isfinite(arr)
+        raise ValueError(f"{name}={short_repr(x)} must be finite, found {arr[bad].flat[0]!r}")
     if lo < 0:
         raise ValueError(f"{name}={short_repr(x)} must be non-negative, found {arr[arr < 0].flat[0]!r}")
     if arr.dtype.kind == "f" and not np.array_equal(np.floor(arr), arr):
@@ -98,9 +100,7 @@ def check_int(x: Any, name: str, *, low: int | None = None, high: int | None = N
     """A whole number (Python or numpy integer, or an integral float) in ``[low, high]``."""
     if isinstance(x, (bool, np.bool_)):
         raise TypeError(f"{name}={x!r} must be an integer, not a bool")
-    if isinstance(x, numbers.Integral):
-        v = int(x)
-    elif isinstance(x, numbers.Real) and float(x).is_integer():
+    if isinstance(x, numbers.Integral) or (isinstance(x, numbers.Real) and float(x).is_integer()):
         v = int(x)
     else:
         raise TypeError(f"{name}={short_repr(x)} must be an integer")
@@ -111,8 +111,15 @@ def check_int(x: Any, name: str, *, low: int | None = None, high: int | None = N
     return v
 
 
-def check_real(x: Any, name: str, *, low: float | None = None, high: float | None = None,
-               low_open: bool = False, high_open: bool = False) -> float:
+def check_real(
+    x: Any,
+    name: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
     """A finite real number in the interval given by ``low``/``high`` (closed unless ``*_open``)."""
     if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real):
         raise TypeError(f"{name}={short_repr(x)} must be a real number")
@@ -141,8 +148,10 @@ def as_rng(rng: Any = None, name: str = "rng") -> np.random.Generator:
     """``np.random.default_rng(rng)``, with a clear error for anything it does not accept."""
     if isinstance(rng, np.random.Generator):
         return rng
-    if rng is None or isinstance(rng, (np.random.SeedSequence, np.random.BitGenerator)) or (
-        isinstance(rng, numbers.Integral) and not isinstance(rng, bool) and int(rng) >= 0
+    if (
+        rng is None
+        or isinstance(rng, (np.random.SeedSequence, np.random.BitGenerator))
+        or (isinstance(rng, numbers.Integral) and not isinstance(rng, bool) and int(rng) >= 0)
     ):
         return np.random.default_rng(rng)
     raise TypeError(f"{name}={short_repr(rng)} must be None, a non-negative int, a SeedSequence or a Generator")

@@ -63,8 +63,15 @@ from .planning import _max_last, _pi_core, value_iteration
 from .tracker import ProgressTracker
 
 __all__ = [
-    "Strategy", "EpsilonGreedy", "RMax", "BEB", "ZetaRMax", "ZetaEB",
-    "LockstepAgent", "RunStreams", "AGENT_NAMES",
+    "AGENT_NAMES",
+    "BEB",
+    "EpsilonGreedy",
+    "LockstepAgent",
+    "RMax",
+    "RunStreams",
+    "Strategy",
+    "ZetaEB",
+    "ZetaRMax",
 ]
 
 AGENT_NAMES = ("epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB")
@@ -90,7 +97,9 @@ class RunStreams:
     def next(self) -> np.ndarray:
         """One uniform per run, shape (R,)."""
         if self._pos >= self._buf.shape[1]:
-            self._buf = np.stack([g.random(self._block) for g in self._gens]) if self._gens else np.empty((0, self._block))
+            self._buf = (
+                np.stack([g.random(self._block) for g in self._gens]) if self._gens else np.empty((0, self._block))
+            )
             self._pos = 0
         u = self._buf[:, self._pos]
         self._pos += 1
@@ -105,7 +114,7 @@ class Strategy:
     name: str = field(default="greedy", init=False)
     epsilon: float = field(default=0.0, init=False)
 
-    def setup(self, agent: "LockstepAgent") -> None:
+    def setup(self, agent: LockstepAgent) -> None:
         """Allocate per-run arrays once the agent's shapes are known."""
 
     def model_prior(self, agent) -> np.ndarray | None:
@@ -161,8 +170,10 @@ def _per_pair(x, name, agent, *, low, low_open=False):
         try:
             arr = np.array(np.broadcast_to(arr, (agent.n_runs, agent.n_states, agent.n_actions)))
         except ValueError:
-            raise ValueError(f"{name} must be a scalar or broadcast to (R, S, A) = "
-                             f"{(agent.n_runs, agent.n_states, agent.n_actions)}, got shape {arr.shape}") from None
+            raise ValueError(
+                f"{name} must be a scalar or broadcast to (R, S, A) = "
+                f"{(agent.n_runs, agent.n_states, agent.n_actions)}, got shape {arr.shape}"
+            ) from None
         bad = ~np.isfinite(arr) | (arr <= low if low_open else arr < low)
         if bad.any():
             raise ValueError(f"{name}={arr[bad].flat[0]!r} must be {'>' if low_open else '>='} {low} (per-pair array)")
@@ -263,9 +274,16 @@ class _ZetaBase(Strategy):
         self.margin = check_choice(self.margin, "margin", ("paper", "eq12"))
 
     def setup(self, agent):
-        self._prog = ProgressTracker(agent.n_states, agent.n_actions, agent.n_states, self.k,
-                                     DirichletLearner(self.learner_prior), self.alpha, margin=self.margin,
-                                     n_runs=agent.n_runs)
+        self._prog = ProgressTracker(
+            agent.n_states,
+            agent.n_actions,
+            agent.n_states,
+            self.k,
+            DirichletLearner(self.learner_prior),
+            self.alpha,
+            margin=self.margin,
+            n_runs=agent.n_runs,
+        )
 
     def observe(self, agent, s, a, s_next):
         self._prog._step(s, a, s_next)  # indices validated by LockstepAgent.observe
@@ -339,9 +357,22 @@ class LockstepAgent:
         "state_action" (rewards of pairs, received when acting).
     """
 
-    def __init__(self, n_states: int, n_actions: int, strategy: Strategy, *, gamma: float = 0.95, seeds=(0,),
-                 r_max: float = 1.0, planner: str = "pi", replan_every: int = 1, vi_tol: float = 1e-6,
-                 unvisited_model: str = "self", optimism: str = "absorbing", reward_kind: str = "arrival"):
+    def __init__(
+        self,
+        n_states: int,
+        n_actions: int,
+        strategy: Strategy,
+        *,
+        gamma: float = 0.95,
+        seeds=(0,),
+        r_max: float = 1.0,
+        planner: str = "pi",
+        replan_every: int = 1,
+        vi_tol: float = 1e-6,
+        unvisited_model: str = "self",
+        optimism: str = "absorbing",
+        reward_kind: str = "arrival",
+    ):
         self.n_states = S = check_int(n_states, "n_states", low=1)
         self.n_actions = A = check_int(n_actions, "n_actions", low=1)
         if not isinstance(strategy, Strategy):
@@ -442,13 +473,17 @@ class LockstepAgent:
         """``x`` as (n_runs,) intp indices (range not checked), or a ValueError naming ``name``."""
         arr = np.asarray(x)
         if arr.shape != self._ri.shape or arr.dtype.kind not in "iu":
-            raise ValueError(f"{name} of shape {arr.shape} and dtype {arr.dtype} must be integer indices of shape "
-                             f"(n_runs,) = {self._ri.shape}")
+            raise ValueError(
+                f"{name} of shape {arr.shape} and dtype {arr.dtype} must be integer indices of shape "
+                f"(n_runs,) = {self._ri.shape}"
+            )
         return arr.astype(np.intp, copy=False)  # unsigned values too large for intp turn negative here
 
     def _out_of_range(self, s, a, s_next) -> ValueError:
-        return ValueError(f"s={s!r}, a={a!r}, s_next={s_next!r} must lie in 0..{self.n_states - 1} (states) "
-                          f"and 0..{self.n_actions - 1} (actions)")
+        return ValueError(
+            f"s={s!r}, a={a!r}, s_next={s_next!r} must lie in 0..{self.n_states - 1} (states) "
+            f"and 0..{self.n_actions - 1} (actions)"
+        )
 
     def observe(self, s, a, s_next, reward, terminated=None) -> None:
         """Learn from one transition per run: (R,) arrays; ``reward`` (scalar or (R,)) is received on
@@ -568,9 +603,10 @@ class LockstepAgent:
             if self._P_prev is None:
                 stale = np.ones(self.n_runs, dtype=bool)
             else:
-                stale = (P != self._P_prev).reshape(self.n_runs, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
-            V, Q, policy, _, n, _ = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye,
-                                             P0=P, rp0=rp, residual=False)
+                stale = (self._P_prev != P).reshape(self.n_runs, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
+            V, Q, policy, _, n, _ = _pi_core(
+                T, r, self.gamma, policy, self.V.copy(), stale, self._eye, P0=P, rp0=rp, residual=False
+            )
             if n > 1:  # some runs switched actions: their rows under the new policy
                 moved = np.flatnonzero((policy != self.policy).any(axis=1))
                 P[moved] = T[moved[:, None], si, policy[moved]]
@@ -588,9 +624,15 @@ class LockstepAgent:
         if self.terminal.any():  # known terminal states have value 0
             T = np.where(self.terminal[..., None, None], 0.0, T)
             r = np.where(self.terminal[..., None], 0.0, r)
-        _, _, policy, _, _, _ = _pi_core(T, r, self.gamma, policy,
-                                         np.zeros((self.n_runs, self.n_states)),
-                                         np.ones(self.n_runs, dtype=bool), self._eye)
+        _, _, policy, _, _, _ = _pi_core(
+            T,
+            r,
+            self.gamma,
+            policy,
+            np.zeros((self.n_runs, self.n_states)),
+            np.ones(self.n_runs, dtype=bool),
+            self._eye,
+        )
         self.model_policy = policy
         return policy
 
@@ -604,6 +646,14 @@ class LockstepAgent:
         return P
 
     def params(self) -> dict:
-        return {"strategy": self.strategy.name, **self.strategy.params(), "gamma": self.gamma, "r_max": self.r_max,
-                "planner": self.planner, "replan_every": self.replan_every, "unvisited_model": self.unvisited_model,
-                "optimism": self.optimism, "reward_kind": self.reward_kind}
+        return {
+            "strategy": self.strategy.name,
+            **self.strategy.params(),
+            "gamma": self.gamma,
+            "r_max": self.r_max,
+            "planner": self.planner,
+            "replan_every": self.replan_every,
+            "unvisited_model": self.unvisited_model,
+            "optimism": self.optimism,
+            "reward_kind": self.reward_kind,
+        }

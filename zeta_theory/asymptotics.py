@@ -20,7 +20,7 @@ import numpy as np
 from ._validation import check_int, check_probability_vector
 from .learners import DirichletLearner
 
-__all__ = ["entropy", "varentropy", "c1", "zeta_hat_limit", "predicted_mean_zeta_hat", "predicted_mean_cv"]
+__all__ = ["c1", "entropy", "predicted_mean_cv", "predicted_mean_zeta_hat", "varentropy", "zeta_hat_limit"]
 
 
 def _prior_vector(prior: Any, S: int) -> np.ndarray:

@@ -20,16 +20,16 @@ from ._validation import check_choice, check_counts, check_int, check_real, shor
 from .learners import DirichletLearner, _neg_log, check_learner_object, loo_losses
 
 __all__ = [
+    "MARGINS",
+    "cv_and_variance",
     "cv_loss",
     "cv_variance",
-    "cv_and_variance",
     "insample_loss",
-    "zeta_hat",
-    "zeta_hat_insample",
-    "zeta",
     "margin_factor",
     "split_sequence",
-    "MARGINS",
+    "zeta",
+    "zeta_hat",
+    "zeta_hat_insample",
 ]
 
 #: Names of the variance margins of eq. 8: ``"paper"`` is ``alpha*sqrt(nu)``, ``"eq12"`` is
@@ -83,8 +83,10 @@ def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
     check_learner_object(learner, n_successors=c.shape[-1])
     n = _row_sum(c)
     if np.any(n < 1):
-        raise ValueError(f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
-                         f"(found a count vector summing to 0)")
+        raise ValueError(
+            f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
+            f"(found a count vector summing to 0)"
+        )
     return c
 
 
@@ -133,8 +135,10 @@ def _head_tail(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarr
     if h.shape != t.shape:
         raise ValueError(f"head and tail must have the same shape, got head.shape={h.shape} and tail.shape={t.shape}")
     if np.any(_row_sum(h) < 1):
-        raise ValueError(f"head={short_repr(head)} must hold at least one sample in every dataset "
-                         "(zeta_hat needs n > k: D^{-k} may not be empty)")
+        raise ValueError(
+            f"head={short_repr(head)} must hold at least one sample in every dataset "
+            "(zeta_hat needs n > k: D^{-k} may not be empty)"
+        )
     check_learner_object(learner, n_successors=h.shape[-1])
     return h, t
 

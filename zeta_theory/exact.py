@@ -25,7 +25,7 @@ from ._validation import check_int, check_probability_vector, check_real
 from .estimators import _cv_nu_unchecked
 from .learners import check_learner_object
 
-__all__ = ["ExactMoments", "moments", "compositions", "multinomial_pmf", "enumeration_size"]
+__all__ = ["ExactMoments", "compositions", "enumeration_size", "moments", "multinomial_pmf"]
 
 DEFAULT_MAX_SIZE = 50_000_000
 
@@ -36,8 +36,9 @@ def compositions(m: int, parts: int) -> np.ndarray:
     parts = check_int(parts, "parts", low=1)
     if parts == 1:
         return np.array([[m]], dtype=np.int64)
-    bars = np.fromiter(itertools.chain.from_iterable(itertools.combinations(range(m + parts - 1), parts - 1)),
-                       dtype=np.int64).reshape(-1, parts - 1)
+    bars = np.fromiter(
+        itertools.chain.from_iterable(itertools.combinations(range(m + parts - 1), parts - 1)), dtype=np.int64
+    ).reshape(-1, parts - 1)
     ends = np.empty((bars.shape[0], parts + 1), dtype=np.int64)
     ends[:, 0] = -1
     ends[:, 1:-1] = bars
@@ -119,8 +120,9 @@ class ExactMoments:
         return float(w[v < threshold].sum())
 
 
-def moments(p: Any, n: int, k: int, learner: Any, *, max_size: float = DEFAULT_MAX_SIZE,
-            distributions: bool = True) -> ExactMoments:
+def moments(
+    p: Any, n: int, k: int, learner: Any, *, max_size: float = DEFAULT_MAX_SIZE, distributions: bool = True
+) -> ExactMoments:
     """Exact moments of CV, nu and zeta_hat by enumerating head and tail count vectors.
 
     Parameters
@@ -153,7 +155,8 @@ def moments(p: Any, n: int, k: int, learner: Any, *, max_size: float = DEFAULT_M
         raise ValueError(
             f"enumeration size {size:,} (= {comb(n - k + sp - 1, sp - 1):,} head x {comb(k + sp - 1, sp - 1):,} "
             f"tail count vectors for S+={sp}, n={n}, k={k}) exceeds max_size={max_size:,.0f}; "
-            "use a Monte-Carlo sampler for this case")
+            "use a Monte-Carlo sampler for this case"
+        )
     ps = p[support]
 
     def embed(c: np.ndarray) -> np.ndarray:
@@ -217,10 +220,22 @@ def moments(p: Any, n: int, k: int, learner: Any, *, max_size: float = DEFAULT_M
     else:
         zeta_dist = (np.empty(0), np.empty(0))
     return ExactMoments(
-        p=p, n=n, k=k, learner=learner,
-        mean_zeta_hat=float(mean_zh), var_zeta_hat=float(var_zh),
-        mean_cv=mean_cv, var_cv=var_cv, mean_cv_head=mean_cv_head, var_cv_head=var_cv_head,
-        cov_cv_head_cv=float(cov), mean_nu=mean_nu, var_nu=var_nu, mean_l1_error=mean_l1,
-        zeta_hat_dist=zeta_dist, nu_dist=_distribution(nu_c, pc), cv_dist=_distribution(cv_c, pc),
+        p=p,
+        n=n,
+        k=k,
+        learner=learner,
+        mean_zeta_hat=float(mean_zh),
+        var_zeta_hat=float(var_zh),
+        mean_cv=mean_cv,
+        var_cv=var_cv,
+        mean_cv_head=mean_cv_head,
+        var_cv_head=var_cv_head,
+        cov_cv_head_cv=float(cov),
+        mean_nu=mean_nu,
+        var_nu=var_nu,
+        mean_l1_error=mean_l1,
+        zeta_hat_dist=zeta_dist,
+        nu_dist=_distribution(nu_c, pc),
+        cv_dist=_distribution(cv_c, pc),
         enumeration_size=size,
     )

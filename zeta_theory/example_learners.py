@@ -59,13 +59,14 @@ Deliberately broken learners for demonstrations live in the tests and notebook 0
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from ._validation import check_counts, check_real, short_repr
 
-__all__ = ["AddConstantLearner", "ShrinkageLearner", "GoodTuringLearner", "PSEUDO_COUNT_RULES"]
+__all__ = ["PSEUDO_COUNT_RULES", "AddConstantLearner", "GoodTuringLearner", "ShrinkageLearner"]
 
 #: Named pseudo-count rules of :class:`AddConstantLearner`: ``a(n, S)``.
 PSEUDO_COUNT_RULES: dict[str, Callable[[np.ndarray, int], np.ndarray]] = {
@@ -101,15 +102,17 @@ class AddConstantLearner:
         self.rule = rule
         if isinstance(rule, str):
             if rule not in PSEUDO_COUNT_RULES:
-                raise ValueError(f"rule={rule!r} must be a number, a callable, ('power', c, gamma) or one of "
-                                 f"{', '.join(map(repr, PSEUDO_COUNT_RULES))}")
+                raise ValueError(
+                    f"rule={rule!r} must be a number, a callable, ('power', c, gamma) or one of "
+                    f"{', '.join(map(repr, PSEUDO_COUNT_RULES))}"
+                )
             self._fn = PSEUDO_COUNT_RULES[rule]
         elif isinstance(rule, tuple):
             if len(rule) != 3 or rule[0] != "power":
                 raise ValueError(f"rule={rule!r} must be ('power', c, gamma)")
             c = check_real(rule[1], "c", low=0.0)
             g = check_real(rule[2], "gamma", low=0.0)
-            self._fn = lambda n, S: c * n ** g
+            self._fn = lambda n, S: c * n**g
         elif callable(rule):
             self._fn = rule
         else:
@@ -174,7 +177,7 @@ class ShrinkageLearner:
         n = counts.sum(axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):
             theta = counts / n[..., None]
-            num = 1.0 - (theta ** 2).sum(axis=-1)
+            num = 1.0 - (theta**2).sum(axis=-1)
             den = (n - 1.0) * ((1.0 / S - theta) ** 2).sum(axis=-1)
             lam = num / den
         lam = np.where((n <= 1) | ~(den > 0) | ~np.isfinite(lam), 1.0, lam)

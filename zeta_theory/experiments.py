@@ -33,8 +33,19 @@ from .mdp import FiniteMDP, expected_rewards, policy_evaluation
 from .planning import policy_iteration
 
 __all__ = [
-    "ExperimentConfig", "AGENT_PARAMS", "run_agent", "run_one", "run_seeds", "experiment_agents", "run_experiment",
-    "summarize", "evaluate_claims", "claims_rule", "CLAIMS", "AGENT_OPTIONS", "fit_parameters",
+    "AGENT_OPTIONS",
+    "AGENT_PARAMS",
+    "CLAIMS",
+    "ExperimentConfig",
+    "claims_rule",
+    "evaluate_claims",
+    "experiment_agents",
+    "fit_parameters",
+    "run_agent",
+    "run_experiment",
+    "run_one",
+    "run_seeds",
+    "summarize",
 ]
 
 #: Agent parameters. Source: the published replication's parameters fitted for the paper's
@@ -63,10 +74,10 @@ class ExperimentConfig:
     gamma: float = GAMMA
     record_every: int = 10
     change_at: int = 900
-    change: str = "one"          # experiment 3: "one" path state (the paper) or "all" (stronger)
-    converge_tol_fraction: float = 0.02   # converged: final error below this fraction of V*(s_I)
-    final_window_fraction: float = 0.1    # final error: mean over the last 10 % of the steps
-    slowdown_factor: float = 3.0          # "only moderately more steps": settling time ratio <= 3
+    change: str = "one"  # experiment 3: "one" path state (the paper) or "all" (stronger)
+    converge_tol_fraction: float = 0.02  # converged: final error below this fraction of V*(s_I)
+    final_window_fraction: float = 0.1  # final error: mean over the last 10 % of the steps
+    slowdown_factor: float = 3.0  # "only moderately more steps": settling time ratio <= 3
     agents: tuple = AGENT_NAMES
     planner: str = "pi"
     replan_every: int = 1
@@ -97,8 +108,18 @@ def run_seeds(seed: int, experiment: int, n_runs: int):
     return [tuple(np.random.SeedSequence(seed, spawn_key=(experiment, i)).spawn(4)) for i in range(n_runs)]
 
 
-def run_agent(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, n_steps: int, reset_every: int = 30,
-              record_every: int = 10, gamma: float = GAMMA, change_at: int | None = None, T_after=None) -> dict:
+def run_agent(
+    mdp: FiniteMDP,
+    agent: LockstepAgent,
+    env_seeds,
+    *,
+    n_steps: int,
+    reset_every: int = 30,
+    record_every: int = 10,
+    gamma: float = GAMMA,
+    change_at: int | None = None,
+    T_after=None,
+) -> dict:
     """Simulate the agent's R runs for ``n_steps`` steps; return the recorded curves.
 
     ``T_after`` (S, A, S) or (R, S, A, S) replaces the true dynamics from step ``change_at`` on.
@@ -195,8 +216,14 @@ def _strategy(name, kw):
     except TypeError as e:  # an unknown key: name the agent and what it accepts
         import dataclasses
 
-        allowed = sorted(({f.name for f in dataclasses.fields(_STRATEGIES[name]) if f.init}
-                          | set(AGENT_OPTIONS) | set(_DERIVED.get(name, ()))) - set(_SET_BY_EXPERIMENT.get(name, ())))
+        allowed = sorted(
+            (
+                {f.name for f in dataclasses.fields(_STRATEGIES[name]) if f.init}
+                | set(AGENT_OPTIONS)
+                | set(_DERIVED.get(name, ()))
+            )
+            - set(_SET_BY_EXPERIMENT.get(name, ()))
+        )
         raise ValueError(f"parameters {sorted(kw)} of agent {name!r}: {e}; allowed: {allowed}") from None
 
 
@@ -230,15 +257,21 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
     for name, p in (params or {}).items():
         fixed = sorted(set(p) & set(_SET_BY_EXPERIMENT.get(name, ())))
         if fixed:
-            raise ValueError(f"parameters {fixed} of agent {name!r} are set by the experiment; give "
-                             f"{list(_DERIVED[name])} instead")
+            raise ValueError(
+                f"parameters {fixed} of agent {name!r} are set by the experiment; give {list(_DERIVED[name])} instead"
+            )
     params = {name: {**AGENT_PARAMS[name], **(params or {}).get(name, {})} for name in AGENT_NAMES}
     S, A = mdp.n_states, mdp.n_actions
     R = cfg.n_runs
     agent_seeds = [s[1] for s in seeds]
-    base = dict(gamma=cfg.gamma, seeds=agent_seeds, r_max=float(max(mdp.R.max(), 0.0) or 1.0),
-                planner=cfg.planner, replan_every=cfg.replan_every,
-                reward_kind="arrival" if mdp.reward_on_arrival else "state_action")
+    base = dict(
+        gamma=cfg.gamma,
+        seeds=agent_seeds,
+        r_max=float(max(mdp.R.max(), 0.0) or 1.0),
+        planner=cfg.planner,
+        replan_every=cfg.replan_every,
+        reward_kind="arrival" if mdp.reward_on_arrival else "state_action",
+    )
     p_rm, p_beb = params["R-MAX"], params["BEB"]
     m_inf = np.full((S, A), float(p_rm["m_other"]))
     m_inf[noisier_cells(mdp)] = float(p_rm["m_noisy"])
@@ -290,9 +323,17 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
     T_after, changed = _change(cfg, mdp, seeds)
     t0 = time.perf_counter()
     c0 = time.process_time()
-    res = run_agent(mdp, agent, [s[0] for s in seeds], n_steps=cfg.n_steps, reset_every=cfg.reset_every,
-                    record_every=cfg.record_every, gamma=cfg.gamma,
-                    change_at=cfg.change_at if cfg.experiment == 3 else None, T_after=T_after)
+    res = run_agent(
+        mdp,
+        agent,
+        [s[0] for s in seeds],
+        n_steps=cfg.n_steps,
+        reset_every=cfg.reset_every,
+        record_every=cfg.record_every,
+        gamma=cfg.gamma,
+        change_at=cfg.change_at if cfg.experiment == 3 else None,
+        T_after=T_after,
+    )
     res["seconds"] = time.perf_counter() - t0
     res["cpu_seconds"] = time.process_time() - c0
     res["params"] = agent.params()
@@ -318,17 +359,37 @@ def run_experiment(cfg: ExperimentConfig, mdp: FiniteMDP | None = None, seed: in
 #: The paper's Section 4 claims: (experiment, id, text, agents, kind)
 CLAIMS = [
     (1, "1a", "With correct assumptions R-MAX and BEB converge to the optimal policy", ("R-MAX", "BEB"), "converges"),
-    (1, "1b", "zeta-R-MAX and zeta-EB converge to the correct final policy without that knowledge",
-     ("zeta-R-MAX", "zeta-EB"), "converges"),
-    (1, "1c", "zeta-R-MAX and zeta-EB need only moderately more steps than R-MAX and BEB",
-     ("zeta-R-MAX", "zeta-EB"), "moderately_slower"),
+    (
+        1,
+        "1b",
+        "zeta-R-MAX and zeta-EB converge to the correct final policy without that knowledge",
+        ("zeta-R-MAX", "zeta-EB"),
+        "converges",
+    ),
+    (
+        1,
+        "1c",
+        "zeta-R-MAX and zeta-EB need only moderately more steps than R-MAX and BEB",
+        ("zeta-R-MAX", "zeta-EB"),
+        "moderately_slower",
+    ),
     (1, "1d", "epsilon-greedy does not find the optimal policy in reasonable time", ("epsilon-greedy",), "fails"),
-    (2, "2a", "With wrong priors/thresholds R-MAX and BEB do not converge to the optimal policy",
-     ("R-MAX", "BEB"), "fails"),
+    (
+        2,
+        "2a",
+        "With wrong priors/thresholds R-MAX and BEB do not converge to the optimal policy",
+        ("R-MAX", "BEB"),
+        "fails",
+    ),
     (2, "2b", "zeta-R-MAX and zeta-EB again converge to the optimal policy", ("zeta-R-MAX", "zeta-EB"), "converges"),
     (3, "3a", "After the change at step {change_at}, R-MAX and BEB cannot compensate", ("R-MAX", "BEB"), "fails"),
-    (3, "3b", "After the change, zeta-R-MAX and zeta-EB refocus and recover the optimal policy",
-     ("zeta-R-MAX", "zeta-EB"), "converges"),
+    (
+        3,
+        "3b",
+        "After the change, zeta-R-MAX and zeta-EB refocus and recover the optimal policy",
+        ("zeta-R-MAX", "zeta-EB"),
+        "converges",
+    ),
 ]
 
 
@@ -370,17 +431,26 @@ def _t_ci(x, confidence=0.95):
 def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
     """The verdict rule of :func:`evaluate_claims` in words, with ``cfg``'s numbers."""
     pct = round(100 * confidence)
-    return (f"A run's final error is its mean policy value error over the last {100 * cfg.final_window_fraction:g} % "
-            f"of the steps; 'converges' is reproduced when the {pct} % t-interval of the mean final error across "
-            f"runs lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not reproduced when it lies "
-            "above, inconclusive otherwise ('fails' is the mirror image; inconclusive with one run or V*(s_I) = 0). 'Moderately more steps': ratio of mean "
-            "settling times (first step after which the error stays below tol; never = full length) with a "
-            f"{pct} % bootstrap interval, reproduced when below {cfg.slowdown_factor:g} (and the zeta agent "
-            "converges), not reproduced when above.")
+    return (
+        f"A run's final error is its mean policy value error over the last {100 * cfg.final_window_fraction:g} % "
+        f"of the steps; 'converges' is reproduced when the {pct} % t-interval of the mean final error across "
+        f"runs lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not reproduced when it lies "
+        "above, inconclusive otherwise ('fails' is the mirror image; inconclusive with one run or V*(s_I) = 0). 'Moderately more steps': ratio of mean "
+        "settling times (first step after which the error stays below tol; never = full length) with a "
+        f"{pct} % bootstrap interval, reproduced when below {cfg.slowdown_factor:g} (and the zeta agent "
+        "converges), not reproduced when above."
+    )
 
 
-def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_error", confidence: float = 0.95,
-                    bootstrap: int = 2000, seed: int = 0) -> list[dict]:
+def evaluate_claims(
+    results: dict,
+    cfg_by_exp: dict,
+    *,
+    metric: str = "model_error",
+    confidence: float = 0.95,
+    bootstrap: int = 2000,
+    seed: int = 0,
+) -> list[dict]:
     """Score :data:`CLAIMS` on ``results[experiment][agent]`` (outputs of :func:`run_one`).
 
     * "converges": the final error (mean over the last ``final_window_fraction`` of the steps, per
@@ -409,11 +479,20 @@ def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_err
             tol = cfg.converge_tol_fraction * abs(vstar)
             fin = _final_errors(res, cfg, metric)
             m, lo, hi = _t_ci(fin, confidence)
-            row = {"agent": a, "final_error_mean": m, "ci_low": lo, "ci_high": hi, "tol": tol,
-                   "converged_runs": int((fin <= tol).sum()), "runs": int(fin.size)}
+            row = {
+                "agent": a,
+                "final_error_mean": m,
+                "ci_low": lo,
+                "ci_high": hi,
+                "tol": tol,
+                "converged_runs": int((fin <= tol).sum()),
+                "runs": int(fin.size),
+            }
             if fin.size < 2 or not tol > 0:
                 # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
-                row["note"] = "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
+                row["note"] = (
+                    "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
+                )
                 v = "inconclusive"
             elif kind == "converges":
                 v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
@@ -432,10 +511,17 @@ def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_err
                     ratios.append(t_z[i].mean() / max(t_o[j].mean(), cfg.record_every))
                 rlo, rhi = np.quantile(ratios, [(1 - confidence) / 2, (1 + confidence) / 2])
                 ratio = t_z.mean() / max(t_o.mean(), cfg.record_every)
-                row.update({"compared_with": p, "settling_mean": float(t_z.mean()),
-                            "settling_mean_original": float(t_o.mean()), "ratio": float(ratio),
-                            "ratio_ci_low": float(rlo), "ratio_ci_high": float(rhi),
-                            "factor": cfg.slowdown_factor})
+                row.update(
+                    {
+                        "compared_with": p,
+                        "settling_mean": float(t_z.mean()),
+                        "settling_mean_original": float(t_o.mean()),
+                        "ratio": float(ratio),
+                        "ratio_ci_low": float(rlo),
+                        "ratio_ci_high": float(rhi),
+                        "factor": cfg.slowdown_factor,
+                    }
+                )
                 conv = hi < tol
                 if conv and rhi <= cfg.slowdown_factor:
                     v = "reproduced"
@@ -454,13 +540,30 @@ def evaluate_claims(results: dict, cfg_by_exp: dict, *, metric: str = "model_err
             verdict = "not reproduced"
         else:
             verdict = "inconclusive"
-        out.append({"experiment": exp, "id": cid, "claim": text.format(change_at=cfg.change_at), "kind": kind, "metric": metric,
-                    "verdict": verdict, "per_agent": rows})
+        out.append(
+            {
+                "experiment": exp,
+                "id": cid,
+                "claim": text.format(change_at=cfg.change_at),
+                "kind": kind,
+                "metric": metric,
+                "verdict": verdict,
+                "per_agent": rows,
+            }
+        )
     return out
 
 
-def fit_parameters(agent_name: str, grid: dict, *, experiment: int = 1, n_runs: int = 10, n_steps: int = 1500,
-                   seed: int = 12345, mdp: FiniteMDP | None = None) -> list[dict]:
+def fit_parameters(
+    agent_name: str,
+    grid: dict,
+    *,
+    experiment: int = 1,
+    n_runs: int = 10,
+    n_steps: int = 1500,
+    seed: int = 12345,
+    mdp: FiniteMDP | None = None,
+) -> list[dict]:
     """Grid search of one agent's parameters on one experiment: the score is the mean policy value
     error (model metric) over all recorded steps (area under the curve, lower is better). The seed
     is separate from the evaluation seeds. Returns one row per grid point, best first."""
@@ -473,7 +576,13 @@ def fit_parameters(agent_name: str, grid: dict, *, experiment: int = 1, n_runs: 
         p = dict(AGENT_PARAMS[agent_name], **dict(zip(keys, values)))
         cfg = ExperimentConfig(experiment=experiment, n_runs=n_runs, n_steps=n_steps)
         res = run_one(cfg, mdp, agent_name, seed, {agent_name: p})
-        rows.append({"agent": agent_name, **p, "score": float(res["model_error"].mean()),
-                     "final": float(res["model_error"][:, -1].mean())})
+        rows.append(
+            {
+                "agent": agent_name,
+                **p,
+                "score": float(res["model_error"].mean()),
+                "final": float(res["model_error"][:, -1].mean()),
+            }
+        )
     rows.sort(key=lambda r: r["score"])
     return rows

@@ -37,12 +37,35 @@ from ._validation import as_rng, check_choice, check_int, check_real, short_repr
 from .mdp import FiniteMDP, check_transitions
 
 __all__ = [
-    "N_ROWS", "N_COLS", "START", "GOAL", "NEGATIVE", "NOISY", "ACTIONS", "READINGS",
-    "DEFAULT_INSTANCE_SEED", "DEFAULT_READING", "GAMMA",
-    "reachable", "intended", "grid_rewards", "grid_transitions", "make_gridworld", "load_instance",
-    "most_likely_path", "has_property", "PropertyShare", "property_share", "find_instance_seed",
-    "derangement", "permute_state_actions", "path_states", "change_one_path_state", "change_all_path_states",
-    "noisier_cells", "row_entropy_report",
+    "ACTIONS",
+    "DEFAULT_INSTANCE_SEED",
+    "DEFAULT_READING",
+    "GAMMA",
+    "GOAL",
+    "NEGATIVE",
+    "NOISY",
+    "N_COLS",
+    "N_ROWS",
+    "READINGS",
+    "START",
+    "PropertyShare",
+    "change_all_path_states",
+    "change_one_path_state",
+    "derangement",
+    "find_instance_seed",
+    "grid_rewards",
+    "grid_transitions",
+    "has_property",
+    "intended",
+    "load_instance",
+    "make_gridworld",
+    "most_likely_path",
+    "noisier_cells",
+    "path_states",
+    "permute_state_actions",
+    "property_share",
+    "reachable",
+    "row_entropy_report",
 ]
 
 N_ROWS = 5
@@ -90,16 +113,18 @@ def intended(s: int, a: int) -> int:
     return int(s)
 
 
-def grid_rewards(goal: int = GOAL, negative=NEGATIVE, goal_reward: float = GOAL_REWARD,
-                 negative_reward: float = NEGATIVE_REWARD) -> np.ndarray:
+def grid_rewards(
+    goal: int = GOAL, negative=NEGATIVE, goal_reward: float = GOAL_REWARD, negative_reward: float = NEGATIVE_REWARD
+) -> np.ndarray:
     R = np.zeros(N_ROWS * N_COLS)
     R[list(negative)] = negative_reward
     R[goal] = goal_reward
     return R
 
 
-def grid_transitions(rng=None, *, reading: str = DEFAULT_READING, noisy=NOISY,
-                     concentrations: tuple[float, float] | None = None) -> np.ndarray:
+def grid_transitions(
+    rng=None, *, reading: str = DEFAULT_READING, noisy=NOISY, concentrations: tuple[float, float] | None = None
+) -> np.ndarray:
     """Sample ``T`` (25, 5, 25) as described in the module docstring.
 
     ``concentrations=(noisy, other)`` overrides the ``reading``.
@@ -111,7 +136,7 @@ def grid_transitions(rng=None, *, reading: str = DEFAULT_READING, noisy=NOISY,
     gen = as_rng(rng, "rng")
     S, A = N_ROWS * N_COLS, len(ACTIONS)
     T = np.zeros((S, A, S))
-    noisy = set(int(x) for x in noisy)
+    noisy = {int(x) for x in noisy}
     for s in range(S):
         cells = reachable(s)
         conc = c_noisy if s in noisy else c_other
@@ -127,17 +152,32 @@ def grid_transitions(rng=None, *, reading: str = DEFAULT_READING, noisy=NOISY,
     return T
 
 
-def make_gridworld(instance_seed: int = DEFAULT_INSTANCE_SEED, *, reading: str = DEFAULT_READING,
-                   concentrations: tuple[float, float] | None = None) -> FiniteMDP:
+def make_gridworld(
+    instance_seed: int = DEFAULT_INSTANCE_SEED,
+    *,
+    reading: str = DEFAULT_READING,
+    concentrations: tuple[float, float] | None = None,
+) -> FiniteMDP:
     """The grid world instance drawn with ``instance_seed`` (its own seed, apart from any agent's)."""
     seed = check_int(instance_seed, "instance_seed", low=0)
     T = grid_transitions(np.random.default_rng(seed), reading=reading, concentrations=concentrations)
     conc = READINGS[reading] if concentrations is None else tuple(concentrations)
-    return FiniteMDP(T, grid_rewards(), START, {
-        "name": "lopes2012-grid", "instance_seed": seed, "reading": reading,
-        "concentration_noisy": float(conc[0]), "concentration_other": float(conc[1]),
-        "noisy": list(NOISY), "negative": list(NEGATIVE), "goal": GOAL, "shape": [N_ROWS, N_COLS],
-    })
+    return FiniteMDP(
+        T,
+        grid_rewards(),
+        START,
+        {
+            "name": "lopes2012-grid",
+            "instance_seed": seed,
+            "reading": reading,
+            "concentration_noisy": float(conc[0]),
+            "concentration_other": float(conc[1]),
+            "noisy": list(NOISY),
+            "negative": list(NEGATIVE),
+            "goal": GOAL,
+            "shape": [N_ROWS, N_COLS],
+        },
+    )
 
 
 def load_instance(path) -> FiniteMDP:
@@ -176,7 +216,9 @@ def _state_indices(x, key, path, n_states, *, scalar):
         vals = [check_int(v, key, low=0, high=n_states - 1) for v in np.atleast_1d(arr).tolist()]
     except (TypeError, ValueError):
         what = "an integer state index" if scalar else "a list of integer state indices"
-        raise ValueError(f"{key}={short_repr(x)} of instance={str(path)!r} must be {what} in 0..{n_states - 1}") from None
+        raise ValueError(
+            f"{key}={short_repr(x)} of instance={str(path)!r} must be {what} in 0..{n_states - 1}"
+        ) from None
     return vals[0] if scalar else vals
 
 
@@ -207,7 +249,7 @@ def has_property(mdp: FiniteMDP, gamma: float = GAMMA, *, noisy=None, negative=N
     goal = mdp.meta.get("goal", GOAL) if goal is None else goal
     pol = mdp.solve(gamma).policy
     path = most_likely_path(mdp, pol, stop=goal)
-    bad = set(int(x) for x in noisy) | set(int(x) for x in negative)
+    bad = {int(x) for x in noisy} | {int(x) for x in negative}
     return path[-1] == goal and not (set(path) & bad)
 
 
@@ -227,8 +269,15 @@ class PropertyShare:
     first_seed: int
 
 
-def property_share(n_instances: int = 1000, *, first_seed: int = 0, reading: str = DEFAULT_READING,
-                   gamma: float = GAMMA, confidence: float = 0.95, method: str = "clopper-pearson") -> PropertyShare:
+def property_share(
+    n_instances: int = 1000,
+    *,
+    first_seed: int = 0,
+    reading: str = DEFAULT_READING,
+    gamma: float = GAMMA,
+    confidence: float = 0.95,
+    method: str = "clopper-pearson",
+) -> PropertyShare:
     """Measure the share of instances (seeds ``first_seed .. first_seed + n - 1``) with the property."""
     from scipy.stats import binomtest
 
@@ -237,13 +286,15 @@ def property_share(n_instances: int = 1000, *, first_seed: int = 0, reading: str
     confidence = check_real(confidence, "confidence", low=0.0, high=1.0, low_open=True, high_open=True)
     method = check_choice(method, "method", ("clopper-pearson", "wilson"))
     count = sum(has_property(make_gridworld(first + i, reading=reading), gamma) for i in range(n))
-    ci = binomtest(count, n).proportion_ci(confidence_level=confidence,
-                                            method="exact" if method == "clopper-pearson" else "wilson")
+    ci = binomtest(count, n).proportion_ci(
+        confidence_level=confidence, method="exact" if method == "clopper-pearson" else "wilson"
+    )
     return PropertyShare(int(count), n, count / n, float(ci.low), float(ci.high), confidence, method, reading, first)
 
 
-def find_instance_seed(first_seed: int = 0, reading: str = DEFAULT_READING, gamma: float = GAMMA,
-                       max_tries: int = 10_000) -> int:
+def find_instance_seed(
+    first_seed: int = 0, reading: str = DEFAULT_READING, gamma: float = GAMMA, max_tries: int = 10_000
+) -> int:
     """The first seed ``>= first_seed`` whose instance has the property."""
     first = check_int(first_seed, "first_seed", low=0)
     for seed in range(first, first + check_int(max_tries, "max_tries", low=1)):
@@ -277,15 +328,18 @@ def path_states(mdp: FiniteMDP, gamma: float = GAMMA, include_goal: bool = False
     """The states experiment 3 may change; a ValueError when there are none or the rows of a state
     cannot be permuted among its actions (fewer than 2 actions)."""
     if mdp.n_actions < 2:
-        raise ValueError(f"instance has n_actions={mdp.n_actions}: experiment 3's change permutes a state's rows "
-                         "among its actions and needs at least 2")
+        raise ValueError(
+            f"instance has n_actions={mdp.n_actions}: experiment 3's change permutes a state's rows "
+            "among its actions and needs at least 2"
+        )
     pol = mdp.solve(gamma).policy
     goal = mdp.meta.get("goal")
     path = most_likely_path(mdp, pol, stop=goal)
     states = [s for s in dict.fromkeys(path) if include_goal or s != goal]
     if not states:
-        raise ValueError(f"instance's optimal path {path} has no state besides the goal {goal}: experiment 3 has "
-                         "nothing to change")
+        raise ValueError(
+            f"instance's optimal path {path} has no state besides the goal {goal}: experiment 3 has nothing to change"
+        )
     return states
 
 

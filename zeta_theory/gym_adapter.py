@@ -73,8 +73,9 @@ def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
         isd[int(obs)] = 1.0
     start = int(np.argmax(isd))
     spec = getattr(env, "spec", None)
-    return FiniteMDP(T, R, start, {"name": getattr(spec, "id", type(u).__name__), "isd": isd.tolist(),
-                                   "terminal": sorted(terminal)})
+    return FiniteMDP(
+        T, R, start, {"name": getattr(spec, "id", type(u).__name__), "isd": isd.tolist(), "terminal": sorted(terminal)}
+    )
 
 
 def _instances(env, n_runs, make_kwargs):
@@ -86,15 +87,27 @@ def _instances(env, n_runs, make_kwargs):
         raise ValueError(f"make_kwargs={make_kwargs!r} apply to an env id only; env={env!r} is already made")
     spec = getattr(env, "spec", None)
     if n_runs > 1 and spec is None:
-        raise ValueError(f"env={env!r} has no spec to make the other {n_runs - 1} runs' instances from; "
-                         "pass its id (and make_kwargs) instead")
+        raise ValueError(
+            f"env={env!r} has no spec to make the other {n_runs - 1} runs' instances from; "
+            "pass its id (and make_kwargs) instead"
+        )
     import gymnasium as gym
 
     return [env] + [gym.make(spec) for _ in range(n_runs - 1)]
 
 
-def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed: int = 0, gamma: float = 0.95,
-            record_every: int = 100, make_kwargs: dict | None = None, **agent_kwargs) -> dict:
+def run_gym(
+    env,
+    strategy_factory,
+    *,
+    n_runs: int = 1,
+    n_steps: int = 1000,
+    seed: int = 0,
+    gamma: float = 0.95,
+    record_every: int = 100,
+    make_kwargs: dict | None = None,
+    **agent_kwargs,
+) -> dict:
     """Run ``n_runs`` agents (``strategy_factory()`` gives each agent's strategy; the runs are in
     lockstep in one :class:`LockstepAgent`) on their own instances of ``env`` for ``n_steps``
     steps, resetting at the end of each episode (termination or truncation).
@@ -121,8 +134,16 @@ def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed
     strategy = strategy_factory()
     if not isinstance(strategy, Strategy):
         raise TypeError("strategy_factory() must return a Strategy")
-    agent = LockstepAgent(S, A, strategy, gamma=gamma, seeds=[x[1] for x in run_seeds],
-                          reward_kind="state_action", r_max=float(max(mdp.R.max(), 0.0) or 1.0), **agent_kwargs)
+    agent = LockstepAgent(
+        S,
+        A,
+        strategy,
+        gamma=gamma,
+        seeds=[x[1] for x in run_seeds],
+        reward_kind="state_action",
+        r_max=float(max(mdp.R.max(), 0.0) or 1.0),
+        **agent_kwargs,
+    )
     opt = mdp.solve(gamma)
     v_star = float(isd @ opt.V)
     states = np.array([int(e.reset(seed=int(x[0].generate_state(1)[0]))[0]) for e, x in zip(envs, run_seeds)])
@@ -157,5 +178,11 @@ def run_gym(env, strategy_factory, *, n_runs: int = 1, n_steps: int = 1000, seed
             nxt[i] = int(envs[i].reset()[0])
         states = nxt
     record()
-    return {"mdp": mdp, "steps": np.asarray(steps), "model_error": np.stack(model_err, axis=1),
-            "agent_error": np.stack(agent_err, axis=1), "returns": returns, "v_star": v_star}
+    return {
+        "mdp": mdp,
+        "steps": np.asarray(steps),
+        "model_error": np.stack(model_err, axis=1),
+        "agent_error": np.stack(agent_err, axis=1),
+        "returns": returns,
+        "v_star": v_star,
+    }

@@ -17,7 +17,7 @@ import numpy as np
 
 from ._validation import _as_float_array, check_counts, short_repr
 
-__all__ = ["Learner", "DirichletLearner", "loo_losses", "generic_loo_losses", "check_learner_object"]
+__all__ = ["DirichletLearner", "Learner", "check_learner_object", "generic_loo_losses", "loo_losses"]
 
 
 @runtime_checkable
@@ -91,8 +91,10 @@ class DirichletLearner:
         if a.ndim == 0:
             return np.full(n_successors, float(a))
         if a.shape[0] != n_successors:
-            raise ValueError(f"prior={short_repr(self.prior)} has length {a.shape[0]}, "
-                             f"must be a scalar or have length S={n_successors} (the number of successors)")
+            raise ValueError(
+                f"prior={short_repr(self.prior)} has length {a.shape[0]}, "
+                f"must be a scalar or have length S={n_successors} (the number of successors)"
+            )
         return a
 
     def _a(self, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -150,8 +152,10 @@ def generic_loo_losses(counts: np.ndarray, learner: Any) -> np.ndarray:
     reduced = counts[..., None, :] - np.where(present[..., :, None], eye, 0.0)
     probs = np.asarray(learner.predict(reduced), dtype=np.float64)
     if probs.shape != reduced.shape:
-        raise ValueError(f"learner.predict returned shape {probs.shape} for counts of shape {reduced.shape}; "
-                         "it must return a distribution over the last axis with the same shape")
+        raise ValueError(
+            f"learner.predict returned shape {probs.shape} for counts of shape {reduced.shape}; "
+            "it must return a distribution over the last axis with the same shape"
+        )
     p_self = np.diagonal(probs, axis1=-2, axis2=-1)
     return np.where(present, _neg_log(p_self), np.nan)
 

@@ -15,7 +15,6 @@ Conventions
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,9 +25,9 @@ __all__ = [
     "FiniteMDP",
     "check_transitions",
     "expected_rewards",
-    "policy_matrix",
-    "policy_evaluation",
     "iterative_policy_evaluation",
+    "policy_evaluation",
+    "policy_matrix",
     "random_mdp",
 ]
 
@@ -53,8 +52,9 @@ def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: 
     if arr.ndim < 3:
         raise ValueError(f"{name}={short_repr(T)} must have shape (S, A, S), got shape {arr.shape}")
     if arr.shape[-1] != arr.shape[-3]:
-        raise ValueError(f"{name}={short_repr(T)} must have shape (S, A, S) with matching state axes, "
-                         f"got shape {arr.shape}")
+        raise ValueError(
+            f"{name}={short_repr(T)} must have shape (S, A, S) with matching state axes, got shape {arr.shape}"
+        )
     if arr.shape[-1] == 0 or arr.shape[-2] == 0:
         raise ValueError(f"{name}={short_repr(T)} must have at least one state and one action, got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -140,7 +140,9 @@ def policy_evaluation(T: np.ndarray, r: np.ndarray, policy: np.ndarray, gamma: f
     return np.linalg.solve(M, np.broadcast_to(rp, batch + (S,))[..., None])[..., 0]
 
 
-def iterative_policy_evaluation(T, r, policy, gamma: float, *, tol: float = 1e-12, max_iter: int = 100_000) -> np.ndarray:
+def iterative_policy_evaluation(
+    T, r, policy, gamma: float, *, tol: float = 1e-12, max_iter: int = 100_000
+) -> np.ndarray:
     """Iterative evaluation ``V <- r_pi + gamma P_pi V`` until the sup-norm change is below ``tol``.
 
     A slow, definition-literal oracle for :func:`policy_evaluation`.
@@ -189,10 +191,14 @@ class FiniteMDP:
         except (TypeError, ValueError):
             raise TypeError(f"R={short_repr(self.R)} must be an array of real numbers") from None
         if R.shape not in ((S,), (S, A)):
-            raise ValueError(f"R={short_repr(self.R)} must have shape ({S},) or ({S}, {A}) to match T, got shape {R.shape}")
+            raise ValueError(
+                f"R={short_repr(self.R)} must have shape ({S},) or ({S}, {A}) to match T, got shape {R.shape}"
+            )
         if not np.isfinite(R).all() or (R.size and np.abs(R).max() > MAX_ABS_REWARD):
-            raise ValueError(f"R={short_repr(self.R)} must be finite and at most {MAX_ABS_REWARD:g} in magnitude "
-                             "(values are summed over the discounted horizon)")
+            raise ValueError(
+                f"R={short_repr(self.R)} must be finite and at most {MAX_ABS_REWARD:g} in magnitude "
+                "(values are summed over the discounted horizon)"
+            )
         start = check_int(self.start, "start", low=0, high=S - 1)
         T = T.copy()
         T.setflags(write=False)
@@ -237,7 +243,7 @@ class FiniteMDP:
 
         return policy_iteration(self.T, self.r, gamma, **kwargs)
 
-    def with_transitions(self, T) -> "FiniteMDP":
+    def with_transitions(self, T) -> FiniteMDP:
         return FiniteMDP(T, self.R, self.start, self.meta)
 
     def sample_next(self, s, a, u) -> np.ndarray:
@@ -246,8 +252,17 @@ class FiniteMDP:
         return np.minimum((cdf < np.asarray(u)[..., None]).sum(axis=-1), self.n_states - 1)
 
 
-def random_mdp(n_states: int, n_actions: int, *, concentration: float = 1.0, n_successors: int | None = None,
-               reward: str = "state", reward_scale: float = 1.0, start: int = 0, rng=None) -> FiniteMDP:
+def random_mdp(
+    n_states: int,
+    n_actions: int,
+    *,
+    concentration: float = 1.0,
+    n_successors: int | None = None,
+    reward: str = "state",
+    reward_scale: float = 1.0,
+    start: int = 0,
+    rng=None,
+) -> FiniteMDP:
     """A random MDP with Dirichlet transition rows.
 
     Each row ``T[s, a]`` is ``Dirichlet(concentration)`` over ``n_successors`` successors drawn

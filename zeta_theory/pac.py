@@ -53,11 +53,30 @@ from .mdp import FiniteMDP, random_mdp
 from .planning import _policy_values, policy_iteration
 
 __all__ = [
-    "accuracy_eps", "GAMMA", "EPS_FRACTION", "CONCENTRATION", "MAX_SUCCESSORS", "HORIZON_PER_PAIR", "MIN_HORIZON",
-    "LATE_FRACTION", "LEVEL_TOL", "AGENTS", "DEFAULT_AGENT_PARAMS",
-    "is_communicating", "pac_mdp", "row_varentropies", "zeta_floors", "horizon_for", "late_increase",
-    "levelled_off", "PACRun", "measure_sample_complexity", "make_agent", "instance_seeds", "run_instance",
+    "AGENTS",
+    "CONCENTRATION",
+    "DEFAULT_AGENT_PARAMS",
+    "EPS_FRACTION",
+    "GAMMA",
+    "HORIZON_PER_PAIR",
+    "LATE_FRACTION",
+    "LEVEL_TOL",
+    "MAX_SUCCESSORS",
+    "MIN_HORIZON",
+    "PACRun",
+    "accuracy_eps",
+    "horizon_for",
+    "instance_seeds",
+    "is_communicating",
+    "late_increase",
+    "levelled_off",
+    "make_agent",
+    "measure_sample_complexity",
+    "pac_mdp",
     "phase_point",
+    "row_varentropies",
+    "run_instance",
+    "zeta_floors",
 ]
 
 GAMMA = 0.9
@@ -95,8 +114,15 @@ def is_communicating(T: np.ndarray) -> bool:
     return n == 1
 
 
-def pac_mdp(n_states: int, n_actions: int, *, rng=None, concentration: float = CONCENTRATION,
-            max_successors: int = MAX_SUCCESSORS, max_draws: int = 1000) -> FiniteMDP:
+def pac_mdp(
+    n_states: int,
+    n_actions: int,
+    *,
+    rng=None,
+    concentration: float = CONCENTRATION,
+    max_successors: int = MAX_SUCCESSORS,
+    max_draws: int = 1000,
+) -> FiniteMDP:
     """A communicating random MDP of the sweep (see the module docstring); redrawn until its
     support graph is strongly connected (at most ``max_draws`` draws, else ValueError)."""
     S = check_int(n_states, "n_states", low=1)
@@ -131,8 +157,7 @@ def zeta_floors(T: np.ndarray, alpha: float, margin: str = "paper") -> np.ndarra
     return alpha * np.sqrt((2.0 if margin == "eq12" else 1.0) * row_varentropies(T))
 
 
-def horizon_for(n_states: int, n_actions: int, *, per_pair: int = HORIZON_PER_PAIR,
-                minimum: int = MIN_HORIZON) -> int:
+def horizon_for(n_states: int, n_actions: int, *, per_pair: int = HORIZON_PER_PAIR, minimum: int = MIN_HORIZON) -> int:
     """``max(minimum, per_pair * S * A)`` steps."""
     S = check_int(n_states, "n_states", low=1)
     A = check_int(n_actions, "n_actions", low=1)
@@ -150,8 +175,10 @@ def late_increase(curve: np.ndarray, steps: np.ndarray, *, late_fraction: float 
     curve = np.atleast_2d(np.asarray(curve, dtype=np.float64))
     steps = np.asarray(steps)
     if steps.ndim != 1 or steps.size != curve.shape[-1] or steps.size < 2:
-        raise ValueError(f"steps of shape {steps.shape} must be one-dimensional, match curve's last axis "
-                         f"{curve.shape[-1]} and hold at least 2 checkpoints")
+        raise ValueError(
+            f"steps of shape {steps.shape} must be one-dimensional, match curve's last axis "
+            f"{curve.shape[-1]} and hold at least 2 checkpoints"
+        )
     if np.any(np.diff(steps) <= 0):
         raise ValueError("steps must be strictly increasing")
     late_fraction = check_real(late_fraction, "late_fraction", low=0.0, high=1.0, low_open=True, high_open=True)
@@ -166,8 +193,9 @@ def late_increase(curve: np.ndarray, steps: np.ndarray, *, late_fraction: float 
         return np.where(final > 0, inc / np.where(final > 0, final, 1.0), 0.0)
 
 
-def levelled_off(curve: np.ndarray, steps: np.ndarray, *, late_fraction: float = LATE_FRACTION,
-                 tol: float = LEVEL_TOL) -> np.ndarray:
+def levelled_off(
+    curve: np.ndarray, steps: np.ndarray, *, late_fraction: float = LATE_FRACTION, tol: float = LEVEL_TOL
+) -> np.ndarray:
     """Per run: the count added over the last ``late_fraction`` of the horizon is at most ``tol``
     times the final count (a count growing at a constant rate adds ``late_fraction`` of it)."""
     tol = check_real(tol, "tol", low=0.0, high=1.0)
@@ -205,9 +233,17 @@ def _values(T, r, policy, gamma, eye):
     return _policy_values(T[si, policy], r[si, policy], gamma, eye)
 
 
-def measure_sample_complexity(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *, horizon: int,
-                              gamma: float = GAMMA, eps: float | None = None,
-                              n_checkpoints: int = N_CHECKPOINTS, track_known: bool = True) -> PACRun:
+def measure_sample_complexity(
+    mdp: FiniteMDP,
+    agent: LockstepAgent,
+    env_seeds,
+    *,
+    horizon: int,
+    gamma: float = GAMMA,
+    eps: float | None = None,
+    n_checkpoints: int = N_CHECKPOINTS,
+    track_known: bool = True,
+) -> PACRun:
     """Run ``agent``'s R runs for ``horizon`` steps on ``mdp`` and count non-eps-optimal steps.
 
     At step t the agent's policy ``pi_t`` (planned from the data before t) and the state ``s_t``
@@ -272,8 +308,16 @@ def measure_sample_complexity(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *
             became = np.nonzero(unk[ri, states, a] & ~unk_new[ri, states, a])[0]
             for i in became:
                 s_i, a_i = int(states[i]), int(a[i])
-                events.append({"run": int(i), "step": t, "s": s_i, "a": a_i, "n": int(agent.n[i, s_i, a_i]),
-                               "l1_error": float(np.abs(agent.T_hat[i, s_i, a_i] - T[s_i, a_i]).sum())})
+                events.append(
+                    {
+                        "run": int(i),
+                        "step": t,
+                        "s": s_i,
+                        "a": a_i,
+                        "n": int(agent.n[i, s_i, a_i]),
+                        "l1_error": float(np.abs(agent.T_hat[i, s_i, a_i] - T[s_i, a_i]).sum()),
+                    }
+                )
             ever_known |= ~unk_new
             unk = unk_new
         states = s_next
@@ -281,23 +325,47 @@ def measure_sample_complexity(mdp: FiniteMDP, agent: LockstepAgent, env_seeds, *
             curve[:, ci] = count
             ci += 1
     final_unk = agent.strategy.unknown(agent)
-    return PACRun(steps=steps, curve=curve, sample_complexity=count.copy(), known_events=events,
-                  known_share=None if final_unk is None else (~final_unk).reshape(R, -1).mean(-1),
-                  known_end=None if final_unk is None else ~final_unk,
-                  ever_known=ever_known, visits=agent.n.copy(), n_evaluations=int(n_eval),
-                  seconds=time.perf_counter() - t0)
+    return PACRun(
+        steps=steps,
+        curve=curve,
+        sample_complexity=count.copy(),
+        known_events=events,
+        known_share=None if final_unk is None else (~final_unk).reshape(R, -1).mean(-1),
+        known_end=None if final_unk is None else ~final_unk,
+        ever_known=ever_known,
+        visits=agent.n.copy(),
+        n_evaluations=int(n_eval),
+        seconds=time.perf_counter() - t0,
+    )
 
 
 # ----------------------------------------------------------------------------------- agents, tasks
-def make_agent(name: str, n_states: int, n_actions: int, seeds, *, gamma: float = GAMMA,
-               params: dict | None = None, replan_every: int = 1) -> LockstepAgent:
+def make_agent(
+    name: str,
+    n_states: int,
+    n_actions: int,
+    seeds,
+    *,
+    gamma: float = GAMMA,
+    params: dict | None = None,
+    replan_every: int = 1,
+) -> LockstepAgent:
     """``"R-MAX"`` or ``"zeta-R-MAX"`` with :data:`DEFAULT_AGENT_PARAMS` updated by ``params``;
     r_max = 1 (the largest reward), optimism by the absorbing state, policy-iteration planner."""
     name = check_choice(name, "agent", AGENTS)
     p = {**DEFAULT_AGENT_PARAMS[name], **(params or {})}
     strat = RMax(**p) if name == "R-MAX" else ZetaRMax(**p)
-    return LockstepAgent(n_states, n_actions, strat, gamma=gamma, seeds=seeds, r_max=1.0, planner="pi",
-                         replan_every=replan_every, reward_kind="arrival")
+    return LockstepAgent(
+        n_states,
+        n_actions,
+        strat,
+        gamma=gamma,
+        seeds=seeds,
+        r_max=1.0,
+        planner="pi",
+        replan_every=replan_every,
+        reward_kind="arrival",
+    )
 
 
 def accuracy_eps(eps_fraction: float = EPS_FRACTION, gamma: float = GAMMA) -> float:
@@ -315,8 +383,20 @@ def instance_seeds(seed: int, n_states: int, n_actions: int, instance: int, n_ru
     return kids[0], [p[0] for p in pairs], [p[1] for p in pairs]
 
 
-def _simulate(n_states, n_actions, instance, agent_name, params, *, seed, n_runs, gamma, eps_fraction, horizon,
-              n_checkpoints=N_CHECKPOINTS):
+def _simulate(
+    n_states,
+    n_actions,
+    instance,
+    agent_name,
+    params,
+    *,
+    seed,
+    n_runs,
+    gamma,
+    eps_fraction,
+    horizon,
+    n_checkpoints=N_CHECKPOINTS,
+):
     """Instance ``instance`` of size (S, A), the agent's ``n_runs`` lockstep runs on it, measured:
     ``(S, A, n_runs, eps, mdp, agent, PACRun)``; ``horizon`` may be a function of (S, A)."""
     S = check_int(n_states, "n_states", low=2)
@@ -327,34 +407,67 @@ def _simulate(n_states, n_actions, instance, agent_name, params, *, seed, n_runs
     mdp_seed, env_seeds, agent_seeds = instance_seeds(seed, S, A, instance, n_runs)
     mdp = pac_mdp(S, A, rng=np.random.default_rng(mdp_seed))
     agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params)
-    res = measure_sample_complexity(mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps,
-                                    n_checkpoints=n_checkpoints)
+    res = measure_sample_complexity(mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps, n_checkpoints=n_checkpoints)
     return S, A, n_runs, H, eps, mdp, agent, res
 
 
-def run_instance(n_states: int, n_actions: int, instance: int, agent_name: str, *, seed: int = 0,
-                 n_runs: int = 4, gamma: float = GAMMA, eps_fraction: float = EPS_FRACTION,
-                 horizon_per_pair: int = HORIZON_PER_PAIR, min_horizon: int = MIN_HORIZON,
-                 params: dict | None = None, n_checkpoints: int = N_CHECKPOINTS,
-                 late_fraction: float = LATE_FRACTION, level_tol: float = LEVEL_TOL) -> dict:
+def run_instance(
+    n_states: int,
+    n_actions: int,
+    instance: int,
+    agent_name: str,
+    *,
+    seed: int = 0,
+    n_runs: int = 4,
+    gamma: float = GAMMA,
+    eps_fraction: float = EPS_FRACTION,
+    horizon_per_pair: int = HORIZON_PER_PAIR,
+    min_horizon: int = MIN_HORIZON,
+    params: dict | None = None,
+    n_checkpoints: int = N_CHECKPOINTS,
+    late_fraction: float = LATE_FRACTION,
+    level_tol: float = LEVEL_TOL,
+) -> dict:
     """One task of the sweep: one agent's ``n_runs`` lockstep runs on instance ``instance`` of size
     (S, A). Returns a plain dict (picklable, JSON-ready) with every parameter that ran."""
     S, A, n_runs, H, eps, mdp, agent, res = _simulate(
-        n_states, n_actions, instance, agent_name, params, seed=seed, n_runs=n_runs, gamma=gamma,
-        eps_fraction=eps_fraction, n_checkpoints=n_checkpoints,
-        horizon=lambda S, A: horizon_for(S, A, per_pair=horizon_per_pair, minimum=min_horizon))
+        n_states,
+        n_actions,
+        instance,
+        agent_name,
+        params,
+        seed=seed,
+        n_runs=n_runs,
+        gamma=gamma,
+        eps_fraction=eps_fraction,
+        n_checkpoints=n_checkpoints,
+        horizon=lambda S, A: horizon_for(S, A, per_pair=horizon_per_pair, minimum=min_horizon),
+    )
     late = late_increase(res.curve, res.steps, late_fraction=late_fraction)
     out = {
-        "n_states": S, "n_actions": A, "instance": int(instance), "agent": agent_name, "seed": seed,
-        "n_runs": n_runs, "horizon": H, "gamma": gamma, "eps": eps, "eps_fraction": float(eps_fraction),
-        "late_fraction": late_fraction, "level_tol": level_tol,
-        "params": agent.params(), "mdp_meta": dict(mdp.meta),
-        "sample_complexity": res.sample_complexity.tolist(), "late_increase": late.tolist(),
+        "n_states": S,
+        "n_actions": A,
+        "instance": int(instance),
+        "agent": agent_name,
+        "seed": seed,
+        "n_runs": n_runs,
+        "horizon": H,
+        "gamma": gamma,
+        "eps": eps,
+        "eps_fraction": float(eps_fraction),
+        "late_fraction": late_fraction,
+        "level_tol": level_tol,
+        "params": agent.params(),
+        "mdp_meta": dict(mdp.meta),
+        "sample_complexity": res.sample_complexity.tolist(),
+        "late_increase": late.tolist(),
         "levelled_off": (late <= level_tol).tolist(),
-        "steps": res.steps.tolist(), "curve": res.curve.tolist(),
+        "steps": res.steps.tolist(),
+        "curve": res.curve.tolist(),
         "known_events": res.known_events,
         "known_share": None if res.known_share is None else res.known_share.tolist(),
-        "n_evaluations": res.n_evaluations, "seconds": res.seconds,
+        "n_evaluations": res.n_evaluations,
+        "seconds": res.seconds,
     }
     if agent_name == "zeta-R-MAX":
         floors = zeta_floors(mdp.T, agent.strategy.alpha, agent.strategy.margin)
@@ -363,30 +476,64 @@ def run_instance(n_states: int, n_actions: int, instance: int, agent_name: str, 
     return out
 
 
-def phase_point(m: float, alpha: float, *, n_states: int = 10, n_actions: int = 4, instance: int = 0,
-                seed: int = 0, n_runs: int = 4, gamma: float = GAMMA, eps_fraction: float = EPS_FRACTION,
-                horizon: int = 4000, k: int = 10, learner_prior: float = 0.01) -> dict:
+def phase_point(
+    m: float,
+    alpha: float,
+    *,
+    n_states: int = 10,
+    n_actions: int = 4,
+    instance: int = 0,
+    seed: int = 0,
+    n_runs: int = 4,
+    gamma: float = GAMMA,
+    eps_fraction: float = EPS_FRACTION,
+    horizon: int = 4000,
+    k: int = 10,
+    learner_prior: float = 0.01,
+) -> dict:
     """One cell of the (m, alpha) phase diagram: zeta-R-MAX with threshold ``m`` and margin weight
     ``alpha`` on one instance. Returns, per pair, the predicted floor ``alpha*sqrt(varentropy)``
     and whether it was ever known and known at the end (in any run), the share of pairs ever known and known at the end,
     and the sample complexity of each run."""
     m = check_real(m, "m", low=0.0, low_open=True)
     alpha = check_real(alpha, "alpha", low=0.0)
-    S, A, n_runs, horizon, eps, mdp, agent, res = _simulate(
-        n_states, n_actions, instance, "zeta-R-MAX", {"m": m, "alpha": alpha, "k": k, "learner_prior": learner_prior},
-        seed=seed, n_runs=n_runs, gamma=gamma, eps_fraction=eps_fraction, horizon=horizon)
+    S, A, n_runs, horizon, eps, mdp, _agent, res = _simulate(
+        n_states,
+        n_actions,
+        instance,
+        "zeta-R-MAX",
+        {"m": m, "alpha": alpha, "k": k, "learner_prior": learner_prior},
+        seed=seed,
+        n_runs=n_runs,
+        gamma=gamma,
+        eps_fraction=eps_fraction,
+        horizon=horizon,
+    )
     floors = zeta_floors(mdp.T, alpha)
     late = late_increase(res.curve, res.steps)
     return {
-        "m": m, "alpha": alpha, "n_states": S, "n_actions": A, "instance": instance, "seed": seed,
-        "n_runs": n_runs, "horizon": horizon, "gamma": gamma, "eps": eps, "k": k, "learner_prior": learner_prior,
-        "floor": floors.tolist(), "ever_known_any_run": res.ever_known.any(axis=0).tolist(),
+        "m": m,
+        "alpha": alpha,
+        "n_states": S,
+        "n_actions": A,
+        "instance": instance,
+        "seed": seed,
+        "n_runs": n_runs,
+        "horizon": horizon,
+        "gamma": gamma,
+        "eps": eps,
+        "k": k,
+        "learner_prior": learner_prior,
+        "floor": floors.tolist(),
+        "ever_known_any_run": res.ever_known.any(axis=0).tolist(),
         "known_end_any_run": res.known_end.any(axis=0).tolist(),
-        "known_end": res.known_end.tolist(), "visits": res.visits.astype(np.int64).tolist(),
+        "known_end": res.known_end.tolist(),
+        "visits": res.visits.astype(np.int64).tolist(),
         "ever_known_share": float(res.ever_known.mean()),
         "known_share_end": float(res.known_share.mean()),
         "predicted_known_share": float((floors < m).mean()),
         "min_visits": float(res.visits.min()),
-        "sample_complexity": res.sample_complexity.tolist(), "late_increase": late.tolist(),
+        "sample_complexity": res.sample_complexity.tolist(),
+        "late_increase": late.tolist(),
         "seconds": res.seconds,
     }

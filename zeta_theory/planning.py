@@ -20,7 +20,7 @@ import numpy as np
 
 from ._validation import check_int, check_real
 
-__all__ = ["PlanResult", "bellman_q", "greedy", "value_iteration", "policy_iteration", "backward_induction"]
+__all__ = ["PlanResult", "backward_induction", "bellman_q", "greedy", "policy_iteration", "value_iteration"]
 
 
 @dataclass(frozen=True)
@@ -168,10 +168,17 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
             policy = np.array(np.broadcast_to(p0, batch + (S,)), dtype=np.intp).reshape(B, S)
         except ValueError:
             raise ValueError(f"policy0 of shape {p0.shape} must broadcast to {batch + (S,)}") from None
-    V, Q, policy, residual, n, converged = _pi_core(Tb, rb, gamma, policy, np.zeros((B, S)), np.ones(B, dtype=bool),
-                                                    np.eye(S), max_iter, tol)
-    return PlanResult(V.reshape(batch + (S,)), Q.reshape(batch + (S, A)), policy.reshape(batch + (S,)),
-                      residual.reshape(batch), n, converged)
+    V, Q, policy, residual, n, converged = _pi_core(
+        Tb, rb, gamma, policy, np.zeros((B, S)), np.ones(B, dtype=bool), np.eye(S), max_iter, tol
+    )
+    return PlanResult(
+        V.reshape(batch + (S,)),
+        Q.reshape(batch + (S, A)),
+        policy.reshape(batch + (S,)),
+        residual.reshape(batch),
+        n,
+        converged,
+    )
 
 
 def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=None, rp0=None, residual=True):
@@ -179,7 +186,7 @@ def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=
     are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False. ``P0``,
     ``rp0``: optional rows and rewards (B, S, S) / (B, S) of the initial ``policy`` (the caller
     has them already). ``residual=False`` skips the final residual (None is returned)."""
-    B, S, A = rb.shape
+    B, S, _A = rb.shape
     bi = np.arange(B)[:, None]
     si = np.arange(S)[None, :]
     idx = np.nonzero(stale)[0]

@@ -11,8 +11,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["PredictOnlyDirichlet", "literal_loo_losses", "literal_cv_loss", "literal_cv_variance", "literal_zeta_hat",
-           "literal_insample_loss"]
+__all__ = [
+    "PredictOnlyDirichlet",
+    "literal_cv_loss",
+    "literal_cv_variance",
+    "literal_insample_loss",
+    "literal_loo_losses",
+    "literal_zeta_hat",
+]
 
 
 def _fit(seq: np.ndarray, n_successors: int) -> np.ndarray:

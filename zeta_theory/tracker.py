@@ -54,8 +54,18 @@ class ProgressTracker:
         (maximum-likelihood learner); zeta_hat is NaN where both CVs are infinite.
     """
 
-    def __init__(self, n_states: int, n_actions: int, n_successors: int | None, k: int, learner: Any,
-                 alpha: float = 0.0, *, margin: str = "paper", n_runs: int | None = None):
+    def __init__(
+        self,
+        n_states: int,
+        n_actions: int,
+        n_successors: int | None,
+        k: int,
+        learner: Any,
+        alpha: float = 0.0,
+        *,
+        margin: str = "paper",
+        n_runs: int | None = None,
+    ):
         S = check_int(n_states, "n_states", low=1)
         A = check_int(n_actions, "n_actions", low=1)
         Sp = S if n_successors is None else check_int(n_successors, "n_successors", low=1)
