@@ -28,11 +28,11 @@ import time
 
 import numpy as np
 
-from zeta_theory.agents import AGENT_NAMES
-from zeta_theory.experiments import ExperimentConfig, experiment_agents, run_agent, run_seeds
-from zeta_theory.gridworld import make_gridworld
-from zeta_theory.mdp import random_mdp
-from zeta_theory.planning import value_iteration
+from zeta_theory.rl.agents import AGENT_NAMES
+from zeta_theory.rl.experiments import ExperimentConfig, experiment_agents, run_agent, run_seeds
+from zeta_theory.rl.gridworld import make_gridworld
+from zeta_theory.rl.mdp import random_mdp
+from zeta_theory.rl.planning import value_iteration
 
 
 def bench_lockstep(n_runs=20, n_steps=3000):
@@ -124,8 +124,8 @@ def bench_vi(n_mdps=200, repeats=3):
         pols.append(np.asarray(vi.policy))
     # its stopping rule bounds the span of the last change, so its V may be off by a constant:
     # compare the exact values of its greedy policies with the optimum instead
-    from zeta_theory.mdp import policy_evaluation
-    from zeta_theory.planning import policy_iteration
+    from zeta_theory.rl.mdp import policy_evaluation
+    from zeta_theory.rl.planning import policy_iteration
 
     gap = np.abs(policy_evaluation(T, r, np.stack(pols), gamma) - policy_iteration(T, r, gamma).V).max()
     print(
@@ -139,7 +139,7 @@ def bench_figure1(workers=2, serial=True, extra=()):
     import argparse as ap
     import json
 
-    from verify.experiments_cli import configure_parser, run
+    from verify.cli.experiments import configure_parser, run
 
     out = {}
     for w in [workers, 1] if serial else [workers]:

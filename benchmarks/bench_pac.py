@@ -20,7 +20,7 @@ import numpy as np
 
 
 def bench_evaluation(sizes, n_actions, n_runs, steps):
-    from zeta_theory import pac
+    from zeta_theory.rl import pac
 
     rows = []
     for S in sizes:
@@ -57,8 +57,8 @@ def bench_evaluation(sizes, n_actions, n_runs, steps):
 
 
 def bench_workers():
-    from verify import lemma4
-    from verify.execution import executor
+    from verify.claims import lemma4
+    from verify.running.execution import executor
 
     b = lemma4.PACBudget(
         "bench",

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from verify.cases import Budget, Case
-from verify.checks import run_checks
+from verify.claims.lemmas import run_checks
 from verify.stats import clopper_pearson
 from zeta_theory.reference import PredictOnlyDirichlet as PlainDirichlet
 

@@ -31,17 +31,17 @@ save(
 
 Lemma 1 of Lopes et al. (NIPS 2012) says that for a Dirichlet learner in a stationary environment
 the mean learning progress $\\langle\\hat\\zeta\\rangle = \\langle CV(D^{-k}) - CV(D)\\rangle$ is $O(1/n^2)$.
-The toolkit also checks a sharper, derived prediction (DESIGN §2): with support size $S_+$ and
+The toolkit also checks a sharper, derived prediction (docs/choices.md §2): with support size $S_+$ and
 pseudo-counts $a_j$,
 
 $$n^2\\langle\\hat\\zeta\\rangle \\to k\\,C_1,\\qquad C_1 = \\frac{S_+ - 1}{2} + \\sum_{j:\\,p_j = 0} a_j .$$
 
-Every number below comes from `verify.checks.check_lemma1` (exact binomial-marginal means, any n),
-called through `verify.figures.lemma1_constant_table`. The notebook only picks the parameters.
+Every number below comes from `verify.claims.lemmas.check_lemma1` (exact binomial-marginal means, any n),
+called through `verify.reporting.figures.lemma1_constant_table`. The notebook only picks the parameters.
 `ZETA_NOTEBOOK_BUDGET=smoke` (used by the test suite) runs a smaller grid."""),
         code("""from IPython.display import Image, display
 
-from verify.figures import format_table, lemma1_constant_table, notebook_budget, plot_lemma1_constant, to_png
+from verify.reporting.figures import format_table, lemma1_constant_table, notebook_budget, plot_lemma1_constant, to_png
 
 budget = notebook_budget()
 if budget == "smoke":
@@ -69,19 +69,19 @@ save(
         md("""# 02 — The variance bound and calibration: eqs. 11-12 and Lemma 3
 
 * eq. 11: $\\mathrm{Var}_D\\,CV(D) \\le \\nu$ and eq. 12: $\\mathrm{Var}_D\\,\\hat\\zeta \\le 2\\nu$, read with
-  $\\langle\\nu\\rangle$ on the right (`verify.checks.check_eq11`, `check_eq12`);
+  $\\langle\\nu\\rangle$ on the right (`verify.claims.lemmas.check_eq11`, `check_eq12`);
   the share of datasets whose own $\\nu(D)$ is below the variance is reported too.
 * Lemma 3: with $\\alpha = \\Phi^{-1}(1-\\delta)$, the false-known rate
   $P(|\\hat\\zeta| + \\alpha\\sqrt{\\nu} < \\epsilon \\text{ and } |\\langle\\hat\\zeta\\rangle| \\ge \\epsilon)$ should not exceed
   $\\delta$; its worst case over $\\epsilon$ is at $\\epsilon^* = |\\langle\\hat\\zeta\\rangle|$ (`check_lemma3`).
 
 All values are exact (enumeration of the head and tail count vectors), through
-`verify.figures.variance_calibration`; the counterexample search is `verify.search.search_claim`
+`verify.reporting.figures.variance_calibration`; the counterexample search is `verify.search.search_claim`
 (hypothesis over $(p, n, k, a)$ with the exact oracle, shrunk to a minimal case)."""),
         code("""from IPython.display import Image, display
 
 from verify.cases import Case
-from verify.figures import (check_budget, format_table, notebook_budget, plot_variance_calibration, to_png,
+from verify.reporting.figures import (check_budget, format_table, notebook_budget, plot_variance_calibration, to_png,
                             variance_calibration)
 from verify.search import search_claim
 
@@ -123,7 +123,7 @@ The learners here come from `zeta_theory.example_learners` (their docstrings say
 should hold and why)."""),
         code("""from IPython.display import Image, display
 
-from verify.figures import notebook_budget, plot_learner_rates, status_table, to_png
+from verify.reporting.figures import notebook_budget, plot_learner_rates, status_table, to_png
 from verify.learner_checks import check_learner
 from zeta_theory import DirichletLearner
 from zeta_theory.example_learners import AddConstantLearner, GoodTuringLearner, ShrinkageLearner
@@ -185,7 +185,7 @@ save(
 Section 4 of Lopes et al. (NIPS 2012) compares zeta-R-MAX and zeta-EB with R-MAX, BEB and
 epsilon-greedy on a 5x5 grid world, in three experiments: correct assumptions (Figure 1b), violated
 assumptions (1c) and a change of dynamics at step 900 (1d). Everything below is computed by
-`zeta_theory.gridworld` and by `zeta-verify experiments` (`verify.experiments_cli`), called from
+`zeta_theory.rl.gridworld` and by `zeta-verify experiments` (`verify.cli.experiments`), called from
 here; the notebook picks the budget. `ZETA_NOTEBOOK_BUDGET=smoke` (the test suite) runs 3 runs of
 300 steps, which is far too short for the claims: read the verdicts of such a run as a demonstration
 of the pipeline, not as results. The default budget is the paper's (20 runs, 3000 steps)."""),
@@ -194,8 +194,9 @@ of the pipeline, not as results. The default budget is the paper's (20 runs, 300
 from IPython.display import Image, display
 
 from verify.cli import main as zeta_verify
-from verify.figures import notebook_budget
-from zeta_theory import gridworld, make_gridworld
+from verify.reporting.figures import notebook_budget
+from verify.claims.experiments import property_share
+from zeta_theory.rl import gridworld, make_gridworld
 
 budget = notebook_budget()
 runs, steps = (3, 300) if budget == "smoke" else (20, 3000)
@@ -211,7 +212,7 @@ readings (`reading="literal"` or `"swapped"`); the default and the published rep
 the swapped one. Only a small share of random instances has the paper's stated property:"""),
         code("""n_inst = 50 if budget == "smoke" else 1000
 for reading in ("swapped", "literal"):
-    share = gridworld.property_share(n_inst, reading=reading)
+    share = property_share(n_inst, reading=reading)
     print(f"{reading:8s}: {share.count}/{share.n} instances with the property, "
           f"95% CI [{share.low:.3f}, {share.high:.3f}]")"""),
         md("""## Figure 1 and the claims
@@ -227,7 +228,7 @@ for e, exp in results["experiments"].items():
     for c in exp["claims"]["model_error"]:
         per = "; ".join(f"{r['agent']} {r['final_error_mean']:.2f}" for r in c["per_agent"])
         print(f"{c['id']}: {c['verdict']:15s} {c['claim']}  [{per}]")"""),
-        code("""from verify.experiment_plots import plot_panels
+        code("""from verify.reporting.experiment_plots import plot_panels
 
 # the same panels as out/figure1_model_error.png, drawn small for the notebook
 curves = {int(e): exp["agents"] for e, exp in results["experiments"].items()}

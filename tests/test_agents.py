@@ -3,10 +3,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zeta_theory.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax
-from zeta_theory.experiments import run_agent
-from zeta_theory.gridworld import make_gridworld
-from zeta_theory.mdp import random_mdp
+from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax
+from zeta_theory.rl.experiments import run_agent
+from zeta_theory.rl.gridworld import make_gridworld
+from zeta_theory.rl.mdp import random_mdp
 
 MDP = make_gridworld()
 
@@ -180,7 +180,7 @@ def test_bad_per_pair_threshold():
 
 
 def test_plan_is_optimal_for_planning_model():
-    from zeta_theory.planning import value_iteration
+    from zeta_theory.rl.planning import value_iteration
 
     _, ag = simulate(strategies()["zeb"], [1, 2], n_steps=80)
     T, r = ag.planning_model()

@@ -12,10 +12,8 @@ from hypothesis import strategies as st
 from scipy import stats as sps
 
 import zeta_theory as zt
-from verify._io import to_jsonable
 from verify.cases import Budget, Case
-from verify.checks import (
-    CHECKS,
+from verify.claims.lemmas import (
     CheckResult,
     apply_holm,
     check_eq11,
@@ -25,6 +23,8 @@ from verify.checks import (
     check_lemma3,
     run_checks,
 )
+from verify.claims.registry import claim_names, get_claim
+from verify.running.store import to_jsonable
 from verify.strategies import priors, probability_vectors, sizes
 
 EXACT = Budget("exact-test", mc_replicates=10, max_enumeration=10**9, search_examples=0)
@@ -229,8 +229,8 @@ def test_holm_demotes_weak_monte_carlo_fails_only():
 # ------------------------------------------------------------------------------ the record
 def test_check_results_are_frozen_complete_and_jsonable():
     case = Case("r", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16))
-    for claim, fn in CHECKS.items():
-        r = fn(case, budget="quick", rng=0)
+    for claim in claim_names(level="case"):
+        r = get_claim(claim).check(case, budget="quick", rng=0)
         assert r.claim == claim and r.case is case
         assert r.verdict in ("holds", "fails", "inconclusive")
         assert isinstance(r.ci, tuple) and len(r.ci) == 2
@@ -402,7 +402,7 @@ def test_lemma1_large_dirichlet_prior_is_pre_asymptotic_not_a_failure():
     """A prior of 20 on 3 successors keeps n ~ 60 pre-asymptotic (local exponents -1.58 up to n = 256):
     on that grid Lemma 1 is inconclusive, not failed; a grid past 10 x the total prior holds."""
     from verify.cases import Case
-    from verify.checks import check_lemma1
+    from verify.claims.lemmas import check_lemma1
 
     short = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=(12, 16, 24, 32, 48, 64, 96, 128, 192, 256))
     r = check_lemma1(short, budget="quick", rng=0)

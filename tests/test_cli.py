@@ -157,7 +157,7 @@ def test_no_arguments_runs_the_quick_suite_on_the_builtin_table(tmp_path, capsys
 
 def test_subcommands_dispatch_lazily_and_map_errors(monkeypatch, capsys):
     calls = {}
-    mod = types.ModuleType("verify.experiments_cli")
+    mod = types.ModuleType("verify.cli.experiments")
 
     def configure_parser(p):
         p.add_argument("--value", type=int, default=1)
@@ -171,7 +171,7 @@ def test_subcommands_dispatch_lazily_and_map_errors(monkeypatch, capsys):
         return 0
 
     mod.configure_parser, mod.run = configure_parser, run
-    monkeypatch.setitem(sys.modules, "verify.experiments_cli", mod)
+    monkeypatch.setitem(sys.modules, "verify.cli.experiments", mod)
     assert cli.main(["experiments", "--value", "3"]) == 0 and calls["value"] == 3
     assert cli.main(["experiments", "--value", "-1"]) == 2
     assert capsys.readouterr().err.strip() == "zeta-verify: error: value=-1 must be >= 0"
@@ -180,7 +180,7 @@ def test_subcommands_dispatch_lazily_and_map_errors(monkeypatch, capsys):
 
 
 def test_lemmas_does_not_import_other_subcommands(monkeypatch, tmp_path, capsys):
-    monkeypatch.setitem(sys.modules, "verify.experiments_cli", None)  # importing it would fail
+    monkeypatch.setitem(sys.modules, "verify.cli.experiments", None)  # importing it would fail
     f = _write(tmp_path, GOOD)
     rc = cli.main(
         ["lemmas", "--cases", str(f), "--out", str(tmp_path / "o"), "--claim", "eq12", "--no-search", "--no-plots"]
@@ -216,7 +216,7 @@ def test_sigterm_anywhere_in_a_run_is_an_interrupt(monkeypatch, capsys):
     with the subcommand's hint, like Ctrl-C."""
     import signal
 
-    mod = types.ModuleType("verify.experiments_cli")
+    mod = types.ModuleType("verify.cli.experiments")
     mod.INTERRUPT_HINT = "finished tasks are kept"
     mod.configure_parser = lambda p: None
 
@@ -226,13 +226,13 @@ def test_sigterm_anywhere_in_a_run_is_an_interrupt(monkeypatch, capsys):
         return 0
 
     mod.run = run
-    monkeypatch.setitem(sys.modules, "verify.experiments_cli", mod)
+    monkeypatch.setitem(sys.modules, "verify.cli.experiments", mod)
     assert cli.main(["experiments"]) == 130
     assert capsys.readouterr().err.strip() == "zeta-verify: interrupted; finished tasks are kept"
 
 
 def test_real_experiments_subcommand_is_dispatched():
-    pytest.importorskip("verify.experiments_cli")
+    pytest.importorskip("verify.cli.experiments")
     r = _cli("experiments", "--help")
     assert r.returncode == 0 and "usage: zeta-verify experiments" in r.stdout
     r = _cli("experiments", "--runs", "-3")
@@ -241,13 +241,13 @@ def test_real_experiments_subcommand_is_dispatched():
 
 def test_an_oserror_that_is_not_about_a_path_is_not_reported_as_bad_input(monkeypatch):
     """A lost connection or a failing task is a real error (traceback), not a one-line usage error."""
-    mod = types.ModuleType("verify.experiments_cli")
+    mod = types.ModuleType("verify.cli.experiments")
     mod.configure_parser = lambda p: None
 
     def run(args):
         raise TimeoutError("worker heartbeat timed out")
 
     mod.run = run
-    monkeypatch.setitem(sys.modules, "verify.experiments_cli", mod)
+    monkeypatch.setitem(sys.modules, "verify.cli.experiments", mod)
     with pytest.raises(TimeoutError):
         cli.main(["experiments"])

@@ -4,16 +4,16 @@ import json
 import numpy as np
 import pytest
 
-from verify.experiments_cli import configure_parser, run
-from zeta_theory.experiments import (
+from verify.claims.experiments import evaluate_claims
+from verify.cli.experiments import configure_parser, run
+from zeta_theory.rl.experiments import (
     ExperimentConfig,
-    evaluate_claims,
     fit_parameters,
     run_experiment,
     run_one,
     summarize,
 )
-from zeta_theory.gridworld import make_gridworld
+from zeta_theory.rl.gridworld import make_gridworld
 
 MDP = make_gridworld()
 
@@ -45,7 +45,7 @@ def test_runs_are_prefix_stable():
 
 
 def test_experiment2_priors_are_random_per_run():
-    from zeta_theory.experiments import experiment_agents, run_seeds
+    from zeta_theory.rl.experiments import experiment_agents, run_seeds
 
     cfg = ExperimentConfig(experiment=2, n_runs=2, n_steps=10)
     agents = experiment_agents(cfg, MDP, run_seeds(0, 2, 2))
@@ -141,7 +141,7 @@ def test_cli_end_to_end(tmp_path, capsys):
 
 
 def test_cli_user_instance_and_workers(tmp_path):
-    from zeta_theory.mdp import random_mdp
+    from zeta_theory.rl.mdp import random_mdp
 
     m = random_mdp(6, 2, rng=3)
     path = tmp_path / "mine.npz"
@@ -178,7 +178,7 @@ def test_cli_user_instance_and_workers(tmp_path):
 
 
 def test_cli_state_action_rewards(tmp_path):
-    from zeta_theory.mdp import random_mdp
+    from zeta_theory.rl.mdp import random_mdp
 
     m = random_mdp(5, 2, reward="state_action", rng=1)
     path = tmp_path / "sa.npz"
@@ -242,9 +242,9 @@ def test_full_experiment_1_claims():
 def test_recorded_errors_equal_fresh_evaluations(name):
     # run_agent re-evaluates only the runs whose policy changed since the last record (and all runs
     # after the change of dynamics); every recorded error must equal a fresh exact evaluation
-    from zeta_theory.experiments import _change, experiment_agents, run_agent, run_seeds
-    from zeta_theory.mdp import expected_rewards, policy_evaluation
-    from zeta_theory.planning import policy_iteration
+    from zeta_theory.rl.experiments import _change, experiment_agents, run_agent, run_seeds
+    from zeta_theory.rl.mdp import expected_rewards, policy_evaluation
+    from zeta_theory.rl.planning import policy_iteration
 
     cfg = ExperimentConfig(experiment=3, n_runs=3, n_steps=200, change_at=100, record_every=5)
     seeds = run_seeds(2, 3, 3)
@@ -308,7 +308,8 @@ def test_interrupted_experiments_keep_finished_tasks(tmp_path, sig):
 
     root = Path(__file__).resolve().parents[1]
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "verify", "experiments", "--runs", "3", "--steps", "800", "--out", str(out)]
+    # long enough (15 tasks of 3 x 2000 steps) that a loaded machine cannot finish before the signal
+    cmd = [sys.executable, "-m", "verify", "experiments", "--runs", "3", "--steps", "2000", "--out", str(out)]
     env = dict(os.environ, PYTHONPATH=str(root))
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
@@ -333,7 +334,7 @@ def test_interrupted_experiments_keep_finished_tasks(tmp_path, sig):
 
 
 def test_claims_rule_states_the_configured_numbers():
-    from zeta_theory.experiments import claims_rule
+    from verify.claims.experiments import claims_rule
 
     txt = claims_rule(ExperimentConfig(converge_tol_fraction=0.05, final_window_fraction=0.2, slowdown_factor=2.5))
     assert "last 20 % of the steps" in txt and "tol = 5 % of |V*(s_I)|" in txt and "below 2.5" in txt
@@ -341,7 +342,7 @@ def test_claims_rule_states_the_configured_numbers():
 
 
 def test_agent_options_reach_the_agents_and_partial_overrides_merge():
-    from zeta_theory.experiments import experiment_agents, run_seeds
+    from zeta_theory.rl.experiments import experiment_agents, run_seeds
 
     cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=10)
     opts = {
@@ -371,15 +372,15 @@ def test_agent_options_reach_the_agents_and_partial_overrides_merge():
     ],
 )
 def test_unknown_agent_parameters_are_errors(params, match):
-    from zeta_theory.experiments import experiment_agents, run_seeds
+    from zeta_theory.rl.experiments import experiment_agents, run_seeds
 
     with pytest.raises(ValueError, match=match):
         experiment_agents(ExperimentConfig(n_runs=1, n_steps=10), MDP, run_seeds(0, 1, 1), params)
 
 
 def test_rmax_high_thresholds_go_to_the_noisier_cells():
-    from zeta_theory.experiments import experiment_agents, run_seeds
-    from zeta_theory.gridworld import NOISY, noisier_cells
+    from zeta_theory.rl.experiments import experiment_agents, run_seeds
+    from zeta_theory.rl.gridworld import NOISY, noisier_cells
 
     assert noisier_cells(MDP) == list(NOISY)
     literal = make_gridworld(reading="literal")
@@ -390,7 +391,7 @@ def test_rmax_high_thresholds_go_to_the_noisier_cells():
 
 @pytest.mark.parametrize("support", ["support", "all"])
 def test_experiment2_random_prior_support(support):
-    from zeta_theory.experiments import experiment_agents, run_seeds
+    from zeta_theory.rl.experiments import experiment_agents, run_seeds
 
     cfg = ExperimentConfig(experiment=2, n_runs=3, n_steps=10, random_prior_support=support)
     agents = experiment_agents(cfg, MDP, run_seeds(0, 2, 3))
@@ -420,7 +421,7 @@ def test_experiment2_random_prior_support(support):
     ],
 )
 def test_instance_files_are_validated(arrays, match, tmp_path):
-    from zeta_theory.gridworld import load_instance
+    from zeta_theory.rl.gridworld import load_instance
 
     f = tmp_path / "inst.npz"
     np.savez(f, **arrays)
@@ -478,7 +479,7 @@ def test_cli_bad_dask_address_is_one_line_and_writes_nothing(tmp_path):
 
 
 def test_parameters_the_experiment_sets_are_errors_and_count_prior_reaches_rmax():
-    from zeta_theory.experiments import experiment_agents, run_seeds
+    from zeta_theory.rl.experiments import experiment_agents, run_seeds
 
     for bad in ({"R-MAX": {"m": 3}}, {"R-MAX": {"prior": 0.0}}, {"BEB": {"prior": 0.0}}):
         with pytest.raises(ValueError, match="set by the experiment"):
@@ -508,8 +509,8 @@ def test_claim_text_states_the_configured_change_step():
 
 
 def test_memory_check_counts_the_tasks_that_run_at_once(monkeypatch):
-    from verify import experiments_cli as ec
-    from zeta_theory.gridworld import make_gridworld
+    from verify.cli import experiments as ec
+    from zeta_theory.rl.gridworld import make_gridworld
 
     mdp = make_gridworld()
     monkeypatch.setattr(ec, "_available_memory", lambda: 10 * 2**30)  # 10 GiB

@@ -3,8 +3,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from zeta_theory import gridworld as gw
-from zeta_theory.planning import policy_iteration
+from verify.claims.experiments import property_share
+from zeta_theory.rl import gridworld as gw
+from zeta_theory.rl.planning import policy_iteration
 
 REPLICATION = pathlib.Path(__file__).parent / "data" / "replication_instance.npz"
 
@@ -70,11 +71,11 @@ def test_default_instance_has_property_and_is_first():
 
 
 def test_property_share_ci():
-    ps = gw.property_share(60, reading="swapped")
+    ps = property_share(60, reading="swapped")
     assert ps.n == 60 and 0 <= ps.low <= ps.share <= ps.high <= 1
     direct = sum(gw.has_property(gw.make_gridworld(i)) for i in range(60))
     assert ps.count == direct
-    w = gw.property_share(60, reading="swapped", method="wilson")
+    w = property_share(60, reading="swapped", method="wilson")
     assert w.count == ps.count and w.method == "wilson"
 
 
@@ -125,5 +126,5 @@ def test_load_instance_errors(tmp_path):
 
 @pytest.mark.slow
 def test_property_share_large():
-    ps = gw.property_share(1000, reading="swapped")
+    ps = property_share(1000, reading="swapped")
     assert 0 < ps.share < 0.1

@@ -3,8 +3,8 @@ import pytest
 
 gym = pytest.importorskip("gymnasium")
 
-from zeta_theory.agents import RMax, ZetaRMax
-from zeta_theory.gym_adapter import mdp_from_gym, run_gym
+from zeta_theory.rl.agents import RMax, ZetaRMax
+from zeta_theory.rl.gym_adapter import mdp_from_gym, run_gym
 
 
 def bellman_oracle(P, S, A, gamma, iters=3000):
@@ -60,7 +60,7 @@ def test_not_a_discrete_model_env():
 def test_terminal_states_are_absorbing_for_the_agents():
     """Without being told which states end episodes, optimistic agents are drawn into the holes
     forever (a state left by reset is never tried); told, they learn the deterministic lake."""
-    from zeta_theory.agents import BEB, ZetaEB
+    from zeta_theory.rl.agents import BEB, ZetaEB
 
     for make in (lambda: RMax(m=1), lambda: BEB(beta=1.0), lambda: ZetaEB(k=3)):
         res = run_gym(

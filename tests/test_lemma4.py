@@ -1,4 +1,4 @@
-"""The lemma4 check (verify.lemma4): verdict rules on synthetic sweeps (both outcomes), the fit,
+"""The lemma4 check (verify.claims.lemma4): verdict rules on synthetic sweeps (both outcomes), the fit,
 a real failing configuration, workers 1 vs 2, the runner/CLI integration with resume, bad input."""
 
 import json
@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from verify import lemma4
-from verify.checks import CHECKS, RUN_CHECKS, VERDICTS
-from verify.lemma4 import PACBudget, PACCase
+from verify.claims import lemma4
+from verify.claims.lemma4 import PACBudget, PACCase
+from verify.claims.lemmas import VERDICTS
+from verify.claims.registry import claim_names, get_claim
 
 TINY = PACBudget(
     "tiny",
@@ -52,7 +53,7 @@ def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (
                 else:
                     c = np.round(np.minimum(1.0, 2 * steps / steps[-1]) * level)
                 curves.append(c.astype(int).tolist())
-            from zeta_theory.pac import late_increase
+            from zeta_theory.rl.pac import late_increase
 
             li = late_increase(np.array(curves), steps)
             out.append(
@@ -128,25 +129,25 @@ def test_real_sweep_fails_when_m_is_below_every_floor():
 
 
 def test_check_runs_alone_and_workers_give_identical_results():
-    from verify.execution import executor
+    from verify.running.execution import executor
 
     a = lemma4.check_lemma4(budget=TINY, rng=3)
     assert a.claim == "lemma4" and a.verdict in VERDICTS
-    assert "lemma4" in RUN_CHECKS and "lemma4" not in CHECKS
+    assert get_claim("lemma4").level == "run" and "lemma4" not in claim_names(level="case")
     assert {c["agent"] for c in a.details["curves"]["lemma4_configs"]} == {"zeta-R-MAX", "R-MAX"}
     assert len(a.details["curves"]["lemma4_phase"]) == 2
     with executor(2) as ex:
         b = lemma4.check_lemma4(budget=TINY, rng=3, executor=ex)
     da, db = _strip_times(a.to_dict()), _strip_times(b.to_dict())
     assert json.dumps(da, sort_keys=True, default=str) == json.dumps(db, sort_keys=True, default=str)
-    c = RUN_CHECKS["lemma4"](budget=TINY, rng=4)
+    c = get_claim("lemma4").check(budget=TINY, rng=4)
     assert _strip_times(c.to_dict()) != da
 
 
 def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     from verify.cases import builtin_cases
     from verify.cli import main
-    from verify.runner import run
+    from verify.running.runner import run
 
     monkeypatch.setitem(lemma4.PAC_BUDGETS, "quick", TINY)
     out = tmp_path / "r"
@@ -177,9 +178,7 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
 
 
 def test_default_lemmas_run_does_not_include_lemma4():
-    from verify.cases import ALL_CLAIMS, CLAIMS
-
-    assert "lemma4" in ALL_CLAIMS and "lemma4" not in CLAIMS
+    assert "lemma4" in claim_names() and "lemma4" not in claim_names(default=True)
 
 
 @pytest.mark.parametrize(
@@ -207,7 +206,7 @@ def test_quick_budget_end_to_end():
 
 def test_dask_executor_gives_the_serial_result():
     pytest.importorskip("dask.distributed")
-    from verify.execution import executor
+    from verify.running.execution import executor
 
     small = PACBudget(
         "d",
@@ -235,7 +234,7 @@ def test_dask_executor_gives_the_serial_result():
 def test_standard_error_is_over_mdp_instances():
     """Runs on one MDP share it: with several instances the unit is the instance (but never below the
     runs' own standard error); with one instance, the runs."""
-    from verify.lemma4 import _se_of_mean
+    from verify.claims.lemma4 import _se_of_mean
 
     runs = np.array([0, 0, 0, 0, 40, 50, 60, 50], float)
     means = np.array([0.0, 50.0])

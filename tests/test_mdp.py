@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zeta_theory.mdp import (
+from zeta_theory.rl.mdp import (
     FiniteMDP,
     check_transitions,
     expected_rewards,

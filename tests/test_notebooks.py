@@ -62,7 +62,7 @@ def test_committed_notebook_has_small_clean_outputs(name):
 
 
 def test_figure_helpers(monkeypatch):
-    from verify.figures import format_table, notebook_budget, status_counts
+    from verify.reporting.figures import format_table, notebook_budget, status_counts
 
     monkeypatch.setenv("ZETA_NOTEBOOK_BUDGET", "smoke")
     assert notebook_budget() == "smoke"

@@ -1,13 +1,13 @@
-"""Sample-complexity measurement (zeta_theory.pac): counting against a brute-force loop, lockstep
+"""Sample-complexity measurement (zeta_theory.rl.pac): counting against a brute-force loop, lockstep
 equals one-at-a-time, determinism, level-off detection, the generator, the phase prediction, bad input."""
 
 import numpy as np
 import pytest
 
-from zeta_theory import pac
-from zeta_theory.agents import RunStreams
-from zeta_theory.mdp import iterative_policy_evaluation
-from zeta_theory.planning import value_iteration
+from zeta_theory.rl import pac
+from zeta_theory.rl.agents import RunStreams
+from zeta_theory.rl.mdp import iterative_policy_evaluation
+from zeta_theory.rl.planning import value_iteration
 
 
 def _tiny_mdp(seed=3, S=4, A=2):

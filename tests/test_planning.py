@@ -3,8 +3,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zeta_theory.mdp import policy_evaluation, random_mdp
-from zeta_theory.planning import backward_induction, bellman_q, policy_iteration, value_iteration
+from zeta_theory.rl.mdp import policy_evaluation, random_mdp
+from zeta_theory.rl.planning import backward_induction, bellman_q, policy_iteration, value_iteration
 
 
 def batch(n, S, A, seed, **kw):

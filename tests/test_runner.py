@@ -13,7 +13,7 @@ import pytest
 
 import zeta_theory as zt
 from verify.cases import Budget, Case
-from verify.runner import run
+from verify.running.runner import run
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = Budget("small", mc_replicates=3000, max_enumeration=400, search_examples=0)

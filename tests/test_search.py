@@ -3,7 +3,7 @@
 import pytest
 
 from verify.cases import Budget, Case
-from verify.checks import CHECKS
+from verify.claims.registry import get_claim
 from verify.search import case_candidates, search_claim
 
 EXACT = Budget("exact", mc_replicates=1, max_enumeration=10**9, search_examples=0)
@@ -22,7 +22,7 @@ def test_search_finds_and_shrinks_a_violation(claim):
         n=tuple(cx["n"]),
     )
     # the recorded case really violates the bound on exact data
-    assert CHECKS[claim](case, budget=EXACT, rng=0).verdict == "fails"
+    assert get_claim(claim).check(case, budget=EXACT, rng=0).verdict == "fails"
     # shrunk: tiny n, few successors
     assert max(cx["n"]) <= 6 and len(cx["p"]) <= 3
     assert rec["evaluations"] >= 1 and "fails at" in rec["summary"]

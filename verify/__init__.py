@@ -1,4 +1,16 @@
-"""verify: the laboratory around ``zeta_theory`` (cases, samplers, checks, reports, command line).
+"""verify: the laboratory around ``zeta_theory``: checks of the paper's claims, with verdicts.
+
+The tree is the map:
+
+* ``verify.claims``: the claim registry and the claims themselves (``lemmas`` for Lemma 1, eqs.
+  11-12, Lemma 2 and Lemma 3; ``lemma4``; ``experiments`` for the claims of Section 4);
+* ``verify.cases``, ``verify.samplers``, ``verify.stats``: what a check is run on, how its data are
+  drawn (exactly or by Monte-Carlo), the statistics of its verdicts;
+* ``verify.running``: the suite runner, executors (processes, Dask) and the saved-results store;
+* ``verify.reporting``: verdict tables, report.md, figures;
+* ``verify.cli``: the ``zeta-verify`` command;
+* ``verify.learner_checks`` and ``verify.pytest_plugin``: validate your own learner;
+  ``verify.search`` and ``verify.strategies``: counterexample search and hypothesis strategies.
 
 Names are imported lazily on first use (PEP 562), so ``import verify`` (for instance by the pytest
 plugin at pytest start-up) does not pull in scipy and statsmodels until a check is used.
@@ -9,59 +21,60 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-_EXPORTS = {
-    # the lemma harness
-    "BUDGETS": "cases",
-    "CLAIMS": "cases",
-    "Budget": "cases",
-    "Case": "cases",
-    "builtin_cases": "cases",
-    "get_budget": "cases",
-    "load_cases": "cases",
-    "CHECKS": "checks",
-    "CheckResult": "checks",
-    "apply_holm": "checks",
-    "check_eq11": "checks",
-    "check_eq12": "checks",
-    "check_lemma1": "checks",
-    "check_lemma2": "checks",
-    "check_lemma3": "checks",
-    "run_checks": "checks",
-    "RunSummary": "runner",
-    "run": "runner",
-    "Sample": "samplers",
-    "SampleCache": "samplers",
-    "dirichlet_marginal": "samplers",
-    "exact_sample": "samplers",
-    "mc_sample": "samplers",
-    "sample": "samplers",
-    "search_all": "search",
-    "search_claim": "search",
-    # validate your own learner
-    "check_learner": "learner_checks",
-    "default_learner_cases": "learner_checks",
-    "supported_sizes": "learner_checks",
-    "LearnerCheck": "learner_checks",
-    "LearnerCheckStatus": "learner_checks",
-    "LearnerCheckError": "learner_checks",
-    "LearnerCheckWarning": "learner_checks",
-    "LEARNER_CLAIMS": "learner_checks",
-    "parametrize_with_lemma_checks": "pytest_plugin",
-}
+__all__ = [
+    "BUDGETS",
+    "Budget",
+    "Case",
+    "CheckResult",
+    "Claim",
+    "LearnerCheckError",
+    "LearnerCheckStatus",
+    "LearnerCheckWarning",
+    "RunSummary",
+    "builtin_cases",
+    "check_learner",
+    "claim_names",
+    "get_claim",
+    "load_cases",
+    "parametrize_with_lemma_checks",
+    "register_claim",
+    "run_checks",
+    "run_suite",
+    "search_claim",
+]
 
-# (the list of checks is verify.learner_checks.learner_checks: a package attribute of that name would
-# be shadowed by the submodule)
-__all__ = sorted(_EXPORTS)
+#: where each public name lives (imported on first use)
+_HOME = {
+    "BUDGETS": ("verify.cases", "BUDGETS"),
+    "Budget": ("verify.cases", "Budget"),
+    "Case": ("verify.cases", "Case"),
+    "builtin_cases": ("verify.cases", "builtin_cases"),
+    "load_cases": ("verify.cases", "load_cases"),
+    "CheckResult": ("verify.claims.lemmas", "CheckResult"),
+    "run_checks": ("verify.claims.lemmas", "run_checks"),
+    "Claim": ("verify.claims.registry", "Claim"),
+    "claim_names": ("verify.claims.registry", "claim_names"),
+    "get_claim": ("verify.claims.registry", "get_claim"),
+    "register_claim": ("verify.claims.registry", "register_claim"),
+    "RunSummary": ("verify.running.runner", "RunSummary"),
+    "run_suite": ("verify.running.runner", "run"),
+    "search_claim": ("verify.search", "search_claim"),
+    "check_learner": ("verify.learner_checks", "check_learner"),
+    "LearnerCheckError": ("verify.learner_checks", "LearnerCheckError"),
+    "LearnerCheckStatus": ("verify.learner_checks", "LearnerCheckStatus"),
+    "LearnerCheckWarning": ("verify.learner_checks", "LearnerCheckWarning"),
+    "parametrize_with_lemma_checks": ("verify.pytest_plugin", "parametrize_with_lemma_checks"),
+}
 
 
 def __getattr__(name: str) -> Any:
-    mod = _EXPORTS.get(name)
-    if mod is None:
+    home = _HOME.get(name)
+    if home is None:
         raise AttributeError(f"module 'verify' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    value = getattr(importlib.import_module(home[0]), home[1])
     globals()[name] = value
     return value
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+    return sorted(set(globals()) | set(__all__))

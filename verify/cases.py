@@ -17,14 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from zeta_theory._validation import check_int, check_probability_vector, check_real, short_repr
+from zeta_theory.validation import check_int, check_probability_vector, check_real, short_repr
 
 __all__ = [
-    "ALL_CLAIMS",
     "BUDGETS",
     "CASE_KEYS",
-    "CLAIMS",
-    "RUN_CLAIMS",
     "Budget",
     "Case",
     "builtin_cases",
@@ -33,30 +30,14 @@ __all__ = [
     "parse_case",
 ]
 
-#: The paper's claims that have a check, in report order.
-CLAIMS = ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
-#: Claims checked once per run on their own problems rather than on a case's p (``verify.lemma4``:
-#: agents on random MDPs); they run only when asked for by name (``--claim lemma4``).
-RUN_CLAIMS = ("lemma4",)
-ALL_CLAIMS = CLAIMS + RUN_CLAIMS
-
 #: Keys allowed in a ``[[case]]`` table of a case file.
 CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")
 
 
-def _check_claims(claims: Any, name: str = "claims") -> tuple[str, ...]:
-    if isinstance(claims, str):
-        claims = (claims,)
-    try:
-        claims = tuple(claims)
-    except TypeError:
-        raise TypeError(f"{name}={short_repr(claims)} must be a list of claim names") from None
-    for c in claims:
-        if c not in CLAIMS:
-            raise ValueError(f"{name}: unknown claim {c!r}; known claims are {', '.join(CLAIMS)}")
-    if not claims:
-        raise ValueError(f"{name}=[] must name at least one claim")
-    return tuple(dict.fromkeys(claims))
+def _default_claims() -> tuple[str, ...]:
+    from verify.claims.registry import claim_names
+
+    return claim_names(level="case", default=True)
 
 
 @dataclass(frozen=True)
@@ -75,8 +56,10 @@ class Case:
         Number of most recent samples left out by ``zeta_hat`` (``1 <= k < min(n)``).
     n : sequence of int
         Data sizes, strictly increasing after sorting; each must exceed ``k``.
-    claims : sequence of str
-        Subset of :data:`CLAIMS` to check.
+    claims : sequence of str, optional
+        The case-level claims of the registry (:mod:`verify.claims.registry`) to check on this
+        case. None (the default) means every case-level claim a run asks for; ``claims`` then
+        shows the default ones (``covers`` tells whether a claim applies).
     learner : object, optional
         Anything with ``predict(counts)`` (the core ``Learner`` protocol). None means
         ``DirichletLearner(prior)``. Checks that need the Dirichlet closed forms (the constant
@@ -91,7 +74,7 @@ class Case:
     prior: float | tuple[float, ...] = 1.0
     k: int = 1
     n: tuple[int, ...] = (10, 20, 40, 80)
-    claims: tuple[str, ...] = CLAIMS
+    claims: tuple[str, ...] | None = None
     learner: Any = field(default=None, compare=False)
     deltas: tuple[float, ...] = (0.05, 0.1, 0.2)
 
@@ -121,7 +104,12 @@ class Case:
         if ns[0] <= k:
             raise ValueError(f"k={k} must be < every n (got n={ns[0]}): zeta_hat needs n > k")
         object.__setattr__(self, "n", tuple(ns))
-        object.__setattr__(self, "claims", _check_claims(self.claims))
+        if self.claims is not None:
+            from verify.claims.registry import check_claim_names
+
+            if isinstance(self.claims, str | bytes) or not hasattr(self.claims, "__iter__"):
+                raise TypeError(f"claims={short_repr(self.claims)} must be a list of claim names")
+            object.__setattr__(self, "claims", check_claim_names(self.claims, "claims", level="case"))
         ds = tuple(check_real(d, "deltas", low=0.0, high=1.0, low_open=True, high_open=True) for d in self.deltas)
         if not ds:
             raise ValueError("deltas=[] must hold at least one failure probability in (0, 1)")
@@ -158,6 +146,21 @@ class Case:
     def S(self) -> int:
         return len(self.p)
 
+    @property
+    def claim_list(self) -> tuple[str, ...]:
+        """The claims checked on this case by default: ``claims``, or the registry's default
+        case-level claims when ``claims`` is None."""
+        return _default_claims() if self.claims is None else self.claims
+
+    def covers(self, claim: str) -> bool:
+        """Whether ``claim`` is checked on this case when a run asks for it (a case made without
+        ``claims`` covers every case-level claim, including ones registered later)."""
+        if self.claims is not None:
+            return claim in self.claims
+        from verify.claims.registry import claim_names
+
+        return claim in claim_names(level="case")
+
     # -- identity ------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         d = {
@@ -166,7 +169,7 @@ class Case:
             "prior": list(self.prior) if isinstance(self.prior, tuple) else self.prior,
             "k": self.k,
             "n": list(self.n),
-            "claims": list(self.claims),
+            "claims": list(self.claim_list),
             "deltas": list(self.deltas),
         }
         d["learner"] = "DirichletLearner" if self.learner is None else repr(self.learner)

@@ -12,7 +12,7 @@ Two kinds of check:
   to 1, gives a batch the same answers as its rows one by one, is deterministic and leaves its
   input alone; a learner's own ``loo_losses``, when it has one, equals the leave-one-out refit from
   ``predict`` (eq. 6).
-* **lemma** checks (``claim`` in :data:`~verify.cases.CLAIMS`): the harness's ``check_<claim>`` on
+* **lemma** checks (``claim`` a case-level claim of :mod:`verify.claims.registry`): the harness's ``check_<claim>`` on
   a table of cases (:func:`default_learner_cases`) with the learner in the case. The rate part of
   Lemma 1 (``lemma1_rate``: the exponent of ``|<zeta_hat>|`` in n) applies to every learner; the
   constant ``k*C1`` (``lemma1_constant``) is the Dirichlet learner's closed form and is *skipped*
@@ -37,15 +37,14 @@ from typing import Any
 
 import numpy as np
 
-from zeta_theory._validation import short_repr
-
-from .cases import CLAIMS, Budget, Case, get_budget
-from .checks import PRIOR_N_FACTOR, asymptotic_n_min
-from .report import format_number
+from verify.cases import Budget, Case, get_budget
+from verify.claims.lemmas import PRIOR_N_FACTOR, asymptotic_n_min
+from verify.claims.registry import claim_names, get_claim, learner_capabilities
+from verify.reporting.report import format_number
+from zeta_theory.validation import short_repr
 
 __all__ = [
     "API_CHECKS",
-    "LEARNER_CLAIMS",
     "STATUSES",
     "LearnerCheck",
     "LearnerCheckError",
@@ -55,12 +54,20 @@ __all__ = [
     "check_learner",
     "default_learner_cases",
     "learner_checks",
+    "learner_claim_names",
     "supported_sizes",
 ]
 
 STATUSES = ("passed", "failed", "xfail", "skipped")
+
+
 #: claims accepted by ``check_learner(claims=...)``: the contract checks and the paper's claims.
-LEARNER_CLAIMS = ("api",) + tuple(CLAIMS)
+def learner_claim_names() -> tuple[str, ...]:
+    """What ``check_learner`` can check: ``"api"`` (the learner protocol) and every case-level
+    claim of the registry."""
+    return ("api", *claim_names(level="case"))
+
+
 _ON_FAIL = ("raise", "warn", None)
 
 
@@ -94,7 +101,7 @@ class LearnerCheckStatus:
     check : str
         The check's name, e.g. ``"check_predict_simplex"`` or ``"lemma1_rate[rate-binary]"``.
     claim : str
-        ``"api"`` or one of :data:`~verify.cases.CLAIMS`.
+        ``"api"`` or a case-level claim of the registry.
     status : str
         ``"passed"``, ``"failed"``, ``"xfail"`` (failed as declared in ``expected_failures``) or
         ``"skipped"`` (not applicable, or inconclusive at this budget; see ``reason``).
@@ -189,11 +196,16 @@ def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] |
     ``sizes``: the numbers of successors the learner supports (:func:`supported_sizes`); the
     binary cases need S = 2, the others S = 3. A learner supporting neither gets the same
     distributions padded with zero-probability successors to its smallest S.
+
+    A case-level claim registered beyond the built-in ones runs on every default case.
     """
     b = get_budget(budget)
+    builtin = ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
+    extra = tuple(c for c in claim_names(level="case") if c not in builtin)
     long = b.max_enumeration >= 3_000_000
     three_n = (5, 10, 20, 40, 80, 160, 320) + ((640, 1280) if long else ())
-    rate = ("lemma1", "lemma2", "eq11", "eq12")
+    rate = ("lemma1", "lemma2", "eq11", "eq12", *extra)
+    calib = ("lemma3", *extra)
     calib_n = (32, 64, 128, 256)
     sizes = (2, 3) if sizes is None else tuple(sizes)
     cases: list[Case] = []
@@ -210,10 +222,10 @@ def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] |
         )
         cases.append(Case(f"rate-three{tag}", p=(0.5, 0.3, 0.2) + pad, k=1, n=three_n, claims=rate))
     if 2 in sizes:
-        cases.append(Case("calib-binary", p=(0.8, 0.2), k=2, n=calib_n, claims=("lemma3",)))
+        cases.append(Case("calib-binary", p=(0.8, 0.2), k=2, n=calib_n, claims=calib))
     if three is not None:
-        cases.append(Case(f"calib-sparse{tag}", p=(0.7, 0.3, 0.0) + pad, k=1, n=calib_n, claims=("lemma3",)))
-        cases.append(Case(f"calib-three{tag}", p=(0.5, 0.3, 0.2) + pad, k=2, n=calib_n, claims=("lemma3",)))
+        cases.append(Case(f"calib-sparse{tag}", p=(0.7, 0.3, 0.0) + pad, k=1, n=calib_n, claims=calib))
+        cases.append(Case(f"calib-three{tag}", p=(0.5, 0.3, 0.2) + pad, k=2, n=calib_n, claims=calib))
     return cases
 
 
@@ -230,7 +242,7 @@ def _dirichlet_rate_cases(cases: list[Case], learner: Any, factor: float = 4 * P
         return cases
     out = []
     for c in cases:
-        rate = tuple(cl for cl in c.claims if cl in ("lemma1", "lemma2"))
+        rate = tuple(cl for cl in c.claim_list if get_claim(cl).kind == "rate")
         A = float(learner.pseudo_counts(c.S).sum())
         ns = list(c.n)
         while rate and ns[-1] < factor * A:
@@ -239,7 +251,7 @@ def _dirichlet_rate_cases(cases: list[Case], learner: Any, factor: float = 4 * P
             out.append(c)
             continue
         out.append(dataclasses.replace(c, n=tuple(ns), claims=rate))
-        rest = tuple(cl for cl in c.claims if cl not in rate)
+        rest = tuple(cl for cl in c.claim_list if cl not in rate)
         if rest:
             out.append(dataclasses.replace(c, claims=rest))
     return out
@@ -464,6 +476,8 @@ API_CHECKS: dict[str, Callable] = {
     "check_loo_losses": _contract_loo_losses,
 }
 
+#: Short labels of the records (the paper's claims, and Lemma 1's two parts); a claim without one
+#: is labelled by its statement.
 _CLAIM_TEXT = {
     "lemma1_rate": "Lemma 1 <zeta_hat> = O(1/n^2)",
     "lemma1_constant": "Lemma 1 constant n^2 <zeta_hat> -> k*C1",
@@ -475,15 +489,21 @@ _CLAIM_TEXT = {
 }
 
 
+def _label(claim: str, part: str = "") -> str:
+    key = f"{claim}_{part}" if part else claim
+    return _CLAIM_TEXT.get(key) or get_claim(claim).statement
+
+
 def _check_claims(claims) -> tuple[str, ...]:
+    known = learner_claim_names()
     if claims is None:
-        return LEARNER_CLAIMS
+        return known
     if isinstance(claims, str):
         claims = (claims,)
     claims = tuple(claims)
     for c in claims:
-        if c not in LEARNER_CLAIMS:
-            raise ValueError(f"claims: unknown claim {c!r}; known claims are {', '.join(LEARNER_CLAIMS)}")
+        if c not in known:
+            raise ValueError(f"claims: unknown claim {c!r}; known claims are {', '.join(known)}")
     if not claims:
         raise ValueError("claims=[] must name at least one claim")
     return tuple(dict.fromkeys(claims))
@@ -506,13 +526,13 @@ def learner_checks(
     under test; their ``claims`` select which lemma checks run on them), a TOML path, or None for
     :func:`default_learner_cases`.
     """
-    from .cases import load_cases
+    from verify.cases import load_cases
 
     claims = _check_claims(claims)
     if cases is None:
         sizes = supported_sizes(learner) if learner is not None else None
         cases = default_learner_cases(budget, sizes if sizes else None)
-        if learner is not None and type(learner).__name__ == "DirichletLearner":
+        if learner is not None and "dirichlet_closed_forms" in learner_capabilities(learner):
             cases = _dirichlet_rate_cases(cases, learner)
     elif isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
         cases = load_cases(cases)
@@ -531,14 +551,12 @@ def learner_checks(
     if "api" in claims:
         out += [LearnerCheck(name, "api", func=fn) for name, fn in API_CHECKS.items()]
     for case in cases:
-        for cl in CLAIMS:
-            if cl not in claims or cl not in case.claims:
+        for cl in claim_names(level="case"):
+            if cl not in claims or not case.covers(cl):
                 continue
-            if cl == "lemma1":
-                out.append(LearnerCheck(f"lemma1_rate[{case.name}]", cl, case, "rate"))
-                out.append(LearnerCheck(f"lemma1_constant[{case.name}]", cl, case, "constant"))
-            else:
-                out.append(LearnerCheck(f"{cl}[{case.name}]", cl, case))
+            for part in get_claim(cl).learner_parts:
+                name = f"{cl}_{part}[{case.name}]" if part else f"{cl}[{case.name}]"
+                out.append(LearnerCheck(name, cl, case, part or None))
     return out
 
 
@@ -557,7 +575,7 @@ def _ns(ns) -> str:
 
 def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
     """statistic, bound, ci, n, text for a harness CheckResult."""
-    from .checks import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY
+    from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY
 
     d = res.details
     case = res.case
@@ -611,9 +629,8 @@ def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
     continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
     ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
     consecutive points, then compare ``n^2 <zeta_hat>`` with ``k C1`` (5%)."""
+    from verify.samplers import dirichlet_marginal
     from zeta_theory import asymptotics
-
-    from .samplers import dirichlet_marginal
 
     p, a, k = np.asarray(case.p), case.prior_vector, case.k
     c1 = float(asymptotics.c1(p, a))  # the closed form under test, not a copy of it
@@ -670,7 +687,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
     s = _lemma_summary(chk, res)
     reason = None
     where = f"case {chk.case.name}, n={_ns(s['n'])}, {s['method']}, seed={seed}"
-    label = _CLAIM_TEXT["lemma1_" + chk.part] if chk.claim == "lemma1" else _CLAIM_TEXT[chk.claim]
+    label = _label(chk.claim, chk.part or "")
     if chk.claim == "lemma1" and chk.part == "constant":
         const = res.details.get("constant", {})
         if const.get("status") != "applicable":
@@ -720,7 +737,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
     if reason and status != "passed":
         msg += f"; {reason}"
     if status == "failed" and res.counterexample and chk.part != "constant":
-        from ._io import to_jsonable
+        from verify.running.store import to_jsonable
 
         ce = dict(to_jsonable(res.counterexample))
         if not res.case.is_dirichlet:
@@ -784,8 +801,7 @@ def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
 
 def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict):
     """The harness CheckResult (or the exception) of a lemma check; shares a cache per case."""
-    from .checks import CHECKS
-    from .samplers import SampleCache
+    from verify.samplers import SampleCache
 
     case = _with_learner(chk.case, learner)
     key = (chk.case.name, chk.case.n)
@@ -796,7 +812,7 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
         try:
             with np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
-                caches[memo_key] = CHECKS[chk.claim](case, budget=budget, cache=caches[key])
+                caches[memo_key] = get_claim(chk.claim).check(case, budget=budget, cache=caches[key])
         except Exception as exc:  # the learner broke the computation: a failure, with the cause
             caches[memo_key] = exc
     return caches[memo_key]
@@ -863,7 +879,7 @@ def check_learner(
         Anything with ``predict(counts)`` over the last axis (the ``Learner`` protocol); an
         optional ``loo_losses(counts)`` is checked against the refit from ``predict``.
     claims : iterable of str, optional
-        Subset of :data:`LEARNER_CLAIMS` (``"api"`` and the paper's claims); default all.
+        Subset of :func:`learner_claim_names` (``"api"`` and the registry's case-level claims); default all.
     cases : sequence of Case, path to a TOML case file, or None
         Default :func:`default_learner_cases` (all evaluated exactly at every budget).
     budget : {"quick", "standard", "full"} or Budget
@@ -906,7 +922,7 @@ def check_learner(
     for r in results.values():
         uniq.setdefault(id(r), r)
     if uniq:
-        from .checks import apply_holm
+        from verify.claims.lemmas import apply_holm
 
         corrected = dict(zip(uniq, apply_holm(list(uniq.values()), budget.alpha)))
         results = {k: corrected[id(v)] for k, v in results.items()}

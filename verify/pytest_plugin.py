@@ -79,7 +79,7 @@ def load_hypothesis_profile(name: str | None = None) -> str:
 
 
 def _budget() -> str:
-    from .cases import BUDGETS
+    from verify.cases import BUDGETS
 
     b = os.environ.get(BUDGET_ENV) or "quick"
     if b not in BUDGETS:
@@ -132,7 +132,7 @@ class _Suite:
 
     def status(self, name: str):
         if self._statuses is None:
-            from .learner_checks import check_learner
+            from verify.learner_checks import check_learner
 
             budget = self.budget or _budget()
             res = check_learner(
@@ -160,7 +160,7 @@ class LemmaCheck:
     def __call__(self, learner: Any = None):
         import pytest
 
-        from .learner_checks import LearnerCheckError
+        from verify.learner_checks import LearnerCheckError
 
         if learner is not None and learner is not self._suite.learner:
             raise ValueError(f"{self.name} was parametrized for {self._suite.learner!r}, not {learner!r}")
@@ -202,7 +202,7 @@ def parametrize_with_lemma_checks(
     """
     import pytest
 
-    from .learner_checks import learner_checks
+    from verify.learner_checks import learner_checks
 
     if isinstance(learners, (list, tuple)):
         learners = list(learners)

@@ -25,12 +25,11 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
+from verify.cases import Budget, Case
+from verify.stats import ks_normal
 from zeta_theory.exact import compositions as _core_compositions
 from zeta_theory.exact import enumeration_size as _core_enumeration_size
 from zeta_theory.exact import multinomial_pmf
-
-from .cases import Budget, Case
-from .stats import ks_normal
 
 __all__ = [
     "MarginalMoments",
@@ -220,7 +219,7 @@ def control_variate_mean(x: np.ndarray, ref: np.ndarray | None, ref_mean: float)
     (bias O(1/R)); its standard error replaces the plain one. Falls back to the plain mean when
     there is no usable reference (None, non-finite, or no variance).
     """
-    from .stats import Estimate, mean
+    from verify.stats import Estimate, mean
 
     plain = mean(x, None)
     if ref is None or not (np.isfinite(ref).all() and np.isfinite(x).all() and math.isfinite(ref_mean)):
@@ -311,7 +310,7 @@ class SampleCache:
     _marginal: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        from zeta_theory._validation import as_rng
+        from zeta_theory.validation import as_rng
 
         gen = as_rng(self.rng)
         self._children = dict(zip(self.case.n, gen.spawn(len(self.case.n))))

@@ -9,36 +9,84 @@ the Dirichlet learner). A candidate counts as a violation only when its check re
 exact data. When nothing is found, the result says so together with the number of examples tried
 and how many of them held and how many were inconclusive (an inconclusive candidate, e.g. a Lemma 1
 grid that does not reach the asymptotic regime, could not have failed: it was not tested).
+
+Reproducibility: hypothesis (6.131 and later) also draws, now and then, literal constants that it
+finds in the source of every imported module outside site-packages. The examples a seed produces
+would then depend on the code's literals and on which modules happen to be imported (an editable
+install and a wheel would search different cases). The search turns that off while it runs
+(:func:`no_local_constants`), so a seed gives the same candidates wherever it runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
 import random
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from .cases import Budget, Case, get_budget
+from verify.cases import Budget, Case, get_budget
 
 __all__ = ["SEARCH_SPACE", "case_candidates", "search_all", "search_claim", "search_plan"]
 
 #: Bounds of the searched space (documented in every search result).
 SEARCH_SPACE = {"max_successors": 3, "max_n": 24, "max_k": 6, "max_prior": 3.0, "grid_factor": 2, "grid_points": 5}
 
-_SINGLE_N = ("eq11", "eq12", "lemma3")
+
+def _single_n(claim: str) -> bool:
+    """A bound (checked at each n) is searched at single n; a rate on geometric grids of n."""
+    from verify.claims.registry import get_claim
+
+    return get_claim(claim).kind == "bound"
+
+
+@contextlib.contextmanager
+def no_local_constants() -> Iterator[None]:
+    """Within the block, hypothesis draws no constants mined from local source files.
+
+    It relies on hypothesis internals (``providers._get_local_constants`` and its cache of
+    constants per choice type); where those are missing, hypothesis has no such feature and
+    nothing needs turning off.
+    """
+    try:
+        from hypothesis.internal.conjecture import providers
+        from hypothesis.internal.constants_ast import Constants
+    except ImportError:  # an older hypothesis: no constant mining
+        yield
+        return
+    original = getattr(providers, "_get_local_constants", None)
+    cache = getattr(providers, "CONSTANTS_CACHE", None)
+    if original is None:
+        yield
+        return
+
+    def forget() -> None:  # the constants cached per choice type include the mined ones
+        store = getattr(cache, "cache", None)
+        if hasattr(store, "clear"):
+            store.clear()
+
+    empty = Constants()
+    providers._get_local_constants = lambda: empty
+    forget()
+    try:
+        yield
+    finally:
+        providers._get_local_constants = original
+        forget()
 
 
 def case_candidates(claim: str, min_n: int = 2):
     """A hypothesis strategy of exact-checkable :class:`Case` objects for ``claim`` (n >= min_n)."""
     from hypothesis import strategies as st
 
-    from .strategies import priors, probability_vectors, sizes
+    from verify.strategies import priors, probability_vectors, sizes
 
     sp = SEARCH_SPACE
+    single = _single_n(claim)
 
     @st.composite
     def build(draw):
@@ -47,7 +95,7 @@ def case_candidates(claim: str, min_n: int = 2):
         p = draw(probability_vectors(min_size=S, max_size=S))
         prior = draw(priors(S, allow_zero=False, max_value=sp["max_prior"]))
         prior = tuple(float(x) for x in prior) if np.ndim(prior) else float(prior)
-        if claim in _SINGLE_N:
+        if single:
             ns: tuple[int, ...] = (n,)
         else:
             ns = tuple(n * sp["grid_factor"] ** i for i in range(sp["grid_points"]))
@@ -71,8 +119,12 @@ def search_claim(
     from hypothesis import HealthCheck, Phase, find, settings
     from hypothesis.errors import NoSuchExample
 
-    from .checks import CHECKS
+    from verify.claims.registry import get_claim
 
+    claim_obj = get_claim(claim)
+    if not claim_obj.searchable:
+        raise ValueError(f"claim={claim!r} cannot be searched (its Claim has searchable=False)")
+    check = claim_obj.check
     budget = get_budget(budget)
     n_ex = budget.search_examples if max_examples is None else int(max_examples)
     exact_budget = _exact_budget(budget)
@@ -81,7 +133,7 @@ def search_claim(
 
     def violated(case: Case) -> bool:
         calls["n"] += 1
-        v = CHECKS[claim](case, budget=exact_budget, rng=0).verdict
+        v = check(case, budget=exact_budget, rng=0).verdict
         verdicts[v] = verdicts.get(v, 0) + 1
         return v == "fails"
 
@@ -94,19 +146,20 @@ def search_claim(
         "learner": "DirichletLearner",
     }
     try:
-        case = find(
-            case_candidates(claim, min_n),
-            violated,
-            settings=settings(
-                max_examples=n_ex,
-                database=None,
-                deadline=None,
-                suppress_health_check=list(HealthCheck),
-                phases=[Phase.generate, Phase.shrink],
-            ),
-            random=random.Random(seed),
-        )
-        res = CHECKS[claim](case, budget=exact_budget, rng=0)
+        with no_local_constants():
+            case = find(
+                case_candidates(claim, min_n),
+                violated,
+                settings=settings(
+                    max_examples=n_ex,
+                    database=None,
+                    deadline=None,
+                    suppress_health_check=list(HealthCheck),
+                    phases=[Phase.generate, Phase.shrink],
+                ),
+                random=random.Random(seed),
+            )
+        res = check(case, budget=exact_budget, rng=0)
         record.update(found=True, counterexample=case.to_dict(), statistic=res.statistic, detail=res.counterexample)
         note = " (<nu> = 0: nu(D) = 0 for every dataset)" if res.statistic == math.inf else ""
         record["summary"] = (
@@ -132,7 +185,7 @@ def search_claim(
 def search_plan(claims: Iterable[str]) -> list[tuple[str, int]]:
     """(claim, min_n) searches a run performs: every claim, and the single-n claims again with n >= 3."""
     plan = [(c, 2) for c in claims]
-    plan += [(c, 3) for c, _ in list(plan) if c in _SINGLE_N]
+    plan += [(c, 3) for c, _ in list(plan) if _single_n(c)]
     return plan
 
 

@@ -1,4 +1,4 @@
-"""Asymptotic predictions for the Dirichlet learner under i.i.d. data (DESIGN §2).
+"""Asymptotic predictions for the Dirichlet learner under i.i.d. data (docs/choices.md §2).
 
 For ``n`` i.i.d. samples from ``p`` with support size ``S+`` and pseudo-counts ``a_j``,
 
@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_int, check_probability_vector
-from .learners import DirichletLearner
+from zeta_theory.learners import DirichletLearner
+from zeta_theory.validation import check_int, check_probability_vector
 
 __all__ = ["c1", "entropy", "predicted_mean_cv", "predicted_mean_zeta_hat", "varentropy", "zeta_hat_limit"]
 

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_choice, check_counts, check_int, check_real, short_repr
-from .learners import DirichletLearner, _neg_log, check_learner_object, loo_losses
+from zeta_theory.learners import DirichletLearner, _neg_log, check_learner_object, loo_losses
+from zeta_theory.validation import check_choice, check_counts, check_int, check_real, short_repr
 
 __all__ = [
     "MARGINS",

@@ -21,9 +21,9 @@ from typing import Any
 import numpy as np
 from scipy.special import gammaln
 
-from ._validation import check_int, check_probability_vector, check_real
-from .estimators import _cv_nu_unchecked
-from .learners import check_learner_object
+from zeta_theory.estimators import _cv_nu_unchecked
+from zeta_theory.learners import check_learner_object
+from zeta_theory.validation import check_int, check_probability_vector, check_real
 
 __all__ = ["ExactMoments", "compositions", "enumeration_size", "moments", "multinomial_pmf"]
 

@@ -64,7 +64,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_counts, check_real, short_repr
+from zeta_theory.validation import check_counts, check_real, short_repr
 
 __all__ = ["PSEUDO_COUNT_RULES", "AddConstantLearner", "GoodTuringLearner", "ShrinkageLearner"]
 

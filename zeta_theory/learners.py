@@ -15,7 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validation import _as_float_array, check_counts, short_repr
+from zeta_theory.validation import _as_float_array, check_counts, short_repr
 
 __all__ = ["DirichletLearner", "Learner", "check_learner_object", "generic_loo_losses", "loo_losses"]
 

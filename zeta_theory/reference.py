@@ -71,7 +71,7 @@ class PredictOnlyDirichlet:
     benchmark tool: the generic path must agree with the closed form."""
 
     def __init__(self, prior: float | np.ndarray = 1.0):
-        from .learners import DirichletLearner
+        from zeta_theory.learners import DirichletLearner
 
         self._inner = DirichletLearner(prior)
         self.prior = self._inner.prior

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_int, check_real
-from .estimators import _cv_nu_unchecked, add_margin, margin_factor
-from .learners import check_learner_object
+from zeta_theory.estimators import _cv_nu_unchecked, add_margin, margin_factor
+from zeta_theory.learners import check_learner_object
+from zeta_theory.validation import check_int, check_real
 
 __all__ = ["ProgressTracker"]
 

@@ -3,10 +3,10 @@
 Toy-text environments (FrozenLake-v1, CliffWalking-v1, Taxi-v4 -- the ``-v0``/``-v3`` ids of older
 gymnasium releases are the same models) publish their dynamics as ``env.unwrapped.P[s][a] =
 [(prob, s_next, reward, terminated), ...]``. :func:`mdp_from_gym` turns that into a
-:class:`~zeta_theory.mdp.FiniteMDP` with state-action rewards ``R[s, a] = sum prob * reward``, in
+:class:`~zeta_theory.rl.mdp.FiniteMDP` with state-action rewards ``R[s, a] = sum prob * reward``, in
 which every state entered by a terminating transition is made absorbing with zero reward (the
 episode ends there), so discounted values equal the expected discounted episode return.
-:func:`run_gym` drives :class:`~zeta_theory.agents.LockstepAgent` runs on real environment
+:func:`run_gym` drives :class:`~zeta_theory.rl.agents.LockstepAgent` runs on real environment
 instances (one per run, each seeded) and scores them exactly on that model.
 
 gymnasium is an optional dependency (``pip install 'zeta-theory[gym]'``); this module imports it
@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import check_int, check_real
-from .agents import LockstepAgent, Strategy
-from .mdp import FiniteMDP, policy_evaluation
+from zeta_theory.rl.agents import LockstepAgent, Strategy
+from zeta_theory.rl.mdp import FiniteMDP, policy_evaluation
+from zeta_theory.validation import check_int, check_real
 
 __all__ = ["mdp_from_gym", "run_gym"]
 

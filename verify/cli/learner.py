@@ -30,8 +30,8 @@ __all__ = ["configure_parser", "load_learner", "run"]
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify learner``."""
-    from .cases import BUDGETS
-    from .learner_checks import LEARNER_CLAIMS
+    from verify.cases import BUDGETS
+    from verify.learner_checks import learner_claim_names
 
     parser.add_argument(
         "target",
@@ -43,7 +43,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         action="append",
         metavar="NAME",
         dest="claims",
-        help=f"claim to check (repeatable; default all): {', '.join(LEARNER_CLAIMS)}",
+        help=f"claim to check (repeatable; default all): {', '.join(learner_claim_names())}",
     )
     parser.add_argument(
         "--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: the learner cases)"
@@ -113,7 +113,7 @@ def _parse_xfail(items) -> dict[str, str]:
 
 def _check_dicts(statuses) -> list[dict]:
     """The harness-style check records (one per lemma CheckResult) for the report writers."""
-    from ._io import to_jsonable
+    from verify.running.store import to_jsonable
 
     out, seen = [], set()
     for s in statuses:
@@ -130,7 +130,7 @@ def _check_dicts(statuses) -> list[dict]:
 
 
 def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool = False) -> str:
-    from .figures import status_counts
+    from verify.reporting.figures import status_counts
 
     counts = status_counts(statuses)
     L = [
@@ -162,10 +162,17 @@ INTERRUPT_HINT = (
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify learner``; prints one line per check and a summary."""
-    from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, to_jsonable, versions, write_csv
-    from .cases import get_budget
-    from .figures import status_counts
-    from .learner_checks import LearnerCheckInterrupted, check_learner, learner_checks
+    from verify.cases import get_budget
+    from verify.learner_checks import LearnerCheckInterrupted, check_learner, learner_checks
+    from verify.reporting.figures import status_counts
+    from verify.running.store import (
+        atomic_write_json,
+        atomic_write_text,
+        ensure_out_dir,
+        to_jsonable,
+        versions,
+        write_csv,
+    )
 
     t0 = time.time()
     learner, label = load_learner(args.target)
@@ -217,7 +224,7 @@ def run(args: argparse.Namespace) -> int:
     report = out / "report.md"
     body = "# zeta-verify report\n\n"  # never the report of an earlier run in the same --out
     if checks:
-        from .report import write_outputs
+        from verify.reporting.report import write_outputs
 
         meta["wall_time_s"] = time.time() - t0
         write_outputs(out, checks, meta, [], plots=not (args.no_plots or interrupted))  # an interrupt exits fast

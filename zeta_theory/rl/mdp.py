@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import as_rng, check_int, check_real, short_repr
+from zeta_theory.validation import as_rng, check_int, check_real, short_repr
 
 __all__ = [
     "FiniteMDP",
@@ -238,8 +238,8 @@ class FiniteMDP:
         return policy_evaluation(self.T, self.r, policy, gamma)
 
     def solve(self, gamma: float, **kwargs):
-        """Optimal values and policy (:func:`zeta_theory.planning.policy_iteration`)."""
-        from .planning import policy_iteration
+        """Optimal values and policy (:func:`zeta_theory.rl.planning.policy_iteration`)."""
+        from zeta_theory.rl.planning import policy_iteration
 
         return policy_iteration(self.T, self.r, gamma, **kwargs)
 

@@ -1,9 +1,9 @@
 """Lemma 4 check: zeta-R-MAX is PAC-MDP (sample complexity on random MDPs, beside R-MAX).
 
-The measurement is :mod:`zeta_theory.pac`; this module turns it into a verdict.
+The measurement is :mod:`zeta_theory.rl.pac`; this module turns it into a verdict.
 
 **Sweep.** For every ``(S, A)`` of the budget, ``instances`` communicating random MDPs
-(:func:`zeta_theory.pac.pac_mdp`) and ``runs`` lockstep runs per MDP, zeta-R-MAX and R-MAX on the
+(:func:`zeta_theory.rl.pac.pac_mdp`) and ``runs`` lockstep runs per MDP, zeta-R-MAX and R-MAX on the
 same MDPs and environment streams. One task per (S, A, instance, agent) and one per phase-diagram
 cell, run on the run's executor (serial, processes, or Dask); seeds depend only on the root seed.
 
@@ -51,11 +51,10 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
-from zeta_theory import pac
-from zeta_theory._validation import check_real
-
-from .checks import CheckResult
-from .stats import clopper_pearson, holm, wls_fit
+from verify.claims.lemmas import CheckResult
+from verify.stats import clopper_pearson, holm, wls_fit
+from zeta_theory.rl import pac
+from zeta_theory.validation import check_real
 
 __all__ = [
     "MAX_DEGREE_S",
@@ -136,7 +135,7 @@ def get_pac_budget(budget: Any) -> PACBudget:
 
 @dataclass(frozen=True)
 class PACCase:
-    """What lemma4 is checked on: the generator and agents of :mod:`zeta_theory.pac` and the
+    """What lemma4 is checked on: the generator and agents of :mod:`zeta_theory.rl.pac` and the
     verdict's constants. Plays the role of a :class:`verify.cases.Case` in results."""
 
     name: str = "random-mdps"
@@ -168,7 +167,7 @@ class PACCase:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["generator"] = {
-            "function": "zeta_theory.pac.pac_mdp",
+            "function": "zeta_theory.rl.pac.pac_mdp",
             "concentration": pac.CONCENTRATION,
             "n_successors": f"min(S, {pac.MAX_SUCCESSORS})",
             "rewards": "state, U[0, 1], on arrival",
@@ -480,7 +479,7 @@ def _phase(phase: list[dict]) -> dict:
 
 
 def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> CheckResult:
-    """The lemma4 :class:`~verify.checks.CheckResult` from the task results."""
+    """The lemma4 :class:`~verify.claims.lemmas.CheckResult` from the task results."""
     b = get_pac_budget(budget)
     per_agent = {}
     for agent in pac.AGENTS:
@@ -599,11 +598,13 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
 
     ``rng``: an int seed (the runner passes its root seed), a SeedSequence, a Generator, or None
     (fresh entropy); the seed used is in ``details["seed"]``."""
-    from .execution import SerialExecutor, run_tasks
+    from verify.running.execution import SerialExecutor, run_tasks
 
     case = PACCase() if case is None else case
     if not isinstance(case, PACCase):
-        raise TypeError(f"case={case!r} must be a verify.lemma4.PACCase (lemma4 runs on random MDPs, not on a p)")
+        raise TypeError(
+            f"case={case!r} must be a verify.claims.lemma4.PACCase (lemma4 runs on random MDPs, not on a p)"
+        )
     b = get_pac_budget(budget)
     seed = _seed_from(rng)
     tasks = sweep_tasks(case, b, seed)
@@ -627,14 +628,14 @@ def _task_file(key) -> str:
 
 
 def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
-    """lemma4 inside ``verify.runner.run``: its tasks on the run's executor ``ex``, each result
+    """lemma4 inside ``verify.running.runner.run``: its tasks on the run's executor ``ex``, each result
     saved atomically under ``out/lemma4/`` as it arrives (reused by ``resume`` when its parameters
     match); returns the check as a results.json dict."""
     import time
     from pathlib import Path
 
-    from ._io import atomic_write_json, from_jsonable, to_jsonable
-    from .execution import run_tasks
+    from verify.running.execution import run_tasks
+    from verify.running.store import atomic_write_json, from_jsonable, to_jsonable
 
     t0 = time.perf_counter()
     case = PACCase()
@@ -679,9 +680,9 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
     fits) and ``lemma4-phase``
     (measured share of pairs known at the end over (alpha, m), mean sample complexity in each cell,
     with the predicted boundaries m = alpha sqrt(v) for the largest and smallest row varentropy v)."""
-    from .plots import _fig, _save
+    from verify.reporting.plots import png_bytes, pyplot
 
-    plt = _fig()
+    plt = pyplot()
     d = chk["details"]
     cfgs = d["curves"]["lemma4_configs"]
     fits = {"zeta-R-MAX": d["fit"], "R-MAX": d["R-MAX"]["fit"]}
@@ -719,7 +720,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         ax.legend(fontsize=7, title="x: not levelled off", title_fontsize=7)
     axes[0].set_ylabel("steps not eps-optimal (mean over runs)")
     fig.suptitle(f"Lemma 4 sample complexity ({chk['verdict']} for zeta-R-MAX)", fontsize=10)
-    out = {"lemma4-sample-complexity": _save(fig)}
+    out = {"lemma4-sample-complexity": png_bytes(fig)}
     ph = d["curves"]["lemma4_phase"]
     if ph:
         ms = sorted({r["m"] for r in ph})
@@ -772,7 +773,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         fig.colorbar(im, ax=ax, label="share of pairs known at the end")
         ax.set_title("zeta-R-MAX phase diagram (numbers: mean sample complexity)", fontsize=9)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
-        out["lemma4-phase"] = _save(fig)
+        out["lemma4-phase"] = png_bytes(fig)
     return out
 
 

@@ -1,4 +1,4 @@
-"""The paper's three experiments (Section 4; DESIGN section 4), run in lockstep over runs.
+"""The paper's three experiments (Section 4; docs/choices.md §4), run in lockstep over runs.
 
 * :func:`run_agent` simulates R runs of one agent on an MDP (optionally with a change of dynamics
   at a given step) and records, every ``record_every`` steps, two policy value errors at the start
@@ -10,8 +10,8 @@
     optimism, epsilon) -- the replication's second metric.
 
 * :func:`experiment_agents` builds the five agents of experiment 1, 2 or 3 with the parameters of
-  :data:`AGENT_PARAMS` (see there for how they were chosen), :func:`run_experiment` runs them, and
-  :func:`evaluate_claims` scores the paper's claims with uncertainty.
+  :data:`AGENT_PARAMS` (see there for how they were chosen), and :func:`run_experiment` runs them;
+  :mod:`verify.claims.experiments` scores the paper's claims on their outputs.
 
 Seeds. Run ``i`` of experiment ``e`` draws everything from ``SeedSequence(seed, spawn_key=(e, i))``:
 its children are the environment's noise, the agent's noise, the random prior (experiment 2) and
@@ -26,19 +26,16 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._validation import check_choice, check_int, check_real
-from .agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
-from .gridworld import GAMMA, change_all_path_states, change_one_path_state, make_gridworld, noisier_cells
-from .mdp import FiniteMDP, expected_rewards, policy_evaluation
-from .planning import policy_iteration
+from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from zeta_theory.rl.gridworld import GAMMA, change_all_path_states, change_one_path_state, make_gridworld, noisier_cells
+from zeta_theory.rl.mdp import FiniteMDP, expected_rewards, policy_evaluation
+from zeta_theory.rl.planning import policy_iteration
+from zeta_theory.validation import check_choice, check_int, check_real
 
 __all__ = [
     "AGENT_OPTIONS",
     "AGENT_PARAMS",
-    "CLAIMS",
     "ExperimentConfig",
-    "claims_rule",
-    "evaluate_claims",
     "experiment_agents",
     "fit_parameters",
     "run_agent",
@@ -64,7 +61,7 @@ AGENT_PARAMS = {
 
 @dataclass
 class ExperimentConfig:
-    """Settings of one experiment (defaults: the paper's and DESIGN section 4's)."""
+    """Settings of one experiment (defaults: the paper's and docs/choices.md §4's)."""
 
     experiment: int = 1
     n_runs: int = 20
@@ -239,7 +236,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
     ``m_noisy``, ``prior_scale``), raises ValueError.
 
     Experiment 1 and 3: BEB gets the informative prior ``prior_scale * T`` (T before any change),
-    R-MAX thresholds ``m_noisy`` on the noisier cells (:func:`zeta_theory.gridworld.noisier_cells`:
+    R-MAX thresholds ``m_noisy`` on the noisier cells (:func:`zeta_theory.rl.gridworld.noisier_cells`:
     the labelled noisy cells, unless their rows are the less noisy ones) and ``m_other`` elsewhere.
     Experiment 2: in each run, BEB's and R-MAX's prior pseudo-counts are i.i.d. uniform between the
     lowest and highest entries of the informative prior, on every successor
@@ -350,208 +347,9 @@ def summarize(curves: np.ndarray) -> dict:
 
 
 def run_experiment(cfg: ExperimentConfig, mdp: FiniteMDP | None = None, seed: int = 0, params=None) -> dict:
-    """All agents of one experiment, serially (see ``verify.experiments_cli`` for parallel runs)."""
+    """All agents of one experiment, serially (see ``verify.cli.experiments`` for parallel runs)."""
     mdp = make_gridworld() if mdp is None else mdp
     return {name: run_one(cfg, mdp, name, seed, params) for name in cfg.agents}
-
-
-# ----------------------------------------------------------------------------- claims and verdicts
-#: The paper's Section 4 claims: (experiment, id, text, agents, kind)
-CLAIMS = [
-    (1, "1a", "With correct assumptions R-MAX and BEB converge to the optimal policy", ("R-MAX", "BEB"), "converges"),
-    (
-        1,
-        "1b",
-        "zeta-R-MAX and zeta-EB converge to the correct final policy without that knowledge",
-        ("zeta-R-MAX", "zeta-EB"),
-        "converges",
-    ),
-    (
-        1,
-        "1c",
-        "zeta-R-MAX and zeta-EB need only moderately more steps than R-MAX and BEB",
-        ("zeta-R-MAX", "zeta-EB"),
-        "moderately_slower",
-    ),
-    (1, "1d", "epsilon-greedy does not find the optimal policy in reasonable time", ("epsilon-greedy",), "fails"),
-    (
-        2,
-        "2a",
-        "With wrong priors/thresholds R-MAX and BEB do not converge to the optimal policy",
-        ("R-MAX", "BEB"),
-        "fails",
-    ),
-    (2, "2b", "zeta-R-MAX and zeta-EB again converge to the optimal policy", ("zeta-R-MAX", "zeta-EB"), "converges"),
-    (3, "3a", "After the change at step {change_at}, R-MAX and BEB cannot compensate", ("R-MAX", "BEB"), "fails"),
-    (
-        3,
-        "3b",
-        "After the change, zeta-R-MAX and zeta-EB refocus and recover the optimal policy",
-        ("zeta-R-MAX", "zeta-EB"),
-        "converges",
-    ),
-]
-
-
-def _final_errors(res, cfg, metric):
-    steps = res["steps"]
-    w = steps >= (1.0 - cfg.final_window_fraction) * cfg.n_steps
-    return res[metric][:, w].mean(axis=1)
-
-
-def _settling_times(res, cfg, tol, metric):
-    """Per run: first recorded step from which the error stays below ``tol`` (n_steps if never)."""
-    err = res[metric]
-    steps = res["steps"]
-    start = cfg.change_at if cfg.experiment == 3 else 0
-    ok = err <= tol
-    out = np.full(err.shape[0], float(cfg.n_steps))
-    for i in range(err.shape[0]):
-        bad = np.nonzero(~ok[i] | (steps < start))[0]
-        last_bad = bad.max() if bad.size else -1
-        if last_bad + 1 < len(steps):
-            out[i] = steps[last_bad + 1] - start
-    return out
-
-
-def _t_ci(x, confidence=0.95):
-    from scipy.special import stdtrit  # the t quantile, without importing scipy.stats (1 s)
-
-    x = np.asarray(x, dtype=np.float64)
-    m = float(x.mean())
-    if x.size < 2:  # no spread to estimate
-        return m, float("nan"), float("nan")
-    if np.all(x == x[0]):
-        return m, m, m
-    se = float(x.std(ddof=1) / np.sqrt(x.size))
-    q = float(stdtrit(x.size - 1, 0.5 + confidence / 2))
-    return m, m - q * se, m + q * se
-
-
-def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
-    """The verdict rule of :func:`evaluate_claims` in words, with ``cfg``'s numbers."""
-    pct = round(100 * confidence)
-    return (
-        f"A run's final error is its mean policy value error over the last {100 * cfg.final_window_fraction:g} % "
-        f"of the steps; 'converges' is reproduced when the {pct} % t-interval of the mean final error across "
-        f"runs lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not reproduced when it lies "
-        "above, inconclusive otherwise ('fails' is the mirror image; inconclusive with one run or V*(s_I) = 0). 'Moderately more steps': ratio of mean "
-        "settling times (first step after which the error stays below tol; never = full length) with a "
-        f"{pct} % bootstrap interval, reproduced when below {cfg.slowdown_factor:g} (and the zeta agent "
-        "converges), not reproduced when above."
-    )
-
-
-def evaluate_claims(
-    results: dict,
-    cfg_by_exp: dict,
-    *,
-    metric: str = "model_error",
-    confidence: float = 0.95,
-    bootstrap: int = 2000,
-    seed: int = 0,
-) -> list[dict]:
-    """Score :data:`CLAIMS` on ``results[experiment][agent]`` (outputs of :func:`run_one`).
-
-    * "converges": the final error (mean over the last ``final_window_fraction`` of the steps, per
-      run) has a ``confidence`` t-interval across runs entirely below ``tol`` (reproduced), entirely
-      above (not reproduced), or straddling it (inconclusive). ``tol`` is
-      ``converge_tol_fraction * |V*(s_I)|``. With one run (no interval) or ``V*(s_I) = 0`` (no
-      tolerance) every claim is inconclusive.
-    * "fails": the mirror image (reproduced when the interval lies above ``tol``).
-    * "moderately_slower": the ratio of mean settling times (zeta agent / its original, runs that
-      never settle count as the full length) with a bootstrap interval over runs; reproduced when
-      the interval lies below ``slowdown_factor``, not reproduced when above, and the zeta agent
-      must also converge.
-    A claim whose experiment or agents were not run is omitted.
-    """
-    rng = np.random.default_rng(seed)
-    out = []
-    partner = {"zeta-R-MAX": "R-MAX", "zeta-EB": "BEB"}
-    for exp, cid, text, agents, kind in CLAIMS:
-        if exp not in results or any(a not in results[exp] for a in agents):
-            continue
-        cfg = cfg_by_exp[exp]
-        rows, verdicts = [], []
-        for a in agents:
-            res = results[exp][a]
-            vstar = float(np.mean(res["v_star"][:, -1]))
-            tol = cfg.converge_tol_fraction * abs(vstar)
-            fin = _final_errors(res, cfg, metric)
-            m, lo, hi = _t_ci(fin, confidence)
-            row = {
-                "agent": a,
-                "final_error_mean": m,
-                "ci_low": lo,
-                "ci_high": hi,
-                "tol": tol,
-                "converged_runs": int((fin <= tol).sum()),
-                "runs": int(fin.size),
-            }
-            if fin.size < 2 or not tol > 0:
-                # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
-                row["note"] = (
-                    "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
-                )
-                v = "inconclusive"
-            elif kind == "converges":
-                v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
-            elif kind == "fails":
-                v = "reproduced" if lo > tol else ("not reproduced" if hi < tol else "inconclusive")
-            else:
-                p = partner[a]
-                if p not in results[exp]:
-                    continue
-                t_z = _settling_times(res, cfg, tol, metric)
-                t_o = _settling_times(results[exp][p], cfg, tol, metric)
-                ratios = []
-                for _ in range(bootstrap):
-                    i = rng.integers(t_z.size, size=t_z.size)
-                    j = rng.integers(t_o.size, size=t_o.size)
-                    ratios.append(t_z[i].mean() / max(t_o[j].mean(), cfg.record_every))
-                rlo, rhi = np.quantile(ratios, [(1 - confidence) / 2, (1 + confidence) / 2])
-                ratio = t_z.mean() / max(t_o.mean(), cfg.record_every)
-                row.update(
-                    {
-                        "compared_with": p,
-                        "settling_mean": float(t_z.mean()),
-                        "settling_mean_original": float(t_o.mean()),
-                        "ratio": float(ratio),
-                        "ratio_ci_low": float(rlo),
-                        "ratio_ci_high": float(rhi),
-                        "factor": cfg.slowdown_factor,
-                    }
-                )
-                conv = hi < tol
-                if conv and rhi <= cfg.slowdown_factor:
-                    v = "reproduced"
-                elif lo > tol or rlo > cfg.slowdown_factor:
-                    v = "not reproduced"
-                else:
-                    v = "inconclusive"
-            row["verdict"] = v
-            rows.append(row)
-            verdicts.append(v)
-        if not verdicts:
-            continue
-        if all(v == "reproduced" for v in verdicts):
-            verdict = "reproduced"
-        elif any(v == "not reproduced" for v in verdicts):
-            verdict = "not reproduced"
-        else:
-            verdict = "inconclusive"
-        out.append(
-            {
-                "experiment": exp,
-                "id": cid,
-                "claim": text.format(change_at=cfg.change_at),
-                "kind": kind,
-                "metric": metric,
-                "verdict": verdict,
-                "per_agent": rows,
-            }
-        )
-    return out
 
 
 def fit_parameters(

@@ -19,7 +19,7 @@ import itertools
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._io import atomic_write_bytes
+from verify.running.store import atomic_write_bytes
 
 __all__ = ["COLORS", "plot_environment", "plot_panels"]
 

@@ -29,7 +29,7 @@ warm-started from the previous policy (``planner="pi"``), or warm-started value 
 residual stop (``planner="vi"``); ``replan_every`` sets how often (in steps) the acting policy is
 recomputed.
 
-Open choices of the paper (DESIGN section 4), each a named option:
+Open choices of the paper (docs/choices.md §4), each a named option:
 
 * ``learner_prior`` (zeta agents): the Dirichlet learner's symmetric pseudo-count for CV/zeta,
   default 0.01 (the value used by the published replication; 0 makes left-out singletons' loss
@@ -56,11 +56,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validation import as_rng, check_choice, check_int, check_real
-from .estimators import add_margin, margin_factor
-from .learners import DirichletLearner
-from .planning import _max_last, _pi_core, value_iteration
-from .tracker import ProgressTracker
+from zeta_theory.estimators import add_margin, margin_factor
+from zeta_theory.learners import DirichletLearner
+from zeta_theory.rl.planning import _max_last, _pi_core, value_iteration
+from zeta_theory.tracker import ProgressTracker
+from zeta_theory.validation import as_rng, check_choice, check_int, check_real
 
 __all__ = [
     "AGENT_NAMES",
@@ -202,8 +202,8 @@ class RMax(Strategy):
 
     ``m`` is a scalar or a per-pair array broadcastable to (R, S, A) (thresholds matched to each
     cell's noise, or random ones). ``prior``: optional pseudo-counts (R, S, A, S) added to the
-    counts in the model mean; with ``count_prior=True`` they also count as visits (DESIGN
-    section 4, experiment 2: "translated to counts for R-MAX")."""
+    counts in the model mean; with ``count_prior=True`` they also count as visits (the
+    paper's experiment 2: a random prior "translated to counts for R-MAX")."""
 
     m: object = 10
     prior: object = None

@@ -1,4 +1,4 @@
-"""The paper's 5x5 grid world (Fig. 1(a)), reconstructed as in DESIGN section 4.
+"""The paper's 5x5 grid world (Fig. 1(a)), reconstructed as in docs/choices.md §4.
 
 Layout (states numbered row by row from the top-left; I start, G goal, ``#`` negative, ``~`` noisy)::
 
@@ -29,12 +29,10 @@ likely path from I reaches G avoiding the noisy and negative cells); a test chec
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ._validation import as_rng, check_choice, check_int, check_real, short_repr
-from .mdp import FiniteMDP, check_transitions
+from zeta_theory.rl.mdp import FiniteMDP, check_transitions
+from zeta_theory.validation import as_rng, check_choice, check_int, check_real, short_repr
 
 __all__ = [
     "ACTIONS",
@@ -48,7 +46,6 @@ __all__ = [
     "N_ROWS",
     "READINGS",
     "START",
-    "PropertyShare",
     "change_all_path_states",
     "change_one_path_state",
     "derangement",
@@ -63,7 +60,6 @@ __all__ = [
     "noisier_cells",
     "path_states",
     "permute_state_actions",
-    "property_share",
     "reachable",
     "row_entropy_report",
 ]
@@ -251,45 +247,6 @@ def has_property(mdp: FiniteMDP, gamma: float = GAMMA, *, noisy=None, negative=N
     path = most_likely_path(mdp, pol, stop=goal)
     bad = {int(x) for x in noisy} | {int(x) for x in negative}
     return path[-1] == goal and not (set(path) & bad)
-
-
-@dataclass(frozen=True)
-class PropertyShare:
-    """Share of random instances with the property: ``count`` of ``n``, ``share``, and a
-    ``confidence`` interval ``(low, high)`` by ``method`` ("clopper-pearson" or "wilson")."""
-
-    count: int
-    n: int
-    share: float
-    low: float
-    high: float
-    confidence: float
-    method: str
-    reading: str
-    first_seed: int
-
-
-def property_share(
-    n_instances: int = 1000,
-    *,
-    first_seed: int = 0,
-    reading: str = DEFAULT_READING,
-    gamma: float = GAMMA,
-    confidence: float = 0.95,
-    method: str = "clopper-pearson",
-) -> PropertyShare:
-    """Measure the share of instances (seeds ``first_seed .. first_seed + n - 1``) with the property."""
-    from scipy.stats import binomtest
-
-    n = check_int(n_instances, "n_instances", low=1)
-    first = check_int(first_seed, "first_seed", low=0)
-    confidence = check_real(confidence, "confidence", low=0.0, high=1.0, low_open=True, high_open=True)
-    method = check_choice(method, "method", ("clopper-pearson", "wilson"))
-    count = sum(has_property(make_gridworld(first + i, reading=reading), gamma) for i in range(n))
-    ci = binomtest(count, n).proportion_ci(
-        confidence_level=confidence, method="exact" if method == "clopper-pearson" else "wilson"
-    )
-    return PropertyShare(int(count), n, count / n, float(ci.low), float(ci.high), confidence, method, reading, first)
 
 
 def find_instance_seed(

@@ -1,7 +1,7 @@
 """Planning in finite MDPs, batched over leading axes of independent problems.
 
 All planners take ``T`` of shape ``(..., S, A, S)`` and an expected immediate reward ``r`` of
-shape ``(..., S, A)`` (see :func:`zeta_theory.mdp.expected_rewards`). Rows of ``T`` may be
+shape ``(..., S, A)`` (see :func:`zeta_theory.rl.mdp.expected_rewards`). Rows of ``T`` may be
 substochastic: a row summing to 0 makes ``Q(s, a) = r[s, a]`` exactly, which is how agents pin an
 unknown pair to an optimistic value (R-MAX's fictitious absorbing state).
 
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import check_int, check_real
+from zeta_theory.validation import check_int, check_real
 
 __all__ = ["PlanResult", "backward_induction", "bellman_q", "greedy", "policy_iteration", "value_iteration"]
 

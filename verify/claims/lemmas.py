@@ -1,7 +1,7 @@
 """The claim checks: one small function per claim of the paper, each returning a :class:`CheckResult`.
 
 In the spirit of scikit-learn's ``estimator_checks``: ``check_<claim>(case, *, budget, rng)`` can be
-called alone; :data:`CHECKS` maps claim names to them; :func:`run_checks` runs the claims of a case
+called alone; the claim registry (:mod:`verify.claims.registry`) maps claim names to them; :func:`run_checks` runs the claims of a case
 on one shared :class:`~verify.samplers.SampleCache`. Verdict rules (see each docstring):
 
 * **exact** data (enumeration, or binomial marginals for the Dirichlet learner): the bound is
@@ -17,16 +17,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from scipy import stats as sps
 
-from .cases import CLAIMS, Budget, Case, get_budget
-from .samplers import SampleCache, control_variate_mean
-from .stats import (
+from verify.cases import Budget, Case, get_budget
+from verify.claims.registry import get_claim
+from verify.samplers import SampleCache, control_variate_mean
+from verify.stats import (
     REL_TOL,
     Estimate,
     binom_p_greater,
@@ -43,10 +44,8 @@ from .stats import (
 )
 
 __all__ = [
-    "CHECKS",
     "LEMMA1_SLOPE_TOL",
     "LEMMA2_MIN_DECAY",
-    "RUN_CHECKS",
     "VERDICTS",
     "CheckResult",
     "apply_holm",
@@ -55,7 +54,6 @@ __all__ = [
     "check_lemma1",
     "check_lemma2",
     "check_lemma3",
-    "check_lemma4",
     "holm_outcome",
     "run_checks",
 ]
@@ -103,7 +101,7 @@ class CheckResult:
     Attributes
     ----------
     claim : str
-        One of :data:`~verify.cases.CLAIMS`.
+        The name of a registered claim (:mod:`verify.claims.registry`).
     case : Case
     verdict : str
         ``"holds"``, ``"fails"`` or ``"inconclusive"``.
@@ -702,7 +700,7 @@ MARGINS = {"paper": 1.0, "eq12": 2.0}
 
 def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
     """Lemma 3: ``|zeta_hat| + alpha sqrt(nu) < eps  =>  |<zeta_hat>| < eps`` w.p. ``1 - delta``,
-    with ``alpha = Phi^{-1}(1 - delta)`` (DESIGN §2).
+    with ``alpha = Phi^{-1}(1 - delta)`` (docs/choices.md §2).
 
     The false-known rate ``FK(eps) = P(|zeta_hat| + alpha sqrt(nu) < eps  and  |<zeta_hat>| >= eps)``
     is increasing in eps on ``(0, |<zeta_hat>|]`` and 0 beyond, so its supremum over eps is at
@@ -858,36 +856,13 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     )
 
 
-# ----------------------------------------------------------------------------------- registry
-CHECKS: dict[str, Callable[..., CheckResult]] = {
-    "lemma1": check_lemma1,
-    "eq11": check_eq11,
-    "eq12": check_eq12,
-    "lemma2": check_lemma2,
-    "lemma3": check_lemma3,
-}
-assert tuple(CHECKS) == CLAIMS
-
-
-def check_lemma4(case=None, *, budget="quick", rng=None, executor=None) -> CheckResult:
-    """Lemma 4 (zeta-R-MAX is PAC-MDP) on random MDPs: see :func:`verify.lemma4.check_lemma4`."""
-    from .lemma4 import check_lemma4 as _check
-
-    return _check(case, budget=budget, rng=rng, executor=executor)
-
-
-#: Checks of run-level claims (:data:`verify.cases.RUN_CLAIMS`): called as ``fn(case=None, *,
-#: budget, rng, executor=None)`` on their own problems, not on a :class:`Case` (so not in CHECKS,
-#: whose functions all take a Case).
-RUN_CHECKS: dict[str, Callable[..., CheckResult]] = {"lemma4": check_lemma4}
-
-
+# ----------------------------------------------------------------------------------- running
 def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[CheckResult]:
     """Run ``claims`` (default: the case's) on one shared sample cache."""
     budget = get_budget(budget)
     cache = SampleCache(case, budget, rng)
-    claims = case.claims if claims is None else tuple(c for c in claims if c in case.claims)
-    return [CHECKS[c](case, budget=budget, cache=cache) for c in claims]
+    claims = case.claim_list if claims is None else tuple(c for c in claims if case.covers(c))
+    return [get_claim(c).check(case, budget=budget, cache=cache) for c in claims]
 
 
 def holm_outcome(
@@ -902,19 +877,37 @@ def holm_outcome(
     return verdict, None
 
 
-def apply_holm(results: list[CheckResult], alpha: float) -> list[CheckResult]:
+def _p_fail(check: CheckResult | Mapping[str, Any]) -> float:
+    p = check.p_fail if isinstance(check, CheckResult) else check.get("p_fail")
+    return float(p) if isinstance(p, int | float) else 1.0
+
+
+def apply_holm(checks: list, alpha: float) -> list:
     """Holm over the ``p_fail`` of all checks of a run (:func:`holm_outcome`; exact fails have
-    p = 0 and always stay). ``details`` gains ``holm_adjusted_p_fail`` and ``verdict_before_holm``;
-    a demoted check loses its counterexample."""
-    if not results:
-        return []
-    reject, adj = holm([r.p_fail for r in results], alpha, statsmodels=True)
-    out = []
-    for r, rej, a in zip(results, reject, adj):
-        details = dict(r.details, holm_adjusted_p_fail=float(a), verdict_before_holm=r.verdict)
-        verdict, reason = holm_outcome(r.verdict, rej, a, len(results), alpha)
-        counter = r.counterexample
-        if reason is not None:
-            details["reason"], counter = reason, None
-        out.append(dataclasses.replace(r, verdict=verdict, details=details, counterexample=counter))
+    p = 0 and always stay); a demoted check loses its counterexample and says why in its
+    ``details["reason"]``.
+
+    ``checks``: :class:`CheckResult` objects (their ``details`` gain ``holm_adjusted_p_fail`` and
+    ``verdict_before_holm``) or check records as in results.json (dicts, which gain the two keys at
+    the top level); the same kind is returned.
+    """
+    if not checks:
+        return list(checks)
+    reject, adj = holm([_p_fail(c) for c in checks], alpha, statsmodels=True)
+    out: list = []
+    for c, rej, a in zip(checks, reject, adj):
+        before = c.verdict if isinstance(c, CheckResult) else c["verdict"]
+        verdict, reason = holm_outcome(before, rej, a, len(checks), alpha)
+        if isinstance(c, CheckResult):
+            details = dict(c.details, holm_adjusted_p_fail=float(a), verdict_before_holm=before)
+            counter = c.counterexample
+            if reason is not None:
+                details["reason"], counter = reason, None
+            out.append(dataclasses.replace(c, verdict=verdict, details=details, counterexample=counter))
+        else:
+            rec = dict(c, verdict_before_holm=before, holm_adjusted_p_fail=float(a))
+            rec["verdict"] = verdict
+            if reason is not None:
+                rec["details"], rec["counterexample"] = dict(rec["details"], reason=reason), None
+            out.append(rec)
     return out

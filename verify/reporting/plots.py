@@ -11,16 +11,27 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from ._io import atomic_write_bytes
+from verify.running.store import atomic_write_bytes
 
-__all__ = ["plot_case", "render_case", "write_figures"]
+__all__ = [
+    "calibration_figures",
+    "certificate_figures",
+    "lemma1_figures",
+    "plot_case",
+    "png_bytes",
+    "pyplot",
+    "render_case",
+    "variance_figures",
+    "write_figures",
+]
 
 
-def _fig():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -29,11 +40,11 @@ def _fig():
     return plt
 
 
-def _save(fig) -> bytes:
+def png_bytes(fig) -> bytes:
     """The figure as PNG bytes (written to nothing here: see :func:`plot_case`)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=80)
-    _fig().close(fig)
+    pyplot().close(fig)
     return buf.getvalue()
 
 
@@ -44,7 +55,7 @@ def _num(x) -> float:
 
 
 def _plot_lemma1(chk: dict) -> bytes:
-    plt = _fig()
+    plt = pyplot()
     rows = chk["details"]["curves"]["lemma1"]
     n = np.array([r["n"] for r in rows], float)
     m = np.array([_num(r["abs_mean"]) for r in rows])
@@ -85,11 +96,11 @@ def _plot_lemma1(chk: dict) -> bytes:
     ax.set_ylabel("|<zeta_hat>|")
     ax.set_title(f"Lemma 1 — {chk['case']['name']}")
     ax.legend(fontsize=7)
-    return _save(fig)
+    return png_bytes(fig)
 
 
 def _plot_variance(chks: dict[str, dict]) -> bytes:
-    plt = _fig()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
     drawn = False
     for claim, label in (("eq11", "Var CV / <nu>"), ("eq12", "Var zeta_hat / (2<nu>)")):
@@ -122,11 +133,11 @@ def _plot_variance(chks: dict[str, dict]) -> bytes:
     name = next(iter(chks.values()))["case"]["name"]
     ax.set_title(f"eqs. 11-12 — {name}")
     ax.legend(fontsize=7)
-    return _save(fig)
+    return png_bytes(fig)
 
 
 def _plot_calibration(chk: dict) -> bytes:
-    plt = _fig()
+    plt = pyplot()
     rows = chk["details"]["curves"]["lemma3"]
     cov = chk["details"]["curves"]["lemma3_coverage"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
@@ -164,11 +175,11 @@ def _plot_calibration(chk: dict) -> bytes:
     a2.set_ylabel("P(<zeta_hat> <= zeta_hat + margin)")
     a2.set_title("coverage")
     a2.legend(fontsize=7)
-    return _save(fig)
+    return png_bytes(fig)
 
 
 def _plot_certificate(chk: dict) -> bytes:
-    plt = _fig()
+    plt = pyplot()
     rows = chk["details"]["curves"]["lemma2"]
     cert = chk["details"]["curves"]["lemma2_certificate"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
@@ -193,41 +204,51 @@ def _plot_certificate(chk: dict) -> bytes:
     a2.set_xlabel("eps (model-error target)")
     a2.set_ylabel("eps' (threshold on |<zeta_hat>|)")
     a2.set_title("certificate eps'(eps)")
-    return _save(fig)
+    return png_bytes(fig)
+
+
+# -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: png bytes} -----------
+def lemma1_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
+    return {"lemma1": _plot_lemma1(by_claim["lemma1"])}
+
+
+def variance_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
+    """eq. 11 and eq. 12 share one figure, drawn once (by eq12 when both were checked)."""
+    var = {c: by_claim[c] for c in ("eq11", "eq12") if c in by_claim}
+    return {"variance": _plot_variance(var)}
+
+
+def eq11_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
+    return {} if "eq12" in by_claim else variance_figures(by_claim)
+
+
+def calibration_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
+    return {"calibration": _plot_calibration(by_claim["lemma3"])}
+
+
+def certificate_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
+    return {"certificate": _plot_certificate(by_claim["lemma2"])}
 
 
 def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
     """Every figure the checks of one case support, as PNG bytes: ``{kind: bytes}``.
 
-    A figure that cannot be drawn (e.g. nothing finite to put on a log axis) never stops the run:
-    its entry is the string ``"not drawn: <reason>"``. Pure (no files): safe on remote workers.
+    Each claim of the registry draws its own (``Claim.figures``), in registry order. A figure that
+    cannot be drawn (e.g. nothing finite to put on a log axis) never stops the run: its entry is
+    the string ``"not drawn: <reason>"``. Pure (no files): safe on remote workers.
     """
-    by = {c["claim"]: c for c in case_checks}
-    jobs = []
-    if "lemma1" in by:
-        jobs.append(("lemma1", _plot_lemma1, by["lemma1"]))
-    var = {c: by[c] for c in ("eq11", "eq12") if c in by}
-    if var:
-        jobs.append(("variance", _plot_variance, var))
-    if "lemma3" in by:
-        jobs.append(("calibration", _plot_calibration, by["lemma3"]))
-    if "lemma2" in by:
-        jobs.append(("certificate", _plot_certificate, by["lemma2"]))
-    out: dict[str, bytes | str] = {}
-    for kind, fn, data in jobs:
-        try:
-            out[kind] = fn(data)
-        except Exception as exc:
-            _fig().close("all")
-            out[kind] = f"not drawn: {type(exc).__name__}: {exc}"
-    if "lemma4" in by:
-        from .lemma4 import render_lemma4
+    from verify.claims.registry import all_claims
 
+    by = {c["claim"]: c for c in case_checks}
+    out: dict[str, bytes | str] = {}
+    for claim in all_claims():
+        if claim.name not in by or claim.figures is None:
+            continue
         try:
-            out.update(render_lemma4(by["lemma4"]))
+            out.update(claim.figures(by))
         except Exception as exc:
-            _fig().close("all")
-            out["lemma4"] = f"not drawn: {type(exc).__name__}: {exc}"
+            pyplot().close("all")
+            out[claim.name] = f"not drawn: {type(exc).__name__}: {exc}"
     return out
 
 

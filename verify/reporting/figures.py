@@ -1,5 +1,5 @@
 """Tables and figures for the notebooks (``notebooks/0*.ipynb``): every number a notebook shows comes
-from a function here, which calls the checks of :mod:`verify.checks` and
+from a function here, which calls the checks of :mod:`verify.claims.lemmas` and
 :func:`verify.check_learner`; the notebooks only choose parameters and display.
 
 Figures are ``matplotlib.figure.Figure`` objects built without pyplot (no global state);
@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from .cases import BUDGETS, Budget, Case
-from .report import format_number
+from verify.cases import BUDGETS, Budget, Case
+from verify.reporting.report import format_number
 
 __all__ = [
     "NOTEBOOK_BUDGET_ENV",
@@ -97,11 +97,11 @@ def lemma1_constant_table(
     """Lemma 1 for the Dirichlet learner over distributions x priors (exact binomial marginals).
 
     One row per (distribution, prior): the fitted exponent and verdict of
-    :func:`~verify.checks.check_lemma1`, ``n^2 <zeta_hat>`` at the largest n, its extrapolated limit,
+    :func:`~verify.claims.lemmas.check_lemma1`, ``n^2 <zeta_hat>`` at the largest n, its extrapolated limit,
     the predicted ``k*C1`` and where the pre-asymptotic regime ends; ``row["result"]`` is the
     CheckResult (its curve has ``n^2 <zeta_hat>`` per n).
     """
-    from .checks import check_lemma1
+    from verify.claims.lemmas import check_lemma1
 
     rows = []
     for name, p in distributions.items():
@@ -150,7 +150,7 @@ def variance_calibration(
     """eq. 11, eq. 12 and Lemma 3 per case (one shared sample per case): a row per case with the
     three verdicts and statistics, the share of datasets with ``Var zeta_hat > 2 nu(D)``, and the
     CheckResults (``row["results"]``)."""
-    from .checks import run_checks
+    from verify.claims.lemmas import run_checks
 
     rows = []
     for case in cases:

@@ -20,12 +20,13 @@ from typing import Any
 
 import numpy as np
 
-from ._io import atomic_write_json, ensure_out_dir, to_jsonable, versions
-from .cases import ALL_CLAIMS, CLAIMS, Budget, Case, get_budget
-from .execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
-from .stats import holm
+from verify.cases import Budget, Case, get_budget
+from verify.claims.lemmas import apply_holm
+from verify.claims.registry import check_claim_names, claim_names, get_claim
+from verify.running.execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
+from verify.running.store import atomic_write_json, ensure_out_dir, to_jsonable, versions
 
-__all__ = ["CASE_FILE_VERSION", "RunSummary", "apply_holm_dicts", "run", "run_case"]
+__all__ = ["CASE_FILE_VERSION", "RunSummary", "run", "run_case"]
 
 CASE_FILE_VERSION = 1
 
@@ -50,7 +51,7 @@ def run_case(
 
     ``key`` is the case key computed by the caller (a learner's repr may differ in a worker).
     """
-    from .checks import run_checks
+    from verify.claims.lemmas import run_checks
 
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
@@ -72,13 +73,13 @@ def run_case(
 
 
 def _plot_task(case_checks: list[dict]) -> dict:
-    from .plots import render_case
+    from verify.reporting.plots import render_case
 
     return render_case(case_checks)
 
 
 def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]:
-    from .search import search_claim
+    from verify.search import search_claim
 
     return to_jsonable(search_claim(claim, budget=budget, seed=seed, min_n=min_n))
 
@@ -97,26 +98,6 @@ def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> 
     )
 
 
-def apply_holm_dicts(checks: list[dict], alpha: float) -> list[dict]:
-    """:func:`verify.checks.apply_holm` for check records read back from case files (dicts):
-    ``verdict_before_holm`` and ``holm_adjusted_p_fail`` are added at the top level."""
-    from .checks import holm_outcome
-
-    if not checks:
-        return checks
-    pv = [float(c["p_fail"]) if isinstance(c.get("p_fail"), (int, float)) else 1.0 for c in checks]
-    reject, adj = holm(pv, alpha, statsmodels=True)
-    out = []
-    for c, rej, a in zip(checks, reject, adj):
-        c = dict(c, verdict_before_holm=c["verdict"], holm_adjusted_p_fail=float(a))
-        c["verdict"], reason = holm_outcome(c["verdict"], rej, a, len(checks), alpha)
-        if reason is not None:
-            c["details"] = dict(c["details"], reason=reason)
-            c["counterexample"] = None
-        out.append(c)
-    return out
-
-
 @dataclass
 class RunSummary:
     out: Path
@@ -125,7 +106,7 @@ class RunSummary:
     search: list[dict] = field(default_factory=list)
 
     def verdict_table(self) -> str:
-        from .report import verdict_table_text
+        from verify.reporting.report import verdict_table_text
 
         return verdict_table_text(self.checks)
 
@@ -171,17 +152,14 @@ def run(
     keys = [c.key() for c in cases]
     if len(set(keys)) != len(keys):
         raise ValueError("cases: two cases are identical (same name and content)")
-    want = tuple(CLAIMS) if claims is None else tuple(dict.fromkeys(claims))
-    for cl in want:
-        if cl not in ALL_CLAIMS:
-            raise ValueError(f"claim={cl!r} is unknown; known claims are {', '.join(ALL_CLAIMS)}")
+    want = claim_names(level="case", default=True) if claims is None else check_claim_names(claims, "claims")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise ValueError(f"seed={seed!r} must be a non-negative integer")
     out_existed = Path(out).exists()
     out = ensure_out_dir(out)
     cases_dir = out / "cases"
     seeds = child_seeds(seed, len(cases))
-    per_case_claims = [tuple(cl for cl in c.claims if cl in want) for c in cases]
+    per_case_claims = [tuple(cl for cl in want if c.covers(cl)) for c in cases]
     docs: dict[int, dict] = {}
     tasks = []
     for i, (c, cl) in enumerate(zip(cases, per_case_claims)):
@@ -219,16 +197,20 @@ def run(
                 if bar is not None:
                     bar.update(1)
             run_level = []
-            if "lemma4" in want:  # agents on random MDPs: its own tasks, on the same executor
-                from .lemma4 import run_in_runner
-
-                run_level.append(run_in_runner(out, budget, seed, ex, resume))
+            for cl in want:  # claims on their own problems (Lemma 4: agents on random MDPs), same executor
+                claim = get_claim(cl)
+                if claim.level != "run":
+                    continue
+                if claim.run_in_runner is not None:
+                    run_level.append(claim.run_in_runner(out, budget, seed, ex, resume))
+                else:
+                    run_level.append(to_jsonable(claim.check(None, budget=budget, rng=seed, executor=ex).to_dict()))
             search_results: list[dict] = []
             if search and budget.search_examples > 0:
                 # one task per claim, on the same executor; results in claim order
-                from .search import search_plan
+                from verify.search import search_plan
 
-                plan = search_plan([cl for cl in want if cl in CLAIMS])
+                plan = search_plan([cl for cl in want if get_claim(cl).searchable])
                 found = dict(run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex))
                 search_results = [found[key] for key in plan]
             checks = []
@@ -239,13 +221,13 @@ def run(
                     chk["case_wall_time_s"] = docs[i]["wall_time_s"]
                     checks.append(chk)
             checks.extend(run_level)
-            checks = apply_holm_dicts(checks, budget.alpha)
+            checks = apply_holm(checks, budget.alpha)
             plot_paths: dict[str, dict] | None = None
             if plots:
                 by_case: dict[str, list[dict]] = {}
                 for c in checks:
                     by_case.setdefault(c["case_key"], []).append(c)
-                from .plots import write_figures
+                from verify.reporting.plots import write_figures
 
                 # drawn on the executor, written here (workers may not share this filesystem)
                 plot_paths = {}
@@ -274,7 +256,7 @@ def run(
         "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),
         "command": command,
     }
-    from .report import write_outputs
+    from verify.reporting.report import write_outputs
 
     with sigterm_as_interrupt():  # a SIGTERM here still unwinds through the atomic writers' cleanup
         meta["wall_time_s"] = time.time() - t_start

@@ -9,11 +9,11 @@ both values exact in the *true* MDP (batched linear solves; a run's policy value
 when its policy changed). Lemma 4 says zeta-R-MAX with a Dirichlet learner has, for some threshold
 ``m``, a sample complexity polynomial in ``|S|`` and ``|A|`` (with probability ``1 - delta``).
 This module runs the measurement; the verdict rules (fits, level-off, known-implies-accurate) live
-in ``verify.lemma4``.
+in ``verify.claims.lemma4``.
 
 Everything here is plain computation; every choice is a named parameter with a documented default:
 
-* **MDPs** (:func:`pac_mdp`): :func:`zeta_theory.mdp.random_mdp` with ``n_successors =
+* **MDPs** (:func:`pac_mdp`): :func:`zeta_theory.rl.mdp.random_mdp` with ``n_successors =
   min(S, MAX_SUCCESSORS)`` (5) successors per row drawn uniformly without replacement and
   ``Dirichlet(CONCENTRATION)`` (1.0) probabilities over them; state rewards ``U[0, 1]`` received
   on arrival; start state 0. An instance is kept only if its support graph is strongly connected
@@ -47,10 +47,10 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import as_rng, check_choice, check_int, check_real
-from .agents import LockstepAgent, RMax, RunStreams, ZetaRMax
-from .mdp import FiniteMDP, random_mdp
-from .planning import _policy_values, policy_iteration
+from zeta_theory.rl.agents import LockstepAgent, RMax, RunStreams, ZetaRMax
+from zeta_theory.rl.mdp import FiniteMDP, random_mdp
+from zeta_theory.rl.planning import _policy_values, policy_iteration
+from zeta_theory.validation import as_rng, check_choice, check_int, check_real
 
 __all__ = [
     "AGENTS",
@@ -92,7 +92,7 @@ N_CHECKPOINTS = 100
 AGENTS = ("zeta-R-MAX", "R-MAX")
 
 #: Agent parameters of the sample-complexity sweep. R-MAX: m = 20 visits. zeta-R-MAX: k = 10,
-#: alpha = Phi^{-1}(0.9) = 1.2816 (delta = 0.1, DESIGN section 2), threshold m = 2.0 (the
+#: alpha = Phi^{-1}(0.9) = 1.2816 (delta = 0.1, docs/choices.md §2), threshold m = 2.0 (the
 #: published replication's zeta-R-MAX threshold; above the margin floor alpha * sqrt(varentropy)
 #: of every row of the instances measured, see :func:`zeta_floors`; the phase diagram maps the
 #: other choices), learner pseudo-count 0.01, negative zeta clipped at 0, a pair with n <= k unknown.

@@ -31,19 +31,26 @@ from pathlib import Path
 
 import numpy as np
 
-from zeta_theory._validation import check_int
-from zeta_theory.agents import AGENT_NAMES
-from zeta_theory.experiments import (
+from verify.claims.experiments import CLAIMS, claims_rule, evaluate_claims
+from verify.running.execution import LOCAL_DASK_WORKERS, executor, run_tasks, sigterm_as_interrupt
+from verify.running.store import (
+    atomic_write_json,
+    atomic_write_text,
+    ensure_out_dir,
+    from_jsonable,
+    to_jsonable,
+    versions,
+    write_csv,
+)
+from zeta_theory.rl.agents import AGENT_NAMES
+from zeta_theory.rl.experiments import (
     AGENT_PARAMS,
-    CLAIMS,
     MAX_STEPS,
     ExperimentConfig,
-    claims_rule,
-    evaluate_claims,
     run_one,
     summarize,
 )
-from zeta_theory.gridworld import (
+from zeta_theory.rl.gridworld import (
     DEFAULT_INSTANCE_SEED,
     DEFAULT_READING,
     GAMMA,
@@ -55,9 +62,7 @@ from zeta_theory.gridworld import (
     path_states,
     row_entropy_report,
 )
-
-from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, from_jsonable, to_jsonable, versions, write_csv
-from .execution import LOCAL_DASK_WORKERS, executor, run_tasks, sigterm_as_interrupt
+from zeta_theory.validation import check_int
 
 __all__ = ["configure_parser", "run"]
 
@@ -511,7 +516,7 @@ def run(args: argparse.Namespace) -> int:
     write_csv(out / "final_errors.csv", final_rows)
     write_csv(out / "claims.csv", claim_rows)
 
-    from .experiment_plots import plot_environment, plot_panels
+    from verify.reporting.experiment_plots import plot_environment, plot_panels
 
     curves = {
         e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in exps_out[e]["agents"].items()}

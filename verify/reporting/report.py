@@ -8,8 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ._io import atomic_write_text, to_jsonable, write_csv
-from .cases import ALL_CLAIMS as CLAIMS
+from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
 __all__ = ["format_number", "verdict_rows", "verdict_table_text", "write_outputs"]
 
@@ -41,6 +40,14 @@ def format_number(x: Any, digits: int = 4) -> str:
 _fmt = format_number
 
 
+def _claims_in(checks: list[dict]) -> list[str]:
+    """The claims of ``checks`` in registry order (a claim no longer registered goes last)."""
+    from verify.claims.registry import claim_names
+
+    present = dict.fromkeys(c["claim"] for c in checks)
+    return [cl for cl in claim_names() if cl in present] + [cl for cl in present if cl not in claim_names()]
+
+
 def _case_order(checks: list[dict]) -> list[str]:
     return list(dict.fromkeys(c["case"]["name"] for c in checks))
 
@@ -66,7 +73,7 @@ def verdict_rows(checks: list[dict]) -> list[dict]:
 
 def verdict_table_text(checks: list[dict]) -> str:
     """A plain-text table: one row per case, one column per claim."""
-    claims = [cl for cl in CLAIMS if any(c["claim"] == cl for c in checks)]
+    claims = _claims_in(checks)
     names = _case_order(checks)
     table = {(c["case"]["name"], c["claim"]): c for c in checks}
     w0 = max([4] + [len(n) for n in names])
@@ -85,16 +92,6 @@ def verdict_table_text(checks: list[dict]) -> str:
     return "\n".join(lines)
 
 
-_STAT = {
-    "lemma1": "fitted exponent of |<zeta_hat>| in n",
-    "eq11": "max over n of Var CV / <nu>",
-    "eq12": "max over n of Var zeta_hat / (2 <nu>)",
-    "lemma2": "exponent of E||T_hat - T||_1 in n (upper grid)",
-    "lemma3": "max over (n, delta) of false-known rate - delta (paper margin)",
-    "lemma4": "fitted exponent in |S| of zeta-R-MAX's sample complexity on random MDPs (WLS)",
-}
-
-
 def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: dict[str, dict], out: Path) -> str:
     L = ["# zeta-verify report", ""]
     L.append(
@@ -106,7 +103,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L.append("")
     L.append("## Verdicts")
     L.append("")
-    claims = [cl for cl in CLAIMS if any(c["claim"] == cl for c in checks)]
+    claims = _claims_in(checks)
     L.append("| case | " + " | ".join(claims) + " |")
     L.append("|---|" + "---|" * len(claims))
     table = {(c["case"]["name"], c["claim"]): c for c in checks}
@@ -121,10 +118,16 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             )
         L.append(f"| {n} | " + " | ".join(cells) + " |")
     L.append("")
+    from verify.claims.registry import claim_names, get_claim
+
     for cl in claims:
+        claim = get_claim(cl) if cl in claim_names() else None
         L.append(f"## {cl}")
         L.append("")
-        L.append(f"Statistic: {_STAT[cl]}.")
+        if claim is not None:
+            L.append(f"{claim.statement}.")
+            L.append("")
+            L.append(f"Statistic: {claim.statistic}.")
         L.append("")
         L.append("| case | verdict | statistic | CI | method | note |")
         L.append("|---|---|---|---|---|---|")
@@ -133,38 +136,8 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
                 continue
             d = c["details"]
             note = d.get("reason", "")
-            if cl == "lemma1":
-                const = d.get("constant", {})
-                if const.get("status") == "applicable":
-                    note += (
-                        f" n^2<zeta_hat> at largest n = {_fmt(const.get('n2_mean_at_largest_n'))} vs kC1 = "
-                        f"{_fmt(const.get('kC1'))}; limit {_fmt(const.get('limit_estimate'))}; "
-                        f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}"
-                    )
-                else:
-                    note += " k*C1: not applicable (non-Dirichlet learner)"
-                if d.get("sign_changes"):
-                    note += f"; sign changes {d['sign_changes']}"
-            if cl == "lemma3":
-                e12 = d.get("eq12_margin", {})
-                note += f" eq12 margin: {e12.get('verdict')} ({_fmt(e12.get('statistic'), 3)})"
-            if cl == "lemma4":
-                from .lemma4 import report_note
-
-                note += report_note(c)
-            if cl == "eq12":
-                rows = d["curves"]["eq12"]
-                note += " max share Var>2nu(D): " + _fmt(
-                    max(
-                        (
-                            r.get("share_var_gt_2nu", 0)
-                            for r in rows
-                            if isinstance(r.get("share_var_gt_2nu"), (int, float))
-                        ),
-                        default=float("nan"),
-                    ),
-                    3,
-                )
+            if claim is not None and claim.report_note is not None:
+                note += claim.report_note(c)
             L.append(
                 f"| {c['case']['name']} | {c['verdict']} | {_fmt(c['statistic'])} | "
                 f"[{_fmt(c['ci'][0])}, {_fmt(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
@@ -258,7 +231,7 @@ def write_outputs(
     else:
         plot_paths = {}
     if plots:
-        from .plots import plot_case
+        from verify.reporting.plots import plot_case
 
         by_case: dict[str, list[dict]] = {}
         for c in checks:

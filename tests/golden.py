@@ -1,0 +1,60 @@
+"""The quick suite's results.json without what varies from run to run (times, dates, versions).
+
+``tests/data/quick_results.json.gz`` was written by the quick suite (``zeta-verify --seed 0``)
+before the package was split into layers (with hypothesis' mining of source constants off, as the
+search now runs: see ``verify.search.no_local_constants``); ``test_golden.py`` compares every later run with it, so
+a change of any verdict, statistic or counterexample at the default seed shows up as a failure.
+Regenerate it (``python tests/golden.py OUT/results.json``) only with a CHANGELOG entry that says
+which numbers changed and why.
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+GOLDEN = Path(__file__).parent / "data" / "quick_results.json.gz"
+VOLATILE = {"wall_time_s", "case_wall_time_s", "started_utc", "command", "versions", "executor"}
+
+
+def stable(doc: Any) -> Any:
+    """``doc`` without the keys in :data:`VOLATILE`, at any depth."""
+    if isinstance(doc, dict):
+        return {k: stable(v) for k, v in doc.items() if k not in VOLATILE}
+    if isinstance(doc, list):
+        return [stable(v) for v in doc]
+    return doc
+
+
+def differences(a: Any, b: Any, path: str = "", rel: float = 1e-9) -> list[str]:
+    """Where ``a`` and ``b`` differ (floats within ``rel`` count as equal; NaN equals NaN)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = [f"{path}/{k}: only on one side" for k in sorted(set(a) ^ set(b))]
+        for k in sorted(set(a) & set(b)):
+            out += differences(a[k], b[k], f"{path}/{k}", rel)
+        return out
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: length {len(a)} != {len(b)}"]
+        return [d for i, (x, y) in enumerate(zip(a, b)) for d in differences(x, y, f"{path}[{i}]", rel)]
+    if isinstance(a, float) and isinstance(b, float | int) and not isinstance(b, bool):
+        if (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=rel, abs_tol=1e-300):
+            return []
+        return [f"{path}: {a!r} != {b!r}"]
+    return [] if a == b else [f"{path}: {a!r} != {b!r}"]
+
+
+def load_golden() -> Any:
+    with gzip.open(GOLDEN, "rt") as fh:
+        return json.load(fh)
+
+
+if __name__ == "__main__":
+    doc = stable(json.loads(Path(sys.argv[1]).read_text()))
+    with gzip.open(GOLDEN, "wt") as fh:
+        json.dump(doc, fh, sort_keys=True)
+    print(f"wrote {GOLDEN}")

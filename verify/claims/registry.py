@@ -1,0 +1,262 @@
+"""The claim registry: every claim the toolkit checks is one :class:`Claim` object registered here.
+
+Every consumer reads the registry and nothing else: the case table (which claims a case may name),
+the runner (what to run, per case or once per run), the counterexample search, the report (column
+order, the statistic's description, per-check notes), the figures, ``check_learner`` and the pytest
+plugin. Adding a claim is one module::
+
+    from verify.claims.lemmas import CheckResult
+    from verify.claims.registry import Claim, register_claim
+
+    def check_mine(case, *, budget, rng=None, cache=None) -> CheckResult:
+        ...  # gather rows from cache.get(n), fit, then a pure decide step
+
+    register_claim(Claim(name="mine", statement="...", statistic="...", check=check_mine))
+
+after which ``zeta-verify lemmas --import mymodule --claim mine`` runs it, and it appears in
+results.json, report.md and (with ``figures``) the plots. A package can also register claims at
+start-up through the entry-point group ``zeta_verify.claims`` (each entry point names a module, a
+:class:`Claim` or a callable returning claims; it is loaded the first time the registry is read).
+
+The built-in claims (Lemma 1, eqs. 11-12, Lemma 2, Lemma 3, Lemma 4) are registered by
+:mod:`verify.claims.builtin` in that order; the registry's order is the report's order.
+"""
+
+from __future__ import annotations
+
+import importlib
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+__all__ = [
+    "CAPABILITIES",
+    "ENTRY_POINT_GROUP",
+    "Claim",
+    "add_claim",
+    "all_claims",
+    "check_claim_names",
+    "claim_names",
+    "get_claim",
+    "learner_capabilities",
+    "register_claim",
+    "unregister_claim",
+]
+
+ENTRY_POINT_GROUP = "zeta_verify.claims"
+
+#: What a claim may require of the learner it is checked on (``Claim.requires``):
+#: ``predict``: the core ``Learner`` protocol, ``predict(counts)`` (every learner has it);
+#: ``dirichlet_closed_forms``: the learner is the core ``DirichletLearner``, so the closed forms
+#: (exact binomial-marginal means, the constant k C1 of Lemma 1) apply.
+CAPABILITIES = ("predict", "dirichlet_closed_forms")
+
+Level = Literal["case", "run"]
+Kind = Literal["rate", "bound", "other"]
+
+_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper (or of a user), with everything the toolkit needs to check it.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier (lower case, digits, underscores): ``--claim NAME``, column of the report.
+    statement : str
+        The claim in words (report.md).
+    statistic : str
+        What the headline statistic of a check is (report.md, "Statistic: ...").
+    check : callable
+        ``level="case"``: ``check(case, *, budget, rng=None, cache=None) -> CheckResult`` on one
+        :class:`~verify.cases.Case` (``cache`` is the case's shared
+        :class:`~verify.samplers.SampleCache`). ``level="run"``: ``check(case=None, *, budget,
+        rng=None, executor=None) -> CheckResult`` on the claim's own problems.
+    level : "case" or "run"
+        Checked on every case of the table, or once per run.
+    default : bool
+        Part of the default suite (``zeta-verify`` with no ``--claim``). Run-level claims that
+        simulate agents are not.
+    requires : frozenset of str
+        Capabilities (:data:`CAPABILITIES`) the learner must have; on a learner without them the
+        claim is skipped with the reason (``check_learner``).
+    kind : "rate", "bound" or "other"
+        ``rate``: a statement about how something decays in n (checked on a grid of n, which
+        ``check_learner`` extends for large priors; searched on geometric grids ``n, 2n, ...,
+        16n``); ``bound``: an inequality at each n (searched at single n, and again with n >= 3,
+        since at n = 2 nu(D) = 0 for every dataset); ``other``: neither.
+    searchable : bool
+        The counterexample search (hypothesis, exact oracle) applies: the check must be decidable
+        exactly on small cases of its ``kind``.
+    figures : callable, optional
+        ``figures(checks_by_claim) -> {kind: png bytes}``: drawn from the checks (as dicts) of one
+        case, keyed by claim name; pure, so it can run on a worker.
+    report_note : callable, optional
+        ``report_note(check_dict) -> str``: the extra text of the check's row in report.md.
+    run_in_runner : callable, optional
+        Run-level claims: ``run_in_runner(out, budget, seed, executor, resume) -> check dict``,
+        when the claim has tasks of its own to save and resume (Lemma 4); else the runner calls
+        ``check`` once.
+    learner_parts : tuple of str
+        How ``check_learner`` reports the claim: one record per part (``("",)``: one record named
+        after the claim; Lemma 1 has ``("rate", "constant")``).
+    """
+
+    name: str
+    statement: str
+    statistic: str
+    check: Callable[..., Any]
+    level: Level = "case"
+    default: bool = True
+    requires: frozenset[str] = field(default_factory=frozenset)
+    kind: Kind = "other"
+    searchable: bool = False
+    figures: Callable[[Mapping[str, dict]], dict[str, bytes]] | None = None
+    report_note: Callable[[dict], str] | None = None
+    run_in_runner: Callable[..., dict] | None = None
+    learner_parts: tuple[str, ...] = ("",)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            raise ValueError(
+                f"name={self.name!r} must be a lower-case identifier (letters, digits, underscores, "
+                "starting with a letter)"
+            )
+        for attr in ("statement", "statistic"):
+            if not isinstance(getattr(self, attr), str) or not getattr(self, attr).strip():
+                raise ValueError(f"{attr}={getattr(self, attr)!r} must be a non-empty string")
+        if not callable(self.check):
+            raise TypeError(f"check={self.check!r} must be callable")
+        if self.level not in ("case", "run"):
+            raise ValueError(f"level={self.level!r} must be 'case' or 'run'")
+        if self.kind not in ("rate", "bound", "other"):
+            raise ValueError(f"kind={self.kind!r} must be 'rate', 'bound' or 'other'")
+        if self.searchable and (self.level != "case" or self.kind == "other"):
+            raise ValueError("searchable=True needs a case-level claim of kind 'rate' or 'bound'")
+        req = frozenset(self.requires)
+        unknown = sorted(req - set(CAPABILITIES))
+        if unknown:
+            raise ValueError(f"requires: unknown capability {unknown[0]!r}; known are {', '.join(CAPABILITIES)}")
+        object.__setattr__(self, "requires", req)
+        for attr in ("figures", "report_note", "run_in_runner"):
+            v = getattr(self, attr)
+            if v is not None and not callable(v):
+                raise TypeError(f"{attr}={v!r} must be callable or None")
+        parts = tuple(self.learner_parts)
+        if not parts or not all(isinstance(p, str) for p in parts):
+            raise ValueError(f"learner_parts={self.learner_parts!r} must be a non-empty tuple of strings")
+        object.__setattr__(self, "learner_parts", parts)
+
+
+_REGISTRY: dict[str, Claim] = {}
+_LOADED = {"builtin": False, "entry_points": False}
+
+
+def _ensure_loaded() -> None:
+    if not _LOADED["builtin"]:
+        _LOADED["builtin"] = True
+        importlib.import_module("verify.claims.builtin")
+    if not _LOADED["entry_points"]:
+        _LOADED["entry_points"] = True
+        _load_entry_points()
+
+
+def _load_entry_points() -> None:
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        obj = ep.load()
+        if isinstance(obj, Claim):
+            add_claim(obj, replace=True)
+        elif callable(obj) and not isinstance(obj, type):
+            for claim in obj() or ():
+                add_claim(claim, replace=True)
+        # a module: registering its claims was done by importing it
+
+
+def register_claim(claim: Claim, *, replace: bool = False) -> Claim:
+    """Add ``claim`` to the registry (after the claims already there) and return it.
+
+    A name already registered raises ValueError unless ``replace=True`` (the new claim then takes
+    the old one's place in the order).
+    """
+    _ensure_loaded()
+    return add_claim(claim, replace=replace)
+
+
+def add_claim(claim: Claim, *, replace: bool = False) -> Claim:
+    """:func:`register_claim` without loading the built-in claims and entry points first (for
+    :mod:`verify.claims.builtin` itself, which registers the built-ins in their order)."""
+    if not isinstance(claim, Claim):
+        raise TypeError(f"claim must be a verify.claims.registry.Claim, got {type(claim).__name__}")
+    if claim.name in _REGISTRY and not replace:
+        raise ValueError(f"claim {claim.name!r} is already registered (pass replace=True to replace it)")
+    _REGISTRY[claim.name] = claim
+    return claim
+
+
+def unregister_claim(name: str) -> Claim:
+    """Remove the claim called ``name`` from the registry and return it."""
+    _ensure_loaded()
+    if name not in _REGISTRY:
+        raise ValueError(f"claim {name!r} is not registered; registered claims are {', '.join(_REGISTRY)}")
+    return _REGISTRY.pop(name)
+
+
+def get_claim(name: str) -> Claim:
+    """The registered claim called ``name``; ValueError naming the known claims otherwise."""
+    _ensure_loaded()
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"claim {name!r} is unknown; known claims are {', '.join(_REGISTRY)}") from None
+
+
+def all_claims() -> tuple[Claim, ...]:
+    """Every registered claim, in registry (report) order."""
+    _ensure_loaded()
+    return tuple(_REGISTRY.values())
+
+
+def claim_names(*, level: Level | None = None, default: bool | None = None) -> tuple[str, ...]:
+    """Names of the registered claims, in order; filtered by ``level`` and ``default`` when given."""
+    return tuple(
+        c.name
+        for c in all_claims()
+        if (level is None or c.level == level) and (default is None or c.default == default)
+    )
+
+
+def learner_capabilities(learner: Any) -> frozenset[str]:
+    """The :data:`CAPABILITIES` of ``learner`` (None: the core ``DirichletLearner`` of a case)."""
+    from zeta_theory import DirichletLearner
+
+    caps = {"predict"}
+    if learner is None or type(learner) is DirichletLearner:
+        caps.add("dirichlet_closed_forms")
+    return frozenset(caps)
+
+
+def check_claim_names(
+    names: Iterable[str] | str, what: str = "claims", *, level: Level | None = None
+) -> tuple[str, ...]:
+    """``names`` as a tuple of registered claim names (duplicates dropped, order kept).
+
+    ValueError naming ``what`` and the unknown name (or the empty list); TypeError for a non-list.
+    """
+    if isinstance(names, str):
+        names = (names,)
+    try:
+        names = tuple(names)
+    except TypeError:
+        raise TypeError(f"{what}={names!r} must be a list of claim names") from None
+    known = claim_names(level=level)
+    for c in names:
+        if c not in known:
+            raise ValueError(f"{what}: unknown claim {c!r}; known claims are {', '.join(known)}")
+    if not names:
+        raise ValueError(f"{what}=[] must name at least one claim")
+    return tuple(dict.fromkeys(names))

@@ -1,0 +1,117 @@
+"""``zeta-verify lemmas``: the lemma checks over a table of cases (the default command)."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run"]
+
+#: what an interrupted ``lemmas`` run keeps
+INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
+
+
+def configure_parser(parser: argparse.ArgumentParser) -> None:
+    """Options of ``zeta-verify lemmas``."""
+    from verify.cases import BUDGETS
+    from verify.claims.registry import claim_names
+
+    default, other = claim_names(default=True), claim_names(default=False)
+
+    parser.add_argument(
+        "--claim",
+        action="append",
+        metavar="NAME",
+        dest="claims",
+        help=f"claim to check (repeatable; default {', '.join(default)}; also: {', '.join(other) or 'none'}; "
+        "claims registered by an --import module too)",
+    )
+    parser.add_argument(
+        "--import",
+        action="append",
+        metavar="MODULE",
+        dest="imports",
+        default=[],
+        help="import MODULE first (repeatable): a module that registers claims with "
+        "verify.claims.registry.register_claim",
+    )
+    parser.add_argument("--cases", metavar="FILE.toml", help="TOML file of [[case]] tables (default: built-in table)")
+    parser.add_argument(
+        "--budget",
+        default="quick",
+        metavar="|".join(BUDGETS),
+        help="effort: quick (<= 60 s on 2 cores), standard (<= 10 min), full (cluster)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
+    parser.add_argument("--out", default="zeta-report", metavar="DIR", help="output folder (default ./zeta-report)")
+    parser.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes")
+    parser.add_argument(
+        "--dask",
+        default=None,
+        metavar="ADDRESS|local",
+        help="run on dask.distributed: 'local' starts a LocalCluster, else a scheduler address",
+    )
+    parser.add_argument("--resume", action="store_true", help="skip cases already finished in --out")
+    parser.add_argument("--no-search", action="store_true", help="skip the hypothesis counterexample search")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
+
+
+def import_claims_module(module: str) -> None:
+    """Import ``module`` (from the current directory too), which registers claims; ValueError
+    naming it when it cannot be imported."""
+    import importlib
+    import os
+    import sys
+
+    if not isinstance(module, str) or not module.strip():
+        raise ValueError(f"--import {module!r} must name a module")
+    if os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
+    try:
+        importlib.import_module(module)
+    except ImportError as exc:
+        raise ValueError(f"--import {module!r}: cannot import it ({exc})") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``zeta-verify lemmas``; prints the verdict table."""
+    from verify.cases import builtin_cases, get_budget, load_cases
+    from verify.claims.registry import claim_names
+    from verify.running.runner import run as run_cases
+
+    for module in args.imports:
+        import_claims_module(module)
+    claims = args.claims
+    if claims:
+        known = claim_names()
+        for c in claims:
+            if c not in known:
+                raise ValueError(f"--claim {c!r} is unknown; known claims are {', '.join(known)}")
+    budget = get_budget(args.budget)
+    if args.seed is not None and args.seed < 0:
+        raise ValueError(f"--seed {args.seed} must be >= 0")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1")
+    cases = load_cases(args.cases) if args.cases else builtin_cases()
+    summary = run_cases(
+        cases,
+        claims=claims,
+        budget=budget,
+        seed=args.seed,
+        out=args.out,
+        workers=args.workers,
+        dask=args.dask,
+        resume=args.resume,
+        progress=args.progress,
+        search=not args.no_search,
+        plots=not args.no_plots,
+        command=" ".join(["zeta-verify", *getattr(args, "argv", [])]),
+    )
+    print(summary.verdict_table())
+    print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
+    return 0
