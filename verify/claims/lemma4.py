@@ -623,10 +623,6 @@ def _analyse_tasks(case, b, seed, tasks, res) -> CheckResult:
     return out
 
 
-def _task_file(key) -> str:
-    return "-".join(str(k) for k in key).replace(".", "p") + ".json"
-
-
 def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     """lemma4 inside ``verify.running.runner.run``: its tasks on the run's executor ``ex``, each result
     saved atomically under ``out/lemma4/`` as it arrives (reused by ``resume`` when its parameters
@@ -634,35 +630,17 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     import time
     from pathlib import Path
 
-    from verify.running.execution import run_tasks
-    from verify.running.store import atomic_write_json, from_jsonable, to_jsonable
+    from verify.running.store import TaskStore, from_jsonable, run_stored, to_jsonable
 
     t0 = time.perf_counter()
     case = PACCase()
     b = get_pac_budget(budget)
     seed = _seed_from(seed)
     tasks = sweep_tasks(case, b, seed)
-    folder = Path(out) / "lemma4"
-    folder.mkdir(parents=True, exist_ok=True)
-    res, todo = {}, []
-    from zeta_theory import __version__
-
-    saved_args = {key: to_jsonable(args) for key, args in tasks}
-    for key, args in tasks:
-        path = folder / _task_file(key)
-        if resume and path.exists():
-            try:
-                doc = json.loads(path.read_text())
-            except (OSError, ValueError):
-                doc = None
-            # reused only for the same arguments and package version
-            if isinstance(doc, dict) and doc.get("args") == saved_args[key] and doc.get("zeta_theory") == __version__:
-                res[key] = doc["result"]
-                continue
-        todo.append((key, args))
-    for key, r in run_tasks(run_task, todo, ex):
-        atomic_write_json(folder / _task_file(key), {"args": saved_args[key], "zeta_theory": __version__, "result": r})
-        res[key] = to_jsonable(r)
+    store = TaskStore(Path(out) / "lemma4", "lemma4")
+    settings = {key: {"args": args} for key, args in tasks}
+    res, _ = run_stored(run_task, tasks, store, settings, ex, resume=resume)
+    res = {k: to_jsonable(v) for k, v in res.items()}
     # non-finite floats come back from JSON as strings
     result = _analyse_tasks(case, b, seed, tasks, {k: from_jsonable(v) for k, v in res.items()})
     chk = to_jsonable(result.to_dict())

@@ -21,25 +21,26 @@ Outputs in ``--out``:
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import hashlib
-import json
 import os
 import time
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from verify.claims.experiments import CLAIMS, claims_rule, evaluate_claims
-from verify.running.execution import LOCAL_DASK_WORKERS, executor, run_tasks, sigterm_as_interrupt
+from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
+    TaskStore,
     atomic_write_json,
     atomic_write_text,
     ensure_out_dir,
     from_jsonable,
+    run_meta,
+    run_stored,
     to_jsonable,
-    versions,
     write_csv,
 )
 from zeta_theory.rl.agents import AGENT_NAMES
@@ -150,9 +151,8 @@ _ARRAYS = {"steps": np.int64, "model_error": np.float64, "agent_error": np.float
 
 
 def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int) -> dict:
-    """What a task's result depends on (a resumed result must match all of it)."""
-    from zeta_theory import __version__
-
+    """What a task's result depends on (a resumed result must match all of it; the store adds
+    the package version)."""
     h = hashlib.sha256()
     for x in (mdp.T, mdp.R, np.asarray(mdp.start)):
         h.update(np.ascontiguousarray(x, dtype=np.float64).tobytes())
@@ -164,25 +164,17 @@ def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int) -> dict:
             "instance_sha256": h.hexdigest(),
             "instance_meta": mdp.meta,
             "agent_params": AGENT_PARAMS[agent],
-            "zeta_theory": __version__,
         }
     )
 
 
-def _load_task(path: Path, settings: dict) -> dict | None:
-    """A saved task result, or None when missing, unreadable or computed with other settings."""
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, ValueError):
+def _decode_task(doc: Any) -> dict | None:
+    """A saved task result with its curves as arrays, or None when it does not have them."""
+    if not isinstance(doc, dict):
         return None
-    if not isinstance(doc, dict) or doc.get("settings") != settings or not isinstance(doc.get("result"), dict):
-        return None
-    res = from_jsonable(doc["result"])
-    try:
-        for k, dtype in _ARRAYS.items():
-            res[k] = np.asarray(res[k], dtype=dtype)
-    except (KeyError, TypeError, ValueError):
-        return None
+    res = from_jsonable(doc)
+    for k, dtype in _ARRAYS.items():
+        res[k] = np.asarray(res[k], dtype=dtype)
     return res
 
 
@@ -292,7 +284,7 @@ def _report(meta, exps_out, claims_all) -> str:
     lines += [
         f"{meta['runs']} runs x {meta['steps']} steps, reset every {meta['reset_every']} steps, k = {meta['k']}, "
         f"metric recorded every {meta['record_every']} steps, root seed {meta['seed']}. "
-        f"Wall time {meta['wall_seconds']:.1f} s.",
+        f"Wall time of the tasks {meta['task_wall_time_s']:.1f} s.",
         "",
         f"Verdict rule: {meta['claims_rule']}",
         "",
@@ -349,8 +341,9 @@ def run(args: argparse.Namespace) -> int:
 
     ``results.json``::
 
-        {"meta": {"command", "created", "versions", "seed", "runs", "steps", "reset_every", "k", "gamma",
-                  "record_every", "change", "workers", "dask", "wall_seconds", "n_tasks_run",
+        {"meta": {"versions", "seed", "command", "started_utc", "executor": {"workers", "dask"},
+                  "runs", "steps", "reset_every", "k", "gamma",
+                  "record_every", "change", "task_wall_time_s", "n_tasks_run",
                   "n_tasks_resumed", "task_cpu_seconds",
                   "instance": {...},
                   "agent_params": AGENT_PARAMS, "claims_rule": str},
@@ -363,6 +356,7 @@ def run(args: argparse.Namespace) -> int:
                                      "final_agent_error": {...}}},
                                  "claims": {"model_error": [...], "agent_error": [...]}}}}
     """
+    t_start = time.time()
     runs, steps, seed, record_every, exps, mdp = _validate(args)
     cfgs = {
         e: ExperimentConfig(
@@ -391,20 +385,11 @@ def run(args: argparse.Namespace) -> int:
     with sigterm_as_interrupt(), executor(args.workers, args.dask) as ex:
         # created once every option, the scheduler address included, is checked: bad input writes nothing
         out = ensure_out_dir(args.out, "out")
-        tasks_dir = out / "tasks"
-        tasks_dir.mkdir(exist_ok=True)
-        tasks = []
-        for a in order:
-            for e in exps:
-                res = _load_task(tasks_dir / f"{e}-{a}.json", settings[e, a]) if args.resume else None
-                if res is None:
-                    tasks.append(((e, a), (asdict(cfgs[e]), mdp, a, seed)))
-                else:
-                    results[e][a] = res
-        n_resumed = len(settings) - len(tasks)
+        store = TaskStore(out / "tasks", "experiment")
+        tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed)) for a in order for e in exps]
         t0 = time.perf_counter()
-        for (e, a), res in run_tasks(_task, tasks, ex):
-            atomic_write_json(tasks_dir / f"{e}-{a}.json", {"settings": settings[e, a], "result": res})
+        done, n_resumed = run_stored(_task, tasks, store, settings, ex, resume=args.resume, decode=_decode_task)
+        for (e, a), res in done.items():
             results[e][a] = res
     wall = time.perf_counter() - t0
     results = {e: {a: results[e][a] for a in AGENT_NAMES} for e in exps}
@@ -481,10 +466,13 @@ def run(args: argparse.Namespace) -> int:
                 )
 
     meta = {
-        "command": "experiments",
-        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
-        "versions": versions(),
-        "seed": seed,
+        **run_meta(
+            seed=seed,
+            started=t_start,
+            command=" ".join(["zeta-verify", *getattr(args, "argv", ["experiments"])]),
+            workers=args.workers,
+            dask=args.dask,
+        ),
         "runs": runs,
         "steps": steps,
         "reset_every": cfgs[exps[0]].reset_every,
@@ -494,10 +482,8 @@ def run(args: argparse.Namespace) -> int:
         "change": args.change,
         "change_at": cfgs[exps[0]].change_at,
         "prior_support": args.prior_support,
-        "workers": args.workers,
-        "dask": args.dask,
-        "wall_seconds": wall,
-        "n_tasks_run": len(tasks),
+        "task_wall_time_s": wall,
+        "n_tasks_run": len(tasks) - n_resumed,
         "n_tasks_resumed": n_resumed,
         "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
         "instance": inst_meta,
@@ -510,6 +496,7 @@ def run(args: argparse.Namespace) -> int:
         "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
         "the same run seeds for every agent",
         "claims_rule": claims_rule(cfgs[exps[0]]),
+        "wall_time_s": time.time() - t_start,
     }
     atomic_write_json(out / "results.json", {"meta": meta, "experiments": {str(e): v for e, v in exps_out.items()}})
     write_csv(out / "curves.csv", curve_rows)

@@ -169,8 +169,8 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_json,
         atomic_write_text,
         ensure_out_dir,
+        run_meta,
         to_jsonable,
-        versions,
         write_csv,
     )
 
@@ -204,8 +204,11 @@ def run(args: argparse.Namespace) -> int:
         learner_repr = type(learner).__name__
     n_cases = len({c["case"]["name"] for c in checks})
     meta = {
-        "versions": versions(),
-        "seed": args.seed,
+        **run_meta(
+            seed=args.seed,
+            started=t0,
+            command=" ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
+        ),
         "budget": asdict(budget),
         "claims": list(args.claims) if args.claims else None,
         "learner": {"target": label, "repr": learner_repr},
@@ -215,8 +218,6 @@ def run(args: argparse.Namespace) -> int:
         "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
-        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0)),
-        "command": " ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
         "interrupted": interrupted,
     }
     rows = [s.to_dict() for s in statuses]

@@ -1,15 +1,15 @@
 """Running many cases: seeds, executors, per-case atomic files, resume, Holm, outputs.
 
 Flow: ``cases -> run_case (one task per case, its own SeedSequence child) -> out/cases/<key>.json``
-(written atomically as each case finishes) ``-> Holm over all checks -> counterexample search ->
-results.json, report.md, curves/*.csv, plots/*.png`` (all atomic). An interrupt (Ctrl-C, SIGTERM)
-loses at most the cases in flight; ``resume=True`` reuses every finished case file whose seed,
-budget, claims and case match.
+(the task store of :mod:`verify.running.store`, written atomically as each case finishes)
+``-> Holm over all checks -> counterexample search -> results.json, report.md, curves/*.csv,
+plots/*.png`` (all atomic). An interrupt (Ctrl-C, SIGTERM) loses at most the cases in flight;
+``resume=True`` reuses every finished case file whose settings (case key, index, seed, budget,
+claims) and package version match.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
@@ -24,18 +24,9 @@ from verify.cases import Budget, Case, get_budget
 from verify.claims.lemmas import apply_holm
 from verify.claims.registry import check_claim_names, claim_names, get_claim
 from verify.running.execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
-from verify.running.store import atomic_write_json, ensure_out_dir, to_jsonable, versions
+from verify.running.store import TaskStore, atomic_write_json, ensure_out_dir, run_meta, run_stored, to_jsonable
 
-__all__ = ["CASE_FILE_VERSION", "RunSummary", "run", "run_case"]
-
-CASE_FILE_VERSION = 1
-
-
-def _version() -> str:
-    """The package version a saved case result was computed with (``--resume`` reuses only its own)."""
-    from zeta_theory import __version__
-
-    return __version__
+__all__ = ["RunSummary", "run", "run_case"]
 
 
 def run_case(
@@ -58,8 +49,6 @@ def run_case(
     results = run_checks(case, claims=claims, budget=budget, rng=rng)
     return to_jsonable(
         {
-            "version": CASE_FILE_VERSION,
-            "zeta_theory": _version(),
             "key": key or case.key(),
             "index": index,
             "seed": seed_root,
@@ -82,20 +71,6 @@ def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]
     from verify.search import search_claim
 
     return to_jsonable(search_claim(claim, budget=budget, seed=seed, min_n=min_n))
-
-
-def _matches(doc: Any, case: Case, claims, budget: Budget, seed, index: int) -> bool:
-    return (
-        isinstance(doc, dict)
-        and doc.get("version") == CASE_FILE_VERSION
-        and doc.get("zeta_theory") == _version()
-        and doc.get("key") == case.key()
-        and doc.get("budget") == budget.name
-        and doc.get("seed") == seed
-        and doc.get("index") == index
-        and doc.get("claims") == list(claims)
-        and isinstance(doc.get("checks"), list)
-    )
 
 
 @dataclass
@@ -160,22 +135,22 @@ def run(
     cases_dir = out / "cases"
     seeds = child_seeds(seed, len(cases))
     per_case_claims = [tuple(cl for cl in want if c.covers(cl)) for c in cases]
-    docs: dict[int, dict] = {}
-    tasks = []
-    for i, (c, cl) in enumerate(zip(cases, per_case_claims)):
-        if not cl:
-            continue
-        path = cases_dir / f"{keys[i]}.json"
-        if resume and path.exists():
-            try:
-                doc = json.loads(path.read_text())
-            except (OSError, ValueError):
-                doc = None
-            if _matches(doc, c, cl, budget, seed, i):
-                docs[i] = doc
-                continue
-        tasks.append((i, (c, cl, budget, seeds[i], i, seed, keys[i])))
-    n_resumed = len(docs)
+    tasks = [
+        (keys[i], (c, cl, budget, seeds[i], i, seed, keys[i]))
+        for i, (c, cl) in enumerate(zip(cases, per_case_claims))
+        if cl
+    ]
+    settings = {
+        keys[i]: {"key": keys[i], "index": i, "seed": seed, "budget": asdict(budget), "claims": list(cl)}
+        for i, cl in enumerate(per_case_claims)
+        if cl
+    }
+    store = TaskStore(cases_dir, "case")
+
+    def decode(doc: Any) -> dict | None:
+        ok = isinstance(doc, dict) and isinstance(doc.get("checks"), list) and isinstance(doc.get("key"), str)
+        return doc if ok else None
+
     try:
         ex_cm = executor(workers, dask)
         ex = ex_cm.__enter__()
@@ -188,14 +163,19 @@ def run(
         raise
     cases_dir.mkdir(exist_ok=True)
     bar = _progress(len(tasks), progress) if tasks else None
-    exc_info = (None, None, None)
+    exc_info: tuple = (None, None, None)
     try:
         with sigterm_as_interrupt():
-            for i, doc in run_tasks(run_case, tasks, ex):
-                atomic_write_json(cases_dir / f"{keys[i]}.json", doc)
-                docs[i] = doc
-                if bar is not None:
-                    bar.update(1)
+            docs, n_resumed = run_stored(
+                run_case,
+                tasks,
+                store,
+                settings,
+                ex,
+                resume=resume,
+                decode=decode,
+                on_done=None if bar is None else (lambda _key: bar.update(1)),
+            )
             run_level = []
             for cl in want:  # claims on their own problems (Lemma 4: agents on random MDPs), same executor
                 claim = get_claim(cl)
@@ -214,11 +194,11 @@ def run(
                 found = dict(run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex))
                 search_results = [found[key] for key in plan]
             checks = []
-            for i in sorted(docs):
-                for chk in docs[i]["checks"]:
+            for doc in docs.values():
+                for chk in doc["checks"]:
                     chk = dict(chk)
-                    chk["case_key"] = docs[i]["key"]
-                    chk["case_wall_time_s"] = docs[i]["wall_time_s"]
+                    chk["case_key"] = doc["key"]
+                    chk["case_wall_time_s"] = doc["wall_time_s"]
                     checks.append(chk)
             checks.extend(run_level)
             checks = apply_holm(checks, budget.alpha)
@@ -242,19 +222,15 @@ def run(
             bar.close()
         ex_cm.__exit__(*exc_info)
     meta = {
-        "versions": versions(),
-        "seed": seed,
+        **run_meta(seed=seed, started=t_start, command=command, workers=workers, dask=dask),
         "budget": asdict(budget),
         "claims": list(want),
         "n_cases": len(cases),
-        "n_cases_run": len(tasks),
+        "n_cases_run": len(tasks) - n_resumed,
         "n_cases_resumed": n_resumed,
-        "executor": {"workers": workers, "dask": dask},
         "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
-        "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(t_start)),
-        "command": command,
     }
     from verify.reporting.report import write_outputs
 
