@@ -3,8 +3,9 @@
 Two ways to get it, chosen automatically per (case, n) and recorded in every result:
 
 * **exact** — enumerate every pair of count vectors ``head ~ Mult(n-k, p)``,
-  ``tail ~ Mult(k, p)`` over the support of ``p`` with its multinomial probability, and evaluate the
-  core estimators on all of them at once. This gives the full joint law of
+  ``tail ~ Mult(k, p)`` over the support of ``p`` with its multinomial probability (the core's
+  ``zeta_theory.exact.count_vectors``, which ``zeta_theory.exact.moments`` enumerates too), and
+  evaluate the core estimators on all of them at once. This gives the full joint law of
   ``(zeta_hat, CV, nu, ||T_hat - T||_1)`` per dataset, which the joint events of eq. 12 and
   Lemma 3 need (``zeta_theory.exact.moments`` gives the moments; the tests check that both agree).
 * **mc** — draw ``head`` and ``tail`` counts directly (never sequences), vectorised over
@@ -17,7 +18,6 @@ exact at any n in O(n S). Lemma 1 and Lemma 2 use them for the Dirichlet learner
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,9 +25,8 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
-from zeta_theory.exact import compositions as _core_compositions
+from zeta_theory.exact import compositions, count_vectors
 from zeta_theory.exact import enumeration_size as _core_enumeration_size
-from zeta_theory.exact import multinomial_pmf
 
 from .cases import Budget, Case
 from .stats import ks_normal
@@ -36,7 +35,7 @@ __all__ = [
     "MarginalMoments",
     "Sample",
     "SampleCache",
-    "compositions",
+    "compositions",  # zeta_theory.exact.compositions, re-exported
     "control_variate_mean",
     "dirichlet_marginal",
     "exact_sample",
@@ -44,19 +43,6 @@ __all__ = [
     "sample",
     "support_enumeration_size",
 ]
-
-
-@functools.lru_cache(maxsize=64)
-def _compositions(m: int, S: int) -> np.ndarray:
-    out = _core_compositions(m, S)
-    out.setflags(write=False)
-    return out
-
-
-def compositions(m: int, S: int) -> np.ndarray:
-    """All count vectors of length ``S`` summing to ``m`` (``zeta_theory.exact.compositions``,
-    cached and read-only: the same head and tail sets recur over the cases of a run)."""
-    return _compositions(int(m), int(S))
 
 
 #: Number of (head, tail) pairs over the support of ``p`` (the core's count).
@@ -123,17 +109,9 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
     """Enumerate all (head, tail) pairs over the support of ``p`` (see the module docstring)."""
     p = np.asarray(case.p)
     k = case.k
-    supp = np.flatnonzero(p > 0)
-    s = len(supp)
-    Hs = compositions(n - k, s)
-    Ts = compositions(k, s)
-    wh = multinomial_pmf(Hs, p[supp])
-    wt = multinomial_pmf(Ts, p[supp])
+    H, wh = count_vectors(p, n - k)
+    T, wt = count_vectors(p, k)
     S = len(p)
-    H = np.zeros((len(Hs), S))
-    H[:, supp] = Hs
-    T = np.zeros((len(Ts), S))
-    T[:, supp] = Ts
     learner = case.get_learner()
     from zeta_theory import cv_loss
 

@@ -13,6 +13,7 @@ seconds. A case larger than ``max_size`` raises ``ValueError`` naming the size.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, field
 from math import comb
@@ -25,7 +26,7 @@ from ._validation import check_int, check_probability_vector, check_real
 from .estimators import _cv_nu_unchecked
 from .learners import check_learner_object
 
-__all__ = ["ExactMoments", "compositions", "enumeration_size", "moments", "multinomial_pmf"]
+__all__ = ["ExactMoments", "compositions", "count_vectors", "enumeration_size", "moments", "multinomial_pmf"]
 
 DEFAULT_MAX_SIZE = 50_000_000
 
@@ -52,6 +53,30 @@ def multinomial_pmf(counts: np.ndarray, p: np.ndarray) -> np.ndarray:
     m = counts.sum(axis=-1)
     logp = gammaln(m + 1) - gammaln(counts + 1).sum(axis=-1) + counts @ np.log(p)
     return np.exp(logp)
+
+
+@functools.lru_cache(maxsize=64)
+def _shared_compositions(m: int, parts: int) -> np.ndarray:
+    # read-only: the same head and tail sets recur over the cases of a run
+    out = compositions(m, parts)
+    out.setflags(write=False)
+    return out
+
+
+def count_vectors(p: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Every count vector of ``m`` i.i.d. draws from ``p`` with its ``Multinomial(m, p)`` probability.
+
+    Only the support of ``p`` is enumerated (rows are the :func:`compositions` of ``m`` over the
+    support, in that order), so a zero-probability successor costs nothing. Returns
+    ``(counts, probs)``: ``counts`` float64 of shape (N, S), zero off the support, and ``probs`` (N,).
+    ``p`` must be a probability vector (not checked here).
+    """
+    p = np.asarray(p, dtype=np.float64)
+    support = np.flatnonzero(p > 0)
+    comp = _shared_compositions(int(m), int(support.size))
+    counts = np.zeros((comp.shape[0], p.size))
+    counts[:, support] = comp
+    return counts, multinomial_pmf(comp, p[support])
 
 
 def enumeration_size(p: Any, n: int, k: int) -> int:
@@ -157,17 +182,12 @@ def moments(
             f"tail count vectors for S+={sp}, n={n}, k={k}) exceeds max_size={max_size:,.0f}; "
             "use a Monte-Carlo sampler for this case"
         )
-    ps = p[support]
-
-    def embed(c: np.ndarray) -> np.ndarray:
-        out = np.zeros((c.shape[0], S))
-        out[:, support] = c
-        return out
-
-    heads, tails, fulls = compositions(n - k, sp), compositions(k, sp), compositions(n, sp)
-    ph, pt, pc = multinomial_pmf(heads, ps), multinomial_pmf(tails, ps), multinomial_pmf(fulls, ps)
-    cv_h = _cv_nu_unchecked(embed(heads), learner, False)[0]
-    full_counts = embed(fulls)
+    head_counts, ph = count_vectors(p, n - k)
+    tail_counts, pt = count_vectors(p, k)
+    full_counts, pc = count_vectors(p, n)
+    # the same vectors over the support only, as integers: the keys below
+    heads, tails, fulls = (c[:, support].astype(np.int64) for c in (head_counts, tail_counts, full_counts))
+    cv_h = _cv_nu_unchecked(head_counts, learner, False)[0]
     cv_c, nu_c = _cv_nu_unchecked(full_counts, learner)
     probs_c = np.asarray(learner.predict(full_counts), dtype=np.float64)
     l1 = np.abs(probs_c - p).sum(axis=-1)
