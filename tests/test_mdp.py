@@ -117,3 +117,16 @@ def test_arrays_are_frozen():
     m = small_mdp()
     with pytest.raises(ValueError):
         m.T[0, 0, 0] = 0.5
+
+
+def test_sample_successors_inverts_the_cdf_for_one_or_per_run_mdps():
+    from zeta_theory.mdp import sample_successors, transition_cdf
+
+    m = random_mdp(6, 3, rng=0)
+    rng = np.random.default_rng(1)
+    s, a, u = rng.integers(6, size=50), rng.integers(3, size=50), rng.random(50)
+    want = [min(int((np.cumsum(m.T[si, ai]) < ui).sum()), 5) for si, ai, ui in zip(s, a, u)]
+    assert m.sample_next(s, a, u).tolist() == want
+    assert sample_successors(transition_cdf(m.T), s, a, u).tolist() == want
+    per_run = transition_cdf(np.broadcast_to(m.T, (50, 6, 3, 6)))
+    assert sample_successors(per_run, s, a, u).tolist() == want

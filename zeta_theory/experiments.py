@@ -29,7 +29,7 @@ import numpy as np
 from ._validation import check_choice, check_int, check_real
 from .agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
 from .gridworld import GAMMA, change_all_path_states, change_one_path_state, make_gridworld, noisier_cells
-from .mdp import FiniteMDP, expected_rewards, policy_evaluation
+from .mdp import FiniteMDP, expected_rewards, policy_evaluation, sample_successors, transition_cdf
 from .planning import policy_iteration
 
 __all__ = [
@@ -146,7 +146,7 @@ def run_agent(
         T = np.broadcast_to(np.asarray(T, dtype=np.float64), (R, S, A, S))
         r = expected_rewards(T, R_state, "arrival" if arrival else "state_action")
         opt = policy_iteration(T, r, gamma)
-        return T, np.cumsum(T, axis=-1), r, opt.V[:, start]
+        return T, transition_cdf(T), r, opt.V[:, start]
 
     T_true, cdf, r_true, v_star = set_true(mdp.T)
     steps = list(range(0, n_steps, record_every)) + [n_steps]
@@ -188,8 +188,7 @@ def run_agent(
             states[:] = start
         a = agent.act(states)
         u = env.next()
-        row = cdf[ri, states, a]
-        s_next = np.minimum((row < u[:, None]).sum(-1), S - 1)
+        s_next = sample_successors(cdf, states, a, u)
         agent.observe(states, a, s_next, R_state[s_next] if arrival else R_state[states, a])
         states = s_next
     record(rec)

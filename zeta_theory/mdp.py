@@ -29,6 +29,8 @@ __all__ = [
     "policy_evaluation",
     "policy_matrix",
     "random_mdp",
+    "sample_successors",
+    "transition_cdf",
 ]
 
 
@@ -68,6 +70,25 @@ def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: 
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}")
     return arr
+
+
+def transition_cdf(T) -> np.ndarray:
+    """Cumulative transition probabilities ``cdf[..., s, a, s'] = sum_{j <= s'} T[..., s, a, j]``,
+    the table :func:`sample_successors` inverts."""
+    return np.cumsum(np.asarray(T, dtype=np.float64), axis=-1)
+
+
+def sample_successors(cdf: np.ndarray, s, a, u) -> np.ndarray:
+    """One simulator step for a batch: successors of ``(s[i], a[i])`` by inversion of uniforms ``u[i]``.
+
+    ``cdf`` is :func:`transition_cdf` of one MDP, shape ``(S, A, S)`` (shared by every element),
+    or of one MDP per run, shape ``(R, S, A, S)`` (element ``i`` uses ``cdf[i]``; ``s``, ``a``, ``u``
+    of shape ``(R,)``). The successor is the first ``s'`` with ``u <= cdf[..., s, a, s']``, clipped
+    to ``S - 1`` against rounding in the last cumulative sum. Draws no random numbers itself.
+    """
+    cdf = np.asarray(cdf)
+    rows = cdf[s, a] if cdf.ndim == 3 else cdf[np.arange(cdf.shape[0]), s, a]
+    return np.minimum((rows < np.asarray(u)[..., None]).sum(axis=-1), cdf.shape[-1] - 1)
 
 
 def expected_rewards(T: np.ndarray, R: np.ndarray, kind: str | None = None) -> np.ndarray:
@@ -246,10 +267,16 @@ class FiniteMDP:
     def with_transitions(self, T) -> FiniteMDP:
         return FiniteMDP(T, self.R, self.start, self.meta)
 
+    @functools.cached_property
+    def cdf(self) -> np.ndarray:
+        """:func:`transition_cdf` of ``T`` (computed once; read-only)."""
+        cdf = transition_cdf(self.T)
+        cdf.setflags(write=False)
+        return cdf
+
     def sample_next(self, s, a, u) -> np.ndarray:
-        """Successors of ``(s, a)`` by inversion of uniforms ``u`` (vectorised)."""
-        cdf = np.cumsum(self.T[s, a], axis=-1)
-        return np.minimum((cdf < np.asarray(u)[..., None]).sum(axis=-1), self.n_states - 1)
+        """Successors of ``(s, a)`` by inversion of uniforms ``u`` (:func:`sample_successors`, batched)."""
+        return sample_successors(self.cdf, s, a, u)
 
 
 def random_mdp(

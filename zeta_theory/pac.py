@@ -275,7 +275,6 @@ def measure_sample_complexity(
     t0 = time.perf_counter()
     T = np.asarray(mdp.T)
     r = mdp.r
-    cdf = np.cumsum(T, axis=-1)
     v_star = policy_iteration(T, r, gamma).V
     eye = np.eye(S)
     ri = np.arange(R)
@@ -301,7 +300,7 @@ def measure_sample_complexity(
         count += V_pi[ri, states] < thresh[states]
         a = agent.act(states)
         u = env.next()
-        s_next = np.minimum((cdf[states, a] < u[:, None]).sum(-1), S - 1)
+        s_next = mdp.sample_next(states, a, u)
         agent.observe(states, a, s_next, mdp.R[s_next])
         if track_known and unk is not None:
             unk_new = agent.strategy.unknown(agent)
