@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
+from zeta_theory.estimators import MARGINS
+
 from .cases import CLAIMS, Budget, Case, get_budget
 from .samplers import SampleCache, control_variate_mean
 from .stats import (
@@ -697,7 +699,6 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
 
 # ------------------------------------------------------------------------------------ lemma 3
 COVERAGE_ALPHAS = tuple(np.round(np.linspace(0.0, 3.0, 13), 3))
-MARGINS = {"paper": 1.0, "eq12": 2.0}
 
 
 def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:

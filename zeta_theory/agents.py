@@ -57,7 +57,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import as_rng, check_choice, check_int, check_real
-from .estimators import add_margin, margin_factor
+from .estimators import MARGINS, add_margin, margin_factor
 from .learners import DirichletLearner
 from .planning import _max_last, _pi_core, value_iteration
 from .tracker import ProgressTracker
@@ -271,7 +271,7 @@ class _ZetaBase(Strategy):
         self.learner_prior = check_real(self.learner_prior, "learner_prior", low=0.0)
         self.negative = check_choice(self.negative, "negative", ("clip", "abs"))
         self.before_k = check_choice(self.before_k, "before_k", ("unknown", "known"))
-        self.margin = check_choice(self.margin, "margin", ("paper", "eq12"))
+        self.margin = check_choice(self.margin, "margin", MARGINS)
 
     def setup(self, agent):
         self._prog = ProgressTracker(

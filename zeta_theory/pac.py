@@ -49,6 +49,7 @@ import numpy as np
 
 from ._validation import as_rng, check_choice, check_int, check_real
 from .agents import LockstepAgent, RMax, RunStreams, ZetaRMax
+from .estimators import margin_factor
 from .mdp import FiniteMDP, random_mdp
 from .planning import _policy_values, policy_iteration
 
@@ -153,8 +154,7 @@ def zeta_floors(T: np.ndarray, alpha: float, margin: str = "paper") -> np.ndarra
     with ``margin="eq12"``): zeta_hat -> 0 and nu -> varentropy, so a pair whose floor exceeds the
     threshold ``m`` is predicted never to become known for large n."""
     alpha = check_real(alpha, "alpha", low=0.0)
-    margin = check_choice(margin, "margin", ("paper", "eq12"))
-    return alpha * np.sqrt((2.0 if margin == "eq12" else 1.0) * row_varentropies(T))
+    return alpha * np.sqrt(margin_factor(margin) * row_varentropies(T))
 
 
 def horizon_for(n_states: int, n_actions: int, *, per_pair: int = HORIZON_PER_PAIR, minimum: int = MIN_HORIZON) -> int:
