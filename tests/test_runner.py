@@ -169,3 +169,22 @@ def test_resume_ignores_results_of_another_package_version(tmp_path):
     f.write_text(json.dumps(doc))
     again = run(CASES[:1], budget=SMALL, seed=0, out=out, resume=True, search=False, plots=False)
     assert again.meta["n_cases_run"] == 1 and again.meta["n_cases_resumed"] == 0
+
+
+def test_one_seed_rule():
+    import numpy as np
+
+    from verify.execution import child_seeds, derive_seed, root_seed
+
+    for seed in (0, 12, 2**40):
+        ours, spawned = child_seeds(seed, 4), np.random.SeedSequence(seed).spawn(4)
+        assert [s.generate_state(4).tolist() for s in ours] == [s.generate_state(4).tolist() for s in spawned]
+        assert derive_seed(seed, 2).generate_state(4).tolist() == spawned[2].generate_state(4).tolist()
+    assert derive_seed(3, "a").spawn_key == derive_seed(3, "a").spawn_key != derive_seed(3, "b").spawn_key
+    assert root_seed(7) == root_seed(np.int64(7)) == 7
+    assert root_seed(np.random.SeedSequence(1)) == root_seed(np.random.SeedSequence(1)) < 2**63
+    assert 0 <= root_seed(np.random.default_rng(1)) < 2**63 and 0 <= root_seed(None) < 2**63
+    with pytest.raises(ValueError, match="rng"):
+        root_seed(-1)
+    with pytest.raises(TypeError, match="rng"):
+        root_seed(True)

@@ -5,19 +5,29 @@ Every task receives its own child of one :class:`numpy.random.SeedSequence` (see
 :func:`run_tasks` yields results as they finish; on ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM
 turned into it by :func:`sigterm_as_interrupt`) it cancels what has not started, so a caller that
 saves each result as it arrives loses at most the tasks in flight.
+
+Seeds, one rule for the whole harness: a run has an integer root seed (:func:`root_seed` turns
+whatever a caller passes as ``rng`` into it, and it is reported so that the run can be repeated),
+and the stream of the task with key ``(k1, k2, ...)`` is ``SeedSequence(root, spawn_key=(k1, k2,
+...))`` (:func:`derive_seed`; a string key word is its CRC-32). Child ``i`` of :func:`child_seeds`
+is the task with key ``(i,)``, which is exactly ``SeedSequence(root).spawn(n)[i]``.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import numbers
 import signal
+import zlib
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 import numpy as np
 
-__all__ = ["SerialExecutor", "child_seeds", "executor", "run_tasks", "sigterm_as_interrupt"]
+from zeta_theory._validation import short_repr
+
+__all__ = ["SerialExecutor", "child_seeds", "derive_seed", "executor", "root_seed", "run_tasks", "sigterm_as_interrupt"]
 
 #: workers of ``--dask local`` (a LocalCluster of processes, one thread each)
 LOCAL_DASK_WORKERS = 2
@@ -37,9 +47,44 @@ class SerialExecutor(cf.Executor):
         return fut
 
 
+def root_seed(rng: Any = None) -> int:
+    """The integer root seed of a run, from what a caller passes as ``rng``.
+
+    A non-negative int is the seed itself. A ``SeedSequence`` gives its first 64-bit state word
+    halved to 63 bits, a ``Generator`` draws an integer in ``[0, 2**63 - 1)`` (advancing it), and
+    ``None`` takes fresh entropy (a new ``SeedSequence()``'s 63-bit word). A negative int raises
+    ValueError, anything else TypeError.
+    """
+    if rng is None:
+        rng = np.random.SeedSequence()
+    if isinstance(rng, np.random.SeedSequence):
+        return int(rng.generate_state(1, np.uint64)[0] >> np.uint64(1))
+    if isinstance(rng, np.random.Generator):
+        return int(rng.integers(0, 2**63 - 1))
+    if isinstance(rng, numbers.Integral) and not isinstance(rng, bool):
+        if rng < 0:
+            raise ValueError(f"rng={rng!r} must be a non-negative seed")
+        return int(rng)
+    raise TypeError(f"rng={short_repr(rng)} must be None, a non-negative int, a SeedSequence or a Generator")
+
+
+def _key_word(k: int | str) -> int:
+    return zlib.crc32(k.encode()) if isinstance(k, str) else int(k)
+
+
+def derive_seed(seed: Any, *key: int | str) -> np.random.SeedSequence:
+    """The stream of the task with key ``key`` under the root ``seed`` (an int, or the entropy of
+    a SeedSequence): ``SeedSequence(seed, spawn_key=key)``, a string key word by its CRC-32.
+
+    ``seed=None`` takes fresh entropy at each call; draw the root once with :func:`root_seed`."""
+    return np.random.SeedSequence(seed, spawn_key=tuple(_key_word(k) for k in key))
+
+
 def child_seeds(seed: int | None, n: int) -> list[np.random.SeedSequence]:
-    """``n`` independent children of ``SeedSequence(seed)``, one per task, in task order."""
-    return np.random.SeedSequence(seed).spawn(int(n))
+    """``n`` independent streams, one per task in task order: ``derive_seed(seed, i)``, the same
+    as ``SeedSequence(seed).spawn(n)`` (for ``seed=None`` one fresh entropy shared by all)."""
+    entropy = np.random.SeedSequence(seed).entropy
+    return [derive_seed(entropy, i) for i in range(int(n))]
 
 
 @contextlib.contextmanager

@@ -30,7 +30,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
-import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,6 +40,7 @@ from zeta_theory._validation import short_repr
 
 from .cases import CLAIMS, Budget, Case, get_budget
 from .checks import PRIOR_N_FACTOR, asymptotic_n_min
+from .execution import derive_seed, root_seed
 from .report import format_number
 
 __all__ = [
@@ -260,7 +260,7 @@ class LearnerCheck:
     func: Callable[..., LearnerCheckStatus] | None = field(default=None, repr=False, compare=False)
 
     def __call__(self, learner: Any, *, budget: str | Budget = "quick", rng: Any = None) -> LearnerCheckStatus:
-        seed = _root_seed(rng)
+        seed = root_seed(rng)
         return _run_one(self, learner, get_budget(budget), seed, {})
 
     @property
@@ -268,22 +268,9 @@ class LearnerCheck:
         return self.name.split("[", 1)[0]
 
 
-def _root_seed(rng: Any) -> int:
-    """An integer seed for the run (reported in every message, so a run can be repeated)."""
-    if rng is None:
-        return int(np.random.SeedSequence().generate_state(1, np.uint64)[0] >> np.uint64(1))
-    if isinstance(rng, np.random.Generator):
-        return int(rng.integers(0, 2**63 - 1))
-    if isinstance(rng, np.random.SeedSequence):
-        return int(rng.generate_state(1, np.uint64)[0] >> np.uint64(1))
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool) and rng >= 0:
-        return int(rng)
-    raise TypeError(f"rng={short_repr(rng)} must be None, a non-negative int, a SeedSequence or a Generator")
-
-
 def _case_rng(seed: int, case: Case) -> np.random.Generator:
     # independent of which checks run and in which order
-    return np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(case.name.encode())]))
+    return np.random.default_rng(derive_seed(seed, case.name))
 
 
 class _ContractFailure(Exception):
@@ -744,7 +731,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
 
 
 def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
-    rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(chk.name.encode())]))
+    rng = np.random.default_rng(derive_seed(seed, chk.name))
     label = _CLAIM_TEXT["api"]
     sup = supported_sizes(learner)
     sizes = tuple(S for S in (2, 3, 5) if S in sup) or sup[:3] or (2, 3, 5)
@@ -887,7 +874,7 @@ def check_learner(
     if on_fail not in _ON_FAIL:
         raise ValueError(f"on_fail={on_fail!r} must be 'raise', 'warn' or None")
     budget = get_budget(budget)
-    seed = _root_seed(rng)
+    seed = root_seed(rng)
     checks = learner_checks(learner, claims=claims, cases=cases, budget=budget)
     expected = _match_expected(expected_failures, checks)
     caches: dict = {}

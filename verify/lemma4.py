@@ -578,34 +578,19 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> Chec
     )
 
 
-def _seed_from(rng) -> int:
-    """An int root seed: ``rng`` itself, drawn from a SeedSequence/Generator, or fresh entropy
-    for None (like ``SeedSequence(None)``); recorded in ``details["seed"]``."""
-    if rng is None:
-        return int(np.random.SeedSequence().generate_state(1)[0])
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
-        if rng < 0:
-            raise ValueError(f"rng={rng!r} must be a non-negative seed or a Generator")
-        return int(rng)
-    if isinstance(rng, np.random.SeedSequence):
-        return int(rng.generate_state(1)[0])
-    if isinstance(rng, np.random.Generator):
-        return int(rng.integers(2**31))
-    raise TypeError(f"rng={rng!r} must be None, an int seed, a SeedSequence or a numpy Generator")
-
-
 def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, executor=None) -> CheckResult:
     """Run the lemma4 sweep (serially unless ``executor`` is given) and return its CheckResult.
 
     ``rng``: an int seed (the runner passes its root seed), a SeedSequence, a Generator, or None
-    (fresh entropy); the seed used is in ``details["seed"]``."""
-    from .execution import SerialExecutor, run_tasks
+    (fresh entropy), turned into an int root seed by :func:`verify.execution.root_seed`; the seed
+    used is in ``details["seed"]``."""
+    from .execution import SerialExecutor, root_seed, run_tasks
 
     case = PACCase() if case is None else case
     if not isinstance(case, PACCase):
         raise TypeError(f"case={case!r} must be a verify.lemma4.PACCase (lemma4 runs on random MDPs, not on a p)")
     b = get_pac_budget(budget)
-    seed = _seed_from(rng)
+    seed = root_seed(rng)
     tasks = sweep_tasks(case, b, seed)
     return _analyse_tasks(case, b, seed, tasks, dict(run_tasks(run_task, tasks, executor or SerialExecutor())))
 
@@ -634,12 +619,12 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     from pathlib import Path
 
     from ._io import atomic_write_json, from_jsonable, to_jsonable
-    from .execution import run_tasks
+    from .execution import root_seed, run_tasks
 
     t0 = time.perf_counter()
     case = PACCase()
     b = get_pac_budget(budget)
-    seed = _seed_from(seed)
+    seed = root_seed(seed)
     tasks = sweep_tasks(case, b, seed)
     folder = Path(out) / "lemma4"
     folder.mkdir(parents=True, exist_ok=True)
