@@ -188,3 +188,25 @@ def test_one_seed_rule():
         root_seed(-1)
     with pytest.raises(TypeError, match="rng"):
         root_seed(True)
+
+
+def test_format_number():
+    import numpy as np
+
+    from verify.report import format_number
+
+    assert [format_number(x) for x in (0.123456, 3, np.int64(4), True, None, "x")] == [
+        "0.1235",
+        "3",
+        "4",
+        "True",
+        "-",
+        "x",
+    ]
+    assert [format_number(x, 3) for x in (float("inf"), -np.inf, np.nan, 1234.5)] == ["inf", "-inf", "nan", "1.23e+03"]
+    assert [format_number(x, decimals=2) for x in (13.084, np.float64(0.005), None, np.inf)] == [
+        "13.08",
+        "0.01",
+        "-",
+        "inf",
+    ]

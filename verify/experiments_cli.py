@@ -58,6 +58,7 @@ from zeta_theory.gridworld import (
 
 from ._io import atomic_write_json, atomic_write_text, ensure_out_dir, from_jsonable, to_jsonable, versions, write_csv
 from .execution import LOCAL_DASK_WORKERS, executor, run_tasks, sigterm_as_interrupt
+from .report import format_number
 
 __all__ = ["configure_parser", "run"]
 
@@ -261,26 +262,25 @@ def _instance_meta(mdp, gamma):
     return meta, path
 
 
-def _fmt(x, nd=2):
-    return "nan" if x is None or not np.isfinite(x) else f"{x:.{nd}f}"
-
-
 def _report(meta, exps_out, claims_all) -> str:
     lines = ["# Reproduction of Figure 1 (Lopes et al., NIPS 2012, Section 4)", ""]
     inst = meta["instance"]
     lines += [
         f"Instance: `{inst.get('name')}` (seed {inst.get('instance_seed', 'n/a')}, reading "
-        f"{inst.get('reading', 'n/a')}); V*(s_I) = {inst['v_star_start']:.3f} with gamma = {meta['gamma']}; "
+        f"{inst.get('reading', 'n/a')}); V*(s_I) = {format_number(inst['v_star_start'], decimals=3)} "
+        f"with gamma = {meta['gamma']}; "
         f"property (optimal path avoids noisy and negative cells): {inst.get('has_property', 'n/a')}; "
         f"optimal path {inst['optimal_path']}.",
         "",
     ]
     if "row_entropy" in inst:
         h = inst["row_entropy"]
-        exp_h = ", ".join(f"{k}: {v:.2f}" for k, v in h["expected_entropy_5_outcomes"].items())
+        exp_h = ", ".join(f"{k}: {format_number(v, decimals=2)}" for k, v in h["expected_entropy_5_outcomes"].items())
+        noisy = format_number(h["measured_mean_entropy_noisy"], decimals=2)
+        other = format_number(h["measured_mean_entropy_other"], decimals=2)
         lines += [
-            f"Measured mean successor entropy: noisy cells {h['measured_mean_entropy_noisy']:.2f} nats, "
-            f"other cells {h['measured_mean_entropy_other']:.2f} nats (Dirichlet expectation over 5 "
+            f"Measured mean successor entropy: noisy cells {noisy} nats, "
+            f"other cells {other} nats (Dirichlet expectation over 5 "
             f"outcomes: {exp_h}).",
             "",
         ]
@@ -306,14 +306,16 @@ def _report(meta, exps_out, claims_all) -> str:
             for j, r in enumerate(c["per_agent"]):
                 extra = ""
                 if "ratio" in r:
+                    settle = [format_number(r[key], decimals=0) for key in ("settling_mean", "settling_mean_original")]
+                    ratio = [format_number(r[key], decimals=2) for key in ("ratio", "ratio_ci_low", "ratio_ci_high")]
                     extra = (
-                        f"settling {r['settling_mean']:.0f} vs {r['settling_mean_original']:.0f} steps "
-                        f"({r['compared_with']}); ratio {_fmt(r['ratio'])} [{_fmt(r['ratio_ci_low'])}, "
-                        f"{_fmt(r['ratio_ci_high'])}]"
+                        f"settling {settle[0]} vs {settle[1]} steps "
+                        f"({r['compared_with']}); ratio {ratio[0]} [{ratio[1]}, {ratio[2]}]"
                     )
+                err = [format_number(r[key], decimals=2) for key in ("final_error_mean", "ci_low", "ci_high", "tol")]
                 lines.append(
                     f"| {c['experiment']} | {c['claim'] if j == 0 else ''} | {r['agent']} | "
-                    f"{_fmt(r['final_error_mean'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}] (tol {_fmt(r['tol'])}) | "
+                    f"{err[0]} [{err[1]}, {err[2]}] (tol {err[3]}) | "
                     f"{r['converged_runs']}/{r['runs']} | {extra} | {r['verdict']} |"
                 )
             lines.append(f"| {c['experiment']} | **overall: {c['id']}** | | | | | **{c['verdict']}** |")
@@ -326,10 +328,11 @@ def _report(meta, exps_out, claims_all) -> str:
     ]
     for e, eo in exps_out.items():
         for name, a in eo["agents"].items():
-            lines.append(
-                f"| {e} | {name} | {_fmt(a['final_model_error']['mean'])} ± {_fmt(a['final_model_error']['std'])} | "
-                f"{_fmt(a['final_agent_error']['mean'])} ± {_fmt(a['final_agent_error']['std'])} | {a['seconds']:.1f} |"
+            m, g = (
+                [format_number(a[key][stat], decimals=2) for stat in ("mean", "std")]
+                for key in ("final_model_error", "final_agent_error")
             )
+            lines.append(f"| {e} | {name} | {m[0]} ± {m[1]} | {g[0]} ± {g[1]} | {a['seconds']:.1f} |")
     lines += [
         "",
         "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "

@@ -54,16 +54,13 @@ def check_budget(nb_budget: str) -> Budget:
     return BUDGETS[nb_budget]
 
 
-_fmt = format_number
-
-
 def format_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None) -> str:
     """A fixed-width text table (reads well in a notebook's committed output)."""
     rows = list(rows)
     if not rows:
         return "(no rows)"
     columns = list(columns or rows[0].keys())
-    cells = [[_fmt(r.get(c)) for c in columns] for r in rows]
+    cells = [[format_number(r.get(c)) for c in columns] for r in rows]
     w = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(columns)]
     lines = ["  ".join(c.ljust(w[i]) for i, c in enumerate(columns)), "  ".join("-" * x for x in w)]
     lines += ["  ".join(v.ljust(w[i]) for i, v in enumerate(row)) for row in cells]
@@ -158,7 +155,7 @@ def variance_calibration(
         row: dict[str, Any] = {"case": case.name, "prior": case.prior, "n": f"{case.n[0]}..{case.n[-1]}"}
         for cl in ("eq11", "eq12", "lemma3"):
             if cl in res:
-                row[cl] = f"{res[cl].verdict} ({_fmt(res[cl].statistic, 3)})"
+                row[cl] = f"{res[cl].verdict} ({format_number(res[cl].statistic, 3)})"
         if "eq12" in res:
             shares = [r.get("share_var_gt_2nu", math.nan) for r in res["eq12"].details["curves"]["eq12"]]
             row["max_share_var_gt_2nu"] = float(np.nanmax(shares)) if shares else math.nan

@@ -353,11 +353,12 @@ def _contract_predict_simplex(learner, rng, sizes):
             i = int(np.argmax(dev))
             raise _ContractFailure(
                 f"predict({c[i].tolist()}) sums to {float(out[i].sum())!r}, not 1 "
-                f"(|sum - 1| = {dev[i]:.3g} > {tol:.3g})",
+                f"(|sum - 1| = {format_number(dev[i], 3)} > {format_number(tol, 3)})",
                 float(dev[i]),
                 tol,
             )
-    return worst, tol, f"max |sum - 1| = {worst:.3g} <= {tol:.3g} on {len(sizes) * 24} count vectors (n >= 1)"
+    summary = f"max |sum - 1| = {format_number(worst, 3)} <= {format_number(tol, 3)} on {len(sizes) * 24} count vectors"
+    return worst, tol, summary + " (n >= 1)"
 
 
 def _contract_predict_batch(learner, rng, sizes):
@@ -385,7 +386,7 @@ def _contract_predict_batch(learner, rng, sizes):
             raise _ContractFailure(
                 "predict of a (3, 4, S) batch differs from the same rows as a (12, S) batch", d3, 1e-9
             )
-    return worst, 1e-9, f"batch and row-by-row predictions agree (max difference {worst:.3g})"
+    return worst, 1e-9, f"batch and row-by-row predictions agree (max difference {format_number(worst, 3)})"
 
 
 def _contract_predict_deterministic(learner, rng, sizes):
@@ -398,7 +399,7 @@ def _contract_predict_deterministic(learner, rng, sizes):
     if not np.array_equal(a, b, equal_nan=True):
         d = float(np.nanmax(np.abs(a - b)))
         raise _ContractFailure(
-            f"two calls of predict on the same counts differ (max difference {d:.3g}); "
+            f"two calls of predict on the same counts differ (max difference {format_number(d, 3)}); "
             "the lemma checks need a deterministic learner",
             d,
             0.0,
@@ -439,7 +440,7 @@ def _contract_loo_losses(learner, rng, sizes):
                 float(abs(own[i, j] - ref[i, j])) if np.isfinite(own[i, j] - ref[i, j]) else math.inf,
                 1e-7,
             )
-    return worst, 1e-7, f"loo_losses equal the refit from predict (max difference {worst:.3g})"
+    return worst, 1e-7, f"loo_losses equal the refit from predict (max difference {format_number(worst, 3)})"
 
 
 #: The contract checks: name -> function(learner, rng) -> (statistic, bound, summary).
@@ -530,7 +531,6 @@ def learner_checks(
 
 
 # ----------------------------------------------------------------------------- running
-_fmt = format_number
 
 
 def _ns(ns) -> str:
@@ -553,8 +553,8 @@ def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
         ns = d.get("asymptotic_range") or list(case.n)
         bound = -2 + LEMMA1_SLOPE_TOL
         text = (
-            f"exponent of |<zeta_hat>| in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, {_fmt(res.ci[1])}]) "
-            f"vs bound < {_fmt(bound)} (= -2 + {LEMMA1_SLOPE_TOL})"
+            f"exponent of |<zeta_hat>| in n = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, {format_number(res.ci[1])}]) "
+            f"vs bound < {format_number(bound)} (= -2 + {LEMMA1_SLOPE_TOL})"
         )
         return dict(statistic=res.statistic, bound=bound, ci=res.ci, n=ns, text=text, method=method)
     if chk.claim == "lemma1":  # constant
@@ -563,8 +563,8 @@ def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
         lim = const.get("limit_estimate", const.get("n2_mean_at_largest_n", math.nan))
         ci = tuple(const.get("limit_ci", (math.nan, math.nan)))
         text = (
-            f"extrapolated lim n^2 <zeta_hat> = {_fmt(lim)} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs bound "
-            f"k*C1 = {_fmt(kc1)} (within its CI or 5%)"
+            f"extrapolated lim n^2 <zeta_hat> = {format_number(lim)} (CI [{format_number(ci[0])}, {format_number(ci[1])}]) vs bound "
+            f"k*C1 = {format_number(kc1)} (within its CI or 5%)"
         )
         return dict(statistic=lim, bound=kc1, ci=ci, n=list(case.n), text=text, method=method)
     if chk.claim in ("eq11", "eq12"):
@@ -572,23 +572,23 @@ def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
         var = "CV" if chk.claim == "eq11" else "zeta_hat"
         ns = [d["argmax_n"]] if "argmax_n" in d else list(case.n)
         text = (
-            f"max over n of Var {var} / ({f}<nu>) = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
-            f"{_fmt(res.ci[1])}]) vs bound <= 1"
+            f"max over n of Var {var} / ({f}<nu>) = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, "
+            f"{format_number(res.ci[1])}]) vs bound <= 1"
         )
         return dict(statistic=res.statistic, bound=1.0, ci=res.ci, n=ns, text=text, method=method)
     if chk.claim == "lemma2":
         ns = d.get("fit_range") or list(case.n)
         text = (
-            f"exponent of E||T_hat - T||_1 in n = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
-            f"{_fmt(res.ci[1])}]) vs bound < {_fmt(-LEMMA2_MIN_DECAY)}"
+            f"exponent of E||T_hat - T||_1 in n = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, "
+            f"{format_number(res.ci[1])}]) vs bound < {format_number(-LEMMA2_MIN_DECAY)}"
         )
         return dict(statistic=res.statistic, bound=-LEMMA2_MIN_DECAY, ci=res.ci, n=ns, text=text, method=method)
     # lemma3
     wn = d.get("worst_n_delta", [None, None])
     ns = [wn[0]] if wn[0] is not None else list(case.n)
     text = (
-        f"max over (n, delta) of false-known rate - delta = {_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, "
-        f"{_fmt(res.ci[1])}]) at delta={_fmt(wn[1])} vs bound <= 0"
+        f"max over (n, delta) of false-known rate - delta = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, "
+        f"{format_number(res.ci[1])}]) at delta={format_number(wn[1])} vs bound <= 0"
     )
     return dict(statistic=res.statistic, bound=0.0, ci=res.ci, n=ns, text=text, method=method)
 
@@ -625,7 +625,9 @@ def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
                 "verdict": "holds" if ok else "fails",
                 "n": last[0],
                 "n2_mean": last[1],
-                "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1",
+                "reason": None
+                if ok
+                else f"n^2 <zeta_hat> = {format_number(last[1], 4)} at n={last[0]} is not within 5% of k*C1",
             }
     last = hist[-1]
     # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
@@ -641,8 +643,8 @@ def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
             "n": last[0],
             "n2_mean": last[1],
             "reason": (
-                f"n^2 <zeta_hat> levels off at {last[1]:.4g} (within 1% over the last two doublings, "
-                f"n={last[0]}), not within 5% of k*C1 = {kc1:.4g}"
+                f"n^2 <zeta_hat> levels off at {format_number(last[1], 4)} (within 1% over the last two doublings, "
+                f"n={last[0]}), not within 5% of k*C1 = {format_number(kc1, 4)}"
             ),
         }
     return {
@@ -690,8 +692,8 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
                 ci=(ext["n2_mean"], ext["n2_mean"]),
                 n=[ext["n"]],
                 text=(
-                    f"n^2 <zeta_hat> = {_fmt(ext['n2_mean'])} at n={ext['n']} (grid extended with the exact "
-                    f"binomial marginals) vs bound k*C1 = {_fmt(const.get('kC1'))} (within 5%)"
+                    f"n^2 <zeta_hat> = {format_number(ext['n2_mean'])} at n={ext['n']} (grid extended with the exact "
+                    f"binomial marginals) vs bound k*C1 = {format_number(const.get('kC1'))} (within 5%)"
                 ),
             )
         elif ok is None:

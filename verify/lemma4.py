@@ -55,6 +55,7 @@ from zeta_theory import pac
 from zeta_theory._validation import check_real
 
 from .checks import CheckResult
+from .report import format_number
 from .stats import clopper_pearson, holm, wls_fit
 
 __all__ = [
@@ -350,12 +351,16 @@ def _verdict(configs, fit, case):
             f"{case.late_fraction:.0%} of {w['horizon']} steps (share > delta={case.delta})"
         )
         return "fails", reason, min(p_level, 1.0), bad
+    b_txt, ci_txt = (
+        format_number(b, decimals=2),
+        f"CI [{format_number(lo, decimals=2)}, {format_number(hi, decimals=2)}]",
+    )
     if math.isfinite(lo) and lo > case.max_degree_S:
-        return "fails", f"exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] above degree {case.max_degree_S}", p_exp, []
+        return "fails", f"exponent in S {b_txt}, {ci_txt} above degree {case.max_degree_S}", p_exp, []
     if all(c["status"] == "levelled" for c in configs) and math.isfinite(hi) and hi < case.max_degree_S:
         return (
             "holds",
-            (f"every configuration levelled off; exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] < {case.max_degree_S}"),
+            (f"every configuration levelled off; exponent in S {b_txt}, {ci_txt} < {case.max_degree_S}"),
             min(p_level, p_exp),
             [],
         )
@@ -363,7 +368,7 @@ def _verdict(configs, fit, case):
     why = (
         f"level-off unclear for {', '.join(unclear)}"
         if unclear
-        else f"CI [{lo:.2f}, {hi:.2f}] of the exponent in S contains degree {case.max_degree_S} or is undefined"
+        else f"{ci_txt} of the exponent in S contains degree {case.max_degree_S} or is undefined"
     )
     return "inconclusive", why, min(p_level, p_exp), []
 
@@ -697,8 +702,9 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         ax.set_xlabel("|S|")
         ci = f["ci_S"]
         ax.set_title(
-            f"{agent}: |S|^{_num(f['b_S']):.2f} [{_num(ci[0]):.2f}, {_num(ci[1]):.2f}], "
-            f"|A|^{_num(f.get('b_A', math.nan)):.2f}",
+            "{}: |S|^{} [{}, {}], |A|^{}".format(
+                agent, *(format_number(_num(x), decimals=2) for x in (f["b_S"], ci[0], ci[1], f.get("b_A", math.nan)))
+            ),
             fontsize=9,
         )
         ax.legend(fontsize=7, title="x: not levelled off", title_fontsize=7)
@@ -730,7 +736,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
                 ax.text(
                     j,
                     i,
-                    f"{scg[i, j]:.0f}",
+                    format_number(scg[i, j], decimals=0),
                     ha="center",
                     va="center",
                     fontsize=7,
@@ -750,8 +756,8 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
                 mm = a_c * math.sqrt(v)
                 im_ = np.interp(mm, ms, np.arange(len(ms)), left=np.nan, right=np.nan)
                 ax.plot(ja, im_, ls, color="red", lw=1.5, label=lab)
-        ax.set_xticks(range(len(als)), [f"{a:.2g}" for a in als])
-        ax.set_yticks(range(len(ms)), [f"{m:.3g}" for m in ms])
+        ax.set_xticks(range(len(als)), [format_number(a, 2) for a in als])
+        ax.set_yticks(range(len(ms)), [format_number(m, 3) for m in ms])
         ax.set_xlabel("alpha")
         ax.set_ylabel("threshold m")
         fig.colorbar(im, ax=ax, label="share of pairs known at the end")

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import atomic_write_bytes
+from .report import format_number
 
 __all__ = ["plot_case", "render_case", "write_figures"]
 
@@ -70,14 +71,18 @@ def _plot_lemma1(chk: dict) -> bytes:
     if rng and math.isfinite(slope) and "fit_intercept" in d:
         xs = np.array(rng, float)
         ax.loglog(
-            xs, np.exp(_num(d["fit_intercept"])) * xs**slope, "-", lw=2, label=f"fit: n^{slope:.2f} ({chk['verdict']})"
+            xs,
+            np.exp(_num(d["fit_intercept"])) * xs**slope,
+            "-",
+            lw=2,
+            label=f"fit: n^{format_number(slope, decimals=2)} ({chk['verdict']})",
         )
     if ok.any():
         j = np.flatnonzero(ok)[-1]
         ax.loglog(n, m[j] * (n / n[j]) ** -2.0, ":", color="grey", label="n^-2 reference")
     const = d.get("constant", {})
     if const.get("status") == "applicable" and _num(const.get("kC1")) > 0:
-        ax.loglog(n, _num(const["kC1"]) / n**2, "--", label=f"k*C1/n^2 (k*C1={_num(const['kC1']):.3g})")
+        ax.loglog(n, _num(const["kC1"]) / n**2, "--", label=f"k*C1/n^2 (k*C1={format_number(_num(const['kC1']), 3)})")
     if not ok.any():
         ax.set_yscale("linear")
         ax.text(0.5, 0.5, "no finite non-zero <zeta_hat>", transform=ax.transAxes, ha="center")

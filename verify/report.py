@@ -16,9 +16,11 @@ __all__ = ["format_number", "verdict_rows", "verdict_table_text", "write_outputs
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
 
 
-def format_number(x: Any, digits: int = 4) -> str:
-    """A number for a table or a message: ``digits`` significant digits, ``inf``/``-inf``/``nan``
-    spelled out, integers and bools as they are, ``None`` as ``-``, strings unchanged."""
+def format_number(x: Any, digits: int = 4, *, decimals: int | None = None) -> str:
+    """A number for a table, a message or a plot label: ``digits`` significant digits, or a fixed
+    ``decimals`` digits after the point when given; ``inf``/``-inf``/``nan`` spelled out, integers
+    and bools as they are, ``None`` as ``-``, strings unchanged. The one number formatter of the
+    reports and messages."""
     if isinstance(x, str):
         return x
     if x is None:
@@ -35,10 +37,7 @@ def format_number(x: Any, digits: int = 4) -> str:
         return "nan"
     if math.isinf(v):
         return "inf" if v > 0 else "-inf"
-    return f"{v:.{digits}g}"
-
-
-_fmt = format_number
+    return f"{v:.{decimals}f}" if decimals is not None else f"{v:.{digits}g}"
 
 
 def _case_order(checks: list[dict]) -> list[str]:
@@ -76,7 +75,9 @@ def verdict_table_text(checks: list[dict]) -> str:
         cells = []
         for cl in claims:
             c = table.get((n, cl))
-            cells.append("-".ljust(22) if c is None else f"{_ABBR[c['verdict']]} ({_fmt(c['statistic'], 3)})".ljust(22))
+            cells.append(
+                "-".ljust(22) if c is None else f"{_ABBR[c['verdict']]} ({format_number(c['statistic'], 3)})".ljust(22)
+            )
         lines.append(n.ljust(w0) + "  " + "  ".join(cells))
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
     lines.append(
@@ -99,7 +100,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L = ["# zeta-verify report", ""]
     L.append(
         f"- budget: **{meta['budget']['name']}**, seed {meta['seed']}, {meta['n_cases']} case(s) "
-        f"({meta['n_cases_resumed']} resumed), wall time {_fmt(meta.get('wall_time_s'), 3)} s"
+        f"({meta['n_cases_resumed']} resumed), wall time {format_number(meta.get('wall_time_s'), 3)} s"
     )
     L.append(f"- family-wise level {meta['alpha_familywise']} ({meta['multiple_testing']}); {meta['mc_retry']}")
     L.append("- versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items() if k != "platform"))
@@ -117,7 +118,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             cells.append(
                 "-"
                 if c is None
-                else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({_fmt(c['statistic'], 3)})"
+                else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({format_number(c['statistic'], 3)})"
             )
         L.append(f"| {n} | " + " | ".join(cells) + " |")
     L.append("")
@@ -137,8 +138,8 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
                 const = d.get("constant", {})
                 if const.get("status") == "applicable":
                     note += (
-                        f" n^2<zeta_hat> at largest n = {_fmt(const.get('n2_mean_at_largest_n'))} vs kC1 = "
-                        f"{_fmt(const.get('kC1'))}; limit {_fmt(const.get('limit_estimate'))}; "
+                        f" n^2<zeta_hat> at largest n = {format_number(const.get('n2_mean_at_largest_n'))} vs kC1 = "
+                        f"{format_number(const.get('kC1'))}; limit {format_number(const.get('limit_estimate'))}; "
                         f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}"
                     )
                 else:
@@ -147,14 +148,14 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
                     note += f"; sign changes {d['sign_changes']}"
             if cl == "lemma3":
                 e12 = d.get("eq12_margin", {})
-                note += f" eq12 margin: {e12.get('verdict')} ({_fmt(e12.get('statistic'), 3)})"
+                note += f" eq12 margin: {e12.get('verdict')} ({format_number(e12.get('statistic'), 3)})"
             if cl == "lemma4":
                 from .lemma4 import report_note
 
                 note += report_note(c)
             if cl == "eq12":
                 rows = d["curves"]["eq12"]
-                note += " max share Var>2nu(D): " + _fmt(
+                note += " max share Var>2nu(D): " + format_number(
                     max(
                         (
                             r.get("share_var_gt_2nu", 0)
@@ -166,8 +167,8 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
                     3,
                 )
             L.append(
-                f"| {c['case']['name']} | {c['verdict']} | {_fmt(c['statistic'])} | "
-                f"[{_fmt(c['ci'][0])}, {_fmt(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
+                f"| {c['case']['name']} | {c['verdict']} | {format_number(c['statistic'])} | "
+                f"[{format_number(c['ci'][0])}, {format_number(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
             )
         L.append("")
     L.append("## Counterexamples in the cases")

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from .cases import Budget, Case, get_budget
+from .report import format_number
 
 __all__ = ["SEARCH_SPACE", "case_candidates", "search_all", "search_claim", "search_plan"]
 
@@ -111,7 +112,7 @@ def search_claim(
         note = " (<nu> = 0: nu(D) = 0 for every dataset)" if res.statistic == math.inf else ""
         record["summary"] = (
             f"{claim} fails at p={list(case.p)}, prior={case.prior}, k={case.k}, "
-            f"n={list(case.n)} (statistic {res.statistic:.4g}){note}"
+            f"n={list(case.n)} (statistic {format_number(res.statistic, 4)}){note}"
         )
     except NoSuchExample:
         record.update(
