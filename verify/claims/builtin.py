@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from verify.claims import lemma4, lemmas
 from verify.claims.registry import Claim, add_claim
 from verify.reporting import plots
-from verify.reporting.report import format_number as _fmt
+from verify.reporting.numbers import format_number as _fmt
 
 __all__ = ["BUILTIN_CLAIMS"]
 

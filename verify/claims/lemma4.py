@@ -52,6 +52,7 @@ import numpy as np
 from scipy import stats as sps
 
 from verify.claims.lemmas import CheckResult
+from verify.reporting.numbers import format_number
 from verify.stats import clopper_pearson, holm, wls_fit
 from zeta_theory.rl import pac
 from zeta_theory.validation import check_real
@@ -349,12 +350,16 @@ def _verdict(configs, fit, case):
             f"{case.late_fraction:.0%} of {w['horizon']} steps (share > delta={case.delta})"
         )
         return "fails", reason, min(p_level, 1.0), bad
+    b_txt, ci_txt = (
+        format_number(b, decimals=2),
+        f"CI [{format_number(lo, decimals=2)}, {format_number(hi, decimals=2)}]",
+    )
     if math.isfinite(lo) and lo > case.max_degree_S:
-        return "fails", f"exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] above degree {case.max_degree_S}", p_exp, []
+        return "fails", f"exponent in S {b_txt}, {ci_txt} above degree {case.max_degree_S}", p_exp, []
     if all(c["status"] == "levelled" for c in configs) and math.isfinite(hi) and hi < case.max_degree_S:
         return (
             "holds",
-            (f"every configuration levelled off; exponent in S {b:.2f}, CI [{lo:.2f}, {hi:.2f}] < {case.max_degree_S}"),
+            (f"every configuration levelled off; exponent in S {b_txt}, {ci_txt} < {case.max_degree_S}"),
             min(p_level, p_exp),
             [],
         )
@@ -362,7 +367,7 @@ def _verdict(configs, fit, case):
     why = (
         f"level-off unclear for {', '.join(unclear)}"
         if unclear
-        else f"CI [{lo:.2f}, {hi:.2f}] of the exponent in S contains degree {case.max_degree_S} or is undefined"
+        else f"{ci_txt} of the exponent in S contains degree {case.max_degree_S} or is undefined"
     )
     return "inconclusive", why, min(p_level, p_exp), []
 
@@ -577,28 +582,13 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> Chec
     )
 
 
-def _seed_from(rng) -> int:
-    """An int root seed: ``rng`` itself, drawn from a SeedSequence/Generator, or fresh entropy
-    for None (like ``SeedSequence(None)``); recorded in ``details["seed"]``."""
-    if rng is None:
-        return int(np.random.SeedSequence().generate_state(1)[0])
-    if isinstance(rng, (int, np.integer)) and not isinstance(rng, bool):
-        if rng < 0:
-            raise ValueError(f"rng={rng!r} must be a non-negative seed or a Generator")
-        return int(rng)
-    if isinstance(rng, np.random.SeedSequence):
-        return int(rng.generate_state(1)[0])
-    if isinstance(rng, np.random.Generator):
-        return int(rng.integers(2**31))
-    raise TypeError(f"rng={rng!r} must be None, an int seed, a SeedSequence or a numpy Generator")
-
-
 def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, executor=None) -> CheckResult:
     """Run the lemma4 sweep (serially unless ``executor`` is given) and return its CheckResult.
 
     ``rng``: an int seed (the runner passes its root seed), a SeedSequence, a Generator, or None
-    (fresh entropy); the seed used is in ``details["seed"]``."""
-    from verify.running.execution import SerialExecutor, run_tasks
+    (fresh entropy), turned into an int root seed by :func:`verify.running.execution.root_seed`; the seed
+    used is in ``details["seed"]``."""
+    from verify.running.execution import SerialExecutor, root_seed, run_tasks
 
     case = PACCase() if case is None else case
     if not isinstance(case, PACCase):
@@ -606,7 +596,7 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
             f"case={case!r} must be a verify.claims.lemma4.PACCase (lemma4 runs on random MDPs, not on a p)"
         )
     b = get_pac_budget(budget)
-    seed = _seed_from(rng)
+    seed = root_seed(rng)
     tasks = sweep_tasks(case, b, seed)
     return _analyse_tasks(case, b, seed, tasks, dict(run_tasks(run_task, tasks, executor or SerialExecutor())))
 
@@ -630,12 +620,13 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     import time
     from pathlib import Path
 
+    from verify.running.execution import root_seed
     from verify.running.store import TaskStore, from_jsonable, run_stored, to_jsonable
 
     t0 = time.perf_counter()
     case = PACCase()
     b = get_pac_budget(budget)
-    seed = _seed_from(seed)
+    seed = root_seed(seed)
     tasks = sweep_tasks(case, b, seed)
     store = TaskStore(Path(out) / "lemma4", "lemma4")
     settings = {key: {"args": args} for key, args in tasks}
@@ -691,8 +682,9 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         ax.set_xlabel("|S|")
         ci = f["ci_S"]
         ax.set_title(
-            f"{agent}: |S|^{_num(f['b_S']):.2f} [{_num(ci[0]):.2f}, {_num(ci[1]):.2f}], "
-            f"|A|^{_num(f.get('b_A', math.nan)):.2f}",
+            "{}: |S|^{} [{}, {}], |A|^{}".format(
+                agent, *(format_number(_num(x), decimals=2) for x in (f["b_S"], ci[0], ci[1], f.get("b_A", math.nan)))
+            ),
             fontsize=9,
         )
         ax.legend(fontsize=7, title="x: not levelled off", title_fontsize=7)
@@ -724,7 +716,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
                 ax.text(
                     j,
                     i,
-                    f"{scg[i, j]:.0f}",
+                    format_number(scg[i, j], decimals=0),
                     ha="center",
                     va="center",
                     fontsize=7,
@@ -744,8 +736,8 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
                 mm = a_c * math.sqrt(v)
                 im_ = np.interp(mm, ms, np.arange(len(ms)), left=np.nan, right=np.nan)
                 ax.plot(ja, im_, ls, color="red", lw=1.5, label=lab)
-        ax.set_xticks(range(len(als)), [f"{a:.2g}" for a in als])
-        ax.set_yticks(range(len(ms)), [f"{m:.3g}" for m in ms])
+        ax.set_xticks(range(len(als)), [format_number(a, 2) for a in als])
+        ax.set_yticks(range(len(ms)), [format_number(m, 3) for m in ms])
         ax.set_xlabel("alpha")
         ax.set_ylabel("threshold m")
         fig.colorbar(im, ax=ax, label="share of pairs known at the end")

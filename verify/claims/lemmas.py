@@ -42,6 +42,7 @@ from verify.stats import (
     wls_fit,
     z_quantile,
 )
+from zeta_theory.estimators import MARGINS
 
 __all__ = [
     "LEMMA1_SLOPE_TOL",
@@ -695,7 +696,6 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
 
 # ------------------------------------------------------------------------------------ lemma 3
 COVERAGE_ALPHAS = tuple(np.round(np.linspace(0.0, 3.0, 13), 3))
-MARGINS = {"paper": 1.0, "eq12": 2.0}
 
 
 def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:

@@ -2,42 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-
+from verify.reporting.numbers import format_number
 from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
-__all__ = ["format_number", "verdict_rows", "verdict_table_text", "write_outputs"]
+__all__ = ["verdict_rows", "verdict_table_text", "write_outputs"]
 
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
-
-
-def format_number(x: Any, digits: int = 4) -> str:
-    """A number for a table or a message: ``digits`` significant digits, ``inf``/``-inf``/``nan``
-    spelled out, integers and bools as they are, ``None`` as ``-``, strings unchanged."""
-    if isinstance(x, str):
-        return x
-    if x is None:
-        return "-"
-    if isinstance(x, (bool, np.bool_)):
-        return str(bool(x))
-    if isinstance(x, (int, np.integer)):
-        return str(int(x))
-    try:
-        v = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    if math.isnan(v):
-        return "nan"
-    if math.isinf(v):
-        return "inf" if v > 0 else "-inf"
-    return f"{v:.{digits}g}"
-
-
-_fmt = format_number
 
 
 def _claims_in(checks: list[dict]) -> list[str]:
@@ -83,7 +55,9 @@ def verdict_table_text(checks: list[dict]) -> str:
         cells = []
         for cl in claims:
             c = table.get((n, cl))
-            cells.append("-".ljust(22) if c is None else f"{_ABBR[c['verdict']]} ({_fmt(c['statistic'], 3)})".ljust(22))
+            cells.append(
+                "-".ljust(22) if c is None else f"{_ABBR[c['verdict']]} ({format_number(c['statistic'], 3)})".ljust(22)
+            )
         lines.append(n.ljust(w0) + "  " + "  ".join(cells))
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
     lines.append(
@@ -96,7 +70,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L = ["# zeta-verify report", ""]
     L.append(
         f"- budget: **{meta['budget']['name']}**, seed {meta['seed']}, {meta['n_cases']} case(s) "
-        f"({meta['n_cases_resumed']} resumed), wall time {_fmt(meta.get('wall_time_s'), 3)} s"
+        f"({meta['n_cases_resumed']} resumed), wall time {format_number(meta.get('wall_time_s'), 3)} s"
     )
     L.append(f"- family-wise level {meta['alpha_familywise']} ({meta['multiple_testing']}); {meta['mc_retry']}")
     L.append("- versions: " + ", ".join(f"{k} {v}" for k, v in meta["versions"].items() if k != "platform"))
@@ -114,7 +88,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             cells.append(
                 "-"
                 if c is None
-                else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({_fmt(c['statistic'], 3)})"
+                else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({format_number(c['statistic'], 3)})"
             )
         L.append(f"| {n} | " + " | ".join(cells) + " |")
     L.append("")
@@ -139,8 +113,8 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             if claim is not None and claim.report_note is not None:
                 note += claim.report_note(c)
             L.append(
-                f"| {c['case']['name']} | {c['verdict']} | {_fmt(c['statistic'])} | "
-                f"[{_fmt(c['ci'][0])}, {_fmt(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
+                f"| {c['case']['name']} | {c['verdict']} | {format_number(c['statistic'])} | "
+                f"[{format_number(c['ci'][0])}, {format_number(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
             )
         L.append("")
     L.append("## Counterexamples in the cases")

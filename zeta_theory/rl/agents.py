@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from zeta_theory.estimators import add_margin, margin_factor
+from zeta_theory.estimators import MARGINS, add_margin, margin_factor
 from zeta_theory.learners import DirichletLearner
 from zeta_theory.rl.planning import _max_last, _pi_core, value_iteration
 from zeta_theory.tracker import ProgressTracker
@@ -271,7 +271,7 @@ class _ZetaBase(Strategy):
         self.learner_prior = check_real(self.learner_prior, "learner_prior", low=0.0)
         self.negative = check_choice(self.negative, "negative", ("clip", "abs"))
         self.before_k = check_choice(self.before_k, "before_k", ("unknown", "known"))
-        self.margin = check_choice(self.margin, "margin", ("paper", "eq12"))
+        self.margin = check_choice(self.margin, "margin", MARGINS)
 
     def setup(self, agent):
         self._prog = ProgressTracker(

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.estimators import margin_factor
 from zeta_theory.rl.agents import LockstepAgent, RMax, RunStreams, ZetaRMax
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
@@ -153,8 +154,7 @@ def zeta_floors(T: np.ndarray, alpha: float, margin: str = "paper") -> np.ndarra
     with ``margin="eq12"``): zeta_hat -> 0 and nu -> varentropy, so a pair whose floor exceeds the
     threshold ``m`` is predicted never to become known for large n."""
     alpha = check_real(alpha, "alpha", low=0.0)
-    margin = check_choice(margin, "margin", ("paper", "eq12"))
-    return alpha * np.sqrt((2.0 if margin == "eq12" else 1.0) * row_varentropies(T))
+    return alpha * np.sqrt(margin_factor(margin) * row_varentropies(T))
 
 
 def horizon_for(n_states: int, n_actions: int, *, per_pair: int = HORIZON_PER_PAIR, minimum: int = MIN_HORIZON) -> int:
@@ -275,7 +275,6 @@ def measure_sample_complexity(
     t0 = time.perf_counter()
     T = np.asarray(mdp.T)
     r = mdp.r
-    cdf = np.cumsum(T, axis=-1)
     v_star = policy_iteration(T, r, gamma).V
     eye = np.eye(S)
     ri = np.arange(R)
@@ -301,7 +300,7 @@ def measure_sample_complexity(
         count += V_pi[ri, states] < thresh[states]
         a = agent.act(states)
         u = env.next()
-        s_next = np.minimum((cdf[states, a] < u[:, None]).sum(-1), S - 1)
+        s_next = mdp.sample_next(states, a, u)
         agent.observe(states, a, s_next, mdp.R[s_next])
         if track_known and unk is not None:
             unk_new = agent.strategy.unknown(agent)
