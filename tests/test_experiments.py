@@ -225,17 +225,40 @@ def test_cli_bad_instance_file(tmp_path):
         run(parse("--instance", str(bad), "--out", str(tmp_path / "o")))
 
 
-def test_fit_parameters_small():
-    rows = fit_parameters("zeta-EB", {"beta": [0.5, 3.0]}, n_runs=2, n_steps=60)
-    assert len(rows) == 2 and rows[0]["score"] <= rows[1]["score"]
+def test_fit_parameters_scores_each_grid_point_and_puts_the_best_first():
+    from zeta_theory.experiments import AGENT_PARAMS
+
+    grid = [3.0, 20.0, 0.5]  # neither the grid's order nor beta's is the order of the scores
+    rows = fit_parameters("zeta-EB", {"beta": grid}, n_runs=2, n_steps=200)
+    cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=200)
+    for r in rows:
+        # the score of a grid point: the mean model error of a run with its parameters and the fit's seed
+        fresh = run_one(cfg, MDP, "zeta-EB", 12345, {"zeta-EB": {**AGENT_PARAMS["zeta-EB"], "beta": r["beta"]}})
+        assert r["score"] == pytest.approx(fresh["model_error"].mean(), rel=1e-12)
+        assert r["final"] == pytest.approx(fresh["model_error"][:, -1].mean(), rel=1e-12)
+        assert (r["alpha"], r["learner_prior"]) == (0.1, 0.01)
+    assert [r["beta"] for r in rows] == [0.5, 20.0, 3.0]
+    assert rows[0]["score"] < rows[1]["score"] < rows[2]["score"]
 
 
 @pytest.mark.slow
 def test_full_experiment_1_claims():
     cfg = ExperimentConfig(experiment=1)
     res = run_experiment(cfg, MDP, seed=0)
-    claims = evaluate_claims({1: res}, {1: cfg})
-    assert {c["id"] for c in claims} == {"1a", "1b", "1c", "1d"}
+    claims = {c["id"]: c for c in evaluate_claims({1: res}, {1: cfg})}
+    # the README's results table (default instance, seed 0, 20 runs x 3000 steps)
+    assert {k: c["verdict"] for k, c in claims.items()} == {
+        "1a": "reproduced",
+        "1b": "reproduced",
+        "1c": "reproduced",
+        "1d": "not reproduced",
+    }
+    final = {r["agent"]: r["final_error_mean"] for k in ("1a", "1b", "1d") for r in claims[k]["per_agent"]}
+    assert final == pytest.approx(
+        {"R-MAX": 0.12, "BEB": 0.09, "zeta-R-MAX": 0.09, "zeta-EB": 0.13, "epsilon-greedy": 0.12}, abs=0.005
+    )
+    ratios = [r["ratio"] for r in claims["1c"]["per_agent"]]
+    assert ratios == pytest.approx([1.08, 1.39], abs=0.005)
 
 
 @pytest.mark.parametrize("name", ["epsilon-greedy", "zeta-R-MAX"])
@@ -497,7 +520,7 @@ def test_one_run_or_zero_value_gives_no_verdict_and_negative_values_keep_a_posit
         res = {2: {"R-MAX": bad(R, v), "BEB": bad(R, v), "zeta-R-MAX": good(R, v), "zeta-EB": good(R, v)}}
         cl = evaluate_claims(res, {2: cfg})
         assert {c["verdict"] for c in cl} == {want}, (R, v)
-        assert all(r["tol"] >= 0 for c in cl for r in c["per_agent"])
+        assert all(r["tol"] == 0.02 * abs(v) for c in cl for r in c["per_agent"])
 
 
 def test_claim_text_states_the_configured_change_step():
