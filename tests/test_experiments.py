@@ -115,18 +115,66 @@ def test_slowdown_claim():
     assert c["1c"]["verdict"] == "reproduced"
 
 
+def _rule_verdict(per_run, v_star, kind, fraction=0.02):
+    """The verdict rule of evaluate_claims, recomputed from a run's written per-run final errors."""
+    from scipy import stats as sps
+
+    x = np.asarray(per_run, float)
+    tol = fraction * abs(float(np.mean(v_star)))
+    half = sps.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
+    lo, hi = x.mean() - half, x.mean() + half
+    below, above = hi < tol, lo > tol
+    if kind == "fails":
+        below, above = above, below
+    return "reproduced" if below else ("not reproduced" if above else "inconclusive")
+
+
 def test_cli_end_to_end(tmp_path, capsys):
+    import csv
+    import re
+
     out = tmp_path / "out"
-    assert run(parse("--experiment", "3", "--runs", "2", "--steps", "90", "--out", str(out))) == 0
+    run(parse("--experiment", "3", "--runs", "2", "--steps", "90", "--out", str(out)))
     printed = capsys.readouterr().out
-    assert "3a " in printed and "3b " in printed and "1a " not in printed and str(out / "report.md") in printed
+    assert "1a " not in printed and str(out / "report.md") in printed
     data = json.loads((out / "results.json").read_text())
     assert set(data) == {"meta", "experiments"}
     assert data["meta"]["seed"] == 0 and data["meta"]["instance"]["instance_seed"] == 34
     e3 = data["experiments"]["3"]
     assert set(e3["agents"]) == {"epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB"}
     assert len(e3["agents"]["BEB"]["model_error"]["mean"]) == 10
-    assert e3["claims"]["model_error"][0]["verdict"] in ("reproduced", "not reproduced", "inconclusive")
+    # seed 0, 2 runs x 90 steps: the agents have barely explored when the change comes at step 27
+    verdicts = {m: {c["id"]: c["verdict"] for c in e3["claims"][m]} for m in ("model_error", "agent_error")}
+    assert verdicts == {
+        "model_error": {"3a": "inconclusive", "3b": "not reproduced"},
+        "agent_error": {"3a": "inconclusive", "3b": "not reproduced"},
+    }
+    # every per-agent verdict follows the rule applied to the per-run final errors written to final_errors.csv
+    rows = list(csv.DictReader((out / "final_errors.csv").open()))
+    assert len(rows) == 5 * 2
+    kinds = {"3a": "fails", "3b": "converges"}
+    for metric, claims in e3["claims"].items():
+        for c in claims:
+            for r in c["per_agent"]:
+                mine = [x for x in rows if x["agent"] == r["agent"]]
+                fin = [float(x["final_" + metric]) for x in mine]
+                vs = [float(x["v_star_final"]) for x in mine]
+                assert r["final_error_mean"] == pytest.approx(np.mean(fin), rel=1e-12)
+                assert r["tol"] == pytest.approx(0.02 * abs(np.mean(vs)), rel=1e-12)
+                assert r["verdict"] == _rule_verdict(fin, vs, kinds[c["id"]]), (metric, c["id"], r["agent"])
+    # claims.csv, the printed table and report.md carry the same verdicts
+    written = {
+        (x["metric"], x["id"], x["agent"]): (x["overall_verdict"], x["verdict"])
+        for x in csv.DictReader((out / "claims.csv").open())
+    }
+    assert written == {
+        (m, c["id"], r["agent"]): (c["verdict"], r["verdict"])
+        for m, cs in e3["claims"].items()
+        for c in cs
+        for r in c["per_agent"]
+    }
+    assert re.search(r"^3a\s+inconclusive\s+inconclusive\s+After the change at step 27,", printed, re.M)
+    assert re.search(r"^3b\s+not reproduced\s+not reproduced\s+After the change,", printed, re.M)
     for f in (
         "curves.csv",
         "claims.csv",
@@ -137,7 +185,10 @@ def test_cli_end_to_end(tmp_path, capsys):
         "report.md",
     ):
         assert (out / f).stat().st_size > 0
-    assert "| 3 |" in (out / "report.md").read_text()
+    md = (out / "report.md").read_text()
+    assert "| 3 |" in md
+    assert md.count("**overall: 3a** | | | | | **inconclusive** |") == 2  # both metrics
+    assert md.count("**overall: 3b** | | | | | **not reproduced** |") == 2
 
 
 def test_cli_user_instance_and_workers(tmp_path):
@@ -147,27 +198,29 @@ def test_cli_user_instance_and_workers(tmp_path):
     path = tmp_path / "mine.npz"
     np.savez(path, T=m.T, R=m.R, start=2)
     out = tmp_path / "o"
-    assert (
-        run(
-            parse(
-                "--experiment",
-                "1",
-                "--runs",
-                "2",
-                "--steps",
-                "40",
-                "--instance",
-                str(path),
-                "--out",
-                str(out),
-                "--workers",
-                "2",
-            )
+    run(
+        parse(
+            "--experiment",
+            "1",
+            "--runs",
+            "2",
+            "--steps",
+            "40",
+            "--instance",
+            str(path),
+            "--out",
+            str(out),
+            "--workers",
+            "2",
         )
-        == 0
     )
     data = json.loads((out / "results.json").read_text())
     assert data["meta"]["instance"]["start"] == 2 and data["meta"]["instance"]["n_states"] == 6
+    # V*(s_I) is the user's MDP's, at the user's start state
+    from zeta_theory.gridworld import GAMMA
+
+    v = m.solve(GAMMA).V
+    assert data["meta"]["instance"]["v_star_start"] == pytest.approx(v[2], rel=1e-12) and v[2] != pytest.approx(v[0])
     serial = tmp_path / "s"
     run(parse("--experiment", "1", "--runs", "2", "--steps", "40", "--instance", str(path), "--out", str(serial)))
     d2 = json.loads((serial / "results.json").read_text())
@@ -177,29 +230,42 @@ def test_cli_user_instance_and_workers(tmp_path):
     )
 
 
+def _best_value_by_enumeration(T, r, gamma, start):
+    """max over every deterministic policy of V^pi(start), each by a linear solve."""
+    import itertools
+
+    S, A, _ = T.shape
+    best = -np.inf
+    for pol in itertools.product(range(A), repeat=S):
+        P = T[np.arange(S), pol]
+        v = np.linalg.solve(np.eye(S) - gamma * P, r[np.arange(S), pol])
+        best = max(best, v[start])
+    return best
+
+
 def test_cli_state_action_rewards(tmp_path):
+    import csv
+
+    from zeta_theory.gridworld import GAMMA
     from zeta_theory.mdp import random_mdp
 
     m = random_mdp(5, 2, reward="state_action", rng=1)
+    assert m.R.shape == (5, 2)
     path = tmp_path / "sa.npz"
     np.savez(path, T=m.T, R=m.R)
-    assert (
-        run(
-            parse(
-                "--experiment",
-                "2",
-                "--runs",
-                "2",
-                "--steps",
-                "30",
-                "--instance",
-                str(path),
-                "--out",
-                str(tmp_path / "o"),
-            )
-        )
-        == 0
-    )
+    out = tmp_path / "o"
+    run(parse("--experiment", "2", "--runs", "2", "--steps", "30", "--instance", str(path), "--out", str(out)))
+    inst = json.loads((out / "results.json").read_text())["meta"]["instance"]
+    assert inst["reward_on_arrival"] is False and inst["start"] == 0
+    # V* is that of the state-action rewards R[s, a] (checked over all 32 deterministic policies)
+    best = _best_value_by_enumeration(m.T, m.R, GAMMA, 0)
+    assert inst["v_star_start"] == pytest.approx(best, rel=1e-10)
+    rows = list(csv.DictReader((out / "final_errors.csv").open()))
+    assert len(rows) == 5 * 2
+    for x in rows:
+        assert float(x["v_star_final"]) == pytest.approx(best, rel=1e-10)
+        # no policy beats V*: the errors are values of real policies under the same rewards
+        assert float(x["final_model_error"]) >= -1e-9 and float(x["final_agent_error"]) >= -1e-9
 
 
 @pytest.mark.parametrize(
@@ -305,18 +371,19 @@ def _curves(out):
 def test_resume_reuses_matching_tasks_only(tmp_path):
     out = tmp_path / "out"
     argv = ("--experiment", "1", "--runs", "2", "--steps", "60", "--out", str(out))
-    assert run(parse(*argv)) == 0
+    run(parse(*argv))
     first, meta = _curves(out)
     assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0
     assert len(list((out / "tasks").glob("*.json"))) == 5
     (out / "tasks" / "1-BEB.json").write_text("{not json")  # a damaged file is recomputed
-    assert run(parse(*argv, "--resume")) == 0
+    run(parse(*argv, "--resume"))
     again, meta = _curves(out)
     assert again == first and meta["n_tasks_run"] == 1 and meta["n_tasks_resumed"] == 4
-    assert run(parse(*argv, "--resume", "--seed", "3")) == 0  # other settings: nothing reused
-    _, meta = _curves(out)
-    assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0
-    assert run(parse(*argv)) == 0  # without --resume: all rerun
+    assert json.loads((out / "tasks" / "1-BEB.json").read_text())["settings"]["agent"] == "BEB"  # rewritten
+    run(parse(*argv, "--resume", "--seed", "3"))  # other settings: nothing reused
+    other, meta = _curves(out)
+    assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0 and other != first
+    run(parse(*argv))  # without --resume: all rerun
     assert _curves(out)[1]["n_tasks_run"] == 5
 
 
