@@ -2,13 +2,12 @@
 a real failing configuration, workers 1 vs 2, the runner/CLI integration with resume, bad input."""
 
 import json
-import math
 
 import numpy as np
 import pytest
 
 from verify import lemma4
-from verify.checks import CHECKS, RUN_CHECKS, VERDICTS
+from verify.checks import RUN_CHECKS
 from verify.lemma4 import PACBudget, PACCase
 
 TINY = PACBudget(
@@ -131,15 +130,25 @@ def test_check_runs_alone_and_workers_give_identical_results():
     from verify.execution import executor
 
     a = lemma4.check_lemma4(budget=TINY, rng=3)
-    assert a.claim == "lemma4" and a.verdict in VERDICTS
-    assert "lemma4" in RUN_CHECKS and "lemma4" not in CHECKS
-    assert {c["agent"] for c in a.details["curves"]["lemma4_configs"]} == {"zeta-R-MAX", "R-MAX"}
+    configs = a.details["curves"]["lemma4_configs"]
+    assert {c["agent"] for c in configs} == {"zeta-R-MAX", "R-MAX"} and len(configs) == 2 * 6
     assert len(a.details["curves"]["lemma4_phase"]) == 2
+    # seed 3: both runs of zeta-R-MAX at S=8, A=3 keep growing, more than delta = 0.1 of the runs;
+    # but "rate <= delta" has p = 0.1^2 = 0.01, 0.06 after Holm over the 6 configurations, not below
+    # the level 0.01: unclear, so the verdict is inconclusive (not fails); the others levelled off
+    (worst,) = [c for c in configs if c["agent"] == "zeta-R-MAX" and c["status"] != "levelled"]
+    assert (worst["n_states"], worst["n_actions"], worst["runs"], worst["not_levelled"]) == (8, 3, 2, 2)
+    assert worst["p_not_levelled"] == pytest.approx(0.01) and worst["p_not_levelled_holm"] == pytest.approx(0.06)
+    assert worst["status"] == "unclear" and a.p_fail == pytest.approx(0.06)
+    assert a.verdict == "inconclusive" and a.counterexample is None
+    assert a.details["reason"] == "level-off unclear for S=8,A=3"
+    assert a.statistic == pytest.approx(4.184905047354114, rel=1e-6) and a.ci[0] < a.statistic < a.ci[1]
+    # through the registry of run-level checks, on 2 workers: the same result
     with executor(2) as ex:
-        b = lemma4.check_lemma4(budget=TINY, rng=3, executor=ex)
+        b = RUN_CHECKS["lemma4"](budget=TINY, rng=3, executor=ex)
     da, db = _strip_times(a.to_dict()), _strip_times(b.to_dict())
     assert json.dumps(da, sort_keys=True, default=str) == json.dumps(db, sort_keys=True, default=str)
-    c = RUN_CHECKS["lemma4"](budget=TINY, rng=4)
+    c = lemma4.check_lemma4(budget=TINY, rng=4)
     assert _strip_times(c.to_dict()) != da
 
 
@@ -153,9 +162,17 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     s = run(builtin_cases()[:1], claims=["lemma4"], budget="quick", out=out, search=False, plots=True)
     doc = json.loads((out / "results.json").read_text())
     (chk,) = [c for c in doc["checks"] if c["claim"] == "lemma4"]
-    assert chk["verdict"] in VERDICTS and len(chk["ci"]) == 2
+    # the runner's root seed 0 reaches the check: its numbers are those of check_lemma4(rng=0)
+    assert chk["details"]["seed"] == 0
+    assert chk["verdict"] == "inconclusive"
+    assert chk["details"]["reason"] == "level-off unclear for S=6,A=3, S=8,A=2, S=8,A=3"
+    assert chk["statistic"] == pytest.approx(0.9451414996960592, rel=1e-6)
+    assert chk["ci"] == pytest.approx(chk["details"]["fit"]["ci_S"]) and chk["ci"][0] < chk["statistic"] < chk["ci"][1]
     assert "fit" in chk["details"] and "phase" in chk["details"] and "known_implies_accurate" in chk["details"]
-    assert (out / "curves" / "lemma4_configs.csv").exists()
+    import csv
+
+    rows = list(csv.DictReader((out / "curves" / "lemma4_configs.csv").open()))
+    assert len(rows) == 2 * 6 and {r["status"] for r in rows if r["agent"] == "zeta-R-MAX"} == {"levelled", "unclear"}
     pngs = sorted(p.name for p in (out / "plots").glob("*.png"))
     assert any("sample-complexity" in p for p in pngs) and any("phase" in p for p in pngs)
     md = (out / "report.md").read_text()
@@ -176,10 +193,29 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     assert main(["lemmas", "--claim", "nonsense", "--out", str(tmp_path / "x")]) == 2
 
 
-def test_default_lemmas_run_does_not_include_lemma4():
-    from verify.cases import ALL_CLAIMS, CLAIMS
+def test_lemma4_runs_only_when_asked_for_by_name(tmp_path, monkeypatch):
+    from verify.cases import Case
+    from verify.checks import run_checks
+    from verify.runner import run
 
-    assert "lemma4" in ALL_CLAIMS and "lemma4" not in CLAIMS
+    class Asked(Exception):
+        pass
+
+    def asked(*args, **kwargs):
+        raise Asked
+
+    monkeypatch.setattr(lemma4, "run_in_runner", asked)
+    case = Case("small", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16))
+    s = run([case], budget="quick", out=tmp_path / "default", search=False, plots=False, progress=False)
+    per_case = ["lemma1", "eq11", "eq12", "lemma2", "lemma3"]
+    assert [c["claim"] for c in s.checks] == per_case
+    assert json.loads((tmp_path / "default" / "results.json").read_text())["meta"]["claims"] == per_case
+    with pytest.raises(Asked):  # named: it runs
+        run([case], claims=["eq11", "lemma4"], budget="quick", out=tmp_path / "named", search=False, plots=False)
+    # it is not a claim about one case's successor distribution: a case cannot ask for it
+    with pytest.raises(ValueError, match="unknown claim 'lemma4'"):
+        Case("c", p=(0.5, 0.5), k=1, n=(3,), claims=("lemma4",))
+    assert [r.claim for r in run_checks(case, claims=("lemma4", "eq11"), budget="quick", rng=0)] == ["eq11"]
 
 
 @pytest.mark.parametrize(
@@ -201,8 +237,15 @@ def test_bad_input(call, exc, name):
 
 @pytest.mark.slow
 def test_quick_budget_end_to_end():
+    # the README's quick-budget numbers for seed 0
     res = lemma4.check_lemma4(budget="quick", rng=0)
-    assert res.verdict in VERDICTS and math.isfinite(res.statistic)
+    assert res.verdict == "holds", res.details["reason"]
+    assert res.statistic == pytest.approx(2.10, abs=0.005)
+    assert res.ci == pytest.approx((1.21, 2.99), abs=0.005)
+    assert res.details["fit"]["b_A"] == pytest.approx(1.79, abs=0.005)
+    assert res.details["R-MAX"]["verdict"] == "holds"
+    assert res.details["R-MAX"]["fit"]["b_S"] == pytest.approx(1.79, abs=0.005)
+    assert res.details["known_implies_accurate"]["zeta-R-MAX"]["share"] == pytest.approx(0.147, abs=0.0005)
 
 
 def test_dask_executor_gives_the_serial_result():
