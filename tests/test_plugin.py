@@ -94,14 +94,42 @@ def test_unknown_profile_is_a_usage_error(isolated, monkeypatch):
     assert "ZETA_HYPOTHESIS_PROFILE='nope'" in r.stderr.str()
 
 
-def test_profiles_registered_in_process():
-    from hypothesis import settings
+@pytest.mark.parametrize(
+    "name, examples, derandomized, has_database, too_slow_suppressed",
+    [("ci", 60, True, False, True), ("dev", 100, False, True, False), ("thorough", 2000, False, True, True)],
+)
+def test_a_loaded_profile_is_what_hypothesis_tests_run_with(
+    name, examples, derandomized, has_database, too_slow_suppressed
+):
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
 
-    from verify.pytest_plugin import PROFILES, register_hypothesis_profiles
+    from verify.pytest_plugin import load_hypothesis_profile, register_hypothesis_profiles
 
+    before = settings.get_current_profile_name()
     register_hypothesis_profiles()
-    for name, kw in PROFILES.items():
-        assert settings.get_profile(name).max_examples == kw["max_examples"]
+    try:
+        assert load_hypothesis_profile(name) == name
+        s = settings()  # the settings a test without its own @settings gets
+        assert s.max_examples == examples and s.deadline is None and s.derandomize is derandomized
+        assert (s.database is not None) is has_database
+        assert (HealthCheck.too_slow in s.suppress_health_check) is too_slow_suppressed
+        if examples <= 100:  # (2000 examples take seconds)
+            seen = []
+
+            @given(st.integers())
+            def prop(x):
+                seen.append(x)
+
+            prop()
+            first = list(seen)
+            seen.clear()
+            prop()
+            # a passing @given test runs max_examples examples; derandomised, the same ones every time
+            assert len(first) == len(seen) == examples
+            assert (first == seen) is derandomized
+    finally:
+        settings.load_profile(before)
 
 
 def test_plugin_args_depend_on_the_entry_point(monkeypatch):
