@@ -124,15 +124,30 @@ def test_lemma3_exact_rate_equals_brute_force(p, prior, k, n):
         assert row["false_known_rate"] == pytest.approx(
             _brute_false_known(p, prior, n, k, row["delta"], fac), abs=1e-12
         )
-    worst = max(row["false_known_rate"] - row["delta"] for row in rows if row["margin"] == "paper")
-    assert r.statistic == pytest.approx(worst)
-    assert r.verdict == ("fails" if worst > 1e-12 else "holds")
-    assert r.details["eq12_margin"]["verdict"] in ("holds", "fails")
+    for margin, res in (("paper", r), ("eq12", r.details["eq12_margin"])):
+        worst = max(row["false_known_rate"] - row["delta"] for row in rows if row["margin"] == margin)
+        verdict, statistic = (r.verdict, r.statistic) if margin == "paper" else (res["verdict"], res["statistic"])
+        assert statistic == pytest.approx(worst, abs=1e-12), margin
+        assert verdict == ("fails" if worst > 1e-12 else "holds"), margin
 
 
 def test_lemma3_known_failure_and_success():
     fail = check_lemma3(Case("f", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)), budget=EXACT, rng=0)
-    assert fail.verdict == "fails" and fail.counterexample["n"] in (3, 4, 6)
+    assert fail.verdict == "fails" and fail.p_fail == 0.0
+    # the counterexample: the first (n, delta) whose exact false-known rate exceeds delta
+    ce = fail.counterexample
+    assert (ce["n"], ce["delta"], ce["margin"], ce["p"], ce["prior"], ce["k"]) == (
+        3,
+        0.05,
+        "paper",
+        [0.5, 0.5],
+        0.05,
+        1,
+    )
+    assert ce["false_known_rate"] == pytest.approx(_brute_false_known((0.5, 0.5), 0.05, 3, 1, 0.05, 1.0), abs=1e-12)
+    assert ce["false_known_rate"] == pytest.approx(0.25)
+    # the statistic: the largest excess, at n = 6
+    assert fail.statistic == pytest.approx(_brute_false_known((0.5, 0.5), 0.05, 6, 1, 0.05, 1.0) - 0.05, abs=1e-12)
     ok = check_lemma3(Case("o", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(20, 30)), budget=EXACT, rng=0)
     assert ok.verdict == "holds" and ok.statistic < 0
 
@@ -152,14 +167,20 @@ def test_lemma1_growing_prior_saboteur_fails():
     case = Case("s", p=(0.7, 0.3), prior=1.0, k=2, n=(20, 40, 80, 160, 320, 640), learner=GrowingPriorLearner())
     r = check_lemma1(case, budget=EXACT, rng=0)
     assert r.verdict == "fails", r.details
-    assert r.statistic > -1.75
+    # the fitted exponent is that of the saboteur's <zeta_hat> ~ n^-1.4, well above the fail rule's -1.75
+    assert r.statistic > -1.75 and r.ci[0] < -1.4 < r.ci[1]
     assert r.details["constant"]["status"] == "not applicable"
-    assert r.counterexample is not None
+    assert r.counterexample["fitted_exponent"] == r.statistic
+    assert (r.counterexample["case"], r.counterexample["n"]) == ("s", [20, 40, 80, 160, 320, 640])
 
 
 def test_lemma2_uniform_saboteur_fails_and_dirichlet_holds():
     bad = check_lemma2(Case("u", p=(0.7, 0.2, 0.1), k=1, n=(5, 10, 20), learner=UniformLearner()), budget=EXACT, rng=0)
-    assert bad.verdict == "fails" and bad.counterexample is not None
+    assert bad.verdict == "fails"
+    # the uniform prediction's L1 error is ||p - 1/3||_1 = 11/15 at every n, while <zeta_hat> = 0
+    assert bad.counterexample["n"] == 5 and bad.counterexample["mean_zeta_hat"] == 0.0
+    assert bad.counterexample["mean_l1_error"] == pytest.approx(11 / 15, rel=1e-12)
+    assert [c["mean_l1_error"] for c in bad.details["curves"]["lemma2"]] == pytest.approx([11 / 15] * 3, rel=1e-12)
     good = check_lemma2(Case("g", p=(0.7, 0.2, 0.1), prior=1.0, k=2, n=(10, 20, 40, 80, 160, 320)), budget=EXACT, rng=0)
     assert good.verdict == "holds" and -0.7 < good.statistic < -0.3
     cert = good.details["curves"]["lemma2_certificate"]
@@ -229,11 +250,26 @@ def test_holm_demotes_weak_monte_carlo_fails_only():
 # ------------------------------------------------------------------------------ the record
 def test_check_results_are_frozen_complete_and_jsonable():
     case = Case("r", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16))
+    # exact enumeration: eq. 11/12 hold with the core's ratios; every false-known rate is 0 (statistic
+    # -min(delta)); the grid is below the asymptotic regime (n >= 5 / min p = 12.5 and 10 x prior 2 = 20)
+    # of lemmas 1 and 2
+    want = {"lemma1": "inconclusive", "eq11": "holds", "eq12": "holds", "lemma2": "inconclusive", "lemma3": "holds"}
+    ms = [zt.moments(case.p, n, case.k, case.get_learner()) for n in case.n]
+    stats = {
+        "eq11": max(m.var_cv / m.mean_nu for m in ms),
+        "eq12": max(m.var_zeta_hat / (2 * m.mean_nu) for m in ms),
+        "lemma3": -0.05,
+    }
     for claim, fn in CHECKS.items():
         r = fn(case, budget="quick", rng=0)
         assert r.claim == claim and r.case is case
-        assert r.verdict in ("holds", "fails", "inconclusive")
+        assert r.verdict == want[claim], (claim, r.details.get("reason"))
         assert isinstance(r.ci, tuple) and len(r.ci) == 2
+        if claim in stats:
+            assert r.details["method"] == "exact" and r.ci == (r.statistic, r.statistic)
+            assert r.statistic == pytest.approx(stats[claim], rel=1e-9), claim
+        else:
+            assert "asymptotic regime" in r.details["reason"] and r.counterexample is None
         assert "method" in r.details and "curves" in r.details
         with pytest.raises(dataclasses.FrozenInstanceError):
             r.verdict = "holds"
@@ -344,9 +380,16 @@ def test_every_check_runs_on_arbitrary_cases(p, snk, prior, mult):
     _, n, k = snk
     case = Case("fuzz", p=tuple(p), prior=float(prior), k=k, n=(n, n * mult, n * mult * mult))
     budget = Budget("fuzz", mc_replicates=500, max_enumeration=3000, search_examples=0)
-    for r in run_checks(case, budget=budget, rng=0):
-        assert r.verdict in ("holds", "fails", "inconclusive")
+    res = run_checks(case, budget=budget, rng=0)
+    assert [r.claim for r in res] == list(CHECKS)
+    for r in res:
         assert (r.verdict == "fails") == (r.counterexample is not None)
+        lo, hi = r.ci
+        if math.isfinite(lo) and math.isfinite(hi):
+            assert lo <= hi and (not math.isfinite(r.statistic) or lo - 1e-12 <= r.statistic <= hi + 1e-12), (
+                r.claim,
+                r.ci,
+            )
         json.dumps(to_jsonable(r.to_dict()), allow_nan=False)
 
 
