@@ -166,13 +166,19 @@ def _failed(learner, **kw):
 
 def test_inconsistent_learner_is_caught_by_lemma2():
     failed, _ = _failed(InconsistentMixture(), claims=["lemma1", "lemma2"])
-    assert {"lemma2[rate-binary]", "lemma2[rate-sparse]", "lemma2[rate-three]"} <= failed
-    assert not any(f.startswith("lemma1_rate") for f in failed)  # its <zeta_hat> is still O(1/n^2)
+    # lemma 2 fails on every default case; its <zeta_hat> is still O(1/n^2), so no lemma1_rate fails
+    assert failed == {"lemma2[rate-binary]", "lemma2[rate-skewed]", "lemma2[rate-sparse]", "lemma2[rate-three]"}
 
 
 def test_slow_decay_learner_is_caught_by_lemma1_rate():
     failed, exc = _failed(SlowPseudoCount(), claims=["lemma1", "lemma2"])
-    assert {"lemma1_rate[rate-binary]", "lemma1_rate[rate-sparse]", "lemma1_rate[rate-three]"} <= failed
+    # lemma1_rate fails on every default case (lemma 2 does not: its error still vanishes)
+    assert failed == {
+        "lemma1_rate[rate-binary]",
+        "lemma1_rate[rate-skewed]",
+        "lemma1_rate[rate-sparse]",
+        "lemma1_rate[rate-three]",
+    }
     s = _by_name(exc.statuses)["lemma1_rate[rate-binary]"]
     assert -1.75 < s.statistic < -1.1 and s.bound == -1.75
 
@@ -189,18 +195,33 @@ def test_no_leave_one_out_closed_form_is_caught_by_the_contract():
 
 
 @pytest.mark.parametrize(
-    "learner, check", [(Unnormalised(), "check_predict_simplex"), (RowCoupled(), "check_predict_batch")]
+    "learner, checks",
+    [
+        (Unnormalised(), {"check_predict_simplex"}),
+        # its rows sum to 1.01 in a batch: off the simplex there too
+        (RowCoupled(), {"check_predict_batch", "check_predict_simplex"}),
+    ],
 )
-def test_contract_violations_are_caught(learner, check):
+def test_contract_violations_are_caught(learner, checks):
     failed, _ = _failed(learner, claims=["api"])
-    assert check in failed
+    assert failed == checks
 
 
 def test_a_learner_that_raises_fails_every_check_without_raising_itself():
-    st_ = check_learner(Raises(), rng=0, on_fail=None, claims=["api", "eq11"])
-    assert all(s.status in ("failed", "skipped") for s in st_)
-    eq = [s for s in st_ if s.claim == "eq11"]
-    assert eq and all(s.status == "failed" and "RuntimeError" in s.reason for s in eq)
+    st_ = _by_name(check_learner(Raises(), rng=0, on_fail=None, claims=["api", "eq11"]))
+    # every check that calls predict fails with the error; check_loo_losses has no closed form to call
+    assert {k: s.status for k, s in st_.items()} == {
+        "check_predict_shape": "failed",
+        "check_predict_simplex": "failed",
+        "check_predict_batch": "failed",
+        "check_predict_deterministic": "failed",
+        "check_loo_losses": "skipped",
+        "eq11[rate-binary]": "failed",
+        "eq11[rate-skewed]": "failed",
+        "eq11[rate-sparse]": "failed",
+        "eq11[rate-three]": "failed",
+    }
+    assert all("RuntimeError: boom" in s.reason for k, s in st_.items() if s.status == "failed")
 
 
 # ----------------------------------------------------------------------- records and options
@@ -210,8 +231,13 @@ def test_messages_name_claim_statistic_bound_n_and_seed(dirichlet_statuses):
         assert s.seed == 0 and "seed=0" in s.message and s.check in s.message
         if s.claim != "api":
             assert "n=" in s.message and "bound" in s.message and s.n
-            assert s.case is not None and s.verdict in ("holds", "fails", "inconclusive")
-            assert s.result is not None
+            # the record is that of the harness's result for the case named in the check
+            assert s.check.endswith(f"[{s.case}]") and s.result.case.name == s.case
+            assert s.result.claim == s.claim and s.verdict == "holds" and s.status == "passed"
+            assert set(s.n) <= set(s.result.case.n)
+            if not s.check.startswith("lemma1_constant"):
+                assert s.verdict == s.result.verdict and s.statistic == s.result.statistic
+                assert s.ci == s.result.ci
     s = _by_name(dirichlet_statuses)["lemma2[rate-three]"]
     assert "Lemma 2" in s.message and "exponent" in s.message
     assert s.to_dict()["check"] == "lemma2[rate-three]" and "result" not in s.to_dict()
@@ -281,7 +307,12 @@ def test_monte_carlo_runs_are_reproducible_from_the_reported_seed():
     assert all(s.seed == seed for s in a)
     b = check_learner(PlainLaplace(), cases=cases, budget=MC_BUDGET, rng=seed, on_fail=None)
     assert [(s.check, s.status, s.statistic) for s in a] == [(s.check, s.status, s.statistic) for s in b]
-    assert any(s.result.details["method"] == "mc" for s in a if s.result is not None)
+    assert [(s.check, s.result.details["method"]) for s in a if s.claim != "api"] == [
+        ("eq11[mc]", "mc"),
+        ("lemma3[mc]", "mc"),
+    ]
+    c = check_learner(PlainLaplace(), cases=cases, budget=MC_BUDGET, rng=seed + 1, on_fail=None)
+    assert [s.statistic for s in c if s.claim != "api"] != [s.statistic for s in a if s.claim != "api"]
 
 
 def test_user_cases_replace_the_learner_and_toml_paths_work(tmp_path):
@@ -425,7 +456,7 @@ def test_decay_like_n_to_the_minus_1_9_does_not_pass_lemma1():
         for r in check_learner(AddConstantLearner(("power", 1.0, 0.1)), claims=["lemma1"], rng=0, on_fail=None)
     }
     r = res["lemma1_rate[rate-sparse]"]
-    assert r.status != "passed" and "extrapolated" in r.message
+    assert r.status == "skipped" and r.verdict == "inconclusive" and "extrapolated" in r.message
     assert r.result.details["extrapolated_exponent_ci"][0] > -1.95
 
 
@@ -444,7 +475,7 @@ class SlightlyStubborn:
 def test_an_error_floor_withholds_lemma2():
     res = {r.check: r for r in check_learner(SlightlyStubborn(), claims=["lemma2"], rng=0, on_fail=None)}
     name = "lemma2[rate-binary]"
-    assert res[name].status != "passed" and "levels off" in res[name].message
+    assert res[name].status == "skipped" and res[name].verdict == "inconclusive" and "levels off" in res[name].message
     assert res[name].result.details["error_floor_ci"][0] > 0
     # consistent learners keep their verdicts, a large prior (n^-3/2 terms of order A^2) included
     for prior in (0.5, 20.0):
@@ -462,4 +493,4 @@ def test_levelling_constant_fails_only_inside_the_asymptotic_regime():
         r.check: r.status
         for r in check_learner(zt.DirichletLearner(1.0), cases=[case], claims=["lemma1"], rng=0, on_fail=None)
     }
-    assert res["lemma1_constant[tiny]"] != "failed"
+    assert res["lemma1_constant[tiny]"] == "skipped"
