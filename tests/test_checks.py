@@ -363,9 +363,15 @@ def test_monte_carlo_never_contradicts_the_exact_verdict(case):
     claims = ("eq11", "eq12", "lemma3")
     exact = {r.claim: r.verdict for r in run_checks(case, claims=claims, budget=EXACT, rng=0)}
     small = dataclasses.replace(MC, mc_replicates=20_000)
+    agree = 0
     for seed in range(3):
         for r in run_checks(case, claims=claims, budget=small, rng=seed):
+            assert r.details["method"] == "mc"
             assert r.verdict in (exact[r.claim], "inconclusive"), (r.claim, r.verdict, exact[r.claim], r.statistic)
+            agree += r.verdict == exact[r.claim]
+    # and it is mostly decisive: at least 6 of the 9 verdicts are the exact one (a Monte-Carlo check
+    # that always answered "inconclusive" would never contradict anything)
+    assert agree >= 6
 
 
 @settings(max_examples=40, deadline=None)
