@@ -90,12 +90,17 @@ def test_the_cycle_detector_finds_a_circle(monkeypatch, tmp_path):
     assert ["verify.fake_a", "verify.fake_b"] in _cycles(True)
 
 
+def _package(module: str) -> str:
+    """The package a module belongs to for this rule: ``zeta_theory.rl``, ``zeta_theory`` or ``verify``."""
+    return "zeta_theory.rl" if module.startswith("zeta_theory.rl") else module.split(".")[0]
+
+
 def test_no_private_names_imported_across_packages():
     bad = []
     for m, f in MODULES.items():
-        home = m.split(".")[0]
+        home = _package(m)
         for mod, names in _imports(f, top_level_only=False):
-            if mod.split(".")[0] not in PACKAGES or mod.split(".")[0] == home:
+            if mod.split(".")[0] not in PACKAGES or _package(mod) == home:
                 continue
             parts = mod.split(".") + names
             private = [p for p in parts if p.startswith("_") and not (p.startswith("__") and p.endswith("__"))]

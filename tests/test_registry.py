@@ -136,10 +136,12 @@ register_claim(Claim(name="kfold", statement="k is a size", statistic="k", check
 
 
 def test_import_option_loads_a_module_that_registers_claims(tmp_path, monkeypatch, capsys):
-    (tmp_path / "my_claims.py").write_text(USER_MODULE)
+    (tmp_path / "kfold_claims.py").write_text(USER_MODULE)
     monkeypatch.chdir(tmp_path)
     try:
-        rc = main(["lemmas", "--import", "my_claims", "--claim", "kfold", "--out", "o", "--no-plots", "--no-progress"])
+        rc = main(
+            ["lemmas", "--import", "kfold_claims", "--claim", "kfold", "--out", "o", "--no-plots", "--no-progress"]
+        )
         assert rc == 0
         checks = json.loads((tmp_path / "o" / "results.json").read_text())["checks"]
         assert [c["statistic"] for c in checks] == [c.k for c in builtin_cases()]

@@ -116,15 +116,18 @@ class ProgressTracker:
         sn_arr = self._check_index(s_next, "s_next", self.n_successors, shape)
         if self.batched:
             if s_arr.ndim == 1:
-                self._step(s_arr, a_arr, sn_arr)
+                self.update_checked(s_arr, a_arr, sn_arr)
             else:
                 for t in range(shape[0]):
-                    self._step(s_arr[t], a_arr[t], sn_arr[t])
+                    self.update_checked(s_arr[t], a_arr[t], sn_arr[t])
         else:
             for si, ai, sni in zip(np.atleast_1d(s_arr), np.atleast_1d(a_arr), np.atleast_1d(sn_arr)):
-                self._step(np.array([si]), np.array([ai]), np.array([sni]))
+                self.update_checked(np.array([si]), np.array([ai]), np.array([sni]))
 
-    def _step(self, s: np.ndarray, a: np.ndarray, sn: np.ndarray) -> None:
+    def update_checked(self, s: np.ndarray, a: np.ndarray, sn: np.ndarray) -> None:
+        """One lockstep transition per run (arrays of shape (n_runs,), or (1,) unbatched) whose
+        indices the caller has already validated (``update`` validates, then calls this; the
+        agents call it directly after validating in ``LockstepAgent.observe``)."""
         r = self._runs
         n_old = self._n[r, s, a]
         pos = n_old % self.k

@@ -286,7 +286,7 @@ class _ZetaBase(Strategy):
         )
 
     def observe(self, agent, s, a, s_next):
-        self._prog._step(s, a, s_next)  # indices validated by LockstepAgent.observe
+        self._prog.update_checked(s, a, s_next)  # indices validated by LockstepAgent.observe
 
     def zeta_values(self) -> np.ndarray:
         """zeta after the negative-value rule, +inf (or 0) where undefined (n <= k)."""
