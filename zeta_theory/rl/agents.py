@@ -604,15 +604,14 @@ class LockstepAgent:
                 stale = np.ones(self.n_runs, dtype=bool)
             else:
                 stale = (self._P_prev != P).reshape(self.n_runs, -1).any(axis=1) | (rp != self._rp_prev).any(axis=1)
-            V, Q, policy, _, n, _ = _pi_core(
-                T, r, self.gamma, policy, self.V.copy(), stale, self._eye, P0=P, rp0=rp, residual=False
-            )
-            if n > 1:  # some runs switched actions: their rows under the new policy
+            plan = _pi_core(T, r, self.gamma, policy, self.V.copy(), stale, self._eye, P0=P, rp0=rp, residual=False)
+            V, Q, policy = plan.V, plan.Q, plan.policy
+            if plan.rounds > 1:  # some runs switched actions: their rows under the new policy
                 moved = np.flatnonzero((policy != self.policy).any(axis=1))
                 P[moved] = T[moved[:, None], si, policy[moved]]
                 rp[moved] = r[moved[:, None], si, policy[moved]]
             self.policy, self.V, self._Q = policy, V, Q  # the residual is computed when asked for
-            self.n_pi_checks += n
+            self.n_pi_checks += plan.rounds
             self._P_prev, self._rp_prev = P, rp
         self._steps_since_plan = 0
         self.n_plans += 1
@@ -624,7 +623,7 @@ class LockstepAgent:
         if self.terminal.any():  # known terminal states have value 0
             T = np.where(self.terminal[..., None, None], 0.0, T)
             r = np.where(self.terminal[..., None], 0.0, r)
-        _, _, policy, _, _, _ = _pi_core(
+        policy = _pi_core(
             T,
             r,
             self.gamma,
@@ -632,7 +631,7 @@ class LockstepAgent:
             np.zeros((self.n_runs, self.n_states)),
             np.ones(self.n_runs, dtype=bool),
             self._eye,
-        )
+        ).policy
         self.model_policy = policy
         return policy
 

@@ -15,6 +15,7 @@ unknown pair to an optimistic value (R-MAX's fictitious absorbing state).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -181,7 +182,21 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
     )
 
 
-def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=None, rp0=None, residual=True):
+class PICore(NamedTuple):
+    """What :func:`_pi_core` returns: values, Q, greedy policy (updated in place), the final
+    Bellman residual (None when not asked for), the number of improvement rounds, convergence."""
+
+    V: np.ndarray
+    Q: np.ndarray
+    policy: np.ndarray
+    residual: np.ndarray | None
+    rounds: int
+    converged: bool
+
+
+def _pi_core(
+    Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=None, rp0=None, residual=True
+) -> PICore:
     """Policy iteration on validated (B, S, A, S) / (B, S, A) arrays; ``policy`` and ``V`` (B, S)
     are updated in place; ``V`` must be exact for ``policy`` where ``stale`` is False. ``P0``,
     ``rp0``: optional rows and rewards (B, S, S) / (B, S) of the initial ``policy`` (the caller
@@ -228,7 +243,7 @@ def _pi_core(Tb, rb, gamma, policy, V, stale, eye, max_iter=1000, tol=1e-10, P0=
         Q[active] = bellman_q(Tb[active], rb[active], Va, gamma)
         check = active
     res = np.abs(_max_last(Q) - V).max(axis=-1) if residual else None
-    return V, Q, policy, res, n, converged
+    return PICore(V, Q, policy, res, n, converged)
 
 
 def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray, np.ndarray]:
