@@ -12,7 +12,7 @@ when both CVs are infinite (the difference is undefined; that is the only NaN th
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -42,6 +42,14 @@ def _row_sum(x: np.ndarray) -> np.ndarray:
     return x @ np.ones(x.shape[-1])
 
 
+@overload
+def _cv_nu_unchecked(
+    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True
+) -> tuple[np.ndarray, np.ndarray]: ...
+@overload
+def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: Literal[False]) -> tuple[np.ndarray, None]: ...
+@overload
+def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: bool) -> tuple[np.ndarray, np.ndarray | None]: ...
 def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
     """CV (eq. 6) and nu (eq. 9) of validated counts; NaN where ``n = 0``; nu None unless wanted."""
     n = _row_sum(counts)

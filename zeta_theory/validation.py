@@ -101,7 +101,9 @@ def check_int(x: Any, name: str, *, low: int | None = None, high: int | None = N
     if isinstance(x, (bool, np.bool_)):
         raise TypeError(f"{name}={x!r} must be an integer, not a bool")
     if isinstance(x, numbers.Integral) or (isinstance(x, numbers.Real) and float(x).is_integer()):
-        v = int(x)
+        # typeshed gives int() no overload for numbers.Real (its __trunc__ is not typed as returning
+        # int); the usual Reals (float, numpy floats, Fraction) define __int__
+        v = int(x)  # type: ignore[call-overload]
     else:
         raise TypeError(f"{name}={short_repr(x)} must be an integer")
     if low is not None and v < low:
@@ -153,5 +155,6 @@ def as_rng(rng: Any = None, name: str = "rng") -> np.random.Generator:
         or isinstance(rng, (np.random.SeedSequence, np.random.BitGenerator))
         or (isinstance(rng, numbers.Integral) and not isinstance(rng, bool) and int(rng) >= 0)
     ):
-        return np.random.default_rng(rng)
+        # numpy's stubs take int and numpy integers as seeds, not every numbers.Integral
+        return np.random.default_rng(rng)  # type: ignore[arg-type]
     raise TypeError(f"{name}={short_repr(rng)} must be None, a non-negative int, a SeedSequence or a Generator")

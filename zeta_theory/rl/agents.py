@@ -404,22 +404,22 @@ class LockstepAgent:
         prior = strategy.model_prior(self)
         self._prior, self._prior_tot = _prior_counts(prior, self)
         self._init_model()
-        self._r_hat = self._full_model_rewards() if self.reward_kind == "arrival" else None
+        self._r_hat: np.ndarray | None = self._full_model_rewards() if self.reward_kind == "arrival" else None
         self.policy = np.zeros((R, S), dtype=np.intp)
         self.model_policy = np.zeros((R, S), dtype=np.intp)
         self.V = np.zeros((R, S))
-        self._Q = None
+        self._Q: np.ndarray | None = None
         self._residual = np.zeros(R)
         self._steps_since_plan = 0
         self.n_plans = 0
         #: policy-iteration improvement checks summed over plans (with R runs in lockstep a plan
         #: takes as many checks as its slowest run needs)
         self.n_pi_checks = 0
-        self._T_plan = None
-        self._unk_prev = None
-        self._touched = []
-        self._P_prev = None
-        self._rp_prev = None
+        self._T_plan: np.ndarray | None = None
+        self._unk_prev: np.ndarray | None = None
+        self._touched: list[tuple[np.ndarray, np.ndarray]] = []
+        self._P_prev: np.ndarray | None = None
+        self._rp_prev: np.ndarray | None = None
         self.plan()
 
     # -- model
@@ -516,6 +516,7 @@ class LockstepAgent:
             self.R_hat[ri, s, a] += (reward - self.R_hat[ri, s, a]) / self.n[ri, s, a]
         self._update_rows(s, a)
         if self.reward_kind == "arrival":  # r_hat changes in the updated rows, and in runs whose R_hat changed
+            assert self._r_hat is not None  # set in __init__ for arrival rewards
             self._r_hat[ri, s, a] = np.einsum("rs,rs->r", self.T_hat[ri, s, a], self.R_hat)
             if moved.size:
                 self._r_hat[moved] = self._full_model_rewards(moved)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +51,7 @@ __all__ = [
 #: 12 on noisy cells; BEB beta = 7 with informative prior 2 x T; zeta-EB beta = 3, alpha = 0.1;
 #: zeta-R-MAX threshold 2, alpha = 0.3; zeta learner pseudo-count 0.01 for both zeta agents.
 #: ``fit_parameters`` re-runs a grid search around them (grid, budget and seed recorded).
-AGENT_PARAMS = {
+AGENT_PARAMS: dict[str, dict[str, Any]] = {
     "epsilon-greedy": {"epsilon": 0.3},
     "R-MAX": {"m_other": 8, "m_noisy": 12},
     "BEB": {"beta": 7.0, "prior_scale": 2.0},
@@ -260,7 +261,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
     S, A = mdp.n_states, mdp.n_actions
     R = cfg.n_runs
     agent_seeds = [s[1] for s in seeds]
-    base = dict(
+    base: dict[str, Any] = dict(
         gamma=cfg.gamma,
         seeds=agent_seeds,
         r_max=float(max(mdp.R.max(), 0.0) or 1.0),

@@ -29,6 +29,8 @@ likely path from I reaches G avoiding the noisy and negative cells); a test chec
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from zeta_theory.rl.mdp import FiniteMDP, check_transitions
@@ -190,7 +192,7 @@ def load_instance(path) -> FiniteMDP:
         if T.ndim != 3:
             raise ValueError(f"T of instance={str(path)!r} must have shape (S, A, S), got {T.shape}")
         T = T / T.sum(-1, keepdims=True)
-        meta = {"name": str(path), "source": str(path)}
+        meta: dict[str, Any] = {"name": str(path), "source": str(path)}
         S = T.shape[0]
         for key in ("goal", "noisy", "negative"):
             if key in d:

@@ -149,7 +149,7 @@ def run_gym(
     states = np.array([int(e.reset(seed=int(x[0].generate_state(1)[0]))[0]) for e, x in zip(envs, run_seeds)])
     steps = list(range(0, n_steps, record_every)) + [n_steps]
     model_err, agent_err = [], []
-    returns = [[] for _ in range(n_runs)]
+    returns: list[list[float]] = [[] for _ in range(n_runs)]
     ep_ret = np.zeros(n_runs)
 
     def record():
@@ -172,10 +172,10 @@ def run_gym(
             nxt[i], rew[i], done[i], terminated[i] = int(obs), r, term or trunc, term
         agent.observe(states, actions, nxt, rew, terminated=terminated)
         ep_ret += rew
-        for i in np.nonzero(done)[0]:
-            returns[i].append(float(ep_ret[i]))
-            ep_ret[i] = 0.0
-            nxt[i] = int(envs[i].reset()[0])
+        for j in np.nonzero(done)[0]:
+            returns[j].append(float(ep_ret[j]))
+            ep_ret[j] = 0.0
+            nxt[j] = int(envs[j].reset()[0])
         states = nxt
     record()
     return {

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -97,7 +97,7 @@ AGENTS = ("zeta-R-MAX", "R-MAX")
 #: published replication's zeta-R-MAX threshold; above the margin floor alpha * sqrt(varentropy)
 #: of every row of the instances measured, see :func:`zeta_floors`; the phase diagram maps the
 #: other choices), learner pseudo-count 0.01, negative zeta clipped at 0, a pair with n <= k unknown.
-DEFAULT_AGENT_PARAMS = {
+DEFAULT_AGENT_PARAMS: dict[str, dict[str, Any]] = {
     "R-MAX": {"m": 20},
     "zeta-R-MAX": {"m": 2.0, "alpha": 1.2815515655446004, "k": 10, "learner_prior": 0.01},
 }
@@ -303,7 +303,9 @@ def measure_sample_complexity(
         s_next = mdp.sample_next(states, a, u)
         agent.observe(states, a, s_next, mdp.R[s_next])
         if track_known and unk is not None:
-            unk_new = agent.strategy.unknown(agent)
+            # whether a strategy's unknown() is None depends on its settings, not on the data: unk is
+            # not None, so neither is this
+            unk_new = cast(np.ndarray, agent.strategy.unknown(agent))
             became = np.nonzero(unk[ri, states, a] & ~unk_new[ri, states, a])[0]
             for i in became:
                 s_i, a_i = int(states[i]), int(a[i])
