@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy import stats as sps
@@ -172,18 +172,20 @@ def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chu
             dev = d[:50_000].copy()  # not a view that keeps the whole chunk alive
         done += m
     cat = {key: np.concatenate(v) if v else None for key, v in out.items()}
+    # with replicates >= 1 (every budget's) the loop ran: the estimators' lists are not empty and
+    # dev is set (only "zr" and "lr" stay empty, without a reference learner)
     return Sample(
         n,
         case.k,
         "mc",
         replicates,
         None,
-        cat["z"],
-        cat["cv"],
-        cat["cvh"],
-        cat["nu"],
-        cat["l1"],
-        dev,
+        cast(np.ndarray, cat["z"]),
+        cast(np.ndarray, cat["cv"]),
+        cast(np.ndarray, cat["cvh"]),
+        cast(np.ndarray, cat["nu"]),
+        cast(np.ndarray, cat["l1"]),
+        cast(np.ndarray, dev),
         None,
         zeta_ref=cat["zr"],
         l1_ref=cat["lr"],

@@ -66,7 +66,7 @@ def no_local_constants() -> Iterator[None]:
         return
 
     def forget() -> None:  # the constants cached per choice type include the mined ones
-        store = getattr(cache, "cache", None)
+        store: Any = getattr(cache, "cache", None)
         if hasattr(store, "clear"):
             store.clear()
 

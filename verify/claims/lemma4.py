@@ -46,7 +46,7 @@ import hashlib
 import json
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy import stats as sps
@@ -187,7 +187,7 @@ class PACCase:
 def sweep_tasks(case: PACCase, budget, seed: int) -> list[tuple[tuple, tuple]]:
     """``[(key, (kind, kwargs))]``: one task per (S, A, instance, agent), one per phase cell."""
     b = get_pac_budget(budget)
-    tasks = []
+    tasks: list[tuple[tuple, tuple]] = []
     for S in b.sizes_S:
         for A in b.sizes_A:
             for i in range(b.instances):
@@ -252,7 +252,7 @@ def _se_of_mean(instance_means: np.ndarray, runs: np.ndarray) -> float:
 
 
 def _configs(sweep: list[dict], agent: str, case: PACCase, level: float) -> list[dict]:
-    rows = {}
+    rows: dict[tuple[int, int], dict[str, Any]] = {}
     for r in sweep:
         if r["agent"] != agent:
             continue
@@ -375,7 +375,7 @@ def _verdict(configs, fit, case):
 def _accuracy(sweep: list[dict], agent: str, case: PACCase) -> dict:
     errs = np.array([e["l1_error"] for r in sweep if r["agent"] == agent for e in r["known_events"]], float)
     ns = np.array([e["n"] for r in sweep if r["agent"] == agent for e in r["known_events"]], float)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for tol in sorted({0.1, 0.25, case.accuracy_tol, 0.75, 1.0}):
         x, N = int((~(errs <= tol)).sum()), int(errs.size)  # an undefined (NaN) error counts as above
         lo, hi = clopper_pearson(x, N, 0.05) if N else (math.nan, math.nan)
@@ -577,8 +577,17 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict]) -> Chec
         },
     }
     fit = z["fit"]
+    # CheckResult.case is annotated Case, but lemma4's result holds its PACCase (it has the
+    # to_dict that CheckResult.to_dict calls)
     return CheckResult(
-        "lemma4", case, z["verdict"], float(fit["b_S"]), tuple(fit["ci_S"]), details, counter, float(z["p_fail"])
+        "lemma4",
+        cast(Any, case),
+        z["verdict"],
+        float(fit["b_S"]),
+        tuple(fit["ci_S"]),
+        details,
+        counter,
+        float(z["p_fail"]),
     )
 
 
@@ -607,9 +616,10 @@ def _analyse_tasks(case, b, seed, tasks, res) -> CheckResult:
     sweep = [res[k] for k, _ in tasks if k[0] == "sweep"]
     phase = [res[k] for k, _ in tasks if k[0] == "phase"]
     out = analyse(case, b, sweep, phase)
-    out.details["seed"] = seed
+    # analyse builds the details and the counterexample as dicts (CheckResult types them as Mappings)
+    cast(dict[str, Any], out.details)["seed"] = seed
     if out.counterexample is not None:
-        out.counterexample["seed"] = seed
+        cast(dict[str, Any], out.counterexample)["seed"] = seed
     return out
 
 

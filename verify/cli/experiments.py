@@ -361,6 +361,9 @@ def run(args: argparse.Namespace) -> int:
     """
     t_start = time.time()
     runs, steps, seed, record_every, exps, mdp = _validate(args)
+    replan: dict[str, Any] = (
+        {} if args.replan_every is None else {"replan_every": check_int(args.replan_every, "replan_every", low=1)}
+    )
     cfgs = {
         e: ExperimentConfig(
             experiment=e,
@@ -371,11 +374,7 @@ def run(args: argparse.Namespace) -> int:
             change_at=round(0.3 * steps),
             planner=args.planner,
             random_prior_support=args.prior_support,
-            **(
-                {}
-                if args.replan_every is None
-                else {"replan_every": check_int(args.replan_every, "replan_every", low=1)}
-            ),
+            **replan,
         )
         for e in exps
     }
@@ -398,7 +397,7 @@ def run(args: argparse.Namespace) -> int:
     results = {e: {a: results[e][a] for a in AGENT_NAMES} for e in exps}
 
     claims_all = {m: evaluate_claims(results, cfgs, metric=m, seed=seed) for m in METRICS}
-    exps_out = {}
+    exps_out: dict[int, dict[str, Any]] = {}
     curve_rows, final_rows, claim_rows = [], [], []
     for e in exps:
         cfg = cfgs[e]

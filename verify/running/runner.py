@@ -205,8 +205,8 @@ def run(
             plot_paths: dict[str, dict] | None = None
             if plots:
                 by_case: dict[str, list[dict]] = {}
-                for c in checks:
-                    by_case.setdefault(c["case_key"], []).append(c)
+                for chk in checks:
+                    by_case.setdefault(chk["case_key"], []).append(chk)
                 from verify.reporting.plots import write_figures
 
                 # drawn on the executor, written here (workers may not share this filesystem)
