@@ -172,6 +172,7 @@ def policy_iteration(T, r, gamma: float, *, policy0=None, max_iter: int = 1000, 
     V, Q, policy, residual, n, converged = _pi_core(
         Tb, rb, gamma, policy, np.zeros((B, S)), np.ones(B, dtype=bool), np.eye(S), max_iter, tol
     )
+    assert residual is not None  # _pi_core computes it unless residual=False
     return PlanResult(
         V.reshape(batch + (S,)),
         Q.reshape(batch + (S, A)),
