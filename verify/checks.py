@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -171,24 +171,62 @@ def _case_point(case: Case, **extra) -> dict[str, Any]:
     return d
 
 
-def _grid_verdict(ests: list[Estimate], bound: float, alpha: float):
-    """Holm over grid points for "value > bound"; holds if all Bonferroni upper bounds < bound.
+@dataclass(frozen=True)
+class Decision:
+    """A verdict reached from plain numbers by one of the ``decide_*`` functions (the checks gather
+    the numbers, these functions hold the verdict rules).
 
-    Returns (verdict, p_fail, per-point adjusted p, reject mask, undefined mask).
+    Attributes
+    ----------
+    verdict : str
+        ``"holds"``, ``"fails"`` or ``"inconclusive"``.
+    reason : str or None
+        Why, when there is more to say than the verdict (a check's ``details["reason"]``).
+    p_fail : float
+        p-value of "the claim is violated": 0 or 1 on exact data, 1 where the rule runs no test.
+    adjusted : tuple of float
+        Grid rules (:func:`decide_grid`): each point's Holm-adjusted p-value; else empty.
+    rejected : tuple of bool
+        Grid rules: whether each point's violation is significant after Holm; else empty.
+    notes : dict
+        Numbers the rule weighed beyond its main inputs, for the check's ``details`` (Lemma 2: the
+        error floor when the error decays, the exponent of ``|<zeta_hat>|`` when it does not).
     """
-    undefined = np.array([not math.isfinite(e.value) and e.value != math.inf for e in ests])
-    pv = [p_greater(e, bound) if not u else 1.0 for e, u in zip(ests, undefined)]
-    reject, adj = holm(pv, alpha)
-    m = max(1, len(ests))
+
+    verdict: str
+    reason: str | None = None
+    p_fail: float = 1.0
+    adjusted: tuple[float, ...] = ()
+    rejected: tuple[bool, ...] = ()
+    notes: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict={self.verdict!r} must be one of {VERDICTS}")
+
+
+def decide_grid(
+    p_values: Sequence[float], upper_ok: Sequence[bool], undefined: Sequence[bool], alpha: float
+) -> Decision:
+    """The grid rule of the module docstring, shared by eqs. 11-12 and Lemma 3.
+
+    One test per grid point: ``p_values`` of "the bound is violated there", ``upper_ok`` whether its
+    (Bonferroni) upper confidence bound is inside the bound (exact: the value itself), ``undefined``
+    whether the quantity does not exist there. ``fails`` when Holm at level ``alpha`` rejects some
+    point; else ``inconclusive`` when some point is undefined; ``holds`` when every upper bound is
+    inside; else ``inconclusive``. ``p_fail`` is the smallest adjusted p-value (1 for an empty grid).
+    """
+    reject, adj = holm(p_values, alpha)
     if reject.any():
         verdict = "fails"
-    elif undefined.any():
+    elif any(undefined):
         verdict = "inconclusive"
-    elif all(e.upper(alpha / m) < bound or (e.exact and e.value <= bound + REL_TOL * max(1, abs(bound))) for e in ests):
+    elif all(upper_ok):
         verdict = "holds"
     else:
         verdict = "inconclusive"
-    return verdict, float(np.min(adj)) if len(adj) else 1.0, adj, reject, undefined
+    p_fail = float(np.min(adj)) if len(adj) else 1.0
+    return Decision(verdict, None, p_fail, tuple(float(a) for a in adj), tuple(bool(r) for r in reject))
 
 
 # ------------------------------------------------------------------------------------ lemma 1
@@ -452,6 +490,28 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
 
 
 # --------------------------------------------------------------------------------- eqs 11, 12
+def decide_variance_bound(ratios: Sequence[Estimate], ns: Sequence[int], alpha: float) -> Decision:
+    """Eqs. 11 and 12: the grid rule (:func:`decide_grid`) for ``ratio <= 1`` at every n.
+
+    ``ratios``: ``Var / (factor <nu>)`` per n of ``ns``. A ratio that is nan (or -inf) is undefined;
+    ``+inf`` (a variance over a mean of exactly 0) is a violation when it has no uncertainty. A point
+    is inside the bound when its one-sided upper bound at level ``1 - alpha / len(ratios)`` is
+    below 1, or, exact, when it is at most 1 up to floating point.
+    """
+    m = max(1, len(ratios))
+    undefined = [not math.isfinite(r.value) and r.value != math.inf for r in ratios]
+    p_values = [1.0 if u else p_greater(r, 1.0) for r, u in zip(ratios, undefined)]
+    upper_ok = [r.upper(alpha / m) < 1.0 or (r.exact and r.value <= 1.0 + REL_TOL) for r in ratios]
+    d = decide_grid(p_values, upper_ok, undefined, alpha)
+    if d.verdict != "inconclusive":
+        return d
+    if any(undefined):
+        reason = "ratio undefined at n=" + ",".join(str(n) for n, u in zip(ns, undefined) if u)
+    else:
+        reason = "some upper confidence bound reaches 1 without a significant violation"
+    return dataclasses.replace(d, reason=reason)
+
+
 def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) -> CheckResult:
     alpha = budget.alpha
     factor = 1.0 if claim == "eq11" else 2.0
@@ -486,34 +546,30 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
                 "share_ci_high": sh_hi,
             }
         )
-    verdict, p_fail, adj, reject, undefined = _grid_verdict(ests, 1.0, alpha)
-    for row, a in zip(rows, adj):
-        row["p_adjusted"] = float(a)
-    finite = [i for i, e in enumerate(ests) if math.isfinite(e.value) or e.value == math.inf]
+    decision = decide_variance_bound(ests, case.n, alpha)
+    for row, a in zip(rows, decision.adjusted):
+        row["p_adjusted"] = a
     details: dict[str, Any] = {
         "method": _methods(rows),
         "bound": f"Var {'CV' if claim == 'eq11' else 'zeta_hat'} <= {factor:g} <nu>",
         "curves": {claim: rows},
     }
-    counter = None
+    # the largest ratio (+inf counts); when every ratio is undefined the decision says where
+    finite = [i for i, e in enumerate(ests) if math.isfinite(e.value) or e.value == math.inf]
+    statistic, ci = math.nan, (math.nan, math.nan)
     if finite:
         i = max(finite, key=lambda j: ests[j].value)
-        statistic = ests[i].value
-        ci = ests[i].ci(1 - 2 * alpha)
+        statistic, ci = ests[i].value, ests[i].ci(1 - 2 * alpha)
         details["argmax_n"] = case.n[i]
-    else:
-        statistic, ci = math.nan, (math.nan, math.nan)
-        details["reason"] = "the moments are not finite (infinite LOO losses with positive probability)"
-    if verdict == "fails":
-        j = int(np.flatnonzero(reject)[0])
+    if decision.reason:
+        details["reason"] = decision.reason
+    counter = None
+    if decision.verdict == "fails":
+        j = decision.rejected.index(True)
         counter = _case_point(case, n=case.n[j], ratio=ests[j].value, method=rows[j]["method"])
-    elif verdict == "inconclusive" and undefined.any():
-        details["reason"] = "ratio undefined at n=" + ",".join(str(case.n[i]) for i in np.flatnonzero(undefined))
-    elif verdict == "inconclusive":
-        details["reason"] = "some upper confidence bound reaches 1 without a significant violation"
     # tightness: ratio at the largest n
     details["ratio_at_largest_n"] = rows[-1]["ratio"]
-    return CheckResult(claim, case, verdict, float(statistic), tuple(ci), details, counter, p_fail)
+    return CheckResult(claim, case, decision.verdict, float(statistic), tuple(ci), details, counter, decision.p_fail)
 
 
 def check_eq11(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -700,6 +756,47 @@ COVERAGE_ALPHAS = tuple(np.round(np.linspace(0.0, 3.0, 13), 3))
 MARGINS = {"paper": 1.0, "eq12": 2.0}
 
 
+@dataclass(frozen=True)
+class FalseKnown:
+    """Lemma 3 at one (n, delta): the false-known rate ``FK*`` and the counts its test needs.
+
+    ``rate``: ``FK*`` (exact, or the Monte-Carlo share at ``eps* = |<zeta_hat>|``); ``undefined``:
+    ``<zeta_hat>`` is not finite there. Monte-Carlo only: ``count_low`` / ``count_high`` datasets of
+    ``total`` are false-known at the lower / upper confidence bound of ``eps*``.
+    """
+
+    rate: float
+    delta: float
+    exact: bool
+    undefined: bool = False
+    count_low: int = 0
+    count_high: int = 0
+    total: int = 0
+
+
+def decide_lemma3(points: Sequence[FalseKnown], alpha: float) -> Decision:
+    """Lemma 3 for one margin: the grid rule (:func:`decide_grid`) for ``FK* <= delta`` over the
+    (n, delta) points.
+
+    Exact: a point violates the bound iff ``FK* > delta`` beyond floating point. Monte-Carlo: the
+    p-value is the exact binomial test of ``count_low`` against ``delta``, and a point is inside the
+    bound when the Clopper-Pearson upper bound of ``count_high`` (Bonferroni over the points) is at
+    most ``delta``. An undefined point has p-value 1.
+    """
+    m = len(points)
+    p_values, upper_ok = [], []
+    for pt in points:
+        if pt.exact:
+            ok = pt.rate <= pt.delta + REL_TOL * pt.delta  # exact comparison, the common relative tolerance
+            p = 1.0 if ok else 0.0
+        else:
+            p = binom_p_greater(pt.count_low, pt.total, pt.delta)
+            ok = clopper_pearson(pt.count_high, pt.total, 2 * alpha / m)[1] <= pt.delta
+        p_values.append(1.0 if pt.undefined else p)
+        upper_ok.append(ok)
+    return decide_grid(p_values, upper_ok, [pt.undefined for pt in points], alpha)
+
+
 def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
     """Lemma 3: ``|zeta_hat| + alpha sqrt(nu) < eps  =>  |<zeta_hat>| < eps`` w.p. ``1 - delta``,
     with ``alpha = Phi^{-1}(1 - delta)`` (DESIGN §2).
@@ -721,10 +818,9 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     budget, cache = _prepare(case, budget, rng, cache)
     a_lvl = budget.alpha
     rows, cov_rows = [], []
-    per_margin: dict[str, dict[str, list]] = {
-        mg: {"p": [], "excess": [], "ci": [], "upper_ok": [], "exact": [], "undefined": []} for mg in MARGINS
-    }
-    m_tests = len(case.n) * len(case.deltas)
+    points: dict[str, list[FalseKnown]] = {mg: [] for mg in MARGINS}
+    excess: dict[str, list[float]] = {mg: [] for mg in MARGINS}  # FK* - delta, with its CI
+    cis: dict[str, list[tuple[float, float]]] = {mg: [] for mg in MARGINS}
     for n in case.n:
         s = cache.get(n)
         if case.is_dirichlet:
@@ -755,23 +851,17 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                 rate, cnt, tot = proportion(ev, s.w)
                 if s.exact:
                     lo = hi = rate
-                    ok = rate <= delta + REL_TOL * delta  # exact comparison, the common relative tolerance
-                    p = 1.0 if ok else 0.0
+                    pt = FalseKnown(rate, delta, True, undefined)
                 else:
                     ev_lo = np.zeros(len(absz), bool) if undefined else (x < eps_lo * (1 - 1e-9)) & ~bad
                     ev_hi = np.zeros(len(absz), bool) if undefined else (x < eps_hi * (1 - 1e-9)) & ~bad
                     c_lo, c_hi = int(ev_lo.sum()), int(ev_hi.sum())
                     lo = clopper_pearson(c_lo, tot, 2 * a_lvl)[0]
                     hi = clopper_pearson(c_hi, tot, 2 * a_lvl)[1]
-                    p = binom_p_greater(c_lo, tot, delta)
-                    ok = clopper_pearson(c_hi, tot, 2 * a_lvl / m_tests)[1] <= delta
-                d = per_margin[mg]
-                d["p"].append(1.0 if undefined else p)
-                d["excess"].append(rate - delta)
-                d["ci"].append((lo - delta, hi - delta))
-                d["upper_ok"].append(ok)
-                d["exact"].append(s.exact)
-                d["undefined"].append(undefined)
+                    pt = FalseKnown(rate, delta, False, undefined, c_lo, c_hi, tot)
+                points[mg].append(pt)
+                excess[mg].append(rate - delta)
+                cis[mg].append((lo - delta, hi - delta))
                 rows.append(
                     {
                         "n": n,
@@ -812,49 +902,27 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         "eps": "eps* = |<zeta_hat>| (the worst case over eps)",
         "curves": {"lemma3": rows, "lemma3_coverage": cov_rows},
     }
-    out = {}
-    for mg, d in per_margin.items():
-        reject, adj = holm(d["p"], a_lvl)
-        if reject.any():
-            v = "fails"
-        elif any(d["undefined"]):
-            v = "inconclusive"
-        elif all(d["upper_ok"]):
-            v = "holds"
-        else:
-            v = "inconclusive"
-        i = int(np.argmax(d["excess"]))
-        out[mg] = {
-            "verdict": v,
-            "statistic": d["excess"][i],
-            "ci": d["ci"][i],
-            "p_fail": float(adj.min()) if len(adj) else 1.0,
-            "reject": reject,
-            "i": i,
-        }
-    paper = out["paper"]
-    # map the flat index back to (n, delta)
-    combos = [(n, d) for n in case.n for d in case.deltas]
+    combos = [(n, d) for n in case.n for d in case.deltas]  # the (n, delta) of each point
+    paper, e12 = (decide_lemma3(points[mg], a_lvl) for mg in ("paper", "eq12"))
     counter = None
-    if paper["verdict"] == "fails":
-        j = int(np.flatnonzero(paper["reject"])[0])
+    if paper.verdict == "fails":
+        j = paper.rejected.index(True)
         n, delta = combos[j]
         counter = _case_point(
-            case, n=n, delta=delta, false_known_rate=float(per_margin["paper"]["excess"][j] + delta), margin="paper"
+            case, n=n, delta=delta, false_known_rate=float(excess["paper"][j] + delta), margin="paper"
         )
-    e12 = out["eq12"]
+    i = int(np.argmax(excess["eq12"]))
     details["eq12_margin"] = {
-        "verdict": e12["verdict"],
-        "statistic": e12["statistic"],
-        "ci": list(e12["ci"]),
-        "p_fail": e12["p_fail"],
-        "worst_n_delta": list(combos[e12["i"]]),
+        "verdict": e12.verdict,
+        "statistic": excess["eq12"][i],
+        "ci": list(cis["eq12"][i]),
+        "p_fail": e12.p_fail,
+        "worst_n_delta": list(combos[i]),
     }
-    details["worst_n_delta"] = list(combos[paper["i"]])
-    exact_all = all(per_margin["paper"]["exact"])
-    p_fail = (0.0 if paper["verdict"] == "fails" else 1.0) if exact_all else paper["p_fail"]
+    i = int(np.argmax(excess["paper"]))
+    details["worst_n_delta"] = list(combos[i])
     return CheckResult(
-        "lemma3", case, paper["verdict"], float(paper["statistic"]), tuple(paper["ci"]), details, counter, p_fail
+        "lemma3", case, paper.verdict, float(excess["paper"][i]), cis["paper"][i], details, counter, paper.p_fail
     )
 
 
