@@ -7,8 +7,10 @@ import pytest
 
 from verify.checks import (
     Decision,
+    Exponent,
     FalseKnown,
     decide_grid,
+    decide_lemma1,
     decide_lemma3,
     decide_variance_bound,
 )
@@ -117,3 +119,58 @@ def test_decide_lemma3(points, verdict):
         assert d.p_fail < 0.01
     if all(pt.exact for pt in points):
         assert d.p_fail == (0.0 if verdict == "fails" else 1.0)
+
+
+# ------------------------------------------------------------------------------ lemma 1 rate
+def l1(**kw):
+    """Lemma 1's inputs: a five-point grid, all finite, five points in the asymptotic range."""
+    base = dict(n_points=5, n_finite=5, zero=False, n_in_range=5, n_min=68.5)
+    return {**base, **kw}
+
+
+def slope(lo, hi, se=0.05, exact=False):
+    return Exponent((lo + hi) / 2, (lo, hi), se, 5, exact)
+
+
+SLOW_EXT = Exponent(-1.87, (-1.9, -1.84), 0.01, 5)  # lower end above -2 + 0.05
+
+
+@pytest.mark.parametrize(
+    "inputs, verdict, reason, p_fail",
+    [
+        (l1(n_finite=2), "inconclusive", "<zeta_hat> is not finite", 1.0),
+        (l1(n_finite=2, zero=True), "inconclusive", "not finite", 1.0),  # undefined before zero
+        (l1(n_finite=3, fit=slope(-2.1, -1.9)), "holds", None, None),  # 3 finite points are enough
+        (l1(zero=True), "holds", "identically zero", 1.0),
+        (l1(n_in_range=2), "inconclusive", "2 point(s) with n >= 68.5", 1.0),
+        (l1(n_points=2, n_finite=2, n_in_range=2), "inconclusive", "does not reach the asymptotic regime", 1.0),
+        (l1(fit=slope(-1.6, -1.4)), "fails", None, None),
+        (l1(fit=slope(-1.6, -1.4), extrapolated=SLOW_EXT), "fails", None, None),  # the model cannot clear it
+        (l1(fit=slope(-2.1, -1.9)), "holds", None, None),
+        (l1(fit=slope(-2.1, -1.9), extrapolated=Exponent(-2.0, (-2.05, -1.96))), "holds", None, None),
+        (l1(fit=slope(-2.1, -1.9), extrapolated=SLOW_EXT), "inconclusive", "extrapolated to n -> infinity", None),
+        (l1(fit=slope(-2.1, -1.9), extrapolated=Exponent(INF, (INF, INF))), "holds", None, None),  # not finite
+        (l1(fit=slope(-1.9, -1.6)), "inconclusive", "straddles -1.75", None),
+        (l1(fit=slope(-1.9, -1.6), extrapolated=SLOW_EXT), "inconclusive", "straddles", None),
+        # p_fail: 0/1 on exact values, a t-test otherwise (0.5 at the threshold), or a comparison if se = 0
+        (l1(fit=slope(-1.6, -1.4, exact=True)), "fails", None, 0.0),
+        (l1(fit=slope(-2.1, -1.9, exact=True)), "holds", None, 1.0),
+        (l1(fit=slope(-1.9, -1.6, exact=True)), "inconclusive", "straddles", 1.0),
+        (l1(fit=slope(-1.85, -1.65, se=0.1)), "inconclusive", "straddles", 0.5),
+        (l1(fit=slope(-1.6, -1.4, se=0.0)), "fails", None, 0.0),
+        (l1(fit=slope(-2.1, -1.9, se=0.0)), "holds", None, 1.0),
+    ],
+)
+def test_decide_lemma1(inputs, verdict, reason, p_fail):
+    d = decide_lemma1(**inputs)
+    assert d.verdict == verdict
+    if reason is None:
+        assert d.reason is None
+    else:
+        assert reason in d.reason
+    if p_fail is not None:
+        assert d.p_fail == pytest.approx(p_fail)
+    elif verdict == "fails":
+        assert d.p_fail < 0.01
+    elif verdict == "holds":
+        assert d.p_fail > 0.99

@@ -29,6 +29,7 @@ from .samplers import SampleCache, control_variate_mean
 from .stats import (
     REL_TOL,
     Estimate,
+    Fit,
     binom_p_greater,
     clopper_pearson,
     holm,
@@ -315,16 +316,34 @@ def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     return tail[i0:], signs, changes
 
 
-def _exponent_fit(x, y, se, exact: bool, alpha: float, details: dict):
-    """The log-log WLS fit, its exponent and the exponent's interval. Exact values have no
-    sampling error: the interval is then the range of the local exponents between neighbours."""
+@dataclass(frozen=True)
+class Exponent:
+    """A fitted power-law exponent (the slope of a log-log fit).
+
+    ``ci`` is the fit's interval, or on exact values the range of the local exponents between
+    neighbours; ``se`` the fit's standard error; ``n_points`` the points fitted; ``exact`` whether the
+    values had no sampling error.
+    """
+
+    value: float
+    ci: tuple[float, float]
+    se: float = math.nan
+    n_points: int = 0
+    exact: bool = False
+
+
+def _exponent_fit(x, y, se, exact: bool, alpha: float, details: dict) -> tuple[Fit, Exponent]:
+    """The log-log WLS fit and its exponent. Exact values have no sampling error: the exponent's
+    interval is then the range of the local exponents between neighbours."""
     fit = wls_fit(x, y, se, level=1 - 2 * alpha)
     if exact:
         local = np.diff(y) / np.diff(x)
         details["ci_kind"] = "range of local exponents (exact values)"
-        return fit, fit.slope, (float(local.min()), float(local.max()))
-    details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
-    return fit, fit.slope, fit.ci
+        ci = (float(local.min()), float(local.max()))
+    else:
+        details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
+        ci = fit.ci
+    return fit, Exponent(fit.slope, ci, fit.se, fit.n_points, exact)
 
 
 def _zeta_decays(x, m, estimates, exact: bool, alpha: float, details: dict) -> bool:
@@ -335,9 +354,69 @@ def _zeta_decays(x, m, estimates, exact: bool, alpha: float, details: dict) -> b
         return True  # |<zeta_hat>| reaches 0 on the range
     se = None if exact else np.array([max(est.se, 1e-300) for est in estimates]) / m
     sub: dict = {}
-    _, slope, ci = _exponent_fit(x, np.log(m), se, exact, alpha, sub)
-    details["zeta_exponent"], details["zeta_exponent_ci"] = float(slope), [float(ci[0]), float(ci[1])]
-    return bool(ci[1] < 0)
+    _, z = _exponent_fit(x, np.log(m), se, exact, alpha, sub)
+    details["zeta_exponent"], details["zeta_exponent_ci"] = float(z.value), [float(z.ci[0]), float(z.ci[1])]
+    return bool(z.ci[1] < 0)
+
+
+def decide_lemma1(
+    *,
+    n_points: int,
+    n_finite: int,
+    zero: bool,
+    n_in_range: int,
+    n_min: float,
+    fit: Exponent | None = None,
+    extrapolated: Exponent | None = None,
+) -> Decision:
+    """Lemma 1's rate rule (:func:`check_lemma1`), in this order.
+
+    ``inconclusive`` when ``<zeta_hat>`` is finite at fewer than 3 of the ``n_points`` grid points
+    and not at all of them; ``holds`` when it is ``zero`` (exactly, at every point); ``inconclusive``
+    when there is no ``fit`` (``n_in_range`` < 3 points in the asymptotic range, n >= ``n_min``).
+    Then, with ``thr = -2 + LEMMA1_SLOPE_TOL``: ``fails`` when the exponent's interval lies above
+    ``thr``; ``holds`` when it lies below, unless the ``extrapolated`` exponent (n -> infinity, from a
+    fit with a 1/n term) has its interval above ``-2 + LEMMA1_EXTRAP_TOL`` (a model, so it can
+    withhold "holds" but not establish "fails"); else ``inconclusive``. ``p_fail``: 0/1 on exact
+    values, else the one-sided t-test of "exponent > thr" (1 before a fit).
+    """
+    if n_finite < n_points and n_finite < 3:
+        return Decision(
+            "inconclusive", "<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)"
+        )
+    if zero:
+        return Decision("holds", "<zeta_hat> is identically zero on the grid")
+    if fit is None:
+        return Decision(
+            "inconclusive",
+            f"the grid does not reach the asymptotic regime: {n_in_range} point(s) with "
+            f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
+            "after the last sign change and with a stable exponent (need 3)",
+        )
+    thr = -2 + LEMMA1_SLOPE_TOL
+    thr_ext = -2 + LEMMA1_EXTRAP_TOL
+    ext = extrapolated
+    reason = None
+    if fit.ci[0] > thr:
+        verdict = "fails"
+    elif fit.ci[1] < thr and ext is not None and math.isfinite(ext.value) and ext.ci[0] > thr_ext:
+        verdict = "inconclusive"
+        reason = (
+            f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.value:.3f} "
+            f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
+            "slower than n^-2"
+        )
+    elif fit.ci[1] < thr:
+        verdict = "holds"
+    else:
+        verdict, reason = "inconclusive", f"the exponent's CI {fit.ci} straddles {thr}"
+    if fit.exact:
+        p_fail = 0.0 if verdict == "fails" else 1.0
+    elif fit.se > 0:
+        p_fail = float(sps.t.sf((fit.value - thr) / fit.se, max(fit.n_points - 2, 1)))
+    else:
+        p_fail = float(fit.value <= thr)
+    return Decision(verdict, reason, p_fail)
 
 
 def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -395,58 +474,45 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         "asymptotic_n_min": n_min,
     }
     finite = [e for e in ests if math.isfinite(e.value)]
-    zero_everywhere = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
-    statistic, ci, verdict, p_fail = math.nan, (math.nan, math.nan), "inconclusive", 1.0
-    counter = None
-    if len(finite) < len(ests) and len(finite) < 3:
-        details["reason"] = "<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)"
-    elif zero_everywhere:
-        statistic, ci, verdict, p_fail = -math.inf, (-math.inf, -math.inf), "holds", 1.0
-        details["reason"] = "<zeta_hat> is identically zero on the grid"
-    elif len(rng_idx) < 3:
-        details["reason"] = (
-            f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
-            f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
-            "after the last sign change and with a stable exponent (need 3)"
-        )
-    else:
+    zero = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
+    exponent = extrapolated = None
+    intercept = math.nan
+    if len(rng_idx) >= 3:  # the range holds finite, non-zero values only
         x = np.log(np.asarray(ns, float)[rng_idx])
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
         exact = all(ests[i].exact for i in rng_idx)
         se = None if exact else np.array([max(ests[i].se, 1e-300) / abs(ests[i].value) for i in rng_idx])
-        fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
-        thr = -2 + LEMMA1_SLOPE_TOL
+        fit, exponent = _exponent_fit(x, y, se, exact, alpha, details)
+        intercept = fit.params[0] if fit.params else math.nan
         # the exponent at n -> infinity: log|<zeta_hat>| = a + b log n + c / n (needs 4 points); a
         # decay like n^-1.9 has flat local exponents that the plain fit's tolerance would accept
-        ext = wls_fit(x, y, se, extra=1.0 / np.exp(x), level=1 - 2 * alpha) if len(rng_idx) >= 4 else None
-        thr_ext = -2 + LEMMA1_EXTRAP_TOL
-        slow_ext = ext is not None and math.isfinite(ext.slope) and ext.ci[0] > thr_ext
-        if ext is not None:
+        if len(rng_idx) >= 4:
+            ext = wls_fit(x, y, se, extra=1.0 / np.exp(x), level=1 - 2 * alpha)
+            extrapolated = Exponent(ext.slope, ext.ci, ext.se, ext.n_points, exact)
             details["extrapolated_exponent"], details["extrapolated_exponent_ci"] = ext.slope, list(ext.ci)
             details["extrapolated_tolerance"] = LEMMA1_EXTRAP_TOL
-        if ci[0] > thr:
-            verdict = "fails"
-            counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=fit.slope)
-        elif ci[1] < thr and slow_ext:
-            # the extrapolation is a model (corrections in powers of 1/n; some estimators have n^-1/2):
-            # it can withhold "holds" but not establish "fails"
-            details["reason"] = (
-                f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.slope:.3f} "
-                f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
-                "slower than n^-2"
-            )
-        elif ci[1] < thr:
-            verdict = "holds"
-        else:
-            details["reason"] = f"the exponent's CI {ci} straddles {thr}"
-        if exact:
-            p_fail = 0.0 if verdict == "fails" else 1.0
-        else:
-            dof = max(fit.n_points - 2, 1)
-            p_fail = float(sps.t.sf((fit.slope - thr) / fit.se, dof)) if fit.se > 0 else float(fit.slope <= thr)
+    decision = decide_lemma1(
+        n_points=len(ests),
+        n_finite=len(finite),
+        zero=zero,
+        n_in_range=len(rng_idx),
+        n_min=n_min,
+        fit=exponent,
+        extrapolated=extrapolated,
+    )
+    verdict, p_fail, counter = decision.verdict, decision.p_fail, None
+    if decision.reason:
+        details["reason"] = decision.reason
+    statistic, ci = math.nan, (math.nan, math.nan)
+    if exponent is not None:
+        statistic, ci = exponent.value, exponent.ci
+        if verdict == "fails":
+            counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=exponent.value)
         details["asymptotic_range"] = [ns[i] for i in rng_idx]
-        details["fit_points"] = fit.n_points
-        details["fit_intercept"] = fit.params[0] if fit.params else math.nan
+        details["fit_points"] = exponent.n_points
+        details["fit_intercept"] = intercept
+    elif verdict == "holds":  # <zeta_hat> is zero
+        statistic, ci = -math.inf, (-math.inf, -math.inf)
     if dirichlet:
         const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
         end = None
@@ -686,7 +752,8 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         x = np.log(np.asarray(ns, float)[idx])
         y = np.log(e[idx])
         se = None if exact else np.array([max(rows[i]["me"].se, 1e-300) / e[i] for i in idx])
-        fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
+        fit, ex = _exponent_fit(x, y, se, exact, alpha, details)
+        statistic, ci = ex.value, ex.ci
         details["fit_range"] = [ns[i] for i in idx]
         # a collapsed certificate (fails, above), or undefined means (reason set above)
         decided = verdict == "fails" or not (np.isfinite(m).all() and np.isfinite(e).all())
