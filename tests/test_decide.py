@@ -11,6 +11,7 @@ from verify.checks import (
     FalseKnown,
     decide_grid,
     decide_lemma1,
+    decide_lemma2,
     decide_lemma3,
     decide_variance_bound,
 )
@@ -174,3 +175,102 @@ def test_decide_lemma1(inputs, verdict, reason, p_fail):
         assert d.p_fail < 0.01
     elif verdict == "holds":
         assert d.p_fail > 0.99
+
+
+# ------------------------------------------------------------------------------------ lemma 2
+UPPER = (0.1, 0.05, 0.03, 0.02)  # the error on the upper grid, last at n = 160
+
+
+def l2(**kw):
+    base = dict(zero_error=False, finite=True, collapsed=False, upper_errors=UPPER, n_min=10.0, n_last=160)
+    return {**base, **kw}
+
+
+def err(lo, hi, se=0.05, exact=False):
+    return Exponent((lo + hi) / 2, (lo, hi), se, 4, exact)
+
+
+DECAYS, FLAT, ACROSS = err(-0.7, -0.3), err(-0.05, 0.05, se=0.005), err(-0.3, 0.1)
+FLOOR = (0.008, (0.006, 0.01))  # CI above 0, more than 0.25 of the last error 0.02
+
+
+@pytest.mark.parametrize(
+    "inputs, verdict, reason, p_fail, notes",
+    [
+        # the means decide first
+        (l2(zero_error=True), "holds", "zero on the grid", 1.0, {}),
+        (l2(zero_error=True, finite=False), "holds", "zero on the grid", 1.0, {}),
+        (l2(finite=False, fit=DECAYS), "inconclusive", "the means are not finite", 1.0, {}),
+        (l2(collapsed=True, fit=DECAYS), "fails", "eps' = 0", 0.0, {}),
+        (l2(finite=False, collapsed=True, fit=DECAYS), "inconclusive", "not finite", 1.0, {}),
+        # no fit (fewer than 3 upper points, or an error that is 0 somewhere there)
+        (
+            l2(upper_errors=(0.1, 0.05)),
+            "inconclusive",
+            "fewer than 3 grid points in the asymptotic regime n >= 10",
+            1,
+            {},
+        ),
+        (l2(upper_errors=()), "inconclusive", "fewer than 3", 1.0, {}),
+        (l2(upper_errors=(0.0, 0.0)), "inconclusive", "fewer than 3", 1.0, {}),
+        (l2(finite=False, upper_errors=(0.1, 0.05)), "inconclusive", "not finite", 1.0, {}),
+        (l2(finite=False, upper_errors=(0.0, 0.0)), "inconclusive", "not finite", 1.0, {}),
+        (l2(collapsed=True, upper_errors=(0.1, 0.05)), "fails", "eps' = 0", 0.0, {}),
+        (l2(collapsed=True, upper_errors=()), "fails", "eps' = 0", 0.0, {}),
+        # a zero upper grid overrides the means' verdict, a collapse's p_fail of 0 included
+        (l2(collapsed=True, upper_errors=(0.0, 0.0)), "holds", "zero on the upper grid", 0.0, {}),
+        (l2(collapsed=True, upper_errors=(0.0,) * 4), "holds", "zero on the upper grid", 0.0, {}),
+        (l2(finite=False, upper_errors=(0.0,) * 4), "holds", "zero on the upper grid", 1.0, {}),
+        (l2(upper_errors=(0.0,) * 4), "holds", "zero on the upper grid", 1.0, {}),
+        (l2(upper_errors=(0.1, 0.0, 0.0, 0.0)), "inconclusive", None, 1.0, {}),
+        (l2(finite=False, upper_errors=(0.1, 0.0, 0.0, 0.0)), "inconclusive", "not finite", 1.0, {}),
+        (l2(collapsed=True, upper_errors=(0.1, 0.0, 0.0, 0.0)), "fails", "eps' = 0", 0.0, {}),
+        # the error decays: holds unless it levels off on a floor
+        (l2(fit=DECAYS, last_local=-0.5), "holds", None, None, {"error_last_local_exponent": -0.5}),
+        (
+            l2(fit=DECAYS, floor=FLOOR, last_local=-0.1),
+            "inconclusive",
+            "levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = 0.008 (CI [0.006, 0.01]), more than 0.25 of the "
+            "error 0.02 at n = 160, whose last local exponent is -0.100",
+            None,
+            {"error_floor": 0.008, "error_floor_ci": [0.006, 0.01], "error_last_local_exponent": -0.1},
+        ),
+        (l2(fit=DECAYS, floor=(0.008, (-0.001, 0.01)), last_local=-0.1), "holds", None, None, None),  # CI reaches 0
+        (l2(fit=DECAYS, floor=(0.004, (0.002, 0.006)), last_local=-0.1), "holds", None, None, None),  # small share
+        (l2(fit=DECAYS, floor=FLOOR, last_local=-0.3), "holds", None, None, None),  # still steep at the end
+        # the error does not vanish: fails when |<zeta_hat>| does (or reaches 0), else the premise is missed
+        (l2(fit=FLAT), "fails", "does not vanish along the grid while |<zeta_hat>| does", None, {}),
+        (
+            l2(fit=FLAT, zeta=Exponent(-1.0, (-1.2, -0.8))),
+            "fails",
+            "while |<zeta_hat>| does",
+            None,
+            {"zeta_exponent": -1.0, "zeta_exponent_ci": [-1.2, -0.8]},
+        ),
+        (l2(fit=FLAT, zeta=Exponent(0.05, (-0.1, 0.2))), "inconclusive", "premise", 1.0, None),
+        (l2(fit=err(-0.05, 0.05, exact=True), zeta=Exponent(0.05, (-0.1, 0.2))), "inconclusive", "premise", 1.0, None),
+        (l2(fit=ACROSS), "inconclusive", "CI (-0.3, 0.1) straddles -0.1", None, {}),
+        # p_fail: 0/1 on exact values, a t-test otherwise (0.5 at the threshold), 1 when se = 0
+        (l2(fit=err(-0.7, -0.3, exact=True)), "holds", None, 1.0, None),
+        (l2(fit=err(-0.05, 0.05, exact=True)), "fails", "does not vanish", 0.0, None),
+        (l2(fit=err(-0.3, 0.1, exact=True)), "inconclusive", "straddles", 1.0, None),
+        (l2(fit=err(-0.7, -0.3, exact=True), floor=FLOOR, last_local=-0.1), "inconclusive", "levels off", 1.0, None),
+        (l2(fit=err(-0.3, 0.1, se=0.1)), "inconclusive", "straddles", 0.5, None),
+        (l2(fit=err(-0.05, 0.05, se=0.0)), "fails", "does not vanish", 1.0, None),
+    ],
+)
+def test_decide_lemma2(inputs, verdict, reason, p_fail, notes):
+    d = decide_lemma2(**inputs)
+    assert d.verdict == verdict
+    if reason is None:
+        assert d.reason is None
+    else:
+        assert reason in d.reason
+    if p_fail is not None:
+        assert d.p_fail == pytest.approx(p_fail)
+    elif verdict == "fails":
+        assert d.p_fail < 0.01
+    elif verdict == "holds":
+        assert d.p_fail > 0.99
+    if notes is not None:
+        assert dict(d.notes) == notes

@@ -346,19 +346,6 @@ def _exponent_fit(x, y, se, exact: bool, alpha: float, details: dict) -> tuple[F
     return fit, Exponent(fit.slope, ci, fit.se, fit.n_points, exact)
 
 
-def _zeta_decays(x, m, estimates, exact: bool, alpha: float, details: dict) -> bool:
-    """Whether ``|<zeta_hat>|`` decays along the fit range (Lemma 2's premise is approached): the
-    upper end of its log-log exponent's interval is below 0 (exact values: every local exponent is
-    negative). ``m`` is finite. Recorded in ``details["zeta_exponent"]``/``["zeta_exponent_ci"]``."""
-    if (m <= 0).any():
-        return True  # |<zeta_hat>| reaches 0 on the range
-    se = None if exact else np.array([max(est.se, 1e-300) for est in estimates]) / m
-    sub: dict = {}
-    _, z = _exponent_fit(x, np.log(m), se, exact, alpha, sub)
-    details["zeta_exponent"], details["zeta_exponent_ci"] = float(z.value), [float(z.ci[0]), float(z.ci[1])]
-    return bool(z.ci[1] < 0)
-
-
 def decide_lemma1(
     *,
     n_points: int,
@@ -671,6 +658,123 @@ def _error_floor(n, e, se, alpha):
     return (fit.slope, fit.ci) if math.isfinite(fit.slope) and math.isfinite(fit.se) else None
 
 
+def _zeta_exponent(x, m, estimates, exact: bool, alpha: float) -> Exponent | None:
+    """The log-log exponent of ``|<zeta_hat>|`` (values ``m``) on the fit range, or None when it
+    reaches 0 there (or is not finite)."""
+    if not np.isfinite(m).all() or (m <= 0).any():
+        return None
+    se = None if exact else np.array([max(est.se, 1e-300) for est in estimates]) / m
+    return _exponent_fit(x, np.log(m), se, exact, alpha, {})[1]
+
+
+def decide_lemma2(
+    *,
+    zero_error: bool,
+    finite: bool,
+    collapsed: bool,
+    upper_errors: Sequence[float],
+    n_min: float,
+    fit: Exponent | None = None,
+    floor: tuple[float, tuple[float, float]] | None = None,
+    last_local: float = math.nan,
+    n_last: int = 0,
+    zeta: Exponent | None = None,
+) -> Decision:
+    """Lemma 2's rule (:func:`check_lemma2`).
+
+    Inputs: ``zero_error``, the model error is 0 (below 1e-15) at every n; ``finite``, the means of
+    the error and of ``<zeta_hat>`` are finite at every n; ``collapsed``, some exact ``<zeta_hat>``
+    is 0 while the error is positive; ``upper_errors``, the error on the upper grid (n >= ``n_min``);
+    ``fit``, the error's exponent there (None unless the error is positive at 3 or more points of it);
+    ``floor``, ``(e_inf, CI)`` of the fit ``e_n = e_inf + C n^-1/2 + D/n``; ``last_local``, the error's
+    last local exponent; ``n_last``, the last n; ``zeta``, the exponent of ``|<zeta_hat>|`` on the
+    range (None when it reaches 0 there).
+
+    In this order: ``holds`` for a zero error; ``inconclusive`` when the means are not finite and
+    ``fails`` (``p_fail`` 0) for a collapsed certificate (eps' = 0), both kept over a fit, which is
+    only reported. With the fit, ``thr = -LEMMA2_MIN_DECAY``: an interval below ``thr`` (the error
+    decays) ``holds`` unless a floor with CI above 0 carries more than ``LEMMA2_FLOOR_SHARE`` of the
+    last error while the last local exponent is above ``2 thr`` (``inconclusive``, the learner may
+    not be consistent); an interval above ``thr`` ``fails`` when ``|<zeta_hat>|`` decays (its
+    exponent's interval is below 0) and is ``inconclusive`` when it does not (the premise is not
+    approached); an interval across ``thr`` is ``inconclusive``. Without the fit: ``inconclusive``
+    with fewer than 3 upper points, unless already decided by a collapse; ``holds`` when the error
+    is 0 on the whole upper grid (this also overrides the means' verdicts, a collapse's ``p_fail`` of
+    0 included); otherwise the means' verdict, or ``inconclusive``. ``p_fail`` of the fit's verdicts
+    (not of the premise case): 0/1 on exact values, else the one-sided t-test of "exponent > thr".
+    """
+    if zero_error:
+        return Decision("holds", "the model error is zero on the grid")
+    pre: Decision | None = None  # the means' verdict, before the exponent
+    if not finite:
+        pre = Decision("inconclusive", "the means are not finite")
+    elif collapsed:
+        pre = Decision("fails", "<zeta_hat> = 0 while the model error is positive: eps' = 0", 0.0)
+    if fit is not None:
+        return pre or _decide_error_exponent(fit, floor, last_local, upper_errors[-1], n_last, zeta)
+    if len(upper_errors) < 3 and (pre is None or pre.verdict == "inconclusive"):
+        return pre or Decision(
+            "inconclusive",
+            f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
+            "for the Dirichlet learner also 10 x its total prior)",
+        )
+    if len(upper_errors) and all(v == 0 for v in upper_errors):
+        return Decision("holds", "the model error is zero on the upper grid", pre.p_fail if pre else 1.0)
+    return pre or Decision("inconclusive")
+
+
+def _decide_error_exponent(
+    fit: Exponent,
+    floor: tuple[float, tuple[float, float]] | None,
+    last_local: float,
+    last_error: float,
+    n_last: int,
+    zeta: Exponent | None,
+) -> Decision:
+    """:func:`decide_lemma2` once the means are finite and the certificate has not collapsed."""
+    thr = -LEMMA2_MIN_DECAY
+    notes: dict[str, Any] = {}
+    if fit.ci[1] < thr:  # the error decays: does it level off?
+        if floor is not None:
+            notes["error_floor"], notes["error_floor_ci"] = floor[0], list(floor[1])
+        notes["error_last_local_exponent"] = last_local
+        if (
+            floor is not None
+            and floor[1][0] > 0
+            and floor[0] > LEMMA2_FLOOR_SHARE * last_error
+            and last_local > -2 * LEMMA2_MIN_DECAY
+        ):
+            verdict = "inconclusive"
+            reason = (
+                f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
+                f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
+                f"{LEMMA2_FLOOR_SHARE:g} of the error {last_error:.3g} at n = {n_last}, "
+                f"whose last local exponent is {last_local:.3f}: the learner may not be "
+                "consistent"
+            )
+        else:
+            verdict, reason = "holds", None
+    elif fit.ci[0] > thr:  # the error does not vanish: does |<zeta_hat>| (the premise)?
+        if zeta is not None:
+            notes["zeta_exponent"], notes["zeta_exponent_ci"] = float(zeta.value), [float(c) for c in zeta.ci]
+        if zeta is not None and not zeta.ci[1] < 0:
+            reason = (
+                "the model error does not vanish, but neither does |<zeta_hat>| along the "
+                "grid: the lemma's premise (small |<zeta_hat>|) is not approached"
+            )
+            return Decision("inconclusive", reason, 1.0, notes=notes)
+        verdict, reason = "fails", "the model error does not vanish along the grid while |<zeta_hat>| does"
+    else:
+        verdict, reason = "inconclusive", f"the error exponent's CI {fit.ci} straddles {thr}"
+    if fit.exact:
+        p_fail = 0.0 if verdict == "fails" else 1.0
+    elif fit.se > 0:
+        p_fail = float(sps.t.sf((fit.value - thr) / fit.se, max(fit.n_points - 2, 1)))
+    else:
+        p_fail = 1.0
+    return Decision(verdict, reason, p_fail, notes=notes)
+
+
 def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
     """Lemma 2: a small ``|<zeta_hat>|`` implies a small model error ``E||T_hat - T||_1``.
 
@@ -727,7 +831,6 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         "curves": {"lemma2": curve, "lemma2_certificate": cert},
         "min_decay": LEMMA2_MIN_DECAY,
     }
-    verdict, statistic, ci, p_fail, counter = "inconclusive", math.nan, (math.nan, math.nan), 1.0, None
     exact = all(r["me"].exact for r in rows)
     collapse = [
         i for i, r in enumerate(rows) if r["mz"].exact and abs(r["mz"].value) <= r["ztol"] and r["me"].value > 1e-12
@@ -737,85 +840,54 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     idx = [i for i in range(len(ns) // 2, len(ns)) if ns[i] >= n_min]
     if len(idx) < 3:
         idx = [i for i in range(max(0, len(ns) - 3), len(ns)) if ns[i] >= n_min]
-    if np.isfinite(e).all() and (e <= 1e-15).all():
-        verdict, statistic, ci, p_fail = "holds", -math.inf, (-math.inf, -math.inf), 1.0
-        details["reason"] = "the model error is zero on the grid"
+    zero_error = bool(np.isfinite(e).all() and (e <= 1e-15).all())
+    finite = bool(np.isfinite(e).all() and np.isfinite(m).all())
+    if zero_error:
         idx = []
-    elif not (np.isfinite(e).all() and np.isfinite(m).all()):
-        details["reason"] = "the means are not finite"
-    elif collapse:
-        verdict, p_fail = "fails", 0.0
-        i = collapse[0]
-        counter = _case_point(case, n=ns[i], mean_zeta_hat=0.0, mean_l1_error=float(e[i]))
-        details["reason"] = "<zeta_hat> = 0 while the model error is positive: eps' = 0"
+    exponent = floor = zeta = None
+    last_local = math.nan
     if len(idx) >= 3 and (e[idx] > 0).all():
         x = np.log(np.asarray(ns, float)[idx])
         y = np.log(e[idx])
         se = None if exact else np.array([max(rows[i]["me"].se, 1e-300) / e[i] for i in idx])
-        fit, ex = _exponent_fit(x, y, se, exact, alpha, details)
-        statistic, ci = ex.value, ex.ci
+        _, exponent = _exponent_fit(x, y, se, exact, alpha, details)
         details["fit_range"] = [ns[i] for i in idx]
-        # a collapsed certificate (fails, above), or undefined means (reason set above)
-        decided = verdict == "fails" or not (np.isfinite(m).all() and np.isfinite(e).all())
-        premise_missed = False
-        if decided:
-            pass
-        elif ci[1] < -LEMMA2_MIN_DECAY:
+        if np.isfinite(e[idx]).all():
             floor = _error_floor(np.asarray(ns, float)[idx], e[idx], None if exact else se * e[idx], alpha)
-            if floor is not None:
-                details["error_floor"], details["error_floor_ci"] = floor[0], list(floor[1])
             last_local = float(np.diff(y[-2:])[0] / np.diff(x[-2:])[0])
-            details["error_last_local_exponent"] = last_local
-            if (
-                floor is not None
-                and floor[1][0] > 0
-                and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]
-                and last_local > -2 * LEMMA2_MIN_DECAY
-            ):
-                details["reason"] = (
-                    f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
-                    f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
-                    f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}, "
-                    f"whose last local exponent is {last_local:.3f}: the learner may not be "
-                    "consistent"
-                )
-            else:
-                verdict = "holds"
-        elif ci[0] > -LEMMA2_MIN_DECAY:
-            if _zeta_decays(x, m[idx], [rows[i]["mz"] for i in idx], exact, alpha, details):
-                verdict = "fails"
-                counter = _case_point(
-                    case, n=[ns[i] for i in idx], error_exponent=fit.slope, mean_l1_error_at_largest_n=float(e[-1])
-                )
-                details["reason"] = "the model error does not vanish along the grid while |<zeta_hat>| does"
-            else:
-                premise_missed = True
-                details["reason"] = (
-                    "the model error does not vanish, but neither does |<zeta_hat>| along the "
-                    "grid: the lemma's premise (small |<zeta_hat>|) is not approached"
-                )
-        else:
-            details["reason"] = f"the error exponent's CI {ci} straddles {-LEMMA2_MIN_DECAY}"
-        if not (decided or premise_missed):
-            if exact:
-                p_fail = 0.0 if verdict == "fails" else 1.0
-            elif fit.se > 0:
-                p_fail = float(sps.t.sf((fit.slope + LEMMA2_MIN_DECAY) / fit.se, max(fit.n_points - 2, 1)))
-        mpos = m[idx] > 0
-        if mpos.all():
-            g = wls_fit(np.log(m[idx]), y, None)
-            details["error_vs_zeta_exponent"] = g.slope
-    elif len(idx) < 3 and verdict == "inconclusive":
-        details.setdefault(
-            "reason",
-            f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
-            "for the Dirichlet learner also 10 x its total prior)",
+        zeta = _zeta_exponent(x, m[idx], [rows[i]["mz"] for i in idx], exact, alpha)
+    decision = decide_lemma2(
+        zero_error=zero_error,
+        finite=finite,
+        collapsed=bool(collapse),
+        upper_errors=tuple(float(v) for v in e[idx]),
+        n_min=n_min,
+        fit=exponent,
+        floor=floor,
+        last_local=last_local,
+        n_last=ns[idx[-1]] if idx else 0,
+        zeta=zeta,
+    )
+    details.update(decision.notes)
+    if decision.reason:
+        details["reason"] = decision.reason
+    statistic, ci = math.nan, (math.nan, math.nan)
+    if exponent is not None:
+        statistic, ci = exponent.value, exponent.ci
+        if (m[idx] > 0).all():
+            details["error_vs_zeta_exponent"] = wls_fit(np.log(m[idx]), np.log(e[idx]), None).slope
+    elif decision.verdict == "holds":  # the error is zero
+        statistic, ci = -math.inf, (-math.inf, -math.inf)
+    counter = None
+    if finite and collapse:  # the certificate collapsed (kept when a zero upper grid overrides the verdict)
+        i = collapse[0]
+        counter = _case_point(case, n=ns[i], mean_zeta_hat=0.0, mean_l1_error=float(e[i]))
+    elif decision.verdict == "fails":
+        counter = _case_point(
+            case, n=[ns[i] for i in idx], error_exponent=statistic, mean_l1_error_at_largest_n=float(e[-1])
         )
-    elif len(idx) and (e[idx] == 0).all():
-        verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
-        details["reason"] = "the model error is zero on the upper grid"
     details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]
-    return CheckResult("lemma2", case, verdict, float(statistic), tuple(ci), details, counter, p_fail)
+    return CheckResult("lemma2", case, decision.verdict, float(statistic), tuple(ci), details, counter, decision.p_fail)
 
 
 # ------------------------------------------------------------------------------------ lemma 3
