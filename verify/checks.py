@@ -846,12 +846,13 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         idx = []
     exponent = floor = zeta = None
     last_local = math.nan
+    fit_details: dict[str, Any] = {}
     if len(idx) >= 3 and (e[idx] > 0).all():
         x = np.log(np.asarray(ns, float)[idx])
         y = np.log(e[idx])
         se = None if exact else np.array([max(rows[i]["me"].se, 1e-300) / e[i] for i in idx])
-        _, exponent = _exponent_fit(x, y, se, exact, alpha, details)
-        details["fit_range"] = [ns[i] for i in idx]
+        _, exponent = _exponent_fit(x, y, se, exact, alpha, fit_details)
+        fit_details["fit_range"] = [ns[i] for i in idx]
         if np.isfinite(e[idx]).all():
             floor = _error_floor(np.asarray(ns, float)[idx], e[idx], None if exact else se * e[idx], alpha)
             last_local = float(np.diff(y[-2:])[0] / np.diff(x[-2:])[0])
@@ -868,6 +869,9 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         n_last=ns[idx[-1]] if idx else 0,
         zeta=zeta,
     )
+    if not finite or collapse:  # the means decide; a fit is only reported, after their reason
+        details["reason"] = decision.reason
+    details.update(fit_details)
     details.update(decision.notes)
     if decision.reason:
         details["reason"] = decision.reason
