@@ -6,11 +6,13 @@ import math
 import pytest
 
 from verify.checks import (
+    ConstantExtension,
     Decision,
     Exponent,
     FalseKnown,
     decide_grid,
     decide_lemma1,
+    decide_lemma1_constant,
     decide_lemma2,
     decide_lemma3,
     decide_variance_bound,
@@ -274,3 +276,34 @@ def test_decide_lemma2(inputs, verdict, reason, p_fail, notes):
         assert d.p_fail > 0.99
     if notes is not None:
         assert dict(d.notes) == notes
+
+
+# -------------------------------------------------------------------------- lemma 1 constant
+def ext(n2_mean, converged, levelled=False, kc1=1.0):
+    return ConstantExtension(kc1, 4096, n2_mean, converged, levelled)
+
+
+@pytest.mark.parametrize(
+    "limit_matches, extension, verdict, reason",
+    [
+        (True, None, "holds", None),
+        (False, None, "fails", None),
+        (None, None, "inconclusive", "fewer than 3 finite points to extrapolate"),
+        # the extended grid, when there is one, decides
+        (None, ext(1.04, True), "holds", None),
+        (None, ext(0.96, True), "holds", None),
+        (True, ext(1.06, True), "fails", "n^2 <zeta_hat> = 1.06 at n=4096 is not within 5% of k*C1"),
+        (None, ext(0.94, True, levelled=True), "fails", "not within 5% of k*C1"),  # converged: the 5% rule
+        (None, ext(1.04, True, levelled=True), "holds", None),
+        (True, ext(1.5, False, levelled=True, kc1=2.0), "fails", "levels off at 1.5 (within 1%"),
+        (False, ext(2.02, False, levelled=True, kc1=2.0), "inconclusive", "up to n=4096"),  # levelled at k C1
+        (True, ext(1.5, False), "inconclusive", "not within 10% of its first-order prediction up to n=4096"),
+    ],
+)
+def test_decide_lemma1_constant(limit_matches, extension, verdict, reason):
+    d = decide_lemma1_constant(limit_matches, extension)
+    assert d.verdict == verdict
+    if reason is None:
+        assert d.reason is None
+    else:
+        assert reason in d.reason

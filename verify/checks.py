@@ -406,6 +406,52 @@ def decide_lemma1(
     return Decision(verdict, reason, p_fail)
 
 
+@dataclass(frozen=True)
+class ConstantExtension:
+    """Lemma 1's constant on the Dirichlet grid continued past a case's last n (exact binomial-marginal
+    means), as far as ``n`` where ``n^2 <zeta_hat> = n2_mean``, to be compared with ``kc1 = k C1``.
+
+    ``converged``: ``<zeta_hat>`` came within 10% of its first-order prediction at two consecutive n;
+    ``levelled``: it did not, but ``n^2 <zeta_hat>`` changed by less than 1% over the last two
+    doublings, inside the asymptotic regime.
+    """
+
+    kc1: float
+    n: int
+    n2_mean: float
+    converged: bool
+    levelled: bool = False
+
+
+def decide_lemma1_constant(limit_matches: bool | None, extension: ConstantExtension | None = None) -> Decision:
+    """Lemma 1's constant: ``lim n^2 <zeta_hat> = k C1`` (Dirichlet learner).
+
+    With an ``extension`` (the case's grid ended before the pre-asymptotic regime did): ``holds``
+    when it converged with ``n^2 <zeta_hat>`` within 5% of ``k C1``, ``fails`` when it converged
+    outside, or levelled off outside; else ``inconclusive``. Without: ``limit_matches`` is
+    :func:`check_lemma1`'s ``details["constant"]["consistent_with_kC1"]`` (the limit extrapolated on
+    the grid is within its CI or 5% of ``k C1``): ``holds`` / ``fails``, ``inconclusive`` when None
+    (not extrapolated). ``p_fail`` is not used (1).
+    """
+    if extension is not None:
+        e = extension
+        within = abs(e.n2_mean - e.kc1) <= 0.05 * e.kc1
+        if e.converged:
+            if within:
+                return Decision("holds")
+            return Decision("fails", f"n^2 <zeta_hat> = {e.n2_mean:.4g} at n={e.n} is not within 5% of k*C1")
+        if e.levelled and not within:
+            return Decision(
+                "fails",
+                f"n^2 <zeta_hat> levels off at {e.n2_mean:.4g} (within 1% over the last two doublings, "
+                f"n={e.n}), not within 5% of k*C1 = {e.kc1:.4g}",
+            )
+        return Decision("inconclusive", f"<zeta_hat> is not within 10% of its first-order prediction up to n={e.n}")
+    if limit_matches is None:
+        return Decision("inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>")
+    return Decision("holds" if limit_matches else "fails")
+
+
 def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
     """Lemma 1: ``<zeta_hat> = O(1/n^2)``.
 

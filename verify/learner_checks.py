@@ -40,7 +40,7 @@ import numpy as np
 from zeta_theory._validation import short_repr
 
 from .cases import CLAIMS, Budget, Case, get_budget
-from .checks import PRIOR_N_FACTOR, asymptotic_n_min
+from .checks import PRIOR_N_FACTOR, ConstantExtension, asymptotic_n_min, decide_lemma1_constant
 from .report import format_number
 
 __all__ = [
@@ -606,11 +606,12 @@ def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
     return dict(statistic=res.statistic, bound=0.0, ci=res.ci, n=ns, text=text, method=method)
 
 
-def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
+def _extend_constant(case: Case, n_max: int = 2**21) -> ConstantExtension | None:
     """For a Dirichlet case whose grid ends before the asymptotic regime of Lemma 1's constant:
     continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
     ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
-    consecutive points, then compare ``n^2 <zeta_hat>`` with ``k C1`` (5%)."""
+    consecutive points (:func:`~verify.checks.decide_lemma1_constant` then compares ``n^2 <zeta_hat>``
+    with ``k C1``)."""
     from zeta_theory import asymptotics
 
     from .samplers import dirichlet_marginal
@@ -623,7 +624,7 @@ def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
     n = case.n[-1]
     close = 0
     hist = []
-    while n < n_max:
+    while n < n_max and close < 2:
         n *= 2
         mz = dirichlet_marginal(p, a, n, k).mean_zeta_hat
         if not math.isfinite(mz):
@@ -631,39 +632,17 @@ def _extend_constant(case: Case, n_max: int = 2**21) -> dict[str, Any] | None:
         pred = c1 * (1 / (n - k) - 1 / n)
         close = close + 1 if abs(mz / pred - 1) <= 0.10 else 0
         hist.append((n, n * n * mz))
-        if close >= 2:
-            last = hist[-1]
-            ok = abs(last[1] - kc1) <= 0.05 * kc1
-            return {
-                "verdict": "holds" if ok else "fails",
-                "n": last[0],
-                "n2_mean": last[1],
-                "reason": None if ok else f"n^2 <zeta_hat> = {last[1]:.4g} at n={last[0]} is not within 5% of k*C1",
-            }
     last = hist[-1]
+    if close >= 2:
+        return ConstantExtension(kc1, last[0], last[1], converged=True)
     # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
     # successor of tiny probability looks off the support below 5 / p_j), its limit is not k*C1
-    if (
+    levelled = (
         len(hist) >= 3
         and hist[-3][0] >= asymptotic_n_min(case)
         and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01
-        and abs(last[1] - kc1) > 0.05 * kc1
-    ):
-        return {
-            "verdict": "fails",
-            "n": last[0],
-            "n2_mean": last[1],
-            "reason": (
-                f"n^2 <zeta_hat> levels off at {last[1]:.4g} (within 1% over the last two doublings, "
-                f"n={last[0]}), not within 5% of k*C1 = {kc1:.4g}"
-            ),
-        }
-    return {
-        "verdict": "inconclusive",
-        "n": last[0],
-        "n2_mean": last[1],
-        "reason": f"<zeta_hat> is not within 10% of its first-order prediction up to n={last[0]}",
-    }
+    )
+    return ConstantExtension(kc1, last[0], last[1], converged=False, levelled=levelled)
 
 
 def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
@@ -691,26 +670,20 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
                 reason,
                 res,
             )
-        ok = const.get("consistent_with_kC1")
-        ext = None
-        if const.get("pre_asymptotic_ends_at_n") is None:
-            ext = _extend_constant(res.case)
+        ext = _extend_constant(res.case) if const.get("pre_asymptotic_ends_at_n") is None else None
+        decision = decide_lemma1_constant(const.get("consistent_with_kC1"), ext)
+        verdict, reason = decision.verdict, decision.reason
         if ext is not None:
-            verdict, reason = ext["verdict"], ext["reason"]
             s = dict(
                 s,
-                statistic=ext["n2_mean"],
-                ci=(ext["n2_mean"], ext["n2_mean"]),
-                n=[ext["n"]],
+                statistic=ext.n2_mean,
+                ci=(ext.n2_mean, ext.n2_mean),
+                n=[ext.n],
                 text=(
-                    f"n^2 <zeta_hat> = {_fmt(ext['n2_mean'])} at n={ext['n']} (grid extended with the exact "
+                    f"n^2 <zeta_hat> = {_fmt(ext.n2_mean)} at n={ext.n} (grid extended with the exact "
                     f"binomial marginals) vs bound k*C1 = {_fmt(const.get('kC1'))} (within 5%)"
                 ),
             )
-        elif ok is None:
-            verdict, reason = "inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>"
-        else:
-            verdict = "holds" if ok else "fails"
     else:
         verdict = res.verdict
         reason = res.details.get("reason")
