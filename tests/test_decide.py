@@ -16,6 +16,7 @@ from verify.checks import (
     decide_lemma2,
     decide_lemma3,
     decide_variance_bound,
+    limit_matches_kc1,
 )
 from verify.stats import Estimate
 
@@ -279,6 +280,23 @@ def test_decide_lemma2(inputs, verdict, reason, p_fail, notes):
 
 
 # -------------------------------------------------------------------------- lemma 1 constant
+@pytest.mark.parametrize(
+    "limit, half_width, kc1, matches",
+    [
+        (2.09, 0.01, 2.0, True),  # within 5%
+        (2.2, 0.01, 2.0, False),
+        (2.2, 0.25, 2.0, True),  # within its CI
+        (1.8, 0.25, 2.0, True),
+        (1.7, 0.25, 2.0, False),
+        (5e-13, 0.0, 0.0, True),  # k C1 = 0: within rounding
+        (1e-9, 0.0, 0.0, False),
+        (NAN, 0.1, 2.0, False),
+    ],
+)
+def test_limit_matches_kc1(limit, half_width, kc1, matches):
+    assert limit_matches_kc1(limit, half_width, kc1) is matches
+
+
 def ext(n2_mean, converged, levelled=False, kc1=1.0):
     return ConstantExtension(kc1, 4096, n2_mean, converged, levelled)
 

@@ -2,7 +2,9 @@
 
 In the spirit of scikit-learn's ``estimator_checks``: ``check_<claim>(case, *, budget, rng)`` can be
 called alone; :data:`CHECKS` maps claim names to them; :func:`run_checks` runs the claims of a case
-on one shared :class:`~verify.samplers.SampleCache`. Verdict rules (see each docstring):
+on one shared :class:`~verify.samplers.SampleCache`. A check gathers its numbers (samples, means,
+fits) and leaves the verdict to a pure ``decide_<claim>`` function of those numbers, which returns a
+:class:`Decision`. Verdict rules (see each docstring):
 
 * **exact** data (enumeration, or binomial marginals for the Dirichlet learner): the bound is
   compared directly (floating-point tolerance only): ``fails`` or ``holds``; ``inconclusive`` only
@@ -50,6 +52,10 @@ __all__ = [
     "RUN_CHECKS",
     "VERDICTS",
     "CheckResult",
+    "ConstantExtension",
+    "Decision",
+    "Exponent",
+    "FalseKnown",
     "apply_holm",
     "check_eq11",
     "check_eq12",
@@ -57,7 +63,14 @@ __all__ = [
     "check_lemma2",
     "check_lemma3",
     "check_lemma4",
+    "decide_grid",
+    "decide_lemma1",
+    "decide_lemma1_constant",
+    "decide_lemma2",
+    "decide_lemma3",
+    "decide_variance_bound",
     "holm_outcome",
+    "limit_matches_kc1",
     "run_checks",
 ]
 
@@ -429,9 +442,9 @@ def decide_lemma1_constant(limit_matches: bool | None, extension: ConstantExtens
     With an ``extension`` (the case's grid ended before the pre-asymptotic regime did): ``holds``
     when it converged with ``n^2 <zeta_hat>`` within 5% of ``k C1``, ``fails`` when it converged
     outside, or levelled off outside; else ``inconclusive``. Without: ``limit_matches`` is
-    :func:`check_lemma1`'s ``details["constant"]["consistent_with_kC1"]`` (the limit extrapolated on
-    the grid is within its CI or 5% of ``k C1``): ``holds`` / ``fails``, ``inconclusive`` when None
-    (not extrapolated). ``p_fail`` is not used (1).
+    :func:`check_lemma1`'s ``details["constant"]["consistent_with_kC1"]`` (:func:`limit_matches_kc1`
+    on the grid): ``holds`` / ``fails``, ``inconclusive`` when None (not extrapolated). ``p_fail`` is
+    not used (1).
     """
     if extension is not None:
         e = extension
@@ -450,6 +463,45 @@ def decide_lemma1_constant(limit_matches: bool | None, extension: ConstantExtens
     if limit_matches is None:
         return Decision("inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>")
     return Decision("holds" if limit_matches else "fails")
+
+
+def limit_matches_kc1(limit: float, half_width: float, kc1: float) -> bool:
+    """Lemma 1's constant on the case's grid: the extrapolated ``lim n^2 <zeta_hat>`` (``limit``, its
+    CI ``limit +- half_width``) is within its CI or 5% of ``kc1 = k C1`` (and within 1e-12 always)."""
+    return bool(abs(limit - kc1) <= max(half_width, 0.05 * abs(kc1), 1e-12))
+
+
+def _constant_details(ns, curve, rng_idx, alpha: float, c1: float, kc1: float) -> dict[str, Any]:
+    """``details["constant"]`` of :func:`check_lemma1` (Dirichlet learner): where the pre-asymptotic
+    regime ends, ``n^2 <zeta_hat>`` at the largest n, and its limit extrapolated linearly in 1/n
+    (on the asymptotic range, else the last 3 points) against ``k C1``."""
+    const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
+    end = None
+    for i in range(len(ns)):
+        if all(
+            abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
+            if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"])
+            else False
+            for j in range(i, len(ns))
+        ):
+            end = ns[i]
+            break
+    const["pre_asymptotic_ends_at_n"] = end
+    const["n2_mean_at_largest_n"] = curve[-1]["n2_mean"]
+    const["ratio_to_kC1_at_largest_n"] = curve[-1]["n2_mean"] / kc1 if kc1 else math.nan
+    idx = rng_idx if len(rng_idx) >= 3 else list(range(max(0, len(ns) - 3), len(ns)))
+    xs = 1 / np.asarray(ns, float)[idx]
+    ys = np.array([curve[i]["n2_mean"] for i in idx])
+    if np.isfinite(ys).all() and len(idx) >= 3:
+        import statsmodels.api as sm
+
+        res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
+        b0, s0 = float(res.params[0]), float(res.bse[0])
+        half = sps.t.ppf(1 - alpha, len(idx) - 2) * s0
+        const["limit_estimate"] = b0
+        const["limit_ci"] = [b0 - half, b0 + half]
+        const["consistent_with_kC1"] = limit_matches_kc1(b0, half, kc1)
+    return const
 
 
 def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -547,34 +599,7 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     elif verdict == "holds":  # <zeta_hat> is zero
         statistic, ci = -math.inf, (-math.inf, -math.inf)
     if dirichlet:
-        const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
-        end = None
-        for i in range(len(ns)):
-            if all(
-                abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
-                if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"])
-                else False
-                for j in range(i, len(ns))
-            ):
-                end = ns[i]
-                break
-        const["pre_asymptotic_ends_at_n"] = end
-        const["n2_mean_at_largest_n"] = curve[-1]["n2_mean"]
-        const["ratio_to_kC1_at_largest_n"] = curve[-1]["n2_mean"] / kc1 if kc1 else math.nan
-        idx = rng_idx if len(rng_idx) >= 3 else list(range(max(0, len(ns) - 3), len(ns)))
-        xs = 1 / np.asarray(ns, float)[idx]
-        ys = np.array([curve[i]["n2_mean"] for i in idx])
-        if np.isfinite(ys).all() and len(idx) >= 3:
-            import statsmodels.api as sm
-
-            res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
-            b0, s0 = float(res.params[0]), float(res.bse[0])
-            q = sps.t.ppf(1 - alpha, len(idx) - 2)
-            const["limit_estimate"] = b0
-            const["limit_ci"] = [b0 - q * s0, b0 + q * s0]
-            tol = max(q * s0, 0.05 * abs(kc1), 1e-12)
-            const["consistent_with_kC1"] = bool(abs(b0 - kc1) <= tol)
-        details["constant"] = const
+        details["constant"] = _constant_details(ns, curve, rng_idx, alpha, c1, kc1)
     else:
         details["constant"] = {
             "status": "not applicable",
