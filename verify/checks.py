@@ -610,7 +610,7 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         if dirichlet
         else (details.get("asymptotic_range") or [None])[0]
     )
-    return CheckResult("lemma1", case, verdict, statistic, tuple(ci), details, counter, p_fail)
+    return CheckResult("lemma1", case, verdict, statistic, ci, details, counter, p_fail)
 
 
 # --------------------------------------------------------------------------------- eqs 11, 12
@@ -693,7 +693,7 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
         counter = _case_point(case, n=case.n[j], ratio=ests[j].value, method=rows[j]["method"])
     # tightness: ratio at the largest n
     details["ratio_at_largest_n"] = rows[-1]["ratio"]
-    return CheckResult(claim, case, decision.verdict, float(statistic), tuple(ci), details, counter, decision.p_fail)
+    return CheckResult(claim, case, decision.verdict, float(statistic), ci, details, counter, decision.p_fail)
 
 
 def check_eq11(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -962,7 +962,7 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             case, n=[ns[i] for i in idx], error_exponent=statistic, mean_l1_error_at_largest_n=float(e[-1])
         )
     details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]
-    return CheckResult("lemma2", case, decision.verdict, float(statistic), tuple(ci), details, counter, decision.p_fail)
+    return CheckResult("lemma2", case, decision.verdict, float(statistic), ci, details, counter, decision.p_fail)
 
 
 # ------------------------------------------------------------------------------------ lemma 3
