@@ -112,6 +112,11 @@ def fk_mc(low, high, total=1000, delta=0.05, undefined=False):
         ([fk_mc(50, 55)], "inconclusive"),
         # "holds" reads the count at the upper bound of eps*: 10 false-known there would hold, 45 do not
         ([fk_mc(10, 45)], "inconclusive"),
+        # ... and "fails" the count at its lower bound: 55 false-known there are not significant, 80 would be
+        ([fk_mc(55, 80)], "inconclusive"),
+        # an undefined point never counts as a violation, whatever its numbers
+        ([FalseKnown(0.3, 0.05, True, undefined=True)], "inconclusive"),
+        ([fk_mc(80, 85, undefined=True)], "inconclusive"),
         ([fk_mc(80, 85), fk_mc(0, 0, undefined=True)], "fails"),
         ([fk_mc(10, 12), fk_mc(0, 0, undefined=True)], "inconclusive"),
     ],
@@ -152,6 +157,7 @@ SLOW_EXT = Exponent(-1.87, (-1.9, -1.84), 0.01, 5)  # lower end above -2 + 0.05
         (l1(fit=slope(-1.6, -1.4), extrapolated=SLOW_EXT), "fails", None, None),  # the model cannot clear it
         (l1(fit=slope(-2.1, -1.9)), "holds", None, None),
         (l1(fit=slope(-2.1, -1.9), extrapolated=Exponent(-2.0, (-2.05, -1.96))), "holds", None, None),
+        (l1(fit=slope(-2.1, -1.9), extrapolated=Exponent(-1.93, (-1.97, -1.9))), "holds", None, None),  # CI across
         (l1(fit=slope(-2.1, -1.9), extrapolated=SLOW_EXT), "inconclusive", "extrapolated to n -> infinity", None),
         (l1(fit=slope(-2.1, -1.9), extrapolated=Exponent(INF, (INF, INF))), "holds", None, None),  # not finite
         (l1(fit=slope(-1.9, -1.6)), "inconclusive", "straddles -1.75", None),
@@ -310,6 +316,7 @@ def ext(n2_mean, converged, levelled=False, kc1=1.0):
         # the extended grid, when there is one, decides
         (None, ext(1.04, True), "holds", None),
         (None, ext(0.96, True), "holds", None),
+        (None, ext(21.0, True, kc1=20.0), "holds", None),  # 5% exactly is within
         (True, ext(1.06, True), "fails", "n^2 <zeta_hat> = 1.06 at n=4096 is not within 5% of k*C1"),
         (None, ext(0.94, True, levelled=True), "fails", "not within 5% of k*C1"),  # converged: the 5% rule
         (None, ext(1.04, True, levelled=True), "holds", None),
