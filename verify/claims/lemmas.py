@@ -1,8 +1,10 @@
 """The claim checks: one small function per claim of the paper, each returning a :class:`CheckResult`.
 
 In the spirit of scikit-learn's ``estimator_checks``: ``check_<claim>(case, *, budget, rng)`` can be
-called alone; the claim registry (:mod:`verify.claims.registry`) maps claim names to them; :func:`run_checks` runs the claims of a case
-on one shared :class:`~verify.samplers.SampleCache`. Verdict rules (see each docstring):
+called alone; the claim registry (:mod:`verify.claims.registry`) maps claim names to them; :func:`run_checks` runs
+the claims of a case on one shared :class:`~verify.samplers.SampleCache`. A check gathers its numbers (samples,
+means, fits) and leaves the verdict to a pure ``decide_<claim>`` function of those numbers, which returns a
+:class:`Decision`. Verdict rules (see each docstring):
 
 * **exact** data (enumeration, or binomial marginals for the Dirichlet learner): the bound is
   compared directly (floating-point tolerance only): ``fails`` or ``holds``; ``inconclusive`` only
@@ -17,7 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,10 +28,12 @@ from scipy import stats as sps
 
 from verify.cases import Budget, Case, get_budget
 from verify.claims.registry import get_claim
+from verify.reporting.numbers import format_number
 from verify.samplers import SampleCache, control_variate_mean
 from verify.stats import (
     REL_TOL,
     Estimate,
+    Fit,
     binom_p_greater,
     clopper_pearson,
     holm,
@@ -49,13 +53,24 @@ __all__ = [
     "LEMMA2_MIN_DECAY",
     "VERDICTS",
     "CheckResult",
+    "ConstantExtension",
+    "Decision",
+    "Exponent",
+    "FalseKnown",
     "apply_holm",
     "check_eq11",
     "check_eq12",
     "check_lemma1",
     "check_lemma2",
     "check_lemma3",
+    "decide_grid",
+    "decide_lemma1",
+    "decide_lemma1_constant",
+    "decide_lemma2",
+    "decide_lemma3",
+    "decide_variance_bound",
     "holm_outcome",
+    "limit_matches_kc1",
     "run_checks",
 ]
 
@@ -170,24 +185,62 @@ def _case_point(case: Case, **extra) -> dict[str, Any]:
     return d
 
 
-def _grid_verdict(ests: list[Estimate], bound: float, alpha: float):
-    """Holm over grid points for "value > bound"; holds if all Bonferroni upper bounds < bound.
+@dataclass(frozen=True)
+class Decision:
+    """A verdict reached from plain numbers by one of the ``decide_*`` functions (the checks gather
+    the numbers, these functions hold the verdict rules).
 
-    Returns (verdict, p_fail, per-point adjusted p, reject mask, undefined mask).
+    Attributes
+    ----------
+    verdict : str
+        ``"holds"``, ``"fails"`` or ``"inconclusive"``.
+    reason : str or None
+        Why, when there is more to say than the verdict (a check's ``details["reason"]``).
+    p_fail : float
+        p-value of "the claim is violated": 0 or 1 on exact data, 1 where the rule runs no test.
+    adjusted : tuple of float
+        Grid rules (:func:`decide_grid`): each point's Holm-adjusted p-value; else empty.
+    rejected : tuple of bool
+        Grid rules: whether each point's violation is significant after Holm; else empty.
+    notes : dict
+        Numbers the rule weighed beyond its main inputs, for the check's ``details`` (Lemma 2: the
+        error floor when the error decays, the exponent of ``|<zeta_hat>|`` when it does not).
     """
-    undefined = np.array([not math.isfinite(e.value) and e.value != math.inf for e in ests])
-    pv = [p_greater(e, bound) if not u else 1.0 for e, u in zip(ests, undefined)]
-    reject, adj = holm(pv, alpha)
-    m = max(1, len(ests))
+
+    verdict: str
+    reason: str | None = None
+    p_fail: float = 1.0
+    adjusted: tuple[float, ...] = ()
+    rejected: tuple[bool, ...] = ()
+    notes: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict={self.verdict!r} must be one of {VERDICTS}")
+
+
+def decide_grid(
+    p_values: Sequence[float], upper_ok: Sequence[bool], undefined: Sequence[bool], alpha: float
+) -> Decision:
+    """The grid rule of the module docstring, shared by eqs. 11-12 and Lemma 3.
+
+    One test per grid point: ``p_values`` of "the bound is violated there", ``upper_ok`` whether its
+    (Bonferroni) upper confidence bound is inside the bound (exact: the value itself), ``undefined``
+    whether the quantity does not exist there. ``fails`` when Holm at level ``alpha`` rejects some
+    point; else ``inconclusive`` when some point is undefined; ``holds`` when every upper bound is
+    inside; else ``inconclusive``. ``p_fail`` is the smallest adjusted p-value (1 for an empty grid).
+    """
+    reject, adj = holm(p_values, alpha)
     if reject.any():
         verdict = "fails"
-    elif undefined.any():
+    elif any(undefined):
         verdict = "inconclusive"
-    elif all(e.upper(alpha / m) < bound or (e.exact and e.value <= bound + REL_TOL * max(1, abs(bound))) for e in ests):
+    elif all(upper_ok):
         verdict = "holds"
     else:
         verdict = "inconclusive"
-    return verdict, float(np.min(adj)) if len(adj) else 1.0, adj, reject, undefined
+    p_fail = float(np.min(adj)) if len(adj) else 1.0
+    return Decision(verdict, None, p_fail, tuple(float(a) for a in adj), tuple(bool(r) for r in reject))
 
 
 # ------------------------------------------------------------------------------------ lemma 1
@@ -276,29 +329,181 @@ def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     return tail[i0:], signs, changes
 
 
-def _exponent_fit(x, y, se, exact: bool, alpha: float, details: dict):
-    """The log-log WLS fit, its exponent and the exponent's interval. Exact values have no
-    sampling error: the interval is then the range of the local exponents between neighbours."""
+@dataclass(frozen=True)
+class Exponent:
+    """A fitted power-law exponent (the slope of a log-log fit).
+
+    ``ci`` is the fit's interval, or on exact values the range of the local exponents between
+    neighbours; ``se`` the fit's standard error; ``n_points`` the points fitted; ``exact`` whether the
+    values had no sampling error.
+    """
+
+    value: float
+    ci: tuple[float, float]
+    se: float = math.nan
+    n_points: int = 0
+    exact: bool = False
+
+
+def _exponent_fit(x, y, se, exact: bool, alpha: float, details: dict) -> tuple[Fit, Exponent]:
+    """The log-log WLS fit and its exponent. Exact values have no sampling error: the exponent's
+    interval is then the range of the local exponents between neighbours."""
     fit = wls_fit(x, y, se, level=1 - 2 * alpha)
     if exact:
         local = np.diff(y) / np.diff(x)
         details["ci_kind"] = "range of local exponents (exact values)"
-        return fit, fit.slope, (float(local.min()), float(local.max()))
-    details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
-    return fit, fit.slope, fit.ci
+        ci = (float(local.min()), float(local.max()))
+    else:
+        details["ci_kind"] = f"WLS {100 * (1 - 2 * alpha):g}% CI"
+        ci = fit.ci
+    return fit, Exponent(fit.slope, ci, fit.se, fit.n_points, exact)
 
 
-def _zeta_decays(x, m, estimates, exact: bool, alpha: float, details: dict) -> bool:
-    """Whether ``|<zeta_hat>|`` decays along the fit range (Lemma 2's premise is approached): the
-    upper end of its log-log exponent's interval is below 0 (exact values: every local exponent is
-    negative). ``m`` is finite. Recorded in ``details["zeta_exponent"]``/``["zeta_exponent_ci"]``."""
-    if (m <= 0).any():
-        return True  # |<zeta_hat>| reaches 0 on the range
-    se = None if exact else np.array([max(est.se, 1e-300) for est in estimates]) / m
-    sub: dict = {}
-    _, slope, ci = _exponent_fit(x, np.log(m), se, exact, alpha, sub)
-    details["zeta_exponent"], details["zeta_exponent_ci"] = float(slope), [float(ci[0]), float(ci[1])]
-    return bool(ci[1] < 0)
+def decide_lemma1(
+    *,
+    n_points: int,
+    n_finite: int,
+    zero: bool,
+    n_in_range: int,
+    n_min: float,
+    fit: Exponent | None = None,
+    extrapolated: Exponent | None = None,
+) -> Decision:
+    """Lemma 1's rate rule (:func:`check_lemma1`), in this order.
+
+    ``inconclusive`` when ``<zeta_hat>`` is finite at fewer than 3 of the ``n_points`` grid points
+    and not at all of them; ``holds`` when it is ``zero`` (exactly, at every point); ``inconclusive``
+    when there is no ``fit`` (``n_in_range`` < 3 points in the asymptotic range, n >= ``n_min``).
+    Then, with ``thr = -2 + LEMMA1_SLOPE_TOL``: ``fails`` when the exponent's interval lies above
+    ``thr``; ``holds`` when it lies below, unless the ``extrapolated`` exponent (n -> infinity, from a
+    fit with a 1/n term) has its interval above ``-2 + LEMMA1_EXTRAP_TOL`` (a model, so it can
+    withhold "holds" but not establish "fails"); else ``inconclusive``. ``p_fail``: 0/1 on exact
+    values, else the one-sided t-test of "exponent > thr" (1 before a fit).
+    """
+    if n_finite < n_points and n_finite < 3:
+        return Decision(
+            "inconclusive", "<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)"
+        )
+    if zero:
+        return Decision("holds", "<zeta_hat> is identically zero on the grid")
+    if fit is None:
+        return Decision(
+            "inconclusive",
+            f"the grid does not reach the asymptotic regime: {n_in_range} point(s) with "
+            f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
+            "after the last sign change and with a stable exponent (need 3)",
+        )
+    thr = -2 + LEMMA1_SLOPE_TOL
+    thr_ext = -2 + LEMMA1_EXTRAP_TOL
+    ext = extrapolated
+    reason = None
+    if fit.ci[0] > thr:
+        verdict = "fails"
+    elif fit.ci[1] < thr and ext is not None and math.isfinite(ext.value) and ext.ci[0] > thr_ext:
+        verdict = "inconclusive"
+        reason = (
+            f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.value:.3f} "
+            f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
+            "slower than n^-2"
+        )
+    elif fit.ci[1] < thr:
+        verdict = "holds"
+    else:
+        verdict, reason = "inconclusive", f"the exponent's CI {fit.ci} straddles {thr}"
+    if fit.exact:
+        p_fail = 0.0 if verdict == "fails" else 1.0
+    elif fit.se > 0:
+        p_fail = float(sps.t.sf((fit.value - thr) / fit.se, max(fit.n_points - 2, 1)))
+    else:
+        p_fail = float(fit.value <= thr)
+    return Decision(verdict, reason, p_fail)
+
+
+@dataclass(frozen=True)
+class ConstantExtension:
+    """Lemma 1's constant on the Dirichlet grid continued past a case's last n (exact binomial-marginal
+    means), as far as ``n`` where ``n^2 <zeta_hat> = n2_mean``, to be compared with ``kc1 = k C1``.
+
+    ``converged``: ``<zeta_hat>`` came within 10% of its first-order prediction at two consecutive n;
+    ``levelled``: it did not, but ``n^2 <zeta_hat>`` changed by less than 1% over the last two
+    doublings, inside the asymptotic regime.
+    """
+
+    kc1: float
+    n: int
+    n2_mean: float
+    converged: bool
+    levelled: bool = False
+
+
+def decide_lemma1_constant(limit_matches: bool | None, extension: ConstantExtension | None = None) -> Decision:
+    """Lemma 1's constant: ``lim n^2 <zeta_hat> = k C1`` (Dirichlet learner).
+
+    With an ``extension`` (the case's grid ended before the pre-asymptotic regime did): ``holds``
+    when it converged with ``n^2 <zeta_hat>`` within 5% of ``k C1``, ``fails`` when it converged
+    outside, or levelled off outside; else ``inconclusive``. Without: ``limit_matches`` is
+    :func:`check_lemma1`'s ``details["constant"]["consistent_with_kC1"]`` (:func:`limit_matches_kc1`
+    on the grid): ``holds`` / ``fails``, ``inconclusive`` when None (not extrapolated). ``p_fail`` is
+    not used (1).
+    """
+    if extension is not None:
+        e = extension
+        within = abs(e.n2_mean - e.kc1) <= 0.05 * e.kc1
+        if e.converged:
+            if within:
+                return Decision("holds")
+            return Decision(
+                "fails", f"n^2 <zeta_hat> = {format_number(e.n2_mean, 4)} at n={e.n} is not within 5% of k*C1"
+            )
+        if e.levelled and not within:
+            return Decision(
+                "fails",
+                f"n^2 <zeta_hat> levels off at {format_number(e.n2_mean, 4)} (within 1% over the last two "
+                f"doublings, n={e.n}), not within 5% of k*C1 = {format_number(e.kc1, 4)}",
+            )
+        return Decision("inconclusive", f"<zeta_hat> is not within 10% of its first-order prediction up to n={e.n}")
+    if limit_matches is None:
+        return Decision("inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>")
+    return Decision("holds" if limit_matches else "fails")
+
+
+def limit_matches_kc1(limit: float, half_width: float, kc1: float) -> bool:
+    """Lemma 1's constant on the case's grid: the extrapolated ``lim n^2 <zeta_hat>`` (``limit``, its
+    CI ``limit +- half_width``) is within its CI or 5% of ``kc1 = k C1`` (and within 1e-12 always)."""
+    return bool(abs(limit - kc1) <= max(half_width, 0.05 * abs(kc1), 1e-12))
+
+
+def _constant_details(ns, curve, rng_idx, alpha: float, c1: float, kc1: float) -> dict[str, Any]:
+    """``details["constant"]`` of :func:`check_lemma1` (Dirichlet learner): where the pre-asymptotic
+    regime ends, ``n^2 <zeta_hat>`` at the largest n, and its limit extrapolated linearly in 1/n
+    (on the asymptotic range, else the last 3 points) against ``k C1``."""
+    const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
+    end = None
+    for i in range(len(ns)):
+        if all(
+            abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
+            if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"])
+            else False
+            for j in range(i, len(ns))
+        ):
+            end = ns[i]
+            break
+    const["pre_asymptotic_ends_at_n"] = end
+    const["n2_mean_at_largest_n"] = curve[-1]["n2_mean"]
+    const["ratio_to_kC1_at_largest_n"] = curve[-1]["n2_mean"] / kc1 if kc1 else math.nan
+    idx = rng_idx if len(rng_idx) >= 3 else list(range(max(0, len(ns) - 3), len(ns)))
+    xs = 1 / np.asarray(ns, float)[idx]
+    ys = np.array([curve[i]["n2_mean"] for i in idx])
+    if np.isfinite(ys).all() and len(idx) >= 3:
+        import statsmodels.api as sm
+
+        res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
+        b0, s0 = float(res.params[0]), float(res.bse[0])
+        half = sps.t.ppf(1 - alpha, len(idx) - 2) * s0
+        const["limit_estimate"] = b0
+        const["limit_ci"] = [b0 - half, b0 + half]
+        const["consistent_with_kC1"] = limit_matches_kc1(b0, half, kc1)
+    return const
 
 
 def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -356,87 +561,47 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         "asymptotic_n_min": n_min,
     }
     finite = [e for e in ests if math.isfinite(e.value)]
-    zero_everywhere = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
-    statistic, ci, verdict, p_fail = math.nan, (math.nan, math.nan), "inconclusive", 1.0
-    counter = None
-    if len(finite) < len(ests) and len(finite) < 3:
-        details["reason"] = "<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)"
-    elif zero_everywhere:
-        statistic, ci, verdict, p_fail = -math.inf, (-math.inf, -math.inf), "holds", 1.0
-        details["reason"] = "<zeta_hat> is identically zero on the grid"
-    elif len(rng_idx) < 3:
-        details["reason"] = (
-            f"the grid does not reach the asymptotic regime: {len(rng_idx)} point(s) with "
-            f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
-            "after the last sign change and with a stable exponent (need 3)"
-        )
-    else:
+    zero = all(s == 0 and e.exact for s, e in zip(signs, ests)) and len(finite) == len(ests)
+    exponent = extrapolated = None
+    intercept = math.nan
+    if len(rng_idx) >= 3:  # the range holds finite, non-zero values only
         x = np.log(np.asarray(ns, float)[rng_idx])
         y = np.log(np.abs([ests[i].value for i in rng_idx]))
         exact = all(ests[i].exact for i in rng_idx)
         se = None if exact else np.array([max(ests[i].se, 1e-300) / abs(ests[i].value) for i in rng_idx])
-        fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
-        thr = -2 + LEMMA1_SLOPE_TOL
+        fit, exponent = _exponent_fit(x, y, se, exact, alpha, details)
+        intercept = fit.params[0] if fit.params else math.nan
         # the exponent at n -> infinity: log|<zeta_hat>| = a + b log n + c / n (needs 4 points); a
         # decay like n^-1.9 has flat local exponents that the plain fit's tolerance would accept
-        ext = wls_fit(x, y, se, extra=1.0 / np.exp(x), level=1 - 2 * alpha) if len(rng_idx) >= 4 else None
-        thr_ext = -2 + LEMMA1_EXTRAP_TOL
-        slow_ext = ext is not None and math.isfinite(ext.slope) and ext.ci[0] > thr_ext
-        if ext is not None:
+        if len(rng_idx) >= 4:
+            ext = wls_fit(x, y, se, extra=1.0 / np.exp(x), level=1 - 2 * alpha)
+            extrapolated = Exponent(ext.slope, ext.ci, ext.se, ext.n_points, exact)
             details["extrapolated_exponent"], details["extrapolated_exponent_ci"] = ext.slope, list(ext.ci)
             details["extrapolated_tolerance"] = LEMMA1_EXTRAP_TOL
-        if ci[0] > thr:
-            verdict = "fails"
-            counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=fit.slope)
-        elif ci[1] < thr and slow_ext:
-            # the extrapolation is a model (corrections in powers of 1/n; some estimators have n^-1/2):
-            # it can withhold "holds" but not establish "fails"
-            details["reason"] = (
-                f"the exponent extrapolated to n -> infinity (fit with a 1/n term), {ext.slope:.3f} "
-                f"(CI [{ext.ci[0]:.3f}, {ext.ci[1]:.3f}]), lies above {thr_ext}: the decay may be "
-                "slower than n^-2"
-            )
-        elif ci[1] < thr:
-            verdict = "holds"
-        else:
-            details["reason"] = f"the exponent's CI {ci} straddles {thr}"
-        if exact:
-            p_fail = 0.0 if verdict == "fails" else 1.0
-        else:
-            dof = max(fit.n_points - 2, 1)
-            p_fail = float(sps.t.sf((fit.slope - thr) / fit.se, dof)) if fit.se > 0 else float(fit.slope <= thr)
+    decision = decide_lemma1(
+        n_points=len(ests),
+        n_finite=len(finite),
+        zero=zero,
+        n_in_range=len(rng_idx),
+        n_min=n_min,
+        fit=exponent,
+        extrapolated=extrapolated,
+    )
+    verdict, p_fail, counter = decision.verdict, decision.p_fail, None
+    if decision.reason:
+        details["reason"] = decision.reason
+    statistic, ci = math.nan, (math.nan, math.nan)
+    if exponent is not None:
+        statistic, ci = exponent.value, exponent.ci
+        if verdict == "fails":
+            counter = _case_point(case, n=[ns[i] for i in rng_idx], fitted_exponent=exponent.value)
         details["asymptotic_range"] = [ns[i] for i in rng_idx]
-        details["fit_points"] = fit.n_points
-        details["fit_intercept"] = fit.params[0] if fit.params else math.nan
+        details["fit_points"] = exponent.n_points
+        details["fit_intercept"] = intercept
+    elif verdict == "holds":  # <zeta_hat> is zero
+        statistic, ci = -math.inf, (-math.inf, -math.inf)
     if dirichlet:
-        const: dict[str, Any] = {"status": "applicable", "C1": c1, "kC1": kc1}
-        end = None
-        for i in range(len(ns)):
-            if all(
-                abs(curve[j]["mean_zeta_hat"] / curve[j]["predicted_first_order"] - 1) <= 0.10
-                if curve[j]["predicted_first_order"] != 0 and math.isfinite(curve[j]["mean_zeta_hat"])
-                else False
-                for j in range(i, len(ns))
-            ):
-                end = ns[i]
-                break
-        const["pre_asymptotic_ends_at_n"] = end
-        const["n2_mean_at_largest_n"] = curve[-1]["n2_mean"]
-        const["ratio_to_kC1_at_largest_n"] = curve[-1]["n2_mean"] / kc1 if kc1 else math.nan
-        idx = rng_idx if len(rng_idx) >= 3 else list(range(max(0, len(ns) - 3), len(ns)))
-        xs = 1 / np.asarray(ns, float)[idx]
-        ys = np.array([curve[i]["n2_mean"] for i in idx])
-        if np.isfinite(ys).all() and len(idx) >= 3:
-            import statsmodels.api as sm
-
-            res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
-            b0, s0 = float(res.params[0]), float(res.bse[0])
-            q = sps.t.ppf(1 - alpha, len(idx) - 2)
-            const["limit_estimate"] = b0
-            const["limit_ci"] = [b0 - q * s0, b0 + q * s0]
-            tol = max(q * s0, 0.05 * abs(kc1), 1e-12)
-            const["consistent_with_kC1"] = bool(abs(b0 - kc1) <= tol)
-        details["constant"] = const
+        details["constant"] = _constant_details(ns, curve, rng_idx, alpha, c1, kc1)
     else:
         details["constant"] = {
             "status": "not applicable",
@@ -447,10 +612,32 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         if dirichlet
         else (details.get("asymptotic_range") or [None])[0]
     )
-    return CheckResult("lemma1", case, verdict, statistic, tuple(ci), details, counter, p_fail)
+    return CheckResult("lemma1", case, verdict, statistic, ci, details, counter, p_fail)
 
 
 # --------------------------------------------------------------------------------- eqs 11, 12
+def decide_variance_bound(ratios: Sequence[Estimate], ns: Sequence[int], alpha: float) -> Decision:
+    """Eqs. 11 and 12: the grid rule (:func:`decide_grid`) for ``ratio <= 1`` at every n.
+
+    ``ratios``: ``Var / (factor <nu>)`` per n of ``ns``. A ratio that is nan (or -inf) is undefined;
+    ``+inf`` (a variance over a mean of exactly 0) is a violation when it has no uncertainty. A point
+    is inside the bound when its one-sided upper bound at level ``1 - alpha / len(ratios)`` is
+    below 1, or, exact, when it is at most 1 up to floating point.
+    """
+    m = max(1, len(ratios))
+    undefined = [not math.isfinite(r.value) and r.value != math.inf for r in ratios]
+    p_values = [1.0 if u else p_greater(r, 1.0) for r, u in zip(ratios, undefined)]
+    upper_ok = [r.upper(alpha / m) < 1.0 or (r.exact and r.value <= 1.0 + REL_TOL) for r in ratios]
+    d = decide_grid(p_values, upper_ok, undefined, alpha)
+    if d.verdict != "inconclusive":
+        return d
+    if any(undefined):
+        reason = "ratio undefined at n=" + ",".join(str(n) for n, u in zip(ns, undefined) if u)
+    else:
+        reason = "some upper confidence bound reaches 1 without a significant violation"
+    return dataclasses.replace(d, reason=reason)
+
+
 def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) -> CheckResult:
     alpha = budget.alpha
     factor = 1.0 if claim == "eq11" else 2.0
@@ -485,34 +672,30 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
                 "share_ci_high": sh_hi,
             }
         )
-    verdict, p_fail, adj, reject, undefined = _grid_verdict(ests, 1.0, alpha)
-    for row, a in zip(rows, adj):
-        row["p_adjusted"] = float(a)
-    finite = [i for i, e in enumerate(ests) if math.isfinite(e.value) or e.value == math.inf]
+    decision = decide_variance_bound(ests, case.n, alpha)
+    for row, a in zip(rows, decision.adjusted):
+        row["p_adjusted"] = a
     details: dict[str, Any] = {
         "method": _methods(rows),
         "bound": f"Var {'CV' if claim == 'eq11' else 'zeta_hat'} <= {factor:g} <nu>",
         "curves": {claim: rows},
     }
-    counter = None
+    # the largest ratio (+inf counts); when every ratio is undefined the decision says where
+    finite = [i for i, e in enumerate(ests) if math.isfinite(e.value) or e.value == math.inf]
+    statistic, ci = math.nan, (math.nan, math.nan)
     if finite:
         i = max(finite, key=lambda j: ests[j].value)
-        statistic = ests[i].value
-        ci = ests[i].ci(1 - 2 * alpha)
+        statistic, ci = ests[i].value, ests[i].ci(1 - 2 * alpha)
         details["argmax_n"] = case.n[i]
-    else:
-        statistic, ci = math.nan, (math.nan, math.nan)
-        details["reason"] = "the moments are not finite (infinite LOO losses with positive probability)"
-    if verdict == "fails":
-        j = int(np.flatnonzero(reject)[0])
+    if decision.reason:
+        details["reason"] = decision.reason
+    counter = None
+    if decision.verdict == "fails":
+        j = decision.rejected.index(True)
         counter = _case_point(case, n=case.n[j], ratio=ests[j].value, method=rows[j]["method"])
-    elif verdict == "inconclusive" and undefined.any():
-        details["reason"] = "ratio undefined at n=" + ",".join(str(case.n[i]) for i in np.flatnonzero(undefined))
-    elif verdict == "inconclusive":
-        details["reason"] = "some upper confidence bound reaches 1 without a significant violation"
     # tightness: ratio at the largest n
     details["ratio_at_largest_n"] = rows[-1]["ratio"]
-    return CheckResult(claim, case, verdict, float(statistic), tuple(ci), details, counter, p_fail)
+    return CheckResult(claim, case, decision.verdict, float(statistic), ci, details, counter, decision.p_fail)
 
 
 def check_eq11(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -546,6 +729,123 @@ def _error_floor(n, e, se, alpha):
         return None
     fit = wls_fit(n**-0.5, e, se, extra=1.0 / n, level=1 - 2 * alpha, coef=0)
     return (fit.slope, fit.ci) if math.isfinite(fit.slope) and math.isfinite(fit.se) else None
+
+
+def _zeta_exponent(x, m, estimates, exact: bool, alpha: float) -> Exponent | None:
+    """The log-log exponent of ``|<zeta_hat>|`` (values ``m``) on the fit range, or None when it
+    reaches 0 there (or is not finite)."""
+    if not np.isfinite(m).all() or (m <= 0).any():
+        return None
+    se = None if exact else np.array([max(est.se, 1e-300) for est in estimates]) / m
+    return _exponent_fit(x, np.log(m), se, exact, alpha, {})[1]
+
+
+def decide_lemma2(
+    *,
+    zero_error: bool,
+    finite: bool,
+    collapsed: bool,
+    upper_errors: Sequence[float],
+    n_min: float,
+    fit: Exponent | None = None,
+    floor: tuple[float, tuple[float, float]] | None = None,
+    last_local: float = math.nan,
+    n_last: int = 0,
+    zeta: Exponent | None = None,
+) -> Decision:
+    """Lemma 2's rule (:func:`check_lemma2`).
+
+    Inputs: ``zero_error``, the model error is 0 (below 1e-15) at every n; ``finite``, the means of
+    the error and of ``<zeta_hat>`` are finite at every n; ``collapsed``, some exact ``<zeta_hat>``
+    is 0 while the error is positive; ``upper_errors``, the error on the upper grid (n >= ``n_min``);
+    ``fit``, the error's exponent there (None unless the error is positive at 3 or more points of it);
+    ``floor``, ``(e_inf, CI)`` of the fit ``e_n = e_inf + C n^-1/2 + D/n``; ``last_local``, the error's
+    last local exponent; ``n_last``, the last n; ``zeta``, the exponent of ``|<zeta_hat>|`` on the
+    range (None when it reaches 0 there).
+
+    In this order: ``holds`` for a zero error; ``inconclusive`` when the means are not finite and
+    ``fails`` (``p_fail`` 0) for a collapsed certificate (eps' = 0), both kept over a fit, which is
+    only reported. With the fit, ``thr = -LEMMA2_MIN_DECAY``: an interval below ``thr`` (the error
+    decays) ``holds`` unless a floor with CI above 0 carries more than ``LEMMA2_FLOOR_SHARE`` of the
+    last error while the last local exponent is above ``2 thr`` (``inconclusive``, the learner may
+    not be consistent); an interval above ``thr`` ``fails`` when ``|<zeta_hat>|`` decays (its
+    exponent's interval is below 0) and is ``inconclusive`` when it does not (the premise is not
+    approached); an interval across ``thr`` is ``inconclusive``. Without the fit: ``inconclusive``
+    with fewer than 3 upper points, unless already decided by a collapse; ``holds`` when the error
+    is 0 on the whole upper grid (this also overrides the means' verdicts, a collapse's ``p_fail`` of
+    0 included); otherwise the means' verdict, or ``inconclusive``. ``p_fail`` of the fit's verdicts
+    (not of the premise case): 0/1 on exact values, else the one-sided t-test of "exponent > thr".
+    """
+    if zero_error:
+        return Decision("holds", "the model error is zero on the grid")
+    pre: Decision | None = None  # the means' verdict, before the exponent
+    if not finite:
+        pre = Decision("inconclusive", "the means are not finite")
+    elif collapsed:
+        pre = Decision("fails", "<zeta_hat> = 0 while the model error is positive: eps' = 0", 0.0)
+    if fit is not None:
+        return pre or _decide_error_exponent(fit, floor, last_local, upper_errors[-1], n_last, zeta)
+    if len(upper_errors) < 3 and (pre is None or pre.verdict == "inconclusive"):
+        return pre or Decision(
+            "inconclusive",
+            f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
+            "for the Dirichlet learner also 10 x its total prior)",
+        )
+    if len(upper_errors) and all(v == 0 for v in upper_errors):
+        return Decision("holds", "the model error is zero on the upper grid", pre.p_fail if pre else 1.0)
+    return pre or Decision("inconclusive")
+
+
+def _decide_error_exponent(
+    fit: Exponent,
+    floor: tuple[float, tuple[float, float]] | None,
+    last_local: float,
+    last_error: float,
+    n_last: int,
+    zeta: Exponent | None,
+) -> Decision:
+    """:func:`decide_lemma2` once the means are finite and the certificate has not collapsed."""
+    thr = -LEMMA2_MIN_DECAY
+    notes: dict[str, Any] = {}
+    if fit.ci[1] < thr:  # the error decays: does it level off?
+        if floor is not None:
+            notes["error_floor"], notes["error_floor_ci"] = floor[0], list(floor[1])
+        notes["error_last_local_exponent"] = last_local
+        if (
+            floor is not None
+            and floor[1][0] > 0
+            and floor[0] > LEMMA2_FLOOR_SHARE * last_error
+            and last_local > -2 * LEMMA2_MIN_DECAY
+        ):
+            verdict = "inconclusive"
+            reason = (
+                f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
+                f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
+                f"{LEMMA2_FLOOR_SHARE:g} of the error {last_error:.3g} at n = {n_last}, "
+                f"whose last local exponent is {last_local:.3f}: the learner may not be "
+                "consistent"
+            )
+        else:
+            verdict, reason = "holds", None
+    elif fit.ci[0] > thr:  # the error does not vanish: does |<zeta_hat>| (the premise)?
+        if zeta is not None:
+            notes["zeta_exponent"], notes["zeta_exponent_ci"] = float(zeta.value), [float(c) for c in zeta.ci]
+        if zeta is not None and not zeta.ci[1] < 0:
+            reason = (
+                "the model error does not vanish, but neither does |<zeta_hat>| along the "
+                "grid: the lemma's premise (small |<zeta_hat>|) is not approached"
+            )
+            return Decision("inconclusive", reason, 1.0, notes=notes)
+        verdict, reason = "fails", "the model error does not vanish along the grid while |<zeta_hat>| does"
+    else:
+        verdict, reason = "inconclusive", f"the error exponent's CI {fit.ci} straddles {thr}"
+    if fit.exact:
+        p_fail = 0.0 if verdict == "fails" else 1.0
+    elif fit.se > 0:
+        p_fail = float(sps.t.sf((fit.value - thr) / fit.se, max(fit.n_points - 2, 1)))
+    else:
+        p_fail = 1.0
+    return Decision(verdict, reason, p_fail, notes=notes)
 
 
 def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -604,7 +904,6 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         "curves": {"lemma2": curve, "lemma2_certificate": cert},
         "min_decay": LEMMA2_MIN_DECAY,
     }
-    verdict, statistic, ci, p_fail, counter = "inconclusive", math.nan, (math.nan, math.nan), 1.0, None
     exact = all(r["me"].exact for r in rows)
     collapse = [
         i for i, r in enumerate(rows) if r["mz"].exact and abs(r["mz"].value) <= r["ztol"] and r["me"].value > 1e-12
@@ -614,88 +913,103 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     idx = [i for i in range(len(ns) // 2, len(ns)) if ns[i] >= n_min]
     if len(idx) < 3:
         idx = [i for i in range(max(0, len(ns) - 3), len(ns)) if ns[i] >= n_min]
-    if np.isfinite(e).all() and (e <= 1e-15).all():
-        verdict, statistic, ci, p_fail = "holds", -math.inf, (-math.inf, -math.inf), 1.0
-        details["reason"] = "the model error is zero on the grid"
+    zero_error = bool(np.isfinite(e).all() and (e <= 1e-15).all())
+    finite = bool(np.isfinite(e).all() and np.isfinite(m).all())
+    if zero_error:
         idx = []
-    elif not (np.isfinite(e).all() and np.isfinite(m).all()):
-        details["reason"] = "the means are not finite"
-    elif collapse:
-        verdict, p_fail = "fails", 0.0
-        i = collapse[0]
-        counter = _case_point(case, n=ns[i], mean_zeta_hat=0.0, mean_l1_error=float(e[i]))
-        details["reason"] = "<zeta_hat> = 0 while the model error is positive: eps' = 0"
+    exponent = floor = zeta = None
+    last_local = math.nan
+    fit_details: dict[str, Any] = {}
     if len(idx) >= 3 and (e[idx] > 0).all():
         x = np.log(np.asarray(ns, float)[idx])
         y = np.log(e[idx])
         se = None if exact else np.array([max(rows[i]["me"].se, 1e-300) / e[i] for i in idx])
-        fit, statistic, ci = _exponent_fit(x, y, se, exact, alpha, details)
-        details["fit_range"] = [ns[i] for i in idx]
-        # a collapsed certificate (fails, above), or undefined means (reason set above)
-        decided = verdict == "fails" or not (np.isfinite(m).all() and np.isfinite(e).all())
-        premise_missed = False
-        if decided:
-            pass
-        elif ci[1] < -LEMMA2_MIN_DECAY:
+        _, exponent = _exponent_fit(x, y, se, exact, alpha, fit_details)
+        fit_details["fit_range"] = [ns[i] for i in idx]
+        if np.isfinite(e[idx]).all():
             floor = _error_floor(np.asarray(ns, float)[idx], e[idx], None if exact else se * e[idx], alpha)
-            if floor is not None:
-                details["error_floor"], details["error_floor_ci"] = floor[0], list(floor[1])
             last_local = float(np.diff(y[-2:])[0] / np.diff(x[-2:])[0])
-            details["error_last_local_exponent"] = last_local
-            if (
-                floor is not None
-                and floor[1][0] > 0
-                and floor[0] > LEMMA2_FLOOR_SHARE * e[idx][-1]
-                and last_local > -2 * LEMMA2_MIN_DECAY
-            ):
-                details["reason"] = (
-                    f"the model error levels off: e_n = e_inf + C n^-1/2 + D/n gives e_inf = "
-                    f"{floor[0]:.3g} (CI [{floor[1][0]:.3g}, {floor[1][1]:.3g}]), more than "
-                    f"{LEMMA2_FLOOR_SHARE:g} of the error {e[idx][-1]:.3g} at n = {ns[idx[-1]]}, "
-                    f"whose last local exponent is {last_local:.3f}: the learner may not be "
-                    "consistent"
-                )
-            else:
-                verdict = "holds"
-        elif ci[0] > -LEMMA2_MIN_DECAY:
-            if _zeta_decays(x, m[idx], [rows[i]["mz"] for i in idx], exact, alpha, details):
-                verdict = "fails"
-                counter = _case_point(
-                    case, n=[ns[i] for i in idx], error_exponent=fit.slope, mean_l1_error_at_largest_n=float(e[-1])
-                )
-                details["reason"] = "the model error does not vanish along the grid while |<zeta_hat>| does"
-            else:
-                premise_missed = True
-                details["reason"] = (
-                    "the model error does not vanish, but neither does |<zeta_hat>| along the "
-                    "grid: the lemma's premise (small |<zeta_hat>|) is not approached"
-                )
-        else:
-            details["reason"] = f"the error exponent's CI {ci} straddles {-LEMMA2_MIN_DECAY}"
-        if not (decided or premise_missed):
-            if exact:
-                p_fail = 0.0 if verdict == "fails" else 1.0
-            elif fit.se > 0:
-                p_fail = float(sps.t.sf((fit.slope + LEMMA2_MIN_DECAY) / fit.se, max(fit.n_points - 2, 1)))
-        mpos = m[idx] > 0
-        if mpos.all():
-            g = wls_fit(np.log(m[idx]), y, None)
-            details["error_vs_zeta_exponent"] = g.slope
-    elif len(idx) < 3 and verdict == "inconclusive":
-        details.setdefault(
-            "reason",
-            f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
-            "for the Dirichlet learner also 10 x its total prior)",
+        zeta = _zeta_exponent(x, m[idx], [rows[i]["mz"] for i in idx], exact, alpha)
+    decision = decide_lemma2(
+        zero_error=zero_error,
+        finite=finite,
+        collapsed=bool(collapse),
+        upper_errors=tuple(float(v) for v in e[idx]),
+        n_min=n_min,
+        fit=exponent,
+        floor=floor,
+        last_local=last_local,
+        n_last=ns[idx[-1]] if idx else 0,
+        zeta=zeta,
+    )
+    if not finite or collapse:  # the means decide; a fit is only reported, after their reason
+        details["reason"] = decision.reason
+    details.update(fit_details)
+    details.update(decision.notes)
+    if decision.reason:
+        details["reason"] = decision.reason
+    statistic, ci = math.nan, (math.nan, math.nan)
+    if exponent is not None:
+        statistic, ci = exponent.value, exponent.ci
+        if (m[idx] > 0).all():
+            details["error_vs_zeta_exponent"] = wls_fit(np.log(m[idx]), np.log(e[idx]), None).slope
+    elif decision.verdict == "holds":  # the error is zero
+        statistic, ci = -math.inf, (-math.inf, -math.inf)
+    counter = None
+    if finite and collapse:  # the certificate collapsed (kept when a zero upper grid overrides the verdict)
+        i = collapse[0]
+        counter = _case_point(case, n=ns[i], mean_zeta_hat=0.0, mean_l1_error=float(e[i]))
+    elif decision.verdict == "fails":
+        counter = _case_point(
+            case, n=[ns[i] for i in idx], error_exponent=statistic, mean_l1_error_at_largest_n=float(e[-1])
         )
-    elif len(idx) and (e[idx] == 0).all():
-        verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
-        details["reason"] = "the model error is zero on the upper grid"
     details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]
-    return CheckResult("lemma2", case, verdict, float(statistic), tuple(ci), details, counter, p_fail)
+    return CheckResult("lemma2", case, decision.verdict, float(statistic), ci, details, counter, decision.p_fail)
 
 
 # ------------------------------------------------------------------------------------ lemma 3
 COVERAGE_ALPHAS = tuple(np.round(np.linspace(0.0, 3.0, 13), 3))
+
+
+@dataclass(frozen=True)
+class FalseKnown:
+    """Lemma 3 at one (n, delta): the false-known rate ``FK*`` and the counts its test needs.
+
+    ``rate``: ``FK*`` (exact, or the Monte-Carlo share at ``eps* = |<zeta_hat>|``); ``undefined``:
+    ``<zeta_hat>`` is not finite there. Monte-Carlo only: ``count_low`` / ``count_high`` datasets of
+    ``total`` are false-known at the lower / upper confidence bound of ``eps*``.
+    """
+
+    rate: float
+    delta: float
+    exact: bool
+    undefined: bool = False
+    count_low: int = 0
+    count_high: int = 0
+    total: int = 0
+
+
+def decide_lemma3(points: Sequence[FalseKnown], alpha: float) -> Decision:
+    """Lemma 3 for one margin: the grid rule (:func:`decide_grid`) for ``FK* <= delta`` over the
+    (n, delta) points.
+
+    Exact: a point violates the bound iff ``FK* > delta`` beyond floating point. Monte-Carlo: the
+    p-value is the exact binomial test of ``count_low`` against ``delta``, and a point is inside the
+    bound when the Clopper-Pearson upper bound of ``count_high`` (Bonferroni over the points) is at
+    most ``delta``. An undefined point has p-value 1.
+    """
+    m = len(points)
+    p_values, upper_ok = [], []
+    for pt in points:
+        if pt.exact:
+            ok = pt.rate <= pt.delta + REL_TOL * pt.delta  # exact comparison, the common relative tolerance
+            p = 1.0 if ok else 0.0
+        else:
+            p = binom_p_greater(pt.count_low, pt.total, pt.delta)
+            ok = clopper_pearson(pt.count_high, pt.total, 2 * alpha / m)[1] <= pt.delta
+        p_values.append(1.0 if pt.undefined else p)
+        upper_ok.append(ok)
+    return decide_grid(p_values, upper_ok, [pt.undefined for pt in points], alpha)
 
 
 def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
@@ -719,10 +1033,9 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     budget, cache = _prepare(case, budget, rng, cache)
     a_lvl = budget.alpha
     rows, cov_rows = [], []
-    per_margin: dict[str, dict[str, list]] = {
-        mg: {"p": [], "excess": [], "ci": [], "upper_ok": [], "exact": [], "undefined": []} for mg in MARGINS
-    }
-    m_tests = len(case.n) * len(case.deltas)
+    points: dict[str, list[FalseKnown]] = {mg: [] for mg in MARGINS}
+    excess: dict[str, list[float]] = {mg: [] for mg in MARGINS}  # FK* - delta, with its CI
+    cis: dict[str, list[tuple[float, float]]] = {mg: [] for mg in MARGINS}
     for n in case.n:
         s = cache.get(n)
         if case.is_dirichlet:
@@ -753,23 +1066,17 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
                 rate, cnt, tot = proportion(ev, s.w)
                 if s.exact:
                     lo = hi = rate
-                    ok = rate <= delta + REL_TOL * delta  # exact comparison, the common relative tolerance
-                    p = 1.0 if ok else 0.0
+                    pt = FalseKnown(rate, delta, True, undefined)
                 else:
                     ev_lo = np.zeros(len(absz), bool) if undefined else (x < eps_lo * (1 - 1e-9)) & ~bad
                     ev_hi = np.zeros(len(absz), bool) if undefined else (x < eps_hi * (1 - 1e-9)) & ~bad
                     c_lo, c_hi = int(ev_lo.sum()), int(ev_hi.sum())
                     lo = clopper_pearson(c_lo, tot, 2 * a_lvl)[0]
                     hi = clopper_pearson(c_hi, tot, 2 * a_lvl)[1]
-                    p = binom_p_greater(c_lo, tot, delta)
-                    ok = clopper_pearson(c_hi, tot, 2 * a_lvl / m_tests)[1] <= delta
-                d = per_margin[mg]
-                d["p"].append(1.0 if undefined else p)
-                d["excess"].append(rate - delta)
-                d["ci"].append((lo - delta, hi - delta))
-                d["upper_ok"].append(ok)
-                d["exact"].append(s.exact)
-                d["undefined"].append(undefined)
+                    pt = FalseKnown(rate, delta, False, undefined, c_lo, c_hi, tot)
+                points[mg].append(pt)
+                excess[mg].append(rate - delta)
+                cis[mg].append((lo - delta, hi - delta))
                 rows.append(
                     {
                         "n": n,
@@ -810,49 +1117,27 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         "eps": "eps* = |<zeta_hat>| (the worst case over eps)",
         "curves": {"lemma3": rows, "lemma3_coverage": cov_rows},
     }
-    out = {}
-    for mg, d in per_margin.items():
-        reject, adj = holm(d["p"], a_lvl)
-        if reject.any():
-            v = "fails"
-        elif any(d["undefined"]):
-            v = "inconclusive"
-        elif all(d["upper_ok"]):
-            v = "holds"
-        else:
-            v = "inconclusive"
-        i = int(np.argmax(d["excess"]))
-        out[mg] = {
-            "verdict": v,
-            "statistic": d["excess"][i],
-            "ci": d["ci"][i],
-            "p_fail": float(adj.min()) if len(adj) else 1.0,
-            "reject": reject,
-            "i": i,
-        }
-    paper = out["paper"]
-    # map the flat index back to (n, delta)
-    combos = [(n, d) for n in case.n for d in case.deltas]
+    combos = [(n, d) for n in case.n for d in case.deltas]  # the (n, delta) of each point
+    paper, e12 = (decide_lemma3(points[mg], a_lvl) for mg in ("paper", "eq12"))
     counter = None
-    if paper["verdict"] == "fails":
-        j = int(np.flatnonzero(paper["reject"])[0])
+    if paper.verdict == "fails":
+        j = paper.rejected.index(True)
         n, delta = combos[j]
         counter = _case_point(
-            case, n=n, delta=delta, false_known_rate=float(per_margin["paper"]["excess"][j] + delta), margin="paper"
+            case, n=n, delta=delta, false_known_rate=float(excess["paper"][j] + delta), margin="paper"
         )
-    e12 = out["eq12"]
+    i = int(np.argmax(excess["eq12"]))
     details["eq12_margin"] = {
-        "verdict": e12["verdict"],
-        "statistic": e12["statistic"],
-        "ci": list(e12["ci"]),
-        "p_fail": e12["p_fail"],
-        "worst_n_delta": list(combos[e12["i"]]),
+        "verdict": e12.verdict,
+        "statistic": excess["eq12"][i],
+        "ci": list(cis["eq12"][i]),
+        "p_fail": e12.p_fail,
+        "worst_n_delta": list(combos[i]),
     }
-    details["worst_n_delta"] = list(combos[paper["i"]])
-    exact_all = all(per_margin["paper"]["exact"])
-    p_fail = (0.0 if paper["verdict"] == "fails" else 1.0) if exact_all else paper["p_fail"]
+    i = int(np.argmax(excess["paper"]))
+    details["worst_n_delta"] = list(combos[i])
     return CheckResult(
-        "lemma3", case, paper["verdict"], float(paper["statistic"]), tuple(paper["ci"]), details, counter, p_fail
+        "lemma3", case, paper.verdict, float(excess["paper"][i]), cis["paper"][i], details, counter, paper.p_fail
     )
 
 
