@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -269,7 +270,15 @@ class LearnerCheck:
     claim: str
     case: Case | None = None
     part: str | None = None
-    func: Callable[..., LearnerCheckStatus] | None = field(default=None, repr=False, compare=False)
+    #: a contract check's function ``func(learner, rng, sizes) -> (statistic, bound, summary)``
+    func: Callable[..., tuple[float, float, str]] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def lemma_case(self) -> Case:
+        """The case of a lemma check (contract checks have none)."""
+        if self.case is None:
+            raise ValueError(f"check {self.name!r} is a contract check: it has no case")
+        return self.case
 
     def __call__(self, learner: Any, *, budget: str | Budget = "quick", rng: Any = None) -> LearnerCheckStatus:
         seed = root_seed(rng)
@@ -297,7 +306,9 @@ class _ContractSkip(Exception):
 
 def _probe_counts(rng: np.random.Generator, S: int, rows: int = 24) -> np.ndarray:
     """Count vectors with n >= 1: random small and large counts, point masses, zeros."""
-    out = [rng.multinomial(int(rng.integers(1, 40)), rng.dirichlet(np.ones(S))) for _ in range(rows - 6)]
+    out: list[np.ndarray] = [
+        rng.multinomial(int(rng.integers(1, 40)), rng.dirichlet(np.ones(S))).astype(np.float64) for _ in range(rows - 6)
+    ]
     pm = np.zeros(S)
     pm[0] = 1
     out.append(pm)
@@ -505,7 +516,7 @@ def learner_checks(
     learner: Any = None,
     *,
     claims: Iterable[str] | None = None,
-    cases: Sequence[Case] | None = None,
+    cases: Sequence[Case] | Case | str | os.PathLike[str] | None = None,
     budget: str | Budget = "quick",
 ) -> list[LearnerCheck]:
     """The checks :func:`check_learner` runs, in order (contract checks first).
@@ -517,28 +528,29 @@ def learner_checks(
     from verify.cases import load_cases
 
     claims = _check_claims(claims)
+    table: list[Case]
     if cases is None:
         sizes = supported_sizes(learner) if learner is not None else None
-        cases = default_learner_cases(budget, sizes if sizes else None)
+        table = default_learner_cases(budget, sizes if sizes else None)
         if learner is not None and "dirichlet_closed_forms" in learner_capabilities(learner):
-            cases = _dirichlet_rate_cases(cases, learner)
+            table = _dirichlet_rate_cases(table, learner)
     elif isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
-        cases = load_cases(cases)
+        table = load_cases(cases)  # type: ignore[arg-type]  # a path; load_cases names a bad one
     elif isinstance(cases, Case):
-        cases = [cases]
+        table = [cases]
     else:
-        cases = list(cases)
-        for c in cases:
+        table = list(cases)  # any iterable of cases, checked below
+        for c in table:
             if not isinstance(c, Case):
                 raise TypeError(f"cases must hold verify.cases.Case objects, got {short_repr(c)}")
-        names = [c.name for c in cases]
+        names = [c.name for c in table]
         dup = [x for x in names if names.count(x) > 1]
         if dup:
             raise ValueError(f"cases: duplicate case name {dup[0]!r}")
     out: list[LearnerCheck] = []
     if "api" in claims:
         out += [LearnerCheck(name, "api", func=fn) for name, fn in API_CHECKS.items()]
-    for case in cases:
+    for case in table:
         for cl in claim_names(level="case"):
             if cl not in claims or not case.covers(cl):
                 continue
@@ -652,7 +664,7 @@ def _extend_constant(case: Case, n_max: int = 2**21) -> ConstantExtension | None
 def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
     s = _lemma_summary(chk, res)
     reason = None
-    where = f"case {chk.case.name}, n={_ns(s['n'])}, {s['method']}, seed={seed}"
+    where = f"case {chk.lemma_case.name}, n={_ns(s['n'])}, {s['method']}, seed={seed}"
     label = _label(chk.claim, chk.part or "")
     if chk.claim == "lemma1" and chk.part == "constant":
         const = res.details.get("constant", {})
@@ -664,12 +676,12 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
                 "skipped",
                 f"{chk.name} skipped: {label}: not applicable: "
                 f"{reason} (the rate part, lemma1_rate, still applies); {where}",
-                chk.case.name,
+                chk.lemma_case.name,
                 "inconclusive",
                 math.nan,
                 math.nan,
                 (math.nan, math.nan),
-                tuple(chk.case.n),
+                tuple(chk.lemma_case.n),
                 seed,
                 reason,
                 res,
@@ -708,11 +720,11 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
         chk.claim,
         status,
         msg,
-        chk.case.name,
+        chk.lemma_case.name,
         verdict,
         float(s["statistic"]),
         float(s["bound"]),
-        tuple(float(x) for x in s["ci"]),
+        (float(s["ci"][0]), float(s["ci"][1])),
         tuple(int(x) for x in s["n"]),
         seed,
         reason,
@@ -725,6 +737,8 @@ def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
     label = _CLAIM_TEXT["api"]
     sup = supported_sizes(learner)
     sizes = tuple(S for S in (2, 3, 5) if S in sup) or sup[:3] or (2, 3, 5)
+    if chk.func is None:
+        raise ValueError(f"check {chk.name!r} is not a contract check")
     try:
         with np.errstate(all="ignore"):
             stat, bound, summary = chk.func(learner, rng, sizes)
@@ -763,11 +777,11 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     """The harness CheckResult (or the exception) of a lemma check; shares a cache per case."""
     from verify.samplers import SampleCache
 
-    case = _with_learner(chk.case, learner)
-    key = (chk.case.name, chk.case.n)
+    case = _with_learner(chk.lemma_case, learner)
+    key = (chk.lemma_case.name, chk.lemma_case.n)
     if key not in caches:
-        caches[key] = SampleCache(case, budget, _case_rng(seed, chk.case))
-    memo_key = ("result", chk.case.name, chk.case.n, chk.claim)
+        caches[key] = SampleCache(case, budget, _case_rng(seed, chk.lemma_case))
+    memo_key = ("result", chk.lemma_case.name, chk.lemma_case.n, chk.claim)
     if memo_key not in caches:
         try:
             with np.errstate(all="ignore"), warnings.catch_warnings():
@@ -784,11 +798,11 @@ def _exception_status(chk: LearnerCheck, exc: Exception, seed: int) -> LearnerCh
         chk.name,
         chk.claim,
         "failed",
-        f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.case.name}, "
-        f"n={_ns(chk.case.n)}, seed={seed}",
-        chk.case.name,
+        f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.lemma_case.name}, "
+        f"n={_ns(chk.lemma_case.n)}, seed={seed}",
+        chk.lemma_case.name,
         None,
-        n=tuple(chk.case.n),
+        n=tuple(chk.lemma_case.n),
         seed=seed,
         reason=reason,
     )
@@ -878,7 +892,7 @@ def check_learner(
         checks = [c for c in checks if c.name in raw]
     # Holm across the Monte-Carlo lemma results of this run (exact failures have p = 0 and stay)
     results = {k: v for k, v in raw.items() if not isinstance(v, Exception)}
-    uniq = {}
+    uniq: dict[int, Any] = {}
     for r in results.values():
         uniq.setdefault(id(r), r)
     if uniq:

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any, cast
+from typing import Any
 
 __all__ = [
     "BUDGET_ENV",
@@ -214,7 +214,7 @@ def parametrize_with_lemma_checks(
     ids_seen: dict[str, int] = {}
     for learner in learners:
         # learner_checks also takes a TOML path (see its docstring), which its annotation omits
-        checks = learner_checks(learner, claims=claims, cases=cast(Any, cases), budget=budget or _budget())
+        checks = learner_checks(learner, claims=claims, cases=cases, budget=budget or _budget())
         suite = _Suite(learner, claims, cases, budget, rng, expected_failures)
         lid = _learner_id(learner)
         k = ids_seen.get(lid, 0)
