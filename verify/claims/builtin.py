@@ -35,7 +35,7 @@ def _lemma1_note(c: dict) -> str:
 
 def _eq12_note(c: dict) -> str:
     rows = c["details"]["curves"]["eq12"]
-    shares = [r.get("share_var_gt_2nu", 0) for r in rows if isinstance(r.get("share_var_gt_2nu"), int | float)]
+    shares = [r["share_var_above_bound"] for r in rows if isinstance(r.get("share_var_above_bound"), int | float)]
     return " max share Var>2nu(D): " + _fmt(max(shares, default=float("nan")), 3)
 
 

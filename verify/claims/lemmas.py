@@ -667,7 +667,8 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
                 "var_se": v.se,
                 "mean_nu": mnu.value,
                 "mean_nu_se": mnu.se,
-                f"share_var_gt_{'' if factor == 1 else '2'}nu": share,
+                # share of datasets D with Var > factor * nu(D) (factor 1 for eq. 11, 2 for eq. 12)
+                "share_var_above_bound": share,
                 "share_ci_low": sh_lo,
                 "share_ci_high": sh_hi,
             }

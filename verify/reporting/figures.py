@@ -157,7 +157,7 @@ def variance_calibration(
             if cl in res:
                 row[cl] = f"{res[cl].verdict} ({format_number(res[cl].statistic, 3)})"
         if "eq12" in res:
-            shares = [r.get("share_var_gt_2nu", math.nan) for r in res["eq12"].details["curves"]["eq12"]]
+            shares = [r.get("share_var_above_bound", math.nan) for r in res["eq12"].details["curves"]["eq12"]]
             row["max_share_var_gt_2nu"] = float(np.nanmax(shares)) if shares else math.nan
         row["results"] = res
         rows.append(row)
