@@ -53,14 +53,19 @@ PROFILES: dict[str, dict[str, Any]] = {
 
 
 def register_hypothesis_profiles() -> None:
-    """Register :data:`PROFILES` (idempotent; the project's own tests load them through conftest)."""
+    """Register :data:`PROFILES` (idempotent; the project's own tests load them through conftest).
+
+    Each profile is hypothesis' ``default`` profile with its own settings on top: not the profile
+    loaded when this runs (hypothesis loads its own ``ci`` profile when it detects a CI
+    environment, and ``dev`` would otherwise inherit its derandomisation there)."""
     from hypothesis import HealthCheck, settings
 
+    base = settings.get_profile("default")
     for name, kw in PROFILES.items():
         kw = dict(kw)
         if name in ("ci", "thorough"):
             kw["suppress_health_check"] = [HealthCheck.too_slow]
-        settings.register_profile(name, **kw)
+        settings.register_profile(name, parent=base, **kw)
 
 
 def _profile_name() -> str:
