@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -42,6 +43,7 @@ from verify.claims.lemmas import PRIOR_N_FACTOR, ConstantExtension, asymptotic_n
 from verify.claims.registry import claim_names, get_claim, learner_capabilities
 from verify.reporting.numbers import format_number
 from verify.running.execution import derive_seed, root_seed
+from verify.running.store import TaskStore
 from zeta_theory.validation import short_repr
 
 __all__ = [
@@ -123,6 +125,9 @@ class LearnerCheckStatus:
         Why skipped / expected to fail / failed, when there is more to say.
     result : CheckResult or None
         The harness's full result (details, curves, counterexample) for lemma checks.
+    resumed : bool
+        True when ``result`` was reused from a task store (``check_learner(store=..., resume=True)``)
+        rather than computed in this run; not part of :meth:`to_dict`.
     """
 
     check: str
@@ -138,6 +143,7 @@ class LearnerCheckStatus:
     seed: int | None = None
     reason: str | None = None
     result: Any = field(default=None, repr=False, compare=False)
+    resumed: bool = field(default=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -148,7 +154,7 @@ class LearnerCheckStatus:
         return self.status == "passed"
 
     def to_dict(self) -> dict[str, Any]:
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "result"}
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("result", "resumed")}
         d["n"], d["ci"] = list(self.n), list(self.ci)
         return d
 
@@ -773,22 +779,123 @@ def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
     )
 
 
-def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict):
-    """The harness CheckResult (or the exception) of a lemma check; shares a cache per case."""
+def _learner_text(learner: Any) -> str:
+    """How a saved lemma result identifies its learner: ``repr(learner)`` with memory addresses
+    (`` at 0x...``) removed, so that an object without its own ``__repr__`` is identified by its
+    class (its attributes are not seen: give a learner with parameters a ``__repr__`` that shows
+    them); the type's qualified name when ``repr`` raises."""
+    try:
+        text = repr(learner)
+    except Exception:
+        text = f"{type(learner).__module__}.{type(learner).__qualname__}"
+    return re.sub(r" at 0x[0-9a-fA-F]+", "", text)
+
+
+def _task_key(case: Case, claim: str) -> tuple[str, ...]:
+    """The task-store key of the raw result of ``claim`` on ``case``: its name, the claim and n
+    (first, last and a digest of the whole grid, so a long grid keeps the file name short)."""
+    import hashlib
+
+    digest = hashlib.sha256(",".join(map(str, case.n)).encode()).hexdigest()[:8]
+    return (case.name[:60], claim, f"n{case.n[0]}-{case.n[-1]}", digest)
+
+
+def _task_settings(chk: LearnerCheck, learner_id: str, budget: Budget, seed: int) -> dict[str, Any]:
+    """Everything the raw result of a lemma check depends on (the store adds format and version)."""
+    case = dataclasses.replace(chk.lemma_case, learner=None).to_dict()
+    case.pop("learner")  # the learner under test is ``learner``
+    return {"learner": learner_id, "case": case, "claim": chk.claim, "budget": dataclasses.asdict(budget), "seed": seed}
+
+
+def _encode_result(res) -> dict[str, Any]:
+    """A CheckResult as saved (its case is the run's own, rebuilt on resume)."""
+    return {
+        "claim": res.claim,
+        "verdict": res.verdict,
+        "statistic": res.statistic,
+        "ci": list(res.ci),
+        "p_fail": res.p_fail,
+        "counterexample": res.counterexample,
+        "details": dict(res.details),
+    }
+
+
+def _decode_result(doc: Any, claim: str, case: Case):
+    """A saved result back into a CheckResult on ``case`` (the case with the learner under test);
+    ValueError/TypeError/KeyError on malformed contents (the store then recomputes it)."""
+    from verify.claims.lemmas import CheckResult
+    from verify.running.store import from_jsonable
+
+    doc = from_jsonable(doc)
+    if not isinstance(doc, dict) or doc["claim"] != claim:
+        raise ValueError("not a saved result of this claim")
+    number = (int, float)
+    stat, ci, p_fail = doc["statistic"], doc["ci"], doc["p_fail"]
+    if not (
+        isinstance(stat, number)
+        and isinstance(ci, list)
+        and len(ci) == 2
+        and all(isinstance(x, number) for x in ci)
+        and isinstance(p_fail, number)
+        and isinstance(doc["details"], dict)
+        and (doc["counterexample"] is None or isinstance(doc["counterexample"], dict))
+        and isinstance(doc["verdict"], str)
+    ):
+        raise ValueError("malformed saved result")
+    return CheckResult(
+        claim=claim,
+        case=case,
+        verdict=doc["verdict"],  # CheckResult rejects an unknown verdict (ValueError)
+        statistic=float(stat),
+        ci=(float(ci[0]), float(ci[1])),
+        details=doc["details"],
+        counterexample=doc["counterexample"],
+        p_fail=p_fail,
+    )
+
+
+@dataclass
+class _Saving:
+    """Where :func:`check_learner` saves (and, with ``resume``, reuses) raw lemma results."""
+
+    store: TaskStore
+    resume: bool
+    learner_id: str
+    resumed: set = field(default_factory=set)
+
+
+def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict, saving: _Saving | None = None):
+    """The harness CheckResult (or the exception) of a lemma check; shares a cache per case.
+
+    With ``saving``: a result is reused from its store when ``saving.resume`` and its saved
+    settings match (its memo key then joins ``saving.resumed``), and every new result is saved
+    as it finishes; an exception of the learner is never saved."""
     from verify.samplers import SampleCache
 
     case = _with_learner(chk.lemma_case, learner)
+    memo_key = ("result", chk.lemma_case.name, chk.lemma_case.n, chk.claim)
+    if memo_key in caches:
+        return caches[memo_key]
+    if saving is not None:
+        task, settings = _task_key(chk.lemma_case, chk.claim), _task_settings(chk, saving.learner_id, budget, seed)
+        if saving.resume:
+            found = saving.store.load(task, settings, lambda doc: _decode_result(doc, chk.claim, case))
+            if found is not None:
+                caches[memo_key] = found
+                saving.resumed.add(memo_key)
+                return found
     key = (chk.lemma_case.name, chk.lemma_case.n)
     if key not in caches:
         caches[key] = SampleCache(case, budget, _case_rng(seed, chk.lemma_case))
-    memo_key = ("result", chk.lemma_case.name, chk.lemma_case.n, chk.claim)
-    if memo_key not in caches:
-        try:
-            with np.errstate(all="ignore"), warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                caches[memo_key] = get_claim(chk.claim).check(case, budget=budget, cache=caches[key])
-        except Exception as exc:  # the learner broke the computation: a failure, with the cause
-            caches[memo_key] = exc
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            caches[memo_key] = get_claim(chk.claim).check(case, budget=budget, cache=caches[key])
+    except Exception as exc:  # the learner broke the computation: a failure, with the cause
+        caches[memo_key] = exc
+    else:
+        if saving is not None:
+            saving.store.save(task, settings, _encode_result(caches[memo_key]))
     return caches[memo_key]
 
 
@@ -844,6 +951,8 @@ def check_learner(
     rng: Any = None,
     on_fail: str | None = "raise",
     expected_failures: Mapping[str, str] | None = None,
+    store: TaskStore | None = None,
+    resume: bool = False,
 ) -> list[LearnerCheckStatus]:
     """Run every applicable check on ``learner`` and return one status record per check.
 
@@ -866,6 +975,21 @@ def check_learner(
         Check name (full, e.g. ``"lemma3[calib-three]"``, base, e.g. ``"lemma3"``, or claim) to
         the reason it is expected to fail. Such a check that fails is ``xfail``; one that passes is
         ``passed`` and its message says it was expected to fail.
+    store : TaskStore, optional
+        Save the raw result of every lemma check (the harness's CheckResult, one per case, n grid
+        and claim) in this store as it finishes, so that an interrupted run keeps them. The
+        settings of a saved result are everything it depends on: the learner (its ``repr`` with
+        memory addresses `` at 0x...`` removed, so an object without a ``__repr__`` of its own is
+        identified by its class alone: give a learner with parameters a ``__repr__`` that shows
+        them; the type's qualified name when ``repr`` raises), the case (``to_dict()`` without its
+        learner), the claim, the budget (all fields) and the root seed. A result the learner broke
+        (an exception) is never saved. Default: nothing is saved.
+    resume : bool
+        With ``store``: reuse each saved result whose settings match (marked ``resumed`` in its
+        records) and compute only the others; a saved file that is unreadable, of other
+        settings or malformed is recomputed. Contract checks are cheap and always rerun, and Holm
+        runs over the reused and new lemma results together, so a resumed run gives the statuses
+        of an uninterrupted one.
 
     Returns
     -------
@@ -876,17 +1000,22 @@ def check_learner(
     check_learner_object(learner)
     if on_fail not in _ON_FAIL:
         raise ValueError(f"on_fail={on_fail!r} must be 'raise', 'warn' or None")
+    if store is not None and not isinstance(store, TaskStore):
+        raise TypeError(f"store={short_repr(store)} must be a verify.running.store.TaskStore or None")
+    if resume and store is None:
+        raise ValueError("resume=True needs a store")
     budget = get_budget(budget)
     seed = root_seed(rng)
     checks = learner_checks(learner, claims=claims, cases=cases, budget=budget)
     expected = _match_expected(expected_failures, checks)
     caches: dict = {}
     raw: dict[str, Any] = {}
+    saving = None if store is None else _Saving(store, bool(resume), _learner_text(learner))
     interrupted = False
     try:
         for chk in checks:
             if chk.claim != "api":
-                raw[chk.name] = _raw_lemma(chk, learner, budget, seed, caches)
+                raw[chk.name] = _raw_lemma(chk, learner, budget, seed, caches, saving)
     except KeyboardInterrupt:  # keep the finished lemma checks; the learner is not called again
         interrupted = True
         checks = [c for c in checks if c.name in raw]
@@ -908,6 +1037,8 @@ def check_learner(
             st = _exception_status(chk, raw[chk.name], seed)
         else:
             st = _status_from_result(chk, results[chk.name], seed)
+            if saving is not None and ("result", chk.lemma_case.name, chk.lemma_case.n, chk.claim) in saving.resumed:
+                st = dataclasses.replace(st, resumed=True)
         if chk.name in expected:
             why = expected[chk.name]
             if st.status == "failed":

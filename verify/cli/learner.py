@@ -7,6 +7,13 @@ be a dotted attribute path), importable from the current directory (it is put fi
 plus ``learner_checks.csv`` and a "Learner checks" section at the top of ``report.md`` with one
 line per check (contract checks included).
 
+The raw result of every lemma check (one per case, n grid and claim) is saved under
+``--out/learner/`` in the one task-file format of :class:`~verify.running.store.TaskStore` (kind
+``"learner"``) as it finishes; ``--resume`` reuses each one computed with the same learner
+(``repr`` without memory addresses), case, claim, budget, seed and package version, and computes
+only the rest. Contract checks always rerun, and Holm runs over reused and new results together,
+so a resumed run gives the statuses of an uninterrupted one.
+
 Exit status: 0 when no check failed (skipped and expected failures do not count), 1 when any
 failed, 2 for bad usage: unimportable module, missing object, an object without ``predict``, a
 class that cannot be built without arguments, an unknown claim or budget, a bad case file. Errors
@@ -59,6 +66,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="declare an expected failure (check name, base name or claim); repeatable",
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="reuse the lemma results saved under --out/learner/ by an earlier (or interrupted) run "
+        "with the same learner repr, cases, claims, budget and seed; compute only the rest",
+    )
 
 
 def load_learner(target: str, *, cwd: str | os.PathLike | None = None) -> tuple[Any, str]:
@@ -156,7 +169,8 @@ def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool 
 #: what an interrupted ``learner`` run keeps
 INTERRUPT_HINT = (
     "an interrupt during the lemma checks writes those that finished to --out (results.json "
-    "meta.interrupted = true, said in report.md); rerun for all"
+    "meta.interrupted = true, said in report.md) and keeps their results under --out/learner; "
+    "rerun with --resume for all"
 )
 
 
@@ -166,6 +180,7 @@ def run(args: argparse.Namespace) -> int:
     from verify.learner_checks import LearnerCheckInterrupted, check_learner, learner_checks
     from verify.reporting.figures import status_counts
     from verify.running.store import (
+        TaskStore,
         atomic_write_json,
         atomic_write_text,
         ensure_out_dir,
@@ -184,6 +199,7 @@ def run(args: argparse.Namespace) -> int:
     # claims and cases are validated first (bad ones write nothing), then --out, then the checks run
     learner_checks(learner, claims=args.claims, cases=cases, budget=budget)
     out = ensure_out_dir(args.out)
+    store = TaskStore(out / "learner", "learner")
     try:
         statuses = check_learner(
             learner,
@@ -193,6 +209,8 @@ def run(args: argparse.Namespace) -> int:
             rng=args.seed,
             on_fail=None,
             expected_failures=expected,
+            store=store,
+            resume=bool(getattr(args, "resume", False)),
         )
         interrupted = False
     except LearnerCheckInterrupted as exc:  # write what finished, then exit as interrupted
@@ -203,6 +221,13 @@ def run(args: argparse.Namespace) -> int:
     except Exception:  # pragma: no cover - a broken __repr__
         learner_repr = type(learner).__name__
     n_cases = len({c["case"]["name"] for c in checks})
+    # a result (or a case) is resumed when it (every lemma result of the case) came from the store
+    lemma = [s for s in statuses if s.result is not None]
+    n_results_resumed = len({id(s.result) for s in lemma if s.resumed})
+    by_case: dict[str, bool] = {}
+    for s in lemma:
+        by_case[s.result.case.name] = by_case.get(s.result.case.name, True) and s.resumed
+    n_cases_resumed = sum(by_case.values())
     meta = {
         **run_meta(
             seed=args.seed,
@@ -213,8 +238,10 @@ def run(args: argparse.Namespace) -> int:
         "claims": list(args.claims) if args.claims else None,
         "learner": {"target": label, "repr": learner_repr},
         "n_cases": n_cases,
-        "n_cases_run": n_cases,
-        "n_cases_resumed": 0,
+        "n_cases_run": n_cases - n_cases_resumed,
+        "n_cases_resumed": n_cases_resumed,
+        "n_results": len({id(s.result) for s in lemma}),
+        "n_results_resumed": n_results_resumed,
         "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
