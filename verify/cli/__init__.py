@@ -7,7 +7,8 @@ and is imported only when its subcommand is used. Bad usage or input (including 
 ``TypeError``, ``MemoryError`` or ``OSError`` -- a size too large, a path that cannot be used --
 raised by any subcommand) prints one line on stderr and exits with status 2; an interrupted run
 (Ctrl-C or SIGTERM, at any point) exits with 130 and says what it kept (the module's ``INTERRUPT_HINT``:
-``lemmas`` and ``experiments`` save every finished case or task and take ``--resume``).
+``lemmas``, ``experiments`` and ``learner`` save every finished case, task or lemma result and
+take ``--resume``).
 """
 
 from __future__ import annotations
