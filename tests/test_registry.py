@@ -67,7 +67,10 @@ def toy():
 
 
 def test_builtin_claims_in_report_order():
-    assert claim_names() == ("lemma1", "eq11", "eq12", "lemma2", "lemma3", "lemma4")
+    experiments = tuple(f"exp{c}" for c in ("1a", "1b", "1c", "1d", "2a", "2b", "3a", "3b"))
+    assert claim_names() == ("lemma1", "eq11", "eq12", "lemma2", "lemma3", "lemma4", *experiments)
+    assert claim_names(level="experiment") == experiments
+    assert get_claim("exp3a").statement == "Experiment 3: After the change, R-MAX and BEB cannot compensate"
     assert claim_names(level="case", default=True) == ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
     assert [c.name for c in all_claims() if c.searchable] == ["lemma1", "eq11", "eq12", "lemma2", "lemma3"]
     assert get_claim("lemma4").level == "run" and not get_claim("lemma4").default
@@ -170,3 +173,35 @@ def test_capabilities_by_behaviour_not_by_name():
 
     DirichletLearnerLookalike.__name__ = "DirichletLearner"
     assert learner_capabilities(DirichletLearnerLookalike(1.0)) == frozenset({"predict"})
+
+
+def test_a_registered_experiment_claim_is_scored_by_the_experiments_command(tmp_path, capsys):
+    """An experiment-level claim added to the registry appears in the experiments' claims."""
+    from verify.claims.experiments import evaluate_claims
+    from zeta_theory.rl.experiments import ExperimentConfig, run_one
+    from zeta_theory.rl.gridworld import make_gridworld
+
+    def never_worse_than_five(results, cfg_by_exp, *, metric, confidence, bootstrap, rng):
+        if 1 not in results:
+            return None
+        worst = max(float(np.max(r[metric][:, -1])) for r in results[1].values())
+        return {
+            "experiment": 1,
+            "id": "mine",
+            "claim": "final error below 5",
+            "verdict": "reproduced" if worst < 5 else "not reproduced",
+            "per_agent": [],
+        }
+
+    cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=60, agents=("R-MAX",))
+    res = {1: {"R-MAX": run_one(cfg, make_gridworld(), "R-MAX", seed=0)}}
+    mine = Claim(name="exp_mine", statement="s", statistic="t", check=never_worse_than_five, level="experiment")
+    register_claim(mine)
+    try:
+        ids = [c["id"] for c in evaluate_claims(res, {1: cfg})]
+    finally:
+        unregister_claim("exp_mine")
+    assert ids[-1] == "mine" and "mine" not in [c["id"] for c in evaluate_claims(res, {1: cfg})]
+    # an experiment claim is not a claim of zeta-verify lemmas
+    assert main(["lemmas", "--claim", "exp1a", "--out", str(tmp_path / "x")]) == 2
+    assert "--claim 'exp1a' is unknown" in capsys.readouterr().err

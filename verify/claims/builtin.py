@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from verify.claims import lemma4, lemmas
+from verify.claims.experiments import EXPERIMENT_CLAIMS
 from verify.claims.registry import Claim, add_claim
 from verify.reporting import plots
 from verify.reporting.numbers import format_number as _fmt
@@ -111,5 +112,5 @@ BUILTIN_CLAIMS = (
     ),
 )
 
-for _claim in BUILTIN_CLAIMS:
+for _claim in BUILTIN_CLAIMS + EXPERIMENT_CLAIMS:
     add_claim(_claim)

@@ -10,15 +10,25 @@ Verdicts and statistics live here, in the laboratory; the model package only sim
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
+from verify.claims.registry import Claim, claim_names, get_claim
 from zeta_theory.rl.experiments import ExperimentConfig
 from zeta_theory.rl.gridworld import DEFAULT_READING, GAMMA, has_property, make_gridworld
 from zeta_theory.validation import check_choice, check_int, check_real
 
-__all__ = ["CLAIMS", "PropertyShare", "claims_rule", "evaluate_claims", "property_share"]
+__all__ = [
+    "CLAIMS",
+    "EXPERIMENT_CLAIMS",
+    "PropertyShare",
+    "claims_rule",
+    "evaluate_claims",
+    "property_share",
+    "score_claim",
+]
 
 
 # ----------------------------------------------------------------------------- claims and verdicts
@@ -117,7 +127,9 @@ def evaluate_claims(
     bootstrap: int = 2000,
     seed: int = 0,
 ) -> list[dict]:
-    """Score :data:`CLAIMS` on ``results[experiment][agent]`` (outputs of :func:`run_one`).
+    """Score the experiment-level claims of the registry (the built-in ones are :data:`CLAIMS`,
+    registered as ``exp1a`` ... ``exp3b``) on ``results[experiment][agent]`` (outputs of
+    :func:`run_one`), in registry order.
 
     * "converges": the final error (mean over the last ``final_window_fraction`` of the steps, per
       run) has a ``confidence`` t-interval across runs entirely below ``tol`` (reproduced), entirely
@@ -133,91 +145,111 @@ def evaluate_claims(
     """
     rng = np.random.default_rng(seed)
     out = []
-    partner = {"zeta-R-MAX": "R-MAX", "zeta-EB": "BEB"}
-    for exp, cid, text, agents, kind in CLAIMS:
-        if exp not in results or any(a not in results[exp] for a in agents):
-            continue
-        cfg = cfg_by_exp[exp]
-        rows, verdicts = [], []
-        for a in agents:
-            res = results[exp][a]
-            vstar = float(np.mean(res["v_star"][:, -1]))
-            tol = cfg.converge_tol_fraction * abs(vstar)
-            fin = _final_errors(res, cfg, metric)
-            m, lo, hi = _t_ci(fin, confidence)
-            row = {
-                "agent": a,
-                "final_error_mean": m,
-                "ci_low": lo,
-                "ci_high": hi,
-                "tol": tol,
-                "converged_runs": int((fin <= tol).sum()),
-                "runs": int(fin.size),
-            }
-            if fin.size < 2 or not tol > 0:
-                # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
-                row["note"] = (
-                    "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
-                )
-                v = "inconclusive"
-            elif kind == "converges":
-                v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
-            elif kind == "fails":
-                v = "reproduced" if lo > tol else ("not reproduced" if hi < tol else "inconclusive")
-            else:
-                p = partner[a]
-                if p not in results[exp]:
-                    continue
-                t_z = _settling_times(res, cfg, tol, metric)
-                t_o = _settling_times(results[exp][p], cfg, tol, metric)
-                ratios = []
-                for _ in range(bootstrap):
-                    i = rng.integers(t_z.size, size=t_z.size)
-                    j = rng.integers(t_o.size, size=t_o.size)
-                    ratios.append(t_z[i].mean() / max(t_o[j].mean(), cfg.record_every))
-                rlo, rhi = np.quantile(ratios, [(1 - confidence) / 2, (1 + confidence) / 2])
-                ratio = t_z.mean() / max(t_o.mean(), cfg.record_every)
-                row.update(
-                    {
-                        "compared_with": p,
-                        "settling_mean": float(t_z.mean()),
-                        "settling_mean_original": float(t_o.mean()),
-                        "ratio": float(ratio),
-                        "ratio_ci_low": float(rlo),
-                        "ratio_ci_high": float(rhi),
-                        "factor": cfg.slowdown_factor,
-                    }
-                )
-                conv = hi < tol
-                if conv and rhi <= cfg.slowdown_factor:
-                    v = "reproduced"
-                elif lo > tol or rlo > cfg.slowdown_factor:
-                    v = "not reproduced"
-                else:
-                    v = "inconclusive"
-            row["verdict"] = v
-            rows.append(row)
-            verdicts.append(v)
-        if not verdicts:
-            continue
-        if all(v == "reproduced" for v in verdicts):
-            verdict = "reproduced"
-        elif any(v == "not reproduced" for v in verdicts):
-            verdict = "not reproduced"
-        else:
-            verdict = "inconclusive"
-        out.append(
-            {
-                "experiment": exp,
-                "id": cid,
-                "claim": text.format(change_at=cfg.change_at),
-                "kind": kind,
-                "metric": metric,
-                "verdict": verdict,
-                "per_agent": rows,
-            }
+    for name in claim_names(level="experiment"):
+        scored = get_claim(name).check(
+            results, cfg_by_exp, metric=metric, confidence=confidence, bootstrap=bootstrap, rng=rng
         )
+        if scored is not None:
+            out.append(scored)
     return out
+
+
+_PARTNER = {"zeta-R-MAX": "R-MAX", "zeta-EB": "BEB"}
+
+
+def score_claim(
+    claim_row: tuple,
+    results: dict,
+    cfg_by_exp: dict,
+    *,
+    metric: str,
+    confidence: float,
+    bootstrap: int,
+    rng: np.random.Generator,
+) -> dict | None:
+    """Score one claim of :data:`CLAIMS` (``claim_row``) as :func:`evaluate_claims` describes; None when
+    its experiment or agents were not run. ``rng`` draws the bootstrap of the speed claims (shared
+    by the claims of a run, in registry order)."""
+    exp, cid, text, agents, kind = claim_row
+    partner = _PARTNER
+    if exp not in results or any(a not in results[exp] for a in agents):
+        return None
+    cfg = cfg_by_exp[exp]
+    rows, verdicts = [], []
+    for a in agents:
+        res = results[exp][a]
+        vstar = float(np.mean(res["v_star"][:, -1]))
+        tol = cfg.converge_tol_fraction * abs(vstar)
+        fin = _final_errors(res, cfg, metric)
+        m, lo, hi = _t_ci(fin, confidence)
+        row = {
+            "agent": a,
+            "final_error_mean": m,
+            "ci_low": lo,
+            "ci_high": hi,
+            "tol": tol,
+            "converged_runs": int((fin <= tol).sum()),
+            "runs": int(fin.size),
+        }
+        if fin.size < 2 or not tol > 0:
+            # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
+            row["note"] = "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
+            v = "inconclusive"
+        elif kind == "converges":
+            v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
+        elif kind == "fails":
+            v = "reproduced" if lo > tol else ("not reproduced" if hi < tol else "inconclusive")
+        else:
+            p = partner[a]
+            if p not in results[exp]:
+                continue
+            t_z = _settling_times(res, cfg, tol, metric)
+            t_o = _settling_times(results[exp][p], cfg, tol, metric)
+            ratios = []
+            for _ in range(bootstrap):
+                i = rng.integers(t_z.size, size=t_z.size)
+                j = rng.integers(t_o.size, size=t_o.size)
+                ratios.append(t_z[i].mean() / max(t_o[j].mean(), cfg.record_every))
+            rlo, rhi = np.quantile(ratios, [(1 - confidence) / 2, (1 + confidence) / 2])
+            ratio = t_z.mean() / max(t_o.mean(), cfg.record_every)
+            row.update(
+                {
+                    "compared_with": p,
+                    "settling_mean": float(t_z.mean()),
+                    "settling_mean_original": float(t_o.mean()),
+                    "ratio": float(ratio),
+                    "ratio_ci_low": float(rlo),
+                    "ratio_ci_high": float(rhi),
+                    "factor": cfg.slowdown_factor,
+                }
+            )
+            conv = hi < tol
+            if conv and rhi <= cfg.slowdown_factor:
+                v = "reproduced"
+            elif lo > tol or rlo > cfg.slowdown_factor:
+                v = "not reproduced"
+            else:
+                v = "inconclusive"
+        row["verdict"] = v
+        rows.append(row)
+        verdicts.append(v)
+    if not verdicts:
+        return None
+    if all(v == "reproduced" for v in verdicts):
+        verdict = "reproduced"
+    elif any(v == "not reproduced" for v in verdicts):
+        verdict = "not reproduced"
+    else:
+        verdict = "inconclusive"
+    return {
+        "experiment": exp,
+        "id": cid,
+        "claim": text.format(change_at=cfg.change_at),
+        "kind": kind,
+        "metric": metric,
+        "verdict": verdict,
+        "per_agent": rows,
+    }
 
 
 @dataclass(frozen=True)
@@ -257,3 +289,21 @@ def property_share(
         confidence_level=confidence, method="exact" if method == "clopper-pearson" else "wilson"
     )
     return PropertyShare(int(count), n, count / n, float(ci.low), float(ci.high), confidence, method, reading, first)
+
+
+#: The claims of :data:`CLAIMS` as registry entries (level "experiment": scored by
+#: ``zeta-verify experiments`` on the experiments' curves, in this order).
+EXPERIMENT_CLAIMS = tuple(
+    Claim(
+        name=f"exp{cid}",
+        statement=f"Experiment {exp}: " + text.replace(" at step {change_at}", ""),
+        statistic=(
+            "ratio of mean settling times (zeta agent / its original) with a bootstrap interval"
+            if kind == "moderately_slower"
+            else "per agent: the mean final policy value error with its t-interval, against tol"
+        ),
+        check=functools.partial(score_claim, (exp, cid, text, agents, kind)),
+        level="experiment",
+    )
+    for exp, cid, text, agents, kind in CLAIMS
+)

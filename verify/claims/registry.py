@@ -18,8 +18,9 @@ results.json, report.md and (with ``figures``) the plots. A package can also reg
 start-up through the entry-point group ``zeta_verify.claims`` (each entry point names a module, a
 :class:`Claim` or a callable returning claims; it is loaded the first time the registry is read).
 
-The built-in claims (Lemma 1, eqs. 11-12, Lemma 2, Lemma 3, Lemma 4) are registered by
-:mod:`verify.claims.builtin` in that order; the registry's order is the report's order.
+The built-in claims (Lemma 1, eqs. 11-12, Lemma 2, Lemma 3, Lemma 4, then the claims of the
+experiments, ``exp1a`` ... ``exp3b``) are registered by :mod:`verify.claims.builtin` in that
+order; the registry's order is the report's order.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ ENTRY_POINT_GROUP = "zeta_verify.claims"
 #: (exact binomial-marginal means, the constant k C1 of Lemma 1) apply.
 CAPABILITIES = ("predict", "dirichlet_closed_forms")
 
-Level = Literal["case", "run"]
+Level = Literal["case", "run", "experiment"]
 Kind = Literal["rate", "bound", "other"]
 
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -75,8 +76,11 @@ class Claim:
         :class:`~verify.cases.Case` (``cache`` is the case's shared
         :class:`~verify.samplers.SampleCache`). ``level="run"``: ``check(case=None, *, budget,
         rng=None, executor=None) -> CheckResult`` on the claim's own problems.
-    level : "case" or "run"
-        Checked on every case of the table, or once per run.
+    level : "case", "run" or "experiment"
+        Checked on every case of the table, once per run of ``zeta-verify lemmas``, or by
+        ``zeta-verify experiments`` on the experiments' curves (``check(results, cfg_by_exp, *,
+        metric, confidence, bootstrap, rng) -> dict | None``, see
+        :func:`verify.claims.experiments.score_claim`).
     default : bool
         Part of the default suite (``zeta-verify`` with no ``--claim``). Run-level claims that
         simulate agents are not.
@@ -130,8 +134,8 @@ class Claim:
                 raise ValueError(f"{attr}={getattr(self, attr)!r} must be a non-empty string")
         if not callable(self.check):
             raise TypeError(f"check={self.check!r} must be callable")
-        if self.level not in ("case", "run"):
-            raise ValueError(f"level={self.level!r} must be 'case' or 'run'")
+        if self.level not in ("case", "run", "experiment"):
+            raise ValueError(f"level={self.level!r} must be 'case', 'run' or 'experiment'")
         if self.kind not in ("rate", "bound", "other"):
             raise ValueError(f"kind={self.kind!r} must be 'rate', 'bound' or 'other'")
         if self.searchable and (self.level != "case" or self.kind == "other"):
@@ -221,12 +225,14 @@ def all_claims() -> tuple[Claim, ...]:
     return tuple(_REGISTRY.values())
 
 
-def claim_names(*, level: Level | None = None, default: bool | None = None) -> tuple[str, ...]:
-    """Names of the registered claims, in order; filtered by ``level`` and ``default`` when given."""
+def claim_names(*, level: Level | tuple[Level, ...] | None = None, default: bool | None = None) -> tuple[str, ...]:
+    """Names of the registered claims, in order; filtered by ``level`` (one or several) and
+    ``default`` when given."""
+    levels = (level,) if isinstance(level, str) else level
     return tuple(
         c.name
         for c in all_claims()
-        if (level is None or c.level == level) and (default is None or c.default == default)
+        if (levels is None or c.level in levels) and (default is None or c.default == default)
     )
 
 
@@ -241,7 +247,7 @@ def learner_capabilities(learner: Any) -> frozenset[str]:
 
 
 def check_claim_names(
-    names: Iterable[str] | str, what: str = "claims", *, level: Level | None = None
+    names: Iterable[str] | str, what: str = "claims", *, level: Level | tuple[Level, ...] | None = None
 ) -> tuple[str, ...]:
     """``names`` as a tuple of registered claim names (duplicates dropped, order kept).
 

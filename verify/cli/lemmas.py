@@ -15,7 +15,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     from verify.cases import BUDGETS
     from verify.claims.registry import claim_names
 
-    default, other = claim_names(default=True), claim_names(default=False)
+    default = claim_names(level=("case", "run"), default=True)
+    other = claim_names(level=("case", "run"), default=False)
 
     parser.add_argument(
         "--claim",
@@ -88,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         import_claims_module(module)
     claims = args.claims
     if claims:
-        known = claim_names()
+        known = claim_names(level=("case", "run"))
         for c in claims:
             if c not in known:
                 raise ValueError(f"--claim {c!r} is unknown; known claims are {', '.join(known)}")

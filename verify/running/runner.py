@@ -127,7 +127,11 @@ def run(
     keys = [c.key() for c in cases]
     if len(set(keys)) != len(keys):
         raise ValueError("cases: two cases are identical (same name and content)")
-    want = claim_names(level="case", default=True) if claims is None else check_claim_names(claims, "claims")
+    want = (
+        claim_names(level="case", default=True)
+        if claims is None
+        else check_claim_names(claims, "claims", level=("case", "run"))
+    )
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
         raise ValueError(f"seed={seed!r} must be a non-negative integer")
     out_existed = Path(out).exists()
