@@ -68,6 +68,7 @@ __all__ = [
     "EpsilonGreedy",
     "LockstepAgent",
     "RMax",
+    "RandomWalkAgent",
     "RunStreams",
     "Strategy",
     "ZetaEB",
@@ -656,3 +657,30 @@ class LockstepAgent:
             "optimism": self.optimism,
             "reward_kind": self.reward_kind,
         }
+
+
+class RandomWalkAgent(LockstepAgent):
+    """A saboteur of the PAC-MDP checks: R-MAX's knownness without R-MAX's directed exploration.
+
+    In every run that still has an unknown pair (``n(s, a) < m``, :class:`RMax`), the acting policy
+    is redrawn after every plan, uniformly at random per state from the run's own stream: the agent
+    explores by a random walk. Once every pair of a run is known, the run follows the plan (exact
+    policy iteration on the learned model). On a combination lock (one correct action per state,
+    every other action back to the start) a random walk needs about ``A^S`` steps to reach the far
+    end, so the sample complexity grows exponentially in ``|S|``. Acts deterministically given the
+    policy (``strategy.epsilon == 0``), so a step's policy can be scored as any other agent's.
+    """
+
+    def __init__(self, n_states: int, n_actions: int, *, m: float = 1, **kwargs):
+        super().__init__(n_states, n_actions, RMax(m=m), **kwargs)
+
+    def plan(self) -> None:
+        super().plan()
+        unknown = self.strategy.unknown(self).reshape(self.n_runs, -1).any(axis=1)
+        if unknown.any():
+            u = np.stack([self.streams.next() for _ in range(self.n_states)], axis=1)  # (R, S)
+            walk = np.minimum((u * self.n_actions).astype(np.intp), self.n_actions - 1)
+            self.policy = np.where(unknown[:, None], walk, self.policy)
+
+    def params(self) -> dict:
+        return {**super().params(), "explore": "random walk while some pair is unknown"}

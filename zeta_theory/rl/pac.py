@@ -19,6 +19,8 @@ Everything here is plain computation; every choice is a named parameter with a d
   on arrival; start state 0. An instance is kept only if its support graph is strongly connected
   (the MDP is communicating; :func:`is_communicating`); otherwise it is redrawn from the same
   generator (the number of draws is recorded in ``mdp.meta["draws"]``).
+* **combination locks** (:func:`combination_lock`, ``family="combination-lock"``): the family
+  on which the saboteur :class:`zeta_theory.rl.agents.RandomWalkAgent` needs ``~A^S`` steps.
 * **gamma** = :data:`GAMMA` (0.9); **eps** = :data:`EPS_FRACTION` (0.1) times ``1/(1-gamma)``, the
   range of values (rewards lie in [0, 1]): eps = 1.0.
 * **horizon** (:func:`horizon_for`): ``max(MIN_HORIZON, HORIZON_PER_PAIR * S * A)`` steps
@@ -48,16 +50,18 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
-from zeta_theory.rl.agents import LockstepAgent, RMax, RunStreams, ZetaRMax
+from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
 
 __all__ = [
     "AGENTS",
+    "ALL_AGENTS",
     "CONCENTRATION",
     "DEFAULT_AGENT_PARAMS",
     "EPS_FRACTION",
+    "FAMILIES",
     "GAMMA",
     "HORIZON_PER_PAIR",
     "LATE_FRACTION",
@@ -66,12 +70,14 @@ __all__ = [
     "MIN_HORIZON",
     "PACRun",
     "accuracy_eps",
+    "combination_lock",
     "horizon_for",
     "instance_seeds",
     "is_communicating",
     "late_increase",
     "levelled_off",
     "make_agent",
+    "make_mdp",
     "measure_sample_complexity",
     "pac_mdp",
     "phase_point",
@@ -91,6 +97,12 @@ LEVEL_TOL = 0.05
 N_CHECKPOINTS = 100
 
 AGENTS = ("zeta-R-MAX", "R-MAX")
+#: Every agent :func:`make_agent` builds: the two of the sweep and the saboteur ``"random-walk"``
+#: (:class:`zeta_theory.rl.agents.RandomWalkAgent`), whose sample complexity is exponential in |S|
+#: on combination locks; the checks must report it as failing.
+ALL_AGENTS = AGENTS + ("random-walk",)
+#: MDP families of the sweep: :func:`pac_mdp` and :func:`combination_lock`.
+FAMILIES = ("random", "combination-lock")
 
 #: Agent parameters of the sample-complexity sweep. R-MAX: m = 20 visits. zeta-R-MAX: k = 10,
 #: alpha = Phi^{-1}(0.9) = 1.2816 (delta = 0.1, docs/choices.md §2), threshold m = 2.0 (the
@@ -100,6 +112,7 @@ AGENTS = ("zeta-R-MAX", "R-MAX")
 DEFAULT_AGENT_PARAMS = {
     "R-MAX": {"m": 20},
     "zeta-R-MAX": {"m": 2.0, "alpha": 1.2815515655446004, "k": 10, "learner_prior": 0.01},
+    "random-walk": {"m": 1},
 }
 
 
@@ -138,6 +151,33 @@ def pac_mdp(
             meta = {**mdp.meta, "draws": draw, "reward": "state, U[0, 1], on arrival", "start": 0}
             return FiniteMDP(mdp.T, mdp.R, 0, meta)
     raise ValueError(f"max_draws={max_draws} draws gave no communicating MDP for n_states={S}, n_actions={A}")
+
+
+def combination_lock(n_states: int, n_actions: int, *, rng=None) -> FiniteMDP:
+    """A combination lock of ``S`` states: in state ``s`` one action (drawn uniformly per state
+    from ``rng``) moves to ``s + 1`` (the last state stays), every other action goes back to state
+    0. Reward 1 on arriving in the last state, 0 elsewhere; start state 0. Deterministic and
+    communicating. A uniformly random walk reaches the last state in about ``A^(S-1)`` steps; a
+    directed explorer (R-MAX) in ``O(S^2 A)``."""
+    S = check_int(n_states, "n_states", low=2)
+    A = check_int(n_actions, "n_actions", low=1)
+    gen = as_rng(rng)
+    right = gen.integers(0, A, size=S)
+    T = np.zeros((S, A, S))
+    T[:, :, 0] = 1.0
+    for s in range(S):
+        T[s, right[s], 0] = 0.0
+        T[s, right[s], min(s + 1, S - 1)] = 1.0
+    R = np.zeros(S)
+    R[-1] = 1.0
+    meta = {"family": "combination-lock", "right_actions": right.tolist(), "reward": "1 on arriving in S-1", "start": 0}
+    return FiniteMDP(T, R, 0, meta)
+
+
+def make_mdp(family: str, n_states: int, n_actions: int, *, rng=None) -> FiniteMDP:
+    """An instance of ``family`` (:data:`FAMILIES`): :func:`pac_mdp` or :func:`combination_lock`."""
+    family = check_choice(family, "family", FAMILIES)
+    return (pac_mdp if family == "random" else combination_lock)(n_states, n_actions, rng=rng)
 
 
 def row_varentropies(T: np.ndarray) -> np.ndarray:
@@ -349,22 +389,16 @@ def make_agent(
     params: dict | None = None,
     replan_every: int = 1,
 ) -> LockstepAgent:
-    """``"R-MAX"`` or ``"zeta-R-MAX"`` with :data:`DEFAULT_AGENT_PARAMS` updated by ``params``;
-    r_max = 1 (the largest reward), optimism by the absorbing state, policy-iteration planner."""
-    name = check_choice(name, "agent", AGENTS)
+    """``"R-MAX"``, ``"zeta-R-MAX"`` or the saboteur ``"random-walk"`` (:data:`ALL_AGENTS`) with
+    :data:`DEFAULT_AGENT_PARAMS` updated by ``params``; r_max = 1 (the largest reward), optimism by
+    the absorbing state, policy-iteration planner."""
+    name = check_choice(name, "agent", ALL_AGENTS)
     p = {**DEFAULT_AGENT_PARAMS[name], **(params or {})}
+    common = dict(gamma=gamma, seeds=seeds, r_max=1.0, planner="pi", replan_every=replan_every, reward_kind="arrival")
+    if name == "random-walk":
+        return RandomWalkAgent(n_states, n_actions, **p, **common)
     strat = RMax(**p) if name == "R-MAX" else ZetaRMax(**p)
-    return LockstepAgent(
-        n_states,
-        n_actions,
-        strat,
-        gamma=gamma,
-        seeds=seeds,
-        r_max=1.0,
-        planner="pi",
-        replan_every=replan_every,
-        reward_kind="arrival",
-    )
+    return LockstepAgent(n_states, n_actions, strat, **common)
 
 
 def accuracy_eps(eps_fraction: float = EPS_FRACTION, gamma: float = GAMMA) -> float:
@@ -395,6 +429,7 @@ def _simulate(
     eps_fraction,
     horizon,
     n_checkpoints=N_CHECKPOINTS,
+    family="random",
 ):
     """Instance ``instance`` of size (S, A), the agent's ``n_runs`` lockstep runs on it, measured:
     ``(S, A, n_runs, eps, mdp, agent, PACRun)``; ``horizon`` may be a function of (S, A)."""
@@ -404,7 +439,7 @@ def _simulate(
     eps = accuracy_eps(eps_fraction, gamma)
     H = check_int(horizon(S, A) if callable(horizon) else horizon, "horizon", low=2)
     mdp_seed, env_seeds, agent_seeds = instance_seeds(seed, S, A, instance, n_runs)
-    mdp = pac_mdp(S, A, rng=np.random.default_rng(mdp_seed))
+    mdp = make_mdp(family, S, A, rng=np.random.default_rng(mdp_seed))
     agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params)
     res = measure_sample_complexity(mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps, n_checkpoints=n_checkpoints)
     return S, A, n_runs, H, eps, mdp, agent, res
@@ -426,9 +461,11 @@ def run_instance(
     n_checkpoints: int = N_CHECKPOINTS,
     late_fraction: float = LATE_FRACTION,
     level_tol: float = LEVEL_TOL,
+    family: str = "random",
 ) -> dict:
     """One task of the sweep: one agent's ``n_runs`` lockstep runs on instance ``instance`` of size
-    (S, A). Returns a plain dict (picklable, JSON-ready) with every parameter that ran."""
+    (S, A) of the MDP ``family`` (:data:`FAMILIES`). Returns a plain dict (picklable, JSON-ready)
+    with every parameter that ran."""
     S, A, n_runs, H, eps, mdp, agent, res = _simulate(
         n_states,
         n_actions,
@@ -441,6 +478,7 @@ def run_instance(
         eps_fraction=eps_fraction,
         n_checkpoints=n_checkpoints,
         horizon=lambda S, A: horizon_for(S, A, per_pair=horizon_per_pair, minimum=min_horizon),
+        family=family,
     )
     late = late_increase(res.curve, res.steps, late_fraction=late_fraction)
     out = {
@@ -448,6 +486,7 @@ def run_instance(
         "n_actions": A,
         "instance": int(instance),
         "agent": agent_name,
+        "family": family,
         "seed": seed,
         "n_runs": n_runs,
         "horizon": H,
@@ -534,5 +573,6 @@ def phase_point(
         "min_visits": float(res.visits.min()),
         "sample_complexity": res.sample_complexity.tolist(),
         "late_increase": late.tolist(),
+        "known_events": [{"run": e["run"], "n": e["n"], "l1_error": e["l1_error"]} for e in res.known_events],
         "seconds": res.seconds,
     }
