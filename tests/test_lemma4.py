@@ -1,5 +1,7 @@
-"""The lemma4 check (verify.claims.lemma4): verdict rules on synthetic sweeps (both outcomes), the fit,
-a real failing configuration, workers 1 vs 2, the runner/CLI integration with resume, bad input."""
+"""The lemma4 check (verify.claims.lemma4): the pure decide functions branch by branch, the AIC
+against statsmodels, verdict rules on synthetic sweeps (power law, exponential law, too few sizes),
+the saboteur (random walks on combination locks) failing, a real failing configuration, workers 1
+vs 2, the runner/CLI integration with resume, bad input."""
 
 import json
 
@@ -35,14 +37,18 @@ def _strip_times(x):
     return x
 
 
-def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (10, 4), (20, 4)), b_S=2.0):
-    """Task results with count curves that level off ("flat") or keep growing ("linear")."""
+FIVE = tuple((S, A) for S in (5, 10, 20, 40, 80) for A in (2, 4))
+
+
+def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (10, 4), (20, 4)), b_S=2.0, law="power"):
+    """Task results with count curves that level off ("flat") or keep growing ("linear"); the final
+    count is 2 S^b_S A (``law="power"``) or 2 * 2^(S/5) A (``law="exp"``), times U(0.8, 1.2)."""
     out = []
     steps = np.arange(1, 101) * 10
     rng = np.random.default_rng(0)
     for agent in ("zeta-R-MAX", "R-MAX"):
         for S, A in sizes:
-            total = 2.0 * S**b_S * A
+            total = 2.0 * (S**b_S if law == "power" else 2.0 ** (S / 5)) * A
             curves = []
             for _ in range(runs):
                 level = total * rng.uniform(0.8, 1.2)
@@ -79,27 +85,204 @@ def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (
 
 
 def test_verdict_holds_on_levelled_quadratic_growth():
-    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat"), [])
+    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat", sizes=FIVE), [], 0)
     assert res.verdict == "holds", res.details["reason"]
-    assert res.statistic == pytest.approx(2.0, abs=0.15)
-    assert res.ci[0] < 2.0 < res.ci[1]
-    assert res.details["fit"]["b_A"] == pytest.approx(1.0, abs=0.2)
+    # recomputed for the model-comparison rule: AIC(exp) - AIC(power) and its bootstrap interval
+    assert res.statistic == pytest.approx(54.80109437449825, rel=1e-9)
+    assert res.ci == pytest.approx((42.963499820519246, 61.3306707593208), rel=1e-9)
+    fit = res.details["fit"]
+    assert fit["b_S"] == pytest.approx(2.0, abs=0.05) and fit["ci_S"][0] < 2.0 < fit["ci_S"][1]
+    assert fit["b_A"] == pytest.approx(1.0, abs=0.2)
     acc = res.details["known_implies_accurate"]["zeta-R-MAX"]
-    assert acc["events"] == 6 * 4 and acc["share"] == pytest.approx(0.25)
+    assert acc["events"] == 10 * 4 and acc["share"] == pytest.approx(0.25)
+    # every cluster has the same share 1/4: the bootstrap interval over instances is that point
+    assert acc["ci"] == pytest.approx([0.25, 0.25]) and acc["verdict"] == "fails"
+    rel = res.details["relative_to_R-MAX"]
+    assert rel["verdict"] == "holds" and abs(rel["exponent_difference"]) < 0.1  # same law for both agents
 
 
-def test_verdict_fails_when_a_configuration_keeps_growing():
-    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("linear"), [])
-    assert res.verdict == "fails"
-    assert res.counterexample["n_states"] == 20 and res.counterexample["n_actions"] == 4
-    assert "did not level off" in res.details["reason"]
-    assert res.details["R-MAX"]["verdict"] == "holds"  # only zeta-R-MAX's curves were made to grow
+def test_three_sizes_are_inconclusive_even_when_the_fit_is_clear():
+    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat"), [], 0)
+    assert res.verdict == "inconclusive"
+    assert res.details["reason"].startswith("3 distinct sizes of S < 4")
+    assert res.ci[0] > 2.0  # the AIC difference alone would say "power law"
+
+
+def test_verdict_fails_on_exponential_growth():
+    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat", sizes=FIVE, law="exp"), [], 0)
+    assert res.verdict == "fails" and res.ci[1] < -2.0, res.details["reason"]
+    assert res.details["fit"]["rate_S"] == pytest.approx(np.log(2) / 5, rel=0.05)
+    assert res.counterexample["sizes_S"] == [5, 10, 20, 40, 80] and "delta_aic_ci" in res.counterexample
     assert res.p_fail < 0.01
 
 
-def test_verdict_fails_on_a_high_exponent_and_is_inconclusive_in_between():
-    assert lemma4.analyse(PACCase(), TINY, _fake_sweep("flat", b_S=4.5), []).verdict == "fails"
-    assert lemma4.analyse(PACCase(max_degree_S=2.0), TINY, _fake_sweep("flat"), []).verdict == "inconclusive"
+def test_verdict_fails_when_a_configuration_keeps_growing():
+    res = lemma4.analyse(PACCase(), TINY, _fake_sweep("linear"), [], 0)
+    assert res.verdict == "fails"
+    assert res.counterexample["n_states"] == 20 and res.counterexample["n_actions"] == 4
+    assert "did not level off" in res.details["reason"]
+    assert res.details["R-MAX"]["verdict"] == "inconclusive"  # three sizes: no model comparison
+    assert res.p_fail < 0.01
+
+
+@pytest.mark.parametrize(
+    "ci, n_sizes, kw, verdict, starts",
+    [
+        ((5.0, 9.0), 5, {"not_levelled": ("S=80,A=8",)}, "fails", "1 configuration(s) did not level off"),
+        ((5.0, 9.0), 3, {}, "inconclusive", "3 distinct sizes of S < 4"),
+        ((-9.0, -5.0), 3, {}, "inconclusive", "3 distinct sizes of S < 4"),
+        ((float("nan"), float("nan")), 5, {}, "inconclusive", "AIC(exp) - AIC(power) interval"),
+        ((-9.0, -2.5), 5, {}, "fails", "exponential growth in S"),
+        ((-9.0, -2.5), 5, {"level_unclear": ("S=5,A=2",)}, "fails", "exponential growth in S"),
+        ((2.5, 9.0), 5, {}, "holds", "every configuration levelled off"),
+        (
+            (2.5, 9.0),
+            5,
+            {"level_unclear": ("S=5,A=2",)},
+            "inconclusive",
+            "AIC(exp) - AIC(power) [2.5, 9.0] > 2 (polynomial), but level-off unclear",
+        ),
+        ((-1.0, 9.0), 5, {}, "inconclusive", "AIC(exp) - AIC(power) [-1.0, 9.0] is not beyond"),
+        ((1.0, 9.0), 5, {}, "inconclusive", "AIC(exp) - AIC(power) [1.0, 9.0] is not beyond"),
+        ((1.0, 9.0), 5, {"aic_clear": 0.5}, "holds", "every configuration"),
+        ((5.0, 9.0), 3, {"min_sizes": 3}, "holds", "every configuration"),
+    ],
+)
+def test_decide_lemma4_branches(ci, n_sizes, kw, verdict, starts):
+    v, reason = lemma4.decide_lemma4(ci, n_sizes, **kw)
+    assert v == verdict and reason.startswith(starts), reason
+
+
+@pytest.mark.parametrize(
+    "ci, kw, verdict, starts",
+    [
+        ((-0.3, 0.4), {}, "holds", "S exponent minus R-MAX's [-0.30, 0.40] within"),
+        ((0.6, 1.2), {}, "fails", "S exponent exceeds R-MAX's"),
+        ((-1.2, -0.6), {}, "holds", "S exponent below R-MAX's"),
+        ((-0.3, 0.7), {}, "inconclusive", "S exponent minus R-MAX's [-0.30, 0.70] not within"),
+        ((-0.3, 0.7), {"margin": 1.0}, "holds", "S exponent minus"),
+        ((float("nan"), 0.1), {}, "inconclusive", "exponent difference"),
+    ],
+)
+def test_decide_relative_branches(ci, kw, verdict, starts):
+    v, reason = lemma4.decide_relative(ci, **kw)
+    assert v == verdict and reason.startswith(starts), reason
+
+
+@pytest.mark.parametrize(
+    "ci, verdict",
+    [
+        ((0.02, 0.08), "holds"),
+        ((0.02, 0.1), "holds"),
+        ((0.13, 0.17), "fails"),
+        ((0.05, 0.15), "inconclusive"),
+        ((float("nan"), float("nan")), "inconclusive"),
+    ],
+)
+def test_decide_premise_branches(ci, verdict):
+    assert lemma4.decide_premise(ci, 0.1)[0] == verdict
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: lemma4.decide_lemma4((1.0,), 5), "delta_aic_ci"),
+        (lambda: lemma4.decide_lemma4((3.0, 1.0), 5), "delta_aic_ci"),
+        (lambda: lemma4.decide_lemma4((1.0, 3.0), -1), "n_sizes"),
+        (lambda: lemma4.decide_lemma4((1.0, 3.0), 5, aic_clear=-1.0), "aic_clear"),
+        (lambda: lemma4.decide_relative("ab"), "diff_ci"),
+        (lambda: lemma4.decide_relative((0.0, 1.0), margin=-1.0), "margin"),
+        (lambda: lemma4.decide_premise((0.0, 1.0), 2.0), "delta"),
+        (lambda: lemma4.design([4, 8], [2, 2], "cubic"), "model"),
+    ],
+)
+def test_decide_functions_reject_bad_input(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
+
+
+def test_wls_aic_is_statsmodels_aic():
+    import statsmodels.api as sm
+
+    rng = np.random.default_rng(1)
+    S = np.array([5, 10, 20, 40, 80, 5, 10, 20, 40, 80], float)
+    A = np.array([2] * 5 + [4] * 5, float)
+    y = 2 * np.log(S) + np.log(A) + rng.normal(0, 0.1, S.size)
+    w = rng.uniform(10, 100, S.size)
+    for model in ("power", "exponential"):
+        X = lemma4.design(S, A, model)
+        beta, aic = lemma4.wls_aic(X, y, w)
+        ref = sm.WLS(y, X, weights=w).fit()
+        assert aic[0] == pytest.approx(ref.aic, rel=1e-10) and beta[0] == pytest.approx(ref.params, rel=1e-10)
+    assert lemma4.design(S[:5], A[:5], "power").shape == (5, 2)  # one |A|: no |A| column
+
+
+def _saboteur(sizes, runs, mult, seed=0):
+    """The saboteur's sweep: random walks and R-MAX (m = 1) on combination locks of |A| = 2, the
+    horizon ``mult * 2^S`` per size (a random walk needs ~2^S steps), one lock per size (every lock
+    of a size is the same up to relabelling, so the runs are independent draws)."""
+    from zeta_theory.rl import pac
+
+    params = {"R-MAX": {"m": 1}, "random-walk": {"m": 1}}
+    case = PACCase(agent="random-walk", family="combination-lock", agent_params=params)
+    b = PACBudget("saboteur", sizes_S=sizes, sizes_A=(2,), instances=1, runs=runs, phase_m=(), phase_alpha=())
+    sweep = [
+        pac.run_instance(
+            S,
+            2,
+            0,
+            a,
+            seed=seed,
+            n_runs=runs,
+            horizon_per_pair=1,
+            min_horizon=mult * 2**S,
+            params=params[a],
+            family="combination-lock",
+        )
+        for S in sizes
+        for a in ("random-walk", "R-MAX")
+    ]
+    return lemma4.analyse(case, b, sweep, [], seed)
+
+
+def test_saboteur_needs_exponentially_many_steps_and_fails_on_its_law():
+    """Fast: the random walk on one lock of S = 6 costs far more than R-MAX on the same lock and
+    streams, and counts drawn from its law (geometric hitting times of mean 2^S, 32 runs per size)
+    over the sizes of the slow test (2 to 10) give ``fails`` for the saboteur case."""
+    from zeta_theory.rl import pac
+
+    kw = dict(seed=0, n_runs=4, horizon_per_pair=1, min_horizon=1024, family="combination-lock")
+    walk = pac.run_instance(6, 2, 0, "random-walk", params={"m": 1}, **kw)
+    rmax = pac.run_instance(6, 2, 0, "R-MAX", params={"m": 1}, **kw)
+    assert np.mean(walk["sample_complexity"]) > 4 * np.mean(rmax["sample_complexity"])
+    assert all(walk["levelled_off"])
+    case = PACCase(agent="random-walk", family="combination-lock")
+    sweep = _fake_sweep("flat", runs=32, sizes=tuple((S, 2) for S in (2, 3, 4, 6, 8, 10)), law="exp")
+    rng = np.random.default_rng(0)
+    for r in sweep:
+        if r["agent"] == "zeta-R-MAX":
+            r["agent"] = "random-walk"
+            S = r["n_states"]
+            r["sample_complexity"] = rng.geometric(2.0**-S, size=32).tolist()
+    res = lemma4.analyse(case, TINY, sweep, [], 0)
+    assert res.verdict == "fails" and res.details["reason"].startswith("exponential growth in S"), res.details["reason"]
+
+
+@pytest.mark.slow
+def test_saboteur_random_walk_on_combination_locks_fails():
+    res = _saboteur((2, 3, 4, 5, 6, 7), runs=32, mult=16)
+    assert res.verdict == "fails", res.details["reason"]
+    assert res.details["reason"].startswith("exponential growth in S") and res.ci[1] < -2.0
+    assert res.details["agent"] == "random-walk" and res.counterexample["agent"] == "random-walk"
+    assert res.details["fit"]["rate_S"] > 0.5  # near log 2 per state
+    assert res.details["relative_to_R-MAX"]["verdict"] == "fails"  # grows faster than R-MAX
+
+
+@pytest.mark.slow
+def test_saboteur_fails_on_a_wider_range():
+    res = _saboteur((2, 3, 4, 6, 8, 10), runs=32, mult=16)
+    assert res.verdict == "fails" and res.details["reason"].startswith("exponential growth"), res.details["reason"]
+    assert res.details["relative_to_R-MAX"]["verdict"] == "fails"
 
 
 def test_real_sweep_fails_when_m_is_below_every_floor():
@@ -136,14 +319,15 @@ def test_check_runs_alone_and_workers_give_identical_results():
     assert len(a.details["curves"]["lemma4_phase"]) == 2
     # seed 3: both runs of zeta-R-MAX at S=8, A=3 keep growing, more than delta = 0.1 of the runs;
     # but "rate <= delta" has p = 0.1^2 = 0.01, 0.06 after Holm over the 6 configurations, not below
-    # the level 0.01: unclear, so the verdict is inconclusive (not fails); the others levelled off
+    # the level 0.01: unclear (not fails); the others levelled off. Three sizes: inconclusive
     (worst,) = [c for c in configs if c["agent"] == "zeta-R-MAX" and c["status"] != "levelled"]
     assert (worst["n_states"], worst["n_actions"], worst["runs"], worst["not_levelled"]) == (8, 3, 2, 2)
     assert worst["p_not_levelled"] == pytest.approx(0.01) and worst["p_not_levelled_holm"] == pytest.approx(0.06)
     assert worst["status"] == "unclear" and a.p_fail == pytest.approx(0.06)
     assert a.verdict == "inconclusive" and a.counterexample is None
-    assert a.details["reason"] == "level-off unclear for S=8,A=3"
-    assert a.statistic == pytest.approx(4.184905047354114, rel=1e-6) and a.ci[0] < a.statistic < a.ci[1]
+    assert a.details["reason"].startswith("3 distinct sizes of S < 4: the grid cannot tell")
+    # the AIC difference (recomputed for the model-comparison rule)
+    assert a.statistic == pytest.approx(-0.7011924102854579, rel=1e-6) and a.ci[0] < a.statistic < a.ci[1]
     # through the registry of run-level checks, on 2 workers: the same result
     with executor(2) as ex:
         b = get_claim("lemma4").check(budget=TINY, rng=3, executor=ex)
@@ -166,10 +350,14 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     # the runner's root seed 0 reaches the check: its numbers are those of check_lemma4(rng=0)
     assert chk["details"]["seed"] == 0
     assert chk["verdict"] == "inconclusive"
-    assert chk["details"]["reason"] == "level-off unclear for S=6,A=3, S=8,A=2, S=8,A=3"
-    assert chk["statistic"] == pytest.approx(0.9451414996960592, rel=1e-6)
-    assert chk["ci"] == pytest.approx(chk["details"]["fit"]["ci_S"]) and chk["ci"][0] < chk["statistic"] < chk["ci"][1]
-    assert "fit" in chk["details"] and "phase" in chk["details"] and "known_implies_accurate" in chk["details"]
+    assert chk["details"]["reason"].startswith("3 distinct sizes of S < 4")
+    assert chk["statistic"] == pytest.approx(-0.5159942452955306, rel=1e-6)
+    assert (
+        chk["ci"] == pytest.approx(chk["details"]["fit"]["delta_aic_ci"])
+        and chk["ci"][0] < chk["statistic"] < chk["ci"][1]
+    )
+    for key in ("fit", "phase", "known_implies_accurate", "model_comparison", "relative_to_R-MAX", "premise"):
+        assert key in chk["details"]
     import csv
 
     rows = list(csv.DictReader((out / "curves" / "lemma4_configs.csv").open()))
@@ -182,6 +370,7 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
 
     (row,) = [ln for ln in md.splitlines() if ln.startswith("| random-mdps |") and "simulation" in ln]
     assert len(re.split(r"(?<!\\)\|", row)) == 8  # 6 cells: no unescaped pipe inside the note
+    assert "inherits R-MAX's growth:" in row and "premise known-implies-accurate" in row
     assert s.checks[0]["claim"] == "lemma4"
 
     def boom(*a, **k):
@@ -229,6 +418,10 @@ def test_lemma4_runs_only_when_asked_for_by_name(tmp_path, monkeypatch):
         (lambda: PACCase(delta=2.0), ValueError, "delta"),
         (lambda: PACCase(gamma=1.0), ValueError, "gamma"),
         (lambda: PACCase(agent_params={"BEB": {}}), ValueError, "agent_params"),
+        (lambda: PACCase(agent="R-MAX"), ValueError, "agent"),
+        (lambda: PACCase(family="grid"), ValueError, "family"),
+        (lambda: PACCase(n_boot=3), ValueError, "n_boot"),
+        (lambda: PACCase(aic_clear=-1.0), ValueError, "aic_clear"),
         (lambda: lemma4.get_pac_budget("huge"), ValueError, "budget"),
         (lambda: lemma4.run_task("other", {}), ValueError, "kind"),
         (lambda: lemma4.check_lemma4("p", budget=TINY), TypeError, "case"),
@@ -242,15 +435,18 @@ def test_bad_input(call, exc, name):
 
 @pytest.mark.slow
 def test_quick_budget_end_to_end():
-    # the README's quick-budget numbers for seed 0
+    # docs/lemma4.md's quick-budget numbers for seed 0: four sizes 4..16 cannot separate the laws
     res = lemma4.check_lemma4(budget="quick", rng=0)
-    assert res.verdict == "holds", res.details["reason"]
-    assert res.statistic == pytest.approx(2.10, abs=0.005)
-    assert res.ci == pytest.approx((1.21, 2.99), abs=0.005)
-    assert res.details["fit"]["b_A"] == pytest.approx(1.79, abs=0.005)
-    assert res.details["R-MAX"]["verdict"] == "holds"
-    assert res.details["R-MAX"]["fit"]["b_S"] == pytest.approx(1.79, abs=0.005)
-    assert res.details["known_implies_accurate"]["zeta-R-MAX"]["share"] == pytest.approx(0.147, abs=0.0005)
+    assert res.verdict == "inconclusive", res.details["reason"]
+    assert res.statistic == pytest.approx(4.055, abs=0.005)
+    assert res.ci == pytest.approx((0.086, 7.679), abs=0.005)
+    assert res.details["fit"]["b_S"] == pytest.approx(1.659, abs=0.005)
+    assert res.details["R-MAX"]["verdict"] == "inconclusive"
+    assert res.details["R-MAX"]["fit"]["b_S"] == pytest.approx(1.557, abs=0.005)
+    assert res.details["relative_to_R-MAX"]["verdict"] == "holds"
+    assert res.details["relative_to_R-MAX"]["ci"] == pytest.approx((0.267, 0.355), abs=0.005)
+    assert res.details["premise"]["verdict"] == "fails"
+    assert res.details["premise"]["share"] == pytest.approx(0.1406, abs=0.0005)
 
 
 def test_dask_executor_gives_the_serial_result():

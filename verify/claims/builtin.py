@@ -101,7 +101,7 @@ BUILTIN_CLAIMS = (
     Claim(
         name="lemma4",
         statement="Lemma 4: zeta-R-MAX is PAC-MDP: its sample complexity grows polynomially in |S| and |A|",
-        statistic="fitted exponent in |S| of zeta-R-MAX's sample complexity on random MDPs (WLS)",
+        statistic="AIC(exponential) - AIC(power law) of zeta-R-MAX's sample complexity against |S| on random MDPs (WLS; positive: polynomial)",
         check=lemma4.check_lemma4,
         level="run",
         default=False,

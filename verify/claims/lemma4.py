@@ -522,6 +522,8 @@ def bootstrap_models(sweep: list[dict], agent: str, reference: str, configs: dic
             "exponent_difference": math.nan,
             "exponent_difference_ci": nan2,
             "exponent_difference_se": math.nan,
+            "exponent_difference_separate_fits": math.nan,
+            "exponent_difference_bootstrap_ci": nan2,
         }
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 4]))
     Y = {a: np.empty((n_boot, len(keys))) for a in units}
@@ -625,13 +627,13 @@ def decide_lemma4(
         )
     if n_sizes < min_sizes:
         return "inconclusive", (
-            f"{n_sizes} distinct |S| < {min_sizes}: the grid cannot tell a power law from an exponential "
+            f"{n_sizes} distinct sizes of S < {min_sizes}: the grid cannot tell a power law from an exponential "
             f"(AIC(exp) - AIC(power) {ci_txt})"
         )
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return "inconclusive", f"AIC(exp) - AIC(power) interval {ci_txt} is undefined"
     if hi < -aic_clear:
-        return "fails", f"exponential growth in |S|: AIC(exp) - AIC(power) {ci_txt} < -{format_number(aic_clear)}"
+        return "fails", f"exponential growth in S: AIC(exp) - AIC(power) {ci_txt} < -{format_number(aic_clear)}"
     if lo > aic_clear:
         if level_unclear:
             return "inconclusive", (
@@ -639,7 +641,7 @@ def decide_lemma4(
                 f"{', '.join(level_unclear)}"
             )
         return "holds", (
-            f"every configuration levelled off; polynomial growth in |S|: AIC(exp) - AIC(power) {ci_txt} > "
+            f"every configuration levelled off; polynomial growth in S: AIC(exp) - AIC(power) {ci_txt} > "
             f"{format_number(aic_clear)}"
         )
     return "inconclusive", (
@@ -662,12 +664,12 @@ def decide_relative(diff_ci, *, margin: float | None = None) -> tuple[str, str]:
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return "inconclusive", f"exponent difference {txt} undefined"
     if lo > margin:
-        return "fails", f"|S| exponent exceeds R-MAX's by {txt} > {m}"
+        return "fails", f"S exponent exceeds R-MAX's by {txt} > {m}"
     if hi < -margin:
-        return "holds", f"|S| exponent below R-MAX's by {txt} (slower than R-MAX)"
+        return "holds", f"S exponent below R-MAX's by {txt} (slower than R-MAX)"
     if -margin <= lo and hi <= margin:
-        return "holds", f"|S| exponent minus R-MAX's {txt} within +-{m}"
-    return "inconclusive", f"|S| exponent minus R-MAX's {txt} not within +-{m}"
+        return "holds", f"S exponent minus R-MAX's {txt} within +-{m}"
+    return "inconclusive", f"S exponent minus R-MAX's {txt} not within +-{m}"
 
 
 def decide_premise(share_ci, delta: float) -> tuple[str, str]:
