@@ -199,3 +199,26 @@ def test_measure_rejects_mismatches():
         pac.measure_sample_complexity(mdp, pac.make_agent("R-MAX", 5, 2, [0]), [1], horizon=10)
     with pytest.raises(TypeError, match="mdp"):
         pac.measure_sample_complexity("mdp", agent, [1], horizon=10)
+
+
+def test_combination_lock_and_the_random_walk_saboteur():
+    from zeta_theory.rl import pac
+    from zeta_theory.rl.agents import RandomWalkAgent
+
+    mdp = pac.combination_lock(5, 3, rng=np.random.default_rng(0))
+    right = mdp.meta["right_actions"]
+    for s in range(5):
+        for a in range(3):
+            nxt = min(s + 1, 4) if a == right[s] else 0
+            assert mdp.T[s, a, nxt] == 1.0
+    assert pac.is_communicating(mdp.T) and mdp.R.tolist() == [0, 0, 0, 0, 1.0]
+    agent = pac.make_agent("random-walk", 5, 3, [1, 2])
+    assert isinstance(agent, RandomWalkAgent) and agent.params()["explore"].startswith("random walk")
+    with pytest.raises(ValueError, match="family"):
+        pac.make_mdp("grid", 5, 3)
+    with pytest.raises(ValueError, match="agent"):
+        pac.make_agent("BEB", 5, 3, [1])
+    # same seed, same numbers
+    a = pac.run_instance(4, 2, 0, "random-walk", seed=5, n_runs=2, min_horizon=200, family="combination-lock")
+    b = pac.run_instance(4, 2, 0, "random-walk", seed=5, n_runs=2, min_horizon=200, family="combination-lock")
+    assert a["sample_complexity"] == b["sample_complexity"] and a["family"] == "combination-lock"
