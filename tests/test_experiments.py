@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from verify.claims.experiments import evaluate_claims
+from verify.claims.experiments import evaluate_claims, score_claims
 from verify.cli.experiments import configure_parser, run
 from zeta_theory.rl.experiments import (
     ExperimentConfig,
@@ -108,21 +108,20 @@ def test_slowdown_claim():
     }
     c = {x["id"]: x for x in evaluate_claims(res, {1: cfg})}
     assert c["1c"]["verdict"] == "not reproduced"
-    assert c["1c"]["per_agent"][0]["ratio"] == pytest.approx(90 / 20)
+    # areas under the error curves (trapezoid rule): 8 x 50 + 25 = 425 against 50 + 25 = 75
+    assert c["1c"]["per_agent"][0]["ratio"] == pytest.approx(425 / 75)
     res[1]["zeta-R-MAX"] = fake(fast)
     res[1]["zeta-EB"] = fake(fast)
     c = {x["id"]: x for x in evaluate_claims(res, {1: cfg})}
     assert c["1c"]["verdict"] == "reproduced"
 
 
-def _rule_verdict(per_run, v_star, kind, fraction=0.02):
-    """The verdict rule of evaluate_claims, recomputed from a run's written per-run final errors."""
-    from scipy import stats as sps
-
+def _rule_verdict(per_run, v_star, kind, lo, hi, fraction=0.02):
+    """The verdict rule of evaluate_claims, recomputed from a run's written per-run final errors and
+    its written interval (a bootstrap percentile interval: within the runs' range)."""
     x = np.asarray(per_run, float)
+    assert x.min() - 1e-12 <= lo <= hi <= x.max() + 1e-12
     tol = fraction * abs(float(np.mean(v_star)))
-    half = sps.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
-    lo, hi = x.mean() - half, x.mean() + half
     below, above = hi < tol, lo > tol
     if kind == "fails":
         below, above = above, below
@@ -138,16 +137,23 @@ def test_cli_end_to_end(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "1a " not in printed and str(out / "report.md") in printed
     data = json.loads((out / "results.json").read_text())
-    assert set(data) == {"meta", "experiments"}
+    assert set(data) == {
+        "meta",
+        "experiments",
+        "tolerance_sensitivity",
+        "tolerance_sensitivity_by_metric",
+        "tolerance_robust",
+    }
     assert data["meta"]["seed"] == 0 and data["meta"]["instance"]["instance_seed"] == 34
     e3 = data["experiments"]["3"]
     assert set(e3["agents"]) == {"epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB"}
     assert len(e3["agents"]["BEB"]["model_error"]["mean"]) == 10
-    # seed 0, 2 runs x 90 steps: the agents have barely explored when the change comes at step 27
+    # seed 0, 2 runs x 90 steps: the agents have barely explored when the change comes at step 27;
+    # with 2 runs the bootstrap interval spans little more than the two values, hence "exploratory"
     verdicts = {m: {c["id"]: c["verdict"] for c in e3["claims"][m]} for m in ("model_error", "agent_error")}
     assert verdicts == {
-        "model_error": {"3a": "inconclusive", "3b": "not reproduced"},
-        "agent_error": {"3a": "inconclusive", "3b": "not reproduced"},
+        "model_error": {"3a": "reproduced", "3b": "not reproduced"},
+        "agent_error": {"3a": "reproduced", "3b": "not reproduced"},
     }
     # every per-agent verdict follows the rule applied to the per-run final errors written to final_errors.csv
     rows = list(csv.DictReader((out / "final_errors.csv").open()))
@@ -161,7 +167,8 @@ def test_cli_end_to_end(tmp_path, capsys):
                 vs = [float(x["v_star_final"]) for x in mine]
                 assert r["final_error_mean"] == pytest.approx(np.mean(fin), rel=1e-12)
                 assert r["tol"] == pytest.approx(0.02 * abs(np.mean(vs)), rel=1e-12)
-                assert r["verdict"] == _rule_verdict(fin, vs, kinds[c["id"]]), (metric, c["id"], r["agent"])
+                want = _rule_verdict(fin, vs, kinds[c["id"]], r["ci_low"], r["ci_high"])
+                assert r["verdict"] == want, (metric, c["id"], r["agent"])
     # claims.csv, the printed table and report.md carry the same verdicts
     written = {
         (x["metric"], x["id"], x["agent"]): (x["overall_verdict"], x["verdict"])
@@ -173,8 +180,21 @@ def test_cli_end_to_end(tmp_path, capsys):
         for c in cs
         for r in c["per_agent"]
     }
-    assert re.search(r"^3a\s+inconclusive\s+inconclusive\s+After the change at step 27,", printed, re.M)
-    assert re.search(r"^3b\s+not reproduced\s+not reproduced\s+After the change,", printed, re.M)
+    assert re.search(r"^3a\s+reproduced\s+reproduced\s+(yes|no)\s+After the change at step 27,", printed, re.M)
+    assert re.search(r"^3b\s+not reproduced\s+not reproduced\s+(yes|no)\s+After the change,", printed, re.M)
+    # 2 runs x 90 steps is too small to decide: labelled exploratory everywhere
+    assert data["meta"]["exploratory"] is True
+    assert data["meta"]["exploratory_reasons"] == [
+        "2 runs < 10",
+        "90 steps < experiment 3's default change step 900",
+        "90 steps < the default length 3000",
+    ]
+    assert printed.startswith("EXPLORATORY run")
+    # the verdicts at tol = 1, 2, 5 and 10 % of |V*(s_I)|; the 2 % column is the run's verdict
+    sens = data["tolerance_sensitivity"]
+    assert set(sens) == {"3a", "3b"} and all(set(v) == {"1%", "2%", "5%", "10%"} for v in sens.values())
+    assert {k: v["2%"] for k, v in sens.items()} == verdicts["model_error"]
+    assert data["tolerance_robust"]["model_error"] == {k: len(set(v.values())) == 1 for k, v in sens.items()}
     for f in (
         "curves.csv",
         "claims.csv",
@@ -187,7 +207,11 @@ def test_cli_end_to_end(tmp_path, capsys):
         assert (out / f).stat().st_size > 0
     md = (out / "report.md").read_text()
     assert "| 3 |" in md
-    assert md.count("**overall: 3a** | | | | | **inconclusive** |") == 2  # both metrics
+    assert "**Exploratory run: too small to decide the claims**" in md
+    assert (
+        md.count("### Tolerance sensitivity") == 2 and "| claim | tol 1% | tol 2% | tol 5% | tol 10% | robust |" in md
+    )
+    assert md.count("**overall: 3a** | | | | | **reproduced** |") == 2  # both metrics
     assert md.count("**overall: 3b** | | | | | **not reproduced** |") == 2
 
 
@@ -316,7 +340,7 @@ def test_full_experiment_1_claims():
     assert {k: c["verdict"] for k, c in claims.items()} == {
         "1a": "reproduced",
         "1b": "reproduced",
-        "1c": "reproduced",
+        "1c": "not reproduced",  # ratio of areas under the error curves: zeta-EB about 6 x BEB's
         "1d": "not reproduced",
     }
     final = {r["agent"]: r["final_error_mean"] for k in ("1a", "1b", "1d") for r in claims[k]["per_agent"]}
@@ -324,7 +348,7 @@ def test_full_experiment_1_claims():
         {"R-MAX": 0.12, "BEB": 0.09, "zeta-R-MAX": 0.09, "zeta-EB": 0.13, "epsilon-greedy": 0.12}, abs=0.005
     )
     ratios = [r["ratio"] for r in claims["1c"]["per_agent"]]
-    assert ratios == pytest.approx([1.08, 1.39], abs=0.005)
+    assert ratios == pytest.approx([1.43, 6.06], abs=0.005)
 
 
 @pytest.mark.parametrize("name", ["epsilon-greedy", "zeta-R-MAX"])
@@ -612,3 +636,45 @@ def test_memory_check_counts_the_tasks_that_run_at_once(monkeypatch):
         ec.os, "cpu_count", lambda: 64
     )  # a local cluster has LOCAL_DASK_WORKERS workers, not one per core
     assert ec._validate(args)[0] == 10_000
+
+
+def _decaying(steps, runs, scale, seed):
+    """Errors 5 exp(-t / scale) with 10 % multiplicative noise: settled well before the end."""
+    rng = np.random.default_rng(seed)
+    return 5.0 * np.exp(-steps / scale)[None, :] * (1 + 0.1 * rng.random((runs, steps.size)))
+
+
+def test_score_claims_speed_claim_can_fail_on_synthetic_curves():
+    steps = np.arange(0, 3001, 10)
+    orig = _decaying(steps, 10, 100.0, 0)
+    same = {"R-MAX": orig, "BEB": orig, "zeta-R-MAX": orig, "zeta-EB": orig, "epsilon-greedy": orig}
+    got = {c["id"]: c["verdict"] for c in score_claims(same, steps, 10.0, experiment=1)}
+    assert got["1c"] == "reproduced" and got["1a"] == got["1b"] == "reproduced"
+    # the zeta agents' curves are their originals' stretched 5 x in time: clearly slower
+    slow = _decaying(steps, 10, 500.0, 0)
+    stretched = dict(same, **{"zeta-R-MAX": slow, "zeta-EB": slow})
+    c = {c["id"]: c for c in score_claims(stretched, steps, 10.0, experiment=1)}
+    assert c["1c"]["verdict"] == "not reproduced"
+    assert all(r["ratio_ci_low"] > 3 and r["ratio"] == pytest.approx(5, rel=0.02) for r in c["1c"]["per_agent"])
+    # the same holds when the originals settle late (the settling-time ratio was capped there)
+    late = _decaying(steps, 10, 400.0, 1)
+    later = _decaying(steps, 10, 2000.0, 1)
+    c = {
+        c["id"]: c
+        for c in score_claims(
+            dict(same, **{"R-MAX": late, "BEB": late, "zeta-R-MAX": later, "zeta-EB": later}), steps, 10.0, experiment=1
+        )
+    }
+    assert c["1c"]["verdict"] == "not reproduced"
+
+
+def test_score_claims_is_exported_and_intervals_are_never_negative():
+    import verify
+
+    assert "score_claims" in verify.__all__ and verify.score_claims is score_claims
+    steps = np.arange(0, 101, 10)
+    rng = np.random.default_rng(3)
+    tiny = np.abs(rng.normal(0, 0.05, (3, steps.size)))
+    tiny[0] = 2.0  # one run far off: a t-interval would reach below 0
+    cl = score_claims({"R-MAX": tiny, "BEB": tiny, "zeta-R-MAX": tiny, "zeta-EB": tiny}, steps, 10.0, experiment=2)
+    assert cl and all(r["ci_low"] >= 0 for c in cl for r in c["per_agent"])

@@ -40,6 +40,7 @@ __all__ = [
     "register_claim",
     "run_checks",
     "run_suite",
+    "score_claims",
     "search_claim",
 ]
 
@@ -56,6 +57,7 @@ _HOME = {
     "claim_names": ("verify.claims.registry", "claim_names"),
     "get_claim": ("verify.claims.registry", "get_claim"),
     "register_claim": ("verify.claims.registry", "register_claim"),
+    "score_claims": ("verify.claims.experiments", "score_claims"),
     "RunSummary": ("verify.running.runner", "RunSummary"),
     "run_suite": ("verify.running.runner", "run"),
     "search_claim": ("verify.search", "search_claim"),

@@ -4,12 +4,17 @@ Verdicts and statistics live here, in the laboratory; the model package only sim
 
 * :data:`CLAIMS` and :func:`evaluate_claims`: the claims of experiments 1-3 with their verdicts and
   intervals; :func:`claims_rule` states the rule in words, with the configuration's numbers.
+* :func:`score_claims`: the same verdicts on bare error curves (a dict agent -> (runs, records)
+  array on a step grid), for testing the verdict logic on synthetic curves.
+* :func:`tolerance_sensitivity`: every claim's verdict at several tolerances (1, 2, 5, 10 % of
+  |V*(s_I)| by default); a claim is robust when its verdict is the same at all of them.
 * :func:`property_share`: the share of random grid-world instances with the property the paper's
   Fig. 1(a) has (the optimal path avoids the noisy and negative cells), with a binomial interval.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -23,11 +28,15 @@ from zeta_theory.validation import check_choice, check_int, check_real
 __all__ = [
     "CLAIMS",
     "EXPERIMENT_CLAIMS",
+    "TOLERANCE_FRACTIONS",
     "PropertyShare",
     "claims_rule",
     "evaluate_claims",
     "property_share",
+    "robust_claims",
     "score_claim",
+    "score_claims",
+    "tolerance_sensitivity",
 ]
 
 
@@ -75,11 +84,17 @@ def _final_errors(res, cfg, metric):
     return res[metric][:, w].mean(axis=1)
 
 
+def _start(cfg):
+    """The step from which the speed of an agent is measured (the change, in experiment 3)."""
+    return cfg.change_at if cfg.experiment == 3 else 0
+
+
 def _settling_times(res, cfg, tol, metric):
-    """Per run: first recorded step from which the error stays below ``tol`` (n_steps if never)."""
+    """Per run: first recorded step from which the error stays below ``tol`` (n_steps if never;
+    see :func:`_censored` for which runs never settle)."""
     err = res[metric]
     steps = res["steps"]
-    start = cfg.change_at if cfg.experiment == 3 else 0
+    start = _start(cfg)
     ok = err <= tol
     out = np.full(err.shape[0], float(cfg.n_steps))
     for i in range(err.shape[0]):
@@ -90,18 +105,38 @@ def _settling_times(res, cfg, tol, metric):
     return out
 
 
-def _t_ci(x, confidence=0.95):
-    from scipy.special import stdtrit  # the t quantile, without importing scipy.stats (1 s)
+def _censored(res, tol, metric):
+    """Per run: True when the run never settles below ``tol`` (its last record is above it): its
+    settling time is only known to exceed the run's length."""
+    return res[metric][:, -1] > tol
 
+
+def _error_areas(res, cfg, metric):
+    """Per run: the area under the error curve (trapezoid rule on the recorded steps) from the
+    start of the measurement (step 0, or the change in experiment 3) to the last record. A run
+    that never settles keeps adding area until the end; nothing is capped at the run's length."""
+    steps = np.asarray(res["steps"], dtype=np.float64)
+    w = steps >= _start(cfg)
+    s, e = steps[w], np.asarray(res[metric], dtype=np.float64)[:, w]
+    if s.size < 2:
+        return np.zeros(e.shape[0])
+    return (0.5 * (e[:, 1:] + e[:, :-1]) * np.diff(s)).sum(axis=1)
+
+
+def _boot_mean_ci(x, confidence, bootstrap, rng):
+    """Mean of ``x`` with a ``confidence`` bootstrap percentile interval (resampling the runs).
+
+    A percentile interval lies within [min(x), max(x)], so the interval of a non-negative error is
+    never below 0. One value: no interval (nan); all values equal: the degenerate interval."""
     x = np.asarray(x, dtype=np.float64)
     m = float(x.mean())
     if x.size < 2:  # no spread to estimate
         return m, float("nan"), float("nan")
     if np.all(x == x[0]):
         return m, m, m
-    se = float(x.std(ddof=1) / np.sqrt(x.size))
-    q = float(stdtrit(x.size - 1, 0.5 + confidence / 2))
-    return m, m - q * se, m + q * se
+    means = x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [(1 - confidence) / 2, (1 + confidence) / 2])
+    return m, float(lo), float(hi)
 
 
 def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
@@ -109,12 +144,16 @@ def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
     pct = round(100 * confidence)
     return (
         f"A run's final error is its mean policy value error over the last {100 * cfg.final_window_fraction:g} % "
-        f"of the steps; 'converges' is reproduced when the {pct} % t-interval of the mean final error across "
-        f"runs lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not reproduced when it lies "
-        "above, inconclusive otherwise ('fails' is the mirror image; inconclusive with one run or V*(s_I) = 0). 'Moderately more steps': ratio of mean "
-        "settling times (first step after which the error stays below tol; never = full length) with a "
-        f"{pct} % bootstrap interval, reproduced when below {cfg.slowdown_factor:g} (and the zeta agent "
-        "converges), not reproduced when above."
+        f"of the steps; 'converges' is reproduced when the {pct} % bootstrap percentile interval (over runs) of "
+        f"the mean final error lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not "
+        "reproduced when it lies above, inconclusive otherwise ('fails' is the mirror image; inconclusive with "
+        "one run or V*(s_I) = 0). 'Moderately more steps': ratio of the mean areas under the error curves "
+        "(zeta agent / its original, from step 0, or from the change in experiment 3, to the last step; a run "
+        f"that never settles is not capped at the run's length) with a {pct} % bootstrap interval, reproduced "
+        f"when the interval lies below {cfg.slowdown_factor:g} and the zeta agent converges, not reproduced when "
+        f"it lies above {cfg.slowdown_factor:g} or the zeta agent's final error lies above tol, inconclusive "
+        "otherwise. Settling times (first step after which the error stays below tol) are reported with the "
+        "number of runs that never settle (censored at the run's length), not used for the verdict."
     )
 
 
@@ -132,16 +171,18 @@ def evaluate_claims(
     :func:`run_one`), in registry order.
 
     * "converges": the final error (mean over the last ``final_window_fraction`` of the steps, per
-      run) has a ``confidence`` t-interval across runs entirely below ``tol`` (reproduced), entirely
-      above (not reproduced), or straddling it (inconclusive). ``tol`` is
-      ``converge_tol_fraction * |V*(s_I)|``. With one run (no interval) or ``V*(s_I) = 0`` (no
-      tolerance) every claim is inconclusive.
+      run) has a ``confidence`` bootstrap percentile interval of its mean across runs entirely below
+      ``tol`` (reproduced), entirely above (not reproduced), or straddling it (inconclusive).
+      ``tol`` is ``converge_tol_fraction * |V*(s_I)|``. With one run (no interval) or
+      ``V*(s_I) = 0`` (no tolerance) every claim is inconclusive.
     * "fails": the mirror image (reproduced when the interval lies above ``tol``).
-    * "moderately_slower": the ratio of mean settling times (zeta agent / its original, runs that
-      never settle count as the full length) with a bootstrap interval over runs; reproduced when
-      the interval lies below ``slowdown_factor``, not reproduced when above, and the zeta agent
-      must also converge.
-    A claim whose experiment or agents were not run is omitted.
+    * "moderately_slower": the ratio of the mean areas under the error curves (zeta agent / its
+      original; from the change in experiment 3) with a bootstrap interval over runs; reproduced
+      when the interval lies below ``slowdown_factor`` and the zeta agent converges, not reproduced
+      when it lies above or the zeta agent's final error lies above ``tol``. The settling times
+      and the number of runs that never settle (censored) are reported alongside.
+    A claim whose experiment or agents were not run is omitted. ``seed`` seeds the bootstrap
+    stream, shared by the claims in registry order.
     """
     rng = np.random.default_rng(seed)
     out = []
@@ -152,6 +193,94 @@ def evaluate_claims(
         if scored is not None:
             out.append(scored)
     return out
+
+
+def score_claims(
+    curves: dict,
+    steps,
+    v_star: float,
+    *,
+    experiment: int,
+    tol_fraction: float = 0.02,
+    n_steps: int | None = None,
+    change_at: int | None = None,
+    final_window_fraction: float = 0.1,
+    slowdown_factor: float = 3.0,
+    confidence: float = 0.95,
+    bootstrap: int = 2000,
+    seed: int = 0,
+) -> list[dict]:
+    """The claims of ``experiment`` scored on bare error curves, by :func:`evaluate_claims`.
+
+    ``curves`` maps an agent name (those of :data:`CLAIMS`: "R-MAX", "BEB", "zeta-R-MAX",
+    "zeta-EB", "epsilon-greedy") to an array (runs, records) of non-negative errors recorded at
+    ``steps`` (increasing, from 0); ``v_star`` is the optimal value at the start state (the
+    tolerance is ``tol_fraction * |v_star|``). ``n_steps`` defaults to the last step, ``change_at``
+    (experiment 3) to 30 % of it, the record stride to the first step gap. Returns the scored claims
+    (dicts with ``id``, ``verdict``, ``per_agent`` ...) whose agents are all in ``curves``."""
+    exp = check_int(experiment, "experiment", low=1, high=3)
+    grid = np.asarray(steps, dtype=np.int64)
+    if grid.ndim != 1 or grid.size < 1 or np.any(np.diff(grid) <= 0):
+        raise ValueError("steps must be a non-empty increasing 1-d grid")
+    arrays = {}
+    for a, c in curves.items():
+        c = np.asarray(c, dtype=np.float64)
+        if c.ndim != 2 or c.shape[1] != grid.size:
+            raise ValueError(f"curves[{a!r}] must have shape (runs, {grid.size}), not {c.shape}")
+        arrays[a] = c
+    last = int(grid[-1]) if n_steps is None else check_int(n_steps, "n_steps", low=1)
+    cfg = ExperimentConfig(
+        experiment=exp,
+        n_runs=max((c.shape[0] for c in arrays.values()), default=1),
+        n_steps=max(last, 1),
+        record_every=int(grid[1] - grid[0]) if grid.size > 1 else 1,
+        change_at=round(0.3 * last) if change_at is None else change_at,
+        converge_tol_fraction=tol_fraction,
+        final_window_fraction=final_window_fraction,
+        slowdown_factor=slowdown_factor,
+    )
+    vs = float(v_star)
+    results = {
+        exp: {
+            a: {"steps": grid, "model_error": c, "agent_error": c, "v_star": np.full(c.shape, vs)}
+            for a, c in arrays.items()
+        }
+    }
+    return evaluate_claims(
+        results, {exp: cfg}, metric="model_error", confidence=confidence, bootstrap=bootstrap, seed=seed
+    )
+
+
+#: the tolerances of :func:`tolerance_sensitivity` (fractions of |V*(s_I)|)
+TOLERANCE_FRACTIONS = (0.01, 0.02, 0.05, 0.10)
+
+
+def tolerance_sensitivity(
+    results: dict,
+    cfg_by_exp: dict,
+    *,
+    metric: str = "model_error",
+    fractions=TOLERANCE_FRACTIONS,
+    confidence: float = 0.95,
+    bootstrap: int = 2000,
+    seed: int = 0,
+) -> dict:
+    """Every claim's verdict with ``converge_tol_fraction`` set to each of ``fractions`` (the rest of
+    the configuration and the bootstrap seed unchanged): ``{claim id: {"1%": verdict, ...}}``.
+    A claim is robust when all its verdicts are equal (:func:`robust_claims`)."""
+    out: dict = {}
+    for f in fractions:
+        cfgs = {e: dataclasses.replace(c, converge_tol_fraction=float(f)) for e, c in cfg_by_exp.items()}
+        label = f"{100 * f:g}%"
+        for c in evaluate_claims(results, cfgs, metric=metric, confidence=confidence, bootstrap=bootstrap, seed=seed):
+            out.setdefault(c["id"], {})[label] = c["verdict"]
+    return out
+
+
+def robust_claims(sensitivity: dict) -> dict:
+    """``{claim id: True}`` when the claim's verdict is the same at every tolerance of ``sensitivity``
+    (an output of :func:`tolerance_sensitivity`), else False."""
+    return {cid: len(set(v.values())) == 1 for cid, v in sensitivity.items()}
 
 
 _PARTNER = {"zeta-R-MAX": "R-MAX", "zeta-EB": "BEB"}
@@ -168,8 +297,8 @@ def score_claim(
     rng: np.random.Generator,
 ) -> dict | None:
     """Score one claim of :data:`CLAIMS` (``claim_row``) as :func:`evaluate_claims` describes; None when
-    its experiment or agents were not run. ``rng`` draws the bootstrap of the speed claims (shared
-    by the claims of a run, in registry order)."""
+    its experiment or agents were not run. ``rng`` draws the bootstraps (shared by the claims of a
+    run, in registry order)."""
     exp, cid, text, agents, kind = claim_row
     partner = _PARTNER
     if exp not in results or any(a not in results[exp] for a in agents):
@@ -181,7 +310,7 @@ def score_claim(
         vstar = float(np.mean(res["v_star"][:, -1]))
         tol = cfg.converge_tol_fraction * abs(vstar)
         fin = _final_errors(res, cfg, metric)
-        m, lo, hi = _t_ci(fin, confidence)
+        m, lo, hi = _boot_mean_ci(fin, confidence, bootstrap, rng)
         row = {
             "agent": a,
             "final_error_mean": m,
@@ -203,24 +332,30 @@ def score_claim(
             p = partner[a]
             if p not in results[exp]:
                 continue
-            t_z = _settling_times(res, cfg, tol, metric)
-            t_o = _settling_times(results[exp][p], cfg, tol, metric)
-            ratios = []
-            for _ in range(bootstrap):
-                i = rng.integers(t_z.size, size=t_z.size)
-                j = rng.integers(t_o.size, size=t_o.size)
-                ratios.append(t_z[i].mean() / max(t_o[j].mean(), cfg.record_every))
+            orig = results[exp][p]
+            a_z = _error_areas(res, cfg, metric)
+            a_o = _error_areas(orig, cfg, metric)
+            floor = tol * cfg.record_every  # the area of an error at tol over one record interval
+            iz = rng.integers(a_z.size, size=(bootstrap, a_z.size))
+            io = rng.integers(a_o.size, size=(bootstrap, a_o.size))
+            ratios = a_z[iz].mean(axis=1) / np.maximum(a_o[io].mean(axis=1), floor)
             rlo, rhi = np.quantile(ratios, [(1 - confidence) / 2, (1 + confidence) / 2])
-            ratio = t_z.mean() / max(t_o.mean(), cfg.record_every)
+            ratio = a_z.mean() / max(a_o.mean(), floor)
+            t_z = _settling_times(res, cfg, tol, metric)
+            t_o = _settling_times(orig, cfg, tol, metric)
             row.update(
                 {
                     "compared_with": p,
-                    "settling_mean": float(t_z.mean()),
-                    "settling_mean_original": float(t_o.mean()),
+                    "area_mean": float(a_z.mean()),
+                    "area_mean_original": float(a_o.mean()),
                     "ratio": float(ratio),
                     "ratio_ci_low": float(rlo),
                     "ratio_ci_high": float(rhi),
                     "factor": cfg.slowdown_factor,
+                    "settling_mean": float(t_z.mean()),
+                    "settling_mean_original": float(t_o.mean()),
+                    "censored_runs": int(_censored(res, tol, metric).sum()),
+                    "censored_runs_original": int(_censored(orig, tol, metric).sum()),
                 }
             )
             conv = hi < tol
@@ -298,9 +433,9 @@ EXPERIMENT_CLAIMS = tuple(
         name=f"exp{cid}",
         statement=f"Experiment {exp}: " + text.replace(" at step {change_at}", ""),
         statistic=(
-            "ratio of mean settling times (zeta agent / its original) with a bootstrap interval"
+            "ratio of mean areas under the error curves (zeta agent / its original) with a bootstrap interval"
             if kind == "moderately_slower"
-            else "per agent: the mean final policy value error with its t-interval, against tol"
+            else "per agent: the mean final policy value error with its bootstrap interval, against tol"
         ),
         check=functools.partial(score_claim, (exp, cid, text, agents, kind)),
         level="experiment",

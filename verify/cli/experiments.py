@@ -30,7 +30,14 @@ from typing import Any
 
 import numpy as np
 
-from verify.claims.experiments import CLAIMS, claims_rule, evaluate_claims
+from verify.claims.experiments import (
+    CLAIMS,
+    TOLERANCE_FRACTIONS,
+    claims_rule,
+    evaluate_claims,
+    robust_claims,
+    tolerance_sensitivity,
+)
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
@@ -72,6 +79,25 @@ __all__ = ["configure_parser", "run"]
 INTERRUPT_HINT = "finished (experiment, agent) tasks are saved under --out/tasks, rerun with --resume"
 
 METRICS = {"model_error": "greedy policy of the learned model", "agent_error": "the agent's own acting policy"}
+
+#: below these sizes a run is exploratory: too small to decide the paper's claims
+MIN_DECISIVE_RUNS = 10
+DEFAULT_STEPS = 3000
+
+
+def exploratory_reasons(runs: int, steps: int) -> list[str]:
+    """Why a run of ``runs`` x ``steps`` is too small to decide the claims (empty when it is not):
+    fewer than :data:`MIN_DECISIVE_RUNS` runs, or fewer steps than experiment 3's default change
+    step or than the default length :data:`DEFAULT_STEPS`."""
+    reasons = []
+    if runs < MIN_DECISIVE_RUNS:
+        reasons.append(f"{runs} runs < {MIN_DECISIVE_RUNS}")
+    change_default = ExperimentConfig().change_at
+    if steps < change_default:
+        reasons.append(f"{steps} steps < experiment 3's default change step {change_default}")
+    if steps < DEFAULT_STEPS:
+        reasons.append(f"{steps} steps < the default length {DEFAULT_STEPS}")
+    return reasons
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
@@ -259,8 +285,15 @@ def _instance_meta(mdp, gamma):
     return meta, path
 
 
-def _report(meta, exps_out, claims_all) -> str:
+def _report(meta, exps_out, claims_all, tol_sens) -> str:
     lines = ["# Reproduction of Figure 1 (Lopes et al., NIPS 2012, Section 4)", ""]
+    if meta["exploratory"]:
+        lines += [
+            "**Exploratory run: too small to decide the claims** ("
+            + "; ".join(meta["exploratory_reasons"])
+            + "). The verdicts below describe this run only.",
+            "",
+        ]
     inst = meta["instance"]
     lines += [
         f"Instance: `{inst.get('name')}` (seed {inst.get('instance_seed', 'n/a')}, reading "
@@ -306,8 +339,9 @@ def _report(meta, exps_out, claims_all) -> str:
                     settle = [format_number(r[key], decimals=0) for key in ("settling_mean", "settling_mean_original")]
                     ratio = [format_number(r[key], decimals=2) for key in ("ratio", "ratio_ci_low", "ratio_ci_high")]
                     extra = (
-                        f"settling {settle[0]} vs {settle[1]} steps "
-                        f"({r['compared_with']}); ratio {ratio[0]} [{ratio[1]}, {ratio[2]}]"
+                        f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}] vs {r['compared_with']}; "
+                        f"settling {settle[0]} vs {settle[1]} steps, never settled "
+                        f"{r['censored_runs']}/{r['runs']} vs {r['censored_runs_original']}/{r['runs']}"
                     )
                 err = [format_number(r[key], decimals=2) for key in ("final_error_mean", "ci_low", "ci_high", "tol")]
                 lines.append(
@@ -316,6 +350,22 @@ def _report(meta, exps_out, claims_all) -> str:
                     f"{r['converged_runs']}/{r['runs']} | {extra} | {r['verdict']} |"
                 )
             lines.append(f"| {c['experiment']} | **overall: {c['id']}** | | | | | **{c['verdict']}** |")
+        lines.append("")
+        sens = tol_sens[metric]
+        labels = [f"{100 * f:g}%" for f in TOLERANCE_FRACTIONS]
+        robust = robust_claims(sens)
+        lines += [
+            f"### Tolerance sensitivity — {title}",
+            "",
+            "Each claim's overall verdict with tol at each fraction of |V*(s_I)| (everything else unchanged). "
+            "A claim is *robust* only when its verdict is the same at every tolerance of the range.",
+            "",
+            "| claim | " + " | ".join(f"tol {x}" for x in labels) + " | robust |",
+            "|---|" + "---|" * len(labels) + "---|",
+        ]
+        for cid, v in sens.items():
+            cells = " | ".join(v.get(x, "") for x in labels)
+            lines.append(f"| {cid} | {cells} | {'yes' if robust[cid] else 'no'} |")
         lines.append("")
     lines += [
         "## Final errors per agent",
@@ -349,7 +399,11 @@ def run(args: argparse.Namespace) -> int:
                   "record_every", "change", "task_wall_time_s", "n_tasks_run",
                   "n_tasks_resumed", "task_cpu_seconds",
                   "instance": {...},
-                  "agent_params": AGENT_PARAMS, "claims_rule": str},
+                  "agent_params": AGENT_PARAMS, "claims_rule": str,
+                  "exploratory": bool, "exploratory_reasons": [str, ...]},
+         "tolerance_sensitivity": {"<claim id>": {"1%": verdict, "2%": ..., "5%": ..., "10%": ...}},
+             (the paper's metric; "tolerance_sensitivity_by_metric" has both metrics and
+             "tolerance_robust" {metric: {"<claim id>": bool}} whether a verdict is the same at all),
          "experiments": {"<e>": {"config": {...}, "changed_states": [[...] per run] | null,
                                  "agents": {"<agent>": {"params": {...}, "seconds", "n_plans",
                                      "steps": [...],
@@ -397,6 +451,8 @@ def run(args: argparse.Namespace) -> int:
     results = {e: {a: results[e][a] for a in AGENT_NAMES} for e in exps}
 
     claims_all = {m: evaluate_claims(results, cfgs, metric=m, seed=seed) for m in METRICS}
+    tol_sens = {m: tolerance_sensitivity(results, cfgs, metric=m, seed=seed) for m in METRICS}
+    exploratory = exploratory_reasons(runs, steps)
     exps_out: dict[int, dict[str, Any]] = {}
     curve_rows, final_rows, claim_rows = [], [], []
     for e in exps:
@@ -498,9 +554,20 @@ def run(args: argparse.Namespace) -> int:
         "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
         "the same run seeds for every agent",
         "claims_rule": claims_rule(cfgs[exps[0]]),
+        "exploratory": bool(exploratory),
+        "exploratory_reasons": exploratory,
         "wall_time_s": time.time() - t_start,
     }
-    atomic_write_json(out / "results.json", {"meta": meta, "experiments": {str(e): v for e, v in exps_out.items()}})
+    atomic_write_json(
+        out / "results.json",
+        {
+            "meta": meta,
+            "tolerance_sensitivity": tol_sens["model_error"],
+            "tolerance_sensitivity_by_metric": tol_sens,
+            "tolerance_robust": {m: robust_claims(v) for m, v in tol_sens.items()},
+            "experiments": {str(e): v for e, v in exps_out.items()},
+        },
+    )
     write_csv(out / "curves.csv", curve_rows)
     write_csv(out / "final_errors.csv", final_rows)
     write_csv(out / "claims.csv", claim_rows)
@@ -527,10 +594,15 @@ def run(args: argparse.Namespace) -> int:
     )
     if mdp.n_states == 25:
         plot_environment(mdp, path, out / "environment.png")
-    atomic_write_text(out / "report.md", _report(meta, exps_out, claims_all))
-    print(f"{'claim':6s} {'paper metric':15s} {'agent policy':15s} text")
+    atomic_write_text(out / "report.md", _report(meta, exps_out, claims_all, tol_sens))
+    if exploratory:
+        print("EXPLORATORY run, too small to decide the claims: " + "; ".join(exploratory))
+    robust = robust_claims(tol_sens["model_error"])
+    print(f"{'claim':6s} {'paper metric':15s} {'agent policy':15s} {'robust':7s} text")
     agent_verdicts = {(c["experiment"], c["id"]): c["verdict"] for c in claims_all["agent_error"]}
     for c in claims_all["model_error"]:
-        print(f"{c['id']:6s} {c['verdict']:15s} {agent_verdicts.get((c['experiment'], c['id']), ''):15s} {c['claim']}")
+        rb = "yes" if robust.get(c["id"]) else "no"
+        av = agent_verdicts.get((c["experiment"], c["id"]), "")
+        print(f"{c['id']:6s} {c['verdict']:15s} {av:15s} {rb:7s} {c['claim']}")
     print(f"{len(tasks)} tasks run, {n_resumed} resumed, {wall:.1f} s; report: {out / 'report.md'}")
     return 0
