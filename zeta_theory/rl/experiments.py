@@ -75,7 +75,7 @@ class ExperimentConfig:
     change: str = "one"  # experiment 3: "one" path state (the paper) or "all" (stronger)
     converge_tol_fraction: float = 0.02  # converged: final error below this fraction of V*(s_I)
     final_window_fraction: float = 0.1  # final error: mean over the last 10 % of the steps
-    slowdown_factor: float = 3.0  # "only moderately more steps": settling time ratio <= 3
+    slowdown_factor: float = 3.0  # "only moderately more steps": ratio of error-curve areas <= 3
     agents: tuple = AGENT_NAMES
     planner: str = "pi"
     replan_every: int = 1
