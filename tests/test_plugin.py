@@ -139,3 +139,45 @@ def test_plugin_args_depend_on_the_entry_point(monkeypatch):
     assert plug.plugin_args() == ["-p", "verify.pytest_plugin"]
     monkeypatch.setattr(plug, "plugin_installed", lambda: True)
     assert plug.plugin_args() == []
+
+
+OWN_PROFILE = """
+from hypothesis import given, settings, strategies as st
+
+settings.register_profile("mine", max_examples=7)
+settings.load_profile("mine")
+SEEN = []
+
+
+@given(st.integers())
+def test_runs_my_profile(x):
+    SEEN.append(x)
+
+
+def test_my_profile_is_untouched():
+    assert settings.get_current_profile_name() == "mine"
+    assert settings().max_examples == 7 and len(SEEN) == 7
+"""
+
+
+@pytest.mark.parametrize("ci", [None, "true"])
+def test_installing_the_plugin_leaves_a_projects_own_profile_alone(isolated, monkeypatch, ci):
+    if ci:
+        monkeypatch.setenv("CI", ci)
+    isolated.makeconftest(OWN_PROFILE.split("SEEN = []")[0])
+    isolated.makepyfile(test_own="from conftest import *\n" + OWN_PROFILE.split('settings.load_profile("mine")')[1])
+    r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "-p", "no:randomly")
+    r.assert_outcomes(passed=2)
+    assert "no hypothesis profile loaded (opt-in)" in r.stdout.str()
+
+
+def test_the_profile_option_opts_in(isolated):
+    isolated.makepyfile(
+        test_opt="""
+from hypothesis import settings
+def test_profile():
+    assert settings.get_current_profile_name() == "thorough" and settings().max_examples == 2000
+"""
+    )
+    r = isolated.runpytest_subprocess("-p", "verify.pytest_plugin", "--zeta-hypothesis-profile", "thorough")
+    r.assert_outcomes(passed=1)

@@ -20,8 +20,11 @@ under two names; :func:`plugin_args` gives the right arguments). It provides
   once, on first use, and shared by its tests (so Holm's correction across them is that of
   :func:`check_learner`).
 * hypothesis profiles ``ci`` (derandomised, no example database), ``dev`` (hypothesis' defaults,
-  no deadline) and ``thorough`` (2000 examples), loaded from ``ZETA_HYPOTHESIS_PROFILE``
-  (default ``ci`` when ``CI`` is set, else ``dev``).
+  no deadline) and ``thorough`` (2000 examples), **opt-in**: the plugin registers and loads one
+  only when asked, by ``--zeta-hypothesis-profile NAME`` or ``ZETA_HYPOTHESIS_PROFILE=NAME``.
+  Installing the package changes nothing in anyone else's test run: a project's own hypothesis
+  profiles and settings are left as they are. (This project's own tests load them in conftest,
+  ``ci`` under ``CI``, else ``dev``.)
 * ``ZETA_LEMMA_BUDGET`` (``quick``/``standard``/``full``): the default budget of the lemma checks.
 """
 
@@ -109,21 +112,41 @@ def plugin_args() -> list[str]:
 
 
 # ---------------------------------------------------------------------------- pytest hooks
-def pytest_configure(config) -> None:
-    import pytest
-
-    register_hypothesis_profiles()
-    try:
-        load_hypothesis_profile()
-    except ValueError as exc:
-        raise pytest.UsageError(str(exc)) from None
-    config.addinivalue_line(
-        "markers", "lemma_check: a check of verify.check_learner (from parametrize_with_lemma_checks)"
+def pytest_addoption(parser) -> None:
+    group = parser.getgroup("zeta-verify")
+    group.addoption(
+        "--zeta-hypothesis-profile",
+        default=None,
+        metavar="NAME",
+        help=f"load the zeta-verify hypothesis profile NAME ({', '.join(PROFILES)}); default: none, "
+        f"unless {PROFILE_ENV} is set",
     )
 
 
+def _asked_profile(config) -> str | None:
+    return config.getoption("zeta_hypothesis_profile", default=None) or os.environ.get(PROFILE_ENV) or None
+
+
+def pytest_configure(config) -> None:
+    import pytest
+
+    config.addinivalue_line(
+        "markers", "lemma_check: a check of verify.check_learner (from parametrize_with_lemma_checks)"
+    )
+    name = _asked_profile(config)
+    if name is None:  # opt-in: nothing of hypothesis is touched unless asked for
+        return
+    register_hypothesis_profiles()
+    try:
+        load_hypothesis_profile(name)
+    except ValueError as exc:
+        raise pytest.UsageError(str(exc)) from None
+
+
 def pytest_report_header(config) -> str:
-    return f"zeta-verify: hypothesis profile {_profile_name()!r} ({PROFILE_ENV}), lemma budget {os.environ.get(BUDGET_ENV) or 'quick'!r} ({BUDGET_ENV})"
+    name = _asked_profile(config)
+    profile = f"hypothesis profile {name!r}" if name else "no hypothesis profile loaded (opt-in)"
+    return f"zeta-verify: {profile}, lemma budget {os.environ.get(BUDGET_ENV) or 'quick'!r} ({BUDGET_ENV})"
 
 
 # ------------------------------------------------------------------------- parametrization
