@@ -251,3 +251,10 @@ def test_an_oserror_that_is_not_about_a_path_is_not_reported_as_bad_input(monkey
     monkeypatch.setitem(sys.modules, "verify.cli.experiments", mod)
     with pytest.raises(TimeoutError):
         cli.main(["experiments"])
+
+
+def test_version(capsys):
+    import zeta_theory
+
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"zeta-verify {zeta_theory.__version__}"

@@ -41,6 +41,9 @@ class _Parser(argparse.ArgumentParser):
 
 def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
     parser = _Parser(prog=PROG, description="Empirical verification of Lopes et al. (NIPS 2012), Section 3.")
+    from zeta_theory import __version__
+
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     modules = {}
     chosen = argv[0] if argv and not argv[0].startswith("-") else None
@@ -63,7 +66,7 @@ def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``zeta-verify`` console script and ``python -m verify``."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version")):
         argv = ["lemmas", *argv]  # options without a command are options of the default, lemmas
     modules: dict = {}
     try:
