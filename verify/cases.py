@@ -30,6 +30,13 @@ __all__ = [
     "parse_case",
 ]
 
+#: Largest data size ``n`` (and so ``k``) a case may ask for.
+MAX_N = 10**7
+#: Most data sizes in one case's ``n`` grid.
+MAX_GRID = 1000
+#: Most successors (``len(p)``) of a case.
+MAX_SUCCESSORS = 1000
+
 #: Keys allowed in a ``[[case]]`` table of a case file.
 CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")
 
@@ -81,6 +88,8 @@ class Case:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise TypeError(f"name={self.name!r} must be a non-empty string")
+        if hasattr(self.p, "__len__") and len(self.p) > MAX_SUCCESSORS:
+            raise ValueError(f"p has {len(self.p)} entries; S=len(p) must be <= {MAX_SUCCESSORS}")
         p = check_probability_vector(self.p, "p", atol=1e-6)
         object.__setattr__(self, "p", tuple(float(x) for x in p))
         S = len(p)
@@ -94,11 +103,13 @@ class Case:
                 )
             prior = tuple(check_real(float(x), "prior", low=0.0) for x in arr)
         object.__setattr__(self, "prior", prior)
-        k = check_int(self.k, "k", low=1)
+        k = check_int(self.k, "k", low=1, high=MAX_N - 1)
         object.__setattr__(self, "k", k)
         if isinstance(self.n, (int, np.integer)):
             raise TypeError(f"n={self.n!r} must be a list of data sizes")
-        ns = sorted({check_int(x, "n", low=1) for x in self.n})
+        if hasattr(self.n, "__len__") and len(self.n) > MAX_GRID:
+            raise ValueError(f"n has {len(self.n)} data sizes; the grid must hold at most {MAX_GRID}")
+        ns = sorted({check_int(x, "n", low=1, high=MAX_N) for x in self.n})
         if not ns:
             raise ValueError("n=[] must hold at least one data size")
         if ns[0] <= k:

@@ -96,11 +96,21 @@ def check_probability_vector(p: Any, name: str = "p", *, atol: float = 1e-9) -> 
     return arr / total
 
 
+#: The largest magnitude up to which every whole float is exactly an integer.
+_MAX_EXACT_FLOAT_INT = 2**53
+
+
 def check_int(x: Any, name: str, *, low: int | None = None, high: int | None = None) -> int:
     """A whole number (Python or numpy integer, or an integral float) in ``[low, high]``."""
     if isinstance(x, (bool, np.bool_)):
         raise TypeError(f"{name}={x!r} must be an integer, not a bool")
-    if isinstance(x, numbers.Integral) or (isinstance(x, numbers.Real) and float(x).is_integer()):
+    if isinstance(x, numbers.Integral):
+        v = int(x)
+    elif isinstance(x, numbers.Real) and float(x).is_integer():
+        if abs(float(x)) > _MAX_EXACT_FLOAT_INT:
+            raise ValueError(
+                f"{name}={short_repr(x)} must be an integer; a float beyond 2**53 is not exact (give an int)"
+            )
         # typeshed gives int() no overload for numbers.Real (its __trunc__ is not typed as returning
         # int); the usual Reals (float, numpy floats, Fraction) define __int__
         v = int(x)  # type: ignore[call-overload]
