@@ -58,3 +58,30 @@ def test_cli_rejects_huge_n_before_creating_anything(tmp_path, capsys):
     line = _one_line_error(rc, err)
     assert "n=" in line
     assert not out.exists()
+
+
+# -- 2. empty --out / --dask --------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["lemmas", "--out", ""],
+        ["lemmas", "--dask", ""],
+        ["experiments", "--out", ""],
+        ["experiments", "--dask", ""],
+        ["learner", "--out", ""],
+    ],
+)
+def test_empty_out_or_dask_is_refused(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc, err = _main(capsys, *argv)
+    line = _one_line_error(rc, err)
+    assert argv[1] in line and "must not be empty" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ensure_out_dir_refuses_empty(tmp_path, monkeypatch):
+    from verify.running.store import ensure_out_dir
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match="out=''"):
+        ensure_out_dir("")

@@ -18,7 +18,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-__all__ = ["PROG", "SUBCOMMANDS", "UsageError", "main"]
+__all__ = ["PROG", "SUBCOMMANDS", "UsageError", "main", "nonempty"]
 
 PROG = "zeta-verify"
 
@@ -32,6 +32,18 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 class UsageError(Exception):
     """Bad command-line usage (exit status 2)."""
+
+
+def nonempty(option: str):
+    """An argparse ``type=`` refusing an empty (or blank) value of ``option``."""
+
+    def convert(value: str) -> str:
+        if not value.strip():
+            raise argparse.ArgumentTypeError(f"{option}={value!r} must not be empty")
+        return value
+
+    convert.__name__ = option.lstrip("-")
+    return convert
 
 
 class _Parser(argparse.ArgumentParser):

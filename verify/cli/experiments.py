@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from verify.claims.experiments import CLAIMS, claims_rule, evaluate_claims
+from verify.cli import nonempty
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
@@ -127,7 +128,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         choices=["pi", "vi"],
         help="exact policy iteration (default) or value iteration, both warm-started",
     )
-    parser.add_argument("--out", default="experiments-out", metavar="DIR", help="output folder")
+    parser.add_argument("--out", type=nonempty("--out"), default="experiments-out", metavar="DIR", help="output folder")
     parser.add_argument(
         "--resume",
         action="store_true",
@@ -137,6 +138,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--workers", type=int, default=None, help="worker processes (default 1: serial)")
     group.add_argument(
         "--dask",
+        type=nonempty("--dask"),
         default=None,
         metavar="ADDRESS|local",
         help="run the tasks on a dask.distributed scheduler, or a local cluster",

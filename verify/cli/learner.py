@@ -32,6 +32,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from verify.cli import nonempty
+
 __all__ = ["configure_parser", "load_learner", "run"]
 
 
@@ -57,7 +59,13 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS), help="effort (default quick)")
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    parser.add_argument("--out", default="zeta-report", metavar="DIR", help="output folder (default ./zeta-report)")
+    parser.add_argument(
+        "--out",
+        type=nonempty("--out"),
+        default="zeta-report",
+        metavar="DIR",
+        help="output folder (default ./zeta-report)",
+    )
     parser.add_argument(
         "--xfail",
         action="append",

@@ -130,6 +130,8 @@ def write_csv(
 
 def ensure_out_dir(out: str | os.PathLike, name: str = "out") -> Path:
     """Create ``out`` (and parents) and check it is writable; ValueError naming it otherwise."""
+    if not str(out).strip():
+        raise ValueError(f"{name}={str(out)!r} must not be empty (name a directory)")
     path = Path(out)
     try:
         path.mkdir(parents=True, exist_ok=True)
