@@ -85,3 +85,103 @@ def test_ensure_out_dir_refuses_empty(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError, match="out=''"):
         ensure_out_dir("")
+
+
+# -- 3. case and instance files -----------------------------------------------------------------
+def _npz(tmp_path, name="inst.npz", **arrays):
+    import numpy as np
+
+    f = tmp_path / name
+    with open(f, "wb") as fh:
+        np.savez(fh, **arrays)
+    return f
+
+
+def _good_arrays():
+    import numpy as np
+
+    T = np.full((2, 1, 2), 0.5)
+    return {"T": T, "R": np.array([0.0, 1.0])}
+
+
+def test_deeply_nested_case_file_is_one_line(tmp_path, capsys):
+    f = tmp_path / "deep.toml"
+    f.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    out = tmp_path / "out"
+    rc, err = _main(capsys, "lemmas", "--cases", str(f), "--out", str(out))
+    line = _one_line_error(rc, err)
+    assert str(f) in line
+    assert not out.exists()
+
+
+def _bad_instances(tmp_path):
+    import numpy as np
+
+    good = _npz(tmp_path, **_good_arrays())
+    data = good.read_bytes()
+    empty = tmp_path / "empty.npz"
+    empty.write_bytes(b"")
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(data[: len(data) // 2])
+    corrupt = tmp_path / "corrupt.npz"
+    corrupt.write_bytes(data[:60] + bytes(b ^ 0xFF for b in data[60:200]) + data[200:])
+    npy = tmp_path / "T.npy"
+    np.save(npy, np.full((2, 1, 2), 0.5))
+    text = tmp_path / "text.npz"
+    text.write_text("hello, not an archive\n")
+    obj = _npz(tmp_path, "obj.npz", T=np.array([{"a": 1}, None], dtype=object), R=np.zeros(2))
+    return [empty, truncated, corrupt, npy, text, obj]
+
+
+def test_bad_instance_files_raise_value_error_naming_the_file(tmp_path):
+    from zeta_theory.rl.gridworld import load_instance
+
+    for f in _bad_instances(tmp_path):
+        with pytest.raises(ValueError) as info:
+            load_instance(f)
+        assert str(f) in str(info.value), (f, info.value)
+
+
+def test_good_instance_still_loads(tmp_path):
+    from zeta_theory.rl.gridworld import load_instance
+
+    mdp = load_instance(_npz(tmp_path, **_good_arrays()))
+    assert mdp.n_states == 2
+
+
+def test_bad_instance_files_on_the_cli(tmp_path, capsys):
+    out = tmp_path / "out"
+    for f in _bad_instances(tmp_path):
+        rc, err = _main(capsys, "experiments", "--instance", str(f), "--out", str(out), "--runs", "1", "--steps", "5")
+        line = _one_line_error(rc, err)
+        assert str(f) in line
+        assert not out.exists()
+
+
+def test_fifo_and_devices_are_refused(tmp_path, capsys):
+    import os
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    out = tmp_path / "out"
+    for path in (str(fifo), "/dev/zero", str(tmp_path)):
+        rc, err = _main(capsys, "lemmas", "--cases", path, "--out", str(out))
+        assert "regular file" in _one_line_error(rc, err) and path in err
+        rc, err = _main(capsys, "experiments", "--instance", path, "--out", str(out))
+        assert "regular file" in _one_line_error(rc, err) and path in err
+    assert not out.exists()
+
+
+def test_oversized_files_are_refused_before_reading(tmp_path, monkeypatch):
+    from verify import cases
+    from zeta_theory.rl import gridworld
+
+    f = tmp_path / "big.toml"
+    f.write_text("# " + "x" * 100 + "\n")
+    monkeypatch.setattr(cases, "MAX_CASE_FILE_BYTES", 50)
+    with pytest.raises(ValueError, match="at most 50 bytes"):
+        cases.load_cases(f)
+    g = _npz(tmp_path, **_good_arrays())
+    monkeypatch.setattr(gridworld, "MAX_INSTANCE_BYTES", 50)
+    with pytest.raises(ValueError, match="at most 50 bytes"):
+        gridworld.load_instance(g)

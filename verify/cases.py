@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from zeta_theory.validation import check_int, check_probability_vector, check_real, short_repr
+from zeta_theory.validation import check_int, check_probability_vector, check_real, check_regular_file, short_repr
 
 __all__ = [
     "BUDGETS",
@@ -36,6 +36,9 @@ MAX_N = 10**7
 MAX_GRID = 1000
 #: Most successors (``len(p)``) of a case.
 MAX_SUCCESSORS = 1000
+
+#: Largest case file read, in bytes.
+MAX_CASE_FILE_BYTES = 10 * 1024 * 1024
 
 #: Keys allowed in a ``[[case]]`` table of a case file.
 CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")
@@ -273,15 +276,22 @@ def parse_case(table: Any, index: int = 0) -> Case:
 def load_cases(path: str | Path) -> list[Case]:
     """Read a TOML case file: an array of ``[[case]]`` tables."""
     path = Path(path)
+    check_regular_file(path, "cases", max_bytes=MAX_CASE_FILE_BYTES)
     try:
         with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
+            data = fh.read(MAX_CASE_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ValueError(f"cases={str(path)!r}: no such file") from None
     except OSError as exc:
         raise ValueError(f"cases={str(path)!r}: cannot read ({exc.strerror})") from None
+    if len(data) > MAX_CASE_FILE_BYTES:
+        raise ValueError(f"cases={str(path)!r}: larger than {MAX_CASE_FILE_BYTES} bytes")
+    try:
+        doc = tomllib.loads(data.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ValueError(f"cases={str(path)!r}: malformed TOML ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"cases={str(path)!r}: malformed TOML (nested too deeply)") from None
     extra = [key for key in doc if key != "case"]
     if extra:
         raise ValueError(f"cases={str(path)!r}: unknown top-level key {extra[0]!r} (expected [[case]] tables)")

@@ -8,6 +8,8 @@ in the form ``"name=value must be ..."``.
 from __future__ import annotations
 
 import numbers
+import os
+import stat
 from collections.abc import Iterable
 from typing import Any
 
@@ -20,6 +22,7 @@ __all__ = [
     "check_int",
     "check_probability_vector",
     "check_real",
+    "check_regular_file",
     "short_repr",
 ]
 
@@ -146,6 +149,24 @@ def check_real(
     if high is not None and (v > high or (high_open and v == high)):
         raise ValueError(f"{name}={v!r} must be in {interval}")
     return v
+
+
+def check_regular_file(path: Any, name: str, *, max_bytes: int) -> int:
+    """Check that ``path`` is an existing regular file (not a FIFO, a device or a directory) of at
+    most ``max_bytes`` bytes, before it is opened; returns its size. ValueError naming it otherwise."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise ValueError(f"{name}={str(path)!r} is not a readable file: no such file") from None
+    except (OSError, TypeError, ValueError) as exc:
+        raise ValueError(
+            f"{name}={str(path)!r} is not a readable file ({getattr(exc, 'strerror', None) or exc})"
+        ) from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{name}={str(path)!r} must be a regular file (not a directory, FIFO or device)")
+    if st.st_size > max_bytes:
+        raise ValueError(f"{name}={str(path)!r} is {st.st_size} bytes; files of at most {max_bytes} bytes are read")
+    return int(st.st_size)
 
 
 def check_choice(x: Any, name: str, choices: Iterable[str]) -> str:

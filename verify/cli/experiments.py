@@ -25,7 +25,6 @@ import hashlib
 import os
 import time
 from dataclasses import asdict
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -228,8 +227,6 @@ def _validate(args: argparse.Namespace):
         [1, 2, 3] if str(args.experiment) == "all" else [check_int(int(args.experiment), "experiment", low=1, high=3)]
     )
     if args.instance is not None:
-        if not Path(args.instance).is_file():
-            raise ValueError(f"instance={str(args.instance)!r} must be an existing .npz file")
         mdp = load_instance(args.instance)
     else:
         mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)

@@ -29,12 +29,14 @@ likely path from I reaches G avoiding the noisy and negative cells); a test chec
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from typing import Any
 
 import numpy as np
 
 from zeta_theory.rl.mdp import FiniteMDP, check_transitions
-from zeta_theory.validation import as_rng, check_choice, check_int, check_real, short_repr
+from zeta_theory.validation import as_rng, check_choice, check_int, check_real, check_regular_file, short_repr
 
 __all__ = [
     "ACTIONS",
@@ -178,31 +180,66 @@ def make_gridworld(
     )
 
 
+#: Largest instance file read, in bytes.
+MAX_INSTANCE_BYTES = 200 * 1024 * 1024
+
+
 def load_instance(path) -> FiniteMDP:
     """An MDP from an ``.npz`` with ``T`` (S, A, S) and ``R`` (S,) or (S, A), optional ``start``,
-    ``goal``, ``noisy``, ``negative`` (e.g. ``data/replication_instance.npz``)."""
+    ``goal``, ``noisy``, ``negative`` (e.g. ``data/replication_instance.npz``).
+
+    Anything wrong with the file (not a regular file, too large, not an ``.npz`` archive, truncated
+    or corrupted, an array that cannot be read) raises a ValueError naming the file."""
+    check_regular_file(path, "instance", max_bytes=MAX_INSTANCE_BYTES)
     try:
         d = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"instance={str(path)!r} is not a readable .npz file ({exc})") from None
-    with d:
-        if "T" not in d or "R" not in d:
-            raise ValueError(f"instance={str(path)!r} must contain arrays 'T' and 'R', found {sorted(d.files)}")
-        T = check_transitions(d["T"], "T", atol=1e-6)
-        if T.ndim != 3:
-            raise ValueError(f"T of instance={str(path)!r} must have shape (S, A, S), got {T.shape}")
-        T = T / T.sum(-1, keepdims=True)
-        meta: dict[str, Any] = {"name": str(path), "source": str(path)}
-        S = T.shape[0]
-        for key in ("goal", "noisy", "negative"):
-            if key in d:
-                meta[key] = _state_indices(d[key], key, path, S, scalar=key == "goal")
-        if "actions" in d:
-            meta["actions"] = [str(x) for x in d["actions"]]
-        if T.shape[0] == N_ROWS * N_COLS:
-            meta.setdefault("shape", [N_ROWS, N_COLS])
-        start = _state_indices(d["start"], "start", path, S, scalar=True) if "start" in d else 0
-        return FiniteMDP(T, d["R"], start, meta)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"instance={str(path)!r} is not a readable .npz file ({_one_line(exc)})") from None
+    if not isinstance(d, np.lib.npyio.NpzFile):
+        raise ValueError(f"instance={str(path)!r} is a single .npy array, not an .npz archive of named arrays")
+    try:
+        return _instance_from(d, path)
+    except (OSError, ValueError, TypeError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        msg = _one_line(exc)
+        if "instance=" in msg:
+            raise
+        raise ValueError(f"instance={str(path)!r}: {msg}") from None
+    finally:
+        d.close()
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _instance_from(d, path) -> FiniteMDP:
+    def get(key):
+        try:
+            return d[key]
+        except ValueError as exc:  # object arrays (allow_pickle=False) and the like
+            raise ValueError(f"array {key!r} of instance={str(path)!r} cannot be read: {_one_line(exc)}") from None
+        except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise ValueError(
+                f"array {key!r} of instance={str(path)!r} is truncated or corrupted ({_one_line(exc)})"
+            ) from None
+
+    if "T" not in d or "R" not in d:
+        raise ValueError(f"instance={str(path)!r} must contain arrays 'T' and 'R', found {sorted(d.files)}")
+    T = check_transitions(get("T"), "T", atol=1e-6)
+    if T.ndim != 3:
+        raise ValueError(f"T of instance={str(path)!r} must have shape (S, A, S), got {T.shape}")
+    T = T / T.sum(-1, keepdims=True)
+    meta: dict[str, Any] = {"name": str(path), "source": str(path)}
+    S = T.shape[0]
+    for key in ("goal", "noisy", "negative"):
+        if key in d:
+            meta[key] = _state_indices(get(key), key, path, S, scalar=key == "goal")
+    if "actions" in d:
+        meta["actions"] = [str(x) for x in get("actions")]
+    if T.shape[0] == N_ROWS * N_COLS:
+        meta.setdefault("shape", [N_ROWS, N_COLS])
+    start = _state_indices(get("start"), "start", path, S, scalar=True) if "start" in d else 0
+    return FiniteMDP(T, get("R"), start, meta)
 
 
 def _state_indices(x, key, path, n_states, *, scalar):
