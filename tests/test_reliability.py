@@ -185,3 +185,89 @@ def test_oversized_files_are_refused_before_reading(tmp_path, monkeypatch):
     monkeypatch.setattr(gridworld, "MAX_INSTANCE_BYTES", 50)
     with pytest.raises(ValueError, match="at most 50 bytes"):
         gridworld.load_instance(g)
+
+
+# -- 4. numeric API validation ------------------------------------------------------------------
+def _mdp_arrays():
+    import numpy as np
+
+    T = np.zeros((2, 2, 2))
+    T[:, 0, 0] = 1.0
+    T[:, 1, 1] = 1.0
+    R = np.array([[0.0, 1.0], [1.0, 0.0]])
+    return T, R
+
+
+@pytest.mark.parametrize("prior", [1e308, [1e300, 1e300], [1e301]])
+def test_dirichlet_prior_whose_total_overflows_is_refused(prior):
+    from zeta_theory import DirichletLearner
+
+    with pytest.raises(ValueError, match="prior=.*total pseudo-count"):
+        DirichletLearner(prior)
+
+
+def test_dirichlet_scalar_prior_total_checked_against_s():
+    from zeta_theory import DirichletLearner
+
+    learner = DirichletLearner(6e299)
+    with pytest.raises(ValueError, match="prior=.*S=2"):
+        learner.predict([1.0, 1.0])
+    assert DirichletLearner(1.0).predict([1.0, 1.0]).tolist() == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("policy", [[0, -1], [0, 2], [0, 1, 0]])
+def test_policy_evaluation_refuses_bad_actions(policy):
+    import numpy as np
+
+    from zeta_theory.rl.mdp import policy_evaluation
+
+    T, R = _mdp_arrays()
+    with pytest.raises(ValueError, match=r"policy=.*(\[0, 2\)|shape)"):
+        policy_evaluation(T, R, np.array(policy), 0.9)
+
+
+def test_evaluate_refuses_non_probability_rows():
+    import numpy as np
+
+    from zeta_theory.rl.mdp import FiniteMDP
+
+    T, R = _mdp_arrays()
+    mdp = FiniteMDP(T, R)
+    with pytest.raises(ValueError, match="policy=.*probabilities"):
+        mdp.evaluate(np.array([[2.0, -1.0], [0.5, 0.5]]), 0.9)
+    with pytest.raises(ValueError, match="policy=.*summing to 1"):
+        mdp.evaluate(np.array([[0.7, 0.7], [0.5, 0.5]]), 0.9)
+    V = mdp.evaluate(np.array([[0.0, 1.0], [1.0, 0.0]]), 0.9)
+    assert np.allclose(V, mdp.evaluate(np.array([1, 0]), 0.9))
+
+
+def test_planners_validate_rows_and_rewards():
+    import numpy as np
+
+    from zeta_theory.rl.planning import policy_iteration, value_iteration
+
+    T, R = _mdp_arrays()
+    T_bad = T.copy()
+    T_bad[0, 0] = [1.0, 0.4]
+    for planner in (value_iteration, policy_iteration):
+        with pytest.raises(ValueError, match="T=.*rows summing to 1"):
+            planner(T_bad, R, 0.9)
+        R_bad = R.copy()
+        R_bad[0, 0] = np.nan
+        with pytest.raises(ValueError, match="r=.*finite"):
+            planner(T, R_bad, 0.9)
+        assert planner(T, R, 0.9).converged
+
+
+@pytest.mark.parametrize("reward", [float("nan"), float("inf"), -float("inf")])
+def test_lockstep_observe_refuses_non_finite_rewards(reward):
+    import numpy as np
+
+    from zeta_theory.rl.agents import LockstepAgent, RMax
+
+    agent = LockstepAgent(2, 2, RMax(m=2), gamma=0.9, seeds=(0,))
+    before = agent.R_hat.copy()
+    with pytest.raises(ValueError, match="reward=.*finite"):
+        agent.observe(np.array([0]), np.array([1]), np.array([1]), reward)
+    assert np.array_equal(agent.R_hat, before, equal_nan=True)
+    assert agent.counts.sum() == 0

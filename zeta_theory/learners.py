@@ -44,6 +44,11 @@ def _neg_log(prob: np.ndarray) -> np.ndarray:
         return -np.log(prob)
 
 
+#: The largest total pseudo-count ``A = sum_j a_j`` of a Dirichlet prior (beyond it ``n + A``
+#: and the predicted probabilities lose all precision or overflow).
+MAX_TOTAL_PRIOR = 1e300
+
+
 class DirichletLearner:
     """Posterior-mean (add-``a``) estimator ``T_hat(j) = (c_j + a_j) / (n + A)``.
 
@@ -69,6 +74,11 @@ class DirichletLearner:
             raise ValueError(f"prior={short_repr(prior)} must be finite and >= 0 (pseudo-counts)")
         if arr.ndim == 1 and arr.size == 0:
             raise ValueError(f"prior={short_repr(prior)} must not be empty")
+        if arr.sum() > MAX_TOTAL_PRIOR:
+            raise ValueError(
+                f"prior={short_repr(prior)} must have a total pseudo-count of at most {MAX_TOTAL_PRIOR:g} "
+                f"(got {float(arr.sum())!r}); larger totals overflow"
+            )
         self.prior = float(arr) if arr.ndim == 0 else arr.copy()
         self.prior_array = arr.copy()
         self.prior_array.setflags(write=False)
@@ -89,6 +99,11 @@ class DirichletLearner:
         """The prior as a length-S vector; ValueError when a vector prior's length is not S."""
         a = self.prior_array
         if a.ndim == 0:
+            if float(a) * n_successors > MAX_TOTAL_PRIOR:
+                raise ValueError(
+                    f"prior={short_repr(self.prior)} times S={n_successors} successors must be a total "
+                    f"pseudo-count of at most {MAX_TOTAL_PRIOR:g}; larger totals overflow"
+                )
             return np.full(n_successors, float(a))
         if a.shape[0] != n_successors:
             raise ValueError(

@@ -60,7 +60,7 @@ from zeta_theory.estimators import MARGINS, add_margin, margin_factor
 from zeta_theory.learners import DirichletLearner
 from zeta_theory.rl.planning import _max_last, _pi_core, value_iteration
 from zeta_theory.tracker import ProgressTracker
-from zeta_theory.validation import as_rng, check_choice, check_int, check_real
+from zeta_theory.validation import as_rng, check_choice, check_int, check_real, short_repr
 
 __all__ = [
     "AGENT_NAMES",
@@ -498,6 +498,9 @@ class LockstepAgent:
             reward = np.broadcast_to(np.asarray(reward, dtype=np.float64), ri.shape)
         except (TypeError, ValueError):
             raise ValueError(f"reward={reward!r} must be a number or {ri.shape[0]} numbers (one per run)") from None
+        if not np.isfinite(reward).all():
+            bad = reward[~np.isfinite(reward)].flat[0]
+            raise ValueError(f"reward={short_repr(reward)} must be finite, found {float(bad)!r}")
         term = None if terminated is None else np.asarray(terminated)
         if term is not None and (term.shape != ri.shape or term.dtype != bool):
             raise ValueError(f"terminated of shape {term.shape} and dtype {term.dtype} must be {ri.shape[0]} bools")

@@ -23,6 +23,7 @@ from zeta_theory.validation import as_rng, check_int, check_real, short_repr
 
 __all__ = [
     "FiniteMDP",
+    "check_policy",
     "check_transitions",
     "expected_rewards",
     "iterative_policy_evaluation",
@@ -119,6 +120,46 @@ def expected_rewards(T: np.ndarray, R: np.ndarray, kind: str | None = None) -> n
     return np.matmul(flat, Rb[..., None])[..., 0].reshape(batch + (S, A))
 
 
+def check_policy(policy, n_states: int, n_actions: int, name: str = "policy") -> np.ndarray:
+    """A deterministic policy, integer actions in ``[0, A)`` of shape ``(..., S)``, or a stochastic
+    one, probabilities of shape ``(..., S, A)`` with finite entries >= 0 and rows summing to 1."""
+    S, A = n_states, n_actions
+    if np.iscomplexobj(policy):
+        raise TypeError(f"{name}={short_repr(policy)} must hold integer actions or real probabilities")
+    try:
+        arr = np.asarray(policy)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}={short_repr(policy)} must be an array ({exc})") from None
+    if arr.dtype.kind in "iu":
+        if arr.ndim < 1 or arr.shape[-1] != S:
+            raise ValueError(
+                f"{name}={short_repr(policy)} of integer actions must have shape (..., {S}), got {arr.shape}"
+            )
+        if arr.size and (arr.min() < 0 or arr.max() >= A):
+            bad = arr[(arr < 0) | (arr >= A)].flat[0]
+            raise ValueError(f"{name}={short_repr(policy)} must hold integer actions in [0, {A}), found {int(bad)}")
+        return arr
+    if arr.dtype.kind != "f":
+        raise TypeError(
+            f"{name}={short_repr(policy)} must hold integer actions (..., {S}) or probabilities (..., {S}, {A}), "
+            f"got dtype {arr.dtype}"
+        )
+    if arr.ndim < 2 or arr.shape[-2:] != (S, A):
+        raise ValueError(
+            f"{name}={short_repr(policy)} of probabilities must have shape (..., {S}, {A}), got {arr.shape} "
+            "(deterministic policies are integer arrays)"
+        )
+    if not np.isfinite(arr).all() or (arr < 0).any():
+        raise ValueError(f"{name}={short_repr(policy)} must hold probabilities: entries finite and >= 0")
+    sums = arr.sum(axis=-1)
+    if (np.abs(sums - 1) > 1e-6).any():
+        idx = tuple(int(i) for i in np.argwhere(np.abs(sums - 1) > 1e-6)[0])
+        raise ValueError(
+            f"{name}={short_repr(policy)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}"
+        )
+    return arr
+
+
 def policy_matrix(T: np.ndarray, policy: np.ndarray) -> np.ndarray:
     """State-to-state matrix ``P[..., s, s']`` of a policy.
 
@@ -126,7 +167,7 @@ def policy_matrix(T: np.ndarray, policy: np.ndarray) -> np.ndarray:
     probabilities of shape ``(..., S, A)``.
     """
     T = np.asarray(T, dtype=np.float64)
-    policy = np.asarray(policy)
+    policy = check_policy(policy, T.shape[-3], T.shape[-2])
     if np.issubdtype(policy.dtype, np.integer):
         batch = np.broadcast_shapes(T.shape[:-3], policy.shape[:-1])
         Tb = np.broadcast_to(T, batch + T.shape[-3:])

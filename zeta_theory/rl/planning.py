@@ -19,7 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from zeta_theory.validation import check_int, check_real
+from zeta_theory.rl.mdp import check_transitions
+from zeta_theory.validation import check_int, check_real, short_repr
 
 __all__ = ["PlanResult", "backward_induction", "bellman_q", "greedy", "policy_iteration", "value_iteration"]
 
@@ -78,6 +79,9 @@ def _check_common(T, r, gamma):
         raise ValueError(f"T must have shape (..., S, A, S), got shape {T.shape}")
     if r.shape[-2:] != T.shape[-3:-1]:
         raise ValueError(f"r must have shape (..., S, A) = (..., {T.shape[-3]}, {T.shape[-2]}), got shape {r.shape}")
+    T = check_transitions(T, "T", substochastic=True)
+    if not np.isfinite(r).all():
+        raise ValueError(f"r={short_repr(r)} must be finite (expected immediate rewards)")
     gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
     batch = np.broadcast_shapes(T.shape[:-3], r.shape[:-2])
     T = np.broadcast_to(T, batch + T.shape[-3:])
