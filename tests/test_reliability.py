@@ -1,5 +1,7 @@
 """Hardening: bad input is refused early, with one line naming the argument, the file or the limit."""
 
+import re
+
 import pytest
 
 from verify import cli
@@ -271,3 +273,68 @@ def test_lockstep_observe_refuses_non_finite_rewards(reward):
         agent.observe(np.array([0]), np.array([1]), np.array([1]), reward)
     assert np.array_equal(agent.R_hat, before, equal_nan=True)
     assert agent.counts.sum() == 0
+
+
+# -- 5. report tables and file modes ------------------------------------------------------------
+def _report_md(tmp_path, names):
+    from verify.reporting.report import _markdown
+
+    checks = [
+        {
+            "case": {"name": name},
+            "claim": "someclaim",
+            "verdict": "holds",
+            "statistic": 0.5,
+            "ci": [0.1, 0.9],
+            "details": {"method": "exact", "reason": "a | b\nc"},
+        }
+        for name in names
+    ]
+    meta = {
+        "budget": {"name": "quick"},
+        "seed": 0,
+        "n_cases": len(names),
+        "n_cases_resumed": 0,
+        "wall_time_s": 1.0,
+        "alpha_familywise": 0.01,
+        "multiple_testing": "holm",
+        "mc_retry": "none",
+        "versions": {"numpy": "x"},
+    }
+    return _markdown(checks, meta, [], {}, tmp_path)
+
+
+def _table_rows(md):
+    rows = [line for line in md.splitlines() if line.startswith("|")]
+    return rows
+
+
+def test_case_names_with_pipes_and_newlines_keep_report_tables_intact(tmp_path):
+    md = _report_md(tmp_path, ["plain", "a|b", "two\nlines", "back\\|slash"])
+    rows = _table_rows(md)
+    # verdict table: header, rule, 4 rows; claim table: header, rule, 4 rows
+    assert len(rows) == 12
+    for row in rows:
+        cells = re.split(r"(?<!\\)\|", row)[1:-1]
+        assert len(cells) in (2, 6), row
+    assert "| a\\|b |" in md and "two<br>lines" in md
+
+
+def test_atomic_writes_honour_the_umask(tmp_path):
+    import os
+
+    from verify.running.store import atomic_write_text
+
+    old = os.umask(0o022)
+    try:
+        p = atomic_write_text(tmp_path / "a.txt", "x")
+        assert p.stat().st_mode & 0o777 == 0o644
+        os.umask(0o077)
+        q = atomic_write_text(tmp_path / "b.txt", "x")
+        assert q.stat().st_mode & 0o777 == 0o600
+        os.umask(0o002)
+        r = atomic_write_text(tmp_path / "a.txt", "y")
+        assert r.stat().st_mode & 0o777 == 0o664
+    finally:
+        os.umask(old)
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]

@@ -152,6 +152,7 @@ def _check_dicts(statuses) -> list[dict]:
 
 def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool = False) -> str:
     from verify.reporting.figures import status_counts
+    from verify.reporting.report import md_cell
 
     counts = status_counts(statuses)
     L = [
@@ -167,7 +168,7 @@ def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool 
         "|---|---|---|",
     ]
     for s in statuses:
-        msg = s.message.replace("|", "\\|")
+        msg = md_cell(s.message)
         st = f"**{s.status}**" if s.status == "failed" else s.status
         L.append(f"| `{s.check}` | {st} | {msg} |")
     L.append("")

@@ -7,9 +7,16 @@ from pathlib import Path
 from verify.reporting.numbers import format_number
 from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
-__all__ = ["verdict_rows", "verdict_table_text", "write_outputs"]
+__all__ = ["md_cell", "verdict_rows", "verdict_table_text", "write_outputs"]
 
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
+
+
+def md_cell(value: object) -> str:
+    """``value`` as the text of one Markdown table cell: backslashes and ``|`` escaped, line
+    breaks as ``<br>`` (a raw newline or ``|`` would end the row or add a column)."""
+    text = str(value).replace("\\", "\\\\").replace("|", "\\|")
+    return "<br>".join(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"))
 
 
 def _claims_in(checks: list[dict]) -> list[str]:
@@ -78,7 +85,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L.append("## Verdicts")
     L.append("")
     claims = _claims_in(checks)
-    L.append("| case | " + " | ".join(claims) + " |")
+    L.append("| case | " + " | ".join(md_cell(cl) for cl in claims) + " |")
     L.append("|---|" + "---|" * len(claims))
     table = {(c["case"]["name"], c["claim"]): c for c in checks}
     for n in _case_order(checks):
@@ -90,7 +97,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
                 if c is None
                 else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({format_number(c['statistic'], 3)})"
             )
-        L.append(f"| {n} | " + " | ".join(cells) + " |")
+        L.append(f"| {md_cell(n)} | " + " | ".join(cells) + " |")
     L.append("")
     from verify.claims.registry import claim_names, get_claim
 
@@ -113,8 +120,9 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             if claim is not None and claim.report_note is not None:
                 note += claim.report_note(c)
             L.append(
-                f"| {c['case']['name']} | {c['verdict']} | {format_number(c['statistic'])} | "
-                f"[{format_number(c['ci'][0])}, {format_number(c['ci'][1])}] | {d.get('method')} | {note.strip()} |"
+                f"| {md_cell(c['case']['name'])} | {c['verdict']} | {format_number(c['statistic'])} | "
+                f"[{format_number(c['ci'][0])}, {format_number(c['ci'][1])}] | {md_cell(d.get('method'))} | "
+                f"{md_cell(note.strip())} |"
             )
         L.append("")
     L.append("## Counterexamples in the cases")
@@ -123,7 +131,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     if not fails:
         L.append("No check failed.")
     for c in fails:
-        L.append(f"- **{c['claim']}** on {c['case']['name']}: `{to_jsonable(c['counterexample'])}`")
+        L.append(f"- **{c['claim']}** on {md_cell(c['case']['name'])}: `{to_jsonable(c['counterexample'])}`")
     L.append("")
     L.append("## Counterexample search (hypothesis, exact oracle, shrunk)")
     L.append("")
