@@ -23,6 +23,7 @@ __all__ = [
     "check_probability_vector",
     "check_real",
     "check_regular_file",
+    "check_transitions",
     "short_repr",
 ]
 
@@ -167,6 +168,40 @@ def check_regular_file(path: Any, name: str, *, max_bytes: int) -> int:
     if st.st_size > max_bytes:
         raise ValueError(f"{name}={str(path)!r} is {st.st_size} bytes; files of at most {max_bytes} bytes are read")
     return int(st.st_size)
+
+
+def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: bool = False) -> np.ndarray:
+    """Validate a transition array of shape ``(..., S, A, S)``; return it as float64.
+
+    Entries must be finite and non-negative, the last axis must have the size of the first
+    state axis, and each row ``T[..., s, a, :]`` must sum to 1 within ``atol`` (or to at most 1
+    when ``substochastic``).
+    """
+    if np.iscomplexobj(T):
+        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers, got a complex array")
+    try:
+        arr = np.asarray(T, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers ({exc})") from None
+    if arr.ndim < 3:
+        raise ValueError(f"{name}={short_repr(T)} must have shape (S, A, S), got shape {arr.shape}")
+    if arr.shape[-1] != arr.shape[-3]:
+        raise ValueError(
+            f"{name}={short_repr(T)} must have shape (S, A, S) with matching state axes, got shape {arr.shape}"
+        )
+    if arr.shape[-1] == 0 or arr.shape[-2] == 0:
+        raise ValueError(f"{name}={short_repr(T)} must have at least one state and one action, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name}={short_repr(T)} must be finite")
+    if (arr < 0).any():
+        idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
+        raise ValueError(f"{name}={short_repr(T)} must be non-negative, found {float(arr[idx])!r} at index {idx}")
+    sums = arr.sum(axis=-1)
+    bad = (sums > 1 + atol) if substochastic else (np.abs(sums - 1) > atol)
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}")
+    return arr
 
 
 def check_choice(x: Any, name: str, choices: Iterable[str]) -> str:

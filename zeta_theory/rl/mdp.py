@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from zeta_theory.validation import as_rng, check_int, check_real, short_repr
+from zeta_theory.validation import as_rng, check_int, check_real, check_transitions, short_repr
 
 __all__ = [
     "FiniteMDP",
@@ -37,40 +37,6 @@ __all__ = [
 
 #: the largest reward magnitude a FiniteMDP accepts: discounted sums r / (1 - gamma) must stay finite
 MAX_ABS_REWARD = 1e100
-
-
-def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: bool = False) -> np.ndarray:
-    """Validate a transition array of shape ``(..., S, A, S)``; return it as float64.
-
-    Entries must be finite and non-negative, the last axis must have the size of the first
-    state axis, and each row ``T[..., s, a, :]`` must sum to 1 within ``atol`` (or to at most 1
-    when ``substochastic``).
-    """
-    if np.iscomplexobj(T):
-        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers, got a complex array")
-    try:
-        arr = np.asarray(T, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers ({exc})") from None
-    if arr.ndim < 3:
-        raise ValueError(f"{name}={short_repr(T)} must have shape (S, A, S), got shape {arr.shape}")
-    if arr.shape[-1] != arr.shape[-3]:
-        raise ValueError(
-            f"{name}={short_repr(T)} must have shape (S, A, S) with matching state axes, got shape {arr.shape}"
-        )
-    if arr.shape[-1] == 0 or arr.shape[-2] == 0:
-        raise ValueError(f"{name}={short_repr(T)} must have at least one state and one action, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name}={short_repr(T)} must be finite")
-    if (arr < 0).any():
-        idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
-        raise ValueError(f"{name}={short_repr(T)} must be non-negative, found {float(arr[idx])!r} at index {idx}")
-    sums = arr.sum(axis=-1)
-    bad = (sums > 1 + atol) if substochastic else (np.abs(sums - 1) > atol)
-    if bad.any():
-        idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}")
-    return arr
 
 
 def transition_cdf(T) -> np.ndarray:

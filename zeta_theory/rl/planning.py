@@ -19,8 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from zeta_theory.rl.mdp import check_transitions
-from zeta_theory.validation import check_int, check_real, short_repr
+from zeta_theory.validation import check_int, check_real, check_transitions, short_repr
 
 __all__ = ["PlanResult", "backward_induction", "bellman_q", "greedy", "policy_iteration", "value_iteration"]
 
