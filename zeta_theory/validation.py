@@ -8,6 +8,8 @@ in the form ``"name=value must be ..."``.
 from __future__ import annotations
 
 import numbers
+import os
+import stat
 from collections.abc import Iterable
 from typing import Any
 
@@ -20,6 +22,8 @@ __all__ = [
     "check_int",
     "check_probability_vector",
     "check_real",
+    "check_regular_file",
+    "check_transitions",
     "short_repr",
 ]
 
@@ -96,11 +100,21 @@ def check_probability_vector(p: Any, name: str = "p", *, atol: float = 1e-9) -> 
     return arr / total
 
 
+#: The largest magnitude up to which every whole float is exactly an integer.
+_MAX_EXACT_FLOAT_INT = 2**53
+
+
 def check_int(x: Any, name: str, *, low: int | None = None, high: int | None = None) -> int:
     """A whole number (Python or numpy integer, or an integral float) in ``[low, high]``."""
     if isinstance(x, (bool, np.bool_)):
         raise TypeError(f"{name}={x!r} must be an integer, not a bool")
-    if isinstance(x, numbers.Integral) or (isinstance(x, numbers.Real) and float(x).is_integer()):
+    if isinstance(x, numbers.Integral):
+        v = int(x)
+    elif isinstance(x, numbers.Real) and float(x).is_integer():
+        if abs(float(x)) > _MAX_EXACT_FLOAT_INT:
+            raise ValueError(
+                f"{name}={short_repr(x)} must be an integer; a float beyond 2**53 is not exact (give an int)"
+            )
         # typeshed gives int() no overload for numbers.Real (its __trunc__ is not typed as returning
         # int); the usual Reals (float, numpy floats, Fraction) define __int__
         v = int(x)  # type: ignore[call-overload]
@@ -136,6 +150,58 @@ def check_real(
     if high is not None and (v > high or (high_open and v == high)):
         raise ValueError(f"{name}={v!r} must be in {interval}")
     return v
+
+
+def check_regular_file(path: Any, name: str, *, max_bytes: int) -> int:
+    """Check that ``path`` is an existing regular file (not a FIFO, a device or a directory) of at
+    most ``max_bytes`` bytes, before it is opened; returns its size. ValueError naming it otherwise."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise ValueError(f"{name}={str(path)!r} is not a readable file: no such file") from None
+    except (OSError, TypeError, ValueError) as exc:
+        raise ValueError(
+            f"{name}={str(path)!r} is not a readable file ({getattr(exc, 'strerror', None) or exc})"
+        ) from None
+    if not stat.S_ISREG(st.st_mode):
+        raise ValueError(f"{name}={str(path)!r} must be a regular file (not a directory, FIFO or device)")
+    if st.st_size > max_bytes:
+        raise ValueError(f"{name}={str(path)!r} is {st.st_size} bytes; files of at most {max_bytes} bytes are read")
+    return int(st.st_size)
+
+
+def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: bool = False) -> np.ndarray:
+    """Validate a transition array of shape ``(..., S, A, S)``; return it as float64.
+
+    Entries must be finite and non-negative, the last axis must have the size of the first
+    state axis, and each row ``T[..., s, a, :]`` must sum to 1 within ``atol`` (or to at most 1
+    when ``substochastic``).
+    """
+    if np.iscomplexobj(T):
+        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers, got a complex array")
+    try:
+        arr = np.asarray(T, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers ({exc})") from None
+    if arr.ndim < 3:
+        raise ValueError(f"{name}={short_repr(T)} must have shape (S, A, S), got shape {arr.shape}")
+    if arr.shape[-1] != arr.shape[-3]:
+        raise ValueError(
+            f"{name}={short_repr(T)} must have shape (S, A, S) with matching state axes, got shape {arr.shape}"
+        )
+    if arr.shape[-1] == 0 or arr.shape[-2] == 0:
+        raise ValueError(f"{name}={short_repr(T)} must have at least one state and one action, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name}={short_repr(T)} must be finite")
+    if (arr < 0).any():
+        idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
+        raise ValueError(f"{name}={short_repr(T)} must be non-negative, found {float(arr[idx])!r} at index {idx}")
+    sums = arr.sum(axis=-1)
+    bad = (sums > 1 + atol) if substochastic else (np.abs(sums - 1) > atol)
+    if bad.any():
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}")
+    return arr
 
 
 def check_choice(x: Any, name: str, choices: Iterable[str]) -> str:

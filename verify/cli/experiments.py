@@ -25,7 +25,6 @@ import hashlib
 import os
 import time
 from dataclasses import asdict
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,6 +37,7 @@ from verify.claims.experiments import (
     robust_claims,
     tolerance_sensitivity,
 )
+from verify.cli import nonempty
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
@@ -153,7 +153,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         choices=["pi", "vi"],
         help="exact policy iteration (default) or value iteration, both warm-started",
     )
-    parser.add_argument("--out", default="experiments-out", metavar="DIR", help="output folder")
+    parser.add_argument("--out", type=nonempty("--out"), default="experiments-out", metavar="DIR", help="output folder")
     parser.add_argument(
         "--resume",
         action="store_true",
@@ -163,6 +163,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--workers", type=int, default=None, help="worker processes (default 1: serial)")
     group.add_argument(
         "--dask",
+        type=nonempty("--dask"),
         default=None,
         metavar="ADDRESS|local",
         help="run the tasks on a dask.distributed scheduler, or a local cluster",
@@ -252,8 +253,6 @@ def _validate(args: argparse.Namespace):
         [1, 2, 3] if str(args.experiment) == "all" else [check_int(int(args.experiment), "experiment", low=1, high=3)]
     )
     if args.instance is not None:
-        if not Path(args.instance).is_file():
-            raise ValueError(f"instance={str(args.instance)!r} must be an existing .npz file")
         mdp = load_instance(args.instance)
     else:
         mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)

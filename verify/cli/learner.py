@@ -32,6 +32,8 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from verify.cli import nonempty
+
 __all__ = ["configure_parser", "load_learner", "run"]
 
 
@@ -57,7 +59,13 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS), help="effort (default quick)")
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    parser.add_argument("--out", default="zeta-report", metavar="DIR", help="output folder (default ./zeta-report)")
+    parser.add_argument(
+        "--out",
+        type=nonempty("--out"),
+        default="zeta-report",
+        metavar="DIR",
+        help="output folder (default ./zeta-report)",
+    )
     parser.add_argument(
         "--xfail",
         action="append",
@@ -144,6 +152,7 @@ def _check_dicts(statuses) -> list[dict]:
 
 def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool = False) -> str:
     from verify.reporting.figures import status_counts
+    from verify.reporting.report import md_cell
 
     counts = status_counts(statuses)
     L = [
@@ -159,7 +168,7 @@ def _learner_section(statuses, label: str, learner_repr: str, interrupted: bool 
         "|---|---|---|",
     ]
     for s in statuses:
-        msg = s.message.replace("|", "\\|")
+        msg = md_cell(s.message)
         st = f"**{s.status}**" if s.status == "failed" else s.status
         L.append(f"| `{s.check}` | {st} | {msg} |")
     L.append("")

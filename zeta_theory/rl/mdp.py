@@ -19,10 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from zeta_theory.validation import as_rng, check_int, check_real, short_repr
+from zeta_theory.validation import as_rng, check_int, check_real, check_transitions, short_repr
 
 __all__ = [
     "FiniteMDP",
+    "check_policy",
     "check_transitions",
     "expected_rewards",
     "iterative_policy_evaluation",
@@ -36,40 +37,6 @@ __all__ = [
 
 #: the largest reward magnitude a FiniteMDP accepts: discounted sums r / (1 - gamma) must stay finite
 MAX_ABS_REWARD = 1e100
-
-
-def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: bool = False) -> np.ndarray:
-    """Validate a transition array of shape ``(..., S, A, S)``; return it as float64.
-
-    Entries must be finite and non-negative, the last axis must have the size of the first
-    state axis, and each row ``T[..., s, a, :]`` must sum to 1 within ``atol`` (or to at most 1
-    when ``substochastic``).
-    """
-    if np.iscomplexobj(T):
-        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers, got a complex array")
-    try:
-        arr = np.asarray(T, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}={short_repr(T)} must be an array of real numbers ({exc})") from None
-    if arr.ndim < 3:
-        raise ValueError(f"{name}={short_repr(T)} must have shape (S, A, S), got shape {arr.shape}")
-    if arr.shape[-1] != arr.shape[-3]:
-        raise ValueError(
-            f"{name}={short_repr(T)} must have shape (S, A, S) with matching state axes, got shape {arr.shape}"
-        )
-    if arr.shape[-1] == 0 or arr.shape[-2] == 0:
-        raise ValueError(f"{name}={short_repr(T)} must have at least one state and one action, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name}={short_repr(T)} must be finite")
-    if (arr < 0).any():
-        idx = tuple(int(i) for i in np.argwhere(arr < 0)[0])
-        raise ValueError(f"{name}={short_repr(T)} must be non-negative, found {float(arr[idx])!r} at index {idx}")
-    sums = arr.sum(axis=-1)
-    bad = (sums > 1 + atol) if substochastic else (np.abs(sums - 1) > atol)
-    if bad.any():
-        idx = tuple(int(i) for i in np.argwhere(bad)[0])
-        raise ValueError(f"{name}={short_repr(T)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}")
-    return arr
 
 
 def transition_cdf(T) -> np.ndarray:
@@ -119,6 +86,46 @@ def expected_rewards(T: np.ndarray, R: np.ndarray, kind: str | None = None) -> n
     return np.matmul(flat, Rb[..., None])[..., 0].reshape(batch + (S, A))
 
 
+def check_policy(policy, n_states: int, n_actions: int, name: str = "policy") -> np.ndarray:
+    """A deterministic policy, integer actions in ``[0, A)`` of shape ``(..., S)``, or a stochastic
+    one, probabilities of shape ``(..., S, A)`` with finite entries >= 0 and rows summing to 1."""
+    S, A = n_states, n_actions
+    if np.iscomplexobj(policy):
+        raise TypeError(f"{name}={short_repr(policy)} must hold integer actions or real probabilities")
+    try:
+        arr = np.asarray(policy)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}={short_repr(policy)} must be an array ({exc})") from None
+    if arr.dtype.kind in "iu":
+        if arr.ndim < 1 or arr.shape[-1] != S:
+            raise ValueError(
+                f"{name}={short_repr(policy)} of integer actions must have shape (..., {S}), got {arr.shape}"
+            )
+        if arr.size and (arr.min() < 0 or arr.max() >= A):
+            bad = arr[(arr < 0) | (arr >= A)].flat[0]
+            raise ValueError(f"{name}={short_repr(policy)} must hold integer actions in [0, {A}), found {int(bad)}")
+        return arr
+    if arr.dtype.kind != "f":
+        raise TypeError(
+            f"{name}={short_repr(policy)} must hold integer actions (..., {S}) or probabilities (..., {S}, {A}), "
+            f"got dtype {arr.dtype}"
+        )
+    if arr.ndim < 2 or arr.shape[-2:] != (S, A):
+        raise ValueError(
+            f"{name}={short_repr(policy)} of probabilities must have shape (..., {S}, {A}), got {arr.shape} "
+            "(deterministic policies are integer arrays)"
+        )
+    if not np.isfinite(arr).all() or (arr < 0).any():
+        raise ValueError(f"{name}={short_repr(policy)} must hold probabilities: entries finite and >= 0")
+    sums = arr.sum(axis=-1)
+    if (np.abs(sums - 1) > 1e-6).any():
+        idx = tuple(int(i) for i in np.argwhere(np.abs(sums - 1) > 1e-6)[0])
+        raise ValueError(
+            f"{name}={short_repr(policy)} must have rows summing to 1: row {idx} sums to {float(sums[idx])!r}"
+        )
+    return arr
+
+
 def policy_matrix(T: np.ndarray, policy: np.ndarray) -> np.ndarray:
     """State-to-state matrix ``P[..., s, s']`` of a policy.
 
@@ -126,7 +133,7 @@ def policy_matrix(T: np.ndarray, policy: np.ndarray) -> np.ndarray:
     probabilities of shape ``(..., S, A)``.
     """
     T = np.asarray(T, dtype=np.float64)
-    policy = np.asarray(policy)
+    policy = check_policy(policy, T.shape[-3], T.shape[-2])
     if np.issubdtype(policy.dtype, np.integer):
         batch = np.broadcast_shapes(T.shape[:-3], policy.shape[:-1])
         Tb = np.broadcast_to(T, batch + T.shape[-3:])

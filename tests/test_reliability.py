@@ -1,0 +1,340 @@
+"""Hardening: bad input is refused early, with one line naming the argument, the file or the limit."""
+
+import re
+
+import pytest
+
+from verify import cli
+from verify.cases import parse_case
+from zeta_theory.validation import check_int
+
+
+def _main(capsys, *argv):
+    rc = cli.main(list(argv))
+    err = capsys.readouterr().err
+    return rc, err
+
+
+def _one_line_error(rc, err):
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("zeta-verify: error: "), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+# -- 1. integer bounds --------------------------------------------------------------------------
+@pytest.mark.parametrize("x", [1e308, 1e20, 2.0**60, -1e300])
+def test_check_int_rejects_inexact_large_floats(x):
+    with pytest.raises(ValueError, match="n="):
+        check_int(x, "n")
+
+
+def test_check_int_still_accepts_exact_floats_and_big_ints():
+    assert check_int(3.0, "n") == 3
+    assert check_int(2.0**53, "n") == 2**53
+    assert check_int(10**30, "n") == 10**30
+
+
+@pytest.mark.parametrize(
+    ("table", "needle"),
+    [
+        ({"p": [0.5, 0.5], "k": 1, "n": [10**8]}, "n=100000000 must be <= 10000000"),
+        ({"p": [0.5, 0.5], "k": 1, "n": [1e308]}, "n=1e+308"),
+        ({"p": [0.5, 0.5], "k": 10**12, "n": [10]}, "k=1000000000000 must be <= "),
+        ({"p": [0.5, 0.5], "k": 1, "n": list(range(2, 1100))}, "at most 1000"),
+        ({"p": [1 / 1001] * 1001, "k": 1, "n": [10]}, "must be <= 1000"),
+    ],
+)
+def test_case_sizes_are_bounded(table, needle):
+    with pytest.raises(ValueError) as info:
+        parse_case(table)
+    assert needle in str(info.value)
+
+
+def test_cli_rejects_huge_n_before_creating_anything(tmp_path, capsys):
+    f = tmp_path / "c.toml"
+    f.write_text("[[case]]\np = [0.5, 0.5]\nk = 1\nn = [1e12]\n")
+    out = tmp_path / "out"
+    rc, err = _main(capsys, "lemmas", "--cases", str(f), "--out", str(out))
+    line = _one_line_error(rc, err)
+    assert "n=" in line
+    assert not out.exists()
+
+
+# -- 2. empty --out / --dask --------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["lemmas", "--out", ""],
+        ["lemmas", "--dask", ""],
+        ["experiments", "--out", ""],
+        ["experiments", "--dask", ""],
+        ["learner", "--out", ""],
+    ],
+)
+def test_empty_out_or_dask_is_refused(argv, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc, err = _main(capsys, *argv)
+    line = _one_line_error(rc, err)
+    assert argv[1] in line and "must not be empty" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_ensure_out_dir_refuses_empty(tmp_path, monkeypatch):
+    from verify.running.store import ensure_out_dir
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match="out=''"):
+        ensure_out_dir("")
+
+
+# -- 3. case and instance files -----------------------------------------------------------------
+def _npz(tmp_path, name="inst.npz", **arrays):
+    import numpy as np
+
+    f = tmp_path / name
+    with open(f, "wb") as fh:
+        np.savez(fh, **arrays)
+    return f
+
+
+def _good_arrays():
+    import numpy as np
+
+    T = np.full((2, 1, 2), 0.5)
+    return {"T": T, "R": np.array([0.0, 1.0])}
+
+
+def test_deeply_nested_case_file_is_one_line(tmp_path, capsys):
+    f = tmp_path / "deep.toml"
+    f.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    out = tmp_path / "out"
+    rc, err = _main(capsys, "lemmas", "--cases", str(f), "--out", str(out))
+    line = _one_line_error(rc, err)
+    assert str(f) in line
+    assert not out.exists()
+
+
+def _bad_instances(tmp_path):
+    import numpy as np
+
+    good = _npz(tmp_path, **_good_arrays())
+    data = good.read_bytes()
+    empty = tmp_path / "empty.npz"
+    empty.write_bytes(b"")
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(data[: len(data) // 2])
+    corrupt = tmp_path / "corrupt.npz"
+    corrupt.write_bytes(data[:60] + bytes(b ^ 0xFF for b in data[60:200]) + data[200:])
+    npy = tmp_path / "T.npy"
+    np.save(npy, np.full((2, 1, 2), 0.5))
+    text = tmp_path / "text.npz"
+    text.write_text("hello, not an archive\n")
+    obj = _npz(tmp_path, "obj.npz", T=np.array([{"a": 1}, None], dtype=object), R=np.zeros(2))
+    return [empty, truncated, corrupt, npy, text, obj]
+
+
+def test_bad_instance_files_raise_value_error_naming_the_file(tmp_path):
+    from zeta_theory.rl.gridworld import load_instance
+
+    for f in _bad_instances(tmp_path):
+        with pytest.raises(ValueError) as info:
+            load_instance(f)
+        assert str(f) in str(info.value), (f, info.value)
+
+
+def test_good_instance_still_loads(tmp_path):
+    from zeta_theory.rl.gridworld import load_instance
+
+    mdp = load_instance(_npz(tmp_path, **_good_arrays()))
+    assert mdp.n_states == 2
+
+
+def test_bad_instance_files_on_the_cli(tmp_path, capsys):
+    out = tmp_path / "out"
+    for f in _bad_instances(tmp_path):
+        rc, err = _main(capsys, "experiments", "--instance", str(f), "--out", str(out), "--runs", "1", "--steps", "5")
+        line = _one_line_error(rc, err)
+        assert str(f) in line
+        assert not out.exists()
+
+
+def test_fifo_and_devices_are_refused(tmp_path, capsys):
+    import os
+
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    out = tmp_path / "out"
+    for path in (str(fifo), "/dev/zero", str(tmp_path)):
+        rc, err = _main(capsys, "lemmas", "--cases", path, "--out", str(out))
+        assert "regular file" in _one_line_error(rc, err) and path in err
+        rc, err = _main(capsys, "experiments", "--instance", path, "--out", str(out))
+        assert "regular file" in _one_line_error(rc, err) and path in err
+    assert not out.exists()
+
+
+def test_oversized_files_are_refused_before_reading(tmp_path, monkeypatch):
+    from verify import cases
+    from zeta_theory.rl import gridworld
+
+    f = tmp_path / "big.toml"
+    f.write_text("# " + "x" * 100 + "\n")
+    monkeypatch.setattr(cases, "MAX_CASE_FILE_BYTES", 50)
+    with pytest.raises(ValueError, match="at most 50 bytes"):
+        cases.load_cases(f)
+    g = _npz(tmp_path, **_good_arrays())
+    monkeypatch.setattr(gridworld, "MAX_INSTANCE_BYTES", 50)
+    with pytest.raises(ValueError, match="at most 50 bytes"):
+        gridworld.load_instance(g)
+
+
+# -- 4. numeric API validation ------------------------------------------------------------------
+def _mdp_arrays():
+    import numpy as np
+
+    T = np.zeros((2, 2, 2))
+    T[:, 0, 0] = 1.0
+    T[:, 1, 1] = 1.0
+    R = np.array([[0.0, 1.0], [1.0, 0.0]])
+    return T, R
+
+
+@pytest.mark.parametrize("prior", [1e308, [1e300, 1e300], [1e301]])
+def test_dirichlet_prior_whose_total_overflows_is_refused(prior):
+    from zeta_theory import DirichletLearner
+
+    with pytest.raises(ValueError, match="prior=.*total pseudo-count"):
+        DirichletLearner(prior)
+
+
+def test_dirichlet_scalar_prior_total_checked_against_s():
+    from zeta_theory import DirichletLearner
+
+    learner = DirichletLearner(6e299)
+    with pytest.raises(ValueError, match="prior=.*S=2"):
+        learner.predict([1.0, 1.0])
+    assert DirichletLearner(1.0).predict([1.0, 1.0]).tolist() == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("policy", [[0, -1], [0, 2], [0, 1, 0]])
+def test_policy_evaluation_refuses_bad_actions(policy):
+    import numpy as np
+
+    from zeta_theory.rl.mdp import policy_evaluation
+
+    T, R = _mdp_arrays()
+    with pytest.raises(ValueError, match=r"policy=.*(\[0, 2\)|shape)"):
+        policy_evaluation(T, R, np.array(policy), 0.9)
+
+
+def test_evaluate_refuses_non_probability_rows():
+    import numpy as np
+
+    from zeta_theory.rl.mdp import FiniteMDP
+
+    T, R = _mdp_arrays()
+    mdp = FiniteMDP(T, R)
+    with pytest.raises(ValueError, match="policy=.*probabilities"):
+        mdp.evaluate(np.array([[2.0, -1.0], [0.5, 0.5]]), 0.9)
+    with pytest.raises(ValueError, match="policy=.*summing to 1"):
+        mdp.evaluate(np.array([[0.7, 0.7], [0.5, 0.5]]), 0.9)
+    V = mdp.evaluate(np.array([[0.0, 1.0], [1.0, 0.0]]), 0.9)
+    assert np.allclose(V, mdp.evaluate(np.array([1, 0]), 0.9))
+
+
+def test_planners_validate_rows_and_rewards():
+    import numpy as np
+
+    from zeta_theory.rl.planning import policy_iteration, value_iteration
+
+    T, R = _mdp_arrays()
+    T_bad = T.copy()
+    T_bad[0, 0] = [1.0, 0.4]
+    for planner in (value_iteration, policy_iteration):
+        with pytest.raises(ValueError, match="T=.*rows summing to 1"):
+            planner(T_bad, R, 0.9)
+        R_bad = R.copy()
+        R_bad[0, 0] = np.nan
+        with pytest.raises(ValueError, match="r=.*finite"):
+            planner(T, R_bad, 0.9)
+        assert planner(T, R, 0.9).converged
+
+
+@pytest.mark.parametrize("reward", [float("nan"), float("inf"), -float("inf")])
+def test_lockstep_observe_refuses_non_finite_rewards(reward):
+    import numpy as np
+
+    from zeta_theory.rl.agents import LockstepAgent, RMax
+
+    agent = LockstepAgent(2, 2, RMax(m=2), gamma=0.9, seeds=(0,))
+    before = agent.R_hat.copy()
+    with pytest.raises(ValueError, match="reward=.*finite"):
+        agent.observe(np.array([0]), np.array([1]), np.array([1]), reward)
+    assert np.array_equal(agent.R_hat, before, equal_nan=True)
+    assert agent.counts.sum() == 0
+
+
+# -- 5. report tables and file modes ------------------------------------------------------------
+def _report_md(tmp_path, names):
+    from verify.reporting.report import _markdown
+
+    checks = [
+        {
+            "case": {"name": name},
+            "claim": "someclaim",
+            "verdict": "holds",
+            "statistic": 0.5,
+            "ci": [0.1, 0.9],
+            "details": {"method": "exact", "reason": "a | b\nc"},
+        }
+        for name in names
+    ]
+    meta = {
+        "budget": {"name": "quick"},
+        "seed": 0,
+        "n_cases": len(names),
+        "n_cases_resumed": 0,
+        "wall_time_s": 1.0,
+        "alpha_familywise": 0.01,
+        "multiple_testing": "holm",
+        "mc_retry": "none",
+        "versions": {"numpy": "x"},
+    }
+    return _markdown(checks, meta, [], {}, tmp_path)
+
+
+def _table_rows(md):
+    rows = [line for line in md.splitlines() if line.startswith("|")]
+    return rows
+
+
+def test_case_names_with_pipes_and_newlines_keep_report_tables_intact(tmp_path):
+    md = _report_md(tmp_path, ["plain", "a|b", "two\nlines", "back\\|slash"])
+    rows = _table_rows(md)
+    # verdict table: header, rule, 4 rows; claim table: header, rule, 4 rows
+    assert len(rows) == 12
+    for row in rows:
+        cells = re.split(r"(?<!\\)\|", row)[1:-1]
+        assert len(cells) in (2, 6), row
+    assert "| a\\|b |" in md and "two<br>lines" in md
+
+
+def test_atomic_writes_honour_the_umask(tmp_path):
+    import os
+
+    from verify.running.store import atomic_write_text
+
+    old = os.umask(0o022)
+    try:
+        p = atomic_write_text(tmp_path / "a.txt", "x")
+        assert p.stat().st_mode & 0o777 == 0o644
+        os.umask(0o077)
+        q = atomic_write_text(tmp_path / "b.txt", "x")
+        assert q.stat().st_mode & 0o777 == 0o600
+        os.umask(0o002)
+        r = atomic_write_text(tmp_path / "a.txt", "y")
+        assert r.stat().st_mode & 0o777 == 0o664
+    finally:
+        os.umask(old)
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
