@@ -46,6 +46,13 @@ def nonempty(option: str):
     return convert
 
 
+def add_out_option(parser: argparse.ArgumentParser, default: str) -> None:
+    """The ``--out DIR`` option of a subcommand: each has its own default folder, stated in --help."""
+    parser.add_argument(
+        "--out", type=nonempty("--out"), default=default, metavar="DIR", help=f"output folder (default ./{default})"
+    )
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, no usage dump
         raise UsageError(message)

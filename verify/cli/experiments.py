@@ -37,7 +37,7 @@ from verify.claims.experiments import (
     robust_claims,
     tolerance_sensitivity,
 )
-from verify.cli import nonempty
+from verify.cli import add_out_option, nonempty
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
@@ -153,7 +153,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         choices=["pi", "vi"],
         help="exact policy iteration (default) or value iteration, both warm-started",
     )
-    parser.add_argument("--out", type=nonempty("--out"), default="experiments-out", metavar="DIR", help="output folder")
+    add_out_option(parser, "experiments-out")
     parser.add_argument(
         "--resume",
         action="store_true",

@@ -32,7 +32,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from verify.cli import nonempty
+from verify.cli import add_out_option
 
 __all__ = ["configure_parser", "load_learner", "run"]
 
@@ -59,13 +59,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--budget", default="quick", metavar="|".join(BUDGETS), help="effort (default quick)")
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    parser.add_argument(
-        "--out",
-        type=nonempty("--out"),
-        default="zeta-report",
-        metavar="DIR",
-        help="output folder (default ./zeta-report)",
-    )
+    add_out_option(parser, "zeta-learner-report")
     parser.add_argument(
         "--xfail",
         action="append",

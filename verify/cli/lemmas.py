@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from verify.cli import nonempty
+from verify.cli import add_out_option, nonempty
 
 __all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run"]
 
@@ -45,13 +45,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="effort: quick (<= 60 s on 2 cores), standard (<= 10 min), full (cluster)",
     )
     parser.add_argument("--seed", type=int, default=0, help="root seed (default 0)")
-    parser.add_argument(
-        "--out",
-        type=nonempty("--out"),
-        default="zeta-report",
-        metavar="DIR",
-        help="output folder (default ./zeta-report)",
-    )
+    add_out_option(parser, "zeta-report")
     parser.add_argument("--workers", type=int, default=None, metavar="N", help="worker processes")
     parser.add_argument(
         "--dask",
