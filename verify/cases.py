@@ -22,9 +22,11 @@ from zeta_theory.validation import check_int, check_probability_vector, check_re
 __all__ = [
     "BUDGETS",
     "CASE_KEYS",
+    "EXPECTED_FAILURES",
     "Budget",
     "Case",
     "builtin_cases",
+    "expected_failure",
     "get_budget",
     "load_cases",
     "parse_case",
@@ -243,6 +245,46 @@ def builtin_cases() -> list[Case]:
         Case("paper4-a1-k10", p=(0.4, 0.3, 0.2, 0.1), prior=1.0, k=10, n=(15, 20, 30, 50, 80, 130, 200, 400)),
         Case("binary-a0.05-k1", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6, 10, 16, 30, 60, 120)),
     ]
+
+
+#: Checks of the built-in table (:func:`builtin_cases`) that fail on purpose: ``(case name, claim)
+#: -> why the paper's bound does not hold there``. The table includes regimes where the bounds are
+#: known to be fragile; these are the cells where the quick suite finds them broken. The reports
+#: mark such a ``fails`` as expected (a check listed here that holds, or a ``fails`` not listed
+#: here, is shown plainly). Only the built-in cases themselves match (:func:`expected_failure`).
+EXPECTED_FAILURES: dict[tuple[str, str], str] = {
+    ("neardeg2-a0.5-k2", "eq11"): (
+        "eq. 11 (Var CV <= <nu>) is not exact at small n: at the nearly degenerate p=(0.95, 0.05) "
+        "with the small prior a=0.5 the ratio Var CV / <nu> exceeds 1 at n=4"
+    ),
+    ("sparse4-a0.1-k3", "lemma3"): (
+        "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
+        "small prior a=0.1 on a sparse p (two of four successors never seen): the false-known rate "
+        "exceeds delta"
+    ),
+    ("binary-a0.05-k1", "lemma3"): (
+        "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
+        "very small prior a=0.05 (zeta_hat takes few, far-apart values): the false-known rate "
+        "exceeds delta"
+    ),
+}
+
+
+def expected_failure(case: Case | dict, claim: str) -> str | None:
+    """Why ``claim`` is expected to fail on ``case`` (a :class:`Case` or a check record's
+    ``case`` dict), or None. Only a case equal to the built-in case of that name (same content,
+    the paper's Dirichlet learner) matches: a case file that reuses a built-in name does not."""
+    name = case.name if isinstance(case, Case) else case.get("name") if isinstance(case, dict) else None
+    reason = EXPECTED_FAILURES.get((name, claim)) if isinstance(name, str) else None
+    if reason is None:
+        return None
+    builtin = next((c for c in builtin_cases() if c.name == name), None)
+    if builtin is None:
+        return None
+    got = case.to_dict() if isinstance(case, Case) else case
+    want = builtin.to_dict()
+    same = all(got.get(k) == want[k] for k in ("name", "p", "prior", "k", "n", "deltas", "learner"))
+    return reason if same else None
 
 
 def parse_case(table: Any, index: int = 0) -> Case:

@@ -7,7 +7,7 @@ from pathlib import Path
 from verify.reporting.numbers import format_number
 from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
-__all__ = ["md_cell", "verdict_rows", "verdict_table_text", "write_outputs"]
+__all__ = ["LEGEND", "expected_fails", "md_cell", "verdict_rows", "verdict_table_text", "write_outputs"]
 
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
 
@@ -50,26 +50,59 @@ def verdict_rows(checks: list[dict]) -> list[dict]:
     ]
 
 
+def expected_fails(checks: list[dict]) -> list[dict]:
+    """The checks of ``checks`` that a built-in case includes on purpose as failing
+    (:data:`verify.cases.EXPECTED_FAILURES`), whatever their verdict: ``{"case", "claim",
+    "verdict", "reason"}`` each (``meta.expected_failures`` of results.json)."""
+    from verify.cases import expected_failure
+
+    out = []
+    for c in checks:
+        case = c.get("case")
+        if not isinstance(case, dict):
+            continue
+        reason = expected_failure(case, c.get("claim", ""))
+        if reason is not None:
+            out.append({"case": case["name"], "claim": c["claim"], "verdict": c["verdict"], "reason": reason})
+    return out
+
+
+def _is_expected(c: dict, expected: set[tuple[str, str]]) -> bool:
+    """A ``fails`` that was expected (an expected failure that holds is shown plainly)."""
+    return c["verdict"] == "fails" and (c["case"]["name"], c["claim"]) in expected
+
+
+LEGEND = "(number): the claim's statistic (see report.md); (expected): a built-in case where the bound is known to fail"
+
+
 def verdict_table_text(checks: list[dict]) -> str:
-    """A plain-text table: one row per case, one column per claim."""
+    """A plain-text table: one row per case, one column per claim, a legend and a summary line.
+
+    A ``fails`` of a built-in case that is included on purpose (:data:`verify.cases.EXPECTED_FAILURES`)
+    reads ``FAILS (expected)``; the summary line counts them."""
     claims = _claims_in(checks)
     names = _case_order(checks)
     table = {(c["case"]["name"], c["claim"]): c for c in checks}
+    expected = {(e["case"], e["claim"]) for e in expected_fails(checks)}
+
+    def cell(c: dict | None) -> str:
+        if c is None:
+            return "-"
+        mark = " (expected)" if _is_expected(c, expected) else ""
+        return f"{_ABBR[c['verdict']]}{mark} ({format_number(c['statistic'], 3)})"
+
+    cells = {(n, cl): cell(table.get((n, cl))) for n in names for cl in claims}
+    widths = {cl: max([22] + [len(cells[(n, cl)]) for n in names]) for cl in claims}
     w0 = max([4] + [len(n) for n in names])
-    head = "case".ljust(w0) + "  " + "  ".join(cl.ljust(22) for cl in claims)
+    head = "case".ljust(w0) + "  " + "  ".join(cl.ljust(widths[cl]) for cl in claims)
     lines = [head, "-" * len(head)]
     for n in names:
-        cells = []
-        for cl in claims:
-            c = table.get((n, cl))
-            cells.append(
-                "-".ljust(22) if c is None else f"{_ABBR[c['verdict']]} ({format_number(c['statistic'], 3)})".ljust(22)
-            )
-        lines.append(n.ljust(w0) + "  " + "  ".join(cells))
+        lines.append(n.ljust(w0) + "  " + "  ".join(cells[(n, cl)].ljust(widths[cl]) for cl in claims))
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
-    lines.append(
-        f"{len(checks)} checks: {counts['holds']} holds, {counts['fails']} fails, {counts['inconclusive']} inconclusive"
-    )
+    n_expected = sum(_is_expected(c, expected) for c in checks)
+    fails = f"{counts['fails']} fails" + (f" ({n_expected} expected)" if n_expected else "")
+    lines.append(LEGEND)
+    lines.append(f"{len(checks)} checks: {counts['holds']} holds, {fails}, {counts['inconclusive']} inconclusive")
     return "\n".join(lines)
 
 
@@ -88,17 +121,29 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L.append("| case | " + " | ".join(md_cell(cl) for cl in claims) + " |")
     L.append("|---|" + "---|" * len(claims))
     table = {(c["case"]["name"], c["claim"]): c for c in checks}
+    expected_list = expected_fails(checks)
+    expected = {(e["case"], e["claim"]) for e in expected_list}
     for n in _case_order(checks):
         cells = []
         for cl in claims:
             c = table.get((n, cl))
-            cells.append(
-                "-"
-                if c is None
-                else f"{'**fails**' if c['verdict'] == 'fails' else c['verdict']} ({format_number(c['statistic'], 3)})"
-            )
+            if c is None:
+                cells.append("-")
+                continue
+            verdict = "**fails**" if c["verdict"] == "fails" else c["verdict"]
+            mark = " (expected)" if _is_expected(c, expected) else ""
+            cells.append(f"{verdict}{mark} ({format_number(c['statistic'], 3)})")
         L.append(f"| {md_cell(n)} | " + " | ".join(cells) + " |")
     L.append("")
+    L.append(f"{LEGEND}.")
+    L.append("")
+    seen = [e for e in expected_list if e["verdict"] == "fails"]
+    if seen:
+        L.append("Expected failures (built-in cases where the bound is known not to hold):")
+        L.append("")
+        for e in seen:
+            L.append(f"- **{md_cell(e['claim'])}** on {md_cell(e['case'])}: {md_cell(e['reason'])}.")
+        L.append("")
     from verify.claims.registry import claim_names, get_claim
 
     for cl in claims:

@@ -225,6 +225,8 @@ def run(
         if bar is not None:
             bar.close()
         ex_cm.__exit__(*exc_info)
+    from verify.reporting.report import expected_fails
+
     meta = {
         **run_meta(seed=seed, started=t_start, command=command, workers=workers, dask=dask),
         "budget": asdict(budget),
@@ -235,6 +237,8 @@ def run(
         "alpha_familywise": budget.alpha,
         "multiple_testing": "Holm over the p_fail of all checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
+        # checks of built-in cases included because the bound is known to fail there (any verdict)
+        "expected_failures": expected_fails(checks),
     }
     from verify.reporting.report import write_outputs
 
