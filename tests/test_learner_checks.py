@@ -17,8 +17,10 @@ from verify.learner_checks import (
     LearnerCheckStatus,
     LearnerCheckWarning,
     check_learner,
+    decided_summary,
     default_learner_cases,
     learner_checks,
+    undecided_lemma_checks,
 )
 from zeta_theory.example_learners import AddConstantLearner, GoodTuringLearner
 
@@ -494,3 +496,32 @@ def test_levelling_constant_fails_only_inside_the_asymptotic_regime():
         for r in check_learner(zt.DirichletLearner(1.0), cases=[case], claims=["lemma1"], rng=0, on_fail=None)
     }
     assert res["lemma1_constant[tiny]"] == "skipped"
+
+
+class MaxLikelihood:
+    """Maximum likelihood: infinite leave-one-out losses, so most lemma checks are skipped."""
+
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        tot = c.sum(-1, keepdims=True)
+        return np.where(tot > 0, c / np.where(tot > 0, tot, 1.0), 1.0 / c.shape[-1])
+
+
+def test_strict_counts_undecided_lemma_checks_as_failures():
+    kwargs = {"claims": ["api", "eq12", "lemma2"], "budget": "quick", "rng": 0}
+    statuses = check_learner(MaxLikelihood(), on_fail="raise", **kwargs)  # nothing failed: no error
+    undecided = undecided_lemma_checks(statuses)
+    assert len(undecided) == 8 and all(s.claim != "api" and s.status == "skipped" for s in undecided)
+    decided, total, line = decided_summary(statuses, "ml")
+    assert (decided, total) == (0, 8)
+    assert line.startswith("ml: 0 of 8 lemma checks decided; 8 skipped (4: ratio undefined; 4: the means")
+    with pytest.raises(LearnerCheckError) as err:
+        check_learner(MaxLikelihood(), on_fail="raise", strict=True, **kwargs)
+    text = str(err.value)
+    assert "0 of " in text and "strict: 8 lemma checks not decided count as failures" in text
+    assert text.count("\n  - ") == 8 and "eq12[rate-binary] skipped" in text
+    # the records are those of a run without strict
+    assert [s.status for s in err.value.statuses] == [s.status for s in statuses]
+    # every lemma check decided: strict changes nothing
+    ok = check_learner(PlainLaplace(), claims=["lemma2"], cases=SMALL, budget="quick", rng=0, strict=True)
+    assert decided_summary(ok)[:2] == (1, 1)

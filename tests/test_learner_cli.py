@@ -26,6 +26,13 @@ class Uniform:
         c = np.asarray(counts, float)
         return np.full(c.shape, 1.0 / c.shape[-1])
 
+class MaxLikelihood:
+    # infinite leave-one-out losses (a left-out singleton has probability 0): most checks skip
+    def predict(self, counts):
+        c = np.asarray(counts, float)
+        tot = c.sum(-1, keepdims=True)
+        return np.where(tot > 0, c / np.where(tot > 0, tot, 1.0), 1.0 / c.shape[-1])
+
 class NeedsArgs:
     def __init__(self, a):
         self.a = a
@@ -239,3 +246,32 @@ def test_interrupted_learner_run_keeps_the_finished_checks(project, capsys):
     assert not any(c.startswith("api") for c in done)  # the learner is not called again after the interrupt
     report = (tmp / "rep" / "report.md").read_text()
     assert report.count("## Learner checks") == 1 and "**Interrupted**" in report and "stopping:Stopping" in report
+
+
+def test_few_decided_lemma_checks_warn_and_strict_makes_them_failures(project, capsys):
+    _tmp, mod = project
+    args = ["learner", f"{mod}:MaxLikelihood", "--claim", "eq11", "--claim", "lemma2", "--no-plots"]
+    assert main([*args, "--out", "plain"]) == 0
+    cap = capsys.readouterr()
+    warning = [line for line in cap.err.splitlines() if line.startswith("warning:")]
+    assert len(warning) == 1, cap.err
+    assert f"{mod}:MaxLikelihood: 0 of 8 lemma checks decided; 8 skipped (" in warning[0]
+    assert "4: ratio undefined" in warning[0] and "4: the means are not finite" in warning[0]
+    assert "--strict" not in cap.out
+    assert main([*args, "--out", "strict", "--strict"]) == 1
+    cap = capsys.readouterr()
+    assert "warning:" not in cap.err
+    assert "--strict: 8 lemma checks not decided count as failures:" in cap.out
+    assert "  - eq11[rate-binary]: ratio undefined at n=" in cap.out
+    assert "  - lemma2[rate-three]: the means are not finite" in cap.out
+    doc = json.loads((_tmp / "strict" / "results.json").read_text())
+    assert doc["meta"]["strict"] is True
+    assert {r["status"] for r in doc["learner_checks"]} == {"skipped"}  # the records are unchanged
+
+
+def test_strict_passes_when_every_lemma_check_is_decided(project, capsys):
+    _tmp, mod = project
+    rc = main(["learner", f"{mod}:Laplace", "--claim", "lemma2", "--out", "r", "--no-plots", "--strict"])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.out
+    assert "--strict:" not in cap.out and "warning:" not in cap.err

@@ -32,6 +32,7 @@ import math
 import os
 import re
 import warnings
+from collections import Counter
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -55,10 +56,12 @@ __all__ = [
     "LearnerCheckStatus",
     "LearnerCheckWarning",
     "check_learner",
+    "decided_summary",
     "default_learner_cases",
     "learner_checks",
     "learner_claim_names",
     "supported_sizes",
+    "undecided_lemma_checks",
 ]
 
 STATUSES = ("passed", "failed", "xfail", "skipped")
@@ -953,6 +956,7 @@ def check_learner(
     expected_failures: Mapping[str, str] | None = None,
     store: TaskStore | None = None,
     resume: bool = False,
+    strict: bool = False,
 ) -> list[LearnerCheckStatus]:
     """Run every applicable check on ``learner`` and return one status record per check.
 
@@ -990,6 +994,11 @@ def check_learner(
         settings or malformed is recomputed. Contract checks are cheap and always rerun, and Holm
         runs over the reused and new lemma results together, so a resumed run gives the statuses
         of an uninterrupted one.
+    strict : bool
+        Count the lemma checks that were not decided (``skipped``: not applicable, or
+        inconclusive at this budget) as failures for ``on_fail``: the error or warning lists them
+        beside the failed ones (:func:`undecided_lemma_checks`). Their records keep the status
+        ``skipped``.
 
     Returns
     -------
@@ -1056,13 +1065,47 @@ def check_learner(
     if interrupted:
         raise LearnerCheckInterrupted(statuses)
     failed = [s for s in statuses if s.status == "failed"]
-    if failed and on_fail is not None:
+    undecided = undecided_lemma_checks(statuses) if strict else []
+    if (failed or undecided) and on_fail is not None:
         head = (
             f"{len(failed)} of {len(statuses)} checks failed for {short_repr(learner, 80)} "
-            f"(budget {budget.name}, seed {seed}):"
+            f"(budget {budget.name}, seed {seed})"
+            + (f"; strict: {len(undecided)} lemma checks not decided count as failures" if undecided else "")
+            + ":"
         )
+        failed = failed + undecided
         text = "\n".join([head] + [f"  - {s.message}" for s in failed])
         if on_fail == "raise":
             raise LearnerCheckError(text, statuses)
         warnings.warn(text, LearnerCheckWarning, stacklevel=2)
     return statuses
+
+
+def undecided_lemma_checks(statuses: Sequence[LearnerCheckStatus]) -> list[LearnerCheckStatus]:
+    """The lemma checks (not the contract checks) of ``statuses`` that were not decided: status
+    ``skipped`` (not applicable to this learner, or inconclusive at this budget)."""
+    return [s for s in statuses if s.claim != "api" and s.status == "skipped"]
+
+
+def _reason_key(s: LearnerCheckStatus) -> str:
+    """A skip reason without the n grid it names (so that equal reasons group together)."""
+    if s.reason:
+        return re.sub(r" at n=[0-9,]+", "", s.reason).replace("; ", ", ").strip()
+    return "inconclusive at this budget" if s.verdict == "inconclusive" else "not applicable"
+
+
+def decided_summary(statuses: Sequence[LearnerCheckStatus], label: str = "the learner") -> tuple[int, int, str]:
+    """``(decided, total, line)`` over the lemma checks of ``statuses``: how many were decided
+    (passed, failed or xfail) and one line saying so, with the most common reasons of the rest,
+    e.g. ``"a:B: 2 of 23 lemma checks decided; 21 skipped (8: ratio undefined; ...)"``."""
+    lemma = [s for s in statuses if s.claim != "api"]
+    undecided = undecided_lemma_checks(statuses)
+    decided = len(lemma) - len(undecided)
+    line = f"{label}: {decided} of {len(lemma)} lemma checks decided"
+    if undecided:
+        counts = Counter(_reason_key(s) for s in undecided)
+        top = [f"{n}: {reason if len(reason) <= 70 else reason[:67] + '...'}" for reason, n in counts.most_common(3)]
+        if len(counts) > 3:
+            top.append(f"{sum(n for _r, n in counts.most_common()[3:])} other")
+        line += f"; {len(undecided)} skipped ({'; '.join(top)})"
+    return decided, len(lemma), line

@@ -15,9 +15,12 @@ only the rest. Contract checks always rerun, and Holm runs over reused and new r
 so a resumed run gives the statuses of an uninterrupted one.
 
 Exit status: 0 when no check failed (skipped and expected failures do not count), 1 when any
-failed, 2 for bad usage: unimportable module, missing object, an object without ``predict``, a
+failed (with ``--strict``, also when a lemma check was skipped: not applicable, or inconclusive at
+this budget; they are listed), 2 for bad usage: unimportable module, missing object, an object without ``predict``, a
 class that cannot be built without arguments, an unknown claim or budget, a bad case file. Errors
-are one line on stderr, without a traceback (``verify.cli.main`` prints them).
+are one line on stderr, without a traceback (``verify.cli.main`` prints them). Without ``--strict``,
+a run that decided (passed, failed or xfail) fewer than half of its lemma checks says so in one
+warning line on stderr, with the most common reasons of the rest.
 """
 
 from __future__ import annotations
@@ -66,6 +69,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="CHECK=REASON",
         help="declare an expected failure (check name, base name or claim); repeatable",
+    )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="count lemma checks that were not decided (skipped: not applicable, or inconclusive at "
+        "this budget) as failures for the exit status, and list them",
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument(
@@ -180,7 +189,13 @@ INTERRUPT_HINT = (
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify learner``; prints one line per check and a summary."""
     from verify.cases import get_budget
-    from verify.learner_checks import LearnerCheckInterrupted, check_learner, learner_checks
+    from verify.learner_checks import (
+        LearnerCheckInterrupted,
+        check_learner,
+        decided_summary,
+        learner_checks,
+        undecided_lemma_checks,
+    )
     from verify.reporting.figures import status_counts
     from verify.running.store import (
         TaskStore,
@@ -249,6 +264,7 @@ def run(args: argparse.Namespace) -> int:
         "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
         "interrupted": interrupted,
+        "strict": bool(getattr(args, "strict", False)),
     }
     rows = [s.to_dict() for s in statuses]
     write_csv(out / "learner_checks.csv", rows)
@@ -277,4 +293,14 @@ def run(args: argparse.Namespace) -> int:
     )
     if interrupted:
         raise KeyboardInterrupt
+    undecided = undecided_lemma_checks(statuses)
+    if getattr(args, "strict", False):
+        if undecided:
+            print(f"--strict: {len(undecided)} lemma checks not decided count as failures:")
+            for s in undecided:
+                print(f"  - {s.check}: {s.reason or s.message}")
+        return 1 if counts["failed"] or undecided else 0
+    decided, total, line = decided_summary(statuses, label)
+    if total and 2 * decided < total:
+        print(f"warning: {line}; --strict makes them failures", file=sys.stderr)
     return 1 if counts["failed"] else 0
