@@ -72,6 +72,17 @@ def test_lemmas_run_on_a_case_file(tmp_path):
     assert len(doc["checks"]) == 4
 
 
+def test_the_search_follows_the_claims_of_the_case_file(tmp_path, capsys):
+    f = tmp_path / "one.toml"
+    f.write_text('[[case]]\nname = "only1"\np = [0.6, 0.4]\nk = 1\nn = [4, 8, 16]\nclaims = ["lemma1"]\n')
+    out = tmp_path / "rep"
+    assert cli.main(["lemmas", "--cases", str(f), "--budget", "quick", "--out", str(out), "--no-plots"]) == 0
+    doc = json.loads((out / "results.json").read_text())
+    assert {c["claim"] for c in doc["checks"]} == {"lemma1"}
+    assert doc["search"] and {s["claim"] for s in doc["search"]} == {"lemma1"}
+    assert "lemma3" not in (out / "search.csv").read_text()
+
+
 BAD_FILES = {
     "unknown key": ("[[case]]\np=[0.5,0.5]\nk=1\nn=[3,4]\ncolour=3\n", "unknown key 'colour'"),
     "off simplex": ("[[case]]\np=[0.5,0.6]\nk=1\nn=[3,4]\n", "simplex"),

@@ -191,10 +191,12 @@ def run(
                     run_level.append(to_jsonable(claim.check(None, budget=budget, rng=seed, executor=ex).to_dict()))
             search_results: list[dict] = []
             if search and budget.search_examples > 0:
-                # one task per claim, on the same executor; results in claim order
+                # one task per claim, on the same executor; results in claim order. Only the claims
+                # that at least one case of the run covers (a case file naming only lemma1 searches
+                # only lemma1)
                 from verify.search import search_plan
 
-                plan = search_plan([cl for cl in want if get_claim(cl).searchable])
+                plan = search_plan([cl for cl in want if get_claim(cl).searchable and any(c.covers(cl) for c in cases)])
                 found = dict(run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex))
                 search_results = [found[key] for key in plan]
             checks = []
