@@ -56,7 +56,17 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--resume", action="store_true", help="skip cases already finished in --out")
     parser.add_argument("--no-search", action="store_true", help="skip the hypothesis counterexample search")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    parser.add_argument(
+        "--format",
+        dest="plot_format",
+        default="png",
+        metavar="png|pdf|svg",
+        help="file format of the plots (default png; the extension follows)",
+    )
+    parser.add_argument(
+        "--dpi", type=int, default=150, metavar="N", help="resolution of the plots, 50 to 600 (default 150)"
+    )
     parser.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
@@ -101,6 +111,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1")
+    from verify.reporting.plots import check_plot_options
+
+    plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     cases = load_cases(args.cases) if args.cases else builtin_cases()
     summary = run_cases(
         cases,
@@ -114,6 +127,8 @@ def run(args: argparse.Namespace) -> int:
         progress=args.progress,
         search=not args.no_search,
         plots=not args.no_plots,
+        plot_format=plot_format,
+        dpi=dpi,
         command=" ".join(["zeta-verify", *getattr(args, "argv", [])]),
     )
     print(summary.verdict_table())

@@ -1,17 +1,23 @@
-"""PNG figures of the curves behind the verdicts (matplotlib, Agg backend; written atomically).
+"""Figures of the curves behind the verdicts (matplotlib, Agg backend; written atomically).
 
-One figure per case and kind: ``lemma1`` (log-log |<zeta_hat>| against n with its CI band, the
-fitted exponent on the asymptotic range, an n^-2 reference and the predicted k*C1/n^2),
-``variance`` (the eq. 11 and eq. 12 ratios against n, bound at 1), ``calibration`` (Lemma 3:
-false-known rate against delta; coverage of both margins against Phi(alpha)) and
-``certificate`` (Lemma 2: error against |<zeta_hat>| and eps'(eps)).
+One figure per case and kind: ``lemma1`` (log-log |<zeta_hat>| against n with its CI band where
+the values are estimated, the fitted exponent on the asymptotic range, a dashed n^-2 reference
+and the predicted k*C1/n^2), ``variance`` (the eq. 11 and eq. 12 ratios against n, bound at 1),
+``calibration`` (Lemma 3: false-known rate against delta; coverage of both margins against
+Phi(alpha)) and ``certificate`` (Lemma 2: error against |<zeta_hat>| and eps'(eps)).
+
+Figures are rendered as PNG (default), PDF or SVG at a chosen dpi: :func:`render_case` takes
+``plot_format`` and ``dpi`` and every claim's ``figures`` function, which calls
+:func:`figure_bytes`, renders in them. Nothing here writes a file but :func:`write_figures`.
 """
 
 from __future__ import annotations
 
+import contextvars
 import io
 import math
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -20,16 +26,57 @@ from verify.reporting.numbers import format_number
 from verify.running.store import atomic_write_bytes
 
 __all__ = [
+    "DEFAULT_DPI",
+    "DPI_RANGE",
+    "PLOT_FORMATS",
     "calibration_figures",
     "certificate_figures",
+    "check_plot_options",
+    "figure_bytes",
+    "figure_extension",
     "lemma1_figures",
     "plot_case",
     "png_bytes",
     "pyplot",
     "render_case",
+    "render_settings",
     "variance_figures",
     "write_figures",
 ]
+
+#: file formats of the figures (``--format``)
+PLOT_FORMATS = ("png", "pdf", "svg")
+#: default resolution of raster output (``--dpi``); vector formats embed it for images only
+DEFAULT_DPI = 150
+#: allowed ``--dpi`` (inclusive)
+DPI_RANGE = (50, 600)
+#: size of a one-panel figure, inches (two-panel figures are wider)
+FIGSIZE = (6.4, 4.4)
+WIDE_FIGSIZE = (11.0, 4.4)
+
+_SETTINGS: contextvars.ContextVar[tuple[str, int]] = contextvars.ContextVar(
+    "zeta_plot_settings", default=("png", DEFAULT_DPI)
+)
+_MAGIC = ((b"\x89PNG", "png"), (b"%PDF", "pdf"), (b"<?xml", "svg"), (b"<svg", "svg"))
+
+
+def check_plot_options(plot_format, dpi, names: tuple[str, str] = ("plot_format", "dpi")) -> tuple[str, int]:
+    """``(format, dpi)`` checked; ValueError naming the option (``names``: how the caller spells them)."""
+    if not isinstance(plot_format, str) or plot_format.lower() not in PLOT_FORMATS:
+        raise ValueError(f"{names[0]} {plot_format!r} must be one of {', '.join(PLOT_FORMATS)}")
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or not DPI_RANGE[0] <= dpi <= DPI_RANGE[1]:
+        raise ValueError(f"{names[1]} {dpi!r} must be an integer in [{DPI_RANGE[0]}, {DPI_RANGE[1]}]")
+    return plot_format.lower(), int(dpi)
+
+
+@contextmanager
+def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterator[None]:
+    """Within the block, :func:`figure_bytes` renders as ``plot_format`` at ``dpi``."""
+    token = _SETTINGS.set(check_plot_options(plot_format, dpi))
+    try:
+        yield
+    finally:
+        _SETTINGS.reset(token)
 
 
 def pyplot():
@@ -41,18 +88,67 @@ def pyplot():
     return plt
 
 
-def png_bytes(fig) -> bytes:
-    """The figure as PNG bytes (written to nothing here: see :func:`plot_case`)."""
+def figure_bytes(fig) -> bytes:
+    """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
+    :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
+    fmt, dpi = _SETTINGS.get()
+    metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80)
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
     pyplot().close(fig)
     return buf.getvalue()
+
+
+#: the name claims have used; renders in the current format (PNG unless told otherwise)
+png_bytes = figure_bytes
+
+
+def figure_extension(data: bytes, default: str = "png") -> str:
+    """File extension of rendered figure bytes, from their first bytes (``default`` if unknown)."""
+    head = data[:64].lstrip()
+    for magic, ext in _MAGIC:
+        if head.startswith(magic):
+            return ext
+    return default
 
 
 def _num(x) -> float:
     if isinstance(x, str):
         return float(x)  # "inf", "nan"
     return math.nan if x is None else float(x)
+
+
+def _g(x, digits: int = 3) -> str:
+    return format_number(_num(x), digits)
+
+
+def case_subtitle(case: Mapping) -> str:
+    """``p = (...), prior a, k = K`` of a case (mathtext), for a title's second line."""
+    p = case.get("p")
+    parts = []
+    if isinstance(p, (list, tuple)) and p:
+        shown = ", ".join(format_number(_num(x), decimals=2) for x in p[:6])
+        parts.append(f"$p=({shown}{', …' if len(p) > 6 else ''})$")
+    if case.get("prior") is not None:
+        parts.append(f"prior ${_g(case['prior'])}$")
+    if case.get("k") is not None:
+        parts.append(f"$k={case['k']}$")
+    return ", ".join(parts)
+
+
+def _title(ax, what: str, chk: dict, verdict: str | None = None) -> None:
+    case = chk.get("case") or {}
+    head = f"{what} — {case.get('name', '?')}" + (f" ({verdict})" if verdict else "")
+    sub = case_subtitle(case)
+    ax.set_title(head + ("\n" + sub if sub else ""), fontsize=10)
+
+
+def _legend(ax, **kw) -> None:
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**{"fontsize": 8, "framealpha": 0.9, **kw})
+
+
+ZETA = r"|\langle\hat\zeta\rangle|"
 
 
 def _plot_lemma1(chk: dict) -> bytes:
@@ -62,18 +158,22 @@ def _plot_lemma1(chk: dict) -> bytes:
     m = np.array([_num(r["abs_mean"]) for r in rows])
     lo = np.array([_num(r["ci_low"]) for r in rows])
     hi = np.array([_num(r["ci_high"]) for r in rows])
-    fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
     ok = np.isfinite(m) & (m > 0)
-    ax.loglog(n[ok], m[ok], "o-", label="|<zeta_hat>|")
+    exact = all(str(r.get("method", "")).startswith("exact") for r in rows)
+    ax.loglog(n[ok], m[ok], "o-", color="C0", zorder=3, label=f"${ZETA}$" + (" (exact)" if exact else ""))
+    # a band only where the interval has width: exact values have none
     band_lo = np.where(np.sign(lo) == np.sign(hi), np.minimum(np.abs(lo), np.abs(hi)), np.nan)
     band_hi = np.maximum(np.abs(lo), np.abs(hi))
-    bok = ok & np.isfinite(band_hi)
+    bok = ok & np.isfinite(band_hi) & np.isfinite(lo) & (lo < hi)
     if bok.any():
         ax.fill_between(
             n[bok],
             np.where(np.isfinite(band_lo[bok]), band_lo[bok], m[bok] * 1e-3),
             band_hi[bok],
-            alpha=0.25,
+            color="C0",
+            alpha=0.2,
+            lw=0,
             label="CI",
         )
     d = chk["details"]
@@ -85,30 +185,54 @@ def _plot_lemma1(chk: dict) -> bytes:
             xs,
             np.exp(_num(d["fit_intercept"])) * xs**slope,
             "-",
-            lw=2,
-            label=f"fit: n^{format_number(slope, decimals=2)} ({chk['verdict']})",
+            color="C1",
+            lw=2.5,
+            alpha=0.8,
+            zorder=4,
+            label=f"fit on $n\\geq{int(min(xs))}$: $n^{{{format_number(slope, decimals=2)}}}$ ({chk['verdict']})",
         )
-    if ok.any():
-        j = np.flatnonzero(ok)[-1]
-        ax.loglog(n, m[j] * (n / n[j]) ** -2.0, ":", color="grey", label="n^-2 reference")
     const = d.get("constant", {})
     if const.get("status") == "applicable" and _num(const.get("kC1")) > 0:
-        ax.loglog(n, _num(const["kC1"]) / n**2, "--", label=f"k*C1/n^2 (k*C1={format_number(_num(const['kC1']), 3)})")
-    if not ok.any():
+        ax.loglog(
+            n,
+            _num(const["kC1"]) / n**2,
+            "-.",
+            color="C2",
+            lw=1.2,
+            zorder=4,
+            label=f"$kC_1/n^2$ ($kC_1={_g(const['kC1'])}$)",
+        )
+    if ok.any():
+        # slope -2 through 3x the last point: parallel to, never on top of, the fit
+        j = np.flatnonzero(ok)[-1]
+        ax.loglog(
+            n,
+            3.0 * m[j] * (n / n[j]) ** -2.0,
+            ls=(0, (5, 3)),
+            color="C3",
+            lw=1.4,
+            zorder=5,
+            label="$n^{-2}$ reference (offset $\\times 3$)",
+        )
+    else:
         ax.set_yscale("linear")
-        ax.text(0.5, 0.5, "no finite non-zero <zeta_hat>", transform=ax.transAxes, ha="center")
-    ax.set_xlabel("n")
-    ax.set_ylabel("|<zeta_hat>|")
-    ax.set_title(f"Lemma 1 — {chk['case']['name']}")
-    ax.legend(fontsize=7)
-    return png_bytes(fig)
+        ax.text(0.5, 0.5, r"no finite non-zero $\langle\hat\zeta\rangle$", transform=ax.transAxes, ha="center")
+    ax.set_xlabel("$n$ (observations)")
+    ax.set_ylabel(f"${ZETA}$")
+    _title(ax, "Lemma 1", chk)
+    _legend(ax, loc="best")
+    return figure_bytes(fig)
 
 
 def _plot_variance(chks: dict[str, dict]) -> bytes:
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6, 4.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
     drawn = False
-    for claim, label in (("eq11", "Var CV / <nu>"), ("eq12", "Var zeta_hat / (2<nu>)")):
+    labels = (
+        ("eq11", r"eq. 11: $\mathrm{Var}\,\mathrm{CV} / \langle\nu\rangle$"),
+        ("eq12", r"eq. 12: $\mathrm{Var}\,\hat\zeta / 2\langle\nu\rangle$"),
+    )
+    for j, (claim, label) in enumerate(labels):
         if claim not in chks:
             continue
         rows = chks[claim]["details"]["curves"][claim]
@@ -120,99 +244,116 @@ def _plot_variance(chks: dict[str, dict]) -> bytes:
         if not fin.any():
             continue
         drawn = True
-        ax.errorbar(
-            n[fin],
-            r_[fin],
-            yerr=[np.clip(r_[fin] - lo[fin], 0, None), np.clip(hi[fin] - r_[fin], 0, None)],
-            fmt="o-",
-            capsize=3,
-            label=f"{label} ({chks[claim]['verdict']})",
-        )
-    ax.axhline(1.0, color="k", lw=1, ls="--", label="bound")
+        lab = f"{label} ({chks[claim]['verdict']})"
+        if (lo[fin] < hi[fin]).any():
+            ax.errorbar(
+                n[fin],
+                r_[fin],
+                yerr=[np.clip(r_[fin] - lo[fin], 0, None), np.clip(hi[fin] - r_[fin], 0, None)],
+                fmt="o-",
+                color=f"C{j}",
+                capsize=3,
+                label=lab + ", CI",
+            )
+        else:  # exact ratios: no interval to draw
+            ax.plot(n[fin], r_[fin], "o-", color=f"C{j}", label=lab + ", exact")
+    ax.axhline(1.0, color="k", lw=1, ls="--", label="bound (ratio = 1)")
     if drawn:
         ax.set_xscale("log")
     else:
         ax.text(0.5, 0.5, "ratios undefined (infinite moments)", transform=ax.transAxes, ha="center")
-    ax.set_xlabel("n")
-    ax.set_ylabel("ratio")
-    name = next(iter(chks.values()))["case"]["name"]
-    ax.set_title(f"eqs. 11-12 — {name}")
-    ax.legend(fontsize=7)
-    return png_bytes(fig)
+    ax.set_xlabel("$n$ (observations)")
+    ax.set_ylabel("ratio to the bound")
+    _title(ax, "eqs. 11–12", next(iter(chks.values())))
+    _legend(ax, loc="best")
+    return figure_bytes(fig)
 
 
 def _plot_calibration(chk: dict) -> bytes:
     plt = pyplot()
     rows = chk["details"]["curves"]["lemma3"]
     cov = chk["details"]["curves"]["lemma3_coverage"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     ns = sorted({r["n"] for r in rows})
-    for mg, ls in (("paper", "-"), ("eq12", "--")):
-        for n in ns:
-            rr = [r for r in rows if r["n"] == n and r["margin"] == mg]
+    # the smallest, a middle and the largest n: every line drawn is named in the legend
+    shown = sorted({ns[0], ns[len(ns) // 2], ns[-1]}) if ns else []
+    styles = {"paper": ("-", "o", "paper margin"), "eq12": ("--", "s", "eq. 12 margin")}
+    for mg, (ls, mk, mlab) in styles.items():
+        for i, n in enumerate(shown):
+            rr = sorted((r for r in rows if r["n"] == n and r["margin"] == mg), key=lambda r: r["delta"])
+            if not rr:
+                continue
             a1.plot(
                 [r["delta"] for r in rr],
                 [_num(r["false_known_rate"]) for r in rr],
-                ls,
-                marker="o",
-                ms=3,
-                label=f"n={n} {mg}" if len(ns) <= 6 or n in (ns[0], ns[-1]) else None,
+                ls=ls,
+                marker=mk,
+                ms=4,
+                color=f"C{i}",
+                label=f"$n={n}$, {mlab}",
             )
     dl = sorted({r["delta"] for r in rows})
-    a1.plot([0, max(dl)], [0, max(dl)], "k:", label="rate = delta")
-    a1.set_xlabel("delta")
-    a1.set_ylabel("false-known rate at eps* = |<zeta_hat>|")
-    a1.set_title(f"Lemma 3 — {chk['case']['name']} ({chk['verdict']})")
-    a1.legend(fontsize=6)
-    nmax = max(r["n"] for r in cov)
-    for mg, ls in (("paper", "-"), ("eq12", "--")):
-        rr = [r for r in cov if r["n"] == nmax and r["margin"] == mg]
+    if dl:
+        a1.plot([0, max(dl)], [0, max(dl)], "k:", label=r"rate $=\delta$")
+    a1.set_xlabel(r"$\delta$")
+    a1.set_ylabel(r"false-known rate at $\epsilon^* = " + ZETA + "$")
+    _title(a1, "Lemma 3", chk, chk["verdict"])
+    _legend(a1, loc="upper left")
+    nmax = max((r["n"] for r in cov), default=None)
+    for i, (mg, (ls, mk, mlab)) in enumerate(styles.items()):
+        rr = sorted((r for r in cov if r["n"] == nmax and r["margin"] == mg), key=lambda r: r["nominal"])
+        if not rr:
+            continue
         a2.plot(
             [r["nominal"] for r in rr],
             [_num(r["coverage"]) for r in rr],
-            ls,
-            marker="o",
-            ms=3,
-            label=f"{mg} margin, n={nmax}",
+            ls=ls,
+            marker=mk,
+            ms=4,
+            color=f"C{i + 3}",
+            label=f"{mlab}, $n={nmax}$",
         )
-    a2.plot([0.5, 1], [0.5, 1], "k:", label="Phi(alpha)")
-    a2.set_xlabel("Phi(alpha)")
-    a2.set_ylabel("P(<zeta_hat> <= zeta_hat + margin)")
-    a2.set_title("coverage")
-    a2.legend(fontsize=7)
-    return png_bytes(fig)
+    a2.plot([0.5, 1], [0.5, 1], "k:", label=r"coverage $=\Phi(\alpha)$")
+    a2.set_xlabel(r"$\Phi(\alpha)$")
+    a2.set_ylabel(r"$P(\langle\hat\zeta\rangle \leq \hat\zeta + \mathrm{margin})$")
+    a2.set_title(f"coverage at the largest $n$ ({nmax})", fontsize=10)
+    _legend(a2, loc="lower right")
+    return figure_bytes(fig)
 
 
 def _plot_certificate(chk: dict) -> bytes:
     plt = pyplot()
     rows = chk["details"]["curves"]["lemma2"]
     cert = chk["details"]["curves"]["lemma2_certificate"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4.2), layout="constrained")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     m = np.array([_num(r["abs_mean_zeta_hat"]) for r in rows])
     e = np.array([_num(r["mean_l1_error"]) for r in rows])
     ok = np.isfinite(m) & np.isfinite(e) & (m > 0) & (e > 0)
-    a1.loglog(m[ok], e[ok], "o-")
+    if ok.any():
+        a1.loglog(m[ok], e[ok], "o-", label="one point per $n$ (labelled)")
     for r, mm, ee, o in zip(rows, m, e, ok):
         if o:
-            a1.annotate(str(r["n"]), (mm, ee), fontsize=6)
-    a1.set_xlabel("|<zeta_hat>|")
-    a1.set_ylabel("E||T_hat - T||_1")
-    a1.set_title(f"Lemma 2 — {chk['case']['name']} ({chk['verdict']})")
+            a1.annotate(str(r["n"]), (mm, ee), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    a1.set_xlabel(f"${ZETA}$")
+    a1.set_ylabel(r"$E\,\|\hat T - T\|_1$")
+    _title(a1, "Lemma 2", chk, chk["verdict"])
+    _legend(a1, loc="best")
     if cert:
         eps = np.array([_num(c["eps"]) for c in cert])
         ep = np.array([_num(c["eps_prime"]) for c in cert])
         fin = np.isfinite(ep) & (ep > 0) & np.isfinite(eps) & (eps > 0)
         if fin.any():
-            a2.step(eps[fin], ep[fin], where="post")
+            a2.step(eps[fin], ep[fin], where="post", label=r"$\epsilon'(\epsilon)$")
             a2.set_xscale("log")
             a2.set_yscale("log")
-    a2.set_xlabel("eps (model-error target)")
-    a2.set_ylabel("eps' (threshold on |<zeta_hat>|)")
-    a2.set_title("certificate eps'(eps)")
-    return png_bytes(fig)
+    a2.set_xlabel(r"$\epsilon$ (model-error target)")
+    a2.set_ylabel(r"$\epsilon'$ (threshold on $" + ZETA + "$)")
+    a2.set_title(r"certificate $\epsilon'(\epsilon)$", fontsize=10)
+    _legend(a2, loc="best")
+    return figure_bytes(fig)
 
 
-# -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: png bytes} -----------
+# -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: bytes} ---------------
 def lemma1_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
     return {"lemma1": _plot_lemma1(by_claim["lemma1"])}
 
@@ -235,8 +376,9 @@ def certificate_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
     return {"certificate": _plot_certificate(by_claim["lemma2"])}
 
 
-def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
-    """Every figure the checks of one case support, as PNG bytes: ``{kind: bytes}``.
+def render_case(case_checks: list[dict], plot_format: str = "png", dpi: int = DEFAULT_DPI) -> dict[str, bytes | str]:
+    """Every figure the checks of one case support, as bytes in ``plot_format`` (png, pdf or svg)
+    at ``dpi``: ``{kind: bytes}``.
 
     Each claim of the registry draws its own (``Claim.figures``), in registry order. A figure that
     cannot be drawn (e.g. nothing finite to put on a log axis) never stops the run: its entry is
@@ -246,29 +388,38 @@ def render_case(case_checks: list[dict]) -> dict[str, bytes | str]:
 
     by = {c["claim"]: c for c in case_checks}
     out: dict[str, bytes | str] = {}
-    for claim in all_claims():
-        if claim.name not in by or claim.figures is None:
-            continue
-        try:
-            out.update(claim.figures(by))
-        except Exception as exc:
-            pyplot().close("all")
-            out[claim.name] = f"not drawn: {type(exc).__name__}: {exc}"
+    with render_settings(plot_format, dpi):
+        for claim in all_claims():
+            if claim.name not in by or claim.figures is None:
+                continue
+            try:
+                out.update(claim.figures(by))
+            except Exception as exc:
+                pyplot().close("all")
+                out[claim.name] = f"not drawn: {type(exc).__name__}: {exc}"
     return out
 
 
-def write_figures(figures: dict[str, bytes | str], plots_dir: Path, key: str) -> dict[str, str]:
-    """Write rendered figures atomically as ``plots_dir/<key>-<kind>.png``; ``{kind: path or reason}``."""
+def write_figures(
+    figures: dict[str, bytes | str], plots_dir: Path, key: str, plot_format: str = "png"
+) -> dict[str, str]:
+    """Write rendered figures atomically as ``plots_dir/<key>-<kind>.<ext>``; ``{kind: path or reason}``.
+
+    The extension follows the bytes (a claim may render PNG itself), else ``plot_format``.
+    """
     plots_dir.mkdir(parents=True, exist_ok=True)
     out: dict[str, str] = {}
     for kind, data in figures.items():
         if isinstance(data, bytes):
-            out[kind] = str(atomic_write_bytes(plots_dir / f"{key}-{kind}.png", data))
+            ext = figure_extension(data, plot_format)
+            out[kind] = str(atomic_write_bytes(plots_dir / f"{key}-{kind}.{ext}", data))
         else:
             out[kind] = data
     return out
 
 
-def plot_case(case_checks: list[dict], plots_dir: Path, key: str) -> dict[str, str]:
+def plot_case(
+    case_checks: list[dict], plots_dir: Path, key: str, plot_format: str = "png", dpi: int = DEFAULT_DPI
+) -> dict[str, str]:
     """Render and write the figures of one case; ``{kind: path}`` (or ``"not drawn: ..."``)."""
-    return write_figures(render_case(case_checks), plots_dir, key)
+    return write_figures(render_case(case_checks, plot_format, dpi), plots_dir, key, plot_format)

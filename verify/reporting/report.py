@@ -177,8 +177,10 @@ def write_outputs(
     *,
     plots: bool = True,
     plot_paths: dict[str, dict] | None = None,
+    plot_format: str = "png",
+    dpi: int = 150,
 ) -> None:
-    """curves/*.csv, verdicts.csv, plots/*.png and report.md (results.json is written by the runner).
+    """curves/*.csv, verdicts.csv, plots/*.{png,pdf,svg} and report.md (results.json is written by the runner).
 
     ``plot_paths`` (case name -> {kind: path}) when the plots were already drawn (the runner draws
     them on its executor); else they are drawn here when ``plots``.
@@ -219,17 +221,17 @@ def write_outputs(
         for c in checks:
             by_case.setdefault(c.get("case_key", c["case"]["name"]), []).append(c)
         for key, cs in by_case.items():
-            plot_paths[cs[0]["case"]["name"]] = plot_case(cs, out / "plots", key)
+            plot_paths[cs[0]["case"]["name"]] = plot_case(cs, out / "plots", key, plot_format, dpi)
     # files of an earlier run in the same folder that this run did not produce would be mistaken
-    # for its own: remove stale curves and plots (only *.csv in curves/, *.png in plots/)
+    # for its own: remove stale curves and plots (only *.csv in curves/, *.png|pdf|svg in plots/)
     keep_csv = {f"{name}.csv" for name in curves}
     for f in (out / "curves").glob("*.csv"):
         if f.name not in keep_csv:
             f.unlink(missing_ok=True)
-    keep_png = {Path(v).name for kinds in plot_paths.values() for v in kinds.values() if not v.startswith("not drawn")}
+    keep_fig = {Path(v).name for kinds in plot_paths.values() for v in kinds.values() if not v.startswith("not drawn")}
     if (out / "plots").is_dir():
-        for f in (out / "plots").glob("*.png"):
-            if f.name not in keep_png:
+        for f in (out / "plots").iterdir():
+            if f.suffix in (".png", ".pdf", ".svg") and f.name not in keep_fig:
                 f.unlink(missing_ok=True)
     if not search and (out / "search.csv").exists():
         (out / "search.csv").unlink(missing_ok=True)

@@ -61,10 +61,10 @@ def run_case(
     )
 
 
-def _plot_task(case_checks: list[dict]) -> dict:
+def _plot_task(case_checks: list[dict], plot_format: str = "png", dpi: int = 150) -> dict:
     from verify.reporting.plots import render_case
 
-    return render_case(case_checks)
+    return render_case(case_checks, plot_format, dpi)
 
 
 def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]:
@@ -108,16 +108,22 @@ def run(
     progress: bool | None = None,
     search: bool = True,
     plots: bool = True,
+    plot_format: str = "png",
+    dpi: int | None = None,
     command: str | None = None,
 ) -> RunSummary:
     """Run ``claims`` on ``cases`` and write every output under ``out``.
 
     ``seed``: root of the SeedSequence; case i gets child i, so numbers do not depend on the
-    executor or the number of workers. Raises ValueError/TypeError on bad input before writing
+    executor or the number of workers. ``plot_format`` (png, pdf, svg) and ``dpi`` (50-600,
+    default 150): how the figures under ``out/plots`` are rendered. Raises ValueError/TypeError on bad input before writing
     anything; KeyboardInterrupt after saving every finished case.
     """
     t_start = time.time()
     budget = get_budget(budget)
+    from verify.reporting.plots import DEFAULT_DPI, check_plot_options
+
+    plot_format, dpi = check_plot_options(plot_format, DEFAULT_DPI if dpi is None else dpi)
     cases = list(cases)
     if not cases:
         raise ValueError("cases=[] must hold at least one case")
@@ -215,8 +221,10 @@ def run(
 
                 # drawn on the executor, written here (workers may not share this filesystem)
                 plot_paths = {}
-                for key, figs in run_tasks(_plot_task, [(key, (cs,)) for key, cs in by_case.items()], ex):
-                    plot_paths[key] = write_figures(figs, out / "plots", key)
+                for key, figs in run_tasks(
+                    _plot_task, [(key, (cs, plot_format, dpi)) for key, cs in by_case.items()], ex
+                ):
+                    plot_paths[key] = write_figures(figs, out / "plots", key, plot_format)
                 plot_paths = {by_case[key][0]["case"]["name"]: plot_paths[key] for key in by_case}
     except BaseException as exc:
         exc_info = (type(exc), exc, exc.__traceback__)
