@@ -258,3 +258,28 @@ def test_version(capsys):
 
     assert cli.main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"zeta-verify {zeta_theory.__version__}"
+
+
+@pytest.mark.parametrize(
+    ("args", "word"), [(["--format", "jpg"], "--format"), (["--dpi", "20"], "--dpi"), (["--dpi", "601"], "--dpi")]
+)
+def test_bad_plot_format_or_dpi_exits_2_with_one_line(tmp_path, args, word):
+    f = _write(tmp_path, GOOD)
+    r = _cli("lemmas", "--cases", str(f), "--out", str(tmp_path / "o"), "--no-search", "--no-progress", *args)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert word in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_format_svg_writes_svg_plots_and_links_them(tmp_path):
+    f = _write(tmp_path, GOOD)
+    out = tmp_path / "o"
+    r = _cli(
+        "lemmas", "--cases", str(f), "--out", str(out), "--claim", "eq11", "--no-search", "--no-progress",
+        "--format", "svg", "--dpi", "72",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    svgs = sorted((out / "plots").glob("*.svg"))
+    assert svgs and not list((out / "plots").glob("*.png"))
+    assert all(p.read_bytes().lstrip()[:5] in (b"<?xml", b"<svg ") for p in svgs)
+    assert f"(plots/{svgs[0].name})" in (out / "report.md").read_text()

@@ -210,3 +210,80 @@ def test_format_number():
         "-",
         "inf",
     ]
+
+
+@pytest.mark.parametrize(("fmt", "magic"), [("pdf", (b"%PDF",)), ("svg", (b"<?xml", b"<svg"))])
+def test_plot_format_writes_files_of_that_format(tmp_path, fmt, magic):
+    out = tmp_path / fmt
+    run(CASES[:1], budget=SMALL, seed=0, out=out, search=False, plot_format=fmt)
+    files = sorted((out / "plots").iterdir())
+    assert files and all(f.suffix == f".{fmt}" for f in files)
+    assert all(f.read_bytes().startswith(magic) for f in files)
+    report = (out / "report.md").read_text()
+    assert f".{fmt})" in report and ".png)" not in report
+    # a rerun as PNG in the same folder leaves no stale figures of the other format
+    run(CASES[:1], budget=SMALL, seed=0, out=out, search=False, resume=True)
+    assert {f.suffix for f in (out / "plots").iterdir()} == {".png"}
+
+
+def test_dpi_changes_the_png_size(tmp_path):
+    import matplotlib.image
+
+    sizes = {}
+    for dpi in (60, 150):
+        run(CASES[:1], budget=SMALL, seed=0, out=tmp_path / str(dpi), search=False, dpi=dpi)
+        (f,) = (tmp_path / str(dpi) / "plots").glob("*-lemma1.png")
+        sizes[dpi] = matplotlib.image.imread(f).shape[:2]
+    assert sizes[150] == (660, 960)  # 6.4 x 4.4 in at 150 dpi
+    assert sizes[60] == (264, 384)
+
+
+@pytest.mark.parametrize(("kw", "word"), [({"plot_format": "jpg"}, "plot_format"), ({"dpi": 20}, "dpi")])
+def test_bad_plot_options_are_refused_before_anything_is_written(tmp_path, kw, word):
+    with pytest.raises(ValueError, match=word):
+        run(CASES[:1], budget=SMALL, seed=0, out=tmp_path / "x", search=False, **kw)
+    assert not (tmp_path / "x").exists()
+
+
+def test_plots_name_every_line_and_clip_nothing(tmp_path, monkeypatch):
+    """Each figure (drawn, not saved): as many legend entries as labelled artists, every drawn
+    line labelled, mathtext labels, the case's p/prior/k in the title, all text inside the figure."""
+    from verify.reporting import plots
+
+    cases = [*CASES, Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40))]
+    s = run(cases, budget=SMALL, seed=0, out=tmp_path / "o", search=False, plots=False)
+    figs = []
+    monkeypatch.setattr(plots, "figure_bytes", lambda fig: figs.append(fig) or b"\x89PNG")
+    by_case: dict[str, list[dict]] = {}
+    for c in s.checks:
+        by_case.setdefault(c["case_key"], []).append(c)
+    for cs in by_case.values():
+        drawn = plots.render_case(cs)
+        assert all(isinstance(v, bytes) for v in drawn.values()), drawn
+    assert len(figs) == 3 * 4 + 2
+    for fig in figs:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        box = fig.bbox
+        assert tuple(fig.get_size_inches()) in ((6.4, 4.4), (11.0, 4.4))
+        for ax in fig.axes:
+            # an errorbar is one entry (its container's label), its line and caps none of their own
+            in_containers = {id(a) for c in ax.containers for a in c.get_children()}
+            assert all(not c.get_label().startswith("_") for c in ax.containers)
+            lines = [ln for ln in ax.get_lines() if len(ln.get_xdata()) and id(ln) not in in_containers]
+            assert all(not ln.get_label().startswith("_") for ln in lines), [ln.get_label() for ln in lines]
+            leg = ax.get_legend()
+            handles, _ = ax.get_legend_handles_labels()
+            if handles:
+                assert leg is not None and len(leg.get_texts()) == len(handles)
+            # labels, drawn tick labels, title and legend of the axes: all inside the figure
+            bb = ax.get_tightbbox(renderer)
+            assert box.x0 - 1 <= bb.x0 and bb.x1 <= box.x1 + 1 and box.y0 - 1 <= bb.y0 and bb.y1 <= box.y1 + 1, (
+                ax.get_title(),
+                bb,
+                box,
+            )
+        title = fig.axes[0].get_title()
+        assert "prior" in title and "$k=" in title and "$p=(" in title
+        assert "$" in fig.axes[0].get_ylabel() or "ratio" in fig.axes[0].get_ylabel()
+        plots.pyplot().close(fig)
