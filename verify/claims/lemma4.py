@@ -1092,18 +1092,18 @@ _num = float  # plotted values may be "inf"/"nan" strings from JSON; float() rea
 
 
 def render_lemma4(chk: dict) -> dict[str, bytes]:
-    """PNG bytes of ``lemma4-sample-complexity`` (count against |S| per |A| and agent, with the
+    """Bytes (in the format of the render in progress: PNG unless told) of ``lemma4-sample-complexity`` (count against |S| per |A| and agent, with the
     fits) and ``lemma4-phase``
     (measured share of pairs known at the end over (alpha, m), mean sample complexity in each cell,
     with the predicted boundaries m = alpha sqrt(v) for the largest and smallest row varentropy v)."""
-    from verify.reporting.plots import png_bytes, pyplot
+    from verify.reporting.plots import WIDE_FIGSIZE, figure_bytes, pyplot
 
     plt = pyplot()
     d = chk["details"]
     cfgs = d["curves"]["lemma4_configs"]
     tested = d.get("agent", "zeta-R-MAX")
     fits = {tested: d["fit"], REFERENCE: d["R-MAX"]["fit"]}
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, sharey=True, layout="constrained")
     for ax, agent in zip(axes, (tested, REFERENCE)):
         rows = [c for c in cfgs if c["agent"] == agent]
         for j, A in enumerate(sorted({c["n_actions"] for c in rows})):
@@ -1114,7 +1114,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
             ok = np.array([c["status"] == "levelled" for c in rr])
             col = f"C{j}"
             pos = m > 0
-            ax.errorbar(S[pos], m[pos], yerr=se[pos], fmt="-", color=col, capsize=3, label=f"|A|={A}")
+            ax.errorbar(S[pos], m[pos], yerr=se[pos], fmt="-", color=col, capsize=3, label=f"$|A|={A}$")
             ax.plot(S[pos & ok], m[pos & ok], "o", color=col)
             ax.plot(S[pos & ~ok], m[pos & ~ok], "x", color="red", ms=9, mew=2)
             f = fits[agent]
@@ -1142,11 +1142,11 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         sizes = sorted({c["n_states"] for c in rows})
         ax.set_xticks(sizes, [str(v) for v in sizes])
         ax.minorticks_off()
-        ax.set_xlabel("|S|")
+        ax.set_xlabel("$|S|$ (states)")
         ci = f["ci_S"]
         dci = f.get("delta_aic_ci", [math.nan, math.nan])
         ax.set_title(
-            "{}: |S|^{} [{}, {}], |A|^{}\nAIC(exp) - AIC(power) {} [{}, {}]".format(
+            "{}: $|S|^{{{}}}$ [{}, {}], $|A|^{{{}}}$\nAIC(exp) $-$ AIC(power) {} [{}, {}]".format(
                 agent,
                 *(format_number(_num(x), decimals=2) for x in (f["b_S"], ci[0], ci[1], f.get("b_A", math.nan))),
                 *(format_number(_num(x), decimals=1) for x in (f.get("delta_aic", math.nan), dci[0], dci[1])),
@@ -1154,9 +1154,9 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
             fontsize=9,
         )
         ax.legend(fontsize=7, title="x: not levelled off; dotted: power, dashed: exp", title_fontsize=7)
-    axes[0].set_ylabel("steps not eps-optimal (mean over runs)")
+    axes[0].set_ylabel(r"steps not $\epsilon$-optimal (mean over runs)")
     fig.suptitle(f"Lemma 4 sample complexity ({chk['verdict']} for {tested})", fontsize=10)
-    out = {"lemma4-sample-complexity": png_bytes(fig)}
+    out = {"lemma4-sample-complexity": figure_bytes(fig)}
     ph = d["curves"]["lemma4_phase"]
     if ph:
         ms = sorted({r["m"] for r in ph})
@@ -1167,7 +1167,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
             i, j = ms.index(r["m"]), als.index(r["alpha"])
             grid[i, j] = _num(r["known_share_end"])
             scg[i, j] = _num(r["mean_sample_complexity"])
-        fig, ax = plt.subplots(figsize=(6.5, 4.8))
+        fig, ax = plt.subplots(figsize=(6.4, 4.8), layout="constrained")
         im = ax.imshow(
             grid,
             origin="lower",
@@ -1196,20 +1196,21 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
             ja = np.linspace(0, len(als) - 1, 200)
             a_c = np.interp(ja, np.arange(len(als)), als)
             for v, ls, lab in (
-                (vmax, "-", "m = alpha sqrt(max varentropy)"),
-                (vmin, "--", "m = alpha sqrt(min varentropy)"),
+                (vmax, "-", r"$m = \alpha\sqrt{v_{\max}}$ (largest row varentropy)"),
+                (vmin, "--", r"$m = \alpha\sqrt{v_{\min}}$ (smallest row varentropy)"),
             ):
                 mm = a_c * math.sqrt(v)
                 im_ = np.interp(mm, ms, np.arange(len(ms)), left=np.nan, right=np.nan)
                 ax.plot(ja, im_, ls, color="red", lw=1.5, label=lab)
         ax.set_xticks(range(len(als)), [format_number(a, 2) for a in als])
         ax.set_yticks(range(len(ms)), [format_number(m, 3) for m in ms])
-        ax.set_xlabel("alpha")
-        ax.set_ylabel("threshold m")
+        ax.set_xlabel(r"$\alpha$")
+        ax.set_ylabel("threshold $m$")
         fig.colorbar(im, ax=ax, label="share of pairs known at the end")
         ax.set_title("zeta-R-MAX phase diagram (numbers: mean sample complexity)", fontsize=9)
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
-        out["lemma4-phase"] = png_bytes(fig)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1)
+        out["lemma4-phase"] = figure_bytes(fig)
     return out
 
 

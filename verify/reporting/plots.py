@@ -19,6 +19,7 @@ import math
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -277,7 +278,9 @@ def _plot_calibration(chk: dict) -> bytes:
     ns = sorted({r["n"] for r in rows})
     # the smallest, a middle and the largest n: every line drawn is named in the legend
     shown = sorted({ns[0], ns[len(ns) // 2], ns[-1]}) if ns else []
+    # hollow circles under small squares: both margins stay visible where they coincide
     styles = {"paper": ("-", "o", "paper margin"), "eq12": ("--", "s", "eq. 12 margin")}
+    marks: dict[str, dict[str, Any]] = {"o": {"ms": 7, "mfc": "none"}, "s": {"ms": 4}}
     for mg, (ls, mk, mlab) in styles.items():
         for i, n in enumerate(shown):
             rr = sorted((r for r in rows if r["n"] == n and r["margin"] == mg), key=lambda r: r["delta"])
@@ -288,7 +291,7 @@ def _plot_calibration(chk: dict) -> bytes:
                 [_num(r["false_known_rate"]) for r in rr],
                 ls=ls,
                 marker=mk,
-                ms=4,
+                **marks[mk],
                 color=f"C{i}",
                 label=f"$n={n}$, {mlab}",
             )
@@ -298,7 +301,7 @@ def _plot_calibration(chk: dict) -> bytes:
     a1.set_xlabel(r"$\delta$")
     a1.set_ylabel(r"false-known rate at $\epsilon^* = " + ZETA + "$")
     _title(a1, "Lemma 3", chk, chk["verdict"])
-    _legend(a1, loc="upper left")
+    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
     nmax = max((r["n"] for r in cov), default=None)
     for i, (mg, (ls, mk, mlab)) in enumerate(styles.items()):
         rr = sorted((r for r in cov if r["n"] == nmax and r["margin"] == mg), key=lambda r: r["nominal"])
@@ -309,7 +312,7 @@ def _plot_calibration(chk: dict) -> bytes:
             [_num(r["coverage"]) for r in rr],
             ls=ls,
             marker=mk,
-            ms=4,
+            **marks[mk],
             color=f"C{i + 3}",
             label=f"{mlab}, $n={nmax}$",
         )
