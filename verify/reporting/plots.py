@@ -89,11 +89,30 @@ def pyplot():
     return plt
 
 
+def _plain_tick(v: float, _pos=None) -> str:
+    return f"{v:g}" if v > 0 else ""
+
+
+def _two_five_tick(v: float, _pos=None) -> str:
+    if not v > 0:
+        return ""
+    mantissa = v / 10 ** math.floor(math.log10(v) + 1e-12)
+    return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+
+
 def figure_bytes(fig) -> bytes:
     """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
     :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
     fmt, dpi = _SETTINGS.get()
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
+    for ax in fig.axes:  # matplotlib's labelled minor ticks of a short log axis run into each other
+        if ax.get_xscale() == "log":  # label 1, 2 and 5 per decade, as plain numbers
+            ax.xaxis.set_major_formatter(FuncFormatter(_plain_tick))
+            ax.xaxis.set_minor_formatter(FuncFormatter(_two_five_tick))
+        if ax.get_yscale() == "log":
+            ax.yaxis.set_minor_formatter(NullFormatter())
     buf = io.BytesIO()
     fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
     pyplot().close(fig)
