@@ -205,3 +205,21 @@ def test_a_registered_experiment_claim_is_scored_by_the_experiments_command(tmp_
     # an experiment claim is not a claim of zeta-verify lemmas
     assert main(["lemmas", "--claim", "exp1a", "--out", str(tmp_path / "x")]) == 2
     assert "--claim 'exp1a' is unknown" in capsys.readouterr().err
+
+
+def test_lemma4_sub_verdicts_are_shown_under_the_verdict_table():
+    from verify.reporting.report import sub_verdict_lines, verdict_table_text
+
+    chk = {
+        "claim": "lemma4",
+        "case": {"name": "random-mdps"},
+        "verdict": "holds",
+        "statistic": 38.2,
+        "ci": [27.7, 40.1],
+        "details": {"relative_to_R-MAX": {"verdict": "holds"}, "premise": {"verdict": "fails"}},
+    }
+    want = "lemma4 on random-mdps: holds (inherits R-MAX's growth: holds; premise known-implies-accurate: fails)"
+    assert sub_verdict_lines([chk]) == [want]
+    assert want in verdict_table_text([chk]).splitlines()
+    # a record without them (an older result) shows the main verdict only
+    assert sub_verdict_lines([dict(chk, details={})]) == []

@@ -45,6 +45,14 @@ def _lemma3_note(c: dict) -> str:
     return f" eq12 margin: {e12.get('verdict')} ({_fmt(e12.get('statistic'), 3)})"
 
 
+def _lemma4_sub_verdicts(c: dict) -> dict[str, str]:
+    d = c["details"]
+    return {
+        "inherits R-MAX's growth": d["relative_to_R-MAX"]["verdict"],
+        "premise known-implies-accurate": d["premise"]["verdict"],
+    }
+
+
 def _lemma4_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
     return lemma4.render_lemma4(by_claim["lemma4"])
 
@@ -108,6 +116,7 @@ BUILTIN_CLAIMS = (
         default=False,
         figures=_lemma4_figures,
         report_note=lemma4.report_note,
+        sub_verdicts=_lemma4_sub_verdicts,
         run_in_runner=lemma4.run_in_runner,
     ),
 )

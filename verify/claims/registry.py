@@ -100,6 +100,9 @@ class Claim:
         case, keyed by claim name; pure, so it can run on a worker.
     report_note : callable, optional
         ``report_note(check_dict) -> str``: the extra text of the check's row in report.md.
+    sub_verdicts : callable, optional
+        ``sub_verdicts(check_dict) -> {name: verdict}``: verdicts shown beside the main one, under
+        the verdict tables of the terminal and report.md (Lemma 4: relative to R-MAX, the premise).
     run_in_runner : callable, optional
         Run-level claims: ``run_in_runner(out, budget, seed, executor, resume) -> check dict``,
         when the claim has tasks of its own to save and resume (Lemma 4); else the runner calls
@@ -120,6 +123,7 @@ class Claim:
     searchable: bool = False
     figures: Callable[[Mapping[str, dict]], dict[str, bytes]] | None = None
     report_note: Callable[[dict], str] | None = None
+    sub_verdicts: Callable[[dict], Mapping[str, str]] | None = None
     run_in_runner: Callable[..., dict] | None = None
     learner_parts: tuple[str, ...] = ("",)
 
@@ -145,7 +149,7 @@ class Claim:
         if unknown:
             raise ValueError(f"requires: unknown capability {unknown[0]!r}; known are {', '.join(CAPABILITIES)}")
         object.__setattr__(self, "requires", req)
-        for attr in ("figures", "report_note", "run_in_runner"):
+        for attr in ("figures", "report_note", "sub_verdicts", "run_in_runner"):
             v = getattr(self, attr)
             if v is not None and not callable(v):
                 raise TypeError(f"{attr}={v!r} must be callable or None")

@@ -75,6 +75,25 @@ def _is_expected(c: dict, expected: set[tuple[str, str]]) -> bool:
 LEGEND = "(number): the claim's statistic (see report.md); (expected): a built-in case where the bound is known to fail"
 
 
+def sub_verdict_lines(checks: list[dict]) -> list[str]:
+    """One line per check whose claim has sub-verdicts: ``<claim> on <case>: name: verdict; ...``."""
+    from verify.claims.registry import claim_names, get_claim
+
+    known = claim_names()
+    lines = []
+    for c in checks:
+        claim = get_claim(c["claim"]) if c["claim"] in known else None
+        if claim is None or claim.sub_verdicts is None:
+            continue
+        try:
+            subs = claim.sub_verdicts(c)
+        except (KeyError, TypeError):  # a record without them (an older or partial result)
+            continue
+        parts = "; ".join(f"{name}: {verdict}" for name, verdict in subs.items())
+        lines.append(f"{c['claim']} on {c['case']['name']}: {c['verdict']} ({parts})")
+    return lines
+
+
 def verdict_table_text(checks: list[dict]) -> str:
     """A plain-text table: one row per case, one column per claim, a legend and a summary line.
 
@@ -101,6 +120,7 @@ def verdict_table_text(checks: list[dict]) -> str:
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
     n_expected = sum(_is_expected(c, expected) for c in checks)
     fails = f"{counts['fails']} fails" + (f" ({n_expected} expected)" if n_expected else "")
+    lines += sub_verdict_lines(checks)
     lines.append(LEGEND)
     lines.append(f"{len(checks)} checks: {counts['holds']} holds, {fails}, {counts['inconclusive']} inconclusive")
     return "\n".join(lines)
@@ -135,6 +155,8 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
             cells.append(f"{verdict}{mark} ({format_number(c['statistic'], 3)})")
         L.append(f"| {md_cell(n)} | " + " | ".join(cells) + " |")
     L.append("")
+    subs = sub_verdict_lines(checks)
+    L += [f"- {md_cell(line)}" for line in subs] + ([""] if subs else [])
     L.append(f"{LEGEND}.")
     L.append("")
     seen = [e for e in expected_list if e["verdict"] == "fails"]
