@@ -58,7 +58,7 @@ import numpy as np
 
 from zeta_theory.estimators import MARGINS, add_margin, margin_factor
 from zeta_theory.learners import DirichletLearner
-from zeta_theory.rl.planning import _max_last, _pi_core, value_iteration
+from zeta_theory.rl.planning import _max_last, _pi_core, _vi_core
 from zeta_theory.tracker import ProgressTracker
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real, short_repr
 
@@ -597,7 +597,7 @@ class LockstepAgent:
         evaluation. With ``planner="vi"``: warm-started value iteration to residual ``vi_tol``."""
         T, r = self.planning_model()
         if self.planner == "vi":
-            res = value_iteration(T, r, self.gamma, V0=self.V, tol=self.vi_tol)
+            res = _vi_core(T, r, self.gamma, T.shape[:-3], self.V, self.vi_tol, 100_000)
             self.policy, self.V, self._residual, self._Q = res.policy, res.V, res.residual, None
         else:
             # runs whose rows under the current policy did not change keep their exact values

@@ -98,6 +98,12 @@ def value_iteration(T, r, gamma: float, *, V0=None, tol: float = 1e-8, max_iter:
     T, r, gamma, batch = _check_common(T, r, gamma)
     tol = check_real(tol, "tol", low=0.0, low_open=True)
     max_iter = check_int(max_iter, "max_iter", low=1)
+    return _vi_core(T, r, gamma, batch, V0, tol, max_iter)
+
+
+def _vi_core(T, r, gamma, batch, V0, tol, max_iter) -> PlanResult:
+    """Value iteration on validated, broadcast (batch..., S, A, S) / (batch..., S, A) arrays (the
+    agents' own models are valid by construction and skip :func:`_check_common` on every plan)."""
     S, A = T.shape[-1], T.shape[-2]
     B = int(np.prod(batch, dtype=np.int64))
     Tf = _flat(T).reshape((B, S * A, S))
