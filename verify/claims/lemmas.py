@@ -21,7 +21,7 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from scipy import stats as sps
@@ -1197,6 +1197,9 @@ def apply_holm(checks: list, alpha: float) -> list:
             rec = dict(c, verdict_before_holm=before, holm_adjusted_p_fail=float(a))
             rec["verdict"] = verdict
             if reason is not None:
-                rec["details"], rec["counterexample"] = dict(rec["details"], reason=reason), None
+                rec["details"], rec["counterexample"] = (
+                    dict(cast("dict[str, Any]", rec["details"]), reason=reason),
+                    None,
+                )
             out.append(rec)
     return out

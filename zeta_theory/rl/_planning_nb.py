@@ -18,7 +18,7 @@ try:  # numba is optional: without it the numpy class runs
 except ImportError:  # pragma: no cover - exercised where numba is absent
     njit = None
 
-__all__ = ["HAVE_NUMBA", "inc_update"]
+__all__ = ["HAVE_NUMBA", "inc_update", "inc_update_run"]
 
 HAVE_NUMBA = njit is not None
 
@@ -32,122 +32,177 @@ def _inc_update(
     dirty = np.zeros((S, A), dtype=np.bool_)
     pend = np.full(S, -1, dtype=np.int64)
     for b in range(B):
-        touched = False
-        n_on = 0
-        for s in range(S):
-            for a in range(A):
-                c = changed[b, s, a]
-                dirty[s, a] = False
-                if not c and r[b, s, a] == r_prev[b, s, a]:
-                    continue
-                touched = True
-                dirty[s, a] = True
-                if c:
-                    acc = 0.0
-                    for t in range(S):
-                        acc += T[b, s, a, t]
-                    rowsum[b, s, a] = acc
-                r_prev[b, s, a] = r[b, s, a]
-                if a == pol[b, s]:
-                    n_on += 1
-        if not touched:
-            continue
-        fresh = n_on > max_rank
-        if not fresh:
-            for s in range(S):
-                a = pol[b, s]
-                if not dirty[s, a]:
-                    continue
-                same = r[b, s, a] == rp[b, s]
+        n = _inc_update_run(
+            b,
+            T,
+            r,
+            changed,
+            gamma,
+            tol,
+            pol,
+            V,
+            V_Q,
+            Q,
+            N,
+            P,
+            rp,
+            r_prev,
+            rowsum,
+            nrank,
+            max_rank,
+            refresh_every,
+            max_iter,
+            stats,
+            dirty,
+            pend,
+        )
+        if n > rounds_max:
+            rounds_max = n
+    return rounds_max
+
+
+def _inc_update_run(
+    b,
+    T,
+    r,
+    changed,
+    gamma,
+    tol,
+    pol,
+    V,
+    V_Q,
+    Q,
+    N,
+    P,
+    rp,
+    r_prev,
+    rowsum,
+    nrank,
+    max_rank,
+    refresh_every,
+    max_iter,
+    stats,
+    dirty,
+    pend,
+):
+    """One update of run ``b`` (``changed[b]`` (S, A): its pairs whose row of ``T`` may have changed;
+    ``dirty`` (S, A) bool and ``pend`` (S,) int scratch); returns its improvement checks (1 when
+    the bound proves the policy unchanged or nothing changed)."""
+    _B, S, A, _ = T.shape
+    touched = False
+    n_on = 0
+    for s in range(S):
+        for a in range(A):
+            c = changed[b, s, a]
+            dirty[s, a] = False
+            if not c and r[b, s, a] == r_prev[b, s, a]:
+                continue
+            touched = True
+            dirty[s, a] = True
+            if c:
+                acc = 0.0
                 for t in range(S):
-                    if T[b, s, a, t] != P[b, s, t]:
-                        same = False
-                        break
-                if not same:
-                    _rank_one(T, r, b, s, a, gamma, V, N, P, rp)
-                    nrank[b] += 1
-                    stats[0] += 1
-        else:
+                    acc += T[b, s, a, t]
+                rowsum[b, s, a] = acc
+            r_prev[b, s, a] = r[b, s, a]
+            if a == pol[b, s]:
+                n_on += 1
+    if not touched:
+        return 1
+    fresh = n_on > max_rank
+    if not fresh:
+        for s in range(S):
+            a = pol[b, s]
+            if not dirty[s, a]:
+                continue
+            same = r[b, s, a] == rp[b, s]
+            for t in range(S):
+                if T[b, s, a, t] != P[b, s, t]:
+                    same = False
+                    break
+            if not same:
+                _rank_one(T, r, b, s, a, gamma, V, N, P, rp)
+                nrank[b] += 1
+                stats[0] += 1
+    else:
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+        stats[2] += 1
+    # Q = r + gamma T V_Q on the changed pairs
+    for s in range(S):
+        for a in range(A):
+            if dirty[s, a] or fresh:
+                acc = 0.0
+                for t in range(S):
+                    acc += T[b, s, a, t] * V_Q[b, t]
+                Q[b, s, a] = r[b, s, a] + gamma * acc
+    # the bound
+    dV = 0.0
+    for s in range(S):
+        d = abs(V[b, s] - V_Q[b, s])
+        if d > dV:
+            dV = d
+    safe = not fresh
+    if safe:
+        for s in range(S):
+            lim = V[b, s] + tol * (1.0 + abs(V[b, s]))
+            for a in range(A):
+                if a == pol[b, s]:
+                    continue
+                if Q[b, s, a] + gamma * rowsum[b, s, a] * dV > lim:
+                    safe = False
+                    break
+            if not safe:
+                break
+    if safe:
+        stats[3] += 1
+        return 1
+    _backup(T, r, b, gamma, V, V_Q, Q)
+    stats[1] += 1
+    if _off(Q, V, pol, b) or nrank[b] > refresh_every:
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+        _backup(T, r, b, gamma, V, V_Q, Q)
+        stats[2] += 1
+    n = 0
+    while True:
+        n += 1
+        n_sw = 0
+        for s in range(S):
+            pend[s] = -1
+            q_max = Q[b, s, 0]
+            for a in range(1, A):
+                if Q[b, s, a] > q_max:
+                    q_max = Q[b, s, a]
+            lim = q_max - tol * (1.0 + abs(q_max))
+            best = 0
+            for a in range(A):
+                if Q[b, s, a] >= lim:
+                    best = a
+                    break
+            q_cur = Q[b, s, pol[b, s]]
+            if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
+                pend[s] = best
+                n_sw += 1
+        if n_sw == 0 or n >= max_iter:  # policy_iteration's rule: the last check switches nothing
+            break
+        for s in range(S):
+            if pend[s] >= 0:
+                pol[b, s] = pend[s]
+        if n_sw > max_rank:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
             stats[2] += 1
-        # Q = r + gamma T V_Q on the changed pairs
-        for s in range(S):
-            for a in range(A):
-                if dirty[s, a] or fresh:
-                    acc = 0.0
-                    for t in range(S):
-                        acc += T[b, s, a, t] * V_Q[b, t]
-                    Q[b, s, a] = r[b, s, a] + gamma * acc
-        # the bound
-        dV = 0.0
-        for s in range(S):
-            d = abs(V[b, s] - V_Q[b, s])
-            if d > dV:
-                dV = d
-        safe = not fresh
-        if safe:
+        else:
             for s in range(S):
-                lim = V[b, s] + tol * (1.0 + abs(V[b, s]))
-                for a in range(A):
-                    if a == pol[b, s]:
-                        continue
-                    if Q[b, s, a] + gamma * rowsum[b, s, a] * dV > lim:
-                        safe = False
-                        break
-                if not safe:
-                    break
-        if safe:
-            stats[3] += 1
-            continue
+                if pend[s] >= 0:
+                    _rank_one(T, r, b, s, pend[s], gamma, V, N, P, rp)
+                    nrank[b] += 1
+                    stats[0] += 1
         _backup(T, r, b, gamma, V, V_Q, Q)
         stats[1] += 1
         if _off(Q, V, pol, b) or nrank[b] > refresh_every:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
             _backup(T, r, b, gamma, V, V_Q, Q)
             stats[2] += 1
-        n = 0
-        while True:
-            n += 1
-            n_sw = 0
-            for s in range(S):
-                pend[s] = -1
-                q_max = Q[b, s, 0]
-                for a in range(1, A):
-                    if Q[b, s, a] > q_max:
-                        q_max = Q[b, s, a]
-                lim = q_max - tol * (1.0 + abs(q_max))
-                best = 0
-                for a in range(A):
-                    if Q[b, s, a] >= lim:
-                        best = a
-                        break
-                q_cur = Q[b, s, pol[b, s]]
-                if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
-                    pend[s] = best
-                    n_sw += 1
-            if n_sw == 0 or n >= max_iter:  # policy_iteration's rule: the last check switches nothing
-                break
-            for s in range(S):
-                if pend[s] >= 0:
-                    pol[b, s] = pend[s]
-            if n_sw > max_rank:
-                _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
-                stats[2] += 1
-            else:
-                for s in range(S):
-                    if pend[s] >= 0:
-                        _rank_one(T, r, b, s, pend[s], gamma, V, N, P, rp)
-                        nrank[b] += 1
-                        stats[0] += 1
-            _backup(T, r, b, gamma, V, V_Q, Q)
-            stats[1] += 1
-            if _off(Q, V, pol, b) or nrank[b] > refresh_every:
-                _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
-                _backup(T, r, b, gamma, V, V_Q, Q)
-                stats[2] += 1
-        if n > rounds_max:
-            rounds_max = n
-    return rounds_max
+    return n
 
 
 def _rank_one(T, r, b, s, a, gamma, V, N, P, rp):
@@ -232,6 +287,8 @@ if HAVE_NUMBA:
     _fresh = njit(cache=True)(_fresh)
     _backup = njit(cache=True, fastmath=_FM)(_backup)
     _off = njit(cache=True)(_off)
+    inc_update_run = njit(cache=True, fastmath=_FM)(_inc_update_run)
+    _inc_update_run = inc_update_run
     inc_update = njit(cache=True, fastmath=_FM)(_inc_update)
 else:  # pragma: no cover
-    inc_update = None
+    inc_update = inc_update_run = None

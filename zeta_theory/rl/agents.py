@@ -111,16 +111,31 @@ class RunStreams:
     def __len__(self):
         return len(self._gens)
 
+    def _refill(self) -> None:
+        self._buf = np.stack([g.random(self._block) for g in self._gens]) if self._gens else np.empty((0, self._block))
+        self._pos = 0
+
     def next(self) -> np.ndarray:
         """One uniform per run, shape (R,)."""
         if self._pos >= self._buf.shape[1]:
-            self._buf = (
-                np.stack([g.random(self._block) for g in self._gens]) if self._gens else np.empty((0, self._block))
-            )
-            self._pos = 0
+            self._refill()
         u = self._buf[:, self._pos]
         self._pos += 1
         return u
+
+    def take(self, n: int) -> np.ndarray:
+        """The next ``n`` uniforms of every run, shape (R, n): the numbers ``n`` calls of
+        :meth:`next` would return, column by column (the stream advances the same way)."""
+        out = np.empty((len(self._gens), n))
+        i = 0
+        while i < n:
+            if self._pos >= self._buf.shape[1]:
+                self._refill()
+            k = min(n - i, self._buf.shape[1] - self._pos)
+            out[:, i : i + k] = self._buf[:, self._pos : self._pos + k]
+            self._pos += k
+            i += k
+        return out
 
 
 # ----------------------------------------------------------------------------- strategies

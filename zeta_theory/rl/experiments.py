@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.gridworld import (
     GAMMA,
     change_all_path_states,
@@ -140,12 +141,14 @@ def run_agent(
     gamma: float = GAMMA,
     change_at: int | None = None,
     T_after=None,
+    engine: str = "auto",
 ) -> dict:
     """Simulate the agent's R runs for ``n_steps`` steps; return the recorded curves.
 
     ``T_after`` (S, A, S) or (R, S, A, S) replaces the true dynamics from step ``change_at`` on.
     Returns ``{"steps": (K,), "model_error": (R, K), "agent_error": (R, K), "v_star": (R, K)}``
-    with records at steps 0, record_every, ... and at the last step.
+    with records at steps 0, record_every, ... and at the last step. ``engine``: "auto"
+    (default), "compiled" or "python" (:mod:`zeta_theory.rl.engine`; the same runs either way).
     """
     R, S, A = agent.n_runs, mdp.n_states, mdp.n_actions
     if (agent.n_states, agent.n_actions) != (S, A):
@@ -198,6 +201,45 @@ def run_agent(
         agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
         vstar_rec[:, j] = v_star
 
+    if use_compiled(engine, agent):
+        # the same loop in compiled segments, split where the true model changes
+        run = CompiledRun(agent, model=True)
+        keys = [np.zeros((R, S), dtype=np.intp) for _ in range(2)]
+        vals, valid = [np.zeros(R) for _ in range(2)], np.zeros(1, dtype=np.bool_)
+        loop = (states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start))
+        out = (model_err, agent_err, vstar_rec)
+        R_arr = as_c64(R_state)
+        M, rhs = np.empty((S, S)), np.empty(S)
+
+        def true_model():
+            return (
+                as_c64(T_true),
+                as_c64(r_true),
+                as_c64(v_star),
+                int(start),
+                keys[0],
+                vals[0],
+                keys[1],
+                vals[1],
+                valid,
+                M,
+                rhs,
+            ), as_c64(cdf)
+
+        mc, cdf_c = true_model()
+        t = 0
+        while t < n_steps:
+            if change_at is not None and T_after is not None and t == change_at:
+                T_true, cdf, r_true, v_star = set_true(T_after)
+                valid[0] = False
+                mc, cdf_c = true_model()
+            t1 = min(n_steps, t + SEGMENT_STEPS)
+            if change_at is not None and T_after is not None and t < change_at < t1:
+                t1 = change_at
+            run.experiment_segment(t, t1, t1 == n_steps, mc, env.take(t1 - t), cdf_c, R_arr, loop, out)
+            t = t1
+        run.close()
+        return {"steps": np.asarray(steps), "model_error": model_err, "agent_error": agent_err, "v_star": vstar_rec}
     for t in range(n_steps):
         if change_at is not None and T_after is not None and t == change_at:
             T_true, cdf, r_true, v_star = set_true(T_after)

@@ -51,6 +51,7 @@ import numpy as np
 
 from zeta_theory.estimators import margin_factor
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
+from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
@@ -283,13 +284,15 @@ def measure_sample_complexity(
     eps: float | None = None,
     n_checkpoints: int = N_CHECKPOINTS,
     track_known: bool = True,
+    engine: str = "auto",
 ) -> PACRun:
     """Run ``agent``'s R runs for ``horizon`` steps on ``mdp`` and count non-eps-optimal steps.
 
     At step t the agent's policy ``pi_t`` (planned from the data before t) and the state ``s_t``
     are scored with ``V^{pi_t}(s_t) < V*(s_t) - eps`` in the true MDP; then the agent acts, the
     environment samples ``s_{t+1}`` by inversion of run r's uniform stream and the agent learns.
-    ``eps`` defaults to ``EPS_FRACTION / (1 - gamma)``. ``gamma`` must be the agent's.
+    ``eps`` defaults to ``EPS_FRACTION / (1 - gamma)``. ``gamma`` must be the agent's. ``engine``:
+    "auto" (default), "compiled" or "python" (:mod:`zeta_theory.rl.engine`; the same runs either way).
     """
     if not isinstance(mdp, FiniteMDP):
         raise TypeError(f"mdp={mdp!r} must be a FiniteMDP")
@@ -330,7 +333,30 @@ def measure_sample_complexity(
     ever_known = None if unk is None else ~unk.copy()
     events: list[dict[str, Any]] = []
     ci = 0
-    for t in range(horizon):
+    compiled = use_compiled(engine, agent)
+    if compiled:  # the same loop in compiled segments
+        run = CompiledRun(agent, model=False)
+        track = track_known and unk is not None
+        known = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
+        n_ev, ci_arr, n_ev_arr = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.array([n_eval])
+        pm = (
+            as_c64(T)[None], as_c64(r)[None], as_c64(thresh), pol_prev, V_pi,
+            count, states, steps, ci_arr, curve, track, known, n_ev_arr, np.empty((S, S)), np.empty(S),
+        )  # fmt: skip
+        cdf = as_c64(mdp.cdf)[None]
+        R_arr = as_c64(mdp.R)
+        t = 0
+        while t < horizon:
+            t1 = min(horizon, t + SEGMENT_STEPS)
+            n_ev[0] = 0
+            ev = (np.zeros((R * (t1 - t), 5), dtype=np.int64), np.zeros(R * (t1 - t)), n_ev)
+            run.pac_segment(t, t1, env.take(t1 - t), cdf, R_arr, pm, ev)
+            for (i, step, s_i, a_i, n_i), l1 in zip(ev[0][: n_ev[0]].tolist(), ev[1][: n_ev[0]].tolist()):
+                events.append({"run": i, "step": step, "s": s_i, "a": a_i, "n": n_i, "l1_error": l1})
+            t = t1
+        run.close()
+        n_eval = int(n_ev_arr[0])
+    for t in range(0 if compiled else horizon):
         pol = agent.policy
         changed = np.nonzero((pol != pol_prev).any(axis=1))[0]
         if changed.size:

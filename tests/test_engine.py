@@ -1,0 +1,220 @@
+"""The compiled engine (zeta_theory.rl.engine) against the python engine, the reference: the same
+runs (curves, counts, tracker, plans, policies, streams) for every agent and option, in the
+experiments' loop and in Lemma 4's, and a saboteur that shows the comparison bites."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from zeta_theory.rl import engine, pac
+from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RandomWalkAgent, RMax, Strategy, ZetaEB, ZetaRMax
+from zeta_theory.rl.experiments import ExperimentConfig, _change, experiment_agents, run_agent, run_seeds
+from zeta_theory.rl.gridworld import make_gridworld
+from zeta_theory.rl.mdp import random_mdp
+
+pytestmark = pytest.mark.skipif(not engine.HAVE_NUMBA, reason="the compiled engine needs numba")
+
+STRATS = {
+    "eps": lambda S, A, o: EpsilonGreedy(epsilon=0.3, optimistic=o["optimistic"]),
+    "rmax": lambda S, A, o: RMax(m=np.arange(S * A).reshape(S, A) % 3 + 1, prior=o["prior"], count_prior=o["count"]),
+    "beb": lambda S, A, o: BEB(beta=1.5, prior=o["prior"], bonus_count=o["bonus_count"]),
+    "zrmax": lambda S, A, o: ZetaRMax(
+        m=0.5, alpha=o["alpha"], k=2, negative=o["negative"], before_k=o["before_k"], margin=o["margin"]
+    ),
+    "zeb": lambda S, A, o: ZetaEB(
+        beta=1.0, alpha=o["alpha"], k=3, negative=o["negative"], before_k=o["before_k"], bayesian=o["count"]
+    ),
+}
+
+
+def _agent(name, S, A, seeds, opts):
+    prior = np.full((S, A, S), 0.3) if opts["with_prior"] else None
+    strat = STRATS[name](S, A, {**opts, "prior": prior})
+    return LockstepAgent(
+        S,
+        A,
+        strat,
+        gamma=0.9,
+        seeds=seeds,
+        optimism=opts["optimism"],
+        unvisited_model=opts["unvisited"],
+        never_tried=opts["never_tried"],
+        replan_every=opts["replan_every"],
+    )
+
+
+def _same_agents(a, b):
+    for key in ("counts", "n", "R_hat", "policy", "model_policy", "n_plans", "n_pi_checks"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    for key in ("T_hat", "V"):
+        assert np.allclose(getattr(a, key), getattr(b, key), rtol=1e-12, atol=1e-12), key
+    assert np.allclose(a.model_rewards(), b.model_rewards(), rtol=1e-12, atol=1e-12)
+    if hasattr(a.strategy, "_prog"):
+        pa, pb = a.strategy._prog, b.strategy._prog
+        for key in ("_counts", "_tail", "_n", "_buf"):
+            assert np.array_equal(getattr(pa, key), getattr(pb, key)), key
+        for key in ("_cv", "_nu", "_zeta_hat", "_zeta"):
+            assert np.allclose(getattr(pa, key), getattr(pb, key), rtol=1e-12, atol=1e-12, equal_nan=True), key
+    assert np.array_equal(a.streams.next(), b.streams.next())  # the streams are at the same place
+
+
+def _same_curves(x, y):
+    for key in ("model_error", "agent_error", "v_star"):
+        assert np.allclose(x[key], y[key], rtol=0, atol=1e-9), key
+
+
+OPTIONS = st.fixed_dictionaries(
+    {
+        "optimism": st.sampled_from(["reward", "absorbing"]),
+        "unvisited": st.sampled_from(["self", "uniform"]),
+        "never_tried": st.sampled_from(["optimistic", "model"]),
+        "replan_every": st.sampled_from([1, 1, 3]),
+        "with_prior": st.booleans(),
+        "optimistic": st.booleans(),
+        "count": st.booleans(),
+        "bonus_count": st.sampled_from(["posterior", "visits"]),
+        "alpha": st.sampled_from([0.0, 0.3]),
+        "negative": st.sampled_from(["clip", "floor", "abs"]),
+        "before_k": st.sampled_from(["unknown", "known"]),
+        "margin": st.sampled_from(["paper", "eq12"]),
+    }
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    S=st.integers(2, 7),
+    A=st.integers(1, 4),
+    seed=st.integers(0, 2**20),
+    name=st.sampled_from(sorted(STRATS)),
+    opts=OPTIONS,
+    n_steps=st.integers(1, 90),
+)
+def test_compiled_runs_are_the_python_runs(S, A, seed, name, opts, n_steps):
+    mdp = random_mdp(S, A, concentration=0.7, rng=seed)
+    seeds = [np.random.SeedSequence(seed, spawn_key=(i,)).spawn(2) for i in range(3)]
+    out = {}
+    for eng in ("python", "compiled"):
+        ag = _agent(name, S, A, [s[1] for s in seeds], opts)
+        res = run_agent(
+            mdp, ag, [s[0] for s in seeds], n_steps=n_steps, reset_every=7, record_every=5, gamma=0.9, engine=eng
+        )
+        out[eng] = res, ag
+    _same_curves(out["python"][0], out["compiled"][0])
+    _same_agents(out["python"][1], out["compiled"][1])
+
+
+@pytest.mark.parametrize("experiment", [1, 2, 3])
+def test_the_paper_experiments_compiled_are_the_python_ones(experiment):
+    mdp = make_gridworld()
+    cfg = ExperimentConfig(experiment=experiment, n_runs=3, n_steps=400, change_at=150)
+    seeds = run_seeds(0, experiment, cfg.n_runs)
+    T_after, _ = _change(cfg, mdp, seeds)
+    for name in cfg.agents:
+        out = {}
+        for eng in ("python", "compiled"):
+            ag = experiment_agents(cfg, mdp, seeds)[name]
+            res = run_agent(
+                mdp,
+                ag,
+                [s[0] for s in seeds],
+                n_steps=cfg.n_steps,
+                change_at=cfg.change_at if experiment == 3 else None,
+                T_after=T_after,
+                engine=eng,
+            )
+            out[eng] = res, ag
+        _same_curves(out["python"][0], out["compiled"][0])
+        _same_agents(out["python"][1], out["compiled"][1])
+
+
+def test_a_compiled_agent_goes_on_in_python_as_if_python_had_run():
+    mdp = make_gridworld()
+    cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=100)
+    seeds = run_seeds(3, 1, 2)
+    env = [s[0] for s in seeds]
+    for name in ("zeta-EB", "BEB"):
+        a = experiment_agents(cfg, mdp, seeds)[name]
+        b = experiment_agents(cfg, mdp, seeds)[name]
+        run_agent(mdp, a, env, n_steps=100, engine="compiled")
+        run_agent(mdp, b, env, n_steps=100, engine="python")
+        res_a = run_agent(mdp, a, env, n_steps=100, engine="python")
+        res_b = run_agent(mdp, b, env, n_steps=100, engine="compiled")
+        _same_curves(res_a, res_b)
+        _same_agents(a, b)
+
+
+@pytest.mark.parametrize("name", ["R-MAX", "zeta-R-MAX"])
+@pytest.mark.parametrize("S,A", [(6, 2), (12, 3)])
+def test_lemma4_measurement_compiled_is_the_python_one(name, S, A):
+    out = {}
+    for eng in ("python", "compiled"):
+        mdp_seed, env_seeds, agent_seeds = pac.instance_seeds(1, S, A, 0, 3)
+        mdp = pac.make_mdp("random", S, A, rng=np.random.default_rng(mdp_seed))
+        ag = pac.make_agent(name, S, A, agent_seeds, params={"m": 3} if name == "R-MAX" else None)
+        out[eng] = pac.measure_sample_complexity(mdp, ag, env_seeds, horizon=600, engine=eng), ag
+    (x, ax), (y, ay) = out["python"], out["compiled"]
+    for key in ("steps", "curve", "sample_complexity", "known_share", "known_end", "ever_known", "visits"):
+        assert np.array_equal(getattr(x, key), getattr(y, key)), key
+    assert x.n_evaluations == y.n_evaluations
+    assert len(x.known_events) == len(y.known_events) > 0
+    for e, f in zip(x.known_events, y.known_events):
+        assert {k: e[k] for k in e if k != "l1_error"} == {k: f[k] for k in f if k != "l1_error"}
+        assert e["l1_error"] == pytest.approx(f["l1_error"], abs=1e-12)
+    _same_agents(ax, ay)
+
+
+def test_the_comparison_bites(monkeypatch):
+    """A compiled engine that plans with a slightly wrong optimistic reward is told apart."""
+    mdp = make_gridworld()
+    cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=300)
+    seeds = run_seeds(0, 1, 2)
+    ref = run_agent(mdp, experiment_agents(cfg, mdp, seeds)["R-MAX"], [s[0] for s in seeds], n_steps=300)
+    init = engine.CompiledRun.__init__
+
+    def sabotaged(self, agent, *, model):
+        init(self, agent, model=model)
+        self.pr = (*self.pr[:1], self.pr[1] * 0.5, *self.pr[2:])  # r_max halved
+
+    monkeypatch.setattr(engine.CompiledRun, "__init__", sabotaged)
+    got = run_agent(
+        mdp, experiment_agents(cfg, mdp, seeds)["R-MAX"], [s[0] for s in seeds], n_steps=300, engine="compiled"
+    )
+    with pytest.raises(AssertionError):
+        _same_curves(ref, got)
+
+
+class _MyStrategy(Strategy):
+    pass
+
+
+@pytest.mark.parametrize(
+    "make, why",
+    [
+        (lambda: LockstepAgent(3, 2, RMax(m=2), seeds=[0], planner="reference"), "planner='reference'"),
+        (lambda: LockstepAgent(3, 2, _MyStrategy(), seeds=[0]), "strategy _MyStrategy"),
+        (lambda: RandomWalkAgent(3, 2, m=1, seeds=[0]), "RandomWalkAgent"),
+        (lambda: LockstepAgent(3, 2, RMax(m=2), seeds=[0], reward_kind="state_action"), "reward_kind"),
+    ],
+)
+def test_what_the_compiled_engine_does_not_run_is_named(make, why):
+    ag = make()
+    assert why in engine.unsupported(ag)
+    assert not engine.use_compiled("auto", ag)
+    with pytest.raises(ValueError, match="engine='compiled' cannot run this agent"):
+        engine.use_compiled("compiled", ag)
+
+
+def test_an_agent_with_a_replaced_method_runs_in_python():
+    ag = LockstepAgent(3, 2, RMax(m=2), seeds=[0])
+    ag.plan = ag.plan  # a spy or wrapper on the instance
+    assert "replaced on the instance" in engine.unsupported(ag)
+
+
+def test_engine_names_are_checked():
+    ag = LockstepAgent(3, 2, RMax(m=2), seeds=[0])
+    with pytest.raises(ValueError, match="engine"):
+        engine.use_compiled("fast", ag)
+    with pytest.raises(ValueError, match="engine"):
+        run_agent(random_mdp(3, 2, rng=0), ag, [1], n_steps=5, engine="fast")

@@ -1,0 +1,418 @@
+"""Compiled twin of a :class:`zeta_theory.rl.agents.LockstepAgent`'s whole run (optional, numba).
+
+The Python agent (``act``, ``observe``, ``plan``, the strategies, the zeta tracker) and the
+measurement loops of :func:`zeta_theory.rl.experiments.run_agent` and
+:func:`zeta_theory.rl.pac.measure_sample_complexity` are the tested reference. This module runs
+the same steps in compiled loops, one call for a whole segment of steps, on the agent's own
+arrays (updated in place): acting, the environment's inversion sampling (the uniforms are drawn
+beforehand from the same per-run streams, so the numbers are the same), the counts, the model
+rows and rewards, the tracker's leave-one-out losses of the visited pair, the strategy's rule for
+that pair, the planning model's changed entries, the incremental planner of
+:mod:`zeta_theory.rl._planning_nb` and the metric's policy evaluations in the true model.
+
+Sums are accumulated in loop order rather than numpy's pairwise order, so values agree with the
+reference up to rounding and decisions agree through the tolerance rules of policy iteration;
+``tests/test_engine.py`` checks that both give the same runs. :mod:`zeta_theory.rl.engine` packs an
+agent into the tuples below and decides when this path applies.
+
+Tuples (all arrays have a leading run axis ``R`` unless said):
+
+* ``ag``: counts (R,S,A,S), n (R,S,A), R_hat (R,S), T_hat (R,S,A,S), r_hat (R,S,A), prior (R,S,A,S),
+  prior_tot (R,S,A), m (R,S,A), count_tot (R,S,A), bonus_add (R,S,A), unk (R,S,A) bool,
+  bonus (R,S,A), pin (R,S,A) bool, plan_T (R,S,A,S), plan_r (R,S,A), pend (R,S,A) bool (pairs
+  changed since the last plan), pend_model (R,S,A) bool (pairs changed since the last record),
+  counters int64 [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
+* ``tr`` (zeta agents; shape-1 placeholders otherwise): the tracker's counts, tail counts, n
+  (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and a scratch vector (S,).
+* ``inc``: the incremental planner's policy, V, V_Q, Q, N, P, rp, r_prev, rowsum, rank-one
+  counts, stats, and scratch (S, A) bool / (S,) int64.
+* ``pr``: the scalars (see :func:`zeta_theory.rl.engine.params`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from zeta_theory.rl._planning_nb import HAVE_NUMBA, inc_update_run, njit
+
+__all__ = ["HAVE_NUMBA", "experiment_segment", "pac_segment"]
+
+#: the agents' NEGATIVE_FLOOR (zeta_theory.rl.agents), repeated for the compiled code
+_NEG_FLOOR = 1e-3
+
+
+def _cv_nu(c, shift, a_tot, want_nu):
+    """CV (eq. 6) and nu (eq. 9) of one count vector under the Dirichlet learner with scalar
+    prior ``a`` (``shift = a - 1``, ``a_tot = S a``); nu is NaN unless wanted."""
+    S = c.shape[0]
+    n = 0.0
+    for j in range(S):
+        n += c[j]
+    if n == 0.0:
+        return np.nan, np.nan
+    log_den = np.log(n - 1.0 + a_tot)
+    m = 0.0
+    for j in range(S):
+        if c[j] > 0.0:
+            m += c[j] * np.log(c[j] + shift)
+    m /= n
+    if m == -np.inf:
+        return np.inf, np.inf
+    cv = log_den - m
+    nu = np.nan
+    if want_nu:
+        acc = 0.0
+        for j in range(S):
+            if c[j] > 0.0:
+                d = np.log(c[j] + shift) - m
+                acc += c[j] * d * d
+        nu = acc / n
+    return cv, nu
+
+
+def _track(b, s, a, sn, tr, pr):
+    """The zeta tracker's update for the pair run ``b`` visited (ProgressTracker.update_checked)."""
+    t_counts, t_tail, t_n, t_buf, t_cv, t_nu, t_zh, t_z, head = tr
+    k, alpha, factor, shift, a_tot = pr[10], pr[11], pr[12], pr[13], pr[14]
+    n_old = t_n[b, s, a]
+    pos = n_old % k
+    if n_old >= k:
+        old = t_buf[b, s, a, pos]
+        t_tail[b, s, a, old] -= 1.0
+    t_buf[b, s, a, pos] = sn
+    t_tail[b, s, a, sn] += 1.0
+    t_counts[b, s, a, sn] += 1.0
+    t_n[b, s, a] = n_old + 1
+    c = t_counts[b, s, a]
+    cv, nu = _cv_nu(c, shift, a_tot, True)
+    t_cv[b, s, a] = cv
+    t_nu[b, s, a] = nu
+    if n_old + 1 > k:
+        S = c.shape[0]
+        for j in range(S):
+            head[j] = c[j] - t_tail[b, s, a, j]
+        cvh, _ = _cv_nu(head, shift, a_tot, False)
+        zh = cvh - cv
+        t_zh[b, s, a] = zh
+        t_z[b, s, a] = zh + 0.0 if alpha == 0.0 else zh + alpha * np.sqrt(factor * nu)
+
+
+def _zeta_value(b, s, a, tr, pr):
+    """``_ZetaBase.zeta_values`` of one pair: the negative-value rule, +inf (or 0) where undefined."""
+    t_n, t_nu, t_zh, t_z = tr[2], tr[5], tr[6], tr[7]
+    k, alpha, factor, negative, before_unknown = pr[10], pr[11], pr[12], pr[15], pr[16]
+    if negative == 2:  # Lemma 3's |zeta_hat| + margin
+        z = abs(t_zh[b, s, a])
+        z = z + 0.0 if alpha == 0.0 else z + alpha * np.sqrt(factor * t_nu[b, s, a])
+    else:
+        z = t_z[b, s, a]
+        floor = 0.0 if negative == 0 else _NEG_FLOOR
+        if z < floor:  # np.maximum: NaN stays NaN
+            z = floor
+    if t_n[b, s, a] <= k or np.isnan(z):
+        z = np.inf if before_unknown else 0.0
+    return z
+
+
+def _plan_pair(b, s, a, ag, pr):
+    """The planning model's entry of one pair (LockstepAgent.planning_model) from the stored
+    unknown / pin / bonus values: its reward and its row (zeros where pinned)."""
+    T_hat, r_hat, unk, bonus, pin, plan_T, plan_r = ag[3], ag[4], ag[10], ag[11], ag[12], ag[13], ag[14]
+    r_max, r_unk, r_pin, absorbing = pr[1], pr[2], pr[3], pr[4]
+    u = unk[b, s, a]
+    p = pin[b, s, a]
+    r = r_hat[b, s, a] + bonus[b, s, a]
+    if u:
+        r = r_unk if absorbing else r_max
+    if p:
+        r = r_pin
+    plan_r[b, s, a] = r
+    S = T_hat.shape[3]
+    if (u and absorbing) or p:
+        for j in range(S):
+            plan_T[b, s, a, j] = 0.0
+    else:
+        for j in range(S):
+            plan_T[b, s, a, j] = T_hat[b, s, a, j]
+
+
+def _pair_rules(b, s, a, ag, tr, pr):
+    """The strategy's unknown / bonus / pin of the pair run ``b`` just visited (``n >= 1`` now)."""
+    n, m_arr, count_tot, bonus_add, unk, bonus, pin = ag[1], ag[7], ag[8], ag[9], ag[10], ag[11], ag[12]
+    unk_kind, bonus_kind, beta, m_zeta = pr[6], pr[7], pr[8], pr[9]
+    nn = n[b, s, a]
+    z = 0.0
+    if unk_kind == 3 or bonus_kind == 2:
+        z = _zeta_value(b, s, a, tr, pr)
+    if unk_kind == 1:  # epsilon-greedy's optimistic initial values: never tried
+        unk[b, s, a] = nn == 0.0
+    elif unk_kind == 2:  # R-MAX
+        unk[b, s, a] = nn + count_tot[b, s, a] < m_arr[b, s, a]
+    elif unk_kind == 3:  # zeta-R-MAX, eq. 2
+        unk[b, s, a] = not (z < m_zeta)
+    if bonus_kind == 1:  # BEB
+        bonus[b, s, a] = beta / (1.0 + (nn + bonus_add[b, s, a]))
+    elif bonus_kind == 2:  # zeta-EB, eq. 3
+        sq = np.sqrt(z)
+        bonus[b, s, a] = beta * (1.0 if np.isinf(sq) else sq / (1.0 + sq))
+    pin[b, s, a] = pr[5] and nn == 0.0 and (unk_kind == 0 or unk[b, s, a])
+
+
+def _observe(b, s, a, sn, reward, ag, tr, pr):
+    """LockstepAgent.observe for run ``b`` (arrival rewards, no terminal states), without planning."""
+    counts, n, R_hat, T_hat, r_hat, prior, prior_tot = ag[0], ag[1], ag[2], ag[3], ag[4], ag[5], ag[6]
+    pend, pend_model = ag[15], ag[16]
+    has_prior = pr[17]
+    S, A = T_hat.shape[1], T_hat.shape[2]
+    counts[b, s, a, sn] += 1.0
+    n[b, s, a] += 1.0
+    old = R_hat[b, sn]
+    R_hat[b, sn] = reward
+    moved = R_hat[b, sn] != old
+    nn = n[b, s, a]
+    if has_prior:
+        tot = nn + prior_tot[b, s, a]
+        for j in range(S):
+            T_hat[b, s, a, j] = (counts[b, s, a, j] + prior[b, s, a, j]) / tot
+    else:
+        for j in range(S):
+            T_hat[b, s, a, j] = counts[b, s, a, j] / nn
+    acc = 0.0
+    for j in range(S):
+        acc += T_hat[b, s, a, j] * R_hat[b, j]
+    r_hat[b, s, a] = acc
+    if moved:  # the learned reward of a state changed: every pair's expected reward may have
+        for s2 in range(S):
+            for a2 in range(A):
+                acc = 0.0
+                for j in range(S):
+                    acc += T_hat[b, s2, a2, j] * R_hat[b, j]
+                r_hat[b, s2, a2] = acc
+    if pr[24]:
+        _track(b, s, a, sn, tr, pr)
+    _pair_rules(b, s, a, ag, tr, pr)
+    if moved:
+        for s2 in range(S):
+            for a2 in range(A):
+                _plan_pair(b, s2, a2, ag, pr)
+    else:
+        _plan_pair(b, s, a, ag, pr)
+    pend[b, s, a] = True
+    pend_model[b, s, a] = True
+
+
+def _plan_all(ag, inc, pr):
+    """LockstepAgent.plan: the incremental planner brought up to date in every run."""
+    plan_T, plan_r, pend, counters = ag[13], ag[14], ag[15], ag[17]
+    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, nrank, stats, dirty, pend_s = inc
+    gamma, tol, max_rank, refresh_every, max_iter = pr[0], pr[20], pr[21], pr[22], pr[23]
+    R, S, A = plan_r.shape
+    rounds = 1
+    for b in range(R):
+        k = inc_update_run(
+            b, plan_T, plan_r, pend, gamma, tol, pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, nrank, max_rank,
+            refresh_every, max_iter, stats, dirty, pend_s,
+        )  # fmt: skip
+        if k > rounds:
+            rounds = k
+        for s in range(S):
+            for a in range(A):
+                pend[b, s, a] = False
+    counters[0] = 0
+    counters[1] += 1
+    counters[2] += rounds
+
+
+def _step_run(b, st, a, u, cdf, R_state, ag, tr, pr):
+    """The environment's successor of ``(st, a)`` by inversion of ``u`` (sample_successors), then
+    the agent learns from it; returns the successor."""
+    S = cdf.shape[3]
+    c = b if cdf.shape[0] > 1 else 0
+    k = 0
+    for j in range(S):
+        if cdf[c, st, a, j] < u:
+            k += 1
+    sn = min(k, S - 1)
+    _observe(b, st, a, sn, R_state[sn], ag, tr, pr)
+    return sn
+
+
+def _act(b, st, t, ag, inc, pr):
+    """LockstepAgent.act for run ``b``: the policy's action, random w.p. epsilon (uniforms u, v of
+    step ``t`` of the run's own stream, drawn beforehand)."""
+    pol, eps = inc[0], pr[18]
+    a = pol[b, st]
+    if eps > 0.0:
+        au = ag[18]
+        A = ag[1].shape[2]
+        if au[b, 2 * t] < eps:
+            a = min(int(au[b, 2 * t + 1] * A), A - 1)
+    return a
+
+
+def _values(Tt, rt, b, pol, eps, gamma, M, rhs):
+    """Exact V^pi of run ``b``'s policy (epsilon-greedy mixture with ``eps > 0``) in the true model
+    ``Tt`` (R or 1, S, A, S), ``rt`` (R or 1, S, A) (policy_evaluation)."""
+    c = b if Tt.shape[0] > 1 else 0
+    S, A = Tt.shape[1], Tt.shape[2]
+    for s in range(S):
+        for j in range(S):
+            M[s, j] = 0.0
+        rhs[s] = 0.0
+        if eps > 0.0:
+            for a in range(A):
+                w = eps / A
+                if a == pol[b, s]:
+                    w += 1.0 - eps
+                for j in range(S):
+                    M[s, j] += w * Tt[c, s, a, j]
+                rhs[s] += w * rt[c, s, a]
+        else:
+            a = pol[b, s]
+            for j in range(S):
+                M[s, j] = Tt[c, s, a, j]
+            rhs[s] = rt[c, s, a]
+        for j in range(S):
+            M[s, j] = (1.0 if s == j else 0.0) - gamma * M[s, j]
+    return np.linalg.solve(M, rhs)
+
+
+def _same_policy(pol, key, b):
+    for s in range(pol.shape[1]):  # noqa: SIM110 (a plain loop compiles)
+        if pol[b, s] != key[b, s]:
+            return False
+    return True
+
+
+def _record(j, ag, inc, minc, mc, pr, out):
+    """run_agent's record ``j``: the learned model's greedy policy (its own incremental planner) and
+    the agent's acting policy, each evaluated at the start state in the true model where it changed."""
+    T_hat, r_hat, pend_model = ag[3], ag[4], ag[16]
+    m_pol, m_V, m_VQ, m_Q, m_N, m_P, m_rp, m_rprev, m_rowsum, m_nrank, m_stats, m_dirty, m_pend = minc
+    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, valid, M, rhs = mc
+    model_err, agent_err, vstar_rec = out
+    gamma, tol, max_rank, refresh_every, max_iter, eps = pr[0], pr[20], pr[21], pr[22], pr[23], pr[18]
+    pol = inc[0]
+    R, S, A = r_hat.shape
+    for b in range(R):
+        inc_update_run(
+            b, T_hat, r_hat, pend_model, gamma, tol, m_pol, m_V, m_VQ, m_Q, m_N, m_P, m_rp, m_rprev, m_rowsum,
+            m_nrank, max_rank, refresh_every, max_iter, m_stats, m_dirty, m_pend,
+        )  # fmt: skip
+        for s in range(S):
+            for a in range(A):
+                pend_model[b, s, a] = False
+        if not (valid[0] and _same_policy(m_pol, key_m, b)):
+            val_m[b] = _values(Tt, rt, b, m_pol, 0.0, gamma, M, rhs)[start]
+            for s in range(S):
+                key_m[b, s] = m_pol[b, s]
+        if not (valid[0] and _same_policy(pol, key_a, b)):
+            val_a[b] = _values(Tt, rt, b, pol, eps, gamma, M, rhs)[start]
+            for s in range(S):
+                key_a[b, s] = pol[b, s]
+        model_err[b, j] = v_star[b] - val_m[b]
+        agent_err[b, j] = v_star[b] - val_a[b]
+        vstar_rec[b, j] = v_star[b]
+    valid[0] = True
+
+
+def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_state, loop, out):
+    """Steps ``t0 .. t1 - 1`` of run_agent (records at ``rec_steps``, resets every
+    ``reset_every`` steps), and the last record if ``final``. ``env_u`` (R, t1 - t0) and the agent's
+    uniforms (R, 2 (t1 - t0)) cover exactly these steps. ``loop`` = (states, rec_steps, rec (1,),
+    reset_every, start, replan_every)."""
+    states, rec_steps, rec, reset_every, start = loop
+    R = states.shape[0]
+    replan_every = pr[19]
+    counters = ag[17]
+    K = rec_steps.shape[0]
+    for t in range(t0, t1):
+        if rec[0] < K and t == rec_steps[rec[0]]:
+            _record(rec[0], ag, inc, minc, mc, pr, out)
+            rec[0] += 1
+        if t > 0 and t % reset_every == 0:
+            for b in range(R):
+                states[b] = start
+        for b in range(R):
+            a = _act(b, states[b], t - t0, ag, inc, pr)
+            states[b] = _step_run(b, states[b], a, env_u[b, t - t0], cdf, R_state, ag, tr, pr)
+        counters[0] += 1
+        if counters[0] >= replan_every:
+            _plan_all(ag, inc, pr)
+    if final:
+        _record(rec[0], ag, inc, minc, mc, pr, out)
+
+
+def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events):
+    """Steps ``t0 .. t1 - 1`` of measure_sample_complexity: score each run's policy at its state
+    in the true MDP (re-evaluated where the policy changed), act, learn, plan, record the pairs
+    that became known and the checkpoints. ``pm`` = (Tt (1,S,A,S), rt (1,S,A), thresh (S,),
+    pol_prev, V_pi, count, states, ckpt, ci (1,), curve, track, ever_known, n_eval (1,), M, rhs);
+    ``events`` = (ints (cap, 5): run, step, s, a, n; l1 (cap,); n (1,))."""
+    Tt, rt, thresh, pol_prev, V_pi, count, states, ckpt, ci, curve, track, ever_known, n_eval, M, rhs = pm
+    ev_int, ev_l1, n_ev = events
+    T_hat, n, unk, counters = ag[3], ag[1], ag[10], ag[17]
+    pol = inc[0]
+    gamma, replan_every = pr[0], pr[19]
+    R = states.shape[0]
+    S = T_hat.shape[1]
+    K = ckpt.shape[0]
+    sa = np.zeros((R, 3), dtype=np.int64)  # (s, a, unknown before) of this step, per run
+    for t in range(t0, t1):
+        for b in range(R):
+            if not _same_policy(pol, pol_prev, b):
+                V = _values(Tt, rt, b, pol, 0.0, gamma, M, rhs)
+                for s in range(S):
+                    V_pi[b, s] = V[s]
+                    pol_prev[b, s] = pol[b, s]
+                n_eval[0] += 1
+            st = states[b]
+            if V_pi[b, st] < thresh[st]:
+                count[b] += 1
+            a = pol[b, st]
+            sa[b, 0], sa[b, 1], sa[b, 2] = st, a, unk[b, st, a]
+            states[b] = _step_run(b, st, a, env_u[b, t - t0], cdf, R_state, ag, tr, pr)
+        counters[0] += 1
+        if counters[0] >= replan_every:
+            _plan_all(ag, inc, pr)
+        if track:
+            for b in range(R):
+                s, a = sa[b, 0], sa[b, 1]
+                if sa[b, 2] and not unk[b, s, a]:
+                    e = n_ev[0]
+                    ev_int[e, 0], ev_int[e, 1], ev_int[e, 2], ev_int[e, 3] = b, t, s, a
+                    ev_int[e, 4] = int(n[b, s, a])
+                    acc = 0.0
+                    for j in range(S):
+                        acc += abs(T_hat[b, s, a, j] - Tt[0, s, a, j])
+                    ev_l1[e] = acc
+                    n_ev[0] = e + 1
+                if not unk[b, s, a]:
+                    ever_known[b, s, a] = True
+        while ci[0] < K and ckpt[ci[0]] == t + 1:
+            for b in range(R):
+                curve[b, ci[0]] = count[b]
+            ci[0] += 1
+
+
+experiment_segment: Any
+pac_segment: Any
+if HAVE_NUMBA:
+    _cv_nu = njit(cache=True)(_cv_nu)
+    _track = njit(cache=True)(_track)
+    _zeta_value = njit(cache=True)(_zeta_value)
+    _plan_pair = njit(cache=True)(_plan_pair)
+    _pair_rules = njit(cache=True)(_pair_rules)
+    _observe = njit(cache=True)(_observe)
+    _plan_all = njit(cache=True)(_plan_all)
+    _step_run = njit(cache=True)(_step_run)
+    _act = njit(cache=True)(_act)
+    _values = njit(cache=True)(_values)
+    _same_policy = njit(cache=True)(_same_policy)
+    _record = njit(cache=True)(_record)
+    experiment_segment = njit(cache=True)(_experiment_segment)
+    pac_segment = njit(cache=True)(_pac_segment)
+else:  # pragma: no cover
+    experiment_segment = pac_segment = None

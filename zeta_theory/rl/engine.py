@@ -1,0 +1,256 @@
+"""Which agents the compiled engine runs, and how an agent's state is handed to it.
+
+:func:`zeta_theory.rl.experiments.run_agent` and :func:`zeta_theory.rl.pac.measure_sample_complexity`
+take ``engine=``:
+
+* ``"python"``: the reference, one lockstep step at a time through :class:`LockstepAgent`'s
+  ``act`` / ``observe`` / ``plan`` (whatever the strategy, planner or MDP);
+* ``"compiled"``: whole segments of steps in the compiled twin
+  (:mod:`zeta_theory.rl._engine_nb`, needs numba), on the agent's own arrays;
+* ``"auto"`` (default): compiled where :func:`unsupported` finds nothing against it, else python.
+
+The compiled engine covers the five agents of the paper as :mod:`zeta_theory.rl.agents` defines
+them (every option of their strategies), planned by the default ``planner="pi"``, with rewards
+received on arrival and no terminal states. Other agents (user strategies, subclasses such as
+:class:`~zeta_theory.rl.agents.RandomWalkAgent`, the other planners) run in python. Both engines
+draw the same numbers from the same streams, so a seed gives the same run in either;
+``tests/test_engine.py`` checks that they agree.
+
+After a compiled segment the agent is the agent the python engine would have left (counts, model,
+tracker, plan, policy, streams), so it can go on stepping in python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from zeta_theory.estimators import margin_factor
+from zeta_theory.rl._engine_nb import HAVE_NUMBA, experiment_segment, pac_segment
+from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax, _ZetaBase
+from zeta_theory.rl.planning import IncrementalPI
+from zeta_theory.validation import check_choice
+
+__all__ = ["ENGINES", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
+
+ENGINES = ("auto", "compiled", "python")
+#: steps per compiled call: bounds the memory of the pre-drawn uniforms and the time an
+#: interrupt (Ctrl-C) waits for the kernel to return
+SEGMENT_STEPS = 2048
+
+_KNOWN = (EpsilonGreedy, RMax, BEB, ZetaRMax, ZetaEB)
+_NEGATIVE = {"clip": 0, "floor": 1, "abs": 2}
+#: methods whose replacement on an instance (a wrapper that logs, a test's spy) leaves it to python
+_AGENT_HOOKS = {"act", "observe", "plan", "planning_model", "greedy_model_policy", "acting_policy", "model_rewards"}
+_STRATEGY_HOOKS = {"observe", "unknown", "bonus", "model_prior", "untried_bonus", "zeta_values"}
+
+
+def unsupported(agent: LockstepAgent) -> str | None:
+    """Why the compiled engine cannot run ``agent`` (None: it can)."""
+    if not HAVE_NUMBA:
+        return "numba is not installed (pip install 'zeta-theory[fast]')"
+    if type(agent) is not LockstepAgent:
+        return f"{type(agent).__name__} is not a LockstepAgent itself (a subclass may change its steps)"
+    if type(agent.strategy) not in _KNOWN:
+        return f"strategy {type(agent.strategy).__name__} is not one of {[c.__name__ for c in _KNOWN]}"
+    replaced = sorted(set(vars(agent)) & _AGENT_HOOKS) + sorted(set(vars(agent.strategy)) & _STRATEGY_HOOKS)
+    if replaced:
+        return f"methods {replaced} are replaced on the instance"
+    if agent.planner != "pi":
+        return f"planner={agent.planner!r} (the compiled engine plans with 'pi')"
+    if agent.reward_kind != "arrival":
+        return f"reward_kind={agent.reward_kind!r} (the compiled engine takes rewards on arrival)"
+    if agent.terminal.any():
+        return "the agent knows terminal states"
+    if agent._steps_since_plan or agent._inc is None:
+        return "the agent has observed transitions since its last plan"
+    return None
+
+
+def use_compiled(engine: str, agent: LockstepAgent) -> bool:
+    """Whether ``engine`` (:data:`ENGINES`) runs ``agent`` compiled; ValueError when
+    ``engine="compiled"`` cannot."""
+    engine = check_choice(engine, "engine", ENGINES)
+    if engine == "python":
+        return False
+    why = unsupported(agent)
+    if why is not None and engine == "compiled":
+        raise ValueError(f"engine='compiled' cannot run this agent: {why}; use engine='auto' or 'python'")
+    return why is None
+
+
+def _inc_tuple(inc: IncrementalPI, S: int, A: int):
+    return (
+        inc.policy,
+        inc.V,
+        inc.V_Q,
+        inc.Q,
+        inc.N,
+        inc.P,
+        inc.rp,
+        inc.r,
+        inc.rowsum,
+        inc._n_rank_one,
+        np.zeros(4, dtype=np.int64),
+        np.zeros((S, A), dtype=np.bool_),
+        np.zeros(S, dtype=np.int64),
+    )
+
+
+def _f64(x, shape) -> np.ndarray:
+    """``x`` broadcast to ``shape`` as a new writable C-ordered float64 array (the compiled code is
+    typed by dtype, layout and writability: one type per argument means one compilation)."""
+    return np.array(np.broadcast_to(np.asarray(x, dtype=np.float64), shape), order="C")
+
+
+def as_c64(x) -> np.ndarray:
+    """A new writable C-ordered float64 copy of ``x`` (see :func:`_f64`)."""
+    return np.array(x, dtype=np.float64, order="C")
+
+
+class CompiledRun:
+    """An agent's state packed for the compiled engine; :meth:`close` hands it back.
+
+    ``model=True`` also packs the learned model's own planner (the metric of ``run_agent``).
+    """
+
+    def __init__(self, agent: LockstepAgent, *, model: bool):
+        self.agent = ag = agent
+        st = agent.strategy
+        R, S, A = ag.n_runs, ag.n_states, ag.n_actions
+        g = ag.gamma
+        unk = st.unknown(ag)
+        bonus = st.bonus(ag)
+        b_pin = st.untried_bonus() if ag.never_tried == "optimistic" else None
+        never = ag.n == 0
+        pin = np.zeros((R, S, A), dtype=bool) if b_pin is None else (never if unk is None else never & unk)
+        T0, r0 = ag.planning_model()
+        zero3 = np.zeros((R, S, A))
+        unk_kind, bonus_kind, beta, m_zeta = 0, 0, 0.0, 0.0
+        m_arr, count_tot, bonus_add = zero3, zero3, zero3
+        if isinstance(st, EpsilonGreedy):
+            unk_kind = 1 if st.optimistic else 0
+        elif isinstance(st, RMax):
+            unk_kind, m_arr, count_tot = 2, st._m, _f64(st._prior_tot, (R, S, A))
+        elif isinstance(st, BEB):
+            bonus_kind, beta = 1, st.beta
+            bonus_add = _f64(st._prior_tot if st.bonus_count == "posterior" else 0.0, (R, S, A))
+        elif isinstance(st, ZetaRMax):
+            unk_kind, m_zeta = 3, st.m
+        elif isinstance(st, ZetaEB):
+            bonus_kind, beta = 2, st.beta
+        has_prior = ag._prior is not None
+        pend = np.ones((R, S, A), dtype=bool)  # the first plan re-evaluates every run from scratch
+        if model:
+            if ag._inc_model is None:
+                ag._inc_model = IncrementalPI(ag.T_hat, ag.model_rewards(), g, ag.model_policy.copy(), engine="numba")
+                pend_model = np.zeros((R, S, A), dtype=bool)
+            else:
+                pend_model = ag.n != ag._n_model
+        else:
+            pend_model = np.zeros((R, S, A), dtype=bool)
+        assert ag._r_hat is not None  # arrival rewards
+        self.ag = (
+            ag.counts,
+            ag.n,
+            ag.R_hat,
+            ag.T_hat,
+            ag._r_hat,
+            _f64(ag._prior, (R, S, A, S)) if has_prior else np.zeros((1, 1, 1, 1)),
+            _f64(ag._prior_tot, (R, S, A)) if has_prior else np.zeros((1, 1, 1)),
+            _f64(m_arr, (R, S, A)),
+            count_tot,
+            bonus_add,
+            np.zeros((R, S, A), dtype=bool) if unk is None else np.array(unk, dtype=bool),
+            zero3.copy() if bonus is None else _f64(bonus, (R, S, A)),
+            np.array(pin, dtype=bool),
+            np.array(T0, dtype=np.float64),
+            np.array(r0, dtype=np.float64),
+            pend,
+            pend_model,
+            np.array([0, ag.n_plans, ag.n_pi_checks], dtype=np.int64),
+            np.zeros((R, 0)),  # the agent's uniforms of the segment, set per call
+        )
+        zeta = isinstance(st, _ZetaBase)
+        if isinstance(st, _ZetaBase):
+            p = st._prog
+            self.tr = (p._counts, p._tail, p._n, p._buf, p._cv, p._nu, p._zeta_hat, p._zeta, np.zeros(S))
+            k, alpha, factor = st.k, st.alpha, margin_factor(st.margin)
+            shift = float(p.learner.prior_array - 1.0)
+            a_tot = float(p.learner.pseudo_counts(S).sum())
+            negative, before_unknown = _NEGATIVE[st.negative], st.before_k == "unknown"
+        else:
+            z4, z3 = np.zeros((1, 1, 1, 1)), np.zeros((1, 1, 1))
+            i3, i4 = np.zeros((1, 1, 1), dtype=np.int64), np.zeros((1, 1, 1, 1), dtype=np.int64)
+            self.tr = (z4, z4.copy(), i3, i4, z3, z3.copy(), z3.copy(), z3.copy(), np.zeros(1))
+            k, alpha, factor, shift, a_tot, negative, before_unknown = 1, 0.0, 1.0, 0.0, 0.0, 0, True
+        inc = ag._inc
+        assert inc is not None  # unsupported() checked it
+        self.inc = _inc_tuple(inc, S, A)
+        self.minc = _inc_tuple(ag._inc_model, S, A) if model and ag._inc_model is not None else None
+        self.pr = (
+            float(g),
+            float(ag.r_max),
+            float(ag.r_max / (1.0 - g)),
+            0.0 if b_pin is None else float((ag.r_max + b_pin) / (1.0 - g)),
+            ag.optimism == "absorbing" and unk is not None,
+            b_pin is not None,
+            int(unk_kind),
+            int(bonus_kind),
+            float(beta),
+            float(m_zeta),
+            int(k),
+            float(alpha),
+            float(factor),
+            shift,
+            a_tot,
+            int(negative),
+            bool(before_unknown),
+            bool(has_prior),
+            float(st.epsilon),
+            int(ag.replan_every),
+            float(inc.tol),
+            int(inc.max_rank),
+            int(inc.refresh_every),
+            int(inc.max_iter),
+            bool(zeta),
+        )
+
+    def _with_uniforms(self, n_steps: int):
+        ag = self.agent
+        au = ag.streams.take(2 * n_steps) if ag.strategy.epsilon > 0 else np.zeros((ag.n_runs, 0))
+        return self.ag[:-1] + (au,)
+
+    def experiment_segment(self, t0, t1, final, mc, env_u, cdf, R_state, loop, out) -> None:
+        """run_agent's steps ``t0 .. t1 - 1`` (see :func:`zeta_theory.rl._engine_nb._experiment_segment`)."""
+        assert self.minc is not None
+        experiment_segment(
+            t0, t1, final, self._with_uniforms(t1 - t0), self.tr, self.inc, self.minc, mc, self.pr, env_u, cdf, R_state,
+            loop, out,
+        )  # fmt: skip
+
+    def pac_segment(self, t0, t1, env_u, cdf, R_state, pm, events) -> None:
+        """measure_sample_complexity's steps ``t0 .. t1 - 1``."""
+        pac_segment(t0, t1, self._with_uniforms(t1 - t0), self.tr, self.inc, self.pr, env_u, cdf, R_state, pm, events)
+
+    def close(self) -> None:
+        """Hand the state back: the agent goes on as if the python engine had run these steps."""
+        ag = self.agent
+        counters = self.ag[17]
+        ag.n_plans, ag.n_pi_checks = int(counters[1]), int(counters[2])
+        inc = ag._inc
+        assert inc is not None
+        for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.inc[10]):
+            inc.stats[key] += int(v)
+        ag.policy, ag.V = inc.policy.copy(), inc.V.copy()
+        if self.minc is not None and ag._inc_model is not None:
+            for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.minc[10]):
+                ag._inc_model.stats[key] += int(v)
+            ag.model_policy = ag._inc_model.policy.copy()
+            ag._n_model, ag._term_model = ag.n.copy(), ag.terminal.copy()
+        # the planning model is rebuilt at the next python plan; the plan itself is current
+        ag._T_plan = ag._unk_prev = ag._term_prev = ag._plan_rows = None
+        ag._touched = []
+        if bool(self.ag[15].any()):  # observed since the last plan (replan_every > 1): replan from scratch
+            ag._inc = None
+            ag._steps_since_plan = int(counters[0])
+        ag._Q, ag._plan_T, ag._plan_r = None, self.ag[13], self.ag[14]
