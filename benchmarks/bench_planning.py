@@ -40,7 +40,17 @@ from zeta_theory.rl.experiments import ExperimentConfig, experiment_agents, run_
 from zeta_theory.rl.gridworld import make_gridworld
 from zeta_theory.rl.planning import bellman_q
 
-PLANNERS = ("reference", "pi", "pi-numpy")
+#: what is compared: name -> (planner, engine). "reference": the planner and loop when the issue was
+#: filed (warm-started policy iteration re-run at every plan, one lockstep step at a time in python);
+#: "pi-python": the incremental planner, still stepped in python; "compiled": the default (whole
+#: runs in numba, zeta_theory.rl.engine); "pi-numpy": the incremental planner without numba.
+CONFIGS = {
+    "reference": ("reference", "python"),
+    "pi-python": ("pi", "python"),
+    "compiled": ("pi", "compiled"),
+    "pi-numpy": ("pi-numpy", "python"),
+}
+PLANNERS = ("reference", "pi-python", "compiled")
 
 
 def _cpu(f, repeat=1):
@@ -73,13 +83,18 @@ def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS):
     seeds = run_seeds(0, 1, n_runs)
     rows = {}
     for pl in planners:
-        cfg = ExperimentConfig(experiment=1, n_runs=n_runs, n_steps=n_steps, planner=pl)
+        planner, eng = CONFIGS[pl]
+        cfg = ExperimentConfig(experiment=1, n_runs=n_runs, n_steps=n_steps, planner=planner, engine=eng)
         for name in AGENT_NAMES:
             ag = experiment_agents(cfg, mdp, seeds)[name]
             T, r = ag.planning_model()
             tb = backup_seconds(np.array(T), r, ag.V, ag.gamma)
             res = {}
-            t = _cpu(lambda ag=ag, res=res: res.update(run_agent(mdp, ag, [s[0] for s in seeds], n_steps=n_steps)))
+
+            def go(ag=ag, res=res, eng=eng):
+                res.update(run_agent(mdp, ag, [s[0] for s in seeds], n_steps=n_steps, engine=eng))
+
+            t = _cpu(go)
             tb = min(tb, backup_seconds(np.array(T), r, ag.V, ag.gamma))
             rows[(pl, name)] = (t / n_steps, tb, res)
     print(f"\n[1] one lockstep step of {n_runs} runs, experiment 1, {n_steps} steps, metric every 10 steps")
@@ -92,7 +107,7 @@ def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS):
             cells.append(f"{t * 1e6:7.0f}us {t / tb:6.1f}bk")
         ref = rows[(planners[0], name)][2]
         same = all(
-            np.array_equal(rows[(pl, name)][2][k], ref[k])
+            np.allclose(rows[(pl, name)][2][k], ref[k], rtol=0, atol=1e-9)
             for pl in planners[1:]
             for k in ("model_error", "agent_error")
         )

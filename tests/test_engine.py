@@ -60,8 +60,9 @@ def _same_agents(a, b):
 
 
 def _same_curves(x, y):
-    for key in ("model_error", "agent_error", "v_star"):
-        assert np.allclose(x[key], y[key], rtol=0, atol=1e-9), key
+    """The metric depends only on the decisions and the true model: the same bits."""
+    for key in ("steps", "model_error", "agent_error", "v_star"):
+        assert np.array_equal(x[key], y[key]), key
 
 
 OPTIONS = st.fixed_dictionaries(

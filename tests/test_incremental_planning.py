@@ -151,6 +151,7 @@ def test_numba_and_numpy_engines_agree_on_long_runs():
         )
         res = run_agent(mdp, ag, [s[0] for s in seeds], n_steps=600)
         out[planner] = (res, ag)
+    assert np.array_equal(out["pi"][1].policy, out["pi-numpy"][1].policy)
     for k in ("model_error", "agent_error"):
         assert np.array_equal(out["pi"][0][k], out["pi-numpy"][0][k])
     assert np.allclose(out["pi"][1].V, out["pi-numpy"][1].V, rtol=1e-10, atol=1e-10)

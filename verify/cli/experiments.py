@@ -54,6 +54,7 @@ from verify.running.store import (
     write_csv,
 )
 from zeta_theory.rl.agents import AGENT_NAMES
+from zeta_theory.rl.engine import ENGINES
 from zeta_theory.rl.experiments import (
     AGENT_PARAMS,
     MAX_STEPS,
@@ -179,6 +180,13 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "installed, pi-numpy: without), the previous warm-started policy iteration (reference: same "
         "decisions, slower) or value iteration",
     )
+    parser.add_argument(
+        "--engine",
+        default="auto",
+        choices=list(ENGINES),
+        help="compiled: whole runs in numba (the paper's agents with the pi planner; needs numba); python: one "
+        "lockstep step at a time (the reference); auto (default): compiled where it applies. The same runs either way",
+    )
     add_out_option(parser, "experiments-out")
     add_progress_option(parser)
     parser.add_argument(
@@ -213,7 +221,8 @@ def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int, params: di
         h.update(np.ascontiguousarray(x, dtype=np.float64).tobytes())
     return to_jsonable(
         {
-            "config": asdict(cfg),
+            # the engine steps the same runs faster or slower: results of any engine are the same
+            "config": {k: v for k, v in asdict(cfg).items() if k != "engine"},
             "agent": agent,
             "seed": seed,
             "instance_sha256": h.hexdigest(),
@@ -544,6 +553,7 @@ def _run(args: argparse.Namespace) -> int:
             change=args.change,
             change_at=round(0.3 * steps),
             planner=args.planner,
+            engine=args.engine,
             wrong_prior=wrong_prior,
             **replan,
             **extra,
@@ -624,7 +634,8 @@ def _run(args: argparse.Namespace) -> int:
                 )
             agents[name] = entry
         exps_out[e] = {
-            "config": asdict(cfg),
+            # the engine steps the same runs faster or slower: results of any engine are the same
+            "config": {k: v for k, v in asdict(cfg).items() if k != "engine"},
             "changed_states": changed,
             "agents": agents,
             "claims": {m: [c for c in claims_all[m] if c["experiment"] == e] for m in METRICS},

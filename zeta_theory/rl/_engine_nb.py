@@ -23,7 +23,7 @@ Tuples (all arrays have a leading run axis ``R`` unless said):
   changed since the last plan), pend_model (R,S,A) bool (pairs changed since the last record),
   counters int64 [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
 * ``tr`` (zeta agents; shape-1 placeholders otherwise): the tracker's counts, tail counts, n
-  (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and a scratch vector (S,).
+  (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and two scratch vectors (S,).
 * ``inc``: the incremental planner's policy, V, V_Q, Q, N, P, rp, r_prev, rowsum, rank-one
   counts, stats, and scratch (S, A) bool / (S,) int64.
 * ``pr``: the scalars (see :func:`zeta_theory.rl.engine.params`).
@@ -43,9 +43,10 @@ __all__ = ["HAVE_NUMBA", "experiment_segment", "pac_segment"]
 _NEG_FLOOR = 1e-3
 
 
-def _cv_nu(c, shift, a_tot, want_nu):
+def _cv_nu(c, shift, a_tot, want_nu, logs):
     """CV (eq. 6) and nu (eq. 9) of one count vector under the Dirichlet learner with scalar
-    prior ``a`` (``shift = a - 1``, ``a_tot = S a``); nu is NaN unless wanted."""
+    prior ``a`` (``shift = a - 1``, ``a_tot = S a``); nu is NaN unless wanted; ``logs`` (S,)
+    scratch."""
     S = c.shape[0]
     n = 0.0
     for j in range(S):
@@ -56,7 +57,8 @@ def _cv_nu(c, shift, a_tot, want_nu):
     m = 0.0
     for j in range(S):
         if c[j] > 0.0:
-            m += c[j] * np.log(c[j] + shift)
+            logs[j] = np.log(c[j] + shift)
+            m += c[j] * logs[j]
     m /= n
     if m == -np.inf:
         return np.inf, np.inf
@@ -66,7 +68,7 @@ def _cv_nu(c, shift, a_tot, want_nu):
         acc = 0.0
         for j in range(S):
             if c[j] > 0.0:
-                d = np.log(c[j] + shift) - m
+                d = logs[j] - m
                 acc += c[j] * d * d
         nu = acc / n
     return cv, nu
@@ -74,7 +76,7 @@ def _cv_nu(c, shift, a_tot, want_nu):
 
 def _track(b, s, a, sn, tr, pr):
     """The zeta tracker's update for the pair run ``b`` visited (ProgressTracker.update_checked)."""
-    t_counts, t_tail, t_n, t_buf, t_cv, t_nu, t_zh, t_z, head = tr
+    t_counts, t_tail, t_n, t_buf, t_cv, t_nu, t_zh, t_z, head, logs = tr
     k, alpha, factor, shift, a_tot = pr[10], pr[11], pr[12], pr[13], pr[14]
     n_old = t_n[b, s, a]
     pos = n_old % k
@@ -86,14 +88,14 @@ def _track(b, s, a, sn, tr, pr):
     t_counts[b, s, a, sn] += 1.0
     t_n[b, s, a] = n_old + 1
     c = t_counts[b, s, a]
-    cv, nu = _cv_nu(c, shift, a_tot, True)
+    cv, nu = _cv_nu(c, shift, a_tot, True, logs)
     t_cv[b, s, a] = cv
     t_nu[b, s, a] = nu
     if n_old + 1 > k:
         S = c.shape[0]
         for j in range(S):
             head[j] = c[j] - t_tail[b, s, a, j]
-        cvh, _ = _cv_nu(head, shift, a_tot, False)
+        cvh, _ = _cv_nu(head, shift, a_tot, False, logs)
         zh = cvh - cv
         t_zh[b, s, a] = zh
         t_z[b, s, a] = zh + 0.0 if alpha == 0.0 else zh + alpha * np.sqrt(factor * nu)

@@ -18,7 +18,7 @@ try:  # numba is optional: without it the numpy class runs
 except ImportError:  # pragma: no cover - exercised where numba is absent
     njit = None
 
-__all__ = ["HAVE_NUMBA", "inc_update", "inc_update_run"]
+__all__ = ["HAVE_NUMBA", "inc_update", "inc_update_run", "inv_dd", "solve_dd"]
 
 HAVE_NUMBA = njit is not None
 
@@ -235,21 +235,70 @@ def _rank_one(T, r, b, s, a, gamma, V, N, P, rp):
 def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank):
     """Run b's policy evaluated from scratch: rows, inverse, values."""
     S = V.shape[1]
-    M = np.eye(S)
+    M = np.empty((S, S))
     for s in range(S):
         a = pol[b, s]
         for t in range(S):
             P[b, s, t] = T[b, s, a, t]
-            M[s, t] -= gamma * T[b, s, a, t]
+            M[s, t] = (1.0 if s == t else 0.0) - gamma * T[b, s, a, t]
         rp[b, s] = r[b, s, a]
-    Ni = np.linalg.inv(M)
+    Nb = N[b]
+    inv_dd(M, Nb)
     for i in range(S):
         acc = 0.0
         for j in range(S):
-            N[b, i, j] = Ni[i, j]
-            acc += Ni[i, j] * rp[b, j]
+            acc += Nb[i, j] * rp[b, j]
         V[b, i] = acc
     nrank[b] = 0
+
+
+def inv_dd(M, X):
+    """``X = M^-1`` by Gauss-Jordan elimination without pivoting; ``M`` is overwritten.
+
+    For the matrices planning inverts, ``I - gamma P`` with ``P`` (sub)stochastic and
+    ``gamma < 1``, which are strictly diagonally dominant by rows: elimination without pivoting
+    is then stable (its growth factor is at most 2) and needs no row exchanges. Several times
+    faster than a LAPACK call for the small matrices of the agents.
+    """
+    S = M.shape[0]
+    for i in range(S):
+        for j in range(S):
+            X[i, j] = 1.0 if i == j else 0.0
+    for k in range(S):
+        p = 1.0 / M[k, k]
+        for j in range(k + 1, S):
+            M[k, j] *= p
+        for j in range(S):
+            X[k, j] *= p
+        for i in range(S):
+            if i == k:
+                continue
+            f = M[i, k]
+            if f != 0.0:
+                for j in range(k + 1, S):
+                    M[i, j] -= f * M[k, j]
+                for j in range(S):
+                    X[i, j] -= f * X[k, j]
+
+
+def solve_dd(M, x):
+    """Solve ``M y = x`` in place (``x`` becomes ``y``; ``M`` is overwritten) by Gaussian
+    elimination without pivoting, for strictly diagonally dominant ``M`` (see :func:`inv_dd`)."""
+    S = M.shape[0]
+    for k in range(S):
+        p = 1.0 / M[k, k]
+        for i in range(k + 1, S):
+            f = M[i, k] * p
+            if f != 0.0:
+                for j in range(k + 1, S):
+                    M[i, j] -= f * M[k, j]
+                x[i] -= f * x[k]
+    for i in range(S - 1, -1, -1):
+        acc = x[i]
+        for j in range(i + 1, S):
+            acc -= M[i, j] * x[j]
+        x[i] = acc / M[i, i]
+    return x
 
 
 def _backup(T, r, b, gamma, V, V_Q, Q):
@@ -284,7 +333,9 @@ if HAVE_NUMBA:
     # the numpy class, absorbed by the tolerance rules); no fast-math NaN/inf assumptions
     _FM = {"reassoc", "contract"}
     _rank_one = njit(cache=True, fastmath=_FM)(_rank_one)
-    _fresh = njit(cache=True)(_fresh)
+    inv_dd = njit(cache=True, fastmath=_FM)(inv_dd)
+    solve_dd = njit(cache=True, fastmath=_FM)(solve_dd)
+    _fresh = njit(cache=True, fastmath=_FM)(_fresh)
     _backup = njit(cache=True, fastmath=_FM)(_backup)
     _off = njit(cache=True)(_off)
     inc_update_run = njit(cache=True, fastmath=_FM)(_inc_update_run)

@@ -30,7 +30,7 @@ from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaE
 from zeta_theory.rl.planning import IncrementalPI
 from zeta_theory.validation import check_choice
 
-__all__ = ["ENGINES", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
+__all__ = ["ENGINES", "HAVE_NUMBA", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
 
 ENGINES = ("auto", "compiled", "python")
 #: steps per compiled call: bounds the memory of the pre-drawn uniforms and the time an
@@ -173,7 +173,7 @@ class CompiledRun:
         zeta = isinstance(st, _ZetaBase)
         if isinstance(st, _ZetaBase):
             p = st._prog
-            self.tr = (p._counts, p._tail, p._n, p._buf, p._cv, p._nu, p._zeta_hat, p._zeta, np.zeros(S))
+            self.tr = (p._counts, p._tail, p._n, p._buf, p._cv, p._nu, p._zeta_hat, p._zeta, np.zeros(S), np.zeros(S))
             k, alpha, factor = st.k, st.alpha, margin_factor(st.margin)
             shift = float(p.learner.prior_array - 1.0)
             a_tot = float(p.learner.pseudo_counts(S).sum())
@@ -181,7 +181,7 @@ class CompiledRun:
         else:
             z4, z3 = np.zeros((1, 1, 1, 1)), np.zeros((1, 1, 1))
             i3, i4 = np.zeros((1, 1, 1), dtype=np.int64), np.zeros((1, 1, 1, 1), dtype=np.int64)
-            self.tr = (z4, z4.copy(), i3, i4, z3, z3.copy(), z3.copy(), z3.copy(), np.zeros(1))
+            self.tr = (z4, z4.copy(), i3, i4, z3, z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(1))
             k, alpha, factor, shift, a_tot, negative, before_unknown = 1, 0.0, 1.0, 0.0, 0.0, 0, True
         inc = ag._inc
         assert inc is not None  # unsupported() checked it

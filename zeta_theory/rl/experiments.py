@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
-from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.engine import ENGINES, HAVE_NUMBA, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.gridworld import (
     GAMMA,
     change_all_path_states,
@@ -89,6 +89,7 @@ class ExperimentConfig:
     slowdown_factor: float = 3.0  # "only moderately more steps": ratio of error-curve areas <= 3
     agents: tuple = AGENT_NAMES
     planner: str = "pi"
+    engine: str = "auto"  # zeta_theory.rl.engine.ENGINES: how the runs are stepped, not what they are
     replan_every: int = 1
     wrong_prior: str = "every"  # experiment 2's reading: WRONG_PRIORS
     change_states: tuple | None = None  # experiment 3: the states one of which changes (None: the optimal path's)
@@ -104,6 +105,12 @@ class ExperimentConfig:
         self.change_at = check_int(self.change_at, "change_at", low=0)
         self.change = check_choice(self.change, "change", ("one", "all"))
         self.wrong_prior = check_choice(self.wrong_prior, "wrong_prior", WRONG_PRIORS)
+        self.engine = check_choice(self.engine, "engine", ENGINES)
+        if self.engine == "compiled" and (self.planner != "pi" or not HAVE_NUMBA):
+            raise ValueError(
+                f"engine='compiled' needs planner='pi' and numba installed (planner={self.planner!r}, "
+                f"numba {'installed' if HAVE_NUMBA else 'missing'}); use engine='auto' or 'python'"
+            )
         if self.change_states is not None:
             states = tuple(check_int(x, "change_states", low=0) for x in self.change_states)
             if not states:
@@ -409,6 +416,7 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
         gamma=cfg.gamma,
         change_at=cfg.change_at if cfg.experiment == 3 else None,
         T_after=T_after,
+        engine=cfg.engine,
     )
     res["seconds"] = time.perf_counter() - t0
     res["cpu_seconds"] = time.process_time() - c0

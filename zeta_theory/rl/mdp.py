@@ -139,7 +139,16 @@ def policy_matrix(T: np.ndarray, policy: np.ndarray) -> np.ndarray:
         Tb = np.broadcast_to(T, batch + T.shape[-3:])
         pb = np.broadcast_to(policy, batch + policy.shape[-1:])
         return np.take_along_axis(Tb, pb[..., None, None], axis=-2)[..., 0, :]
-    return np.einsum("...sa,...sat->...st", policy, T)
+    return _sum_over_actions(policy[..., None] * T)
+
+
+def _sum_over_actions(x: np.ndarray) -> np.ndarray:
+    """``x.sum(axis=-2)`` for (..., A, k) terms, added in action order (the compiled engine adds
+    them in the same order, so both give the same bits)."""
+    out = x[..., 0, :].copy()
+    for a in range(1, x.shape[-2]):
+        out += x[..., a, :]
+    return out
 
 
 def _policy_reward(r: np.ndarray, policy: np.ndarray) -> np.ndarray:
@@ -149,7 +158,7 @@ def _policy_reward(r: np.ndarray, policy: np.ndarray) -> np.ndarray:
         rb = np.broadcast_to(r, batch + r.shape[-2:])
         pb = np.broadcast_to(policy, batch + policy.shape[-1:])
         return np.take_along_axis(rb, pb[..., None], axis=-1)[..., 0]
-    return np.einsum("...sa,...sa->...s", policy, r)
+    return _sum_over_actions((policy * r)[..., None])[..., 0]
 
 
 def policy_evaluation(T: np.ndarray, r: np.ndarray, policy: np.ndarray, gamma: float) -> np.ndarray:

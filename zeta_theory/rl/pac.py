@@ -467,9 +467,13 @@ def _simulate(
     horizon,
     n_checkpoints=N_CHECKPOINTS,
     family="random",
+    planner="pi",
+    engine="auto",
 ):
     """Instance ``instance`` of size (S, A), the agent's ``n_runs`` lockstep runs on it, measured:
-    ``(S, A, n_runs, eps, mdp, agent, PACRun)``; ``horizon`` may be a function of (S, A)."""
+    ``(S, A, n_runs, eps, mdp, agent, PACRun)``; ``horizon`` may be a function of (S, A).
+    ``planner`` and ``engine`` (:class:`LockstepAgent`, :mod:`zeta_theory.rl.engine`) change how
+    fast, not what: the same runs."""
     S = check_int(n_states, "n_states", low=2)
     A = check_int(n_actions, "n_actions", low=1)
     n_runs = check_int(n_runs, "n_runs", low=1)
@@ -477,8 +481,10 @@ def _simulate(
     H = check_int(horizon(S, A) if callable(horizon) else horizon, "horizon", low=2)
     mdp_seed, env_seeds, agent_seeds = instance_seeds(seed, S, A, instance, n_runs)
     mdp = make_mdp(family, S, A, rng=np.random.default_rng(mdp_seed))
-    agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params)
-    res = measure_sample_complexity(mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps, n_checkpoints=n_checkpoints)
+    agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params, planner=planner)
+    res = measure_sample_complexity(
+        mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps, n_checkpoints=n_checkpoints, engine=engine
+    )
     return S, A, n_runs, H, eps, mdp, agent, res
 
 
@@ -499,10 +505,13 @@ def run_instance(
     late_fraction: float = LATE_FRACTION,
     level_tol: float = LEVEL_TOL,
     family: str = "random",
+    planner: str = "pi",
+    engine: str = "auto",
 ) -> dict:
     """One task of the sweep: one agent's ``n_runs`` lockstep runs on instance ``instance`` of size
     (S, A) of the MDP ``family`` (:data:`FAMILIES`). Returns a plain dict (picklable, JSON-ready)
-    with every parameter that ran."""
+    with every parameter that ran (``planner`` and ``engine`` change only the speed: see
+    :func:`_simulate`)."""
     S, A, n_runs, H, eps, mdp, agent, res = _simulate(
         n_states,
         n_actions,
@@ -516,6 +525,8 @@ def run_instance(
         n_checkpoints=n_checkpoints,
         horizon=lambda S, A: horizon_for(S, A, per_pair=horizon_per_pair, minimum=min_horizon),
         family=family,
+        planner=planner,
+        engine=engine,
     )
     late = late_increase(res.curve, res.steps, late_fraction=late_fraction)
     out = {
@@ -565,6 +576,8 @@ def phase_point(
     horizon: int = 4000,
     k: int = 10,
     learner_prior: float = 0.01,
+    planner: str = "pi",
+    engine: str = "auto",
 ) -> dict:
     """One cell of the (m, alpha) phase diagram: zeta-R-MAX with threshold ``m`` and margin weight
     ``alpha`` on one instance. Returns, per pair, the predicted floor ``alpha*sqrt(varentropy)``
@@ -583,6 +596,8 @@ def phase_point(
         gamma=gamma,
         eps_fraction=eps_fraction,
         horizon=horizon,
+        planner=planner,
+        engine=engine,
     )
     floors = zeta_floors(mdp.T, alpha)
     late = late_increase(res.curve, res.steps)
