@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zeta_theory.rl._planning_nb import HAVE_NUMBA
+from zeta_theory.rl._compiled import HAVE_NUMBA
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RandomWalkAgent, RMax, ZetaEB, ZetaRMax
 from zeta_theory.rl.experiments import run_agent
 from zeta_theory.rl.mdp import random_mdp

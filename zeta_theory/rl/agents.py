@@ -67,7 +67,7 @@ import numpy as np
 
 from zeta_theory.estimators import MARGINS, add_margin, margin_factor
 from zeta_theory.learners import DirichletLearner
-from zeta_theory.rl._planning_nb import HAVE_NUMBA
+from zeta_theory.rl._compiled import HAVE_NUMBA
 from zeta_theory.rl.planning import IncrementalPI, _max_last, _pi_core, _vi_core, bellman_q
 from zeta_theory.tracker import ProgressTracker
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real, short_repr

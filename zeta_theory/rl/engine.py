@@ -6,7 +6,7 @@ take ``engine=``:
 * ``"python"``: the reference, one lockstep step at a time through :class:`LockstepAgent`'s
   ``act`` / ``observe`` / ``plan`` (whatever the strategy, planner or MDP);
 * ``"compiled"``: whole segments of steps in the compiled twin
-  (:mod:`zeta_theory.rl._engine_nb`, needs numba), on the agent's own arrays;
+  (:mod:`zeta_theory.rl._compiled`, needs numba), on the agent's own arrays;
 * ``"auto"`` (default): compiled where :func:`unsupported` finds nothing against it, else python.
 
 The compiled engine covers the five agents of the paper as :mod:`zeta_theory.rl.agents` defines
@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
-from zeta_theory.rl._engine_nb import HAVE_NUMBA, experiment_segment, pac_segment
+from zeta_theory.rl._compiled import HAVE_NUMBA, experiment_segment, pac_segment
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax, _ZetaBase
 from zeta_theory.rl.planning import IncrementalPI
 from zeta_theory.validation import check_choice
@@ -33,6 +33,11 @@ from zeta_theory.validation import check_choice
 __all__ = ["ENGINES", "HAVE_NUMBA", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
 
 ENGINES = ("auto", "compiled", "python")
+#: the compiled planner updates a run's policy values by rank-one (Sherman-Morrison) steps for up
+#: to this fraction of S changed rows at once before it inverts afresh: one step costs O(S^2),
+#: an inversion O(S^3) (about 27 steps at S = 25, measured), and the guard against rounding
+#: drift re-inverts when the Bellman equation is off
+MAX_RANK_FRACTION = 0.5
 #: steps per compiled call: bounds the memory of the pre-drawn uniforms and the time an
 #: interrupt (Ctrl-C) waits for the kernel to return
 SEGMENT_STEPS = 2048
@@ -78,6 +83,10 @@ def use_compiled(engine: str, agent: LockstepAgent) -> bool:
     return why is None
 
 
+#: where the stats counters sit in the planner's tuple (:func:`_inc_tuple`)
+_INC_STATS = 12
+
+
 def _inc_tuple(inc: IncrementalPI, S: int, A: int):
     return (
         inc.policy,
@@ -89,10 +98,13 @@ def _inc_tuple(inc: IncrementalPI, S: int, A: int):
         inc.rp,
         inc.r,
         inc.rowsum,
+        inc.supp,
+        inc.nnz,
         inc._n_rank_one,
         np.zeros(4, dtype=np.int64),
         np.zeros((S, A), dtype=np.bool_),
         np.zeros(S, dtype=np.int64),
+        np.zeros((3, S)),
     )
 
 
@@ -209,7 +221,7 @@ class CompiledRun:
             float(st.epsilon),
             int(ag.replan_every),
             float(inc.tol),
-            int(inc.max_rank),
+            int(max(inc.max_rank, MAX_RANK_FRACTION * S)),
             int(inc.refresh_every),
             int(inc.max_iter),
             bool(zeta),
@@ -221,7 +233,7 @@ class CompiledRun:
         return self.ag[:-1] + (au,)
 
     def experiment_segment(self, t0, t1, final, mc, env_u, cdf, R_state, loop, out) -> None:
-        """run_agent's steps ``t0 .. t1 - 1`` (see :func:`zeta_theory.rl._engine_nb._experiment_segment`)."""
+        """run_agent's steps ``t0 .. t1 - 1`` (see :func:`zeta_theory.rl._compiled._experiment_segment`)."""
         assert self.minc is not None
         experiment_segment(
             t0, t1, final, self._with_uniforms(t1 - t0), self.tr, self.inc, self.minc, mc, self.pr, env_u, cdf, R_state,
@@ -239,11 +251,11 @@ class CompiledRun:
         ag.n_plans, ag.n_pi_checks = int(counters[1]), int(counters[2])
         inc = ag._inc
         assert inc is not None
-        for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.inc[10]):
+        for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.inc[_INC_STATS]):
             inc.stats[key] += int(v)
         ag.policy, ag.V = inc.policy.copy(), inc.V.copy()
         if self.minc is not None and ag._inc_model is not None:
-            for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.minc[10]):
+            for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.minc[_INC_STATS]):
                 ag._inc_model.stats[key] += int(v)
             ag.model_policy = ag._inc_model.policy.copy()
             ag._n_model, ag._term_model = ag.n.copy(), ag.terminal.copy()

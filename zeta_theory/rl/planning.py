@@ -297,6 +297,13 @@ def backward_induction(T, r, horizon: int, *, terminal=None) -> tuple[np.ndarray
     return V, pol
 
 
+def row_supports(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each row of ``T`` (..., S): the indices of its nonzero entries, in increasing order
+    and first along the last axis (the rest is padding), and their number."""
+    nz = T != 0
+    return np.argsort(~nz, axis=-1, kind="stable").astype(np.int64), nz.sum(-1).astype(np.int64)
+
+
 class IncrementalPI:
     """Exact policy iteration kept up to date while the model changes a few entries at a time.
 
@@ -352,17 +359,20 @@ class IncrementalPI:
         self.rp = np.zeros((B, S))
         self.r = np.array(r, dtype=np.float64)
         self.rowsum = T.sum(-1)
+        #: the nonzero entries of each row of T (indices first, in order; the compiled engine's
+        #: backups run over them) and their number
+        self.supp, self.nnz = row_supports(T)
         self._n_rank_one = np.zeros(B, dtype=np.int64)
         #: improvement checks of the last update (1 when no run needed one)
         self.rounds = 0
         #: counters: rank-one updates, exact backups (runs), re-evaluations from scratch (runs)
         self.stats = {"rank_one": 0, "backups": 0, "fresh": 0, "bound_skips": 0}
-        from zeta_theory.rl._planning_nb import HAVE_NUMBA
+        from zeta_theory.rl._compiled import HAVE_NUMBA
 
         engine = check_choice(engine, "engine", ("auto", "numpy", "numba"))
         if engine == "numba" and not HAVE_NUMBA:
             raise ValueError("engine='numba' needs numba installed (pip install numba); use 'numpy' or 'auto'")
-        #: "numba" (the compiled twin, zeta_theory.rl._planning_nb) or "numpy"
+        #: "numba" (the compiled twin, zeta_theory.rl._compiled) or "numpy"
         self.engine = "numba" if engine == "auto" and HAVE_NUMBA else ("numpy" if engine == "auto" else engine)
         self._fresh(T, self.r, self._bi)
         self.rounds = self._pi(T, self.r, self._bi)
@@ -551,7 +561,7 @@ class IncrementalPI:
 
     def _update_numba(self, T, r, rows, policy):
         """:meth:`update` by the compiled twin (same algorithm, one run at a time)."""
-        from zeta_theory.rl._planning_nb import inc_update
+        from zeta_theory.rl._compiled import inc_update
 
         B, S, A = self.Q.shape
         if rows is None:
@@ -582,6 +592,8 @@ class IncrementalPI:
                 self.rp,
                 self.r,
                 self.rowsum,
+                self.supp,
+                self.nnz,
                 self._n_rank_one,
                 self.max_rank,
                 self.refresh_every,

@@ -1,19 +1,28 @@
-"""Compiled twin of a :class:`zeta_theory.rl.agents.LockstepAgent`'s whole run (optional, numba).
+"""The compiled code of the agents (optional, needs numba): the incremental planner's twin and
+the engine that runs whole agent runs.
 
-The Python agent (``act``, ``observe``, ``plan``, the strategies, the zeta tracker) and the
-measurement loops of :func:`zeta_theory.rl.experiments.run_agent` and
-:func:`zeta_theory.rl.pac.measure_sample_complexity` are the tested reference. This module runs
-the same steps in compiled loops, one call for a whole segment of steps, on the agent's own
-arrays (updated in place): acting, the environment's inversion sampling (the uniforms are drawn
-beforehand from the same per-run streams, so the numbers are the same), the counts, the model
-rows and rewards, the tracker's leave-one-out losses of the visited pair, the strategy's rule for
-that pair, the planning model's changed entries, the incremental planner of
-:mod:`zeta_theory.rl._planning_nb` and the metric's policy evaluations in the true model.
+**The planner.** :class:`zeta_theory.rl.planning.IncrementalPI` (numpy) is the reference;
+:func:`inc_update` runs the same algorithm one run at a time in compiled loops (Sherman-Morrison
+updates applied row by row instead of one batched Woodbury update, inverses by elimination
+without pivoting), so values agree with the numpy class up to rounding and decisions agree
+through the tolerance rules of policy iteration (``tests/test_incremental_planning.py``).
 
-Sums are accumulated in loop order rather than numpy's pairwise order, so values agree with the
-reference up to rounding and decisions agree through the tolerance rules of policy iteration;
-``tests/test_engine.py`` checks that both give the same runs. :mod:`zeta_theory.rl.engine` packs an
-agent into the tuples below and decides when this path applies.
+**The engine.** The python agent (:class:`zeta_theory.rl.agents.LockstepAgent`'s ``act``,
+``observe``, ``plan``, the strategies, the zeta tracker) and the measurement loops of
+:func:`zeta_theory.rl.experiments.run_agent` and :func:`zeta_theory.rl.pac.measure_sample_complexity`
+are the reference. :func:`experiment_segment` and :func:`pac_segment` run the same steps in
+compiled loops, one call for a whole segment of steps, on the agent's own arrays (updated in
+place): acting, the environment's inversion sampling (the uniforms are drawn beforehand from the
+same per-run streams, so the numbers are the same), the counts, the model rows and rewards, the
+tracker's leave-one-out losses of the visited pair, the strategy's rule for that pair, the
+planning model's changed entries, the incremental planner and the metric's policy evaluations in
+the true model (LAPACK solves, as numpy's, so the curves are the same bits).
+:mod:`zeta_theory.rl.engine` packs an agent into the tuples below and decides when this path
+applies; ``tests/test_engine.py`` checks that both engines give the same runs.
+
+All of it lives in one module on purpose: numba's on-disk cache checks only the source file of
+each function, so a kernel that inlined a function of another file could be loaded stale after
+that file changed.
 
 Tuples (all arrays have a leading run axis ``R`` unless said):
 
@@ -24,8 +33,8 @@ Tuples (all arrays have a leading run axis ``R`` unless said):
   counters int64 [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
 * ``tr`` (zeta agents; shape-1 placeholders otherwise): the tracker's counts, tail counts, n
   (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and two scratch vectors (S,).
-* ``inc``: the incremental planner's policy, V, V_Q, Q, N, P, rp, r_prev, rowsum, rank-one
-  counts, stats, and scratch (S, A) bool / (S,) int64.
+* ``inc``: the incremental planner's policy, V, V_Q, Q, N, P, rp, r_prev, rowsum, row supports
+  and their sizes, rank-one counts, stats, and scratch (S, A) bool / (S,) int64 / (3, S).
 * ``pr``: the scalars (see :func:`zeta_theory.rl.engine.params`).
 """
 
@@ -35,9 +44,339 @@ from typing import Any
 
 import numpy as np
 
-from zeta_theory.rl._planning_nb import HAVE_NUMBA, inc_update_run, njit
+njit: Any
+try:  # numba is optional: without it the numpy planner and the python engine run
+    from numba import njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    njit = None
 
-__all__ = ["HAVE_NUMBA", "experiment_segment", "pac_segment"]
+__all__ = ["HAVE_NUMBA", "experiment_segment", "inc_update", "inc_update_run", "inv_dd", "pac_segment"]
+
+HAVE_NUMBA = njit is not None
+
+
+def _inc_update(
+    T,
+    r,
+    changed,
+    gamma,
+    tol,
+    pol,
+    V,
+    V_Q,
+    Q,
+    N,
+    P,
+    rp,
+    r_prev,
+    rowsum,
+    supp,
+    nnz,
+    nrank,
+    max_rank,
+    refresh_every,
+    max_iter,
+    stats,
+):
+    """One update of every run (see IncrementalPI.update); returns the improvement checks."""
+    B, S, A, _ = T.shape
+    rounds_max = 1
+    dirty = np.zeros((S, A), dtype=np.bool_)
+    pend = np.full(S, -1, dtype=np.int64)
+    work = np.empty((3, S))
+    for b in range(B):
+        n = _inc_update_run(
+            b,
+            T,
+            r,
+            changed,
+            gamma,
+            tol,
+            pol,
+            V,
+            V_Q,
+            Q,
+            N,
+            P,
+            rp,
+            r_prev,
+            rowsum,
+            supp,
+            nnz,
+            nrank,
+            max_rank,
+            refresh_every,
+            max_iter,
+            stats,
+            dirty,
+            pend,
+            work,
+        )
+        if n > rounds_max:
+            rounds_max = n
+    return rounds_max
+
+
+def _inc_update_run(
+    b,
+    T,
+    r,
+    changed,
+    gamma,
+    tol,
+    pol,
+    V,
+    V_Q,
+    Q,
+    N,
+    P,
+    rp,
+    r_prev,
+    rowsum,
+    supp,
+    nnz,
+    nrank,
+    max_rank,
+    refresh_every,
+    max_iter,
+    stats,
+    dirty,
+    pend,
+    work,
+):
+    """One update of run ``b`` (``changed[b]`` (S, A): its pairs whose row of ``T`` may have changed;
+    ``dirty`` (S, A) bool and ``pend`` (S,) int scratch); returns its improvement checks (1 when
+    the bound proves the policy unchanged or nothing changed)."""
+    _B, S, A, _ = T.shape
+    touched = False
+    n_on = 0
+    for s in range(S):
+        for a in range(A):
+            c = changed[b, s, a]
+            dirty[s, a] = False
+            if not c and r[b, s, a] == r_prev[b, s, a]:
+                continue
+            touched = True
+            dirty[s, a] = True
+            if c:
+                acc = 0.0
+                k = 0
+                for t in range(S):
+                    x = T[b, s, a, t]
+                    acc += x
+                    if x != 0.0:
+                        supp[b, s, a, k] = t
+                        k += 1
+                rowsum[b, s, a] = acc
+                nnz[b, s, a] = k
+            r_prev[b, s, a] = r[b, s, a]
+            if a == pol[b, s]:
+                n_on += 1
+    if not touched:
+        return 1
+    fresh = n_on > max_rank
+    if not fresh:
+        for s in range(S):
+            a = pol[b, s]
+            if not dirty[s, a]:
+                continue
+            same = r[b, s, a] == rp[b, s]
+            for t in range(S):
+                if T[b, s, a, t] != P[b, s, t]:
+                    same = False
+                    break
+            if not same:
+                _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work)
+                nrank[b] += 1
+                stats[0] += 1
+    else:
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+        stats[2] += 1
+    # Q = r + gamma T V_Q on the changed pairs
+    for s in range(S):
+        for a in range(A):
+            if dirty[s, a] or fresh:
+                acc = 0.0
+                for k in range(nnz[b, s, a]):
+                    t = supp[b, s, a, k]
+                    acc += T[b, s, a, t] * V_Q[b, t]
+                Q[b, s, a] = r[b, s, a] + gamma * acc
+    # the bound
+    dV = 0.0
+    for s in range(S):
+        d = abs(V[b, s] - V_Q[b, s])
+        if d > dV:
+            dV = d
+    safe = not fresh
+    if safe:
+        for s in range(S):
+            lim = V[b, s] + tol * (1.0 + abs(V[b, s]))
+            for a in range(A):
+                if a == pol[b, s]:
+                    continue
+                if Q[b, s, a] + gamma * rowsum[b, s, a] * dV > lim:
+                    safe = False
+                    break
+            if not safe:
+                break
+    if safe:
+        stats[3] += 1
+        return 1
+    _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+    stats[1] += 1
+    if _off(Q, V, pol, b) or nrank[b] > refresh_every:
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+        _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+        stats[2] += 1
+    n = 0
+    while True:
+        n += 1
+        n_sw = 0
+        for s in range(S):
+            pend[s] = -1
+            q_max = Q[b, s, 0]
+            for a in range(1, A):
+                if Q[b, s, a] > q_max:
+                    q_max = Q[b, s, a]
+            lim = q_max - tol * (1.0 + abs(q_max))
+            best = 0
+            for a in range(A):
+                if Q[b, s, a] >= lim:
+                    best = a
+                    break
+            q_cur = Q[b, s, pol[b, s]]
+            if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
+                pend[s] = best
+                n_sw += 1
+        if n_sw == 0 or n >= max_iter:  # policy_iteration's rule: the last check switches nothing
+            break
+        for s in range(S):
+            if pend[s] >= 0:
+                pol[b, s] = pend[s]
+        if n_sw > max_rank:
+            _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+            stats[2] += 1
+        else:
+            for s in range(S):
+                if pend[s] >= 0:
+                    _rank_one(T, r, b, s, pend[s], gamma, V, N, P, rp, work)
+                    nrank[b] += 1
+                    stats[0] += 1
+        _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+        stats[1] += 1
+        if _off(Q, V, pol, b) or nrank[b] > refresh_every:
+            _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+            _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+            stats[2] += 1
+    return n
+
+
+def _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work):
+    """Sherman-Morrison: row s of run b's policy matrix becomes T[b, s, a] (reward r[b, s, a]);
+    ``work`` (3, S) scratch (no allocation per update)."""
+    S = V.shape[1]
+    d, v, w = work[0], work[1], work[2]
+    for i in range(S):
+        d[i] = T[b, s, a, i] - P[b, s, i]
+        v[i] = 0.0
+    for i in range(S):
+        di = d[i]
+        if di != 0.0:
+            for j in range(S):
+                v[j] += di * N[b, i, j]
+    denom = 1.0 - gamma * v[s]
+    rho = r[b, s, a] - rp[b, s]
+    for i in range(S):
+        rho += gamma * d[i] * V[b, i]
+    for i in range(S):
+        w[i] = N[b, i, s] / denom
+    for i in range(S):
+        gw = gamma * w[i]
+        for j in range(S):
+            N[b, i, j] += gw * v[j]
+        V[b, i] += w[i] * rho
+    for j in range(S):
+        P[b, s, j] = T[b, s, a, j]
+    rp[b, s] = r[b, s, a]
+
+
+def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank):
+    """Run b's policy evaluated from scratch: rows, inverse, values."""
+    S = V.shape[1]
+    M = np.empty((S, S))
+    for s in range(S):
+        a = pol[b, s]
+        for t in range(S):
+            P[b, s, t] = T[b, s, a, t]
+            M[s, t] = (1.0 if s == t else 0.0) - gamma * T[b, s, a, t]
+        rp[b, s] = r[b, s, a]
+    Nb = N[b]
+    inv_dd(M, Nb)
+    for i in range(S):
+        acc = 0.0
+        for j in range(S):
+            acc += Nb[i, j] * rp[b, j]
+        V[b, i] = acc
+    nrank[b] = 0
+
+
+def inv_dd(M, X):
+    """``X = M^-1`` by Gauss-Jordan elimination without pivoting; ``M`` is overwritten.
+
+    For the matrices planning inverts, ``I - gamma P`` with ``P`` (sub)stochastic and
+    ``gamma < 1``, which are strictly diagonally dominant by rows: elimination without pivoting
+    is then stable (its growth factor is at most 2) and needs no row exchanges. Several times
+    faster than a LAPACK call for the small matrices of the agents.
+    """
+    S = M.shape[0]
+    for i in range(S):
+        for j in range(S):
+            X[i, j] = 1.0 if i == j else 0.0
+    for k in range(S):
+        p = 1.0 / M[k, k]
+        for j in range(k + 1, S):
+            M[k, j] *= p
+        for j in range(S):
+            X[k, j] *= p
+        for i in range(S):
+            if i == k:
+                continue
+            f = M[i, k]
+            if f != 0.0:
+                for j in range(k + 1, S):
+                    M[i, j] -= f * M[k, j]
+                for j in range(S):
+                    X[i, j] -= f * X[k, j]
+
+
+def _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz):
+    """``Q = r + gamma T V`` of run b over each row's support (``supp``, ``nnz``: the indices of
+    the nonzero entries of each row, kept up to date with the rows), and ``V_Q = V``."""
+    S, A = Q.shape[1], Q.shape[2]
+    for s in range(S):
+        for a in range(A):
+            acc = 0.0
+            for k in range(nnz[b, s, a]):
+                t = supp[b, s, a, k]
+                acc += T[b, s, a, t] * V[b, t]
+            Q[b, s, a] = r[b, s, a] + gamma * acc
+    for t in range(S):
+        V_Q[b, t] = V[b, t]
+
+
+def _off(Q, V, pol, b):
+    """The Bellman equation of run b's policy is off by more than rounding."""
+    S = V.shape[1]
+    vmax = 0.0
+    for s in range(S):
+        if abs(V[b, s]) > vmax:
+            vmax = abs(V[b, s])
+    lim = 1e-12 * (1.0 + vmax)
+    for s in range(S):  # noqa: SIM110 (a plain loop compiles)
+        if abs(Q[b, s, pol[b, s]] - V[b, s]) > lim:
+            return True
+    return False
+
 
 #: the agents' NEGATIVE_FLOOR (zeta_theory.rl.agents), repeated for the compiled code
 _NEG_FLOOR = 1e-3
@@ -208,14 +547,14 @@ def _observe(b, s, a, sn, reward, ag, tr, pr):
 def _plan_all(ag, inc, pr):
     """LockstepAgent.plan: the incremental planner brought up to date in every run."""
     plan_T, plan_r, pend, counters = ag[13], ag[14], ag[15], ag[17]
-    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, nrank, stats, dirty, pend_s = inc
+    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dirty, pend_s, work = inc
     gamma, tol, max_rank, refresh_every, max_iter = pr[0], pr[20], pr[21], pr[22], pr[23]
     R, S, A = plan_r.shape
     rounds = 1
     for b in range(R):
         k = inc_update_run(
-            b, plan_T, plan_r, pend, gamma, tol, pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, nrank, max_rank,
-            refresh_every, max_iter, stats, dirty, pend_s,
+            b, plan_T, plan_r, pend, gamma, tol, pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank,
+            max_rank, refresh_every, max_iter, stats, dirty, pend_s, work,
         )  # fmt: skip
         if k > rounds:
             rounds = k
@@ -292,7 +631,24 @@ def _record(j, ag, inc, minc, mc, pr, out):
     """run_agent's record ``j``: the learned model's greedy policy (its own incremental planner) and
     the agent's acting policy, each evaluated at the start state in the true model where it changed."""
     T_hat, r_hat, pend_model = ag[3], ag[4], ag[16]
-    m_pol, m_V, m_VQ, m_Q, m_N, m_P, m_rp, m_rprev, m_rowsum, m_nrank, m_stats, m_dirty, m_pend = minc
+    (
+        m_pol,
+        m_V,
+        m_VQ,
+        m_Q,
+        m_N,
+        m_P,
+        m_rp,
+        m_rprev,
+        m_rowsum,
+        m_supp,
+        m_nnz,
+        m_nrank,
+        m_stats,
+        m_dirty,
+        m_pend,
+        m_work,
+    ) = minc
     Tt, rt, v_star, start, key_m, val_m, key_a, val_a, valid, M, rhs = mc
     model_err, agent_err, vstar_rec = out
     gamma, tol, max_rank, refresh_every, max_iter, eps = pr[0], pr[20], pr[21], pr[22], pr[23], pr[18]
@@ -301,7 +657,7 @@ def _record(j, ag, inc, minc, mc, pr, out):
     for b in range(R):
         inc_update_run(
             b, T_hat, r_hat, pend_model, gamma, tol, m_pol, m_V, m_VQ, m_Q, m_N, m_P, m_rp, m_rprev, m_rowsum,
-            m_nrank, max_rank, refresh_every, max_iter, m_stats, m_dirty, m_pend,
+            m_supp, m_nnz, m_nrank, max_rank, refresh_every, max_iter, m_stats, m_dirty, m_pend, m_work,
         )  # fmt: skip
         for s in range(S):
             for a in range(A):
@@ -399,22 +755,31 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events):
             ci[0] += 1
 
 
+inc_update: Any
+inc_update_run: Any
 experiment_segment: Any
 pac_segment: Any
 if HAVE_NUMBA:
-    _cv_nu = njit(cache=True)(_cv_nu)
-    _track = njit(cache=True)(_track)
-    _zeta_value = njit(cache=True)(_zeta_value)
-    _plan_pair = njit(cache=True)(_plan_pair)
-    _pair_rules = njit(cache=True)(_pair_rules)
-    _observe = njit(cache=True)(_observe)
-    _plan_all = njit(cache=True)(_plan_all)
-    _step_run = njit(cache=True)(_step_run)
-    _act = njit(cache=True)(_act)
-    _values = njit(cache=True)(_values)
-    _same_policy = njit(cache=True)(_same_policy)
-    _record = njit(cache=True)(_record)
+    # reassociation lets the compiler vectorise the dot products of the planner (rounding-level
+    # differences from the numpy class, absorbed by the tolerance rules); no fast-math NaN/inf
+    # assumptions. What the engine's kernels call is inlined: a call that passes a few dozen
+    # arrays costs their reference counting, more than the arithmetic of these small functions
+    # (the planner is not: inlined, it compiled slower and ran slower, measured).
+    _FM = {"reassoc", "contract"}
+    _inl = {"cache": True, "inline": "always"}
+    inv_dd = njit(cache=True, fastmath=_FM)(inv_dd)
+    _rank_one = njit(fastmath=_FM, **_inl)(_rank_one)
+    _fresh = njit(fastmath=_FM, **_inl)(_fresh)
+    _backup = njit(fastmath=_FM, **_inl)(_backup)
+    _off = njit(**_inl)(_off)
+    inc_update_run = _inc_update_run = njit(cache=True, fastmath=_FM)(_inc_update_run)
+    inc_update = njit(cache=True, fastmath=_FM)(_inc_update)
+    for _name in (
+        "_cv_nu", "_track", "_zeta_value", "_plan_pair", "_pair_rules", "_observe", "_plan_all", "_step_run",
+        "_act", "_values", "_same_policy", "_record",
+    ):  # fmt: skip
+        globals()[_name] = njit(**_inl)(globals()[_name])
     experiment_segment = njit(cache=True)(_experiment_segment)
     pac_segment = njit(cache=True)(_pac_segment)
 else:  # pragma: no cover
-    experiment_segment = pac_segment = None
+    inc_update = inc_update_run = experiment_segment = pac_segment = None
