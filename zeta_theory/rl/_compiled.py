@@ -222,32 +222,15 @@ def _inc_update_run(
     if safe:
         stats[3] += 1
         return 1
-    _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+    n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
     stats[1] += 1
-    if _off(Q, V, pol, b) or nrank[b] > refresh_every:
+    if off or nrank[b] > refresh_every:
         _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
-        _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+        n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
         stats[2] += 1
     n = 0
     while True:
         n += 1
-        n_sw = 0
-        for s in range(S):
-            pend[s] = -1
-            q_max = Q[b, s, 0]
-            for a in range(1, A):
-                if Q[b, s, a] > q_max:
-                    q_max = Q[b, s, a]
-            lim = q_max - tol * (1.0 + abs(q_max))
-            best = 0
-            for a in range(A):
-                if Q[b, s, a] >= lim:
-                    best = a
-                    break
-            q_cur = Q[b, s, pol[b, s]]
-            if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
-                pend[s] = best
-                n_sw += 1
         if n_sw == 0 or n >= max_iter:  # policy_iteration's rule: the last check switches nothing
             break
         for s in range(S):
@@ -262,13 +245,58 @@ def _inc_update_run(
                     _rank_one(T, r, b, s, pend[s], gamma, V, N, P, rp, work)
                     nrank[b] += 1
                     stats[0] += 1
-        _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+        n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
         stats[1] += 1
-        if _off(Q, V, pol, b) or nrank[b] > refresh_every:
+        if off or nrank[b] > refresh_every:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
-            _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz)
+            n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
             stats[2] += 1
     return n
+
+
+def _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend):
+    """One exact improvement check of run b, in one pass over the states: the backup
+    ``Q = r + gamma T V`` over each row's support (``supp``, ``nnz``: the indices of the nonzero
+    entries of each row, kept up to date with the rows; then ``V_Q = V``), and policy iteration's
+    switch rule (an action is switched only when another improves ``Q`` by more than
+    ``tol (1 + |Q|)``, to the first action within ``tol (1 + |max Q|)`` of the maximum).
+    ``pend[s]``: the new action of state s, or -1. Returns the number of switches and whether the
+    policy's Bellman equation is off by more than rounding (``1e-12 (1 + max |V|)``)."""
+    S, A = Q.shape[1], Q.shape[2]
+    vmax = 0.0
+    for s in range(S):
+        if abs(V[b, s]) > vmax:
+            vmax = abs(V[b, s])
+    lim_off = 1e-12 * (1.0 + vmax)
+    off = False
+    n_sw = 0
+    for s in range(S):
+        q_max = -np.inf
+        for a in range(A):
+            acc = 0.0
+            for k in range(nnz[b, s, a]):
+                t = supp[b, s, a, k]
+                acc += T[b, s, a, t] * V[b, t]
+            q = r[b, s, a] + gamma * acc
+            Q[b, s, a] = q
+            if a == 0 or q > q_max:
+                q_max = q
+        lim = q_max - tol * (1.0 + abs(q_max))
+        best = 0
+        for a in range(A):
+            if Q[b, s, a] >= lim:
+                best = a
+                break
+        q_cur = Q[b, s, pol[b, s]]
+        if abs(q_cur - V[b, s]) > lim_off:
+            off = True
+        pend[s] = -1
+        if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
+            pend[s] = best
+            n_sw += 1
+    for t in range(S):
+        V_Q[b, t] = V[b, t]
+    return n_sw, off
 
 
 def _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work):
@@ -347,35 +375,6 @@ def inv_dd(M, X):
                     M[i, j] -= f * M[k, j]
                 for j in range(S):
                     X[i, j] -= f * X[k, j]
-
-
-def _backup(T, r, b, gamma, V, V_Q, Q, supp, nnz):
-    """``Q = r + gamma T V`` of run b over each row's support (``supp``, ``nnz``: the indices of
-    the nonzero entries of each row, kept up to date with the rows), and ``V_Q = V``."""
-    S, A = Q.shape[1], Q.shape[2]
-    for s in range(S):
-        for a in range(A):
-            acc = 0.0
-            for k in range(nnz[b, s, a]):
-                t = supp[b, s, a, k]
-                acc += T[b, s, a, t] * V[b, t]
-            Q[b, s, a] = r[b, s, a] + gamma * acc
-    for t in range(S):
-        V_Q[b, t] = V[b, t]
-
-
-def _off(Q, V, pol, b):
-    """The Bellman equation of run b's policy is off by more than rounding."""
-    S = V.shape[1]
-    vmax = 0.0
-    for s in range(S):
-        if abs(V[b, s]) > vmax:
-            vmax = abs(V[b, s])
-    lim = 1e-12 * (1.0 + vmax)
-    for s in range(S):  # noqa: SIM110 (a plain loop compiles)
-        if abs(Q[b, s, pol[b, s]] - V[b, s]) > lim:
-            return True
-    return False
 
 
 #: the agents' NEGATIVE_FLOOR (zeta_theory.rl.agents), repeated for the compiled code
@@ -770,8 +769,7 @@ if HAVE_NUMBA:
     inv_dd = njit(cache=True, fastmath=_FM)(inv_dd)
     _rank_one = njit(fastmath=_FM, **_inl)(_rank_one)
     _fresh = njit(fastmath=_FM, **_inl)(_fresh)
-    _backup = njit(fastmath=_FM, **_inl)(_backup)
-    _off = njit(**_inl)(_off)
+    _check = njit(fastmath=_FM, **_inl)(_check)
     inc_update_run = _inc_update_run = njit(cache=True, fastmath=_FM)(_inc_update_run)
     inc_update = njit(cache=True, fastmath=_FM)(_inc_update)
     for _name in (
