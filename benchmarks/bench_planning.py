@@ -4,7 +4,7 @@ Run from the repository root::
 
     PYTHONPATH=. python benchmarks/bench_planning.py --parts step        # [1] lockstep step in backups
     PYTHONPATH=. python benchmarks/bench_planning.py --parts figure1     # [2] Figure 1 full, reference vs pi
-    PYTHONPATH=. python benchmarks/bench_planning.py --parts lemma4      # [3] Lemma 4 configurations
+    PYTHONPATH=. python benchmarks/bench_planning.py --parts lemma4      # [3] Lemma 4's standard budget
     OPENBLAS_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_planning.py --parts scaling --png docs/img/scaling.png
 
 Parts:
@@ -17,12 +17,15 @@ Parts:
    x 3000 steps), serially, with ``--planner reference`` and with the default planner; CPU time of
    the whole command (process CPU, start and outputs included) and the ratio; checks that the
    results (curves, verdicts) are the same.
-3. **lemma4**: the agents of Lemma 4's sweep (:func:`zeta_theory.rl.pac.measure_sample_complexity`)
-   on two of the largest configurations of the standard budget, one instance, 4 runs, the standard
-   horizon, reference against default planner.
+3. **lemma4**: every task of Lemma 4's budget (``--budget standard``, default; ``full`` runs only
+   the defaults) on ``--workers`` processes, with the reference planner and the python engine
+   and with the defaults: CPU summed over tasks, wall time, ratio, the same results and verdict.
 4. **scaling**: CPU time per agent-step against S (25, 50, 100, 200) and A (2, 5, 10) on random
-   MDPs (R-MAX, 4 runs), the fitted exponent in S, and where the time goes (planner kernel
-   against the rest), plotted.
+   MDPs (R-MAX, 4 runs, Lemma 4's loop), for reference, pi-python and compiled, the fitted
+   exponents, and the compiled planner's share, plotted.
+
+Configurations (:data:`CONFIGS`): ``reference`` (the planner and loop when issue 16 was filed),
+``pi-python`` (the incremental planner stepped in python), ``compiled`` (the default engine).
 """
 
 from __future__ import annotations
@@ -75,6 +78,10 @@ def _warm_up():
     for name in AGENT_NAMES:
         ag = experiment_agents(cfg, mdp, seeds)[name]
         run_agent(mdp, ag, [s[0] for s in seeds], n_steps=50)
+    from zeta_theory.rl import pac
+
+    pmdp = pac.make_mdp("random", 5, 2, rng=np.random.default_rng(0))
+    pac.measure_sample_complexity(pmdp, pac.make_agent("zeta-R-MAX", 5, 2, [0]), [1], horizon=50)
 
 
 def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS):
@@ -160,40 +167,80 @@ def bench_figure1(planners=("reference", "pi"), extra=()):
     return out
 
 
-def bench_lemma4(configs=((40, 8), (80, 2)), agents=("R-MAX", "zeta-R-MAX"), n_runs=4):
-    from zeta_theory.rl import pac
+def _timed_task(task):
+    """One Lemma 4 task in a worker: (key, CPU seconds of the task, its result)."""
+    from verify.claims.lemma4 import run_task
 
-    print(f"\n[3] Lemma 4's sweep: one instance, {n_runs} lockstep runs, horizon 100 S A (the standard budget's)")
-    print(f"{'(S, A)':>9s} {'agent':12s} {'reference':>10s} {'pi':>8s} {'ratio':>6s}  same counts")
-    tot = {"reference": 0.0, "pi": 0.0}
-    for S, A in configs:
-        for name in agents:
-            res = {}
-            for pl in ("reference", "pi"):
-                mdp_seed, env_seeds, agent_seeds = pac.instance_seeds(0, S, A, 0, n_runs)
-                mdp = pac.make_mdp("random", S, A, rng=np.random.default_rng(mdp_seed))
+    key, (kind, kw), extra = task
+    t0 = time.process_time()
+    out = run_task(kind, {**kw, **extra})
+    return key, time.process_time() - t0, out
 
-                def go(pl=pl, mdp=mdp, env_seeds=env_seeds, agent_seeds=agent_seeds, name=name, S=S, A=A):
-                    ag = pac.make_agent(name, S, A, agent_seeds, planner=pl)
-                    return pac.measure_sample_complexity(mdp, ag, env_seeds, horizon=pac.horizon_for(S, A))
 
-                t0 = time.process_time()
-                run = go()
-                res[pl] = (time.process_time() - t0, run.sample_complexity)
-                tot[pl] += res[pl][0]
-            same = np.array_equal(res["pi"][1], res["reference"][1])
-            print(
-                f"{(S, A)!s:>9s} {name:12s} {res['reference'][0]:9.1f}s {res['pi'][0]:7.1f}s "
-                f"{res['reference'][0] / res['pi'][0]:5.1f}x  {same}"
-            )
-    print(f"total: reference {tot['reference']:.1f} s, pi {tot['pi']:.1f} s, ratio {tot['reference'] / tot['pi']:.1f}x")
-    return tot
+def bench_lemma4(budget="standard", workers=2, seed=0):
+    """Every task of Lemma 4's ``budget`` (the sweep and the phase diagram), as
+    ``zeta-verify lemmas --claim lemma4 --budget BUDGET`` runs them, once with the planner and loop
+    of when the issue was filed (reference planner, python engine) and once with the defaults
+    (compiled engine), on ``workers`` processes; the CPU time summed over tasks, the ratio, the
+    wall time, and whether the results and the verdict are the same."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from verify.claims.lemma4 import PACCase, _analyse_tasks, get_pac_budget, sweep_tasks
+
+    case, b = PACCase(), get_pac_budget(budget)
+    tasks = sweep_tasks(case, b, seed)
+    configs = {"reference": {"planner": "reference", "engine": "python"}, "compiled": {}}
+    if budget == "full":
+        configs = {"compiled": {}}  # the full budget's reference would take many hours
+    _warm_up()  # compile (or load) the kernels once, before the workers start
+    out = {}
+    print(f"\n[3] Lemma 4, budget {budget!r}: {len(tasks)} tasks on {workers} workers, seed {seed}")
+    for name, extra in configs.items():
+        t0 = time.perf_counter()
+        with ProcessPoolExecutor(workers) as ex:
+            done = list(ex.map(_timed_task, [(k, t, extra) for k, t in tasks], chunksize=1))
+        wall = time.perf_counter() - t0
+        cpu = sum(c for _, c, _ in done)
+        res = {k: r for k, _, r in done}
+        verdict = _analyse_tasks(case, b, seed, tasks, res)
+        out[name] = (cpu, wall, res, verdict)
+        by_size: dict = {}
+        for (k, _t), (_k, c, _r) in zip(tasks, done):
+            if k[0] == "sweep":
+                by_size[(k[1], k[2])] = by_size.get((k[1], k[2]), 0.0) + c
+        big = sorted(by_size.items(), key=lambda x: -x[1])[:3]
+        print(
+            f"{name:10s}: {cpu:8.1f} s CPU summed over tasks, {wall:7.1f} s wall; verdict {verdict.verdict!r}; "
+            f"costliest sizes: " + ", ".join(f"{sa} {c:.0f} s" for sa, c in big)
+        )
+    if "reference" in out:
+        ref, new = out["reference"], out["compiled"]
+        print(f"ratio reference / compiled: {ref[0] / new[0]:.1f}x CPU, {ref[1] / new[1]:.1f}x wall")
+        print(f"every task's result identical (timing aside): {_same_tasks(ref[2], new[2])}")
+        print(f"verdicts: {ref[3].verdict!r} / {new[3].verdict!r}")
+    return out
+
+
+def _same_tasks(a, b):
+    """The two runs' task results are equal but for their timing fields (and the agents' planner)."""
+
+    def strip(r):
+        r = {k: v for k, v in r.items() if k not in ("seconds",)}
+        if isinstance(r.get("params"), dict):
+            r["params"] = {k: v for k, v in r["params"].items() if k != "planner"}
+        return json.dumps(r, sort_keys=True, default=str)
+
+    return a.keys() == b.keys() and all(strip(a[k]) == strip(b[k]) for k in a)
 
 
 def bench_scaling(sizes_S=(25, 50, 100, 200), sizes_A=(2, 5, 10), n_runs=4, n_steps=2000, png=None):
+    """CPU per agent-step of R-MAX (m = 2) on random communicating MDPs: Lemma 4's measurement loop
+    (:func:`zeta_theory.rl.pac.measure_sample_complexity`) for ``n_steps`` steps, each planner and
+    engine of :data:`PLANNERS`, and for the compiled engine the share of its planner (the same run
+    with planning once at the end: ``replan_every = n_steps``)."""
     from zeta_theory.rl import pac
-    from zeta_theory.rl.agents import LockstepAgent, RMax, RunStreams
-    from zeta_theory.rl.planning import IncrementalPI
+    from zeta_theory.rl.agents import LockstepAgent, RMax
+    from zeta_theory.rl.planning import bellman_q as _bq
 
     _warm_up()
     rows = []
@@ -201,83 +248,77 @@ def bench_scaling(sizes_S=(25, 50, 100, 200), sizes_A=(2, 5, 10), n_runs=4, n_st
         for S in sizes_S:
             mdp = pac.pac_mdp(S, A, rng=np.random.default_rng(S * 100 + A))
             seeds = [np.random.SeedSequence(7, spawn_key=(S, A, i)).spawn(2) for i in range(n_runs)]
-            for pl in ("reference", "pi"):
-                ag = LockstepAgent(S, A, RMax(m=2), gamma=0.9, seeds=[s[1] for s in seeds], planner=pl)
-                env = RunStreams([s[0] for s in seeds])
-                states = np.zeros(n_runs, dtype=np.intp)
-                kernel = [0.0]
-                if pl == "pi":
-                    orig = IncrementalPI.update
-
-                    def timed(self, *a, orig=orig, **k):
-                        t0 = time.process_time()
-                        orig(self, *a, **k)
-                        kernel[0] += time.process_time() - t0
-
-                    IncrementalPI.update = timed
+            row = {"S": S, "A": A}
+            for pl, replan in [(p, 1) for p in PLANNERS] + [("compiled-noplan", n_steps)]:
+                planner, eng = CONFIGS["compiled" if pl == "compiled-noplan" else pl]
+                ag = LockstepAgent(
+                    S, A, RMax(m=2), gamma=0.9, seeds=[s[1] for s in seeds], planner=planner, replan_every=replan
+                )
                 t0 = time.process_time()
-                for _ in range(n_steps):
-                    a = ag.act(states)
-                    s_next = mdp.sample_next(states, a, env.next())
-                    ag.observe(states, a, s_next, mdp.R[s_next])
-                    states = s_next
-                t = (time.process_time() - t0) / (n_steps * n_runs)
-                if pl == "pi":
-                    IncrementalPI.update = orig
-                T, r = ag.planning_model()
-                tb = backup_seconds(np.array(T), r, ag.V, ag.gamma, n=50, repeat=3) / n_runs
-                rows.append((S, A, pl, t, kernel[0] / (n_steps * n_runs), tb))
+                pac.measure_sample_complexity(
+                    mdp, ag, [s[0] for s in seeds], horizon=n_steps, gamma=0.9, track_known=False, engine=eng
+                )
+                row[pl] = (time.process_time() - t0) / (n_steps * n_runs)
+            T, r = ag.planning_model()
+            T = np.array(T)
+            row["backup_per_run"] = _cpu(lambda T=T, r=r, ag=ag: _bq(T, r, ag.V, ag.gamma), 20) / n_runs
+            rows.append(row)
     print(f"\n[4] CPU per agent-step, R-MAX (m = 2), {n_runs} lockstep runs, {n_steps} steps, random MDPs")
-    print(f"{'S':>4s} {'A':>3s} {'reference':>11s} {'pi':>9s} {'pi kernel':>10s} {'backup/run':>11s}")
-    by = {}
-    for S, A, pl, t, k, tb in rows:
-        by.setdefault((S, A), {})[pl] = (t, k, tb)
-    for (S, A), d in sorted(by.items(), key=lambda x: (x[0][1], x[0][0])):
+    print(f"{'S':>4s} {'A':>3s} " + " ".join(f"{p:>11s}" for p in PLANNERS) + f" {'planner':>8s} {'backup/run':>11s}")
+    for row in sorted(rows, key=lambda x: (x["A"], x["S"])):
+        share = 1.0 - row["compiled-noplan"] / row["compiled"]
         print(
-            f"{S:4d} {A:3d} {d['reference'][0] * 1e6:9.0f}us {d['pi'][0] * 1e6:7.0f}us "
-            f"{d['pi'][1] * 1e6:8.0f}us {d['pi'][2] * 1e6:9.1f}us"
+            f"{row['S']:4d} {row['A']:3d} "
+            + " ".join(f"{row[p] * 1e6:9.1f}us" for p in PLANNERS)
+            + f" {100 * share:7.0f}% {row['backup_per_run'] * 1e6:9.1f}us"
         )
     fits = {}
-    for pl in ("reference", "pi"):
+    for pl in PLANNERS:
         for A in sizes_A:
-            x = np.log(list(sizes_S))
-            y = np.log([by[(S, A)][pl][0] for S in sizes_S])
+            sub = [x for x in rows if x["A"] == A]
+            x = np.log([r["S"] for r in sub])
+            y = np.log([r[pl] for r in sub])
             (slope, _), cov = np.polyfit(x, y, 1, cov=True)
             fits[(pl, A)] = slope
             se = float(np.sqrt(cov[0, 0]))
             print(f"fitted exponent of S ({pl}, A = {A}): {slope:.2f} +- {se:.2f} (standard error of the LS slope)")
+    for pl in PLANNERS:
+        for S in sizes_S:
+            sub = [x for x in rows if x["S"] == S]
+            slope = np.polyfit(np.log([r["A"] for r in sub]), np.log([r[pl] for r in sub]), 1)[0]
+            print(f"fitted exponent of A ({pl}, S = {S}): {slope:.2f}")
     if png:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(6.4, 5.2), dpi=150)
+        fig, ax = plt.subplots(figsize=(6.4, 5.4), dpi=150)
+        styles = {"reference": "--", "pi-python": "-.", "compiled": "-"}
         for A, c in zip(sizes_A, ("C0", "C1", "C2")):
-            for pl, ls in (("reference", "--"), ("pi", "-")):
-                ys = [by[(S, A)][pl][0] * 1e6 for S in sizes_S]
-                ax.plot(sizes_S, ys, ls, color=c, marker="o", label=f"{pl}, A = {A} (slope {fits[(pl, A)]:.2f})")
-            ax.plot(
-                sizes_S,
-                [by[(S, A)]["pi"][1] * 1e6 for S in sizes_S],
-                ":",
-                color=c,
-                marker="x",
-                label=f"pi kernel only, A = {A}",
-            )
+            sub = sorted((x for x in rows if x["A"] == A), key=lambda x: x["S"])
+            for pl in PLANNERS:
+                ax.plot(
+                    [x["S"] for x in sub],
+                    [x[pl] * 1e6 for x in sub],
+                    styles[pl],
+                    color=c,
+                    marker="o",
+                    label=f"{pl}, A = {A} (slope {fits[(pl, A)]:.2f})",
+                )
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xticks(list(sizes_S), [str(S) for S in sizes_S])
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("number of states S")
         ax.set_ylabel("CPU time per agent-step (us)")
-        ax.set_title(f"R-MAX on random MDPs, {n_runs} lockstep runs, {n_steps} steps")
+        ax.set_title(f"R-MAX on random MDPs, Lemma 4's loop, {n_runs} lockstep runs, {n_steps} steps")
         ax.legend(fontsize=6, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.14))
         fig.tight_layout()
         os.makedirs(os.path.dirname(png) or ".", exist_ok=True)
         fig.savefig(png)
         with open(os.path.splitext(png)[0] + ".json", "w") as fh:
-            json.dump([dict(zip(("S", "A", "planner", "step_s", "kernel_s", "backup_per_run_s"), r)) for r in rows], fh)
+            json.dump(rows, fh, indent=1)
         print(f"plot: {png} (data: {os.path.splitext(png)[0]}.json)")
     return rows, fits
 
@@ -287,6 +328,8 @@ def main():
     ap.add_argument("--parts", default="step,figure1,lemma4,scaling")
     ap.add_argument("--png", default=None, help="where to save the scaling plot")
     ap.add_argument("--quick", action="store_true", help="small sizes (smoke run)")
+    ap.add_argument("--budget", default="standard", choices=["quick", "standard", "full"], help="Lemma 4's budget")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes for Lemma 4's tasks")
     a = ap.parse_args()
     parts = set(a.parts.split(","))
     if "step" in parts:
@@ -294,10 +337,10 @@ def main():
     if "figure1" in parts:
         bench_figure1(extra=("--steps", "300") if a.quick else ())
     if "lemma4" in parts:
-        bench_lemma4(configs=((10, 2),) if a.quick else ((40, 8), (80, 2)))
+        bench_lemma4(budget="quick" if a.quick else a.budget, workers=a.workers)
     if "scaling" in parts:
         if a.quick:
-            bench_scaling(sizes_S=(10, 20), sizes_A=(2,), n_steps=100, png=a.png)
+            bench_scaling(sizes_S=(10, 20, 40), sizes_A=(2, 3), n_steps=100, png=a.png)
         else:
             bench_scaling(png=a.png)
 

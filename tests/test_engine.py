@@ -160,9 +160,7 @@ def test_lemma4_measurement_compiled_is_the_python_one(name, S, A):
         assert np.array_equal(getattr(x, key), getattr(y, key)), key
     assert x.n_evaluations == y.n_evaluations
     assert len(x.known_events) == len(y.known_events) > 0
-    for e, f in zip(x.known_events, y.known_events):
-        assert {k: e[k] for k in e if k != "l1_error"} == {k: f[k] for k in f if k != "l1_error"}
-        assert e["l1_error"] == pytest.approx(f["l1_error"], abs=1e-12)
+    assert x.known_events == y.known_events
     _same_agents(ax, ay)
 
 

@@ -274,6 +274,14 @@ def _values(T, r, policy, gamma, eye):
     return _policy_values(T[si, policy], r[si, policy], gamma, eye)
 
 
+def _l1(x: np.ndarray) -> float:
+    """``sum |x|`` added in index order (as the compiled engine adds it: the same bits)."""
+    acc = 0.0
+    for v in np.abs(x).tolist():
+        acc += v
+    return acc
+
+
 def measure_sample_complexity(
     mdp: FiniteMDP,
     agent: LockstepAgent,
@@ -382,7 +390,7 @@ def measure_sample_complexity(
                         "s": s_i,
                         "a": a_i,
                         "n": int(agent.n[i, s_i, a_i]),
-                        "l1_error": float(np.abs(agent.T_hat[i, s_i, a_i] - T[s_i, a_i]).sum()),
+                        "l1_error": _l1(agent.T_hat[i, s_i, a_i] - T[s_i, a_i]),
                     }
                 )
             ever_known |= ~unk_new
