@@ -294,16 +294,16 @@ def bench_scaling(sizes_S=(25, 50, 100, 200), sizes_A=(2, 5, 10), n_runs=4, n_st
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(6.4, 5.4), dpi=150)
-        styles = {"reference": "--", "pi-python": "-.", "compiled": "-"}
-        for A, c in zip(sizes_A, ("C0", "C1", "C2")):
+        colours = {"reference": "C3", "pi-python": "C1", "compiled": "C0"}  # colour: engine
+        for A, ls, mk in zip(sizes_A, ("-", "--", ":"), ("o", "s", "^")):  # line style: A
             sub = sorted((x for x in rows if x["A"] == A), key=lambda x: x["S"])
             for pl in PLANNERS:
                 ax.plot(
                     [x["S"] for x in sub],
                     [x[pl] * 1e6 for x in sub],
-                    styles[pl],
-                    color=c,
-                    marker="o",
+                    ls,
+                    color=colours[pl],
+                    marker=mk,
                     label=f"{pl}, A = {A} (slope {fits[(pl, A)]:.2f})",
                 )
         ax.set_xscale("log")

@@ -83,6 +83,13 @@ def to_jsonable(obj: Any) -> Any:
     Non-finite floats become the strings ``"inf"``, ``"-inf"`` and ``"nan"`` so that the file is
     strict JSON (``json.loads`` of standard parsers) and an infinite value is never silently lost.
     """
+    t = type(obj)
+    if t is float:
+        return obj if math.isfinite(obj) else ("nan" if math.isnan(obj) else ("inf" if obj > 0 else "-inf"))
+    if t is int or t is str or t is bool or obj is None:
+        return obj
+    if t is list and all(type(v) is float and math.isfinite(v) for v in obj):
+        return obj  # a list of finite floats is JSON already (the common case: curves)
     if isinstance(obj, Mapping):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -120,9 +127,11 @@ def from_jsonable(obj: Any) -> Any:
     return obj
 
 
-def atomic_write_json(path: str | os.PathLike, obj: Any) -> Path:
-    """Write ``obj`` as strict, indented JSON atomically (see :func:`to_jsonable`)."""
-    return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2, allow_nan=False) + "\n")
+def atomic_write_json(path: str | os.PathLike, obj: Any, *, indent: int | None = 2) -> Path:
+    """Write ``obj`` as strict JSON atomically (see :func:`to_jsonable`), indented by ``indent``
+    (None: compact, one line, written by the json module's C encoder: several times faster for
+    large arrays)."""
+    return atomic_write_text(path, json.dumps(to_jsonable(obj), indent=indent, allow_nan=False) + "\n")
 
 
 def write_csv(
@@ -296,7 +305,8 @@ class TaskStore:
             "result": to_jsonable(result),
         }
         doc["checksum"] = payload_checksum(doc)
-        return atomic_write_json(self.path(key), doc)
+        # compact: task files are read back by the store (results.json and report.md are for people)
+        return atomic_write_json(self.path(key), doc, indent=None)
 
 
 def _short(x: Any, limit: int = 80) -> str:
