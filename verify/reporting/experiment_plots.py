@@ -138,8 +138,13 @@ def plot_final_errors(
     ]
     labels += ["one run", f"a run below {floor:.2g} (axis floor)", "mean over runs"]
     axes[0][-1].legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    fig.tight_layout()
-    return _save(fig, Path(path), dpi)
+    # margins in inches (the y label; the rotated agent names; the legend on the right), as
+    # plot_panels: no tight bounding box, so the figure is drawn once
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(
+        left=0.75 / width, right=1 - 2.0 / width, bottom=0.85 / height, top=1 - 0.35 / height, wspace=0.15
+    )
+    return _save(fig, Path(path), dpi, tight=False)
 
 
 def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
