@@ -217,3 +217,68 @@ def test_engine_names_are_checked():
         engine.use_compiled("fast", ag)
     with pytest.raises(ValueError, match="engine"):
         run_agent(random_mdp(3, 2, rng=0), ag, [1], n_steps=5, engine="fast")
+
+
+def test_the_metric_uses_run_agents_own_gamma():
+    """run_agent's gamma (the metric's discount) may differ from the agent's planning gamma."""
+    mdp = random_mdp(5, 2, concentration=0.7, rng=3)
+    out = {}
+    for eng in ("python", "compiled"):
+        ag = LockstepAgent(5, 2, RMax(m=3), gamma=0.9, seeds=[1, 2, 3])
+        out[eng] = run_agent(mdp, ag, [4, 5, 6], n_steps=60, gamma=0.95, engine=eng)
+    _same_curves(out["python"], out["compiled"])
+
+
+def test_what_the_engine_cannot_reproduce_runs_in_python(monkeypatch):
+    """A policy set by hand since the last plan, a strategy's k changed after set-up, a method
+    patched on the class: each is named by unsupported(), and "auto" gives the python run."""
+    mdp = random_mdp(5, 2, concentration=0.7, rng=3)
+
+    def make():
+        return LockstepAgent(5, 2, BEB(beta=1.0), gamma=0.9, seeds=[1, 2])
+
+    ag = make()
+    ag.policy = np.ones_like(ag.policy)
+    assert "policy was set" in engine.unsupported(ag)
+    ref = make()
+    ref.policy = np.ones_like(ref.policy)
+    _same_curves(
+        run_agent(mdp, ag, [3, 4], n_steps=40, gamma=0.9),
+        run_agent(mdp, ref, [3, 4], n_steps=40, gamma=0.9, engine="python"),
+    )
+    z = LockstepAgent(5, 2, ZetaRMax(m=0.5, k=3), gamma=0.9, seeds=[1])
+    z.strategy.k = 8
+    assert "k, alpha or margin" in engine.unsupported(z)
+    original = RMax.unknown
+    monkeypatch.setattr(RMax, "unknown", lambda self, agent: original(self, agent))
+    assert "RMax.unknown" in engine.unsupported(LockstepAgent(5, 2, RMax(m=2), seeds=[0]))
+
+
+def test_an_interrupted_run_hands_the_agent_back(monkeypatch):
+    """An interrupt lands between segments: the agent is as the python engine leaves it after the
+    steps of the finished segments, and can go on."""
+    mdp = make_gridworld()
+    cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=10)
+    seeds = run_seeds(0, 1, 2)
+    monkeypatch.setattr(engine, "SEGMENT_STEPS", 100)
+    import zeta_theory.rl.experiments as zx
+
+    monkeypatch.setattr(zx, "SEGMENT_STEPS", 100)
+    calls = []
+    seg = engine.CompiledRun.experiment_segment
+
+    def interrupted(self, *a, **k):
+        if calls:
+            raise KeyboardInterrupt
+        calls.append(1)
+        seg(self, *a, **k)
+
+    monkeypatch.setattr(engine.CompiledRun, "experiment_segment", interrupted)
+    ag = experiment_agents(cfg, mdp, seeds)["zeta-EB"]
+    with pytest.raises(KeyboardInterrupt):
+        run_agent(mdp, ag, [s[0] for s in seeds], n_steps=300, engine="compiled")
+    ref = experiment_agents(cfg, mdp, seeds)["zeta-EB"]
+    run_agent(mdp, ref, [s[0] for s in seeds], n_steps=100, engine="python")
+    for key in ("counts", "n", "policy", "n_plans"):
+        assert np.array_equal(getattr(ag, key), getattr(ref, key)), key
+    assert ag._T_plan is None and ag._touched == []  # the planning model is rebuilt at the next plan

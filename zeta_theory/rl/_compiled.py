@@ -648,7 +648,7 @@ def _record(j, ag, inc, minc, mc, pr, out):
         m_pend,
         m_work,
     ) = minc
-    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, valid, M, rhs = mc
+    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, valid, M, rhs, g_metric = mc
     model_err, agent_err, vstar_rec = out
     gamma, tol, max_rank, refresh_every, max_iter, eps = pr[0], pr[20], pr[21], pr[22], pr[23], pr[18]
     pol = inc[0]
@@ -662,11 +662,11 @@ def _record(j, ag, inc, minc, mc, pr, out):
             for a in range(A):
                 pend_model[b, s, a] = False
         if not (valid[0] and _same_policy(m_pol, key_m, b)):
-            val_m[b] = _values(Tt, rt, b, m_pol, 0.0, gamma, M, rhs)[start]
+            val_m[b] = _values(Tt, rt, b, m_pol, 0.0, g_metric, M, rhs)[start]
             for s in range(S):
                 key_m[b, s] = m_pol[b, s]
         if not (valid[0] and _same_policy(pol, key_a, b)):
-            val_a[b] = _values(Tt, rt, b, pol, eps, gamma, M, rhs)[start]
+            val_a[b] = _values(Tt, rt, b, pol, eps, g_metric, M, rhs)[start]
             for s in range(S):
                 key_a[b, s] = pol[b, s]
         model_err[b, j] = v_star[b] - val_m[b]

@@ -22,6 +22,8 @@ tracker, plan, policy, streams), so it can go on stepping in python.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
@@ -47,6 +49,16 @@ _NEGATIVE = {"clip": 0, "floor": 1, "abs": 2}
 #: methods whose replacement on an instance (a wrapper that logs, a test's spy) leaves it to python
 _AGENT_HOOKS = {"act", "observe", "plan", "planning_model", "greedy_model_policy", "acting_policy", "model_rewards"}
 _STRATEGY_HOOKS = {"observe", "unknown", "bonus", "model_prior", "untried_bonus", "zeta_values"}
+#: the methods the compiled engine reproduces, as defined when this module was imported: a class
+#: whose method was replaced since (a patch in a test, a wrapper) runs in python
+_ORIGINAL: dict[type, dict[str, Any]] = {
+    cls: {
+        name: getattr(cls, name)
+        for name in (_AGENT_HOOKS if cls is LockstepAgent else _STRATEGY_HOOKS)
+        if hasattr(cls, name)
+    }
+    for cls in (LockstepAgent, *_KNOWN)
+}
 
 
 def unsupported(agent: LockstepAgent) -> str | None:
@@ -60,6 +72,12 @@ def unsupported(agent: LockstepAgent) -> str | None:
     replaced = sorted(set(vars(agent)) & _AGENT_HOOKS) + sorted(set(vars(agent.strategy)) & _STRATEGY_HOOKS)
     if replaced:
         return f"methods {replaced} are replaced on the instance"
+    patched = [
+        f"{cls.__name__}.{name}" for cls in (LockstepAgent, type(agent.strategy)) for name, fn in _ORIGINAL[cls].items()
+        if getattr(cls, name) is not fn
+    ]  # fmt: skip
+    if patched:
+        return f"methods {patched} are replaced on the class"
     if agent.planner != "pi":
         return f"planner={agent.planner!r} (the compiled engine plans with 'pi')"
     if agent.reward_kind != "arrival":
@@ -68,6 +86,13 @@ def unsupported(agent: LockstepAgent) -> str | None:
         return "the agent knows terminal states"
     if agent._steps_since_plan or agent._inc is None:
         return "the agent has observed transitions since its last plan"
+    if not np.array_equal(agent.policy, agent._inc.policy):
+        return "the agent's policy was set since its last plan"
+    st = agent.strategy
+    if isinstance(st, _ZetaBase):
+        p = st._prog
+        if (st.k, st.alpha, margin_factor(st.margin)) != (p.k, p.alpha, p._factor):
+            return "the strategy's k, alpha or margin differ from its tracker's (changed after set-up)"
     return None
 
 
@@ -265,4 +290,7 @@ class CompiledRun:
         if bool(self.ag[15].any()):  # observed since the last plan (replan_every > 1): replan from scratch
             ag._inc = None
             ag._steps_since_plan = int(counters[0])
-        ag._Q, ag._plan_T, ag._plan_r = None, self.ag[13], self.ag[14]
+        if ag._inc is not None:  # the planning model of the last plan (last_residual)
+            ag._Q, ag._plan_T, ag._plan_r = None, self.ag[13], self.ag[14]
+        else:
+            ag._Q = ag._plan_T = ag._plan_r = None

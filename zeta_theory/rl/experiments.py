@@ -231,21 +231,24 @@ def run_agent(
                 valid,
                 M,
                 rhs,
+                float(gamma),  # the metric's discount (run_agent's gamma, which may differ from the agent's)
             ), as_c64(cdf)
 
         mc, cdf_c = true_model()
         t = 0
-        while t < n_steps:
-            if change_at is not None and T_after is not None and t == change_at:
-                T_true, cdf, r_true, v_star = set_true(T_after)
-                valid[0] = False
-                mc, cdf_c = true_model()
-            t1 = min(n_steps, t + SEGMENT_STEPS)
-            if change_at is not None and T_after is not None and t < change_at < t1:
-                t1 = change_at
-            run.experiment_segment(t, t1, t1 == n_steps, mc, env.take(t1 - t), cdf_c, R_arr, loop, out)
-            t = t1
-        run.close()
+        try:  # an interrupt lands between segments: the agent is handed back as of the last one
+            while t < n_steps:
+                if change_at is not None and T_after is not None and t == change_at:
+                    T_true, cdf, r_true, v_star = set_true(T_after)
+                    valid[0] = False
+                    mc, cdf_c = true_model()
+                t1 = min(n_steps, t + SEGMENT_STEPS)
+                if change_at is not None and T_after is not None and t < change_at < t1:
+                    t1 = change_at
+                run.experiment_segment(t, t1, t1 == n_steps, mc, env.take(t1 - t), cdf_c, R_arr, loop, out)
+                t = t1
+        finally:
+            run.close()
         return {"steps": np.asarray(steps), "model_error": model_err, "agent_error": agent_err, "v_star": vstar_rec}
     for t in range(n_steps):
         if change_at is not None and T_after is not None and t == change_at:

@@ -354,15 +354,17 @@ def measure_sample_complexity(
         cdf = as_c64(mdp.cdf)[None]
         R_arr = as_c64(mdp.R)
         t = 0
-        while t < horizon:
-            t1 = min(horizon, t + SEGMENT_STEPS)
-            n_ev[0] = 0
-            ev = (np.zeros((R * (t1 - t), 5), dtype=np.int64), np.zeros(R * (t1 - t)), n_ev)
-            run.pac_segment(t, t1, env.take(t1 - t), cdf, R_arr, pm, ev)
-            for (i, step, s_i, a_i, n_i), l1 in zip(ev[0][: n_ev[0]].tolist(), ev[1][: n_ev[0]].tolist()):
-                events.append({"run": i, "step": step, "s": s_i, "a": a_i, "n": n_i, "l1_error": l1})
-            t = t1
-        run.close()
+        try:  # an interrupt lands between segments: the agent is handed back as of the last one
+            while t < horizon:
+                t1 = min(horizon, t + SEGMENT_STEPS)
+                n_ev[0] = 0
+                ev = (np.zeros((R * (t1 - t), 5), dtype=np.int64), np.zeros(R * (t1 - t)), n_ev)
+                run.pac_segment(t, t1, env.take(t1 - t), cdf, R_arr, pm, ev)
+                for (i, step, s_i, a_i, n_i), l1 in zip(ev[0][: n_ev[0]].tolist(), ev[1][: n_ev[0]].tolist()):
+                    events.append({"run": i, "step": step, "s": s_i, "a": a_i, "n": n_i, "l1_error": l1})
+                t = t1
+        finally:
+            run.close()
         n_eval = int(n_ev_arr[0])
     for t in range(0 if compiled else horizon):
         pol = agent.policy
