@@ -213,6 +213,12 @@ def _task(cfg_dict: dict, mdp, agent: str, seed: int, params: dict | None = None
 _ARRAYS = {"steps": np.int64, "model_error": np.float64, "agent_error": np.float64, "v_star": np.float64}
 
 
+def _config_dict(cfg: ExperimentConfig) -> dict:
+    """An experiment's settings as saved, without its engine (the engines step the same runs:
+    results of either are the same)."""
+    return {k: v for k, v in asdict(cfg).items() if k != "engine"}
+
+
 def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int, params: dict | None = None) -> dict:
     """What a task's result depends on (a resumed result must match all of it; the store adds
     the package version)."""
@@ -221,8 +227,7 @@ def _task_settings(cfg: ExperimentConfig, mdp, agent: str, seed: int, params: di
         h.update(np.ascontiguousarray(x, dtype=np.float64).tobytes())
     return to_jsonable(
         {
-            # the engine steps the same runs faster or slower: results of any engine are the same
-            "config": {k: v for k, v in asdict(cfg).items() if k != "engine"},
+            "config": _config_dict(cfg),
             "agent": agent,
             "seed": seed,
             "instance_sha256": h.hexdigest(),
@@ -634,8 +639,7 @@ def _run(args: argparse.Namespace) -> int:
                 )
             agents[name] = entry
         exps_out[e] = {
-            # the engine steps the same runs faster or slower: results of any engine are the same
-            "config": {k: v for k, v in asdict(cfg).items() if k != "engine"},
+            "config": _config_dict(cfg),
             "changed_states": changed,
             "agents": agents,
             "claims": {m: [c for c in claims_all[m] if c["experiment"] == e] for m in METRICS},

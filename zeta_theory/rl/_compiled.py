@@ -33,8 +33,7 @@ Tuples (all arrays have a leading run axis ``R`` unless said):
   counters int64 [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
 * ``tr`` (zeta agents; shape-1 placeholders otherwise): the tracker's counts, tail counts, n
   (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and two scratch vectors (S,).
-* ``inc``: the incremental planner's policy, V, V_Q, Q, N, P, rp, r_prev, rowsum, row supports
-  and their sizes, rank-one counts, stats, and scratch (S, A) bool / (S,) int64 / (3, S).
+* ``inc``: the incremental planner's state, :meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`.
 * ``pr``: the scalars (see :func:`zeta_theory.rl.engine.params`).
 """
 
@@ -55,98 +54,22 @@ __all__ = ["HAVE_NUMBA", "experiment_segment", "inc_update", "inc_update_run", "
 HAVE_NUMBA = njit is not None
 
 
-def _inc_update(
-    T,
-    r,
-    changed,
-    gamma,
-    tol,
-    pol,
-    V,
-    V_Q,
-    Q,
-    N,
-    P,
-    rp,
-    r_prev,
-    rowsum,
-    supp,
-    nnz,
-    nrank,
-    max_rank,
-    refresh_every,
-    max_iter,
-    stats,
-):
+def _inc_update(T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc):
     """One update of every run (see IncrementalPI.update); returns the improvement checks."""
-    B, S, A, _ = T.shape
     rounds_max = 1
-    dirty = np.zeros((S, A), dtype=np.bool_)
-    pend = np.full(S, -1, dtype=np.int64)
-    work = np.empty((3, S))
-    for b in range(B):
-        n = _inc_update_run(
-            b,
-            T,
-            r,
-            changed,
-            gamma,
-            tol,
-            pol,
-            V,
-            V_Q,
-            Q,
-            N,
-            P,
-            rp,
-            r_prev,
-            rowsum,
-            supp,
-            nnz,
-            nrank,
-            max_rank,
-            refresh_every,
-            max_iter,
-            stats,
-            dirty,
-            pend,
-            work,
-        )
+    for b in range(T.shape[0]):
+        n = _inc_update_run(b, T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc)
         if n > rounds_max:
             rounds_max = n
     return rounds_max
 
 
-def _inc_update_run(
-    b,
-    T,
-    r,
-    changed,
-    gamma,
-    tol,
-    pol,
-    V,
-    V_Q,
-    Q,
-    N,
-    P,
-    rp,
-    r_prev,
-    rowsum,
-    supp,
-    nnz,
-    nrank,
-    max_rank,
-    refresh_every,
-    max_iter,
-    stats,
-    dirty,
-    pend,
-    work,
-):
-    """One update of run ``b`` (``changed[b]`` (S, A): its pairs whose row of ``T`` may have changed;
-    ``dirty`` (S, A) bool and ``pend`` (S,) int scratch); returns its improvement checks (1 when
-    the bound proves the policy unchanged or nothing changed)."""
+def _inc_update_run(b, T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc):
+    """One update of run ``b`` (``changed[b]`` (S, A): its pairs whose row of ``T`` may have
+    changed; ``inc``: the planner's state, :meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`);
+    returns its improvement checks (1 when the bound proves the policy unchanged or nothing
+    changed)."""
+    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dirty, pend, work = inc
     _B, S, A, _ = T.shape
     touched = False
     n_on = 0
@@ -546,15 +469,11 @@ def _observe(b, s, a, sn, reward, ag, tr, pr):
 def _plan_all(ag, inc, pr):
     """LockstepAgent.plan: the incremental planner brought up to date in every run."""
     plan_T, plan_r, pend, counters = ag[13], ag[14], ag[15], ag[17]
-    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dirty, pend_s, work = inc
     gamma, tol, max_rank, refresh_every, max_iter = pr[0], pr[20], pr[21], pr[22], pr[23]
     R, S, A = plan_r.shape
     rounds = 1
     for b in range(R):
-        k = inc_update_run(
-            b, plan_T, plan_r, pend, gamma, tol, pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank,
-            max_rank, refresh_every, max_iter, stats, dirty, pend_s, work,
-        )  # fmt: skip
+        k = inc_update_run(b, plan_T, plan_r, pend, gamma, tol, max_rank, refresh_every, max_iter, inc)
         if k > rounds:
             rounds = k
         for s in range(S):
@@ -630,34 +549,14 @@ def _record(j, ag, inc, minc, mc, pr, out):
     """run_agent's record ``j``: the learned model's greedy policy (its own incremental planner) and
     the agent's acting policy, each evaluated at the start state in the true model where it changed."""
     T_hat, r_hat, pend_model = ag[3], ag[4], ag[16]
-    (
-        m_pol,
-        m_V,
-        m_VQ,
-        m_Q,
-        m_N,
-        m_P,
-        m_rp,
-        m_rprev,
-        m_rowsum,
-        m_supp,
-        m_nnz,
-        m_nrank,
-        m_stats,
-        m_dirty,
-        m_pend,
-        m_work,
-    ) = minc
+    m_pol = minc[0]
     Tt, rt, v_star, start, key_m, val_m, key_a, val_a, valid, M, rhs, g_metric = mc
     model_err, agent_err, vstar_rec = out
     gamma, tol, max_rank, refresh_every, max_iter, eps = pr[0], pr[20], pr[21], pr[22], pr[23], pr[18]
     pol = inc[0]
     R, S, A = r_hat.shape
     for b in range(R):
-        inc_update_run(
-            b, T_hat, r_hat, pend_model, gamma, tol, m_pol, m_V, m_VQ, m_Q, m_N, m_P, m_rp, m_rprev, m_rowsum,
-            m_supp, m_nnz, m_nrank, max_rank, refresh_every, max_iter, m_stats, m_dirty, m_pend, m_work,
-        )  # fmt: skip
+        inc_update_run(b, T_hat, r_hat, pend_model, gamma, tol, max_rank, refresh_every, max_iter, minc)
         for s in range(S):
             for a in range(A):
                 pend_model[b, s, a] = False

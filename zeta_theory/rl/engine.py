@@ -108,31 +108,6 @@ def use_compiled(engine: str, agent: LockstepAgent) -> bool:
     return why is None
 
 
-#: where the stats counters sit in the planner's tuple (:func:`_inc_tuple`)
-_INC_STATS = 12
-
-
-def _inc_tuple(inc: IncrementalPI, S: int, A: int):
-    return (
-        inc.policy,
-        inc.V,
-        inc.V_Q,
-        inc.Q,
-        inc.N,
-        inc.P,
-        inc.rp,
-        inc.r,
-        inc.rowsum,
-        inc.supp,
-        inc.nnz,
-        inc._n_rank_one,
-        np.zeros(4, dtype=np.int64),
-        np.zeros((S, A), dtype=np.bool_),
-        np.zeros(S, dtype=np.int64),
-        np.zeros((3, S)),
-    )
-
-
 def _f64(x, shape) -> np.ndarray:
     """``x`` broadcast to ``shape`` as a new writable C-ordered float64 array (the compiled code is
     typed by dtype, layout and writability: one type per argument means one compilation)."""
@@ -222,8 +197,8 @@ class CompiledRun:
             k, alpha, factor, shift, a_tot, negative, before_unknown = 1, 0.0, 1.0, 0.0, 0.0, 0, True
         inc = ag._inc
         assert inc is not None  # unsupported() checked it
-        self.inc = _inc_tuple(inc, S, A)
-        self.minc = _inc_tuple(ag._inc_model, S, A) if model and ag._inc_model is not None else None
+        self.inc = inc.kernel_state()
+        self.minc = ag._inc_model.kernel_state() if model and ag._inc_model is not None else None
         self.pr = (
             float(g),
             float(ag.r_max),
@@ -276,12 +251,10 @@ class CompiledRun:
         ag.n_plans, ag.n_pi_checks = int(counters[1]), int(counters[2])
         inc = ag._inc
         assert inc is not None
-        for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.inc[_INC_STATS]):
-            inc.stats[key] += int(v)
+        inc.add_kernel_stats(self.inc)
         ag.policy, ag.V = inc.policy.copy(), inc.V.copy()
         if self.minc is not None and ag._inc_model is not None:
-            for key, v in zip(("rank_one", "backups", "fresh", "bound_skips"), self.minc[_INC_STATS]):
-                ag._inc_model.stats[key] += int(v)
+            ag._inc_model.add_kernel_stats(self.minc)
             ag.model_policy = ag._inc_model.policy.copy()
             ag._n_model, ag._term_model = ag.n.copy(), ag.terminal.copy()
         # the planning model is rebuilt at the next python plan; the plan itself is current

@@ -575,7 +575,7 @@ class IncrementalPI:
                 self.policy[ext] = policy[ext]
                 changed[ext] = True
                 self.r[ext] = np.nan  # every reward counts as changed
-        stats = np.zeros(4, dtype=np.int64)
+        state = self.kernel_state()
         self.rounds = int(
             inc_update(
                 np.ascontiguousarray(T, dtype=np.float64),
@@ -583,23 +583,30 @@ class IncrementalPI:
                 changed,
                 self.gamma,
                 self.tol,
-                self.policy,
-                self.V,
-                self.V_Q,
-                self.Q,
-                self.N,
-                self.P,
-                self.rp,
-                self.r,
-                self.rowsum,
-                self.supp,
-                self.nnz,
-                self._n_rank_one,
                 self.max_rank,
                 self.refresh_every,
                 self.max_iter,
-                stats,
+                state,
             )
         )
-        for k, v in zip(("rank_one", "backups", "fresh", "bound_skips"), stats):
+        self.add_kernel_stats(state)
+
+    #: where the counters sit in :meth:`kernel_state`'s tuple
+    KERNEL_STATS = 12
+
+    def kernel_state(self) -> tuple:
+        """The arrays the compiled planner updates in place, in its order: policy, V, V_Q, Q, N,
+        P, rp, r, rowsum, supp, nnz, rank-one counts, new counters (rank-one updates, backups,
+        fresh evaluations, bound skips), and scratch: (S, A) bool, (S,) int64, (3, S)."""
+        _B, S, A = self.Q.shape
+        return (
+            self.policy, self.V, self.V_Q, self.Q, self.N, self.P, self.rp, self.r, self.rowsum, self.supp,
+            self.nnz, self._n_rank_one, np.zeros(4, dtype=np.int64), np.zeros((S, A), dtype=np.bool_),
+            np.zeros(S, dtype=np.int64), np.zeros((3, S)),
+        )  # fmt: skip
+
+    def add_kernel_stats(self, state: tuple) -> None:
+        """Add the counters of a :meth:`kernel_state` tuple, after the compiled planner ran on it,
+        to :attr:`stats`."""
+        for k, v in zip(("rank_one", "backups", "fresh", "bound_skips"), state[self.KERNEL_STATS]):
             self.stats[k] += int(v)
