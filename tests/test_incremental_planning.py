@@ -109,7 +109,7 @@ def _random_model(rng, B, S, A):
     return T, r
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
     B=st.integers(1, 4),
     S=st.integers(1, 8),
@@ -129,7 +129,9 @@ def test_incremental_pi_is_optimal_after_every_update(B, S, A, seed, engine, n_r
     for _ in range(8):
         b, s, a = rng.integers(0, B, n_rows), rng.integers(0, S, n_rows), rng.integers(0, A, n_rows)
         T[b, s, a] = rng.dirichlet(np.full(S, 0.5), size=n_rows) * (rng.random((n_rows, 1)) < 0.8)
-        r[rng.random((B, S, A)) < 0.05] += 0.5  # rewards changed elsewhere, without hints
+        # rewards changed elsewhere, without hints: up (values rise) or down (values fall, as the
+        # bonus agents' do, where the bound's signed max_t (V - V_Q)(t) is negative)
+        r[rng.random((B, S, A)) < 0.05] += rng.choice([-0.5, 0.5])
         start = inc.policy.copy()
         inc.update(T, r, (b, s, a))
         ref = policy_iteration(T, r, 0.9, policy0=start)

@@ -30,11 +30,13 @@ Tuples (all arrays have a leading run axis ``R`` unless said):
   prior_tot (R,S,A), m (R,S,A), count_tot (R,S,A), bonus_add (R,S,A), unk (R,S,A) bool,
   bonus (R,S,A), pin (R,S,A) bool, plan_T (R,S,A,S), plan_r (R,S,A), pend (R,S,A) bool (pairs
   changed since the last plan), pend_model (R,S,A) bool (pairs changed since the last record),
-  counters int64 [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
+  the same pairs listed (2,R,S*A) int64 (flat indices ``s A + a``; 0: pend, 1: pend_model) and
+  their numbers (2,R) int64 (-1: not listed, the planner scans every pair), counters int64
+  [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
 * ``tr`` (zeta agents; shape-1 placeholders otherwise): the tracker's counts, tail counts, n
   (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and two scratch vectors (S,).
 * ``inc``: the incremental planner's state, :meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`.
-* ``pr``: the scalars (see :func:`zeta_theory.rl.engine.params`).
+* ``pr``: the scalars (see :class:`zeta_theory.rl.engine.CompiledRun`).
 """
 
 from __future__ import annotations
@@ -57,51 +59,63 @@ HAVE_NUMBA = njit is not None
 def _inc_update(T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc):
     """One update of every run (see IncrementalPI.update); returns the improvement checks."""
     rounds_max = 1
+    plist = np.zeros((T.shape[0], 1), dtype=np.int64)
+    pcount = np.full(T.shape[0], -1, dtype=np.int64)  # no pair lists: scan ``changed``
     for b in range(T.shape[0]):
-        n = _inc_update_run(b, T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc)
+        n = _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refresh_every, max_iter, inc)
         if n > rounds_max:
             rounds_max = n
     return rounds_max
 
 
-def _inc_update_run(b, T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc):
+def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refresh_every, max_iter, inc):
     """One update of run ``b`` (``changed[b]`` (S, A): its pairs whose row of ``T`` may have
     changed; ``inc``: the planner's state, :meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`);
     returns its improvement checks (1 when the bound proves the policy unchanged or nothing
-    changed)."""
-    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dirty, pend, work = inc
+    changed).
+
+    ``pcount[b] >= 0``: the caller lists the changed pairs, ``plist[b, :pcount[b]]`` (flat
+    indices ``s A + a``, each once), and no other pair's reward changed; otherwise every pair is
+    scanned (changed rows, and rewards that differ from the last update's)."""
+    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dlist, fails, pend, work = inc
     _B, S, A, _ = T.shape
-    touched = False
+    # the changed pairs, in increasing flat index (the order of the scan)
+    nd = 0
     n_on = 0
-    for s in range(S):
-        for a in range(A):
-            c = changed[b, s, a]
-            dirty[s, a] = False
-            if not c and r[b, s, a] == r_prev[b, s, a]:
-                continue
-            touched = True
-            dirty[s, a] = True
-            if c:
-                acc = 0.0
-                k = 0
-                for t in range(S):
-                    x = T[b, s, a, t]
-                    acc += x
-                    if x != 0.0:
-                        supp[b, s, a, k] = t
-                        k += 1
-                rowsum[b, s, a] = acc
-                nnz[b, s, a] = k
-            r_prev[b, s, a] = r[b, s, a]
-            if a == pol[b, s]:
-                n_on += 1
-    if not touched:
+    n_list = pcount[b]
+    for i in range(S * A if n_list < 0 else n_list):
+        f = i if n_list < 0 else plist[b, i]
+        s, a = f // A, f % A
+        c = changed[b, s, a]
+        if not c and r[b, s, a] == r_prev[b, s, a]:
+            continue
+        if c:
+            acc = 0.0
+            k = 0
+            for t in range(S):
+                x = T[b, s, a, t]
+                acc += x
+                if x != 0.0:
+                    supp[b, s, a, k] = t
+                    k += 1
+            rowsum[b, s, a] = acc
+            nnz[b, s, a] = k
+        r_prev[b, s, a] = r[b, s, a]
+        if a == pol[b, s]:
+            n_on += 1
+        j = nd  # insertion into the sorted list (a listed order is the caller's)
+        while j > 0 and dlist[j - 1] > f:
+            dlist[j] = dlist[j - 1]
+            j -= 1
+        dlist[j] = f
+        nd += 1
+    if nd == 0:
         return 1
     fresh = n_on > max_rank
     if not fresh:
-        for s in range(S):
-            a = pol[b, s]
-            if not dirty[s, a]:
+        for i in range(nd):
+            s, a = dlist[i] // A, dlist[i] % A
+            if a != pol[b, s]:
                 continue
             same = r[b, s, a] == rp[b, s]
             for t in range(S):
@@ -112,44 +126,28 @@ def _inc_update_run(b, T, r, changed, gamma, tol, max_rank, refresh_every, max_i
                 _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work)
                 nrank[b] += 1
                 stats[0] += 1
+        # Q = r + gamma T V_Q on the changed pairs
+        for i in range(nd):
+            s, a = dlist[i] // A, dlist[i] % A
+            acc = 0.0
+            for k in range(nnz[b, s, a]):
+                t = supp[b, s, a, k]
+                acc += T[b, s, a, t] * V_Q[b, t]
+            Q[b, s, a] = r[b, s, a] + gamma * acc
+        n_fail = _bound(b, gamma, tol, pol, V, V_Q, Q, rowsum, fails)
+        if n_fail == 0:
+            stats[3] += 1
+            return 1
+        n_sw, off = _check_some(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats)
     else:
         _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
         stats[2] += 1
-    # Q = r + gamma T V_Q on the changed pairs
-    for s in range(S):
-        for a in range(A):
-            if dirty[s, a] or fresh:
-                acc = 0.0
-                for k in range(nnz[b, s, a]):
-                    t = supp[b, s, a, k]
-                    acc += T[b, s, a, t] * V_Q[b, t]
-                Q[b, s, a] = r[b, s, a] + gamma * acc
-    # the bound
-    dV = 0.0
-    for s in range(S):
-        d = abs(V[b, s] - V_Q[b, s])
-        if d > dV:
-            dV = d
-    safe = not fresh
-    if safe:
-        for s in range(S):
-            lim = V[b, s] + tol * (1.0 + abs(V[b, s]))
-            for a in range(A):
-                if a == pol[b, s]:
-                    continue
-                if Q[b, s, a] + gamma * rowsum[b, s, a] * dV > lim:
-                    safe = False
-                    break
-            if not safe:
-                break
-    if safe:
-        stats[3] += 1
-        return 1
-    n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-    stats[1] += 1
+        n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
+        stats[1] += 1
     if off or nrank[b] > refresh_every:
         _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
         n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
+        stats[1] += 1
         stats[2] += 1
     n = 0
     while True:
@@ -162,19 +160,104 @@ def _inc_update_run(b, T, r, changed, gamma, tol, max_rank, refresh_every, max_i
         if n_sw > max_rank:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
             stats[2] += 1
+            n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
+            stats[1] += 1
         else:
             for s in range(S):
                 if pend[s] >= 0:
                     _rank_one(T, r, b, s, pend[s], gamma, V, N, P, rp, work)
                     nrank[b] += 1
                     stats[0] += 1
-        n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-        stats[1] += 1
+            n_fail = _bound(b, gamma, tol, pol, V, V_Q, Q, rowsum, fails)
+            if n_fail == 0:  # no state can switch: this round's check is proven empty
+                n_sw, off = 0, False
+                stats[3] += 1
+            else:
+                n_sw, off = _check_some(
+                    T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats
+                )
         if off or nrank[b] > refresh_every:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
             n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
+            stats[1] += 1
             stats[2] += 1
     return n
+
+
+#: the compiled planner checks only the states where the bound fails when they are at most this
+#: many (their Q is then computed but not stored, so the bound's reference V_Q stays); beyond it,
+#: a full check, which also resets the reference (measured on the grid world: 4 beat 0, 2, 8, 25)
+PARTIAL_STATES = 4
+
+
+def _bound(b, gamma, tol, pol, V, V_Q, Q, rowsum, fails):
+    """The states of run b where the bound cannot prove the current action kept, that is where
+    ``Q(s, a) + gamma |T(s, a)|_1 max_t (V - V_Q)(t) > V(s) + tol (1 + |V(s)|)`` for another
+    action (``Q`` holds ``r + gamma T V_Q`` and ``T >= 0``, so ``Q`` of the current values is at
+    most the left side); their indices go to ``fails``, their number is returned."""
+    S, A = Q.shape[1], Q.shape[2]
+    dV = -np.inf
+    for s in range(S):
+        d = V[b, s] - V_Q[b, s]
+        if d > dV:
+            dV = d
+    gdV = gamma * dV
+    n = 0
+    for s in range(S):
+        lim = V[b, s] + tol * (1.0 + abs(V[b, s]))
+        p = pol[b, s]
+        for a in range(A):
+            if a != p and Q[b, s, a] + gdV * rowsum[b, s, a] > lim:
+                fails[n] = s
+                n += 1
+                break
+    return n
+
+
+def _check_some(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats):
+    """The exact improvement check of run b on the states ``fails[:n_fail]`` only (the bound
+    proves that the others keep their actions): :func:`_check`'s switch rule on their exact
+    ``Q``, which is not stored (``Q`` stays ``r + gamma T V_Q``). Beyond :data:`PARTIAL_STATES`
+    states, the full check. Returns the number of switches and whether the Bellman equation of a
+    checked state is off."""
+    if n_fail > PARTIAL_STATES:
+        stats[1] += 1
+        return _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
+    stats[4] += 1
+    S, A = Q.shape[1], Q.shape[2]
+    q = work[3]
+    vmax = 0.0
+    for s in range(S):
+        pend[s] = -1
+        if abs(V[b, s]) > vmax:
+            vmax = abs(V[b, s])
+    lim_off = 1e-12 * (1.0 + vmax)
+    off = False
+    n_sw = 0
+    for i in range(n_fail):
+        s = fails[i]
+        q_max = -np.inf
+        for a in range(A):
+            acc = 0.0
+            for k in range(nnz[b, s, a]):
+                t = supp[b, s, a, k]
+                acc += T[b, s, a, t] * V[b, t]
+            q[a] = r[b, s, a] + gamma * acc
+            if a == 0 or q[a] > q_max:
+                q_max = q[a]
+        lim = q_max - tol * (1.0 + abs(q_max))
+        best = 0
+        for a in range(A):
+            if q[a] >= lim:
+                best = a
+                break
+        q_cur = q[pol[b, s]]
+        if abs(q_cur - V[b, s]) > lim_off:
+            off = True
+        if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
+            pend[s] = best
+            n_sw += 1
+    return n_sw, off
 
 
 def _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend):
@@ -462,23 +545,48 @@ def _observe(b, s, a, sn, reward, ag, tr, pr):
                 _plan_pair(b, s2, a2, ag, pr)
     else:
         _plan_pair(b, s, a, ag, pr)
-    pend[b, s, a] = True
-    pend_model[b, s, a] = True
+    plist, pcount = ag[17], ag[18]
+    for w in range(2):  # the pair is pending for the agent's planner (0) and the model's (1)
+        mask = pend if w == 0 else pend_model
+        if moved:  # every pair's reward may have changed: the planner scans them all
+            pcount[w, b] = -1
+        if not mask[b, s, a]:
+            mask[b, s, a] = True
+            c = pcount[w, b]
+            if c >= 0:
+                plist[w, b, c] = s * A + a
+                pcount[w, b] = c + 1
+
+
+def _update(b, w, T, r, pend, ag, inc, pr):
+    """Run ``b``'s incremental planner ``inc`` brought up to date with ``(T, r)``; its pending
+    pairs are the mask ``pend`` and the list ``w`` (0: the agent's plan, 1: the learned model's
+    greedy policy), both cleared. Returns the improvement checks."""
+    plist, pcount = ag[17], ag[18]
+    gamma, tol, max_rank, refresh_every, max_iter = pr[0], pr[20], pr[21], pr[22], pr[23]
+    S, A = r.shape[1], r.shape[2]
+    k = inc_update_run(b, T, r, pend, plist[w], pcount[w], gamma, tol, max_rank, refresh_every, max_iter, inc)
+    c = pcount[w, b]
+    if c < 0:
+        for s in range(S):
+            for a in range(A):
+                pend[b, s, a] = False
+    else:
+        for i in range(c):
+            f = plist[w, b, i]
+            pend[b, f // A, f % A] = False
+    pcount[w, b] = 0
+    return k
 
 
 def _plan_all(ag, inc, pr):
     """LockstepAgent.plan: the incremental planner brought up to date in every run."""
-    plan_T, plan_r, pend, counters = ag[13], ag[14], ag[15], ag[17]
-    gamma, tol, max_rank, refresh_every, max_iter = pr[0], pr[20], pr[21], pr[22], pr[23]
-    R, S, A = plan_r.shape
+    counters = ag[19]
     rounds = 1
-    for b in range(R):
-        k = inc_update_run(b, plan_T, plan_r, pend, gamma, tol, max_rank, refresh_every, max_iter, inc)
+    for b in range(ag[14].shape[0]):
+        k = _update(b, 0, ag[13], ag[14], ag[15], ag, inc, pr)
         if k > rounds:
             rounds = k
-        for s in range(S):
-            for a in range(A):
-                pend[b, s, a] = False
     counters[0] = 0
     counters[1] += 1
     counters[2] += rounds
@@ -504,7 +612,7 @@ def _act(b, st, t, ag, inc, pr):
     pol, eps = inc[0], pr[18]
     a = pol[b, st]
     if eps > 0.0:
-        au = ag[18]
+        au = ag[20]
         A = ag[1].shape[2]
         if au[b, 2 * t] < eps:
             a = min(int(au[b, 2 * t + 1] * A), A - 1)
@@ -545,60 +653,77 @@ def _same_policy(pol, key, b):
     return True
 
 
-def _record(j, ag, inc, minc, mc, pr, out):
-    """run_agent's record ``j``: the learned model's greedy policy (its own incremental planner) and
-    the agent's acting policy, each evaluated at the start state in the true model where it changed."""
-    T_hat, r_hat, pend_model = ag[3], ag[4], ag[16]
+def _record(b, j, known, ag, inc, minc, mc, pr, out):
+    """run_agent's record ``j`` of run ``b``: the learned model's greedy policy (its own incremental
+    planner) and the agent's acting policy, each evaluated at the start state in the true model
+    where it changed since the run's last record (``known``: there was one)."""
     m_pol = minc[0]
-    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, valid, M, rhs, g_metric = mc
+    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, _valid, M, rhs, g_metric = mc
     model_err, agent_err, vstar_rec = out
-    gamma, tol, max_rank, refresh_every, max_iter, eps = pr[0], pr[20], pr[21], pr[22], pr[23], pr[18]
+    eps = pr[18]
     pol = inc[0]
-    R, S, A = r_hat.shape
-    for b in range(R):
-        inc_update_run(b, T_hat, r_hat, pend_model, gamma, tol, max_rank, refresh_every, max_iter, minc)
+    S = pol.shape[1]
+    _update(b, 1, ag[3], ag[4], ag[16], ag, minc, pr)
+    if not (known and _same_policy(m_pol, key_m, b)):
+        val_m[b] = _values(Tt, rt, b, m_pol, 0.0, g_metric, M, rhs)[start]
         for s in range(S):
-            for a in range(A):
-                pend_model[b, s, a] = False
-        if not (valid[0] and _same_policy(m_pol, key_m, b)):
-            val_m[b] = _values(Tt, rt, b, m_pol, 0.0, g_metric, M, rhs)[start]
-            for s in range(S):
-                key_m[b, s] = m_pol[b, s]
-        if not (valid[0] and _same_policy(pol, key_a, b)):
-            val_a[b] = _values(Tt, rt, b, pol, eps, g_metric, M, rhs)[start]
-            for s in range(S):
-                key_a[b, s] = pol[b, s]
-        model_err[b, j] = v_star[b] - val_m[b]
-        agent_err[b, j] = v_star[b] - val_a[b]
-        vstar_rec[b, j] = v_star[b]
-    valid[0] = True
+            key_m[b, s] = m_pol[b, s]
+    if not (known and _same_policy(pol, key_a, b)):
+        val_a[b] = _values(Tt, rt, b, pol, eps, g_metric, M, rhs)[start]
+        for s in range(S):
+            key_a[b, s] = pol[b, s]
+    model_err[b, j] = v_star[b] - val_m[b]
+    agent_err[b, j] = v_star[b] - val_a[b]
+    vstar_rec[b, j] = v_star[b]
 
 
 def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_state, loop, out):
     """Steps ``t0 .. t1 - 1`` of run_agent (records at ``rec_steps``, resets every
     ``reset_every`` steps), and the last record if ``final``. ``env_u`` (R, t1 - t0) and the agent's
     uniforms (R, 2 (t1 - t0)) cover exactly these steps. ``loop`` = (states, rec_steps, rec (1,),
-    reset_every, start, replan_every)."""
+    reset_every, start).
+
+    The runs are independent, so the segment runs them one after the other, each through all of
+    its steps (its arrays stay in the cache), not in lockstep: the same numbers in another order.
+    What the lockstep agent counts across runs (its plans, and for each plan the most
+    improvement checks of any run) is added up as the lockstep loop would."""
     states, rec_steps, rec, reset_every, start = loop
+    valid = mc[8]
     R = states.shape[0]
     replan_every = pr[19]
-    counters = ag[17]
+    counters = ag[19]
     K = rec_steps.shape[0]
-    for t in range(t0, t1):
-        if rec[0] < K and t == rec_steps[rec[0]]:
-            _record(rec[0], ag, inc, minc, mc, pr, out)
-            rec[0] += 1
-        if t > 0 and t % reset_every == 0:
-            for b in range(R):
+    rounds = np.ones(t1 - t0 + 1, dtype=np.int64)  # for each plan of the segment: the most over runs
+    known0 = valid[0]  # every run has been recorded before this segment
+    j, since, n_plan = rec[0], counters[0], 0
+    for b in range(R):
+        j, since, n_plan, known = rec[0], counters[0], 0, known0
+        for t in range(t0, t1):
+            if j < K and t == rec_steps[j]:
+                _record(b, j, known, ag, inc, minc, mc, pr, out)
+                known = True
+                j += 1
+            if t > 0 and t % reset_every == 0:
                 states[b] = start
-        for b in range(R):
             a = _act(b, states[b], t - t0, ag, inc, pr)
             states[b] = _step_run(b, states[b], a, env_u[b, t - t0], cdf, R_state, ag, tr, pr)
-        counters[0] += 1
-        if counters[0] >= replan_every:
-            _plan_all(ag, inc, pr)
-    if final:
-        _record(rec[0], ag, inc, minc, mc, pr, out)
+            since += 1
+            if since >= replan_every:
+                k = _update(b, 0, ag[13], ag[14], ag[15], ag, inc, pr)
+                if k > rounds[n_plan]:
+                    rounds[n_plan] = k
+                n_plan += 1
+                since = 0
+        if final:
+            _record(b, j, known, ag, inc, minc, mc, pr, out)
+            known = True
+        if known:
+            valid[0] = True
+    rec[0] = j
+    counters[0] = since
+    counters[1] += n_plan
+    for p in range(n_plan):
+        counters[2] += rounds[p]
 
 
 def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events):
@@ -609,7 +734,7 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events):
     ``events`` = (ints (cap, 5): run, step, s, a, n; l1 (cap,); n (1,))."""
     Tt, rt, thresh, pol_prev, V_pi, count, states, ckpt, ci, curve, track, ever_known, n_eval, M, rhs = pm
     ev_int, ev_l1, n_ev = events
-    T_hat, n, unk, counters = ag[3], ag[1], ag[10], ag[17]
+    T_hat, n, unk, counters = ag[3], ag[1], ag[10], ag[19]
     pol = inc[0]
     gamma, replan_every = pr[0], pr[19]
     R = states.shape[0]
@@ -669,10 +794,12 @@ if HAVE_NUMBA:
     _rank_one = njit(fastmath=_FM, **_inl)(_rank_one)
     _fresh = njit(fastmath=_FM, **_inl)(_fresh)
     _check = njit(fastmath=_FM, **_inl)(_check)
+    _bound = njit(fastmath=_FM, **_inl)(_bound)
+    _check_some = njit(fastmath=_FM, **_inl)(_check_some)
     inc_update_run = _inc_update_run = njit(cache=True, fastmath=_FM)(_inc_update_run)
     inc_update = njit(cache=True, fastmath=_FM)(_inc_update)
     for _name in (
-        "_cv_nu", "_track", "_zeta_value", "_plan_pair", "_pair_rules", "_observe", "_plan_all", "_step_run",
+        "_cv_nu", "_track", "_zeta_value", "_plan_pair", "_pair_rules", "_observe", "_update", "_plan_all", "_step_run",
         "_act", "_values", "_same_policy", "_record",
     ):  # fmt: skip
         globals()[_name] = njit(**_inl)(globals()[_name])

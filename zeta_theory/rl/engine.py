@@ -179,6 +179,8 @@ class CompiledRun:
             np.array(r0, dtype=np.float64),
             pend,
             pend_model,
+            np.zeros((2, R, S * A), dtype=np.int64),
+            np.full((2, R), -1, dtype=np.int64),  # no lists yet: the first updates scan every pair
             np.array([0, ag.n_plans, ag.n_pi_checks], dtype=np.int64),
             np.zeros((R, 0)),  # the agent's uniforms of the segment, set per call
         )
@@ -247,7 +249,7 @@ class CompiledRun:
     def close(self) -> None:
         """Hand the state back: the agent goes on as if the python engine had run these steps."""
         ag = self.agent
-        counters = self.ag[17]
+        counters = self.ag[19]
         ag.n_plans, ag.n_pi_checks = int(counters[1]), int(counters[2])
         inc = ag._inc
         assert inc is not None

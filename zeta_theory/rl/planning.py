@@ -319,9 +319,13 @@ class IncrementalPI:
       (Sherman-Morrison) update of ``N``: ``O(S^2)`` per run instead of a solve's ``O(S^3)``;
     * a changed pair off the policy changes one entry of ``Q``;
     * a run is checked for improvement exactly (a batched backup) only when the bound
-      ``Q(s, a) + gamma |T(s, a)|_1 |V - V_Q|_inf <= V(s) + tol (1 + |V(s)|)`` fails for some
-      ``(s, a)``: where it holds no action can be switched, since ``Q`` of the current values lies
-      within ``gamma |T(s, a)|_1 |V - V_Q|_inf`` of the stored one;
+      ``Q(s, a) + gamma |T(s, a)|_1 max_t (V - V_Q)(t) <= V(s) + tol (1 + |V(s)|)`` fails for some
+      ``(s, a)``: where it holds no action can be switched, since ``Q`` of the current values is
+      the stored one plus ``gamma T(s, a) (V - V_Q)`` and ``T >= 0`` (the signed maximum: when
+      values only fall, as a bonus that shrinks makes them, the bound is below ``Q``). The
+      compiled twin checks only the states where the bound fails, when there are at most
+      :data:`zeta_theory.rl._compiled.PARTIAL_STATES` of them (the same switches: the others
+      provably keep their actions);
     * runs whose policy switches go through improvement rounds with rank-one updates per switched
       state.
 
@@ -365,8 +369,9 @@ class IncrementalPI:
         self._n_rank_one = np.zeros(B, dtype=np.int64)
         #: improvement checks of the last update (1 when no run needed one)
         self.rounds = 0
-        #: counters: rank-one updates, exact backups (runs), re-evaluations from scratch (runs)
-        self.stats = {"rank_one": 0, "backups": 0, "fresh": 0, "bound_skips": 0}
+        #: counters: rank-one updates, exact backups (runs), re-evaluations from scratch (runs),
+        #: updates the bound proved unchanged, checks of a few states (compiled twin only)
+        self.stats = {"rank_one": 0, "backups": 0, "fresh": 0, "bound_skips": 0, "partial_checks": 0}
         from zeta_theory.rl._compiled import HAVE_NUMBA
 
         engine = check_choice(engine, "engine", ("auto", "numpy", "numba"))
@@ -544,7 +549,7 @@ class IncrementalPI:
         if runs.size == 0:
             self.rounds = 1
             return
-        dV = np.abs(self.V[runs] - self.V_Q[runs]).max(axis=-1)
+        dV = (self.V[runs] - self.V_Q[runs]).max(axis=-1)
         V = self.V[runs]
         Qr = self.Q[runs]
         bound = Qr + (self.gamma * dV)[:, None, None] * self.rowsum[runs]
@@ -597,16 +602,17 @@ class IncrementalPI:
     def kernel_state(self) -> tuple:
         """The arrays the compiled planner updates in place, in its order: policy, V, V_Q, Q, N,
         P, rp, r, rowsum, supp, nnz, rank-one counts, new counters (rank-one updates, backups,
-        fresh evaluations, bound skips), and scratch: (S, A) bool, (S,) int64, (3, S)."""
+        fresh evaluations, bound skips, partial checks), and scratch: (S A,) int64, (S,) int64 twice,
+        (4, max(S, A))."""
         _B, S, A = self.Q.shape
         return (
             self.policy, self.V, self.V_Q, self.Q, self.N, self.P, self.rp, self.r, self.rowsum, self.supp,
-            self.nnz, self._n_rank_one, np.zeros(4, dtype=np.int64), np.zeros((S, A), dtype=np.bool_),
-            np.zeros(S, dtype=np.int64), np.zeros((3, S)),
+            self.nnz, self._n_rank_one, np.zeros(5, dtype=np.int64), np.zeros(S * A, dtype=np.int64),
+            np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64), np.zeros((4, max(S, A))),
         )  # fmt: skip
 
     def add_kernel_stats(self, state: tuple) -> None:
         """Add the counters of a :meth:`kernel_state` tuple, after the compiled planner ran on it,
         to :attr:`stats`."""
-        for k, v in zip(("rank_one", "backups", "fresh", "bound_skips"), state[self.KERNEL_STATS]):
+        for k, v in zip(("rank_one", "backups", "fresh", "bound_skips", "partial_checks"), state[self.KERNEL_STATS]):
             self.stats[k] += int(v)
