@@ -186,7 +186,9 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
 
 #: the compiled planner checks only the states where the bound fails when they are at most this
 #: many (their Q is then computed but not stored, so the bound's reference V_Q stays); beyond it,
-#: a full check, which also resets the reference (measured on the grid world: 4 beat 0, 2, 8, 25)
+#: a full check, which also resets the reference. Measured on the grid world's bonus agents
+#: against 0 (a full check every time), 2, 6, 8, 12 and 25: 0 and 25 about 10% slower, the
+#: others alike within the machine's noise
 PARTIAL_STATES = 4
 
 
