@@ -282,3 +282,7 @@ def test_an_interrupted_run_hands_the_agent_back(monkeypatch):
     for key in ("counts", "n", "policy", "n_plans"):
         assert np.array_equal(getattr(ag, key), getattr(ref, key)), key
     assert ag._T_plan is None and ag._touched == []  # the planning model is rebuilt at the next plan
+    # the pairs observed since the last record (steps 90-99) are still pending for the learned
+    # model's planner: its next update takes them in
+    assert (ag._n_model != ag.n).any()
+    assert np.array_equal(ag.greedy_model_policy(), ref.greedy_model_policy())

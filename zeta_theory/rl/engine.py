@@ -151,7 +151,7 @@ class CompiledRun:
         elif isinstance(st, ZetaEB):
             bonus_kind, beta = 2, st.beta
         has_prior = ag._prior is not None
-        pend = np.ones((R, S, A), dtype=bool)  # the first plan re-evaluates every run from scratch
+        pend = np.ones((R, S, A), dtype=bool)  # the first plan scans every pair of every run
         if model:
             if ag._inc_model is None:
                 ag._inc_model = IncrementalPI(ag.T_hat, ag.model_rewards(), g, ag.model_policy.copy(), engine="numba")
@@ -258,7 +258,10 @@ class CompiledRun:
         if self.minc is not None and ag._inc_model is not None:
             ag._inc_model.add_kernel_stats(self.minc)
             ag.model_policy = ag._inc_model.policy.copy()
-            ag._n_model, ag._term_model = ag.n.copy(), ag.terminal.copy()
+            # pairs observed since the last record are still pending for the model's planner (an
+            # interrupted run): they count as changed at the next python update
+            ag._n_model = np.where(self.ag[16], -1.0, ag.n)
+            ag._term_model = ag.terminal.copy()
         # the planning model is rebuilt at the next python plan; the plan itself is current
         ag._T_plan = ag._unk_prev = ag._term_prev = ag._plan_rows = None
         ag._touched = []

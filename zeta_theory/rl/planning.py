@@ -370,7 +370,8 @@ class IncrementalPI:
         #: improvement checks of the last update (1 when no run needed one)
         self.rounds = 0
         #: counters: rank-one updates, exact backups (runs), re-evaluations from scratch (runs),
-        #: updates the bound proved unchanged, checks of a few states (compiled twin only)
+        #: updates the bound proved unchanged (the compiled twin also counts improvement rounds it
+        #: proved empty), checks of a few states (compiled twin only)
         self.stats = {"rank_one": 0, "backups": 0, "fresh": 0, "bound_skips": 0, "partial_checks": 0}
         from zeta_theory.rl._compiled import HAVE_NUMBA
 
