@@ -20,6 +20,13 @@ the true model (LAPACK solves, as numpy's, so the curves are the same bits).
 :mod:`zeta_theory.rl.engine` packs an agent into the tuples below and decides when this path
 applies; ``tests/test_engine.py`` checks that both engines give the same runs.
 
+**No reference counting.** The planner and the two segment kernels are compiled without numba's
+runtime (``_nrt=False``, as numba compiles parts of its own library): they allocate nothing (the
+callers hand in every scratch array) and call LAPACK's solve the way numba's ``np.linalg.solve``
+does, without its copies. With the runtime, the atomic reference counts of the arrays these
+functions pass around and slice took about a third of their time (perf samples on the grid
+world); the arithmetic is the same.
+
 All of it lives in one module on purpose: numba's on-disk cache checks only the source file of
 each function, so a kernel that inlined a function of another file could be loaded stale after
 that file changed.
@@ -47,11 +54,20 @@ import numpy as np
 
 njit: Any
 try:  # numba is optional: without it the numpy planner and the python engine run
-    from numba import njit
+    from numba import njit, types
+    from numba.np.linalg import _LAPACK, F_INT_nptype, get_blas_kind
+
+    # numba's own LAPACK solve (what its np.linalg.solve calls), without the allocations, so that
+    # the engine's kernels can run without reference counting
+    _xgesv = _LAPACK().numba_xgesv(types.float64)
+    _GESV_KIND = ord(get_blas_kind(types.float64, "solve"))
+    #: the dtype of LAPACK's pivot indices (the ``piv`` scratch of the evaluations)
+    PIVOT_DTYPE: Any = F_INT_nptype
 except ImportError:  # pragma: no cover - exercised where numba is absent
     njit = None
+    PIVOT_DTYPE = np.int32
 
-__all__ = ["HAVE_NUMBA", "experiment_segment", "inc_update", "inc_update_run", "inv_dd", "pac_segment"]
+__all__ = ["HAVE_NUMBA", "PIVOT_DTYPE", "experiment_segment", "inc_update", "inc_update_run", "inv_dd", "pac_segment"]
 
 HAVE_NUMBA = njit is not None
 
@@ -77,7 +93,7 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
     ``pcount[b] >= 0``: the caller lists the changed pairs, ``plist[b, :pcount[b]]`` (flat
     indices ``s A + a``, each once), and no other pair's reward changed; otherwise every pair is
     scanned (changed rows, and rewards that differ from the last update's)."""
-    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dlist, fails, pend, work = inc
+    pol, V, V_Q, Q, N, P, rp, r_prev, rowsum, supp, nnz, nrank, stats, dlist, fails, pend, work, M = inc
     _B, S, A, _ = T.shape
     # the changed pairs, in increasing flat index (the order of the scan)
     nd = 0
@@ -140,12 +156,12 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
             return 1
         n_sw, off = _check_some(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats)
     else:
-        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
         stats[2] += 1
         n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
         stats[1] += 1
     if off or nrank[b] > refresh_every:
-        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
         n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
         stats[1] += 1
         stats[2] += 1
@@ -158,7 +174,7 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
             if pend[s] >= 0:
                 pol[b, s] = pend[s]
         if n_sw > max_rank:
-            _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+            _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
             stats[2] += 1
             n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
             stats[1] += 1
@@ -177,7 +193,7 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
                     T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats
                 )
         if off or nrank[b] > refresh_every:
-            _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank)
+            _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
             n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
             stats[1] += 1
             stats[2] += 1
@@ -336,10 +352,9 @@ def _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work):
     rp[b, s] = r[b, s, a]
 
 
-def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank):
-    """Run b's policy evaluated from scratch: rows, inverse, values."""
+def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M):
+    """Run b's policy evaluated from scratch: rows, inverse, values (``M`` (S, S) scratch)."""
     S = V.shape[1]
-    M = np.empty((S, S))
     for s in range(S):
         a = pol[b, s]
         for t in range(S):
@@ -621,14 +636,16 @@ def _act(b, st, t, ag, inc, pr):
     return a
 
 
-def _values(Tt, rt, b, pol, eps, gamma, M, rhs):
+def _values(Tt, rt, b, pol, eps, gamma, M, rhs, piv):
     """Exact V^pi of run ``b``'s policy (epsilon-greedy mixture with ``eps > 0``) in the true model
-    ``Tt`` (R or 1, S, A, S), ``rt`` (R or 1, S, A) (policy_evaluation)."""
+    ``Tt`` (R or 1, S, A, S), ``rt`` (R or 1, S, A), into ``rhs`` (S,): ``policy_evaluation``'s
+    solve of ``(I - gamma P) V = r``, the same bits. ``M`` (S, S) gets the matrix transposed (that
+    is, in LAPACK's column order), ``piv`` (S,) int32 its pivots."""
     c = b if Tt.shape[0] > 1 else 0
     S, A = Tt.shape[1], Tt.shape[2]
     for s in range(S):
         for j in range(S):
-            M[s, j] = 0.0
+            M[j, s] = 0.0
         rhs[s] = 0.0
         if eps > 0.0:
             for a in range(A):
@@ -636,16 +653,18 @@ def _values(Tt, rt, b, pol, eps, gamma, M, rhs):
                 if a == pol[b, s]:
                     w += 1.0 - eps
                 for j in range(S):
-                    M[s, j] += w * Tt[c, s, a, j]
+                    M[j, s] += w * Tt[c, s, a, j]
                 rhs[s] += w * rt[c, s, a]
         else:
             a = pol[b, s]
             for j in range(S):
-                M[s, j] = Tt[c, s, a, j]
+                M[j, s] = Tt[c, s, a, j]
             rhs[s] = rt[c, s, a]
         for j in range(S):
-            M[s, j] = (1.0 if s == j else 0.0) - gamma * M[s, j]
-    return np.linalg.solve(M, rhs)
+            M[j, s] = (1.0 if s == j else 0.0) - gamma * M[j, s]
+    info = _xgesv(_GESV_KIND, S, 1, M.ctypes, S, piv.ctypes, rhs.ctypes, S)
+    if info != 0:
+        raise ValueError("singular policy evaluation matrix")
 
 
 def _same_policy(pol, key, b):
@@ -660,18 +679,20 @@ def _record(b, j, known, ag, inc, minc, mc, pr, out):
     planner) and the agent's acting policy, each evaluated at the start state in the true model
     where it changed since the run's last record (``known``: there was one)."""
     m_pol = minc[0]
-    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, _valid, M, rhs, g_metric = mc
+    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, _valid, M, rhs, g_metric, piv = mc
     model_err, agent_err, vstar_rec = out
     eps = pr[18]
     pol = inc[0]
     S = pol.shape[1]
     _update(b, 1, ag[3], ag[4], ag[16], ag, minc, pr)
     if not (known and _same_policy(m_pol, key_m, b)):
-        val_m[b] = _values(Tt, rt, b, m_pol, 0.0, g_metric, M, rhs)[start]
+        _values(Tt, rt, b, m_pol, 0.0, g_metric, M, rhs, piv)
+        val_m[b] = rhs[start]
         for s in range(S):
             key_m[b, s] = m_pol[b, s]
     if not (known and _same_policy(pol, key_a, b)):
-        val_a[b] = _values(Tt, rt, b, pol, eps, g_metric, M, rhs)[start]
+        _values(Tt, rt, b, pol, eps, g_metric, M, rhs, piv)
+        val_a[b] = rhs[start]
         for s in range(S):
             key_a[b, s] = pol[b, s]
     model_err[b, j] = v_star[b] - val_m[b]
@@ -679,11 +700,11 @@ def _record(b, j, known, ag, inc, minc, mc, pr, out):
     vstar_rec[b, j] = v_star[b]
 
 
-def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_state, loop, out):
+def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_state, loop, out, rounds):
     """Steps ``t0 .. t1 - 1`` of run_agent (records at ``rec_steps``, resets every
     ``reset_every`` steps), and the last record if ``final``. ``env_u`` (R, t1 - t0) and the agent's
     uniforms (R, 2 (t1 - t0)) cover exactly these steps. ``loop`` = (states, rec_steps, rec (1,),
-    reset_every, start).
+    reset_every, start); ``rounds`` (at least t1 - t0,) int64 scratch.
 
     The runs are independent, so the segment runs them one after the other, each through all of
     its steps (its arrays stay in the cache), not in lockstep: the same numbers in another order.
@@ -695,7 +716,8 @@ def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_
     replan_every = pr[19]
     counters = ag[19]
     K = rec_steps.shape[0]
-    rounds = np.ones(t1 - t0 + 1, dtype=np.int64)  # for each plan of the segment: the most over runs
+    for p in range(t1 - t0):  # for each plan of the segment: the most checks over runs
+        rounds[p] = 1
     known0 = valid[0]  # every run has been recorded before this segment
     j, since, n_plan = rec[0], counters[0], 0
     for b in range(R):
@@ -728,13 +750,14 @@ def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_
         counters[2] += rounds[p]
 
 
-def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events):
+def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events, sa):
     """Steps ``t0 .. t1 - 1`` of measure_sample_complexity: score each run's policy at its state
     in the true MDP (re-evaluated where the policy changed), act, learn, plan, record the pairs
     that became known and the checkpoints. ``pm`` = (Tt (1,S,A,S), rt (1,S,A), thresh (S,),
     pol_prev, V_pi, count, states, ckpt, ci (1,), curve, track, ever_known, n_eval (1,), M, rhs);
-    ``events`` = (ints (cap, 5): run, step, s, a, n; l1 (cap,); n (1,))."""
-    Tt, rt, thresh, pol_prev, V_pi, count, states, ckpt, ci, curve, track, ever_known, n_eval, M, rhs = pm
+    ``events`` = (ints (cap, 5): run, step, s, a, n; l1 (cap,); n (1,)); ``sa`` (R, 3) int64
+    scratch."""
+    Tt, rt, thresh, pol_prev, V_pi, count, states, ckpt, ci, curve, track, ever_known, n_eval, M, rhs, piv = pm
     ev_int, ev_l1, n_ev = events
     T_hat, n, unk, counters = ag[3], ag[1], ag[10], ag[19]
     pol = inc[0]
@@ -742,13 +765,13 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events):
     R = states.shape[0]
     S = T_hat.shape[1]
     K = ckpt.shape[0]
-    sa = np.zeros((R, 3), dtype=np.int64)  # (s, a, unknown before) of this step, per run
+    # sa[b]: (s, a, unknown before) of this step of run b
     for t in range(t0, t1):
         for b in range(R):
             if not _same_policy(pol, pol_prev, b):
-                V = _values(Tt, rt, b, pol, 0.0, gamma, M, rhs)
+                _values(Tt, rt, b, pol, 0.0, gamma, M, rhs, piv)
                 for s in range(S):
-                    V_pi[b, s] = V[s]
+                    V_pi[b, s] = rhs[s]
                     pol_prev[b, s] = pol[b, s]
                 n_eval[0] += 1
             st = states[b]
@@ -798,14 +821,14 @@ if HAVE_NUMBA:
     _check = njit(fastmath=_FM, **_inl)(_check)
     _bound = njit(fastmath=_FM, **_inl)(_bound)
     _check_some = njit(fastmath=_FM, **_inl)(_check_some)
-    inc_update_run = _inc_update_run = njit(cache=True, fastmath=_FM)(_inc_update_run)
+    inc_update_run = _inc_update_run = njit(cache=True, fastmath=_FM, _nrt=False)(_inc_update_run)
     inc_update = njit(cache=True, fastmath=_FM)(_inc_update)
     for _name in (
         "_cv_nu", "_track", "_zeta_value", "_plan_pair", "_pair_rules", "_observe", "_update", "_plan_all", "_step_run",
         "_act", "_values", "_same_policy", "_record",
     ):  # fmt: skip
         globals()[_name] = njit(**_inl)(globals()[_name])
-    experiment_segment = njit(cache=True)(_experiment_segment)
-    pac_segment = njit(cache=True)(_pac_segment)
+    experiment_segment = njit(cache=True, _nrt=False)(_experiment_segment)
+    pac_segment = njit(cache=True, _nrt=False)(_pac_segment)
 else:  # pragma: no cover
     inc_update = inc_update_run = experiment_segment = pac_segment = None

@@ -27,12 +27,12 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
-from zeta_theory.rl._compiled import HAVE_NUMBA, experiment_segment, pac_segment
+from zeta_theory.rl._compiled import HAVE_NUMBA, PIVOT_DTYPE, experiment_segment, pac_segment
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax, _ZetaBase
 from zeta_theory.rl.planning import IncrementalPI
 from zeta_theory.validation import check_choice
 
-__all__ = ["ENGINES", "HAVE_NUMBA", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
+__all__ = ["ENGINES", "HAVE_NUMBA", "PIVOT_DTYPE", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
 
 ENGINES = ("auto", "compiled", "python")
 #: the compiled planner updates a run's policy values by rank-one (Sherman-Morrison) steps for up
@@ -239,12 +239,15 @@ class CompiledRun:
         assert self.minc is not None
         experiment_segment(
             t0, t1, final, self._with_uniforms(t1 - t0), self.tr, self.inc, self.minc, mc, self.pr, env_u, cdf, R_state,
-            loop, out,
+            loop, out, np.ones(t1 - t0, dtype=np.int64),
         )  # fmt: skip
 
     def pac_segment(self, t0, t1, env_u, cdf, R_state, pm, events) -> None:
         """measure_sample_complexity's steps ``t0 .. t1 - 1``."""
-        pac_segment(t0, t1, self._with_uniforms(t1 - t0), self.tr, self.inc, self.pr, env_u, cdf, R_state, pm, events)
+        sa = np.zeros((self.agent.n_runs, 3), dtype=np.int64)
+        pac_segment(
+            t0, t1, self._with_uniforms(t1 - t0), self.tr, self.inc, self.pr, env_u, cdf, R_state, pm, events, sa
+        )
 
     def close(self) -> None:
         """Hand the state back: the agent goes on as if the python engine had run these steps."""

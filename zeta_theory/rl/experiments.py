@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
-from zeta_theory.rl.engine import ENGINES, HAVE_NUMBA, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.engine import ENGINES, HAVE_NUMBA, PIVOT_DTYPE, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.gridworld import (
     GAMMA,
     change_all_path_states,
@@ -216,7 +216,7 @@ def run_agent(
         loop = (states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start))
         out = (model_err, agent_err, vstar_rec)
         R_arr = as_c64(R_state)
-        M, rhs = np.empty((S, S)), np.empty(S)
+        M, rhs, piv = np.empty((S, S)), np.empty(S), np.empty(S, dtype=PIVOT_DTYPE)
 
         def true_model():
             return (
@@ -232,6 +232,7 @@ def run_agent(
                 M,
                 rhs,
                 float(gamma),  # the metric's discount (run_agent's gamma, which may differ from the agent's)
+                piv,
             ), as_c64(cdf)
 
         mc, cdf_c = true_model()

@@ -51,7 +51,7 @@ import numpy as np
 
 from zeta_theory.estimators import margin_factor
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
-from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.engine import PIVOT_DTYPE, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
@@ -350,6 +350,7 @@ def measure_sample_complexity(
         pm = (
             as_c64(T)[None], as_c64(r)[None], as_c64(thresh), pol_prev, V_pi,
             count, states, steps, ci_arr, curve, track, known, n_ev_arr, np.empty((S, S)), np.empty(S),
+            np.empty(S, dtype=PIVOT_DTYPE),
         )  # fmt: skip
         cdf = as_c64(mdp.cdf)[None]
         R_arr = as_c64(mdp.R)

@@ -604,12 +604,12 @@ class IncrementalPI:
         """The arrays the compiled planner updates in place, in its order: policy, V, V_Q, Q, N,
         P, rp, r, rowsum, supp, nnz, rank-one counts, new counters (rank-one updates, backups,
         fresh evaluations, bound skips, partial checks), and scratch: (S A,) int64, (S,) int64 twice,
-        (4, max(S, A))."""
+        (4, max(S, A)), (S, S)."""
         _B, S, A = self.Q.shape
         return (
             self.policy, self.V, self.V_Q, self.Q, self.N, self.P, self.rp, self.r, self.rowsum, self.supp,
             self.nnz, self._n_rank_one, np.zeros(5, dtype=np.int64), np.zeros(S * A, dtype=np.int64),
-            np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64), np.zeros((4, max(S, A))),
+            np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64), np.zeros((4, max(S, A))), np.zeros((S, S)),
         )  # fmt: skip
 
     def add_kernel_stats(self, state: tuple) -> None:
