@@ -10,7 +10,8 @@ Run from the repository root::
 Parts:
 
 1. **step**: CPU time of one lockstep step of 20 runs of each agent of experiment 1 on the grid
-   world (S = 25, A = 5), 3000 steps, metric every 10 steps (everything ``run_agent`` does), in
+   world (S = 25, A = 5), 3000 steps, metric every 10 steps (everything ``run_agent`` does; the
+   best of ``--repeat`` runs, default 3, each with a new agent), in
    units of one batched Bellman backup (:func:`zeta_theory.rl.planning.bellman_q` on the same
    20 models, timed in the same run), for each planner (``reference``, ``pi``, ``pi-numpy``).
 2. **figure1**: ``zeta-verify experiments`` with its defaults (3 experiments x 5 agents x 20 runs
@@ -84,7 +85,9 @@ def _warm_up():
     pac.measure_sample_complexity(pmdp, pac.make_agent("zeta-R-MAX", 5, 2, [0]), [1], horizon=50)
 
 
-def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS):
+def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS, repeat=3):
+    """The lockstep step of each agent and configuration: the best of ``repeat`` runs (each with
+    a new agent), against the best of the backup's timing blocks before and after."""
     _warm_up()
     mdp = make_gridworld()
     seeds = run_seeds(0, 1, n_runs)
@@ -96,15 +99,20 @@ def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS):
             ag = experiment_agents(cfg, mdp, seeds)[name]
             T, r = ag.planning_model()
             tb = backup_seconds(np.array(T), r, ag.V, ag.gamma)
-            res = {}
+            res: dict = {}
+            t = np.inf
+            for _ in range(repeat):
+                ag = experiment_agents(cfg, mdp, seeds)[name]
 
-            def go(ag=ag, res=res, eng=eng):
-                res.update(run_agent(mdp, ag, [s[0] for s in seeds], n_steps=n_steps, engine=eng))
+                def go(ag=ag, res=res, eng=eng):
+                    res.update(run_agent(mdp, ag, [s[0] for s in seeds], n_steps=n_steps, engine=eng))
 
-            t = _cpu(go)
+                t = min(t, _cpu(go))
             tb = min(tb, backup_seconds(np.array(T), r, ag.V, ag.gamma))
             rows[(pl, name)] = (t / n_steps, tb, res)
-    print(f"\n[1] one lockstep step of {n_runs} runs, experiment 1, {n_steps} steps, metric every 10 steps")
+    print(
+        f"\n[1] one lockstep step of {n_runs} runs, experiment 1, {n_steps} steps, metric every 10 steps, best of {repeat}"
+    )
     print("    in batched Bellman backups (bellman_q on the same 20 models, timed in the same run)")
     print(f"{'agent':16s} " + " ".join(f"{p:>18s}" for p in planners) + "   same results")
     for name in AGENT_NAMES:
@@ -330,10 +338,11 @@ def main():
     ap.add_argument("--quick", action="store_true", help="small sizes (smoke run)")
     ap.add_argument("--budget", default="standard", choices=["quick", "standard", "full"], help="Lemma 4's budget")
     ap.add_argument("--workers", type=int, default=2, help="worker processes for Lemma 4's tasks")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each agent in the step part (the best counts)")
     a = ap.parse_args()
     parts = set(a.parts.split(","))
     if "step" in parts:
-        bench_step(n_steps=300 if a.quick else 3000)
+        bench_step(n_steps=300 if a.quick else 3000, repeat=a.repeat)
     if "figure1" in parts:
         bench_figure1(extra=("--steps", "300") if a.quick else ())
     if "lemma4" in parts:
