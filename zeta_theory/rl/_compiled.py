@@ -63,7 +63,7 @@ try:  # numba is optional: without it the numpy planner and the python engine ru
     _GESV_KIND = ord(get_blas_kind(types.float64, "solve"))
     #: the dtype of LAPACK's pivot indices (the ``piv`` scratch of the evaluations)
     PIVOT_DTYPE: Any = F_INT_nptype
-except ImportError:  # pragma: no cover - exercised where numba is absent
+except (ImportError, AttributeError):  # pragma: no cover - numba absent, or without these internals
     njit = None
     PIVOT_DTYPE = np.int32
 
