@@ -286,3 +286,57 @@ def test_an_interrupted_run_hands_the_agent_back(monkeypatch):
     # model's planner: its next update takes them in
     assert (ag._n_model != ag.n).any()
     assert np.array_equal(ag.greedy_model_policy(), ref.greedy_model_policy())
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    S=st.integers(1, 9),
+    A=st.integers(1, 4),
+    R=st.integers(1, 3),
+    eps=st.sampled_from([0.0, 0.2]),
+    n_changes=st.integers(0, 12),
+    seed=st.integers(0, 2**20),
+)
+def test_kept_evaluations_are_the_solves(S, A, R, eps, n_changes, seed):
+    """The metric's kept evaluations (rank-one updates per changed state, from scratch past S/2 or
+    when the model is new) give the values of a solve, through any sequence of policies."""
+    from zeta_theory.rl._compiled import eval_update
+    from zeta_theory.rl.experiments import _kept_state, _mixture
+    from zeta_theory.rl.mdp import policy_evaluation
+
+    rng = np.random.default_rng(seed)
+    T = rng.dirichlet(np.full(S, 0.5), size=(R, S, A)) * (rng.random((R, S, A, 1)) < 0.9)  # some rows 0
+    r = rng.random((R, S, A))
+    Tx, rx = _mixture(T, r, eps)
+    ev, key, known = _kept_state(R, S, A), np.zeros((R, S), dtype=np.intp), np.zeros(R, dtype=np.bool_)
+    pol = rng.integers(0, A, (R, S))
+    for _ in range(6):
+        eval_update(Tx, rx, pol, key, known, 0.9, ev)
+        known[:] = True
+        probs = np.full((R, S, A), eps / A)
+        probs[np.arange(R)[:, None], np.arange(S)[None, :], pol] += 1.0 - eps
+        want = policy_evaluation(T, r, pol if eps == 0 else probs, 0.9)
+        assert np.allclose(ev[1], want, rtol=1e-10, atol=1e-10)
+        assert np.array_equal(key, pol)
+        pol = pol.copy()
+        b, s = rng.integers(0, R, n_changes), rng.integers(0, S, n_changes)
+        pol[b, s] = rng.integers(0, A, n_changes)
+
+
+def test_recorded_errors_are_those_of_solves():
+    """run_agent's curves (kept evaluations) against solves of the final policies, in both engines."""
+    from zeta_theory.rl.mdp import expected_rewards, policy_evaluation
+
+    mdp = make_gridworld()
+    seeds = run_seeds(0, 1, 3)
+    cfg = ExperimentConfig(experiment=1, n_runs=3, n_steps=400)
+    for eng in ("compiled", "python"):
+        for name in ("epsilon-greedy", "zeta-EB"):
+            ag = experiment_agents(cfg, mdp, seeds)[name]
+            out = run_agent(mdp, ag, [s[0] for s in seeds], n_steps=400, engine=eng)
+            T = np.broadcast_to(mdp.T, (3, *mdp.T.shape))
+            r = expected_rewards(T, mdp.R, "arrival")
+            v_agent = policy_evaluation(T, r, ag.acting_policy(), 0.95)[:, mdp.start]
+            v_model = policy_evaluation(T, r, ag.model_policy, 0.95)[:, mdp.start]
+            assert np.allclose(out["agent_error"][:, -1], out["v_star"][:, -1] - v_agent, rtol=0, atol=1e-9)
+            assert np.allclose(out["model_error"][:, -1], out["v_star"][:, -1] - v_model, rtol=0, atol=1e-9)

@@ -67,7 +67,10 @@ except (ImportError, AttributeError):  # pragma: no cover - numba absent, or wit
     njit = None
     PIVOT_DTYPE = np.int32
 
-__all__ = ["HAVE_NUMBA", "PIVOT_DTYPE", "experiment_segment", "inc_update", "inc_update_run", "inv_dd", "pac_segment"]
+__all__ = [
+    "HAVE_NUMBA", "PIVOT_DTYPE", "eval_update", "experiment_segment", "inc_update", "inc_update_run", "inv_dd",
+    "pac_segment",
+]  # fmt: skip
 
 HAVE_NUMBA = njit is not None
 
@@ -369,6 +372,38 @@ def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M):
             acc += Nb[i, j] * rp[b, j]
         V[b, i] = acc
     nrank[b] = 0
+
+
+def _eval_update_run(b, T, r, pol, key, known, gamma, ev):
+    """Run ``b``'s policy ``pol`` evaluated exactly in the model ``(T, r)``, kept up to date:
+    ``ev`` = (N, V, P, rp, nrank, work, M), the inverse of ``I - gamma P_pol``, the values, the
+    policy's rows and rewards, the rank-one updates since the last inversion, and scratch (as the
+    planner's, :func:`_fresh` and :func:`_rank_one`). A rank-one update per state whose action
+    differs from ``key`` (the policy of the last call, set to ``pol`` after); evaluated from
+    scratch when ``known`` is false (no last call, or the model changed), when more than S/2
+    states changed, or after 1000 updates."""
+    N, V, P, rp, nrank, work, M = ev
+    S = pol.shape[1]
+    n = 0
+    for s in range(S):
+        if pol[b, s] != key[b, s]:
+            n += 1
+    if not known or 2 * n > S or nrank[b] + n > 1000:
+        _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
+    else:
+        for s in range(S):
+            a = pol[b, s]
+            if a != key[b, s]:
+                _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work)
+                nrank[b] += 1
+    for s in range(S):
+        key[b, s] = pol[b, s]
+
+
+def _eval_update(T, r, pol, key, known, gamma, ev):
+    """:func:`_eval_update_run` of every run (``known`` (R,) bool)."""
+    for b in range(pol.shape[0]):
+        eval_update_run(b, T, r, pol, key, known[b], gamma, ev)
 
 
 def inv_dd(M, X):
@@ -676,27 +711,17 @@ def _same_policy(pol, key, b):
 
 def _record(b, j, known, ag, inc, minc, mc, pr, out):
     """run_agent's record ``j`` of run ``b``: the learned model's greedy policy (its own incremental
-    planner) and the agent's acting policy, each evaluated at the start state in the true model
-    where it changed since the run's last record (``known``: there was one)."""
+    planner) and the agent's acting policy (its rows in ``Tmix``, ``rmix``: the epsilon mixtures),
+    each evaluated at the start state in the true model, kept up to date from the run's last
+    record (``known``: there was one since the true model was set)."""
     m_pol = minc[0]
-    Tt, rt, v_star, start, key_m, val_m, key_a, val_a, _valid, M, rhs, g_metric, piv = mc
+    Tt, rt, Tmix, rmix, v_star, start, key_m, key_a, _valid, ev_m, ev_a, g_metric = mc
     model_err, agent_err, vstar_rec = out
-    eps = pr[18]
-    pol = inc[0]
-    S = pol.shape[1]
     _update(b, 1, ag[3], ag[4], ag[16], ag, minc, pr)
-    if not (known and _same_policy(m_pol, key_m, b)):
-        _values(Tt, rt, b, m_pol, 0.0, g_metric, M, rhs, piv)
-        val_m[b] = rhs[start]
-        for s in range(S):
-            key_m[b, s] = m_pol[b, s]
-    if not (known and _same_policy(pol, key_a, b)):
-        _values(Tt, rt, b, pol, eps, g_metric, M, rhs, piv)
-        val_a[b] = rhs[start]
-        for s in range(S):
-            key_a[b, s] = pol[b, s]
-    model_err[b, j] = v_star[b] - val_m[b]
-    agent_err[b, j] = v_star[b] - val_a[b]
+    eval_update_run(b, Tt, rt, m_pol, key_m, known, g_metric, ev_m)
+    eval_update_run(b, Tmix, rmix, inc[0], key_a, known, g_metric, ev_a)
+    model_err[b, j] = v_star[b] - ev_m[1][b, start]
+    agent_err[b, j] = v_star[b] - ev_a[1][b, start]
     vstar_rec[b, j] = v_star[b]
 
 
@@ -805,6 +830,8 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events, sa):
 
 inc_update: Any
 inc_update_run: Any
+eval_update: Any
+eval_update_run: Any
 experiment_segment: Any
 pac_segment: Any
 if HAVE_NUMBA:
@@ -823,6 +850,8 @@ if HAVE_NUMBA:
     _check_some = njit(fastmath=_FM, **_inl)(_check_some)
     inc_update_run = _inc_update_run = njit(cache=True, fastmath=_FM, _nrt=False)(_inc_update_run)
     inc_update = njit(cache=True, fastmath=_FM)(_inc_update)
+    eval_update_run = njit(cache=True, fastmath=_FM, _nrt=False)(_eval_update_run)
+    eval_update = njit(cache=True)(_eval_update)
     for _name in (
         "_cv_nu", "_track", "_zeta_value", "_plan_pair", "_pair_rules", "_observe", "_update", "_plan_all", "_step_run",
         "_act", "_values", "_same_policy", "_record",
@@ -831,4 +860,4 @@ if HAVE_NUMBA:
     experiment_segment = njit(cache=True, _nrt=False)(_experiment_segment)
     pac_segment = njit(cache=True, _nrt=False)(_pac_segment)
 else:  # pragma: no cover
-    inc_update = inc_update_run = experiment_segment = pac_segment = None
+    inc_update = inc_update_run = experiment_segment = pac_segment = eval_update = eval_update_run = None

@@ -32,7 +32,10 @@ from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaE
 from zeta_theory.rl.planning import IncrementalPI
 from zeta_theory.validation import check_choice
 
-__all__ = ["ENGINES", "HAVE_NUMBA", "PIVOT_DTYPE", "CompiledRun", "as_c64", "unsupported", "use_compiled"]
+__all__ = [
+    "ENGINES", "HAVE_NUMBA", "PIVOT_DTYPE", "CompiledRun", "as_c64", "standard_acting_policy", "unsupported",
+    "use_compiled",
+]  # fmt: skip
 
 ENGINES = ("auto", "compiled", "python")
 #: the compiled planner updates a run's policy values by rank-one (Sherman-Morrison) steps for up
@@ -94,6 +97,13 @@ def unsupported(agent: LockstepAgent) -> str | None:
         if (st.k, st.alpha, margin_factor(st.margin)) != (p.k, p.alpha, p._factor):
             return "the strategy's k, alpha or margin differ from its tracker's (changed after set-up)"
     return None
+
+
+def standard_acting_policy(agent: LockstepAgent) -> bool:
+    """Whether ``agent.acting_policy()`` is LockstepAgent's own (epsilon-greedy on ``agent.policy``
+    with the strategy's epsilon): not replaced on the instance, a subclass or the class."""
+    original = _ORIGINAL[LockstepAgent]["acting_policy"]
+    return "acting_policy" not in vars(agent) and getattr(type(agent), "acting_policy", None) is original
 
 
 def use_compiled(engine: str, agent: LockstepAgent) -> bool:

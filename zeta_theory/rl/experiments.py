@@ -27,8 +27,17 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.rl._compiled import eval_update
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
-from zeta_theory.rl.engine import ENGINES, HAVE_NUMBA, PIVOT_DTYPE, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.engine import (
+    ENGINES,
+    HAVE_NUMBA,
+    SEGMENT_STEPS,
+    CompiledRun,
+    as_c64,
+    standard_acting_policy,
+    use_compiled,
+)
 from zeta_theory.rl.gridworld import (
     GAMMA,
     change_all_path_states,
@@ -137,6 +146,30 @@ def run_seeds(seed: int, experiment: int, n_runs: int):
     return [tuple(np.random.SeedSequence(seed, spawn_key=(experiment, i)).spawn(4)) for i in range(n_runs)]
 
 
+def _kept_state(R: int, S: int, A: int) -> tuple:
+    """The state of kept evaluations of R policies (zeta_theory.rl._compiled.eval_update)."""
+    return (
+        np.zeros((R, S, S)), np.zeros((R, S)), np.zeros((R, S, S)), np.zeros((R, S)), np.zeros(R, dtype=np.int64),
+        np.zeros((4, max(S, A))), np.zeros((S, S)),
+    )  # fmt: skip
+
+
+def _mixture(T: np.ndarray, r: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """The rows and rewards (R, S, A, S), (R, S, A) of the epsilon-greedy policies: entry ``a`` is
+    the mixture that acts ``a`` with probability ``1 - eps`` and uniformly at random otherwise
+    (summed in action order); ``(T, r)`` itself when ``eps = 0``."""
+    if eps <= 0:
+        return T, r
+    A = T.shape[2]
+    w = np.full((A, A), eps / A)
+    w[np.arange(A), np.arange(A)] += 1.0 - eps  # w[a, a2]: the weight of action a2 when acting a
+    Tx, rx = np.zeros_like(T), np.zeros_like(r)
+    for a2 in range(A):
+        Tx += w[None, None, :, a2, None] * T[:, :, a2, None, :]
+        rx += w[None, None, :, a2] * r[:, :, a2, None]
+    return Tx, rx
+
+
 def run_agent(
     mdp: FiniteMDP,
     agent: LockstepAgent,
@@ -188,8 +221,22 @@ def run_agent(
     rec = 0
     states = np.full(R, start, dtype=np.intp)
 
-    # values at the start state of the last evaluated policies, per run: a run whose policy did not
-    # change since the last record (and the true model neither) keeps its value
+    # the policies are evaluated in the true model by kept inverses, rank-one updates per changed
+    # state (zeta_theory.rl._compiled.eval_update, the same kernel in both engines, so the same
+    # bits, whatever the planner); without numba, or for an agent whose acting policy is not
+    # LockstepAgent's epsilon-greedy one, by a solve where they changed
+    kept = HAVE_NUMBA and standard_acting_policy(agent)
+    eps = float(agent.strategy.epsilon) if kept else 0.0
+    key_m, key_a = np.zeros((R, S), dtype=np.intp), np.zeros((R, S), dtype=np.intp)
+    known = np.zeros(R, dtype=np.bool_)  # per run: evaluated since the true model was set
+    ev_m, ev_a = _kept_state(R, S, A), _kept_state(R, S, A)
+
+    def true_arrays():
+        Tc, rc = as_c64(T_true), as_c64(r_true)
+        return Tc, rc, *_mixture(Tc, rc, eps)
+
+    # values at the start state of the last evaluated policies, per run (agents not kept): a run
+    # whose policy did not change since the last record (and the true model neither) keeps its value
     last = {"model": [None, None], "agent": [None, None]}
 
     def value_at_start(kind, key, policy):
@@ -204,36 +251,34 @@ def run_agent(
 
     def record(j):
         pm = agent.greedy_model_policy()
-        model_err[:, j] = v_star - value_at_start("model", pm, pm)
-        agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
+        if kept:
+            Tc, rc, Tx, rx = arrays[0]
+            eval_update(Tc, rc, np.ascontiguousarray(pm, dtype=np.intp), key_m, known, float(gamma), ev_m)
+            eval_update(Tx, rx, np.ascontiguousarray(agent.policy, dtype=np.intp), key_a, known, float(gamma), ev_a)
+            known[:] = True
+            model_err[:, j] = v_star - ev_m[1][:, start]
+            agent_err[:, j] = v_star - ev_a[1][:, start]
+        else:
+            model_err[:, j] = v_star - value_at_start("model", pm, pm)
+            agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
         vstar_rec[:, j] = v_star
+
+    arrays = [true_arrays()] if kept else [None]
 
     if use_compiled(engine, agent):
         # the same loop in compiled segments, split where the true model changes
         run = CompiledRun(agent, model=True)
-        keys = [np.zeros((R, S), dtype=np.intp) for _ in range(2)]
-        vals, valid = [np.zeros(R) for _ in range(2)], np.zeros(1, dtype=np.bool_)
+        valid = np.zeros(1, dtype=np.bool_)
         loop = (states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start))
         out = (model_err, agent_err, vstar_rec)
         R_arr = as_c64(R_state)
-        M, rhs, piv = np.empty((S, S)), np.empty(S), np.empty(S, dtype=PIVOT_DTYPE)
 
         def true_model():
-            return (
-                as_c64(T_true),
-                as_c64(r_true),
-                as_c64(v_star),
-                int(start),
-                keys[0],
-                vals[0],
-                keys[1],
-                vals[1],
-                valid,
-                M,
-                rhs,
-                float(gamma),  # the metric's discount (run_agent's gamma, which may differ from the agent's)
-                piv,
-            ), as_c64(cdf)
+            Tc, rc, Tx, rx = true_arrays()
+            # the metric's discount is run_agent's gamma, which may differ from the agent's
+            return (Tc, rc, Tx, rx, as_c64(v_star), int(start), key_m, key_a, valid, ev_m, ev_a, float(gamma)), as_c64(
+                cdf
+            )
 
         mc, cdf_c = true_model()
         t = 0
@@ -255,6 +300,8 @@ def run_agent(
         if change_at is not None and T_after is not None and t == change_at:
             T_true, cdf, r_true, v_star = set_true(T_after)
             last = {"model": [None, None], "agent": [None, None]}
+            known[:] = False
+            arrays[0] = true_arrays() if kept else None
         if t == steps[rec]:
             record(rec)
             rec += 1
