@@ -340,3 +340,24 @@ def test_recorded_errors_are_those_of_solves():
             v_model = policy_evaluation(T, r, ag.model_policy, 0.95)[:, mdp.start]
             assert np.allclose(out["agent_error"][:, -1], out["v_star"][:, -1] - v_agent, rtol=0, atol=1e-9)
             assert np.allclose(out["model_error"][:, -1], out["v_star"][:, -1] - v_model, rtol=0, atol=1e-9)
+
+
+def test_kept_evaluations_follow_a_changing_epsilon():
+    """A strategy of its own that anneals its epsilon (python engine): each record evaluates the
+    acting policy with the epsilon of that step."""
+    from dataclasses import dataclass
+
+    from zeta_theory.rl.mdp import expected_rewards, policy_evaluation
+
+    @dataclass
+    class Annealed(EpsilonGreedy):
+        def observe(self, agent, s, a, s_next):
+            self.epsilon *= 0.99
+
+    mdp = make_gridworld()
+    ag = LockstepAgent(25, 5, Annealed(epsilon=0.5), gamma=0.95, seeds=[1, 2])
+    out = run_agent(mdp, ag, [3, 4], n_steps=95)
+    T = np.broadcast_to(mdp.T, (2, *mdp.T.shape))
+    v = policy_evaluation(T, expected_rewards(T, mdp.R, "arrival"), ag.acting_policy(), 0.95)[:, mdp.start]
+    assert ag.strategy.epsilon < 0.5
+    assert np.allclose(out["agent_error"][:, -1], out["v_star"][:, -1] - v, rtol=0, atol=1e-9)

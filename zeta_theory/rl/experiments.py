@@ -226,14 +226,17 @@ def run_agent(
     # bits, whatever the planner); without numba, or for an agent whose acting policy is not
     # LockstepAgent's epsilon-greedy one, by a solve where they changed
     kept = HAVE_NUMBA and standard_acting_policy(agent)
-    eps = float(agent.strategy.epsilon) if kept else 0.0
     key_m, key_a = np.zeros((R, S), dtype=np.intp), np.zeros((R, S), dtype=np.intp)
     known = np.zeros(R, dtype=np.bool_)  # per run: evaluated since the true model was set
     ev_m, ev_a = _kept_state(R, S, A), _kept_state(R, S, A)
 
-    def true_arrays():
+    def true_arrays(eps):
         Tc, rc = as_c64(T_true), as_c64(r_true)
         return Tc, rc, *_mixture(Tc, rc, eps)
+
+    # the python loop's true arrays and the epsilon they were mixed with (a strategy of its own may
+    # change its epsilon between records: the mixtures are then rebuilt)
+    arrays: list = [None, None]
 
     # values at the start state of the last evaluated policies, per run (agents not kept): a run
     # whose policy did not change since the last record (and the true model neither) keeps its value
@@ -252,6 +255,10 @@ def run_agent(
     def record(j):
         pm = agent.greedy_model_policy()
         if kept:
+            eps = float(agent.strategy.epsilon)
+            if arrays[0] is None or eps != arrays[1]:
+                arrays[0], arrays[1] = true_arrays(eps), eps
+                known[:] = False
             Tc, rc, Tx, rx = arrays[0]
             eval_update(Tc, rc, np.ascontiguousarray(pm, dtype=np.intp), key_m, known, float(gamma), ev_m)
             eval_update(Tx, rx, np.ascontiguousarray(agent.policy, dtype=np.intp), key_a, known, float(gamma), ev_a)
@@ -263,8 +270,6 @@ def run_agent(
             agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
         vstar_rec[:, j] = v_star
 
-    arrays = [true_arrays()] if kept else [None]
-
     if use_compiled(engine, agent):
         # the same loop in compiled segments, split where the true model changes
         run = CompiledRun(agent, model=True)
@@ -274,7 +279,7 @@ def run_agent(
         R_arr = as_c64(R_state)
 
         def true_model():
-            Tc, rc, Tx, rx = true_arrays()
+            Tc, rc, Tx, rx = true_arrays(float(agent.strategy.epsilon))
             # the metric's discount is run_agent's gamma, which may differ from the agent's
             return (Tc, rc, Tx, rx, as_c64(v_star), int(start), key_m, key_a, valid, ev_m, ev_a, float(gamma)), as_c64(
                 cdf
@@ -301,7 +306,7 @@ def run_agent(
             T_true, cdf, r_true, v_star = set_true(T_after)
             last = {"model": [None, None], "agent": [None, None]}
             known[:] = False
-            arrays[0] = true_arrays() if kept else None
+            arrays[0] = None
         if t == steps[rec]:
             record(rec)
             rec += 1
