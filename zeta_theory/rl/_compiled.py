@@ -245,40 +245,59 @@ def _check_some(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_f
         stats[1] += 1
         return _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
     stats[4] += 1
-    S, A = Q.shape[1], Q.shape[2]
+    S = Q.shape[1]
     q = work[3]
-    vmax = 0.0
+    lim_off = _lim_off(V, b)
     for s in range(S):
         pend[s] = -1
-        if abs(V[b, s]) > vmax:
-            vmax = abs(V[b, s])
-    lim_off = 1e-12 * (1.0 + vmax)
     off = False
     n_sw = 0
     for i in range(n_fail):
         s = fails[i]
-        q_max = -np.inf
-        for a in range(A):
-            acc = 0.0
-            for k in range(nnz[b, s, a]):
-                t = supp[b, s, a, k]
-                acc += T[b, s, a, t] * V[b, t]
-            q[a] = r[b, s, a] + gamma * acc
-            if a == 0 or q[a] > q_max:
-                q_max = q[a]
-        lim = q_max - tol * (1.0 + abs(q_max))
-        best = 0
-        for a in range(A):
-            if q[a] >= lim:
-                best = a
-                break
-        q_cur = q[pol[b, s]]
-        if abs(q_cur - V[b, s]) > lim_off:
-            off = True
-        if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
-            pend[s] = best
+        new, o = _switch(T, r, b, s, gamma, tol, pol, V, supp, nnz, q, lim_off)
+        off = off or o
+        if new >= 0:
+            pend[s] = new
             n_sw += 1
     return n_sw, off
+
+
+def _lim_off(V, b):
+    """How far run b's Bellman equation may be off by rounding: ``1e-12 (1 + max |V|)``."""
+    vmax = 0.0
+    for s in range(V.shape[1]):
+        if abs(V[b, s]) > vmax:
+            vmax = abs(V[b, s])
+    return 1e-12 * (1.0 + vmax)
+
+
+def _switch(T, r, b, s, gamma, tol, pol, V, supp, nnz, q, lim_off):
+    """Policy iteration's switch rule at state s of run b: its exact ``Q(s, .) = r + gamma T V``
+    over each row's support into ``q`` (a row of Q, or scratch); an action is switched only when
+    another improves Q by more than ``tol (1 + |Q|)``, to the first action within
+    ``tol (1 + |max Q|)`` of the maximum. Returns the new action (-1: none) and whether the
+    Bellman equation is off there by more than ``lim_off``."""
+    A = T.shape[2]
+    q_max = -np.inf
+    for a in range(A):
+        acc = 0.0
+        for k in range(nnz[b, s, a]):
+            t = supp[b, s, a, k]
+            acc += T[b, s, a, t] * V[b, t]
+        q[a] = r[b, s, a] + gamma * acc
+        if a == 0 or q[a] > q_max:
+            q_max = q[a]
+    lim = q_max - tol * (1.0 + abs(q_max))
+    best = 0
+    for a in range(A):
+        if q[a] >= lim:
+            best = a
+            break
+    q_cur = q[pol[b, s]]
+    off = abs(q_cur - V[b, s]) > lim_off
+    if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
+        return best, off
+    return -1, off
 
 
 def _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend):
@@ -289,37 +308,15 @@ def _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend):
     ``tol (1 + |Q|)``, to the first action within ``tol (1 + |max Q|)`` of the maximum).
     ``pend[s]``: the new action of state s, or -1. Returns the number of switches and whether the
     policy's Bellman equation is off by more than rounding (``1e-12 (1 + max |V|)``)."""
-    S, A = Q.shape[1], Q.shape[2]
-    vmax = 0.0
-    for s in range(S):
-        if abs(V[b, s]) > vmax:
-            vmax = abs(V[b, s])
-    lim_off = 1e-12 * (1.0 + vmax)
+    S = Q.shape[1]
+    lim_off = _lim_off(V, b)
     off = False
     n_sw = 0
     for s in range(S):
-        q_max = -np.inf
-        for a in range(A):
-            acc = 0.0
-            for k in range(nnz[b, s, a]):
-                t = supp[b, s, a, k]
-                acc += T[b, s, a, t] * V[b, t]
-            q = r[b, s, a] + gamma * acc
-            Q[b, s, a] = q
-            if a == 0 or q > q_max:
-                q_max = q
-        lim = q_max - tol * (1.0 + abs(q_max))
-        best = 0
-        for a in range(A):
-            if Q[b, s, a] >= lim:
-                best = a
-                break
-        q_cur = Q[b, s, pol[b, s]]
-        if abs(q_cur - V[b, s]) > lim_off:
-            off = True
-        pend[s] = -1
-        if q_max > q_cur + tol * (1.0 + abs(q_cur)) and best != pol[b, s]:
-            pend[s] = best
+        new, o = _switch(T, r, b, s, gamma, tol, pol, V, supp, nnz, Q[b, s], lim_off)
+        off = off or o
+        pend[s] = new
+        if new >= 0:
             n_sw += 1
     for t in range(S):
         V_Q[b, t] = V[b, t]
@@ -845,6 +842,8 @@ if HAVE_NUMBA:
     inv_dd = njit(cache=True, fastmath=_FM)(inv_dd)
     _rank_one = njit(fastmath=_FM, **_inl)(_rank_one)
     _fresh = njit(fastmath=_FM, **_inl)(_fresh)
+    _lim_off = njit(fastmath=_FM, **_inl)(_lim_off)
+    _switch = njit(fastmath=_FM, **_inl)(_switch)
     _check = njit(fastmath=_FM, **_inl)(_check)
     _bound = njit(fastmath=_FM, **_inl)(_bound)
     _check_some = njit(fastmath=_FM, **_inl)(_check_some)

@@ -305,8 +305,7 @@ def run_agent(
         if change_at is not None and T_after is not None and t == change_at:
             T_true, cdf, r_true, v_star = set_true(T_after)
             last = {"model": [None, None], "agent": [None, None]}
-            known[:] = False
-            arrays[0] = None
+            arrays[0] = None  # the next record mixes the new model and evaluates from scratch
         if t == steps[rec]:
             record(rec)
             rec += 1
