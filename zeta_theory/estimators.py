@@ -42,17 +42,252 @@ def _row_sum(x: np.ndarray) -> np.ndarray:
     return x @ np.ones(x.shape[-1])
 
 
+def _sums(counts: np.ndarray) -> np.ndarray:
+    """Float row sums of float64 counts, or of integer counts summed as integers (exact: see
+    :func:`_fast_counts`)."""
+    if counts.dtype == np.float64:
+        return _row_sum(counts)
+    return (counts @ np.ones(counts.shape[-1], dtype=np.int64)).astype(np.float64)
+
+
+#: The tabulated kernel is used for arrays of at least this many counts (below it, the direct
+#: logarithms cost less than setting up the tables).
+_TABLE_MIN_SIZE = 2048
+#: Integer counts below this bound are used as table indices as they are (their sums stay exact).
+_FAST_COUNT_MAX = 2**40
+#: Rows per block of the tabulated kernel: a block's temporaries stay in the CPU cache.
+_BLOCK_ROWS = 8192
+
+
+def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
+    """``x`` itself when the tabulated kernel can index with it as it is: a large enough array of
+    non-negative integers below :data:`_FAST_COUNT_MAX`, for the Dirichlet learner; else None
+    (the caller validates with ``check_counts``, which also words the errors)."""
+    if not (
+        type(learner) is DirichletLearner
+        and isinstance(x, np.ndarray)
+        and (x.dtype.kind == "i" or (x.dtype.kind == "u" and x.dtype.itemsize < 8))
+        and x.ndim >= 1
+        and x.size >= _TABLE_MIN_SIZE
+    ):
+        return None
+    return x if x.min() >= 0 and x.max() < _FAST_COUNT_MAX else None
+
+
+class _LooTable:
+    """The closed form's logarithms, tabulated once per call for every count ``0..c_max``.
+
+    ``log_num[c] = log(c - 1 + a)`` (0 at ``c = 0``: a successor never seen has no left-out
+    sample), ``c_log_num[c] = c * log_num[c]`` and ``log_den[n] = log(n - 1 + A)`` for
+    ``n <= S c_max``: the same arguments as the direct evaluation, so the same numbers. A prior
+    that is not one value for every successor gets one row of ``log_num`` per successor
+    (``offsets`` index into them).
+    """
+
+    __slots__ = ("A", "c_log_num", "log_den", "log_num", "offsets")
+
+    def __init__(self, learner: DirichletLearner, n_successors: int, c_max: int):
+        a = learner.pseudo_counts(n_successors)
+        self.A = a.sum()
+        values = np.arange(c_max + 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            if learner.prior_array.ndim == 0 or bool(np.all(a == a[0])):
+                shift = (learner.prior_array - 1.0) if learner.prior_array.ndim == 0 else (a[0] - 1.0)
+                log_num = np.log(values + shift)
+                log_num[0] = 0.0
+                self.offsets: np.ndarray | None = None
+                c_values: np.ndarray = values
+            else:
+                log_num = np.log(values[None, :] + (a - 1.0)[:, None])
+                log_num[:, 0] = 0.0
+                self.offsets = np.arange(n_successors, dtype=np.intp) * (c_max + 1)
+                c_values = np.broadcast_to(values, log_num.shape)
+            self.log_num = log_num.ravel()
+            self.c_log_num = (c_values * log_num).ravel()
+            self.log_den = np.log(np.arange(n_successors * c_max + 1.0) - 1.0 + self.A)
+
+    @staticmethod
+    def fits(learner: Any, counts: np.ndarray, c_max: float) -> bool:
+        """Whether tabulating ``0..c_max`` pays off (and is exact) for these counts."""
+        if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
+            return False
+        if not (counts.dtype.kind in "iu" or counts.dtype == np.float64):
+            return False
+        S = counts.shape[-1]
+        return bool(S * (c_max + 1.0) <= counts.size)
+
+    def index(self, counts: np.ndarray, buf: np.ndarray) -> np.ndarray:
+        """Indices into ``log_num`` / ``c_log_num`` of a block of whole-number counts (into ``buf``
+        unless the counts are such indices already)."""
+        if counts.dtype == np.intp and self.offsets is None:
+            return counts
+        idx = buf[: counts.shape[0]]
+        np.copyto(idx, counts, casting="unsafe")
+        if self.offsets is not None:
+            idx += self.offsets
+        return idx
+
+    def den(self, n: np.ndarray, buf: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``log(n - 1 + A)`` of a block of row sums, into ``out``."""
+        k = buf[: n.shape[0]]
+        np.copyto(k, n, casting="unsafe")
+        return np.take(self.log_den, k, out=out, mode="clip")
+
+
+class _Block:
+    """The work arrays of one block of rows (reused from block to block)."""
+
+    def __init__(self, rows: int, S: int, dtype: np.dtype):
+        self.ones = np.ones(S)
+        self.counts = np.empty((rows, S), dtype)
+        self.index = np.empty((rows, S), np.intp)
+        self.floats = np.empty((rows, S))
+        self.logs = np.empty((rows, S))
+        self.n = np.empty(rows)
+        self.mean = np.empty(rows)
+        self.k = np.empty(rows, np.intp)
+
+
+def _block_terms(table: _LooTable, counts: np.ndarray, w: _Block, cv: np.ndarray, nu: np.ndarray | None) -> np.ndarray:
+    """CV (into ``cv``) and nu (into ``nu`` unless None) of one block of counts; returns the
+    block's row sums. The direct evaluation's arithmetic: ``mean = (sum_j c_j log_num_j) / n``,
+    ``cv = log_den - mean``, the two-pass ``nu = (sum_j c_j (log_num_j - mean)^2) / n``; ``+inf``
+    where the mean is ``-inf`` (a left-out singleton under maximum likelihood), NaN where ``n = 0``."""
+    b = counts.shape[0]
+    idx = table.index(counts, w.index)
+    if counts.dtype == np.float64:
+        cf = counts
+    else:
+        cf = w.floats[:b]
+        np.copyto(cf, counts, casting="unsafe")
+    n = np.matmul(cf, w.ones, out=w.n[:b])
+    logs = w.logs[:b]
+    mean = w.mean[:b]
+    if nu is None:
+        np.take(table.c_log_num, idx, out=logs, mode="clip")
+        np.einsum("ij->i", logs, out=mean)
+    else:
+        np.take(table.log_num, idx, out=logs, mode="clip")
+        np.einsum("ij,ij->i", cf, logs, out=mean)
+    mean /= n
+    table.den(n, w.k, cv)
+    cv -= mean
+    if nu is not None:
+        logs -= mean[:, None]
+        logs *= logs
+        np.einsum("ij,ij->i", cf, logs, out=nu)
+        nu /= n
+    infinite = np.isneginf(mean)
+    if infinite.any():
+        cv[infinite] = np.inf
+        if nu is not None:
+            nu[infinite] = np.inf
+    empty = n == 0
+    if empty.any():
+        cv[empty] = np.nan
+        if nu is not None:
+            nu[empty] = np.nan
+    return n
+
+
+def _loo_terms(
+    table: _LooTable, head: np.ndarray, tail: np.ndarray | None, want_nu: bool, head_name: str | None = None
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """``(CV(D), nu(D), CV(head))`` of a Dirichlet learner from its tabulated logarithms, block by
+    block of :data:`_BLOCK_ROWS` rows: ``D = head + tail`` and ``CV(head)`` when ``tail`` is given,
+    else ``D = head`` and no ``CV(head)``; nu None unless wanted. Counts are float64 or integers,
+    every entry of ``D`` at most the table's ``c_max``. With ``head_name``, a head without samples
+    in some row is a ValueError (the check of :func:`_head_tail`)."""
+    S = head.shape[-1]
+    shape = head.shape[:-1]
+    h2 = head.reshape(-1, S)
+    t2 = None if tail is None else tail.reshape(-1, S)
+    N = h2.shape[0]
+    cv = np.empty(N)
+    nu = np.empty(N) if want_nu else None
+    cv_head = np.empty(N) if t2 is not None else None
+    rows = min(_BLOCK_ROWS, N)
+    w = _Block(rows, S, h2.dtype if t2 is None else np.result_type(h2, t2))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for i in range(0, N, rows):
+            j = min(N, i + rows)
+            hb = h2[i:j]
+            if t2 is None:
+                cb = hb
+            else:
+                assert cv_head is not None
+                nh = _block_terms(table, hb, w, cv_head[i:j], None)
+                if head_name is not None and np.any(nh < 1):
+                    raise ValueError(
+                        f"{head_name}={short_repr(head)} must hold at least one sample in every dataset "
+                        "(zeta_hat needs n > k: D^{-k} may not be empty)"
+                    )
+                cb = np.add(hb, t2[i:j], out=w.counts[: j - i])
+            _block_terms(table, cb, w, cv[i:j], None if nu is None else nu[i:j])
+    return (
+        cv.reshape(shape),
+        None if nu is None else nu.reshape(shape),
+        None if cv_head is None else cv_head.reshape(shape),
+    )
+
+
+def _finish(
+    cv: np.ndarray, nu: np.ndarray | None, infinite: np.ndarray, n: np.ndarray
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``+inf`` where a leave-one-out loss is infinite, NaN where ``n = 0``."""
+    if infinite.any():
+        cv = np.where(infinite, np.inf, cv)
+        if nu is not None:
+            nu = np.where(infinite, np.inf, nu)
+    empty = n == 0
+    if empty.any():
+        cv = np.where(empty, np.nan, cv)
+        if nu is not None:
+            nu = np.where(empty, np.nan, nu)
+    return cv, nu
+
+
+def _table_for(learner: Any, counts: np.ndarray, c_max: Any = None) -> _LooTable | None:
+    """The table of the tabulated kernel for these counts, or None where the direct evaluation
+    is used (other learners, small arrays, counts too large to tabulate)."""
+    if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
+        return None
+    if c_max is None:
+        c_max = counts.max()
+    if not _LooTable.fits(learner, counts, float(c_max)):
+        return None
+    return _LooTable(learner, counts.shape[-1], int(c_max))
+
+
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True
+    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True, n: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]: ...
 @overload
-def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: Literal[False]) -> tuple[np.ndarray, None]: ...
+def _cv_nu_unchecked(
+    counts: np.ndarray, learner: Any, want_nu: Literal[False], n: np.ndarray | None = None
+) -> tuple[np.ndarray, None]: ...
 @overload
-def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: bool) -> tuple[np.ndarray, np.ndarray | None]: ...
-def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-    """CV (eq. 6) and nu (eq. 9) of validated counts; NaN where ``n = 0``; nu None unless wanted."""
-    n = _row_sum(counts)
+def _cv_nu_unchecked(
+    counts: np.ndarray, learner: Any, want_nu: bool, n: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray | None]: ...
+def _cv_nu_unchecked(
+    counts: np.ndarray, learner: Any, want_nu: bool = True, n: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """CV (eq. 6) and nu (eq. 9) of validated counts; NaN where ``n = 0``; nu None unless wanted.
+
+    ``counts`` are float64, or integers from :func:`_fast_counts`; ``n``: their float row sums
+    when the caller has them. The Dirichlet learner on enough data: the tabulated kernel
+    (:func:`_loo_terms`), with the same numbers as the direct evaluation below.
+    """
+    table = _table_for(learner, counts)
+    if table is not None:
+        cv_t, nu_t, _ = _loo_terms(table, counts, None, want_nu)
+        return cv_t, nu_t
+    counts = counts.astype(np.float64, copy=False)
+    if n is None:
+        n = _row_sum(counts)
+    nu = None
     with np.errstate(invalid="ignore", divide="ignore"):
         if type(learner) is DirichletLearner:
             # l_j = log(n - 1 + A) - log(c_j - 1 + a_j): CV = log(n-1+A) - mean(log num); nu is the
@@ -74,16 +309,50 @@ def _cv_nu_unchecked(counts: np.ndarray, learner: Any, want_nu: bool = True) -> 
             if want_nu:
                 dev = np.where(present, l - cv[..., None], 0.0)
                 nu = np.where(present, w * dev * dev, 0.0).sum(axis=-1)
-    if infinite.any():
-        cv = np.where(infinite, np.inf, cv)
-        if want_nu:
-            nu = np.where(infinite, np.inf, nu)
-    empty = n == 0
-    if empty.any():
-        cv = np.where(empty, np.nan, cv)
-        if want_nu:
-            nu = np.where(empty, np.nan, nu)
-    return cv, (nu if want_nu else None)
+    return _finish(cv, nu, infinite, n)
+
+
+def _zeta_nu_unchecked(
+    h: np.ndarray, t: np.ndarray, learner: Any, want_nu: bool = True, head_name: str | None = None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(zeta_hat, nu(D))`` of validated head and tail counts (nu None unless wanted).
+
+    For the Dirichlet learner on enough data the head's and the full data's logarithms come from
+    one table (:class:`_LooTable`), and integer counts are used as indices as they are
+    (:func:`_loo_terms`; ``head_name``: check there that every head has a sample).
+    """
+    table = None
+    if type(learner) is DirichletLearner and h.size >= _TABLE_MIN_SIZE:
+        table = _table_for(learner, h, h.max() + t.max())
+    if table is not None:
+        cv, nu, cv_h = _loo_terms(table, h, t, want_nu, head_name)
+        assert cv_h is not None
+    else:
+        hf, tf = h.astype(np.float64, copy=False), t.astype(np.float64, copy=False)
+        if head_name is not None and np.any(_row_sum(hf) < 1):
+            raise ValueError(
+                f"{head_name}={short_repr(h)} must hold at least one sample in every dataset "
+                "(zeta_hat needs n > k: D^{-k} may not be empty)"
+            )
+        cv_h = _cv_nu_unchecked(hf, learner, False)[0]
+        cv, nu = _cv_nu_unchecked(hf + tf, learner, want_nu)
+    with np.errstate(invalid="ignore"):
+        return cv_h - cv, nu
+
+
+def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Validated counts (float64, or integers the tabulated kernel indexes with) and their sums."""
+    c = _fast_counts(counts, learner)
+    if c is None:
+        c = check_counts(counts, name)
+    check_learner_object(learner, n_successors=c.shape[-1])
+    n = _sums(c)
+    if np.any(n < 1):
+        raise ValueError(
+            f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
+            f"(found a count vector summing to 0)"
+        )
+    return c, n
 
 
 def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
@@ -100,7 +369,8 @@ def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
 
 def cv_and_variance(counts: Any, learner: Any) -> tuple[np.ndarray, np.ndarray]:
     """``(CV(D), nu(D))`` in one pass (see :func:`cv_loss`, :func:`cv_variance`)."""
-    return _cv_nu_unchecked(_checked(counts, "counts", learner), learner)
+    c, n = _checked_sums(counts, "counts", learner)
+    return _cv_nu_unchecked(c, learner, True, n)
 
 
 def cv_loss(counts: Any, learner: Any) -> np.ndarray:
@@ -115,7 +385,8 @@ def cv_loss(counts: Any, learner: Any) -> np.ndarray:
         Successor counts (whole numbers, int or float dtype), at least one sample per dataset.
     learner : Learner
     """
-    return _cv_nu_unchecked(_checked(counts, "counts", learner), learner, False)[0]
+    c, n = _checked_sums(counts, "counts", learner)
+    return _cv_nu_unchecked(c, learner, False, n)[0]
 
 
 def cv_variance(counts: Any, learner: Any) -> np.ndarray:
@@ -151,15 +422,31 @@ def _head_tail(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarr
     return h, t
 
 
+def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarray, str | None]:
+    """:func:`_head_tail` for the kernel: integer counts kept as they are when the tabulated kernel
+    indexes with them (:func:`_fast_counts`); then the third item is ``"head"``, and the kernel checks
+    that every head has a sample (``_zeta_nu_unchecked(..., head_name=)``), else None (checked here)."""
+    h, t = _fast_counts(head, learner), _fast_counts(tail, learner)
+    if h is None or t is None:
+        return (*_head_tail(head, tail, learner), None)
+    if h.shape != t.shape:
+        raise ValueError(f"head and tail must have the same shape, got head.shape={h.shape} and tail.shape={t.shape}")
+    try:
+        check_learner_object(learner, n_successors=h.shape[-1])
+    except ValueError:
+        _head_tail(head, tail, DirichletLearner(0.0))  # an empty head is reported first, as there
+        raise
+    return h, t, "head"
+
+
 def zeta_hat(head: Any, tail: Any, learner: Any) -> np.ndarray:
     """Learning progress, eq. 7 (exact form): ``CV(D^{-k}) - CV(D)``.
 
     ``head`` holds the counts of the first ``n - k`` samples, ``tail`` those of the last ``k``
     (same shape (..., S)); ``D`` has counts ``head + tail``.
     """
-    h, t = _head_tail(head, tail, learner)
-    with np.errstate(invalid="ignore"):
-        return _cv_nu_unchecked(h, learner, False)[0] - _cv_nu_unchecked(h + t, learner, False)[0]
+    h, t, name = _head_tail_counts(head, tail, learner)
+    return _zeta_nu_unchecked(h, t, learner, False, name)[0]
 
 
 def zeta_hat_insample(head: Any, tail: Any, learner: Any) -> np.ndarray:
@@ -180,11 +467,10 @@ def zeta(head: Any, tail: Any, learner: Any, alpha: float, margin: str = "paper"
     ``sqrt(2 nu(D))`` (``margin="eq12"``, the variance bound of eq. 12). ``alpha >= 0``."""
     alpha = check_real(alpha, "alpha", low=0.0)
     factor = margin_factor(margin)
-    h, t = _head_tail(head, tail, learner)
-    cv_h = _cv_nu_unchecked(h, learner, False)[0]
-    cv, nu = _cv_nu_unchecked(h + t, learner)
-    with np.errstate(invalid="ignore"):
-        return add_margin(cv_h - cv, nu, alpha, factor)
+    h, t, name = _head_tail_counts(head, tail, learner)
+    zh, nu = _zeta_nu_unchecked(h, t, learner, True, name)
+    assert nu is not None
+    return add_margin(zh, nu, alpha, factor)
 
 
 def add_margin(zh: np.ndarray, nu: np.ndarray, alpha: float, factor: float) -> np.ndarray:

@@ -13,7 +13,8 @@ A *progress estimator* is any object with ``estimate(head, tail)``: for the coun
 
 :class:`PaperEstimator` is eq. 7 (exact form) with eq. 9's nu, for any learner: its ``estimate``
 is :func:`~zeta_theory.estimators.zeta_hat` and :func:`~zeta_theory.estimators.cv_variance` of
-``head + tail``, computed in one pass. Other estimators live in
+``head + tail``, computed in one pass (for the Dirichlet learner, the head's and the full data's
+leave-one-out logarithms come from one table of ``log(c - 1 + a)`` per count value). Other estimators live in
 :mod:`zeta_theory.example_estimators`; ``verify.check_estimator`` puts any of them through the lemmas.
 """
 
@@ -23,7 +24,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from zeta_theory.estimators import _cv_nu_unchecked, _head_tail
+from zeta_theory.estimators import _head_tail, _head_tail_counts, _zeta_nu_unchecked
 from zeta_theory.learners import DirichletLearner, check_learner_object
 from zeta_theory.validation import short_repr
 
@@ -99,11 +100,10 @@ class PaperEstimator:
         return hash(("PaperEstimator", repr(self.learner)))
 
     def estimate(self, head: Any, tail: Any) -> tuple[np.ndarray, np.ndarray]:
-        h, t = _head_tail(head, tail, self.learner)
-        cv_h = _cv_nu_unchecked(h, self.learner, False)[0]
-        cv, nu = _cv_nu_unchecked(h + t, self.learner)
-        with np.errstate(invalid="ignore"):
-            return cv_h - cv, nu
+        h, t, name = _head_tail_counts(head, tail, self.learner)
+        zh, nu = _zeta_nu_unchecked(h, t, self.learner, True, name)
+        assert nu is not None
+        return zh, nu
 
     def loss(self, counts: Any) -> np.ndarray:
         from zeta_theory.estimators import cv_loss
