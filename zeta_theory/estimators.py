@@ -53,6 +53,8 @@ def _sums(counts: np.ndarray) -> np.ndarray:
 #: The tabulated kernel is used for arrays of at least this many counts (below it, the direct
 #: logarithms cost less than setting up the tables).
 _TABLE_MIN_SIZE = 2048
+#: A table has at most this many entries per count of the data (else the direct evaluation).
+_TABLE_MAX_RATIO = 1.0
 #: Integer counts below this bound are used as table indices as they are (their sums stay exact).
 _FAST_COUNT_MAX = 2**40
 #: Rows per block of the tabulated kernel: a block's temporaries stay in the CPU cache.
@@ -114,7 +116,7 @@ class _LooTable:
         if not (counts.dtype.kind in "iu" or counts.dtype == np.float64):
             return False
         S = counts.shape[-1]
-        return bool(S * (c_max + 1.0) <= counts.size)
+        return bool(S * (c_max + 1.0) <= _TABLE_MAX_RATIO * counts.size)
 
     def index(self, counts: np.ndarray, buf: np.ndarray) -> np.ndarray:
         """Indices into ``log_num`` / ``c_log_num`` of a block of whole-number counts (into ``buf``
