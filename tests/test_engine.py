@@ -8,12 +8,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from zeta_theory.rl import engine, pac
+from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RandomWalkAgent, RMax, Strategy, ZetaEB, ZetaRMax
 from zeta_theory.rl.experiments import ExperimentConfig, _change, experiment_agents, run_agent, run_seeds
 from zeta_theory.rl.gridworld import make_gridworld
 from zeta_theory.rl.mdp import random_mdp
 
-pytestmark = pytest.mark.skipif(not engine.HAVE_NUMBA, reason="the compiled engine needs numba")
+# tests/test_backends.py fails (not skips) where the compiled engine is expected but missing
+pytestmark = pytest.mark.skipif(
+    not compiled_available(), reason=f"the compiled engine is unavailable: {compiled_unavailable_reason()}"
+)
 
 STRATS = {
     "eps": lambda S, A, o: EpsilonGreedy(epsilon=0.3, optimistic=o["optimistic"]),

@@ -1,4 +1,4 @@
-"""The incremental planner (planner="pi", numba or numpy) against the reference planner: same
+"""The incremental planner (planner="pi", engine "compiled" or "python") against the reference planner: same
 decisions and values over whole runs, for every agent, every optimism option and both readings of never-tried pairs."""
 
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zeta_theory.rl._compiled import HAVE_NUMBA
+from zeta_theory.rl.backends import compiled_available
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RandomWalkAgent, RMax, ZetaEB, ZetaRMax
 from zeta_theory.rl.experiments import run_agent
 from zeta_theory.rl.mdp import random_mdp
@@ -20,7 +20,14 @@ STRATS = {
     "zrmax": lambda S, A: ZetaRMax(m=0.5, alpha=0.2, k=2),
     "zeb": lambda S, A: ZetaEB(beta=1.0, alpha=0.1, k=2),
 }
-FAST = ["pi-numpy"] + (["pi"] if HAVE_NUMBA else [])
+HAVE_COMPILED = compiled_available()
+#: the incremental planner's engines (planner="pi"), each against planner="reference"
+FAST = ["python"] + (["compiled"] if HAVE_COMPILED else [])
+
+
+def _how(p):
+    """LockstepAgent's planner and engine for ``p``: "reference", or an engine of planner "pi"."""
+    return {"planner": "reference"} if p == "reference" else {"planner": "pi", "engine": p}
 
 
 def _run(
@@ -34,7 +41,7 @@ def _run(
         STRATS[name](S, A),
         gamma=0.9,
         seeds=[s[1] for s in seeds],
-        planner=planner,
+        **_how(planner),
         optimism=optimism,
         unvisited_model=unvisited,
         reward_kind=kind,
@@ -80,7 +87,7 @@ def test_random_walk_saboteur_same_with_both_planners():
     mdp = random_mdp(5, 2, concentration=0.7, rng=3)
     out = {}
     for planner in ["reference", *FAST]:
-        ag = RandomWalkAgent(5, 2, m=2, gamma=0.9, seeds=[1, 2], planner=planner)
+        ag = RandomWalkAgent(5, 2, m=2, gamma=0.9, seeds=[1, 2], **_how(planner))
         out[planner] = run_agent(mdp, ag, [5, 6], n_steps=80, record_every=5, gamma=0.9)["agent_error"]
     for planner in FAST:
         assert np.array_equal(out[planner], out["reference"])
@@ -90,7 +97,7 @@ def test_observe_terminated_same_with_both_planners():
     rng = np.random.default_rng(0)
     S, A, R = 5, 2, 3
     ags = {
-        p: LockstepAgent(S, A, BEB(beta=1.0), gamma=0.9, seeds=list(range(R)), planner=p) for p in ["reference", *FAST]
+        p: LockstepAgent(S, A, BEB(beta=1.0), gamma=0.9, seeds=list(range(R)), **_how(p)) for p in ["reference", *FAST]
     }
     for _ in range(60):
         s, a, s2 = (rng.integers(0, n, R) for n in (S, A, S))
@@ -115,7 +122,7 @@ def _random_model(rng, B, S, A):
     S=st.integers(1, 8),
     A=st.integers(1, 4),
     seed=st.integers(0, 2**20),
-    engine=st.sampled_from(["numpy", "numba"] if HAVE_NUMBA else ["numpy"]),
+    engine=st.sampled_from(["python", "compiled"] if HAVE_COMPILED else ["python"]),
     n_rows=st.integers(0, 12),
 )
 def test_incremental_pi_is_optimal_after_every_update(B, S, A, seed, engine, n_rows):
@@ -139,24 +146,24 @@ def test_incremental_pi_is_optimal_after_every_update(B, S, A, seed, engine, n_r
         assert np.allclose(inc.V, ref.V, rtol=1e-10, atol=1e-10)
 
 
-@pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed")
-def test_numba_and_numpy_engines_agree_on_long_runs():
+@pytest.mark.skipif(not HAVE_COMPILED, reason="the compiled engine is not available")
+def test_compiled_and_python_engines_agree_on_long_runs():
     S, A = 25, 5
     from zeta_theory.rl.gridworld import make_gridworld
 
     mdp = make_gridworld()
     seeds = [np.random.SeedSequence(11, spawn_key=(i,)).spawn(2) for i in range(4)]
     out = {}
-    for planner in ("pi", "pi-numpy"):
+    for eng in ("compiled", "python"):
         ag = LockstepAgent(
-            S, A, ZetaEB(beta=3.0, alpha=0.1, k=10), gamma=0.95, seeds=[s[1] for s in seeds], planner=planner
+            S, A, ZetaEB(beta=3.0, alpha=0.1, k=10), gamma=0.95, seeds=[s[1] for s in seeds], planner="pi", engine=eng
         )
         res = run_agent(mdp, ag, [s[0] for s in seeds], n_steps=600)
-        out[planner] = (res, ag)
-    assert np.array_equal(out["pi"][1].policy, out["pi-numpy"][1].policy)
+        out[eng] = (res, ag)
+    assert np.array_equal(out["compiled"][1].policy, out["python"][1].policy)
     for k in ("model_error", "agent_error"):
-        assert np.array_equal(out["pi"][0][k], out["pi-numpy"][0][k])
-    assert np.allclose(out["pi"][1].V, out["pi-numpy"][1].V, rtol=1e-10, atol=1e-10)
+        assert np.array_equal(out["compiled"][0][k], out["python"][0][k])
+    assert np.allclose(out["compiled"][1].V, out["python"][1].V, rtol=1e-10, atol=1e-10)
 
 
 def test_engine_option_validated():
@@ -173,7 +180,7 @@ def test_switches_go_to_the_first_action_tied_up_to_rounding():
     assert r[0, 1] > r[0, 0]
     res = policy_iteration(T, r, 0.9, policy0=np.array([2]))
     assert res.policy.tolist() == [0]
-    for engine in ["numpy", "numba"] if HAVE_NUMBA else ["numpy"]:
+    for engine in ["python", "compiled"] if HAVE_COMPILED else ["python"]:
         inc = IncrementalPI(T[None], r[None], 0.9, np.array([[2]]), engine=engine)
         assert inc.policy.tolist() == [[0]]
         r2 = r.copy()
@@ -214,11 +221,11 @@ def test_cli_planner_reference_gives_the_same_results(tmp_path):
 def test_without_numba_pi_runs_the_reference_planner(monkeypatch):
     from zeta_theory.rl import agents
 
-    monkeypatch.setattr(agents, "HAVE_NUMBA", False)
+    monkeypatch.setattr(agents, "compiled_available", lambda: False)
     ag = LockstepAgent(4, 2, RMax(m=2), gamma=0.9, seeds=[0, 1], planner="pi")
     ag.observe(np.array([0, 1]), np.array([1, 0]), np.array([2, 3]), 0.0)
     assert ag._inc is None and ag._inc_model is None  # the reference path
-    ag2 = LockstepAgent(4, 2, RMax(m=2), gamma=0.9, seeds=[0, 1], planner="pi-numpy")
+    ag2 = LockstepAgent(4, 2, RMax(m=2), gamma=0.9, seeds=[0, 1], planner="pi", engine="python")
     ag2.observe(np.array([0, 1]), np.array([1, 0]), np.array([2, 3]), 0.0)
-    assert ag2._inc is not None and ag2._inc.engine == "numpy"
+    assert ag2._inc is not None and ag2._inc.engine == "python"
     assert np.array_equal(ag.policy, ag2.policy)

@@ -175,10 +175,10 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--planner",
         default="pi",
-        choices=["pi", "reference", "pi-numpy", "vi"],
-        help="exact policy iteration kept up to date incrementally (default; compiled with numba when "
-        "installed, pi-numpy: without), the previous warm-started policy iteration (reference: same "
-        "decisions, slower) or value iteration",
+        choices=["pi", "reference", "vi", "pi-numpy"],
+        help="pi: exact policy iteration kept up to date incrementally (default; its engine is --engine's), "
+        "reference: warm-started policy iteration re-run at every plan (the test oracle: same decisions, "
+        "slower), vi: value iteration; pi-numpy: deprecated, use --planner pi --engine python",
     )
     parser.add_argument(
         "--engine",

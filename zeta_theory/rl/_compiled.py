@@ -53,6 +53,10 @@ from typing import Any
 import numpy as np
 
 njit: Any
+#: why this module fell back to python (None: compiled); :func:`zeta_theory.rl.backends.compiled_unavailable_reason`
+UNAVAILABLE_REASON: str | None = None
+# numba is imported here, at the top of the compiled module, which the rest of the package
+# imports only when a compiled run starts (zeta_theory.rl.backends.compiled_available)
 try:  # numba is optional: without it the numpy planner and the python engine run
     from numba import njit, types
     from numba.np.linalg import _LAPACK, F_INT_nptype, get_blas_kind
@@ -63,15 +67,17 @@ try:  # numba is optional: without it the numpy planner and the python engine ru
     _GESV_KIND = ord(get_blas_kind(types.float64, "solve"))
     #: the dtype of LAPACK's pivot indices (the ``piv`` scratch of the evaluations)
     PIVOT_DTYPE: Any = F_INT_nptype
-except (ImportError, AttributeError):  # pragma: no cover - numba absent, or without these internals
+except (ImportError, AttributeError) as exc:  # numba absent, or without the private internals used here
     njit = None
     PIVOT_DTYPE = np.int32
+    UNAVAILABLE_REASON = f"the compiled module could not be built: {type(exc).__name__}: {exc}"
 
 __all__ = [
-    "HAVE_NUMBA", "PIVOT_DTYPE", "eval_update", "experiment_segment", "inc_update", "inc_update_run", "inv_dd",
-    "pac_segment",
+    "HAVE_NUMBA", "PIVOT_DTYPE", "UNAVAILABLE_REASON", "eval_update", "experiment_segment", "inc_update",
+    "inc_update_run", "inv_dd", "pac_segment",
 ]  # fmt: skip
 
+#: whether the kernels below are compiled (numba imported and its internals found)
 HAVE_NUMBA = njit is not None
 
 

@@ -67,7 +67,7 @@ import numpy as np
 
 from zeta_theory.estimators import MARGINS, add_margin, margin_factor
 from zeta_theory.learners import DirichletLearner
-from zeta_theory.rl._compiled import HAVE_NUMBA
+from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.rl.planning import IncrementalPI, _max_last, _pi_core, _vi_core, bellman_q
 from zeta_theory.tracker import ProgressTracker
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real, short_repr
@@ -401,10 +401,19 @@ class LockstepAgent:
     gamma : discount in (0, 1).
     seeds : one seed (int / SeedSequence) per run for the agent's own randomness (epsilon draws).
     r_max : the optimistic reward (default 1, the goal reward).
-    planner : "pi" (exact policy iteration, kept up to date incrementally, compiled with numba; without
-        numba it runs as "reference"; "pi-numpy" forces the numpy version), "reference" (exact
-        policy iteration, warm-started, re-run at every plan: same decisions, slower) or "vi"
-        (value iteration, warm-started, residual stop ``vi_tol``).
+    planner : what plans (:data:`zeta_theory.rl.backends.PLANNERS`): "pi" (the product: exact
+        policy iteration, kept up to date incrementally by
+        :class:`~zeta_theory.rl.planning.IncrementalPI`), "reference" (a test oracle: exact policy
+        iteration, warm-started, re-run at every plan; same decisions, slower) or "vi" (value
+        iteration, warm-started, residual stop ``vi_tol``; the paper's reading of planning).
+        ``"pi-numpy"`` (deprecated) is ``planner="pi", engine="python"``.
+    engine : how the planner runs (:data:`zeta_theory.rl.backends.ENGINES`): "auto" (default;
+        with ``planner="pi"``: the compiled kernel where numba is there, else the reference
+        planner, which makes the same decisions faster than the numpy class on small MDPs),
+        "compiled" (the compiled kernel; ValueError without it) or "python" (the numpy
+        IncrementalPI, the tested reference of the kernel; the compiled engine of
+        :func:`~zeta_theory.rl.experiments.run_agent` then steps this agent in python). The old
+        "numpy" / "numba" are accepted with a DeprecationWarning.
     replan_every : recompute the acting policy every this many steps (1 = every step).
     unvisited_model : mean model of a never-tried pair without prior: "self" or "uniform".
     optimism : "reward" (default: an unknown pair's reward is r_max, its transitions the learned
@@ -426,6 +435,7 @@ class LockstepAgent:
         seeds=(0,),
         r_max: float = 1.0,
         planner: str = "pi",
+        engine: str = "auto",
         replan_every: int = 1,
         vi_tol: float = 1e-6,
         unvisited_model: str = "self",
@@ -440,7 +450,15 @@ class LockstepAgent:
         self.strategy = strategy
         self.gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
         self.r_max = check_real(r_max, "r_max")
-        self.planner = check_choice(planner, "planner", ("pi", "pi-numpy", "reference", "vi"))
+        planner, engine = resolve(planner, engine, where="LockstepAgent")
+        assert planner is not None and engine is not None
+        if engine == "compiled" and planner != "pi":
+            raise ValueError(f"engine='compiled' plans with planner='pi' only, got planner={planner!r}")
+        if engine == "compiled" and not compiled_available():
+            raise ValueError(
+                f"engine='compiled' cannot run here: {compiled_unavailable_reason()}; use engine='auto' or 'python'"
+            )
+        self.planner, self.engine = planner, engine
         self.replan_every = check_int(replan_every, "replan_every", low=1)
         self.vi_tol = check_real(vi_tol, "vi_tol", low=0.0, low_open=True)
         self.unvisited_model = check_choice(unvisited_model, "unvisited_model", ("self", "uniform"))
@@ -704,16 +722,17 @@ class LockstepAgent:
         return np.concatenate(bs), np.concatenate(ss), np.concatenate(aa)
 
     def _incremental(self) -> bool:
-        """Plans with :class:`IncrementalPI`: ``planner="pi-numpy"``, or ``"pi"`` with numba installed
-        (the numpy version is slower than the reference planner on small MDPs: without numba,
-        ``"pi"`` runs the reference planner, which makes the same decisions)."""
-        return self.planner == "pi-numpy" or (self.planner == "pi" and HAVE_NUMBA)
+        """Plans with :class:`IncrementalPI`: ``planner="pi"`` with ``engine="python"`` or
+        ``"compiled"``, or ``"auto"`` where the compiled kernel is there (the numpy version is
+        slower than the reference planner on small MDPs: without numba, ``"auto"`` runs the
+        reference planner, which makes the same decisions). The first call may import numba."""
+        return self.planner == "pi" and (self.engine != "auto" or compiled_available())
 
     def plan(self) -> None:
         """Recompute the acting policy (warm-started), exactly.
 
-        With ``planner="pi"`` (default; with numba installed, else as ``"reference"``) or
-        ``"pi-numpy"``: :class:`zeta_theory.rl.planning.IncrementalPI`, policy
+        With ``planner="pi"`` (default; with ``engine="auto"`` and without numba, as
+        ``"reference"``): :class:`zeta_theory.rl.planning.IncrementalPI`, policy
         iteration kept up to date under the rows and rewards that changed since the last plan
         (rank-one updates of the policy values, a bound that proves most runs' policies
         unchanged; docs/performance.md). With ``planner="reference"``: warm-started policy
@@ -725,8 +744,7 @@ class LockstepAgent:
         if self._incremental():
             inc = self._inc
             if inc is None or self._plan_rows is None:
-                engine = "numpy" if self.planner == "pi-numpy" else "auto"
-                self._inc = inc = IncrementalPI(T, r, self.gamma, self.policy, engine=engine)
+                self._inc = inc = IncrementalPI(T, r, self.gamma, self.policy, engine=self.engine)
             else:
                 inc.update(T, r, self._plan_rows, policy=self.policy)
             self.policy, self.V = inc.policy.copy(), inc.V.copy()
@@ -767,8 +785,7 @@ class LockstepAgent:
         if self._incremental():  # kept up to date from the pairs visited since the last call
             inc = self._inc_model
             if inc is None:
-                engine = "numpy" if self.planner == "pi-numpy" else "auto"
-                self._inc_model = inc = IncrementalPI(T, r, self.gamma, policy, engine=engine)
+                self._inc_model = inc = IncrementalPI(T, r, self.gamma, policy, engine=self.engine)
             else:
                 rows = np.nonzero((self.n != self._n_model) | (self.terminal != self._term_model)[..., None])
                 inc.update(T, r, rows)

@@ -27,17 +27,28 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
-from zeta_theory.rl._compiled import HAVE_NUMBA, PIVOT_DTYPE, experiment_segment, pac_segment
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax, _ZetaBase
+from zeta_theory.rl.backends import ENGINES, compiled_unavailable_reason, resolve
 from zeta_theory.rl.planning import IncrementalPI
-from zeta_theory.validation import check_choice
 
 __all__ = [
-    "ENGINES", "HAVE_NUMBA", "PIVOT_DTYPE", "CompiledRun", "as_c64", "standard_acting_policy", "unsupported",
+    "ENGINES", "MAX_RANK_FRACTION", "SEGMENT_STEPS", "CompiledRun", "as_c64", "standard_acting_policy", "unsupported",
     "use_compiled",
 ]  # fmt: skip
 
-ENGINES = ("auto", "compiled", "python")
+
+def __getattr__(name: str) -> Any:
+    """``HAVE_NUMBA`` and ``PIVOT_DTYPE`` of the previous release, computed on first use (they
+    import numba): :func:`zeta_theory.rl.backends.compiled_available` is the lazy check."""
+    if name == "HAVE_NUMBA":
+        return compiled_unavailable_reason() is None
+    if name == "PIVOT_DTYPE":
+        # deliberately lazy: the compiled module imports numba
+        from zeta_theory.rl._compiled import PIVOT_DTYPE
+
+        return PIVOT_DTYPE
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 #: the compiled planner updates a run's policy values by rank-one (Sherman-Morrison) steps for up
 #: to this fraction of S changed rows at once before it inverts afresh: one step costs O(S^2),
 #: an inversion O(S^3) (about 27 steps at S = 25, measured), and the guard against rounding
@@ -65,9 +76,11 @@ _ORIGINAL: dict[type, dict[str, Any]] = {
 
 
 def unsupported(agent: LockstepAgent) -> str | None:
-    """Why the compiled engine cannot run ``agent`` (None: it can)."""
-    if not HAVE_NUMBA:
-        return "numba is not installed (pip install 'zeta-theory[fast]')"
+    """Why the compiled engine cannot run ``agent`` (None: it can). The first call imports numba
+    (a run is about to start)."""
+    why = compiled_unavailable_reason()
+    if why is not None:
+        return why
     if type(agent) is not LockstepAgent:
         return f"{type(agent).__name__} is not a LockstepAgent itself (a subclass may change its steps)"
     if type(agent.strategy) not in _KNOWN:
@@ -83,6 +96,8 @@ def unsupported(agent: LockstepAgent) -> str | None:
         return f"methods {patched} are replaced on the class"
     if agent.planner != "pi":
         return f"planner={agent.planner!r} (the compiled engine plans with 'pi')"
+    if agent.engine == "python":
+        return "the agent's engine='python' (its planner runs in numpy)"
     if agent.reward_kind != "arrival":
         return f"reward_kind={agent.reward_kind!r} (the compiled engine takes rewards on arrival)"
     if agent.terminal.any():
@@ -109,7 +124,7 @@ def standard_acting_policy(agent: LockstepAgent) -> bool:
 def use_compiled(engine: str, agent: LockstepAgent) -> bool:
     """Whether ``engine`` (:data:`ENGINES`) runs ``agent`` compiled; ValueError when
     ``engine="compiled"`` cannot."""
-    engine = check_choice(engine, "engine", ENGINES)
+    _, engine = resolve(engine=engine, where="use_compiled")
     if engine == "python":
         return False
     why = unsupported(agent)
@@ -164,7 +179,9 @@ class CompiledRun:
         pend = np.ones((R, S, A), dtype=bool)  # the first plan scans every pair of every run
         if model:
             if ag._inc_model is None:
-                ag._inc_model = IncrementalPI(ag.T_hat, ag.model_rewards(), g, ag.model_policy.copy(), engine="numba")
+                ag._inc_model = IncrementalPI(
+                    ag.T_hat, ag.model_rewards(), g, ag.model_policy.copy(), engine="compiled"
+                )
                 pend_model = np.zeros((R, S, A), dtype=bool)
             else:
                 pend_model = ag.n != ag._n_model
@@ -246,6 +263,9 @@ class CompiledRun:
 
     def experiment_segment(self, t0, t1, final, mc, env_u, cdf, R_state, loop, out) -> None:
         """run_agent's steps ``t0 .. t1 - 1`` (see :func:`zeta_theory.rl._compiled._experiment_segment`)."""
+        # deliberately lazy: the compiled module imports numba, which only a compiled run needs
+        from zeta_theory.rl._compiled import experiment_segment
+
         assert self.minc is not None
         experiment_segment(
             t0, t1, final, self._with_uniforms(t1 - t0), self.tr, self.inc, self.minc, mc, self.pr, env_u, cdf, R_state,
@@ -254,6 +274,9 @@ class CompiledRun:
 
     def pac_segment(self, t0, t1, env_u, cdf, R_state, pm, events) -> None:
         """measure_sample_complexity's steps ``t0 .. t1 - 1``."""
+        # deliberately lazy: the compiled module imports numba, which only a compiled run needs
+        from zeta_theory.rl._compiled import pac_segment
+
         sa = np.zeros((self.agent.n_runs, 3), dtype=np.int64)
         pac_segment(
             t0, t1, self._with_uniforms(t1 - t0), self.tr, self.inc, self.pr, env_u, cdf, R_state, pm, events, sa

@@ -27,11 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from zeta_theory.rl._compiled import eval_update
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.rl.engine import (
-    ENGINES,
-    HAVE_NUMBA,
     SEGMENT_STEPS,
     CompiledRun,
     as_c64,
@@ -97,8 +95,10 @@ class ExperimentConfig:
     final_window_fraction: float = 0.1  # final error: mean over the last 10 % of the steps
     slowdown_factor: float = 3.0  # "only moderately more steps": ratio of error-curve areas <= 3
     agents: tuple = AGENT_NAMES
-    planner: str = "pi"
-    engine: str = "auto"  # zeta_theory.rl.engine.ENGINES: how the runs are stepped, not what they are
+    planner: str = "pi"  # zeta_theory.rl.backends.PLANNERS: what plans
+    # zeta_theory.rl.backends.ENGINES: how the runs are stepped and planned, not what they are
+    # ("python": python steps and the numpy planner; "auto": compiled where it can run)
+    engine: str = "auto"
     replan_every: int = 1
     wrong_prior: str = "every"  # experiment 2's reading: WRONG_PRIORS
     change_states: tuple | None = None  # experiment 3: the states one of which changes (None: the optimal path's)
@@ -114,11 +114,13 @@ class ExperimentConfig:
         self.change_at = check_int(self.change_at, "change_at", low=0)
         self.change = check_choice(self.change, "change", ("one", "all"))
         self.wrong_prior = check_choice(self.wrong_prior, "wrong_prior", WRONG_PRIORS)
-        self.engine = check_choice(self.engine, "engine", ENGINES)
-        if self.engine == "compiled" and (self.planner != "pi" or not HAVE_NUMBA):
+        planner, engine = resolve(self.planner, self.engine, where="ExperimentConfig")
+        assert planner is not None and engine is not None
+        self.planner, self.engine = planner, engine
+        if self.engine == "compiled" and (self.planner != "pi" or not compiled_available()):
             raise ValueError(
-                f"engine='compiled' needs planner='pi' and numba installed (planner={self.planner!r}, "
-                f"numba {'installed' if HAVE_NUMBA else 'missing'}); use engine='auto' or 'python'"
+                f"engine='compiled' needs planner='pi' and the compiled engine (planner={self.planner!r}; "
+                f"{compiled_unavailable_reason() or 'compiled engine available'}); use engine='auto' or 'python'"
             )
         if self.change_states is not None:
             states = tuple(check_int(x, "change_states", low=0) for x in self.change_states)
@@ -188,7 +190,8 @@ def run_agent(
     ``T_after`` (S, A, S) or (R, S, A, S) replaces the true dynamics from step ``change_at`` on.
     Returns ``{"steps": (K,), "model_error": (R, K), "agent_error": (R, K), "v_star": (R, K)}``
     with records at steps 0, record_every, ... and at the last step. ``engine``: "auto"
-    (default), "compiled" or "python" (:mod:`zeta_theory.rl.engine`; the same runs either way).
+    (default), "compiled" or "python" (:mod:`zeta_theory.rl.engine`; the same runs either way):
+    how the steps run; the agent's own ``engine`` says how its planner runs.
     """
     R, S, A = agent.n_runs, mdp.n_states, mdp.n_actions
     if (agent.n_states, agent.n_actions) != (S, A):
@@ -225,7 +228,7 @@ def run_agent(
     # state (zeta_theory.rl._compiled.eval_update, the same kernel in both engines, so the same
     # bits, whatever the planner); without numba, or for an agent whose acting policy is not
     # LockstepAgent's epsilon-greedy one, by a solve where they changed
-    kept = HAVE_NUMBA and standard_acting_policy(agent)
+    kept = standard_acting_policy(agent) and compiled_available()  # (may import numba: a run starts)
     key_m, key_a = np.zeros((R, S), dtype=np.intp), np.zeros((R, S), dtype=np.intp)
     known = np.zeros(R, dtype=np.bool_)  # per run: evaluated since the true model was set
     ev_m, ev_a = _kept_state(R, S, A), _kept_state(R, S, A)
@@ -255,6 +258,9 @@ def run_agent(
     def record(j):
         pm = agent.greedy_model_policy()
         if kept:
+            # deliberately lazy: the compiled module imports numba (kept: it is available)
+            from zeta_theory.rl._compiled import eval_update
+
             eps = float(agent.strategy.epsilon)
             if arrays[0] is None or eps != arrays[1]:
                 arrays[0], arrays[1] = true_arrays(eps), eps
@@ -395,6 +401,8 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
         seeds=agent_seeds,
         r_max=float(max(mdp.R.max(), 0.0) or 1.0),
         planner=cfg.planner,
+        # the planner's engine: numpy with engine="python", else compiled where it can run
+        engine="python" if cfg.engine == "python" else "auto",
         replan_every=cfg.replan_every,
         reward_kind="arrival" if mdp.reward_on_arrival else "state_action",
     )

@@ -51,7 +51,8 @@ import numpy as np
 
 from zeta_theory.estimators import margin_factor
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
-from zeta_theory.rl.engine import PIVOT_DTYPE, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.backends import resolve
+from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
@@ -343,6 +344,9 @@ def measure_sample_complexity(
     ci = 0
     compiled = use_compiled(engine, agent)
     if compiled:  # the same loop in compiled segments
+        # deliberately lazy: the compiled module imports numba, which only a compiled run needs
+        from zeta_theory.rl._compiled import PIVOT_DTYPE
+
         run = CompiledRun(agent, model=False)
         track = track_known and unk is not None
         known = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
@@ -428,10 +432,12 @@ def make_agent(
     params: dict | None = None,
     replan_every: int = 1,
     planner: str = "pi",
+    engine: str = "auto",
 ) -> LockstepAgent:
     """``"R-MAX"``, ``"zeta-R-MAX"`` or the saboteur ``"random-walk"`` (:data:`ALL_AGENTS`) with
     :data:`DEFAULT_AGENT_PARAMS` updated by ``params``; r_max = 1 (the largest reward), optimism by
-    the absorbing state, policy-iteration planner (``planner``: see :class:`LockstepAgent`)."""
+    the absorbing state, policy-iteration planner (``planner``, ``engine``: how it plans, see
+    :class:`LockstepAgent`)."""
     name = check_choice(name, "agent", ALL_AGENTS)
     p = {**DEFAULT_AGENT_PARAMS[name], **(params or {})}
     common = dict(
@@ -439,6 +445,7 @@ def make_agent(
         seeds=seeds,
         r_max=1.0,
         planner=planner,
+        engine=engine,
         replan_every=replan_every,
         reward_kind="arrival",
         optimism="absorbing",  # the PAC analysis' construction (the agents' default is eq. 2's reward)
@@ -484,7 +491,7 @@ def _simulate(
     """Instance ``instance`` of size (S, A), the agent's ``n_runs`` lockstep runs on it, measured:
     ``(S, A, n_runs, eps, mdp, agent, PACRun)``; ``horizon`` may be a function of (S, A).
     ``planner`` and ``engine`` (:class:`LockstepAgent`, :mod:`zeta_theory.rl.engine`) change how
-    fast, not what: the same runs."""
+    fast, not what: the same runs (``engine`` sets how the steps run and how the agent plans)."""
     S = check_int(n_states, "n_states", low=2)
     A = check_int(n_actions, "n_actions", low=1)
     n_runs = check_int(n_runs, "n_runs", low=1)
@@ -492,7 +499,11 @@ def _simulate(
     H = check_int(horizon(S, A) if callable(horizon) else horizon, "horizon", low=2)
     mdp_seed, env_seeds, agent_seeds = instance_seeds(seed, S, A, instance, n_runs)
     mdp = make_mdp(family, S, A, rng=np.random.default_rng(mdp_seed))
-    agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params, planner=planner)
+    planner, engine = resolve(planner, engine, where="pac")
+    assert planner is not None
+    # engine="python": python steps and the numpy planner; else the planner compiled where it can run
+    agent_engine = "python" if engine == "python" else "auto"
+    agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params, planner=planner, engine=agent_engine)
     res = measure_sample_complexity(
         mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps, n_checkpoints=n_checkpoints, engine=engine
     )

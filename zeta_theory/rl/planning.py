@@ -19,7 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from zeta_theory.validation import check_choice, check_int, check_real, check_transitions, short_repr
+from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
+from zeta_theory.validation import check_int, check_real, check_transitions, short_repr
 
 __all__ = [
     "IncrementalPI",
@@ -373,13 +374,13 @@ class IncrementalPI:
         #: updates the bound proved unchanged (the compiled twin also counts improvement rounds it
         #: proved empty), checks of a few states (compiled twin only)
         self.stats = {"rank_one": 0, "backups": 0, "fresh": 0, "bound_skips": 0, "partial_checks": 0}
-        from zeta_theory.rl._compiled import HAVE_NUMBA
-
-        engine = check_choice(engine, "engine", ("auto", "numpy", "numba"))
-        if engine == "numba" and not HAVE_NUMBA:
-            raise ValueError("engine='numba' needs numba installed (pip install numba); use 'numpy' or 'auto'")
-        #: "numba" (the compiled twin, zeta_theory.rl._compiled) or "numpy"
-        self.engine = "numba" if engine == "auto" and HAVE_NUMBA else ("numpy" if engine == "auto" else engine)
+        _, engine = resolve(engine=engine, where="IncrementalPI")
+        if engine == "compiled" and not compiled_available():
+            raise ValueError(
+                f"engine='compiled' cannot run here: {compiled_unavailable_reason()}; use engine='python' or 'auto'"
+            )
+        #: "compiled" (the twin, zeta_theory.rl._compiled.inc_update) or "python" (this class's numpy code)
+        self.engine = engine if engine != "auto" else ("compiled" if compiled_available() else "python")
         self._fresh(T, self.r, self._bi)
         self.rounds = self._pi(T, self.r, self._bi)
 
@@ -507,8 +508,8 @@ class IncrementalPI:
         the last call (None: any); changes of ``r`` are found by comparison. ``policy`` (B, S):
         the acting policy, if someone else changed it since (its runs restart from it)."""
         r = np.asarray(r, dtype=np.float64)
-        if self.engine == "numba":
-            self._update_numba(T, r, rows, policy)
+        if self.engine == "compiled":
+            self._update_compiled(T, r, rows, policy)
             return
         fresh = np.zeros(0, dtype=np.intp)
         if policy is not None:
@@ -565,8 +566,9 @@ class IncrementalPI:
             self._guard(T, r, todo)
         self.rounds = self._pi(T, r, todo) if todo.size else 1
 
-    def _update_numba(self, T, r, rows, policy):
+    def _update_compiled(self, T, r, rows, policy):
         """:meth:`update` by the compiled twin (same algorithm, one run at a time)."""
+        # deliberately lazy: the compiled module imports numba (this engine was checked available)
         from zeta_theory.rl._compiled import inc_update
 
         B, S, A = self.Q.shape
