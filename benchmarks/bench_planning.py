@@ -13,7 +13,7 @@ Parts:
    world (S = 25, A = 5), 3000 steps, metric every 10 steps (everything ``run_agent`` does; the
    best of ``--repeat`` runs, default 3, each with a new agent), in
    units of one batched Bellman backup (:func:`zeta_theory.rl.planning.bellman_q` on the same
-   20 models, timed in the same run), for each planner (``reference``, ``pi``, ``pi-numpy``).
+   20 models, timed in the same run), for each planner (``reference``, ``pi``, and ``pi`` with ``engine="python"``).
 2. **figure1**: ``zeta-verify experiments`` with its defaults (3 experiments x 5 agents x 20 runs
    x 3000 steps), serially, with ``--planner reference`` and with the default planner; CPU time of
    the whole command (process CPU, start and outputs included) and the ratio; checks that the
@@ -44,15 +44,17 @@ from zeta_theory.rl.experiments import ExperimentConfig, experiment_agents, run_
 from zeta_theory.rl.gridworld import make_gridworld
 from zeta_theory.rl.planning import bellman_q
 
-#: what is compared: name -> (planner, engine). "reference": the planner and loop when the issue was
-#: filed (warm-started policy iteration re-run at every plan, one lockstep step at a time in python);
-#: "pi-python": the incremental planner, still stepped in python; "compiled": the default (whole
-#: runs in numba, zeta_theory.rl.engine); "pi-numpy": the incremental planner without numba.
+#: what is compared: name -> (planner, the planner's engine, the steps' engine). "reference": the
+#: planner and loop when the issue was filed (warm-started policy iteration re-run at every plan,
+#: one lockstep step at a time in python); "pi-python": the incremental planner (its compiled
+#: kernel), still stepped in python; "compiled": the default (whole runs in numba,
+#: zeta_theory.rl.engine); "pi-numpy": the incremental planner without numba (planner="pi",
+#: engine="python").
 CONFIGS = {
-    "reference": ("reference", "python"),
-    "pi-python": ("pi", "python"),
-    "compiled": ("pi", "compiled"),
-    "pi-numpy": ("pi-numpy", "python"),
+    "reference": ("reference", "auto", "python"),
+    "pi-python": ("pi", "auto", "python"),
+    "compiled": ("pi", "auto", "compiled"),
+    "pi-numpy": ("pi", "python", "python"),
 }
 PLANNERS = ("reference", "pi-python", "compiled")
 
@@ -93,8 +95,8 @@ def bench_step(n_runs=20, n_steps=3000, planners=PLANNERS, repeat=3):
     seeds = run_seeds(0, 1, n_runs)
     rows = {}
     for pl in planners:
-        planner, eng = CONFIGS[pl]
-        cfg = ExperimentConfig(experiment=1, n_runs=n_runs, n_steps=n_steps, planner=planner, engine=eng)
+        planner, how, eng = CONFIGS[pl]
+        cfg = ExperimentConfig(experiment=1, n_runs=n_runs, n_steps=n_steps, planner=planner, engine=how)
         for name in AGENT_NAMES:
             ag = experiment_agents(cfg, mdp, seeds)[name]
             T, r = ag.planning_model()
@@ -258,9 +260,16 @@ def bench_scaling(sizes_S=(25, 50, 100, 200), sizes_A=(2, 5, 10), n_runs=4, n_st
             seeds = [np.random.SeedSequence(7, spawn_key=(S, A, i)).spawn(2) for i in range(n_runs)]
             row = {"S": S, "A": A}
             for pl, replan in [(p, 1) for p in PLANNERS] + [("compiled-noplan", n_steps)]:
-                planner, eng = CONFIGS["compiled" if pl == "compiled-noplan" else pl]
+                planner, how, eng = CONFIGS["compiled" if pl == "compiled-noplan" else pl]
                 ag = LockstepAgent(
-                    S, A, RMax(m=2), gamma=0.9, seeds=[s[1] for s in seeds], planner=planner, replan_every=replan
+                    S,
+                    A,
+                    RMax(m=2),
+                    gamma=0.9,
+                    seeds=[s[1] for s in seeds],
+                    planner=planner,
+                    engine=how,
+                    replan_every=replan,
                 )
                 t0 = time.process_time()
                 pac.measure_sample_complexity(

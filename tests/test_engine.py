@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from zeta_theory.rl import engine, pac
-from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RandomWalkAgent, RMax, Strategy, ZetaEB, ZetaRMax
+from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason
 from zeta_theory.rl.experiments import ExperimentConfig, _change, experiment_agents, run_agent, run_seeds
 from zeta_theory.rl.gridworld import make_gridworld
 from zeta_theory.rl.mdp import random_mdp
@@ -178,7 +178,7 @@ def test_the_comparison_bites(monkeypatch):
 
     def sabotaged(self, agent, *, model):
         init(self, agent, model=model)
-        self.pr = (*self.pr[:1], self.pr[1] * 0.5, *self.pr[2:])  # r_max halved
+        self.pr = self.pr._replace(r_max=self.pr.r_max * 0.5)  # r_max halved
 
     monkeypatch.setattr(engine.CompiledRun, "__init__", sabotaged)
     got = run_agent(
@@ -304,7 +304,7 @@ def test_an_interrupted_run_hands_the_agent_back(monkeypatch):
 def test_kept_evaluations_are_the_solves(S, A, R, eps, n_changes, seed):
     """The metric's kept evaluations (rank-one updates per changed state, from scratch past S/2 or
     when the model is new) give the values of a solve, through any sequence of policies."""
-    from zeta_theory.rl._compiled import eval_update
+    from zeta_theory.rl import _compiled
     from zeta_theory.rl.experiments import _kept_state, _mixture
     from zeta_theory.rl.mdp import policy_evaluation
 
@@ -315,12 +315,12 @@ def test_kept_evaluations_are_the_solves(S, A, R, eps, n_changes, seed):
     ev, key, known = _kept_state(R, S, A), np.zeros((R, S), dtype=np.intp), np.zeros(R, dtype=np.bool_)
     pol = rng.integers(0, A, (R, S))
     for _ in range(6):
-        eval_update(Tx, rx, pol, key, known, 0.9, ev)
+        _compiled.eval_update(Tx, rx, pol, key, known, 0.9, ev)
         known[:] = True
         probs = np.full((R, S, A), eps / A)
         probs[np.arange(R)[:, None], np.arange(S)[None, :], pol] += 1.0 - eps
         want = policy_evaluation(T, r, pol if eps == 0 else probs, 0.9)
-        assert np.allclose(ev[1], want, rtol=1e-10, atol=1e-10)
+        assert np.allclose(ev.V, want, rtol=1e-10, atol=1e-10)
         assert np.array_equal(key, pol)
         pol = pol.copy()
         b, s = rng.integers(0, R, n_changes), rng.integers(0, S, n_changes)

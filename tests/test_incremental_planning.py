@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zeta_theory.rl.backends import compiled_available
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RandomWalkAgent, RMax, ZetaEB, ZetaRMax
+from zeta_theory.rl.backends import compiled_available
 from zeta_theory.rl.experiments import run_agent
 from zeta_theory.rl.mdp import random_mdp
 from zeta_theory.rl.planning import IncrementalPI, policy_iteration

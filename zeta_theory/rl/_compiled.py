@@ -31,54 +31,250 @@ All of it lives in one module on purpose: numba's on-disk cache checks only the 
 each function, so a kernel that inlined a function of another file could be loaded stale after
 that file changed.
 
-Tuples (all arrays have a leading run axis ``R`` unless said):
+Named records (:class:`typing.NamedTuple`, which numba passes as tuples and reads by field name:
+the same machine code as positional reads): ``ag`` :class:`AgentArrays`, ``tr``
+:class:`TrackerArrays` (zeta agents; shape-1 placeholders otherwise), ``inc``
+:class:`PlannerState` (:meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`), ``pr``
+:class:`Scalars` (:class:`zeta_theory.rl.engine.CompiledRun`), and the loops' :class:`MetricModel`,
+:class:`KeptEvaluation`, :class:`LoopState`, :class:`Records`, :class:`PacArrays`,
+:class:`PacEvents`. The strategies' rules are the named codes ``UNKNOWN_*``, ``BONUS_*``,
+``NEGATIVE_*``. The records are defined in this file, not another, for numba's cache (a record's
+type key holds its class and field types, not its field names).
 
-* ``ag``: counts (R,S,A,S), n (R,S,A), R_hat (R,S), T_hat (R,S,A,S), r_hat (R,S,A), prior (R,S,A,S),
-  prior_tot (R,S,A), m (R,S,A), count_tot (R,S,A), bonus_add (R,S,A), unk (R,S,A) bool,
-  bonus (R,S,A), pin (R,S,A) bool, plan_T (R,S,A,S), plan_r (R,S,A), pend (R,S,A) bool (pairs
-  changed since the last plan), pend_model (R,S,A) bool (pairs changed since the last record),
-  the same pairs listed (2,R,S*A) int64 (flat indices ``s A + a``; 0: pend, 1: pend_model) and
-  their numbers (2,R) int64 (-1: not listed, the planner scans every pair), counters int64
-  [steps since the last plan, plans, improvement checks], agent uniforms (R, n).
-* ``tr`` (zeta agents; shape-1 placeholders otherwise): the tracker's counts, tail counts, n
-  (int64), ring buffer (int64), cv, nu, zeta_hat, zeta, and two scratch vectors (S,).
-* ``inc``: the incremental planner's state, :meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`.
-* ``pr``: the scalars (see :class:`zeta_theory.rl.engine.CompiledRun`).
+**Loaded lazily.** Importing this module does not import numba: :func:`build` does (once), on
+the first compiled run (:func:`zeta_theory.rl.backends.compiled_available`), and wraps the
+kernels with ``njit``; before it, and where it fails, the kernels are plain python functions and
+:data:`UNAVAILABLE_REASON` says why.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-njit: Any
-#: why this module fell back to python (None: compiled); :func:`zeta_theory.rl.backends.compiled_unavailable_reason`
-UNAVAILABLE_REASON: str | None = None
-# numba is imported here, at the top of the compiled module, which the rest of the package
-# imports only when a compiled run starts (zeta_theory.rl.backends.compiled_available)
-try:  # numba is optional: without it the numpy planner and the python engine run
-    from numba import njit, types
-    from numba.np.linalg import _LAPACK, F_INT_nptype, get_blas_kind
-
-    # numba's own LAPACK solve (what its np.linalg.solve calls), without the allocations, so that
-    # the engine's kernels can run without reference counting
-    _xgesv = _LAPACK().numba_xgesv(types.float64)
-    _GESV_KIND = ord(get_blas_kind(types.float64, "solve"))
-    #: the dtype of LAPACK's pivot indices (the ``piv`` scratch of the evaluations)
-    PIVOT_DTYPE: Any = F_INT_nptype
-except (ImportError, AttributeError) as exc:  # numba absent, or without the private internals used here
-    njit = None
-    PIVOT_DTYPE = np.int32
-    UNAVAILABLE_REASON = f"the compiled module could not be built: {type(exc).__name__}: {exc}"
+njit: Any = None
+#: why the kernels are not compiled (None: compiled; set by :func:`build`)
+_NOT_BUILT = "not built yet (zeta_theory.rl._compiled.build)"
+UNAVAILABLE_REASON: str | None = _NOT_BUILT
+#: whether the kernels below are compiled (numba imported and its internals found; set by :func:`build`)
+HAVE_NUMBA = False
+#: the dtype of LAPACK's pivot indices (the ``piv`` scratch of the evaluations; numba's, once built)
+PIVOT_DTYPE: Any = np.int32
+#: numba's LAPACK solve and its kind (set by :func:`build`)
+_xgesv: Any = None
+_GESV_KIND = 0
 
 __all__ = [
-    "HAVE_NUMBA", "PIVOT_DTYPE", "UNAVAILABLE_REASON", "eval_update", "experiment_segment", "inc_update",
-    "inc_update_run", "inv_dd", "pac_segment",
+    "BONUS_BEB", "BONUS_NONE", "BONUS_ZETA", "HAVE_NUMBA", "KERNEL_STATS", "NEGATIVE_ABS", "NEGATIVE_CLIP", "NEGATIVE_FLOOR",
+    "PIVOT_DTYPE", "STAT_BACKUPS", "STAT_BOUND_SKIPS", "STAT_FRESH", "STAT_PARTIAL_CHECKS", "STAT_RANK_ONE",
+    "UNAVAILABLE_REASON", "UNKNOWN_NEVER_TRIED", "UNKNOWN_NONE", "UNKNOWN_RMAX", "UNKNOWN_ZETA",
+    "AgentArrays", "KeptEvaluation", "LoopState", "MetricModel", "PacArrays", "PacEvents", "PlannerState", "Records",
+    "Scalars", "TrackerArrays", "build", "eval_update", "experiment_segment", "inc_update", "inc_update_run",
+    "inv_dd", "pac_segment",
 ]  # fmt: skip
 
-#: whether the kernels below are compiled (numba imported and its internals found)
-HAVE_NUMBA = njit is not None
+# -- the strategies' rules, as the scalar codes of :class:`Scalars` (compile-time constants)
+#: ``unk_kind``: no unknown pairs (epsilon-greedy without optimism, BEB, zeta-EB)
+UNKNOWN_NONE = 0
+#: ``unk_kind``: unknown = never tried (epsilon-greedy's optimistic initial values)
+UNKNOWN_NEVER_TRIED = 1
+#: ``unk_kind``: R-MAX's ``n + prior total < m``
+UNKNOWN_RMAX = 2
+#: ``unk_kind``: zeta-R-MAX's ``not zeta < m`` (eq. 2)
+UNKNOWN_ZETA = 3
+#: ``bonus_kind``: no bonus
+BONUS_NONE = 0
+#: ``bonus_kind``: BEB's ``beta / (1 + n + bonus_add)``
+BONUS_BEB = 1
+#: ``bonus_kind``: zeta-EB's ``beta sqrt(zeta) / (1 + sqrt(zeta))`` (eq. 3)
+BONUS_ZETA = 2
+#: ``negative`` (the zeta agents' reading of a negative zeta): clipped at 0
+NEGATIVE_CLIP = 0
+#: ``negative``: clipped at the agents' NEGATIVE_FLOOR
+NEGATIVE_FLOOR = 1
+#: ``negative``: Lemma 3's ``|zeta_hat| + margin``
+NEGATIVE_ABS = 2
+
+
+#: the planner's counters, in the order of :attr:`PlannerState.stats` (``STAT_*`` below)
+KERNEL_STATS = ("rank_one", "backups", "fresh", "bound_skips", "partial_checks")
+STAT_RANK_ONE, STAT_BACKUPS, STAT_FRESH, STAT_BOUND_SKIPS, STAT_PARTIAL_CHECKS = range(5)
+
+
+# -- the named records the kernels take (numba passes a NamedTuple as a tuple: the fields are
+# read by name here and in zeta_theory.rl.engine, never by position)
+class AgentArrays(NamedTuple):
+    """An agent's arrays (leading run axis R), updated in place by the kernels."""
+
+    counts: np.ndarray  # (R,S,A,S)
+    n: np.ndarray  # (R,S,A)
+    R_hat: np.ndarray  # (R,S)
+    T_hat: np.ndarray  # (R,S,A,S)
+    r_hat: np.ndarray  # (R,S,A)
+    prior: np.ndarray  # (R,S,A,S), or (1,1,1,1) without a prior
+    prior_tot: np.ndarray  # (R,S,A), or (1,1,1)
+    m: np.ndarray  # (R,S,A) R-MAX's thresholds
+    count_tot: np.ndarray  # (R,S,A) R-MAX's prior totals counted as visits
+    bonus_add: np.ndarray  # (R,S,A) BEB's prior totals in its bonus
+    unk: np.ndarray  # (R,S,A) bool
+    bonus: np.ndarray  # (R,S,A)
+    pin: np.ndarray  # (R,S,A) bool
+    plan_T: np.ndarray  # (R,S,A,S) the planning model
+    plan_r: np.ndarray  # (R,S,A)
+    pend: np.ndarray  # (R,S,A) bool: pairs changed since the last plan
+    pend_model: np.ndarray  # (R,S,A) bool: pairs changed since the last record
+    pair_list: np.ndarray  # (2,R,S*A) int64: the same pairs listed (flat s A + a; 0: pend, 1: pend_model)
+    pair_count: np.ndarray  # (2,R) int64: their numbers (-1: not listed, the planner scans every pair)
+    counters: np.ndarray  # int64 [steps since the last plan, plans, improvement checks]
+    uniforms: np.ndarray  # (R, 2 n) the agent's uniforms of the segment (set per call)
+
+
+class TrackerArrays(NamedTuple):
+    """The zeta tracker's arrays (shape-1 placeholders for the other agents) and two (S,) scratch vectors."""
+
+    counts: np.ndarray
+    tail: np.ndarray
+    n: np.ndarray  # int64
+    buf: np.ndarray  # int64 ring buffer
+    cv: np.ndarray
+    nu: np.ndarray
+    zeta_hat: np.ndarray
+    zeta: np.ndarray
+    head: np.ndarray  # (S,) scratch
+    logs: np.ndarray  # (S,) scratch
+
+
+class PlannerState(NamedTuple):
+    """The incremental planner's state (:meth:`zeta_theory.rl.planning.IncrementalPI.kernel_state`):
+    its arrays, updated in place, new counters and scratch."""
+
+    policy: np.ndarray
+    V: np.ndarray
+    V_Q: np.ndarray
+    Q: np.ndarray
+    N: np.ndarray
+    P: np.ndarray
+    rp: np.ndarray
+    r_prev: np.ndarray
+    rowsum: np.ndarray
+    supp: np.ndarray
+    nnz: np.ndarray
+    nrank: np.ndarray  # rank-one updates since the last inversion, per run
+    stats: np.ndarray  # (5,) int64: rank-one updates, backups, fresh evaluations, bound skips, partial checks
+    dlist: np.ndarray  # (S A,) int64 scratch
+    fails: np.ndarray  # (S,) int64 scratch
+    pend: np.ndarray  # (S,) int64 scratch
+    work: np.ndarray  # (4, max(S, A)) scratch
+    M: np.ndarray  # (S, S) scratch
+
+
+class Scalars(NamedTuple):
+    """The scalars of a run (:class:`zeta_theory.rl.engine.CompiledRun`)."""
+
+    gamma: float
+    r_max: float
+    r_unk: float  # an unknown pair's pinned value with absorbing optimism, r_max / (1 - gamma)
+    r_pin: float  # a never-tried pair's pinned value, (r_max + b) / (1 - gamma)
+    absorbing: bool  # absorbing optimism (and the strategy has unknown pairs)
+    pin_untried: bool  # never-tried pairs are pinned (never_tried="optimistic")
+    unk_kind: int  # UNKNOWN_*
+    bonus_kind: int  # BONUS_*
+    beta: float
+    m_zeta: float
+    k: int
+    alpha: float
+    factor: float  # the margin's factor
+    shift: float  # the learner's prior - 1
+    a_tot: float  # the learner's pseudo-counts in total
+    negative: int  # NEGATIVE_*
+    before_unknown: bool  # before_k == "unknown"
+    has_prior: bool
+    epsilon: float
+    replan_every: int
+    tol: float
+    max_rank: int
+    refresh_every: int
+    max_iter: int
+    zeta: bool  # a zeta agent (its tracker is updated)
+
+
+class KeptEvaluation(NamedTuple):
+    """Policy evaluations kept up to date (:func:`_eval_update_run`): the inverse of
+    ``I - gamma P_pol``, the values, the policy's rows and rewards, the rank-one updates since the
+    last inversion, and scratch."""
+
+    N: np.ndarray  # (R,S,S)
+    V: np.ndarray  # (R,S)
+    P: np.ndarray  # (R,S,S)
+    rp: np.ndarray  # (R,S)
+    nrank: np.ndarray  # (R,) int64
+    work: np.ndarray  # (4, max(S, A)) scratch
+    M: np.ndarray  # (S,S) scratch
+
+
+class MetricModel(NamedTuple):
+    """run_agent's true model and the state of its metric's evaluations."""
+
+    Tt: np.ndarray
+    rt: np.ndarray
+    Tmix: np.ndarray  # the epsilon mixtures' rows
+    rmix: np.ndarray
+    v_star: np.ndarray
+    start: int
+    key_m: np.ndarray
+    key_a: np.ndarray
+    valid: np.ndarray  # (1,) bool: the runs were recorded since the true model was set
+    ev_m: KeptEvaluation
+    ev_a: KeptEvaluation
+    gamma: float  # the metric's discount
+
+
+class LoopState(NamedTuple):
+    """run_agent's loop: the runs' states, the record steps, the next record, resets, the start state."""
+
+    states: np.ndarray
+    rec_steps: np.ndarray
+    rec: np.ndarray  # (1,) int64
+    reset_every: int
+    start: int
+
+
+class Records(NamedTuple):
+    """run_agent's recorded curves (R, K)."""
+
+    model_err: np.ndarray
+    agent_err: np.ndarray
+    v_star: np.ndarray
+
+
+class PacArrays(NamedTuple):
+    """measure_sample_complexity's loop state."""
+
+    Tt: np.ndarray  # (1,S,A,S)
+    rt: np.ndarray  # (1,S,A)
+    thresh: np.ndarray  # (S,)
+    pol_prev: np.ndarray
+    V_pi: np.ndarray
+    n_below: np.ndarray  # per run: steps whose policy was below V* - eps at the state
+    states: np.ndarray
+    ckpt: np.ndarray
+    ci: np.ndarray  # (1,)
+    curve: np.ndarray
+    track: bool
+    ever_known: np.ndarray
+    n_eval: np.ndarray  # (1,)
+    M: np.ndarray
+    rhs: np.ndarray
+    piv: np.ndarray
+
+
+class PacEvents(NamedTuple):
+    """Pairs that became known: (cap, 5) int64 rows (run, step, s, a, n), their L1 errors, their number."""
+
+    ints: np.ndarray
+    l1: np.ndarray
+    n: np.ndarray  # (1,)
 
 
 def _inc_update(T, r, changed, gamma, tol, max_rank, refresh_every, max_iter, inc):
@@ -150,7 +346,7 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
             if not same:
                 _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work)
                 nrank[b] += 1
-                stats[0] += 1
+                stats[STAT_RANK_ONE] += 1
         # Q = r + gamma T V_Q on the changed pairs
         for i in range(nd):
             s, a = dlist[i] // A, dlist[i] % A
@@ -161,19 +357,19 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
             Q[b, s, a] = r[b, s, a] + gamma * acc
         n_fail = _bound(b, gamma, tol, pol, V, V_Q, Q, rowsum, fails)
         if n_fail == 0:
-            stats[3] += 1
+            stats[STAT_BOUND_SKIPS] += 1
             return 1
         n_sw, off = _check_some(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats)
     else:
         _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
-        stats[2] += 1
+        stats[STAT_FRESH] += 1
         n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-        stats[1] += 1
+        stats[STAT_BACKUPS] += 1
     if off or nrank[b] > refresh_every:
         _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
         n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-        stats[1] += 1
-        stats[2] += 1
+        stats[STAT_BACKUPS] += 1
+        stats[STAT_FRESH] += 1
     n = 0
     while True:
         n += 1
@@ -184,19 +380,19 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
                 pol[b, s] = pend[s]
         if n_sw > max_rank:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
-            stats[2] += 1
+            stats[STAT_FRESH] += 1
             n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-            stats[1] += 1
+            stats[STAT_BACKUPS] += 1
         else:
             for s in range(S):
                 if pend[s] >= 0:
                     _rank_one(T, r, b, s, pend[s], gamma, V, N, P, rp, work)
                     nrank[b] += 1
-                    stats[0] += 1
+                    stats[STAT_RANK_ONE] += 1
             n_fail = _bound(b, gamma, tol, pol, V, V_Q, Q, rowsum, fails)
             if n_fail == 0:  # no state can switch: this round's check is proven empty
                 n_sw, off = 0, False
-                stats[3] += 1
+                stats[STAT_BOUND_SKIPS] += 1
             else:
                 n_sw, off = _check_some(
                     T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_fail, work, stats
@@ -204,8 +400,8 @@ def _inc_update_run(b, T, r, changed, plist, pcount, gamma, tol, max_rank, refre
         if off or nrank[b] > refresh_every:
             _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M)
             n_sw, off = _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-            stats[1] += 1
-            stats[2] += 1
+            stats[STAT_BACKUPS] += 1
+            stats[STAT_FRESH] += 1
     return n
 
 
@@ -248,9 +444,9 @@ def _check_some(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend, fails, n_f
     states, the full check. Returns the number of switches and whether the Bellman equation of a
     checked state is off."""
     if n_fail > PARTIAL_STATES:
-        stats[1] += 1
+        stats[STAT_BACKUPS] += 1
         return _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend)
-    stats[4] += 1
+    stats[STAT_PARTIAL_CHECKS] += 1
     S = Q.shape[1]
     q = work[3]
     lim_off = _lim_off(V, b)
@@ -476,7 +672,7 @@ def _cv_nu(c, shift, a_tot, want_nu, logs):
 def _track(b, s, a, sn, tr, pr):
     """The zeta tracker's update for the pair run ``b`` visited (ProgressTracker.update_checked)."""
     t_counts, t_tail, t_n, t_buf, t_cv, t_nu, t_zh, t_z, head, logs = tr
-    k, alpha, factor, shift, a_tot = pr[10], pr[11], pr[12], pr[13], pr[14]
+    k, alpha, factor, shift, a_tot = pr.k, pr.alpha, pr.factor, pr.shift, pr.a_tot
     n_old = t_n[b, s, a]
     pos = n_old % k
     if n_old >= k:
@@ -502,14 +698,14 @@ def _track(b, s, a, sn, tr, pr):
 
 def _zeta_value(b, s, a, tr, pr):
     """``_ZetaBase.zeta_values`` of one pair: the negative-value rule, +inf (or 0) where undefined."""
-    t_n, t_nu, t_zh, t_z = tr[2], tr[5], tr[6], tr[7]
-    k, alpha, factor, negative, before_unknown = pr[10], pr[11], pr[12], pr[15], pr[16]
-    if negative == 2:  # Lemma 3's |zeta_hat| + margin
+    t_n, t_nu, t_zh, t_z = tr.n, tr.nu, tr.zeta_hat, tr.zeta
+    k, alpha, factor, negative, before_unknown = pr.k, pr.alpha, pr.factor, pr.negative, pr.before_unknown
+    if negative == NEGATIVE_ABS:  # Lemma 3's |zeta_hat| + margin
         z = abs(t_zh[b, s, a])
         z = z + 0.0 if alpha == 0.0 else z + alpha * np.sqrt(factor * t_nu[b, s, a])
     else:
         z = t_z[b, s, a]
-        floor = 0.0 if negative == 0 else _NEG_FLOOR
+        floor = 0.0 if negative == NEGATIVE_CLIP else _NEG_FLOOR
         if z < floor:  # np.maximum: NaN stays NaN
             z = floor
     if t_n[b, s, a] <= k or np.isnan(z):
@@ -520,8 +716,8 @@ def _zeta_value(b, s, a, tr, pr):
 def _plan_pair(b, s, a, ag, pr):
     """The planning model's entry of one pair (LockstepAgent.planning_model) from the stored
     unknown / pin / bonus values: its reward and its row (zeros where pinned)."""
-    T_hat, r_hat, unk, bonus, pin, plan_T, plan_r = ag[3], ag[4], ag[10], ag[11], ag[12], ag[13], ag[14]
-    r_max, r_unk, r_pin, absorbing = pr[1], pr[2], pr[3], pr[4]
+    T_hat, r_hat, unk, bonus, pin, plan_T, plan_r = ag.T_hat, ag.r_hat, ag.unk, ag.bonus, ag.pin, ag.plan_T, ag.plan_r
+    r_max, r_unk, r_pin, absorbing = pr.r_max, pr.r_unk, pr.r_pin, pr.absorbing
     u = unk[b, s, a]
     p = pin[b, s, a]
     r = r_hat[b, s, a] + bonus[b, s, a]
@@ -541,31 +737,40 @@ def _plan_pair(b, s, a, ag, pr):
 
 def _pair_rules(b, s, a, ag, tr, pr):
     """The strategy's unknown / bonus / pin of the pair run ``b`` just visited (``n >= 1`` now)."""
-    n, m_arr, count_tot, bonus_add, unk, bonus, pin = ag[1], ag[7], ag[8], ag[9], ag[10], ag[11], ag[12]
-    unk_kind, bonus_kind, beta, m_zeta = pr[6], pr[7], pr[8], pr[9]
+    n, m_arr, count_tot, bonus_add = ag.n, ag.m, ag.count_tot, ag.bonus_add
+    unk, bonus, pin = ag.unk, ag.bonus, ag.pin
+    unk_kind, bonus_kind, beta, m_zeta = pr.unk_kind, pr.bonus_kind, pr.beta, pr.m_zeta
     nn = n[b, s, a]
     z = 0.0
-    if unk_kind == 3 or bonus_kind == 2:
+    if unk_kind == UNKNOWN_ZETA or bonus_kind == BONUS_ZETA:
         z = _zeta_value(b, s, a, tr, pr)
-    if unk_kind == 1:  # epsilon-greedy's optimistic initial values: never tried
+    if unk_kind == UNKNOWN_NEVER_TRIED:  # epsilon-greedy's optimistic initial values: never tried
         unk[b, s, a] = nn == 0.0
-    elif unk_kind == 2:  # R-MAX
+    elif unk_kind == UNKNOWN_RMAX:  # R-MAX
         unk[b, s, a] = nn + count_tot[b, s, a] < m_arr[b, s, a]
-    elif unk_kind == 3:  # zeta-R-MAX, eq. 2
+    elif unk_kind == UNKNOWN_ZETA:  # zeta-R-MAX, eq. 2
         unk[b, s, a] = not (z < m_zeta)
-    if bonus_kind == 1:  # BEB
+    if bonus_kind == BONUS_BEB:  # BEB
         bonus[b, s, a] = beta / (1.0 + (nn + bonus_add[b, s, a]))
-    elif bonus_kind == 2:  # zeta-EB, eq. 3
+    elif bonus_kind == BONUS_ZETA:  # zeta-EB, eq. 3
         sq = np.sqrt(z)
         bonus[b, s, a] = beta * (1.0 if np.isinf(sq) else sq / (1.0 + sq))
-    pin[b, s, a] = pr[5] and nn == 0.0 and (unk_kind == 0 or unk[b, s, a])
+    pin[b, s, a] = pr.pin_untried and nn == 0.0 and (unk_kind == UNKNOWN_NONE or unk[b, s, a])
 
 
 def _observe(b, s, a, sn, reward, ag, tr, pr):
     """LockstepAgent.observe for run ``b`` (arrival rewards, no terminal states), without planning."""
-    counts, n, R_hat, T_hat, r_hat, prior, prior_tot = ag[0], ag[1], ag[2], ag[3], ag[4], ag[5], ag[6]
-    pend, pend_model = ag[15], ag[16]
-    has_prior = pr[17]
+    counts, n, R_hat, T_hat, r_hat, prior, prior_tot = (
+        ag.counts,
+        ag.n,
+        ag.R_hat,
+        ag.T_hat,
+        ag.r_hat,
+        ag.prior,
+        ag.prior_tot,
+    )
+    pend, pend_model = ag.pend, ag.pend_model
+    has_prior = pr.has_prior
     S, A = T_hat.shape[1], T_hat.shape[2]
     counts[b, s, a, sn] += 1.0
     n[b, s, a] += 1.0
@@ -591,7 +796,7 @@ def _observe(b, s, a, sn, reward, ag, tr, pr):
                 for j in range(S):
                     acc += T_hat[b, s2, a2, j] * R_hat[b, j]
                 r_hat[b, s2, a2] = acc
-    if pr[24]:
+    if pr.zeta:
         _track(b, s, a, sn, tr, pr)
     _pair_rules(b, s, a, ag, tr, pr)
     if moved:
@@ -600,7 +805,7 @@ def _observe(b, s, a, sn, reward, ag, tr, pr):
                 _plan_pair(b, s2, a2, ag, pr)
     else:
         _plan_pair(b, s, a, ag, pr)
-    plist, pcount = ag[17], ag[18]
+    plist, pcount = ag.pair_list, ag.pair_count
     for w in range(2):  # the pair is pending for the agent's planner (0) and the model's (1)
         mask = pend if w == 0 else pend_model
         if moved:  # every pair's reward may have changed: the planner scans them all
@@ -617,8 +822,8 @@ def _update(b, w, T, r, pend, ag, inc, pr):
     """Run ``b``'s incremental planner ``inc`` brought up to date with ``(T, r)``; its pending
     pairs are the mask ``pend`` and the list ``w`` (0: the agent's plan, 1: the learned model's
     greedy policy), both cleared. Returns the improvement checks."""
-    plist, pcount = ag[17], ag[18]
-    gamma, tol, max_rank, refresh_every, max_iter = pr[0], pr[20], pr[21], pr[22], pr[23]
+    plist, pcount = ag.pair_list, ag.pair_count
+    gamma, tol, max_rank, refresh_every, max_iter = pr.gamma, pr.tol, pr.max_rank, pr.refresh_every, pr.max_iter
     S, A = r.shape[1], r.shape[2]
     k = inc_update_run(b, T, r, pend, plist[w], pcount[w], gamma, tol, max_rank, refresh_every, max_iter, inc)
     c = pcount[w, b]
@@ -636,10 +841,10 @@ def _update(b, w, T, r, pend, ag, inc, pr):
 
 def _plan_all(ag, inc, pr):
     """LockstepAgent.plan: the incremental planner brought up to date in every run."""
-    counters = ag[19]
+    counters = ag.counters
     rounds = 1
-    for b in range(ag[14].shape[0]):
-        k = _update(b, 0, ag[13], ag[14], ag[15], ag, inc, pr)
+    for b in range(ag.plan_r.shape[0]):
+        k = _update(b, 0, ag.plan_T, ag.plan_r, ag.pend, ag, inc, pr)
         if k > rounds:
             rounds = k
     counters[0] = 0
@@ -664,11 +869,11 @@ def _step_run(b, st, a, u, cdf, R_state, ag, tr, pr):
 def _act(b, st, t, ag, inc, pr):
     """LockstepAgent.act for run ``b``: the policy's action, random w.p. epsilon (uniforms u, v of
     step ``t`` of the run's own stream, drawn beforehand)."""
-    pol, eps = inc[0], pr[18]
+    pol, eps = inc.policy, pr.epsilon
     a = pol[b, st]
     if eps > 0.0:
-        au = ag[20]
-        A = ag[1].shape[2]
+        au = ag.uniforms
+        A = ag.n.shape[2]
         if au[b, 2 * t] < eps:
             a = min(int(au[b, 2 * t + 1] * A), A - 1)
     return a
@@ -717,14 +922,14 @@ def _record(b, j, known, ag, inc, minc, mc, pr, out):
     planner) and the agent's acting policy (its rows in ``Tmix``, ``rmix``: the epsilon mixtures),
     each evaluated at the start state in the true model, kept up to date from the run's last
     record (``known``: there was one since the true model was set)."""
-    m_pol = minc[0]
+    m_pol = minc.policy
     Tt, rt, Tmix, rmix, v_star, start, key_m, key_a, _valid, ev_m, ev_a, g_metric = mc
     model_err, agent_err, vstar_rec = out
-    _update(b, 1, ag[3], ag[4], ag[16], ag, minc, pr)
+    _update(b, 1, ag.T_hat, ag.r_hat, ag.pend_model, ag, minc, pr)
     eval_update_run(b, Tt, rt, m_pol, key_m, known, g_metric, ev_m)
-    eval_update_run(b, Tmix, rmix, inc[0], key_a, known, g_metric, ev_a)
-    model_err[b, j] = v_star[b] - ev_m[1][b, start]
-    agent_err[b, j] = v_star[b] - ev_a[1][b, start]
+    eval_update_run(b, Tmix, rmix, inc.policy, key_a, known, g_metric, ev_a)
+    model_err[b, j] = v_star[b] - ev_m.V[b, start]
+    agent_err[b, j] = v_star[b] - ev_a.V[b, start]
     vstar_rec[b, j] = v_star[b]
 
 
@@ -739,10 +944,10 @@ def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_
     What the lockstep agent counts across runs (its plans, and for each plan the most
     improvement checks of any run) is added up as the lockstep loop would."""
     states, rec_steps, rec, reset_every, start = loop
-    valid = mc[8]
+    valid = mc.valid
     R = states.shape[0]
-    replan_every = pr[19]
-    counters = ag[19]
+    replan_every = pr.replan_every
+    counters = ag.counters
     K = rec_steps.shape[0]
     for p in range(t1 - t0):  # for each plan of the segment: the most checks over runs
         rounds[p] = 1
@@ -761,7 +966,7 @@ def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_
             states[b] = _step_run(b, states[b], a, env_u[b, t - t0], cdf, R_state, ag, tr, pr)
             since += 1
             if since >= replan_every:
-                k = _update(b, 0, ag[13], ag[14], ag[15], ag, inc, pr)
+                k = _update(b, 0, ag.plan_T, ag.plan_r, ag.pend, ag, inc, pr)
                 if k > rounds[n_plan]:
                     rounds[n_plan] = k
                 n_plan += 1
@@ -787,9 +992,9 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events, sa):
     scratch."""
     Tt, rt, thresh, pol_prev, V_pi, count, states, ckpt, ci, curve, track, ever_known, n_eval, M, rhs, piv = pm
     ev_int, ev_l1, n_ev = events
-    T_hat, n, unk, counters = ag[3], ag[1], ag[10], ag[19]
-    pol = inc[0]
-    gamma, replan_every = pr[0], pr[19]
+    T_hat, n, unk, counters = ag.T_hat, ag.n, ag.unk, ag.counters
+    pol = inc.policy
+    gamma, replan_every = pr.gamma, pr.replan_every
     R = states.shape[0]
     S = T_hat.shape[1]
     K = ckpt.shape[0]
@@ -831,13 +1036,38 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events, sa):
             ci[0] += 1
 
 
-inc_update: Any
-inc_update_run: Any
-eval_update: Any
-eval_update_run: Any
-experiment_segment: Any
-pac_segment: Any
-if HAVE_NUMBA:
+inc_update: Any = None
+inc_update_run: Any = None
+eval_update: Any = None
+eval_update_run: Any = None
+experiment_segment: Any = None
+pac_segment: Any = None
+
+
+def build() -> str | None:
+    """Import numba and compile-wrap the kernels, once (numba compiles each on its first call, or
+    loads it from its on-disk cache); returns why it could not (None: built), also kept in
+    :data:`UNAVAILABLE_REASON`. Without numba, or without the private internals used here, the
+    package runs the numpy planner and the python engine."""
+    global njit, HAVE_NUMBA, PIVOT_DTYPE, UNAVAILABLE_REASON, _xgesv, _GESV_KIND
+    global inc_update, inc_update_run, eval_update, eval_update_run, experiment_segment, pac_segment
+    global inv_dd, _rank_one, _fresh, _lim_off, _switch, _check, _bound, _check_some, _inc_update_run
+    if HAVE_NUMBA or UNAVAILABLE_REASON != _NOT_BUILT:
+        return UNAVAILABLE_REASON
+    try:
+        # deliberately lazy: numba costs 2-3 s to import, which only a compiled run needs
+        from numba import njit as _njit
+        from numba import types
+        from numba.np.linalg import _LAPACK, F_INT_nptype, get_blas_kind
+
+        # numba's own LAPACK solve (what its np.linalg.solve calls), without the allocations, so
+        # that the engine's kernels can run without reference counting
+        xgesv = _LAPACK().numba_xgesv(types.float64)
+        gesv_kind = ord(get_blas_kind(types.float64, "solve"))
+    except (ImportError, AttributeError) as exc:  # numba absent, or without the internals used here
+        UNAVAILABLE_REASON = f"the compiled module could not be built: {type(exc).__name__}: {exc}"
+        return UNAVAILABLE_REASON
+    njit, _xgesv, _GESV_KIND, PIVOT_DTYPE = _njit, xgesv, gesv_kind, F_INT_nptype
     # reassociation lets the compiler vectorise the dot products of the planner (rounding-level
     # differences from the numpy class, absorbed by the tolerance rules); no fast-math NaN/inf
     # assumptions. What the engine's kernels call is inlined: a call that passes a few dozen
@@ -864,5 +1094,5 @@ if HAVE_NUMBA:
         globals()[_name] = njit(**_inl)(globals()[_name])
     experiment_segment = njit(cache=True, _nrt=False)(_experiment_segment)
     pac_segment = njit(cache=True, _nrt=False)(_pac_segment)
-else:  # pragma: no cover
-    inc_update = inc_update_run = experiment_segment = pac_segment = eval_update = eval_update_run = None
+    HAVE_NUMBA, UNAVAILABLE_REASON = True, None
+    return None

@@ -405,7 +405,8 @@ class LockstepAgent:
         policy iteration, kept up to date incrementally by
         :class:`~zeta_theory.rl.planning.IncrementalPI`), "reference" (a test oracle: exact policy
         iteration, warm-started, re-run at every plan; same decisions, slower) or "vi" (value
-        iteration, warm-started, residual stop ``vi_tol``; the paper's reading of planning).
+        iteration, warm-started, residual stop ``vi_tol``; a product: the published replication's
+        kind of planner).
         ``"pi-numpy"`` (deprecated) is ``planner="pi", engine="python"``.
     engine : how the planner runs (:data:`zeta_theory.rl.backends.ENGINES`): "auto" (default;
         with ``planner="pi"``: the compiled kernel where numba is there, else the reference
@@ -738,8 +739,8 @@ class LockstepAgent:
         unchanged; docs/performance.md). With ``planner="reference"``: warm-started policy
         iteration in which the runs whose planned rows under the current policy did not change
         keep their exact values and skip the first evaluation (the planner before the incremental
-        one; same decisions). With ``planner="vi"``: warm-started value iteration to residual
-        ``vi_tol``."""
+        one; same decisions; the test oracle of ``"pi"``). With ``planner="vi"``: warm-started
+        value iteration to residual ``vi_tol``."""
         T, r = self.planning_model()
         if self._incremental():
             inc = self._inc

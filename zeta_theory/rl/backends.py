@@ -6,8 +6,8 @@ One vocabulary across the API, the command line, the docs and the results files:
   ``"python"`` (numpy and python loops only) or ``"compiled"`` (the numba twins of
   :mod:`zeta_theory.rl._compiled`; an error where they cannot run);
 * ``planner`` -- *what algorithm* plans: ``"pi"`` (exact policy iteration kept up to date
-  incrementally, the product), ``"vi"`` (value iteration with a residual stop, the paper's
-  reading of "planning"), ``"reference"`` (policy iteration re-run at every plan: the test
+  incrementally, the product), ``"vi"`` (value iteration with a residual stop, the published
+  replication's kind of planner; a product too), ``"reference"`` (policy iteration re-run at every plan: the test
   oracle of ``"pi"``).
 
 The spellings of the previous release are accepted for one more release with a
@@ -15,8 +15,9 @@ The spellings of the previous release are accepted for one more release with a
 ``engine="numba"`` (now ``"compiled"``) and ``planner="pi-numpy"`` (now ``planner="pi",
 engine="python"``). :func:`resolve` is the one place that maps them; every entry point calls it.
 
-numba is imported only when a compiled run starts: :func:`compiled_available` imports the
-compiled module on its first call (and caches the answer), so ``import zeta_theory.rl`` and the
+numba is imported only when a compiled run starts: :func:`compiled_available` builds the
+compiled module (:func:`zeta_theory.rl._compiled.build`, which imports numba) on its first call
+and caches the answer, so ``import zeta_theory.rl`` and the
 commands that run no agent do not pay the compiler's 2-3 s of start-up.
 """
 
@@ -25,7 +26,9 @@ from __future__ import annotations
 import functools
 import importlib.util
 import warnings
+from typing import overload
 
+from zeta_theory.rl import _compiled
 from zeta_theory.validation import check_choice
 
 __all__ = [
@@ -40,7 +43,7 @@ __all__ = [
 
 #: how code runs
 ENGINES = ("auto", "compiled", "python")
-#: what plans: the product ``"pi"``, the paper's ``"vi"``, the oracle ``"reference"``
+#: what plans: the products ``"pi"`` and ``"vi"``, the test oracle ``"reference"``
 PLANNERS = ("pi", "reference", "vi")
 #: the previous release's engine names -> the new ones (accepted with a DeprecationWarning)
 DEPRECATED_ENGINES = {"numpy": "python", "numba": "compiled"}
@@ -48,6 +51,14 @@ DEPRECATED_ENGINES = {"numpy": "python", "numba": "compiled"}
 DEPRECATED_PLANNERS = {"pi-numpy": ("pi", "python")}
 
 
+@overload
+def resolve(planner: str, engine: str, *, where: str = "") -> tuple[str, str]: ...
+@overload
+def resolve(planner: None = None, *, engine: str, where: str = "") -> tuple[None, str]: ...
+@overload
+def resolve(
+    planner: str | None = None, engine: str | None = None, *, where: str = ""
+) -> tuple[str | None, str | None]: ...
 def resolve(planner: str | None = None, engine: str | None = None, *, where: str = "") -> tuple[str | None, str | None]:
     """``(planner, engine)`` in the current spelling (None stays None).
 
@@ -92,11 +103,7 @@ def compiled_unavailable_reason() -> str | None:
     builds the compiled module (cached; numba keeps its compiled kernels on disk)."""
     if importlib.util.find_spec("numba") is None:  # cheap: no import
         return "numba is not installed (pip install 'zeta-theory[fast]')"
-    # deliberately lazy: importing the compiled module imports numba (2-3 s), which only a
-    # compiled run needs
-    from zeta_theory.rl import _compiled
-
-    return _compiled.UNAVAILABLE_REASON
+    return _compiled.build()  # numba is imported there
 
 
 def compiled_available() -> bool:

@@ -9,6 +9,11 @@ take ``engine=``:
   (:mod:`zeta_theory.rl._compiled`, needs numba), on the agent's own arrays;
 * ``"auto"`` (default): compiled where :func:`unsupported` finds nothing against it, else python.
 
+That is how the *steps* run; how the agent's planner runs is the agent's own ``engine``
+(:class:`~zeta_theory.rl.agents.LockstepAgent`; an agent with ``engine="python"`` plans with the
+numpy planner and is stepped in python). The words, and the old spellings still accepted, are
+:mod:`zeta_theory.rl.backends`'s.
+
 The compiled engine covers the five agents of the paper as :mod:`zeta_theory.rl.agents` defines
 them (every option of their strategies), planned by the default ``planner="pi"``, with rewards
 received on arrival and no terminal states. Other agents (user strategies, subclasses such as
@@ -27,6 +32,21 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
+from zeta_theory.rl._compiled import (
+    BONUS_BEB,
+    BONUS_NONE,
+    BONUS_ZETA,
+    NEGATIVE_ABS,
+    NEGATIVE_CLIP,
+    NEGATIVE_FLOOR,
+    UNKNOWN_NEVER_TRIED,
+    UNKNOWN_NONE,
+    UNKNOWN_RMAX,
+    UNKNOWN_ZETA,
+    AgentArrays,
+    Scalars,
+    TrackerArrays,
+)
 from zeta_theory.rl.agents import BEB, EpsilonGreedy, LockstepAgent, RMax, ZetaEB, ZetaRMax, _ZetaBase
 from zeta_theory.rl.backends import ENGINES, compiled_unavailable_reason, resolve
 from zeta_theory.rl.planning import IncrementalPI
@@ -49,6 +69,7 @@ def __getattr__(name: str) -> Any:
         return PIVOT_DTYPE
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
 #: the compiled planner updates a run's policy values by rank-one (Sherman-Morrison) steps for up
 #: to this fraction of S changed rows at once before it inverts afresh: one step costs O(S^2),
 #: an inversion O(S^3) (about 27 steps at S = 25, measured), and the guard against rounding
@@ -59,7 +80,7 @@ MAX_RANK_FRACTION = 0.5
 SEGMENT_STEPS = 2048
 
 _KNOWN = (EpsilonGreedy, RMax, BEB, ZetaRMax, ZetaEB)
-_NEGATIVE = {"clip": 0, "floor": 1, "abs": 2}
+_NEGATIVE = {"clip": NEGATIVE_CLIP, "floor": NEGATIVE_FLOOR, "abs": NEGATIVE_ABS}
 #: methods whose replacement on an instance (a wrapper that logs, a test's spy) leaves it to python
 _AGENT_HOOKS = {"act", "observe", "plan", "planning_model", "greedy_model_policy", "acting_policy", "model_rewards"}
 _STRATEGY_HOOKS = {"observe", "unknown", "bonus", "model_prior", "untried_bonus", "zeta_values"}
@@ -162,19 +183,19 @@ class CompiledRun:
         pin = np.zeros((R, S, A), dtype=bool) if b_pin is None else (never if unk is None else never & unk)
         T0, r0 = ag.planning_model()
         zero3 = np.zeros((R, S, A))
-        unk_kind, bonus_kind, beta, m_zeta = 0, 0, 0.0, 0.0
+        unk_kind, bonus_kind, beta, m_zeta = UNKNOWN_NONE, BONUS_NONE, 0.0, 0.0
         m_arr, count_tot, bonus_add = zero3, zero3, zero3
         if isinstance(st, EpsilonGreedy):
-            unk_kind = 1 if st.optimistic else 0
+            unk_kind = UNKNOWN_NEVER_TRIED if st.optimistic else UNKNOWN_NONE
         elif isinstance(st, RMax):
-            unk_kind, m_arr, count_tot = 2, st._m, _f64(st._prior_tot, (R, S, A))
+            unk_kind, m_arr, count_tot = UNKNOWN_RMAX, st._m, _f64(st._prior_tot, (R, S, A))
         elif isinstance(st, BEB):
-            bonus_kind, beta = 1, st.beta
+            bonus_kind, beta = BONUS_BEB, st.beta
             bonus_add = _f64(st._prior_tot if st.bonus_count == "posterior" else 0.0, (R, S, A))
         elif isinstance(st, ZetaRMax):
-            unk_kind, m_zeta = 3, st.m
+            unk_kind, m_zeta = UNKNOWN_ZETA, st.m
         elif isinstance(st, ZetaEB):
-            bonus_kind, beta = 2, st.beta
+            bonus_kind, beta = BONUS_ZETA, st.beta
         has_prior = ag._prior is not None
         pend = np.ones((R, S, A), dtype=bool)  # the first plan scans every pair of every run
         if model:
@@ -188,33 +209,35 @@ class CompiledRun:
         else:
             pend_model = np.zeros((R, S, A), dtype=bool)
         assert ag._r_hat is not None  # arrival rewards
-        self.ag = (
-            ag.counts,
-            ag.n,
-            ag.R_hat,
-            ag.T_hat,
-            ag._r_hat,
-            _f64(ag._prior, (R, S, A, S)) if has_prior else np.zeros((1, 1, 1, 1)),
-            _f64(ag._prior_tot, (R, S, A)) if has_prior else np.zeros((1, 1, 1)),
-            _f64(m_arr, (R, S, A)),
-            count_tot,
-            bonus_add,
-            np.zeros((R, S, A), dtype=bool) if unk is None else np.array(unk, dtype=bool),
-            zero3.copy() if bonus is None else _f64(bonus, (R, S, A)),
-            np.array(pin, dtype=bool),
-            np.array(T0, dtype=np.float64),
-            np.array(r0, dtype=np.float64),
-            pend,
-            pend_model,
-            np.zeros((2, R, S * A), dtype=np.int64),
-            np.full((2, R), -1, dtype=np.int64),  # no lists yet: the first updates scan every pair
-            np.array([0, ag.n_plans, ag.n_pi_checks], dtype=np.int64),
-            np.zeros((R, 0)),  # the agent's uniforms of the segment, set per call
+        self.ag = AgentArrays(
+            counts=ag.counts,
+            n=ag.n,
+            R_hat=ag.R_hat,
+            T_hat=ag.T_hat,
+            r_hat=ag._r_hat,
+            prior=_f64(ag._prior, (R, S, A, S)) if has_prior else np.zeros((1, 1, 1, 1)),
+            prior_tot=_f64(ag._prior_tot, (R, S, A)) if has_prior else np.zeros((1, 1, 1)),
+            m=_f64(m_arr, (R, S, A)),
+            count_tot=count_tot,
+            bonus_add=bonus_add,
+            unk=np.zeros((R, S, A), dtype=bool) if unk is None else np.array(unk, dtype=bool),
+            bonus=zero3.copy() if bonus is None else _f64(bonus, (R, S, A)),
+            pin=np.array(pin, dtype=bool),
+            plan_T=np.array(T0, dtype=np.float64),
+            plan_r=np.array(r0, dtype=np.float64),
+            pend=pend,
+            pend_model=pend_model,
+            pair_list=np.zeros((2, R, S * A), dtype=np.int64),
+            pair_count=np.full((2, R), -1, dtype=np.int64),  # no lists yet: the first updates scan every pair
+            counters=np.array([0, ag.n_plans, ag.n_pi_checks], dtype=np.int64),
+            uniforms=np.zeros((R, 0)),  # the agent's uniforms of the segment, set per call
         )
         zeta = isinstance(st, _ZetaBase)
         if isinstance(st, _ZetaBase):
             p = st._prog
-            self.tr = (p._counts, p._tail, p._n, p._buf, p._cv, p._nu, p._zeta_hat, p._zeta, np.zeros(S), np.zeros(S))
+            self.tr = TrackerArrays(
+                p._counts, p._tail, p._n, p._buf, p._cv, p._nu, p._zeta_hat, p._zeta, np.zeros(S), np.zeros(S)
+            )
             k, alpha, factor = st.k, st.alpha, margin_factor(st.margin)
             shift = float(p.learner.prior_array - 1.0)
             a_tot = float(p.learner.pseudo_counts(S).sum())
@@ -222,44 +245,46 @@ class CompiledRun:
         else:
             z4, z3 = np.zeros((1, 1, 1, 1)), np.zeros((1, 1, 1))
             i3, i4 = np.zeros((1, 1, 1), dtype=np.int64), np.zeros((1, 1, 1, 1), dtype=np.int64)
-            self.tr = (z4, z4.copy(), i3, i4, z3, z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(1))
-            k, alpha, factor, shift, a_tot, negative, before_unknown = 1, 0.0, 1.0, 0.0, 0.0, 0, True
+            self.tr = TrackerArrays(
+                z4, z4.copy(), i3, i4, z3, z3.copy(), z3.copy(), z3.copy(), np.zeros(1), np.zeros(1)
+            )
+            k, alpha, factor, shift, a_tot, negative, before_unknown = 1, 0.0, 1.0, 0.0, 0.0, NEGATIVE_CLIP, True
         inc = ag._inc
         assert inc is not None  # unsupported() checked it
         self.inc = inc.kernel_state()
         self.minc = ag._inc_model.kernel_state() if model and ag._inc_model is not None else None
-        self.pr = (
-            float(g),
-            float(ag.r_max),
-            float(ag.r_max / (1.0 - g)),
-            0.0 if b_pin is None else float((ag.r_max + b_pin) / (1.0 - g)),
-            ag.optimism == "absorbing" and unk is not None,
-            b_pin is not None,
-            int(unk_kind),
-            int(bonus_kind),
-            float(beta),
-            float(m_zeta),
-            int(k),
-            float(alpha),
-            float(factor),
-            shift,
-            a_tot,
-            int(negative),
-            bool(before_unknown),
-            bool(has_prior),
-            float(st.epsilon),
-            int(ag.replan_every),
-            float(inc.tol),
-            int(max(inc.max_rank, MAX_RANK_FRACTION * S)),
-            int(inc.refresh_every),
-            int(inc.max_iter),
-            bool(zeta),
+        self.pr = Scalars(
+            gamma=float(g),
+            r_max=float(ag.r_max),
+            r_unk=float(ag.r_max / (1.0 - g)),
+            r_pin=0.0 if b_pin is None else float((ag.r_max + b_pin) / (1.0 - g)),
+            absorbing=ag.optimism == "absorbing" and unk is not None,
+            pin_untried=b_pin is not None,
+            unk_kind=int(unk_kind),
+            bonus_kind=int(bonus_kind),
+            beta=float(beta),
+            m_zeta=float(m_zeta),
+            k=int(k),
+            alpha=float(alpha),
+            factor=float(factor),
+            shift=shift,
+            a_tot=a_tot,
+            negative=int(negative),
+            before_unknown=bool(before_unknown),
+            has_prior=bool(has_prior),
+            epsilon=float(st.epsilon),
+            replan_every=int(ag.replan_every),
+            tol=float(inc.tol),
+            max_rank=int(max(inc.max_rank, MAX_RANK_FRACTION * S)),
+            refresh_every=int(inc.refresh_every),
+            max_iter=int(inc.max_iter),
+            zeta=bool(zeta),
         )
 
     def _with_uniforms(self, n_steps: int):
         ag = self.agent
         au = ag.streams.take(2 * n_steps) if ag.strategy.epsilon > 0 else np.zeros((ag.n_runs, 0))
-        return self.ag[:-1] + (au,)
+        return self.ag._replace(uniforms=au)
 
     def experiment_segment(self, t0, t1, final, mc, env_u, cdf, R_state, loop, out) -> None:
         """run_agent's steps ``t0 .. t1 - 1`` (see :func:`zeta_theory.rl._compiled._experiment_segment`)."""
@@ -285,7 +310,7 @@ class CompiledRun:
     def close(self) -> None:
         """Hand the state back: the agent goes on as if the python engine had run these steps."""
         ag = self.agent
-        counters = self.ag[19]
+        counters = self.ag.counters
         ag.n_plans, ag.n_pi_checks = int(counters[1]), int(counters[2])
         inc = ag._inc
         assert inc is not None
@@ -296,15 +321,15 @@ class CompiledRun:
             ag.model_policy = ag._inc_model.policy.copy()
             # pairs observed since the last record are still pending for the model's planner (an
             # interrupted run): they count as changed at the next python update
-            ag._n_model = np.where(self.ag[16], -1.0, ag.n)
+            ag._n_model = np.where(self.ag.pend_model, -1.0, ag.n)
             ag._term_model = ag.terminal.copy()
         # the planning model is rebuilt at the next python plan; the plan itself is current
         ag._T_plan = ag._unk_prev = ag._term_prev = ag._plan_rows = None
         ag._touched = []
-        if bool(self.ag[15].any()):  # observed since the last plan (replan_every > 1): replan from scratch
+        if bool(self.ag.pend.any()):  # observed since the last plan (replan_every > 1): replan from scratch
             ag._inc = None
             ag._steps_since_plan = int(counters[0])
         if ag._inc is not None:  # the planning model of the last plan (last_residual)
-            ag._Q, ag._plan_T, ag._plan_r = None, self.ag[13], self.ag[14]
+            ag._Q, ag._plan_T, ag._plan_r = None, self.ag.plan_T, self.ag.plan_r
         else:
             ag._Q = ag._plan_T = ag._plan_r = None

@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.rl._compiled import KeptEvaluation, LoopState, MetricModel, Records
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
 from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.rl.engine import (
@@ -148,11 +149,11 @@ def run_seeds(seed: int, experiment: int, n_runs: int):
     return [tuple(np.random.SeedSequence(seed, spawn_key=(experiment, i)).spawn(4)) for i in range(n_runs)]
 
 
-def _kept_state(R: int, S: int, A: int) -> tuple:
+def _kept_state(R: int, S: int, A: int) -> KeptEvaluation:
     """The state of kept evaluations of R policies (zeta_theory.rl._compiled.eval_update)."""
-    return (
-        np.zeros((R, S, S)), np.zeros((R, S)), np.zeros((R, S, S)), np.zeros((R, S)), np.zeros(R, dtype=np.int64),
-        np.zeros((4, max(S, A))), np.zeros((S, S)),
+    return KeptEvaluation(
+        N=np.zeros((R, S, S)), V=np.zeros((R, S)), P=np.zeros((R, S, S)), rp=np.zeros((R, S)),
+        nrank=np.zeros(R, dtype=np.int64), work=np.zeros((4, max(S, A))), M=np.zeros((S, S)),
     )  # fmt: skip
 
 
@@ -269,8 +270,8 @@ def run_agent(
             eval_update(Tc, rc, np.ascontiguousarray(pm, dtype=np.intp), key_m, known, float(gamma), ev_m)
             eval_update(Tx, rx, np.ascontiguousarray(agent.policy, dtype=np.intp), key_a, known, float(gamma), ev_a)
             known[:] = True
-            model_err[:, j] = v_star - ev_m[1][:, start]
-            agent_err[:, j] = v_star - ev_a[1][:, start]
+            model_err[:, j] = v_star - ev_m.V[:, start]
+            agent_err[:, j] = v_star - ev_a.V[:, start]
         else:
             model_err[:, j] = v_star - value_at_start("model", pm, pm)
             agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
@@ -280,16 +281,20 @@ def run_agent(
         # the same loop in compiled segments, split where the true model changes
         run = CompiledRun(agent, model=True)
         valid = np.zeros(1, dtype=np.bool_)
-        loop = (states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start))
-        out = (model_err, agent_err, vstar_rec)
+        loop = LoopState(
+            states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start)
+        )
+        out = Records(model_err, agent_err, vstar_rec)
         R_arr = as_c64(R_state)
 
         def true_model():
             Tc, rc, Tx, rx = true_arrays(float(agent.strategy.epsilon))
             # the metric's discount is run_agent's gamma, which may differ from the agent's
-            return (Tc, rc, Tx, rx, as_c64(v_star), int(start), key_m, key_a, valid, ev_m, ev_a, float(gamma)), as_c64(
-                cdf
-            )
+            mc = MetricModel(
+                Tt=Tc, rt=rc, Tmix=Tx, rmix=rx, v_star=as_c64(v_star), start=int(start), key_m=key_m, key_a=key_a,
+                valid=valid, ev_m=ev_m, ev_a=ev_a, gamma=float(gamma),
+            )  # fmt: skip
+            return mc, as_c64(cdf)
 
         mc, cdf_c = true_model()
         t = 0

@@ -50,6 +50,7 @@ from typing import Any, cast
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
+from zeta_theory.rl._compiled import PacArrays, PacEvents
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
 from zeta_theory.rl.backends import resolve
 from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
@@ -351,10 +352,10 @@ def measure_sample_complexity(
         track = track_known and unk is not None
         known = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
         n_ev, ci_arr, n_ev_arr = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.array([n_eval])
-        pm = (
-            as_c64(T)[None], as_c64(r)[None], as_c64(thresh), pol_prev, V_pi,
-            count, states, steps, ci_arr, curve, track, known, n_ev_arr, np.empty((S, S)), np.empty(S),
-            np.empty(S, dtype=PIVOT_DTYPE),
+        pm = PacArrays(
+            Tt=as_c64(T)[None], rt=as_c64(r)[None], thresh=as_c64(thresh), pol_prev=pol_prev, V_pi=V_pi,
+            n_below=count, states=states, ckpt=steps, ci=ci_arr, curve=curve, track=track, ever_known=known,
+            n_eval=n_ev_arr, M=np.empty((S, S)), rhs=np.empty(S), piv=np.empty(S, dtype=PIVOT_DTYPE),
         )  # fmt: skip
         cdf = as_c64(mdp.cdf)[None]
         R_arr = as_c64(mdp.R)
@@ -363,9 +364,10 @@ def measure_sample_complexity(
             while t < horizon:
                 t1 = min(horizon, t + SEGMENT_STEPS)
                 n_ev[0] = 0
-                ev = (np.zeros((R * (t1 - t), 5), dtype=np.int64), np.zeros(R * (t1 - t)), n_ev)
+                ev = PacEvents(ints=np.zeros((R * (t1 - t), 5), dtype=np.int64), l1=np.zeros(R * (t1 - t)), n=n_ev)
                 run.pac_segment(t, t1, env.take(t1 - t), cdf, R_arr, pm, ev)
-                for (i, step, s_i, a_i, n_i), l1 in zip(ev[0][: n_ev[0]].tolist(), ev[1][: n_ev[0]].tolist()):
+                n_new = int(n_ev[0])
+                for (i, step, s_i, a_i, n_i), l1 in zip(ev.ints[:n_new].tolist(), ev.l1[:n_new].tolist()):
                     events.append({"run": i, "step": step, "s": s_i, "a": a_i, "n": n_i, "l1_error": l1})
                 t = t1
         finally:

@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from zeta_theory.rl._compiled import KERNEL_STATS, PlannerState
 from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.validation import check_int, check_real, check_transitions, short_repr
 
@@ -334,6 +335,14 @@ class IncrementalPI:
     change at once, after ``refresh_every`` rank-one updates, or when the Bellman equation of its
     policy is off by more than ``1e-12 (1 + max |V|)`` (rounding drift). Arrays are validated by
     the caller (the agents' models are valid by construction).
+
+    Roles: with ``engine="compiled"`` (what ``"auto"`` picks where numba is there) this is the
+    product, the agents' default ``planner="pi"``, run by the compiled kernel
+    :func:`zeta_theory.rl._compiled.inc_update`. With ``engine="python"`` it runs this class's own
+    numpy code: a test oracle of the kernel (slower than the reference planner on small MDPs, so
+    ``"auto"`` without numba plans with the reference planner instead); the tests compare them.
+    ``engine``: ``"auto"``, ``"python"`` or ``"compiled"`` (:mod:`zeta_theory.rl.backends`; the
+    old ``"numpy"`` / ``"numba"`` with a DeprecationWarning).
     """
 
     def __init__(
@@ -373,7 +382,7 @@ class IncrementalPI:
         #: counters: rank-one updates, exact backups (runs), re-evaluations from scratch (runs),
         #: updates the bound proved unchanged (the compiled twin also counts improvement rounds it
         #: proved empty), checks of a few states (compiled twin only)
-        self.stats = {"rank_one": 0, "backups": 0, "fresh": 0, "bound_skips": 0, "partial_checks": 0}
+        self.stats = dict.fromkeys(KERNEL_STATS, 0)
         _, engine = resolve(engine=engine, where="IncrementalPI")
         if engine == "compiled" and not compiled_available():
             raise ValueError(
@@ -599,23 +608,21 @@ class IncrementalPI:
         )
         self.add_kernel_stats(state)
 
-    #: where the counters sit in :meth:`kernel_state`'s tuple
-    KERNEL_STATS = 12
-
-    def kernel_state(self) -> tuple:
-        """The arrays the compiled planner updates in place, in its order: policy, V, V_Q, Q, N,
-        P, rp, r, rowsum, supp, nnz, rank-one counts, new counters (rank-one updates, backups,
-        fresh evaluations, bound skips, partial checks), and scratch: (S A,) int64, (S,) int64 twice,
-        (4, max(S, A)), (S, S)."""
+    def kernel_state(self) -> PlannerState:
+        """The arrays the compiled planner updates in place (:class:`zeta_theory.rl._compiled.PlannerState`):
+        policy, V, V_Q, Q, N, P, rp, r, rowsum, supp, nnz, rank-one counts, new counters (rank-one
+        updates, backups, fresh evaluations, bound skips, partial checks), and scratch."""
         _B, S, A = self.Q.shape
-        return (
-            self.policy, self.V, self.V_Q, self.Q, self.N, self.P, self.rp, self.r, self.rowsum, self.supp,
-            self.nnz, self._n_rank_one, np.zeros(5, dtype=np.int64), np.zeros(S * A, dtype=np.int64),
-            np.zeros(S, dtype=np.int64), np.zeros(S, dtype=np.int64), np.zeros((4, max(S, A))), np.zeros((S, S)),
+        return PlannerState(
+            policy=self.policy, V=self.V, V_Q=self.V_Q, Q=self.Q, N=self.N, P=self.P, rp=self.rp, r_prev=self.r,
+            rowsum=self.rowsum, supp=self.supp, nnz=self.nnz, nrank=self._n_rank_one,
+            stats=np.zeros(len(KERNEL_STATS), dtype=np.int64), dlist=np.zeros(S * A, dtype=np.int64),
+            fails=np.zeros(S, dtype=np.int64), pend=np.zeros(S, dtype=np.int64), work=np.zeros((4, max(S, A))),
+            M=np.zeros((S, S)),
         )  # fmt: skip
 
-    def add_kernel_stats(self, state: tuple) -> None:
-        """Add the counters of a :meth:`kernel_state` tuple, after the compiled planner ran on it,
-        to :attr:`stats`."""
-        for k, v in zip(("rank_one", "backups", "fresh", "bound_skips", "partial_checks"), state[self.KERNEL_STATS]):
+    def add_kernel_stats(self, state: PlannerState) -> None:
+        """Add the counters of a :meth:`kernel_state`, after the compiled planner ran on it, to
+        :attr:`stats`."""
+        for k, v in zip(KERNEL_STATS, state.stats):
             self.stats[k] += int(v)
