@@ -48,13 +48,13 @@ from zeta_theory.rl.planning import bellman_q
 #: planner and loop when the issue was filed (warm-started policy iteration re-run at every plan,
 #: one lockstep step at a time in python); "pi-python": the incremental planner (its compiled
 #: kernel), still stepped in python; "compiled": the default (whole runs in numba,
-#: zeta_theory.rl.engine); "pi-numpy": the incremental planner without numba (planner="pi",
+#: zeta_theory.rl.engine); "python": the incremental planner without numba (planner="pi",
 #: engine="python").
 CONFIGS = {
     "reference": ("reference", "auto", "python"),
     "pi-python": ("pi", "auto", "python"),
     "compiled": ("pi", "auto", "compiled"),
-    "pi-numpy": ("pi", "python", "python"),
+    "python": ("pi", "python", "python"),
 }
 PLANNERS = ("reference", "pi-python", "compiled")
 
