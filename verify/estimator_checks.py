@@ -14,7 +14,7 @@ both). Two kinds of check:
 * **contract** (``claim="api"``): ``estimate`` returns two arrays of the leading shape, gives a batch
   the same answers as its rows one by one, is deterministic and leaves its input alone, and its
   ``nu`` is ``>= 0``; its ``learner``, when it has one, returns probabilities summing to 1.
-* **lemma** checks: the harness's checks of Lemma 1 (rate; the constant ``k*C1`` applies to the
+* **lemma** checks: verify's checks of Lemma 1 (rate; the constant ``k*C1`` applies to the
   paper's estimator with the Dirichlet learner only), eq. 11 (needs ``loss``), eq. 12, Lemma 2
   (needs ``learner``) and Lemma 3 on the default cases of ``check_learner``, with ``zeta_hat`` and
   ``nu`` taken from the estimator: exact enumeration of the (head, tail) count vectors where it fits

@@ -12,14 +12,14 @@ Two kinds of check:
   to 1, gives a batch the same answers as its rows one by one, is deterministic and leaves its
   input alone; a learner's own ``loo_losses``, when it has one, equals the leave-one-out refit from
   ``predict`` (eq. 6).
-* **lemma** checks (``claim`` a case-level claim of :mod:`verify.claims.registry`): the harness's ``check_<claim>`` on
+* **lemma** checks (``claim`` a case-level claim of :mod:`verify.claims.registry`): verify's ``check_<claim>`` on
   a table of cases (:func:`default_learner_cases`) with the learner in the case. The rate part of
   Lemma 1 (``lemma1_rate``: the exponent of ``|<zeta_hat>|`` in n) applies to every learner; the
   constant ``k*C1`` (``lemma1_constant``) is the Dirichlet learner's closed form and is *skipped*
   for any other learner, with that reason.
 
 Verdicts map to statuses: ``holds`` -> passed, ``fails`` -> failed, ``inconclusive`` -> skipped
-(with the harness's reason: the check could not tell at this budget; it never counts as a pass of a
+(with the check's reason: the check could not tell at this budget; it never counts as a pass of a
 refuted claim nor as a failure). Monte-Carlo failures are corrected with Holm over all lemma checks
 of the run (exact failures always stay). The default cases are evaluated exactly (enumeration of
 the count vectors), so for them the verdicts are deterministic.
@@ -119,7 +119,7 @@ class LearnerCheckStatus:
     case : str or None
         Name of the case for lemma checks.
     verdict : str or None
-        The harness's verdict (``holds``, ``fails``, ``inconclusive``) for lemma checks.
+        The check's verdict (``holds``, ``fails``, ``inconclusive``) for lemma checks.
     statistic, bound : float
         The observed headline number and the bound it is compared with.
     ci : (float, float)
@@ -130,7 +130,7 @@ class LearnerCheckStatus:
     reason : str or None
         Why skipped / expected to fail / failed, when there is more to say.
     result : CheckResult or None
-        The harness's full result (details, curves, counterexample) for lemma checks.
+        The check's full result (details, curves, counterexample) for lemma checks.
     resumed : bool
         True when ``result`` was reused from a task store (``check_learner(store=..., resume=True)``)
         rather than computed in this run; not part of :meth:`to_dict`.
@@ -648,7 +648,7 @@ def _ns(ns) -> str:
 
 
 def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
-    """statistic, bound, ci, n, text for a harness CheckResult."""
+    """statistic, bound, ci, n, text for a claim's CheckResult."""
     from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY
 
     d = res.details
@@ -933,7 +933,7 @@ class _Saving:
 
 
 def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: dict, saving: _Saving | None = None):
-    """The harness CheckResult (or the exception) of a lemma check; shares a cache per case.
+    """The claim's CheckResult (or the exception) of a lemma check; shares a cache per case.
 
     With ``saving``: a result is reused from its store when ``saving.resume`` and its saved
     settings match (its memo key then joins ``saving.resumed``), and every new result is saved
@@ -1063,7 +1063,7 @@ def check_learner(
         the reason it is expected to fail. Such a check that fails is ``xfail``; one that passes is
         ``passed`` and its message says it was expected to fail.
     store : TaskStore, optional
-        Save the raw result of every lemma check (the harness's CheckResult, one per case, n grid
+        Save the raw result of every lemma check (the claim's CheckResult, one per case, n grid
         and claim) in this store as it finishes, so that an interrupted run keeps them. The
         settings of a saved result are everything it depends on: the learner (its ``repr`` with
         memory addresses `` at 0x...`` removed, so an object without a ``__repr__`` of its own is

@@ -205,7 +205,7 @@ PAC_BUDGETS = {
 
 
 def get_pac_budget(budget: Any) -> PACBudget:
-    """A :class:`PACBudget` from itself, its name, or a harness ``Budget`` (by name)."""
+    """A :class:`PACBudget` from itself, its name, or a verification ``Budget`` (by name)."""
     if isinstance(budget, PACBudget):
         return budget
     name = getattr(budget, "name", budget)

@@ -212,7 +212,7 @@ def _parse_xfail(items) -> dict[str, str]:
 
 
 def _check_dicts(statuses) -> list[dict]:
-    """The harness-style check records (one per lemma CheckResult) for the report writers."""
+    """The verification's check records (one per lemma CheckResult) for the report writers."""
     from verify.running.store import to_jsonable
 
     out, seen = [], set()

@@ -9,7 +9,7 @@ waited for), so a caller that saves each result as it arrives keeps every finish
 within a second. Pool workers ignore SIGINT (the parent stops them) and exit when their parent
 dies, SIGKILL included (``PR_SET_PDEATHSIG`` on Linux, and a thread watching the parent pid).
 
-Seeds, one rule for the whole harness: a run has an integer root seed (:func:`root_seed` turns
+Seeds, one rule for the whole verification: a run has an integer root seed (:func:`root_seed` turns
 whatever a caller passes as ``rng`` into it, and it is reported so that the run can be repeated),
 and the stream of the task with key ``(k1, k2, ...)`` is ``SeedSequence(root, spawn_key=(k1, k2,
 ...))`` (:func:`derive_seed`; a string key word is its CRC-32). Child ``i`` of :func:`child_seeds`
