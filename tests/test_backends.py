@@ -172,3 +172,35 @@ def test_an_agent_planned_in_python_uses_the_numpy_planner_and_python_steps():
     ag.plan()
     assert ag._inc is not None and ag._inc.engine == "python"
     assert "engine='python'" in engine.unsupported(ag) or not backends.compiled_available()
+
+
+# ----------------------------------------------------------------------------- named records
+def test_no_positional_reads_of_the_kernels_records():
+    """The twins' state is read by field name (NamedTuples), in the kernels and in python: no
+    ``ag[3]``-style reads remain (the bit-identity tests of tests/test_engine.py check the values)."""
+    import re
+    from pathlib import Path
+
+    import zeta_theory.rl as rl
+
+    names = r"(?:ag|pr|tr|inc|minc|mc|pm|ev|ev_m|ev_a|events|loop|state|out)"
+    pattern = re.compile(rf"(?<![\w.])(?:self\.)?{names}\[\d+\]")
+    found = {}
+    for path in sorted(Path(rl.__file__).parent.glob("*.py")):
+        hits = [i + 1 for i, line in enumerate(path.read_text().splitlines()) if pattern.search(line)]
+        if hits:
+            found[path.name] = hits
+    assert not found, found
+    assert pattern.search("x = ag[3]") and pattern.search("self.pr[1]")  # the pattern bites
+
+
+def test_the_records_are_named_tuples_of_the_kernels_fields():
+    from zeta_theory.rl import _compiled
+    from zeta_theory.rl.agents import LockstepAgent, RMax
+
+    ag = LockstepAgent(3, 2, RMax(m=1), seeds=[0, 1], engine="python")
+    ag.plan()
+    st = ag._inc.kernel_state()
+    assert isinstance(st, _compiled.PlannerState)
+    assert st.policy is ag._inc.policy and st.r_prev is ag._inc.r
+    assert st.stats.shape == (len(_compiled.KERNEL_STATS),)
