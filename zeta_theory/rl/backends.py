@@ -28,7 +28,7 @@ import importlib.util
 import warnings
 from typing import overload
 
-from zeta_theory.rl import _compiled
+from zeta_theory.rl._compiled import build
 from zeta_theory.validation import check_choice
 
 __all__ = [
@@ -103,7 +103,7 @@ def compiled_unavailable_reason() -> str | None:
     builds the compiled module (cached; numba keeps its compiled kernels on disk)."""
     if importlib.util.find_spec("numba") is None:  # cheap: no import
         return "numba is not installed (pip install 'zeta-theory[fast]')"
-    return _compiled.build()  # numba is imported there
+    return build()  # numba is imported there
 
 
 def compiled_available() -> bool:

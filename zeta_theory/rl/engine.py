@@ -63,7 +63,8 @@ def __getattr__(name: str) -> Any:
     if name == "HAVE_NUMBA":
         return compiled_unavailable_reason() is None
     if name == "PIVOT_DTYPE":
-        # deliberately lazy: the compiled module imports numba
+        compiled_unavailable_reason()  # builds the compiled module (imports numba), once
+        # read after the build, which sets it (a top-level import would hold the placeholder)
         from zeta_theory.rl._compiled import PIVOT_DTYPE
 
         return PIVOT_DTYPE
