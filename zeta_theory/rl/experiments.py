@@ -27,11 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from zeta_theory.rl._compiled import eval_update
+from zeta_theory.rl._compiled import KeptEvaluation, LoopState, MetricModel, Records
 from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.rl.engine import (
-    ENGINES,
-    HAVE_NUMBA,
     SEGMENT_STEPS,
     CompiledRun,
     as_c64,
@@ -97,8 +96,10 @@ class ExperimentConfig:
     final_window_fraction: float = 0.1  # final error: mean over the last 10 % of the steps
     slowdown_factor: float = 3.0  # "only moderately more steps": ratio of error-curve areas <= 3
     agents: tuple = AGENT_NAMES
-    planner: str = "pi"
-    engine: str = "auto"  # zeta_theory.rl.engine.ENGINES: how the runs are stepped, not what they are
+    planner: str = "pi"  # zeta_theory.rl.backends.PLANNERS: what plans
+    # zeta_theory.rl.backends.ENGINES: how the runs are stepped and planned, not what they are
+    # ("python": python steps and the numpy planner; "auto": compiled where it can run)
+    engine: str = "auto"
     replan_every: int = 1
     wrong_prior: str = "every"  # experiment 2's reading: WRONG_PRIORS
     change_states: tuple | None = None  # experiment 3: the states one of which changes (None: the optimal path's)
@@ -114,11 +115,13 @@ class ExperimentConfig:
         self.change_at = check_int(self.change_at, "change_at", low=0)
         self.change = check_choice(self.change, "change", ("one", "all"))
         self.wrong_prior = check_choice(self.wrong_prior, "wrong_prior", WRONG_PRIORS)
-        self.engine = check_choice(self.engine, "engine", ENGINES)
-        if self.engine == "compiled" and (self.planner != "pi" or not HAVE_NUMBA):
+        planner, engine = resolve(self.planner, self.engine, where="ExperimentConfig")
+        assert planner is not None and engine is not None
+        self.planner, self.engine = planner, engine
+        if self.engine == "compiled" and (self.planner != "pi" or not compiled_available()):
             raise ValueError(
-                f"engine='compiled' needs planner='pi' and numba installed (planner={self.planner!r}, "
-                f"numba {'installed' if HAVE_NUMBA else 'missing'}); use engine='auto' or 'python'"
+                f"engine='compiled' needs planner='pi' and the compiled engine (planner={self.planner!r}; "
+                f"{compiled_unavailable_reason() or 'compiled engine available'}); use engine='auto' or 'python'"
             )
         if self.change_states is not None:
             states = tuple(check_int(x, "change_states", low=0) for x in self.change_states)
@@ -146,11 +149,11 @@ def run_seeds(seed: int, experiment: int, n_runs: int):
     return [tuple(np.random.SeedSequence(seed, spawn_key=(experiment, i)).spawn(4)) for i in range(n_runs)]
 
 
-def _kept_state(R: int, S: int, A: int) -> tuple:
+def _kept_state(R: int, S: int, A: int) -> KeptEvaluation:
     """The state of kept evaluations of R policies (zeta_theory.rl._compiled.eval_update)."""
-    return (
-        np.zeros((R, S, S)), np.zeros((R, S)), np.zeros((R, S, S)), np.zeros((R, S)), np.zeros(R, dtype=np.int64),
-        np.zeros((4, max(S, A))), np.zeros((S, S)),
+    return KeptEvaluation(
+        N=np.zeros((R, S, S)), V=np.zeros((R, S)), P=np.zeros((R, S, S)), rp=np.zeros((R, S)),
+        nrank=np.zeros(R, dtype=np.int64), work=np.zeros((4, max(S, A))), M=np.zeros((S, S)),
     )  # fmt: skip
 
 
@@ -188,7 +191,8 @@ def run_agent(
     ``T_after`` (S, A, S) or (R, S, A, S) replaces the true dynamics from step ``change_at`` on.
     Returns ``{"steps": (K,), "model_error": (R, K), "agent_error": (R, K), "v_star": (R, K)}``
     with records at steps 0, record_every, ... and at the last step. ``engine``: "auto"
-    (default), "compiled" or "python" (:mod:`zeta_theory.rl.engine`; the same runs either way).
+    (default), "compiled" or "python" (:mod:`zeta_theory.rl.engine`; the same runs either way):
+    how the steps run; the agent's own ``engine`` says how its planner runs.
     """
     R, S, A = agent.n_runs, mdp.n_states, mdp.n_actions
     if (agent.n_states, agent.n_actions) != (S, A):
@@ -225,7 +229,7 @@ def run_agent(
     # state (zeta_theory.rl._compiled.eval_update, the same kernel in both engines, so the same
     # bits, whatever the planner); without numba, or for an agent whose acting policy is not
     # LockstepAgent's epsilon-greedy one, by a solve where they changed
-    kept = HAVE_NUMBA and standard_acting_policy(agent)
+    kept = standard_acting_policy(agent) and compiled_available()  # (may import numba: a run starts)
     key_m, key_a = np.zeros((R, S), dtype=np.intp), np.zeros((R, S), dtype=np.intp)
     known = np.zeros(R, dtype=np.bool_)  # per run: evaluated since the true model was set
     ev_m, ev_a = _kept_state(R, S, A), _kept_state(R, S, A)
@@ -255,6 +259,9 @@ def run_agent(
     def record(j):
         pm = agent.greedy_model_policy()
         if kept:
+            # deliberately lazy: the compiled module imports numba (kept: it is available)
+            from zeta_theory.rl._compiled import eval_update
+
             eps = float(agent.strategy.epsilon)
             if arrays[0] is None or eps != arrays[1]:
                 arrays[0], arrays[1] = true_arrays(eps), eps
@@ -263,8 +270,8 @@ def run_agent(
             eval_update(Tc, rc, np.ascontiguousarray(pm, dtype=np.intp), key_m, known, float(gamma), ev_m)
             eval_update(Tx, rx, np.ascontiguousarray(agent.policy, dtype=np.intp), key_a, known, float(gamma), ev_a)
             known[:] = True
-            model_err[:, j] = v_star - ev_m[1][:, start]
-            agent_err[:, j] = v_star - ev_a[1][:, start]
+            model_err[:, j] = v_star - ev_m.V[:, start]
+            agent_err[:, j] = v_star - ev_a.V[:, start]
         else:
             model_err[:, j] = v_star - value_at_start("model", pm, pm)
             agent_err[:, j] = v_star - value_at_start("agent", agent.policy, agent.acting_policy())
@@ -274,16 +281,20 @@ def run_agent(
         # the same loop in compiled segments, split where the true model changes
         run = CompiledRun(agent, model=True)
         valid = np.zeros(1, dtype=np.bool_)
-        loop = (states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start))
-        out = (model_err, agent_err, vstar_rec)
+        loop = LoopState(
+            states, np.asarray(steps, dtype=np.int64), np.zeros(1, dtype=np.int64), reset_every, int(start)
+        )
+        out = Records(model_err, agent_err, vstar_rec)
         R_arr = as_c64(R_state)
 
         def true_model():
             Tc, rc, Tx, rx = true_arrays(float(agent.strategy.epsilon))
             # the metric's discount is run_agent's gamma, which may differ from the agent's
-            return (Tc, rc, Tx, rx, as_c64(v_star), int(start), key_m, key_a, valid, ev_m, ev_a, float(gamma)), as_c64(
-                cdf
-            )
+            mc = MetricModel(
+                Tt=Tc, rt=rc, Tmix=Tx, rmix=rx, v_star=as_c64(v_star), start=int(start), key_m=key_m, key_a=key_a,
+                valid=valid, ev_m=ev_m, ev_a=ev_a, gamma=float(gamma),
+            )  # fmt: skip
+            return mc, as_c64(cdf)
 
         mc, cdf_c = true_model()
         t = 0
@@ -395,6 +406,8 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
         seeds=agent_seeds,
         r_max=float(max(mdp.R.max(), 0.0) or 1.0),
         planner=cfg.planner,
+        # the planner's engine: numpy with engine="python", else compiled where it can run
+        engine="python" if cfg.engine == "python" else "auto",
         replan_every=cfg.replan_every,
         reward_kind="arrival" if mdp.reward_on_arrival else "state_action",
     )

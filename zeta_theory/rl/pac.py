@@ -50,8 +50,10 @@ from typing import Any, cast
 import numpy as np
 
 from zeta_theory.estimators import margin_factor
+from zeta_theory.rl._compiled import PacArrays, PacEvents
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
-from zeta_theory.rl.engine import PIVOT_DTYPE, SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.backends import resolve
+from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
@@ -343,14 +345,17 @@ def measure_sample_complexity(
     ci = 0
     compiled = use_compiled(engine, agent)
     if compiled:  # the same loop in compiled segments
+        # deliberately lazy: the compiled module imports numba, which only a compiled run needs
+        from zeta_theory.rl._compiled import PIVOT_DTYPE
+
         run = CompiledRun(agent, model=False)
         track = track_known and unk is not None
         known = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
         n_ev, ci_arr, n_ev_arr = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.array([n_eval])
-        pm = (
-            as_c64(T)[None], as_c64(r)[None], as_c64(thresh), pol_prev, V_pi,
-            count, states, steps, ci_arr, curve, track, known, n_ev_arr, np.empty((S, S)), np.empty(S),
-            np.empty(S, dtype=PIVOT_DTYPE),
+        pm = PacArrays(
+            Tt=as_c64(T)[None], rt=as_c64(r)[None], thresh=as_c64(thresh), pol_prev=pol_prev, V_pi=V_pi,
+            n_below=count, states=states, ckpt=steps, ci=ci_arr, curve=curve, track=track, ever_known=known,
+            n_eval=n_ev_arr, M=np.empty((S, S)), rhs=np.empty(S), piv=np.empty(S, dtype=PIVOT_DTYPE),
         )  # fmt: skip
         cdf = as_c64(mdp.cdf)[None]
         R_arr = as_c64(mdp.R)
@@ -359,9 +364,10 @@ def measure_sample_complexity(
             while t < horizon:
                 t1 = min(horizon, t + SEGMENT_STEPS)
                 n_ev[0] = 0
-                ev = (np.zeros((R * (t1 - t), 5), dtype=np.int64), np.zeros(R * (t1 - t)), n_ev)
+                ev = PacEvents(ints=np.zeros((R * (t1 - t), 5), dtype=np.int64), l1=np.zeros(R * (t1 - t)), n=n_ev)
                 run.pac_segment(t, t1, env.take(t1 - t), cdf, R_arr, pm, ev)
-                for (i, step, s_i, a_i, n_i), l1 in zip(ev[0][: n_ev[0]].tolist(), ev[1][: n_ev[0]].tolist()):
+                n_new = int(n_ev[0])
+                for (i, step, s_i, a_i, n_i), l1 in zip(ev.ints[:n_new].tolist(), ev.l1[:n_new].tolist()):
                     events.append({"run": i, "step": step, "s": s_i, "a": a_i, "n": n_i, "l1_error": l1})
                 t = t1
         finally:
@@ -428,10 +434,12 @@ def make_agent(
     params: dict | None = None,
     replan_every: int = 1,
     planner: str = "pi",
+    engine: str = "auto",
 ) -> LockstepAgent:
     """``"R-MAX"``, ``"zeta-R-MAX"`` or the saboteur ``"random-walk"`` (:data:`ALL_AGENTS`) with
     :data:`DEFAULT_AGENT_PARAMS` updated by ``params``; r_max = 1 (the largest reward), optimism by
-    the absorbing state, policy-iteration planner (``planner``: see :class:`LockstepAgent`)."""
+    the absorbing state, policy-iteration planner (``planner``, ``engine``: how it plans, see
+    :class:`LockstepAgent`)."""
     name = check_choice(name, "agent", ALL_AGENTS)
     p = {**DEFAULT_AGENT_PARAMS[name], **(params or {})}
     common = dict(
@@ -439,6 +447,7 @@ def make_agent(
         seeds=seeds,
         r_max=1.0,
         planner=planner,
+        engine=engine,
         replan_every=replan_every,
         reward_kind="arrival",
         optimism="absorbing",  # the PAC analysis' construction (the agents' default is eq. 2's reward)
@@ -484,7 +493,7 @@ def _simulate(
     """Instance ``instance`` of size (S, A), the agent's ``n_runs`` lockstep runs on it, measured:
     ``(S, A, n_runs, eps, mdp, agent, PACRun)``; ``horizon`` may be a function of (S, A).
     ``planner`` and ``engine`` (:class:`LockstepAgent`, :mod:`zeta_theory.rl.engine`) change how
-    fast, not what: the same runs."""
+    fast, not what: the same runs (``engine`` sets how the steps run and how the agent plans)."""
     S = check_int(n_states, "n_states", low=2)
     A = check_int(n_actions, "n_actions", low=1)
     n_runs = check_int(n_runs, "n_runs", low=1)
@@ -492,7 +501,11 @@ def _simulate(
     H = check_int(horizon(S, A) if callable(horizon) else horizon, "horizon", low=2)
     mdp_seed, env_seeds, agent_seeds = instance_seeds(seed, S, A, instance, n_runs)
     mdp = make_mdp(family, S, A, rng=np.random.default_rng(mdp_seed))
-    agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params, planner=planner)
+    planner, engine = resolve(planner, engine, where="pac")
+    assert planner is not None
+    # engine="python": python steps and the numpy planner; else the planner compiled where it can run
+    agent_engine = "python" if engine == "python" else "auto"
+    agent = make_agent(agent_name, S, A, agent_seeds, gamma=gamma, params=params, planner=planner, engine=agent_engine)
     res = measure_sample_complexity(
         mdp, agent, env_seeds, horizon=H, gamma=gamma, eps=eps, n_checkpoints=n_checkpoints, engine=engine
     )
