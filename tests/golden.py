@@ -25,12 +25,22 @@ from typing import Any
 
 GOLDEN = Path(__file__).parent / "data" / "quick_results.json.gz"
 VOLATILE = {"wall_time_s", "case_wall_time_s", "started_utc", "command", "versions", "executor"}
+#: Keys of a search record that depend on the installed hypothesis: the directed search for the
+#: worst case follows hypothesis' targeting heuristics, which change between its releases (6.177
+#: finds eq. 11's worst at violation 1.87 where the release that wrote the file found 6.97). The
+#: first counterexample, the verdict counts and every check are the same on every release;
+#: ``test_golden.py`` checks the worst case by its properties instead.
+HYPOTHESIS_DEPENDENT = {"worst", "worst_summary"}
 
 
 def stable(doc: Any) -> Any:
-    """``doc`` without the keys in :data:`VOLATILE`, at any depth."""
+    """``doc`` without the keys in :data:`VOLATILE` (at any depth) and the search records' keys in
+    :data:`HYPOTHESIS_DEPENDENT`."""
     if isinstance(doc, dict):
-        return {k: stable(v) for k, v in doc.items() if k not in VOLATILE}
+        search = "worst_search" in doc
+        return {
+            k: stable(v) for k, v in doc.items() if k not in VOLATILE and not (search and k in HYPOTHESIS_DEPENDENT)
+        }
     if isinstance(doc, list):
         return [stable(v) for v in doc]
     return doc

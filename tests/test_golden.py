@@ -10,10 +10,20 @@ from verify.running.runner import run
 
 def test_quick_suite_matches_the_recorded_results(tmp_path):
     run(builtin_cases(), budget="quick", seed=0, out=tmp_path, progress=False, plots=False)
-    got = stable(json.loads((tmp_path / "results.json").read_text()))
+    doc = json.loads((tmp_path / "results.json").read_text())
     want = load_golden()
-    diff = differences(got, want)
+    diff = differences(stable(doc), stable(want))
     assert not diff, f"{len(diff)} differences from the recorded quick suite, first: {diff[:5]}"
+    # the directed worst case depends on hypothesis' release (golden.HYPOTHESIS_DEPENDENT): it is
+    # checked by what must hold on every release
+    for rec in doc["search"]:
+        worst = rec.get("worst")
+        if not worst:
+            continue
+        violation = float(worst["violation"])  # "inf" is stored as a string
+        assert (worst["verdict"] == "fails") == (violation > 0), rec["worst_summary"]
+        if rec.get("found") and rec.get("violation") is not None:
+            assert worst["verdict"] == "fails" and violation >= float(rec["violation"]), rec["worst_summary"]
 
 
 def test_the_comparison_bites():
