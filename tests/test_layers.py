@@ -1,5 +1,6 @@
 """The layers of the tree: the model package imports with numpy and scipy alone and holds no
-verdicts; no import circles; no private names imported across packages; literal ``__all__``s."""
+verdicts; no import circles; verify's layers import one way (docs/architecture.md); no private
+names imported across packages; literal, complete ``__all__``s in every module."""
 
 import ast
 import subprocess
@@ -74,6 +75,107 @@ def _cycles(top_level_only: bool) -> list[list[str]]:
         if v not in index:
             visit(v)
     return found
+
+
+#: verify's layers, bottom to top (docs/architecture.md says why): a module may import from its own
+#: layer and the layers below it, never from one above. A module belongs to the layer of the
+#: longest prefix that names it (``verify.running.store`` is in "base", ``verify.running.runner``,
+#: like the rest of ``verify.running``, in "running"); the root ``verify`` names only itself.
+LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    # no claim, no verdict: statistics, number formatting, the task store, executors, progress bars
+    (
+        "base",
+        (
+            "verify.stats",
+            "verify.reporting.numbers",
+            "verify.running.store",
+            "verify.running.execution",
+            "verify.running.progress",
+        ),
+    ),
+    # drawing over plain dicts and arrays: the one home for figures
+    ("figures", ("verify.figures",)),
+    # the registry, the cases a claim runs on, its samplers, and the claims (which attach their figures)
+    ("claims", ("verify.claims", "verify.cases", "verify.samplers", "verify.strategies")),
+    # the checks built on the claims: counterexample search, your learner, your estimator, pytest
+    ("checks", ("verify.search", "verify.learner_checks", "verify.estimator_checks", "verify.pytest_plugin")),
+    # results laid out: verdict tables, report.md, the figures of a run per case, the notebooks' tables
+    ("reporting", ("verify.reporting",)),
+    # the suite run of ``zeta-verify lemmas``: plan, run, decide, report, draw
+    ("running", ("verify.running",)),
+    ("cli", ("verify.cli", "verify.__main__")),
+    # the lazy public names (``verify.check_learner`` ...)
+    ("api", ("verify",)),
+)
+LAYER_NAMES = [name for name, _ in LAYERS]
+
+
+def _layer(module: str) -> str | None:
+    best = None
+    for name, prefixes in LAYERS:
+        for p in prefixes:
+            hit = module == p or (p != "verify" and module.startswith(p + "."))
+            if hit and (best is None or len(p) > best[0]):
+                best = (len(p), name)
+    return None if best is None else best[1]
+
+
+def _verify_imports(path: Path, module: str) -> list[tuple[int, str]]:
+    """Every verify module ``path`` imports, at module level and inside functions: (line, module);
+    ``from verify.x import y`` counts ``verify.x.y`` when y is a module, else ``verify.x``."""
+    out = []
+    for n in ast.walk(ast.parse(path.read_text())):
+        if isinstance(n, ast.Import):
+            targets = [a.name for a in n.names]
+        elif isinstance(n, ast.ImportFrom):
+            base = n.module or ""
+            if n.level:  # relative: resolved against the importing module's package
+                pkg = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
+                base = ".".join(pkg[: len(pkg) - n.level + 1] + ([n.module] if n.module else []))
+            subs = [f"{base}.{a.name}" for a in n.names if f"{base}.{a.name}" in MODULES]
+            targets = subs if len(subs) == len(n.names) else [base, *subs]
+        else:
+            continue
+        out += [(n.lineno, t) for t in targets if t == "verify" or t.startswith("verify.")]
+    return out
+
+
+def _reverse_arrows(modules: dict[str, Path]) -> list[str]:
+    bad = []
+    for m, f in modules.items():
+        if not m.startswith("verify"):
+            continue
+        here = LAYER_NAMES.index(_layer(m) or "api")
+        for line, t in _verify_imports(f, m):
+            there = _layer(t)
+            if there is not None and LAYER_NAMES.index(there) > here:
+                where = f.relative_to(ROOT) if f.is_relative_to(ROOT) else f
+                bad.append(f"{where}:{line}: {m} ({LAYER_NAMES[here]}) imports {t} ({there})")
+    return bad
+
+
+def test_every_verify_module_has_a_layer():
+    assert [m for m in MODULES if m.startswith("verify") and _layer(m) is None] == []
+    assert _layer("verify") == "api" and _layer("verify.new_module") is None
+
+
+def test_verify_layers_import_one_way():
+    """No arrow from a lower layer to a higher one, imports inside functions included."""
+    assert _reverse_arrows(MODULES) == []
+
+
+def test_the_layer_check_names_file_and_line_of_a_reverse_arrow(tmp_path):
+    claim = tmp_path / "fake_claim.py"
+    claim.write_text("import math\n\n\ndef f():\n    from verify.reporting.report import md_cell\n")
+    figure = tmp_path / "fake_figure.py"
+    figure.write_text("from verify.claims import registry\n")
+    fine = tmp_path / "fake_cli.py"
+    fine.write_text("from verify.figures import render\nimport verify.claims.registry\n")
+    found = _reverse_arrows({"verify.claims.fake": claim, "verify.figures.fake": figure, "verify.cli.fake": fine})
+    assert found == [
+        f"{claim}:5: verify.claims.fake (claims) imports verify.reporting.report (reporting)",
+        f"{figure}:1: verify.figures.fake (figures) imports verify.claims.registry (claims)",
+    ]
 
 
 @pytest.mark.parametrize("top_level_only", [True, False], ids=["module-level", "with-function-level"])
@@ -153,18 +255,56 @@ def test_model_package_holds_no_statistics_tests_or_verdicts():
     assert offenders == []
 
 
-@pytest.mark.parametrize("module", sorted(m for m in MODULES if m.count(".") <= 1))
-def test_all_is_a_literal_list_of_defined_names(module):
+def _public_names(tree: ast.Module) -> list[str]:
+    """The public names a module defines at its top level: functions, classes and assigned names
+    not starting with ``_`` (imported names are not its own; type variables are not API)."""
+    names = []
+    for n in tree.body:
+        if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
+            names.append(n.name)
+        elif isinstance(n, ast.Assign):
+            if isinstance(n.value, ast.Call) and getattr(n.value.func, "id", "") == "TypeVar":
+                continue
+            names += [e.id for t in n.targets for e in ast.walk(t) if isinstance(e, ast.Name)]
+        elif isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name):
+            names.append(n.target.id)
+    return [x for x in dict.fromkeys(names) if not x.startswith("_")]
+
+
+def _all_node(tree: ast.Module) -> ast.expr | None:
+    assigns = [
+        n for n in tree.body if isinstance(n, ast.Assign) and any(getattr(t, "id", "") == "__all__" for t in n.targets)
+    ] + [n for n in tree.body if isinstance(n, ast.AnnAssign) and getattr(n.target, "id", "") == "__all__"]
+    return assigns[-1].value if assigns else None
+
+
+#: every module of both packages but the private ones (``_compiled``, ``__main__``)
+PUBLIC_MODULES = sorted(m for m in MODULES if not any(p.startswith("_") for p in m.split(".")))
+
+
+@pytest.mark.parametrize("module", PUBLIC_MODULES)
+def test_all_is_a_literal_complete_list_of_defined_names(module):
+    """``__all__`` is a literal list of names the module has, and names every public name it
+    defines; a module without one defines no public name."""
     import importlib
 
     tree = ast.parse(MODULES[module].read_text())
-    assigns = [
-        n for n in tree.body if isinstance(n, ast.Assign) and any(getattr(t, "id", "") == "__all__" for t in n.targets)
-    ]
-    if not assigns:
-        pytest.skip("no __all__")
-    value = assigns[-1].value
+    value = _all_node(tree)
+    if value is None:
+        assert _public_names(tree) == [], f"{module} defines public names but has no __all__"
+        return
     assert isinstance(value, ast.List | ast.Tuple) and all(isinstance(e, ast.Constant) for e in value.elts)
+    listed = [e.value for e in value.elts]
+    assert [n for n in _public_names(tree) if n not in listed] == [], f"public names of {module} missing from __all__"
     mod = importlib.import_module(module)
     missing = [name for name in mod.__all__ if not hasattr(mod, name)]
     assert missing == []
+
+
+def test_the_all_check_reaches_nested_modules_and_finds_a_missing_name():
+    assert {"verify.claims.registry", "verify.running.store", "zeta_theory.rl.planning"} <= set(PUBLIC_MODULES)
+    assert len(PUBLIC_MODULES) > sum(m.count(".") <= 1 for m in PUBLIC_MODULES)
+    tree = ast.parse(
+        'from x import y\n__all__ = ["f"]\nT = TypeVar("T")\nLIMIT = 3\n_p = 1\ndef f(): ...\nclass C: ...\n'
+    )
+    assert _public_names(tree) == ["LIMIT", "f", "C"]

@@ -8,7 +8,9 @@ import pytest
 
 from verify.cases import Case
 from verify.cli import main
-from verify.reporting import plots
+from verify.figures import lemma4 as lemma4_figures
+from verify.figures import lemmas as plots
+from verify.figures.render import pyplot
 from verify.running.runner import run
 from zeta_theory.asymptotics import zeta_hat_limit
 
@@ -62,7 +64,7 @@ def test_overlay_draws_the_predictions_and_names_every_line(checks, monkeypatch)
     assert sum(lab.startswith("prior") or "fit $n^" in lab for lab in labels) == 4
     bb, box = ax.get_tightbbox(fig.canvas.get_renderer()), fig.bbox  # legend below the axes, inside the figure
     assert box.x0 - 1 <= bb.x0 and bb.x1 <= box.x1 + 1 and box.y0 - 1 <= bb.y0 and bb.y1 <= box.y1 + 1
-    plots.pyplot().close(fig)
+    pyplot().close(fig)
 
 
 def test_run_with_overlay_writes_and_links_the_figure(tmp_path):
@@ -166,11 +168,11 @@ def test_lemma4_figures_name_their_marks_and_keep_the_data_in_range(monkeypatch)
     error reaching 0 does not stretch the log axis, nothing falls outside the figures."""
     from pathlib import Path
 
-    from verify.claims.lemma4 import render_lemma4
+    render_lemma4 = lemma4_figures.render_lemma4
 
     chk = json.loads((Path(__file__).parent / "data" / "lemma4_figure_check.json").read_text())
     figs = []
-    monkeypatch.setattr(plots, "figure_bytes", lambda fig: figs.append(fig) or b"\x89PNG")
+    monkeypatch.setattr(lemma4_figures, "figure_bytes", lambda fig: figs.append(fig) or b"\x89PNG")
     assert set(render_lemma4(chk)) == {"lemma4-sample-complexity", "lemma4-phase"}
     sc, phase = figs
     means = [float(c["mean"]) for c in chk["details"]["curves"]["lemma4_configs"] if float(c["mean"]) > 0]
@@ -192,4 +194,4 @@ def test_lemma4_figures_name_their_marks_and_keep_the_data_in_range(monkeypatch)
     drawn = [ln for ln in ax.get_lines() if len(ln.get_xdata())]
     assert drawn and all(not ln.get_label().startswith("_") for ln in drawn)
     for fig in figs:
-        plots.pyplot().close(fig)
+        pyplot().close(fig)

@@ -248,12 +248,13 @@ def test_bad_plot_options_are_refused_before_anything_is_written(tmp_path, kw, w
 def test_plots_name_every_line_and_clip_nothing(tmp_path, monkeypatch):
     """Each figure (drawn, not saved): as many legend entries as labelled artists, every drawn
     line labelled, mathtext labels, the case's p/prior/k in the title, all text inside the figure."""
+    from verify.figures import lemmas as lemma_figures
     from verify.reporting import plots
 
     cases = [*CASES, Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40))]
     s = run(cases, budget=SMALL, seed=0, out=tmp_path / "o", search=False, plots=False)
     figs = []
-    monkeypatch.setattr(plots, "figure_bytes", lambda fig: figs.append(fig) or b"\x89PNG")
+    monkeypatch.setattr(lemma_figures, "figure_bytes", lambda fig: figs.append(fig) or b"\x89PNG")
     by_case: dict[str, list[dict]] = {}
     for c in s.checks:
         by_case.setdefault(c["case_key"], []).append(c)

@@ -47,11 +47,15 @@ __all__ = [
     "BUDGET_ENV",
     "PROFILES",
     "PROFILE_ENV",
+    "LemmaCheck",
     "load_hypothesis_profile",
     "parametrize_with_estimator_checks",
     "parametrize_with_lemma_checks",
     "plugin_args",
     "plugin_installed",
+    "pytest_addoption",
+    "pytest_configure",
+    "pytest_report_header",
     "register_hypothesis_profiles",
 ]
 

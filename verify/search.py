@@ -54,6 +54,7 @@ __all__ = [
     "brute_force_cases",
     "brute_force_max",
     "case_candidates",
+    "no_local_constants",
     "search_all",
     "search_claim",
     "search_plan",

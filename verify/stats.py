@@ -17,6 +17,8 @@ from scipy import stats as sps
 __all__ = [
     "REL_TOL",
     "Estimate",
+    "Fit",
+    "binom_p_greater",
     "clopper_pearson",
     "holm",
     "ks_normal",

@@ -21,6 +21,7 @@ from zeta_theory.validation import check_choice, check_counts, check_int, check_
 
 __all__ = [
     "MARGINS",
+    "add_margin",
     "cv_and_variance",
     "cv_loss",
     "cv_variance",

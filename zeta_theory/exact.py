@@ -27,6 +27,7 @@ from zeta_theory.learners import check_learner_object
 from zeta_theory.validation import check_int, check_probability_vector, check_real
 
 __all__ = [
+    "DEFAULT_MAX_SIZE",
     "EstimatorMoments",
     "ExactMoments",
     "compositions",

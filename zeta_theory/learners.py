@@ -17,7 +17,7 @@ import numpy as np
 
 from zeta_theory.validation import _as_float_array, check_counts, short_repr
 
-__all__ = ["DirichletLearner", "Learner", "check_learner_object", "generic_loo_losses", "loo_losses"]
+__all__ = ["MAX_TOTAL_PRIOR", "DirichletLearner", "Learner", "check_learner_object", "generic_loo_losses", "loo_losses"]
 
 
 @runtime_checkable

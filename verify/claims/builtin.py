@@ -2,7 +2,7 @@
 
 Each is one :class:`~verify.claims.registry.Claim`: its statement, the statistic its check
 reports, the check (in :mod:`verify.claims.lemmas` or :mod:`verify.claims.lemma4`), its figures
-(:mod:`verify.reporting.plots`) and its note in report.md (below).
+(:mod:`verify.figures`) and its note in report.md (below).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from verify.claims import lemma4, lemmas
 from verify.claims.experiments import EXPERIMENT_CLAIMS
 from verify.claims.registry import Claim, add_claim
-from verify.reporting import plots
+from verify.figures import lemmas as plots
 from verify.reporting.numbers import format_number as _fmt
 
 __all__ = ["BUILTIN_CLAIMS"]

@@ -49,8 +49,14 @@ from verify.stats import (
 from zeta_theory.estimators import MARGINS
 
 __all__ = [
+    "COVERAGE_ALPHAS",
+    "LEMMA1_EXTRAP_TOL",
     "LEMMA1_SLOPE_TOL",
+    "LEMMA2_FLOOR_SHARE",
     "LEMMA2_MIN_DECAY",
+    "MIN_EXPECTED_COUNT",
+    "PRIOR_N_FACTOR",
+    "STABLE_SLOPE_TOL",
     "VERDICTS",
     "CheckResult",
     "ConstantExtension",
@@ -58,6 +64,7 @@ __all__ = [
     "Exponent",
     "FalseKnown",
     "apply_holm",
+    "asymptotic_n_min",
     "check_eq11",
     "check_eq12",
     "check_lemma1",

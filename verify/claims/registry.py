@@ -35,6 +35,8 @@ __all__ = [
     "CAPABILITIES",
     "ENTRY_POINT_GROUP",
     "Claim",
+    "Kind",
+    "Level",
     "add_claim",
     "all_claims",
     "check_claim_names",

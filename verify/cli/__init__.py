@@ -18,7 +18,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-__all__ = ["PROG", "SUBCOMMANDS", "UsageError", "main", "nonempty"]
+__all__ = ["PROG", "SUBCOMMANDS", "UsageError", "add_out_option", "add_progress_option", "main", "nonempty"]
 
 PROG = "zeta-verify"
 

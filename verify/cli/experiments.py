@@ -78,7 +78,16 @@ from zeta_theory.rl.gridworld import (
 )
 from zeta_theory.validation import check_int
 
-__all__ = ["configure_parser", "run"]
+__all__ = [
+    "DEFAULT_STEPS",
+    "INTERRUPT_HINT",
+    "MAX_RUNS",
+    "METRICS",
+    "MIN_DECISIVE_RUNS",
+    "configure_parser",
+    "exploratory_reasons",
+    "run",
+]
 
 #: printed by the command line when a run is interrupted
 INTERRUPT_HINT = "finished (experiment, agent) tasks are saved under --out/tasks, rerun with --resume"

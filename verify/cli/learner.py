@@ -38,7 +38,17 @@ from typing import Any
 
 from verify.cli import add_out_option, add_progress_option
 
-__all__ = ["ESTIMATOR", "LEARNER", "Subject", "configure_parser", "load_learner", "load_target", "run"]
+__all__ = [
+    "ESTIMATOR",
+    "INTERRUPT_HINT",
+    "LEARNER",
+    "MAX_MODULE_BYTES",
+    "Subject",
+    "configure_parser",
+    "load_learner",
+    "load_target",
+    "run",
+]
 
 
 @dataclass(frozen=True)

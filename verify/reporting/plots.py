@@ -1,40 +1,63 @@
-"""Figures of the curves behind the verdicts (matplotlib, Agg backend; written atomically).
+"""The figures of a run laid out per case: :func:`render_case` asks each claim of the registry for
+its figures (``Claim.figures``), :func:`plot_case` writes them.
 
-One figure per case and kind: ``lemma1`` (log-log |<zeta_hat>| against n with its CI band where
-the values are estimated, the fitted exponent on the asymptotic range, a dashed n^-2 reference
-and the predicted k*C1/n^2), ``variance`` (the eq. 11 and eq. 12 ratios against n, bound at 1),
-``calibration`` (Lemma 3: false-known rate against delta; coverage of both margins against
-Phi(alpha)) and ``certificate`` (Lemma 2: error against |<zeta_hat>| and eps'(eps)).
-
-Figures are rendered as PNG (default), PDF or SVG at a chosen dpi: :func:`render_case` takes
-``plot_format`` and ``dpi`` and every claim's ``figures`` function, which calls
-:func:`figure_bytes`, renders in them. Nothing here writes a file but :func:`write_figures`.
+The drawing itself lives in :mod:`verify.figures` (the one home for figures); the names this module
+had before are re-exported below, so ``from verify.reporting.plots import figure_bytes`` and the
+like keep working. Figures are rendered as PNG (default), PDF or SVG at a chosen dpi:
+:func:`render_case` takes ``plot_format`` and ``dpi`` and every claim's ``figures`` function, which
+calls :func:`~verify.figures.render.figure_bytes`, renders in them.
 """
 
 from __future__ import annotations
 
-import contextvars
-import io
-import math
-from collections.abc import Iterator, Mapping
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
 
-import numpy as np
+from verify.claims.registry import all_claims
 
-from verify.reporting.numbers import format_number
-from verify.running.store import atomic_write_bytes
+# Re-exported from verify.figures for the import paths of earlier releases (users, notebooks, docs).
+from verify.figures.lemmas import (
+    OVERLAY_FIELDS,
+    OVERLAY_MAX_CASES,
+    calibration_figures,
+    case_subtitle,
+    certificate_figures,
+    check_overlay,
+    eq11_figures,
+    lemma1_figures,
+    overlay_figures,
+    overlay_groups,
+    variance_figures,
+    write_overlays,
+)
+from verify.figures.render import (
+    DEFAULT_DPI,
+    DPI_RANGE,
+    FIGSIZE,
+    PLOT_FORMATS,
+    WIDE_FIGSIZE,
+    check_plot_options,
+    figure_bytes,
+    figure_extension,
+    png_bytes,
+    pyplot,
+    render_settings,
+    write_figures,
+)
 
 __all__ = [
     "DEFAULT_DPI",
     "DPI_RANGE",
+    "FIGSIZE",
     "OVERLAY_FIELDS",
+    "OVERLAY_MAX_CASES",
     "PLOT_FORMATS",
+    "WIDE_FIGSIZE",
     "calibration_figures",
+    "case_subtitle",
     "certificate_figures",
     "check_overlay",
     "check_plot_options",
+    "eq11_figures",
     "figure_bytes",
     "figure_extension",
     "lemma1_figures",
@@ -50,364 +73,6 @@ __all__ = [
     "write_overlays",
 ]
 
-#: file formats of the figures (``--format``)
-PLOT_FORMATS = ("png", "pdf", "svg")
-#: default resolution of raster output (``--dpi``); vector formats embed it for images only
-DEFAULT_DPI = 150
-#: allowed ``--dpi`` (inclusive)
-DPI_RANGE = (50, 600)
-#: size of a one-panel figure, inches (two-panel figures are wider)
-FIGSIZE = (6.4, 4.4)
-WIDE_FIGSIZE = (11.0, 4.4)
-
-_SETTINGS: contextvars.ContextVar[tuple[str, int]] = contextvars.ContextVar(
-    "zeta_plot_settings", default=("png", DEFAULT_DPI)
-)
-_MAGIC = ((b"\x89PNG", "png"), (b"%PDF", "pdf"), (b"<?xml", "svg"), (b"<svg", "svg"))
-
-
-def check_plot_options(plot_format, dpi, names: tuple[str, str] = ("plot_format", "dpi")) -> tuple[str, int]:
-    """``(format, dpi)`` checked; ValueError naming the option (``names``: how the caller spells them)."""
-    if not isinstance(plot_format, str) or plot_format.lower() not in PLOT_FORMATS:
-        raise ValueError(f"{names[0]} {plot_format!r} must be one of {', '.join(PLOT_FORMATS)}")
-    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or not DPI_RANGE[0] <= dpi <= DPI_RANGE[1]:
-        raise ValueError(f"{names[1]} {dpi!r} must be an integer in [{DPI_RANGE[0]}, {DPI_RANGE[1]}]")
-    return plot_format.lower(), int(dpi)
-
-
-@contextmanager
-def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterator[None]:
-    """Within the block, :func:`figure_bytes` renders as ``plot_format`` at ``dpi``."""
-    token = _SETTINGS.set(check_plot_options(plot_format, dpi))
-    try:
-        yield
-    finally:
-        _SETTINGS.reset(token)
-
-
-def pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _plain_tick(v: float, _pos=None) -> str:
-    return f"{v:g}" if v > 0 else ""
-
-
-def _two_five_tick(v: float, _pos=None) -> str:
-    if not v > 0:
-        return ""
-    mantissa = v / 10 ** math.floor(math.log10(v) + 1e-12)
-    return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
-
-
-def figure_bytes(fig) -> bytes:
-    """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
-    :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
-
-    fmt, dpi = _SETTINGS.get()
-    metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
-    for ax in fig.axes:  # matplotlib's labelled minor ticks of a short log axis run into each other
-        if ax.get_xscale() == "log":  # label 1, 2 and 5 per decade, as plain numbers
-            ax.xaxis.set_major_formatter(FuncFormatter(_plain_tick))
-            lo, hi = ax.get_xlim()
-            wide = lo > 0 and hi / lo > 10**2.5  # beyond 2.5 decades 2 and 5 run into their neighbours
-            ax.xaxis.set_minor_formatter(NullFormatter() if wide else FuncFormatter(_two_five_tick))
-        if ax.get_yscale() == "log":
-            ax.yaxis.set_minor_formatter(NullFormatter())
-    buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
-    pyplot().close(fig)
-    return buf.getvalue()
-
-
-#: the name claims have used; renders in the current format (PNG unless told otherwise)
-png_bytes = figure_bytes
-
-
-def figure_extension(data: bytes, default: str = "png") -> str:
-    """File extension of rendered figure bytes, from their first bytes (``default`` if unknown)."""
-    head = data[:64].lstrip()
-    for magic, ext in _MAGIC:
-        if head.startswith(magic):
-            return ext
-    return default
-
-
-def _num(x) -> float:
-    if isinstance(x, str):
-        return float(x)  # "inf", "nan"
-    return math.nan if x is None else float(x)
-
-
-def _g(x, digits: int = 3) -> str:
-    return format_number(_num(x), digits)
-
-
-def case_subtitle(case: Mapping) -> str:
-    """``p = (...), prior a, k = K`` of a case (mathtext), for a title's second line; a case with a
-    progress estimator shows the estimator's class in place of the prior."""
-    p = case.get("p")
-    parts = []
-    if isinstance(p, (list, tuple)) and p:
-        shown = ", ".join(format_number(_num(x), decimals=2) for x in p[:6])
-        parts.append(f"$p=({shown}{', …' if len(p) > 6 else ''})$")
-    if case.get("estimator"):  # a progress estimator under test: its class, not the case's prior
-        parts.append(str(case["estimator"]).split("(")[0].replace("$", ""))
-    elif case.get("prior") is not None:
-        parts.append(f"prior ${_g(case['prior'])}$")
-    if case.get("k") is not None:
-        parts.append(f"$k={case['k']}$")
-    return ", ".join(parts)
-
-
-def _title(ax, what: str, chk: dict, verdict: str | None = None) -> None:
-    case = chk.get("case") or {}
-    head = f"{what} — {case.get('name', '?')}" + (f" ({verdict})" if verdict else "")
-    sub = case_subtitle(case)
-    ax.set_title(head + ("\n" + sub if sub else ""), fontsize=10)
-
-
-def _legend(ax, **kw) -> None:
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(**{"fontsize": 8, "framealpha": 0.9, **kw})
-
-
-ZETA = r"|\langle\hat\zeta\rangle|"
-
-
-def _plot_lemma1(chk: dict) -> bytes:
-    plt = pyplot()
-    rows = chk["details"]["curves"]["lemma1"]
-    n = np.array([r["n"] for r in rows], float)
-    m = np.array([_num(r["abs_mean"]) for r in rows])
-    lo = np.array([_num(r["ci_low"]) for r in rows])
-    hi = np.array([_num(r["ci_high"]) for r in rows])
-    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
-    ok = np.isfinite(m) & (m > 0)
-    exact = all(str(r.get("method", "")).startswith("exact") for r in rows)
-    ax.loglog(n[ok], m[ok], "o-", color="C0", zorder=3, label=f"${ZETA}$" + (" (exact)" if exact else ""))
-    # a band only where the interval has width: exact values have none
-    band_lo = np.where(np.sign(lo) == np.sign(hi), np.minimum(np.abs(lo), np.abs(hi)), np.nan)
-    band_hi = np.maximum(np.abs(lo), np.abs(hi))
-    bok = ok & np.isfinite(band_hi) & np.isfinite(lo) & (lo < hi)
-    if bok.any():
-        ax.fill_between(
-            n[bok],
-            np.where(np.isfinite(band_lo[bok]), band_lo[bok], m[bok] * 1e-3),
-            band_hi[bok],
-            color="C0",
-            alpha=0.2,
-            lw=0,
-            label="CI",
-        )
-    d = chk["details"]
-    rng = d.get("asymptotic_range")
-    slope = _num(chk["statistic"])
-    if rng and math.isfinite(slope) and "fit_intercept" in d:
-        xs = np.array(rng, float)
-        ax.loglog(
-            xs,
-            np.exp(_num(d["fit_intercept"])) * xs**slope,
-            "-",
-            color="C1",
-            lw=2.5,
-            alpha=0.8,
-            zorder=4,
-            label=f"fit on $n\\geq{int(min(xs))}$: $n^{{{format_number(slope, decimals=2)}}}$ ({chk['verdict']})",
-        )
-    const = d.get("constant", {})
-    if const.get("status") == "applicable" and _num(const.get("kC1")) > 0:
-        ax.loglog(
-            n,
-            _num(const["kC1"]) / n**2,
-            "-.",
-            color="C2",
-            lw=1.2,
-            zorder=4,
-            label=f"$kC_1/n^2$ ($kC_1={_g(const['kC1'])}$)",
-        )
-    if ok.any():
-        # slope -2 through 3x the last point: parallel to, never on top of, the fit
-        j = np.flatnonzero(ok)[-1]
-        ax.loglog(
-            n,
-            3.0 * m[j] * (n / n[j]) ** -2.0,
-            ls=(0, (5, 3)),
-            color="C3",
-            lw=1.4,
-            zorder=5,
-            label="$n^{-2}$ reference (offset $\\times 3$)",
-        )
-    else:
-        ax.set_yscale("linear")
-        ax.text(0.5, 0.5, r"no finite non-zero $\langle\hat\zeta\rangle$", transform=ax.transAxes, ha="center")
-    ax.set_xlabel("$n$ (observations)")
-    ax.set_ylabel(f"${ZETA}$")
-    _title(ax, "Lemma 1", chk)
-    _legend(ax, loc="best")
-    return figure_bytes(fig)
-
-
-def _plot_variance(chks: dict[str, dict]) -> bytes:
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
-    drawn = False
-    labels = (
-        ("eq11", r"eq. 11: $\mathrm{Var}\,\mathrm{CV} / \langle\nu\rangle$"),
-        ("eq12", r"eq. 12: $\mathrm{Var}\,\hat\zeta / 2\langle\nu\rangle$"),
-    )
-    for j, (claim, label) in enumerate(labels):
-        if claim not in chks:
-            continue
-        rows = chks[claim]["details"]["curves"][claim]
-        n = np.array([r["n"] for r in rows], float)
-        r_ = np.array([_num(r["ratio"]) for r in rows])
-        lo = np.array([_num(r["ci_low"]) for r in rows])
-        hi = np.array([_num(r["ci_high"]) for r in rows])
-        fin = np.isfinite(r_) & np.isfinite(lo) & np.isfinite(hi)
-        if not fin.any():
-            continue
-        drawn = True
-        lab = f"{label} ({chks[claim]['verdict']})"
-        if (lo[fin] < hi[fin]).any():
-            ax.errorbar(
-                n[fin],
-                r_[fin],
-                yerr=[np.clip(r_[fin] - lo[fin], 0, None), np.clip(hi[fin] - r_[fin], 0, None)],
-                fmt="o-",
-                color=f"C{j}",
-                capsize=3,
-                label=lab + ", CI",
-            )
-        else:  # exact ratios: no interval to draw
-            ax.plot(n[fin], r_[fin], "o-", color=f"C{j}", label=lab + ", exact")
-    ax.axhline(1.0, color="k", lw=1, ls="--", label="bound (ratio = 1)")
-    if drawn:
-        ax.set_xscale("log")
-    else:
-        ax.text(0.5, 0.5, "ratios undefined (infinite moments)", transform=ax.transAxes, ha="center")
-    ax.set_xlabel("$n$ (observations)")
-    ax.set_ylabel("ratio to the bound")
-    _title(ax, "eqs. 11–12", next(iter(chks.values())))
-    _legend(ax, loc="best")
-    return figure_bytes(fig)
-
-
-def _plot_calibration(chk: dict) -> bytes:
-    plt = pyplot()
-    rows = chk["details"]["curves"]["lemma3"]
-    cov = chk["details"]["curves"]["lemma3_coverage"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
-    ns = sorted({r["n"] for r in rows})
-    # the smallest, a middle and the largest n: every line drawn is named in the legend
-    shown = sorted({ns[0], ns[len(ns) // 2], ns[-1]}) if ns else []
-    # hollow circles under small squares: both margins stay visible where they coincide; the
-    # circles shrink with n, so equal rates at several n show as nested rings
-    styles = {"paper": ("-", "o", "paper margin"), "eq12": ("--", "s", "eq. 12 margin")}
-    marks: dict[str, dict[str, Any]] = {"o": {"ms": 7, "mfc": "none"}, "s": {"ms": 4}}
-    for mg, (ls, mk, mlab) in styles.items():
-        for i, n in enumerate(shown):
-            rr = sorted((r for r in rows if r["n"] == n and r["margin"] == mg), key=lambda r: r["delta"])
-            if not rr:
-                continue
-            a1.plot(
-                [r["delta"] for r in rr],
-                [_num(r["false_known_rate"]) for r in rr],
-                ls=ls,
-                marker=mk,
-                **(marks[mk] | ({"ms": 12 - 3 * i} if mk == "o" else {})),
-                color=f"C{i}",
-                label=f"$n={n}$, {mlab}",
-            )
-    dl = sorted({r["delta"] for r in rows})
-    if dl:
-        a1.plot([0, max(dl)], [0, max(dl)], "k:", label=r"rate $=\delta$")
-    a1.set_xlabel(r"$\delta$")
-    a1.set_ylabel(r"false-known rate at $\epsilon^* = " + ZETA + "$")
-    _title(a1, "Lemma 3", chk, chk["verdict"])
-    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
-    nmax = max((r["n"] for r in cov), default=None)
-    for i, (mg, (ls, mk, mlab)) in enumerate(styles.items()):
-        rr = sorted((r for r in cov if r["n"] == nmax and r["margin"] == mg), key=lambda r: r["nominal"])
-        if not rr:
-            continue
-        a2.plot(
-            [r["nominal"] for r in rr],
-            [_num(r["coverage"]) for r in rr],
-            ls=ls,
-            marker=mk,
-            **marks[mk],
-            color=f"C{i + 3}",
-            label=f"{mlab}, $n={nmax}$",
-        )
-    a2.plot([0.5, 1], [0.5, 1], "k:", label=r"coverage $=\Phi(\alpha)$")
-    a2.set_xlabel(r"$\Phi(\alpha)$")
-    a2.set_ylabel(r"$P(\langle\hat\zeta\rangle \leq \hat\zeta + \mathrm{margin})$")
-    a2.set_title(f"coverage at the largest $n$ ({nmax})", fontsize=10)
-    _legend(a2, loc="lower right")
-    return figure_bytes(fig)
-
-
-def _plot_certificate(chk: dict) -> bytes:
-    plt = pyplot()
-    rows = chk["details"]["curves"]["lemma2"]
-    cert = chk["details"]["curves"]["lemma2_certificate"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
-    m = np.array([_num(r["abs_mean_zeta_hat"]) for r in rows])
-    e = np.array([_num(r["mean_l1_error"]) for r in rows])
-    ok = np.isfinite(m) & np.isfinite(e) & (m > 0) & (e > 0)
-    if ok.any():
-        a1.loglog(m[ok], e[ok], "o-", label="one point per $n$ (labelled)")
-    for r, mm, ee, o in zip(rows, m, e, ok):
-        if o:
-            a1.annotate(str(r["n"]), (mm, ee), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    a1.set_xlabel(f"${ZETA}$")
-    a1.set_ylabel(r"$E\,\|\hat T - T\|_1$")
-    _title(a1, "Lemma 2", chk, chk["verdict"])
-    _legend(a1, loc="best")
-    if cert:
-        eps = np.array([_num(c["eps"]) for c in cert])
-        ep = np.array([_num(c["eps_prime"]) for c in cert])
-        fin = np.isfinite(ep) & (ep > 0) & np.isfinite(eps) & (eps > 0)
-        if fin.any():
-            a2.step(eps[fin], ep[fin], where="post", label=r"$\epsilon'(\epsilon)$")
-            a2.set_xscale("log")
-            a2.set_yscale("log")
-    a2.set_xlabel(r"$\epsilon$ (model-error target)")
-    a2.set_ylabel(r"$\epsilon'$ (threshold on $" + ZETA + "$)")
-    a2.set_title(r"certificate $\epsilon'(\epsilon)$", fontsize=10)
-    _legend(a2, loc="best")
-    return figure_bytes(fig)
-
-
-# -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: bytes} ---------------
-def lemma1_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {"lemma1": _plot_lemma1(by_claim["lemma1"])}
-
-
-def variance_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    """eq. 11 and eq. 12 share one figure, drawn once (by eq12 when both were checked)."""
-    var = {c: by_claim[c] for c in ("eq11", "eq12") if c in by_claim}
-    return {"variance": _plot_variance(var)}
-
-
-def eq11_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {} if "eq12" in by_claim else variance_figures(by_claim)
-
-
-def calibration_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {"calibration": _plot_calibration(by_claim["lemma3"])}
-
-
-def certificate_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {"certificate": _plot_certificate(by_claim["lemma2"])}
-
 
 def render_case(case_checks: list[dict], plot_format: str = "png", dpi: int = DEFAULT_DPI) -> dict[str, bytes | str]:
     """Every figure the checks of one case support, as bytes in ``plot_format`` (png, pdf or svg)
@@ -417,8 +82,6 @@ def render_case(case_checks: list[dict], plot_format: str = "png", dpi: int = DE
     cannot be drawn (e.g. nothing finite to put on a log axis) never stops the run: its entry is
     the string ``"not drawn: <reason>"``. Pure (no files): safe on remote workers.
     """
-    from verify.claims.registry import all_claims
-
     by = {c["claim"]: c for c in case_checks}
     out: dict[str, bytes | str] = {}
     with render_settings(plot_format, dpi):
@@ -433,174 +96,8 @@ def render_case(case_checks: list[dict], plot_format: str = "png", dpi: int = DE
     return out
 
 
-def write_figures(
-    figures: dict[str, bytes | str], plots_dir: Path, key: str, plot_format: str = "png"
-) -> dict[str, str]:
-    """Write rendered figures atomically as ``plots_dir/<key>-<kind>.<ext>``; ``{kind: path or reason}``.
-
-    The extension follows the bytes (a claim may render PNG itself), else ``plot_format``.
-    """
-    plots_dir.mkdir(parents=True, exist_ok=True)
-    out: dict[str, str] = {}
-    for kind, data in figures.items():
-        if isinstance(data, bytes):
-            ext = figure_extension(data, plot_format)
-            out[kind] = str(atomic_write_bytes(plots_dir / f"{key}-{kind}.{ext}", data))
-        else:
-            out[kind] = data
-    return out
-
-
 def plot_case(
     case_checks: list[dict], plots_dir: Path, key: str, plot_format: str = "png", dpi: int = DEFAULT_DPI
 ) -> dict[str, str]:
     """Render and write the figures of one case; ``{kind: path}`` (or ``"not drawn: ..."``)."""
     return write_figures(render_case(case_checks, plot_format, dpi), plots_dir, key, plot_format)
-
-
-# -- several cases in one convergence figure (``zeta-verify lemmas --overlay``, ``zeta-verify plot``)
-#: what ``--overlay`` can vary within one figure; ``case`` puts every Lemma 1 case in one figure
-OVERLAY_FIELDS = ("prior", "k", "p", "case")
-#: at most this many cases share one overlay figure (more would be unreadable); the rest go to more figures
-OVERLAY_MAX_CASES = 8
-
-
-def check_overlay(field, name: str = "overlay") -> str:
-    """``field`` checked against :data:`OVERLAY_FIELDS`; ValueError naming ``name`` otherwise."""
-    if not isinstance(field, str) or field not in OVERLAY_FIELDS:
-        raise ValueError(f"{name} {field!r} must be one of {', '.join(OVERLAY_FIELDS)}")
-    return field
-
-
-def _frozen(v):
-    return tuple(v) if isinstance(v, list) else v
-
-
-def overlay_groups(checks: list[dict], field: str) -> list[tuple[str, list[dict]]]:
-    """The Lemma 1 checks grouped for overlays varying ``field``: cases equal in every other of
-    p, prior, k and learner share a group; ``(subtitle, checks)`` per group of two or more cases, in
-    the order of first appearance (a group larger than :data:`OVERLAY_MAX_CASES` is split)."""
-    field = check_overlay(field)
-    fixed = [f for f in ("p", "prior", "k", "learner") if f != field and field != "case"]
-    groups: dict[tuple, list[dict]] = {}
-    for chk in checks:
-        if chk.get("claim") != "lemma1" or "curves" not in chk.get("details", {}):
-            continue
-        case = chk.get("case") or {}
-        groups.setdefault(tuple(_frozen(case.get(f)) for f in fixed), []).append(chk)
-    out = []
-    for chks in groups.values():
-        if len(chks) < 2:
-            continue
-        case = chks[0]["case"]
-        sub = case_subtitle({f: case.get(f) for f in fixed if f != "learner"}) if fixed else ""
-        learner = case.get("learner")
-        if "learner" in fixed and learner and learner != "DirichletLearner":
-            sub = (sub + ", " if sub else "") + f"learner {learner[:40]}"
-        for i in range(0, len(chks), OVERLAY_MAX_CASES):
-            out.append((sub, chks[i : i + OVERLAY_MAX_CASES]))
-    return out
-
-
-def _overlay_label(case: Mapping, field: str) -> str:
-    if field == "prior":
-        return f"prior ${_g(case.get('prior'))}$" if not isinstance(case.get("prior"), list) else str(case.get("name"))
-    if field == "k":
-        return f"$k={case.get('k')}$"
-    if field == "p":
-        return case_subtitle({"p": case.get("p")})
-    return str(case.get("name"))
-
-
-def _plot_overlay(chks: list[dict], field: str, subtitle: str) -> bytes:
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(FIGSIZE[0], FIGSIZE[1] + 1.4), layout="constrained")
-    banded = False
-    drawn = 0
-    predicted: dict[str, list[tuple[str, dict, np.ndarray]]] = {}
-    for i, chk in enumerate(chks):
-        color = f"C{i % 10}"
-        rows = chk["details"]["curves"]["lemma1"]
-        n = np.array([r["n"] for r in rows], float)
-        m = np.array([_num(r["abs_mean"]) for r in rows])
-        lo = np.array([_num(r["ci_low"]) for r in rows])
-        hi = np.array([_num(r["ci_high"]) for r in rows])
-        ok = np.isfinite(m) & (m > 0)
-        if not ok.any():
-            continue
-        drawn += 1
-        slope = _num(chk.get("statistic"))
-        fit = f": fit $n^{{{format_number(slope, decimals=2)}}}$" if math.isfinite(slope) else ""
-        label = f"{_overlay_label(chk['case'], field)}{fit} ({chk.get('verdict', '?')})"
-        ax.loglog(n[ok], m[ok], "o-", ms=4, lw=1.4, color=color, zorder=3, label=label)
-        bok = ok & np.isfinite(lo) & np.isfinite(hi) & (lo < hi) & (np.sign(lo) == np.sign(hi))
-        if bok.any():
-            band = np.abs(np.stack([lo[bok], hi[bok]]))
-            ax.fill_between(n[bok], band.min(0), band.max(0), color=color, alpha=0.15, lw=0)
-            banded = True
-        const = chk["details"].get("constant", {})
-        if const.get("status") == "applicable" and _num(const.get("kC1")) > 0:
-            predicted.setdefault(_g(const["kC1"], 4), []).append((color, chk, n))
-    # one line per distinct prediction: cases that share k*C1 share one grey line and the legend
-    # says so; the prediction of a single case takes that case's colour
-    for kc1_text, users in predicted.items():
-        ns = np.unique(np.concatenate([u[2] for u in users]))
-        if len(users) == 1:
-            color, who = users[0][0], _overlay_label(users[0][1]["case"], field)
-        else:
-            color, who = "k", ("all cases" if len(users) == drawn else f"{len(users)} cases")
-        kc1 = _num(users[0][1]["details"]["constant"]["kC1"])
-        # a wide pale stroke under the points: visible also where the points fall on it
-        ax.loglog(
-            ns, kc1 / ns**2, "-", lw=6, alpha=0.28, solid_capstyle="butt", color=color, zorder=2,
-            label=f"predicted $kC_1/n^2$, $kC_1={kc1_text}$ ({who})",
-        )  # fmt: skip
-    if not drawn:
-        ax.set_yscale("linear")
-        ax.text(0.5, 0.5, r"no finite non-zero $\langle\hat\zeta\rangle$", transform=ax.transAxes, ha="center")
-    if banded:  # the shaded areas are not lines: one proxy entry says what they are
-        ax.fill_between([], [], [], color="0.6", alpha=0.3, lw=0, label="shaded: confidence interval")
-    ax.set_xlabel("$n$ (observations)")
-    ax.set_ylabel(f"${ZETA}$")
-    what = {"prior": "priors", "k": "values of $k$", "p": "distributions", "case": "cases"}[field]
-    ax.set_title(f"Lemma 1 over {what}" + (f"\n{subtitle}" if subtitle else ""), fontsize=10)
-    n_entries = len(ax.get_legend_handles_labels()[0])
-    _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1 if n_entries <= 5 else 2, fontsize=7.5)
-    return figure_bytes(fig)
-
-
-def overlay_figures(
-    checks: list[dict], field: str, plot_format: str = "png", dpi: int = DEFAULT_DPI
-) -> dict[str, tuple[str, bytes]]:
-    """Convergence figures with several cases each (:func:`overlay_groups`): per case its
-    ``|<zeta_hat>|`` against n, the fitted exponent and verdict, and, for the Dirichlet learner, the
-    predicted ``k C1 / n^2`` as a wide pale line under the points (in the case's colour, or
-    grey and shared by the cases with the same ``k C1``). ``{file stem: (subtitle, bytes)}``, stems
-    ``overlay-<field>-<i>``. Pure (no files)."""
-    out: dict[str, tuple[str, bytes]] = {}
-    with render_settings(plot_format, dpi):
-        for i, (sub, chks) in enumerate(overlay_groups(checks, field), 1):
-            out[f"overlay-{field}-{i}"] = (sub or "all cases", _plot_overlay(chks, field, sub))
-    return out
-
-
-def write_overlays(
-    checks: list[dict], plots_dir: Path, field: str, plot_format: str = "png", dpi: int = DEFAULT_DPI
-) -> dict[str, dict[str, str]]:
-    """Draw and write :func:`overlay_figures` as ``plots_dir/overlay-<field>-<i>.<ext>``; returns
-    ``{"overlay of <field>": {subtitle: path}}`` (the shape of the report's plot links), with one
-    ``"not drawn: ..."`` entry when no two Lemma 1 cases differ only in ``field``."""
-    figs = overlay_figures(checks, field, plot_format, dpi)
-    title = f"overlay of {field}"
-    if not figs:
-        why = "every case" if field == "case" else f"cases that differ only in {field}"
-        return {title: {"figure": f"not drawn: needs two or more Lemma 1 checks of {why}"}}
-    plots_dir.mkdir(parents=True, exist_ok=True)
-    paths = {}
-    for stem, (sub, data) in figs.items():
-        ext = figure_extension(data, plot_format)
-        label = sub.replace("$", "")
-        paths[label if label not in paths else f"{label} ({stem})"] = str(
-            atomic_write_bytes(plots_dir / f"{stem}.{ext}", data)
-        )
-    return {title: paths}

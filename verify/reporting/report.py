@@ -12,6 +12,7 @@ __all__ = [
     "expected_fails",
     "md_cell",
     "search_text",
+    "sub_verdict_lines",
     "verdict_rows",
     "verdict_table_text",
     "write_outputs",

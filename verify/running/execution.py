@@ -34,7 +34,18 @@ import numpy as np
 
 from zeta_theory.validation import short_repr
 
-__all__ = ["SerialExecutor", "child_seeds", "derive_seed", "executor", "root_seed", "run_tasks", "sigterm_as_interrupt"]
+__all__ = [
+    "DASK_CONNECT_TIMEOUT",
+    "LOCAL_DASK_WORKERS",
+    "PARENT_POLL_S",
+    "SerialExecutor",
+    "child_seeds",
+    "derive_seed",
+    "executor",
+    "root_seed",
+    "run_tasks",
+    "sigterm_as_interrupt",
+]
 
 #: workers of ``--dask local`` (a LocalCluster of processes, one thread each)
 LOCAL_DASK_WORKERS = 2

@@ -32,6 +32,7 @@ __all__ = [
     "atomic_write_json",
     "atomic_write_text",
     "ensure_out_dir",
+    "from_jsonable",
     "holding_out_locks",
     "payload_checksum",
     "report_rejected",

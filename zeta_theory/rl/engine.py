@@ -33,7 +33,15 @@ from zeta_theory.rl.planning import IncrementalPI
 from zeta_theory.validation import check_choice
 
 __all__ = [
-    "ENGINES", "HAVE_NUMBA", "PIVOT_DTYPE", "CompiledRun", "as_c64", "standard_acting_policy", "unsupported",
+    "ENGINES",
+    "HAVE_NUMBA",
+    "MAX_RANK_FRACTION",
+    "PIVOT_DTYPE",
+    "SEGMENT_STEPS",
+    "CompiledRun",
+    "as_c64",
+    "standard_acting_policy",
+    "unsupported",
     "use_compiled",
 ]  # fmt: skip
 

@@ -53,6 +53,7 @@ from zeta_theory.validation import check_choice, check_int, check_real
 __all__ = [
     "AGENT_OPTIONS",
     "AGENT_PARAMS",
+    "MAX_STEPS",
     "REPLICATION_PRESET",
     "WRONG_PRIORS",
     "ExperimentConfig",

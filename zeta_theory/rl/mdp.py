@@ -22,6 +22,7 @@ import numpy as np
 from zeta_theory.validation import as_rng, check_int, check_real, check_transitions, short_repr
 
 __all__ = [
+    "MAX_ABS_REWARD",
     "FiniteMDP",
     "check_policy",
     "check_transitions",

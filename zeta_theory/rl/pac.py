@@ -69,6 +69,7 @@ __all__ = [
     "LEVEL_TOL",
     "MAX_SUCCESSORS",
     "MIN_HORIZON",
+    "N_CHECKPOINTS",
     "PACRun",
     "accuracy_eps",
     "combination_lock",

@@ -23,11 +23,13 @@ from zeta_theory.validation import check_choice, check_int, check_real, check_tr
 
 __all__ = [
     "IncrementalPI",
+    "PICore",
     "PlanResult",
     "backward_induction",
     "bellman_q",
     "greedy",
     "policy_iteration",
+    "row_supports",
     "value_iteration",
 ]
 

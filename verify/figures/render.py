@@ -1,0 +1,156 @@
+"""Rendering and writing figures: the file formats and resolution, the shared figure sizes, the
+matplotlib handle (Agg backend), figure bytes without dates, and atomic writes.
+
+Every figure of the toolkit renders through :func:`figure_bytes` (the report's, in the format and dpi of
+:func:`render_settings`) or returns a matplotlib ``Figure`` (the notebooks'). Nothing here knows a
+claim: the functions take plain dicts, arrays and bytes.
+"""
+
+from __future__ import annotations
+
+import contextvars
+import io
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from verify.reporting.numbers import format_number
+from verify.running.store import atomic_write_bytes
+
+__all__ = [
+    "DEFAULT_DPI",
+    "DPI_RANGE",
+    "FIGSIZE",
+    "PLOT_FORMATS",
+    "WIDE_FIGSIZE",
+    "as_float",
+    "check_plot_options",
+    "figure_bytes",
+    "figure_extension",
+    "png_bytes",
+    "pyplot",
+    "render_settings",
+    "short_number",
+    "write_figures",
+]
+
+#: file formats of the figures (``--format``)
+PLOT_FORMATS = ("png", "pdf", "svg")
+#: default resolution of raster output (``--dpi``); vector formats embed it for images only
+DEFAULT_DPI = 150
+#: allowed ``--dpi`` (inclusive)
+DPI_RANGE = (50, 600)
+#: size of a one-panel figure, inches (two-panel figures are wider)
+FIGSIZE = (6.4, 4.4)
+WIDE_FIGSIZE = (11.0, 4.4)
+
+_SETTINGS: contextvars.ContextVar[tuple[str, int]] = contextvars.ContextVar(
+    "zeta_plot_settings", default=("png", DEFAULT_DPI)
+)
+_MAGIC = ((b"\x89PNG", "png"), (b"%PDF", "pdf"), (b"<?xml", "svg"), (b"<svg", "svg"))
+
+
+def check_plot_options(plot_format, dpi, names: tuple[str, str] = ("plot_format", "dpi")) -> tuple[str, int]:
+    """``(format, dpi)`` checked; ValueError naming the option (``names``: how the caller spells them)."""
+    if not isinstance(plot_format, str) or plot_format.lower() not in PLOT_FORMATS:
+        raise ValueError(f"{names[0]} {plot_format!r} must be one of {', '.join(PLOT_FORMATS)}")
+    if isinstance(dpi, bool) or not isinstance(dpi, (int, np.integer)) or not DPI_RANGE[0] <= dpi <= DPI_RANGE[1]:
+        raise ValueError(f"{names[1]} {dpi!r} must be an integer in [{DPI_RANGE[0]}, {DPI_RANGE[1]}]")
+    return plot_format.lower(), int(dpi)
+
+
+@contextmanager
+def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterator[None]:
+    """Within the block, :func:`figure_bytes` renders as ``plot_format`` at ``dpi``."""
+    token = _SETTINGS.set(check_plot_options(plot_format, dpi))
+    try:
+        yield
+    finally:
+        _SETTINGS.reset(token)
+
+
+def pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _plain_tick(v: float, _pos=None) -> str:
+    return f"{v:g}" if v > 0 else ""
+
+
+def _two_five_tick(v: float, _pos=None) -> str:
+    if not v > 0:
+        return ""
+    mantissa = v / 10 ** math.floor(math.log10(v) + 1e-12)
+    return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+
+
+def figure_bytes(fig) -> bytes:
+    """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
+    :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    fmt, dpi = _SETTINGS.get()
+    metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
+    for ax in fig.axes:  # matplotlib's labelled minor ticks of a short log axis run into each other
+        if ax.get_xscale() == "log":  # label 1, 2 and 5 per decade, as plain numbers
+            ax.xaxis.set_major_formatter(FuncFormatter(_plain_tick))
+            lo, hi = ax.get_xlim()
+            wide = lo > 0 and hi / lo > 10**2.5  # beyond 2.5 decades 2 and 5 run into their neighbours
+            ax.xaxis.set_minor_formatter(NullFormatter() if wide else FuncFormatter(_two_five_tick))
+        if ax.get_yscale() == "log":
+            ax.yaxis.set_minor_formatter(NullFormatter())
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+    pyplot().close(fig)
+    return buf.getvalue()
+
+
+#: the name claims have used; renders in the current format (PNG unless told otherwise)
+png_bytes = figure_bytes
+
+
+def figure_extension(data: bytes, default: str = "png") -> str:
+    """File extension of rendered figure bytes, from their first bytes (``default`` if unknown)."""
+    head = data[:64].lstrip()
+    for magic, ext in _MAGIC:
+        if head.startswith(magic):
+            return ext
+    return default
+
+
+def as_float(x) -> float:
+    """A plotted value as a float: None is nan, the JSON strings ``"inf"`` and ``"nan"`` are read."""
+    if isinstance(x, str):
+        return float(x)  # "inf", "nan"
+    return math.nan if x is None else float(x)
+
+
+def short_number(x, digits: int = 3) -> str:
+    """``x`` (as :func:`as_float` reads it) in ``digits`` significant digits, for labels."""
+    return format_number(as_float(x), digits)
+
+
+def write_figures(
+    figures: dict[str, bytes | str], plots_dir: Path, key: str, plot_format: str = "png"
+) -> dict[str, str]:
+    """Write rendered figures atomically as ``plots_dir/<key>-<kind>.<ext>``; ``{kind: path or reason}``.
+
+    The extension follows the bytes (a claim may render PNG itself), else ``plot_format``.
+    """
+    plots_dir.mkdir(parents=True, exist_ok=True)
+    out: dict[str, str] = {}
+    for kind, data in figures.items():
+        if isinstance(data, bytes):
+            ext = figure_extension(data, plot_format)
+            out[kind] = str(atomic_write_bytes(plots_dir / f"{key}-{kind}.{ext}", data))
+        else:
+            out[kind] = data
+    return out
