@@ -1,4 +1,5 @@
-"""Agents against the cost of planning (issue 16): every ratio is measured in the same run.
+"""Agents against the cost of planning (the targets: at most 3 batched Bellman backups per lockstep
+step, Figure 1 and Lemma 4 5x faster than the reference planner): every ratio is measured in the same run.
 
 Run from the repository root::
 
@@ -25,7 +26,7 @@ Parts:
    MDPs (R-MAX, 4 runs, Lemma 4's loop), for reference, pi-python and compiled, the fitted
    exponents, and the compiled planner's share, plotted.
 
-Configurations (:data:`CONFIGS`): ``reference`` (the planner and loop when issue 16 was filed),
+Configurations (:data:`CONFIGS`): ``reference`` (the planner and loop before the incremental planner),
 ``pi-python`` (the incremental planner stepped in python), ``compiled`` (the default engine).
 """
 
@@ -44,8 +45,8 @@ from zeta_theory.rl.experiments import ExperimentConfig, experiment_agents, run_
 from zeta_theory.rl.gridworld import make_gridworld
 from zeta_theory.rl.planning import bellman_q
 
-#: what is compared: name -> (planner, engine). "reference": the planner and loop when the issue was
-#: filed (warm-started policy iteration re-run at every plan, one lockstep step at a time in python);
+#: what is compared: name -> (planner, engine). "reference": the planner and loop before the
+#: incremental planner (warm-started policy iteration re-run at every plan, one lockstep step at a time in python);
 #: "pi-python": the incremental planner, still stepped in python; "compiled": the default (whole
 #: runs in numba, zeta_theory.rl.engine); "pi-numpy": the incremental planner without numba.
 CONFIGS = {
@@ -188,7 +189,7 @@ def _timed_task(task):
 def bench_lemma4(budget="standard", workers=2, seed=0):
     """Every task of Lemma 4's ``budget`` (the sweep and the phase diagram), as
     ``zeta-verify lemmas --claim lemma4 --budget BUDGET`` runs them, once with the planner and loop
-    of when the issue was filed (reference planner, python engine) and once with the defaults
+    before the incremental planner (reference planner, python engine) and once with the defaults
     (compiled engine), on ``workers`` processes; the CPU time summed over tasks, the ratio, the
     wall time, and whether the results and the verdict are the same."""
     from concurrent.futures import ProcessPoolExecutor

@@ -2,7 +2,7 @@
 
 ``sphinx-build -W --keep-going -b html docs OUT`` in a fresh output folder (``-E``: every page is
 read again, so a warning of any page shows). The notebooks are rendered from their stored outputs,
-not executed (``tests/test_notebooks.py`` executes them)."""
+not executed (``tests/test_notebooks.py`` executes them). Skipped without the docs extra."""
 
 import importlib
 import json
@@ -13,6 +13,10 @@ import sys
 from pathlib import Path
 
 import pytest
+
+# the docs extra (pyproject's ``docs``): without it the whole file skips instead of failing to collect
+for _module in ("docutils", "sphinx", "myst_nb", "furo"):
+    pytest.importorskip(_module, reason="the docs extra is not installed (pip install -e '.[docs]')")
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
