@@ -308,3 +308,11 @@ def test_the_all_check_reaches_nested_modules_and_finds_a_missing_name():
         'from x import y\n__all__ = ["f"]\nT = TypeVar("T")\nLIMIT = 3\n_p = 1\ndef f(): ...\nclass C: ...\n'
     )
     assert _public_names(tree) == ["LIMIT", "f", "C"]
+
+
+def test_the_architecture_page_shows_the_layers_of_the_test_in_order():
+    page = (ROOT / "docs" / "architecture.md").read_text()
+    rows = [line for line in page.splitlines() if line.startswith("| ") and not line.startswith("| layer")]
+    assert [r.split("|")[1].strip() for r in rows] == LAYER_NAMES
+    for (name, prefixes), row in zip(LAYERS, rows):
+        assert all(f"`{p}`" in row for p in prefixes if p not in ("verify.running", "verify.reporting")), name

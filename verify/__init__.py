@@ -7,11 +7,16 @@ The tree is the map:
 * ``verify.cases``, ``verify.samplers``, ``verify.stats``: what a check is run on, how its data are
   drawn (exactly or by Monte-Carlo), the statistics of its verdicts;
 * ``verify.running``: the suite runner, executors (processes, Dask) and the saved-results store;
-* ``verify.reporting``: verdict tables, report.md, figures;
+* ``verify.figures``: every figure, drawn from plain dicts and arrays (no claim knowledge);
+* ``verify.reporting``: verdict tables, report.md, a run's figures laid out per case;
 * ``verify.cli``: the ``zeta-verify`` command;
 * ``verify.learner_checks``, ``verify.estimator_checks`` and ``verify.pytest_plugin``: validate your
   own learner or progress estimator;
   ``verify.search`` and ``verify.strategies``: counterexample search and hypothesis strategies.
+
+The sub-packages are layers, imported one way (base, figures, claims, checks, reporting, the
+runner, the command line): docs/architecture.md says which module stands where and why, and
+``tests/test_layers.py`` enforces it.
 
 Names are imported lazily on first use (PEP 562), so ``import verify`` (for instance by the pytest
 plugin at pytest start-up) does not pull in scipy and statsmodels until a check is used.
