@@ -213,8 +213,13 @@ def plain_bars(app, what, name, obj, options, lines) -> None:
 
 def no_type_docstring(app, what, name, obj, options, lines) -> None:
     """A constant without a ``#:`` comment gets no docstring (not the docstring of its type)."""
-    own = type(obj).__doc__
-    if what in ("data", "attribute") and own and "\n".join(lines).strip() == inspect.cleandoc(own).strip():
+    own = type(obj).__doc__  # not always a string: a NamedTuple field's type holds a descriptor there
+    if (
+        what in ("data", "attribute")
+        and isinstance(own, str)
+        and own
+        and "\n".join(lines).strip() == inspect.cleandoc(own).strip()
+    ):
         lines.clear()
 
 
