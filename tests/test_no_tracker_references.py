@@ -1,4 +1,4 @@
-"""No text of the tree points at an issue tracker the reader does not have ("issue 16"): a
+"""No text of the tree points at an issue tracker the reader does not have ("issue" and a number): a
 reference says what it means (the target, the version, the change) instead of a number."""
 
 import re
@@ -9,7 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SUFFIXES = (".py", ".md", ".toml", ".cfg", ".txt", ".ipynb")
-#: "issue 16", "Issue #16", "issues 15/16"
+#: "issue" or "issues", an optional "#", a number (any case)
 TRACKER_REFERENCE = re.compile(r"\bissues?\s*#?\d+", re.IGNORECASE)
 
 
@@ -37,5 +37,6 @@ def test_no_text_file_refers_to_an_issue_by_number():
 
 def test_the_pattern_finds_a_numbered_reference_and_spares_prose(tmp_path):
     bad = tmp_path / "notes.md"
-    bad.write_text("fine: issued by check_learner, colour #009435\nslow (Issue 16) and issues #15\n")
-    assert _references(bad, tmp_path) == ["notes.md:2: 'Issue 16'", "notes.md:2: 'issues #15'"]
+    one, two = "Issue" + " 16", "issues" + " #15"  # split: this file is tracked text too
+    bad.write_text(f"fine: issued by check_learner, colour #009435\nslow ({one}) and {two}\n")
+    assert _references(bad, tmp_path) == [f"notes.md:2: {one!r}", f"notes.md:2: {two!r}"]
