@@ -25,11 +25,13 @@ import argparse
 import hashlib
 import os
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from verify.claims.experiment_specs import EXPERIMENTS, FIGURES, get_experiment
 from verify.claims.experiments import (
     CLAIMS,
     TOLERANCE_FRACTIONS,
@@ -78,7 +80,24 @@ from zeta_theory.rl.gridworld import (
 )
 from zeta_theory.validation import check_int
 
-__all__ = ["configure_parser", "run"]
+__all__ = [
+    "TASK_ORDER",
+    "ExperimentPlan",
+    "TaskOutcome",
+    "Tables",
+    "Verdicts",
+    "build_meta",
+    "configure_parser",
+    "decide",
+    "draw_figures",
+    "parse_plan",
+    "plan_tasks",
+    "print_summary",
+    "run",
+    "run_planned_tasks",
+    "summarise",
+    "write_results",
+]
 
 #: printed by the command line when a run is interrupted
 INTERRUPT_HINT = "finished (experiment, agent) tasks are saved under --out/tasks, rerun with --resume"
@@ -105,10 +124,13 @@ def exploratory_reasons(runs: int, steps: int) -> list[str]:
     return reasons
 
 
-def configure_parser(parser: argparse.ArgumentParser) -> None:
-    """Add the ``experiments`` options to ``parser``."""
+def _add_setting_options(parser: argparse.ArgumentParser) -> None:
+    """The options of what is run: experiments, sizes, seeds, instance and the readings."""
     parser.add_argument(
-        "--experiment", default="all", choices=["1", "2", "3", "all"], help="which experiment to run (default: all)"
+        "--experiment",
+        default="all",
+        choices=[*(str(spec.number) for spec in EXPERIMENTS), "all"],
+        help="which experiment to run (default: all)",
     )
     parser.add_argument("--runs", type=int, default=20, help="independent runs per agent (default 20)")
     parser.add_argument("--steps", type=int, default=3000, help="steps per run (default 3000)")
@@ -166,6 +188,11 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "steps and its last-500-steps window, its change set, negative zeta floored at 0.001); report.md "
         "compares its published numbers with ours. Options given explicitly win.",
     )
+
+
+def configure_parser(parser: argparse.ArgumentParser) -> None:
+    """Add the ``experiments`` options to ``parser``."""
+    _add_setting_options(parser)
     parser.add_argument(
         "--replan-every",
         type=int,
@@ -187,6 +214,11 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="compiled: whole runs in numba (the paper's agents with the pi planner; needs numba); python: one "
         "lockstep step at a time (the reference); auto (default): compiled where it applies. The same runs either way",
     )
+    _add_execution_options(parser)
+
+
+def _add_execution_options(parser: argparse.ArgumentParser) -> None:
+    """The options of where and how the tasks run: output folder, progress, resume, executor."""
     add_out_option(parser, "experiments-out")
     add_progress_option(parser)
     parser.add_argument(
@@ -315,7 +347,7 @@ def _validate(args: argparse.Namespace):
         mdp = load_instance(args.instance)
     else:
         mdp = make_gridworld(check_int(args.instance_seed, "instance_seed", low=0), reading=args.reading)
-    if 3 in exps:  # the change must exist before anything runs
+    if any(get_experiment(e).needs_change for e in exps):  # the change must exist before anything runs
         path_states(mdp, GAMMA, include_goal=False)
     # tasks at once on this machine: the workers, or a local dask cluster's
     _check_memory(runs, steps, record_every, mdp, args.workers or (LOCAL_DASK_WORKERS if args.dask == "local" else 1))
@@ -344,6 +376,30 @@ def _instance_meta(mdp, gamma):
 
 
 def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
+    """report.md: the run's header, then per metric its claims and their tolerance sensitivity,
+    then the final errors per agent (and the published replication's numbers beside ours)."""
+    lines = _report_header(meta)
+    for metric, title in (
+        ("model_error", "paper's metric: greedy policy of the learned model"),
+        ("agent_error", "the agents' own acting policies"),
+    ):
+        lines += _claims_lines(claims_all[metric], title)
+        lines += _tolerance_lines(tol_sens[metric], title)
+    lines += _final_error_lines(exps_out)
+    if published:
+        lines += _published_lines(published)
+    lines += [
+        "",
+        "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
+        "`final_errors.png` (each run's final error, paper's metric, with the tolerance lines at "
+        "1, 2, 5 and 10 % of |V*(s_I)|), `environment.png`. Every parameter and seed is in `results.json`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _report_header(meta: dict) -> list[str]:
+    """report.md's title, the exploratory warning, the instance and the run's sizes and rule."""
     lines = ["# Reproduction of Figure 1 (Lopes et al., NIPS 2012, Section 4)", ""]
     if meta["exploratory"]:
         lines += [
@@ -380,63 +436,71 @@ def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
         f"Verdict rule: {meta['claims_rule']}",
         "",
     ]
-    for metric, title in (
-        ("model_error", "paper's metric: greedy policy of the learned model"),
-        ("agent_error", "the agents' own acting policies"),
-    ):
-        lines += [
-            f"## Claims — {title}",
-            "",
-            "| exp | claim | agent | final error (95% CI) | converged runs | extra | evidence flags | verdict |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for c in claims_all[metric]:
-            for j, r in enumerate(c["per_agent"]):
-                extra = ""
-                if "ratio" in r:
-                    settle = [format_number(r[key], decimals=0) for key in ("settling_mean", "settling_mean_original")]
-                    ratio = [format_number(r[key], decimals=2) for key in ("ratio", "ratio_ci_low", "ratio_ci_high")]
-                    extra = (
-                        f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}] vs {r['compared_with']}; "
-                        f"settling {settle[0]} vs {settle[1]} steps, never settled "
-                        f"{r['censored_runs']}/{r['runs']} vs {r['censored_runs_original']}/{r['runs']}"
-                    )
-                err = [format_number(r[key], decimals=2) for key in ("final_error_mean", "ci_low", "ci_high", "tol")]
-                flags = "; ".join(
-                    ("**" + f["text"] + "**") if f["decides"] else f["text"] for f in r.get("evidence", [])
+    return lines
+
+
+def _claims_lines(claims: list[dict], title: str) -> list[str]:
+    """report.md's table of the scored ``claims`` of one metric: a row per agent, one overall."""
+    lines = [
+        f"## Claims — {title}",
+        "",
+        "| exp | claim | agent | final error (95% CI) | converged runs | extra | evidence flags | verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in claims:
+        for j, r in enumerate(c["per_agent"]):
+            extra = ""
+            if "ratio" in r:
+                settle = [format_number(r[key], decimals=0) for key in ("settling_mean", "settling_mean_original")]
+                ratio = [format_number(r[key], decimals=2) for key in ("ratio", "ratio_ci_low", "ratio_ci_high")]
+                extra = (
+                    f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}] vs {r['compared_with']}; "
+                    f"settling {settle[0]} vs {settle[1]} steps, never settled "
+                    f"{r['censored_runs']}/{r['runs']} vs {r['censored_runs_original']}/{r['runs']}"
                 )
-                lines.append(
-                    f"| {c['experiment']} | {c['claim'] if j == 0 else ''} | {r['agent']} | "
-                    f"{err[0]} [{err[1]}, {err[2]}] (tol {err[3]}) | "
-                    f"{r['converged_runs']}/{r['runs']} | {extra} | {flags} | {r['verdict']} |"
-                )
-            setup = " (follows from the setup: see the bold flags)" if c.get("decided_by_setup") else ""
-            lines.append(f"| {c['experiment']} | **overall: {c['id']}** | | | | | | **{c['verdict']}**{setup} |")
-        lines += [
-            "",
-            "Evidence flags are computed from the run: pairs marked known at step 0, pairs never tried by the "
-            "end, the error random actions alone put under an acting policy (the optimal policy mixed with "
-            "epsilon random actions), runs in which zeta-R-MAX ends with no pair known. A flag in bold fixes "
-            "the agent's verdict by itself: that verdict follows from the setup, not from what was learned.",
-            "",
-        ]
-        sens = tol_sens[metric]
-        labels = [f"{100 * f:g}%" for f in TOLERANCE_FRACTIONS]
-        robust = robust_claims(sens)
-        lines += [
-            f"### Tolerance sensitivity — {title}",
-            "",
-            "Each claim's overall verdict with tol at each fraction of |V*(s_I)| (everything else unchanged). "
-            "A claim is *robust* only when its verdict is the same at every tolerance of the range.",
-            "",
-            "| claim | " + " | ".join(f"tol {x}" for x in labels) + " | robust |",
-            "|---|" + "---|" * len(labels) + "---|",
-        ]
-        for cid, v in sens.items():
-            cells = " | ".join(v.get(x, "") for x in labels)
-            lines.append(f"| {cid} | {cells} | {'yes' if robust[cid] else 'no'} |")
-        lines.append("")
+            err = [format_number(r[key], decimals=2) for key in ("final_error_mean", "ci_low", "ci_high", "tol")]
+            flags = "; ".join(("**" + f["text"] + "**") if f["decides"] else f["text"] for f in r.get("evidence", []))
+            lines.append(
+                f"| {c['experiment']} | {c['claim'] if j == 0 else ''} | {r['agent']} | "
+                f"{err[0]} [{err[1]}, {err[2]}] (tol {err[3]}) | "
+                f"{r['converged_runs']}/{r['runs']} | {extra} | {flags} | {r['verdict']} |"
+            )
+        setup = " (follows from the setup: see the bold flags)" if c.get("decided_by_setup") else ""
+        lines.append(f"| {c['experiment']} | **overall: {c['id']}** | | | | | | **{c['verdict']}**{setup} |")
     lines += [
+        "",
+        "Evidence flags are computed from the run: pairs marked known at step 0, pairs never tried by the "
+        "end, the error random actions alone put under an acting policy (the optimal policy mixed with "
+        "epsilon random actions), runs in which zeta-R-MAX ends with no pair known. A flag in bold fixes "
+        "the agent's verdict by itself: that verdict follows from the setup, not from what was learned.",
+        "",
+    ]
+    return lines
+
+
+def _tolerance_lines(sens: dict, title: str) -> list[str]:
+    """report.md's table of each claim's verdict at each tolerance of one metric (``sens``)."""
+    labels = [f"{100 * f:g}%" for f in TOLERANCE_FRACTIONS]
+    robust = robust_claims(sens)
+    lines = [
+        f"### Tolerance sensitivity — {title}",
+        "",
+        "Each claim's overall verdict with tol at each fraction of |V*(s_I)| (everything else unchanged). "
+        "A claim is *robust* only when its verdict is the same at every tolerance of the range.",
+        "",
+        "| claim | " + " | ".join(f"tol {x}" for x in labels) + " | robust |",
+        "|---|" + "---|" * len(labels) + "---|",
+    ]
+    for cid, v in sens.items():
+        cells = " | ".join(v.get(x, "") for x in labels)
+        lines.append(f"| {cid} | {cells} | {'yes' if robust[cid] else 'no'} |")
+    lines.append("")
+    return lines
+
+
+def _final_error_lines(exps_out: dict) -> list[str]:
+    """report.md's table of each agent's final errors (mean ± sd over runs) and seconds."""
+    lines = [
         "## Final errors per agent",
         "",
         "| exp | agent | model error (mean ± sd) | agent-policy error (mean ± sd) | seconds |",
@@ -449,16 +513,7 @@ def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
                 for key in ("final_model_error", "final_agent_error")
             )
             lines.append(f"| {e} | {name} | {m[0]} ± {m[1]} | {g[0]} ± {g[1]} | {a['seconds']:.1f} |")
-    if published:
-        lines += _published_lines(published)
-    lines += [
-        "",
-        "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
-        "`final_errors.png` (each run's final error, paper's metric, with the tolerance lines at "
-        "1, 2, 5 and 10 % of |V*(s_I)|), `environment.png`. Every parameter and seed is in `results.json`.",
-        "",
-    ]
-    return "\n".join(lines)
+    return lines
 
 
 def _published_lines(rows: list[dict]) -> list[str]:
@@ -539,8 +594,62 @@ def _run(args: argparse.Namespace) -> int:
 
     Each claim has ``evidence`` (flags of :func:`verify.claims.experiments.evidence_flags`, also per
     agent) and ``decided_by_setup`` (a flag fixes an agent's verdict).
+
+    The steps: :func:`parse_plan` (arguments -> :class:`ExperimentPlan`), :func:`plan_tasks`,
+    :func:`run_planned_tasks` (the task store), :func:`decide`, :func:`summarise`,
+    :func:`build_meta`, :func:`write_results`, :func:`draw_figures`, report.md and
+    :func:`print_summary`.
     """
     t_start = time.time()
+    plan = parse_plan(args)
+    inst_meta, path = _instance_meta(plan.mdp, plan.first.gamma)
+    tasks, settings = plan_tasks(plan)
+    done = run_planned_tasks(plan, tasks, settings)
+    verdicts = decide(plan, done.results)
+    tables = summarise(plan, done.results, verdicts.claims)
+    meta = build_meta(plan, done, inst_meta, started=t_start, n_tasks=len(tasks))
+    write_results(done.out, meta, verdicts, tables)
+    draw_figures(plan, tables, done.results, path, done.out)
+    report = _report(meta, tables.experiments, verdicts.claims, verdicts.tolerance, verdicts.published)
+    atomic_write_text(done.out / "report.md", report)
+    print_summary(verdicts, n_tasks=len(tasks), n_resumed=done.n_resumed, wall=done.wall, out=done.out)
+    return 0
+
+
+@dataclass(frozen=True)
+class ExperimentPlan:
+    """A validated ``zeta-verify experiments`` run (the output of :func:`parse_plan`): sizes and
+    seed, the experiments in order with their configurations (``cfgs[e]``), the instance, the
+    readings, where and how the tasks run, and the command line."""
+
+    runs: int
+    steps: int
+    seed: int
+    record_every: int
+    exps: list[int]
+    mdp: Any
+    cfgs: dict[int, ExperimentConfig]
+    wrong_prior: str
+    params: dict | None
+    preset: str | None
+    change: str
+    workers: int | None
+    dask: str | None
+    out: str
+    resume: bool
+    command: str
+
+    @property
+    def first(self) -> ExperimentConfig:
+        """The first experiment's configuration (the settings every experiment shares)."""
+        return self.cfgs[self.exps[0]]
+
+
+def parse_plan(args: argparse.Namespace) -> ExperimentPlan:
+    """The command line's arguments checked and turned into an :class:`ExperimentPlan`; bad input
+    raises ValueError/TypeError naming the option (nothing is written). Each experiment's
+    configuration is its :class:`~verify.claims.experiment_specs.ExperimentSpec` settings with
+    the options, the preset's settings where an option is not given."""
     runs, steps, seed, record_every, exps, mdp = _validate(args)
     replan: dict[str, Any] = (
         {} if args.replan_every is None else {"replan_every": check_int(args.replan_every, "replan_every", low=1)}
@@ -548,10 +657,9 @@ def _run(args: argparse.Namespace) -> int:
     preset = REPLICATION_PRESET if args.preset == "replication" else {"config": {}, "agent_params": {}}
     wrong_prior = _wrong_prior(args, preset["config"])
     extra = {k: v for k, v in preset["config"].items() if k in ("final_window_fraction", "change_states")}
-    params = preset["agent_params"] or None
     cfgs = {
         e: ExperimentConfig(
-            experiment=e,
+            **get_experiment(e).settings,
             n_runs=runs,
             n_steps=steps,
             record_every=record_every,
@@ -565,185 +673,297 @@ def _run(args: argparse.Namespace) -> int:
         )
         for e in exps
     }
-    inst_meta, path = _instance_meta(mdp, cfgs[exps[0]].gamma)
-    # longest tasks first, for load balance over workers
-    order = ("zeta-EB", "BEB", "zeta-R-MAX", "R-MAX", "epsilon-greedy")
-    results: dict = {e: {} for e in exps}
-    settings = {(e, a): _task_settings(cfgs[e], mdp, a, seed, params) for a in order for e in exps}
-    # Ctrl-C or SIGTERM cancels the tasks not yet started; each finished task is already saved
-    with sigterm_as_interrupt(), executor(args.workers, args.dask) as ex:
-        # created once every option, the scheduler address included, is checked: bad input writes nothing
-        out = ensure_out_dir(args.out, "out", lock=True)  # held until run returns
+    return ExperimentPlan(
+        runs=runs,
+        steps=steps,
+        seed=seed,
+        record_every=record_every,
+        exps=exps,
+        mdp=mdp,
+        cfgs=cfgs,
+        wrong_prior=wrong_prior,
+        params=preset["agent_params"] or None,
+        preset=args.preset,
+        change=args.change,
+        workers=args.workers,
+        dask=args.dask,
+        out=args.out,
+        resume=bool(args.resume),
+        command=" ".join(["zeta-verify", *getattr(args, "argv", ["experiments"])]),
+    )
+
+
+#: the agents' tasks, longest first (for load balance over workers)
+TASK_ORDER = ("zeta-EB", "BEB", "zeta-R-MAX", "R-MAX", "epsilon-greedy")
+
+
+def plan_tasks(plan: ExperimentPlan) -> tuple[list[tuple[tuple[int, str], tuple]], dict[tuple[int, str], dict]]:
+    """The (experiment, agent) tasks of ``plan`` as ``(key, args of _task)``, agent by agent in
+    :data:`TASK_ORDER` and experiment by experiment, and the settings each result depends on
+    (what the task store checks a resumed result against)."""
+    keys = [(e, a) for a in TASK_ORDER for e in plan.exps]
+    settings = {(e, a): _task_settings(plan.cfgs[e], plan.mdp, a, plan.seed, plan.params) for e, a in keys}
+    tasks = [((e, a), (asdict(plan.cfgs[e]), plan.mdp, a, plan.seed, plan.params)) for e, a in keys]
+    return tasks, settings
+
+
+@dataclass(frozen=True)
+class TaskOutcome:
+    """What :func:`run_planned_tasks` gives: ``results[e][agent]`` (outputs of ``run_one``, agents
+    in ``AGENT_NAMES`` order), the number of tasks resumed, their wall time and the output folder."""
+
+    results: dict[int, dict[str, dict]]
+    n_resumed: int
+    wall: float
+    out: Path
+
+
+def run_planned_tasks(plan: ExperimentPlan, tasks: list, settings: dict) -> TaskOutcome:
+    """Run ``tasks`` through the task store on the plan's executor, reusing with ``--resume`` the
+    saved results whose settings match. The output folder is created (and locked) once the
+    executor, the scheduler address included, is up: bad input writes nothing. Ctrl-C or SIGTERM
+    cancels the tasks not yet started; each finished task is already saved."""
+    with sigterm_as_interrupt(), executor(plan.workers, plan.dask) as ex:
+        out = ensure_out_dir(plan.out, "out", lock=True)  # held until run returns
         store = TaskStore(out / "tasks", "experiment")
-        tasks = [((e, a), (asdict(cfgs[e]), mdp, a, seed, params)) for a in order for e in exps]
         t0 = time.perf_counter()
         done, n_resumed = run_stored(
-            _task, tasks, store, settings, ex, resume=args.resume, decode=_decode_task, desc="experiment tasks"
+            _task, tasks, store, settings, ex, resume=plan.resume, decode=_decode_task, desc="experiment tasks"
         )
-        for (e, a), res in done.items():
-            results[e][a] = res
     wall = time.perf_counter() - t0
-    results = {e: {a: results[e][a] for a in AGENT_NAMES} for e in exps}
+    results = {e: {a: done[(e, a)] for a in AGENT_NAMES} for e in plan.exps}
+    return TaskOutcome(results, n_resumed, wall, out)
 
-    claims_all = {m: evaluate_claims(results, cfgs, metric=m, seed=seed) for m in METRICS}
-    tol_sens = {m: tolerance_sensitivity(results, cfgs, metric=m, seed=seed) for m in METRICS}
-    exploratory = exploratory_reasons(runs, steps)
+
+@dataclass(frozen=True)
+class Verdicts:
+    """What :func:`decide` gives, per metric of :data:`METRICS`: the scored claims
+    (``claims[metric]``) and their verdicts at each tolerance (``tolerance[metric]``); why the run
+    is too small to decide them (``exploratory``, empty when it is not), and the published
+    replication's numbers beside ours (``published``, with ``--preset replication`` only)."""
+
+    claims: dict[str, list[dict]]
+    tolerance: dict[str, dict]
+    exploratory: list[str]
+    published: list[dict] | None
+
+
+def decide(plan: ExperimentPlan, results: dict) -> Verdicts:
+    """Score the registry's experiment-level claims on ``results`` under both metrics, at the
+    configured tolerance and at each of ``TOLERANCE_FRACTIONS``; compare with the published
+    replication on the experiment whose spec says so, with ``--preset replication``."""
+    claims_all = {m: evaluate_claims(results, plan.cfgs, metric=m, seed=plan.seed) for m in METRICS}
+    tol_sens = {m: tolerance_sensitivity(results, plan.cfgs, metric=m, seed=plan.seed) for m in METRICS}
+    published = None
+    if plan.preset == "replication":
+        e = next((e for e in plan.exps if get_experiment(e).compares_published), None)
+        if e is not None:
+            published = compare_published(results[e], plan.cfgs[e], seed=plan.seed)
+    return Verdicts(claims_all, tol_sens, exploratory_reasons(plan.runs, plan.steps), published)
+
+
+@dataclass(frozen=True)
+class Tables:
+    """What :func:`summarise` gives: ``experiments[e]`` (results.json's ``experiments`` entries)
+    and the rows of curves.csv, final_errors.csv and claims.csv."""
+
+    experiments: dict[int, dict[str, Any]]
+    curve_rows: list[dict]
+    final_rows: list[dict]
+    claim_rows: list[dict]
+
+
+def summarise(plan: ExperimentPlan, results: dict, claims_all: dict[str, list[dict]]) -> Tables:
+    """results.json's per-experiment entries (settings, changed states, each agent's curves and
+    final errors, the claims) and the rows of the CSV files, from the tasks' ``results`` and the
+    scored claims of :func:`decide`."""
     exps_out: dict[int, dict[str, Any]] = {}
-    curve_rows, final_rows, claim_rows = [], [], []
-    for e in exps:
-        cfg = cfgs[e]
+    curve_rows: list[dict] = []
+    final_rows: list[dict] = []
+    for e in plan.exps:
+        cfg = plan.cfgs[e]
         agents = {}
         changed = None
         for name, res in results[e].items():
-            entry = {
-                "params": res["params"],
-                "seconds": res["seconds"],
-                "cpu_seconds": res["cpu_seconds"],
-                "n_plans": res["n_plans"],
-                "steps": res["steps"],
-            }
             changed = res["changed_states"] if res["changed_states"] is not None else changed
-            w = res["steps"] >= (1 - cfg.final_window_fraction) * cfg.n_steps
-            for metric in METRICS:
-                s = summarize(res[metric])
-                entry[metric] = s
-                fin = res[metric][:, w].mean(axis=1)
-                entry["final_" + metric] = {
-                    "mean": float(fin.mean()),
-                    "std": float(fin.std(ddof=1)) if fin.size > 1 else 0.0,
-                    "per_run": fin,
-                }
-                for j, st in enumerate(res["steps"]):
-                    curve_rows.append(
-                        {
-                            "experiment": e,
-                            "agent": name,
-                            "metric": metric,
-                            "step": int(st),
-                            "mean": s["mean"][j],
-                            "std": s["std"][j],
-                            "stderr": s["stderr"][j],
-                            "runs": runs,
-                        }
-                    )
-            for i in range(runs):
-                final_rows.append(
-                    {
-                        "experiment": e,
-                        "agent": name,
-                        "run": i,
-                        "final_model_error": entry["final_model_error"]["per_run"][i],
-                        "final_agent_error": entry["final_agent_error"]["per_run"][i],
-                        "v_star_final": res["v_star"][i, -1],
-                    }
-                )
-            agents[name] = entry
+            entry = agents[name] = _agent_entry(res, cfg)
+            curve_rows += _curve_rows(e, name, entry, plan.runs)
+            final_rows += _final_rows(e, name, entry, res, plan.runs)
         exps_out[e] = {
             "config": _config_dict(cfg),
             "changed_states": changed,
             "agents": agents,
             "claims": {m: [c for c in claims_all[m] if c["experiment"] == e] for m in METRICS},
         }
-    for m in METRICS:
-        for c in claims_all[m]:
-            for r in c["per_agent"]:
-                claim_rows.append(
-                    {
-                        "metric": m,
-                        "experiment": c["experiment"],
-                        "id": c["id"],
-                        "claim": c["claim"],
-                        "overall_verdict": c["verdict"],
-                        **r,
-                    }
-                )
+    return Tables(exps_out, curve_rows, final_rows, _claim_rows(claims_all))
 
-    meta = {
-        **run_meta(
-            seed=seed,
-            started=t_start,
-            command=" ".join(["zeta-verify", *getattr(args, "argv", ["experiments"])]),
-            workers=args.workers,
-            dask=args.dask,
-        ),
-        "runs": runs,
-        "steps": steps,
-        "reset_every": cfgs[exps[0]].reset_every,
-        "k": cfgs[exps[0]].k,
-        "gamma": cfgs[exps[0]].gamma,
-        "record_every": record_every,
-        "change": args.change,
-        "change_at": cfgs[exps[0]].change_at,
-        "wrong_prior": wrong_prior,
-        "preset": args.preset,
-        "task_wall_time_s": wall,
-        "n_tasks_run": len(tasks) - n_resumed,
-        "n_tasks_resumed": n_resumed,
-        "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in exps for a in AGENT_NAMES)),
+
+def _agent_entry(res: dict, cfg: ExperimentConfig) -> dict:
+    """One agent's entry of results.json: its parameters and timings, its curves (mean, std and
+    stderr per record) and its final errors (mean over the final window, per run) per metric."""
+    entry = {
+        "params": res["params"],
+        "seconds": res["seconds"],
+        "cpu_seconds": res["cpu_seconds"],
+        "n_plans": res["n_plans"],
+        "steps": res["steps"],
+    }
+    w = res["steps"] >= (1 - cfg.final_window_fraction) * cfg.n_steps
+    for metric in METRICS:
+        entry[metric] = summarize(res[metric])
+        fin = res[metric][:, w].mean(axis=1)
+        entry["final_" + metric] = {
+            "mean": float(fin.mean()),
+            "std": float(fin.std(ddof=1)) if fin.size > 1 else 0.0,
+            "per_run": fin,
+        }
+    return entry
+
+
+def _curve_rows(e: int, name: str, entry: dict, runs: int) -> list[dict]:
+    """curves.csv's rows of one agent of experiment ``e``: one per metric and record."""
+    rows = []
+    for metric in METRICS:
+        s = entry[metric]
+        for j, st in enumerate(entry["steps"]):
+            rows.append(
+                {
+                    "experiment": e,
+                    "agent": name,
+                    "metric": metric,
+                    "step": int(st),
+                    "mean": s["mean"][j],
+                    "std": s["std"][j],
+                    "stderr": s["stderr"][j],
+                    "runs": runs,
+                }
+            )
+    return rows
+
+
+def _final_rows(e: int, name: str, entry: dict, res: dict, runs: int) -> list[dict]:
+    """final_errors.csv's rows of one agent of experiment ``e``: one per run."""
+    return [
+        {
+            "experiment": e,
+            "agent": name,
+            "run": i,
+            "final_model_error": entry["final_model_error"]["per_run"][i],
+            "final_agent_error": entry["final_agent_error"]["per_run"][i],
+            "v_star_final": res["v_star"][i, -1],
+        }
+        for i in range(runs)
+    ]
+
+
+def _claim_rows(claims_all: dict[str, list[dict]]) -> list[dict]:
+    """claims.csv's rows: one per metric, claim and agent."""
+    return [
+        {
+            "metric": m,
+            "experiment": c["experiment"],
+            "id": c["id"],
+            "claim": c["claim"],
+            "overall_verdict": c["verdict"],
+            **r,
+        }
+        for m in METRICS
+        for c in claims_all[m]
+        for r in c["per_agent"]
+    ]
+
+
+def build_meta(plan: ExperimentPlan, done: TaskOutcome, inst_meta: dict, *, started: float, n_tasks: int) -> dict:
+    """results.json's ``meta``: versions, command and executor, the run's settings, the tasks'
+    counts and times, the instance, the agents' parameters, the claims and their rule."""
+    first, results = plan.first, done.results
+    exploratory = exploratory_reasons(plan.runs, plan.steps)
+    return {
+        **run_meta(seed=plan.seed, started=started, command=plan.command, workers=plan.workers, dask=plan.dask),
+        "runs": plan.runs,
+        "steps": plan.steps,
+        "reset_every": first.reset_every,
+        "k": first.k,
+        "gamma": first.gamma,
+        "record_every": plan.record_every,
+        "change": plan.change,
+        "change_at": first.change_at,
+        "wrong_prior": plan.wrong_prior,
+        "preset": plan.preset,
+        "task_wall_time_s": done.wall,
+        "n_tasks_run": n_tasks - done.n_resumed,
+        "n_tasks_resumed": done.n_resumed,
+        "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in plan.exps for a in AGENT_NAMES)),
         "instance": inst_meta,
-        "agent_params": {a: {**AGENT_PARAMS[a], **(params or {}).get(a, {})} for a in AGENT_NAMES},
+        "agent_params": {a: {**AGENT_PARAMS[a], **(plan.params or {}).get(a, {})} for a in AGENT_NAMES},
         "claims": [
-            [e, cid, text.format(change_at=cfgs[exps[0]].change_at), agents, kind]
-            for e, cid, text, agents, kind in CLAIMS
+            [e, cid, text.format(change_at=first.change_at), agents, kind] for e, cid, text, agents, kind in CLAIMS
         ],
         "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
         "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
         "the same run seeds for every agent",
-        "claims_rule": claims_rule(cfgs[exps[0]]),
+        "claims_rule": claims_rule(first),
         "exploratory": bool(exploratory),
         "exploratory_reasons": exploratory,
-        "wall_time_s": time.time() - t_start,
+        "wall_time_s": time.time() - started,
     }
-    published = None
-    if args.preset == "replication" and 1 in exps:
-        published = compare_published(results[1], cfgs[1], seed=seed)
+
+
+def write_results(out: Path, meta: dict, verdicts: Verdicts, tables: Tables) -> None:
+    """Write results.json (strict JSON, atomically), curves.csv, final_errors.csv and claims.csv."""
+    tol_sens = verdicts.tolerance
     doc: dict[str, Any] = {
         "meta": meta,
         "tolerance_sensitivity": tol_sens["model_error"],
         "tolerance_sensitivity_by_metric": tol_sens,
         "tolerance_robust": {m: robust_claims(v) for m, v in tol_sens.items()},
-        "experiments": {str(e): v for e, v in exps_out.items()},
+        "experiments": {str(e): v for e, v in tables.experiments.items()},
     }
-    if published is not None:
-        doc["published_replication"] = published
+    if verdicts.published is not None:
+        doc["published_replication"] = verdicts.published
     atomic_write_json(out / "results.json", doc)
-    write_csv(out / "curves.csv", curve_rows)
-    write_csv(out / "final_errors.csv", final_rows)
-    write_csv(out / "claims.csv", claim_rows)
+    write_csv(out / "curves.csv", tables.curve_rows)
+    write_csv(out / "final_errors.csv", tables.final_rows)
+    write_csv(out / "claims.csv", tables.claim_rows)
 
+
+def draw_figures(plan: ExperimentPlan, tables: Tables, results: dict, path: list, out: Path) -> None:
+    """Draw the :data:`~verify.claims.experiment_specs.FIGURES` (each with a panel per experiment
+    whose spec lists it) and, on the 5 x 5 grid world, ``environment.png`` with the optimal
+    ``path``."""
     from verify.reporting.experiment_plots import plot_environment, plot_final_errors, plot_panels
 
-    curves = {
-        e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in exps_out[e]["agents"].items()}
-        for e in exps
-    }
-    plot_panels(
-        curves,
-        out / "figure1_model_error.png",
-        metric="model_error",
-        ylabel="policy value error (learned-model policy)",
-        change_at=cfgs[exps[0]].change_at,
-    )
-    plot_panels(
-        curves,
-        out / "figure1_agent_error.png",
-        metric="agent_error",
-        ylabel="policy value error (agent policy)",
-        change_at=cfgs[exps[0]].change_at,
-    )
-    plot_final_errors(
-        {e: {n: a["final_model_error"]["per_run"] for n, a in exps_out[e]["agents"].items()} for e in exps},
-        {e: float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1])) for e in exps},
-        out / "final_errors.png",
-        fractions=TOLERANCE_FRACTIONS,
-        ylabel="final error (learned-model policy)",
-    )
-    if mdp.n_states == 25:
-        plot_environment(mdp, path, out / "environment.png")
-    atomic_write_text(out / "report.md", _report(meta, exps_out, claims_all, tol_sens, published))
-    if exploratory:
-        print("EXPLORATORY run, too small to decide the claims: " + "; ".join(exploratory))
-    robust = robust_claims(tol_sens["model_error"])
+    agents_out = {e: tables.experiments[e]["agents"] for e in plan.exps}
+    for fig in FIGURES:
+        exps = [e for e in plan.exps if fig.name in get_experiment(e).figures]
+        if not exps:
+            continue
+        file = out / f"{fig.name}.png"
+        if fig.kind == "panels":
+            curves = {
+                e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in agents_out[e].items()}
+                for e in exps
+            }
+            plot_panels(curves, file, metric=fig.metric, ylabel=fig.ylabel, change_at=plan.first.change_at)
+        else:
+            plot_final_errors(
+                {e: {n: a[f"final_{fig.metric}"]["per_run"] for n, a in agents_out[e].items()} for e in exps},
+                {e: float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1])) for e in exps},
+                file,
+                fractions=TOLERANCE_FRACTIONS,
+                ylabel=fig.ylabel,
+            )
+    if plan.mdp.n_states == 25:
+        plot_environment(plan.mdp, path, out / "environment.png")
+
+
+def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: float, out: Path) -> None:
+    """The terminal's summary: the exploratory warning, one line per claim (verdicts under both
+    metrics, robustness, text) with its evidence flags, the published comparison, the tasks."""
+    claims_all = verdicts.claims
+    if verdicts.exploratory:
+        print("EXPLORATORY run, too small to decide the claims: " + "; ".join(verdicts.exploratory))
+    robust = robust_claims(verdicts.tolerance["model_error"])
     print(f"{'claim':6s} {'paper metric':15s} {'agent policy':15s} {'robust':7s} text")
     agent_verdicts = {(c["experiment"], c["id"]): c["verdict"] for c in claims_all["agent_error"]}
     for c in claims_all["model_error"]:
@@ -754,8 +974,7 @@ def _run(args: argparse.Namespace) -> int:
             print(
                 f"{'':6s} {'! ' if f['decides'] else '- '}{f['text']}{' (decides the verdict)' if f['decides'] else ''}"
             )
-    if published:
-        inside = sum(r["inside"] for r in published)
-        print(f"published replication numbers inside our 95 % interval: {inside}/{len(published)} (report.md)")
-    print(f"{len(tasks)} tasks run, {n_resumed} resumed, {wall:.1f} s; report: {out / 'report.md'}")
-    return 0
+    if verdicts.published:
+        inside = sum(r["inside"] for r in verdicts.published)
+        print(f"published replication numbers inside our 95 % interval: {inside}/{len(verdicts.published)} (report.md)")
+    print(f"{n_tasks} tasks run, {n_resumed} resumed, {wall:.1f} s; report: {out / 'report.md'}")
