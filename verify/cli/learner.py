@@ -38,7 +38,21 @@ from typing import Any
 
 from verify.cli import add_out_option, add_progress_option
 
-__all__ = ["ESTIMATOR", "LEARNER", "Subject", "configure_parser", "load_learner", "load_target", "run"]
+__all__ = [
+    "ESTIMATOR",
+    "LEARNER",
+    "LearnerPlan",
+    "Subject",
+    "configure_parser",
+    "learner_exit_status",
+    "learner_meta",
+    "load_learner",
+    "load_target",
+    "parse_learner_plan",
+    "run",
+    "run_learner_checks",
+    "write_learner_outputs",
+]
 
 
 @dataclass(frozen=True)
@@ -273,15 +287,52 @@ def run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
 
 
 def _run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
-    """The body of :func:`run`; prints one line per check and a summary."""
-    from verify.cases import get_budget
-    from verify.learner_checks import (
-        LearnerCheckInterrupted,
-        check_learner,
-        decided_summary,
-        learner_checks,
-        undecided_lemma_checks,
-    )
+    """The body of :func:`run`; prints one line per check and a summary.
+
+    The steps: :func:`parse_learner_plan` (arguments -> :class:`LearnerPlan`, nothing written on
+    bad input), :func:`run_learner_checks` (the task store under ``--out/<word>/``),
+    :func:`learner_meta`, :func:`write_learner_outputs` and :func:`learner_exit_status`.
+    """
+    from zeta_theory.validation import safe_repr
+
+    t0 = time.time()
+    plan = parse_learner_plan(args, subject)
+    statuses, interrupted, out = run_learner_checks(plan)
+    checks = _check_dicts(statuses)
+    learner_repr = safe_repr(plan.learner)
+    if "; repr raised " in learner_repr:  # the learner's fault, said once; the run is reported as usual
+        print(f"warning: {plan.label}: {learner_repr.strip('<>')}; reported under its class name", file=sys.stderr)
+    meta = learner_meta(plan, statuses, checks, learner_repr, interrupted=interrupted, started=t0)
+    report = write_learner_outputs(plan, out, statuses, checks, meta, learner_repr, interrupted=interrupted, started=t0)
+    return learner_exit_status(plan, statuses, meta, report, interrupted=interrupted)
+
+
+@dataclass(frozen=True)
+class LearnerPlan:
+    """A validated ``zeta-verify learner`` (or ``estimator``) run, the output of
+    :func:`parse_learner_plan`: the subject and the object put through its checks (with its
+    ``MODULE:OBJECT`` label), the budget, seed, claims, cases file and declared expected failures,
+    the output folder and the switches."""
+
+    subject: Subject
+    learner: Any
+    label: str
+    budget: Any
+    seed: int | None
+    claims: list[str] | None
+    cases: str | None
+    expected: dict[str, str]
+    out: str
+    resume: bool
+    strict: bool
+    no_plots: bool
+    command: str
+
+
+def _subject_checks(subject: Subject) -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """``(check, build)`` of ``subject``: the function that runs its checks and the one that
+    builds (and so validates) the list of checks without running them."""
+    from verify.learner_checks import check_learner, learner_checks
 
     check: Callable[..., Any] = check_learner
     build: Callable[..., Any] = learner_checks
@@ -289,20 +340,15 @@ def _run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
         from verify.estimator_checks import check_estimator, estimator_checks
 
         check, build = check_estimator, estimator_checks
-    from verify.reporting.figures import status_counts
-    from verify.running.store import (
-        TaskStore,
-        atomic_write_json,
-        atomic_write_text,
-        ensure_out_dir,
-        report_rejected,
-        run_meta,
-        to_jsonable,
-        write_csv,
-    )
-    from zeta_theory.validation import safe_repr
+    return check, build
 
-    t0 = time.time()
+
+def parse_learner_plan(args: argparse.Namespace, subject: Subject = LEARNER) -> LearnerPlan:
+    """The command line's arguments checked and turned into a :class:`LearnerPlan`: the target
+    loaded, the budget, seed and ``--xfail`` items parsed, the claims and cases validated by
+    building the checks. Bad input raises ValueError with a one-line message; nothing is written."""
+    from verify.cases import get_budget
+
     learner, label = load_target(args.target, subject=subject)
     budget = get_budget(args.budget)
     if args.seed is not None and args.seed < 0:
@@ -310,75 +356,134 @@ def _run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
     expected = _parse_xfail(getattr(args, "xfail", []))
     cases = args.cases if args.cases else None
     # claims and cases are validated first (bad ones write nothing), then --out, then the checks run
-    build(learner, claims=args.claims, cases=cases, budget=budget)
-    out = ensure_out_dir(args.out, lock=True)  # held until run returns: two runs cannot interleave
-    store = TaskStore(out / subject.word, subject.word)
+    _subject_checks(subject)[1](learner, claims=args.claims, cases=cases, budget=budget)
+    return LearnerPlan(
+        subject=subject,
+        learner=learner,
+        label=label,
+        budget=budget,
+        seed=args.seed,
+        claims=args.claims,
+        cases=cases,
+        expected=expected,
+        out=args.out,
+        resume=bool(getattr(args, "resume", False)),
+        strict=bool(getattr(args, "strict", False)),
+        no_plots=bool(args.no_plots),
+        command=" ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
+    )
+
+
+def run_learner_checks(plan: LearnerPlan) -> tuple[list, bool, Path]:
+    """Create (and lock) ``--out`` and run the plan's checks through the task store under
+    ``--out/<word>/`` (with ``--resume``, reusing the saved lemma results whose settings match).
+    Returns ``(statuses, interrupted, out)``: an interrupt during the lemma checks gives the
+    statuses of those that finished and ``interrupted=True``."""
+    from verify.learner_checks import LearnerCheckInterrupted
+    from verify.running.store import TaskStore, ensure_out_dir, report_rejected
+
+    word = plan.subject.word
+    out = ensure_out_dir(plan.out, lock=True)  # held until run returns: two runs cannot interleave
+    store = TaskStore(out / word, word)
     try:
-        statuses = check(
-            learner,
-            claims=args.claims,
-            cases=cases,
-            budget=budget,
-            rng=args.seed,
+        statuses = _subject_checks(plan.subject)[0](
+            plan.learner,
+            claims=plan.claims,
+            cases=plan.cases,
+            budget=plan.budget,
+            rng=plan.seed,
             on_fail=None,
-            expected_failures=expected,
+            expected_failures=plan.expected,
             store=store,
-            resume=bool(getattr(args, "resume", False)),
+            resume=plan.resume,
         )
         interrupted = False
     except LearnerCheckInterrupted as exc:  # write what finished, then exit as interrupted
         statuses, interrupted = exc.statuses, True
     report_rejected([store])  # saved results a resume did not trust, one line each
-    checks = _check_dicts(statuses)
-    learner_repr = safe_repr(learner)
-    if "; repr raised " in learner_repr:  # the learner's fault, said once; the run is reported as usual
-        print(f"warning: {label}: {learner_repr.strip('<>')}; reported under its class name", file=sys.stderr)
+    return statuses, interrupted, out
+
+
+def learner_meta(
+    plan: LearnerPlan, statuses: list, checks: list[dict], learner_repr: str, *, interrupted: bool, started: float
+) -> dict:
+    """results.json's ``meta`` (without its ``wall_time_s``): versions and command, budget and
+    claims, the subject, the counts of cases and lemma results run and resumed, the multiple
+    testing rule and the run's switches."""
+    from verify.running.store import run_meta
+
     n_cases = len({c["case"]["name"] for c in checks})
     # a result (or a case) is resumed when it (every lemma result of the case) came from the store
     lemma = [s for s in statuses if s.result is not None]
-    n_results_resumed = len({id(s.result) for s in lemma if s.resumed})
     by_case: dict[str, bool] = {}
     for s in lemma:
         by_case[s.result.case.name] = by_case.get(s.result.case.name, True) and s.resumed
     n_cases_resumed = sum(by_case.values())
-    meta = {
-        **run_meta(
-            seed=args.seed,
-            started=t0,
-            command=" ".join(["zeta-verify", *getattr(args, "argv", ["learner", args.target])]),
-        ),
-        "budget": asdict(budget),
-        "claims": list(args.claims) if args.claims else None,
-        subject.word: {"target": label, "repr": learner_repr},
+    return {
+        **run_meta(seed=plan.seed, started=started, command=plan.command),
+        "budget": asdict(plan.budget),
+        "claims": list(plan.claims) if plan.claims else None,
+        plan.subject.word: {"target": plan.label, "repr": learner_repr},
         "n_cases": n_cases,
         "n_cases_run": n_cases - n_cases_resumed,
         "n_cases_resumed": n_cases_resumed,
         "n_results": len({id(s.result) for s in lemma}),
-        "n_results_resumed": n_results_resumed,
-        "alpha_familywise": budget.alpha,
+        "n_results_resumed": len({id(s.result) for s in lemma if s.resumed}),
+        "alpha_familywise": plan.budget.alpha,
         "multiple_testing": "Holm over the p_fail of all lemma checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
         "interrupted": interrupted,
-        "strict": bool(getattr(args, "strict", False)),
+        "strict": plan.strict,
     }
+
+
+def write_learner_outputs(
+    plan: LearnerPlan,
+    out: Path,
+    statuses: list,
+    checks: list[dict],
+    meta: dict,
+    learner_repr: str,
+    *,
+    interrupted: bool,
+    started: float,
+) -> Path:
+    """Write ``<word>_checks.csv``, the lemma outputs of the report writers (report.md,
+    verdicts.csv, curves, plots unless ``--no-plots`` or interrupted) with the checks section at
+    the top of report.md, then results.json, setting ``meta["wall_time_s"]`` (seconds since
+    ``started``). Returns report.md's path."""
+    from verify.running.store import atomic_write_json, atomic_write_text, to_jsonable, write_csv
+
+    word = plan.subject.word
     rows = [s.to_dict() for s in statuses]
-    write_csv(out / f"{subject.word}_checks.csv", rows)
+    write_csv(out / f"{word}_checks.csv", rows)
     report = out / "report.md"
     body = "# zeta-verify report\n\n"  # never the report of an earlier run in the same --out
     if checks:
         from verify.reporting.report import write_outputs
 
-        meta["wall_time_s"] = time.time() - t0
-        write_outputs(out, checks, meta, [], plots=not (args.no_plots or interrupted))  # an interrupt exits fast
+        meta["wall_time_s"] = time.time() - started
+        write_outputs(out, checks, meta, [], plots=not (plan.no_plots or interrupted))  # an interrupt exits fast
         body = report.read_text()
     title, _, rest = body.partition("\n")
-    section = _learner_section(statuses, label, learner_repr, interrupted, subject)
+    section = _learner_section(statuses, plan.label, learner_repr, interrupted, plan.subject)
     atomic_write_text(report, title + "\n\n" + section + rest)
-    meta["wall_time_s"] = time.time() - t0
+    meta["wall_time_s"] = time.time() - started
     atomic_write_json(
         out / "results.json",
-        to_jsonable({"meta": meta, f"{subject.word}_checks": rows, "checks": checks, "search": []}),
+        to_jsonable({"meta": meta, f"{word}_checks": rows, "checks": checks, "search": []}),
     )
+    return report
+
+
+def learner_exit_status(plan: LearnerPlan, statuses: list, meta: dict, report: Path, *, interrupted: bool) -> int:
+    """Print one line per check and the summary; return the exit status (1 when a check failed,
+    with ``--strict`` also when a lemma check was not decided; else 0), or raise
+    KeyboardInterrupt when the run was interrupted (after its outputs were written)."""
+    from verify.learner_checks import decided_summary, undecided_lemma_checks
+    from verify.reporting.figures import status_counts
+
+    label = plan.label
     for s in statuses:
         print(f"[{s.status.upper():7}] {s.message}")
     counts = status_counts(statuses)
@@ -391,7 +496,7 @@ def _run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
     if interrupted:
         raise KeyboardInterrupt
     undecided = undecided_lemma_checks(statuses)
-    if getattr(args, "strict", False):
+    if plan.strict:
         if undecided:
             print(f"--strict: {len(undecided)} lemma checks not decided count as failures:")
             for s in undecided:

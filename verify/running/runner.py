@@ -34,7 +34,19 @@ from verify.running.store import (
     to_jsonable,
 )
 
-__all__ = ["RunSummary", "run", "run_case"]
+__all__ = [
+    "Executed",
+    "RunPlan",
+    "RunSummary",
+    "decide_checks",
+    "execute",
+    "parse_run",
+    "plan_case_tasks",
+    "run",
+    "run_case",
+    "run_meta_of",
+    "write_run_outputs",
+]
 
 
 def run_case(
@@ -162,6 +174,80 @@ def run(
     anything; KeyboardInterrupt after saving every finished case.
     """
     t_start = time.time()
+    plan = parse_run(
+        cases,
+        claims=claims,
+        budget=budget,
+        seed=seed,
+        out=out,
+        workers=workers,
+        dask=dask,
+        resume=resume,
+        progress=progress,
+        search=search,
+        plots=plots,
+        plot_format=plot_format,
+        dpi=dpi,
+        overlay=overlay,
+        command=command,
+    )
+    tasks, settings = plan_case_tasks(plan)
+    done = execute(plan, tasks, settings)
+    meta = run_meta_of(plan, done, started=t_start, n_tasks=len(tasks))
+    write_run_outputs(done, meta, plots=plan.plots, started=t_start)
+    return RunSummary(done.out, done.checks, meta, done.search)
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """A validated :func:`run` (the output of :func:`parse_run`): the cases with their keys, the
+    claims to run, the budget, seed and output folder, how the tasks run and what is drawn."""
+
+    cases: list[Case]
+    keys: list[str]
+    claims: tuple[str, ...]
+    budget: Budget
+    seed: int | None
+    out: str | os.PathLike
+    workers: int | None
+    dask: str | None
+    resume: bool
+    progress: bool | None
+    search: bool
+    plots: bool
+    plot_format: str
+    dpi: int
+    overlay: str | None
+    command: str | None
+
+    @property
+    def cases_dir(self) -> Path:
+        """Where the task store keeps one file per finished case."""
+        return Path(self.out) / "cases"
+
+
+def parse_run(
+    cases: Sequence[Case],
+    *,
+    claims: Iterable[str] | None,
+    budget: str | Budget,
+    seed: int | None,
+    out: str | os.PathLike,
+    workers: int | None,
+    dask: str | None,
+    resume: bool,
+    progress: bool | None,
+    search: bool,
+    plots: bool,
+    plot_format: str,
+    dpi: int | None,
+    overlay: str | None,
+    command: str | None,
+) -> RunPlan:
+    """:func:`run`'s arguments checked and turned into a :class:`RunPlan`: the budget, the plot
+    options, the cases (at least one, all different), the claims (the registry's default
+    case-level claims when None), the seed and ``out``. Bad input raises ValueError/TypeError
+    naming the argument; nothing is written."""
     budget = get_budget(budget)
     from verify.reporting.plots import DEFAULT_DPI, check_plot_options
 
@@ -190,105 +276,84 @@ def run(
         raise ValueError(f"seed={seed!r} must be a non-negative integer")
     if not str(out).strip():
         raise ValueError(f"out={str(out)!r} must not be empty (name a directory)")
-    cases_dir = Path(out) / "cases"
-    seeds = child_seeds(seed, len(cases))
-    per_case_claims = [tuple(cl for cl in want if c.covers(cl)) for c in cases]
+    return RunPlan(
+        cases=cases,
+        keys=keys,
+        claims=tuple(want),
+        budget=budget,
+        seed=seed,
+        out=out,
+        workers=workers,
+        dask=dask,
+        resume=resume,
+        progress=progress,
+        search=search,
+        plots=plots,
+        plot_format=plot_format,
+        dpi=dpi,
+        overlay=overlay,
+        command=command,
+    )
+
+
+def plan_case_tasks(plan: RunPlan) -> tuple[list[tuple[str, tuple]], dict[str, dict]]:
+    """One task per case that covers at least one of the plan's claims, as ``(case key, args of
+    run_case)`` (case i gets the i-th child of the root seed), and the settings each case result
+    depends on (what the task store checks a resumed result against)."""
+    seeds = child_seeds(plan.seed, len(plan.cases))
+    keys = plan.keys
+    per_case_claims = [tuple(cl for cl in plan.claims if c.covers(cl)) for c in plan.cases]
     tasks = [
-        (keys[i], (c, cl, budget, seeds[i], i, seed, keys[i]))
-        for i, (c, cl) in enumerate(zip(cases, per_case_claims))
+        (keys[i], (c, cl, plan.budget, seeds[i], i, plan.seed, keys[i]))
+        for i, (c, cl) in enumerate(zip(plan.cases, per_case_claims))
         if cl
     ]
     settings = {
-        keys[i]: {"key": keys[i], "index": i, "seed": seed, "budget": asdict(budget), "claims": list(cl)}
+        keys[i]: {"key": keys[i], "index": i, "seed": plan.seed, "budget": asdict(plan.budget), "claims": list(cl)}
         for i, cl in enumerate(per_case_claims)
         if cl
     }
-    store = TaskStore(cases_dir, "case")
+    return tasks, settings
 
-    def decode(doc: Any) -> dict:
-        return _case_doc(doc, settings)
 
-    # the executor first (an unreachable scheduler is bad input), then out: bad input creates nothing
-    ex_cm = executor(workers, dask)
+@dataclass
+class Executed:
+    """What :func:`execute` gives: the output folder, the case results by key, how many were
+    resumed, the checks after Holm (run-level ones included), the search results and the paths of
+    the figures drawn (None without plots)."""
+
+    out: Path
+    docs: dict[str, dict]
+    n_resumed: int
+    checks: list[dict]
+    search: list[dict]
+    plot_paths: dict[str, dict] | None
+
+
+def execute(plan: RunPlan, tasks: list, settings: dict) -> Executed:
+    """Every phase that runs on the executor, in order: the cases (through the task store), the
+    run-level claims, the counterexample search, Holm over all checks (:func:`decide_checks`) and
+    the figures. The executor is started first (an unreachable scheduler is bad input), then
+    ``out`` is created and locked: bad input creates nothing. An interrupt stops the executor
+    without waiting for the tasks in flight; each finished case is already saved."""
+    store = TaskStore(plan.cases_dir, "case")
+    ex_cm = executor(plan.workers, plan.dask)
     ex = ex_cm.__enter__()
     try:
-        out = ensure_out_dir(out, lock=True)  # held until run returns: two runs cannot interleave
+        out = ensure_out_dir(plan.out, lock=True)  # held until run returns: two runs cannot interleave
     except BaseException as exc:
         ex_cm.__exit__(type(exc), exc, exc.__traceback__)
         raise
-    cases_dir.mkdir(exist_ok=True)
-    bar = _progress(len(tasks), progress) if tasks else None
+    plan.cases_dir.mkdir(exist_ok=True)
+    bar = _progress(len(tasks), plan.progress) if tasks else None
     exc_info: tuple = (None, None, None)
     try:
-        with sigterm_as_interrupt(), progress_setting(progress):
-            docs, n_resumed = run_stored(
-                run_case,
-                tasks,
-                store,
-                settings,
-                ex,
-                resume=resume,
-                decode=decode,
-                on_done=None if bar is None else (lambda _key: bar.update(1)),
-            )
-            if bar is not None:
-                bar.close()  # the cases are done: the next phases have their own bars
-            run_level = []
-            for cl in want:  # claims on their own problems (Lemma 4: agents on random MDPs), same executor
-                claim = get_claim(cl)
-                if claim.level != "run":
-                    continue
-                if claim.run_in_runner is not None:
-                    run_level.append(claim.run_in_runner(out, budget, seed, ex, resume))
-                else:
-                    run_level.append(to_jsonable(claim.check(None, budget=budget, rng=seed, executor=ex).to_dict()))
-            search_results: list[dict] = []
-            if search and budget.search_examples > 0:
-                # one task per claim, on the same executor; results in claim order. Only the claims
-                # that at least one case of the run covers (a case file naming only lemma1 searches
-                # only lemma1)
-                from verify.search import search_plan
-
-                plan = search_plan([cl for cl in want if get_claim(cl).searchable and any(c.covers(cl) for c in cases)])
-                found = dict(
-                    track(
-                        run_tasks(_search_task, [(key, (*key, budget, seed)) for key in plan], ex),
-                        total=len(plan),
-                        desc="search",
-                        unit="claim",
-                    )
-                )
-                search_results = [found[key] for key in plan]
-            checks = []
-            for doc in docs.values():
-                for chk in doc["checks"]:
-                    chk = dict(chk)
-                    chk["case_key"] = doc["key"]
-                    chk["case_wall_time_s"] = doc["wall_time_s"]
-                    checks.append(chk)
-            checks.extend(run_level)
-            checks = apply_holm(checks, budget.alpha)
-            plot_paths: dict[str, dict] | None = None
-            if plots:
-                by_case: dict[str, list[dict]] = {}
-                for chk in checks:
-                    by_case.setdefault(chk["case_key"], []).append(chk)
-                from verify.reporting.plots import write_figures
-
-                # drawn on the executor, written here (workers may not share this filesystem)
-                plot_paths = {}
-                for key, figs in track(
-                    run_tasks(_plot_task, [(key, (cs, plot_format, dpi)) for key, cs in by_case.items()], ex),
-                    total=len(by_case),
-                    desc="plots",
-                    unit="case",
-                ):
-                    plot_paths[key] = write_figures(figs, out / "plots", key, plot_format)
-                plot_paths = {by_case[key][0]["case"]["name"]: plot_paths[key] for key in by_case}
-                if overlay is not None:  # several cases in one figure, drawn here from the checks
-                    from verify.reporting.plots import write_overlays
-
-                    plot_paths.update(write_overlays(checks, out / "plots", overlay, plot_format, dpi))
+        with sigterm_as_interrupt(), progress_setting(plan.progress):
+            docs, n_resumed = _run_cases(plan, tasks, settings, store, ex, bar)
+            run_level = _run_level_checks(plan, out, ex)
+            search_results = _search(plan, ex)
+            checks = decide_checks(docs, run_level, plan.budget.alpha)
+            plot_paths = _draw(plan, checks, out, ex) if plan.plots else None
     except BaseException as exc:
         exc_info = (type(exc), exc, exc.__traceback__)
         raise
@@ -296,28 +361,136 @@ def run(
         if bar is not None:
             bar.close()
         ex_cm.__exit__(*exc_info)
+    return Executed(out, docs, n_resumed, checks, search_results, plot_paths)
+
+
+def _run_cases(plan: RunPlan, tasks: list, settings: dict, store: TaskStore, ex, bar) -> tuple[dict, int]:
+    """Run the case tasks through ``store`` (reusing with ``resume`` the saved results whose
+    settings match), advancing ``bar`` as each is saved or resumed; ``(docs by key, n resumed)``."""
+
+    def decode(doc: Any) -> dict:
+        return _case_doc(doc, settings)
+
+    docs, n_resumed = run_stored(
+        run_case,
+        tasks,
+        store,
+        settings,
+        ex,
+        resume=plan.resume,
+        decode=decode,
+        on_done=None if bar is None else (lambda _key: bar.update(1)),
+    )
+    if bar is not None:
+        bar.close()  # the cases are done: the next phases have their own bars
+    return docs, n_resumed
+
+
+def _run_level_checks(plan: RunPlan, out: Path, ex) -> list[dict]:
+    """The run-level claims of the plan, each on its own problems (Lemma 4: agents on random
+    MDPs) on the same executor: through the claim's ``run_in_runner`` when it has one (its own
+    tasks, saved and resumed), else one call of its ``check``."""
+    run_level = []
+    for cl in plan.claims:
+        claim = get_claim(cl)
+        if claim.level != "run":
+            continue
+        if claim.run_in_runner is not None:
+            run_level.append(claim.run_in_runner(out, plan.budget, plan.seed, ex, plan.resume))
+        else:
+            run_level.append(to_jsonable(claim.check(None, budget=plan.budget, rng=plan.seed, executor=ex).to_dict()))
+    return run_level
+
+
+def _search(plan: RunPlan, ex) -> list[dict]:
+    """The counterexample search (unless switched off or the budget has no examples): one task
+    per searchable claim that at least one case of the run covers (a case file naming only
+    lemma1 searches only lemma1), on the same executor; results in claim order."""
+    if not (plan.search and plan.budget.search_examples > 0):
+        return []
+    from verify.search import search_plan
+
+    keys = search_plan([cl for cl in plan.claims if get_claim(cl).searchable and any(c.covers(cl) for c in plan.cases)])
+    found = dict(
+        track(
+            run_tasks(_search_task, [(key, (*key, plan.budget, plan.seed)) for key in keys], ex),
+            total=len(keys),
+            desc="search",
+            unit="claim",
+        )
+    )
+    return [found[key] for key in keys]
+
+
+def decide_checks(docs: dict[str, dict], run_level: list[dict], alpha: float) -> list[dict]:
+    """Every check of the run, case by case (each with its case's key and wall time) then the
+    run-level ones, with Holm's correction over their ``p_fail`` at family-wise level ``alpha``."""
+    checks = []
+    for doc in docs.values():
+        for chk in doc["checks"]:
+            chk = dict(chk)
+            chk["case_key"] = doc["key"]
+            chk["case_wall_time_s"] = doc["wall_time_s"]
+            checks.append(chk)
+    checks.extend(run_level)
+    return apply_holm(checks, alpha)
+
+
+def _draw(plan: RunPlan, checks: list[dict], out: Path, ex) -> dict[str, dict]:
+    """Each case's figures, drawn on the executor and written here (workers may not share this
+    filesystem), and with ``overlay`` the figures of several cases drawn here from the checks;
+    returns the figure paths by case name."""
+    from verify.reporting.plots import write_figures
+
+    by_case: dict[str, list[dict]] = {}
+    for chk in checks:
+        by_case.setdefault(chk["case_key"], []).append(chk)
+    plot_paths: dict[str, dict] = {}
+    for key, figs in track(
+        run_tasks(_plot_task, [(key, (cs, plan.plot_format, plan.dpi)) for key, cs in by_case.items()], ex),
+        total=len(by_case),
+        desc="plots",
+        unit="case",
+    ):
+        plot_paths[key] = write_figures(figs, out / "plots", key, plan.plot_format)
+    plot_paths = {by_case[key][0]["case"]["name"]: plot_paths[key] for key in by_case}
+    if plan.overlay is not None:  # several cases in one figure, drawn here from the checks
+        from verify.reporting.plots import write_overlays
+
+        plot_paths.update(write_overlays(checks, out / "plots", plan.overlay, plan.plot_format, plan.dpi))
+    return plot_paths
+
+
+def run_meta_of(plan: RunPlan, done: Executed, *, started: float, n_tasks: int) -> dict:
+    """results.json's ``meta`` (without its ``wall_time_s``): versions, seed, command and
+    executor, the budget and claims, the counts of cases run and resumed, the multiple-testing
+    rule and the checks expected to fail."""
     from verify.reporting.report import expected_fails
 
-    meta = {
-        **run_meta(seed=seed, started=t_start, command=command, workers=workers, dask=dask),
-        "budget": asdict(budget),
-        "claims": list(want),
-        "n_cases": len(cases),
-        "n_cases_run": len(tasks) - n_resumed,
-        "n_cases_resumed": n_resumed,
-        "alpha_familywise": budget.alpha,
+    return {
+        **run_meta(seed=plan.seed, started=started, command=plan.command, workers=plan.workers, dask=plan.dask),
+        "budget": asdict(plan.budget),
+        "claims": list(plan.claims),
+        "n_cases": len(plan.cases),
+        "n_cases_run": n_tasks - done.n_resumed,
+        "n_cases_resumed": done.n_resumed,
+        "alpha_familywise": plan.budget.alpha,
         "multiple_testing": "Holm over the p_fail of all checks (statsmodels multipletests)",
         "mc_retry": "none: a failed Monte-Carlo check is not retried",
         # checks of built-in cases included because the bound is known to fail there (any verdict)
-        "expected_failures": expected_fails(checks),
+        "expected_failures": expected_fails(done.checks),
     }
+
+
+def write_run_outputs(done: Executed, meta: dict, *, plots: bool, started: float) -> None:
+    """Write results.json first (a failure while drawing or reporting must not lose it), then the
+    report writers' outputs, then results.json again with the final ``wall_time_s``."""
     from verify.reporting.report import write_outputs
 
+    out, checks, search_results = done.out, done.checks, done.search
     with sigterm_as_interrupt():  # a SIGTERM here still unwinds through the atomic writers' cleanup
-        meta["wall_time_s"] = time.time() - t_start
-        # results first: a failure while drawing or reporting must not lose them
+        meta["wall_time_s"] = time.time() - started
         atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
-        write_outputs(out, checks, meta, search_results, plots=plots, plot_paths=plot_paths)
-        meta["wall_time_s"] = time.time() - t_start
+        write_outputs(out, checks, meta, search_results, plots=plots, plot_paths=done.plot_paths)
+        meta["wall_time_s"] = time.time() - started
         atomic_write_json(out / "results.json", {"meta": meta, "checks": checks, "search": search_results})
-    return RunSummary(out, checks, meta, search_results)
