@@ -83,8 +83,8 @@ from zeta_theory.validation import check_int
 __all__ = [
     "TASK_ORDER",
     "ExperimentPlan",
-    "TaskOutcome",
     "Tables",
+    "TaskOutcome",
     "Verdicts",
     "build_meta",
     "configure_parser",
