@@ -356,7 +356,8 @@ def parse_learner_plan(args: argparse.Namespace, subject: Subject = LEARNER) -> 
     expected = _parse_xfail(getattr(args, "xfail", []))
     cases = args.cases if args.cases else None
     # claims and cases are validated first (bad ones write nothing), then --out, then the checks run
-    _subject_checks(subject)[1](learner, claims=args.claims, cases=cases, budget=budget)
+    _check, build = _subject_checks(subject)
+    build(learner, claims=args.claims, cases=cases, budget=budget)
     return LearnerPlan(
         subject=subject,
         learner=learner,
@@ -386,7 +387,8 @@ def run_learner_checks(plan: LearnerPlan) -> tuple[list, bool, Path]:
     out = ensure_out_dir(plan.out, lock=True)  # held until run returns: two runs cannot interleave
     store = TaskStore(out / word, word)
     try:
-        statuses = _subject_checks(plan.subject)[0](
+        check, _build = _subject_checks(plan.subject)
+        statuses = check(
             plan.learner,
             claims=plan.claims,
             cases=plan.cases,
