@@ -27,6 +27,7 @@ def simulate(strategy_factory, seeds, n_steps=120, **kw):
     return run_agent(MDP, agent, [s[0] for s in seeds], n_steps=n_steps, reset_every=30, record_every=10), agent
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("name", list(strategies()))
 def test_lockstep_equals_one_at_a_time(name):
     f = strategies()[name]
@@ -39,6 +40,7 @@ def test_lockstep_equals_one_at_a_time(name):
         assert np.array_equal(ag.counts[i], ag1.counts[0])
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("name", list(strategies()))
 def test_same_seed_twice_is_identical(name):
     a, _ = simulate(strategies()[name], [5, 6])
@@ -51,6 +53,7 @@ def test_same_seed_twice_is_identical(name):
     )
 
 
+@pytest.mark.full
 def test_counts_and_model_mean_are_consistent():
     _, ag = simulate(lambda: RMax(m=2), [1, 2], n_steps=200)
     assert ag.counts.sum() == 2 * 200
@@ -61,6 +64,7 @@ def test_counts_and_model_mean_are_consistent():
     assert not (ag.counts[:, MDP.T == 0] > 0).any()
 
 
+@pytest.mark.full
 def test_rmax_unknown_pairs_pinned_optimistic():
     _, ag = simulate(lambda: RMax(m=5), [4], n_steps=60, optimism="absorbing")
     T, r = ag.planning_model()
@@ -69,6 +73,7 @@ def test_rmax_unknown_pairs_pinned_optimistic():
     assert np.all(r[~unk] <= 1.0 + 1e-12)
 
 
+@pytest.mark.full
 def test_rmax_default_is_eq2_reward_replacement():
     """optimism="reward" (default): a tried unknown pair keeps its learned row and gets reward r_max;
     a never-tried one is pinned at r_max / (1 - gamma); never_tried="model" plans it on the
@@ -86,6 +91,7 @@ def test_rmax_default_is_eq2_reward_replacement():
     assert np.all(r2[untried] == 1.0) and np.allclose(T2[untried], ag2.T_hat[untried])
 
 
+@pytest.mark.full
 def test_never_tried_pairs_of_bonus_agents_get_the_largest_bonus_forever():
     """zeta-EB and BEB (never_tried="optimistic"): a never-tried pair is worth (r_max + beta) / (1 - gamma),
     more than any tried pair can be planned at; with "model" it is at most what staying put earns."""
@@ -100,6 +106,7 @@ def test_never_tried_pairs_of_bonus_agents_get_the_largest_bonus_forever():
         assert ag2.V.max() < 4.0 / 0.05 - 1.0
 
 
+@pytest.mark.full
 def test_beb_bonus_and_prior():
     s = BEB(beta=4.0, prior=2.0 * MDP.T)
     _, ag = simulate(lambda: s, [9], n_steps=50)
@@ -147,6 +154,7 @@ def test_agent_zeta_matches_definition():
             assert z[r, s, a] == 0.0  # before_k="known"
 
 
+@pytest.mark.full
 def test_zeta_options():
     s = ZetaEB(beta=2.0, alpha=0.0, k=2, negative="abs")
     _, ag = simulate(lambda: s, [1], n_steps=200)
@@ -162,6 +170,7 @@ def test_zeta_options():
     assert not s2.unknown(ag2)[ag2.n <= 2].any()
 
 
+@pytest.mark.full
 def test_vi_planner_and_replan_schedule_run():
     r1, _ = simulate(lambda: RMax(m=3), [1], planner="vi", n_steps=60)
     r2, ag = simulate(lambda: RMax(m=3), [1], replan_every=5, n_steps=60)
@@ -169,12 +178,14 @@ def test_vi_planner_and_replan_schedule_run():
     assert ag.n_plans == 1 + 60 // 5
 
 
+@pytest.mark.full
 def test_errors_nonnegative_and_start_value():
     res, _ = simulate(lambda: EpsilonGreedy(epsilon=0.1), [0, 1], n_steps=40)
     assert np.all(res["model_error"] >= -1e-9) and np.all(res["agent_error"] >= -1e-9)
     assert res["v_star"][0, 0] == pytest.approx(MDP.solve(0.95).V[0])
 
 
+@pytest.mark.full
 def test_random_mdp_runs():
     m = random_mdp(6, 3, rng=1)
     seeds = np.random.SeedSequence(0).spawn(4)
@@ -210,6 +221,7 @@ def test_bad_per_pair_threshold():
         LockstepAgent(2, 2, RMax(m=np.array([[1.0, 0.0], [2.0, 2.0]])))
 
 
+@pytest.mark.full
 def test_plan_is_optimal_for_planning_model():
     from zeta_theory.rl.planning import value_iteration
 
@@ -228,6 +240,7 @@ STRATS = {
 }
 
 
+@pytest.mark.full
 @settings(max_examples=15, deadline=None)
 @given(
     S=st.integers(2, 6),
@@ -270,6 +283,7 @@ def test_observe_rejects_bad_indices_and_changes_nothing(bad, match):
     assert np.array_equal(ag.counts, before)
 
 
+@pytest.mark.full
 def test_negative_rules_against_the_tracker():
     """ "clip": max(zeta, 0) with zeta = zeta_hat + alpha sqrt(nu); "abs": Lemma 3's |zeta_hat| + alpha sqrt(nu)."""
     for negative in ("clip", "abs"):

@@ -19,6 +19,8 @@ DOCS = ROOT / "docs"
 sys.path.insert(0, str(DOCS / "_ext"))
 import zeta_docs
 
+pytestmark = pytest.mark.full  # a Sphinx build of the whole site, in a subprocess
+
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):

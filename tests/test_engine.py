@@ -83,6 +83,7 @@ OPTIONS = st.fixed_dictionaries(
 )
 
 
+@pytest.mark.full
 @settings(max_examples=60, deadline=None)
 @given(
     S=st.integers(2, 7),
@@ -106,6 +107,7 @@ def test_compiled_runs_are_the_python_runs(S, A, seed, name, opts, n_steps):
     _same_agents(out["python"][1], out["compiled"][1])
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("experiment", [1, 2, 3])
 def test_the_paper_experiments_compiled_are_the_python_ones(experiment):
     mdp = make_gridworld()
@@ -130,6 +132,7 @@ def test_the_paper_experiments_compiled_are_the_python_ones(experiment):
         _same_agents(out["python"][1], out["compiled"][1])
 
 
+@pytest.mark.full
 def test_a_compiled_agent_goes_on_in_python_as_if_python_had_run():
     mdp = make_gridworld()
     cfg = ExperimentConfig(experiment=1, n_runs=2, n_steps=100)
@@ -146,6 +149,7 @@ def test_a_compiled_agent_goes_on_in_python_as_if_python_had_run():
         _same_agents(a, b)
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("name", ["R-MAX", "zeta-R-MAX"])
 @pytest.mark.parametrize("S,A", [(6, 2), (12, 3)])
 def test_lemma4_measurement_compiled_is_the_python_one(name, S, A):
@@ -164,6 +168,7 @@ def test_lemma4_measurement_compiled_is_the_python_one(name, S, A):
     _same_agents(ax, ay)
 
 
+@pytest.mark.full
 def test_the_comparison_bites(monkeypatch):
     """A compiled engine that plans with a slightly wrong optimistic reward is told apart."""
     mdp = make_gridworld()
@@ -219,6 +224,7 @@ def test_engine_names_are_checked():
         run_agent(random_mdp(3, 2, rng=0), ag, [1], n_steps=5, engine="fast")
 
 
+@pytest.mark.full
 def test_the_metric_uses_run_agents_own_gamma():
     """run_agent's gamma (the metric's discount) may differ from the agent's planning gamma."""
     mdp = random_mdp(5, 2, concentration=0.7, rng=3)
@@ -254,6 +260,7 @@ def test_what_the_engine_cannot_reproduce_runs_in_python(monkeypatch):
     assert "RMax.unknown" in engine.unsupported(LockstepAgent(5, 2, RMax(m=2), seeds=[0]))
 
 
+@pytest.mark.full
 def test_an_interrupted_run_hands_the_agent_back(monkeypatch):
     """An interrupt lands between segments: the agent is as the python engine leaves it after the
     steps of the finished segments, and can go on."""
@@ -323,6 +330,7 @@ def test_kept_evaluations_are_the_solves(S, A, R, eps, n_changes, seed):
         pol[b, s] = rng.integers(0, A, n_changes)
 
 
+@pytest.mark.full
 def test_recorded_errors_are_those_of_solves():
     """run_agent's curves (kept evaluations) against solves of the final policies, in both engines."""
     from zeta_theory.rl.mdp import expected_rewards, policy_evaluation

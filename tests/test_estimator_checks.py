@@ -404,6 +404,7 @@ def test_estimators(estimator, check):
 """
 
 
+@pytest.mark.full
 def test_plugin_parametrisation(pytester, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", str(REPO))
     monkeypatch.setenv("PYTEST_DISABLE_PLUGIN_AUTOLOAD", "1")

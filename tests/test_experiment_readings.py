@@ -37,6 +37,7 @@ def test_random_action_floor_is_the_error_of_the_epsilon_mixed_optimal_policy():
     assert 0 < f[0] < f[1] < f[2]
 
 
+@pytest.mark.full
 def test_evidence_flags_say_when_the_setup_decides():
     # experiment 2 with pseudo-counts on every successor: R-MAX knows every pair at step 0
     cfg = ExperimentConfig(experiment=2, n_runs=2, n_steps=60, wrong_prior="every")
@@ -63,6 +64,7 @@ def test_evidence_flags_say_when_the_setup_decides():
     assert evidence_flags({"model_error": np.zeros((2, 3))}, "R-MAX", "fails", "model_error", 0.25) == []
 
 
+@pytest.mark.full
 def test_explicit_change_set_draws_from_it():
     cfg = ExperimentConfig(experiment=3, n_runs=6, n_steps=20, change_at=10, change_states=(14, 19))
     res = run_one(cfg, MDP, "R-MAX", 1)
@@ -113,6 +115,7 @@ def test_cli_wrong_prior_conflict(argv, match, tmp_path):
         run(parse("--experiment", "2", "--runs", "1", "--steps", "5", "--out", str(tmp_path / "o"), *argv))
 
 
+@pytest.mark.full
 def test_cli_preset_replication(tmp_path, capsys):
     out = tmp_path / "rep"
     argv = ("--experiment", "1", "--runs", "2", "--steps", "1000", "--instance", str(REPLICATION), "--out", str(out))

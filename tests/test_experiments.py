@@ -25,6 +25,7 @@ def parse(*argv):
     return p.parse_args(list(argv))
 
 
+@pytest.mark.full
 def test_run_one_shapes_and_determinism():
     cfg = ExperimentConfig(experiment=3, n_runs=3, n_steps=120, change_at=60)
     a = run_one(cfg, MDP, "zeta-EB", seed=4)
@@ -38,6 +39,7 @@ def test_run_one_shapes_and_determinism():
     assert not np.array_equal(a["model_error"], c["model_error"])
 
 
+@pytest.mark.full
 def test_runs_are_prefix_stable():
     # run i of an experiment does not depend on how many runs are simulated
     small = run_one(ExperimentConfig(experiment=2, n_runs=2, n_steps=60), MDP, "BEB", seed=1)
@@ -129,6 +131,7 @@ def _rule_verdict(per_run, v_star, kind, lo, hi, fraction=0.02):
     return "reproduced" if below else ("not reproduced" if above else "inconclusive")
 
 
+@pytest.mark.full
 def test_cli_end_to_end(tmp_path, capsys):
     import csv
     import re
@@ -229,6 +232,7 @@ def test_cli_end_to_end(tmp_path, capsys):
     assert "| evidence flags |" in md
 
 
+@pytest.mark.full
 def test_cli_user_instance_and_workers(tmp_path):
     from zeta_theory.rl.mdp import random_mdp
 
@@ -329,6 +333,7 @@ def test_cli_bad_instance_file(tmp_path):
         run(parse("--instance", str(bad), "--out", str(tmp_path / "o")))
 
 
+@pytest.mark.full
 def test_fit_parameters_scores_each_grid_point_and_puts_the_best_first():
     from zeta_theory.rl.experiments import AGENT_PARAMS
 
@@ -409,6 +414,7 @@ def _curves(out):
     }, data["meta"]
 
 
+@pytest.mark.full
 def test_resume_reuses_matching_tasks_only(tmp_path):
     out = tmp_path / "out"
     argv = ("--experiment", "1", "--runs", "2", "--steps", "60", "--out", str(out))
@@ -428,6 +434,7 @@ def test_resume_reuses_matching_tasks_only(tmp_path):
     assert _curves(out)[1]["n_tasks_run"] == 5
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
 def test_interrupted_experiments_keep_finished_tasks(tmp_path, sig):
     import os
@@ -472,6 +479,7 @@ def test_claims_rule_states_the_configured_numbers():
     assert "tol = 2 % of |V*(s_I)|" in claims_rule(ExperimentConfig())
 
 
+@pytest.mark.full
 def test_agent_options_reach_the_agents_and_partial_overrides_merge():
     from zeta_theory.rl.experiments import experiment_agents, run_seeds
 
@@ -573,6 +581,7 @@ def _cli(*argv):
     return subprocess.run([sys.executable, "-m", "verify", *argv], capture_output=True, text=True, timeout=120)
 
 
+@pytest.mark.full
 def test_cli_unusable_paths_and_huge_sizes_are_one_line_errors(tmp_path):
     out = tmp_path / "o"
     out.mkdir()

@@ -139,6 +139,7 @@ def test_incremental_pi_is_optimal_after_every_update(B, S, A, seed, engine, n_r
         assert np.allclose(inc.V, ref.V, rtol=1e-10, atol=1e-10)
 
 
+@pytest.mark.full
 @pytest.mark.skipif(not HAVE_NUMBA, reason="numba not installed")
 def test_numba_and_numpy_engines_agree_on_long_runs():
     S, A = 25, 5
@@ -182,6 +183,7 @@ def test_switches_go_to_the_first_action_tied_up_to_rounding():
         assert inc.policy.tolist() == [[0]]
 
 
+@pytest.mark.full
 def test_cli_planner_reference_gives_the_same_results(tmp_path):
     import json
 

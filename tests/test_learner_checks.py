@@ -431,6 +431,7 @@ def test_a_single_case_is_accepted():
     assert [s.check for s in st_] == ["lemma2[small]"]
 
 
+@pytest.mark.full
 def test_lemma1_constant_tests_the_shipped_closed_form(monkeypatch):
     """A C1 that drops the off-support pseudo-counts must fail the constant part (the grid
     extension used to recompute its own, correct, C1)."""
@@ -487,6 +488,7 @@ def test_an_error_floor_withholds_lemma2():
         assert set(ok.values()) == {"passed"}, (prior, ok)
 
 
+@pytest.mark.full
 def test_levelling_constant_fails_only_inside_the_asymptotic_regime():
     """A successor of probability 1e-9 looks off the support for every n the extension reaches:
     n^2 <zeta_hat> levels off at the off-support value, which is not a failure of k C1."""

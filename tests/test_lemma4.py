@@ -245,6 +245,7 @@ def _saboteur(sizes, runs, mult, seed=0):
     return lemma4.analyse(case, b, sweep, [], seed)
 
 
+@pytest.mark.full
 def test_saboteur_needs_exponentially_many_steps_and_fails_on_its_law():
     """Fast: the random walk on one lock of S = 6 costs far more than R-MAX on the same lock and
     streams, and counts drawn from its law (geometric hitting times of mean 2^S, 32 runs per size)
@@ -285,6 +286,7 @@ def test_saboteur_fails_on_a_wider_range():
     assert res.details["relative_to_R-MAX"]["verdict"] == "fails"
 
 
+@pytest.mark.full
 def test_real_sweep_fails_when_m_is_below_every_floor():
     """zeta-R-MAX with m far below the floors: pairs stay unknown, the agent explores for ever and
     the count does not level off on the configurations where exploring costs anything."""
@@ -309,6 +311,7 @@ def test_real_sweep_fails_when_m_is_below_every_floor():
     assert res.counterexample["seed"] == 1 and res.counterexample["n_actions"] == 3
 
 
+@pytest.mark.full
 def test_check_runs_alone_and_workers_give_identical_results():
     from verify.running.execution import executor
 
@@ -337,6 +340,7 @@ def test_check_runs_alone_and_workers_give_identical_results():
     assert _strip_times(c.to_dict()) != da
 
 
+@pytest.mark.full
 def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     from verify.cases import builtin_cases
     from verify.cli import main
@@ -449,6 +453,7 @@ def test_quick_budget_end_to_end():
     assert res.details["premise"]["share"] == pytest.approx(0.1406, abs=0.0005)
 
 
+@pytest.mark.full
 def test_dask_executor_gives_the_serial_result():
     pytest.importorskip("dask.distributed")
     from verify.running.execution import executor

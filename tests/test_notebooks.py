@@ -66,6 +66,7 @@ def _runner():
     return mod
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("name", NOTEBOOKS)
 def test_notebook_executes_at_smoke_budget(name, monkeypatch):
     # execute() sets these for the kernel; monkeypatch restores them afterwards

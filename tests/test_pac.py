@@ -34,6 +34,7 @@ def _brute_force(mdp, make_agent, env_seed, horizon, gamma, eps):
     return count, np.array(curve)
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("name", ["R-MAX", "zeta-R-MAX"])
 def test_count_matches_brute_force_loop(name):
     mdp = _tiny_mdp()
@@ -48,6 +49,7 @@ def test_count_matches_brute_force_loop(name):
     assert 0 < expect < H  # the tiny case is informative: some but not all steps are counted
 
 
+@pytest.mark.full
 def test_lockstep_runs_equal_runs_alone():
     mdp = _tiny_mdp(5, S=5, A=3)
     ss = np.random.SeedSequence(2).spawn(6)
@@ -63,6 +65,7 @@ def test_lockstep_runs_equal_runs_alone():
         assert ev_t == ev_a
 
 
+@pytest.mark.full
 def test_known_events_record_true_model_error():
     mdp = _tiny_mdp(1, S=4, A=2)
     res = pac.measure_sample_complexity(
@@ -77,6 +80,7 @@ def test_known_events_record_true_model_error():
     assert len(keys) == len(set(keys))
 
 
+@pytest.mark.full
 def test_run_instance_deterministic_and_common_random_numbers():
     kw = dict(n_runs=2, min_horizon=300, horizon_per_pair=10)
     a = pac.run_instance(5, 2, 0, "R-MAX", seed=4, **kw)
@@ -139,6 +143,7 @@ def test_floors_and_varentropy_match_core():
     assert np.allclose(pac.zeta_floors(mdp.T, 2.0, "eq12"), 2.0 * np.sqrt(2 * v))
 
 
+@pytest.mark.full
 def test_m_below_floor_never_known_measured():
     """Threshold m at half the smallest floor: at the end no well-sampled pair (>= 100 visits) is
     known in any run (nu(D) -> varentropy) and the agent keeps exploring; the pairs known at the

@@ -114,6 +114,7 @@ def test_lemmas_search_has_its_bar(tmp_path, capsys):
     assert "search" in capsys.readouterr().err
 
 
+@pytest.mark.full
 def test_learner_and_experiments_have_bars(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     args = ["learner", "zeta_theory:DirichletLearner", "--claim", "api", "--claim", "lemma1", "--out", "l"]

@@ -48,3 +48,20 @@ def test_readme_links_resolve():
     for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", README.read_text()):
         if not target.startswith("http"):
             assert (ROOT / target).exists(), target
+
+
+def test_ci_also_runs_every_test_the_default_deselects():
+    """The default selection leaves out the markers `slow` and `full`; CI runs exactly those after it,
+    and fails on a pytest call that collects nothing."""
+    import tomllib
+
+    ini = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    assert "-m 'not slow and not full'" in ini["addopts"]
+    assert {m.split(":")[0] for m in ini["markers"]} >= {"slow", "full"}
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert '.venv/bin/python -m pytest -m "full or slow"' in ci
+    runs = [i for i, line in enumerate(ci) if "-m pytest" in line]
+    assert len(runs) == 2
+    for i in runs:  # each run's status is checked, exit 5 (nothing collected) included
+        assert any(line.startswith("check_pytest ") for line in ci[i + 1 : i + 5])
+    assert any('"$1" -eq 5' in line for line in ci)

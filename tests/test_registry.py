@@ -175,6 +175,7 @@ def test_capabilities_by_behaviour_not_by_name():
     assert learner_capabilities(DirichletLearnerLookalike(1.0)) == frozenset({"predict"})
 
 
+@pytest.mark.full
 def test_a_registered_experiment_claim_is_scored_by_the_experiments_command(tmp_path, capsys):
     """An experiment-level claim added to the registry appears in the experiments' claims."""
     from verify.claims.experiments import evaluate_claims

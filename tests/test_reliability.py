@@ -422,6 +422,7 @@ def test_npz_bad_dtypes_and_shapes_name_the_array(tmp_path, arrays, needle):
         load_instance(f)
 
 
+@pytest.mark.full
 def test_npz_bomb_on_the_cli_is_one_line_and_creates_nothing(tmp_path, capsys):
     f = _bomb(tmp_path)
     out = tmp_path / "a" / "out"
@@ -709,6 +710,7 @@ def test_store_rejects_every_structural_damage_without_crashing(tmp_path):
     assert len(buf.getvalue().splitlines()) == 4 and "more saved files" in buf.getvalue()
 
 
+@pytest.mark.full
 def test_experiment_curves_zeroed_or_nan_are_recomputed(tmp_path, capsys):
     import json
 
@@ -731,6 +733,7 @@ def test_experiment_curves_zeroed_or_nan_are_recomputed(tmp_path, capsys):
         assert after["1"]["agents"][name]["model_error"] == agent["model_error"]
 
 
+@pytest.mark.full
 def test_experiment_task_of_a_wrong_structure_is_recomputed(tmp_path, capsys):
     import json
 

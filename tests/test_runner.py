@@ -32,6 +32,7 @@ def _load(out):
     return json.loads((Path(out) / "results.json").read_text())
 
 
+@pytest.mark.full
 def test_results_identical_serial_processes_and_dask(tmp_path):
     serial = run(CASES, budget=SMALL, seed=3, out=tmp_path / "s", search=False, plots=False)
     procs = run(CASES, budget=SMALL, seed=3, out=tmp_path / "p", workers=2, search=False, plots=False)
@@ -99,6 +100,7 @@ SLOW_TOML = "\n".join(
 )
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_interrupted_run_then_resume(tmp_path, sig):
     cases = tmp_path / "cases.toml"
@@ -212,6 +214,7 @@ def test_format_number():
     ]
 
 
+@pytest.mark.full
 @pytest.mark.parametrize(("fmt", "magic"), [("pdf", (b"%PDF",)), ("svg", (b"<?xml", b"<svg"))])
 def test_plot_format_writes_files_of_that_format(tmp_path, fmt, magic):
     out = tmp_path / fmt
@@ -226,6 +229,7 @@ def test_plot_format_writes_files_of_that_format(tmp_path, fmt, magic):
     assert {f.suffix for f in (out / "plots").iterdir()} == {".png"}
 
 
+@pytest.mark.full
 def test_dpi_changes_the_png_size(tmp_path):
     import matplotlib.image
 
