@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.tags import get_tags
 from zeta_theory.validation import (
     check_int,
     check_probability_vector,
@@ -167,15 +168,14 @@ class Case:
 
     @property
     def is_dirichlet(self) -> bool:
-        """True when the learner is exactly the core ``DirichletLearner`` (closed forms apply);
-        False for a case with an estimator."""
+        """True when the learner has the Dirichlet learner's closed forms (its tag
+        ``dirichlet_closed_forms``, :func:`zeta_theory.tags.get_tags`; the case's own learner has
+        them); False for a case with an estimator."""
         if self.estimator is not None:
             return False
         if self.learner is None:
             return True
-        from zeta_theory import DirichletLearner
-
-        return type(self.learner) is DirichletLearner
+        return get_tags(self.learner).dirichlet_closed_forms
 
     @property
     def prior_vector(self) -> np.ndarray:
@@ -192,9 +192,7 @@ class Case:
         ``learner``), so that its prior sets where the asymptotic regime begins."""
         if self.estimator is None:
             return self.is_dirichlet
-        from zeta_theory import DirichletLearner
-
-        return type(self.get_learner()) is DirichletLearner
+        return get_tags(self.get_learner()).dirichlet_closed_forms
 
     @property
     def kc1_applies(self) -> bool:
@@ -203,9 +201,7 @@ class Case:
         a ``DirichletLearner``."""
         if self.estimator is None:
             return self.is_dirichlet
-        from zeta_theory.progress import PaperEstimator
-
-        return type(self.estimator) is PaperEstimator and self.learner_is_dirichlet
+        return get_tags(self.estimator).dirichlet_closed_forms
 
     @property
     def S(self) -> int:

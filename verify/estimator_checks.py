@@ -15,11 +15,12 @@ both). Two kinds of check:
   the same answers as its rows one by one, is deterministic and leaves its input alone, and its
   ``nu`` is ``>= 0``; its ``learner``, when it has one, returns probabilities summing to 1.
 * **lemma** checks: the harness's checks of Lemma 1 (rate; the constant ``k*C1`` applies to the
-  paper's estimator with the Dirichlet learner only), eq. 11 (needs ``loss``), eq. 12, Lemma 2
-  (needs ``learner``) and Lemma 3 on the default cases of ``check_learner``, with ``zeta_hat`` and
+  paper's estimator with the Dirichlet learner only), eq. 11 (needs the tag ``has_loss``), eq. 12,
+  Lemma 2 (needs ``has_learner``) and Lemma 3 on the default cases of ``check_learner``, with ``zeta_hat`` and
   ``nu`` taken from the estimator: exact enumeration of the (head, tail) count vectors where it fits
   the budget, Monte-Carlo otherwise (with the paper's estimator on the same data as control variate
-  for the means). A claim that needs what the estimator lacks is ``skipped`` with the reason.
+  for the means). A claim that needs a capability tag the estimator lacks (its tags:
+  :func:`zeta_theory.tags.get_tags`) is ``skipped`` with a reason naming the tag.
 """
 
 from __future__ import annotations
@@ -80,19 +81,11 @@ def supported_estimator_sizes(estimator: Any, sizes: Iterable[int] = range(2, 9)
 
 
 def estimator_skip_reason(estimator: Any, claim: str) -> str | None:
-    """Why ``claim`` does not apply to ``estimator`` (None when it does): Lemma 2 needs a
-    ``learner``, eq. 11 a ``loss``, a claim requiring the Dirichlet closed forms the paper's
-    estimator."""
-    if claim == "lemma2" and getattr(estimator, "learner", None) is None:
-        return "Lemma 2 speaks of the model error of a learner; this estimator has no learner attribute"
-    if claim == "eq11" and not callable(getattr(estimator, "loss", None)):
-        return (
-            "eq. 11 bounds the variance of the loss of the data (CV(D)) by <nu>; this estimator has no "
-            "loss(counts) method"
-        )
-    if "dirichlet_closed_forms" in get_claim(claim).requires:
-        return f"{claim} needs the Dirichlet learner's closed forms, which an estimator does not have"
-    return None
+    """Why ``claim`` does not apply to ``estimator`` (None when it does): the first capability tag
+    the claim requires (``Claim.requires``) that the estimator's tags (:func:`zeta_theory.tags.get_tags`)
+    lack, e.g. ``has_learner`` (a ``learner`` attribute) or ``has_loss`` (a ``loss(counts)``
+    method), or the claim's own ``applies_to`` rule."""
+    return get_claim(claim).skip_reason(estimator, "estimator")
 
 
 # ------------------------------------------------------------------------------ contract checks

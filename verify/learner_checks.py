@@ -41,11 +41,13 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.lemmas import PRIOR_N_FACTOR, ConstantExtension, asymptotic_n_min, decide_lemma1_constant
-from verify.claims.registry import claim_names, get_claim, learner_capabilities
+from verify.claims.api import CheckResult, apply_holm
+from verify.claims.lemmas import PRIOR_N_FACTOR
+from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
 from verify.running.execution import derive_seed, root_seed
-from verify.running.store import TaskStore
+from verify.running.store import TaskStore, from_jsonable, to_jsonable
+from zeta_theory.tags import get_tags
 from zeta_theory.validation import safe_repr, short_repr
 
 __all__ = [
@@ -210,15 +212,14 @@ def default_learner_cases(budget: str | Budget = "quick", sizes: Iterable[int] |
     binary cases need S = 2, the others S = 3. A learner supporting neither gets the same
     distributions padded with zero-probability successors to its smallest S.
 
-    A case-level claim registered beyond the built-in ones runs on every default case.
+    Each case-level claim runs on the families its ``Claim.learner_cases`` names (``rate``,
+    ``calib``; a claim registered without saying runs on both).
     """
     b = get_budget(budget)
-    builtin = ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
-    extra = tuple(c for c in claim_names(level="case") if c not in builtin)
     long = b.max_enumeration >= 3_000_000
     three_n = (5, 10, 20, 40, 80, 160, 320) + ((640, 1280) if long else ())
-    rate = ("lemma1", "lemma2", "eq11", "eq12", *extra)
-    calib = ("lemma3", *extra)
+    rate = tuple(c.name for c in all_claims() if c.level == "case" and "rate" in c.learner_cases)
+    calib = tuple(c.name for c in all_claims() if c.level == "case" and "calib" in c.learner_cases)
     calib_n = (32, 64, 128, 256)
     sizes = (2, 3) if sizes is None else tuple(sizes)
     cases: list[Case] = []
@@ -248,10 +249,8 @@ def _dirichlet_rate_cases(cases: list[Case], learner: Any, factor: float = 4 * P
     pre-asymptotic for ``n`` of the order of ``A`` (the checks' asymptotic range starts at
     ``PRIOR_N_FACTOR * A``; doubling up to four times that leaves at least 3 points in it), and a grid
     that ends there cannot judge a statement about ``n -> infinity``. eqs. 11-12 keep the case's
-    own grid (pair enumeration)."""
-    from zeta_theory import DirichletLearner
-
-    if type(learner) is not DirichletLearner:
+    own grid (pair enumeration). Applies to a learner with the tag ``dirichlet_closed_forms``."""
+    if not get_tags(learner).dirichlet_closed_forms:
         return cases
     out = []
     for c in cases:
@@ -528,22 +527,12 @@ API_CHECKS: dict[str, Callable] = {
     "check_loo_losses": _contract_loo_losses,
 }
 
-#: Short labels of the records (the paper's claims, and Lemma 1's two parts); a claim without one
-#: is labelled by its statement.
-_CLAIM_TEXT = {
-    "lemma1_rate": "Lemma 1 <zeta_hat> = O(1/n^2)",
-    "lemma1_constant": "Lemma 1 constant n^2 <zeta_hat> -> k*C1",
-    "eq11": "eq. 11 Var CV <= <nu>",
-    "eq12": "eq. 12 Var zeta_hat <= 2 <nu>",
-    "lemma2": "Lemma 2 small |<zeta_hat>| => small model error",
-    "lemma3": "Lemma 3 alpha-delta calibration",
-    "api": "Learner protocol",
-}
+#: The label of the contract checks' records (a claim's records are labelled by ``Claim.label``).
+_API_LABEL = "Learner protocol"
 
 
 def _label(claim: str, part: str = "") -> str:
-    key = f"{claim}_{part}" if part else claim
-    return _CLAIM_TEXT.get(key) or get_claim(claim).statement
+    return get_claim(claim).label(part)
 
 
 def _check_claims(claims) -> tuple[str, ...]:
@@ -585,14 +574,15 @@ def learner_checks(
     if cases is None:
         sizes = supported_sizes(learner) if learner is not None else None
         table = default_learner_cases(budget, sizes if sizes else None)
-        if learner is not None and "dirichlet_closed_forms" in learner_capabilities(learner):
+        if learner is not None and get_tags(learner).dirichlet_closed_forms:
             table = _dirichlet_rate_cases(table, learner)
     else:
         table = _given_cases(cases)
     out: list[LearnerCheck] = []
     if "api" in claims:
         out += [LearnerCheck(name, "api", func=fn) for name, fn in API_CHECKS.items()]
-    out += _lemma_check_list(table, claims)
+    skip = None if learner is None else (lambda claim: get_claim(claim).skip_reason(learner, "learner"))
+    out += _lemma_check_list(table, claims, "learner", skip)
     return out
 
 
@@ -647,145 +637,34 @@ def _ns(ns) -> str:
     return f"{ns[0]}..{ns[-1]} ({len(ns)} points)"
 
 
-def _lemma_summary(chk: LearnerCheck, res) -> dict[str, Any]:
-    """statistic, bound, ci, n, text for a harness CheckResult."""
-    from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY
-
-    d = res.details
-    case = res.case
-    method = d.get("method", "?")
-    if chk.claim == "lemma1" and chk.part == "rate":
-        ns = d.get("asymptotic_range") or list(case.n)
-        bound = -2 + LEMMA1_SLOPE_TOL
-        text = (
-            f"exponent of |<zeta_hat>| in n = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, {format_number(res.ci[1])}]) "
-            f"vs bound < {format_number(bound)} (= -2 + {LEMMA1_SLOPE_TOL})"
-        )
-        return dict(statistic=res.statistic, bound=bound, ci=res.ci, n=ns, text=text, method=method)
-    if chk.claim == "lemma1":  # constant
-        const = d.get("constant", {})
-        kc1 = const.get("kC1", math.nan)
-        lim = const.get("limit_estimate", const.get("n2_mean_at_largest_n", math.nan))
-        ci = tuple(const.get("limit_ci", (math.nan, math.nan)))
-        text = (
-            f"extrapolated lim n^2 <zeta_hat> = {format_number(lim)} (CI [{format_number(ci[0])}, {format_number(ci[1])}]) vs bound "
-            f"k*C1 = {format_number(kc1)} (within its CI or 5%)"
-        )
-        return dict(statistic=lim, bound=kc1, ci=ci, n=list(case.n), text=text, method=method)
-    if chk.claim in ("eq11", "eq12"):
-        f = "" if chk.claim == "eq11" else "2 "
-        var = "CV" if chk.claim == "eq11" else "zeta_hat"
-        ns = [d["argmax_n"]] if "argmax_n" in d else list(case.n)
-        text = (
-            f"max over n of Var {var} / ({f}<nu>) = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, "
-            f"{format_number(res.ci[1])}]) vs bound <= 1"
-        )
-        return dict(statistic=res.statistic, bound=1.0, ci=res.ci, n=ns, text=text, method=method)
-    if chk.claim == "lemma2":
-        ns = d.get("fit_range") or list(case.n)
-        text = (
-            f"exponent of E||T_hat - T||_1 in n = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, "
-            f"{format_number(res.ci[1])}]) vs bound < {format_number(-LEMMA2_MIN_DECAY)}"
-        )
-        return dict(statistic=res.statistic, bound=-LEMMA2_MIN_DECAY, ci=res.ci, n=ns, text=text, method=method)
-    # lemma3
-    wn = d.get("worst_n_delta", [None, None])
-    ns = [wn[0]] if wn[0] is not None else list(case.n)
-    text = (
-        f"max over (n, delta) of false-known rate - delta = {format_number(res.statistic)} (CI [{format_number(res.ci[0])}, "
-        f"{format_number(res.ci[1])}]) at delta={format_number(wn[1])} vs bound <= 0"
-    )
-    return dict(statistic=res.statistic, bound=0.0, ci=res.ci, n=ns, text=text, method=method)
-
-
-def _extend_constant(case: Case, n_max: int = 2**21) -> ConstantExtension | None:
-    """For a Dirichlet case whose grid ends before the asymptotic regime of Lemma 1's constant:
-    continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
-    ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
-    consecutive points (:func:`~verify.claims.lemmas.decide_lemma1_constant` then compares ``n^2 <zeta_hat>``
-    with ``k C1``)."""
-    from verify.samplers import dirichlet_marginal
-    from zeta_theory import asymptotics
-
-    p, a, k = np.asarray(case.p), case.prior_vector, case.k
-    c1 = float(asymptotics.c1(p, a))  # the closed form under test, not a copy of it
-    kc1 = k * c1
-    if not (kc1 > 0 and math.isfinite(kc1)) or not (a > 0).all():
-        return None
-    n = case.n[-1]
-    close = 0
-    hist = []
-    while n < n_max and close < 2:
-        n *= 2
-        mz = dirichlet_marginal(p, a, n, k).mean_zeta_hat
-        if not math.isfinite(mz):
-            return None
-        pred = c1 * (1 / (n - k) - 1 / n)
-        close = close + 1 if abs(mz / pred - 1) <= 0.10 else 0
-        hist.append((n, n * n * mz))
-    last = hist[-1]
-    if close >= 2:
-        return ConstantExtension(kc1, last[0], last[1], converged=True)
-    # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
-    # successor of tiny probability looks off the support below 5 / p_j), its limit is not k*C1
-    levelled = (
-        len(hist) >= 3
-        and hist[-3][0] >= asymptotic_n_min(case)
-        and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01
-    )
-    return ConstantExtension(kc1, last[0], last[1], converged=False, levelled=levelled)
-
-
 def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
-    s = _lemma_summary(chk, res)
-    reason = None
-    where = f"case {chk.lemma_case.name}, n={_ns(s['n'])}, {s['method']}, seed={seed}"
+    """The record of one part of a lemma check, read by its claim (``Claim.reading``)."""
+    r = get_claim(chk.claim).reading(res, chk.part or "")
+    where = f"case {chk.lemma_case.name}, n={_ns(r.n)}, {res.details.get('method', '?')}, seed={seed}"
     label = _label(chk.claim, chk.part or "")
-    if chk.claim == "lemma1" and chk.part == "constant":
-        const = res.details.get("constant", {})
-        if const.get("status") != "applicable":
-            reason = const.get("reason", "k*C1 is the Dirichlet learner's closed form; this learner has none")
-            return LearnerCheckStatus(
-                chk.name,
-                chk.claim,
-                "skipped",
-                f"{chk.name} skipped: {label}: not applicable: "
-                f"{reason} (the rate part, lemma1_rate, still applies); {where}",
-                chk.lemma_case.name,
-                "inconclusive",
-                math.nan,
-                math.nan,
-                (math.nan, math.nan),
-                tuple(chk.lemma_case.n),
-                seed,
-                reason,
-                res,
-            )
-        ext = _extend_constant(res.case) if const.get("pre_asymptotic_ends_at_n") is None else None
-        decision = decide_lemma1_constant(const.get("consistent_with_kC1"), ext)
-        verdict, reason = decision.verdict, decision.reason
-        if ext is not None:
-            s = dict(
-                s,
-                statistic=ext.n2_mean,
-                ci=(ext.n2_mean, ext.n2_mean),
-                n=[ext.n],
-                text=(
-                    f"n^2 <zeta_hat> = {format_number(ext.n2_mean)} at n={ext.n} (grid extended with the exact "
-                    f"binomial marginals) vs bound k*C1 = {format_number(const.get('kC1'))} (within 5%)"
-                ),
-            )
-    else:
-        verdict = res.verdict
-        reason = res.details.get("reason")
+    if r.not_applicable is not None:
+        return LearnerCheckStatus(
+            chk.name,
+            chk.claim,
+            "skipped",
+            f"{chk.name} skipped: {label}: not applicable: {r.text}; {where}",
+            chk.lemma_case.name,
+            "inconclusive",
+            math.nan,
+            math.nan,
+            (math.nan, math.nan),
+            tuple(chk.lemma_case.n),
+            seed,
+            r.not_applicable,
+            res,
+        )
+    verdict, reason = r.verdict, r.reason
     status = {"holds": "passed", "fails": "failed", "inconclusive": "skipped"}[verdict]
     word = {"passed": "passed", "failed": "FAILED", "skipped": "skipped (inconclusive)"}[status]
-    msg = f"{chk.name} {word}: {label}: {s['text']}; {where}"
+    msg = f"{chk.name} {word}: {label}: {r.text}; {where}"
     if reason and status != "passed":
         msg += f"; {reason}"
-    if status == "failed" and res.counterexample and chk.part != "constant":
-        from verify.running.store import to_jsonable
-
+    if status == "failed" and res.counterexample and r.show_counterexample:
         ce = dict(to_jsonable(res.counterexample))
         if not res.case.is_dirichlet:
             ce.pop("prior", None)  # the case's prior is not this learner's
@@ -797,10 +676,10 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
         msg,
         chk.lemma_case.name,
         verdict,
-        float(s["statistic"]),
-        float(s["bound"]),
-        (float(s["ci"][0]), float(s["ci"][1])),
-        tuple(int(x) for x in s["n"]),
+        float(r.statistic),
+        float(r.bound),
+        (float(r.ci[0]), float(r.ci[1])),
+        tuple(int(x) for x in r.n),
         seed,
         reason,
         res,
@@ -809,7 +688,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
 
 def _run_contract(chk: LearnerCheck, learner, seed: int) -> LearnerCheckStatus:
     rng = np.random.default_rng(derive_seed(seed, chk.name))
-    label = _CLAIM_TEXT["api"] if chk.subject == "learner" else "Estimator protocol"
+    label = _API_LABEL if chk.subject == "learner" else "Estimator protocol"
     sup = (chk.sizes or supported_sizes)(learner)
     sizes = tuple(S for S in (2, 3, 5) if S in sup) or sup[:3] or (2, 3, 5)
     if chk.func is None:
@@ -883,6 +762,7 @@ def _encode_result(res) -> dict[str, Any]:
         "statistic": res.statistic,
         "ci": list(res.ci),
         "p_fail": res.p_fail,
+        "exact": res.exact,
         "counterexample": res.counterexample,
         "details": dict(res.details),
     }
@@ -891,9 +771,6 @@ def _encode_result(res) -> dict[str, Any]:
 def _decode_result(doc: Any, claim: str, case: Case):
     """A saved result back into a CheckResult on ``case`` (the case with the learner under test);
     ValueError/TypeError/KeyError on malformed contents (the store then recomputes it)."""
-    from verify.claims.lemmas import CheckResult
-    from verify.running.store import from_jsonable
-
     doc = from_jsonable(doc)
     if not isinstance(doc, dict) or doc["claim"] != claim:
         raise ValueError("not a saved result of this claim")
@@ -904,7 +781,7 @@ def _decode_result(doc: Any, claim: str, case: Case):
         and isinstance(ci, list)
         and len(ci) == 2
         and all(isinstance(x, number) for x in ci)
-        and isinstance(p_fail, number)
+        and (p_fail is None or isinstance(p_fail, number))
         and isinstance(doc["details"], dict)
         and (doc["counterexample"] is None or isinstance(doc["counterexample"], dict))
         and isinstance(doc["verdict"], str)
@@ -919,6 +796,7 @@ def _decode_result(doc: Any, claim: str, case: Case):
         details=doc["details"],
         counterexample=doc["counterexample"],
         p_fail=p_fail,
+        exact=doc.get("exact"),
     )
 
 
@@ -1141,8 +1019,6 @@ def _run_checks(
     for r in results.values():
         uniq.setdefault(id(r), r)
     if uniq:
-        from verify.claims.lemmas import apply_holm
-
         corrected = dict(zip(uniq, apply_holm(list(uniq.values()), budget.alpha)))
         results = {k: corrected[id(v)] for k, v in results.items()}
     statuses = []

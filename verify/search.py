@@ -34,18 +34,17 @@ import contextlib
 import math
 import random
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import replace
 from itertools import combinations_with_replacement, product, zip_longest
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
+from verify.claims.api import CheckResult
+from verify.claims.registry import all_claims, get_claim
 from verify.reporting.numbers import format_number
-
-if TYPE_CHECKING:
-    from verify.claims.lemmas import CheckResult
 
 __all__ = [
     "BRUTE_FORCE_GRID",
@@ -86,66 +85,40 @@ def _space(space: dict[str, Any] | None, min_n: int) -> dict[str, Any]:
 
 def _single_n(claim: str) -> bool:
     """A bound (checked at each n) is searched at single n; a rate on geometric grids of n."""
-    from verify.claims.registry import get_claim
-
     return get_claim(claim).kind == "bound"
 
 
-def _ratio_excess(result: CheckResult) -> float:
-    return float(result.statistic) - 1.0
+class _ViolationSizes(Mapping[str, tuple[str, Callable[["CheckResult"], float]]]):
+    """A read-only view of the registry: claim name -> (``Claim.violation_text``, ``Claim.violation``)
+    for the registered claims that define a violation size."""
+
+    def _sized(self) -> dict[str, tuple[str, Callable[[CheckResult], float]]]:
+        return {c.name: (c.violation_text, c.violation) for c in all_claims() if c.violation is not None}
+
+    def __getitem__(self, name: str) -> tuple[str, Callable[[CheckResult], float]]:
+        return self._sized()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._sized())
+
+    def __len__(self) -> int:
+        return len(self._sized())
 
 
-def _false_known_excess(result: CheckResult) -> float:
-    return float(result.statistic)
-
-
-def _lemma1_margin(result: CheckResult) -> float:
-    from verify.claims.lemmas import LEMMA1_SLOPE_TOL
-
-    return float(result.ci[0]) - (-2.0 + LEMMA1_SLOPE_TOL)
-
-
-def _lemma2_margin(result: CheckResult) -> float:
-    from verify.claims.lemmas import LEMMA2_MIN_DECAY
-
-    if result.verdict == "fails" and (result.counterexample or {}).get("mean_zeta_hat") == 0.0:
-        return math.inf  # the certificate collapses (eps' = 0): no threshold certifies anything
-    return float(result.ci[0]) + LEMMA2_MIN_DECAY
-
-
-#: claim -> (what its violation size is, the function of a CheckResult that computes it). Every
-#: function is the margin of the check's own verdict rule on exact data, so that its value is > 0
-#: exactly when the check fails; :func:`violation_size` enforces that for the other verdicts.
-#: A claim not listed here (a user's) gets 1 when it fails, -1 when it holds, nan otherwise.
-VIOLATION_SIZES: dict[str, tuple[str, Callable[[CheckResult], float]]] = {
-    "lemma1": (
-        "lower end of the exponent's interval - (-2 + LEMMA1_SLOPE_TOL): how much slower than n^-1.75 "
-        "|<zeta_hat>| decays at the least",
-        _lemma1_margin,
-    ),
-    "eq11": ("max over n of Var CV / <nu>, minus 1", _ratio_excess),
-    "eq12": ("max over n of Var zeta_hat / (2 <nu>), minus 1", _ratio_excess),
-    "lemma2": (
-        "lower end of the error exponent's interval + LEMMA2_MIN_DECAY (inf when <zeta_hat> = 0 with a positive error)",
-        _lemma2_margin,
-    ),
-    "lemma3": ("max over (n, delta) of the false-known rate minus delta (paper margin)", _false_known_excess),
-}
+#: claim -> (what its violation size is, the function of a CheckResult that computes it): the
+#: ``violation_text`` and ``violation`` of every registered claim that has one (a view of the
+#: registry, read-only). A claim without one gets 1 when it fails, -1 when it holds, nan otherwise.
+VIOLATION_SIZES: Mapping[str, tuple[str, Callable[[CheckResult], float]]] = _ViolationSizes()
 
 
 def violation_size(result: CheckResult) -> float:
     """How badly ``result`` violates its claim: a signed number, > 0 exactly when the check fails
     (larger is worse), <= 0 when it does not (closer to 0 is closer to failing), nan when the check
-    could not decide (undefined quantities, a grid outside the asymptotic regime); see
-    :data:`VIOLATION_SIZES`. A claim without a registered size gets 1 / -1 / nan by its verdict."""
-    spec = VIOLATION_SIZES.get(result.claim)
-    if spec is None:
-        return {"fails": 1.0, "holds": -1.0}.get(result.verdict, math.nan)
+    could not decide (undefined quantities, a grid outside the asymptotic regime): its claim's
+    :meth:`~verify.claims.registry.Claim.violation_size`. A claim without a ``violation`` gets
+    1 / -1 / nan by its verdict."""
     with np.errstate(invalid="ignore"):
-        v = float(spec[1](result))
-    if result.verdict != "fails" and v > 0:
-        return 0.0  # inside the bound up to the check's tolerance, or undecided where it is undefined
-    return v
+        return get_claim(result.claim).violation_size(result)
 
 
 @contextlib.contextmanager
@@ -325,8 +298,6 @@ def search_claim(
     from hypothesis import seed as seed_of
     from hypothesis.errors import NoSuchExample
 
-    from verify.claims.registry import get_claim
-
     claim_obj = get_claim(claim)
     if not claim_obj.searchable:
         raise ValueError(f"claim={claim!r} cannot be searched (its Claim has searchable=False)")
@@ -439,7 +410,7 @@ def search_claim(
     worst = _worst_record(best["case"], best["res"], best["v"], best["run"]) if best else None
     record["worst"] = worst
     record["worst_search"] = {
-        "violation_size": VIOLATION_SIZES.get(claim, ("1 if the check fails, -1 if it holds",))[0],
+        "violation_size": get_claim(claim).violation_text,
         "max_examples": n_ex if maximise else 0,
         "evaluations": climbs["n"],
         "refinement_evaluations": refined["n"],
@@ -482,7 +453,6 @@ def brute_force_cases(
     k) holding every n of the space at once (its check reports the largest violation over n); a
     rate claim one case per (p, prior, k, n) with the search's geometric grid n, 2n, ..., 16n.
     ``space`` overrides bounds of :data:`SEARCH_SPACE`, as in :func:`search_claim`."""
-    from verify.claims.registry import get_claim
 
     if not get_claim(claim).searchable:
         raise ValueError(f"claim={claim!r} cannot be searched (its Claim has searchable=False)")
@@ -535,7 +505,6 @@ def brute_force_max(
     failing cases, and the wall time. It measures how close the directed search comes to the
     maximum; the search also draws points between the grid's (continuous p and priors), so it may
     exceed it."""
-    from verify.claims.registry import get_claim
 
     t0 = time.perf_counter()
     check = get_claim(claim).check

@@ -30,6 +30,7 @@ from zeta_theory.estimators import (
 from zeta_theory.exact import ExactMoments, moments
 from zeta_theory.learners import DirichletLearner, Learner, generic_loo_losses, loo_losses
 from zeta_theory.progress import PaperEstimator, ProgressEstimator
+from zeta_theory.tags import Tags, get_tags
 from zeta_theory.tracker import ProgressTracker
 
 __all__ = [
@@ -40,6 +41,7 @@ __all__ = [
     "PaperEstimator",
     "ProgressEstimator",
     "ProgressTracker",
+    "Tags",
     "__version__",
     "asymptotics",
     "c1",
@@ -49,6 +51,7 @@ __all__ = [
     "entropy",
     "exact",
     "generic_loo_losses",
+    "get_tags",
     "insample_loss",
     "loo_losses",
     "moments",

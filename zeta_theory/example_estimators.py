@@ -79,6 +79,7 @@ import numpy as np
 from zeta_theory.estimators import _cv_nu_unchecked
 from zeta_theory.learners import DirichletLearner, _neg_log, check_learner_object
 from zeta_theory.progress import head_tail
+from zeta_theory.tags import Tags
 from zeta_theory.validation import check_counts, check_int, short_repr
 
 __all__ = ["InSampleEstimator", "InformationGainEstimator", "JackknifeEstimator", "KFoldEstimator"]
@@ -98,6 +99,10 @@ class _WithLearner:
 
     def _params(self) -> dict[str, Any]:
         return {"learner": self.learner}
+
+    def __zeta_tags__(self) -> Tags:
+        """An estimator with a learner; a loss when the class defines ``loss(counts)``."""
+        return Tags(estimate=True, has_loss=callable(getattr(self, "loss", None)), has_learner=True)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self._params().items())})"

@@ -64,6 +64,7 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.tags import Tags
 from zeta_theory.validation import check_counts, check_real, short_repr
 
 __all__ = ["PSEUDO_COUNT_RULES", "AddConstantLearner", "GoodTuringLearner", "ShrinkageLearner"]
@@ -122,6 +123,10 @@ class AddConstantLearner:
     def __repr__(self) -> str:
         return f"AddConstantLearner(rule={short_repr(self.rule)})"
 
+    def __zeta_tags__(self) -> Tags:
+        """A count-based learner with no closed forms: leave-one-out by refitting ``predict``."""
+        return Tags(predict=True, has_loss=True, has_learner=True)
+
     def pseudo_count(self, n: Any, S: int) -> np.ndarray:
         """``a(n)`` for an array of sample sizes."""
         n = np.asarray(n, dtype=np.float64)
@@ -170,6 +175,10 @@ class ShrinkageLearner:
     def __repr__(self) -> str:
         return f"ShrinkageLearner(floor={short_repr(self.floor)})"
 
+    def __zeta_tags__(self) -> Tags:
+        """A count-based learner with no closed forms: leave-one-out by refitting ``predict``."""
+        return Tags(predict=True, has_loss=True, has_learner=True)
+
     def intensity(self, counts: Any) -> np.ndarray:
         """The shrinkage intensity ``lambda`` per count vector."""
         counts = check_counts(counts)
@@ -205,6 +214,10 @@ class GoodTuringLearner:
 
     def __repr__(self) -> str:
         return "GoodTuringLearner()"
+
+    def __zeta_tags__(self) -> Tags:
+        """A count-based learner with no closed forms: leave-one-out by refitting ``predict``."""
+        return Tags(predict=True, has_loss=True, has_learner=True)
 
     def missing_mass(self, counts: Any) -> np.ndarray:
         counts = check_counts(counts)

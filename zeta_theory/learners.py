@@ -15,6 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from zeta_theory.tags import Tags
 from zeta_theory.validation import _as_float_array, check_counts, short_repr
 
 __all__ = ["DirichletLearner", "Learner", "check_learner_object", "generic_loo_losses", "loo_losses"]
@@ -94,6 +95,10 @@ class DirichletLearner:
 
     def __reduce__(self):
         return (DirichletLearner, (self.prior,))
+
+    def __zeta_tags__(self) -> Tags:
+        """The closed-form learner (not inherited by a subclass that does not declare it again)."""
+        return Tags(predict=True, closed_form_loo=True, dirichlet_closed_forms=True, has_loss=True, has_learner=True)
 
     def pseudo_counts(self, n_successors: int) -> np.ndarray:
         """The prior as a length-S vector; ValueError when a vector prior's length is not S."""

@@ -25,6 +25,7 @@ import numpy as np
 
 from zeta_theory.estimators import _cv_nu_unchecked, _head_tail
 from zeta_theory.learners import DirichletLearner, check_learner_object
+from zeta_theory.tags import Tags, get_tags
 from zeta_theory.validation import short_repr
 
 __all__ = [
@@ -97,6 +98,15 @@ class PaperEstimator:
 
     def __hash__(self) -> int:
         return hash(("PaperEstimator", repr(self.learner)))
+
+    def __zeta_tags__(self) -> Tags:
+        """The paper's estimator: it has the Dirichlet closed forms when its learner has them."""
+        return Tags(
+            estimate=True,
+            dirichlet_closed_forms=get_tags(self.learner).dirichlet_closed_forms,
+            has_loss=True,
+            has_learner=True,
+        )
 
     def estimate(self, head: Any, tail: Any) -> tuple[np.ndarray, np.ndarray]:
         h, t = _head_tail(head, tail, self.learner)

@@ -2,20 +2,30 @@
 
 Each is one :class:`~verify.claims.registry.Claim`: its statement, the statistic its check
 reports, the check (in :mod:`verify.claims.lemmas` or :mod:`verify.claims.lemma4`), its figures
-(:mod:`verify.reporting.plots`) and its note in report.md (below).
+(:mod:`verify.reporting.plots`), its note in report.md, its labels, default cases and reading in
+``check_learner``, its violation size in the counterexample search, and the capability tags it
+needs (below).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
+import numpy as np
+
+from verify.cases import Case
 from verify.claims import lemma4, lemmas
+from verify.claims.api import CheckResult, LearnerReading
 from verify.claims.experiments import EXPERIMENT_CLAIMS
+from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY, ConstantExtension, asymptotic_n_min
 from verify.claims.registry import Claim, add_claim
 from verify.reporting import plots
 from verify.reporting.numbers import format_number as _fmt
+from verify.samplers import dirichlet_marginal
+from zeta_theory import asymptotics
 
-__all__ = ["BUILTIN_CLAIMS"]
+__all__ = ["BUILTIN_CLAIMS", "extend_constant"]
 
 
 def _lemma1_note(c: dict) -> str:
@@ -57,6 +67,179 @@ def _lemma4_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
     return lemma4.render_lemma4(by_claim["lemma4"])
 
 
+# ------------------------------------------------------------------ check_learner's readings
+def _ci_text(res: CheckResult) -> str:
+    return f"{_fmt(res.statistic)} (CI [{_fmt(res.ci[0])}, {_fmt(res.ci[1])}])"
+
+
+def _method(res: CheckResult) -> str:
+    return str(res.details.get("method", "?"))
+
+
+def _reason(res: CheckResult) -> str | None:
+    r = res.details.get("reason")
+    return r if isinstance(r, str) else None
+
+
+def extend_constant(case: Case, n_max: int = 2**21) -> ConstantExtension | None:
+    """For a Dirichlet case whose grid ends before the asymptotic regime of Lemma 1's constant:
+    continue the grid geometrically with the exact binomial-marginal means (O(n S) per n) until
+    ``<zeta_hat>`` is within 10% of its first-order prediction ``C1 (1/(n-k) - 1/n)`` at two
+    consecutive points (:func:`~verify.claims.lemmas.decide_lemma1_constant` then compares
+    ``n^2 <zeta_hat>`` with ``k C1``)."""
+    p, a, k = np.asarray(case.p), case.prior_vector, case.k
+    c1 = float(asymptotics.c1(p, a))  # the closed form under test, not a copy of it
+    kc1 = k * c1
+    if not (kc1 > 0 and math.isfinite(kc1)) or not (a > 0).all():
+        return None
+    n = case.n[-1]
+    close = 0
+    hist = []
+    while n < n_max and close < 2:
+        n *= 2
+        mz = dirichlet_marginal(p, a, n, k).mean_zeta_hat
+        if not math.isfinite(mz):
+            return None
+        pred = c1 * (1 / (n - k) - 1 / n)
+        close = close + 1 if abs(mz / pred - 1) <= 0.10 else 0
+        hist.append((n, n * n * mz))
+    last = hist[-1]
+    if close >= 2:
+        return ConstantExtension(kc1, last[0], last[1], converged=True)
+    # never near the prediction: if n^2 <zeta_hat> has levelled off inside the asymptotic regime (a
+    # successor of tiny probability looks off the support below 5 / p_j), its limit is not k*C1
+    levelled = (
+        len(hist) >= 3
+        and hist[-3][0] >= asymptotic_n_min(case)
+        and max(abs(h[1] / last[1] - 1) for h in hist[-3:]) < 0.01
+    )
+    return ConstantExtension(kc1, last[0], last[1], converged=False, levelled=levelled)
+
+
+def _lemma1_reading(res: CheckResult, part: str) -> LearnerReading:
+    d = res.details
+    if part == "rate":
+        ns = d.get("asymptotic_range") or list(res.case.n)
+        bound = -2 + LEMMA1_SLOPE_TOL
+        text = f"exponent of |<zeta_hat>| in n = {_ci_text(res)} vs bound < {_fmt(bound)} (= -2 + {LEMMA1_SLOPE_TOL})"
+        return LearnerReading(
+            verdict=res.verdict,
+            statistic=res.statistic,
+            bound=bound,
+            ci=res.ci,
+            n=tuple(ns),
+            text=text,
+            reason=_reason(res),
+        )
+    const = d.get("constant", {})
+    if const.get("status") != "applicable":
+        why = const.get("reason", "k*C1 is the Dirichlet learner's closed form; this learner has none")
+        return LearnerReading(
+            verdict="inconclusive",
+            statistic=math.nan,
+            ci=(math.nan, math.nan),
+            n=tuple(res.case.n),
+            text=f"{why} (the rate part, {res.claim}_rate, still applies)",
+            reason=why,
+            not_applicable=why,
+        )
+    ext = extend_constant(res.case) if const.get("pre_asymptotic_ends_at_n") is None else None
+    decision = lemmas.decide_lemma1_constant(const.get("consistent_with_kC1"), ext)
+    if ext is not None:
+        return LearnerReading(
+            verdict=decision.verdict,
+            statistic=ext.n2_mean,
+            bound=const.get("kC1", math.nan),
+            ci=(ext.n2_mean, ext.n2_mean),
+            n=(ext.n,),
+            text=(
+                f"n^2 <zeta_hat> = {_fmt(ext.n2_mean)} at n={ext.n} (grid extended with the exact "
+                f"binomial marginals) vs bound k*C1 = {_fmt(const.get('kC1'))} (within 5%)"
+            ),
+            reason=decision.reason,
+            show_counterexample=False,
+        )
+    kc1 = const.get("kC1", math.nan)
+    lim = const.get("limit_estimate", const.get("n2_mean_at_largest_n", math.nan))
+    ci = tuple(const.get("limit_ci", (math.nan, math.nan)))
+    text = (
+        f"extrapolated lim n^2 <zeta_hat> = {_fmt(lim)} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs bound "
+        f"k*C1 = {_fmt(kc1)} (within its CI or 5%)"
+    )
+    return LearnerReading(
+        verdict=decision.verdict,
+        statistic=lim,
+        bound=kc1,
+        ci=(ci[0], ci[1]),
+        n=tuple(res.case.n),
+        text=text,
+        reason=decision.reason,
+        show_counterexample=False,
+    )
+
+
+def _variance_reading(var: str, factor: str):
+    def read(res: CheckResult, part: str) -> LearnerReading:
+        d = res.details
+        ns = [d["argmax_n"]] if "argmax_n" in d else list(res.case.n)
+        text = f"max over n of Var {var} / ({factor}<nu>) = {_ci_text(res)} vs bound <= 1"
+        return LearnerReading(
+            verdict=res.verdict,
+            statistic=res.statistic,
+            bound=1.0,
+            ci=res.ci,
+            n=tuple(ns),
+            text=text,
+            reason=_reason(res),
+        )
+
+    return read
+
+
+def _lemma2_reading(res: CheckResult, part: str) -> LearnerReading:
+    ns = res.details.get("fit_range") or list(res.case.n)
+    text = f"exponent of E||T_hat - T||_1 in n = {_ci_text(res)} vs bound < {_fmt(-LEMMA2_MIN_DECAY)}"
+    return LearnerReading(
+        verdict=res.verdict,
+        statistic=res.statistic,
+        bound=-LEMMA2_MIN_DECAY,
+        ci=res.ci,
+        n=tuple(ns),
+        text=text,
+        reason=_reason(res),
+    )
+
+
+def _lemma3_reading(res: CheckResult, part: str) -> LearnerReading:
+    wn = res.details.get("worst_n_delta", [None, None])
+    ns = [wn[0]] if wn[0] is not None else list(res.case.n)
+    text = f"max over (n, delta) of false-known rate - delta = {_ci_text(res)} at delta={_fmt(wn[1])} vs bound <= 0"
+    return LearnerReading(
+        verdict=res.verdict, statistic=res.statistic, bound=0.0, ci=res.ci, n=tuple(ns), text=text, reason=_reason(res)
+    )
+
+
+# ------------------------------------------------------------------ the search's violation sizes
+def _ratio_excess(result: CheckResult) -> float:
+    return float(result.statistic) - 1.0
+
+
+def _false_known_excess(result: CheckResult) -> float:
+    return float(result.statistic)
+
+
+def _lemma1_margin(result: CheckResult) -> float:
+    return float(result.ci[0]) - (-2.0 + LEMMA1_SLOPE_TOL)
+
+
+def _lemma2_margin(result: CheckResult) -> float:
+    if result.verdict == "fails" and (result.counterexample or {}).get("mean_zeta_hat") == 0.0:
+        return math.inf  # the certificate collapses (eps' = 0): no threshold certifies anything
+    return float(result.ci[0]) + LEMMA2_MIN_DECAY
+
+
+# Every violation size is the margin of the check's own verdict rule on exact data, so that its
+# value is > 0 exactly when the check fails (Claim.violation_size enforces that for the others).
 BUILTIN_CLAIMS = (
     Claim(
         name="lemma1",
@@ -68,6 +251,14 @@ BUILTIN_CLAIMS = (
         figures=plots.lemma1_figures,
         report_note=_lemma1_note,
         learner_parts=("rate", "constant"),
+        labels={"rate": "Lemma 1 <zeta_hat> = O(1/n^2)", "constant": "Lemma 1 constant n^2 <zeta_hat> -> k*C1"},
+        learner_cases=("rate",),
+        read_part=_lemma1_reading,
+        violation=_lemma1_margin,
+        violation_text=(
+            "lower end of the exponent's interval - (-2 + LEMMA1_SLOPE_TOL): how much slower than n^-1.75 "
+            "|<zeta_hat>| decays at the least"
+        ),
     ),
     Claim(
         name="eq11",
@@ -77,6 +268,12 @@ BUILTIN_CLAIMS = (
         kind="bound",
         searchable=True,
         figures=plots.eq11_figures,
+        requires=frozenset({"has_loss"}),
+        labels={"": "eq. 11 Var CV <= <nu>"},
+        learner_cases=("rate",),
+        read_part=_variance_reading("CV", ""),
+        violation=_ratio_excess,
+        violation_text="max over n of Var CV / <nu>, minus 1",
     ),
     Claim(
         name="eq12",
@@ -87,6 +284,11 @@ BUILTIN_CLAIMS = (
         searchable=True,
         figures=plots.variance_figures,
         report_note=_eq12_note,
+        labels={"": "eq. 12 Var zeta_hat <= 2 <nu>"},
+        learner_cases=("rate",),
+        read_part=_variance_reading("zeta_hat", "2 "),
+        violation=_ratio_excess,
+        violation_text="max over n of Var zeta_hat / (2 <nu>), minus 1",
     ),
     Claim(
         name="lemma2",
@@ -96,6 +298,15 @@ BUILTIN_CLAIMS = (
         kind="rate",
         searchable=True,
         figures=plots.certificate_figures,
+        requires=frozenset({"has_learner"}),
+        labels={"": "Lemma 2 small |<zeta_hat>| => small model error"},
+        learner_cases=("rate",),
+        read_part=_lemma2_reading,
+        violation=_lemma2_margin,
+        violation_text=(
+            "lower end of the error exponent's interval + LEMMA2_MIN_DECAY (inf when <zeta_hat> = 0 with a "
+            "positive error)"
+        ),
     ),
     Claim(
         name="lemma3",
@@ -106,6 +317,11 @@ BUILTIN_CLAIMS = (
         searchable=True,
         figures=plots.calibration_figures,
         report_note=_lemma3_note,
+        labels={"": "Lemma 3 alpha-delta calibration"},
+        learner_cases=("calib",),
+        read_part=_lemma3_reading,
+        violation=_false_known_excess,
+        violation_text="max over (n, delta) of the false-known rate minus delta (paper margin)",
     ),
     Claim(
         name="lemma4",

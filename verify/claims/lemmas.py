@@ -19,14 +19,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from typing import Any, cast
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy import stats as sps
 
 from verify.cases import Budget, Case, get_budget
+from verify.claims.api import VERDICTS, CheckResult, Decision, apply_holm, claim_check, holm_outcome
 from verify.claims.registry import get_claim
 from verify.reporting.numbers import format_number
 from verify.samplers import SampleCache, control_variate_mean
@@ -74,8 +75,6 @@ __all__ = [
     "run_checks",
 ]
 
-VERDICTS = ("holds", "fails", "inconclusive")
-
 #: Lemma 1: a fitted exponent above -2 + this on the asymptotic range counts as slower than n^-2.
 LEMMA1_SLOPE_TOL = 0.25
 #: Lemma 1: "holds" also needs the exponent extrapolated to n -> infinity (a fit with a 1/n correction
@@ -110,65 +109,7 @@ def asymptotic_n_min(case: Case) -> float:
     return n_min
 
 
-@dataclass(frozen=True)
-class CheckResult:
-    """Outcome of one check on one case.
-
-    Attributes
-    ----------
-    claim : str
-        The name of a registered claim (:mod:`verify.claims.registry`).
-    case : Case
-    verdict : str
-        ``"holds"``, ``"fails"`` or ``"inconclusive"``.
-    statistic : float
-        The claim's headline number (see the check's docstring).
-    ci : (float, float)
-        Its confidence interval (a point interval when exact).
-    details : dict
-        Everything else: per-n rows (``details["curves"]``), methods, reasons, sub-results.
-    counterexample : dict or None
-        When the verdict is ``fails``: the smallest failing configuration found in the case.
-    p_fail : float
-        p-value of "the bound is violated" (0 or 1 when exact); used for Holm across checks.
-    """
-
-    claim: str
-    case: Case
-    verdict: str
-    statistic: float
-    ci: tuple[float, float]
-    details: Mapping[str, Any] = field(default_factory=dict)
-    counterexample: Mapping[str, Any] | None = None
-    p_fail: float = 1.0
-
-    def __post_init__(self) -> None:
-        if self.verdict not in VERDICTS:
-            raise ValueError(f"verdict={self.verdict!r} must be one of {VERDICTS}")
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "claim": self.claim,
-            "case": self.case.to_dict(),
-            "verdict": self.verdict,
-            "statistic": self.statistic,
-            "ci": list(self.ci),
-            "p_fail": self.p_fail,
-            "counterexample": self.counterexample,
-            "details": dict(self.details),
-        }
-
-
 # ----------------------------------------------------------------------------------------------
-def _prepare(case: Case, budget, rng, cache):
-    if not isinstance(case, Case):
-        raise TypeError(f"case={case!r} must be a verify.cases.Case")
-    budget = get_budget(budget)
-    if cache is None:
-        cache = SampleCache(case, budget, rng)
-    return budget, cache
-
-
 def _methods(rows) -> str:
     ms = sorted({r["method"] for r in rows})
     return "+".join(ms)
@@ -183,40 +124,6 @@ def _case_point(case: Case, **extra) -> dict[str, Any]:
     }
     d.update(extra)
     return d
-
-
-@dataclass(frozen=True)
-class Decision:
-    """A verdict reached from plain numbers by one of the ``decide_*`` functions (the checks gather
-    the numbers, these functions hold the verdict rules).
-
-    Attributes
-    ----------
-    verdict : str
-        ``"holds"``, ``"fails"`` or ``"inconclusive"``.
-    reason : str or None
-        Why, when there is more to say than the verdict (a check's ``details["reason"]``).
-    p_fail : float
-        p-value of "the claim is violated": 0 or 1 on exact data, 1 where the rule runs no test.
-    adjusted : tuple of float
-        Grid rules (:func:`decide_grid`): each point's Holm-adjusted p-value; else empty.
-    rejected : tuple of bool
-        Grid rules: whether each point's violation is significant after Holm; else empty.
-    notes : dict
-        Numbers the rule weighed beyond its main inputs, for the check's ``details`` (Lemma 2: the
-        error floor when the error decays, the exponent of ``|<zeta_hat>|`` when it does not).
-    """
-
-    verdict: str
-    reason: str | None = None
-    p_fail: float = 1.0
-    adjusted: tuple[float, ...] = ()
-    rejected: tuple[bool, ...] = ()
-    notes: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.verdict not in VERDICTS:
-            raise ValueError(f"verdict={self.verdict!r} must be one of {VERDICTS}")
 
 
 def decide_grid(
@@ -240,7 +147,13 @@ def decide_grid(
     else:
         verdict = "inconclusive"
     p_fail = float(np.min(adj)) if len(adj) else 1.0
-    return Decision(verdict, None, p_fail, tuple(float(a) for a in adj), tuple(bool(r) for r in reject))
+    return Decision(
+        verdict=verdict,
+        reason=None,
+        p_fail=p_fail,
+        adjusted=tuple(float(a) for a in adj),
+        rejected=tuple(bool(r) for r in reject),
+    )
 
 
 # ------------------------------------------------------------------------------------ lemma 1
@@ -382,14 +295,15 @@ def decide_lemma1(
     """
     if n_finite < n_points and n_finite < 3:
         return Decision(
-            "inconclusive", "<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)"
+            verdict="inconclusive",
+            reason="<zeta_hat> is not finite (the learner gives infinite LOO losses with positive probability)",
         )
     if zero:
-        return Decision("holds", "<zeta_hat> is identically zero on the grid")
+        return Decision(verdict="holds", reason="<zeta_hat> is identically zero on the grid")
     if fit is None:
         return Decision(
-            "inconclusive",
-            f"the grid does not reach the asymptotic regime: {n_in_range} point(s) with "
+            verdict="inconclusive",
+            reason=f"the grid does not reach the asymptotic regime: {n_in_range} point(s) with "
             f"n >= {n_min:.3g} (5 / min p; for the Dirichlet learner also 10 x its total prior), "
             "after the last sign change and with a stable exponent (need 3)",
         )
@@ -416,7 +330,7 @@ def decide_lemma1(
         p_fail = float(sps.t.sf((fit.value - thr) / fit.se, max(fit.n_points - 2, 1)))
     else:
         p_fail = float(fit.value <= thr)
-    return Decision(verdict, reason, p_fail)
+    return Decision(verdict=verdict, reason=reason, p_fail=p_fail)
 
 
 @dataclass(frozen=True)
@@ -451,20 +365,23 @@ def decide_lemma1_constant(limit_matches: bool | None, extension: ConstantExtens
         within = abs(e.n2_mean - e.kc1) <= 0.05 * e.kc1
         if e.converged:
             if within:
-                return Decision("holds")
+                return Decision(verdict="holds")
             return Decision(
-                "fails", f"n^2 <zeta_hat> = {format_number(e.n2_mean, 4)} at n={e.n} is not within 5% of k*C1"
+                verdict="fails",
+                reason=f"n^2 <zeta_hat> = {format_number(e.n2_mean, 4)} at n={e.n} is not within 5% of k*C1",
             )
         if e.levelled and not within:
             return Decision(
-                "fails",
-                f"n^2 <zeta_hat> levels off at {format_number(e.n2_mean, 4)} (within 1% over the last two "
+                verdict="fails",
+                reason=f"n^2 <zeta_hat> levels off at {format_number(e.n2_mean, 4)} (within 1% over the last two "
                 f"doublings, n={e.n}), not within 5% of k*C1 = {format_number(e.kc1, 4)}",
             )
-        return Decision("inconclusive", f"<zeta_hat> is not within 10% of its first-order prediction up to n={e.n}")
+        return Decision(
+            verdict="inconclusive", reason=f"<zeta_hat> is not within 10% of its first-order prediction up to n={e.n}"
+        )
     if limit_matches is None:
-        return Decision("inconclusive", "fewer than 3 finite points to extrapolate n^2 <zeta_hat>")
-    return Decision("holds" if limit_matches else "fails")
+        return Decision(verdict="inconclusive", reason="fewer than 3 finite points to extrapolate n^2 <zeta_hat>")
+    return Decision(verdict="holds" if limit_matches else "fails")
 
 
 def limit_matches_kc1(limit: float, half_width: float, kc1: float) -> bool:
@@ -506,7 +423,8 @@ def _constant_details(ns, curve, rng_idx, alpha: float, c1: float, kc1: float) -
     return const
 
 
-def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+@claim_check
+def check_lemma1(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Lemma 1: ``<zeta_hat> = O(1/n^2)``.
 
     Statistic: the exponent ``b`` of a log-log fit ``|<zeta_hat>| ~ n^b`` (statsmodels WLS, weights
@@ -520,7 +438,6 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     regime ends (first n from which ``<zeta_hat>`` stays within 10% of ``C1 (1/(n-k) - 1/n)``); for
     other learners that part is "not applicable".
     """
-    budget, cache = _prepare(case, budget, rng, cache)
     alpha = budget.alpha
     rows = _mean_rows(case, cache)
     ns = [r["n"] for r in rows]
@@ -615,7 +532,16 @@ def check_lemma1(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
         if dirichlet
         else (details.get("asymptotic_range") or [None])[0]
     )
-    return CheckResult("lemma1", case, verdict, statistic, ci, details, counter, p_fail)
+    return CheckResult(
+        claim="lemma1",
+        case=case,
+        verdict=verdict,
+        statistic=statistic,
+        ci=ci,
+        details=details,
+        counterexample=counter,
+        p_fail=p_fail,
+    )
 
 
 # --------------------------------------------------------------------------------- eqs 11, 12
@@ -699,28 +625,37 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
         counter = _case_point(case, n=case.n[j], ratio=ests[j].value, method=rows[j]["method"])
     # tightness: ratio at the largest n
     details["ratio_at_largest_n"] = rows[-1]["ratio"]
-    return CheckResult(claim, case, decision.verdict, float(statistic), ci, details, counter, decision.p_fail)
+    return CheckResult(
+        claim=claim,
+        case=case,
+        verdict=decision.verdict,
+        statistic=float(statistic),
+        ci=ci,
+        details=details,
+        counterexample=counter,
+        p_fail=decision.p_fail,
+    )
 
 
-def check_eq11(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+@claim_check
+def check_eq11(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Eq. 11: ``Var_D CV(D) <= <nu(D)>`` at every n of the case.
 
     Statistic: the largest ratio ``Var CV / <nu>`` over n (CI: delta method for Monte-Carlo,
     a point when exact). Also per n: the ratio with CI and the share of datasets with
     ``Var CV > nu(D)``. Verdict rules as in the module docstring, bound 1.
     """
-    budget, cache = _prepare(case, budget, rng, cache)
     return _variance_check(case, budget, cache, "eq11")
 
 
-def check_eq12(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+@claim_check
+def check_eq12(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Eq. 12: ``Var_D zeta_hat <= 2 <nu(D)>`` at every n of the case.
 
     Statistic: the largest ratio ``Var zeta_hat / (2 <nu>)`` over n. Also per n: the ratio with CI
     and the share of datasets with ``Var zeta_hat > 2 nu(D)`` (the bound read per dataset; reported,
     not used in the verdict). Verdict rules as in the module docstring, bound 1.
     """
-    budget, cache = _prepare(case, budget, rng, cache)
     return _variance_check(case, budget, cache, "eq12")
 
 
@@ -781,23 +716,25 @@ def decide_lemma2(
     (not of the premise case): 0/1 on exact values, else the one-sided t-test of "exponent > thr".
     """
     if zero_error:
-        return Decision("holds", "the model error is zero on the grid")
+        return Decision(verdict="holds", reason="the model error is zero on the grid")
     pre: Decision | None = None  # the means' verdict, before the exponent
     if not finite:
-        pre = Decision("inconclusive", "the means are not finite")
+        pre = Decision(verdict="inconclusive", reason="the means are not finite")
     elif collapsed:
-        pre = Decision("fails", "<zeta_hat> = 0 while the model error is positive: eps' = 0", 0.0)
+        pre = Decision(verdict="fails", reason="<zeta_hat> = 0 while the model error is positive: eps' = 0", p_fail=0.0)
     if fit is not None:
         return pre or _decide_error_exponent(fit, floor, last_local, upper_errors[-1], n_last, zeta)
     if len(upper_errors) < 3 and (pre is None or pre.verdict == "inconclusive"):
         return pre or Decision(
-            "inconclusive",
-            f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
+            verdict="inconclusive",
+            reason=f"fewer than 3 grid points in the asymptotic regime n >= {n_min:.3g} (5 / min p; "
             "for the Dirichlet learner also 10 x its total prior)",
         )
     if len(upper_errors) and all(v == 0 for v in upper_errors):
-        return Decision("holds", "the model error is zero on the upper grid", pre.p_fail if pre else 1.0)
-    return pre or Decision("inconclusive")
+        return Decision(
+            verdict="holds", reason="the model error is zero on the upper grid", p_fail=pre.p_fail if pre else 1.0
+        )
+    return pre or Decision(verdict="inconclusive")
 
 
 def _decide_error_exponent(
@@ -839,7 +776,7 @@ def _decide_error_exponent(
                 "the model error does not vanish, but neither does |<zeta_hat>| along the "
                 "grid: the lemma's premise (small |<zeta_hat>|) is not approached"
             )
-            return Decision("inconclusive", reason, 1.0, notes=notes)
+            return Decision(verdict="inconclusive", reason=reason, p_fail=1.0, notes=notes)
         verdict, reason = "fails", "the model error does not vanish along the grid while |<zeta_hat>| does"
     else:
         verdict, reason = "inconclusive", f"the error exponent's CI {fit.ci} straddles {thr}"
@@ -849,10 +786,11 @@ def _decide_error_exponent(
         p_fail = float(sps.t.sf((fit.value - thr) / fit.se, max(fit.n_points - 2, 1)))
     else:
         p_fail = 1.0
-    return Decision(verdict, reason, p_fail, notes=notes)
+    return Decision(verdict=verdict, reason=reason, p_fail=p_fail, notes=notes)
 
 
-def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+@claim_check
+def check_lemma2(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Lemma 2: a small ``|<zeta_hat>|`` implies a small model error ``E||T_hat - T||_1``.
 
     Over the n grid: ``e_n = E||T_hat - T||_1`` against ``m_n = |<zeta_hat>|``. Statistic: the
@@ -868,7 +806,6 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     the exponent of ``e`` against ``|<zeta_hat>|``, and the Kolmogorov distance of
     ``sqrt(n)(T_hat_j - p_j)`` to ``N(0, p_j(1-p_j))`` per n (asymptotic normality).
     """
-    budget, cache = _prepare(case, budget, rng, cache)
     alpha = budget.alpha
     rows = _mean_rows(case, cache)
     ns = [r["n"] for r in rows]
@@ -968,7 +905,16 @@ def check_lemma2(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
             case, n=[ns[i] for i in idx], error_exponent=statistic, mean_l1_error_at_largest_n=float(e[-1])
         )
     details["ks_normal_at_largest_n"] = curve[-1]["ks_normal"]
-    return CheckResult("lemma2", case, decision.verdict, float(statistic), ci, details, counter, decision.p_fail)
+    return CheckResult(
+        claim="lemma2",
+        case=case,
+        verdict=decision.verdict,
+        statistic=float(statistic),
+        ci=ci,
+        details=details,
+        counterexample=counter,
+        p_fail=decision.p_fail,
+    )
 
 
 # ------------------------------------------------------------------------------------ lemma 3
@@ -1016,7 +962,8 @@ def decide_lemma3(points: Sequence[FalseKnown], alpha: float) -> Decision:
     return decide_grid(p_values, upper_ok, [pt.undefined for pt in points], alpha)
 
 
-def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | None = None) -> CheckResult:
+@claim_check
+def check_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Lemma 3: ``|zeta_hat| + alpha sqrt(nu) < eps  =>  |<zeta_hat>| < eps`` w.p. ``1 - delta``,
     with ``alpha = Phi^{-1}(1 - delta)`` (docs/choices.md §2).
 
@@ -1034,7 +981,6 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     Clopper-Pearson bound at its upper confidence bound (else inconclusive).
     Also: coverage curves ``P(<zeta_hat> <= zeta_hat + alpha sqrt(c nu))`` against ``Phi(alpha)``.
     """
-    budget, cache = _prepare(case, budget, rng, cache)
     a_lvl = budget.alpha
     rows, cov_rows = [], []
     points: dict[str, list[FalseKnown]] = {mg: [] for mg in MARGINS}
@@ -1141,7 +1087,14 @@ def check_lemma3(case: Case, *, budget="quick", rng=None, cache: SampleCache | N
     i = int(np.argmax(excess["paper"]))
     details["worst_n_delta"] = list(combos[i])
     return CheckResult(
-        "lemma3", case, paper.verdict, float(excess["paper"][i]), cis["paper"][i], details, counter, paper.p_fail
+        claim="lemma3",
+        case=case,
+        verdict=paper.verdict,
+        statistic=float(excess["paper"][i]),
+        ci=cis["paper"][i],
+        details=details,
+        counterexample=counter,
+        p_fail=paper.p_fail,
     )
 
 
@@ -1152,54 +1105,3 @@ def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[Che
     cache = SampleCache(case, budget, rng)
     claims = case.claim_list if claims is None else tuple(c for c in claims if case.covers(c))
     return [get_claim(c).check(case, budget=budget, cache=cache) for c in claims]
-
-
-def holm_outcome(
-    verdict: str, rejected: bool, adjusted_p: float, n_checks: int, alpha: float
-) -> tuple[str, str | None]:
-    """One check's verdict after Holm over ``n_checks`` checks: a "fails" whose adjusted p-value
-    is not rejected becomes "inconclusive" (returned with the reason); anything else stays."""
-    if verdict == "fails" and not rejected:
-        return "inconclusive", (
-            f"violation not significant after Holm over {n_checks} checks (adjusted p={adjusted_p:.3g} > {alpha})"
-        )
-    return verdict, None
-
-
-def _p_fail(check: CheckResult | Mapping[str, Any]) -> float:
-    p = check.p_fail if isinstance(check, CheckResult) else check.get("p_fail")
-    return float(p) if isinstance(p, int | float) else 1.0
-
-
-def apply_holm(checks: list, alpha: float) -> list:
-    """Holm over the ``p_fail`` of all checks of a run (:func:`holm_outcome`; exact fails have
-    p = 0 and always stay); a demoted check loses its counterexample and says why in its
-    ``details["reason"]``.
-
-    ``checks``: :class:`CheckResult` objects (their ``details`` gain ``holm_adjusted_p_fail`` and
-    ``verdict_before_holm``) or check records as in results.json (dicts, which gain the two keys at
-    the top level); the same kind is returned.
-    """
-    if not checks:
-        return list(checks)
-    reject, adj = holm([_p_fail(c) for c in checks], alpha, statsmodels=True)
-    out: list = []
-    for c, rej, a in zip(checks, reject, adj):
-        before = c.verdict if isinstance(c, CheckResult) else c["verdict"]
-        verdict, reason = holm_outcome(before, rej, a, len(checks), alpha)
-        if isinstance(c, CheckResult):
-            details = dict(c.details, holm_adjusted_p_fail=float(a), verdict_before_holm=before)
-            counter = c.counterexample
-            if reason is not None:
-                details["reason"], counter = reason, None
-            out.append(dataclasses.replace(c, verdict=verdict, details=details, counterexample=counter))
-        else:
-            rec = dict(c, verdict_before_holm=before, holm_adjusted_p_fail=float(a))
-            rec["verdict"] = verdict
-            if reason is not None:
-                rec["details"], rec["counterexample"] = (
-                    dict(cast("dict[str, Any]", rec["details"]), reason=reason),
-                    None,
-                )
-            out.append(rec)
-    return out

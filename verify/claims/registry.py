@@ -5,10 +5,11 @@ the runner (what to run, per case or once per run), the counterexample search, t
 order, the statistic's description, per-check notes), the figures, ``check_learner`` and the pytest
 plugin. Adding a claim is one module::
 
-    from verify.claims.lemmas import CheckResult
+    from verify.claims.api import CheckResult, claim_check
     from verify.claims.registry import Claim, register_claim
 
-    def check_mine(case, *, budget, rng=None, cache=None) -> CheckResult:
+    @claim_check
+    def check_mine(case, *, budget, cache) -> CheckResult:
         ...  # gather rows from cache.get(n), fit, then a pure decide step
 
     register_claim(Claim(name="mine", statement="...", statistic="...", check=check_mine))
@@ -26,14 +27,20 @@ order; the registry's order is the report's order.
 from __future__ import annotations
 
 import importlib
+import math
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from verify.claims.api import CheckResult, LearnerReading
+from verify.reporting.numbers import format_number
+from zeta_theory.tags import BOOLEAN_TAGS, TAG_HELP, get_tags
+
 __all__ = [
     "CAPABILITIES",
     "ENTRY_POINT_GROUP",
+    "LEARNER_CASE_FAMILIES",
     "Claim",
     "add_claim",
     "all_claims",
@@ -47,11 +54,16 @@ __all__ = [
 
 ENTRY_POINT_GROUP = "zeta_verify.claims"
 
-#: What a claim may require of the learner it is checked on (``Claim.requires``):
-#: ``predict``: the core ``Learner`` protocol, ``predict(counts)`` (every learner has it);
-#: ``dirichlet_closed_forms``: the learner is the core ``DirichletLearner``, so the closed forms
-#: (exact binomial-marginal means, the constant k C1 of Lemma 1) apply.
-CAPABILITIES = ("predict", "dirichlet_closed_forms")
+#: What a claim may require of the object it is checked on (``Claim.requires``): the boolean
+#: capability tags of :class:`zeta_theory.tags.Tags`, read from the object by
+#: :func:`zeta_theory.tags.get_tags` (``predict``: the ``Learner`` protocol; ``estimate``: the
+#: progress-estimator protocol; ``closed_form_loo``; ``dirichlet_closed_forms``: the closed forms of
+#: the core ``DirichletLearner`` apply; ``has_loss``; ``has_learner``; ``batched``).
+CAPABILITIES = BOOLEAN_TAGS
+
+#: The families of default cases of ``check_learner`` (``Claim.learner_cases``): ``rate``, the
+#: ``rate-*`` cases on long geometric n grids; ``calib``, the ``calib-*`` cases from n = 32 on.
+LEARNER_CASE_FAMILIES = ("rate", "calib")
 
 Level = Literal["case", "run", "experiment"]
 Kind = Literal["rate", "bound", "other"]
@@ -85,8 +97,9 @@ class Claim:
         Part of the default suite (``zeta-verify`` with no ``--claim``). Run-level claims that
         simulate agents are not.
     requires : frozenset of str
-        Capabilities (:data:`CAPABILITIES`) the learner must have; on a learner without them the
-        claim is skipped with the reason (``check_learner``).
+        Capability tags (:data:`CAPABILITIES`) the object under test must have
+        (:func:`zeta_theory.tags.get_tags`); on a learner or estimator without one the claim is
+        skipped with a reason naming the missing tag (``check_learner``, ``check_estimator``).
     kind : "rate", "bound" or "other"
         ``rate``: a statement about how something decays in n (checked on a grid of n, which
         ``check_learner`` extends for large priors; searched on geometric grids ``n, 2n, ...,
@@ -110,6 +123,26 @@ class Claim:
     learner_parts : tuple of str
         How ``check_learner`` reports the claim: one record per part (``("",)``: one record named
         after the claim; Lemma 1 has ``("rate", "constant")``).
+    labels : mapping of str to str
+        Short label of each part in ``check_learner``'s messages (key ``""`` for a claim of one
+        part); a part without one is labelled by ``statement``.
+    learner_cases : tuple of str
+        The families of default cases (:data:`LEARNER_CASE_FAMILIES`) ``check_learner`` runs the
+        claim on; default all.
+    read_part : callable, optional
+        ``read_part(result, part) -> LearnerReading``: the verdict, statistic, bound, interval,
+        n and text of one part of a result, for ``check_learner``'s records. Default
+        (:meth:`reading`): the result's own verdict and numbers, the text
+        ``"<statistic> = X (CI [a, b])"`` and no bound.
+    violation : callable, optional
+        ``violation(result) -> float`` for the counterexample search: a signed number, > 0 exactly
+        when the check fails (larger is worse), <= 0 otherwise. Default: 1 when it fails, -1 when
+        it holds, nan when it is inconclusive.
+    violation_text : str
+        What ``violation`` measures, in words (the search records it).
+    applies_to : callable, optional
+        ``applies_to(obj) -> str | None``: beyond ``requires``, why the claim does not apply to the
+        learner or estimator ``obj`` (None when it does).
     """
 
     name: str
@@ -126,6 +159,12 @@ class Claim:
     sub_verdicts: Callable[[dict], Mapping[str, str]] | None = None
     run_in_runner: Callable[..., dict] | None = None
     learner_parts: tuple[str, ...] = ("",)
+    labels: Mapping[str, str] = field(default_factory=dict)
+    learner_cases: tuple[str, ...] = LEARNER_CASE_FAMILIES
+    read_part: Callable[[CheckResult, str], LearnerReading] | None = None
+    violation: Callable[[CheckResult], float] | None = None
+    violation_text: str = "1 if the check fails, -1 if it holds"
+    applies_to: Callable[[Any], str | None] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -149,7 +188,7 @@ class Claim:
         if unknown:
             raise ValueError(f"requires: unknown capability {unknown[0]!r}; known are {', '.join(CAPABILITIES)}")
         object.__setattr__(self, "requires", req)
-        for attr in ("figures", "report_note", "sub_verdicts", "run_in_runner"):
+        for attr in ("figures", "report_note", "sub_verdicts", "run_in_runner", "read_part", "violation", "applies_to"):
             v = getattr(self, attr)
             if v is not None and not callable(v):
                 raise TypeError(f"{attr}={v!r} must be callable or None")
@@ -157,6 +196,66 @@ class Claim:
         if not parts or not all(isinstance(p, str) for p in parts):
             raise ValueError(f"learner_parts={self.learner_parts!r} must be a non-empty tuple of strings")
         object.__setattr__(self, "learner_parts", parts)
+        if not isinstance(self.labels, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, str) and v.strip() for k, v in self.labels.items()
+        ):
+            raise TypeError(f"labels={self.labels!r} must map parts to non-empty strings")
+        stray = sorted(set(self.labels) - set(parts))
+        if stray:
+            raise ValueError(f"labels: {stray[0]!r} is not a part of the claim (learner_parts={parts!r})")
+        object.__setattr__(self, "labels", dict(self.labels))
+        families = tuple(self.learner_cases)
+        bad = sorted(set(families) - set(LEARNER_CASE_FAMILIES))
+        if bad or not families:
+            raise ValueError(
+                f"learner_cases={self.learner_cases!r} must name some of {', '.join(LEARNER_CASE_FAMILIES)}"
+            )
+        object.__setattr__(self, "learner_cases", families)
+        if not isinstance(self.violation_text, str) or not self.violation_text.strip():
+            raise ValueError(f"violation_text={self.violation_text!r} must be a non-empty string")
+
+    def label(self, part: str = "") -> str:
+        """The short label of ``part`` (``labels``), else the claim's statement."""
+        return self.labels.get(part) or self.statement
+
+    def reading(self, result: CheckResult, part: str = "") -> LearnerReading:
+        """How ``check_learner`` reads ``result`` for ``part``: ``read_part`` when the claim has one,
+        else the result's verdict, statistic and interval, on the case's n grid, with no bound."""
+        if self.read_part is not None:
+            return self.read_part(result, part)
+        ci = (float(result.ci[0]), float(result.ci[1]))
+        text = (
+            f"{self.statistic} = {format_number(result.statistic)} "
+            f"(CI [{format_number(ci[0])}, {format_number(ci[1])}])"
+        )
+        reason = result.details.get("reason")
+        return LearnerReading(
+            verdict=result.verdict,
+            statistic=float(result.statistic),
+            ci=ci,
+            n=tuple(result.case.n),
+            text=text,
+            reason=reason if isinstance(reason, str) else None,
+        )
+
+    def violation_size(self, result: CheckResult) -> float:
+        """:attr:`violation` of ``result`` (default 1 / -1 / nan by its verdict), set to 0 when it is
+        positive but the check did not fail (inside the bound up to the check's tolerance)."""
+        if self.violation is None:
+            return {"fails": 1.0, "holds": -1.0}.get(result.verdict, math.nan)
+        v = float(self.violation(result))
+        if result.verdict != "fails" and v > 0:
+            return 0.0
+        return v
+
+    def skip_reason(self, obj: Any, subject: str = "learner") -> str | None:
+        """Why the claim does not apply to the learner or estimator ``obj`` (None when it does): the
+        first tag of ``requires`` its tags lack, named, or the claim's own ``applies_to``."""
+        tags = get_tags(obj).names()
+        for tag in sorted(self.requires):
+            if tag not in tags:
+                return f"{self.name} needs the tag {tag} ({TAG_HELP[tag]}), which this {subject} does not have"
+        return None if self.applies_to is None else self.applies_to(obj)
 
 
 _REGISTRY: dict[str, Claim] = {}
@@ -241,13 +340,14 @@ def claim_names(*, level: Level | tuple[Level, ...] | None = None, default: bool
 
 
 def learner_capabilities(learner: Any) -> frozenset[str]:
-    """The :data:`CAPABILITIES` of ``learner`` (None: the core ``DirichletLearner`` of a case)."""
-    from zeta_theory import DirichletLearner
+    """The :data:`CAPABILITIES` of ``learner``: the boolean tags it has
+    (:func:`zeta_theory.tags.get_tags`); None: the default learner of a case (the core
+    ``DirichletLearner``)."""
+    if learner is None:
+        from zeta_theory import DirichletLearner
 
-    caps = {"predict"}
-    if learner is None or type(learner) is DirichletLearner:
-        caps.add("dirichlet_closed_forms")
-    return frozenset(caps)
+        learner = DirichletLearner()
+    return get_tags(learner).names()
 
 
 def check_claim_names(
