@@ -237,9 +237,39 @@ def test_mc_lemma3_with_generic_learner():
 
 def test_holm_demotes_weak_monte_carlo_fails_only():
     case = Case("x", p=(0.5, 0.5), k=1, n=(3,))
-    weak = CheckResult("eq11", case, "fails", 1.1, (1.0, 1.2), {}, {"n": 3}, p_fail=0.004)
-    exact = CheckResult("eq12", case, "fails", 2.0, (2.0, 2.0), {}, {"n": 3}, p_fail=0.0)
-    ok = [CheckResult("lemma1", case, "holds", -2.0, (-2.1, -1.9), {}, None, 1.0) for _ in range(8)]
+    weak = CheckResult(
+        claim="eq11",
+        case=case,
+        verdict="fails",
+        statistic=1.1,
+        ci=(1.0, 1.2),
+        details={},
+        counterexample={"n": 3},
+        p_fail=0.004,
+    )
+    exact = CheckResult(
+        claim="eq12",
+        case=case,
+        verdict="fails",
+        statistic=2.0,
+        ci=(2.0, 2.0),
+        details={},
+        counterexample={"n": 3},
+        p_fail=0.0,
+    )
+    ok = [
+        CheckResult(
+            claim="lemma1",
+            case=case,
+            verdict="holds",
+            statistic=-2.0,
+            ci=(-2.1, -1.9),
+            details={},
+            counterexample=None,
+            p_fail=1.0,
+        )
+        for _ in range(8)
+    ]
     out = apply_holm([weak, exact, *ok], alpha=0.01)
     assert out[0].verdict == "inconclusive" and "Holm" in out[0].details["reason"]
     assert out[0].details["verdict_before_holm"] == "fails" and out[0].counterexample is None

@@ -32,9 +32,9 @@ def mc(v, se):
 
 
 def test_decision_rejects_an_unknown_verdict():
-    assert Decision("holds").p_fail == 1.0
+    assert Decision(verdict="holds").p_fail == 1.0
     with pytest.raises(ValueError, match="verdict='maybe'"):
-        Decision("maybe")
+        Decision(verdict="maybe")
 
 
 # ---------------------------------------------------------------------------- the grid rule

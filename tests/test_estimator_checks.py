@@ -172,7 +172,9 @@ def test_smallest_case_of_the_saboteur():
 def test_missing_learner_and_loss_skip_with_the_reason():
     st = _by_name(check_estimator(Bare(), cases=[RATE, LEMMA2], rng=0, on_fail=None))
     assert st["lemma2[l2-small]"].status == "skipped"
-    assert "no learner attribute" in st["lemma2[l2-small]"].reason
+    assert (
+        "the tag has_learner" in st["lemma2[l2-small]"].reason and "learner attribute" in st["lemma2[l2-small]"].reason
+    )
     assert st["eq11[rate-small]"].status == "skipped" and "loss(counts)" in st["eq11[rate-small]"].reason
     assert st["check_estimator_learner"].status == "skipped"
     assert st["lemma1_constant[rate-small]"].status == "skipped"  # k*C1: not the paper's estimator object

@@ -30,7 +30,14 @@ def check_toy(case, *, budget="quick", rng=None, cache=None):
     x = float(np.asarray(learner.predict(np.ones(case.S)))[0])
     verdict = "holds" if x <= 1.0 else "fails"
     return CheckResult(
-        "toy", case, verdict, x, (x, x), {"method": "exact", "curves": {"toy": [{"n": 1, "value": x}]}}, None, 1.0
+        claim="toy",
+        case=case,
+        verdict=verdict,
+        statistic=x,
+        ci=(x, x),
+        details={"method": "exact", "curves": {"toy": [{"n": 1, "value": x}]}},
+        counterexample=None,
+        p_fail=1.0,
     )
 
 
@@ -131,7 +138,7 @@ from verify.claims.registry import Claim, register_claim
 
 
 def check_k(case, *, budget="quick", rng=None, cache=None):
-    return CheckResult("kfold", case, "holds", float(case.k), (case.k, case.k), {"method": "exact"})
+    return CheckResult(claim="kfold", case=case, verdict="holds", statistic=float(case.k), ci=(case.k, case.k), details={"method": "exact"})
 
 
 register_claim(Claim(name="kfold", statement="k is a size", statistic="k", check=check_k, default=False))
@@ -166,13 +173,14 @@ def test_case_claims_select_and_none_covers_every_case_claim(toy):
 def test_capabilities_by_behaviour_not_by_name():
     assert "dirichlet_closed_forms" in learner_capabilities(DirichletLearner(1.0))
     assert "dirichlet_closed_forms" in learner_capabilities(None)
-    # a class of the same name is not the core learner
+    # a class of the same name is not the core learner: a subclass does not inherit the closed forms
 
     class DirichletLearnerLookalike(DirichletLearner):
         pass
 
     DirichletLearnerLookalike.__name__ = "DirichletLearner"
-    assert learner_capabilities(DirichletLearnerLookalike(1.0)) == frozenset({"predict"})
+    caps = learner_capabilities(DirichletLearnerLookalike(1.0))
+    assert "dirichlet_closed_forms" not in caps and {"predict", "has_loss", "has_learner"} <= caps
 
 
 def test_a_registered_experiment_claim_is_scored_by_the_experiments_command(tmp_path, capsys):

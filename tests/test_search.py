@@ -79,17 +79,33 @@ def check_peak(case, *, budget="quick", rng=None, cache=None):
     the case's n), failing above 1.5; the largest violation in the space is 0.5, at n = 24, k = 6."""
     stat = max(n / SEARCH_SPACE["max_n"] + case.k / SEARCH_SPACE["max_k"] for n in case.n)
     verdict = "fails" if stat > 1.5 else "holds"
-    return CheckResult("peak", case, verdict, stat, (stat, stat), {}, None, 0.0 if verdict == "fails" else 1.0)
+    return CheckResult(
+        claim="peak",
+        case=case,
+        verdict=verdict,
+        statistic=stat,
+        ci=(stat, stat),
+        details={},
+        counterexample=None,
+        p_fail=0.0 if verdict == "fails" else 1.0,
+    )
 
 
 @pytest.fixture
-def peak(monkeypatch):
+def peak():
     register_claim(
         Claim(
-            name="peak", statement="saboteur", statistic="n/24 + k/6", check=check_peak, kind="bound", searchable=True
+            name="peak",
+            statement="saboteur",
+            statistic="n/24 + k/6",
+            check=check_peak,
+            kind="bound",
+            searchable=True,
+            violation=lambda r: r.statistic - 1.5,
+            violation_text="statistic - 1.5",
         )
     )
-    monkeypatch.setitem(VIOLATION_SIZES, "peak", ("statistic - 1.5", lambda r: r.statistic - 1.5))
+    assert VIOLATION_SIZES["peak"][0] == "statistic - 1.5"  # the search's view of the registry
     yield
     unregister_claim("peak")
 
@@ -104,11 +120,18 @@ def test_the_worst_case_of_a_saboteur_is_its_known_maximum(peak):
     assert grid["cases"] == 2 * SEARCH_SPACE["max_k"]  # S = 2 and S = 3, one case per k (all n at once)
 
 
-def test_without_a_registered_size_the_verdict_is_the_size(peak, monkeypatch):
-    monkeypatch.delitem(VIOLATION_SIZES, "peak")
+def test_without_a_registered_size_the_verdict_is_the_size():
+    register_claim(
+        Claim(
+            name="peak", statement="saboteur", statistic="n/24 + k/6", check=check_peak, kind="bound", searchable=True
+        ),
+        replace=True,
+    )
+    assert "peak" not in VIOLATION_SIZES
     c = Case("x", p=(0.5, 0.5), k=6, n=(24,), claims=("peak",))
     assert violation_size(check_peak(c)) == 1.0
     assert violation_size(check_peak(Case("x", p=(0.5, 0.5), k=1, n=(3,), claims=("peak",)))) == -1.0
+    unregister_claim("peak")
 
 
 def test_worst_is_at_least_the_first_counterexample_and_is_exact():

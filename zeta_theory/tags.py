@@ -97,7 +97,7 @@ TAG_HELP = {
     "closed_form_loo": "closed-form leave-one-out losses, loo_losses(counts)",
     "dirichlet_closed_forms": "the Dirichlet learner's closed forms (the core DirichletLearner, or the paper's estimator of one)",
     "has_loss": "a loss of the data, loss(counts)",
-    "has_learner": "a learner attribute (the model whose error is measured)",
+    "has_learner": "a learner attribute: the model whose error is measured",
     "batched": "leading axes treated as independent datasets",
 }
 
