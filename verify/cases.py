@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import json
 import tomllib
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -295,27 +296,32 @@ def builtin_cases() -> list[Case]:
     ]
 
 
+class _ExpectedFailures(Mapping[tuple[str, str], str]):
+    """A read-only view of the registry: ``(case name, claim) -> reason`` from every claim's
+    ``Claim.expected_failures``."""
+
+    def _all(self) -> dict[tuple[str, str], str]:
+        from verify.claims.registry import all_claims  # the registry's modules import this one
+
+        return {(case, c.name): why for c in all_claims() for case, why in c.expected_failures.items()}
+
+    def __getitem__(self, key: tuple[str, str]) -> str:
+        return self._all()[key]
+
+    def __iter__(self) -> Iterator[tuple[str, str]]:
+        return iter(self._all())
+
+    def __len__(self) -> int:
+        return len(self._all())
+
+
 #: Checks of the built-in table (:func:`builtin_cases`) that fail on purpose: ``(case name, claim)
-#: -> why the paper's bound does not hold there``. The table includes regimes where the bounds are
-#: known to be fragile; these are the cells where the quick suite finds them broken. The reports
-#: mark such a ``fails`` as expected (a check listed here that holds, or a ``fails`` not listed
-#: here, is shown plainly). Only the built-in cases themselves match (:func:`expected_failure`).
-EXPECTED_FAILURES: dict[tuple[str, str], str] = {
-    ("neardeg2-a0.5-k2", "eq11"): (
-        "eq. 11 (Var CV <= <nu>) is not exact at small n: at the nearly degenerate p=(0.95, 0.05) "
-        "with the small prior a=0.5 the ratio Var CV / <nu> exceeds 1 at n=4"
-    ),
-    ("sparse4-a0.1-k3", "lemma3"): (
-        "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
-        "small prior a=0.1 on a sparse p (two of four successors never seen): the false-known rate "
-        "exceeds delta"
-    ),
-    ("binary-a0.05-k1", "lemma3"): (
-        "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
-        "very small prior a=0.05 (zeta_hat takes few, far-apart values): the false-known rate "
-        "exceeds delta"
-    ),
-}
+#: -> why the paper's bound does not hold there`` (each claim's ``Claim.expected_failures``). The
+#: table includes regimes where the bounds are known to be fragile; these are the cells where the
+#: quick suite finds them broken. The reports mark such a ``fails`` as expected (a check listed here
+#: that holds, or a ``fails`` not listed here, is shown plainly). Only the built-in cases themselves
+#: match (:func:`expected_failure`).
+EXPECTED_FAILURES: Mapping[tuple[str, str], str] = _ExpectedFailures()
 
 
 def expected_failure(case: Case | dict, claim: str) -> str | None:

@@ -274,6 +274,12 @@ BUILTIN_CLAIMS = (
         read_part=_variance_reading("CV", ""),
         violation=_ratio_excess,
         violation_text="max over n of Var CV / <nu>, minus 1",
+        expected_failures={
+            "neardeg2-a0.5-k2": (
+                "eq. 11 (Var CV <= <nu>) is not exact at small n: at the nearly degenerate p=(0.95, 0.05) "
+                "with the small prior a=0.5 the ratio Var CV / <nu> exceeds 1 at n=4"
+            ),
+        },
     ),
     Claim(
         name="eq12",
@@ -322,6 +328,18 @@ BUILTIN_CLAIMS = (
         read_part=_lemma3_reading,
         violation=_false_known_excess,
         violation_text="max over (n, delta) of the false-known rate minus delta (paper margin)",
+        expected_failures={
+            "sparse4-a0.1-k3": (
+                "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
+                "small prior a=0.1 on a sparse p (two of four successors never seen): the false-known rate "
+                "exceeds delta"
+            ),
+            "binary-a0.05-k1": (
+                "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
+                "very small prior a=0.05 (zeta_hat takes few, far-apart values): the false-known rate "
+                "exceeds delta"
+            ),
+        },
     ),
     Claim(
         name="lemma4",

@@ -143,6 +143,10 @@ class Claim:
     applies_to : callable, optional
         ``applies_to(obj) -> str | None``: beyond ``requires``, why the claim does not apply to the
         learner or estimator ``obj`` (None when it does).
+    expected_failures : mapping of str to str
+        Built-in cases (:func:`verify.cases.builtin_cases`) on which the claim's bound is known not
+        to hold: case name -> why (:data:`verify.cases.EXPECTED_FAILURES`; the reports mark such a
+        ``fails`` as expected).
     """
 
     name: str
@@ -165,6 +169,7 @@ class Claim:
     violation: Callable[[CheckResult], float] | None = None
     violation_text: str = "1 if the check fails, -1 if it holds"
     applies_to: Callable[[Any], str | None] | None = None
+    expected_failures: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -211,6 +216,11 @@ class Claim:
                 f"learner_cases={self.learner_cases!r} must name some of {', '.join(LEARNER_CASE_FAMILIES)}"
             )
         object.__setattr__(self, "learner_cases", families)
+        if not isinstance(self.expected_failures, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in self.expected_failures.items()
+        ):
+            raise TypeError(f"expected_failures={self.expected_failures!r} must map case names to reasons")
+        object.__setattr__(self, "expected_failures", dict(self.expected_failures))
         if not isinstance(self.violation_text, str) or not self.violation_text.strip():
             raise ValueError(f"violation_text={self.violation_text!r} must be a non-empty string")
 
