@@ -139,5 +139,6 @@ def get_tags(obj: Any) -> Tags:
             "zeta_theory.tags.Tags"
         )
     if declaring is not type(obj):
-        tags = dataclasses.replace(tags, **dict.fromkeys(OWN_TAGS, False))
+        own: dict[str, Any] = dict.fromkeys(OWN_TAGS, False)
+        tags = dataclasses.replace(tags, **own)
     return tags
