@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 import zeta_theory as zt
 from verify.cases import Case, get_budget
 from verify.claims import lemmas
-from verify.claims.api import CheckResult, Decision, apply_holm, claim_check, holm_outcome
+from verify.claims.api import CheckResult, Decision, apply_holm, claim_check, holm_outcome, learner_reading
 from verify.claims.registry import Claim
 from verify.samplers import SampleCache
 from zeta_theory.example_estimators import InformationGainEstimator, KFoldEstimator
@@ -229,7 +229,7 @@ def test_a_claim_without_a_reading_reads_generically():
 
     claim = Claim(name="generic", statement="Generic: x is small", statistic="largest x", check=check)
     res = CheckResult(claim="generic", case=CASE, verdict="holds", statistic=0.25, ci=(0.125, 0.5))
-    r = claim.reading(res)
+    r = learner_reading(claim, res)
     assert r.text == "largest x = 0.25 (CI [0.125, 0.5])" and math.isnan(r.bound) and r.n == CASE.n
     assert claim.label() == "Generic: x is small" and claim.violation_size(res) == -1.0
     with warnings.catch_warnings():

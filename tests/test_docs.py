@@ -30,8 +30,9 @@ def test_adding_a_claim_page_runs_end_to_end(tmp_path, monkeypatch):
     try:
         assert main([*argv[1:], "--out", "o", "--no-progress", "--no-search"]) == 0
     finally:
-        if "cv_nonneg" in claim_names():
-            unregister_claim("cv_nonneg")
+        for name in ("cv_nonneg", "zeta_nonneg"):  # the page's two claims
+            if name in claim_names():
+                unregister_claim(name)
     checks = json.loads((tmp_path / "o" / "results.json").read_text())["checks"]
     assert checks and all(c["claim"] == "cv_nonneg" and c["verdict"] == "holds" for c in checks)
     assert (tmp_path / "o" / "curves" / "cv_nonneg.csv").exists()

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.api import CheckResult, apply_holm
+from verify.claims.api import CheckResult, apply_holm, learner_reading
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
@@ -638,8 +638,8 @@ def _ns(ns) -> str:
 
 
 def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus:
-    """The record of one part of a lemma check, read by its claim (``Claim.reading``)."""
-    r = get_claim(chk.claim).reading(res, chk.part or "")
+    """The record of one part of a lemma check, read by its claim (:func:`~verify.claims.api.learner_reading`)."""
+    r = learner_reading(get_claim(chk.claim), res, chk.part or "")
     where = f"case {chk.lemma_case.name}, n={_ns(r.n)}, {res.details.get('method', '?')}, seed={seed}"
     label = _label(chk.claim, chk.part or "")
     if r.not_applicable is not None:

@@ -46,6 +46,8 @@ from dataclasses import dataclass, field
 from typing import Any, cast, overload
 
 from verify.cases import Budget, Case, get_budget
+from verify.claims.registry import Claim
+from verify.reporting.numbers import format_number
 from verify.samplers import SampleCache
 from verify.stats import holm
 
@@ -57,6 +59,7 @@ __all__ = [
     "apply_holm",
     "claim_check",
     "holm_outcome",
+    "learner_reading",
     "prepare",
 ]
 
@@ -316,6 +319,30 @@ class LearnerReading:
 
     def __post_init__(self) -> None:
         _check_verdict(self.verdict)
+
+
+def learner_reading(claim: Claim, result: CheckResult, part: str = "") -> LearnerReading:
+    """How ``check_learner`` reads ``result`` for ``part`` of ``claim``: its ``read_part`` when it has
+    one, else the result's verdict, statistic and interval on the case's n grid, with no bound and
+    the text ``"<Claim.statistic> = X (CI [a, b])"``."""
+    if claim.read_part is not None:
+        reading = claim.read_part(result, part)
+        if not isinstance(reading, LearnerReading):
+            raise TypeError(f"claim {claim.name!r}: read_part returned {type(reading).__name__}, not a LearnerReading")
+        return reading
+    ci = (float(result.ci[0]), float(result.ci[1]))
+    text = (
+        f"{claim.statistic} = {format_number(result.statistic)} (CI [{format_number(ci[0])}, {format_number(ci[1])}])"
+    )
+    reason = result.details.get("reason")
+    return LearnerReading(
+        verdict=result.verdict,
+        statistic=float(result.statistic),
+        ci=ci,
+        n=tuple(result.case.n),
+        text=text,
+        reason=reason if isinstance(reason, str) else None,
+    )
 
 
 def claim_check(func: Callable[..., CheckResult]) -> Callable[..., CheckResult]:

@@ -33,8 +33,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from verify.claims.api import CheckResult, LearnerReading
-from verify.reporting.numbers import format_number
+from zeta_theory.learners import DirichletLearner
 from zeta_theory.tags import BOOLEAN_TAGS, TAG_HELP, get_tags
 
 __all__ = [
@@ -130,10 +129,10 @@ class Claim:
         The families of default cases (:data:`LEARNER_CASE_FAMILIES`) ``check_learner`` runs the
         claim on; default all.
     read_part : callable, optional
-        ``read_part(result, part) -> LearnerReading``: the verdict, statistic, bound, interval,
-        n and text of one part of a result, for ``check_learner``'s records. Default
-        (:meth:`reading`): the result's own verdict and numbers, the text
-        ``"<statistic> = X (CI [a, b])"`` and no bound.
+        ``read_part(result, part) -> LearnerReading`` (:mod:`verify.claims.api`): the verdict,
+        statistic, bound, interval, n and text of one part of a result, for ``check_learner``'s
+        records. Default (:func:`verify.claims.api.learner_reading`): the result's own verdict and
+        numbers, the text ``"<statistic> = X (CI [a, b])"`` and no bound.
     violation : callable, optional
         ``violation(result) -> float`` for the counterexample search: a signed number, > 0 exactly
         when the check fails (larger is worse), <= 0 otherwise. Default: 1 when it fails, -1 when
@@ -165,8 +164,8 @@ class Claim:
     learner_parts: tuple[str, ...] = ("",)
     labels: Mapping[str, str] = field(default_factory=dict)
     learner_cases: tuple[str, ...] = LEARNER_CASE_FAMILIES
-    read_part: Callable[[CheckResult, str], LearnerReading] | None = None
-    violation: Callable[[CheckResult], float] | None = None
+    read_part: Callable[[Any, str], Any] | None = None
+    violation: Callable[[Any], float] | None = None
     violation_text: str = "1 if the check fails, -1 if it holds"
     applies_to: Callable[[Any], str | None] | None = None
     expected_failures: Mapping[str, str] = field(default_factory=dict)
@@ -228,27 +227,7 @@ class Claim:
         """The short label of ``part`` (``labels``), else the claim's statement."""
         return self.labels.get(part) or self.statement
 
-    def reading(self, result: CheckResult, part: str = "") -> LearnerReading:
-        """How ``check_learner`` reads ``result`` for ``part``: ``read_part`` when the claim has one,
-        else the result's verdict, statistic and interval, on the case's n grid, with no bound."""
-        if self.read_part is not None:
-            return self.read_part(result, part)
-        ci = (float(result.ci[0]), float(result.ci[1]))
-        text = (
-            f"{self.statistic} = {format_number(result.statistic)} "
-            f"(CI [{format_number(ci[0])}, {format_number(ci[1])}])"
-        )
-        reason = result.details.get("reason")
-        return LearnerReading(
-            verdict=result.verdict,
-            statistic=float(result.statistic),
-            ci=ci,
-            n=tuple(result.case.n),
-            text=text,
-            reason=reason if isinstance(reason, str) else None,
-        )
-
-    def violation_size(self, result: CheckResult) -> float:
+    def violation_size(self, result: Any) -> float:
         """:attr:`violation` of ``result`` (default 1 / -1 / nan by its verdict), set to 0 when it is
         positive but the check did not fail (inside the bound up to the check's tolerance)."""
         if self.violation is None:
@@ -354,8 +333,6 @@ def learner_capabilities(learner: Any) -> frozenset[str]:
     (:func:`zeta_theory.tags.get_tags`); None: the default learner of a case (the core
     ``DirichletLearner``)."""
     if learner is None:
-        from zeta_theory import DirichletLearner
-
         learner = DirichletLearner()
     return get_tags(learner).names()
 
