@@ -2,8 +2,10 @@
 
 The tree is the map:
 
-* ``verify.claims``: the claim registry and the claims themselves (``lemmas`` for Lemma 1, eqs.
-  11-12, Lemma 2 and Lemma 3; ``lemma4``; ``experiments`` for the claims of Section 4);
+* ``verify.claims``: the claim registry, the claim author's API (``verify.claims.api``:
+  ``CheckResult``, ``Decision``, ``claim_check``, the rule for ``p_fail``) and the claims themselves
+  (``lemmas`` for Lemma 1, eqs. 11-12, Lemma 2 and Lemma 3; ``lemma4``; ``experiments`` for the
+  claims of Section 4);
 * ``verify.cases``, ``verify.samplers``, ``verify.stats``: what a check is run on, how its data are
   drawn (exactly or by Monte-Carlo), the statistics of its verdicts;
 * ``verify.running``: the suite runner, executors (processes, Dask) and the saved-results store;
@@ -28,6 +30,7 @@ __all__ = [
     "Case",
     "CheckResult",
     "Claim",
+    "Decision",
     "LearnerCheckError",
     "LearnerCheckStatus",
     "LearnerCheckWarning",
@@ -35,6 +38,7 @@ __all__ = [
     "builtin_cases",
     "check_estimator",
     "check_learner",
+    "claim_check",
     "claim_names",
     "get_claim",
     "load_cases",
@@ -54,7 +58,9 @@ _HOME = {
     "Case": ("verify.cases", "Case"),
     "builtin_cases": ("verify.cases", "builtin_cases"),
     "load_cases": ("verify.cases", "load_cases"),
-    "CheckResult": ("verify.claims.lemmas", "CheckResult"),
+    "CheckResult": ("verify.claims.api", "CheckResult"),
+    "Decision": ("verify.claims.api", "Decision"),
+    "claim_check": ("verify.claims.api", "claim_check"),
     "run_checks": ("verify.claims.lemmas", "run_checks"),
     "Claim": ("verify.claims.registry", "Claim"),
     "claim_names": ("verify.claims.registry", "claim_names"),
