@@ -212,10 +212,10 @@ def test_the_adding_a_claim_example_holds_and_fails(tmp_path, monkeypatch):
     from verify.cli import main
 
     (module,) = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "adding-a-claim.md").read_text(), flags=re.S)
-    (tmp_path / "my_claims.py").write_text(module)
+    (tmp_path / "my_claims_example.py").write_text(module)  # a name no other test imports
     monkeypatch.chdir(tmp_path)
     monkeypatch.syspath_prepend(str(tmp_path))
-    argv = ["lemmas", "--import", "my_claims", "--claim", "cv_nonneg", "--claim", "zeta_nonneg"]
+    argv = ["lemmas", "--import", "my_claims_example", "--claim", "cv_nonneg", "--claim", "zeta_nonneg"]
     try:
         code = main([*argv, "--out", "o", "--no-progress", "--no-search", "--no-plots"])
         checks = json.loads((tmp_path / "o" / "results.json").read_text())["checks"]
@@ -231,4 +231,4 @@ def test_the_adding_a_claim_example_holds_and_fails(tmp_path, monkeypatch):
         for name in ("cv_nonneg", "zeta_nonneg"):
             if name in claim_names():
                 unregister_claim(name)
-        sys.modules.pop("my_claims", None)
+        sys.modules.pop("my_claims_example", None)
