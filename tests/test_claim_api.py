@@ -235,3 +235,18 @@ def test_a_claim_without_a_reading_reads_generically():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert claim.violation_size(_res("inconclusive", None, claim="generic")) != claim.violation_size(res)
+
+
+def test_calibration_family_counts_decisive_wrong_verdicts_only():
+    from verify.claims.api import CalibrationFamily
+
+    fam = CalibrationFamily(name="null", claim="toy", truth="holds", nominal=0.05, simulate=lambda rng: "holds")
+    assert fam.wrong("fails") and not fam.wrong("holds") and not fam.wrong("inconclusive")
+    alt = CalibrationFamily(name="alt", claim="toy", truth="fails", nominal=0.05, simulate=lambda rng: "x", effect=1.0)
+    assert alt.wrong("holds") and not alt.wrong("fails")
+    for bad in ({"truth": "maybe"}, {"nominal": 1.0}, {"nominal": True}, {"name": " "}, {"effect": float("nan")}):
+        kwargs = dict(name="f", claim="toy", truth="holds", nominal=0.05, simulate=lambda rng: "holds") | bad
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            CalibrationFamily(**kwargs)
+    with pytest.raises(TypeError, match="simulate"):
+        CalibrationFamily(name="f", claim="toy", truth="holds", nominal=0.05, simulate=3)

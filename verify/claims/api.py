@@ -52,7 +52,9 @@ from verify.samplers import SampleCache
 from verify.stats import holm
 
 __all__ = [
+    "TRUTHS",
     "VERDICTS",
+    "CalibrationFamily",
     "CheckResult",
     "Decision",
     "LearnerReading",
@@ -456,3 +458,72 @@ def apply_holm(checks: Sequence[Any], alpha: float) -> list:
                 )
             out.append(rec)
     return out
+
+
+#: What a calibration family's synthetic truth can be.
+TRUTHS = ("holds", "fails")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CalibrationFamily:
+    """Synthetic data whose truth is known, for measuring a verdict rule's error rates.
+
+    ``simulate(rng)`` draws one synthetic data set (from ``rng``, a :class:`numpy.random.Generator`)
+    whose truth is ``truth`` and returns the verdict (``"holds"``, ``"fails"`` or
+    ``"inconclusive"``) that the claim's rule reaches on it. A *wrong decision* is a verdict that is
+    decisive and not the truth: a false ``holds`` on a family whose truth is ``"fails"``, a false
+    ``fails`` on one whose truth is ``"holds"``; ``inconclusive`` is never wrong (it costs power).
+    :mod:`verify.calibration` runs a family many times and compares its rate of wrong decisions,
+    with an exact binomial interval, against ``nominal``, the rate the rule promises at most.
+
+    Parameters
+    ----------
+    name : str
+        Unique among the claim's families, e.g. ``"power-law, quick grid"``.
+    claim : str
+        The claim (registry name) whose rule is calibrated.
+    truth : "holds" or "fails"
+        What the synthetic data make true.
+    nominal : float
+        The rule's promised bound on the rate of wrong decisions on this family, in (0, 1).
+    simulate : callable
+        ``simulate(rng) -> verdict``, pure but for ``rng``.
+    effect : float, optional
+        The effect size of the family (distance from the claim's boundary, in the units of
+        ``effect_name``) for power curves; None for a family at the boundary.
+    effect_name : str
+        What ``effect`` measures.
+    rule : str
+        Which verdict of the claim the family calibrates (``"main"``, or a sub-verdict's name).
+    """
+
+    name: str
+    claim: str
+    truth: str
+    nominal: float
+    simulate: Callable[[Any], str]
+    effect: float | None = None
+    effect_name: str = ""
+    rule: str = "main"
+
+    def __post_init__(self) -> None:
+        for attr in ("name", "claim", "rule"):
+            v = getattr(self, attr)
+            if not isinstance(v, str) or not v.strip():
+                raise ValueError(f"{attr}={v!r} must be a non-empty string")
+        if self.truth not in TRUTHS:
+            raise ValueError(f"truth={self.truth!r} must be one of {TRUTHS}")
+        nominal = self.nominal
+        if isinstance(nominal, bool) or not isinstance(nominal, int | float) or not 0.0 < nominal < 1.0:
+            raise ValueError(f"nominal={nominal!r} must be a probability in (0, 1)")
+        if not callable(self.simulate):
+            raise TypeError(f"simulate={self.simulate!r} must be callable")
+        if self.effect is not None and (
+            isinstance(self.effect, bool) or not isinstance(self.effect, int | float) or not math.isfinite(self.effect)
+        ):
+            raise ValueError(f"effect={self.effect!r} must be None or a finite number")
+
+    def wrong(self, verdict: str) -> bool:
+        """Whether ``verdict`` is a wrong decision on this family (decisive, and not the truth)."""
+        _check_verdict(verdict)
+        return verdict != "inconclusive" and verdict != self.truth

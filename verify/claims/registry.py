@@ -29,7 +29,7 @@ from __future__ import annotations
 import importlib
 import math
 import re
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -148,6 +148,11 @@ class Claim:
         Built-in cases (:func:`verify.cases.builtin_cases`) on which the claim's bound is known not
         to hold: case name -> why (:data:`verify.cases.EXPECTED_FAILURES`; the reports mark such a
         ``fails`` as expected).
+    calibration : callable, optional
+        ``calibration() -> sequence of`` :class:`verify.claims.api.CalibrationFamily`: synthetic
+        data sets whose truth is known, each run through the claim's verdict rule, so that
+        :mod:`verify.calibration` (``zeta-verify calibrate``) measures the rule's rate of wrong
+        decisions against its nominal level. None: the claim is not calibrated.
     """
 
     name: str
@@ -171,6 +176,7 @@ class Claim:
     violation_text: str = "1 if the check fails, -1 if it holds"
     applies_to: Callable[[Any], str | None] | None = None
     expected_failures: Mapping[str, str] = field(default_factory=dict)
+    calibration: Callable[[], Sequence[Any]] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -194,7 +200,16 @@ class Claim:
         if unknown:
             raise ValueError(f"requires: unknown capability {unknown[0]!r}; known are {', '.join(CAPABILITIES)}")
         object.__setattr__(self, "requires", req)
-        for attr in ("figures", "report_note", "sub_verdicts", "run_in_runner", "read_part", "violation", "applies_to"):
+        for attr in (
+            "figures",
+            "report_note",
+            "sub_verdicts",
+            "run_in_runner",
+            "read_part",
+            "violation",
+            "applies_to",
+            "calibration",
+        ):
             v = getattr(self, attr)
             if v is not None and not callable(v):
                 raise TypeError(f"{attr}={v!r} must be callable or None")
