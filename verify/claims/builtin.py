@@ -38,10 +38,29 @@ def _lemma1_note(c: dict) -> str:
             f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}"
         )
     else:
-        note = " k*C1: not applicable (non-Dirichlet learner)"
+        note = f" k*C1: not applicable ({_not_dirichlet(c)})"
     if d.get("sign_changes"):
-        note += f"; sign changes {d['sign_changes']}"
+        where = ", ".join(f"n={a}..{b}" for a, b in (s["between_n"] for s in d["sign_changes"]))
+        note += f"; <zeta_hat> of the {_subject(c)} changes sign between {where} (progress_sign judges the sign)"
     return note
+
+
+def _subject(c: dict) -> str:
+    """What a check dict is about: ``"estimator"`` (a case with an estimator) or ``"learner"``."""
+    return "estimator" if c.get("case", {}).get("estimator") is not None else "learner"
+
+
+def _not_dirichlet(c: dict) -> str:
+    if _subject(c) == "estimator":
+        return "the estimator is not the paper's estimator with the Dirichlet learner"
+    return "the learner is not the Dirichlet learner"
+
+
+def _progress_sign_note(c: dict) -> str:
+    d = c["details"]
+    if "worst_n" not in d:
+        return ""
+    return f" smallest n^2<zeta_hat> lower bound at n = {d['worst_n']} of the {_subject(c)}"
 
 
 def _eq12_note(c: dict) -> str:
@@ -178,6 +197,20 @@ def _lemma1_reading(res: CheckResult, part: str) -> LearnerReading:
     )
 
 
+def _progress_sign_reading(res: CheckResult, part: str) -> LearnerReading:
+    n = res.details.get("worst_n")
+    text = f"n^2 <zeta_hat> (smallest lower bound on the asymptotic range) = {_ci_text(res)} vs bound > 0"
+    return LearnerReading(
+        verdict=res.verdict,
+        statistic=res.statistic,
+        bound=0.0,
+        ci=res.ci,
+        n=(n,) if n is not None else tuple(res.case.n),
+        text=text,
+        reason=_reason(res),
+    )
+
+
 def _variance_reading(var: str, factor: str):
     def read(res: CheckResult, part: str) -> LearnerReading:
         d = res.details
@@ -259,6 +292,17 @@ BUILTIN_CLAIMS = (
             "lower end of the exponent's interval - (-2 + LEMMA1_SLOPE_TOL): how much slower than n^-1.75 "
             "|<zeta_hat>| decays at the least"
         ),
+    ),
+    Claim(
+        name="progress_sign",
+        statement="the mean progress <zeta_hat> is positive where the model still learns (the asymptotic range)",
+        statistic="n^2 <zeta_hat> at the point of the asymptotic range with the smallest lower bound",
+        check=lemmas.check_progress_sign,
+        kind="rate",
+        report_note=_progress_sign_note,
+        labels={"": "mean progress n^2 <zeta_hat> > 0"},
+        learner_cases=("rate",),
+        read_part=_progress_sign_reading,
     ),
     Claim(
         name="eq11",

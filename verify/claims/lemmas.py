@@ -71,11 +71,13 @@ __all__ = [
     "check_lemma1",
     "check_lemma2",
     "check_lemma3",
+    "check_progress_sign",
     "decide_grid",
     "decide_lemma1",
     "decide_lemma1_constant",
     "decide_lemma2",
     "decide_lemma3",
+    "decide_progress_sign",
     "decide_variance_bound",
     "holm_outcome",
     "limit_matches_kc1",
@@ -548,6 +550,125 @@ def check_lemma1(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResu
         details=details,
         counterexample=counter,
         p_fail=p_fail,
+    )
+
+
+# ----------------------------------------------------------------------------- progress sign
+def decide_progress_sign(
+    estimates: Sequence[Estimate], ns: Sequence[int], alpha: float, ztols: Sequence[float] | None = None
+) -> Decision:
+    """The sign of the mean progress (:func:`check_progress_sign`): ``<zeta_hat> > 0`` at every n of
+    the asymptotic range (``estimates`` and ``ns``: those points only, finite values).
+
+    A point where ``<zeta_hat>`` is zero (exact, within its rounding tolerance ``ztols``) is one
+    where the model no longer learns and is left out. ``fails`` when some point is negative: exact,
+    below ``-ztol``; Monte-Carlo, the one-sided test of ``<zeta_hat> >= 0`` rejected by Holm over
+    the points at level ``alpha``. ``holds`` when every remaining point is positive (exact: above
+    ``ztol``; Monte-Carlo: its one-sided lower bound at level ``1 - alpha / m``, Bonferroni over the
+    ``m`` points, above 0), and also when none remains (``<zeta_hat>`` identically zero); else
+    ``inconclusive`` (no point in the range, or one not resolved). ``p_fail``: 0/1 on exact data,
+    else the smallest Holm-adjusted p-value.
+    """
+    if not estimates:
+        return Decision(
+            verdict="inconclusive",
+            reason="no finite <zeta_hat> in the asymptotic regime (n >= 5 / min p; for the Dirichlet learner "
+            "also 10 x its total prior) on this grid",
+        )
+    ztols = list(ztols) if ztols is not None else [0.0] * len(estimates)
+    exact = all(e.exact for e in estimates)
+    live = [i for i, e in enumerate(estimates) if not (e.exact and abs(e.value) <= ztols[i])]
+    if not live:
+        return Decision(verdict="holds", reason="<zeta_hat> is identically zero on the asymptotic range")
+    p = []
+    for i in live:
+        e = estimates[i]
+        if e.exact:
+            p.append(0.0 if e.value < -ztols[i] else 1.0)
+        elif e.se > 0 and math.isfinite(e.se):
+            p.append(float(sps.norm.cdf(e.value / e.se)))
+        else:
+            p.append(0.0 if e.value < 0 else 1.0)
+    reject, adj = holm(p, alpha)
+    m = len(live)
+    positive = [
+        estimates[i].value > ztols[i] if estimates[i].exact else estimates[i].lower(alpha / m) > 0 for i in live
+    ]
+    if reject.any():
+        bad = [ns[live[j]] for j in range(m) if reject[j]]
+        verdict, reason = "fails", f"<zeta_hat> < 0 at n={','.join(map(str, bad))}: the estimated progress is negative"
+    elif all(positive):
+        verdict, reason = "holds", None
+    else:
+        unresolved = [ns[live[j]] for j in range(m) if not positive[j]]
+        verdict = "inconclusive"
+        reason = f"<zeta_hat> is not resolved above 0 at n={','.join(map(str, unresolved))}"
+    p_fail = (0.0 if verdict == "fails" else 1.0) if exact else float(np.min(adj))
+    return Decision(
+        verdict=verdict,
+        reason=reason,
+        p_fail=p_fail,
+        adjusted=tuple(float(a) for a in adj),
+        rejected=tuple(bool(r) for r in reject),
+    )
+
+
+@claim_check
+def check_progress_sign(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+    """The mean progress is positive where the model still learns: ``<zeta_hat> > 0`` at every n of
+    the asymptotic range (n >= :func:`asymptotic_n_min`), by :func:`decide_progress_sign`.
+
+    Lemma 1 is judged on ``|<zeta_hat>|``; a progress whose mean is negative (an estimator that
+    rewards forgetting) decays as fast and passes it. Statistic: ``n^2 <zeta_hat>`` at the point of
+    the range with the smallest lower bound, with its interval (one-sided bounds at level
+    ``1 - alpha / m``, Bonferroni over the ``m`` points; a point interval on exact data). The
+    ``details["curves"]["progress_sign"]`` rows give every n of the grid.
+    """
+    alpha = budget.alpha
+    rows = _mean_rows(case, cache)
+    n_min = asymptotic_n_min(case)
+    idx = [i for i, r in enumerate(rows) if r["n"] >= n_min and math.isfinite(r["mz"].value)]
+    ests = [rows[i]["mz"] for i in idx]
+    ns = [rows[i]["n"] for i in idx]
+    decision = decide_progress_sign(ests, ns, alpha, [rows[i]["ztol"] for i in idx])
+    m = max(len(idx), 1)
+    curve = []
+    for r in rows:
+        e, n = r["mz"], r["n"]
+        curve.append(
+            {
+                "n": n,
+                "method": r["method"],
+                "mean_zeta_hat": e.value,
+                "se": e.se,
+                "n2_mean": n * n * e.value,
+                "n2_lower": n * n * e.lower(alpha / m),
+                "n2_upper": n * n * e.upper(alpha / m),
+                "in_asymptotic_range": n >= n_min,
+            }
+        )
+    details: dict[str, Any] = {"method": _methods(rows), "asymptotic_n_min": n_min, "curves": {"progress_sign": curve}}
+    if decision.reason:
+        details["reason"] = decision.reason
+    statistic, ci, counter = math.nan, (math.nan, math.nan), None
+    if idx:
+        j = min(range(len(idx)), key=lambda t: curve[idx[t]]["n2_lower"])
+        row = curve[idx[j]]
+        statistic, ci = row["n2_mean"], (row["n2_lower"], row["n2_upper"])
+        details["worst_n"] = row["n"]
+        if decision.verdict == "fails":
+            counter = _case_point(case, n=[row["n"]], n2_mean_zeta_hat=row["n2_mean"])
+    exact = all(e.exact for e in ests)
+    return CheckResult(
+        claim="progress_sign",
+        case=case,
+        verdict=decision.verdict,
+        statistic=statistic,
+        ci=ci,
+        details=details,
+        counterexample=counter,
+        p_fail=None if exact else decision.p_fail,
+        exact=True if exact else None,
     )
 
 
