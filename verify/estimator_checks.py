@@ -52,6 +52,8 @@ from verify.reporting.numbers import format_number
 from verify.running.store import TaskStore
 
 __all__ = [
+    "DEFINED_MAX_HEAD",
+    "DEFINED_MAX_K",
     "ESTIMATOR_API_CHECKS",
     "check_estimator",
     "estimator_checks",
@@ -207,6 +209,88 @@ def _contract_estimator_learner(estimator, rng, sizes):
     return stat, bound, f"its learner's predict: {summary}"
 
 
+#: The smallest data sets of the contract check of undefined values: every (head, tail) pair with
+#: k = 1..DEFINED_MAX_K tail samples and 1..DEFINED_MAX_HEAD head samples (n = k + 1 is the smallest
+#: n of each k), on the two smallest supported S.
+DEFINED_MAX_K = 3
+DEFINED_MAX_HEAD = 4
+
+
+def _compositions(total: int, S: int) -> np.ndarray:
+    """Every count vector of ``S`` successors summing to ``total``, one per row."""
+    if S == 1:
+        return np.array([[total]], dtype=np.float64)
+    rows = [
+        np.concatenate([[first], rest])
+        for first in range(total, -1, -1)
+        for rest in _compositions(total - first, S - 1)
+    ]
+    return np.array(rows, dtype=np.float64)
+
+
+def _small_pairs(S: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(head, tail, head_size)``: every pair of :data:`DEFINED_MAX_K` / :data:`DEFINED_MAX_HEAD`."""
+    heads, tails, sizes = [], [], []
+    for k in range(1, DEFINED_MAX_K + 1):
+        tk = _compositions(k, S)
+        for m in range(1, DEFINED_MAX_HEAD + 1):
+            hm = _compositions(m, S)
+            heads.append(np.repeat(hm, len(tk), axis=0))
+            tails.append(np.tile(tk, (len(hm), 1)))
+            sizes.append(np.full(len(hm) * len(tk), m))
+    return np.concatenate(heads), np.concatenate(tails), np.concatenate(sizes)
+
+
+def _learner_can_be_undefined(estimator: Any) -> bool:
+    """Whether the estimator's learner makes ``zeta_hat`` undefined on some small data sets: its
+    ``predict`` of all-zero counts is not finite (it cannot predict without data: a leave-one-out
+    refit on a ``D^-k`` of one sample is undefined), or it gives a successor probability 0 after
+    one sample (a maximum-likelihood learner: leave-one-out losses are then +inf and ``zeta_hat``
+    can be ``inf - inf``)."""
+    learner = getattr(estimator, "learner", None)
+    if learner is None or not callable(getattr(learner, "predict", None)):
+        return False
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            probs = np.asarray(learner.predict(np.array([[0.0, 0.0], [1.0, 0.0]])), dtype=np.float64)
+    except Exception:
+        return True
+    return not bool(np.isfinite(probs).all()) or bool((probs <= 0).any())
+
+
+def _contract_estimate_defined(estimator, rng, sizes):
+    """Undefined values are seen: ``zeta_hat`` must be a number (finite, or +-inf where a learner
+    gives a seen successor probability 0) on every data set with ``n > k``, the smallest included;
+    NaN is allowed only when the estimator's learner makes it undefined
+    (:func:`_learner_can_be_undefined`). NaN and inf are counted and reported."""
+    allow = _learner_can_be_undefined(estimator)
+    total = n_nan = n_inf = n_allowed = 0
+    for S in sizes[:2]:
+        h, t, m = _small_pairs(S)
+        z, _nu = _estimate(estimator, h, t)
+        if z.shape != (len(h),):
+            raise _ContractFailure(f"estimate of {len(h)} data sets returned zeta_hat of shape {z.shape}")
+        nan = np.isnan(z)
+        allowed = nan if allow else np.zeros_like(nan)
+        bad = nan & ~allowed
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise _ContractFailure(
+                f"zeta_hat is NaN on {int(bad.sum())} of {len(h)} small data sets with n > k (S = {S}), e.g. "
+                f"head {h[i].tolist()}, tail {t[i].tolist()} (D^-k of {int(m[i])} samples): zeta_hat is defined "
+                "wherever n > k when the learner predicts positive probabilities from any data, none included",
+                float(bad.sum()),
+                0.0,
+            )
+        total, n_nan, n_allowed = total + len(h), n_nan + int(nan.sum()), n_allowed + int(allowed.sum())
+        n_inf += int(np.isinf(z).sum())
+    summary = f"zeta_hat on all {total} data sets with k <= {DEFINED_MAX_K}, n = k+1..k+{DEFINED_MAX_HEAD}: "
+    summary += f"NaN on {n_nan}" + (" (allowed: the learner gives probability 0 or none without data)" if n_nan else "")
+    summary += f", +-inf on {n_inf}"
+    return float(n_nan + n_inf), 0.0, summary
+
+
 #: The contract checks of an estimator: name -> function(estimator, rng, sizes) -> (statistic, bound, summary).
 ESTIMATOR_API_CHECKS: dict[str, Callable] = {
     "check_estimate_shape": _contract_estimate_shape,
@@ -214,6 +298,7 @@ ESTIMATOR_API_CHECKS: dict[str, Callable] = {
     "check_estimate_deterministic": _contract_estimate_deterministic,
     "check_nu_nonnegative": _contract_nu_nonnegative,
     "check_estimator_learner": _contract_estimator_learner,
+    "check_estimate_defined": _contract_estimate_defined,
 }
 
 

@@ -131,6 +131,10 @@ class LearnerCheckStatus:
         Root seed of the run (``check_learner(..., rng=seed)`` reproduces it).
     reason : str or None
         Why skipped / expected to fail / failed, when there is more to say.
+    applicable : bool
+        False for a lemma check that does not apply to the object under test (skipped by a
+        capability tag, or a part of a claim that is another learner's closed form, such as
+        ``lemma1_constant``): such a check is not *undecided* and ``strict`` does not count it.
     result : CheckResult or None
         The check's full result (details, curves, counterexample) for lemma checks.
     resumed : bool
@@ -152,6 +156,7 @@ class LearnerCheckStatus:
     reason: str | None = None
     result: Any = field(default=None, repr=False, compare=False)
     resumed: bool = field(default=False, repr=False, compare=False)
+    applicable: bool = True
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -657,6 +662,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
             seed,
             r.not_applicable,
             res,
+            applicable=False,
         )
     verdict, reason = r.verdict, r.reason
     status = {"holds": "passed", "fails": "failed", "inconclusive": "skipped"}[verdict]
@@ -885,6 +891,7 @@ def _skip_status(chk: LearnerCheck, seed: int) -> LearnerCheckStatus:
         n=tuple(chk.lemma_case.n),
         seed=seed,
         reason=chk.skip,
+        applicable=False,
     )
 
 
@@ -895,14 +902,30 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
     if not isinstance(expected, Mapping):
         raise TypeError(f"expected_failures={short_repr(expected)} must map check names to reasons")
     out: dict[str, str] = {}
+    known = _known_check_bases()
     for key, reason in expected.items():
+        if not isinstance(key, str):
+            raise TypeError(f"expected_failures: key {short_repr(key)} must be a check name (str)")
         hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
-        if not hits:
+        if not hits and key.split("[", 1)[0] not in known:
             raise ValueError(
-                f"expected_failures: {key!r} matches no check; checks are {', '.join(c.name for c in checks)}"
+                f"expected_failures: {key!r} names no check; checks of this run are "
+                f"{', '.join(c.name for c in checks)}; other checks are {', '.join(sorted(known))}"
             )
         for h in hits:
             out.setdefault(h, str(reason))
+    return out
+
+
+def _known_check_bases() -> set[str]:
+    """Every check base name a run may have, whether or not this run has it: the contract checks
+    (``check_*``), the case-level claims and their parts (``lemma1_rate``, ``lemma1_constant``)."""
+    from verify.estimator_checks import ESTIMATOR_API_CHECKS  # lazy: estimator_checks imports this module
+
+    out = set(API_CHECKS) | set(ESTIMATOR_API_CHECKS) | {"api"}
+    for cl in claim_names(level="case"):
+        out.add(cl)
+        out.update(f"{cl}_{part}" for part in get_claim(cl).learner_parts if part)
     return out
 
 
@@ -939,7 +962,9 @@ def check_learner(
     expected_failures : mapping, optional
         Check name (full, e.g. ``"lemma3[calib-three]"``, base, e.g. ``"lemma3"``, or claim) to
         the reason it is expected to fail. Such a check that fails is ``xfail``; one that passes is
-        ``passed`` and its message says it was expected to fail.
+        ``passed`` and its message says it was expected to fail. Any check may be named, also one
+        this run does not have (another ``claims`` selection or table of cases); a name that is no
+        check at all raises ValueError.
     store : TaskStore, optional
         Save the raw result of every lemma check (the claim's CheckResult, one per case, n grid
         and claim) in this store as it finishes, so that an interrupted run keeps them. The
@@ -956,8 +981,8 @@ def check_learner(
         runs over the reused and new lemma results together, so a resumed run gives the statuses
         of an uninterrupted one.
     strict : bool
-        Count the lemma checks that were not decided (``skipped``: not applicable, or
-        inconclusive at this budget) as failures for ``on_fail``: the error or warning lists them
+        Count the lemma checks that were not decided (``skipped`` because inconclusive at this
+        budget; not the ones that do not apply, ``applicable`` False) as failures for ``on_fail``: the error or warning lists them
         beside the failed ones (:func:`undecided_lemma_checks`). Their records keep the status
         ``skipped``.
 
@@ -1068,8 +1093,10 @@ def _run_checks(
 
 def undecided_lemma_checks(statuses: Sequence[LearnerCheckStatus]) -> list[LearnerCheckStatus]:
     """The lemma checks (not the contract checks) of ``statuses`` that were not decided: status
-    ``skipped`` (not applicable to this learner, or inconclusive at this budget)."""
-    return [s for s in statuses if s.claim != "api" and s.status == "skipped"]
+    ``skipped`` because inconclusive at this budget. A check that does not apply to the object
+    under test (``applicable`` False: a missing capability tag, another learner's closed form) is
+    not undecided: there is nothing to decide."""
+    return [s for s in statuses if s.claim != "api" and s.status == "skipped" and s.applicable]
 
 
 def _reason_key(s: LearnerCheckStatus) -> str:
@@ -1080,13 +1107,17 @@ def _reason_key(s: LearnerCheckStatus) -> str:
 
 
 def decided_summary(statuses: Sequence[LearnerCheckStatus], label: str = "the learner") -> tuple[int, int, str]:
-    """``(decided, total, line)`` over the lemma checks of ``statuses``: how many were decided
+    """``(decided, total, line)`` over the applicable lemma checks of ``statuses`` (the ones that do
+    not apply are named in the line, not counted): how many were decided
     (passed, failed or xfail) and one line saying so, with the most common reasons of the rest,
     e.g. ``"a:B: 2 of 23 lemma checks decided; 21 skipped (8: ratio undefined; ...)"``."""
-    lemma = [s for s in statuses if s.claim != "api"]
+    lemma = [s for s in statuses if s.claim != "api" and s.applicable]
     undecided = undecided_lemma_checks(statuses)
     decided = len(lemma) - len(undecided)
+    n_na = sum(1 for s in statuses if s.claim != "api" and not s.applicable)
     line = f"{label}: {decided} of {len(lemma)} lemma checks decided"
+    if n_na:
+        line += f" ({n_na} not applicable)"
     if undecided:
         counts = Counter(_reason_key(s) for s in undecided)
         top = [f"{n}: {reason if len(reason) <= 70 else reason[:67] + '...'}" for reason, n in counts.most_common(3)]

@@ -9,7 +9,7 @@ is ``zeta-verify learner`` (:mod:`verify.cli.learner`, the same code): the same 
 same outputs with ``estimator`` for ``learner`` (``estimator_checks.csv``, an "Estimator checks"
 section at the top of ``report.md``, results.json's ``estimator_checks``, raw lemma results under
 ``--out/estimator/``; default ``--out ./zeta-estimator-report``) and the same exit status: 0 when no
-check failed, 1 when any failed (with ``--strict``, also when a lemma check was skipped), 2 for bad
+check failed, 1 when any failed (with ``--strict``, also when an applicable lemma check was inconclusive), 2 for bad
 usage (one line on stderr), 130 when interrupted.
 """
 

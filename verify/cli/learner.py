@@ -15,8 +15,8 @@ only the rest. Contract checks always rerun, and Holm runs over reused and new r
 so a resumed run gives the statuses of an uninterrupted one.
 
 Exit status: 0 when no check failed (skipped and expected failures do not count), 1 when any
-failed (with ``--strict``, also when a lemma check was skipped: not applicable, or inconclusive at
-this budget; they are listed), 2 for bad usage: unimportable module, missing object, an object without ``predict``, a
+failed (with ``--strict``, also when a lemma check was inconclusive at this budget; they are
+listed; a check that does not apply to the object is not undecided), 2 for bad usage: unimportable module, missing object, an object without ``predict``, a
 class that cannot be built without arguments, an unknown claim or budget, a bad case file. Errors
 are one line on stderr, without a traceback (``verify.cli.main`` prints them). Without ``--strict``,
 a run that decided (passed, failed or xfail) fewer than half of its lemma checks says so in one
@@ -103,13 +103,14 @@ def configure_parser(parser: argparse.ArgumentParser, subject: Subject = LEARNER
         action="append",
         default=[],
         metavar="CHECK=REASON",
-        help="declare an expected failure (check name, base name or claim); repeatable",
+        help="declare an expected failure (check name, base name or claim; any check, also one this "
+        "run does not have); repeatable",
     )
     parser.add_argument(
         "--strict",
         action="store_true",
-        help="count lemma checks that were not decided (skipped: not applicable, or inconclusive at "
-        "this budget) as failures for the exit status, and list them",
+        help="count lemma checks that were not decided (inconclusive at this budget; not the ones that "
+        "do not apply) as failures for the exit status, and list them",
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument(

@@ -6,7 +6,7 @@ import argparse
 
 from verify.cli import add_out_option, add_progress_option, nonempty
 
-__all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run"]
+__all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run", "strict_problems"]
 
 #: what an interrupted ``lemmas`` run keeps
 INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
@@ -75,7 +75,31 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "cases that differ only in FIELD (case: all of them), each with its predicted k*C1/n^2 as a pale line; "
         "zeta-verify plot draws them from a finished run",
     )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit with status 1 when a check fails (other than a built-in case's expected failure) or is "
+        "inconclusive, and list them (a CI gate)",
+    )
     add_progress_option(parser)
+
+
+def strict_problems(checks: list[dict]) -> list[str]:
+    """The checks of a finished run that ``--strict`` counts against it, one line each: a ``fails``
+    that is not an expected failure of a built-in case (:func:`verify.cases.expected_failure`), and
+    an ``inconclusive`` (not decided)."""
+    from verify.cases import expected_failure
+
+    out = []
+    for c in checks:
+        case = c.get("case") if isinstance(c.get("case"), dict) else {}
+        where = f"{c.get('claim')} on {case.get('name', '?')}"
+        if c.get("verdict") == "fails" and expected_failure(case, c.get("claim", "")) is None:
+            out.append(f"{where}: fails")
+        elif c.get("verdict") == "inconclusive":
+            reason = (c.get("details") or {}).get("reason")
+            out.append(f"{where}: inconclusive" + (f" ({reason})" if isinstance(reason, str) else ""))
+    return out
 
 
 def import_claims_module(module: str) -> None:
@@ -147,4 +171,11 @@ def run(args: argparse.Namespace) -> int:
 
         print(search_text(summary.search))
     print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
+    if getattr(args, "strict", False):
+        problems = strict_problems(summary.checks)
+        if problems:
+            print(f"--strict: {len(problems)} checks failed or were not decided:")
+            for line in problems:
+                print(f"  - {line}")
+            return 1
     return 0
