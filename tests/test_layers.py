@@ -102,7 +102,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     # results laid out: verdict tables, report.md, the figures of a run per case, the notebooks' tables
     ("reporting", ("verify.reporting",)),
     # the suite run of ``zeta-verify lemmas``: plan, run, decide, report, draw
-    ("running", ("verify.running",)),
+    ("running", ("verify.running", "verify.calibration")),
     ("cli", ("verify.cli", "verify.__main__")),
     # the lazy public names (``verify.check_learner`` ...)
     ("api", ("verify",)),

@@ -909,7 +909,7 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
         hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
         if not hits and key.split("[", 1)[0] not in known:
             raise ValueError(
-                f"expected_failures: {key!r} names no check; checks of this run are "
+                f"expected_failures: {key!r} matches no check; checks of this run are "
                 f"{', '.join(c.name for c in checks)}; other checks are {', '.join(sorted(known))}"
             )
         for h in hits:

@@ -14,9 +14,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from verify.cases import Case
+from verify.cases import Budget, Case
 from verify.claims import lemma4, lemmas
-from verify.claims.api import CheckResult, LearnerReading
+from verify.claims.api import CalibrationFamily, CheckResult, LearnerReading
 from verify.claims.experiments import EXPERIMENT_CLAIMS
 from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY, ConstantExtension, asymptotic_n_min
 from verify.claims.registry import Claim, add_claim
@@ -24,8 +24,12 @@ from verify.figures import lemmas as plots
 from verify.reporting.numbers import format_number as _fmt
 from verify.samplers import dirichlet_marginal
 from zeta_theory import asymptotics
+from zeta_theory.example_estimators import JackknifeEstimator
+from zeta_theory.learners import DirichletLearner
+from zeta_theory.progress import PaperEstimator, head_tail
+from zeta_theory.reference import PredictOnlyDirichlet
 
-__all__ = ["BUILTIN_CLAIMS", "extend_constant"]
+__all__ = ["BUILTIN_CLAIMS", "CALIBRATION_BUDGET", "extend_constant", "lemma_calibration_cases"]
 
 
 def _lemma1_note(c: dict) -> str:
@@ -271,6 +275,151 @@ def _lemma2_margin(result: CheckResult) -> float:
     return float(result.ci[0]) + LEMMA2_MIN_DECAY
 
 
+# ------------------------------------------------------------------ calibration families
+#: The Monte-Carlo path of the lemma checks as the calibration runs it: enumeration off, so that
+#: every number is Monte-Carlo, at the level of a run (false fails at most alpha per check).
+CALIBRATION_BUDGET = Budget("calibration", mc_replicates=4000, max_enumeration=0, search_examples=0, alpha=0.01)
+_EXACT = Budget("exact", mc_replicates=1, max_enumeration=10**9, search_examples=0, alpha=0.01)
+
+
+class _TrainingLossDifference:
+    """Saboteur estimator: the training-loss difference without leave-one-out, ``L(T_hat^{-k};
+    D^{-k}) - L(T_hat; D)``, whose mean is negative (about ``-(S-1) k / (2 n^2)``)."""
+
+    learner = DirichletLearner(1.0)
+
+    def __repr__(self) -> str:
+        return "TrainingLossDifference()"
+
+    def _loss(self, c: np.ndarray) -> np.ndarray:
+        probs = np.asarray(self.learner.predict(c), dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return -(np.where(c > 0, c * np.log(probs), 0.0)).sum(-1) / c.sum(-1)
+
+    def estimate(self, head, tail):
+        h, t = head_tail(head, tail, self.learner)
+        return self._loss(h) - self._loss(h + t), np.ones(h.shape[:-1])
+
+
+class _SlowProgress:
+    """Saboteur estimator: the paper's ``zeta_hat`` plus ``1 / n``, so that ``<zeta_hat>`` decays like
+    ``n^-1``, not ``n^-2``."""
+
+    inner = PaperEstimator()
+    learner = inner.learner
+
+    def __repr__(self) -> str:
+        return "SlowProgress()"
+
+    def estimate(self, head, tail):
+        z, nu = self.inner.estimate(head, tail)
+        n = np.asarray(head, dtype=np.float64).sum(-1) + np.asarray(tail, dtype=np.float64).sum(-1)
+        return z + 1.0 / n, nu
+
+
+def lemma_calibration_cases() -> dict[str, list[tuple[str, Case, str]]]:
+    """The synthetic cases of the lemma claims' calibration families: claim -> ``(family name, case,
+    effect name)``. The truth of each is its exact verdict (enumeration); the family decides it on
+    the Monte-Carlo path (:data:`CALIBRATION_BUDGET`). The null cases are those of
+    ``benchmarks/false_fail.py`` (the measured false-fail table), with the boundary of eq. 11."""
+    rates = Case("rates", p=(0.5, 0.5), prior=0.5, k=1, n=(10, 20, 40, 80, 160), learner=PredictOnlyDirichlet(1.0))
+    near = Case("near-eq11", p=(0.8, 0.2), prior=0.5, k=1, n=(4, 5, 6))
+    three = Case("three", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 10, 20))
+    slope = "fitted exponent + 1.75"
+    ratio = "ratio - 1"
+    excess = "false-known rate - delta"
+    return {
+        "lemma1": [
+            ("Dirichlet seen through predict (holds)", rates, slope),
+            (
+                "paper's zeta_hat + 1/n (fails)",
+                Case("slow", p=(0.5, 0.5), k=1, n=rates.n, estimator=_SlowProgress()),
+                slope,
+            ),
+        ],
+        "progress_sign": [
+            ("Dirichlet seen through predict (holds)", rates, "smallest n^2 <zeta_hat>"),
+            (
+                "training-loss difference (fails)",
+                Case("training-loss", p=(0.8, 0.2), k=1, n=(32, 64, 128, 256), estimator=_TrainingLossDifference()),
+                "smallest n^2 <zeta_hat>",
+            ),
+        ],
+        "eq11": [
+            (
+                "boundary, Var CV / <nu> = 0.9974 (holds)",
+                Case("boundary-eq11", p=(0.95, 0.05), prior=0.48, k=1, n=(4,)),
+                ratio,
+            ),
+            ("p = (0.8, 0.2), a = 0.5 (holds)", near, ratio),
+            (
+                "p = (0.9, 0.1), a = 0.2, n = 3, 4 (fails)",
+                Case("eq11-fails", p=(0.9, 0.1), prior=0.2, k=1, n=(3, 4)),
+                ratio,
+            ),
+        ],
+        "eq12": [
+            ("p = (0.8, 0.2), a = 0.5 (holds)", near, ratio),
+            (
+                "jackknife nu, k = 1 (fails)",
+                Case("jackknife", p=(0.8, 0.2), k=1, n=(8, 16), estimator=JackknifeEstimator()),
+                ratio,
+            ),
+        ],
+        "lemma2": [("Dirichlet seen through predict (holds)", rates, "error exponent + 0.1")],
+        "lemma3": [
+            ("three successors, k = 2 (holds)", three, excess),
+            ("a = 0.05, n = 3..6 (fails)", Case("lemma3-fails", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)), excess),
+        ],
+    }
+
+
+def _effect(claim: str, res: CheckResult) -> float:
+    """The exact statistic's signed distance from the claim's boundary (> 0: violated)."""
+    if claim == "lemma1":
+        return float(res.statistic) - (-2 + LEMMA1_SLOPE_TOL)
+    if claim == "lemma2":
+        return float(res.statistic) + LEMMA2_MIN_DECAY
+    if claim == "progress_sign":
+        return -float(res.statistic)
+    if claim == "lemma3":
+        return float(res.statistic)
+    return float(res.statistic) - 1.0
+
+
+def _simulator(check, case: Case):
+    def simulate(rng) -> str:
+        return check(case, budget=CALIBRATION_BUDGET, rng=rng).verdict
+
+    return simulate
+
+
+def _lemma_families(claim: str, check):
+    """The families of a lemma claim (:func:`lemma_calibration_cases`), truth and effect from the
+    exact verdict."""
+
+    def families() -> list[CalibrationFamily]:
+        out = []
+        for name, case, effect_name in lemma_calibration_cases()[claim]:
+            exact = check(case, budget=_EXACT, rng=0)
+            if exact.verdict not in ("holds", "fails"):
+                raise ValueError(f"calibration case {case.name!r} of {claim!r}: exact verdict {exact.verdict!r}")
+            out.append(
+                CalibrationFamily(
+                    name=name,
+                    claim=claim,
+                    truth=exact.verdict,
+                    nominal=CALIBRATION_BUDGET.alpha,
+                    simulate=_simulator(check, case),
+                    effect=_effect(claim, exact) if exact.verdict == "fails" else None,
+                    effect_name=effect_name,
+                )
+            )
+        return out
+
+    return families
+
+
 # Every violation size is the margin of the check's own verdict rule on exact data, so that its
 # value is > 0 exactly when the check fails (Claim.violation_size enforces that for the others).
 BUILTIN_CLAIMS = (
@@ -279,6 +428,7 @@ BUILTIN_CLAIMS = (
         statement="Lemma 1: the expected learning progress <zeta_hat> of the Dirichlet learner decays as O(1/n^2)",
         statistic="fitted exponent of |<zeta_hat>| in n",
         check=lemmas.check_lemma1,
+        calibration=_lemma_families("lemma1", lemmas.check_lemma1),
         kind="rate",
         searchable=True,
         figures=plots.lemma1_figures,
@@ -298,6 +448,7 @@ BUILTIN_CLAIMS = (
         statement="the mean progress <zeta_hat> is positive where the model still learns (the asymptotic range)",
         statistic="n^2 <zeta_hat> at the point of the asymptotic range with the smallest lower bound",
         check=lemmas.check_progress_sign,
+        calibration=_lemma_families("progress_sign", lemmas.check_progress_sign),
         kind="rate",
         report_note=_progress_sign_note,
         labels={"": "mean progress n^2 <zeta_hat> > 0"},
@@ -309,6 +460,7 @@ BUILTIN_CLAIMS = (
         statement="eq. 11: the variance of the cross-validation loss is at most <nu>",
         statistic="max over n of Var CV / <nu>",
         check=lemmas.check_eq11,
+        calibration=_lemma_families("eq11", lemmas.check_eq11),
         kind="bound",
         searchable=True,
         figures=plots.eq11_figures,
@@ -330,6 +482,7 @@ BUILTIN_CLAIMS = (
         statement="eq. 12: the variance of zeta_hat is at most 2 <nu>",
         statistic="max over n of Var zeta_hat / (2 <nu>)",
         check=lemmas.check_eq12,
+        calibration=_lemma_families("eq12", lemmas.check_eq12),
         kind="bound",
         searchable=True,
         figures=plots.variance_figures,
@@ -345,6 +498,7 @@ BUILTIN_CLAIMS = (
         statement="Lemma 2: a small |<zeta_hat>| certifies a small model error E||T_hat - T||_1",
         statistic="exponent of E||T_hat - T||_1 in n (upper grid)",
         check=lemmas.check_lemma2,
+        calibration=_lemma_families("lemma2", lemmas.check_lemma2),
         kind="rate",
         searchable=True,
         figures=plots.certificate_figures,
@@ -363,6 +517,7 @@ BUILTIN_CLAIMS = (
         statement="Lemma 3: with alpha = Phi^-1(1 - delta), zeta_hat + alpha sqrt(nu) < 0 (known) wrongly with probability at most delta",
         statistic="max over (n, delta) of false-known rate - delta (paper margin)",
         check=lemmas.check_lemma3,
+        calibration=_lemma_families("lemma3", lemmas.check_lemma3),
         kind="bound",
         searchable=True,
         figures=plots.calibration_figures,

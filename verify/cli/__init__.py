@@ -32,6 +32,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "draw the figures of a finished lemmas or learner run again: several cases in one figure (--overlay)",
     ),
     "estimator": ("verify.cli.estimator", "validate your own learning-progress estimator against the lemmas"),
+    "calibrate": (
+        "verify.cli.calibrate",
+        "measure the verdict rules' rates of wrong decisions on synthetic data with a known truth",
+    ),
 }
 
 
