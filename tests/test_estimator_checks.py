@@ -189,8 +189,9 @@ def test_on_fail_expected_failures_and_strict():
         ShrunkNu(), claims=["eq12"], cases=[RATE], rng=0, expected_failures={"eq12": "nu too small by design"}
     )
     assert [s.status for s in st] == ["xfail"] and "nu too small by design" in st[0].message
-    with pytest.raises(LearnerCheckError, match="strict"):
-        check_estimator(Bare(), claims=["lemma2"], cases=[LEMMA2], rng=0, strict=True)
+    # a check that does not apply (Bare has no learner: Lemma 2 needs one) is not undecided
+    na = check_estimator(Bare(), claims=["lemma2"], cases=[LEMMA2], rng=0, strict=True)
+    assert [(s.status, s.applicable) for s in na] == [("skipped", False)]
     with pytest.raises(TypeError, match="estimate"):
         check_estimator(DirichletLearner(1.0))
     with pytest.raises(ValueError, match="on_fail"):
@@ -375,8 +376,9 @@ def test_cli_strict(project, capsys):
     sys.modules.pop(name, None)
     base = ["estimator", f"{name}:Bare", "--cases", "bare.toml", "--no-plots", "--claim", "eq11"]
     assert main(base) == 0
-    assert main([*base, "--strict", "--out", "s"]) == 1
-    assert "not decided count as failures" in capsys.readouterr().out
+    # eq. 11 needs a loss: not applicable, which is not undecided
+    assert main([*base, "--strict", "--out", "s"]) == 0
+    assert "not decided count as failures" not in capsys.readouterr().out
 
 
 # ----------------------------------------------------------------------------- pytest plugin
@@ -481,3 +483,80 @@ def test_measured_verdicts_of_the_examples_are_those_of_the_docs():
         st = check_estimator(est, rng=0, on_fail=None)
         assert {s.check for s in st if s.status == "failed"} == failed, est
         assert {s.check for s in st if s.status == "skipped"} == skipped, est
+
+
+# ----------------------------------------------------------------------------- progress sign, NaN, strict
+class TrainingLossDifference:
+    """Saboteur: the training-loss difference without leave-one-out; n^2 <zeta_hat> = -0.496 at n = 256,
+    p = (0.8, 0.2), k = 1 (exact): Lemma 1's rate holds (it is judged on |<zeta_hat>|), the sign does not."""
+
+    def __init__(self):
+        self.learner = DirichletLearner(1.0)
+
+    def __repr__(self):
+        return "TrainingLossDifference()"
+
+    def _loss(self, c):
+        probs = self.learner.predict(c)
+        return -(np.where(c > 0, c * np.log(probs), 0.0)).sum(-1) / c.sum(-1)
+
+    def estimate(self, head, tail):
+        h, t = np.asarray(head, float), np.asarray(tail, float)
+        return self._loss(h) - self._loss(h + t), np.ones(h.shape[:-1])
+
+
+def test_negative_progress_fails_check_estimator():
+    case = Case("neg", p=(0.8, 0.2), k=1, n=(64, 128, 256))
+    st = check_estimator(TrainingLossDifference(), claims=["lemma1", "progress_sign"], cases=[case], on_fail=None)
+    by = {s.check: s for s in st}
+    assert by["lemma1_rate[neg]"].status == "passed"
+    sign = by["progress_sign[neg]"]
+    assert sign.status == "failed" and sign.verdict == "fails"
+    row = next(r for r in sign.result.details["curves"]["progress_sign"] if r["n"] == 256)
+    assert row["n2_mean"] == pytest.approx(-0.496, abs=5e-4)
+    with pytest.raises(LearnerCheckError, match="progress_sign"):
+        check_estimator(TrainingLossDifference(), claims=["progress_sign"], cases=[case])
+
+
+def test_paper_estimator_progress_is_positive():
+    case = Case("pos", p=(0.8, 0.2), k=1, n=(64, 128, 256))
+    st = check_estimator(PaperEstimator(), claims=["progress_sign"], cases=[case])
+    assert [s.status for s in st] == ["passed"] and st[0].statistic > 0
+
+
+class NaNOnSmallHeads(Bare):
+    """Saboteur: NaN wherever D^-k has fewer than 2 samples."""
+
+    learner = DirichletLearner(1.0)
+
+    def estimate(self, head, tail):
+        z, nu = self.paper.estimate(head, tail)
+        return np.where(np.asarray(head).sum(-1) < 2, np.nan, z), nu
+
+
+def test_nan_where_zeta_hat_is_defined_fails_the_contract_and_is_counted():
+    st = {s.check: s for s in check_estimator(NaNOnSmallHeads(), claims=["api"], rng=0, on_fail=None)}
+    bad = st["check_estimate_defined"]
+    assert bad.status == "failed" and "NaN on" in bad.message and "D^-k of 1 samples" in bad.message
+    ok = {s.check: s for s in check_estimator(PaperEstimator(), claims=["api"], rng=0)}
+    assert ok["check_estimate_defined"].status == "passed" and "NaN on 0" in ok["check_estimate_defined"].message
+    # a maximum-likelihood learner makes zeta_hat undefined (inf - inf): NaN is allowed and counted
+    ml = {
+        s.check: s for s in check_estimator(PaperEstimator(DirichletLearner(0.0)), claims=["api"], rng=0, on_fail=None)
+    }
+    msg = ml["check_estimate_defined"].message
+    assert ml["check_estimate_defined"].status == "passed" and "allowed" in msg and "NaN on 0" not in msg
+
+
+def test_strict_passes_for_a_sound_user_estimator_and_xfail_accepts_any_check():
+    from zeta_theory.example_estimators import InformationGainEstimator
+
+    small = [Case("rate-small", p=(0.8, 0.2), k=1, n=(16, 32, 64, 128))]
+    st = check_estimator(InformationGainEstimator(), cases=small, rng=0, strict=True)  # no error
+    assert any(not s.applicable for s in st)  # lemma1_constant, eq11: not applicable, not undecided
+    # any check may be declared, also one this run does not have; a name that is no check is refused
+    check_estimator(
+        InformationGainEstimator(), claims=["api"], rng=0, expected_failures={"lemma1_constant": "x", "eq12[y]": "z"}
+    )
+    with pytest.raises(ValueError, match="matches no check"):
+        check_estimator(InformationGainEstimator(), claims=["api"], rng=0, expected_failures={"lemma9": "x"})

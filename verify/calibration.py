@@ -45,6 +45,7 @@ from verify.stats import clopper_pearson
 
 __all__ = [
     "CALIBRATION_SETS",
+    "CHUNK",
     "CI_LEVEL",
     "STATUSES",
     "CalibrationResult",

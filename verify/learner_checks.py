@@ -907,7 +907,8 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
         if not isinstance(key, str):
             raise TypeError(f"expected_failures: key {short_repr(key)} must be a check name (str)")
         hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
-        if not hits and key.split("[", 1)[0] not in known:
+        base = key.split("[", 1)[0]
+        if not hits and base not in known and not base.startswith("check_"):
             raise ValueError(
                 f"expected_failures: {key!r} matches no check; checks of this run are "
                 f"{', '.join(c.name for c in checks)}; other checks are {', '.join(sorted(known))}"
@@ -918,11 +919,9 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
 
 
 def _known_check_bases() -> set[str]:
-    """Every check base name a run may have, whether or not this run has it: the contract checks
-    (``check_*``), the case-level claims and their parts (``lemma1_rate``, ``lemma1_constant``)."""
-    from verify.estimator_checks import ESTIMATOR_API_CHECKS  # lazy: estimator_checks imports this module
-
-    out = set(API_CHECKS) | set(ESTIMATOR_API_CHECKS) | {"api"}
+    """Every check base name a run may have, whether or not this run has it (beside any contract
+    check, ``check_*``): the learner's contract checks, the case-level claims and their parts (``lemma1_rate``, ``lemma1_constant``)."""
+    out = set(API_CHECKS) | {"api"}
     for cl in claim_names(level="case"):
         out.add(cl)
         out.update(f"{cl}_{part}" for part in get_claim(cl).learner_parts if part)
