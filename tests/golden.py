@@ -7,7 +7,9 @@ eq. 12 rows' share key became ``share_var_above_bound`` (the new file equals the
 key renamed, checked before it was written) and once more when ``meta.expected_failures`` was
 added (the old file plus that key, the only difference from a new run), and once when the search
 records gained ``violation``, ``worst``, ``worst_search`` and ``worst_summary`` (the directed
-search for the worst case; every other key unchanged, checked before it was written);
+search for the worst case; every other key unchanged, checked before it was written), and once when
+the default claim ``progress_sign`` was added (its rows, each case's ``claims`` and ``case_key``; every
+other key unchanged, checked with :func:`differences` before it was written);
 ``test_golden.py`` compares every later run with it, so
 a change of any verdict, statistic or counterexample at the default seed shows up as a failure.
 Regenerate it (``python tests/golden.py OUT/results.json``) only with a CHANGELOG entry that says

@@ -92,7 +92,8 @@ def strict_problems(checks: list[dict]) -> list[str]:
 
     out = []
     for c in checks:
-        case = c.get("case") if isinstance(c.get("case"), dict) else {}
+        raw = c.get("case")
+        case: dict = raw if isinstance(raw, dict) else {}
         where = f"{c.get('claim')} on {case.get('name', '?')}"
         if c.get("verdict") == "fails" and expected_failure(case, c.get("claim", "")) is None:
             out.append(f"{where}: fails")
