@@ -162,7 +162,7 @@ def test_no_arguments_runs_the_quick_suite_on_the_builtin_table(tmp_path, capsys
     assert rc == 0
     assert "one" in out and "two" in out and "lemma1" in out
     doc = json.loads((tmp_path / "zeta-report" / "results.json").read_text())
-    assert doc["meta"]["budget"]["name"] == "quick" and len(doc["checks"]) == 10
+    assert doc["meta"]["budget"]["name"] == "quick" and len(doc["checks"]) == 12
     assert (tmp_path / "zeta-report" / "report.md").exists()
 
 
