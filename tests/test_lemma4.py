@@ -87,11 +87,15 @@ def _fake_sweep(kind: str, *, runs=8, sizes=((5, 2), (10, 2), (20, 2), (5, 4), (
 def test_verdict_holds_on_levelled_quadratic_growth():
     res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat", sizes=FIVE), [], 0)
     assert res.verdict == "holds", res.details["reason"]
-    # recomputed for the model-comparison rule: AIC(exp) - AIC(power) and its bootstrap interval
-    assert res.statistic == pytest.approx(54.80109437449825, rel=1e-9)
-    assert res.ci == pytest.approx((42.963499820519246, 61.3306707593208), rel=1e-9)
+    # recomputed for the quasi-Poisson rule: the calibrated dAIC and its model-based interval
+    assert res.statistic == pytest.approx(403.84968986751306, rel=1e-9)
+    assert res.ci == pytest.approx((165.08905868686503, 649.070517637171), rel=1e-9)
+    assert res.details["headline"] == "conclusion holds; premise not met"
+    assert res.details["reason"].startswith("conclusion holds; premise not met: every configuration levelled off")
+    gof = res.details["model_comparison"]["gof"]
+    assert gof["power"]["p"] > 0.05 > gof["exponential"]["p"]
     fit = res.details["fit"]
-    assert fit["b_S"] == pytest.approx(2.0, abs=0.05) and fit["ci_S"][0] < 2.0 < fit["ci_S"][1]
+    assert fit["b_S"] == pytest.approx(2.0, abs=0.1) and fit["ci_S"][0] < 2.0 < fit["ci_S"][1]
     assert fit["b_A"] == pytest.approx(1.0, abs=0.2)
     acc = res.details["known_implies_accurate"]["zeta-R-MAX"]
     assert acc["events"] == 10 * 4 and acc["share"] == pytest.approx(0.25)
@@ -104,16 +108,16 @@ def test_verdict_holds_on_levelled_quadratic_growth():
 def test_three_sizes_are_inconclusive_even_when_the_fit_is_clear():
     res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat"), [], 0)
     assert res.verdict == "inconclusive"
-    assert res.details["reason"].startswith("3 distinct sizes of S < 4")
-    assert res.ci[0] > 2.0  # the AIC difference alone would say "power law"
+    assert "3 distinct sizes of S < 4" in res.details["reason"]
+    assert res.ci[0] > 2.0  # the comparison alone would say "power law"
 
 
 def test_verdict_fails_on_exponential_growth():
     res = lemma4.analyse(PACCase(), TINY, _fake_sweep("flat", sizes=FIVE, law="exp"), [], 0)
-    assert res.verdict == "fails" and res.ci[1] < -2.0, res.details["reason"]
+    assert res.verdict == "fails" and res.statistic < -2.0, res.details["reason"]
     assert res.details["fit"]["rate_S"] == pytest.approx(np.log(2) / 5, rel=0.05)
     assert res.counterexample["sizes_S"] == [5, 10, 20, 40, 80] and "delta_aic_ci" in res.counterexample
-    assert res.p_fail < 0.01
+    assert res.p_fail < lemma4.LAW_LEVEL
 
 
 def test_verdict_fails_when_a_configuration_keeps_growing():
@@ -125,32 +129,50 @@ def test_verdict_fails_when_a_configuration_keeps_growing():
     assert res.p_fail < 0.01
 
 
+FIT = (0.5, 0.5)  # lack-of-fit p-values of (power, exponential): both laws fit
+NOFIT = (0.001, 0.0001)
+
+
 @pytest.mark.parametrize(
-    "ci, n_sizes, kw, verdict, starts",
+    "p, n_sizes, gof, kw, verdict, starts",
     [
-        ((5.0, 9.0), 5, {"not_levelled": ("S=80,A=8",)}, "fails", "1 configuration(s) did not level off"),
-        ((5.0, 9.0), 3, {}, "inconclusive", "3 distinct sizes of S < 4"),
-        ((-9.0, -5.0), 3, {}, "inconclusive", "3 distinct sizes of S < 4"),
-        ((float("nan"), float("nan")), 5, {}, "inconclusive", "AIC(exp) - AIC(power) interval"),
-        ((-9.0, -2.5), 5, {}, "fails", "exponential growth in S"),
-        ((-9.0, -2.5), 5, {"level_unclear": ("S=5,A=2",)}, "fails", "exponential growth in S"),
-        ((2.5, 9.0), 5, {}, "holds", "every configuration levelled off"),
+        ((0.001, 0.9), 5, FIT, {"not_levelled": ("S=80,A=8",)}, "fails", "1 configuration(s) did not level off"),
+        ((0.001, 0.9), 3, FIT, {}, "inconclusive", "3 distinct sizes of S < 4"),
+        ((0.9, 0.001), 3, FIT, {}, "inconclusive", "3 distinct sizes of S < 4"),
+        ((float("nan"), float("nan")), 5, FIT, {}, "inconclusive", "the laws' comparison is undefined"),
+        ((0.9, 0.001), 5, FIT, {}, "fails", "exponential growth in S"),
+        ((0.9, 0.001), 5, FIT, {"level_unclear": ("S=5,A=2",)}, "fails", "exponential growth in S"),
+        ((0.001, 0.9), 5, FIT, {}, "holds", "every configuration levelled off"),
+        ((0.001, 0.9), 5, (0.01, 0.5), {}, "holds", "every configuration levelled off"),  # one law fits
         (
-            (2.5, 9.0),
+            (0.001, 0.9),
             5,
+            FIT,
             {"level_unclear": ("S=5,A=2",)},
             "inconclusive",
-            "AIC(exp) - AIC(power) [2.5, 9.0] > 2 (polynomial), but level-off unclear",
+            "polynomial growth in S (exponential rejected, comparison p=0.001 < 0.0125), but level-off unclear",
         ),
-        ((-1.0, 9.0), 5, {}, "inconclusive", "AIC(exp) - AIC(power) [-1.0, 9.0] is not beyond"),
-        ((1.0, 9.0), 5, {}, "inconclusive", "AIC(exp) - AIC(power) [1.0, 9.0] is not beyond"),
-        ((1.0, 9.0), 5, {"aic_clear": 0.5}, "holds", "every configuration"),
-        ((5.0, 9.0), 3, {"min_sizes": 3}, "holds", "every configuration"),
+        ((0.001, 0.9), 5, NOFIT, {}, "inconclusive", "neither law fits (power p=0.001, exponential p=0.000"),
+        ((0.9, 0.001), 5, NOFIT, {}, "inconclusive", "neither law fits"),
+        ((0.3, 0.4), 5, FIT, {}, "inconclusive", "the laws are not separated (p_exp=0.300, p_power=0.400"),
+        ((0.03, 0.9), 5, FIT, {}, "inconclusive", "the laws are not separated"),
+        ((0.03, 0.9), 5, FIT, {"level": 0.1}, "holds", "every configuration"),
+        ((0.3, 0.4), 5, (0.5, 0.001), {"statistic_value": 5.0}, "holds", "every configuration"),
+        ((0.3, 0.4), 5, (0.5, 0.001), {"statistic_value": -5.0}, "inconclusive", "the laws are not separated"),
+        ((0.3, 0.4), 5, (0.001, 0.5), {"statistic_value": -5.0}, "fails", "exponential growth in S"),
+        ((0.3, 0.4), 5, (0.001, 0.5), {}, "inconclusive", "the laws are not separated"),  # T undefined
+        ((0.01, 0.01), 5, FIT, {}, "inconclusive", "both laws rejected"),
+        ((0.001, 0.9), 3, FIT, {"min_sizes": 3}, "holds", "every configuration"),
     ],
 )
-def test_decide_lemma4_branches(ci, n_sizes, kw, verdict, starts):
-    v, reason = lemma4.decide_lemma4(ci, n_sizes, **kw)
+def test_decide_lemma4_branches(p, n_sizes, gof, kw, verdict, starts):
+    v, reason = lemma4.decide_lemma4(*p, gof, n_sizes, **kw)
     assert v == verdict and reason.startswith(starts), reason
+
+
+def test_neither_law_fits_is_said_with_both_p_values():
+    v, reason = lemma4.decide_lemma4(0.001, 0.9, NOFIT, 5, statistic="calibrated dAIC 16.4 [-17.9, 32.0]")
+    assert v == "inconclusive" and "comparison favours power" in reason and reason.endswith("32.0])")
 
 
 @pytest.mark.parametrize(
@@ -186,10 +208,10 @@ def test_decide_premise_branches(ci, verdict):
 @pytest.mark.parametrize(
     "call, name",
     [
-        (lambda: lemma4.decide_lemma4((1.0,), 5), "delta_aic_ci"),
-        (lambda: lemma4.decide_lemma4((3.0, 1.0), 5), "delta_aic_ci"),
-        (lambda: lemma4.decide_lemma4((1.0, 3.0), -1), "n_sizes"),
-        (lambda: lemma4.decide_lemma4((1.0, 3.0), 5, aic_clear=-1.0), "aic_clear"),
+        (lambda: lemma4.decide_lemma4(0.1, 0.1, (0.5,), 5), "gof_p"),
+        (lambda: lemma4.decide_lemma4(1.5, 0.1, (0.5, 0.5), 5), "p_holds"),
+        (lambda: lemma4.decide_lemma4(0.1, 0.1, (0.5, 0.5), -1), "n_sizes"),
+        (lambda: lemma4.decide_lemma4(0.1, 0.1, (0.5, 0.5), 5, level=0.7), "level"),
         (lambda: lemma4.decide_relative("ab"), "diff_ci"),
         (lambda: lemma4.decide_relative((0.0, 1.0), margin=-1.0), "margin"),
         (lambda: lemma4.decide_premise((0.0, 1.0), 2.0), "delta"),
@@ -354,7 +376,7 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     # the runner's root seed 0 reaches the check: its numbers are those of check_lemma4(rng=0)
     assert chk["details"]["seed"] == 0
     assert chk["verdict"] == "inconclusive"
-    assert chk["details"]["reason"].startswith("3 distinct sizes of S < 4")
+    assert "3 distinct sizes of S < 4" in chk["details"]["reason"]
     assert chk["statistic"] == pytest.approx(-0.5159942452955306, rel=1e-6)
     assert (
         chk["ci"] == pytest.approx(chk["details"]["fit"]["delta_aic_ci"])
@@ -425,7 +447,8 @@ def test_lemma4_runs_only_when_asked_for_by_name(tmp_path, monkeypatch):
         (lambda: PACCase(agent="R-MAX"), ValueError, "agent"),
         (lambda: PACCase(family="grid"), ValueError, "family"),
         (lambda: PACCase(n_boot=3), ValueError, "n_boot"),
-        (lambda: PACCase(aic_clear=-1.0), ValueError, "aic_clear"),
+        (lambda: PACCase(law_level=0.0), ValueError, "law_level"),
+        (lambda: PACCase(gof_level=2.0), ValueError, "gof_level"),
         (lambda: lemma4.get_pac_budget("huge"), ValueError, "budget"),
         (lambda: lemma4.run_task("other", {}), ValueError, "kind"),
         (lambda: lemma4.check_lemma4("p", budget=TINY), TypeError, "case"),

@@ -352,6 +352,7 @@ BUILTIN_CLAIMS = (
         report_note=lemma4.report_note,
         sub_verdicts=_lemma4_sub_verdicts,
         run_in_runner=lemma4.run_in_runner,
+        calibration=lemma4.lemma4_calibration_families,
     ),
 )
 

@@ -14,21 +14,30 @@ share delta of failures); *not levelled* when the exact binomial test of "rate <
 at level ``budget.level`` after Holm's correction over the configurations of the agent; otherwise
 *unclear*.
 
-**Fit.** Per configuration, the mean count over instances (each instance: the mean of its runs) and
-its standard error over instances (runs on one MDP are not independent draws; with one instance,
-over runs). statsmodels WLS (:func:`verify.stats.wls_fit`) of ``log mean(count)``, weights
-``1/se^2`` with ``se = sd / (sqrt(N) mean)`` (delta method, floored at half a step per run),
-residual scale never below 1, 95 % t CIs, under two laws on the same points:
+**Fit** (:func:`analyse_counts`, on the plain table of runs). Per configuration (agent, S, A) the
+mean count over the replicate units: the MDP instances (each the mean of its runs; runs on one MDP
+are not independent draws), or the runs when a configuration has one instance. Both laws are
+quasi-Poisson GLMs with a log link (McCullagh & Nelder 1989, ch. 9: a unit's variance is ``phi``
+times its mean; measured on the real sweeps, var/mean runs from 3 to 270 across configurations
+while var/mean^2 spans three decades), weights the number of units:
 
-* power law: ``log count ~ 1 + log S + log A`` (the |S| exponent ``b_S``);
-* exponential law: ``log count ~ 1 + S + log A`` (the growth rate per state).
+* power law: ``log mean ~ 1 + log S + log A`` (the |S| exponent ``b_S``);
+* exponential law: ``log mean ~ 1 + S + log A`` (the growth rate per state).
 
-**Model comparison.** ``dAIC = AIC(exponential) - AIC(power)`` (statsmodels' WLS AIC, scale
-estimated; both laws have the same number of coefficients, so ``dAIC = n log(RSS_exp/RSS_pow)``);
-positive favours the power law. Its uncertainty: a stratified bootstrap over MDP instances
-(``n_boot`` = :data:`N_BOOT` replicates; per configuration the instances are redrawn with
-replacement, the weights kept; with one instance per configuration the runs are redrawn, which
-speaks about those MDPs only), percentile 95 % interval.
+**Goodness of fit** (the stated errors). ``phi_pe``, the pure error: the replicates' spread around
+their configuration's mean, pooled over configurations (``sum (I - 1)`` degrees of freedom). Each
+law's Pearson chi-square in units of ``phi_pe`` over its residual degrees of freedom is a
+lack-of-fit F statistic (pure error against lack of fit); its p-value says whether the law fits. A
+law that does not fit gets its variances inflated by ``max(1, F)`` (quasi-likelihood).
+
+**Model comparison** (Clauset, Shalizi & Newman 2009; Vuong 1989). ``T = (D_exp - D_power) / phi``,
+the difference of the quasi-deviances with the dispersion ``phi = phi_pe max(1, F of the better
+law)`` (a QAIC difference: both laws have as many coefficients); positive favours the power law.
+With 8 to 15 points Vuong's normal limit is not trusted (his z is reported beside); ``T`` is
+calibrated by a parametric bootstrap (:data:`N_BOOT` replicates) under each fitted law, with its
+dispersion and with ``phi_pe`` redrawn from its chi-square: ``p_holds = P(T* >= T | exponential)``,
+``p_fails = P(T* <= T | power)``. The 95 % interval of ``T`` is model based: ``T`` shifted by the
+spread of ``T*`` under the better-fitting law (its coverage is measured, docs/lemma4.md).
 
 **Verdict** (:func:`decide_lemma4`, a pure function of those numbers; the agent under test is
 zeta-R-MAX, R-MAX gets the same analysis as the reference):
@@ -37,14 +46,20 @@ zeta-R-MAX, R-MAX gets the same analysis as the reference):
    counterexample names it, with every parameter);
 2. ``inconclusive`` when fewer than :data:`MIN_SIZES` (4) distinct |S| were fitted: two
    coefficients in |S| and three sizes leave one point to show the curvature;
-3. ``fails`` when the dAIC interval lies below ``-AIC_CLEAR`` (clearly exponential);
-4. ``holds`` when it lies above ``AIC_CLEAR`` and every configuration levelled off (clearly
-   polynomial; ``inconclusive`` if some level-off is unclear);
-5. ``inconclusive`` otherwise.
+3. ``inconclusive`` when neither law fits (both lack-of-fit p-values below :data:`GOF_LEVEL`,
+   0.05): the reason gives both p-values and which way the dispersion-corrected comparison leans;
+4. ``fails`` when the power law is rejected: ``p_fails`` < :data:`LAW_LEVEL` / 2, or its
+   lack-of-fit p-value < LAW_LEVEL / 2 while the exponential law fits and ``T < 0`` (Bonferroni:
+   a false ``fails`` at most LAW_LEVEL = 0.025);
+5. ``holds`` when the exponential law is rejected the same way (``p_holds``, or its lack of fit
+   while the power law fits and ``T > 0``) and every configuration levelled off
+   (``inconclusive`` if some level-off is unclear);
+6. ``inconclusive`` otherwise.
 
-:data:`AIC_CLEAR` = 2: Burnham & Anderson (2002, 2.6) read a difference below 2 as substantial
-support for both models. A polynomial law can never be proven from finitely many sizes: the
-verdict is about the measured range.
+The false decision rates (false ``fails`` on power laws, false ``holds`` on exponential laws, each
+at most 0.025) are measured on synthetic laws with the real noise on every built-in grid
+(:func:`lemma4_calibration_families`). A polynomial law can never be proven from finitely many
+sizes: the verdict is about the measured range.
 
 **Relative to R-MAX** (:func:`decide_relative`). The difference of the |S| exponents (agent minus
 R-MAX): WLS of ``log(mean_agent / mean_R-MAX)`` per configuration on ``[1, log S, log A]``, whose
@@ -89,6 +104,7 @@ from typing import Any, cast
 import numpy as np
 from scipy import stats as sps
 
+from verify.claims.api import CalibrationFamily
 from verify.claims.lemmas import CheckResult
 
 # Lemma 4's figures are drawn in verify.figures; render_lemma4 is re-exported (its import path before).
@@ -99,18 +115,23 @@ from zeta_theory.rl import pac
 from zeta_theory.validation import check_choice, check_int, check_real
 
 __all__ = [
-    "AIC_CLEAR",
     "EXPONENT_MARGIN",
+    "GOF_LEVEL",
+    "LAWS",
+    "LAW_LEVEL",
     "MIN_SIZES",
     "N_BOOT",
     "PAC_BUDGETS",
     "PHASE_CLEAR",
     "PHASE_MIN_VISITS",
+    "REAL_NOISE",
     "REFERENCE",
     "RULE",
+    "SYNTHETIC_LAWS",
     "PACBudget",
     "PACCase",
     "analyse",
+    "analyse_counts",
     "bootstrap_models",
     "check_lemma4",
     "decide_lemma4",
@@ -118,20 +139,18 @@ __all__ = [
     "decide_relative",
     "design",
     "get_pac_budget",
+    "lemma4_calibration_families",
     "render_lemma4",
     "report_note",
     "run_in_runner",
     "run_task",
     "sweep_tasks",
+    "synthetic_counts",
     "wls_aic",
 ]
 
 #: The reference agent: Lemma 4 says zeta-R-MAX is PAC-MDP "from the standard conditions of R-MAX".
 REFERENCE = "R-MAX"
-#: A law is "clearly" better only when the whole 95 % interval of AIC(exponential) - AIC(power) lies
-#: beyond this: Burnham & Anderson (2002, Model Selection and Multimodel Inference, 2.6) read a
-#: difference below 2 as substantial support for both models.
-AIC_CLEAR = 2.0
 #: Fewest distinct |S| for a model comparison: both laws have an intercept and a slope in |S|; four
 #: sizes leave two residual degrees of freedom in |S| to show the curvature that tells log-log
 #: from semi-log straight (with three, one noisy point decides).
@@ -141,11 +160,13 @@ MIN_SIZES = 4
 EXPONENT_MARGIN = 0.5
 #: The rule, as stored in the details of every result.
 RULE = (
-    "fails: a configuration did not level off, or the 95% bootstrap interval of AIC(exp) - AIC(power) "
-    "lies below -AIC_CLEAR (2); inconclusive: fewer than MIN_SIZES (4) distinct |S|; holds: the interval "
-    "lies above AIC_CLEAR and every configuration levelled off; else inconclusive. Sub-verdicts: inherits "
-    "R-MAX's growth (|S| exponent difference within +-EXPONENT_MARGIN (0.5) or below), known implies accurate "
-    "(share of inaccurate known events <= delta)."
+    "fails: a configuration did not level off, or the power law is rejected (parametric-bootstrap p of the "
+    "calibrated dAIC under the fitted power law < LAW_LEVEL/2 = 0.0125, or its lack-of-fit p < 0.0125 while the "
+    "exponential law fits and leans its way); holds: the exponential law is rejected the same way, every "
+    "configuration levelled off and not both laws fail their lack-of-fit F test (GOF_LEVEL 0.05); inconclusive: "
+    "fewer than MIN_SIZES (4) distinct |S|, neither law fits, or the laws are not separated. Sub-verdicts: "
+    "inherits R-MAX's growth (|S| exponent difference within +-EXPONENT_MARGIN (0.5) or below), known implies "
+    "accurate (share of inaccurate known events <= delta)."
 )
 #: Bootstrap replicates (model comparison, exponent difference, premise): the Monte-Carlo error of
 #: a 2.5 % percentile from 2000 draws is about 0.35 percentage points of probability.
@@ -234,7 +255,8 @@ class PACCase:
     level_tol: float = pac.LEVEL_TOL
     delta: float = 0.1
     accuracy_tol: float = 0.5
-    aic_clear: float = AIC_CLEAR
+    law_level: float = 0.025
+    gof_level: float = 0.05
     min_sizes: int = MIN_SIZES
     exponent_margin: float = EXPONENT_MARGIN
     n_boot: int = N_BOOT
@@ -249,7 +271,8 @@ class PACCase:
         check_real(self.level_tol, "level_tol", low=0.0, high=1.0)
         check_real(self.delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
         check_real(self.accuracy_tol, "accuracy_tol", low=0.0, low_open=True)
-        check_real(self.aic_clear, "aic_clear", low=0.0)
+        check_real(self.law_level, "law_level", low=0.0, high=0.5, low_open=True)
+        check_real(self.gof_level, "gof_level", low=0.0, high=1.0)
         check_int(self.min_sizes, "min_sizes", low=2)
         check_real(self.exponent_margin, "exponent_margin", low=0.0)
         check_int(self.n_boot, "n_boot", low=10)
@@ -604,59 +627,6 @@ def bootstrap_models(sweep: list[dict], agent: str, reference: str, configs: dic
     }
 
 
-def decide_lemma4(
-    delta_aic_ci,
-    n_sizes: int,
-    *,
-    not_levelled: tuple = (),
-    level_unclear: tuple = (),
-    aic_clear: float | None = None,
-    min_sizes: int | None = None,
-) -> tuple[str, str]:
-    """The Lemma 4 verdict from plain numbers (pure; see the module docstring).
-
-    ``delta_aic_ci``: the 95 % interval of ``AIC(exponential) - AIC(power)`` (positive favours the
-    power law); ``n_sizes``: distinct |S| fitted; ``not_levelled`` / ``level_unclear``: names of the
-    configurations whose count did / may not level off. Returns ``(verdict, reason)``."""
-    aic_clear = AIC_CLEAR if aic_clear is None else check_real(aic_clear, "aic_clear", low=0.0)
-    min_sizes = MIN_SIZES if min_sizes is None else check_int(min_sizes, "min_sizes", low=2)
-    n_sizes = check_int(n_sizes, "n_sizes", low=0)
-    try:
-        lo, hi = (float(v) for v in delta_aic_ci)
-    except (TypeError, ValueError):
-        raise ValueError(f"delta_aic_ci={delta_aic_ci!r} must be two numbers (low, high)") from None
-    if not (lo <= hi) and not (math.isnan(lo) or math.isnan(hi)):
-        raise ValueError(f"delta_aic_ci={delta_aic_ci!r} must have low <= high")
-    ci_txt = f"[{format_number(lo, decimals=1)}, {format_number(hi, decimals=1)}]"
-    if not_levelled:
-        return "fails", (
-            f"{len(not_levelled)} configuration(s) did not level off ({', '.join(not_levelled)}): the sample "
-            "complexity exceeds the horizon there"
-        )
-    if n_sizes < min_sizes:
-        return "inconclusive", (
-            f"{n_sizes} distinct sizes of S < {min_sizes}: the grid cannot tell a power law from an exponential "
-            f"(AIC(exp) - AIC(power) {ci_txt})"
-        )
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        return "inconclusive", f"AIC(exp) - AIC(power) interval {ci_txt} is undefined"
-    if hi < -aic_clear:
-        return "fails", f"exponential growth in S: AIC(exp) - AIC(power) {ci_txt} < -{format_number(aic_clear)}"
-    if lo > aic_clear:
-        if level_unclear:
-            return "inconclusive", (
-                f"AIC(exp) - AIC(power) {ci_txt} > {format_number(aic_clear)} (polynomial), but level-off unclear for "
-                f"{', '.join(level_unclear)}"
-            )
-        return "holds", (
-            f"every configuration levelled off; polynomial growth in S: AIC(exp) - AIC(power) {ci_txt} > "
-            f"{format_number(aic_clear)}"
-        )
-    return "inconclusive", (
-        f"AIC(exp) - AIC(power) {ci_txt} is not beyond +-{format_number(aic_clear)}: the models are not separated"
-    )
-
-
 def decide_relative(diff_ci, *, margin: float | None = None) -> tuple[str, str]:
     """ "Inherits R-MAX's growth" from the 95 % interval of the |S| exponent difference
     (agent minus R-MAX; pure): ``holds`` when the interval lies within ``+-margin`` or below
@@ -697,26 +667,6 @@ def decide_premise(share_ci, delta: float) -> tuple[str, str]:
     if hi <= delta:
         return "holds", f"share of inaccurate known pairs {txt} <= delta {format_number(delta)}"
     return "inconclusive", f"share of inaccurate known pairs {txt} contains delta {format_number(delta)}"
-
-
-def _verdict(configs, fit, boot, agent, case):
-    """(verdict, reason, p_fail, not-levelled configs) of ``agent`` (:func:`decide_lemma4`)."""
-    bad = [c for c in configs if c["status"] == "not levelled"]
-    unclear = [c for c in configs if c["status"] == "unclear"]
-    name = lambda c: f"S={c['n_states']},A={c['n_actions']}"  # noqa: E731
-    v, reason = decide_lemma4(
-        boot["delta_aic_ci"][agent],
-        boot["n_sizes"],
-        not_levelled=tuple(map(name, bad)),
-        level_unclear=tuple(map(name, unclear)),
-        aic_clear=case.aic_clear,
-        min_sizes=case.min_sizes,
-    )
-    p_level = min((c["p_not_levelled_holm"] for c in configs), default=1.0)
-    d = np.asarray(boot["delta_aic_boot"][agent], float)
-    # bootstrap p-value of "not clearly exponential" (used for Holm across the checks of a run)
-    p_exp = float((1 + np.sum(d >= -case.aic_clear)) / (1 + d.size)) if d.size else 1.0
-    return v, reason, (p_level if bad else min(p_level, p_exp)), bad
 
 
 def _accuracy(sweep: list[dict], agent: str, case: PACCase, seed: int = 0) -> dict:
@@ -875,6 +825,518 @@ def _phase(phase: list[dict], case: PACCase | None = None) -> dict:
     }
 
 
+# ------------------------------------------------------------------------ the counts' analysis
+#: One-sided level of each direction of the power-vs-exponential decision: a false ``fails`` on a
+#: power law, and a false ``holds`` on an exponential law, each at most this often (measured: the
+#: calibration families, docs/lemma4.md).
+LAW_LEVEL = 0.025
+#: A law "does not fit" when its lack-of-fit F test (its Pearson chi-square against the pure error
+#: of the replicate MDPs) rejects at this level.
+GOF_LEVEL = 0.05
+#: The two laws compared, in the order of every record.
+LAWS = ("power", "exponential")
+_ROW_KEYS = ("S", "A", "instance", "run", "agent", "samples")
+
+
+def _check_rows(rows: Any) -> list[dict]:
+    """``rows`` as a list of plain dicts, every field checked (ValueError/TypeError naming it)."""
+    if isinstance(rows, str | bytes) or not hasattr(rows, "__iter__"):
+        raise TypeError(f"rows={rows!r} must be a sequence of mappings with keys {', '.join(_ROW_KEYS)}")
+    out = []
+    for i, r in enumerate(rows):
+        if not hasattr(r, "keys"):
+            raise TypeError(f"rows[{i}]={r!r} must be a mapping with keys {', '.join(_ROW_KEYS)}")
+        missing = [k for k in _ROW_KEYS if k not in r]
+        if missing:
+            raise ValueError(f"rows[{i}] lacks {', '.join(missing)}; every row needs {', '.join(_ROW_KEYS)}")
+        d = dict(r)
+        for k in ("S", "A"):
+            d[k] = check_int(d[k], f"rows[{i}][{k!r}]", low=1)
+        for k in ("instance", "run"):
+            d[k] = check_int(d[k], f"rows[{i}][{k!r}]", low=0)
+        if not isinstance(d["agent"], str) or not d["agent"]:
+            raise ValueError(f"rows[{i}]['agent']={d['agent']!r} must be a non-empty string such as 'zeta-R-MAX'")
+        d["samples"] = check_real(d["samples"], f"rows[{i}]['samples']", low=0.0)
+        out.append(d)
+    if not out:
+        raise ValueError("rows=[] must hold at least one row")
+    return out
+
+
+def _law_design(S: np.ndarray, A: np.ndarray) -> dict[str, np.ndarray]:
+    return {law: design(S, A, law) for law in LAWS}
+
+
+def _solve(G: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``G^-1 r`` for stacks (B, p, p) and (B, p); the pseudo-inverse where ``G`` is singular (a fit
+    whose means underflow to 0 at some points)."""
+    G = np.where(np.isfinite(G), G, 0.0)
+    r = np.where(np.isfinite(r), r, 0.0)
+    try:
+        return np.linalg.solve(G, r[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return (np.linalg.pinv(G) @ r[..., None])[..., 0]
+
+
+def _qp_fit(X: np.ndarray, m: np.ndarray, wt: np.ndarray, iters: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Quasi-Poisson GLM (log link) of every row of ``m`` (B, n) on ``X`` (n, p), prior weights
+    ``wt`` (n,), by iteratively reweighted least squares: ``(coefficients (B, p), fitted means (B, n))``.
+    The estimating equations are Poisson's, so any dispersion gives the same coefficients."""
+    m = np.atleast_2d(np.asarray(m, float))
+    eta = np.log(np.maximum(m, 0.5))
+    w0 = wt * np.maximum(m, 0.5)
+    G = np.einsum("bn,np,nq->bpq", w0, X, X)
+    beta = _solve(G, np.einsum("bn,np,bn->bp", w0, X, eta))
+    for _ in range(iters):
+        eta = np.clip(beta @ X.T, -300.0, 300.0)
+        mu = np.exp(eta)
+        W = wt * mu
+        z = eta + (m - mu) / mu
+        G = np.einsum("bn,np,nq->bpq", W, X, X)
+        new = _solve(G, np.einsum("bn,np,bn->bp", W, X, z))
+        done = np.max(np.abs(new - beta)) < 1e-10
+        beta = new
+        if done:
+            break
+    return beta, np.exp(np.clip(beta @ X.T, -300.0, 300.0))
+
+
+def _deviance(m: np.ndarray, mu: np.ndarray, wt: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(m > 0, m * np.log(m / mu), 0.0)
+    return 2.0 * np.sum(wt * (t - (m - mu)), axis=-1)
+
+
+def _compare(Xs: dict, m: np.ndarray, wt: np.ndarray, phi_pe: np.ndarray, dof_pe: int) -> dict:
+    """Both laws on the data ``m`` (B, n) with pure-error dispersion ``phi_pe`` (B,): per law the
+    coefficients, means, deviance, Pearson chi-square in units of the pure error, its lack-of-fit F
+    and p-value; and the dispersion-corrected comparison ``T = (D_exp - D_power) / phi`` with
+    ``phi = phi_pe max(1, smaller F)`` (quasi-likelihood; a QAIC difference, both laws have as many
+    coefficients), positive favouring the power law."""
+    out: dict[str, Any] = {}
+    for law in LAWS:
+        beta, mu = _qp_fit(Xs[law], m, wt)
+        n, p = Xs[law].shape
+        dof = n - p
+        x2 = np.sum(wt * (m - mu) ** 2 / mu, axis=-1) / phi_pe
+        F = x2 / dof
+        out[law] = {
+            "beta": beta,
+            "mu": mu,
+            "deviance": _deviance(m, mu, wt),
+            "chi2": x2,
+            "dof": dof,
+            "F": F,
+            "p": sps.f.sf(F, dof, dof_pe),
+        }
+    phi = phi_pe * np.maximum(1.0, np.minimum(out["power"]["F"], out["exponential"]["F"]))
+    out["phi"] = phi
+    out["T"] = (out["exponential"]["deviance"] - out["power"]["deviance"]) / phi
+    return out
+
+
+def _law_units(rows: list[dict]) -> tuple[list[tuple[int, int]], list[np.ndarray], str]:
+    """Per configuration (S, A) the replicate units: the MDP instances' mean counts when every
+    configuration has at least two instances, else the runs (inference about those MDPs only)."""
+    by: dict[tuple[int, int], dict[int, list[tuple[int, float]]]] = {}
+    for r in rows:
+        by.setdefault((r["S"], r["A"]), {}).setdefault(r["instance"], []).append((r["run"], r["samples"]))
+    keys = sorted(by)
+    if all(len(by[k]) >= 2 for k in keys):
+        units = [np.array([np.mean([v for _, v in sorted(by[k][i])]) for i in sorted(by[k])]) for k in keys]
+        return keys, units, "instance"
+    units = [np.array([v for i in sorted(by[k]) for _, v in sorted(by[k][i])], float) for k in keys]
+    return keys, units, "run (a configuration has one MDP instance: runs on those MDPs are the units)"
+
+
+def _nan_law_record(reason: str, n_sizes: int, n_points: int) -> dict:
+    nan2 = [math.nan, math.nan]
+    return {
+        "usable": False,
+        "note": reason,
+        "n_sizes": n_sizes,
+        "n_points": n_points,
+        "T": math.nan,
+        "ci": nan2,
+        "p_holds": math.nan,
+        "p_fails": math.nan,
+        "gof": {law: {"chi2": math.nan, "dof": 0, "F": math.nan, "p": math.nan, "phi": math.nan} for law in LAWS},
+        "fit": {
+            "b_S": math.nan,
+            "ci_S": nan2,
+            "se_S": math.nan,
+            "b_A": math.nan,
+            "ci_A": nan2,
+            "se_A": math.nan,
+            "intercept": math.nan,
+            "rate_S": math.nan,
+            "ci_rate_S": nan2,
+            "intercept_exp": math.nan,
+            "b_A_exp": math.nan,
+            "n_points": n_points,
+            "n_sizes": n_sizes,
+            "delta_aic": math.nan,
+            "delta_aic_ci": nan2,
+            "note": reason,
+        },
+    }
+
+
+def _law_analysis(rows: list[dict], *, n_boot: int, seed: int, salt: int) -> dict:
+    """The power-vs-exponential analysis of one agent's rows (see :func:`analyse_counts`)."""
+    keys, units, unit = _law_units(rows)
+    n_sizes = len({k[0] for k in keys})
+    S = np.array([k[0] for k in keys], float)
+    A = np.array([k[1] for k in keys], float)
+    Xs = _law_design(S, A)
+    p = Xs["power"].shape[1]
+    wt = np.array([u.size for u in units], float)
+    m = np.array([u.mean() for u in units])
+    dof_pe = int(sum(u.size - 1 for u in units))
+    if len(keys) < p + 1 or n_sizes < 2:
+        return _nan_law_record(
+            f"{len(keys)} configurations over {n_sizes} sizes of S: too few to fit", n_sizes, len(keys)
+        )
+    if dof_pe < 1 or not np.any(m > 0):
+        return _nan_law_record(
+            "no replicate units (or every count 0): no pure error to judge the fit", n_sizes, len(keys)
+        )
+    # pure error (quasi-Poisson: the variance of a unit is phi times its mean), pooled over configurations
+    phi_pe = float(sum(np.sum((u - u.mean()) ** 2) / u.mean() for u in units if u.mean() > 0) / dof_pe)
+    phi_pe = max(phi_pe, 1e-12)
+    obs = _compare(Xs, m[None, :], wt, np.array([phi_pe]), dof_pe)
+    T = float(obs["T"][0])
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 6, salt]))
+    sims = {}
+    for law in LAWS:  # the parametric bootstrap under each fitted law, with its dispersion
+        mu = obs[law]["mu"][0]
+        disp = phi_pe * max(1.0, float(obs[law]["F"][0]))
+        ms = rng.gamma(np.maximum(mu * wt / disp, 1e-12), disp / wt, size=(n_boot, len(keys)))
+        pe = phi_pe * rng.chisquare(dof_pe, size=n_boot) / dof_pe
+        sims[law] = _compare(Xs, ms, wt, pe, dof_pe)["T"]
+    p_holds = float((1 + np.sum(sims["exponential"] >= T)) / (1 + n_boot))
+    p_fails = float((1 + np.sum(sims["power"] <= T)) / (1 + n_boot))
+    best = min(LAWS, key=lambda law: float(obs[law]["F"][0]))
+    tb = sims[best]
+    med = float(np.median(tb))
+    ci = [T - (float(np.percentile(tb, 97.5)) - med), T + (med - float(np.percentile(tb, 2.5)))]
+    # Vuong's normalised log-likelihood ratio (dispersion-corrected quasi-likelihoods), for reference
+    ll = {law: wt * (np.where(m > 0, m * np.log(obs[law]["mu"][0]), 0.0) - obs[law]["mu"][0]) for law in LAWS}
+    d = (ll["power"] - ll["exponential"]) / float(obs["phi"][0])
+    sd = float(d.std())
+    vz = float(d.sum() / (math.sqrt(d.size) * sd)) if sd > 0 else math.nan
+    gof = {}
+    fits: dict[str, dict] = {}
+    for law in LAWS:
+        o = obs[law]
+        F = float(o["F"][0])
+        phi_law = phi_pe * max(1.0, F)
+        X = Xs[law]
+        mu = o["mu"][0]
+        cov = phi_law * np.linalg.pinv(X.T @ (X * (wt * mu)[:, None]))
+        df = dof_pe if F <= 1.0 else o["dof"]
+        tq = float(sps.t.ppf(0.975, df))
+        beta = o["beta"][0]
+        se = np.sqrt(np.diag(cov))
+        fits[law] = {"beta": beta, "se": se, "ci": [[float(b - tq * s), float(b + tq * s)] for b, s in zip(beta, se)]}
+        gof[law] = {
+            "chi2": float(o["chi2"][0]),
+            "dof": int(o["dof"]),
+            "F": F,
+            "p": float(o["p"][0]),
+            "phi": max(1.0, F),
+            "deviance": float(o["deviance"][0]),
+        }
+    vary_A = p == 3
+    fp, fe = fits["power"], fits["exponential"]
+    fit = {
+        "b_S": float(fp["beta"][1]),
+        "ci_S": fp["ci"][1],
+        "se_S": float(fp["se"][1]),
+        "b_A": float(fp["beta"][2]) if vary_A else math.nan,
+        "ci_A": fp["ci"][2] if vary_A else [math.nan, math.nan],
+        "se_A": float(fp["se"][2]) if vary_A else math.nan,
+        "intercept": float(fp["beta"][0]),
+        "rate_S": float(fe["beta"][1]),
+        "ci_rate_S": fe["ci"][1],
+        "intercept_exp": float(fe["beta"][0]),
+        "b_A_exp": float(fe["beta"][2]) if vary_A else math.nan,
+        "n_points": len(keys),
+        "n_sizes": n_sizes,
+        "dof": int(obs["power"]["dof"]),
+        "delta_aic": T,
+        "delta_aic_ci": ci,
+        "method": "quasi-Poisson GLM (log link) of the mean count per configuration (S, A) on [1, log S, log A] "
+        "(power law) and on [1, S, log A] (exponential law), weights the number of replicate units, variances "
+        "phi_pe * mean / units with phi_pe the pooled pure error of the replicates, inflated by the law's "
+        "lack-of-fit factor max(1, F); 95% t CIs",
+    }
+    return {
+        "usable": True,
+        "unit": unit,
+        "n_sizes": n_sizes,
+        "n_points": len(keys),
+        "phi_pure_error": phi_pe,
+        "dof_pure_error": dof_pe,
+        "gof": gof,
+        "phi_comparison": float(obs["phi"][0]),
+        "T": T,
+        "ci": ci,
+        "ci_law": best,
+        "p_holds": p_holds,
+        "p_fails": p_fails,
+        "vuong_z": vz,
+        "vuong_p": float(2 * sps.norm.sf(abs(vz))) if math.isfinite(vz) else math.nan,
+        "n_boot": n_boot,
+        "fit": fit,
+    }
+
+
+def decide_lemma4(
+    p_holds: float,
+    p_fails: float,
+    gof_p,
+    n_sizes: int,
+    *,
+    not_levelled: tuple = (),
+    level_unclear: tuple = (),
+    level: float | None = None,
+    gof_level: float | None = None,
+    min_sizes: int | None = None,
+    statistic: str = "",
+    statistic_value: float = math.nan,
+) -> tuple[str, str]:
+    """The Lemma 4 verdict from plain numbers (pure; see the module docstring).
+
+    ``p_holds``: the p-value of "the counts follow the exponential law" against larger ``T``
+    (parametric bootstrap under the fitted exponential law); ``p_fails``: that of "they follow the
+    power law" against smaller ``T``; ``gof_p``: ``(power, exponential)`` lack-of-fit p-values;
+    ``n_sizes``: distinct |S| fitted; ``not_levelled`` / ``level_unclear``: names of the
+    configurations whose count did / may not level off; ``statistic``: text quoted in the reason
+    (the calibrated dAIC and its interval); ``statistic_value``: the calibrated dAIC ``T`` (its sign
+    says which way the comparison leans). A law is rejected at ``level / 2`` by the comparison, or
+    by its own lack-of-fit p-value when the other law fits and ``T`` leans to the other law
+    (Bonferroni: each direction's error at most ``level``). Returns ``(verdict, reason)``."""
+    level = LAW_LEVEL if level is None else check_real(level, "level", low=0.0, high=0.5, low_open=True)
+    gof_level = GOF_LEVEL if gof_level is None else check_real(gof_level, "gof_level", low=0.0, high=1.0)
+    min_sizes = MIN_SIZES if min_sizes is None else check_int(min_sizes, "min_sizes", low=2)
+    n_sizes = check_int(n_sizes, "n_sizes", low=0)
+    try:
+        ph, pf = float(p_holds), float(p_fails)
+        gp, ge = (float(v) for v in gof_p)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"p_holds={p_holds!r}, p_fails={p_fails!r}, gof_p={gof_p!r} must be numbers (gof_p: two)"
+        ) from None
+    for name, v in (("p_holds", ph), ("p_fails", pf), ("gof_p[0]", gp), ("gof_p[1]", ge)):
+        if not (math.isnan(v) or 0.0 <= v <= 1.0):
+            raise ValueError(f"{name}={v!r} must be a probability in [0, 1] (or NaN: undefined)")
+    st = f" ({statistic})" if statistic else ""
+    fmt = lambda v: format_number(v, decimals=3)  # noqa: E731
+    if not_levelled:
+        return "fails", (
+            f"{len(not_levelled)} configuration(s) did not level off ({', '.join(not_levelled)}): the sample "
+            "complexity exceeds the horizon there"
+        )
+    if n_sizes < min_sizes:
+        return "inconclusive", (
+            f"{n_sizes} distinct sizes of S < {min_sizes}: the grid cannot tell a power law from an exponential{st}"
+        )
+    if not all(math.isfinite(v) for v in (ph, pf, gp, ge)):
+        return "inconclusive", f"the laws' comparison is undefined (no replicate units to judge the fit){st}"
+    fit_txt = f"power p={fmt(gp)}, exponential p={fmt(ge)}"
+    if gp < gof_level and ge < gof_level:
+        lean = "power" if ph < level / 2 else "exponential" if pf < level / 2 else "neither"
+        return "inconclusive", (
+            f"neither law fits ({fit_txt}; lack-of-fit F tests at {format_number(gof_level)}); with their "
+            f"overdispersion the comparison favours {lean} (p_exp={fmt(ph)}, p_power={fmt(pf)}){st}"
+        )
+    # each law is rejected (Bonferroni, level/2 per test) by the comparison, or by its own lack of fit
+    # when the other law fits and the comparison leans the other way
+    half = level / 2
+    t = float(statistic_value)
+    rej_power = pf < half or (gp < half and ge >= gof_level and t < 0)
+    rej_exp = ph < half or (ge < half and gp >= gof_level and t > 0)
+
+    def how(p_cmp: float, p_fit: float) -> str:
+        what = f"comparison p={fmt(p_cmp)}" if p_cmp < half else f"lack of fit p={fmt(p_fit)}"
+        return f"{what} < {format_number(half)}"
+
+    if rej_power and rej_exp:  # cannot both happen unless the two null distributions are disjoint
+        return "inconclusive", f"both laws rejected against each other (p_exp={fmt(ph)}, p_power={fmt(pf)}){st}"
+    if rej_power:
+        return "fails", (
+            f"exponential growth in S: the power law is rejected against the exponential ({how(pf, gp)}; fits: "
+            f"{fit_txt}){st}"
+        )
+    if rej_exp:
+        if level_unclear:
+            return "inconclusive", (
+                f"polynomial growth in S (exponential rejected, {how(ph, ge)}), but level-off unclear for "
+                f"{', '.join(level_unclear)}{st}"
+            )
+        return "holds", (
+            f"every configuration levelled off; polynomial growth in S: the exponential law is rejected against "
+            f"the power law ({how(ph, ge)}; fits: {fit_txt}){st}"
+        )
+    return "inconclusive", (
+        f"the laws are not separated (p_exp={fmt(ph)}, p_power={fmt(pf)}, both >= {format_number(half)}; "
+        f"fits: {fit_txt}){st}"
+    )
+
+
+class _Delta:
+    """The one field of a case that :func:`_configs` reads."""
+
+    def __init__(self, delta: float):
+        self.delta = delta
+
+
+def _sweep_from_rows(rows: list[dict]) -> list[dict]:
+    """The rows grouped as sweep task results (per agent, S, A, instance), for the level-off table."""
+    by: dict[tuple, list[dict]] = {}
+    for r in rows:
+        by.setdefault((r["agent"], r["S"], r["A"], r["instance"]), []).append(r)
+    out = []
+    for (agent, S, A, i), rr in sorted(by.items()):
+        rr = sorted(rr, key=lambda r: r["run"])
+        out.append(
+            {
+                "agent": agent,
+                "n_states": S,
+                "n_actions": A,
+                "instance": i,
+                "horizon": rr[0].get("horizon"),
+                "sample_complexity": [float(r["samples"]) for r in rr],
+                "late_increase": [float(r.get("late_increase", math.nan)) for r in rr],
+                "levelled_off": [bool(r.get("levelled_off", True)) for r in rr],
+            }
+        )
+    return out
+
+
+def analyse_counts(
+    rows,
+    *,
+    agent: str = "zeta-R-MAX",
+    reference: str | None = REFERENCE,
+    n_boot: int = N_BOOT,
+    seed: int = 0,
+    level: float = LAW_LEVEL,
+    gof_level: float = GOF_LEVEL,
+    min_sizes: int = MIN_SIZES,
+    delta: float = 0.1,
+    level_off_level: float = 0.01,
+) -> dict:
+    """Lemma 4's verdict from a plain table of measured sample complexities (pure but for ``seed``).
+
+    ``rows``: mappings with ``S``, ``A`` (sizes), ``instance`` (MDP index within (S, A)), ``run``,
+    ``agent`` (e.g. ``"zeta-R-MAX"``, ``"R-MAX"``) and ``samples`` (the run's sample complexity);
+    optional ``levelled_off`` (bool; absent: True), ``late_increase`` and ``horizon`` feed the
+    level-off rule. The analysis of ``agent`` decides; ``reference`` (if it has rows) gets the same
+    analysis, under ``"reference"``.
+
+    Per configuration the mean count over the replicate units (MDP instances, each the mean of its
+    runs; runs when a configuration has one instance). Both laws are quasi-Poisson GLMs with a log
+    link (variance ``phi * mean``); ``phi`` is the pooled pure error of the replicates, so each
+    law's Pearson chi-square is judged by a lack-of-fit F test; a law that does not fit has its
+    variances inflated by ``F`` (quasi-likelihood). ``T = (D_exp - D_power) / phi`` compares them;
+    its null distributions come from a parametric bootstrap (``n_boot`` replicates) under each fitted
+    law: ``p_holds = P(T* >= T | exponential)``, ``p_fails = P(T* <= T | power)``. The verdict
+    (:func:`decide_lemma4`): ``fails`` when a configuration did not level off or the power law is
+    rejected at ``level / 2`` (by ``p_fails``, or by its lack of fit while the exponential fits);
+    ``holds`` when the exponential law is rejected so, not both laws misfit and everything
+    levelled off; else ``inconclusive`` (with the reason, e.g. "neither law fits (power p=...,
+    exponential p=...)").
+
+    Returns a dict with ``verdict``, ``reason``, ``p_fail``, ``statistic`` (``T``), ``ci`` (its
+    95 % model-based interval), ``fit``, ``model_comparison``, ``configs`` and, with a reference,
+    ``reference`` (the same record for it)."""
+    rows = _check_rows(rows)
+    n_boot = check_int(n_boot, "n_boot", low=10)
+    seed = check_int(seed, "seed", low=0)
+    level = check_real(level, "level", low=0.0, high=0.5, low_open=True)
+    gof_level = check_real(gof_level, "gof_level", low=0.0, high=1.0)
+    min_sizes = check_int(min_sizes, "min_sizes", low=2)
+    delta = check_real(delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
+    level_off_level = check_real(level_off_level, "level_off_level", low=0.0, high=1.0, low_open=True)
+    agents = sorted({r["agent"] for r in rows})
+    if agent not in agents:
+        raise ValueError(f"agent={agent!r} has no rows; the rows' agents are {', '.join(map(repr, agents))}")
+    sweep = _sweep_from_rows(rows)
+    out = {}
+    names = [agent] + ([reference] if reference is not None and reference in agents and reference != agent else [])
+    for salt, a in enumerate(names):
+        cfgs = _configs(sweep, a, cast(Any, _Delta(delta)), level_off_level)
+        rec = _law_analysis([r for r in rows if r["agent"] == a], n_boot=n_boot, seed=seed, salt=salt)
+        bad = [c for c in cfgs if c["status"] == "not levelled"]
+        unclear = [c for c in cfgs if c["status"] == "unclear"]
+        name = lambda c: f"S={c['n_states']},A={c['n_actions']}"  # noqa: E731
+        ci = rec["ci"]
+        stat = (
+            f"calibrated dAIC {format_number(rec['T'], decimals=1)} [{format_number(ci[0], decimals=1)}, "
+            f"{format_number(ci[1], decimals=1)}]"
+        )
+        v, reason = decide_lemma4(
+            rec["p_holds"],
+            rec["p_fails"],
+            (rec["gof"]["power"]["p"], rec["gof"]["exponential"]["p"]),
+            rec["n_sizes"],
+            not_levelled=tuple(map(name, bad)),
+            level_unclear=tuple(map(name, unclear)),
+            level=level,
+            gof_level=gof_level,
+            min_sizes=min_sizes,
+            statistic=stat,
+            statistic_value=rec["T"],
+        )
+        p_level = min((c["p_not_levelled_holm"] for c in cfgs), default=1.0)
+        # the Bonferroni-adjusted p-value of "power law" (the comparison, or the lack of fit when the
+        # exponential fits and the comparison leans to it), as decide_lemma4 rejects it
+        gp, ge = rec["gof"]["power"]["p"], rec["gof"]["exponential"]["p"]
+        p_fit = gp if (ge >= gof_level and rec["T"] < 0) else 1.0
+        p_law = min(1.0, 2 * min(rec["p_fails"], p_fit)) if math.isfinite(rec["p_fails"]) else 1.0
+        fit = dict(rec["fit"])
+        out[a] = {
+            "agent": a,
+            "verdict": v,
+            "reason": reason,
+            "p_fail": float(p_level if bad else min(p_level, p_law)),
+            "statistic": float(rec["T"]),
+            "ci": [float(x) for x in rec["ci"]],
+            "fit": fit,
+            "model_comparison": {k: val for k, val in rec.items() if k != "fit"},
+            "configs": cfgs,
+            "not_levelled": [name(c) for c in bad],
+            "level_unclear": [name(c) for c in unclear],
+            "bad": bad,
+        }
+    res = dict(out[agent])
+    res["rule"] = RULE
+    if len(out) > 1 and reference is not None:
+        res["reference"] = out[reference]
+    return res
+
+
+def _rows_from_sweep(sweep: list[dict]) -> list[dict]:
+    """The sweep's task results as the plain table of :func:`analyse_counts` (one row per run)."""
+    return [
+        {
+            "S": r["n_states"],
+            "A": r["n_actions"],
+            "instance": r["instance"],
+            "run": j,
+            "agent": r["agent"],
+            "samples": sc,
+            "levelled_off": lv,
+            "late_increase": li,
+            "horizon": r["horizon"],
+        }
+        for r in sweep
+        for j, (sc, li, lv) in enumerate(zip(r["sample_complexity"], r["late_increase"], r["levelled_off"]))
+    ]
+
+
 def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: int = 0) -> CheckResult:
     """The lemma4 :class:`~verify.claims.lemmas.CheckResult` from the task results (``seed``: the
     root seed; the bootstraps draw from it, so the result depends only on it)."""
@@ -882,24 +1344,30 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
     agent, ref = case.agent, REFERENCE
     cfgs = {a: _configs(sweep, a, case, b.level) for a in (agent, ref)}
     boot = bootstrap_models(sweep, agent, ref, cfgs, n_boot=case.n_boot, seed=seed)
+    counts = analyse_counts(
+        _rows_from_sweep(sweep),
+        agent=agent,
+        reference=ref,
+        n_boot=case.n_boot,
+        seed=seed,
+        level=case.law_level,
+        gof_level=case.gof_level,
+        min_sizes=case.min_sizes,
+        delta=case.delta,
+        level_off_level=b.level,
+    )
     per_agent = {}
-    for a in (agent, ref):
-        fit = _fit(cfgs[a])
-        fit.update(
-            {
-                "delta_aic": boot["delta_aic"][a],
-                "delta_aic_ci": boot["delta_aic_ci"][a],
-                "share_delta_aic_positive": boot["share_delta_aic_positive"][a],
-            }
-        )
-        v, reason, p_fail, bad = _verdict(cfgs[a], fit, boot, a, case)
+    for a, rec in ((agent, counts), (ref, counts.get("reference"))):
+        if rec is None:  # no R-MAX rows (cannot happen with the sweep's tasks)
+            raise ValueError(f"the sweep has no {a} results")
         per_agent[a] = {
-            "configs": cfgs[a],
-            "fit": fit,
-            "verdict": v,
-            "reason": reason,
-            "p_fail": p_fail,
-            "bad": bad,
+            "configs": rec["configs"],
+            "fit": rec["fit"],
+            "model_comparison": rec["model_comparison"],
+            "verdict": rec["verdict"],
+            "reason": rec["reason"],
+            "p_fail": rec["p_fail"],
+            "bad": rec["bad"],
             "accuracy": _accuracy(sweep, a, case, seed),
         }
     rel_v, rel_reason = decide_relative(boot["exponent_difference_ci"], margin=case.exponent_margin)
@@ -978,17 +1446,23 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
     ]
     ph = _phase(phase, case)
     premise = {k: v for k, v in z["accuracy"].items() if k != "rows"}
+    headline = f"conclusion {z['verdict']}; premise " + {"holds": "met", "fails": "not met"}.get(
+        premise["verdict"], "undecided"
+    )
     details = {
         "method": "simulation (exact policy values by linear solve)",
-        "reason": z["reason"],
+        "headline": headline,
+        "reason": f"{headline}: {z['reason']}",
         "agent": agent,
         "family": case.family,
         "budget": asdict(b),
-        "statistic_is": f"AIC(exponential) - AIC(power law) of {agent}'s sample complexity against |S| (and |A|); "
-        "positive favours the power law; 95% paired bootstrap interval over MDP instances",
+        "statistic_is": f"calibrated dAIC = (D_exp - D_power) / phi of {agent}'s sample complexity against |S| "
+        "(and |A|): quasi-Poisson deviances with the pure-error dispersion of the replicate MDPs (inflated by the "
+        "better law's lack of fit); positive favours the power law; 95% model-based interval (parametric bootstrap "
+        "under the better-fitting law)",
         "rule": RULE,
         "fit": z["fit"],
-        "model_comparison": {k: v for k, v in boot.items() if k != "delta_aic_boot"},
+        "model_comparison": z["model_comparison"],
         "relative_to_R-MAX": relative,
         "premise": {
             "verdict": premise["verdict"],
@@ -1025,14 +1499,14 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
     # CheckResult.case is annotated Case, but lemma4's result holds its PACCase (it has the
     # to_dict that CheckResult.to_dict calls)
     return CheckResult(
-        "lemma4",
-        cast(Any, case),
-        z["verdict"],
-        float(fit["delta_aic"]),
-        tuple(fit["delta_aic_ci"]),
-        details,
-        counter,
-        float(z["p_fail"]),
+        claim="lemma4",
+        case=cast(Any, case),
+        verdict=z["verdict"],
+        statistic=float(fit["delta_aic"]),
+        ci=tuple(fit["delta_aic_ci"]),
+        details=details,
+        counterexample=counter,
+        p_fail=float(z["p_fail"]),
     )
 
 
@@ -1132,15 +1606,25 @@ def report_note(chk: dict) -> str:
 def _note(d, f) -> str:
     z, r = d["fit"], d["R-MAX"]["fit"]
     rel, pr, ph = d["relative_to_R-MAX"], d["premise"], d["phase"]
+    mc = d.get("model_comparison", {})
+    gof = mc.get("gof", {})
     out = (
-        f" [inherits R-MAX's growth: {rel['verdict']}, exponent difference {f(rel['exponent_difference'])}"
+        (f" {d['headline']};" if "headline" in d else "")
+        + (
+            f" lack of fit: power p={f(gof['power']['p'])} (phi {f(gof['power']['phi'])}), exponential"
+            f" p={f(gof['exponential']['p'])} (phi {f(gof['exponential']['phi'])}); p_exp={f(mc.get('p_holds'))},"
+            f" p_power={f(mc.get('p_fails'))};"
+            if "power" in gof
+            else ""
+        )
+        + f" [inherits R-MAX's growth: {rel['verdict']}, exponent difference {f(rel['exponent_difference'])}"
         f" [{f(rel['ci'][0])}, {f(rel['ci'][1])}], margin +-{f(rel['margin'])}]"
         f" [premise known-implies-accurate at m={f(pr['m'])}, alpha={f(pr['alpha'])}: {pr['verdict']},"
         f" share ||T_hat-T||_1 > {f(pr['tol'])} = {f(pr['share'])} [{f(pr['ci'][0])}, {f(pr['ci'][1])}]"
         f" (bootstrap over instances) vs delta {f(pr['delta'])}];"
         f" power law |S|^{f(z['b_S'])} [{f(z['ci_S'][0])}, {f(z['ci_S'][1])}] |A|^{f(z.get('b_A'))};"
         f" exponential rate {f(z.get('rate_S'))}/state;"
-        f" R-MAX: {d['R-MAX']['verdict']}, AIC(exp)-AIC(power) {f(r.get('delta_aic'))}"
+        f" R-MAX: {d['R-MAX']['verdict']}, calibrated dAIC {f(r.get('delta_aic'))}"
         f" [{f(r.get('delta_aic_ci', ['nan'])[0])}, {f(r.get('delta_aic_ci', [0, 'nan'])[1])}],"
         f" |S|^{f(r['b_S'])} [{f(r['ci_S'][0])}, {f(r['ci_S'][1])}]"
     )
@@ -1160,4 +1644,99 @@ def _note(d, f) -> str:
             f" {ph['never_well_known']} of {ph['never_well']} known; floor < m, >= {PHASE_MIN_VISITS} visits:"
             f" {ph['known_well_known']} of {ph['known_well']} known"
         )
+    return out
+
+
+# ------------------------------------------------------------------------------- calibration
+#: The noise of the real sweep per budget, estimated from zeta-R-MAX's runs at seed 0 (quasi-Poisson
+#: dispersions: a run's count has variance ``phi_run`` times its MDP's mean, an MDP's mean has variance
+#: ``phi_instance`` times the law's mean): pooled over configurations, ``phi_run`` from the runs around
+#: their MDP's mean, ``phi_instance`` = (pooled spread of the MDPs' means) - ``phi_run`` / runs.
+REAL_NOISE = {
+    "quick": {"phi_run": 12.29, "phi_instance": 32.27},
+    "standard": {"phi_run": 24.17, "phi_instance": 36.97},
+    "full": {"phi_run": 21.30, "phi_instance": 70.15},
+}
+#: The laws of the synthetic families: (intercept, |S| coefficient, |A| exponent) of log mean count.
+#: "power-1.66": the quick budget's power-law fit of zeta-R-MAX as first measured (|S|^1.66 |A|^2.88);
+#: "power-real" / "exponential-real": the quasi-Poisson fits of each budget's real sweep (seed 0).
+SYNTHETIC_LAWS = {
+    "quick": {
+        "power-1.66": ("power", -0.7907, 1.6587, 2.8753),
+        "power-real": ("power", -1.9976, 1.6150, 4.0359),
+        "exponential-real": ("exponential", -0.0494, 0.1619, 4.0359),
+    },
+    "standard": {
+        "power-1.66": ("power", -0.7907, 1.6587, 2.8753),
+        "power-real": ("power", 1.2857, 1.2022, 1.6136),
+        "exponential-real": ("exponential", 4.1195, 0.0311, 1.6136),
+    },
+    "full": {
+        "power-1.66": ("power", -0.7907, 1.6587, 2.8753),
+        "power-real": ("power", 1.3317, 1.2001, 1.5871),
+        "exponential-real": ("exponential", 4.1541, 0.0311, 1.5871),
+    },
+}
+
+
+def synthetic_counts(
+    rng: np.random.Generator,
+    budget: Any,
+    law: tuple[str, float, float, float],
+    *,
+    noise: dict | None = None,
+    agent: str = "zeta-R-MAX",
+) -> list[dict]:
+    """One synthetic table for :func:`analyse_counts` on the grid of ``budget``: per (S, A) and MDP
+    instance a mean ``mu * G`` with ``G`` a gamma instance effect of mean 1 (variance
+    ``phi_instance / mu``), per run a gamma-Poisson count with that mean and variance ``phi_run`` times
+    it (the real noise, :data:`REAL_NOISE`, by default the budget's). ``law``: ``(kind, intercept,
+    coefficient of S (power: of log S), exponent of A)``."""
+    b = get_pac_budget(budget)
+    kind, c0, cS, cA = law
+    check_choice(kind, "law[0]", LAWS)
+    nz = REAL_NOISE[b.name] if noise is None else noise
+    phi_r = check_real(nz["phi_run"], "noise['phi_run']", low=1.0)
+    phi_i = check_real(nz["phi_instance"], "noise['phi_instance']", low=0.0)
+    rows = []
+    for S in b.sizes_S:
+        for A in b.sizes_A:
+            mu = math.exp(c0 + (cS * math.log(S) if kind == "power" else cS * S) + cA * math.log(A))
+            lam = rng.gamma(mu / phi_i, phi_i, size=b.instances) if phi_i > 0 else np.full(b.instances, mu)
+            for i, li in enumerate(lam):
+                rate = rng.gamma(li / (phi_r - 1.0), phi_r - 1.0, size=b.runs) if phi_r > 1 else np.full(b.runs, li)
+                for j, x in enumerate(rng.poisson(np.maximum(rate, 0.0))):
+                    rows.append({"S": S, "A": A, "instance": i, "run": j, "agent": agent, "samples": int(x)})
+    return rows
+
+
+def _family_simulate(budget: str, law: tuple, n_boot: int):
+    def simulate(rng: np.random.Generator) -> str:
+        rows = synthetic_counts(rng, budget, law)
+        seed = int(rng.integers(0, 2**31))
+        return analyse_counts(rows, reference=None, n_boot=n_boot, seed=seed)["verdict"]
+
+    return simulate
+
+
+def lemma4_calibration_families(n_boot: int = N_BOOT) -> list[CalibrationFamily]:
+    """Lemma 4's calibration families: synthetic power laws (truth ``holds``) and exponential laws
+    (truth ``fails``) on every built-in grid (quick, standard, full) with the real noise
+    (:data:`REAL_NOISE`, :data:`SYNTHETIC_LAWS`), each through :func:`analyse_counts`; nominal: the
+    one-sided level :data:`LAW_LEVEL` of the direction a wrong decision takes."""
+    n_boot = check_int(n_boot, "n_boot", low=10)
+    out = []
+    for budget, laws in SYNTHETIC_LAWS.items():
+        for label, law in laws.items():
+            out.append(
+                CalibrationFamily(
+                    name=f"{label} (|S| coefficient {law[2]:g}), {budget} grid",
+                    claim="lemma4",
+                    truth="holds" if law[0] == "power" else "fails",
+                    nominal=LAW_LEVEL,
+                    simulate=_family_simulate(budget, law, n_boot),
+                    effect=float(law[2]),
+                    effect_name="power-law exponent in |S|" if law[0] == "power" else "exponential rate per state",
+                )
+            )
     return out

@@ -76,7 +76,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         ci = f["ci_S"]
         dci = f.get("delta_aic_ci", [math.nan, math.nan])
         ax.set_title(
-            "{}: $|S|^{{{}}}$ [{}, {}], $|A|^{{{}}}$\nAIC(exp) $-$ AIC(power) {} [{}, {}]".format(
+            "{}: $|S|^{{{}}}$ [{}, {}], $|A|^{{{}}}$\ncalibrated dAIC (quasi-Poisson) {} [{}, {}]".format(
                 agent,
                 *(format_number(_num(x), decimals=2) for x in (f["b_S"], ci[0], ci[1], f.get("b_A", math.nan))),
                 *(format_number(_num(x), decimals=1) for x in (f.get("delta_aic", math.nan), dci[0], dci[1])),

@@ -1,0 +1,136 @@
+"""Lemma 4's verdict rule on plain tables (``analyse_counts``) and its calibration families:
+synthetic power and exponential laws with the real noise, the rate of wrong decisions against the
+rule's one-sided level on every built-in grid."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from verify.claims import lemma4
+from verify.claims.api import CalibrationFamily
+from verify.claims.registry import get_claim
+from verify.stats import clopper_pearson
+
+POWER = ("power", -0.7907, 1.6587, 2.8753)
+EXPONENTIAL = ("exponential", -0.0494, 0.1619, 4.0359)
+
+
+def _rows(law=POWER, budget="standard", seed=0):
+    return lemma4.synthetic_counts(np.random.default_rng(seed), budget, law)
+
+
+def test_analyse_counts_decides_clear_laws_on_the_standard_grid():
+    holds = lemma4.analyse_counts(_rows(POWER), reference=None, n_boot=200)
+    fails = lemma4.analyse_counts(_rows(EXPONENTIAL), reference=None, n_boot=200)
+    assert holds["verdict"] == "holds", holds["reason"]
+    assert fails["verdict"] == "fails", fails["reason"]
+    assert holds["fit"]["ci_S"][0] < 1.6587 < holds["fit"]["ci_S"][1]
+    assert holds["statistic"] > 0 > fails["statistic"] and fails["p_fail"] < lemma4.LAW_LEVEL
+
+
+def test_neither_law_fits_is_inconclusive_and_says_so():
+    # a sum of the two laws' shapes with tiny noise: neither single law describes it
+    rows = _rows(POWER)
+    for r in rows:
+        r["samples"] = round(r["samples"] * (3.0 if r["S"] in (10, 40) else 1.0))
+    rec = lemma4.analyse_counts(rows, reference=None, n_boot=200)
+    assert rec["verdict"] == "inconclusive"
+    assert rec["reason"].startswith("neither law fits (power p="), rec["reason"]
+    gof = rec["model_comparison"]["gof"]
+    assert gof["power"]["p"] < 0.05 and gof["exponential"]["p"] < 0.05 and gof["power"]["phi"] > 1
+
+
+def test_a_configuration_that_did_not_level_off_fails():
+    rows = _rows(POWER)
+    for r in rows:
+        if r["S"] == 80 and r["A"] == 8:
+            r["levelled_off"] = False
+    rec = lemma4.analyse_counts(rows, reference=None, n_boot=50)
+    assert rec["verdict"] == "fails" and rec["not_levelled"] == ["S=80,A=8"]
+
+
+def test_reference_gets_the_same_analysis():
+    rows = _rows(POWER) + [dict(r, agent="R-MAX") for r in _rows(EXPONENTIAL, seed=1)]
+    rec = lemma4.analyse_counts(rows, n_boot=100)
+    assert rec["verdict"] == "holds" and rec["reference"]["verdict"] == "fails"
+
+
+def test_one_instance_per_configuration_uses_the_runs():
+    rows = [r for r in _rows(POWER) if r["instance"] == 0]
+    rec = lemma4.analyse_counts(rows, reference=None, n_boot=50)
+    assert rec["model_comparison"]["unit"].startswith("run")
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.randoms(use_true_random=False))
+def test_the_rows_order_does_not_matter(rnd):
+    rows = _rows(POWER, budget="quick")
+    shuffled = rows[:]
+    rnd.shuffle(shuffled)
+    a = lemma4.analyse_counts(rows, reference=None, n_boot=20)
+    b = lemma4.analyse_counts(shuffled, reference=None, n_boot=20)
+    assert a["verdict"] == b["verdict"] and a["statistic"] == pytest.approx(b["statistic"], rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    "rows, kw, exc, name",
+    [
+        ("abc", {}, TypeError, "rows"),
+        ([], {}, ValueError, "rows"),
+        ([{"S": 4}], {}, ValueError, "lacks"),
+        ([{"S": 0, "A": 2, "instance": 0, "run": 0, "agent": "a", "samples": 1}], {}, ValueError, "'S'"),
+        ([{"S": 4, "A": 2, "instance": 0, "run": 0, "agent": "", "samples": 1}], {}, ValueError, "agent"),
+        ([{"S": 4, "A": 2, "instance": 0, "run": 0, "agent": "a", "samples": -1}], {}, ValueError, "samples"),
+        ([{"S": 4, "A": 2, "instance": 0, "run": 0, "agent": "a", "samples": 1}], {}, ValueError, "agent='zeta"),
+        (
+            [{"S": 4, "A": 2, "instance": 0, "run": 0, "agent": "zeta-R-MAX", "samples": 1}],
+            {"level": 0.9},
+            ValueError,
+            "level",
+        ),
+    ],
+)
+def test_analyse_counts_rejects_bad_input(rows, kw, exc, name):
+    with pytest.raises(exc, match=name):
+        lemma4.analyse_counts(rows, **kw)
+
+
+def test_families_are_registered_on_the_claim():
+    fams = get_claim("lemma4").calibration()
+    assert all(isinstance(f, CalibrationFamily) for f in fams)
+    assert {f.truth for f in fams} == {"holds", "fails"} and len(fams) == 9
+    assert {f.name.rsplit(", ", 1)[1] for f in fams} == {"quick grid", "standard grid", "full grid"}
+    assert all(f.nominal == lemma4.LAW_LEVEL for f in fams)
+
+
+def _wrong(fam: CalibrationFamily, n: int, seed: int) -> int:
+    rng = np.random.default_rng(np.random.SeedSequence([seed, len(fam.name)]))
+    return sum(fam.wrong(fam.simulate(rng)) for _ in range(n))
+
+
+@pytest.mark.parametrize("i", range(3))
+def test_quick_grid_families_rarely_decide_wrongly(i):
+    fam = [f for f in lemma4.lemma4_calibration_families(n_boot=200) if f.name.endswith("quick grid")][i]
+    # at the nominal 2.5 %, 3 or more wrong decisions in 20 sets happen with probability 1.4 %
+    assert _wrong(fam, 20, seed=7) <= 2
+
+
+@pytest.mark.full
+def test_every_family_is_at_or_below_its_nominal_rate(capsys):
+    n = 200
+    lines = []
+    bad = []
+    for fam in lemma4.lemma4_calibration_families():
+        w = _wrong(fam, n, seed=2024)
+        lo, hi = clopper_pearson(w, n, 0.05)
+        lines.append(
+            f"{fam.name}: truth {fam.truth}, wrong {w}/{n} = {w / n:.3f} [{lo:.3f}, {hi:.3f}] vs {fam.nominal}"
+        )
+        if w / n > fam.nominal:
+            bad.append(fam.name)
+    with capsys.disabled():
+        print("\n" + "\n".join(lines))
+    assert not bad, lines
