@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
+from verify.claims.guard import user_code
 from verify.claims.registry import get_claim
 from verify.learner_checks import (
     LearnerCheck,
@@ -70,10 +71,10 @@ def supported_estimator_sizes(estimator: Any, sizes: Iterable[int] = range(2, 9)
         t = np.zeros((2, S))
         t[:, -1] = 1
         try:
-            with np.errstate(all="ignore"), warnings.catch_warnings():
+            with user_code(), np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 z, nu = estimator.estimate(h, t)
-        except Exception:
+        except Exception:  # SystemExit too (the user-code boundary): this S is not supported
             continue
         if np.shape(z) == (2,) and np.shape(nu) == (2,):
             out.append(S)
@@ -93,7 +94,29 @@ def _estimate(estimator, head, tail) -> tuple[np.ndarray, np.ndarray]:
     out = estimator.estimate(head, tail)
     if not (isinstance(out, tuple) and len(out) == 2):
         raise _ContractFailure(f"estimate(head, tail) returned {type(out).__name__}, not a pair (zeta_hat, nu)")
-    return np.asarray(out[0], dtype=np.float64), np.asarray(out[1], dtype=np.float64)
+    return _real(out[0], "estimate's zeta_hat"), _real(out[1], "estimate's nu")
+
+
+def _real(x: Any, what: str) -> np.ndarray:
+    """``x`` as a float array; a complex (the imaginary part would be dropped) or non-numeric
+    output fails the contract, naming ``what``."""
+    if np.iscomplexobj(x):
+        raise _ContractFailure(f"{what} is complex ({np.asarray(x).dtype}); it must be real numbers")
+    try:
+        return np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise _ContractFailure(f"{what} is not an array of numbers ({type(exc).__name__}: {exc})") from None
+
+
+def _require_some_finite(values: np.ndarray, what: str, n: int) -> None:
+    """An output that is NaN (or not finite) on every probe dataset is wrong everywhere: it fails."""
+    if values.size and not np.isfinite(values).any():
+        raise _ContractFailure(
+            f"{what} is not finite on any of the {n} probe datasets (first value {float(values.flat[0])!r}): "
+            "an output that is wrong everywhere cannot be checked against the lemmas",
+            math.nan,
+            math.nan,
+        )
 
 
 def _probe_pairs(rng: np.random.Generator, S: int, rows: int = 24) -> tuple[np.ndarray, np.ndarray]:
@@ -119,6 +142,8 @@ def _contract_estimate_shape(estimator, rng, sizes):
                     f"estimate(counts of shape {shape}) returned zeta_hat of shape {z.shape} and nu of shape "
                     f"{nu.shape}; both must have the leading shape {shape[:-1]}"
                 )
+    h, t = _probe_pairs(rng, sizes[0])
+    _require_some_finite(_estimate(estimator, h, t)[0], "zeta_hat", len(h))
     return (
         math.nan,
         math.nan,
@@ -207,6 +232,24 @@ def _contract_estimator_learner(estimator, rng, sizes):
     return stat, bound, f"its learner's predict: {summary}"
 
 
+def _contract_estimator_loss(estimator, rng, sizes):
+    loss = getattr(estimator, "loss", None)
+    if loss is None:
+        raise _ContractSkip("the estimator has no loss(counts) method (eq. 11 is skipped)")
+    n = 0
+    for S in sizes:
+        counts = _probe_counts(rng, S)
+        out = _real(loss(counts), "loss(counts)")
+        if out.shape != counts.shape[:-1]:
+            raise _ContractFailure(
+                f"loss(counts of shape {counts.shape}) returned shape {out.shape}; it must have the leading shape "
+                f"{counts.shape[:-1]}"
+            )
+        _require_some_finite(out, "loss(counts)", len(counts))
+        n += len(counts)
+    return math.nan, math.nan, f"real, counts-shaped and finite somewhere on {n} datasets"
+
+
 #: The contract checks of an estimator: name -> function(estimator, rng, sizes) -> (statistic, bound, summary).
 ESTIMATOR_API_CHECKS: dict[str, Callable] = {
     "check_estimate_shape": _contract_estimate_shape,
@@ -214,6 +257,7 @@ ESTIMATOR_API_CHECKS: dict[str, Callable] = {
     "check_estimate_deterministic": _contract_estimate_deterministic,
     "check_nu_nonnegative": _contract_nu_nonnegative,
     "check_estimator_learner": _contract_estimator_learner,
+    "check_estimator_loss": _contract_estimator_loss,
 }
 
 

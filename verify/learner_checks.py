@@ -27,7 +27,6 @@ the count vectors), so for them the verdicts are deterministic.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import math
 import os
@@ -42,6 +41,7 @@ import numpy as np
 
 from verify.cases import Budget, Case, get_budget
 from verify.claims.api import CheckResult, apply_holm, learner_reading
+from verify.claims.guard import UserCodeExit, user_code
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
@@ -340,33 +340,6 @@ def _probe_counts(rng: np.random.Generator, S: int, rows: int = 24) -> np.ndarra
     out.append(big)
     out.append(np.arange(1, S + 1, dtype=float))
     return np.asarray(out, dtype=np.float64)
-
-
-class UserCodeExit(Exception):
-    """The learner's code raised ``SystemExit`` (or another ``BaseException`` that is not Ctrl-C):
-    turned into an ordinary exception, so the check fails as the learner's fault and the run goes on."""
-
-    def __init__(self, exc: BaseException) -> None:
-        self.original = exc
-        why = " ".join(str(exc).split())
-        super().__init__(
-            f"{type(exc).__name__}({why}): the learner tried to stop the process"
-            if isinstance(exc, SystemExit)
-            else f"{type(exc).__name__}: {why}"
-        )
-
-
-@contextlib.contextmanager
-def user_code():
-    """Run the learner's code (``predict``, ``loo_losses``, a lemma computed with it): its
-    ``SystemExit`` and other non-``Exception`` escapes become :class:`UserCodeExit`, caught with
-    the learner's other exceptions; Ctrl-C (KeyboardInterrupt) still interrupts."""
-    try:
-        yield
-    except (KeyboardInterrupt, Exception):
-        raise
-    except BaseException as exc:
-        raise UserCodeExit(exc) from None
 
 
 def _raised(exc: BaseException) -> str:

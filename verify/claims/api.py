@@ -46,7 +46,8 @@ from dataclasses import dataclass, field
 from typing import Any, cast, overload
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.registry import Claim
+from verify.claims.guard import UserCodeError, user_code, user_code_error
+from verify.claims.registry import Claim, get_claim, is_builtin_claim
 from verify.reporting.numbers import format_number
 from verify.samplers import SampleCache
 from verify.stats import holm
@@ -63,6 +64,8 @@ __all__ = [
     "holm_outcome",
     "learner_reading",
     "prepare",
+    "run_claim_check",
+    "validate_result",
 ]
 
 VERDICTS = ("holds", "fails", "inconclusive")
@@ -377,6 +380,54 @@ def prepare(case: Case, budget: str | Budget, rng: Any, cache: SampleCache | Non
     elif not isinstance(cache, SampleCache):
         raise TypeError(f"cache={cache!r} must be a verify.samplers.SampleCache or None")
     return b, cache
+
+
+# ------------------------------------------------------------------------------------ user claims
+def validate_result(result: Any, claim: str, where: str = "") -> CheckResult:
+    """``result`` of the check of ``claim`` when it is a usable :class:`CheckResult`: the verdict
+    one of :data:`VERDICTS`, the claim name ``claim``, a finite statistic unless the verdict is
+    ``inconclusive``, ``p_fail`` None or in [0, 1]; :class:`~verify.claims.guard.UserCodeError`
+    (a ValueError) naming the claim (and ``where``, e.g. the case) otherwise."""
+    label = f"claim {claim!r}" + (f" on {where}" if where else "")
+    if not isinstance(result, CheckResult):
+        raise UserCodeError(f"{label}: its check returned {type(result).__name__}, not a CheckResult")
+    problem = None
+    try:
+        _check_verdict(result.verdict)
+        _check_p_fail(result.p_fail)
+    except ValueError as exc:
+        problem = str(exc)
+    if problem is None and result.claim != claim:
+        problem = f"the result is labelled claim={result.claim!r}, not {claim!r}"
+    if problem is None:
+        try:
+            stat = float(result.statistic)
+        except (TypeError, ValueError):
+            stat = math.nan
+            if result.verdict == "inconclusive":
+                problem = f"statistic={result.statistic!r} is not a number"
+        if problem is None and not math.isfinite(stat) and result.verdict != "inconclusive":
+            problem = f"statistic={result.statistic!r} with verdict {result.verdict!r} (a non-finite statistic can only be inconclusive)"
+    if problem is not None:
+        raise UserCodeError(f"{label}: its check returned an unusable result: {problem}")
+    return result
+
+
+def run_claim_check(claim: Claim, case: Case | None, **kwargs: Any) -> CheckResult:
+    """``claim.check(case, **kwargs)`` through the user-code boundary: a built-in claim's check is
+    called as it is; a user claim's (:func:`verify.claims.registry.is_builtin_claim` False) runs in
+    :func:`~verify.claims.guard.user_code`, any exception (``SystemExit`` included) becoming a
+    :class:`~verify.claims.guard.UserCodeError` naming the claim and the case, and its result is
+    checked by :func:`validate_result`."""
+    if is_builtin_claim(claim.name) and get_claim(claim.name) is claim:
+        return claim.check(case, **kwargs)
+    where = "" if case is None else f"case {getattr(case, 'name', case)!r}"
+    try:
+        with user_code():
+            result = claim.check(case, **kwargs)
+    except Exception as exc:
+        raise user_code_error(f"claim {claim.name!r}" + (f" on {where}" if where else "") + ": its check", exc) from None
+    return validate_result(result, claim.name, where)
 
 
 # ------------------------------------------------------------------------------------ Holm

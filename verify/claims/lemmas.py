@@ -27,7 +27,7 @@ import numpy as np
 from scipy import stats as sps
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.api import VERDICTS, CheckResult, Decision, apply_holm, claim_check, holm_outcome
+from verify.claims.api import VERDICTS, CheckResult, Decision, apply_holm, claim_check, holm_outcome, run_claim_check
 from verify.claims.registry import get_claim
 from verify.reporting.numbers import format_number
 from verify.samplers import SampleCache, control_variate_mean
@@ -1111,4 +1111,4 @@ def run_checks(case: Case, *, claims=None, budget="quick", rng=None) -> list[Che
     budget = get_budget(budget)
     cache = SampleCache(case, budget, rng)
     claims = case.claim_list if claims is None else tuple(c for c in claims if case.covers(c))
-    return [get_claim(c).check(case, budget=budget, cache=cache) for c in claims]
+    return [run_claim_check(get_claim(c), case, budget=budget, cache=cache) for c in claims]

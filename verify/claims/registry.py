@@ -28,11 +28,15 @@ from __future__ import annotations
 
 import importlib
 import math
+import os
 import re
+import types
+import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from verify.claims.guard import UserCodeError, user_code, user_code_error
 from zeta_theory.learners import DirichletLearner
 from zeta_theory.tags import BOOLEAN_TAGS, TAG_HELP, get_tags
 
@@ -40,7 +44,9 @@ __all__ = [
     "CAPABILITIES",
     "ENTRY_POINT_GROUP",
     "LEARNER_CASE_FAMILIES",
+    "REPLACE_BUILTIN_ENV",
     "Claim",
+    "EntryPointWarning",
     "Kind",
     "Level",
     "add_claim",
@@ -48,6 +54,7 @@ __all__ = [
     "check_claim_names",
     "claim_names",
     "get_claim",
+    "is_builtin_claim",
     "learner_capabilities",
     "register_claim",
     "unregister_claim",
@@ -277,17 +284,78 @@ def _ensure_loaded() -> None:
         _load_entry_points()
 
 
+#: Environment variable naming (comma-separated) the built-in claims an entry point may replace;
+#: without it an entry point that registers a claim of a built-in name is refused with a warning.
+REPLACE_BUILTIN_ENV = "ZETA_VERIFY_REPLACE_BUILTIN"
+
+_BUILTIN_NAMES: set[str] = set()
+_BUILTIN_CLAIMS: dict[str, Claim] = {}
+
+
+class EntryPointWarning(UserWarning):
+    """A ``zeta_verify.claims`` entry point that could not be used: it is skipped (disabled), the
+    command goes on."""
+
+
 def _load_entry_points() -> None:
     from importlib.metadata import entry_points
 
-    for ep in entry_points(group=ENTRY_POINT_GROUP):
-        obj = ep.load()
-        if isinstance(obj, Claim):
-            add_claim(obj, replace=True)
-        elif callable(obj) and not isinstance(obj, type):
-            for claim in obj() or ():
-                add_claim(claim, replace=True)
-        # a module: registering its claims was done by importing it
+    _BUILTIN_NAMES.update(_REGISTRY)
+    _BUILTIN_CLAIMS.update(_REGISTRY)
+    try:
+        eps = list(entry_points(group=ENTRY_POINT_GROUP))
+    except Exception as exc:  # broken installed metadata: no entry point, said once
+        warnings.warn(
+            f"cannot read the {ENTRY_POINT_GROUP} entry points ({exc}); none is loaded", EntryPointWarning, stacklevel=2
+        )
+        return
+    for ep in eps:
+        try:
+            _load_entry_point(ep)
+        except Exception as exc:
+            label = f"entry point {getattr(ep, 'name', '?')!r} = {getattr(ep, 'value', '?')!r} of {ENTRY_POINT_GROUP}"
+            why = exc if isinstance(exc, UserCodeError) else user_code_error(label, exc)
+            warnings.warn(f"{why}; it is disabled", EntryPointWarning, stacklevel=2)
+
+
+def _load_entry_point(ep: Any) -> None:
+    """Load one entry point (a module, a Claim or a callable returning claims) and register its
+    claims, all or none; UserCodeError naming it for anything wrong."""
+    label = f"entry point {ep.name!r} = {ep.value!r} of {ENTRY_POINT_GROUP}"
+    before = dict(_REGISTRY)
+    try:
+        with user_code():
+            obj = ep.load()
+            if isinstance(obj, Claim):
+                claims: list[Any] = [obj]
+            elif callable(obj) and not isinstance(obj, type):
+                claims = list(obj() or ())
+            elif isinstance(obj, types.ModuleType):
+                claims = []  # a module: registering its claims was done by importing it
+            else:
+                raise TypeError(
+                    f"it names a {type(obj).__name__}, not a Claim, a function returning claims or a module"
+                )
+    except Exception as exc:
+        _REGISTRY.clear()
+        _REGISTRY.update(before)
+        raise user_code_error(label, exc) from None
+    allowed = {n.strip() for n in os.environ.get(REPLACE_BUILTIN_ENV, "").split(",") if n.strip()}
+    for claim in claims:
+        if not isinstance(claim, Claim):
+            raise UserCodeError(f"{label} gave {type(claim).__name__}, not a verify.claims.registry.Claim")
+    # a module's own register_claim calls ran while it was imported: undo those of built-in names too
+    replaced = [n for n in _BUILTIN_NAMES if before.get(n) is not _REGISTRY.get(n)]
+    replaced += [c.name for c in claims if c.name in _BUILTIN_NAMES]
+    refused = sorted(set(replaced) - allowed)
+    if refused:
+        _REGISTRY.clear()
+        _REGISTRY.update(before)
+        raise UserCodeError(
+            f"{label} would replace the built-in claim {refused[0]!r}; set {REPLACE_BUILTIN_ENV}={refused[0]} to allow it"
+        )
+    for claim in claims:
+        add_claim(claim, replace=True)
 
 
 def register_claim(claim: Claim, *, replace: bool = False) -> Claim:
@@ -326,6 +394,14 @@ def get_claim(name: str) -> Claim:
         return _REGISTRY[name]
     except (KeyError, TypeError):
         raise ValueError(f"claim {name!r} is unknown; known claims are {', '.join(_REGISTRY)}") from None
+
+
+def is_builtin_claim(name: str) -> bool:
+    """Whether ``name`` is a claim of verify itself (registered by :mod:`verify.claims.builtin` and
+    not replaced since): its checks are trusted code, a user's are checked (:func:`verify.claims.api.run_claim_check`)."""
+    _ensure_loaded()
+    claim = _REGISTRY.get(name)
+    return claim is not None and name in _BUILTIN_NAMES and _BUILTIN_CLAIMS.get(name) is claim
 
 
 def all_claims() -> tuple[Claim, ...]:

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import os
+import sys
 
+from verify.claims.guard import user_code, user_code_error
 from verify.cli import add_out_option, add_progress_option, nonempty
 
 __all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run"]
@@ -80,19 +84,19 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 def import_claims_module(module: str) -> None:
     """Import ``module`` (from the current directory too), which registers claims; ValueError
-    naming it when it cannot be imported."""
-    import importlib
-    import os
-    import sys
-
+    naming it when it cannot be imported or its code raises anything (``SystemExit`` included:
+    the user-code boundary, :mod:`verify.claims.guard`)."""
     if not isinstance(module, str) or not module.strip():
         raise ValueError(f"--import {module!r} must name a module")
     if os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())
     try:
-        importlib.import_module(module)
+        with user_code():
+            importlib.import_module(module)
     except ImportError as exc:
-        raise ValueError(f"--import {module!r}: cannot import it ({exc})") from None
+        raise ValueError(f"--import {module!r}: cannot import it ({' '.join(str(exc).split())})") from None
+    except Exception as exc:
+        raise user_code_error(f"--import {module!r}: importing it", exc) from None
 
 
 def run(args: argparse.Namespace) -> int:

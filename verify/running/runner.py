@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
+from verify.claims.api import run_claim_check
 from verify.claims.lemmas import apply_holm
 from verify.claims.registry import check_claim_names, claim_names, get_claim
 from verify.running.execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
@@ -398,7 +399,8 @@ def _run_level_checks(plan: RunPlan, out: Path, ex) -> list[dict]:
         if claim.run_in_runner is not None:
             run_level.append(claim.run_in_runner(out, plan.budget, plan.seed, ex, plan.resume))
         else:
-            run_level.append(to_jsonable(claim.check(None, budget=plan.budget, rng=plan.seed, executor=ex).to_dict()))
+            result = run_claim_check(claim, None, budget=plan.budget, rng=plan.seed, executor=ex)
+            run_level.append(to_jsonable(result.to_dict()))
     return run_level
 
 
