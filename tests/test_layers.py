@@ -88,6 +88,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
         (
             "verify.stats",
             "verify.reporting.numbers",
+            "verify.reporting.text",
             "verify.running.store",
             "verify.running.execution",
             "verify.running.progress",

@@ -426,7 +426,9 @@ def run_claim_check(claim: Claim, case: Case | None, **kwargs: Any) -> CheckResu
         with user_code():
             result = claim.check(case, **kwargs)
     except Exception as exc:
-        raise user_code_error(f"claim {claim.name!r}" + (f" on {where}" if where else "") + ": its check", exc) from None
+        raise user_code_error(
+            f"claim {claim.name!r}" + (f" on {where}" if where else "") + ": its check", exc
+        ) from None
     return validate_result(result, claim.name, where)
 
 

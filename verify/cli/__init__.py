@@ -18,6 +18,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from verify.reporting.text import terminal_text
+
 __all__ = ["PROG", "SUBCOMMANDS", "UsageError", "add_out_option", "add_progress_option", "main", "nonempty"]
 
 PROG = "zeta-verify"
@@ -120,10 +122,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         with sigterm_as_interrupt(), progress_setting(getattr(args, "progress", None)):
             return int(modules[args.command].run(args) or 0)
     except UsageError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {terminal_text(exc, newlines=False)}", file=sys.stderr)
         return 2
     except (ValueError, TypeError) as exc:
-        msg = " ".join(str(exc).split())
+        msg = terminal_text(" ".join(str(exc).split()), newlines=False)
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return 2
     except MemoryError as exc:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from verify.reporting.numbers import format_number
+from verify.reporting.text import md_cell, terminal_text
 from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
 __all__ = [
@@ -21,13 +23,6 @@ __all__ = [
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
 
 
-def md_cell(value: object) -> str:
-    """``value`` as the text of one Markdown table cell: backslashes and ``|`` escaped, line
-    breaks as ``<br>`` (a raw newline or ``|`` would end the row or add a column)."""
-    text = str(value).replace("\\", "\\\\").replace("|", "\\|")
-    return "<br>".join(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"))
-
-
 def _claims_in(checks: list[dict]) -> list[str]:
     """The claims of ``checks`` in registry order (a claim no longer registered goes last)."""
     from verify.claims.registry import claim_names
@@ -38,6 +33,11 @@ def _claims_in(checks: list[dict]) -> list[str]:
 
 def _case_order(checks: list[dict]) -> list[str]:
     return list(dict.fromkeys(c["case"]["name"] for c in checks))
+
+
+def _shown(name: Any) -> str:
+    """A case or claim name for the terminal (:func:`verify.reporting.text.terminal_text`, one line)."""
+    return terminal_text(name, newlines=False)
 
 
 def verdict_rows(checks: list[dict]) -> list[dict]:
@@ -99,7 +99,7 @@ def sub_verdict_lines(checks: list[dict]) -> list[str]:
         except (KeyError, TypeError):  # a record without them (an older or partial result)
             continue
         parts = "; ".join(f"{name}: {verdict}" for name, verdict in subs.items())
-        lines.append(f"{c['claim']} on {c['case']['name']}: {c['verdict']} ({parts})")
+        lines.append(terminal_text(f"{c['claim']} on {c['case']['name']}: {c['verdict']} ({parts})", newlines=False))
     return lines
 
 
@@ -110,9 +110,9 @@ def search_text(search: list[dict]) -> str:
         return ""
     lines = ["counterexample search (minimal case; worst case found):"]
     for s in search:
-        lines.append(f"  {s['summary']}")
+        lines.append(f"  {terminal_text(s['summary'])}")
         if "worst_summary" in s:
-            lines.append(f"    {s['worst_summary']}")
+            lines.append(f"    {terminal_text(s['worst_summary'])}")
     return "\n".join(lines)
 
 
@@ -134,11 +134,12 @@ def verdict_table_text(checks: list[dict]) -> str:
 
     cells = {(n, cl): cell(table.get((n, cl))) for n in names for cl in claims}
     widths = {cl: max([22] + [len(cells[(n, cl)]) for n in names]) for cl in claims}
-    w0 = max([4] + [len(n) for n in names])
-    head = "case".ljust(w0) + "  " + "  ".join(cl.ljust(widths[cl]) for cl in claims)
+    shown = {n: _shown(n) for n in names}
+    w0 = max([4] + [len(shown[n]) for n in names])
+    head = "case".ljust(w0) + "  " + "  ".join(_shown(cl).ljust(widths[cl]) for cl in claims)
     lines = [head, "-" * len(head)]
     for n in names:
-        lines.append(n.ljust(w0) + "  " + "  ".join(cells[(n, cl)].ljust(widths[cl]) for cl in claims))
+        lines.append(shown[n].ljust(w0) + "  " + "  ".join(cells[(n, cl)].ljust(widths[cl]) for cl in claims))
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
     n_expected = sum(_is_expected(c, expected) for c in checks)
     fails = f"{counts['fails']} fails" + (f" ({n_expected} expected)" if n_expected else "")

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import platform
+import stat
 import sys
 import tempfile
 from collections.abc import Iterable, Mapping, Sequence
@@ -23,18 +24,24 @@ from typing import Any
 
 import numpy as np
 
+from verify.reporting.text import csv_cell
+
 __all__ = [
+    "MAX_TASK_FILE_BYTES",
     "STORE_FORMAT",
     "OutDirInUse",
     "TaskStore",
     "TasksInterrupted",
+    "UnsafeOutput",
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_text",
+    "check_output_path",
     "ensure_out_dir",
     "from_jsonable",
     "holding_out_locks",
     "payload_checksum",
+    "read_input_file",
     "report_rejected",
     "run_meta",
     "run_stored",
@@ -52,10 +59,40 @@ def _umask() -> int:
     return mask
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file + ``os.replace``)."""
+class UnsafeOutput(ValueError):
+    """An output path that is a symbolic link, a directory, a FIFO or a device, or that cannot be
+    written: refused (one line naming it; exit status 2 on the command line)."""
+
+
+def check_output_path(path: str | os.PathLike) -> Path:
+    """``path`` as a Path when a file may be written there: absent or a regular file, and not a
+    symbolic link (a link is never written through, nor replaced); :class:`UnsafeOutput` naming it
+    otherwise."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    except OSError as exc:
+        raise UnsafeOutput(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise UnsafeOutput(
+            f"refusing to write {str(path)!r}: it is a symbolic link (remove it or choose another --out)"
+        )
+    if not stat.S_ISREG(st.st_mode):
+        raise UnsafeOutput(f"refusing to write {str(path)!r}: it is not a regular file (a directory, FIFO or device)")
+    return path
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, created without
+    following links, + ``os.replace``); a ``path`` that is a link or not a regular file, or a
+    folder that cannot be written, is refused with :class:`UnsafeOutput` naming ``path``."""
+    path = check_output_path(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise UnsafeOutput(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -63,12 +100,15 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             # mkstemp creates the file 0600; give it the mode open() would (0666 less the umask)
             os.fchmod(fh.fileno(), 0o666 & ~_umask())
             os.fsync(fh.fileno())
+        check_output_path(path)  # not made a link while it was written
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise UnsafeOutput(f"cannot write {str(path)!r}: {exc.strerror or exc}") from None
         raise
     return path
 
@@ -138,18 +178,22 @@ def atomic_write_json(path: str | os.PathLike, obj: Any, *, indent: int | None =
 def write_csv(
     path: str | os.PathLike, rows: Iterable[Mapping[str, Any]], fieldnames: Sequence[str] | None = None
 ) -> Path:
-    """Write a tidy table (one mapping per row) as CSV, atomically."""
+    """Write a tidy table (one mapping per row) as CSV, atomically; strings go through
+    :func:`verify.reporting.text.csv_cell` (no formula, no control character)."""
     rows = list(rows)
     if fieldnames is None:
         fieldnames = list(dict.fromkeys(k for r in rows for k in r))
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(fieldnames), lineterminator="\n")
     w.writeheader()
-    plain = (int, str)
     for r in rows:
         w.writerow(
             {
-                k: v if type(v) in plain or (type(v) is float and math.isfinite(v)) else to_jsonable(v)
+                k: csv_cell(v)
+                if type(v) is str
+                else v
+                if type(v) is int or (type(v) is float and math.isfinite(v))
+                else to_jsonable(v)
                 for k, v in ((k, r.get(k, "")) for k in fieldnames)
             }
         )
@@ -214,6 +258,45 @@ def _package_version() -> str:
     return __version__
 
 
+#: Largest saved task file :meth:`TaskStore.load` reads, in bytes.
+MAX_TASK_FILE_BYTES = 512 * 1024 * 1024
+
+
+def read_input_file(path: str | os.PathLike, what: str, *, max_bytes: int) -> bytes:
+    """The bytes of ``path``, read only when it is a regular file (not a symbolic link, FIFO,
+    device or directory) of at most ``max_bytes`` bytes: opened without following links and
+    without blocking, checked on the open file, then read. FileNotFoundError when it is absent;
+    ValueError naming ``what`` and the path otherwise (never a hang, never an unbounded read)."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(path, flags)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        kind = "a symbolic link" if os.path.islink(path) else (exc.strerror or str(exc))
+        raise ValueError(f"{what} {str(path)!r} cannot be read: {kind}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"{what} {str(path)!r} is not a regular file (a directory, FIFO or device); remove it")
+        if st.st_size > max_bytes:
+            raise ValueError(f"{what} {str(path)!r} is {st.st_size} bytes; at most {max_bytes} bytes are read")
+        chunks, total = [], 0
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            total += len(chunk)
+            if total > max_bytes:  # grew while it was read
+                raise ValueError(f"{what} {str(path)!r} is larger than {max_bytes} bytes")
+            chunks.append(chunk)
+    except OSError as exc:
+        raise ValueError(f"{what} {str(path)!r} cannot be read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
+
+
 def task_file_name(key: Any) -> str:
     """The file name of a task key: a string key as it is, a tuple's parts joined by ``-`` with
     dots as ``p``; any character other than letters, digits and ``-_+.`` becomes ``_``."""
@@ -248,6 +331,9 @@ class TaskStore:
     listed in :attr:`rejected` (path, reason) so that the run can say which it recomputes.
     """
 
+    #: Largest task file read, in bytes (a larger one is refused, naming it, never read).
+    max_bytes = MAX_TASK_FILE_BYTES
+
     def __init__(self, folder: str | os.PathLike, kind: str) -> None:
         self.folder = Path(folder)
         self.kind = kind
@@ -263,10 +349,12 @@ class TaskStore:
         caller's object; a ``None`` return or any ``Exception`` from it rejects the file."""
         path = self.path(key)
         try:
-            doc = json.loads(path.read_text())
+            data = read_input_file(path, f"saved task file of {self.kind!r}", max_bytes=self.max_bytes)
         except FileNotFoundError:
             return None
-        except (OSError, ValueError, RecursionError) as exc:
+        try:
+            doc = json.loads(data.decode("utf-8"))
+        except (ValueError, RecursionError) as exc:
             return self._reject(path, f"unreadable ({type(exc).__name__})")
         if not isinstance(doc, dict) or not all(k in doc for k in _PAYLOAD_KEYS):
             return self._reject(path, "not a task file (missing fields)")
@@ -426,7 +514,7 @@ def _lock_out_dir(path: Path, name: str) -> None:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX: nothing is locked
         return
-    fh = open(path / ".lock", "a+")  # noqa: SIM115 - held open until the run ends
+    fh = _open_lock_file(path / ".lock", name)
     try:
         fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -442,6 +530,22 @@ def _lock_out_dir(path: Path, name: str) -> None:
     fh.write(f"pid {os.getpid()}\n")
     fh.flush()
     _HELD.append((key, fh))
+
+
+def _open_lock_file(lock: Path, name: str):
+    """``lock`` opened for reading and writing, created if absent, never through a symbolic link
+    and only when it is a regular file (a FIFO would block, a link would be written through);
+    :class:`UnsafeOutput` naming it otherwise."""
+    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(lock, flags, 0o666)
+    except OSError as exc:
+        why = "it is a symbolic link" if os.path.islink(lock) else (exc.strerror or str(exc))
+        raise UnsafeOutput(f"{name}: cannot use the lock file {str(lock)!r}: {why}") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise UnsafeOutput(f"{name}: the lock file {str(lock)!r} is not a regular file (a FIFO, device or directory)")
+    return os.fdopen(fd, "r+")
 
 
 def holding_out_locks(fn):
