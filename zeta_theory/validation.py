@@ -23,6 +23,7 @@ __all__ = [
     "check_probability_vector",
     "check_real",
     "check_regular_file",
+    "check_rewards",
     "check_transitions",
     "safe_repr",
     "short_repr",
@@ -181,6 +182,20 @@ def check_regular_file(path: Any, name: str, *, max_bytes: int) -> int:
     if st.st_size > max_bytes:
         raise ValueError(f"{name}={str(path)!r} is {st.st_size} bytes; files of at most {max_bytes} bytes are read")
     return int(st.st_size)
+
+
+def check_rewards(r, name: str = "r") -> np.ndarray:
+    """Expected immediate rewards as a float64 array: real and finite; TypeError/ValueError naming
+    ``name`` otherwise (the planners' and ``policy_evaluation``'s reward check)."""
+    if np.iscomplexobj(r):
+        raise TypeError(f"{name}={short_repr(r)} must be an array of real numbers, got a complex array")
+    try:
+        arr = np.asarray(r, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name}={short_repr(r)} must be an array of real numbers ({exc})") from None
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name}={short_repr(r)} must be finite (expected immediate rewards)")
+    return arr
 
 
 def check_transitions(T, name: str = "T", *, atol: float = 1e-8, substochastic: bool = False) -> np.ndarray:

@@ -11,8 +11,22 @@ import json
 from pathlib import Path
 
 from verify.cli import add_progress_option, nonempty
+from verify.reporting.text import terminal_text
+from verify.running.store import read_input_file
 
-__all__ = ["configure_parser", "run"]
+__all__ = ["MAX_RESULTS_BYTES", "configure_parser", "run", "safe_file_stem"]
+
+#: Largest results.json read, in bytes.
+MAX_RESULTS_BYTES = 1024 * 1024 * 1024
+
+
+def safe_file_stem(key: object) -> str:
+    """A figure file name's stem from a case key read from results.json: letters, digits and
+    ``-_.`` kept (a key the runner wrote is already so, and is unchanged), anything else -- ``/``,
+    a drive, a control character -- as ``_``; never empty, ``.`` or ``..``, at most 100 characters.
+    So no file name built from the data can leave the output folder."""
+    stem = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in str(key))[:100]
+    return stem if stem.strip(".") else "case" + stem.replace(".", "_")
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
@@ -60,10 +74,13 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(
             f"RUN_DIR {args.run_dir!r} holds no results.json (give the --out folder of a lemmas or learner run)"
         )
+    data = read_input_file(results, "results.json", max_bytes=MAX_RESULTS_BYTES)
     try:
-        checks = json.loads(results.read_text())["checks"]
+        checks = json.loads(data.decode("utf-8"))["checks"]
         if not isinstance(checks, list) or not all(isinstance(c, dict) and "claim" in c for c in checks):
             raise TypeError
+    except RecursionError:
+        raise ValueError(f"{str(results)!r} is nested too deeply to be the results.json of a run") from None
     except (ValueError, KeyError, TypeError):
         raise ValueError(f"{str(results)!r} is not the results.json of a zeta-verify lemmas or learner run") from None
     checks = [c for c in checks if isinstance(c.get("case"), dict) and isinstance(c.get("details"), dict)]
@@ -72,12 +89,12 @@ def run(args: argparse.Namespace) -> int:
     if args.per_case or not fields:
         by_case: dict[str, list[dict]] = {}
         for chk in checks:
-            by_case.setdefault(chk.get("case_key") or chk["case"]["name"], []).append(chk)
+            by_case.setdefault(safe_file_stem(chk.get("case_key") or chk["case"]["name"]), []).append(chk)
         for key, cs in track(list(by_case.items()), desc="plots", unit="case"):
             written[cs[0]["case"]["name"]] = write_figures(render_case(cs, plot_format, dpi), out, key, plot_format)
     for field in fields:
         written.update(write_overlays(checks, out, field, plot_format, dpi))
     for name, kinds in written.items():
         for kind, path in kinds.items():
-            print(f"{name} / {kind}: {path}")
+            print(terminal_text(f"{name} / {kind}: {path}", newlines=False))
     return 0

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from zeta_theory.validation import as_rng, check_int, check_real, check_transitions, short_repr
+from zeta_theory.validation import as_rng, check_int, check_real, check_rewards, check_transitions, short_repr
 
 __all__ = [
     "MAX_ABS_REWARD",
@@ -167,11 +167,14 @@ def policy_evaluation(T: np.ndarray, r: np.ndarray, policy: np.ndarray, gamma: f
 
     ``T`` (..., S, A, S) may be substochastic (rows summing to less than 1 mean termination);
     ``r`` (..., S, A) is the expected immediate reward (see :func:`expected_rewards`);
-    ``policy`` is (..., S) integer actions or (..., S, A) action probabilities.
+    ``policy`` is (..., S) integer actions or (..., S, A) action probabilities. ``T`` and ``r``
+    are checked as the planners check them (:func:`zeta_theory.validation.check_transitions`,
+    :func:`~zeta_theory.validation.check_rewards`): finite, non-negative rows summing to at most 1.
     """
     gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
+    T = check_transitions(T, "T", substochastic=True)
     P = policy_matrix(T, policy)
-    rp = _policy_reward(np.asarray(r, dtype=np.float64), policy)
+    rp = _policy_reward(check_rewards(r, "r"), policy)
     batch = np.broadcast_shapes(P.shape[:-2], rp.shape[:-1])
     S = P.shape[-1]
     M = np.eye(S) - gamma * np.broadcast_to(P, batch + (S, S))

@@ -21,7 +21,7 @@ import numpy as np
 
 from zeta_theory.rl._compiled import KERNEL_STATS, PlannerState
 from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
-from zeta_theory.validation import check_int, check_real, check_transitions, short_repr
+from zeta_theory.validation import check_int, check_real, check_rewards, check_transitions
 
 __all__ = [
     "IncrementalPI",
@@ -100,8 +100,7 @@ def _check_common(T, r, gamma):
     if r.shape[-2:] != T.shape[-3:-1]:
         raise ValueError(f"r must have shape (..., S, A) = (..., {T.shape[-3]}, {T.shape[-2]}), got shape {r.shape}")
     T = check_transitions(T, "T", substochastic=True)
-    if not np.isfinite(r).all():
-        raise ValueError(f"r={short_repr(r)} must be finite (expected immediate rewards)")
+    r = check_rewards(r, "r")
     gamma = check_real(gamma, "gamma", low=0.0, high=1.0, low_open=True, high_open=True)
     batch = np.broadcast_shapes(T.shape[:-3], r.shape[:-2])
     T = np.broadcast_to(T, batch + T.shape[-3:])
