@@ -33,9 +33,11 @@ __all__ = [
     "CASE_KEYS",
     "EXPECTED_FAILURES",
     "MAX_CASE_FILE_BYTES",
+    "MAX_DELTAS",
     "MAX_GRID",
     "MAX_N",
     "MAX_SUCCESSORS",
+    "MAX_WORK",
     "Budget",
     "Case",
     "builtin_cases",
@@ -51,6 +53,12 @@ MAX_N = 10**7
 MAX_GRID = 1000
 #: Most successors (``len(p)``) of a case.
 MAX_SUCCESSORS = 1000
+
+#: Most failure probabilities in one case's ``deltas``.
+MAX_DELTAS = 100
+#: Largest ``len(p) * max(n)`` of a case: the work of one sample of its largest data size, which
+#: every claim repeats many times (each size has its own bound, their product has this one).
+MAX_WORK = 10**9
 
 #: Largest case file read, in bytes.
 MAX_CASE_FILE_BYTES = 10 * 1024 * 1024
@@ -139,6 +147,11 @@ class Case:
             raise ValueError("n=[] must hold at least one data size")
         if ns[0] <= k:
             raise ValueError(f"k={k} must be < every n (got n={ns[0]}): zeta_hat needs n > k")
+        if S * ns[-1] > MAX_WORK:
+            raise ValueError(
+                f"S=len(p)={S} with n up to {ns[-1]}: S * max(n) = {S * ns[-1]} must be <= {MAX_WORK} "
+                "(each is within its own bound, together they are too much work); use fewer successors or smaller n"
+            )
         object.__setattr__(self, "n", tuple(ns))
         if self.claims is not None:
             from verify.claims.registry import check_claim_names
@@ -146,6 +159,8 @@ class Case:
             if isinstance(self.claims, str | bytes) or not hasattr(self.claims, "__iter__"):
                 raise TypeError(f"claims={short_repr(self.claims)} must be a list of claim names")
             object.__setattr__(self, "claims", check_claim_names(self.claims, "claims", level="case"))
+        if hasattr(self.deltas, "__len__") and len(self.deltas) > MAX_DELTAS:
+            raise ValueError(f"deltas has {len(self.deltas)} entries; at most {MAX_DELTAS} failure probabilities")
         ds = tuple(check_real(d, "deltas", low=0.0, high=1.0, low_open=True, high_open=True) for d in self.deltas)
         if not ds:
             raise ValueError("deltas=[] must hold at least one failure probability in (0, 1)")

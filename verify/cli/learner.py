@@ -345,6 +345,19 @@ def _subject_checks(subject: Subject) -> tuple[Callable[..., Any], Callable[...,
     return check, build
 
 
+def _check_target_object(obj: Any, label: str, subject: Subject) -> None:
+    """The loaded object's own checks (an estimator's ``learner`` and ``loss`` of the right type),
+    made before anything is written; ValueError naming the target otherwise."""
+    from zeta_theory.progress import check_estimator_object
+
+    if subject.word != "estimator":
+        return
+    try:
+        check_estimator_object(obj, label)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None
+
+
 def parse_learner_plan(args: argparse.Namespace, subject: Subject = LEARNER) -> LearnerPlan:
     """The command line's arguments checked and turned into a :class:`LearnerPlan`: the target
     loaded, the budget, seed and ``--xfail`` items parsed, the claims and cases validated by
@@ -352,6 +365,7 @@ def parse_learner_plan(args: argparse.Namespace, subject: Subject = LEARNER) -> 
     from verify.cases import get_budget
 
     learner, label = load_target(args.target, subject=subject)
+    _check_target_object(learner, label, subject)
     budget = get_budget(args.budget)
     if args.seed is not None and args.seed < 0:
         raise ValueError(f"--seed {args.seed} must be >= 0")

@@ -48,11 +48,11 @@ _NUMBER = re.compile(r"^[+-]?(\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?|inf|
 def csv_cell(value: Any) -> Any:
     """A value for a CSV cell: a string that a spreadsheet would run as a formula (starting with
     ``=``, ``+``, ``-``, ``@``, a tab or a carriage return, and not a number such as ``-inf`` or
-    ``-3``) gets a leading ``'``; control characters become escapes. Anything but a string is
+    ``-3``, nor a lone sign) gets a leading ``'``; control characters become escapes. Anything but a string is
     returned unchanged."""
     if not isinstance(value, str):
         return value
     text = terminal_text(value)
-    if value[:1] in ("=", "+", "-", "@", "\t", "\r") and not _NUMBER.match(value):
+    if len(value) > 1 and value[:1] in ("=", "+", "-", "@", "\t", "\r") and not _NUMBER.match(value):
         text = "'" + text
     return text

@@ -75,6 +75,7 @@ from zeta_theory.validation import as_rng, check_choice, check_int, check_real, 
 __all__ = [
     "AGENT_NAMES",
     "BEB",
+    "MAX_PROGRESS_WINDOW",
     "NEGATIVE_FLOOR",
     "NEGATIVE_READINGS",
     "EpsilonGreedy",
@@ -303,6 +304,10 @@ class BEB(Strategy):
         return self.beta  # the largest bonus: (r_max + beta) / (1 - gamma), the published replication's
 
 
+#: Largest window ``k`` of the zeta strategies (each state-action keeps its last ``k`` successors).
+MAX_PROGRESS_WINDOW = 100_000
+
+
 @dataclass
 class _ZetaBase(Strategy):
     k: int = 10
@@ -313,7 +318,7 @@ class _ZetaBase(Strategy):
     margin: str = "paper"
 
     def _check(self):
-        self.k = check_int(self.k, "k", low=1)
+        self.k = check_int(self.k, "k", low=1, high=MAX_PROGRESS_WINDOW)
         self.alpha = check_real(self.alpha, "alpha", low=0.0)
         self.learner_prior = check_real(self.learner_prior, "learner_prior", low=0.0)
         self.negative = check_choice(self.negative, "negative", NEGATIVE_READINGS)

@@ -52,6 +52,7 @@ from zeta_theory.validation import check_choice, check_int, check_real
 __all__ = [
     "AGENT_OPTIONS",
     "AGENT_PARAMS",
+    "MAX_RUNS",
     "MAX_STEPS",
     "REPLICATION_PRESET",
     "WRONG_PRIORS",
@@ -107,7 +108,7 @@ class ExperimentConfig:
 
     def __post_init__(self):
         self.experiment = check_int(self.experiment, "experiment", low=1, high=3)
-        self.n_runs = check_int(self.n_runs, "runs", low=1)
+        self.n_runs = check_int(self.n_runs, "runs", low=1, high=MAX_RUNS)
         self.n_steps = check_int(self.n_steps, "steps", low=1, high=MAX_STEPS)
         self.reset_every = check_int(self.reset_every, "reset_every", low=1)
         self.k = check_int(self.k, "k", low=1)
@@ -143,6 +144,8 @@ WRONG_PRIORS = ("every", "support", "thresholds")
 
 #: upper bound of a run's length (a billion steps take days; larger numbers are typing errors)
 MAX_STEPS = 10**9
+#: Most independent runs of one experiment (each holds its own model of the MDP in memory).
+MAX_RUNS = 100_000
 
 
 def run_seeds(seed: int, experiment: int, n_runs: int):
