@@ -412,8 +412,8 @@ def test_plugin_parametrisation(pytester, monkeypatch):
     monkeypatch.setenv("PYTEST_DISABLE_PLUGIN_AUTOLOAD", "1")
     pytester.makepyfile(test_suite=SUITE)
     r = pytester.runpytest_subprocess("-p", "verify.pytest_plugin", "-rA")
-    # PaperEstimator: 5 contract + eq12 pass; Shrunk: 4 contract pass, learner check skipped, eq12 fails
-    r.assert_outcomes(passed=10, failed=1, skipped=1)
+    # PaperEstimator: 6 contract + eq12 pass; Shrunk: 4 contract pass, learner and loss checks skipped, eq12 fails
+    r.assert_outcomes(passed=11, failed=1, skipped=2)
     out = r.stdout.str()
     assert "test_estimators[Shrunk()-eq12[a]]" in out and "eq12[a] FAILED" in out
 
