@@ -147,7 +147,7 @@ def test_large_batch_uses_the_table_and_agrees():
     rng = np.random.default_rng(3)
     p = rng.dirichlet(np.ones(5))
     head, tail = rng.multinomial(40, p, size=20_000), rng.multinomial(10, p, size=20_000)
-    assert est._fast_counts(head, zt.DirichletLearner(1.0)) is head
+    assert est._fast_counts(head, zt.DirichletLearner(1.0)) == (head, head.max())
     for prior in (1.0, 0.0, 0.25, np.array([0.1, 1.0, 2.0, 3.0, 4.5])):
         zh_ref, nu_ref, scale = _ref_zeta_hat(head, tail, prior)
         with np.errstate(invalid="ignore"):

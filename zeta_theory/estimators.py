@@ -61,10 +61,14 @@ _FAST_COUNT_MAX = 2**40
 _BLOCK_ROWS = 8192
 
 
-def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
-    """``x`` itself when the tabulated kernel can index with it as it is: a large enough array of
-    non-negative integers below :data:`_FAST_COUNT_MAX`, for the Dirichlet learner; else None
-    (the caller validates with ``check_counts``, which also words the errors)."""
+def _fast_counts(x: Any, learner: Any) -> tuple[np.ndarray, int] | None:
+    """``(x, x.max())`` when the tabulated kernel can index with ``x`` as it is: a large enough
+    array of non-negative integers below :data:`_FAST_COUNT_MAX`, for the Dirichlet learner; else
+    None (the caller validates with ``check_counts``, which also words the errors).
+
+    One reduction checks both bounds: viewed as unsigned integers of the same size, a negative
+    count is at least ``2^(bits-1)``, so the largest of them is below the bound only if every count
+    is in ``0..bound-1``."""
     if not (
         type(learner) is DirichletLearner
         and isinstance(x, np.ndarray)
@@ -73,7 +77,13 @@ def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
         and x.size >= _TABLE_MIN_SIZE
     ):
         return None
-    return x if x.min() >= 0 and x.max() < _FAST_COUNT_MAX else None
+    bits = 8 * x.dtype.itemsize
+    if x.dtype.kind == "i":
+        bound = min(_FAST_COUNT_MAX, 2 ** (bits - 1))
+        x_max = int(x.view(f"u{x.dtype.itemsize}").max())
+    else:
+        bound, x_max = _FAST_COUNT_MAX, int(x.max())
+    return (x, x_max) if x_max < bound else None
 
 
 class _LooTable:
@@ -83,10 +93,11 @@ class _LooTable:
     sample), ``c_log_num[c] = c * log_num[c]`` and ``log_den[n] = log(n - 1 + A)`` for
     ``n <= S c_max``: the same arguments as the direct evaluation, so the same numbers. A prior
     that is not one value for every successor gets one row of ``log_num`` per successor
-    (``offsets`` index into them).
+    (``offsets``, shape (S, 1), index into them). ``finite``: no ``-inf`` in the table (it has one
+    only where a prior is 0, maximum likelihood: a left-out singleton), so no infinite CV.
     """
 
-    __slots__ = ("A", "c_log_num", "log_den", "log_num", "offsets")
+    __slots__ = ("A", "c_log_num", "finite", "log_den", "log_num", "offsets")
 
     def __init__(self, learner: DirichletLearner, n_successors: int, c_max: int):
         a = learner.pseudo_counts(n_successors)
@@ -102,11 +113,12 @@ class _LooTable:
             else:
                 log_num = np.log(values[None, :] + (a - 1.0)[:, None])
                 log_num[:, 0] = 0.0
-                self.offsets = np.arange(n_successors, dtype=np.intp) * (c_max + 1)
+                self.offsets = np.arange(n_successors, dtype=np.intp)[:, None] * (c_max + 1)
                 c_values = np.broadcast_to(values, log_num.shape)
             self.log_num = log_num.ravel()
             self.c_log_num = (c_values * log_num).ravel()
             self.log_den = np.log(np.arange(n_successors * c_max + 1.0) - 1.0 + self.A)
+        self.finite = not bool(np.isneginf(self.log_num).any())
 
     @staticmethod
     def fits(learner: Any, counts: np.ndarray, c_max: float) -> bool:
@@ -118,119 +130,139 @@ class _LooTable:
         S = counts.shape[-1]
         return bool(S * (c_max + 1.0) <= _TABLE_MAX_RATIO * counts.size)
 
-    def index(self, counts: np.ndarray, buf: np.ndarray) -> np.ndarray:
-        """Indices into ``log_num`` / ``c_log_num`` of a block of whole-number counts (into ``buf``
-        unless the counts are such indices already)."""
-        if counts.dtype == np.intp and self.offsets is None:
-            return counts
-        idx = buf[: counts.shape[0]]
-        np.copyto(idx, counts, casting="unsafe")
-        if self.offsets is not None:
-            idx += self.offsets
-        return idx
-
-    def den(self, n: np.ndarray, buf: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``log(n - 1 + A)`` of a block of row sums, into ``out``."""
-        k = buf[: n.shape[0]]
-        np.copyto(k, n, casting="unsafe")
-        return np.take(self.log_den, k, out=out, mode="clip")
-
 
 class _Block:
-    """The work arrays of one block of rows (reused from block to block)."""
+    """The work arrays of one block of rows, reused from block to block. The kernel works on
+    blocks transposed, shape (S, rows): a row per successor, so that sums over successors are
+    sums of contiguous rows and ``x - mean`` broadcasts along them."""
 
-    def __init__(self, rows: int, S: int, dtype: np.dtype):
-        self.ones = np.ones(S)
-        self.counts = np.empty((rows, S), dtype)
-        self.index = np.empty((rows, S), np.intp)
-        self.floats = np.empty((rows, S))
-        self.logs = np.empty((rows, S))
+    def __init__(self, rows: int, S: int):
+        self.S = S
+        self.head = np.empty(S * rows, np.intp)  # the head's counts (table indices)
+        self.full = np.empty(S * rows, np.intp)  # head + tail
+        self.index = np.empty(S * rows, np.intp)  # counts + offsets (a prior per successor)
+        self.floats = np.empty(S * rows)  # counts as floats (nu's weights)
+        self.logs = np.empty(S * rows)
+        self.prod = np.empty(S * rows)
         self.n = np.empty(rows)
         self.mean = np.empty(rows)
-        self.k = np.empty(rows, np.intp)
+        self.tmp = np.empty(rows)
+        self.cv_head = np.empty(rows)
+        self.n_int = np.empty(rows, np.intp)
+        self.tmp_int = np.empty(rows, np.intp)
+
+    def mat(self, buf: np.ndarray, b: int) -> np.ndarray:
+        """A contiguous (S, b) view of one of the flat buffers."""
+        return buf[: self.S * b].reshape(self.S, b)
+
+
+def _lane_sum(x: np.ndarray, out: np.ndarray, tmp: np.ndarray) -> np.ndarray:
+    """The sum of the rows of ``x`` (S, b), into ``out``, in the order ``einsum("ij->i")`` adds a
+    row of S <= 7 (the direct evaluation's order, hence its exact numbers): the even and the odd
+    entries in two running sums, then their sum. Larger S differ from it by rounding only."""
+    S = x.shape[0]
+    if S == 1:
+        np.copyto(out, x[0])
+        return out
+    if S >= 3:
+        np.add(x[0], x[2], out=out)
+        for j in range(4, S, 2):
+            out += x[j]
+    else:
+        np.copyto(out, x[0])
+    if S >= 4:
+        np.add(x[1], x[3], out=tmp)
+        for j in range(5, S, 2):
+            tmp += x[j]
+        out += tmp
+    else:
+        out += x[1]
+    return out
 
 
 def _block_terms(table: _LooTable, counts: np.ndarray, w: _Block, cv: np.ndarray, nu: np.ndarray | None) -> np.ndarray:
-    """CV (into ``cv``) and nu (into ``nu`` unless None) of one block of counts; returns the
-    block's row sums. The direct evaluation's arithmetic: ``mean = (sum_j c_j log_num_j) / n``,
-    ``cv = log_den - mean``, the two-pass ``nu = (sum_j c_j (log_num_j - mean)^2) / n``; ``+inf``
-    where the mean is ``-inf`` (a left-out singleton under maximum likelihood), NaN where ``n = 0``."""
-    b = counts.shape[0]
-    idx = table.index(counts, w.index)
-    if counts.dtype == np.float64:
-        cf = counts
-    else:
-        cf = w.floats[:b]
-        np.copyto(cf, counts, casting="unsafe")
-    n = np.matmul(cf, w.ones, out=w.n[:b])
-    logs = w.logs[:b]
-    mean = w.mean[:b]
-    if nu is None:
+    """CV (into ``cv``) and nu (into ``nu`` unless None) of one block of counts, transposed (S, b)
+    integers; returns the block's row sums (integers). The direct evaluation's arithmetic:
+    ``mean = (sum_j c_j log_num_j) / n``, ``cv = log_den - mean``, the two-pass
+    ``nu = (sum_j c_j (log_num_j - mean)^2) / n``; ``+inf`` where the mean is ``-inf`` (a left-out
+    singleton under maximum likelihood); NaN where ``n = 0`` (there ``mean = 0 / 0``).
+
+    Cost per count (ns, this machine, a block in cache): a gather 0.5, a product or a broadcast
+    difference 0.15-0.25, a row sum 0.15; the log pass it is measured against costs 2.5."""
+    b = counts.shape[1]
+    n_int = _lane_sum(counts, w.n_int[:b], w.tmp_int[:b])  # exact: counts below 2^40
+    n = w.n[:b]
+    np.copyto(n, n_int, casting="unsafe")
+    idx = counts if table.offsets is None else np.add(counts, table.offsets, out=w.mat(w.index, b))
+    logs, mean, tmp = w.mat(w.logs, b), w.mean[:b], w.tmp[:b]
+    if nu is None:  # one gather: c log(c - 1 + a) tabulated
         np.take(table.c_log_num, idx, out=logs, mode="clip")
-        np.einsum("ij->i", logs, out=mean)
-    else:
+        _lane_sum(logs, mean, tmp)
+    else:  # log(c - 1 + a) gathered once, weighted twice (the mean, then the spread about it)
         np.take(table.log_num, idx, out=logs, mode="clip")
-        np.einsum("ij,ij->i", cf, logs, out=mean)
+        cf = w.mat(w.floats, b)
+        np.copyto(cf, counts, casting="unsafe")
+        prod = np.multiply(cf, logs, out=w.mat(w.prod, b))
+        _lane_sum(prod, mean, tmp)
     mean /= n
-    table.den(n, w.k, cv)
+    np.take(table.log_den, n_int, out=cv, mode="clip")
     cv -= mean
     if nu is not None:
-        logs -= mean[:, None]
+        logs -= mean
         logs *= logs
-        np.einsum("ij,ij->i", cf, logs, out=nu)
+        np.multiply(cf, logs, out=prod)
+        _lane_sum(prod, nu, tmp)
         nu /= n
-    infinite = np.isneginf(mean)
-    if infinite.any():
+    if not table.finite:
+        infinite = np.isneginf(mean)
         cv[infinite] = np.inf
         if nu is not None:
             nu[infinite] = np.inf
-    empty = n == 0
-    if empty.any():
-        cv[empty] = np.nan
-        if nu is not None:
-            nu[empty] = np.nan
-    return n
+    return n_int
 
 
 def _loo_terms(
     table: _LooTable, head: np.ndarray, tail: np.ndarray | None, want_nu: bool, head_name: str | None = None
-) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """``(CV(D), nu(D), CV(head))`` of a Dirichlet learner from its tabulated logarithms, block by
-    block of :data:`_BLOCK_ROWS` rows: ``D = head + tail`` and ``CV(head)`` when ``tail`` is given,
-    else ``D = head`` and no ``CV(head)``; nu None unless wanted. Counts are float64 or integers,
-    every entry of ``D`` at most the table's ``c_max``. With ``head_name``, a head without samples
-    in some row is a ValueError (the check of :func:`_head_tail`)."""
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Eqs. 6, 7 and 9 of a Dirichlet learner from its tabulated logarithms, block by block of
+    :data:`_BLOCK_ROWS` rows: ``(zeta_hat, nu(D)) = (CV(head) - CV(D), nu(D))`` with
+    ``D = head + tail`` when ``tail`` is given, else ``(CV(D), nu(D))`` with ``D = head``; nu None
+    unless wanted. Counts are float64 or integers, every entry of ``D`` at most the table's
+    ``c_max``. With ``head_name``, a head without samples in some row is a ValueError (the check
+    of :func:`_head_tail`)."""
     S = head.shape[-1]
     shape = head.shape[:-1]
     h2 = head.reshape(-1, S)
     t2 = None if tail is None else tail.reshape(-1, S)
     N = h2.shape[0]
-    cv = np.empty(N)
+    out = np.empty(N)
     nu = np.empty(N) if want_nu else None
-    cv_head = np.empty(N) if t2 is not None else None
     rows = min(_BLOCK_ROWS, N)
-    w = _Block(rows, S, h2.dtype if t2 is None else np.result_type(h2, t2))
+    w = _Block(rows, S)
     with np.errstate(invalid="ignore", divide="ignore"):
         for i in range(0, N, rows):
             j = min(N, i + rows)
-            hb = h2[i:j]
+            b = j - i
+            hb = w.mat(w.head, b)
+            np.copyto(hb, h2[i:j].T, casting="unsafe")  # transposed, as table indices
+            nu_b = None if nu is None else nu[i:j]
             if t2 is None:
-                cb = hb
-            else:
-                assert cv_head is not None
-                nh = _block_terms(table, hb, w, cv_head[i:j], None)
-                if head_name is not None and np.any(nh < 1):
-                    raise ValueError(
-                        f"{head_name}={short_repr(head)} must hold at least one sample in every dataset "
-                        "(zeta_hat needs n > k: D^{-k} may not be empty)"
-                    )
-                cb = np.add(hb, t2[i:j], out=w.counts[: j - i])
-            _block_terms(table, cb, w, cv[i:j], None if nu is None else nu[i:j])
-    return (
-        cv.reshape(shape),
-        None if nu is None else nu.reshape(shape),
-        None if cv_head is None else cv_head.reshape(shape),
-    )
+                _block_terms(table, hb, w, out[i:j], nu_b)
+                continue
+            cv_head = w.cv_head[:b]
+            n_head = _block_terms(table, hb, w, cv_head, None)
+            if head_name is not None and n_head.min() < 1:
+                raise ValueError(
+                    f"{head_name}={short_repr(head)} must hold at least one sample in every dataset "
+                    "(zeta_hat needs n > k: D^{-k} may not be empty)"
+                )
+            cb = w.mat(w.full, b)
+            np.copyto(cb, t2[i:j].T, casting="unsafe")
+            cb += hb
+            cv = out[i:j]
+            _block_terms(table, cb, w, cv, nu_b)
+            np.subtract(cv_head, cv, out=cv)  # zeta_hat
+    return out.reshape(shape), None if nu is None else nu.reshape(shape)
 
 
 def _finish(
@@ -263,29 +295,28 @@ def _table_for(learner: Any, counts: np.ndarray, c_max: Any = None) -> _LooTable
 
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True, n: np.ndarray | None = None
+    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True, n: np.ndarray | None = None, *, c_max: Any = None
 ) -> tuple[np.ndarray, np.ndarray]: ...
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: Literal[False], n: np.ndarray | None = None
+    counts: np.ndarray, learner: Any, want_nu: Literal[False], n: np.ndarray | None = None, *, c_max: Any = None
 ) -> tuple[np.ndarray, None]: ...
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: bool, n: np.ndarray | None = None
+    counts: np.ndarray, learner: Any, want_nu: bool, n: np.ndarray | None = None, *, c_max: Any = None
 ) -> tuple[np.ndarray, np.ndarray | None]: ...
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: bool = True, n: np.ndarray | None = None
+    counts: np.ndarray, learner: Any, want_nu: bool = True, n: np.ndarray | None = None, *, c_max: Any = None
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """CV (eq. 6) and nu (eq. 9) of validated counts; NaN where ``n = 0``; nu None unless wanted.
 
     ``counts`` are float64, or integers from :func:`_fast_counts`; ``n``: their float row sums
-    when the caller has them. The Dirichlet learner on enough data: the tabulated kernel
+    and ``c_max`` their largest entry when the caller has them. The Dirichlet learner on enough data: the tabulated kernel
     (:func:`_loo_terms`), with the same numbers as the direct evaluation below.
     """
-    table = _table_for(learner, counts)
+    table = _table_for(learner, counts, c_max)
     if table is not None:
-        cv_t, nu_t, _ = _loo_terms(table, counts, None, want_nu)
-        return cv_t, nu_t
+        return _loo_terms(table, counts, None, want_nu)
     counts = counts.astype(np.float64, copy=False)
     if n is None:
         n = _row_sum(counts)
@@ -315,38 +346,38 @@ def _cv_nu_unchecked(
 
 
 def _zeta_nu_unchecked(
-    h: np.ndarray, t: np.ndarray, learner: Any, want_nu: bool = True, head_name: str | None = None
+    h: np.ndarray, t: np.ndarray, learner: Any, want_nu: bool = True, c_max: int | None = None
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """``(zeta_hat, nu(D))`` of validated head and tail counts (nu None unless wanted).
 
     For the Dirichlet learner on enough data the head's and the full data's logarithms come from
     one table (:class:`_LooTable`), and integer counts are used as indices as they are
-    (:func:`_loo_terms`; ``head_name``: check there that every head has a sample).
+    (:func:`_loo_terms`). ``c_max`` (from :func:`_head_tail_counts`): the largest head count plus
+    the largest tail count, for counts whose heads are not yet checked for a sample (checked here).
     """
     table = None
+    head_name = None if c_max is None else "head"
     if type(learner) is DirichletLearner and h.size >= _TABLE_MIN_SIZE:
-        table = _table_for(learner, h, h.max() + t.max())
+        table = _table_for(learner, h, h.max() + t.max() if c_max is None else c_max)
     if table is not None:
-        cv, nu, cv_h = _loo_terms(table, h, t, want_nu, head_name)
-        assert cv_h is not None
-    else:
-        hf, tf = h.astype(np.float64, copy=False), t.astype(np.float64, copy=False)
-        if head_name is not None and np.any(_row_sum(hf) < 1):
-            raise ValueError(
-                f"{head_name}={short_repr(h)} must hold at least one sample in every dataset "
-                "(zeta_hat needs n > k: D^{-k} may not be empty)"
-            )
-        cv_h = _cv_nu_unchecked(hf, learner, False)[0]
-        cv, nu = _cv_nu_unchecked(hf + tf, learner, want_nu)
+        return _loo_terms(table, h, t, want_nu, head_name)
+    hf, tf = h.astype(np.float64, copy=False), t.astype(np.float64, copy=False)
+    if head_name is not None and np.any(_row_sum(hf) < 1):
+        raise ValueError(
+            f"{head_name}={short_repr(h)} must hold at least one sample in every dataset "
+            "(zeta_hat needs n > k: D^{-k} may not be empty)"
+        )
+    cv_h = _cv_nu_unchecked(hf, learner, False)[0]
+    cv, nu = _cv_nu_unchecked(hf + tf, learner, want_nu)
     with np.errstate(invalid="ignore"):
         return cv_h - cv, nu
 
 
-def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Validated counts (float64, or integers the tabulated kernel indexes with) and their sums."""
-    c = _fast_counts(counts, learner)
-    if c is None:
-        c = check_counts(counts, name)
+def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.ndarray, int | None]:
+    """Validated counts (float64, or integers the tabulated kernel indexes with), their sums and
+    (for the integers) their largest entry."""
+    fast = _fast_counts(counts, learner)
+    c, c_max = (check_counts(counts, name), None) if fast is None else fast
     check_learner_object(learner, n_successors=c.shape[-1])
     n = _sums(c)
     if np.any(n < 1):
@@ -354,7 +385,7 @@ def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.
             f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
             f"(found a count vector summing to 0)"
         )
-    return c, n
+    return c, n, c_max
 
 
 def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
@@ -371,8 +402,8 @@ def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
 
 def cv_and_variance(counts: Any, learner: Any) -> tuple[np.ndarray, np.ndarray]:
     """``(CV(D), nu(D))`` in one pass (see :func:`cv_loss`, :func:`cv_variance`)."""
-    c, n = _checked_sums(counts, "counts", learner)
-    return _cv_nu_unchecked(c, learner, True, n)
+    c, n, c_max = _checked_sums(counts, "counts", learner)
+    return _cv_nu_unchecked(c, learner, True, n, c_max=c_max)
 
 
 def cv_loss(counts: Any, learner: Any) -> np.ndarray:
@@ -387,8 +418,8 @@ def cv_loss(counts: Any, learner: Any) -> np.ndarray:
         Successor counts (whole numbers, int or float dtype), at least one sample per dataset.
     learner : Learner
     """
-    c, n = _checked_sums(counts, "counts", learner)
-    return _cv_nu_unchecked(c, learner, False, n)[0]
+    c, n, c_max = _checked_sums(counts, "counts", learner)
+    return _cv_nu_unchecked(c, learner, False, n, c_max=c_max)[0]
 
 
 def cv_variance(counts: Any, learner: Any) -> np.ndarray:
@@ -424,13 +455,15 @@ def _head_tail(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarr
     return h, t
 
 
-def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarray, str | None]:
+def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarray, int | None]:
     """:func:`_head_tail` for the kernel: integer counts kept as they are when the tabulated kernel
-    indexes with them (:func:`_fast_counts`); then the third item is ``"head"``, and the kernel checks
-    that every head has a sample (``_zeta_nu_unchecked(..., head_name=)``), else None (checked here)."""
-    h, t = _fast_counts(head, learner), _fast_counts(tail, learner)
-    if h is None or t is None:
+    indexes with them (:func:`_fast_counts`); then the third item is the largest head count plus
+    the largest tail count, and the kernel checks that every head has a sample
+    (``_zeta_nu_unchecked(..., c_max)``), else None (checked here)."""
+    fh, ft = _fast_counts(head, learner), _fast_counts(tail, learner)
+    if fh is None or ft is None:
         return (*_head_tail(head, tail, learner), None)
+    (h, h_max), (t, t_max) = fh, ft
     if h.shape != t.shape:
         raise ValueError(f"head and tail must have the same shape, got head.shape={h.shape} and tail.shape={t.shape}")
     try:
@@ -438,7 +471,7 @@ def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, n
     except ValueError:
         _head_tail(head, tail, DirichletLearner(0.0))  # an empty head is reported first, as there
         raise
-    return h, t, "head"
+    return h, t, h_max + t_max
 
 
 def zeta_hat(head: Any, tail: Any, learner: Any) -> np.ndarray:
@@ -447,8 +480,8 @@ def zeta_hat(head: Any, tail: Any, learner: Any) -> np.ndarray:
     ``head`` holds the counts of the first ``n - k`` samples, ``tail`` those of the last ``k``
     (same shape (..., S)); ``D`` has counts ``head + tail``.
     """
-    h, t, name = _head_tail_counts(head, tail, learner)
-    return _zeta_nu_unchecked(h, t, learner, False, name)[0]
+    h, t, c_max = _head_tail_counts(head, tail, learner)
+    return _zeta_nu_unchecked(h, t, learner, False, c_max)[0]
 
 
 def zeta_hat_insample(head: Any, tail: Any, learner: Any) -> np.ndarray:
@@ -469,8 +502,8 @@ def zeta(head: Any, tail: Any, learner: Any, alpha: float, margin: str = "paper"
     ``sqrt(2 nu(D))`` (``margin="eq12"``, the variance bound of eq. 12). ``alpha >= 0``."""
     alpha = check_real(alpha, "alpha", low=0.0)
     factor = margin_factor(margin)
-    h, t, name = _head_tail_counts(head, tail, learner)
-    zh, nu = _zeta_nu_unchecked(h, t, learner, True, name)
+    h, t, c_max = _head_tail_counts(head, tail, learner)
+    zh, nu = _zeta_nu_unchecked(h, t, learner, True, c_max)
     assert nu is not None
     return add_margin(zh, nu, alpha, factor)
 
