@@ -80,7 +80,7 @@ priors = st.one_of(
 def datasets(draw):
     """``(head, tail, prior)``: random counts with zero counts, heads of one sample (n = k + 1),
     integer or float dtype, a scalar or per-successor prior."""
-    S = draw(st.integers(1, 6))
+    S = draw(st.integers(1, 9))  # S <= 7: the direct evaluation's order of sums; 8, 9: rounding only
     rows = draw(st.integers(1, 12))
     k = draw(st.integers(1, 8))
     rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
@@ -147,7 +147,8 @@ def test_large_batch_uses_the_table_and_agrees():
     rng = np.random.default_rng(3)
     p = rng.dirichlet(np.ones(5))
     head, tail = rng.multinomial(40, p, size=20_000), rng.multinomial(10, p, size=20_000)
-    assert est._fast_counts(head, zt.DirichletLearner(1.0)) == (head, head.max())
+    fast = est._fast_counts(head, zt.DirichletLearner(1.0))
+    assert fast is not None and fast[0] is head and fast[1] == head.max()
     for prior in (1.0, 0.0, 0.25, np.array([0.1, 1.0, 2.0, 3.0, 4.5])):
         zh_ref, nu_ref, scale = _ref_zeta_hat(head, tail, prior)
         with np.errstate(invalid="ignore"):
@@ -165,6 +166,26 @@ def test_large_counts_fall_back_to_the_direct_evaluation(monkeypatch):
     zh, nu = zt.PaperEstimator(zt.DirichletLearner(1.0)).estimate(head, tail)
     agree(zh, zh_ref, scale)
     agree(nu, nu_ref)
+
+
+@pytest.mark.parametrize("dtype", [np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32])
+def test_fast_counts_bounds(dtype):
+    """One reduction of the counts viewed as unsigned: a negative count of any signed dtype is
+    rejected (left to check_counts, which raises), the largest count is returned."""
+    learner = zt.DirichletLearner(1.0)
+    x = np.ones((est._TABLE_MIN_SIZE, 2), dtype=dtype)
+    x[5, 1] = 7
+    assert est._fast_counts(x, learner)[1] == 7
+    if np.issubdtype(dtype, np.signedinteger):
+        x[3, 0] = -1
+        assert est._fast_counts(x, learner) is None
+        with pytest.raises(ValueError, match="must be non-negative"):
+            zt.zeta_hat(x, np.ones_like(x), learner)
+        top = int(np.iinfo(dtype).max)
+        x[3, 0] = top  # the largest value of the dtype is a count (int64's is beyond the table's bound)
+        fast = est._fast_counts(x, learner)
+        assert (fast is None) if top >= est._FAST_COUNT_MAX else (fast is not None and fast[1] == top)
+    assert est._fast_counts(x.astype(np.uint64), learner) is None  # not viewed: left to check_counts
 
 
 def test_same_errors_on_the_fast_path(tabulate_small):

@@ -513,7 +513,12 @@ def add_margin(zh: np.ndarray, nu: np.ndarray, alpha: float, factor: float) -> n
     if alpha == 0.0:
         return np.asarray(zh, dtype=np.float64) + 0.0
     with np.errstate(invalid="ignore"):
-        return zh + alpha * np.sqrt(factor * nu)
+        margin = np.sqrt(factor * nu)
+        if isinstance(margin, np.ndarray) and margin.shape == np.shape(zh):  # in place: the same numbers
+            margin *= alpha
+            margin += zh
+            return margin
+        return zh + alpha * margin
 
 
 def split_sequence(seq: Any, k: int, n_successors: int) -> tuple[np.ndarray, np.ndarray]:
