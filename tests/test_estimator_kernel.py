@@ -107,7 +107,7 @@ def test_kernel_equals_direct_evaluation(tabulate_small, data):
     learner = zt.DirichletLearner(prior)
     zh_ref, nu_ref, scale = _ref_zeta_hat(head, tail, prior)
     full = head + tail
-    assert est._table_for(learner, full) is not None
+    assert est._loo_terms(learner, full, None, True) is not None  # the table takes them
     cv_ref, _ = _ref_cv_nu(full, prior)
     with np.errstate(invalid="ignore"):
         zh = zt.zeta_hat(head, tail, learner)
@@ -147,8 +147,7 @@ def test_large_batch_uses_the_table_and_agrees():
     rng = np.random.default_rng(3)
     p = rng.dirichlet(np.ones(5))
     head, tail = rng.multinomial(40, p, size=20_000), rng.multinomial(10, p, size=20_000)
-    fast = est._fast_counts(head, zt.DirichletLearner(1.0))
-    assert fast is not None and fast[0] is head and fast[1] == head.max()
+    assert est._fast_counts(head, zt.DirichletLearner(1.0)) is head
     for prior in (1.0, 0.0, 0.25, np.array([0.1, 1.0, 2.0, 3.0, 4.5])):
         zh_ref, nu_ref, scale = _ref_zeta_hat(head, tail, prior)
         with np.errstate(invalid="ignore"):
@@ -161,7 +160,7 @@ def test_large_counts_fall_back_to_the_direct_evaluation(monkeypatch):
     monkeypatch.setattr(est, "_TABLE_MIN_SIZE", 0)
     head = np.array([[10**9, 3], [2, 0]])
     tail = np.array([[1, 0], [0, 1]])
-    assert est._table_for(zt.DirichletLearner(1.0), head + tail) is None
+    assert est._loo_terms(zt.DirichletLearner(1.0), head, tail, True) is None
     zh_ref, nu_ref, scale = _ref_zeta_hat(head, tail, 1.0)
     zh, nu = zt.PaperEstimator(zt.DirichletLearner(1.0)).estimate(head, tail)
     agree(zh, zh_ref, scale)
@@ -169,22 +168,29 @@ def test_large_counts_fall_back_to_the_direct_evaluation(monkeypatch):
 
 
 @pytest.mark.parametrize("dtype", [np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32])
-def test_fast_counts_bounds(dtype):
-    """One reduction of the counts viewed as unsigned: a negative count of any signed dtype is
-    rejected (left to check_counts, which raises), the largest count is returned."""
+def test_the_kernel_checks_the_counts(dtype):
+    """Integer counts go to the kernel unchecked; it checks them block by block (a negative count
+    is a huge one as unsigned) and leaves those it does not take to the validation, which raises."""
     learner = zt.DirichletLearner(1.0)
-    x = np.ones((est._TABLE_MIN_SIZE, 2), dtype=dtype)
+    x = np.ones((3 * est._BLOCK_ROWS, 2), dtype=dtype)
     x[5, 1] = 7
-    assert est._fast_counts(x, learner)[1] == 7
+    x[-1, 0] = 9  # the table grows in the last block
+    assert est._fast_counts(x, learner) is x
+    cv, nu = est._loo_terms(learner, x, None, True)
+    agree(cv, _ref_cv_nu(x, 1.0)[0])
+    agree(nu, _ref_cv_nu(x, 1.0)[1])
     if np.issubdtype(dtype, np.signedinteger):
-        x[3, 0] = -1
-        assert est._fast_counts(x, learner) is None
-        with pytest.raises(ValueError, match="must be non-negative"):
-            zt.zeta_hat(x, np.ones_like(x), learner)
-        top = int(np.iinfo(dtype).max)
-        x[3, 0] = top  # the largest value of the dtype is a count (int64's is beyond the table's bound)
-        fast = est._fast_counts(x, learner)
-        assert (fast is None) if top >= est._FAST_COUNT_MAX else (fast is not None and fast[1] == top)
+        x[-1, 0] = -1
+        assert est._loo_terms(learner, x, None, False) is None
+        for call in (
+            lambda: zt.zeta_hat(x, np.ones_like(x), learner),
+            lambda: zt.cv_loss(x, learner),
+            lambda: zt.PaperEstimator(learner).estimate(x, np.ones_like(x)),
+        ):
+            with pytest.raises(ValueError, match=r"(head|counts)=.*must be non-negative"):
+                call()
+        with pytest.raises(ValueError, match=r"tail=.*must be non-negative"):
+            zt.zeta(np.ones_like(x), x, learner, 1.0)
     assert est._fast_counts(x.astype(np.uint64), learner) is None  # not viewed: left to check_counts
 
 
@@ -192,6 +198,10 @@ def test_same_errors_on_the_fast_path(tabulate_small):
     learner = zt.DirichletLearner(1.0)
     with pytest.raises(ValueError, match=r"head=.*must hold at least one sample"):
         zt.zeta_hat(np.array([[1, 0], [0, 0]]), np.array([[1, 0], [1, 0]]), learner)
+    with pytest.raises(ValueError, match=r"head=.*must hold at least one sample"):  # in a later block
+        zt.zeta_hat(np.array([[1, 0], [2, 0], [1, 1], [0, 0]]), np.ones((4, 2), int), learner)
+    with pytest.raises(ValueError, match=r"must be non-negative"):  # both faults: as the direct path
+        zt.zeta_hat(np.array([[0, 0], [2, 0], [1, 1], [1, -1]]), np.ones((4, 2), int), learner)
     with pytest.raises(ValueError, match="must be non-negative"):
         zt.zeta_hat(np.array([[1, -1]]), np.array([[1, 0]]), learner)
     with pytest.raises(ValueError, match="same shape"):

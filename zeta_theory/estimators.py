@@ -42,48 +42,42 @@ def _row_sum(x: np.ndarray) -> np.ndarray:
     return x @ np.ones(x.shape[-1])
 
 
-def _sums(counts: np.ndarray) -> np.ndarray:
-    """Float row sums of float64 counts, or of integer counts summed as integers (exact: see
-    :func:`_fast_counts`)."""
-    if counts.dtype == np.float64:
-        return _row_sum(counts)
-    return (counts @ np.ones(counts.shape[-1], dtype=np.int64)).astype(np.float64)
-
-
 #: The tabulated kernel is used for arrays of at least this many counts (below it, the direct
 #: logarithms cost less than setting up the tables).
 _TABLE_MIN_SIZE = 2048
 #: A table has at most this many entries per count of the data (else the direct evaluation).
 _TABLE_MAX_RATIO = 1.0
-#: Integer counts below this bound are used as table indices as they are (their sums stay exact).
+#: Counts below this bound are tabulated (their sums stay exact).
 _FAST_COUNT_MAX = 2**40
-#: Rows per block of the tabulated kernel: a block's temporaries stay in the CPU cache.
+#: Rows per block of the tabulated kernel: a block's temporaries stay in the CPU cache (8192 was
+#: the fastest of 4096..32768: smaller blocks pay numpy's per-call cost, about 1 us, more often).
 _BLOCK_ROWS = 8192
 
 
-def _fast_counts(x: Any, learner: Any) -> tuple[np.ndarray, int] | None:
-    """``(x, x.max())`` when the tabulated kernel can index with ``x`` as it is: a large enough
-    array of non-negative integers below :data:`_FAST_COUNT_MAX`, for the Dirichlet learner; else
-    None (the caller validates with ``check_counts``, which also words the errors).
-
-    One reduction checks both bounds: viewed as unsigned integers of the same size, a negative
-    count is at least ``2^(bits-1)``, so the largest of them is below the bound only if every count
-    is in ``0..bound-1``."""
-    if not (
+def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
+    """``x`` itself when the tabulated kernel may index with it as it is: a large enough integer
+    array (unsigned of at most 32 bits, or signed) for the Dirichlet learner; else None. Its values
+    are checked by the kernel, block by block (:func:`_loo_terms`); where they do not fit, the
+    caller validates with ``check_counts``, which also words the errors."""
+    if (
         type(learner) is DirichletLearner
         and isinstance(x, np.ndarray)
         and (x.dtype.kind == "i" or (x.dtype.kind == "u" and x.dtype.itemsize < 8))
         and x.ndim >= 1
         and x.size >= _TABLE_MIN_SIZE
     ):
-        return None
-    bits = 8 * x.dtype.itemsize
-    if x.dtype.kind == "i":
-        bound = min(_FAST_COUNT_MAX, 2 ** (bits - 1))
-        x_max = int(x.view(f"u{x.dtype.itemsize}").max())
-    else:
-        bound, x_max = _FAST_COUNT_MAX, int(x.max())
-    return (x, x_max) if x_max < bound else None
+        return x
+    return None
+
+
+def _tabulates(learner: Any, counts: np.ndarray) -> bool:
+    """Whether the tabulated kernel may take these counts (it still checks their values)."""
+    return (
+        type(learner) is DirichletLearner
+        and counts.ndim >= 1
+        and counts.size >= _TABLE_MIN_SIZE
+        and (counts.dtype.kind in "iu" or counts.dtype == np.float64)
+    )
 
 
 class _LooTable:
@@ -97,9 +91,10 @@ class _LooTable:
     only where a prior is 0, maximum likelihood: a left-out singleton), so no infinite CV.
     """
 
-    __slots__ = ("A", "c_log_num", "finite", "log_den", "log_num", "offsets")
+    __slots__ = ("A", "c_log_num", "c_max", "finite", "log_den", "log_num", "offsets")
 
     def __init__(self, learner: DirichletLearner, n_successors: int, c_max: int):
+        self.c_max = c_max
         a = learner.pseudo_counts(n_successors)
         self.A = a.sum()
         values = np.arange(c_max + 1.0)
@@ -119,16 +114,6 @@ class _LooTable:
             self.c_log_num = (c_values * log_num).ravel()
             self.log_den = np.log(np.arange(n_successors * c_max + 1.0) - 1.0 + self.A)
         self.finite = not bool(np.isneginf(self.log_num).any())
-
-    @staticmethod
-    def fits(learner: Any, counts: np.ndarray, c_max: float) -> bool:
-        """Whether tabulating ``0..c_max`` pays off (and is exact) for these counts."""
-        if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
-            return False
-        if not (counts.dtype.kind in "iu" or counts.dtype == np.float64):
-            return False
-        S = counts.shape[-1]
-        return bool(S * (c_max + 1.0) <= _TABLE_MAX_RATIO * counts.size)
 
 
 class _Block:
@@ -187,32 +172,32 @@ def _block_terms(table: _LooTable, counts: np.ndarray, w: _Block, cv: np.ndarray
     ``nu = (sum_j c_j (log_num_j - mean)^2) / n``; ``+inf`` where the mean is ``-inf`` (a left-out
     singleton under maximum likelihood); NaN where ``n = 0`` (there ``mean = 0 / 0``).
 
-    Cost per count (ns, this machine, a block in cache): a gather 0.5, a product or a broadcast
-    difference 0.15-0.25, a row sum 0.15; the log pass it is measured against costs 2.5."""
+    Costs in us for a block of 8192 x 5 counts in cache, measured on a 2-core AMD EPYC (one log
+    pass over them: about 95): on the right of each step."""
     b = counts.shape[1]
-    n_int = _lane_sum(counts, w.n_int[:b], w.tmp_int[:b])  # exact: counts below 2^40
+    n_int = _lane_sum(counts, w.n_int[:b], w.tmp_int[:b])  # 6; exact: counts below 2^40
     n = w.n[:b]
-    np.copyto(n, n_int, casting="unsafe")
-    idx = counts if table.offsets is None else np.add(counts, table.offsets, out=w.mat(w.index, b))
+    np.copyto(n, n_int, casting="unsafe")  # 1
+    idx = counts if table.offsets is None else np.add(counts, table.offsets, out=w.mat(w.index, b))  # 5
     logs, mean, tmp = w.mat(w.logs, b), w.mean[:b], w.tmp[:b]
-    if nu is None:  # one gather: c log(c - 1 + a) tabulated
-        np.take(table.c_log_num, idx, out=logs, mode="clip")
-        _lane_sum(logs, mean, tmp)
+    if nu is None:  # one gather of c log(c - 1 + a), tabulated
+        np.take(table.c_log_num, idx, out=logs, mode="clip")  # 20
+        _lane_sum(logs, mean, tmp)  # 6
     else:  # log(c - 1 + a) gathered once, weighted twice (the mean, then the spread about it)
-        np.take(table.log_num, idx, out=logs, mode="clip")
+        np.take(table.log_num, idx, out=logs, mode="clip")  # 20
         cf = w.mat(w.floats, b)
-        np.copyto(cf, counts, casting="unsafe")
-        prod = np.multiply(cf, logs, out=w.mat(w.prod, b))
-        _lane_sum(prod, mean, tmp)
-    mean /= n
-    np.take(table.log_den, n_int, out=cv, mode="clip")
-    cv -= mean
+        np.copyto(cf, counts, casting="unsafe")  # 10
+        prod = np.multiply(cf, logs, out=w.mat(w.prod, b))  # 8
+        _lane_sum(prod, mean, tmp)  # 6
+    mean /= n  # 4
+    np.take(table.log_den, n_int, out=cv, mode="clip")  # 5
+    cv -= mean  # 1
     if nu is not None:
-        logs -= mean
-        logs *= logs
-        np.multiply(cf, logs, out=prod)
-        _lane_sum(prod, nu, tmp)
-        nu /= n
+        logs -= mean  # 9
+        logs *= logs  # 6
+        np.multiply(cf, logs, out=prod)  # 8
+        _lane_sum(prod, nu, tmp)  # 6
+        nu /= n  # 4
     if not table.finite:
         infinite = np.isneginf(mean)
         cv[infinite] = np.inf
@@ -222,42 +207,54 @@ def _block_terms(table: _LooTable, counts: np.ndarray, w: _Block, cv: np.ndarray
 
 
 def _loo_terms(
-    table: _LooTable, head: np.ndarray, tail: np.ndarray | None, want_nu: bool, head_name: str | None = None
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Eqs. 6, 7 and 9 of a Dirichlet learner from its tabulated logarithms, block by block of
+    learner: DirichletLearner, head: np.ndarray, tail: np.ndarray | None, want_nu: bool, strict: bool = False
+) -> tuple[np.ndarray, np.ndarray | None] | None:
+    """Eqs. 6, 7 and 9 of a Dirichlet learner from tabulated logarithms, block by block of
     :data:`_BLOCK_ROWS` rows: ``(zeta_hat, nu(D)) = (CV(head) - CV(D), nu(D))`` with
     ``D = head + tail`` when ``tail`` is given, else ``(CV(D), nu(D))`` with ``D = head``; nu None
-    unless wanted. Counts are float64 or integers, every entry of ``D`` at most the table's
-    ``c_max``. With ``head_name``, a head without samples in some row is a ValueError (the check
-    of :func:`_head_tail`)."""
+    unless wanted. Counts are whole numbers (float64 or integers).
+
+    None where the table does not take the counts: a count negative or beyond the table's bound,
+    or (``strict``) a head, or without ``tail`` a dataset, without samples; the caller then
+    validates and evaluates directly (which words the errors). The table (:class:`_LooTable`) is
+    built for the largest counts of the first block and rebuilt for larger ones: the counts are
+    checked where they are in the cache anyway, not in a pass of their own."""
     S = head.shape[-1]
     shape = head.shape[:-1]
     h2 = head.reshape(-1, S)
     t2 = None if tail is None else tail.reshape(-1, S)
     N = h2.shape[0]
+    bound = min(_FAST_COUNT_MAX - 1, _TABLE_MAX_RATIO * h2.size / S - 1)  # the largest count tabulated
     out = np.empty(N)
     nu = np.empty(N) if want_nu else None
     rows = min(_BLOCK_ROWS, N)
     w = _Block(rows, S)
+    table: _LooTable | None = None
     with np.errstate(invalid="ignore", divide="ignore"):
         for i in range(0, N, rows):
             j = min(N, i + rows)
             b = j - i
             hb = w.mat(w.head, b)
-            np.copyto(hb, h2[i:j].T, casting="unsafe")  # transposed, as table indices
+            np.copyto(hb, h2[i:j].T, casting="unsafe")  # transposed, as table indices: 20 us a block
+            top = int(hb.view(np.uintp).max())  # 5 us; a negative count is at least 2^63 as unsigned
+            if t2 is not None:
+                cb = w.mat(w.full, b)
+                np.copyto(cb, t2[i:j].T, casting="unsafe")
+                top += int(cb.view(np.uintp).max())
+            if table is None or top > table.c_max:
+                if top > bound:
+                    return None
+                table = _LooTable(learner, S, top)
             nu_b = None if nu is None else nu[i:j]
             if t2 is None:
-                _block_terms(table, hb, w, out[i:j], nu_b)
+                n = _block_terms(table, hb, w, out[i:j], nu_b)
+                if strict and n.min() < 1:
+                    return None
                 continue
             cv_head = w.cv_head[:b]
             n_head = _block_terms(table, hb, w, cv_head, None)
-            if head_name is not None and n_head.min() < 1:
-                raise ValueError(
-                    f"{head_name}={short_repr(head)} must hold at least one sample in every dataset "
-                    "(zeta_hat needs n > k: D^{-k} may not be empty)"
-                )
-            cb = w.mat(w.full, b)
-            np.copyto(cb, t2[i:j].T, casting="unsafe")
+            if strict and n_head.min() < 1:
+                return None
             cb += hb
             cv = out[i:j]
             _block_terms(table, cb, w, cv, nu_b)
@@ -281,42 +278,31 @@ def _finish(
     return cv, nu
 
 
-def _table_for(learner: Any, counts: np.ndarray, c_max: Any = None) -> _LooTable | None:
-    """The table of the tabulated kernel for these counts, or None where the direct evaluation
-    is used (other learners, small arrays, counts too large to tabulate)."""
-    if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
-        return None
-    if c_max is None:
-        c_max = counts.max()
-    if not _LooTable.fits(learner, counts, float(c_max)):
-        return None
-    return _LooTable(learner, counts.shape[-1], int(c_max))
-
-
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True, n: np.ndarray | None = None, *, c_max: Any = None
+    counts: np.ndarray, learner: Any, want_nu: Literal[True] = True, n: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]: ...
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: Literal[False], n: np.ndarray | None = None, *, c_max: Any = None
+    counts: np.ndarray, learner: Any, want_nu: Literal[False], n: np.ndarray | None = None
 ) -> tuple[np.ndarray, None]: ...
 @overload
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: bool, n: np.ndarray | None = None, *, c_max: Any = None
+    counts: np.ndarray, learner: Any, want_nu: bool, n: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray | None]: ...
 def _cv_nu_unchecked(
-    counts: np.ndarray, learner: Any, want_nu: bool = True, n: np.ndarray | None = None, *, c_max: Any = None
+    counts: np.ndarray, learner: Any, want_nu: bool = True, n: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """CV (eq. 6) and nu (eq. 9) of validated counts; NaN where ``n = 0``; nu None unless wanted.
 
     ``counts`` are float64, or integers from :func:`_fast_counts`; ``n``: their float row sums
-    and ``c_max`` their largest entry when the caller has them. The Dirichlet learner on enough data: the tabulated kernel
+    when the caller has them. The Dirichlet learner on enough data: the tabulated kernel
     (:func:`_loo_terms`), with the same numbers as the direct evaluation below.
     """
-    table = _table_for(learner, counts, c_max)
-    if table is not None:
-        return _loo_terms(table, counts, None, want_nu)
+    if _tabulates(learner, counts):
+        terms = _loo_terms(learner, counts, None, want_nu)
+        if terms is not None:
+            return terms
     counts = counts.astype(np.float64, copy=False)
     if n is None:
         n = _row_sum(counts)
@@ -346,46 +332,57 @@ def _cv_nu_unchecked(
 
 
 def _zeta_nu_unchecked(
-    h: np.ndarray, t: np.ndarray, learner: Any, want_nu: bool = True, c_max: int | None = None
+    h: np.ndarray, t: np.ndarray, learner: Any, want_nu: bool = True, head_name: str | None = None
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """``(zeta_hat, nu(D))`` of validated head and tail counts (nu None unless wanted).
 
     For the Dirichlet learner on enough data the head's and the full data's logarithms come from
-    one table (:class:`_LooTable`), and integer counts are used as indices as they are
-    (:func:`_loo_terms`). ``c_max`` (from :func:`_head_tail_counts`): the largest head count plus
-    the largest tail count, for counts whose heads are not yet checked for a sample (checked here).
+    one table, and integer counts are used as indices as they are (:func:`_loo_terms`). With
+    ``head_name`` (from :func:`_head_tail_counts`), the counts are integers not yet checked: the
+    kernel checks them, and where it does not take them they are validated here.
     """
-    table = None
-    head_name = None if c_max is None else "head"
-    if type(learner) is DirichletLearner and h.size >= _TABLE_MIN_SIZE:
-        table = _table_for(learner, h, h.max() + t.max() if c_max is None else c_max)
-    if table is not None:
-        return _loo_terms(table, h, t, want_nu, head_name)
+    if _tabulates(learner, h):
+        terms = _loo_terms(learner, h, t, want_nu, strict=head_name is not None)
+        if terms is not None:
+            return terms
+    if head_name is not None:
+        h, t = _head_tail(h, t, learner)  # raises where the kernel found a count out of range
     hf, tf = h.astype(np.float64, copy=False), t.astype(np.float64, copy=False)
-    if head_name is not None and np.any(_row_sum(hf) < 1):
-        raise ValueError(
-            f"{head_name}={short_repr(h)} must hold at least one sample in every dataset "
-            "(zeta_hat needs n > k: D^{-k} may not be empty)"
-        )
     cv_h = _cv_nu_unchecked(hf, learner, False)[0]
     cv, nu = _cv_nu_unchecked(hf + tf, learner, want_nu)
     with np.errstate(invalid="ignore"):
         return cv_h - cv, nu
 
 
-def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.ndarray, int | None]:
-    """Validated counts (float64, or integers the tabulated kernel indexes with), their sums and
-    (for the integers) their largest entry."""
-    fast = _fast_counts(counts, learner)
-    c, c_max = (check_counts(counts, name), None) if fast is None else fast
+def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Validated float64 counts and their sums."""
+    c = check_counts(counts, name)
     check_learner_object(learner, n_successors=c.shape[-1])
-    n = _sums(c)
+    n = _row_sum(c)
     if np.any(n < 1):
         raise ValueError(
             f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
             f"(found a count vector summing to 0)"
         )
-    return c, n, c_max
+    return c, n
+
+
+def _cv_nu_checked(counts: Any, learner: Any, want_nu: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """CV and nu of unvalidated counts: integer arrays straight to the tabulated kernel, which
+    checks them (:func:`_fast_counts`); else, or where the kernel does not take them, validated
+    (:func:`_checked_sums`, the errors) and evaluated by :func:`_cv_nu_unchecked`."""
+    c = _fast_counts(counts, learner)
+    if c is not None:
+        try:
+            check_learner_object(learner, n_successors=c.shape[-1])
+        except ValueError:
+            check_counts(counts, "counts")  # a fault of the counts is reported first, as below
+            raise
+        terms = _loo_terms(learner, c, None, want_nu, strict=True)
+        if terms is not None:
+            return terms
+    c, n = _checked_sums(counts, "counts", learner)
+    return _cv_nu_unchecked(c, learner, want_nu, n)
 
 
 def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
@@ -402,8 +399,9 @@ def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
 
 def cv_and_variance(counts: Any, learner: Any) -> tuple[np.ndarray, np.ndarray]:
     """``(CV(D), nu(D))`` in one pass (see :func:`cv_loss`, :func:`cv_variance`)."""
-    c, n, c_max = _checked_sums(counts, "counts", learner)
-    return _cv_nu_unchecked(c, learner, True, n, c_max=c_max)
+    cv, nu = _cv_nu_checked(counts, learner, True)
+    assert nu is not None
+    return cv, nu
 
 
 def cv_loss(counts: Any, learner: Any) -> np.ndarray:
@@ -418,8 +416,7 @@ def cv_loss(counts: Any, learner: Any) -> np.ndarray:
         Successor counts (whole numbers, int or float dtype), at least one sample per dataset.
     learner : Learner
     """
-    c, n, c_max = _checked_sums(counts, "counts", learner)
-    return _cv_nu_unchecked(c, learner, False, n, c_max=c_max)[0]
+    return _cv_nu_checked(counts, learner, False)[0]
 
 
 def cv_variance(counts: Any, learner: Any) -> np.ndarray:
@@ -455,23 +452,22 @@ def _head_tail(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarr
     return h, t
 
 
-def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarray, int | None]:
+def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarray, str | None]:
     """:func:`_head_tail` for the kernel: integer counts kept as they are when the tabulated kernel
-    indexes with them (:func:`_fast_counts`); then the third item is the largest head count plus
-    the largest tail count, and the kernel checks that every head has a sample
-    (``_zeta_nu_unchecked(..., c_max)``), else None (checked here)."""
-    fh, ft = _fast_counts(head, learner), _fast_counts(tail, learner)
-    if fh is None or ft is None:
+    indexes with them (:func:`_fast_counts`); then the third item is ``"head"``, and the kernel checks
+    their values and that every head has a sample (``_zeta_nu_unchecked(..., head_name=)``), else
+    None (checked here)."""
+    h, t = _fast_counts(head, learner), _fast_counts(tail, learner)
+    if h is None or t is None:
         return (*_head_tail(head, tail, learner), None)
-    (h, h_max), (t, t_max) = fh, ft
     if h.shape != t.shape:
         raise ValueError(f"head and tail must have the same shape, got head.shape={h.shape} and tail.shape={t.shape}")
     try:
         check_learner_object(learner, n_successors=h.shape[-1])
     except ValueError:
-        _head_tail(head, tail, DirichletLearner(0.0))  # an empty head is reported first, as there
+        _head_tail(head, tail, DirichletLearner(0.0))  # a fault of the counts is reported first, as there
         raise
-    return h, t, h_max + t_max
+    return h, t, "head"
 
 
 def zeta_hat(head: Any, tail: Any, learner: Any) -> np.ndarray:
@@ -480,8 +476,8 @@ def zeta_hat(head: Any, tail: Any, learner: Any) -> np.ndarray:
     ``head`` holds the counts of the first ``n - k`` samples, ``tail`` those of the last ``k``
     (same shape (..., S)); ``D`` has counts ``head + tail``.
     """
-    h, t, c_max = _head_tail_counts(head, tail, learner)
-    return _zeta_nu_unchecked(h, t, learner, False, c_max)[0]
+    h, t, name = _head_tail_counts(head, tail, learner)
+    return _zeta_nu_unchecked(h, t, learner, False, name)[0]
 
 
 def zeta_hat_insample(head: Any, tail: Any, learner: Any) -> np.ndarray:
@@ -502,8 +498,8 @@ def zeta(head: Any, tail: Any, learner: Any, alpha: float, margin: str = "paper"
     ``sqrt(2 nu(D))`` (``margin="eq12"``, the variance bound of eq. 12). ``alpha >= 0``."""
     alpha = check_real(alpha, "alpha", low=0.0)
     factor = margin_factor(margin)
-    h, t, c_max = _head_tail_counts(head, tail, learner)
-    zh, nu = _zeta_nu_unchecked(h, t, learner, True, c_max)
+    h, t, name = _head_tail_counts(head, tail, learner)
+    zh, nu = _zeta_nu_unchecked(h, t, learner, True, name)
     assert nu is not None
     return add_margin(zh, nu, alpha, factor)
 
