@@ -43,38 +43,42 @@ def _row_sum(x: np.ndarray) -> np.ndarray:
     return x @ np.ones(x.shape[-1])
 
 
-def _sums(counts: np.ndarray) -> np.ndarray:
-    """Float row sums of float64 counts, or of integer counts summed as integers (exact: see
-    :func:`_fast_counts`)."""
-    if counts.dtype == np.float64:
-        return _row_sum(counts)
-    return (counts @ np.ones(counts.shape[-1], dtype=np.int64)).astype(np.float64)
-
-
 #: The tabulated kernel is used for arrays of at least this many counts (below it, the direct
 #: logarithms cost less than setting up the tables).
 _TABLE_MIN_SIZE = 2048
 #: A table has at most this many entries per count of the data (else the direct evaluation).
 _TABLE_MAX_RATIO = 1.0
-#: Integer counts below this bound are used as table indices as they are (their sums stay exact).
+#: Counts below this bound are tabulated (their sums stay exact).
 _FAST_COUNT_MAX = 2**40
-#: Rows per block of the tabulated kernel: a block's temporaries stay in the CPU cache.
+#: Rows per block of the tabulated kernel: a block's temporaries stay in the CPU cache (8192 was
+#: the fastest of 4096..32768: smaller blocks pay numpy's per-call cost, about 1 us, more often).
 _BLOCK_ROWS = 8192
 
 
 def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
-    """``x`` itself when the tabulated kernel can index with it as it is: a large enough array of
-    non-negative integers below :data:`_FAST_COUNT_MAX`, for the Dirichlet learner; else None
-    (the caller validates with ``check_counts``, which also words the errors)."""
-    if not (
+    """``x`` itself when the tabulated kernel may index with it as it is: a large enough integer
+    array (unsigned of at most 32 bits, or signed) for the Dirichlet learner; else None. Its values
+    are checked by the kernel, block by block (:func:`_loo_terms`); where they do not fit, the
+    caller validates with ``check_counts``, which also words the errors."""
+    if (
         type(learner) is DirichletLearner
         and isinstance(x, np.ndarray)
         and (x.dtype.kind == "i" or (x.dtype.kind == "u" and x.dtype.itemsize < 8))
         and x.ndim >= 1
         and x.size >= _TABLE_MIN_SIZE
     ):
-        return None
-    return x if x.min() >= 0 and x.max() < _FAST_COUNT_MAX else None
+        return x
+    return None
+
+
+def _tabulates(learner: Any, counts: np.ndarray) -> bool:
+    """Whether the tabulated kernel may take these counts (it still checks their values)."""
+    return (
+        type(learner) is DirichletLearner
+        and counts.ndim >= 1
+        and counts.size >= _TABLE_MIN_SIZE
+        and (counts.dtype.kind in "iu" or counts.dtype == np.float64)
+    )
 
 
 class _LooTable:
@@ -84,12 +88,14 @@ class _LooTable:
     sample), ``c_log_num[c] = c * log_num[c]`` and ``log_den[n] = log(n - 1 + A)`` for
     ``n <= S c_max``: the same arguments as the direct evaluation, so the same numbers. A prior
     that is not one value for every successor gets one row of ``log_num`` per successor
-    (``offsets`` index into them).
+    (``offsets``, shape (S, 1), index into them). ``finite``: no ``-inf`` in the table (it has one
+    only where a prior is 0, maximum likelihood: a left-out singleton), so no infinite CV.
     """
 
-    __slots__ = ("A", "c_log_num", "log_den", "log_num", "offsets")
+    __slots__ = ("A", "c_log_num", "c_max", "finite", "log_den", "log_num", "offsets")
 
     def __init__(self, learner: DirichletLearner, n_successors: int, c_max: int):
+        self.c_max = c_max
         a = learner.pseudo_counts(n_successors)
         self.A = a.sum()
         values = np.arange(c_max + 1.0)
@@ -103,135 +109,158 @@ class _LooTable:
             else:
                 log_num = np.log(values[None, :] + (a - 1.0)[:, None])
                 log_num[:, 0] = 0.0
-                self.offsets = np.arange(n_successors, dtype=np.intp) * (c_max + 1)
+                self.offsets = np.arange(n_successors, dtype=np.intp)[:, None] * (c_max + 1)
                 c_values = np.broadcast_to(values, log_num.shape)
             self.log_num = log_num.ravel()
             self.c_log_num = (c_values * log_num).ravel()
             self.log_den = np.log(np.arange(n_successors * c_max + 1.0) - 1.0 + self.A)
-
-    @staticmethod
-    def fits(learner: Any, counts: np.ndarray, c_max: float) -> bool:
-        """Whether tabulating ``0..c_max`` pays off (and is exact) for these counts."""
-        if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
-            return False
-        if not (counts.dtype.kind in "iu" or counts.dtype == np.float64):
-            return False
-        S = counts.shape[-1]
-        return bool(S * (c_max + 1.0) <= _TABLE_MAX_RATIO * counts.size)
-
-    def index(self, counts: np.ndarray, buf: np.ndarray) -> np.ndarray:
-        """Indices into ``log_num`` / ``c_log_num`` of a block of whole-number counts (into ``buf``
-        unless the counts are such indices already)."""
-        if counts.dtype == np.intp and self.offsets is None:
-            return counts
-        idx = buf[: counts.shape[0]]
-        np.copyto(idx, counts, casting="unsafe")
-        if self.offsets is not None:
-            idx += self.offsets
-        return idx
-
-    def den(self, n: np.ndarray, buf: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """``log(n - 1 + A)`` of a block of row sums, into ``out``."""
-        k = buf[: n.shape[0]]
-        np.copyto(k, n, casting="unsafe")
-        return np.take(self.log_den, k, out=out, mode="clip")
+        self.finite = not bool(np.isneginf(self.log_num).any())
 
 
 class _Block:
-    """The work arrays of one block of rows (reused from block to block)."""
+    """The work arrays of one block of rows, reused from block to block. The kernel works on
+    blocks transposed, shape (S, rows): a row per successor, so that sums over successors are
+    sums of contiguous rows and ``x - mean`` broadcasts along them."""
 
-    def __init__(self, rows: int, S: int, dtype: np.dtype):
-        self.ones = np.ones(S)
-        self.counts = np.empty((rows, S), dtype)
-        self.index = np.empty((rows, S), np.intp)
-        self.floats = np.empty((rows, S))
-        self.logs = np.empty((rows, S))
+    def __init__(self, rows: int, S: int):
+        self.S = S
+        self.head = np.empty(S * rows, np.intp)  # the head's counts (table indices)
+        self.full = np.empty(S * rows, np.intp)  # head + tail
+        self.index = np.empty(S * rows, np.intp)  # counts + offsets (a prior per successor)
+        self.floats = np.empty(S * rows)  # counts as floats (nu's weights)
+        self.logs = np.empty(S * rows)
+        self.prod = np.empty(S * rows)
         self.n = np.empty(rows)
         self.mean = np.empty(rows)
-        self.k = np.empty(rows, np.intp)
+        self.tmp = np.empty(rows)
+        self.cv_head = np.empty(rows)
+        self.n_int = np.empty(rows, np.intp)
+        self.tmp_int = np.empty(rows, np.intp)
+
+    def mat(self, buf: np.ndarray, b: int) -> np.ndarray:
+        """A contiguous (S, b) view of one of the flat buffers."""
+        return buf[: self.S * b].reshape(self.S, b)
+
+
+def _lane_sum(x: np.ndarray, out: np.ndarray, tmp: np.ndarray) -> np.ndarray:
+    """The sum of the rows of ``x`` (S, b), into ``out``, in the order ``einsum("ij->i")`` adds a
+    row of S <= 7 (the direct evaluation's order, hence its exact numbers): the even and the odd
+    entries in two running sums, then their sum. Larger S differ from it by rounding only."""
+    S = x.shape[0]
+    if S == 1:
+        np.copyto(out, x[0])
+        return out
+    if S >= 3:
+        np.add(x[0], x[2], out=out)
+        for j in range(4, S, 2):
+            out += x[j]
+    else:
+        np.copyto(out, x[0])
+    if S >= 4:
+        np.add(x[1], x[3], out=tmp)
+        for j in range(5, S, 2):
+            tmp += x[j]
+        out += tmp
+    else:
+        out += x[1]
+    return out
 
 
 def _block_terms(table: _LooTable, counts: np.ndarray, w: _Block, cv: np.ndarray, nu: np.ndarray | None) -> np.ndarray:
-    """CV (into ``cv``) and nu (into ``nu`` unless None) of one block of counts; returns the
-    block's row sums. The direct evaluation's arithmetic: ``mean = (sum_j c_j log_num_j) / n``,
-    ``cv = log_den - mean``, the two-pass ``nu = (sum_j c_j (log_num_j - mean)^2) / n``; ``+inf``
-    where the mean is ``-inf`` (a left-out singleton under maximum likelihood), NaN where ``n = 0``."""
-    b = counts.shape[0]
-    idx = table.index(counts, w.index)
-    if counts.dtype == np.float64:
-        cf = counts
-    else:
-        cf = w.floats[:b]
-        np.copyto(cf, counts, casting="unsafe")
-    n = np.matmul(cf, w.ones, out=w.n[:b])
-    logs = w.logs[:b]
-    mean = w.mean[:b]
-    if nu is None:
-        np.take(table.c_log_num, idx, out=logs, mode="clip")
-        np.einsum("ij->i", logs, out=mean)
-    else:
-        np.take(table.log_num, idx, out=logs, mode="clip")
-        np.einsum("ij,ij->i", cf, logs, out=mean)
-    mean /= n
-    table.den(n, w.k, cv)
-    cv -= mean
+    """CV (into ``cv``) and nu (into ``nu`` unless None) of one block of counts, transposed (S, b)
+    integers; returns the block's row sums (integers). The direct evaluation's arithmetic:
+    ``mean = (sum_j c_j log_num_j) / n``, ``cv = log_den - mean``, the two-pass
+    ``nu = (sum_j c_j (log_num_j - mean)^2) / n``; ``+inf`` where the mean is ``-inf`` (a left-out
+    singleton under maximum likelihood); NaN where ``n = 0`` (there ``mean = 0 / 0``).
+
+    Costs in us for a block of 8192 x 5 counts in cache, measured on a 2-core AMD EPYC (one log
+    pass over them: about 95): on the right of each step."""
+    b = counts.shape[1]
+    n_int = _lane_sum(counts, w.n_int[:b], w.tmp_int[:b])  # 6; exact: counts below 2^40
+    n = w.n[:b]
+    np.copyto(n, n_int, casting="unsafe")  # 1
+    idx = counts if table.offsets is None else np.add(counts, table.offsets, out=w.mat(w.index, b))  # 5
+    logs, mean, tmp = w.mat(w.logs, b), w.mean[:b], w.tmp[:b]
+    if nu is None:  # one gather of c log(c - 1 + a), tabulated
+        np.take(table.c_log_num, idx, out=logs, mode="clip")  # 20
+        _lane_sum(logs, mean, tmp)  # 6
+    else:  # log(c - 1 + a) gathered once, weighted twice (the mean, then the spread about it)
+        np.take(table.log_num, idx, out=logs, mode="clip")  # 20
+        cf = w.mat(w.floats, b)
+        np.copyto(cf, counts, casting="unsafe")  # 10
+        prod = np.multiply(cf, logs, out=w.mat(w.prod, b))  # 8
+        _lane_sum(prod, mean, tmp)  # 6
+    mean /= n  # 4
+    np.take(table.log_den, n_int, out=cv, mode="clip")  # 5
+    cv -= mean  # 1
     if nu is not None:
-        logs -= mean[:, None]
-        logs *= logs
-        np.einsum("ij,ij->i", cf, logs, out=nu)
-        nu /= n
-    infinite = np.isneginf(mean)
-    if infinite.any():
+        logs -= mean  # 9
+        logs *= logs  # 6
+        np.multiply(cf, logs, out=prod)  # 8
+        _lane_sum(prod, nu, tmp)  # 6
+        nu /= n  # 4
+    if not table.finite:
+        infinite = np.isneginf(mean)
         cv[infinite] = np.inf
         if nu is not None:
             nu[infinite] = np.inf
-    empty = n == 0
-    if empty.any():
-        cv[empty] = np.nan
-        if nu is not None:
-            nu[empty] = np.nan
-    return n
+    return n_int
 
 
 def _loo_terms(
-    table: _LooTable, head: np.ndarray, tail: np.ndarray | None, want_nu: bool, head_name: str | None = None
-) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-    """``(CV(D), nu(D), CV(head))`` of a Dirichlet learner from its tabulated logarithms, block by
-    block of :data:`_BLOCK_ROWS` rows: ``D = head + tail`` and ``CV(head)`` when ``tail`` is given,
-    else ``D = head`` and no ``CV(head)``; nu None unless wanted. Counts are float64 or integers,
-    every entry of ``D`` at most the table's ``c_max``. With ``head_name``, a head without samples
-    in some row is a ValueError (the check of :func:`_head_tail`)."""
+    learner: DirichletLearner, head: np.ndarray, tail: np.ndarray | None, want_nu: bool, strict: bool = False
+) -> tuple[np.ndarray, np.ndarray | None] | None:
+    """Eqs. 6, 7 and 9 of a Dirichlet learner from tabulated logarithms, block by block of
+    :data:`_BLOCK_ROWS` rows: ``(zeta_hat, nu(D)) = (CV(head) - CV(D), nu(D))`` with
+    ``D = head + tail`` when ``tail`` is given, else ``(CV(D), nu(D))`` with ``D = head``; nu None
+    unless wanted. Counts are whole numbers (float64 or integers).
+
+    None where the table does not take the counts: a count negative or beyond the table's bound,
+    or (``strict``) a head, or without ``tail`` a dataset, without samples; the caller then
+    validates and evaluates directly (which words the errors). The table (:class:`_LooTable`) is
+    built for the largest counts of the first block and rebuilt for larger ones: the counts are
+    checked where they are in the cache anyway, not in a pass of their own."""
     S = head.shape[-1]
     shape = head.shape[:-1]
     h2 = head.reshape(-1, S)
     t2 = None if tail is None else tail.reshape(-1, S)
     N = h2.shape[0]
-    cv = np.empty(N)
+    bound = min(_FAST_COUNT_MAX - 1, _TABLE_MAX_RATIO * h2.size / S - 1)  # the largest count tabulated
+    out = np.empty(N)
     nu = np.empty(N) if want_nu else None
-    cv_head = np.empty(N) if t2 is not None else None
     rows = min(_BLOCK_ROWS, N)
-    w = _Block(rows, S, h2.dtype if t2 is None else np.result_type(h2, t2))
+    w = _Block(rows, S)
+    table: _LooTable | None = None
     with np.errstate(invalid="ignore", divide="ignore"):
         for i in range(0, N, rows):
             j = min(N, i + rows)
-            hb = h2[i:j]
+            b = j - i
+            hb = w.mat(w.head, b)
+            np.copyto(hb, h2[i:j].T, casting="unsafe")  # transposed, as table indices: 20 us a block
+            top = int(hb.view(np.uintp).max())  # 5 us; a negative count is at least 2^63 as unsigned
+            if t2 is not None:
+                cb = w.mat(w.full, b)
+                np.copyto(cb, t2[i:j].T, casting="unsafe")
+                top += int(cb.view(np.uintp).max())
+            if table is None or top > table.c_max:
+                if top > bound:
+                    return None
+                table = _LooTable(learner, S, top)
+            nu_b = None if nu is None else nu[i:j]
             if t2 is None:
-                cb = hb
-            else:
-                assert cv_head is not None
-                nh = _block_terms(table, hb, w, cv_head[i:j], None)
-                if head_name is not None and np.any(nh < 1):
-                    raise ValueError(
-                        f"{head_name}={short_repr(head)} must hold at least one sample in every dataset "
-                        "(zeta_hat needs n > k: D^{-k} may not be empty)"
-                    )
-                cb = np.add(hb, t2[i:j], out=w.counts[: j - i])
-            _block_terms(table, cb, w, cv[i:j], None if nu is None else nu[i:j])
-    return (
-        cv.reshape(shape),
-        None if nu is None else nu.reshape(shape),
-        None if cv_head is None else cv_head.reshape(shape),
-    )
+                n = _block_terms(table, hb, w, out[i:j], nu_b)
+                if strict and n.min() < 1:
+                    return None
+                continue
+            cv_head = w.cv_head[:b]
+            n_head = _block_terms(table, hb, w, cv_head, None)
+            if strict and n_head.min() < 1:
+                return None
+            cb += hb
+            cv = out[i:j]
+            _block_terms(table, cb, w, cv, nu_b)
+            np.subtract(cv_head, cv, out=cv)  # zeta_hat
+    return out.reshape(shape), None if nu is None else nu.reshape(shape)
 
 
 def _finish(
@@ -248,18 +277,6 @@ def _finish(
         if nu is not None:
             nu = np.where(empty, np.nan, nu)
     return cv, nu
-
-
-def _table_for(learner: Any, counts: np.ndarray, c_max: Any = None) -> _LooTable | None:
-    """The table of the tabulated kernel for these counts, or None where the direct evaluation
-    is used (other learners, small arrays, counts too large to tabulate)."""
-    if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
-        return None
-    if c_max is None:
-        c_max = counts.max()
-    if not _LooTable.fits(learner, counts, float(c_max)):
-        return None
-    return _LooTable(learner, counts.shape[-1], int(c_max))
 
 
 @overload
@@ -283,10 +300,10 @@ def _cv_nu_unchecked(
     when the caller has them. The Dirichlet learner on enough data: the tabulated kernel
     (:func:`_loo_terms`), with the same numbers as the direct evaluation below.
     """
-    table = _table_for(learner, counts)
-    if table is not None:
-        cv_t, nu_t, _ = _loo_terms(table, counts, None, want_nu)
-        return cv_t, nu_t
+    if _tabulates(learner, counts):
+        terms = _loo_terms(learner, counts, None, want_nu)
+        if terms is not None:
+            return terms
     counts = counts.astype(np.float64, copy=False)
     if n is None:
         n = _row_sum(counts)
@@ -321,41 +338,52 @@ def _zeta_nu_unchecked(
     """``(zeta_hat, nu(D))`` of validated head and tail counts (nu None unless wanted).
 
     For the Dirichlet learner on enough data the head's and the full data's logarithms come from
-    one table (:class:`_LooTable`), and integer counts are used as indices as they are
-    (:func:`_loo_terms`; ``head_name``: check there that every head has a sample).
+    one table, and integer counts are used as indices as they are (:func:`_loo_terms`). With
+    ``head_name`` (from :func:`_head_tail_counts`), the counts are integers not yet checked: the
+    kernel checks them, and where it does not take them they are validated here.
     """
-    table = None
-    if type(learner) is DirichletLearner and h.size >= _TABLE_MIN_SIZE:
-        table = _table_for(learner, h, h.max() + t.max())
-    if table is not None:
-        cv, nu, cv_h = _loo_terms(table, h, t, want_nu, head_name)
-        assert cv_h is not None
-    else:
-        hf, tf = h.astype(np.float64, copy=False), t.astype(np.float64, copy=False)
-        if head_name is not None and np.any(_row_sum(hf) < 1):
-            raise ValueError(
-                f"{head_name}={short_repr(h)} must hold at least one sample in every dataset "
-                "(zeta_hat needs n > k: D^{-k} may not be empty)"
-            )
-        cv_h = _cv_nu_unchecked(hf, learner, False)[0]
-        cv, nu = _cv_nu_unchecked(hf + tf, learner, want_nu)
+    if _tabulates(learner, h):
+        terms = _loo_terms(learner, h, t, want_nu, strict=head_name is not None)
+        if terms is not None:
+            return terms
+    if head_name is not None:
+        h, t = _head_tail(h, t, learner)  # raises where the kernel found a count out of range
+    hf, tf = h.astype(np.float64, copy=False), t.astype(np.float64, copy=False)
+    cv_h = _cv_nu_unchecked(hf, learner, False)[0]
+    cv, nu = _cv_nu_unchecked(hf + tf, learner, want_nu)
     with np.errstate(invalid="ignore"):
         return cv_h - cv, nu
 
 
 def _checked_sums(counts: Any, name: str, learner: Any) -> tuple[np.ndarray, np.ndarray]:
-    """Validated counts (float64, or integers the tabulated kernel indexes with) and their sums."""
-    c = _fast_counts(counts, learner)
-    if c is None:
-        c = check_counts(counts, name)
+    """Validated float64 counts and their sums."""
+    c = check_counts(counts, name)
     check_learner_object(learner, n_successors=c.shape[-1])
-    n = _sums(c)
+    n = _row_sum(c)
     if np.any(n < 1):
         raise ValueError(
             f"{name}={short_repr(counts)} must hold at least one sample in every dataset "
             f"(found a count vector summing to 0)"
         )
     return c, n
+
+
+def _cv_nu_checked(counts: Any, learner: Any, want_nu: bool) -> tuple[np.ndarray, np.ndarray | None]:
+    """CV and nu of unvalidated counts: integer arrays straight to the tabulated kernel, which
+    checks them (:func:`_fast_counts`); else, or where the kernel does not take them, validated
+    (:func:`_checked_sums`, the errors) and evaluated by :func:`_cv_nu_unchecked`."""
+    c = _fast_counts(counts, learner)
+    if c is not None:
+        try:
+            check_learner_object(learner, n_successors=c.shape[-1])
+        except ValueError:
+            check_counts(counts, "counts")  # a fault of the counts is reported first, as below
+            raise
+        terms = _loo_terms(learner, c, None, want_nu, strict=True)
+        if terms is not None:
+            return terms
+    c, n = _checked_sums(counts, "counts", learner)
+    return _cv_nu_unchecked(c, learner, want_nu, n)
 
 
 def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
@@ -372,8 +400,9 @@ def _checked(counts: Any, name: str, learner: Any) -> np.ndarray:
 
 def cv_and_variance(counts: Any, learner: Any) -> tuple[np.ndarray, np.ndarray]:
     """``(CV(D), nu(D))`` in one pass (see :func:`cv_loss`, :func:`cv_variance`)."""
-    c, n = _checked_sums(counts, "counts", learner)
-    return _cv_nu_unchecked(c, learner, True, n)
+    cv, nu = _cv_nu_checked(counts, learner, True)
+    assert nu is not None
+    return cv, nu
 
 
 def cv_loss(counts: Any, learner: Any) -> np.ndarray:
@@ -388,8 +417,7 @@ def cv_loss(counts: Any, learner: Any) -> np.ndarray:
         Successor counts (whole numbers, int or float dtype), at least one sample per dataset.
     learner : Learner
     """
-    c, n = _checked_sums(counts, "counts", learner)
-    return _cv_nu_unchecked(c, learner, False, n)[0]
+    return _cv_nu_checked(counts, learner, False)[0]
 
 
 def cv_variance(counts: Any, learner: Any) -> np.ndarray:
@@ -428,7 +456,8 @@ def _head_tail(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarr
 def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, np.ndarray, str | None]:
     """:func:`_head_tail` for the kernel: integer counts kept as they are when the tabulated kernel
     indexes with them (:func:`_fast_counts`); then the third item is ``"head"``, and the kernel checks
-    that every head has a sample (``_zeta_nu_unchecked(..., head_name=)``), else None (checked here)."""
+    their values and that every head has a sample (``_zeta_nu_unchecked(..., head_name=)``), else
+    None (checked here)."""
     h, t = _fast_counts(head, learner), _fast_counts(tail, learner)
     if h is None or t is None:
         return (*_head_tail(head, tail, learner), None)
@@ -437,7 +466,7 @@ def _head_tail_counts(head: Any, tail: Any, learner: Any) -> tuple[np.ndarray, n
     try:
         check_learner_object(learner, n_successors=h.shape[-1])
     except ValueError:
-        _head_tail(head, tail, DirichletLearner(0.0))  # an empty head is reported first, as there
+        _head_tail(head, tail, DirichletLearner(0.0))  # a fault of the counts is reported first, as there
         raise
     return h, t, "head"
 
@@ -481,7 +510,12 @@ def add_margin(zh: np.ndarray, nu: np.ndarray, alpha: float, factor: float) -> n
     if alpha == 0.0:
         return np.asarray(zh, dtype=np.float64) + 0.0
     with np.errstate(invalid="ignore"):
-        return zh + alpha * np.sqrt(factor * nu)
+        margin = np.sqrt(factor * nu)
+        if isinstance(margin, np.ndarray) and margin.shape == np.shape(zh):  # in place: the same numbers
+            margin *= alpha
+            margin += zh
+            return margin
+        return zh + alpha * margin
 
 
 def split_sequence(seq: Any, k: int, n_successors: int) -> tuple[np.ndarray, np.ndarray]:
