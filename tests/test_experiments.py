@@ -361,10 +361,15 @@ def test_full_experiment_1_claims():
     # defaults and tie rule): R-MAX's and zeta-R-MAX's final errors straddle tol (0.26)
     assert {k: c["verdict"] for k, c in claims.items()} == {
         "1a": "inconclusive",
-        "1b": "inconclusive",
-        "1c": "inconclusive",  # area ratios below 3 (zeta-EB 1.62 x BEB's), zeta-R-MAX straddles tol
+        "1b": "not reproduced",  # read about the policy: no run ends on an exactly optimal policy
+        "1c": "inconclusive",  # time ratios below 3, zeta-R-MAX straddles tol
         "1d": "not reproduced",
     }
+    assert claims["1b"]["tolerance_verdict"] == "inconclusive"
+    assert [r["exact_optimal_runs"] for r in claims["1b"]["per_agent"]] == [0, 0]
+    assert claims["1a"]["depends_on_reading"] and not claims["1c"]["depends_on_reading"]
+    surv = [r["survival_ratio"] for r in claims["1c"]["per_agent"]]
+    assert surv == pytest.approx([1.39, 1.35], abs=0.01)
     final = {r["agent"]: r["final_error_mean"] for k in ("1a", "1b", "1d") for r in claims[k]["per_agent"]}
     assert final == pytest.approx(
         {"R-MAX": 0.180, "BEB": 0.138, "zeta-R-MAX": 0.195, "zeta-EB": 0.156, "epsilon-greedy": 0.116}, abs=0.005

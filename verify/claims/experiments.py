@@ -6,6 +6,15 @@ Verdicts and statistics live here, in the laboratory; the model package only sim
   intervals; :func:`claims_rule` states the rule in words, with the configuration's numbers.
 * :func:`score_claims`: the same verdicts on bare error curves (a dict agent -> (runs, records)
   array on a step grid), for testing the verdict logic on synthetic curves.
+* :func:`reading_profile`: a scored claim's verdict at every value of its reading's constant (the
+  tolerance of "converges", the factor of "moderately more steps"), from the claim's own numbers;
+  each scored claim also carries ``critical`` (the value at which its verdict changes, with a
+  bootstrap interval over runs), ``depends_on_reading`` and the constant-free ``exact_optimal``
+  share (runs whose final greedy policy is exactly optimal at the start state).
+* :func:`km_median`, :func:`rmst`: Kaplan-Meier median and restricted mean of right-censored times
+  (claim 1c's settling times).
+* :func:`experiment_calibration_families`: synthetic final errors and curves with a known truth,
+  through each claim kind's rule (for :mod:`verify.calibration`).
 * :func:`tolerance_sensitivity`: every claim's verdict at several tolerances (1, 2, 5, 10 % of
   |V*(s_I)| by default); a claim is robust when its verdict is the same at all of them.
 * :func:`property_share`: the share of random grid-world instances with the property the paper's
@@ -16,10 +25,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from verify.claims.api import CalibrationFamily
 from verify.claims.registry import Claim, claim_names, get_claim
 from zeta_theory.rl.experiments import ExperimentConfig
 from zeta_theory.rl.gridworld import DEFAULT_READING, GAMMA, has_property, make_gridworld
@@ -27,7 +38,11 @@ from zeta_theory.validation import check_choice, check_int, check_real
 
 __all__ = [
     "CLAIMS",
+    "EXACT_TOL",
     "EXPERIMENT_CLAIMS",
+    "LEVEL_QUANTILE",
+    "POLICY_CLAIMS",
+    "PROFILE_GRID",
     "REPLICATION_PUBLISHED",
     "TOLERANCE_FRACTIONS",
     "PropertyShare",
@@ -35,7 +50,11 @@ __all__ = [
     "compare_published",
     "evaluate_claims",
     "evidence_flags",
+    "experiment_calibration_families",
+    "km_median",
     "property_share",
+    "reading_profile",
+    "rmst",
     "robust_claims",
     "score_claim",
     "score_claims",
@@ -126,6 +145,25 @@ def _error_areas(res, cfg, metric):
     return (0.5 * (e[:, 1:] + e[:, :-1]) * np.diff(s)).sum(axis=1)
 
 
+def _adjusted(x, confidence, bootstrap, rng, k):
+    """Mean of ``x`` with its ``confidence`` interval and, for a claim over ``k`` agents, the
+    interval at ``1 - (1 - confidence) / k`` from the same bootstrap draws: the bound a claim
+    refuted by *any* one of its ``k`` agents uses (Bonferroni), so that its rate of wrong refusals
+    stays at the rule's level."""
+    x = np.asarray(x, dtype=np.float64)
+    state = rng.bit_generator.state
+    m, lo, hi = _boot_mean_ci(x, confidence, bootstrap, rng)
+    if k <= 1 or x.size < 2 or np.all(x == x[0]):
+        return m, lo, hi, lo, hi
+    after = rng.bit_generator.state
+    rng.bit_generator.state = state  # the same draws as the interval's
+    means = x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1)
+    rng.bit_generator.state = after
+    a = (1 - confidence) / k
+    lo_k, hi_k = np.quantile(means, [a / 2, 1 - a / 2])
+    return m, lo, hi, float(lo_k), float(hi_k)
+
+
 def _boot_mean_ci(x, confidence, bootstrap, rng):
     """Mean of ``x`` with a ``confidence`` bootstrap percentile interval (resampling the runs).
 
@@ -142,6 +180,215 @@ def _boot_mean_ci(x, confidence, bootstrap, rng):
     return m, float(lo), float(hi)
 
 
+#: a final error at most this fraction of max(1, |V*(s_I)|) is exactly optimal (rounding level)
+EXACT_TOL = 1e-9
+
+#: the grid of each reading's constant the verdicts are profiled over (:func:`reading_profile`)
+PROFILE_GRID = {
+    "converge_tol_fraction": tuple(round(0.0025 * i, 4) for i in range(1, 41)),  # 0.25 % .. 10 % of |V*|
+    "slowdown_factor": tuple(round(1.0 + 0.25 * i, 2) for i in range(0, 21)),  # 1 .. 6
+}
+
+#: claim 1c's error level: this quantile of the original agent's final errors (the level three in
+#: four of its runs end at or below; at the mean, about half its own runs would never settle and
+#: its median time would lie at the horizon)
+LEVEL_QUANTILE = 0.75
+
+#: claims whose words are about the policy itself ("the correct final policy"): their headline
+#: verdict is the exact-optimal reading, the tolerance profile beside it
+POLICY_CLAIMS = ("1b",)
+
+
+def _exact_optimal(res, metric) -> np.ndarray:
+    """Per run: the last record's error is at rounding level (the final greedy policy is optimal
+    from the start state: its value there is V*(s_I))."""
+    last = np.asarray(res[metric], dtype=np.float64)[:, -1]
+    scale = np.maximum(1.0, np.abs(np.asarray(res["v_star"], dtype=np.float64)[:, -1]))
+    return last <= EXACT_TOL * scale
+
+
+def _clopper_pearson(k: int, n: int, confidence: float) -> tuple[float, float]:
+    """Exact binomial interval of ``k`` successes in ``n`` trials."""
+    from scipy.stats import beta  # lazy: scipy.stats is heavy to import
+
+    a = 1 - confidence
+    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    return lo, hi
+
+
+def _share_verdict(lo: float, hi: float, kind: str) -> str:
+    """The policy reading of a claim: 'converges' is reproduced when the interval of the share of
+    runs ending on an exactly optimal policy lies above 1/2 (most runs), not reproduced below; 'fails'
+    is the mirror image."""
+    if kind == "fails":
+        return "reproduced" if hi < 0.5 else ("not reproduced" if lo > 0.5 else "inconclusive")
+    return "reproduced" if lo > 0.5 else ("not reproduced" if hi < 0.5 else "inconclusive")
+
+
+def km_median(times, censored) -> float:
+    """Kaplan-Meier median of right-censored ``times`` (``censored[i]``: only known to exceed
+    ``times[i]``): the first time at which the survival estimate reaches 1/2; ``inf`` when it never
+    does (more than half the runs are still censored: the median lies beyond the horizon)."""
+    t = np.asarray(times, dtype=np.float64)
+    c = np.asarray(censored, dtype=bool)
+    surv = 1.0
+    for u in np.unique(t[~c]):
+        at_risk = int((t >= u).sum())
+        d = int(((t == u) & ~c).sum())
+        surv *= 1.0 - d / at_risk
+        if surv <= 0.5 + 1e-12:  # rounding: 0.6 * (1 - 1/6) is 0.5
+            return float(u)
+    return float("inf")
+
+
+def _km_medians(times: np.ndarray, censored: np.ndarray) -> np.ndarray:
+    """:func:`km_median` of each row of ``times`` (B, n) / ``censored`` (B, n), vectorised for
+    censoring after every event (a run that never settles is censored at the horizon, after all
+    the settling times): the Kaplan-Meier curve is then the empirical one, and the median the
+    ceil(n/2)-th smallest time, ``inf`` when that one is censored."""
+    t = np.where(censored, np.inf, times)
+    if np.any(censored) and np.min(times[censored]) < np.max(np.where(censored, -np.inf, times)):
+        return np.array([km_median(a, b) for a, b in zip(times, censored, strict=True)])
+    k = -(-t.shape[1] // 2)
+    return np.sort(t, axis=1)[:, k - 1]
+
+
+def rmst(times, censored, horizon: float) -> float:
+    """Restricted mean survival time: the area under the Kaplan-Meier curve from 0 to ``horizon``
+    (bounded by the horizon; :func:`km_median` is not)."""
+    t = np.asarray(times, dtype=np.float64)
+    c = np.asarray(censored, dtype=bool)
+    surv, prev, area = 1.0, 0.0, 0.0
+    for u in np.unique(t[~c]):
+        if u > horizon:
+            break
+        area += surv * (u - prev)
+        prev = u
+        surv *= 1.0 - int(((t == u) & ~c).sum()) / int((t >= u).sum())
+    return float(area + surv * (horizon - prev))
+
+
+def _quantiles(x, confidence) -> tuple[float, float]:
+    """Percentile interval of bootstrap replicates that may be infinite (no interpolation)."""
+    x = np.asarray(x, dtype=np.float64)
+    with np.errstate(invalid="ignore"):  # infinite replicates: no interpolation, no warning
+        lo = float(np.quantile(x, (1 - confidence) / 2, method="lower"))
+        hi = float(np.quantile(x, (1 + confidence) / 2, method="higher"))
+    return lo, hi
+
+
+def _survival_ratio(res, orig, cfg, metric, confidence, bootstrap, rng, k: int = 1) -> dict:
+    """Claim 1c's speed: the level is the error the original reaches (the :data:`LEVEL_QUANTILE`
+    quantile of its runs' final errors: three in four of its runs end at or below it); per run, the
+    time (from the start of the measurement) from which the error stays at or below it to the end,
+    censored at the horizon when the last record is above it. The ratio of the Kaplan-Meier medians
+    (zeta agent / original; ``inf`` when the zeta agent's median lies beyond the horizon), with a
+    bootstrap interval over runs (and its lower end at the ``k``-agent Bonferroni level, the bound a
+    refusal by any one agent uses), and the restricted means to the horizon beside it."""
+    level = float(np.quantile(_final_errors(orig, cfg, metric), LEVEL_QUANTILE))
+    floor = float(cfg.record_every)  # a median of 0 (settled at the first record) counts as one stride
+    t_z, t_o = _settling_times(res, cfg, level, metric), _settling_times(orig, cfg, level, metric)
+    c_z, c_o = _censored(res, level, metric), _censored(orig, level, metric)
+    horizon = float(cfg.n_steps - _start(cfg))
+
+    def ratio(iz, io):
+        mz, mo = km_median(t_z[iz], c_z[iz]), km_median(t_o[io], c_o[io])
+        if math.isinf(mo):
+            return float("nan") if math.isinf(mz) else 0.0
+        return mz / max(mo, floor)
+
+    point = ratio(np.arange(t_z.size), np.arange(t_o.size))
+    iz = rng.integers(t_z.size, size=(bootstrap, t_z.size))
+    io = rng.integers(t_o.size, size=(bootstrap, t_o.size))
+    mz, mo = _km_medians(t_z[iz], c_z[iz]), _km_medians(t_o[io], c_o[io])
+    with np.errstate(invalid="ignore"):
+        reps = np.where(np.isinf(mo), np.where(np.isinf(mz), np.nan, 0.0), mz / np.maximum(mo, floor))
+    reps = reps[~np.isnan(reps)]
+    nan = float("nan")
+    lo, hi = _quantiles(reps, confidence) if reps.size else (nan, nan)
+    lo_k = _quantiles(reps, 1 - (1 - confidence) / k)[0] if reps.size else nan
+    r_z, r_o = rmst(t_z, c_z, horizon), rmst(t_o, c_o, horizon)
+    return {
+        "level": level,
+        "median_time": km_median(t_z, c_z),
+        "median_time_original": km_median(t_o, c_o),
+        "rmst": r_z,
+        "rmst_original": r_o,
+        "rmst_ratio": r_z / max(r_o, floor),
+        "survival_ratio": point,
+        "survival_ratio_ci_low": lo,
+        "survival_ratio_ci_high": hi,
+        "survival_ratio_ci_low_any": lo_k,
+        "horizon": horizon,
+        "censored_at_level": int(c_z.sum()),
+        "censored_at_level_original": int(c_o.sum()),
+    }
+
+
+def _critical_tolerance(finals: list, vstars: list, kind: str, confidence, bootstrap, rng) -> dict:
+    """The tolerance (fraction of |V*(s_I)|) at which a 'converges' / 'fails' claim's verdict changes:
+    the largest (converges) or smallest (fails) agent's mean final error over |V*(s_I)|, with a
+    stratified bootstrap interval over runs (each agent's runs resampled on their own)."""
+    pick = np.max if kind == "converges" else np.min
+    scaled = [np.asarray(f, dtype=np.float64) / abs(v) for f, v in zip(finals, vstars, strict=True)]
+    value = float(pick([x.mean() for x in scaled]))
+    if any(x.size < 2 for x in scaled):
+        return {"parameter": "converge_tol_fraction", "value": value, "ci": [float("nan"), float("nan")]}
+    reps = pick(np.stack([x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1) for x in scaled]), axis=0)
+    lo, hi = np.quantile(reps, [(1 - confidence) / 2, (1 + confidence) / 2])
+    return {"parameter": "converge_tol_fraction", "value": value, "ci": [float(lo), float(hi)]}
+
+
+def _verdict_at(rows: list, kind: str, parameter: str, value: float) -> str:
+    """A claim's overall verdict with its reading's constant set to ``value``, from its per-agent
+    numbers (the intervals do not depend on the constant)."""
+    verdicts = []
+    for r in rows:
+        if "note" in r:
+            verdicts.append("inconclusive")
+            continue
+        tol = r["tol"] if parameter != "converge_tol_fraction" else value * r["v_star_abs"]
+        lo, hi, lo_k, hi_k = r["ci_low"], r["ci_high"], r["ci_low_any"], r["ci_high_any"]
+        if kind == "fails":
+            v = "reproduced" if lo > tol else ("not reproduced" if hi_k < tol else "inconclusive")
+        elif kind == "converges":
+            v = "reproduced" if hi < tol else ("not reproduced" if lo_k > tol else "inconclusive")
+        else:
+            factor = value if parameter == "slowdown_factor" else r["factor"]
+            rlo, rhi = r["survival_ratio_ci_low_any"], r["survival_ratio_ci_high"]
+            if hi < tol and rhi <= factor:
+                v = "reproduced"
+            elif lo_k > tol or rlo > factor:
+                v = "not reproduced"
+            else:
+                v = "inconclusive"
+        verdicts.append(v)
+    return _overall(verdicts)
+
+
+def _overall(verdicts: list) -> str:
+    if verdicts and all(v == "reproduced" for v in verdicts):
+        return "reproduced"
+    if any(v == "not reproduced" for v in verdicts):
+        return "not reproduced"
+    return "inconclusive"
+
+
+def reading_profile(claim: dict, grid=None) -> dict:
+    """A scored claim's verdict at every value of its reading's constant: ``{"parameter", "values",
+    "verdicts"}`` (``grid`` defaults to :data:`PROFILE_GRID` of the parameter). The tolerance of
+    "converges"/"fails" is a fraction of |V*(s_I)|; the factor of "moderately more steps" is
+    profiled at the configured tolerance."""
+    parameter = "slowdown_factor" if claim["kind"] == "moderately_slower" else "converge_tol_fraction"
+    values = tuple(PROFILE_GRID[parameter] if grid is None else grid)
+    return {
+        "parameter": parameter,
+        "values": [float(v) for v in values],
+        "verdicts": [_verdict_at(claim["per_agent"], claim["kind"], parameter, float(v)) for v in values],
+    }
+
+
 def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
     """The verdict rule of :func:`evaluate_claims` in words, with ``cfg``'s numbers."""
     pct = round(100 * confidence)
@@ -150,13 +397,19 @@ def claims_rule(cfg: ExperimentConfig, confidence: float = 0.95) -> str:
         f"of the steps; 'converges' is reproduced when the {pct} % bootstrap percentile interval (over runs) of "
         f"the mean final error lies below tol = {100 * cfg.converge_tol_fraction:g} % of |V*(s_I)|, not "
         "reproduced when it lies above, inconclusive otherwise ('fails' is the mirror image; inconclusive with "
-        "one run or V*(s_I) = 0). 'Moderately more steps': ratio of the mean areas under the error curves "
-        "(zeta agent / its original, from step 0, or from the change in experiment 3, to the last step; a run "
-        f"that never settles is not capped at the run's length) with a {pct} % bootstrap interval, reproduced "
-        f"when the interval lies below {cfg.slowdown_factor:g} and the zeta agent converges, not reproduced when "
-        f"it lies above {cfg.slowdown_factor:g} or the zeta agent's final error lies above tol, inconclusive "
-        "otherwise. Settling times (first step after which the error stays below tol) are reported with the "
-        "number of runs that never settle (censored at the run's length), not used for the verdict."
+        "one run or V*(s_I) = 0). 'The correct final policy' (1b) is read about the policy: the share of runs "
+        f"whose last greedy policy is exactly optimal at s_I (error <= {EXACT_TOL:g} max(1, |V*|)), reproduced "
+        f"when its {pct} % Clopper-Pearson interval lies above 1/2, not reproduced below; the other claims show "
+        "this reading beside their tolerance verdict. 'Moderately more steps': per run, the time (from step 0, "
+        "or from the change in experiment 3) from which the error stays at or below the level its original reaches "
+        f"(the {100 * LEVEL_QUANTILE:g} % quantile of the original's final errors), censored at the horizon when it never does; the ratio of the Kaplan-Meier median times "
+        f"(zeta agent / its original; infinite when the median lies beyond the horizon) with a {pct} % bootstrap "
+        f"interval, reproduced when the interval lies at or below {cfg.slowdown_factor:g} and the zeta agent "
+        f"converges, not reproduced when it lies above {cfg.slowdown_factor:g} or the zeta agent's final error "
+        "lies above tol, inconclusive otherwise; the ratio of error-curve areas and of restricted mean times are "
+        "reported beside it. Each claim's critical value is the value of its reading's constant (tol as a "
+        "fraction of |V*(s_I)|, or the factor) at which its verdict changes, with a bootstrap interval over runs; "
+        "a verdict whose critical interval contains the default depends on the reading."
     )
 
 
@@ -305,7 +558,8 @@ def evidence_flags(res: dict, agent: str, kind: str, metric: str, tol: float) ->
       counted as visits); all of them in every run: it never explores, and "fails" follows.
     * ``never_tried``: share of pairs never tried by the end (mean over runs).
     * ``random_action_floor`` (acting-policy metric, agents with epsilon > 0): the error of the
-      optimal policy mixed with epsilon random actions; above tol, "fails" follows from epsilon.
+      optimal policy mixed with epsilon random actions, and (``epsilon_soft_floor``, when recorded)
+      the least error of any epsilon-soft policy; above tol, "fails" follows from epsilon.
     * ``never_known`` (zeta-R-MAX): runs that end with no pair marked known.
 
     Results without these fields (e.g. :func:`score_claims`' bare curves) have no flags."""
@@ -341,12 +595,16 @@ def evidence_flags(res: dict, agent: str, kind: str, metric: str, tol: float) ->
             )
     floor = float(res.get("random_action_floor", 0.0) or 0.0)
     if metric == "agent_error" and floor > 0:
+        soft = res.get("epsilon_soft_floor")
+        text = f"random actions alone cost {floor:.2f} under the optimal policy"
+        if soft is not None:  # the least error of any acting policy with these random actions
+            text += f", at least {float(soft):.2f} under any epsilon-soft policy"
         flags.append(
             {
                 "flag": "random_action_floor",
                 "value": floor,
-                "text": f"random actions alone cost {floor:.2f} (tol {tol:.2f}) in {agent}'s acting policy",
-                "decides": floor > tol,
+                "text": text + f" (tol {tol:.2f}) in {agent}'s acting policy",
+                "decides": (floor if soft is None else float(soft)) > tol,
             }
         )
     if agent == "zeta-R-MAX" and "known_at_end" in res:
@@ -382,30 +640,46 @@ def score_claim(
     if exp not in results or any(a not in results[exp] for a in agents):
         return None
     cfg = cfg_by_exp[exp]
-    rows, verdicts = [], []
+    # the reading's numbers draw from a stream of their own: the verdicts' bootstraps stay as they were
+    aux = rng.spawn(1)[0]
+    rows, verdicts, finals, vstars = [], [], [], []
     for a in agents:
         res = results[exp][a]
         vstar = float(np.mean(res["v_star"][:, -1]))
         tol = cfg.converge_tol_fraction * abs(vstar)
         fin = _final_errors(res, cfg, metric)
-        m, lo, hi = _boot_mean_ci(fin, confidence, bootstrap, rng)
+        m, lo, hi, lo_k, hi_k = _adjusted(fin, confidence, bootstrap, rng, len(agents))
+        exact = _exact_optimal(res, metric)
+        k = int(exact.sum())
+        s_lo, s_hi = _clopper_pearson(k, int(exact.size), confidence)
         row = {
             "agent": a,
             "final_error_mean": m,
             "ci_low": lo,
             "ci_high": hi,
+            "ci_low_any": lo_k,
+            "ci_high_any": hi_k,
             "tol": tol,
+            "v_star_abs": abs(vstar),
             "converged_runs": int((fin <= tol).sum()),
             "runs": int(fin.size),
+            "exact_optimal_runs": k,
+            "exact_optimal_share": k / exact.size,
+            "exact_optimal_ci": [s_lo, s_hi],
+            "policy_verdict": _share_verdict(s_lo, s_hi, "fails" if kind == "fails" else "converges"),
         }
+        if "final_policy_optimal" in res:  # every state's action optimal in the true model
+            row["optimal_everywhere_runs"] = int(np.asarray(res["final_policy_optimal"]).sum())
+        finals.append(fin)
+        vstars.append(vstar)
         if fin.size < 2 or not tol > 0:
             # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
             row["note"] = "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
             v = "inconclusive"
         elif kind == "converges":
-            v = "reproduced" if hi < tol else ("not reproduced" if lo > tol else "inconclusive")
+            v = "reproduced" if hi < tol else ("not reproduced" if lo_k > tol else "inconclusive")
         elif kind == "fails":
-            v = "reproduced" if lo > tol else ("not reproduced" if hi < tol else "inconclusive")
+            v = "reproduced" if lo > tol else ("not reproduced" if hi_k < tol else "inconclusive")
         else:
             p = partner[a]
             if p not in results[exp]:
@@ -421,6 +695,7 @@ def score_claim(
             ratio = a_z.mean() / max(a_o.mean(), floor)
             t_z = _settling_times(res, cfg, tol, metric)
             t_o = _settling_times(orig, cfg, tol, metric)
+            surv = _survival_ratio(res, orig, cfg, metric, confidence, bootstrap, aux, len(agents))
             row.update(
                 {
                     "compared_with": p,
@@ -434,12 +709,14 @@ def score_claim(
                     "settling_mean_original": float(t_o.mean()),
                     "censored_runs": int(_censored(res, tol, metric).sum()),
                     "censored_runs_original": int(_censored(orig, tol, metric).sum()),
+                    **surv,
                 }
             )
             conv = hi < tol
-            if conv and rhi <= cfg.slowdown_factor:
+            shi, slo = surv["survival_ratio_ci_high"], surv["survival_ratio_ci_low"]
+            if conv and shi <= cfg.slowdown_factor:
                 v = "reproduced"
-            elif lo > tol or rlo > cfg.slowdown_factor:
+            elif lo_k > tol or surv["survival_ratio_ci_low_any"] > cfg.slowdown_factor:
                 v = "not reproduced"
             else:
                 v = "inconclusive"
@@ -449,23 +726,45 @@ def score_claim(
         verdicts.append(v)
     if not verdicts:
         return None
-    if all(v == "reproduced" for v in verdicts):
-        verdict = "reproduced"
-    elif any(v == "not reproduced" for v in verdicts):
-        verdict = "not reproduced"
+    tolerance_verdict = _overall(verdicts)
+    policy_verdict = _overall([r["policy_verdict"] for r in rows])
+    if kind == "moderately_slower":
+        crit = _critical_factor(rows)
+        default = float(cfg.slowdown_factor)
     else:
-        verdict = "inconclusive"
-    return {
+        crit = _critical_tolerance(finals, vstars, kind, confidence, bootstrap, aux)
+        default = float(cfg.converge_tol_fraction)
+    lo_c, hi_c = crit["ci"]
+    depends = bool(lo_c <= default <= hi_c) if not (math.isnan(lo_c) or math.isnan(hi_c)) else True
+    reading = "policy" if cid in POLICY_CLAIMS else ("factor" if kind == "moderately_slower" else "tolerance")
+    claim = {
         "experiment": exp,
         "id": cid,
         "claim": text.format(change_at=cfg.change_at),
         "kind": kind,
         "metric": metric,
-        "verdict": verdict,
+        "verdict": policy_verdict if reading == "policy" else tolerance_verdict,
+        "reading": reading,
+        "tolerance_verdict": tolerance_verdict,
+        "policy_verdict": policy_verdict,
+        "critical": {**crit, "default": default},
+        "depends_on_reading": depends and reading != "policy",
         "per_agent": rows,
         "evidence": [f for r in rows for f in r["evidence"]],
         "decided_by_setup": any(f["decides"] for r in rows for f in r["evidence"]),
     }
+    claim["profile"] = reading_profile(claim)
+    return claim
+
+
+def _critical_factor(rows) -> dict:
+    """The factor at which claim 1c's verdict changes: the largest agent's Kaplan-Meier median ratio;
+    its interval runs from the largest lower to the largest upper end of the agents' intervals (the
+    interval of the maximum of independent ratios)."""
+    value = float(max(r["survival_ratio"] for r in rows))
+    lo = max(r["survival_ratio_ci_low"] for r in rows)
+    hi = max(r["survival_ratio_ci_high"] for r in rows)
+    return {"parameter": "slowdown_factor", "value": value, "ci": [float(lo), float(hi)]}
 
 
 #: The published replication's Figure 2 (experiment 1, correct prior, the paper's metric with the
@@ -564,6 +863,138 @@ def property_share(
     return PropertyShare(int(count), n, count / n, float(ci.low), float(ci.high), confidence, method, reading, first)
 
 
+# ----------------------------------------------------------------------------- calibration
+_CAL_STEPS = np.arange(0, 3001, 50)
+_CAL_VSTAR = 10.0  # |V*(s_I)|: tol = 0.2 at the default fraction
+_CAL_RUNS = 20  # the default number of runs of zeta-verify experiments
+
+
+def _cal_verdict(claims: list, cid: str) -> str:
+    """The calibration's verdict names of claim ``cid``'s verdict (reproduced -> holds)."""
+    v = next(c["verdict"] for c in claims if c["id"] == cid)
+    return {"reproduced": "holds", "not reproduced": "fails"}.get(v, "inconclusive")
+
+
+def _flat(errors: np.ndarray) -> np.ndarray:
+    """Curves (runs, records) that sit at each run's final error on every record."""
+    return np.repeat(np.asarray(errors, dtype=np.float64)[:, None], _CAL_STEPS.size, axis=1)
+
+
+def _final_error_family(cid, exp, agents, ratio, bootstrap, runs):
+    """Final errors with a true mean ``ratio * tol`` (gamma, shape 2: skewed as the runs' are)."""
+    tol = 0.02 * _CAL_VSTAR
+
+    def simulate(rng):
+        curves = {a: _flat(rng.gamma(2.0, ratio * tol / 2.0, size=runs)) for a in agents}
+        return _cal_verdict(score_claims(curves, _CAL_STEPS, _CAL_VSTAR, experiment=exp, bootstrap=bootstrap), cid)
+
+    return simulate
+
+
+def _policy_family(cid, exp, agents, p, bootstrap, runs):
+    """Runs whose last record is exact (optimal policy) with probability ``p``, else off by 0.1."""
+
+    def simulate(rng):
+        curves = {}
+        for a in agents:
+            fin = np.where(rng.random(runs) < p, 0.0, 0.1)
+            curves[a] = _flat(fin)
+        return _cal_verdict(score_claims(curves, _CAL_STEPS, _CAL_VSTAR, experiment=exp, bootstrap=bootstrap), cid)
+
+    return simulate
+
+
+def _speed_family(cid, stretch, bootstrap, runs):
+    """Error curves ``p + (5 - p) exp(-t / s)`` (per run: plateau ``p`` uniform on [0, 0.1], scale
+    ``s`` lognormal around 50 steps); the zeta agents' scales are ``stretch`` times their originals'
+    (the true ratio of the median times to any level is ``stretch``)."""
+    t = _CAL_STEPS.astype(np.float64)
+
+    def curves(rng, factor):
+        p = rng.uniform(0.0, 0.1, size=(runs, 1))
+        s = 50.0 * factor * np.exp(rng.normal(0.0, 0.3, size=(runs, 1)))
+        return p + (5.0 - p) * np.exp(-t[None, :] / s)
+
+    def simulate(rng):
+        c = {"R-MAX": curves(rng, 1.0), "BEB": curves(rng, 1.0)}
+        c.update({"zeta-R-MAX": curves(rng, stretch), "zeta-EB": curves(rng, stretch)})
+        return _cal_verdict(score_claims(c, _CAL_STEPS, _CAL_VSTAR, experiment=1, bootstrap=bootstrap), cid)
+
+    return simulate
+
+
+def _families_of(cid: str, bootstrap: int, runs: int) -> list[CalibrationFamily]:
+    """The calibration families of claim ``cid`` of :data:`CLAIMS`, through its own rule."""
+    exp, _cid, _text, agents, kind = next(row for row in CLAIMS if row[1] == cid)
+    name = f"exp{cid}"
+    fams = []
+    if cid in POLICY_CLAIMS:
+        for p in (0.3, 0.4, 0.45, 0.55, 0.6, 0.7):
+            fams.append(
+                CalibrationFamily(
+                    name=f"policy reading: P(exactly optimal) = {p:g}",
+                    claim=name,
+                    truth="holds" if p > 0.5 else "fails",
+                    nominal=0.05,
+                    simulate=_policy_family(cid, exp, agents, p, bootstrap, runs),
+                    effect=abs(p - 0.5),
+                    effect_name="|P(exactly optimal) - 1/2|",
+                )
+            )
+    elif kind == "moderately_slower":
+        for stretch in (1.0, 2.0, 2.7, 3.3, 4.5, 6.0):
+            fams.append(
+                CalibrationFamily(
+                    name=f"moderately more steps: true time ratio {stretch:g}",
+                    claim=name,
+                    truth="holds" if stretch < 3.0 else "fails",
+                    nominal=0.05,
+                    simulate=_speed_family(cid, stretch, bootstrap, runs),
+                    effect=abs(math.log(stretch / 3.0)),
+                    effect_name="|log(true time ratio / factor)|",
+                )
+            )
+    else:
+        for ratio in (0.5, 0.8, 0.95, 1.05, 1.25, 2.0):
+            truth = "holds" if (ratio < 1) == (kind == "converges") else "fails"
+            fams.append(
+                CalibrationFamily(
+                    name=f"{kind}: true mean final error {ratio:g} tol",
+                    claim=name,
+                    truth=truth,
+                    nominal=0.05,
+                    simulate=_final_error_family(cid, exp, agents, ratio, bootstrap, runs),
+                    effect=abs(math.log(ratio)),
+                    effect_name="|log(true mean error / tol)|",
+                )
+            )
+    return fams
+
+
+def experiment_calibration_families(*, bootstrap: int = 2000, runs: int = _CAL_RUNS) -> list[CalibrationFamily]:
+    """Synthetic experiment outputs whose truth is known, through each experiment claim kind's rule
+    (:func:`score_claims`, ``bootstrap`` resamples, ``runs`` runs per agent, |V*(s_I)| = 10, the
+    default tolerance 2 % and factor 3), one claim per kind:
+
+    * "converges" (1a) and "fails" (2a) on final errors whose true mean is a multiple of tol (below
+      it: the claim holds for "converges", fails for "fails");
+    * the policy reading (1b) on runs that end exactly optimal with probability p (holds: p > 1/2);
+    * "moderately more steps" (1c) on decaying curves whose zeta agents are their originals
+      stretched in time by a known factor (holds: stretch below 3).
+
+    The nominal level of each is 0.05, the two-sided level of the rules' 95 % intervals (a wrong
+    decision needs the interval on the wrong side of the boundary: at most 2.5 % per agent). Each
+    claim's own families (its agents, its experiment) are its ``Claim.calibration``."""
+    check_int(bootstrap, "bootstrap", low=10)
+    check_int(runs, "runs", low=2)
+    return [f for cid in ("1a", "2a", "1b", "1c") for f in _families_of(cid, bootstrap, runs)]
+
+
+def _claim_families(name: str) -> list[CalibrationFamily]:
+    """The calibration families of one experiment claim (``Claim.calibration``)."""
+    return _families_of(name.removeprefix("exp"), 2000, _CAL_RUNS)
+
+
 #: The claims of :data:`CLAIMS` as registry entries (level "experiment": scored by
 #: ``zeta-verify experiments`` on the experiments' curves, in this order).
 EXPERIMENT_CLAIMS = tuple(
@@ -577,6 +1008,7 @@ EXPERIMENT_CLAIMS = tuple(
         ),
         check=functools.partial(score_claim, (exp, cid, text, agents, kind)),
         level="experiment",
+        calibration=functools.partial(_claim_families, f"exp{cid}"),
     )
     for exp, cid, text, agents, kind in CLAIMS
 )

@@ -390,6 +390,7 @@ def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
         ("agent_error", "the agents' own acting policies"),
     ):
         lines += _claims_lines(claims_all[metric], title)
+        lines += _critical_lines(claims_all[metric], title)
         lines += _tolerance_lines(tol_sens[metric], title)
     lines += _final_error_lines(exps_out)
     if published:
@@ -459,8 +460,12 @@ def _claims_lines(claims: list[dict], title: str) -> list[str]:
             if "ratio" in r:
                 settle = [format_number(r[key], decimals=0) for key in ("settling_mean", "settling_mean_original")]
                 ratio = [format_number(r[key], decimals=2) for key in ("ratio", "ratio_ci_low", "ratio_ci_high")]
+                surv = [format_number(r[key], decimals=2) for key in _SURVIVAL_KEYS]
                 extra = (
-                    f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}] vs {r['compared_with']}; "
+                    f"Kaplan-Meier median-time ratio {surv[0]} [{surv[1]}, {surv[2]}] vs {r['compared_with']} "
+                    f"(to the level it reaches, {format_number(r['level'], decimals=2)}; restricted-mean ratio "
+                    f"{format_number(r['rmst_ratio'], decimals=2)}); "
+                    f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}]; "
                     f"settling {settle[0]} vs {settle[1]} steps, never settled "
                     f"{r['censored_runs']}/{r['runs']} vs {r['censored_runs_original']}/{r['runs']}"
                 )
@@ -481,6 +486,54 @@ def _claims_lines(claims: list[dict], title: str) -> list[str]:
         "the agent's verdict by itself: that verdict follows from the setup, not from what was learned.",
         "",
     ]
+    return lines
+
+
+_SURVIVAL_KEYS = ("survival_ratio", "survival_ratio_ci_low", "survival_ratio_ci_high")
+
+
+def _critical_text(c: dict) -> str:
+    """A claim's critical value with its interval, as a percentage of |V*(s_I)| or a factor."""
+    crit = c["critical"]
+    pct = crit["parameter"] == "converge_tol_fraction"
+    vals = [crit["value"], *crit["ci"], crit["default"]]
+    f = [format_number(100 * v if pct else v, decimals=2) + (" %" if pct else "") for v in vals]
+    name = "tol" if pct else "factor"
+    return f"{name} {f[0]} [{f[1]}, {f[2]}] (default {f[3]})"
+
+
+def _exact_text(c: dict) -> str:
+    """Each agent's share of runs ending on an exactly optimal greedy policy."""
+    return "; ".join(
+        f"{r['agent']} {r['exact_optimal_runs']}/{r['runs']} [{100 * r['exact_optimal_ci'][0]:.0f}, "
+        f"{100 * r['exact_optimal_ci'][1]:.0f} %]"
+        for r in c["per_agent"]
+    )
+
+
+def _critical_lines(claims: list[dict], title: str) -> list[str]:
+    """report.md's table of each claim's critical value, whether the reading decides its verdict,
+    and the constant-free reading (exactly optimal final policies)."""
+    lines = [
+        f"### Critical values and the exact-policy reading — {title}",
+        "",
+        "The critical value is the value of the claim's constant (tol as a percentage of |V*(s_I)|, or the "
+        "slowdown factor) at which its verdict changes, with a 95 % bootstrap interval over runs; when the "
+        "interval contains the default, the verdict *depends on the reading*. The exact-policy reading needs no "
+        "constant: the runs whose last greedy policy is exactly optimal at s_I (Clopper-Pearson interval). "
+        "Each claim's verdict at every value of the grid is `profile` in results.json.",
+        "",
+        "| claim | headline verdict | reading | critical value (95% CI) | tolerance verdict | "
+        "exactly optimal final policy | policy verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in claims:
+        mark = " (depends on the reading)" if c["depends_on_reading"] else ""
+        lines.append(
+            f"| {c['id']} | **{c['verdict']}**{mark} | {c['reading']} | {_critical_text(c)} | "
+            f"{c['tolerance_verdict']} | {_exact_text(c)} | {c['policy_verdict']} |"
+        )
+    lines.append("")
     return lines
 
 
@@ -976,6 +1029,8 @@ def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: flo
         rb = "yes" if robust.get(c["id"]) else "no"
         av = agent_verdicts.get((c["experiment"], c["id"]), "")
         print(f"{c['id']:6s} {c['verdict']:15s} {av:15s} {rb:7s} {c['claim']}")
+        mark = ", depends on the reading" if c["depends_on_reading"] else ""
+        print(f"{'':6s} - critical {_critical_text(c)}{mark}; exactly optimal: {_exact_text(c)}")
         for f in _claim_flags(c, claims_all["agent_error"]):
             print(
                 f"{'':6s} {'! ' if f['decides'] else '- '}{f['text']}{' (decides the verdict)' if f['decides'] else ''}"

@@ -46,7 +46,7 @@ from zeta_theory.rl.gridworld import (
     permute_state_actions,
 )
 from zeta_theory.rl.mdp import FiniteMDP, expected_rewards, policy_evaluation, sample_successors, transition_cdf
-from zeta_theory.rl.planning import policy_iteration
+from zeta_theory.rl.planning import bellman_q, policy_iteration
 from zeta_theory.validation import check_choice, check_int, check_real
 
 __all__ = [
@@ -56,7 +56,9 @@ __all__ = [
     "REPLICATION_PRESET",
     "WRONG_PRIORS",
     "ExperimentConfig",
+    "epsilon_soft_floor",
     "experiment_agents",
+    "final_policy_optimal",
     "fit_parameters",
     "random_action_floor",
     "run_agent",
@@ -501,15 +503,34 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
         unk1 = agent.strategy.unknown(agent)
         res["known_at_start"] = (~unk0).reshape(agent.n_runs, -1).sum(axis=1)
         res["known_at_end"] = (~unk1).reshape(agent.n_runs, -1).sum(axis=1)
+    res["final_policy_optimal"] = final_policy_optimal(mdp, agent, cfg.gamma, T_after)
     eps = agent.strategy.epsilon
     res["random_action_floor"] = random_action_floor(mdp, eps, cfg.gamma) if eps > 0 else 0.0
+    res["epsilon_soft_floor"] = epsilon_soft_floor(mdp, eps, cfg.gamma) if eps > 0 else 0.0
     return res
+
+
+def final_policy_optimal(mdp: FiniteMDP, agent: LockstepAgent, gamma: float = GAMMA, T_final=None) -> np.ndarray:
+    """Per run: whether the agent's greedy policy of the learned model is optimal in every state of
+    the true model (``T_final``, (S, A, S) or (R, S, A, S); default ``mdp.T``): each state's action
+    reaches the optimal value there, ``Q*(s, pi(s)) >= V*(s) - 1e-9 (1 + |V*(s)|)`` (ties among
+    optimal actions count as optimal)."""
+    R = agent.n_runs
+    T = np.broadcast_to(np.asarray(mdp.T if T_final is None else T_final, dtype=np.float64), (R, *mdp.T.shape))
+    r = expected_rewards(T, mdp.R, "arrival" if mdp.reward_on_arrival else "state_action")
+    opt = policy_iteration(T, r, gamma)
+    Q = bellman_q(T, r, opt.V, gamma)
+    pi = agent.greedy_model_policy()
+    q_pi = np.take_along_axis(Q, pi[..., None], axis=-1)[..., 0]
+    return np.all(q_pi >= opt.V - 1e-9 * (1.0 + np.abs(opt.V)), axis=-1)
 
 
 def random_action_floor(mdp: FiniteMDP, epsilon: float, gamma: float = GAMMA) -> float:
     """``V*(s_I) - V^pi(s_I)`` in ``mdp`` for the policy that acts optimally w.p. ``1 - epsilon`` and
     uniformly at random otherwise: the error random actions alone put under an epsilon-greedy agent's
-    acting policy, however well it has learned (its best acting policy's error)."""
+    acting policy, however well it has learned (the optimal policy's error once mixed with random
+    actions; the best epsilon-soft policy, optimal for the mixed model, can do slightly better:
+    :func:`epsilon_soft_floor`)."""
     epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
     opt = mdp.solve(gamma)
     S, A = mdp.n_states, mdp.n_actions
@@ -518,6 +539,20 @@ def random_action_floor(mdp: FiniteMDP, epsilon: float, gamma: float = GAMMA) ->
     r = expected_rewards(mdp.T, mdp.R, "arrival" if mdp.reward_on_arrival else "state_action")
     v = policy_evaluation(mdp.T, r, P, gamma)
     return float(opt.V[mdp.start] - v[mdp.start])
+
+
+def epsilon_soft_floor(mdp: FiniteMDP, epsilon: float, gamma: float = GAMMA) -> float:
+    """``V*(s_I) - max_pi V^pi(s_I)`` over the epsilon-soft policies (the chosen action w.p.
+    ``1 - epsilon``, uniformly random otherwise): the least error any acting policy with ``epsilon``
+    random actions can have; the optimal policy of the mixed model ``(1 - epsilon) T(s, a) +
+    epsilon mean_b T(s, b)``. At most :func:`random_action_floor`."""
+    epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
+    opt = mdp.solve(gamma)
+    r = expected_rewards(mdp.T, mdp.R, "arrival" if mdp.reward_on_arrival else "state_action")
+    T_mix = (1.0 - epsilon) * mdp.T + epsilon * mdp.T.mean(axis=1, keepdims=True)
+    r_mix = (1.0 - epsilon) * r + epsilon * r.mean(axis=1, keepdims=True)
+    best = policy_iteration(T_mix, r_mix, gamma)
+    return float(opt.V[mdp.start] - best.V[mdp.start])
 
 
 def summarize(curves: np.ndarray) -> dict:
