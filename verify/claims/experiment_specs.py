@@ -31,10 +31,12 @@ class FigureSpec:
     ``kind`` (``"panels"``: mean +/- std curves of ``metric``, one panel per experiment, drawn by
     :func:`verify.reporting.experiment_plots.plot_panels`; ``"final_errors"``: each run's final
     error of ``metric`` with the tolerance lines, by
-    :func:`verify.reporting.experiment_plots.plot_final_errors`) and its y-axis label."""
+    :func:`verify.reporting.experiment_plots.plot_final_errors`; ``"performance_profile"``: the
+    share of runs whose final error is at most tau against tau, by
+    :func:`verify.figures.experiments.plot_performance_profiles`) and its y-axis label."""
 
     name: str
-    kind: Literal["panels", "final_errors"]
+    kind: Literal["panels", "final_errors", "performance_profile"]
     metric: str
     ylabel: str
 
@@ -81,6 +83,7 @@ FIGURES = (
     FigureSpec("figure1_model_error", "panels", "model_error", "policy value error (learned-model policy)"),
     FigureSpec("figure1_agent_error", "panels", "agent_error", "policy value error (agent policy)"),
     FigureSpec("final_errors", "final_errors", "model_error", "final error (learned-model policy)"),
+    FigureSpec("performance_profile", "performance_profile", "model_error", "share of runs with final error <= tau"),
 )
 
 _ALL_FIGURES = tuple(f.name for f in FIGURES)

@@ -34,6 +34,7 @@ import numpy as np
 from verify.claims.experiment_specs import EXPERIMENTS, FIGURES, get_experiment
 from verify.claims.experiments import (
     CLAIMS,
+    EXACT_TOL,
     TOLERANCE_FRACTIONS,
     claims_rule,
     compare_published,
@@ -399,7 +400,8 @@ def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
         "",
         "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
         "`final_errors.png` (each run's final error, paper's metric, with the tolerance lines at "
-        "1, 2, 5 and 10 % of |V*(s_I)|), `environment.png`. Every parameter and seed is in `results.json`.",
+        "1, 2, 5 and 10 % of |V*(s_I)|), `performance_profile.png` (the share of runs whose final error is at "
+        "most tau, against tau, with 95 % bootstrap bands), `environment.png`. Every parameter and seed is in `results.json`.",
         "",
     ]
     return "\n".join(lines)
@@ -1004,6 +1006,8 @@ def draw_figures(plan: ExperimentPlan, tables: Tables, results: dict, path: list
                 for e in exps
             }
             plot_panels(curves, file, metric=fig.metric, ylabel=fig.ylabel, change_at=plan.first.change_at)
+        elif fig.kind == "performance_profile":
+            _draw_profiles(plan, agents_out, results, exps, file, fig.metric)
         else:
             plot_final_errors(
                 {e: {n: a[f"final_{fig.metric}"]["per_run"] for n, a in agents_out[e].items()} for e in exps},
@@ -1014,6 +1018,26 @@ def draw_figures(plan: ExperimentPlan, tables: Tables, results: dict, path: list
             )
     if plan.mdp.n_states == 25:
         plot_environment(plan.mdp, path, out / "environment.png")
+
+
+def _draw_profiles(plan: ExperimentPlan, agents_out: dict, results: dict, exps: list, file: Path, metric: str) -> None:
+    """performance_profile.png: each experiment's share of runs with final error at most tau."""
+    from verify.figures.experiments import plot_performance_profiles  # lazy: matplotlib is heavy
+
+    exact = {}
+    for e in exps:
+        scale = {n: np.maximum(1.0, np.abs(np.asarray(r["v_star"])[:, -1])) for n, r in results[e].items()}
+        exact[e] = {
+            n: (int((np.asarray(r[metric])[:, -1] <= EXACT_TOL * scale[n]).sum()), int(np.asarray(r[metric]).shape[0]))
+            for n, r in results[e].items()
+        }
+    plot_performance_profiles(
+        {e: {n: a[f"final_{metric}"]["per_run"] for n, a in agents_out[e].items()} for e in exps},
+        {e: float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1])) for e in exps},
+        file,
+        exact=exact,
+        default=plan.first.converge_tol_fraction,
+    )
 
 
 def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: float, out: Path) -> None:

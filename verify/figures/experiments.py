@@ -4,6 +4,9 @@
   +/- one standard deviation band across runs (the layout of the paper's Figure 1(b)-(d)).
 * :func:`plot_final_errors` -- one panel per experiment, each run's final error per agent (one
   dot a run) with the tolerance lines at fractions of |V*(s_I)| that the verdicts are scored at.
+* :func:`plot_performance_profiles` -- one panel per experiment, the share of runs whose final error
+  is at most tau against tau (a fraction of |V*(s_I)|), with stratified-bootstrap bands
+  (rliable's performance profiles), and the runs that end exactly optimal in the legend.
 * :func:`plot_environment` -- the grid: cells coloured by kind (noisy, negative, goal, start),
   each cell's reward, and the optimal policy's most likely path from the start.
 """
@@ -24,7 +27,16 @@ import numpy as np
 
 from verify.running.store import atomic_write_bytes
 
-__all__ = ["COLORS", "DPI", "TITLES", "plot_environment", "plot_final_errors", "plot_panels"]
+__all__ = [
+    "COLORS",
+    "DPI",
+    "TITLES",
+    "performance_profile",
+    "plot_environment",
+    "plot_final_errors",
+    "plot_panels",
+    "plot_performance_profiles",
+]
 
 COLORS = {
     "epsilon-greedy": "#ff7763",
@@ -144,6 +156,64 @@ def plot_final_errors(
     fig.subplots_adjust(
         left=0.75 / width, right=1 - 2.0 / width, bottom=0.85 / height, top=1 - 0.35 / height, wspace=0.15
     )
+    return _save(fig, Path(path), dpi, tight=False)
+
+
+def performance_profile(finals, taus, *, bootstrap: int = 1000, confidence: float = 0.95, seed: int = 0):
+    """The share of runs whose final error is at most each ``tau`` (``finals`` per-run errors, in
+    the units of ``taus``), with a percentile bootstrap band over runs (rliable's performance
+    profile for one agent; stratified: each agent's runs are resampled on their own).
+    Returns ``(share, low, high)``, arrays like ``taus``."""
+    x = np.asarray(finals, dtype=float)
+    t = np.asarray(taus, dtype=float)
+    share = (x[:, None] <= t[None, :]).mean(axis=0)
+    if x.size < 2:
+        return share, share.copy(), share.copy()
+    rng = np.random.default_rng(seed)
+    xs = np.sort(x[rng.integers(x.size, size=(bootstrap, x.size))], axis=1)
+    reps = np.stack([np.searchsorted(row, t, side="right") for row in xs]) / x.size
+    lo, hi = np.quantile(reps, [(1 - confidence) / 2, (1 + confidence) / 2], axis=0)
+    return share, lo, hi
+
+
+def plot_performance_profiles(
+    finals: dict,
+    v_star: dict,
+    path,
+    *,
+    exact: dict | None = None,
+    default: float = 0.02,
+    max_fraction: float = 0.10,
+    bootstrap: int = 1000,
+    dpi: int = 110,
+) -> Path:
+    """One panel per experiment: for each agent the share of runs whose final error is at most tau
+    (tau as a fraction of |V*(s_I)|, 0 .. ``max_fraction``) with a 95 % stratified-bootstrap band,
+    a line at the ``default`` tolerance, and, in the legend, ``exact[experiment][agent]`` (runs
+    ending on an exactly optimal policy, the reading that needs no tolerance) when given."""
+    exps = sorted(finals)
+    taus = np.linspace(0.0, max_fraction, 201)
+    fig, axes = plt.subplots(1, len(exps), figsize=(4.6 * len(exps), 4.0), squeeze=False, sharey=True)
+    for ax, e in zip(axes[0], exps):
+        vs = abs(float(v_star[e])) or 1.0
+        for name, x in finals[e].items():
+            share, lo, hi = performance_profile(np.asarray(x, dtype=float) / vs, taus, bootstrap=bootstrap)
+            col = COLORS.get(name)
+            label = name
+            if exact and name in exact.get(e, {}):
+                k, n = exact[e][name]
+                label += f" (exactly optimal {k}/{n})"
+            ax.step(100 * taus, share, where="post", color=col, lw=1.4, label=label)
+            ax.fill_between(100 * taus, lo, hi, step="post", color=col, alpha=0.15, lw=0)
+        ax.axvline(100 * default, color="grey", ls="--", lw=0.9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("tau (% of |V*(s_I)|)")
+        ax.set_title(TITLES.get(e, f"Experiment {e}"), fontsize=10)
+        ax.grid(ls=":", alpha=0.5)
+        ax.legend(fontsize=6.5, loc="lower right", frameon=False)
+    axes[0][0].set_ylabel("share of runs with final error <= tau")
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(left=0.75 / width, right=1 - 0.2 / width, bottom=0.6 / height, top=1 - 0.35 / height)
     return _save(fig, Path(path), dpi, tight=False)
 
 
