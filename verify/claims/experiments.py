@@ -713,7 +713,7 @@ def score_claim(
                 }
             )
             conv = hi < tol
-            shi, slo = surv["survival_ratio_ci_high"], surv["survival_ratio_ci_low"]
+            shi = surv["survival_ratio_ci_high"]
             if conv and shi <= cfg.slowdown_factor:
                 v = "reproduced"
             elif lo_k > tol or surv["survival_ratio_ci_low_any"] > cfg.slowdown_factor:
