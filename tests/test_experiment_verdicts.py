@@ -51,7 +51,7 @@ def test_critical_value_is_the_worst_agents_mean_error_and_marks_the_reading():
 
 def test_exact_optimal_share_is_read_from_the_last_record():
     fin = np.r_[np.zeros(15), np.full(5, 0.05)]
-    (c,) = [x for x in score_claims({"zeta-R-MAX": _flat(fin), "zeta-EB": _flat(fin)}, STEPS, 10.0, experiment=1)]
+    (c,) = score_claims({"zeta-R-MAX": _flat(fin), "zeta-EB": _flat(fin)}, STEPS, 10.0, experiment=1)
     assert c["id"] == "1b" and c["reading"] == "policy"
     r = c["per_agent"][0]
     assert r["exact_optimal_runs"] == 15 and r["exact_optimal_share"] == 0.75

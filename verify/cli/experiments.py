@@ -56,7 +56,7 @@ from verify.running.store import (
     to_jsonable,
     write_csv,
 )
-from zeta_theory.rl.agents import AGENT_NAMES
+from zeta_theory.rl.agents import AGENT_NAMES, BEB_MODELS, TIE_RULES
 from zeta_theory.rl.engine import ENGINES
 from zeta_theory.rl.experiments import (
     AGENT_PARAMS,
@@ -213,6 +213,21 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="pi: exact policy iteration kept up to date incrementally (default; its engine is --engine's), "
         "reference: warm-started policy iteration re-run at every plan (the test oracle: same decisions, "
         "slower), vi: value iteration; pi-numpy: deprecated, use --planner pi --engine python",
+    )
+    parser.add_argument(
+        "--ties",
+        default=None,
+        choices=list(TIE_RULES),
+        help="how greedy policies pick among tied actions: keep the previous action (default; exact policy "
+        "iteration's rule), the first tied action, or one at random (--preset replication); other than keep "
+        "runs in python",
+    )
+    parser.add_argument(
+        "--beb-model",
+        default=None,
+        choices=list(BEB_MODELS),
+        help="BEB plans on the posterior mean (default) or on rows drawn from the Dirichlet posterior after "
+        "each visit (sample; --preset replication); sample runs in python",
     )
     parser.add_argument(
         "--engine",
@@ -718,6 +733,10 @@ def parse_plan(args: argparse.Namespace) -> ExperimentPlan:
     preset = REPLICATION_PRESET if args.preset == "replication" else {"config": {}, "agent_params": {}}
     wrong_prior = _wrong_prior(args, preset["config"])
     extra = {k: v for k, v in preset["config"].items() if k in ("final_window_fraction", "change_states")}
+    for key in ("ties", "beb_model"):  # the option given, else the preset's, else the default
+        given = getattr(args, key, None)
+        if given is not None or key in preset["config"]:
+            extra[key] = given if given is not None else preset["config"][key]
     cfgs = {
         e: ExperimentConfig(
             **get_experiment(e).settings,

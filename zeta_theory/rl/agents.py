@@ -75,8 +75,10 @@ from zeta_theory.validation import as_rng, check_choice, check_int, check_real, 
 __all__ = [
     "AGENT_NAMES",
     "BEB",
+    "BEB_MODELS",
     "NEGATIVE_FLOOR",
     "NEGATIVE_READINGS",
+    "TIE_RULES",
     "EpsilonGreedy",
     "LockstepAgent",
     "RMax",
@@ -88,6 +90,17 @@ __all__ = [
 ]
 
 AGENT_NAMES = ("epsilon-greedy", "R-MAX", "BEB", "zeta-R-MAX", "zeta-EB")
+
+#: how a greedy policy picks among actions tied up to ``1e-10 (1 + |Q|)``: "keep" the previous
+#: action (exact policy iteration's rule; the default), the "first" tied action (value iteration's
+#: argmax), or one drawn at "random" (the published replication's)
+TIE_RULES = ("keep", "first", "random")
+
+#: BEB's model: the posterior "mean", or a row "sample"d from the posterior after each visit
+BEB_MODELS = ("mean", "sample")
+
+#: the tolerance of a tie (policy iteration's improvement threshold)
+_TIE_TOL = 1e-10
 #: readings of a negative zeta (``negative=``): clip at 0, clip at :data:`NEGATIVE_FLOOR` (the
 #: published replication's ``max(zeta, 0.001)``), or Lemma 3's ``|zeta_hat| + margin``
 NEGATIVE_READINGS = ("clip", "floor", "abs")
@@ -282,11 +295,15 @@ class BEB(Strategy):
     beta: float = 1.0
     prior: object = None
     bonus_count: str = "posterior"
+    #: "mean": plan on the posterior mean (the paper's words); "sample": after each visit the
+    #: pair's model row is a draw from its Dirichlet posterior (the published replication's)
+    model: str = "mean"
 
     def __post_init__(self):
         self.name = "BEB"
         self.beta = check_real(self.beta, "beta", low=0.0)
         self.bonus_count = check_choice(self.bonus_count, "bonus_count", ("posterior", "visits"))
+        self.model = check_choice(self.model, "model", BEB_MODELS)
         _check_prior(self.prior)
 
     def setup(self, agent):
@@ -424,6 +441,9 @@ class LockstepAgent:
         or "model" (planned on the default model rows with the strategy's reward and bonus).
     reward_kind : "arrival" (rewards of states, received on arriving; the paper's) or
         "state_action" (rewards of pairs, received when acting).
+    ties : how the greedy policies (acting and learned-model) pick among tied actions
+        (:data:`TIE_RULES`): "keep" (default: the previous action, exact policy iteration's rule),
+        "first" or "random". Other rules than "keep" plan with the reference planner in python.
     """
 
     def __init__(
@@ -443,6 +463,7 @@ class LockstepAgent:
         optimism: str = "reward",
         reward_kind: str = "arrival",
         never_tried: str = "optimistic",
+        ties: str = "keep",
     ):
         self.n_states = S = check_int(n_states, "n_states", low=1)
         self.n_actions = A = check_int(n_actions, "n_actions", low=1)
@@ -459,6 +480,12 @@ class LockstepAgent:
             raise ValueError(
                 f"engine='compiled' cannot run here: {compiled_unavailable_reason()}; use engine='auto' or 'python'"
             )
+        self.ties = check_choice(ties, "ties", TIE_RULES)
+        if engine == "compiled" and self.ties != "keep":
+            raise ValueError(
+                f"engine='compiled' keeps the previous action on ties, got ties={self.ties!r}; "
+                "use engine='auto' or 'python' (they run it in python)"
+            )
         self.planner, self.engine = planner, engine
         self.replan_every = check_int(replan_every, "replan_every", low=1)
         self.vi_tol = check_real(vi_tol, "vi_tol", low=0.0, low_open=True)
@@ -471,6 +498,9 @@ class LockstepAgent:
             raise ValueError("seeds=[] must hold one seed per run")
         self.n_runs = R = len(seeds)
         self.streams = RunStreams(seeds)
+        # ties="random" and BEB's sampled rows draw from a stream of their own (the epsilon draws
+        # of the runs' streams stay as they are)
+        self._aux_rng = np.random.default_rng([_seed_word(x) for x in seeds] + [0x7135])
         self.counts = np.zeros((R, S, A, S))
         self.n = np.zeros((R, S, A))
         self.R_hat = np.zeros((R, S) if self.reward_kind == "arrival" else (R, S, A))
@@ -537,7 +567,11 @@ class LockstepAgent:
             self.T_hat[ri, s, a] = c / n
         else:
             p = self._prior[ri, s, a]
-            self.T_hat[ri, s, a] = (c + p) / (n + self._prior_tot[ri, s, a][:, None])
+            if getattr(self.strategy, "model", "mean") == "sample":  # a draw from the Dirichlet posterior
+                g = self._aux_rng.gamma(c + p)
+                self.T_hat[ri, s, a] = g / g.sum(axis=-1, keepdims=True)
+            else:
+                self.T_hat[ri, s, a] = (c + p) / (n + self._prior_tot[ri, s, a][:, None])
 
     # -- acting
     def act(self, states) -> np.ndarray:
@@ -727,6 +761,8 @@ class LockstepAgent:
         ``"compiled"``, or ``"auto"`` where the compiled kernel is there (the numpy version is
         slower than the reference planner on small MDPs: without numba, ``"auto"`` runs the
         reference planner, which makes the same decisions). The first call may import numba."""
+        if self.ties != "keep":  # IncrementalPI keeps the previous action among tied ones
+            return False
         return self.planner == "pi" and (self.engine != "auto" or compiled_available())
 
     def plan(self) -> None:
@@ -773,8 +809,22 @@ class LockstepAgent:
             self.policy, self.V, self._Q = policy, V, Q  # the residual is computed when asked for
             self.n_pi_checks += plan.rounds
             self._P_prev, self._rp_prev = P, rp
+        if self.ties != "keep":
+            self.policy = self._break_ties(T, r, self.V, self.policy)
+            self._P_prev = None  # the reference planner re-evaluates every run from the new policy
         self._steps_since_plan = 0
         self.n_plans += 1
+
+    def _break_ties(self, T, r, V, policy) -> np.ndarray:
+        """``policy`` with each state's action re-picked among the actions tied with the best (up
+        to ``1e-10 (1 + |Q|)``) by ``ties``: the first of them, or one drawn at random."""
+        Q = bellman_q(T, r, V, self.gamma)
+        best = Q.max(axis=-1, keepdims=True)
+        tied = best - _TIE_TOL * (1.0 + np.abs(best)) <= Q
+        if self.ties == "first":
+            return np.argmax(tied, axis=-1).astype(np.intp)
+        keys = np.where(tied, self._aux_rng.random(tied.shape), -1.0)
+        return np.argmax(keys, axis=-1).astype(np.intp)
 
     def greedy_model_policy(self) -> np.ndarray:
         """The optimal policy (R, S) of the learned model: mean transitions, learned rewards, no bonus."""
@@ -793,7 +843,7 @@ class LockstepAgent:
             self._n_model, self._term_model = self.n.copy(), self.terminal.copy()
             self.model_policy = inc.policy.copy()
             return self.model_policy.copy()
-        policy = _pi_core(
+        res = _pi_core(
             T,
             r,
             self.gamma,
@@ -801,7 +851,8 @@ class LockstepAgent:
             np.zeros((self.n_runs, self.n_states)),
             np.ones(self.n_runs, dtype=bool),
             self._eye,
-        ).policy
+        )
+        policy = res.policy if self.ties == "keep" else self._break_ties(T, r, res.V, res.policy)
         self.model_policy = policy
         return policy
 
@@ -826,7 +877,14 @@ class LockstepAgent:
             "optimism": self.optimism,
             "never_tried": self.never_tried,
             "reward_kind": self.reward_kind,
+            "ties": self.ties,
         }
+
+
+def _seed_word(seed) -> int:
+    """One 32-bit word of a run's seed (an int or a SeedSequence), for the agent's own stream."""
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return int(ss.generate_state(1)[0])
 
 
 class RandomWalkAgent(LockstepAgent):

@@ -28,7 +28,18 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.rl._compiled import KeptEvaluation, LoopState, MetricModel, Records
-from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from zeta_theory.rl.agents import (
+    AGENT_NAMES,
+    BEB,
+    BEB_MODELS,
+    TIE_RULES,
+    EpsilonGreedy,
+    LockstepAgent,
+    RMax,
+    RunStreams,
+    ZetaEB,
+    ZetaRMax,
+)
 from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.rl.engine import (
     SEGMENT_STEPS,
@@ -106,6 +117,8 @@ class ExperimentConfig:
     replan_every: int = 1
     wrong_prior: str = "every"  # experiment 2's reading: WRONG_PRIORS
     change_states: tuple | None = None  # experiment 3: the states one of which changes (None: the optimal path's)
+    ties: str = "keep"  # zeta_theory.rl.agents.TIE_RULES: how greedy policies pick among tied actions
+    beb_model: str = "mean"  # zeta_theory.rl.agents.BEB_MODELS: BEB plans on the posterior mean or a draw
 
     def __post_init__(self):
         self.experiment = check_int(self.experiment, "experiment", low=1, high=3)
@@ -125,6 +138,13 @@ class ExperimentConfig:
             raise ValueError(
                 f"engine='compiled' needs planner='pi' and the compiled engine (planner={self.planner!r}; "
                 f"{compiled_unavailable_reason() or 'compiled engine available'}); use engine='auto' or 'python'"
+            )
+        self.ties = check_choice(self.ties, "ties", TIE_RULES)
+        self.beb_model = check_choice(self.beb_model, "beb_model", BEB_MODELS)
+        if self.engine == "compiled" and (self.ties != "keep" or self.beb_model != "mean"):
+            raise ValueError(
+                f"engine='compiled' keeps the previous action on ties and plans BEB on the posterior mean "
+                f"(ties={self.ties!r}, beb_model={self.beb_model!r}); use engine='auto' or 'python' (python runs them)"
             )
         if self.change_states is not None:
             states = tuple(check_int(x, "change_states", low=0) for x in self.change_states)
@@ -413,6 +433,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
         engine="python" if cfg.engine == "python" else "auto",
         replan_every=cfg.replan_every,
         reward_kind="arrival" if mdp.reward_on_arrival else "state_action",
+        ties=cfg.ties,
     )
     p_rm, p_beb = params["R-MAX"], params["BEB"]
     m_inf = np.full((S, A), float(p_rm["m_other"]))
@@ -440,7 +461,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
         if name == "R-MAX":
             kw = {**kw, **rm_kw}
         elif name == "BEB":
-            kw = {**kw, "prior": beb_prior}
+            kw = {"model": cfg.beb_model, **kw, "prior": beb_prior}
         elif name in ("zeta-R-MAX", "zeta-EB"):
             kw = {"k": cfg.k, **kw}
         out[name] = LockstepAgent(S, A, _strategy(name, kw), **base, **agent_kw)
@@ -619,6 +640,8 @@ REPLICATION_PRESET: dict[str, dict[str, Any]] = {
         "record_every": 50,
         "final_window_fraction": 500 / 3000,
         "change_states": (0, 5, 15, 16, 17, 18, 19, 14),
+        "ties": "random",  # its value iteration breaks ties at random
+        "beb_model": "sample",  # its BEB draws each visited pair's row from the Dirichlet posterior
     },
     "agent_params": {
         "epsilon-greedy": {"unvisited_model": "uniform"},
