@@ -146,3 +146,28 @@ def test_score_claims_still_scores_bare_curves_with_the_old_fields():
     for c in out:
         assert {"verdict", "per_agent", "critical", "profile", "depends_on_reading"} <= set(c)
         assert len(c["critical"]["ci"]) == 2
+
+
+def test_published_comparison_carries_the_published_standard_error():
+    from scipy.stats import ttest_ind_from_stats
+
+    from verify.claims.experiments import REPLICATION_PUBLISHED, compare_published
+    from zeta_theory.rl.experiments import ExperimentConfig
+
+    steps = np.arange(0, 3001, 50)
+    rng = np.random.default_rng(0)
+    err = rng.normal(1.0, 0.5, (20, steps.size)).clip(0)
+    res = {"R-MAX": {"steps": steps, "model_error": err}}
+    pub = {"step 900": {"R-MAX": 1.3}}
+    (row,) = compare_published(res, ExperimentConfig(), pub, published_se={"step 900": {"R-MAX": 0.2}})
+    lo, hi = row["difference_ci"]
+    x = err[:, steps == 900][:, 0]
+    assert lo < x.mean() - 1.3 < hi and row["consistent"] == (lo <= 0 <= hi)
+    # Welch's interval contains 0 exactly when Welch's test does not reject at 5 %
+    p = ttest_ind_from_stats(x.mean(), x.std(ddof=1), 20, 1.3, 0.2 * np.sqrt(20), 20, equal_var=False).pvalue
+    assert (p > 0.05) == row["consistent"]
+    # the defaults: the numbers the replication's code reproduces, with the stored file's beside them
+    assert REPLICATION_PUBLISHED["step 900"]["R-MAX"] == 2.13
+    rows = compare_published(res, ExperimentConfig())
+    r = next(r for r in rows if r["measure"] == "step 900")
+    assert r["source"] == "reproduced" and r["stored_file_value"] == 1.37 and "difference_ci" not in r

@@ -43,7 +43,10 @@ __all__ = [
     "LEVEL_QUANTILE",
     "POLICY_CLAIMS",
     "PROFILE_GRID",
+    "REPLICATION_PROVENANCE",
     "REPLICATION_PUBLISHED",
+    "REPLICATION_PUBLISHED_SE",
+    "REPLICATION_STORED_FILE",
     "TOLERANCE_FRACTIONS",
     "PropertyShare",
     "claims_rule",
@@ -769,11 +772,45 @@ def _critical_factor(rows) -> dict:
 
 #: The published replication's Figure 2 (experiment 1, correct prior, the paper's metric with the
 #: sign dropped; Chartouny, Nadal, Khamassi, ReScience C): the mean error over the last 500 steps
-#: and the error at step 900, per agent.
+#: and the error at step 900, per agent. The step-900 numbers of R-MAX and zeta-R-MAX are those its
+#: code reproduces at its seeds (main.py's first evaluation: 20 iterations from seed 100), 2.13 and
+#: 8.75; the stored result file of its article's figure says 1.37 and 8.19
+#: (:data:`REPLICATION_STORED_FILE`), which its current code and seeds do not reproduce.
 REPLICATION_PUBLISHED = {
     "last 500 steps": {"R-MAX": 0.16, "zeta-R-MAX": 0.15, "BEB": 0.19, "zeta-EB": 0.12, "epsilon-greedy": 0.16},
-    "step 900": {"R-MAX": 1.37, "zeta-R-MAX": 8.19, "BEB": 0.54, "zeta-EB": 0.43, "epsilon-greedy": 0.37},
+    "step 900": {"R-MAX": 2.13, "zeta-R-MAX": 8.75, "BEB": 0.54, "zeta-EB": 0.43, "epsilon-greedy": 0.37},
 }
+
+#: Where each published number comes from (shown in report.md's table).
+REPLICATION_PROVENANCE = {
+    "reproduced": "the replication's main.py (its first evaluation: 20 iterations from seed 100) re-run",
+    "stored": "the replication's stored result of its article's Figure 2 (Data/Article/OptimalPolicy/)",
+}
+
+#: The stored file's step-900 numbers that differ from what the code reproduces.
+REPLICATION_STORED_FILE = {"step 900": {"R-MAX": 1.37, "zeta-R-MAX": 8.19}}
+
+#: The published numbers' standard errors over their runs where known ({measure: {agent: se}});
+#: with one, the comparison is a two-sample (Welch) interval of ours minus the published.
+REPLICATION_PUBLISHED_SE: dict = {}
+
+
+def _welch(x, published: float, se_pub: float, n_pub: int, confidence: float) -> tuple[float, float]:
+    """Welch's interval for mean(x) - published, the published mean carrying its standard error
+    ``se_pub`` from ``n_pub`` runs."""
+    from scipy.stats import t as student  # lazy: scipy.stats is heavy to import
+
+    x = np.asarray(x, dtype=np.float64)
+    v1 = float(x.var(ddof=1)) / x.size if x.size > 1 else 0.0
+    v2 = float(se_pub) ** 2
+    se = math.sqrt(v1 + v2)
+    if se == 0:
+        d = float(x.mean()) - published
+        return d, d
+    df = (v1 + v2) ** 2 / ((v1**2 / (x.size - 1) if x.size > 1 else 0.0) + (v2**2 / (n_pub - 1) if n_pub > 1 else 0.0))
+    q = float(student.ppf((1 + confidence) / 2, df))
+    d = float(x.mean()) - published
+    return d - q * se, d + q * se
 
 
 def compare_published(
@@ -781,6 +818,8 @@ def compare_published(
     cfg: ExperimentConfig,
     published: dict | None = None,
     *,
+    published_se: dict | None = None,
+    published_runs: int = 20,
     metric: str = "model_error",
     confidence: float = 0.95,
     bootstrap: int = 2000,
@@ -791,8 +830,17 @@ def compare_published(
     ``confidence`` bootstrap percentile interval, and whether the published number lies in it.
     "last 500 steps": a run's mean over the records with ``n_steps - 500 <= step < n_steps`` (the
     replication records every 50 steps before acting, so its last record is step 2950); "step 900":
-    the record at step 900. A measure the run has no record for is left out."""
-    published = REPLICATION_PUBLISHED if published is None else published
+    the record at step 900. A measure the run has no record for is left out. Each row says where the
+    number comes from (``source``: "reproduced" by the replication's code, or its "stored" file;
+    ``stored_file_value`` where the two differ). With ``published_se`` (``{measure: {agent: se}}``,
+    the published means' standard errors over ``published_runs`` runs) a row also has
+    ``difference_ci``, Welch's interval of ours minus the published, and ``consistent`` (it
+    contains 0): the published mean's own error counts."""
+    if published is None:
+        published, published_se = (
+            REPLICATION_PUBLISHED,
+            REPLICATION_PUBLISHED_SE if published_se is None else published_se,
+        )
     rng = np.random.default_rng(seed)
     rows = []
     for measure, by_agent in published.items():
@@ -810,17 +858,24 @@ def compare_published(
                 continue
             x = err[:, w].mean(axis=1)
             m, lo, hi = _boot_mean_ci(x, confidence, bootstrap, rng)
-            rows.append(
-                {
-                    "agent": agent,
-                    "measure": measure,
-                    "published": float(value),
-                    "mean": m,
-                    "ci_low": lo,
-                    "ci_high": hi,
-                    "inside": bool(lo <= value <= hi),
-                }
-            )
+            row = {
+                "agent": agent,
+                "measure": measure,
+                "published": float(value),
+                "mean": m,
+                "ci_low": lo,
+                "ci_high": hi,
+                "inside": bool(lo <= value <= hi),
+                "source": "stored" if agent not in REPLICATION_STORED_FILE.get(measure, {}) else "reproduced",
+            }
+            stored = REPLICATION_STORED_FILE.get(measure, {}).get(agent)
+            if stored is not None and published is REPLICATION_PUBLISHED:
+                row["stored_file_value"] = float(stored)
+            se = (published_se or {}).get(measure, {}).get(agent)
+            if se is not None:
+                dlo, dhi = _welch(x, float(value), float(se), int(published_runs), confidence)
+                row.update({"difference_ci": [dlo, dhi], "consistent": bool(dlo <= 0.0 <= dhi)})
+            rows.append(row)
     return rows
 
 

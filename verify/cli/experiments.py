@@ -35,6 +35,7 @@ from verify.claims.experiment_specs import EXPERIMENTS, FIGURES, get_experiment
 from verify.claims.experiments import (
     CLAIMS,
     EXACT_TOL,
+    REPLICATION_PROVENANCE,
     TOLERANCE_FRACTIONS,
     claims_rule,
     compare_published,
@@ -602,14 +603,29 @@ def _published_lines(rows: list[dict]) -> list[str]:
         "over runs. Where a number lies outside our interval, docs/experiment-readings.md says why the two "
         "implementations differ.",
         "",
-        "| agent | measure | published | ours (95% CI) | inside our interval |",
-        "|---|---|---|---|---|",
+        "Sources: *reproduced* = "
+        + REPLICATION_PROVENANCE["reproduced"]
+        + "; *stored* = "
+        + REPLICATION_PROVENANCE["stored"]
+        + " (where the two differ, the stored file's number is shown too). "
+        "Where the published standard error is known, the last column is Welch's two-sample interval of "
+        "ours minus the published.",
+        "",
+        "| agent | measure | published (source) | ours (95% CI) | inside our interval | ours - published (Welch 95%) |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
         ours = [format_number(r[k], decimals=2) for k in ("mean", "ci_low", "ci_high")]
+        src = r.get("source", "stored")
+        if "stored_file_value" in r:
+            src += f"; stored file {r['stored_file_value']:g}"
+        diff = "published standard error not known"
+        if "difference_ci" in r:
+            d = [format_number(v, decimals=2) for v in r["difference_ci"]]
+            diff = f"[{d[0]}, {d[1]}]" + (" (consistent)" if r["consistent"] else "")
         lines.append(
-            f"| {r['agent']} | {r['measure']} | {r['published']:g} | {ours[0]} [{ours[1]}, {ours[2]}] | "
-            f"{'yes' if r['inside'] else 'no'} |"
+            f"| {r['agent']} | {r['measure']} | {r['published']:g} ({src}) | {ours[0]} [{ours[1]}, {ours[2]}] | "
+            f"{'yes' if r['inside'] else 'no'} | {diff} |"
         )
     return lines
 
