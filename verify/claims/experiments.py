@@ -329,18 +329,27 @@ def _survival_ratio(res, orig, cfg, metric, confidence, bootstrap, rng, k: int =
     }
 
 
-def _critical_tolerance(finals: list, vstars: list, kind: str, confidence, bootstrap, rng) -> dict:
+def _critical_tolerance(rows: list, kind: str) -> dict:
     """The tolerance (fraction of |V*(s_I)|) at which a 'converges' / 'fails' claim's verdict changes:
-    the largest (converges) or smallest (fails) agent's mean final error over |V*(s_I)|, with a
-    stratified bootstrap interval over runs (each agent's runs resampled on their own)."""
-    pick = np.max if kind == "converges" else np.min
-    scaled = [np.asarray(f, dtype=np.float64) / abs(v) for f, v in zip(finals, vstars, strict=True)]
-    value = float(pick([x.mean() for x in scaled]))
-    if any(x.size < 2 for x in scaled):
-        return {"parameter": "converge_tol_fraction", "value": value, "ci": [float("nan"), float("nan")]}
-    reps = pick(np.stack([x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1) for x in scaled]), axis=0)
-    lo, hi = np.quantile(reps, [(1 - confidence) / 2, (1 + confidence) / 2])
-    return {"parameter": "converge_tol_fraction", "value": value, "ci": [float(lo), float(hi)]}
+    the largest (converges) or smallest (fails) agent's mean final error over |V*(s_I)|. Its interval
+    is the band of tolerances at which the verdict is neither reproduced nor not reproduced, from
+    the agents' bootstrap intervals over runs (converges: from the largest Bonferroni lower end to
+    the largest upper end; fails: from the smallest lower end to the smallest Bonferroni upper end),
+    so the verdict at the default is decided exactly when the default lies outside it."""
+    if any("note" in r for r in rows):
+        nan = float("nan")
+        return {"parameter": "converge_tol_fraction", "value": nan, "ci": [nan, nan]}
+    scale = [r["v_star_abs"] for r in rows]
+    mean = [r["final_error_mean"] / v for r, v in zip(rows, scale, strict=True)]
+    if kind == "converges":
+        lo = max(r["ci_low_any"] / v for r, v in zip(rows, scale, strict=True))
+        hi = max(r["ci_high"] / v for r, v in zip(rows, scale, strict=True))
+        value = max(mean)
+    else:
+        lo = min(r["ci_low"] / v for r, v in zip(rows, scale, strict=True))
+        hi = min(r["ci_high_any"] / v for r, v in zip(rows, scale, strict=True))
+        value = min(mean)
+    return {"parameter": "converge_tol_fraction", "value": float(value), "ci": [float(lo), float(hi)]}
 
 
 def _verdict_at(rows: list, kind: str, parameter: str, value: float) -> str:
@@ -645,7 +654,7 @@ def score_claim(
     cfg = cfg_by_exp[exp]
     # the reading's numbers draw from a stream of their own: the verdicts' bootstraps stay as they were
     aux = rng.spawn(1)[0]
-    rows, verdicts, finals, vstars = [], [], [], []
+    rows, verdicts = [], []
     for a in agents:
         res = results[exp][a]
         vstar = float(np.mean(res["v_star"][:, -1]))
@@ -673,8 +682,6 @@ def score_claim(
         }
         if "final_policy_optimal" in res:  # every state's action optimal in the true model
             row["optimal_everywhere_runs"] = int(np.asarray(res["final_policy_optimal"]).sum())
-        finals.append(fin)
-        vstars.append(vstar)
         if fin.size < 2 or not tol > 0:
             # one run has no interval; V*(s_I) = 0 leaves no tolerance relative to it
             row["note"] = "one run: no confidence interval" if fin.size < 2 else "V*(s_I) = 0: no relative tolerance"
@@ -735,7 +742,7 @@ def score_claim(
         crit = _critical_factor(rows)
         default = float(cfg.slowdown_factor)
     else:
-        crit = _critical_tolerance(finals, vstars, kind, confidence, bootstrap, aux)
+        crit = _critical_tolerance(rows, kind)
         default = float(cfg.converge_tol_fraction)
     lo_c, hi_c = crit["ci"]
     depends = bool(lo_c <= default <= hi_c) if not (math.isnan(lo_c) or math.isnan(hi_c)) else True
@@ -762,10 +769,10 @@ def score_claim(
 
 def _critical_factor(rows) -> dict:
     """The factor at which claim 1c's verdict changes: the largest agent's Kaplan-Meier median ratio;
-    its interval runs from the largest lower to the largest upper end of the agents' intervals (the
-    interval of the maximum of independent ratios)."""
+    its interval runs from the largest (Bonferroni) lower to the largest upper end of the agents'
+    intervals: the factors at which the speed part of the verdict is undecided."""
     value = float(max(r["survival_ratio"] for r in rows))
-    lo = max(r["survival_ratio_ci_low"] for r in rows)
+    lo = max(r["survival_ratio_ci_low_any"] for r in rows)
     hi = max(r["survival_ratio_ci_high"] for r in rows)
     return {"parameter": "slowdown_factor", "value": value, "ci": [float(lo), float(hi)]}
 

@@ -121,7 +121,7 @@ def unsupported(agent: LockstepAgent) -> str | None:
     if getattr(agent, "ties", "keep") != "keep":
         return f"ties={agent.ties!r} (the compiled engine keeps the previous action on ties)"
     if getattr(agent.strategy, "model", "mean") != "mean":
-        return f"BEB model={agent.strategy.model!r} (the compiled engine plans on the posterior mean)"
+        return f"BEB model={getattr(agent.strategy, 'model', None)!r} (the compiled engine plans on the posterior mean)"
     if agent.engine == "python":
         return "the agent's engine='python' (its planner runs in numpy)"
     if agent.reward_kind != "arrival":
