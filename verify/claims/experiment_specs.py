@@ -22,6 +22,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from verify.claims.experiments import CLAIMS
+
 __all__ = ["EXPERIMENTS", "FIGURES", "ExperimentSpec", "FigureSpec", "get_experiment"]
 
 
@@ -88,13 +90,19 @@ FIGURES = (
 
 _ALL_FIGURES = tuple(f.name for f in FIGURES)
 
+
+def _claims_of(number: int) -> tuple[str, ...]:
+    """Registry names of the built-in claims of experiment ``number`` (defined with the claims)."""
+    return tuple(f"exp{cid}" for exp, cid, *_ in CLAIMS if exp == number)
+
+
 #: The experiments, in order.
 EXPERIMENTS = (
     ExperimentSpec(
         number=1,
         title="correct prior: every agent knows the right thresholds and priors",
         settings={"experiment": 1},
-        claims=("exp1a", "exp1b", "exp1c", "exp1d"),
+        claims=_claims_of(1),
         figures=_ALL_FIGURES,
         compares_published=True,
     ),
@@ -103,7 +111,7 @@ EXPERIMENTS = (
         title="wrong prior: R-MAX's and BEB's thresholds or pseudo-counts are random",
         settings={"experiment": 2},
         reads=("wrong_prior",),
-        claims=("exp2a", "exp2b"),
+        claims=_claims_of(2),
         figures=_ALL_FIGURES,
     ),
     ExperimentSpec(
@@ -111,7 +119,7 @@ EXPERIMENTS = (
         title="change of the environment: an optimal-path state is permuted during the run",
         settings={"experiment": 3},
         reads=("change", "change_at", "change_states"),
-        claims=("exp3a", "exp3b"),
+        claims=_claims_of(3),
         figures=_ALL_FIGURES,
         needs_change=True,
     ),
