@@ -22,6 +22,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from verify.claims.experiments import CLAIMS
+
 __all__ = ["EXPERIMENTS", "FIGURES", "ExperimentSpec", "FigureSpec", "get_experiment"]
 
 
@@ -31,10 +33,12 @@ class FigureSpec:
     ``kind`` (``"panels"``: mean +/- std curves of ``metric``, one panel per experiment, drawn by
     :func:`verify.reporting.experiment_plots.plot_panels`; ``"final_errors"``: each run's final
     error of ``metric`` with the tolerance lines, by
-    :func:`verify.reporting.experiment_plots.plot_final_errors`) and its y-axis label."""
+    :func:`verify.reporting.experiment_plots.plot_final_errors`; ``"performance_profile"``: the
+    share of runs whose final error is at most tau against tau, by
+    :func:`verify.figures.experiments.plot_performance_profiles`) and its y-axis label."""
 
     name: str
-    kind: Literal["panels", "final_errors"]
+    kind: Literal["panels", "final_errors", "performance_profile"]
     metric: str
     ylabel: str
 
@@ -81,9 +85,16 @@ FIGURES = (
     FigureSpec("figure1_model_error", "panels", "model_error", "policy value error (learned-model policy)"),
     FigureSpec("figure1_agent_error", "panels", "agent_error", "policy value error (agent policy)"),
     FigureSpec("final_errors", "final_errors", "model_error", "final error (learned-model policy)"),
+    FigureSpec("performance_profile", "performance_profile", "model_error", "share of runs with final error <= tau"),
 )
 
 _ALL_FIGURES = tuple(f.name for f in FIGURES)
+
+
+def _claims_of(number: int) -> tuple[str, ...]:
+    """Registry names of the built-in claims of experiment ``number`` (defined with the claims)."""
+    return tuple(f"exp{cid}" for exp, cid, *_ in CLAIMS if exp == number)
+
 
 #: The experiments, in order.
 EXPERIMENTS = (
@@ -91,7 +102,7 @@ EXPERIMENTS = (
         number=1,
         title="correct prior: every agent knows the right thresholds and priors",
         settings={"experiment": 1},
-        claims=("exp1a", "exp1b", "exp1c", "exp1d"),
+        claims=_claims_of(1),
         figures=_ALL_FIGURES,
         compares_published=True,
     ),
@@ -100,7 +111,7 @@ EXPERIMENTS = (
         title="wrong prior: R-MAX's and BEB's thresholds or pseudo-counts are random",
         settings={"experiment": 2},
         reads=("wrong_prior",),
-        claims=("exp2a", "exp2b"),
+        claims=_claims_of(2),
         figures=_ALL_FIGURES,
     ),
     ExperimentSpec(
@@ -108,7 +119,7 @@ EXPERIMENTS = (
         title="change of the environment: an optimal-path state is permuted during the run",
         settings={"experiment": 3},
         reads=("change", "change_at", "change_states"),
-        claims=("exp3a", "exp3b"),
+        claims=_claims_of(3),
         figures=_ALL_FIGURES,
         needs_change=True,
     ),
