@@ -31,6 +31,7 @@ from verify.running.store import (
     holding_out_locks,
     write_csv,
 )
+from zeta_theory import DirichletLearner
 from zeta_theory.rl import policy_evaluation
 from zeta_theory.rl.agents import ZetaEB
 from zeta_theory.rl.experiments import ExperimentConfig
@@ -417,3 +418,30 @@ def test_json_dump_of_store_round_trips(tmp_path):
     store = TaskStore(tmp_path, "case")
     store.save("k", {"a": 1}, {"v": [1.0, math.inf]})
     assert json.loads(store.path("k").read_text())["result"]["v"] == [1.0, "inf"]
+
+
+# -- 5. every input check before the first write -----------------------------------------------
+@pytest.mark.parametrize(
+    "prior, total",
+    [("1e301", "2e+301"), ("[6e299, 6e299]", "1.2e+300"), ("[1e308, 1e308]", "inf")],
+)
+def test_cli_prior_total_above_the_bound_is_refused_before_writing(tmp_path, capsys, prior, total):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(f'[[case]]\nname = "bigprior"\np = [0.5, 0.5]\nprior = {prior}\nk = 1\nn = [10, 20]\n')
+    out = tmp_path / "out"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning on the way
+        rc = cli.main(["lemmas", "--cases", str(cases), "--out", str(out)])
+    line = _one_line_error(rc, capsys.readouterr().err)
+    assert "(bigprior)" in line and "prior=" in line and f"pseudo-count of {total}" in line
+    assert not out.exists()
+
+
+def test_case_and_learner_refuse_a_prior_total_without_a_numpy_warning():
+    with pytest.raises(ValueError, match=r"S=3 successors is a total pseudo-count of 1\.5e\+300"):
+        Case(name="c", p=(0.2, 0.3, 0.5), prior=5e299, n=(8,))
+    assert Case(name="c", p=(0.5, 0.5), prior=5e299, n=(8,)).prior == 5e299  # the bound itself is allowed
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"total pseudo-count of at most 1e\+300 \(got inf\)"):
+            DirichletLearner(np.array([1e308, 1e308]))

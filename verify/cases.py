@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.learners import MAX_TOTAL_PRIOR
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import (
     check_int,
@@ -135,6 +136,12 @@ class Case:
                     f"prior={short_repr(self.prior)} must be a number or a list of {S} numbers (one per successor)"
                 )
             prior = tuple(check_real(float(x), "prior", low=0.0) for x in arr)
+        total = prior * S if isinstance(prior, float) else sum(prior)  # Python floats: inf, no warning
+        if total > MAX_TOTAL_PRIOR:
+            raise ValueError(
+                f"prior={short_repr(self.prior)} with S={S} successors is a total pseudo-count of {total!r}; "
+                f"it must be at most {MAX_TOTAL_PRIOR:g} (larger totals overflow)"
+            )
         object.__setattr__(self, "prior", prior)
         k = check_int(self.k, "k", low=1, high=MAX_N - 1)
         object.__setattr__(self, "k", k)

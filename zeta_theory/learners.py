@@ -75,10 +75,12 @@ class DirichletLearner:
             raise ValueError(f"prior={short_repr(prior)} must be finite and >= 0 (pseudo-counts)")
         if arr.ndim == 1 and arr.size == 0:
             raise ValueError(f"prior={short_repr(prior)} must not be empty")
-        if arr.sum() > MAX_TOTAL_PRIOR:
+        with np.errstate(over="ignore"):  # a total beyond the float range is inf, refused below
+            total = float(arr.sum())
+        if total > MAX_TOTAL_PRIOR:
             raise ValueError(
                 f"prior={short_repr(prior)} must have a total pseudo-count of at most {MAX_TOTAL_PRIOR:g} "
-                f"(got {float(arr.sum())!r}); larger totals overflow"
+                f"(got {total!r}); larger totals overflow"
             )
         self.prior = float(arr) if arr.ndim == 0 else arr.copy()
         self.prior_array = arr.copy()
