@@ -2,6 +2,7 @@
 behind one boundary, every input layer bounded. One test (at least) per attack class of
 docs/reliability.md ("The newer surfaces")."""
 
+import argparse
 import json
 import math
 import os
@@ -18,6 +19,7 @@ from verify.claims import registry
 from verify.claims.api import CheckResult, run_claim_check, validate_result
 from verify.claims.guard import UserCodeError, UserCodeExit, user_code, user_code_error
 from verify.claims.registry import Claim, EntryPointWarning
+from verify.cli.experiments import configure_parser, parse_plan
 from verify.cli.lemmas import import_claims_module
 from verify.cli.plot import safe_file_stem
 from verify.estimator_checks import check_estimator
@@ -35,6 +37,7 @@ from zeta_theory import DirichletLearner
 from zeta_theory.rl import policy_evaluation
 from zeta_theory.rl.agents import ZetaEB
 from zeta_theory.rl.experiments import ExperimentConfig
+from zeta_theory.rl.mdp import random_mdp
 
 posix_only = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs POSIX FIFOs and symlinks")
 
@@ -445,3 +448,22 @@ def test_case_and_learner_refuse_a_prior_total_without_a_numpy_warning():
         warnings.simplefilter("error")
         with pytest.raises(ValueError, match=r"total pseudo-count of at most 1e\+300 \(got inf\)"):
             DirichletLearner(np.array([1e308, 1e308]))
+
+
+def test_cli_replication_change_set_on_a_small_instance_is_refused_before_writing(tmp_path, capsys):
+    inst = tmp_path / "three.npz"
+    m = random_mdp(3, 2, rng=3)
+    np.savez(inst, T=m.T, R=m.R, start=0)
+    out = tmp_path / "out"
+    argv = ["experiments", "--preset", "replication", "--instance", str(inst), "--runs", "1", "--steps", "20"]
+    rc = cli.main([*argv, "--out", str(out), "--no-progress"])
+    line = _one_line_error(rc, capsys.readouterr().err)
+    assert "change_states=[0, 5, 15" in line and "experiment 3" in line and "0..2" in line
+    assert not out.exists()  # refused before experiments 1-2 ran and saved their tasks
+
+
+def test_replication_change_set_check_passes_on_the_default_instance():
+    parser = argparse.ArgumentParser()
+    configure_parser(parser)
+    args = parser.parse_args(["--preset", "replication", "--runs", "1", "--steps", "20"])
+    assert parse_plan(args).cfgs[3].change_states == (0, 5, 15, 16, 17, 18, 19, 14)

@@ -679,6 +679,7 @@ def parse_plan(args: argparse.Namespace) -> ExperimentPlan:
         )
         for e in exps
     }
+    _check_change_sets(cfgs, mdp)
     return ExperimentPlan(
         runs=runs,
         steps=steps,
@@ -697,6 +698,21 @@ def parse_plan(args: argparse.Namespace) -> ExperimentPlan:
         resume=bool(args.resume),
         command=" ".join(["zeta-verify", *getattr(args, "argv", ["experiments"])]),
     )
+
+
+def _check_change_sets(cfgs: dict[int, ExperimentConfig], mdp) -> None:
+    """An explicit change set (the replication preset's) must name states of the instance: checked
+    here, before anything runs, not when experiment 3's tasks start."""
+    for e, cfg in cfgs.items():
+        if not get_experiment(e).needs_change or cfg.change_states is None:
+            continue
+        bad = [x for x in cfg.change_states if x >= mdp.n_states]
+        if bad:
+            raise ValueError(
+                f"change_states={list(cfg.change_states)} (--preset replication's change set of experiment {e}) "
+                f"must lie in 0..{mdp.n_states - 1}: the instance has {mdp.n_states} states "
+                f"(states {bad} do not exist); run without --preset or on an instance with those states"
+            )
 
 
 #: the agents' tasks, longest first (for load balance over workers)
