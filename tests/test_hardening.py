@@ -18,11 +18,12 @@ from verify.cases import MAX_DELTAS, Case
 from verify.claims import registry
 from verify.claims.api import CheckResult, run_claim_check, validate_result
 from verify.claims.guard import UserCodeError, UserCodeExit, user_code, user_code_error
-from verify.claims.registry import Claim, EntryPointWarning
+from verify.claims.registry import Claim, EntryPointWarning, register_claim, unregister_claim
 from verify.cli.experiments import configure_parser, parse_plan
 from verify.cli.lemmas import import_claims_module
 from verify.cli.plot import safe_file_stem
 from verify.estimator_checks import check_estimator
+from verify.learner_checks import check_learner
 from verify.reporting.report import verdict_table_text
 from verify.reporting.text import csv_cell, md_cell, terminal_text
 from verify.running.store import (
@@ -33,7 +34,7 @@ from verify.running.store import (
     holding_out_locks,
     write_csv,
 )
-from zeta_theory import DirichletLearner
+from zeta_theory import DirichletLearner, PaperEstimator
 from zeta_theory.rl import policy_evaluation
 from zeta_theory.rl.agents import ZetaEB
 from zeta_theory.rl.experiments import ExperimentConfig
@@ -317,6 +318,50 @@ def test_a_user_claims_check_goes_through_the_boundary(check, needle):
 def test_a_good_user_result_and_an_inconclusive_nan_pass():
     assert run_claim_check(_user_claim(), CASE, budget="quick").verdict == "holds"
     validate_result(_forged(statistic=math.nan, verdict="inconclusive"), "hardening_claim")
+
+
+def _forging_claim(name, **fields):
+    def check(case, *, budget, cache):
+        res = CheckResult(claim=name, case=case, verdict="holds", statistic=1.0, ci=(0.0, 2.0))
+        for k, v in fields.items():
+            object.__setattr__(res, k, v)
+        return res
+
+    return Claim(name=name, statement="s", statistic="t", check=check, default=False)
+
+
+@pytest.mark.parametrize(
+    "fields, needle",
+    [
+        ({"statistic": math.nan}, "statistic=nan with verdict 'holds'"),
+        ({"p_fail": 7.5}, r"p_fail=7\.5"),
+        ({"claim": "lemma2"}, "labelled claim='lemma2'"),
+        ({"verdict": "great"}, "verdict='great'"),
+    ],
+)
+@pytest.mark.parametrize("run, subject", [(check_learner, DirichletLearner(1.0)), (check_estimator, PaperEstimator())])
+def test_check_learner_and_estimator_validate_a_user_claims_result(clean_registry, run, subject, fields, needle):
+    register_claim(_forging_claim("cl_forged", **fields))
+    try:
+        statuses = run(subject, claims=["cl_forged"], cases=[CASE], rng=0, on_fail=None)
+    finally:
+        unregister_claim("cl_forged")
+    assert statuses and all(s.claim == "cl_forged" and s.status == "failed" for s in statuses)
+    for s in statuses:
+        assert re.search(
+            rf"claim 'cl_forged' on case 'c': its check returned an unusable result: .*{needle}", s.message
+        )
+
+
+def test_check_learner_names_a_user_claim_that_returns_none_or_exits(clean_registry):
+    for name, check in (("cl_none", lambda case, **kw: None), ("cl_exit", lambda case, **kw: _raise(SystemExit(5)))):
+        register_claim(Claim(name=name, statement="s", statistic="t", check=check, default=False))
+        try:
+            (st,) = check_learner(DirichletLearner(1.0), claims=[name], cases=[CASE], rng=0, on_fail=None)
+        finally:
+            unregister_claim(name)
+        assert st.status == "failed" and f"claim {name!r} on case 'c'" in st.message
+        assert "returned NoneType" in st.message or "SystemExit(5)" in st.message
 
 
 # -- 3. estimators wrong everywhere ------------------------------------------------------------

@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.api import CheckResult, apply_holm, learner_reading
-from verify.claims.guard import UserCodeExit, user_code
+from verify.claims.api import CheckResult, apply_holm, learner_reading, run_claim_check
+from verify.claims.guard import UserCodeError, UserCodeExit, user_code
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
@@ -809,8 +809,9 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     try:
         with user_code(), np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            caches[memo_key] = get_claim(chk.claim).check(case, budget=budget, cache=caches[key])
-    except Exception as exc:  # the learner broke the computation: a failure, with the cause
+            # a user claim's check is guarded and its result validated (UserCodeError naming the claim)
+            caches[memo_key] = run_claim_check(get_claim(chk.claim), case, budget=budget, cache=caches[key])
+    except Exception as exc:  # the learner (or a user claim) broke the computation: a failure, with the cause
         caches[memo_key] = exc
     else:
         if saving is not None:
@@ -820,12 +821,14 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
 
 def _exception_status(chk: LearnerCheck, exc: Exception, seed: int) -> LearnerCheckStatus:
     reason = _raised(exc)
+    what = f"computing it with this learner {reason}"
+    if isinstance(exc, UserCodeError):  # names the user claim whose check raised or returned an unusable result
+        what = " ".join(str(exc).split())[:300]
     return LearnerCheckStatus(
         chk.name,
         chk.claim,
         "failed",
-        f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.lemma_case.name}, "
-        f"n={_ns(chk.lemma_case.n)}, seed={seed}",
+        f"{chk.name} FAILED: {what}; case {chk.lemma_case.name}, n={_ns(chk.lemma_case.n)}, seed={seed}",
         chk.lemma_case.name,
         None,
         n=tuple(chk.lemma_case.n),
