@@ -2,6 +2,7 @@
 behind one boundary, every input layer bounded. One test (at least) per attack class of
 docs/reliability.md ("The newer surfaces")."""
 
+import argparse
 import json
 import math
 import os
@@ -17,10 +18,12 @@ from verify.cases import MAX_DELTAS, Case
 from verify.claims import registry
 from verify.claims.api import CheckResult, run_claim_check, validate_result
 from verify.claims.guard import UserCodeError, UserCodeExit, user_code, user_code_error
-from verify.claims.registry import Claim, EntryPointWarning
+from verify.claims.registry import Claim, EntryPointWarning, register_claim, unregister_claim
+from verify.cli.experiments import configure_parser, parse_plan
 from verify.cli.lemmas import import_claims_module
 from verify.cli.plot import safe_file_stem
 from verify.estimator_checks import check_estimator
+from verify.learner_checks import check_learner
 from verify.reporting.report import verdict_table_text
 from verify.reporting.text import csv_cell, md_cell, terminal_text
 from verify.running.store import (
@@ -31,9 +34,11 @@ from verify.running.store import (
     holding_out_locks,
     write_csv,
 )
+from zeta_theory import DirichletLearner, PaperEstimator
 from zeta_theory.rl import policy_evaluation
 from zeta_theory.rl.agents import ZetaEB
 from zeta_theory.rl.experiments import ExperimentConfig
+from zeta_theory.rl.mdp import random_mdp
 
 posix_only = pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs POSIX FIFOs and symlinks")
 
@@ -315,6 +320,50 @@ def test_a_good_user_result_and_an_inconclusive_nan_pass():
     validate_result(_forged(statistic=math.nan, verdict="inconclusive"), "hardening_claim")
 
 
+def _forging_claim(name, **fields):
+    def check(case, *, budget, cache):
+        res = CheckResult(claim=name, case=case, verdict="holds", statistic=1.0, ci=(0.0, 2.0))
+        for k, v in fields.items():
+            object.__setattr__(res, k, v)
+        return res
+
+    return Claim(name=name, statement="s", statistic="t", check=check, default=False)
+
+
+@pytest.mark.parametrize(
+    "fields, needle",
+    [
+        ({"statistic": math.nan}, "statistic=nan with verdict 'holds'"),
+        ({"p_fail": 7.5}, r"p_fail=7\.5"),
+        ({"claim": "lemma2"}, "labelled claim='lemma2'"),
+        ({"verdict": "great"}, "verdict='great'"),
+    ],
+)
+@pytest.mark.parametrize("run, subject", [(check_learner, DirichletLearner(1.0)), (check_estimator, PaperEstimator())])
+def test_check_learner_and_estimator_validate_a_user_claims_result(clean_registry, run, subject, fields, needle):
+    register_claim(_forging_claim("cl_forged", **fields))
+    try:
+        statuses = run(subject, claims=["cl_forged"], cases=[CASE], rng=0, on_fail=None)
+    finally:
+        unregister_claim("cl_forged")
+    assert statuses and all(s.claim == "cl_forged" and s.status == "failed" for s in statuses)
+    for s in statuses:
+        assert re.search(
+            rf"claim 'cl_forged' on case 'c': its check returned an unusable result: .*{needle}", s.message
+        )
+
+
+def test_check_learner_names_a_user_claim_that_returns_none_or_exits(clean_registry):
+    for name, check in (("cl_none", lambda case, **kw: None), ("cl_exit", lambda case, **kw: _raise(SystemExit(5)))):
+        register_claim(Claim(name=name, statement="s", statistic="t", check=check, default=False))
+        try:
+            (st,) = check_learner(DirichletLearner(1.0), claims=[name], cases=[CASE], rng=0, on_fail=None)
+        finally:
+            unregister_claim(name)
+        assert st.status == "failed" and f"claim {name!r} on case 'c'" in st.message
+        assert "returned NoneType" in st.message or "SystemExit(5)" in st.message
+
+
 # -- 3. estimators wrong everywhere ------------------------------------------------------------
 class _NaNZeta:
     def estimate(self, head, tail):
@@ -417,3 +466,49 @@ def test_json_dump_of_store_round_trips(tmp_path):
     store = TaskStore(tmp_path, "case")
     store.save("k", {"a": 1}, {"v": [1.0, math.inf]})
     assert json.loads(store.path("k").read_text())["result"]["v"] == [1.0, "inf"]
+
+
+# -- 5. every input check before the first write -----------------------------------------------
+@pytest.mark.parametrize(
+    "prior, total",
+    [("1e301", "2e+301"), ("[6e299, 6e299]", "1.2e+300"), ("[1e308, 1e308]", "inf")],
+)
+def test_cli_prior_total_above_the_bound_is_refused_before_writing(tmp_path, capsys, prior, total):
+    cases = tmp_path / "cases.toml"
+    cases.write_text(f'[[case]]\nname = "bigprior"\np = [0.5, 0.5]\nprior = {prior}\nk = 1\nn = [10, 20]\n')
+    out = tmp_path / "out"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning on the way
+        rc = cli.main(["lemmas", "--cases", str(cases), "--out", str(out)])
+    line = _one_line_error(rc, capsys.readouterr().err)
+    assert "(bigprior)" in line and "prior=" in line and f"pseudo-count of {total}" in line
+    assert not out.exists()
+
+
+def test_case_and_learner_refuse_a_prior_total_without_a_numpy_warning():
+    with pytest.raises(ValueError, match=r"S=3 successors is a total pseudo-count of 1\.5e\+300"):
+        Case(name="c", p=(0.2, 0.3, 0.5), prior=5e299, n=(8,))
+    assert Case(name="c", p=(0.5, 0.5), prior=5e299, n=(8,)).prior == 5e299  # the bound itself is allowed
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match=r"total pseudo-count of at most 1e\+300 \(got inf\)"):
+            DirichletLearner(np.array([1e308, 1e308]))
+
+
+def test_cli_replication_change_set_on_a_small_instance_is_refused_before_writing(tmp_path, capsys):
+    inst = tmp_path / "three.npz"
+    m = random_mdp(3, 2, rng=3)
+    np.savez(inst, T=m.T, R=m.R, start=0)
+    out = tmp_path / "out"
+    argv = ["experiments", "--preset", "replication", "--instance", str(inst), "--runs", "1", "--steps", "20"]
+    rc = cli.main([*argv, "--out", str(out), "--no-progress"])
+    line = _one_line_error(rc, capsys.readouterr().err)
+    assert "change_states=[0, 5, 15" in line and "experiment 3" in line and "0..2" in line
+    assert not out.exists()  # refused before experiments 1-2 ran and saved their tasks
+
+
+def test_replication_change_set_check_passes_on_the_default_instance():
+    parser = argparse.ArgumentParser()
+    configure_parser(parser)
+    args = parser.parse_args(["--preset", "replication", "--runs", "1", "--steps", "20"])
+    assert parse_plan(args).cfgs[3].change_states == (0, 5, 15, 16, 17, 18, 19, 14)
