@@ -4,7 +4,8 @@ Everything about a claim lives on its :class:`~verify.claims.registry.Claim`, so
 runner, the learner and estimator checks, the search, the report, the plugin) read the registry and
 never switch on a claim's name. This test reads every string literal of ``verify/`` (docstrings
 aside) and fails on a built-in claim's name found outside the claim's own modules: the module of
-its check and the module that builds its ``Claim``.
+its check and the module that builds its ``Claim``. The entries of ``__all__`` are Python names
+(``lemma1_figures``), not data, and are not read.
 """
 
 from __future__ import annotations
@@ -16,14 +17,13 @@ from pathlib import Path
 import pytest
 
 from verify.claims.builtin import BUILTIN_CLAIMS
-from verify.claims.experiments import EXPERIMENT_CLAIMS
+from verify.claims.experiment_specs import EXPERIMENTS, get_experiment
+from verify.claims.experiments import CLAIMS, EXPERIMENT_CLAIMS
+from verify.claims.registry import Claim, all_claims, register_claim, unregister_claim
+from verify.cli.experiments import _claim_row
 
 ROOT = Path(__file__).resolve().parents[1]
 VERIFY = ROOT / "verify"
-
-#: Directories restructured separately, whose remaining spellings are listed by
-#: ``test_the_allowed_directories_are_still_needed``; to be emptied.
-ALLOWED_FOR_NOW = ("verify/reporting/",)
 
 
 def _module_of(path: Path) -> str:
@@ -41,8 +41,11 @@ def _defining_modules() -> dict[str, set[str]]:
 
 
 def _docstring_nodes(tree: ast.AST) -> set[int]:
+    """The string constants that are not data: docstrings and the entries of ``__all__``."""
     ids = set()
     for node in ast.walk(tree):
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets):
+            ids.update(id(c) for c in ast.walk(node.value) if isinstance(c, ast.Constant))
         if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef):
             body = node.body
             if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
@@ -79,16 +82,10 @@ def _all_spellings() -> list[tuple[str, int, str, str]]:
 
 
 def test_no_builtin_claim_name_is_spelled_outside_its_modules():
-    stray = [s for s in _all_spellings() if not s[0].startswith(ALLOWED_FOR_NOW)]
+    stray = _all_spellings()
     assert not stray, "claim names spelled outside their modules:\n" + "\n".join(
         f"  {path}:{line}: {name!r} in {literal[:80]!r}" for path, line, name, literal in stray
     )
-
-
-def test_the_allowed_directories_are_still_needed():
-    """The temporary allowance covers only directories that still spell a name (drop the others)."""
-    used = {prefix for prefix in ALLOWED_FOR_NOW for s in _all_spellings() if s[0].startswith(prefix)}
-    assert used == set(ALLOWED_FOR_NOW), f"no spelling left under {sorted(set(ALLOWED_FOR_NOW) - used)}: remove it"
 
 
 @pytest.mark.parametrize(
@@ -102,7 +99,32 @@ def test_the_allowed_directories_are_still_needed():
         ('def f():\n    """lemma1 in a docstring"""\n    return 1', []),
         ("# lemma1 in a comment\nx = 1", []),
         ('x = ("eq11", "eq12")', ["eq11", "eq12"]),
+        ('__all__ = ["lemma1_figures", "eq11_figures"]', []),
+        ('__all__ = ["f"]\ny = ["lemma1"]', ["lemma1"]),
     ],
 )
 def test_the_scanner_sees_literals_not_docstrings(source, found):
     assert [name for _line, name, _lit in spellings(source, ["lemma1", "lemma3", "eq11", "eq12"])] == found
+
+
+def test_an_experiment_claim_registered_from_outside_scores_its_experiment_and_is_listed():
+    """ExperimentSpec.claims and results.json's meta["claims"] read the registry, not a list."""
+    builtin_rows = [_claim_row(c, 40) for c in all_claims() if c.level == "experiment"]
+    assert builtin_rows == [[e, cid, text.format(change_at=40), agents, kind] for e, cid, text, agents, kind in CLAIMS]
+    before = get_experiment(2).claims
+    toy = Claim(name="toy_exp", statement="a toy experiment claim", statistic="none", check=lambda *a, **k: None,
+                level="experiment", experiment=2, default=False)  # fmt: skip
+    register_claim(toy)
+    try:
+        assert get_experiment(2).claims == (*before, "toy_exp")
+        assert all("toy_exp" not in s.claims for s in EXPERIMENTS if s.number != 2)
+        assert _claim_row(toy, 40) == [2, "toy_exp", "a toy experiment claim", (), "other"]
+    finally:
+        unregister_claim("toy_exp")
+    assert get_experiment(2).claims == before
+
+
+@pytest.mark.parametrize(("field", "value"), [("experiment", 0), ("experiment", True), ("meta", [1])])
+def test_bad_experiment_fields_are_refused(field, value):
+    with pytest.raises((ValueError, TypeError), match=field):
+        Claim(name="x", statement="s", statistic="t", check=print, level="experiment", **{field: value})

@@ -30,8 +30,8 @@ def test_the_builtin_claims_draw_with_the_figure_package():
     from verify.claims.registry import get_claim
     from verify.figures import lemmas
 
-    assert get_claim("lemma1").figures is lemmas.lemma1_figures
-    assert get_claim("lemma3").figures is lemmas.calibration_figures
+    assert get_claim("lemma1").figures.func is lemmas.lemma1_figures
+    assert get_claim("lemma3").figures.func is lemmas.calibration_figures
 
 
 def test_no_figure_module_imports_a_claim_or_a_report():

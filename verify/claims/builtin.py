@@ -9,6 +9,7 @@ needs (below).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 
@@ -25,7 +26,12 @@ from verify.reporting.numbers import format_number as _fmt
 from verify.samplers import dirichlet_marginal
 from zeta_theory import asymptotics
 
-__all__ = ["BUILTIN_CLAIMS", "extend_constant"]
+__all__ = ["BUILTIN_CLAIMS", "EQ11", "EQ12", "LEMMA1", "LEMMA2", "LEMMA3", "extend_constant"]
+
+#: The names of the built-in lemma claims, for the code that shows one claim's results (the
+#: notebooks' tables and figures, :mod:`verify.reporting.figures`): spelled here, beside their
+#: ``Claim``, and nowhere else.
+LEMMA1, EQ11, EQ12, LEMMA2, LEMMA3 = "lemma1", "eq11", "eq12", "lemma2", "lemma3"
 
 
 def _lemma1_note(c: dict) -> str:
@@ -65,6 +71,12 @@ def _lemma4_sub_verdicts(c: dict) -> dict[str, str]:
 
 def _lemma4_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
     return lemma4.render_lemma4(by_claim["lemma4"])
+
+
+#: the claims whose variance ratios share one figure (eq. 11's, eq. 12's; drawn by the second)
+_VARIANCE_CLAIMS = (EQ11, EQ12)
+#: Lemma 3's margins (the paper's first) and their legend labels in its calibration figure
+_LEMMA3_MARGINS = {"paper": "paper margin", "eq12": "eq. 12 margin"}
 
 
 # ------------------------------------------------------------------ check_learner's readings
@@ -248,7 +260,7 @@ BUILTIN_CLAIMS = (
         check=lemmas.check_lemma1,
         kind="rate",
         searchable=True,
-        figures=plots.lemma1_figures,
+        figures=functools.partial(plots.lemma1_figures, claim=LEMMA1),
         report_note=_lemma1_note,
         learner_parts=("rate", "constant"),
         labels={"rate": "Lemma 1 <zeta_hat> = O(1/n^2)", "constant": "Lemma 1 constant n^2 <zeta_hat> -> k*C1"},
@@ -267,7 +279,7 @@ BUILTIN_CLAIMS = (
         check=lemmas.check_eq11,
         kind="bound",
         searchable=True,
-        figures=plots.eq11_figures,
+        figures=functools.partial(plots.eq11_figures, claims=_VARIANCE_CLAIMS),
         requires=frozenset({"has_loss"}),
         labels={"": "eq. 11 Var CV <= <nu>"},
         learner_cases=("rate",),
@@ -288,7 +300,7 @@ BUILTIN_CLAIMS = (
         check=lemmas.check_eq12,
         kind="bound",
         searchable=True,
-        figures=plots.variance_figures,
+        figures=functools.partial(plots.variance_figures, claims=_VARIANCE_CLAIMS),
         report_note=_eq12_note,
         labels={"": "eq. 12 Var zeta_hat <= 2 <nu>"},
         learner_cases=("rate",),
@@ -303,7 +315,7 @@ BUILTIN_CLAIMS = (
         check=lemmas.check_lemma2,
         kind="rate",
         searchable=True,
-        figures=plots.certificate_figures,
+        figures=functools.partial(plots.certificate_figures, claim=LEMMA2),
         requires=frozenset({"has_learner"}),
         labels={"": "Lemma 2 small |<zeta_hat>| => small model error"},
         learner_cases=("rate",),
@@ -321,7 +333,7 @@ BUILTIN_CLAIMS = (
         check=lemmas.check_lemma3,
         kind="bound",
         searchable=True,
-        figures=plots.calibration_figures,
+        figures=functools.partial(plots.calibration_figures, claim=LEMMA3, margins=_LEMMA3_MARGINS),
         report_note=_lemma3_note,
         labels={"": "Lemma 3 alpha-delta calibration"},
         learner_cases=("calib",),

@@ -12,7 +12,8 @@ module imports nothing from the reporting layer).
 
 The scoring of an experiment is its claims in the registry (:mod:`verify.claims.registry`, level
 ``"experiment"``; the built-in ones are :data:`verify.claims.experiments.CLAIMS`, registered as
-``exp1a`` ... ``exp3b``): ``ExperimentSpec.claims`` names them. A claim registered from outside
+``exp1a`` ... ``exp3b``): ``ExperimentSpec.claims`` reads them from the registry, by their
+``Claim.experiment``. A claim registered from outside
 the package is scored too (:func:`verify.claims.experiments.evaluate_claims` reads the registry).
 """
 
@@ -21,6 +22,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
+
+from verify.claims.registry import all_claims
 
 __all__ = ["EXPERIMENTS", "FIGURES", "ExperimentSpec", "FigureSpec", "get_experiment"]
 
@@ -54,8 +57,6 @@ class ExperimentSpec:
         (the rest come from the command line, the same for every experiment).
     reads : tuple of str
         The command-line settings (ExperimentConfig fields) only this experiment uses.
-    claims : tuple of str
-        Registry names of the built-in claims that score it.
     figures : tuple of str
         Names of the :data:`FIGURES` it has a panel in.
     needs_change : bool
@@ -69,10 +70,16 @@ class ExperimentSpec:
     title: str
     settings: Mapping[str, Any]
     reads: tuple[str, ...] = ()
-    claims: tuple[str, ...] = ()
     figures: tuple[str, ...] = ()
     needs_change: bool = False
     compares_published: bool = False
+
+    @property
+    def claims(self) -> tuple[str, ...]:
+        """Registry names of the experiment-level claims that score this experiment (those whose
+        :attr:`~verify.claims.registry.Claim.experiment` is its number), in registry order: the
+        built-in ones and any registered from outside the package."""
+        return tuple(c.name for c in all_claims() if c.level == "experiment" and c.experiment == self.number)
 
 
 #: The figure files, in the order they are drawn (``environment.png``, the instance's map, is drawn
@@ -91,7 +98,6 @@ EXPERIMENTS = (
         number=1,
         title="correct prior: every agent knows the right thresholds and priors",
         settings={"experiment": 1},
-        claims=("exp1a", "exp1b", "exp1c", "exp1d"),
         figures=_ALL_FIGURES,
         compares_published=True,
     ),
@@ -100,7 +106,6 @@ EXPERIMENTS = (
         title="wrong prior: R-MAX's and BEB's thresholds or pseudo-counts are random",
         settings={"experiment": 2},
         reads=("wrong_prior",),
-        claims=("exp2a", "exp2b"),
         figures=_ALL_FIGURES,
     ),
     ExperimentSpec(
@@ -108,7 +113,6 @@ EXPERIMENTS = (
         title="change of the environment: an optimal-path state is permuted during the run",
         settings={"experiment": 3},
         reads=("change", "change_at", "change_states"),
-        claims=("exp3a", "exp3b"),
         figures=_ALL_FIGURES,
         needs_change=True,
     ),

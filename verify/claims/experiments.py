@@ -577,6 +577,8 @@ EXPERIMENT_CLAIMS = tuple(
         ),
         check=functools.partial(score_claim, (exp, cid, text, agents, kind)),
         level="experiment",
+        experiment=exp,
+        meta={"id": cid, "text": text, "agents": agents, "kind": kind},
     )
     for exp, cid, text, agents, kind in CLAIMS
 )

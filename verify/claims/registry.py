@@ -153,6 +153,14 @@ class Claim:
         data sets whose truth is known, each run through the claim's verdict rule, so that
         :mod:`verify.calibration` (``zeta-verify calibrate``) measures the rule's rate of wrong
         decisions against its nominal level. None: the claim is not calibrated.
+    experiment : int, optional
+        ``level="experiment"``: the number of the experiment of ``zeta-verify experiments`` the
+        claim scores (:attr:`verify.claims.experiment_specs.ExperimentSpec.claims` lists the claims
+        of each experiment from this field).
+    meta : mapping
+        ``level="experiment"``: the claim's row in results.json's ``meta["claims"]`` (``id``,
+        ``text`` with ``{change_at}`` filled in, ``agents``, ``kind``); missing keys default to the
+        claim's name, its statement, no agents and its ``kind``.
     """
 
     name: str
@@ -177,6 +185,8 @@ class Claim:
     applies_to: Callable[[Any], str | None] | None = None
     expected_failures: Mapping[str, str] = field(default_factory=dict)
     calibration: Callable[[], Sequence[Any]] | None = None
+    experiment: int | None = None
+    meta: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not _NAME.match(self.name):
@@ -239,6 +249,13 @@ class Claim:
         object.__setattr__(self, "expected_failures", dict(self.expected_failures))
         if not isinstance(self.violation_text, str) or not self.violation_text.strip():
             raise ValueError(f"violation_text={self.violation_text!r} must be a non-empty string")
+        if self.experiment is not None and (
+            isinstance(self.experiment, bool) or not isinstance(self.experiment, int) or self.experiment < 1
+        ):
+            raise ValueError(f"experiment={self.experiment!r} must be None or an experiment number >= 1")
+        if not isinstance(self.meta, Mapping) or not all(isinstance(k, str) for k in self.meta):
+            raise TypeError(f"meta={self.meta!r} must be a mapping with string keys")
+        object.__setattr__(self, "meta", dict(self.meta))
 
     def label(self, part: str = "") -> str:
         """The short label of ``part`` (``labels``), else the claim's statement."""

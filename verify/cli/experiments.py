@@ -33,7 +33,6 @@ import numpy as np
 
 from verify.claims.experiment_specs import EXPERIMENTS, FIGURES, get_experiment
 from verify.claims.experiments import (
-    CLAIMS,
     TOLERANCE_FRACTIONS,
     claims_rule,
     compare_published,
@@ -41,6 +40,7 @@ from verify.claims.experiments import (
     robust_claims,
     tolerance_sensitivity,
 )
+from verify.claims.registry import Claim, all_claims
 from verify.cli import add_out_option, add_progress_option, nonempty
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
@@ -879,6 +879,14 @@ def _claim_rows(claims_all: dict[str, list[dict]]) -> list[dict]:
     ]
 
 
+def _claim_row(claim: Claim, change_at: int) -> list:
+    """results.json's row of an experiment-level ``claim``: [experiment, id, text, agents, kind]
+    from its ``experiment`` and ``meta`` (``{change_at}`` in the text filled in)."""
+    m = claim.meta
+    text = m["text"].format(change_at=change_at) if "text" in m else claim.statement
+    return [claim.experiment, m.get("id", claim.name), text, tuple(m.get("agents", ())), m.get("kind", claim.kind)]
+
+
 def build_meta(plan: ExperimentPlan, done: TaskOutcome, inst_meta: dict, *, started: float, n_tasks: int) -> dict:
     """results.json's ``meta``: versions, command and executor, the run's settings, the tasks'
     counts and times, the instance, the agents' parameters, the claims and their rule."""
@@ -902,9 +910,7 @@ def build_meta(plan: ExperimentPlan, done: TaskOutcome, inst_meta: dict, *, star
         "task_cpu_seconds": float(sum(results[e][a]["cpu_seconds"] for e in plan.exps for a in AGENT_NAMES)),
         "instance": inst_meta,
         "agent_params": {a: {**AGENT_PARAMS[a], **(plan.params or {}).get(a, {})} for a in AGENT_NAMES},
-        "claims": [
-            [e, cid, text.format(change_at=first.change_at), agents, kind] for e, cid, text, agents, kind in CLAIMS
-        ],
+        "claims": [_claim_row(c, first.change_at) for c in all_claims() if c.level == "experiment"],
         "seed_scheme": "run i of experiment e: SeedSequence(seed, spawn_key=(e, i)).spawn(4) = "
         "(environment noise, agent noise, experiment-2 random prior, experiment-3 change); "
         "the same run seeds for every agent",

@@ -27,7 +27,7 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
     from matplotlib.lines import Line2D  # matplotlib loads when a figure is drawn, after pyplot() chose Agg
 
     d = chk["details"]
-    cfgs = d["curves"]["lemma4_configs"]
+    cfgs = d["curves"][f"{chk['claim']}_configs"]
     tested = d.get("agent", "zeta-R-MAX")
     fits = {tested: d["fit"], REFERENCE: d["R-MAX"]["fit"]}
     fig, axes = plt.subplots(1, 2, figsize=(WIDE_FIGSIZE[0], WIDE_FIGSIZE[1] + 0.9), sharey=True, layout="constrained")
@@ -96,8 +96,8 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         axes[0].set_ylim(min(pos_ends) / 2, max(pos_ends) * 2)
     axes[0].set_ylabel(r"steps not $\epsilon$-optimal (mean over runs)")
     fig.suptitle(f"Lemma 4 sample complexity ({chk['verdict']} for {tested})", fontsize=10)
-    out = {"lemma4-sample-complexity": figure_bytes(fig)}
-    ph = d["curves"]["lemma4_phase"]
+    out = {f"{chk['claim']}-sample-complexity": figure_bytes(fig)}
+    ph = d["curves"][f"{chk['claim']}_phase"]
     if ph:
         ms = sorted({r["m"] for r in ph})
         als = sorted({r["alpha"] for r in ph})
@@ -150,5 +150,5 @@ def render_lemma4(chk: dict) -> dict[str, bytes]:
         ax.set_title("zeta-R-MAX phase diagram (numbers: mean sample complexity)", fontsize=9)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=1)
-        out["lemma4-phase"] = figure_bytes(fig)
+        out[f"{chk['claim']}-phase"] = figure_bytes(fig)
     return out

@@ -88,7 +88,7 @@ ZETA = r"|\langle\hat\zeta\rangle|"
 
 def _plot_lemma1(chk: dict) -> bytes:
     plt = pyplot()
-    rows = chk["details"]["curves"]["lemma1"]
+    rows = chk["details"]["curves"][chk["claim"]]
     n = np.array([r["n"] for r in rows], float)
     m = np.array([_num(r["abs_mean"]) for r in rows])
     lo = np.array([_num(r["ci_low"]) for r in rows])
@@ -159,13 +159,16 @@ def _plot_lemma1(chk: dict) -> bytes:
     return figure_bytes(fig)
 
 
-def _plot_variance(chks: dict[str, dict]) -> bytes:
+def _plot_variance(chks: dict[str, dict], claims: tuple[str, str]) -> bytes:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
     drawn = False
-    labels = (
-        ("eq11", r"eq. 11: $\mathrm{Var}\,\mathrm{CV} / \langle\nu\rangle$"),
-        ("eq12", r"eq. 12: $\mathrm{Var}\,\hat\zeta / 2\langle\nu\rangle$"),
+    labels = zip(
+        claims,
+        (
+            r"eq. 11: $\mathrm{Var}\,\mathrm{CV} / \langle\nu\rangle$",
+            r"eq. 12: $\mathrm{Var}\,\hat\zeta / 2\langle\nu\rangle$",
+        ),
     )
     for j, (claim, label) in enumerate(labels):
         if claim not in chks:
@@ -204,17 +207,17 @@ def _plot_variance(chks: dict[str, dict]) -> bytes:
     return figure_bytes(fig)
 
 
-def _plot_calibration(chk: dict) -> bytes:
+def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     plt = pyplot()
-    rows = chk["details"]["curves"]["lemma3"]
-    cov = chk["details"]["curves"]["lemma3_coverage"]
+    rows = chk["details"]["curves"][chk["claim"]]
+    cov = chk["details"]["curves"][f"{chk['claim']}_coverage"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     ns = sorted({r["n"] for r in rows})
     # the smallest, a middle and the largest n: every line drawn is named in the legend
     shown = sorted({ns[0], ns[len(ns) // 2], ns[-1]}) if ns else []
     # hollow circles under small squares: both margins stay visible where they coincide; the
     # circles shrink with n, so equal rates at several n show as nested rings
-    styles = {"paper": ("-", "o", "paper margin"), "eq12": ("--", "s", "eq. 12 margin")}
+    styles = {mg: (ls, mk, label) for (mg, label), (ls, mk) in zip(margins.items(), (("-", "o"), ("--", "s")))}
     marks: dict[str, dict[str, Any]] = {"o": {"ms": 7, "mfc": "none"}, "s": {"ms": 4}}
     for mg, (ls, mk, mlab) in styles.items():
         for i, n in enumerate(shown):
@@ -261,8 +264,8 @@ def _plot_calibration(chk: dict) -> bytes:
 
 def _plot_certificate(chk: dict) -> bytes:
     plt = pyplot()
-    rows = chk["details"]["curves"]["lemma2"]
-    cert = chk["details"]["curves"]["lemma2_certificate"]
+    rows = chk["details"]["curves"][chk["claim"]]
+    cert = chk["details"]["curves"][f"{chk['claim']}_certificate"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     m = np.array([_num(r["abs_mean_zeta_hat"]) for r in rows])
     e = np.array([_num(r["mean_l1_error"]) for r in rows])
@@ -292,26 +295,33 @@ def _plot_certificate(chk: dict) -> bytes:
 
 
 # -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: bytes} ---------------
-def lemma1_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {"lemma1": _plot_lemma1(by_claim["lemma1"])}
+# The claims attach these with their own names bound (functools.partial in verify.claims.builtin):
+# a figure is drawn from the data it is given and never looks a claim up by name.
+def lemma1_figures(by_claim: Mapping[str, dict], *, claim: str) -> dict[str, bytes]:
+    """The convergence figure of the check of ``claim``, kind ``claim``."""
+    return {claim: _plot_lemma1(by_claim[claim])}
 
 
-def variance_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    """eq. 11 and eq. 12 share one figure, drawn once (by eq12 when both were checked)."""
-    var = {c: by_claim[c] for c in ("eq11", "eq12") if c in by_claim}
-    return {"variance": _plot_variance(var)}
+def variance_figures(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> dict[str, bytes]:
+    """The variance ratios of ``claims`` (eq. 11's, eq. 12's) share one figure, kind ``variance``."""
+    var = {c: by_claim[c] for c in claims if c in by_claim}
+    return {"variance": _plot_variance(var, claims)}
 
 
-def eq11_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {} if "eq12" in by_claim else variance_figures(by_claim)
+def eq11_figures(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> dict[str, bytes]:
+    """:func:`variance_figures` unless the second of ``claims`` was checked too (it draws the figure)."""
+    return {} if claims[1] in by_claim else variance_figures(by_claim, claims=claims)
 
 
-def calibration_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {"calibration": _plot_calibration(by_claim["lemma3"])}
+def calibration_figures(by_claim: Mapping[str, dict], *, claim: str, margins: Mapping[str, str]) -> dict[str, bytes]:
+    """The calibration figure of ``claim``'s check, kind ``calibration``; ``margins`` maps the
+    margins of its rows (the paper's first) to their legend labels."""
+    return {"calibration": _plot_calibration(by_claim[claim], margins)}
 
 
-def certificate_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
-    return {"certificate": _plot_certificate(by_claim["lemma2"])}
+def certificate_figures(by_claim: Mapping[str, dict], *, claim: str) -> dict[str, bytes]:
+    """The certificate figure of ``claim``'s check, kind ``certificate``."""
+    return {"certificate": _plot_certificate(by_claim[claim])}
 
 
 # -- several cases in one convergence figure (``zeta-verify lemmas --overlay``, ``zeta-verify plot``)
@@ -332,18 +342,25 @@ def _frozen(v):
     return tuple(v) if isinstance(v, list) else v
 
 
+def _is_convergence_check(chk: Mapping) -> bool:
+    """A check an overlay can draw: its curve (``details["curves"][its claim]``) has
+    ``|<zeta_hat>|`` (``abs_mean``) per n, as Lemma 1's has."""
+    rows = (chk.get("details") or {}).get("curves", {}).get(chk.get("claim"))
+    return bool(rows) and all(isinstance(r, Mapping) and "abs_mean" in r and "n" in r for r in rows)
+
+
 def overlay_groups(checks: list[dict], field: str) -> list[tuple[str, list[dict]]]:
-    """The Lemma 1 checks grouped for overlays varying ``field``: cases equal in every other of
-    p, prior, k and learner share a group; ``(subtitle, checks)`` per group of two or more cases, in
+    """The checks with a convergence curve (Lemma 1's) grouped for overlays varying ``field``:
+    checks of one claim on cases equal in every other of p, prior, k and learner share a group; ``(subtitle, checks)`` per group of two or more cases, in
     the order of first appearance (a group larger than :data:`OVERLAY_MAX_CASES` is split)."""
     field = check_overlay(field)
     fixed = [f for f in ("p", "prior", "k", "learner") if f != field and field != "case"]
     groups: dict[tuple, list[dict]] = {}
     for chk in checks:
-        if chk.get("claim") != "lemma1" or "curves" not in chk.get("details", {}):
+        if not _is_convergence_check(chk):
             continue
         case = chk.get("case") or {}
-        groups.setdefault(tuple(_frozen(case.get(f)) for f in fixed), []).append(chk)
+        groups.setdefault((chk["claim"], *(_frozen(case.get(f)) for f in fixed)), []).append(chk)
     out = []
     for chks in groups.values():
         if len(chks) < 2:
@@ -376,7 +393,7 @@ def _plot_overlay(chks: list[dict], field: str, subtitle: str) -> bytes:
     predicted: dict[str, list[tuple[str, dict, np.ndarray]]] = {}
     for i, chk in enumerate(chks):
         color = f"C{i % 10}"
-        rows = chk["details"]["curves"]["lemma1"]
+        rows = chk["details"]["curves"][chk["claim"]]
         n = np.array([r["n"] for r in rows], float)
         m = np.array([_num(r["abs_mean"]) for r in rows])
         lo = np.array([_num(r["ci_low"]) for r in rows])

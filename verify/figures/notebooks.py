@@ -65,7 +65,7 @@ def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
     ax.axhspan(0.9, 1.1, color="0.85", lw=0, label="within 10% of $kC_1$")
     ax.axhline(1.0, color="k", lw=1, label="$n^2\\langle\\hat\\zeta\\rangle = kC_1$")
     for row in rows:
-        curve = row["result"].details["curves"]["lemma1"]
+        curve = row["result"].details["curves"][row["result"].claim]
         n = np.array([c["n"] for c in curve], float)
         y = np.array([c["n2_mean"] for c in curve], float) / float(row["kC1"])
         ax.semilogx(
@@ -85,29 +85,31 @@ def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
     return fig
 
 
-def plot_variance_calibration(rows: Sequence[Mapping[str, Any]]):
+def plot_variance_calibration(rows: Sequence[Mapping[str, Any]], *, claims: tuple[str, str, str]):
     """Left: ``Var CV / <nu>`` (eq. 11, solid) and ``Var zeta_hat / 2<nu>`` (eq. 12, dotted)
     against n, bound 1. Right: Lemma 3's worst-case false-known rate against n at the smallest
-    delta of each case (the paper's margin), that delta dashed. Legends below the panels."""
+    delta of each case (the paper's margin), that delta dashed. Legends below the panels.
+    ``claims``: the names of the eq. 11, eq. 12 and Lemma 3 claims (the keys of ``row["results"]``)."""
+    cv, zeta, calib = claims
     fig, (a1, a2) = _figure(10.0, 4.6, ncols=2)
     deltas: set = set()
     for i, row in enumerate(rows):
         res = row["results"]
         color = f"C{i % 10}"
-        if "eq11" in res:
-            c = res["eq11"].details["curves"]["eq11"]
+        if cv in res:
+            c = res[cv].details["curves"][cv]
             a1.loglog([r["n"] for r in c], [r["ratio"] for r in c], "o-", ms=4, lw=1.3, color=color,
                       label=f"{row['case']}: eq. 11")  # fmt: skip
-        if "eq12" in res:
-            c = res["eq12"].details["curves"]["eq12"]
+        if zeta in res:
+            c = res[zeta].details["curves"][zeta]
             a1.loglog([r["n"] for r in c], [r["ratio"] for r in c], "s:", ms=4, lw=1.3, color=color,
                       label=f"{row['case']}: eq. 12")  # fmt: skip
-        if "lemma3" in res:
-            c = [r for r in res["lemma3"].details["curves"]["lemma3"] if r["margin"] == "paper"]
+        if calib in res:
+            c = [r for r in res[calib].details["curves"][calib] if r["margin"] == "paper"]
             d0 = min(r["delta"] for r in c)
             pts = sorted((r["n"], r["false_known_rate"]) for r in c if r["delta"] == d0)
             a2.semilogx([x for x, _ in pts], [f for _, f in pts], "o-", ms=4, lw=1.3, color=color,
-                        label=f"{row['case']} ({res['lemma3'].verdict})")  # fmt: skip
+                        label=f"{row['case']} ({res[calib].verdict})")  # fmt: skip
             deltas.add(d0)
     a1.axhline(1.0, color="k", lw=1, ls="--", label="bound (ratio = 1)")
     a1.set_xlabel("$n$ (observations)")
@@ -125,18 +127,22 @@ def plot_variance_calibration(rows: Sequence[Mapping[str, Any]]):
     return fig
 
 
-def plot_learner_rates(statuses_by_learner: Mapping[str, Sequence[Any]], case: str = "rate-binary"):
+def plot_learner_rates(
+    statuses_by_learner: Mapping[str, Sequence[Any]], case: str = "rate-binary", *, checks: tuple[str, str]
+):
     """``|<zeta_hat>|`` (left) and ``E||T_hat - T||_1`` (right) against n on one case, per learner,
     from the records of :func:`~verify.check_learner`, with slope references ``n^-2`` (left) and
-    ``n^-1/2`` (right) through the first learner's last point. Legends below the panels."""
+    ``n^-1/2`` (right) through the first learner's last point. Legends below the panels.
+    ``checks``: the record names (before ``[case]``) of Lemma 1's rate and of Lemma 2."""
+    rate_check, error_check = checks
     fig, (a1, a2) = _figure(10.0, 4.6, ncols=2)
     ref1 = ref2 = None
     for i, (label, sts) in enumerate(statuses_by_learner.items()):
         by = {s.check: s for s in sts}
         color = f"C{i % 10}"
-        r1 = by.get(f"lemma1_rate[{case}]")
+        r1 = by.get(f"{rate_check}[{case}]")
         if r1 is not None and r1.result is not None:
-            c = r1.result.details["curves"]["lemma1"]
+            c = r1.result.details["curves"][r1.result.claim]
             n = np.array([r["n"] for r in c], float)
             m = np.array([r["abs_mean"] for r in c], float)
             ok = m > 0
@@ -144,9 +150,9 @@ def plot_learner_rates(statuses_by_learner: Mapping[str, Sequence[Any]], case: s
             a1.loglog(n[ok], m[ok], "o-", ms=4, lw=1.3, color=color, label=f"{label}: $n^{{{slope}}}$, {r1.status}")
             if ref1 is None and ok.any():
                 ref1 = (n[ok], m[ok][-1] * (n[ok] / n[ok][-1]) ** -2.0)
-        r2 = by.get(f"lemma2[{case}]")
+        r2 = by.get(f"{error_check}[{case}]")
         if r2 is not None and r2.result is not None:
-            c = r2.result.details["curves"]["lemma2"]
+            c = r2.result.details["curves"][r2.result.claim]
             n2 = np.array([r["n"] for r in c], float)
             e = np.array([r["mean_l1_error"] for r in c], float)
             a2.loglog(n2, e, "o-", ms=4, lw=1.3, color=color, label=f"{label}: {r2.status}")
@@ -202,12 +208,16 @@ def plot_estimator_convergence(
     rate_case: str = "rate-binary",
     calib_case: str = "calib-three",
     delta: float = 0.05,
+    *,
+    checks: tuple[str, str, str],
 ):
     """Three panels side by side, one line per estimator, from the records of
     :func:`~verify.check_estimator`: ``n^2 <zeta_hat>`` against n (Lemma 1: it levels off when
     ``<zeta_hat> = O(1/n^2)``; the paper's limit is ``k C1``), ``Var zeta_hat / (2 <nu>)`` against n
     (eq. 12: at most 1) on ``rate_case``, and the false-known rate of Lemma 3 at ``delta`` (paper
-    margin) against n on ``calib_case`` (at most ``delta``). Missing checks leave a panel's line out."""
+    margin) against n on ``calib_case`` (at most ``delta``). Missing checks leave a panel's line out.
+    ``checks``: the record names (before ``[case]``) of Lemma 1's rate, eq. 12 and Lemma 3."""
+    rate_check, variance_check, calib_check = checks
     from matplotlib.ticker import NullFormatter
 
     fig, (a1, a2, a3) = _figure(12.0, 4.6, ncols=3)
@@ -216,17 +226,21 @@ def plot_estimator_convergence(
     for i, (label, sts) in enumerate(statuses_by_estimator.items()):
         st = styles[i % len(styles)]
         by = {s.check: s for s in sts}
-        r1 = by.get(f"lemma1_rate[{rate_case}]")
+        r1 = by.get(f"{rate_check}[{rate_case}]")
         if r1 is not None and r1.result is not None:
-            c = r1.result.details["curves"]["lemma1"]
+            c = r1.result.details["curves"][r1.result.claim]
             a1.semilogx([r["n"] for r in c], [r["n2_mean"] for r in c], lw=1.2, **st, label=f"{label}: {r1.status}")
-        r2 = by.get(f"eq12[{rate_case}]")
+        r2 = by.get(f"{variance_check}[{rate_case}]")
         if r2 is not None and r2.result is not None:
-            c = r2.result.details["curves"]["eq12"]
+            c = r2.result.details["curves"][r2.result.claim]
             a2.loglog([r["n"] for r in c], [r["ratio"] for r in c], lw=1.2, **st, label=f"{label}: {r2.status}")
-        r3 = by.get(f"lemma3[{calib_case}]")
+        r3 = by.get(f"{calib_check}[{calib_case}]")
         if r3 is not None and r3.result is not None:
-            c = [r for r in r3.result.details["curves"]["lemma3"] if r["margin"] == "paper" and r["delta"] == delta]
+            c = [
+                r
+                for r in r3.result.details["curves"][r3.result.claim]
+                if r["margin"] == "paper" and r["delta"] == delta
+            ]
             a3.semilogx(
                 [r["n"] for r in c], [r["false_known_rate"] for r in c], lw=1.2, **st, label=f"{label}: {r3.status}"
             )

@@ -17,17 +17,11 @@ from typing import Any
 import numpy as np
 
 from verify.cases import BUDGETS, Budget, Case
+from verify.claims.builtin import EQ11, EQ12, LEMMA1, LEMMA2, LEMMA3
+from verify.figures import notebooks as _drawn
 
 # The notebooks' figures, drawn in verify.figures; re-exported: this module is the notebooks' import path.
-from verify.figures.notebooks import (
-    NOTEBOOK_DPI,
-    plot_estimator_convergence,
-    plot_final_errors,
-    plot_learner_rates,
-    plot_lemma1_constant,
-    plot_variance_calibration,
-    to_png,
-)
+from verify.figures.notebooks import NOTEBOOK_DPI, plot_final_errors, plot_lemma1_constant, to_png
 from verify.reporting.numbers import format_number
 
 __all__ = [
@@ -87,6 +81,35 @@ def format_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | Non
     return "\n".join(lines)
 
 
+#: the record name of Lemma 1's rate in check_learner's and check_estimator's records
+_RATE_CHECK = f"{LEMMA1}_rate"
+
+
+def plot_variance_calibration(rows: Sequence[Mapping[str, Any]]):
+    """:func:`verify.figures.notebooks.plot_variance_calibration` on the rows of
+    :func:`variance_calibration` (eq. 11, eq. 12 and Lemma 3)."""
+    return _drawn.plot_variance_calibration(rows, claims=(EQ11, EQ12, LEMMA3))
+
+
+def plot_learner_rates(statuses_by_learner: Mapping[str, Sequence[Any]], case: str = "rate-binary"):
+    """:func:`verify.figures.notebooks.plot_learner_rates` on ``check_learner``'s records of
+    Lemma 1's rate and Lemma 2 on ``case``."""
+    return _drawn.plot_learner_rates(statuses_by_learner, case, checks=(_RATE_CHECK, LEMMA2))
+
+
+def plot_estimator_convergence(
+    statuses_by_estimator: Mapping[str, Sequence[Any]],
+    rate_case: str = "rate-binary",
+    calib_case: str = "calib-three",
+    delta: float = 0.05,
+):
+    """:func:`verify.figures.notebooks.plot_estimator_convergence` on ``check_estimator``'s records
+    of Lemma 1's rate and eq. 12 on ``rate_case`` and of Lemma 3 on ``calib_case``."""
+    return _drawn.plot_estimator_convergence(
+        statuses_by_estimator, rate_case, calib_case, delta, checks=(_RATE_CHECK, EQ12, LEMMA3)
+    )
+
+
 def _check_dicts(results) -> list[dict]:
     from verify.running.store import to_jsonable
 
@@ -131,7 +154,7 @@ def lemma1_constant_table(
     rows = []
     for name, p in distributions.items():
         for a in priors:
-            case = Case(f"{name}-a{a:g}", p=tuple(p), prior=float(a), k=k, n=tuple(n), claims=("lemma1",))
+            case = Case(f"{name}-a{a:g}", p=tuple(p), prior=float(a), k=k, n=tuple(n), claims=(LEMMA1,))
             r = check_lemma1(case, budget=budget, rng=0)
             const = r.details["constant"]
             rows.append(
@@ -183,13 +206,13 @@ def variance_calibration(
 
     rows = []
     for case in cases:
-        res = {r.claim: r for r in run_checks(case, claims=("eq11", "eq12", "lemma3"), budget=budget, rng=rng)}
+        res = {r.claim: r for r in run_checks(case, claims=(EQ11, EQ12, LEMMA3), budget=budget, rng=rng)}
         row: dict[str, Any] = {"case": case.name, "prior": case.prior, "n": f"{case.n[0]}..{case.n[-1]}"}
-        for cl in ("eq11", "eq12", "lemma3"):
+        for cl in (EQ11, EQ12, LEMMA3):
             if cl in res:
                 row[cl] = f"{res[cl].verdict} ({format_number(res[cl].statistic, 3)})"
-        if "eq12" in res:
-            shares = [r.get("share_var_above_bound", math.nan) for r in res["eq12"].details["curves"]["eq12"]]
+        if EQ12 in res:
+            shares = [r.get("share_var_above_bound", math.nan) for r in res[EQ12].details["curves"][EQ12]]
             row["max_share_var_gt_2nu"] = float(np.nanmax(shares)) if shares else math.nan
         row["results"] = res
         rows.append(row)
@@ -204,21 +227,21 @@ def variance_summary(rows: Sequence[Mapping[str, Any]]) -> str:
     for row in rows:
         res = row["results"]
         parts = []
-        for cl in ("eq11", "eq12"):
+        for cl in (EQ11, EQ12):
             if cl in res:
                 ratios = [float(r["ratio"]) for r in res[cl].details["curves"][cl]]
                 parts.append(f"max {cl} ratio {format_number(max(ratios), 3)}")
         if "max_share_var_gt_2nu" in row:
             parts.append(f"datasets with Var > 2 nu(D): up to {format_number(row['max_share_var_gt_2nu'], 2)}")
-        if "lemma3" in res:
-            c = [r for r in res["lemma3"].details["curves"]["lemma3"] if r["margin"] == "paper"]
+        if LEMMA3 in res:
+            c = [r for r in res[LEMMA3].details["curves"][LEMMA3] if r["margin"] == "paper"]
             worst: dict[int, float] = {}  # per n, the largest excess of the rate over its delta
             for r in c:
                 worst[r["n"]] = max(worst.get(r["n"], -1.0), float(r["false_known_rate"]) - float(r["delta"]))
             ns = sorted(worst)
             ok_from = next((n for i, n in enumerate(ns) if all(worst[m] <= 0 for m in ns[i:])), None)
             parts.append(
-                f"Lemma 3 {res['lemma3'].verdict}: rate - delta up to {format_number(max(worst.values()), 3)}, "
+                f"Lemma 3 {res[LEMMA3].verdict}: rate - delta up to {format_number(max(worst.values()), 3)}, "
                 + (f"within delta from n = {ok_from}" if ok_from is not None else "above delta at the largest n")
             )
         lines.append(f"{row['case']}: " + "; ".join(parts))
@@ -249,7 +272,7 @@ def learner_rate_summary(statuses_by_learner: Mapping[str, Sequence[Any]]) -> st
         parts = [
             f"{s.check.split('[', 1)[1].rstrip(']')} {format_number(float(s.result.statistic), 3)} ({s.status})"
             for s in sts
-            if s.check.startswith("lemma1_rate[") and s.result is not None
+            if s.check.startswith(f"{_RATE_CHECK}[") and s.result is not None
         ]
         lines.append(f"{label}: Lemma 1 exponents " + ("; ".join(parts) if parts else "none computed"))
     return "\n".join(lines)
