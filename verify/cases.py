@@ -18,6 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from verify.claims.registry import check_claim_names, claim_names
+from zeta_theory import DirichletLearner
+from zeta_theory.progress import check_estimator_object
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import (
     check_int,
@@ -60,7 +63,6 @@ CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")
 
 
 def _default_claims() -> tuple[str, ...]:
-    from verify.claims.registry import claim_names
 
     return claim_names(level="case", default=True)
 
@@ -141,8 +143,6 @@ class Case:
             raise ValueError(f"k={k} must be < every n (got n={ns[0]}): zeta_hat needs n > k")
         object.__setattr__(self, "n", tuple(ns))
         if self.claims is not None:
-            from verify.claims.registry import check_claim_names
-
             if isinstance(self.claims, str | bytes) or not hasattr(self.claims, "__iter__"):
                 raise TypeError(f"claims={short_repr(self.claims)} must be a list of claim names")
             object.__setattr__(self, "claims", check_claim_names(self.claims, "claims", level="case"))
@@ -153,8 +153,6 @@ class Case:
         if self.learner is not None and not callable(getattr(self.learner, "predict", None)):
             raise TypeError(f"learner={short_repr(self.learner)} must have a predict(counts) method")
         if self.estimator is not None:
-            from zeta_theory.progress import check_estimator_object
-
             check_estimator_object(self.estimator)
             if self.learner is not None:
                 raise ValueError("a case with an estimator must have learner=None (the estimator's learner is used)")
@@ -167,7 +165,6 @@ class Case:
             return getattr(self.estimator, "learner", None)
         if self.learner is not None:
             return self.learner
-        from zeta_theory import DirichletLearner
 
         return DirichletLearner(np.asarray(self.prior) if isinstance(self.prior, tuple) else self.prior)
 
@@ -223,7 +220,6 @@ class Case:
         ``claims`` covers every case-level claim, including ones registered later)."""
         if self.claims is not None:
             return claim in self.claims
-        from verify.claims.registry import claim_names
 
         return claim in claim_names(level="case")
 

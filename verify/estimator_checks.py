@@ -50,6 +50,7 @@ from verify.learner_checks import (
 )
 from verify.reporting.numbers import format_number
 from verify.running.store import TaskStore
+from zeta_theory.progress import check_estimator_object
 
 __all__ = [
     "ESTIMATOR_API_CHECKS",
@@ -275,7 +276,6 @@ def check_estimator(
     -------
     list of LearnerCheckStatus
     """
-    from zeta_theory.progress import check_estimator_object
 
     check_estimator_object(estimator)
     _check_run_options(on_fail, store, resume)

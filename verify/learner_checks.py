@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import hashlib
 import math
 import os
 import re
@@ -40,13 +41,17 @@ from typing import Any
 
 import numpy as np
 
-from verify.cases import Budget, Case, get_budget
+from verify.cases import Budget, Case, get_budget, load_cases
 from verify.claims.api import CheckResult, apply_holm, learner_reading
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
 from verify.running.execution import derive_seed, root_seed
+from verify.running.progress import track
 from verify.running.store import TaskStore, from_jsonable, to_jsonable
+from verify.samplers import SampleCache
+from zeta_theory import generic_loo_losses
+from zeta_theory.learners import check_learner_object
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import safe_repr, short_repr
 
@@ -483,7 +488,6 @@ def _contract_predict_deterministic(learner, rng, sizes):
 
 
 def _contract_loo_losses(learner, rng, sizes):
-    from zeta_theory import generic_loo_losses
 
     fn = getattr(learner, "loo_losses", None)
     if not callable(fn):
@@ -588,7 +592,6 @@ def learner_checks(
 
 def _given_cases(cases: Sequence[Case] | Case | str | os.PathLike[str]) -> list[Case]:
     """The case table of a ``cases`` argument that is not None: a TOML path, a Case or cases."""
-    from verify.cases import load_cases
 
     if isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
         return load_cases(cases)  # type: ignore[arg-type]  # a path; load_cases names a bad one
@@ -741,7 +744,6 @@ def _learner_text(learner: Any) -> str:
 def _task_key(case: Case, claim: str) -> tuple[str, ...]:
     """The task-store key of the raw result of ``claim`` on ``case``: its name, the claim and n
     (first, last and a digest of the whole grid, so a long grid keeps the file name short)."""
-    import hashlib
 
     digest = hashlib.sha256(",".join(map(str, case.n)).encode()).hexdigest()[:8]
     return (case.name[:60], claim, f"n{case.n[0]}-{case.n[-1]}", digest)
@@ -816,7 +818,6 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     With ``saving``: a result is reused from its store when ``saving.resume`` and its saved
     settings match (its memo key then joins ``saving.resumed``), and every new result is saved
     as it finishes; an exception of the learner is never saved."""
-    from verify.samplers import SampleCache
 
     case = _with_learner(chk.lemma_case, learner, chk.subject)
     memo_key = ("result", chk.lemma_case.name, chk.lemma_case.n, chk.claim)
@@ -965,7 +966,6 @@ def check_learner(
     -------
     list of LearnerCheckStatus
     """
-    from zeta_theory.learners import check_learner_object
 
     check_learner_object(learner)
     _check_run_options(on_fail, store, resume)
@@ -1004,8 +1004,6 @@ def _run_checks(
     saving = None if store is None else _Saving(store, bool(resume), _learner_text(learner))
     interrupted = False
     try:
-        from verify.running.progress import track
-
         lemma_checks = [c for c in checks if c.claim != "api" and c.skip is None]
         desc = f"{checks[0].subject} checks" if checks else "checks"
         for chk in track(lemma_checks, desc=desc, unit="check"):

@@ -41,7 +41,13 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from importlib.metadata import entry_points
 from typing import Any
+
+from verify.cases import BUDGETS
+from verify.estimator_checks import check_estimator, estimator_checks
+from verify.learner_checks import LearnerCheckError, check_learner, learner_checks
+from zeta_theory.validation import safe_repr
 
 __all__ = [
     "BUDGET_ENV",
@@ -75,7 +81,7 @@ def register_hypothesis_profiles() -> None:
     Each profile is hypothesis' ``default`` profile with its own settings on top: not the profile
     loaded when this runs (hypothesis loads its own ``ci`` profile when it detects a CI
     environment, and ``dev`` would otherwise inherit its derandomisation there)."""
-    from hypothesis import HealthCheck, settings
+    from hypothesis import HealthCheck, settings  # lazy: hypothesis is heavy, only the search needs it
 
     base = settings.get_profile("default")
     for name, kw in PROFILES.items():
@@ -91,7 +97,7 @@ def _profile_name() -> str:
 
 def load_hypothesis_profile(name: str | None = None) -> str:
     """Load profile ``name`` (default from ``ZETA_HYPOTHESIS_PROFILE``); ValueError if unknown."""
-    from hypothesis import settings
+    from hypothesis import settings  # lazy: hypothesis is heavy, only the search needs it
 
     name = name or _profile_name()
     if name not in PROFILES:
@@ -101,7 +107,6 @@ def load_hypothesis_profile(name: str | None = None) -> str:
 
 
 def _budget() -> str:
-    from verify.cases import BUDGETS
 
     b = os.environ.get(BUDGET_ENV) or "quick"
     if b not in BUDGETS:
@@ -111,7 +116,6 @@ def _budget() -> str:
 
 def plugin_installed() -> bool:
     """Whether this module is registered as a ``pytest11`` entry point (pytest then loads it itself)."""
-    from importlib.metadata import entry_points
 
     return any(ep.value == __name__ for ep in entry_points(group="pytest11"))
 
@@ -142,7 +146,7 @@ def _asked_profile(config) -> str | None:
 
 
 def pytest_configure(config) -> None:
-    import pytest
+    import pytest  # lazy: pytest is there only in a test run
 
     config.addinivalue_line(
         "markers", "lemma_check: a check of verify.check_learner (from parametrize_with_lemma_checks)"
@@ -175,12 +179,8 @@ class _Suite:
 
     def status(self, name: str):
         if self._statuses is None:
-            from verify.learner_checks import check_learner
-
             run: Callable[..., Any] = check_learner
             if self.subject == "estimator":
-                from verify.estimator_checks import check_estimator
-
                 run = check_estimator
             budget = self.budget or _budget()
             res = run(
@@ -206,9 +206,7 @@ class LemmaCheck:
         return self.name
 
     def __call__(self, learner: Any = None):
-        import pytest
-
-        from verify.learner_checks import LearnerCheckError
+        import pytest  # lazy: pytest is there only in a test run
 
         if learner is not None and learner is not self._suite.learner:
             raise ValueError(f"{self.name} was parametrized for {self._suite.learner!r}, not {learner!r}")
@@ -223,7 +221,6 @@ class LemmaCheck:
 
 
 def _learner_id(learner: Any) -> str:
-    from zeta_theory.validation import safe_repr
 
     r = safe_repr(learner)
     if not r or "; repr raised " in r or " at 0x" in r or len(r) > 60:
@@ -247,7 +244,6 @@ def parametrize_with_lemma_checks(
     ``rng``: the root seed (default 0, so a run is reproducible). Test ids are
     ``<learner>-<check name>``, e.g. ``DirichletLearner(prior=1.0)-lemma1_rate[rate-binary]``.
     """
-    from verify.learner_checks import learner_checks
 
     return _parametrize("learner", learners, learner_checks, claims, cases, budget, rng, expected_failures)
 
@@ -255,7 +251,7 @@ def parametrize_with_lemma_checks(
 def _parametrize(subject: str, objects: Any, build, claims, cases, budget, rng, expected_failures):
     """The ``parametrize`` mark of :func:`parametrize_with_lemma_checks` (``subject="learner"``,
     ``build=learner_checks``) and :func:`parametrize_with_estimator_checks` (``"estimator"``)."""
-    import pytest
+    import pytest  # lazy: pytest is there only in a test run
 
     objects = list(objects) if isinstance(objects, (list, tuple)) else [objects]
     if not objects:
@@ -290,6 +286,5 @@ def parametrize_with_estimator_checks(
     """``pytest.mark.parametrize("estimator, check", ...)`` over every check of every progress
     estimator (:func:`~verify.check_estimator`); as :func:`parametrize_with_lemma_checks` otherwise.
     Test ids are ``<estimator>-<check name>``, e.g. ``PaperEstimator(...)-eq12[rate-binary]``."""
-    from verify.estimator_checks import estimator_checks
 
     return _parametrize("estimator", estimators, estimator_checks, claims, cases, budget, rng, expected_failures)

@@ -32,10 +32,11 @@ import numpy as np
 from scipy import stats as sps
 
 from verify.cases import Budget, Case
-from verify.stats import ks_normal
+from verify.stats import Estimate, ks_normal, mean
+from zeta_theory import DirichletLearner, cv_and_variance, cv_loss
 from zeta_theory.exact import compositions, count_vectors
 from zeta_theory.exact import enumeration_size as _core_enumeration_size
-from zeta_theory.validation import short_repr
+from zeta_theory.validation import as_rng, short_repr
 
 __all__ = [
     "MarginalMoments",
@@ -95,7 +96,6 @@ def _evaluate(
     cv_head=None,
     want_dev: bool = True,
 ):
-    from zeta_theory import cv_and_variance, cv_loss
 
     full = head + tail
     with np.errstate(all="ignore"):
@@ -148,7 +148,6 @@ def exact_sample(case: Case, n: int, *, chunk_pairs: int = 250_000) -> Sample:
     T, wt = count_vectors(p, k)
     S = len(p)
     learner = case.get_learner()
-    from zeta_theory import cv_loss
 
     est = case.estimator
     with np.errstate(all="ignore"):
@@ -191,8 +190,6 @@ def mc_sample(case: Case, n: int, replicates: int, rng: np.random.Generator, chu
     learner = case.get_learner()
     ref = None
     if not case.is_dirichlet:
-        from zeta_theory import DirichletLearner
-
         ref = DirichletLearner(case.prior_vector)
     keys = ("z", "cv", "cvh", "nu", "l1", "zr", "lr")
     out: dict[str, list] = {key: [] for key in keys}
@@ -243,7 +240,6 @@ def control_variate_mean(x: np.ndarray, ref: np.ndarray | None, ref_mean: float)
     (bias O(1/R)); its standard error replaces the plain one. Falls back to the plain mean when
     there is no usable reference (None, non-finite, or no variance).
     """
-    from verify.stats import Estimate, mean
 
     plain = mean(x, None)
     if ref is None or not (np.isfinite(ref).all() and np.isfinite(x).all() and math.isfinite(ref_mean)):
@@ -334,7 +330,6 @@ class SampleCache:
     _marginal: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        from zeta_theory.validation import as_rng
 
         gen = as_rng(self.rng)
         self._children = dict(zip(self.case.n, gen.spawn(len(self.case.n))))

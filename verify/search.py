@@ -45,6 +45,7 @@ from verify.cases import Budget, Case, get_budget
 from verify.claims.api import CheckResult
 from verify.claims.registry import all_claims, get_claim
 from verify.reporting.numbers import format_number
+from zeta_theory.validation import check_int, check_real
 
 __all__ = [
     "BRUTE_FORCE_GRID",
@@ -67,7 +68,6 @@ SEARCH_SPACE = {"max_successors": 3, "max_n": 24, "max_k": 6, "max_prior": 3.0, 
 def _space(space: dict[str, Any] | None, min_n: int) -> dict[str, Any]:
     """:data:`SEARCH_SPACE` with the overrides of ``space`` (a smaller space for a test or an
     experiment), checked, plus ``min_n``."""
-    from zeta_theory.validation import check_int, check_real
 
     if space is not None and not isinstance(space, dict):
         raise TypeError(f"space={space!r} must be a dict of SEARCH_SPACE keys")
@@ -131,8 +131,8 @@ def no_local_constants() -> Iterator[None]:
     nothing needs turning off.
     """
     try:
-        from hypothesis.internal.conjecture import providers
-        from hypothesis.internal.constants_ast import Constants
+        from hypothesis.internal.conjecture import providers  # lazy: hypothesis is heavy, only the search needs it
+        from hypothesis.internal.constants_ast import Constants  # lazy: hypothesis is heavy, only the search needs it
     except ImportError:  # an older hypothesis: no constant mining
         yield
         return
@@ -160,9 +160,9 @@ def no_local_constants() -> Iterator[None]:
 def case_candidates(claim: str, min_n: int = 2, space: dict[str, Any] | None = None):
     """A hypothesis strategy of exact-checkable :class:`Case` objects for ``claim`` (n >= min_n)
     over :data:`SEARCH_SPACE` (``space`` overrides some of its bounds)."""
-    from hypothesis import strategies as st
+    from hypothesis import strategies as st  # lazy: hypothesis is heavy, only the search needs it
 
-    from verify.strategies import priors, probability_vectors, sizes
+    from verify.strategies import priors, probability_vectors, sizes  # lazy: it imports hypothesis
 
     sp = _space(space, min_n)
     single = _single_n(claim)
@@ -295,9 +295,16 @@ def search_claim(
     trivially; the runner searches both. ``space`` overrides bounds of :data:`SEARCH_SPACE` (the
     record's ``space`` is the one searched). The same ``seed`` gives the same record.
     """
-    from hypothesis import HealthCheck, Phase, find, given, settings, target
-    from hypothesis import seed as seed_of
-    from hypothesis.errors import NoSuchExample
+    from hypothesis import (  # lazy: hypothesis is heavy, only the search needs it
+        HealthCheck,
+        Phase,
+        find,
+        given,
+        settings,
+        target,
+    )
+    from hypothesis import seed as seed_of  # lazy: hypothesis is heavy, only the search needs it
+    from hypothesis.errors import NoSuchExample  # lazy: hypothesis is heavy, only the search needs it
 
     claim_obj = get_claim(claim)
     if not claim_obj.searchable:

@@ -146,7 +146,7 @@ def proportion(mask: np.ndarray, w: np.ndarray | None) -> tuple[float, int, int]
 
 def clopper_pearson(count: int, total: int, alpha: float = 0.05) -> tuple[float, float]:
     """Two-sided Clopper-Pearson ("beta") interval at level ``1 - alpha`` (statsmodels)."""
-    from statsmodels.stats.proportion import proportion_confint
+    from statsmodels.stats.proportion import proportion_confint  # lazy: statsmodels is heavy
 
     lo, hi = proportion_confint(count, total, alpha=alpha, method="beta")
     return float(0.0 if np.isnan(lo) else lo), float(1.0 if np.isnan(hi) else hi)
@@ -204,7 +204,7 @@ def wls_fit(
     as the sampling error alone); without them (exact values) ordinary least squares, whose CI
     measures how far the points are from the fitted power law.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # lazy: statsmodels is heavy
 
     x = np.asarray(x, float)
     y = np.asarray(y, float)
@@ -242,7 +242,7 @@ def holm(pvalues, alpha: float, *, statsmodels: bool = False) -> tuple[np.ndarra
         return np.zeros(0, bool), np.zeros(0)
     pv = np.where(np.isnan(pv), 1.0, pv)
     if statsmodels:
-        from statsmodels.stats.multitest import multipletests
+        from statsmodels.stats.multitest import multipletests  # lazy: statsmodels is heavy
 
         reject, adj, _, _ = multipletests(pv, alpha=alpha, method="holm")
         return reject, adj

@@ -24,6 +24,7 @@ from scipy.special import gammaln
 
 from zeta_theory.estimators import _cv_nu_unchecked
 from zeta_theory.learners import check_learner_object
+from zeta_theory.progress import check_estimator_object
 from zeta_theory.validation import check_int, check_probability_vector, check_real
 
 __all__ = [
@@ -304,7 +305,6 @@ def estimator_moments(
 
     For :class:`~zeta_theory.progress.PaperEstimator` the moments equal those of :func:`moments`.
     """
-    from zeta_theory.progress import check_estimator_object
 
     p, n, k = _check_pnk(p, n, k)
     check_estimator_object(estimator)

@@ -24,7 +24,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from zeta_theory.estimators import _head_tail, _head_tail_counts, _zeta_nu_unchecked
+from zeta_theory.estimators import _head_tail, _head_tail_counts, _zeta_nu_unchecked, cv_loss
 from zeta_theory.learners import DirichletLearner, check_learner_object
 from zeta_theory.tags import Tags, get_tags
 from zeta_theory.validation import short_repr
@@ -116,6 +116,5 @@ class PaperEstimator:
         return zh, nu
 
     def loss(self, counts: Any) -> np.ndarray:
-        from zeta_theory.estimators import cv_loss
 
         return cv_loss(counts, self.learner)

@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.learners import DirichletLearner
+
 __all__ = [
     "PredictOnlyDirichlet",
     "literal_cv_loss",
@@ -71,7 +73,6 @@ class PredictOnlyDirichlet:
     benchmark tool: the generic path must agree with the closed form."""
 
     def __init__(self, prior: float | np.ndarray = 1.0):
-        from zeta_theory.learners import DirichletLearner
 
         self._inner = DirichletLearner(prior)
         self.prior = self._inner.prior

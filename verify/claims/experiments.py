@@ -19,6 +19,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import binomtest
 
 from verify.claims.registry import Claim, claim_names, get_claim
 from zeta_theory.rl.experiments import ExperimentConfig
@@ -551,7 +552,6 @@ def property_share(
     method: str = "clopper-pearson",
 ) -> PropertyShare:
     """Measure the share of instances (seeds ``first_seed .. first_seed + n - 1``) with the property."""
-    from scipy.stats import binomtest
 
     n = check_int(n_instances, "n_instances", low=1)
     first = check_int(first_seed, "first_seed", low=0)

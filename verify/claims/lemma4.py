@@ -83,7 +83,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import time
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
@@ -94,6 +96,9 @@ from verify.claims.lemmas import CheckResult
 # Lemma 4's figures are drawn in verify.figures; render_lemma4 is re-exported (its import path before).
 from verify.figures.lemma4 import render_lemma4
 from verify.reporting.numbers import format_number
+from verify.running.execution import SerialExecutor, root_seed, run_tasks
+from verify.running.progress import track
+from verify.running.store import TaskStore, from_jsonable, run_stored, to_jsonable
 from verify.stats import clopper_pearson, holm, wls_fit
 from zeta_theory.rl import pac
 from zeta_theory.validation import check_choice, check_int, check_real
@@ -1042,7 +1047,6 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     ``rng``: an int seed (the runner passes its root seed), a SeedSequence, a Generator, or None
     (fresh entropy), turned into an int root seed by :func:`verify.running.execution.root_seed`; the seed
     used is in ``details["seed"]``."""
-    from verify.running.execution import SerialExecutor, root_seed, run_tasks
 
     case = PACCase() if case is None else case
     if not isinstance(case, PACCase):
@@ -1052,7 +1056,6 @@ def check_lemma4(case: PACCase | None = None, *, budget="quick", rng=None, execu
     b = get_pac_budget(budget)
     seed = root_seed(rng)
     tasks = sweep_tasks(case, b, seed)
-    from verify.running.progress import track
 
     done = track(
         run_tasks(run_task, tasks, executor or SerialExecutor()), total=len(tasks), desc="lemma4 configurations"
@@ -1090,11 +1093,6 @@ def run_in_runner(out, budget, seed, ex, resume: bool = False) -> dict:
     """lemma4 inside ``verify.running.runner.run``: its tasks on the run's executor ``ex``, each result
     saved atomically under ``out/lemma4/`` as it arrives (reused by ``resume`` when its parameters
     match); returns the check as a results.json dict."""
-    import time
-    from pathlib import Path
-
-    from verify.running.execution import root_seed
-    from verify.running.store import TaskStore, from_jsonable, run_stored, to_jsonable
 
     t0 = time.perf_counter()
     case = PACCase()

@@ -47,6 +47,7 @@ from verify.stats import (
     wls_fit,
     z_quantile,
 )
+from zeta_theory.asymptotics import c1
 from zeta_theory.estimators import MARGINS
 
 __all__ = [
@@ -165,7 +166,6 @@ def decide_grid(
 
 # ------------------------------------------------------------------------------------ lemma 1
 def _core_c1(case: Case) -> float:
-    from zeta_theory.asymptotics import c1
 
     return float(c1(np.asarray(case.p), case.prior_vector))
 
@@ -419,7 +419,7 @@ def _constant_details(ns, curve, rng_idx, alpha: float, c1: float, kc1: float) -
     xs = 1 / np.asarray(ns, float)[idx]
     ys = np.array([curve[i]["n2_mean"] for i in idx])
     if np.isfinite(ys).all() and len(idx) >= 3:
-        import statsmodels.api as sm
+        import statsmodels.api as sm  # lazy: statsmodels is heavy
 
         res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
         b0, s0 = float(res.params[0]), float(res.bse[0])

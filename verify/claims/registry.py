@@ -31,6 +31,7 @@ import math
 import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib.metadata import entry_points
 from typing import Any, Literal
 
 from zeta_theory.learners import DirichletLearner
@@ -295,7 +296,6 @@ def _ensure_loaded() -> None:
 
 
 def _load_entry_points() -> None:
-    from importlib.metadata import entry_points
 
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         obj = ep.load()

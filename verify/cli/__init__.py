@@ -76,7 +76,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
     parser = _Parser(prog=PROG, description="Empirical verification of Lopes et al. (NIPS 2012), Section 3.")
-    from zeta_theory import __version__
+    from zeta_theory import __version__  # lazy: `import verify.cli` stays free of numpy and scipy
 
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -113,8 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             raise UsageError(f"choose a command: {', '.join(SUBCOMMANDS)}")
         args.argv = argv
-        from verify.running.execution import sigterm_as_interrupt
-        from verify.running.progress import progress_setting
+        from verify.running.execution import sigterm_as_interrupt  # lazy: after parsing; --help stays light
+        from verify.running.progress import progress_setting  # lazy: after parsing; --help stays light
 
         # SIGTERM anywhere in the run (also while writing outputs) is Ctrl-C; --progress/--no-progress
         with sigterm_as_interrupt(), progress_setting(getattr(args, "progress", None)):

@@ -42,6 +42,7 @@ from verify.claims.experiments import (
 )
 from verify.claims.registry import Claim, all_claims
 from verify.cli import add_out_option, add_progress_option, nonempty
+from verify.reporting.experiment_plots import plot_environment, plot_final_errors, plot_panels
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
@@ -50,6 +51,7 @@ from verify.running.store import (
     atomic_write_text,
     ensure_out_dir,
     from_jsonable,
+    holding_out_locks,
     run_meta,
     run_stored,
     to_jsonable,
@@ -566,7 +568,6 @@ def _claim_flags(claim: dict, agent_claims: list) -> list[dict]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify experiments`` holding the lock on ``--out`` it takes (two runs cannot interleave)."""
-    from verify.running.store import holding_out_locks
 
     return holding_out_locks(_run)(args)
 
@@ -943,7 +944,6 @@ def draw_figures(plan: ExperimentPlan, tables: Tables, results: dict, path: list
     """Draw the :data:`~verify.claims.experiment_specs.FIGURES` (each with a panel per experiment
     whose spec lists it) and, on the 5 x 5 grid world, ``environment.png`` with the optimal
     ``path``."""
-    from verify.reporting.experiment_plots import plot_environment, plot_final_errors, plot_panels
 
     agents_out = {e: tables.experiments[e]["agents"] for e in plan.exps}
     for fig in FIGURES:

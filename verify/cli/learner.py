@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import inspect
 import os
 import sys
@@ -36,7 +37,33 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from verify.cases import BUDGETS, get_budget
 from verify.cli import add_out_option, add_progress_option
+from verify.estimator_checks import check_estimator, estimator_checks
+from verify.learner_checks import (
+    LearnerCheckInterrupted,
+    UserCodeExit,
+    check_learner,
+    decided_summary,
+    learner_checks,
+    learner_claim_names,
+    undecided_lemma_checks,
+    user_code,
+)
+from verify.reporting.figures import status_counts
+from verify.reporting.report import md_cell, write_outputs
+from verify.running.store import (
+    TaskStore,
+    atomic_write_json,
+    atomic_write_text,
+    ensure_out_dir,
+    holding_out_locks,
+    report_rejected,
+    run_meta,
+    to_jsonable,
+    write_csv,
+)
+from zeta_theory.validation import check_regular_file, safe_repr
 
 __all__ = [
     "ESTIMATOR",
@@ -76,8 +103,6 @@ ESTIMATOR = Subject("estimator", "estimate(head, tail)", "the ProgressEstimator 
 
 def configure_parser(parser: argparse.ArgumentParser, subject: Subject = LEARNER) -> None:
     """Options of ``zeta-verify learner`` (and, with ``subject=ESTIMATOR``, ``zeta-verify estimator``)."""
-    from verify.cases import BUDGETS
-    from verify.learner_checks import learner_claim_names
 
     parser.add_argument(
         "target",
@@ -133,7 +158,6 @@ def load_target(target: str, *, cwd: str | os.PathLike | None = None, subject: S
     must have the method of ``subject``'s protocol; ValueError with a one-line message otherwise."""
     if not isinstance(target, str) or target.count(":") != 1 or not all(target.split(":")):
         raise ValueError(f"{subject.word} target {target!r} must have the form MODULE:OBJECT (e.g. {subject.example})")
-    from verify.learner_checks import user_code
 
     modname, objpath = target.split(":")
     here = str(Path(cwd or os.getcwd()).resolve())
@@ -187,10 +211,6 @@ MAX_MODULE_BYTES = 10 * 1024 * 1024
 def _check_module_file(modname: str) -> None:
     """The source file of ``modname``, when it is a file not yet imported, must be a regular file
     (not a FIFO or a device) of at most :data:`MAX_MODULE_BYTES`, before it is read."""
-    import importlib.util
-
-    from verify.learner_checks import user_code
-    from zeta_theory.validation import check_regular_file
 
     if modname in sys.modules:
         return
@@ -210,7 +230,6 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _raised(exc: BaseException) -> str:
-    from verify.learner_checks import UserCodeExit
 
     if isinstance(exc, UserCodeExit):
         return f"raised {exc}"
@@ -229,7 +248,6 @@ def _parse_xfail(items) -> dict[str, str]:
 
 def _check_dicts(statuses) -> list[dict]:
     """The verification's check records (one per lemma CheckResult) for the report writers."""
-    from verify.running.store import to_jsonable
 
     out, seen = [], set()
     for s in statuses:
@@ -248,8 +266,6 @@ def _check_dicts(statuses) -> list[dict]:
 def _learner_section(
     statuses, label: str, learner_repr: str, interrupted: bool = False, subject: Subject = LEARNER
 ) -> str:
-    from verify.reporting.figures import status_counts
-    from verify.reporting.report import md_cell
 
     counts = status_counts(statuses)
     L = [
@@ -283,7 +299,6 @@ INTERRUPT_HINT = (
 def run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
     """Run ``zeta-verify learner`` (``subject=ESTIMATOR``: ``zeta-verify estimator``) holding the
     lock on ``--out`` it takes (two runs cannot interleave)."""
-    from verify.running.store import holding_out_locks
 
     return holding_out_locks(_run)(args, subject)
 
@@ -295,7 +310,6 @@ def _run(args: argparse.Namespace, subject: Subject = LEARNER) -> int:
     bad input), :func:`run_learner_checks` (the task store under ``--out/<word>/``),
     :func:`learner_meta`, :func:`write_learner_outputs` and :func:`learner_exit_status`.
     """
-    from zeta_theory.validation import safe_repr
 
     t0 = time.time()
     plan = parse_learner_plan(args, subject)
@@ -334,13 +348,10 @@ class LearnerPlan:
 def _subject_checks(subject: Subject) -> tuple[Callable[..., Any], Callable[..., Any]]:
     """``(check, build)`` of ``subject``: the function that runs its checks and the one that
     builds (and so validates) the list of checks without running them."""
-    from verify.learner_checks import check_learner, learner_checks
 
     check: Callable[..., Any] = check_learner
     build: Callable[..., Any] = learner_checks
     if subject.word == "estimator":
-        from verify.estimator_checks import check_estimator, estimator_checks
-
         check, build = check_estimator, estimator_checks
     return check, build
 
@@ -349,7 +360,6 @@ def parse_learner_plan(args: argparse.Namespace, subject: Subject = LEARNER) -> 
     """The command line's arguments checked and turned into a :class:`LearnerPlan`: the target
     loaded, the budget, seed and ``--xfail`` items parsed, the claims and cases validated by
     building the checks. Bad input raises ValueError with a one-line message; nothing is written."""
-    from verify.cases import get_budget
 
     learner, label = load_target(args.target, subject=subject)
     budget = get_budget(args.budget)
@@ -382,8 +392,6 @@ def run_learner_checks(plan: LearnerPlan) -> tuple[list, bool, Path]:
     ``--out/<word>/`` (with ``--resume``, reusing the saved lemma results whose settings match).
     Returns ``(statuses, interrupted, out)``: an interrupt during the lemma checks gives the
     statuses of those that finished and ``interrupted=True``."""
-    from verify.learner_checks import LearnerCheckInterrupted
-    from verify.running.store import TaskStore, ensure_out_dir, report_rejected
 
     word = plan.subject.word
     out = ensure_out_dir(plan.out, lock=True)  # held until run returns: two runs cannot interleave
@@ -414,7 +422,6 @@ def learner_meta(
     """results.json's ``meta`` (without its ``wall_time_s``): versions and command, budget and
     claims, the subject, the counts of cases and lemma results run and resumed, the multiple
     testing rule and the run's switches."""
-    from verify.running.store import run_meta
 
     n_cases = len({c["case"]["name"] for c in checks})
     # a result (or a case) is resumed when it (every lemma result of the case) came from the store
@@ -456,7 +463,6 @@ def write_learner_outputs(
     verdicts.csv, curves, plots unless ``--no-plots`` or interrupted) with the checks section at
     the top of report.md, then results.json, setting ``meta["wall_time_s"]`` (seconds since
     ``started``). Returns report.md's path."""
-    from verify.running.store import atomic_write_json, atomic_write_text, to_jsonable, write_csv
 
     word = plan.subject.word
     rows = [s.to_dict() for s in statuses]
@@ -464,8 +470,6 @@ def write_learner_outputs(
     report = out / "report.md"
     body = "# zeta-verify report\n\n"  # never the report of an earlier run in the same --out
     if checks:
-        from verify.reporting.report import write_outputs
-
         meta["wall_time_s"] = time.time() - started
         write_outputs(out, checks, meta, [], plots=not (plan.no_plots or interrupted))  # an interrupt exits fast
         body = report.read_text()
@@ -484,8 +488,6 @@ def learner_exit_status(plan: LearnerPlan, statuses: list, meta: dict, report: P
     """Print one line per check and the summary; return the exit status (1 when a check failed,
     with ``--strict`` also when a lemma check was not decided; else 0), or raise
     KeyboardInterrupt when the run was interrupted (after its outputs were written)."""
-    from verify.learner_checks import decided_summary, undecided_lemma_checks
-    from verify.reporting.figures import status_counts
 
     label = plan.label
     for s in statuses:

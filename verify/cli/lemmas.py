@@ -3,8 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import os
+import sys
 
+from verify.cases import BUDGETS, builtin_cases, get_budget, load_cases
+from verify.claims.registry import claim_names
 from verify.cli import add_out_option, add_progress_option, nonempty
+from verify.reporting.plots import check_overlay, check_plot_options
+from verify.reporting.report import search_text
+from verify.running.runner import run as run_cases
 
 __all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run"]
 
@@ -14,8 +22,6 @@ INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify lemmas``."""
-    from verify.cases import BUDGETS
-    from verify.claims.registry import claim_names
 
     default = claim_names(level=("case", "run"), default=True)
     other = claim_names(level=("case", "run"), default=False)
@@ -81,9 +87,6 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 def import_claims_module(module: str) -> None:
     """Import ``module`` (from the current directory too), which registers claims; ValueError
     naming it when it cannot be imported."""
-    import importlib
-    import os
-    import sys
 
     if not isinstance(module, str) or not module.strip():
         raise ValueError(f"--import {module!r} must name a module")
@@ -97,9 +100,6 @@ def import_claims_module(module: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify lemmas``; prints the verdict table."""
-    from verify.cases import builtin_cases, get_budget, load_cases
-    from verify.claims.registry import claim_names
-    from verify.running.runner import run as run_cases
 
     for module in args.imports:
         import_claims_module(module)
@@ -114,12 +114,9 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1")
-    from verify.reporting.plots import check_plot_options
 
     plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     if args.overlay is not None:
-        from verify.reporting.plots import check_overlay
-
         check_overlay(args.overlay, "--overlay")
         if args.no_plots:
             raise ValueError(f"--overlay {args.overlay} draws plots: it cannot go with --no-plots")
@@ -143,8 +140,6 @@ def run(args: argparse.Namespace) -> int:
     )
     print(summary.verdict_table())
     if summary.search:
-        from verify.reporting.report import search_text
-
         print(search_text(summary.search))
     print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
     return 0

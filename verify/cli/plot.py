@@ -11,13 +11,23 @@ import json
 from pathlib import Path
 
 from verify.cli import add_progress_option, nonempty
+from verify.reporting.plots import (
+    DEFAULT_DPI,
+    DPI_RANGE,
+    OVERLAY_FIELDS,
+    check_overlay,
+    check_plot_options,
+    render_case,
+    write_figures,
+    write_overlays,
+)
+from verify.running.progress import track
 
 __all__ = ["configure_parser", "run"]
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify plot``."""
-    from verify.reporting.plots import DEFAULT_DPI, DPI_RANGE, OVERLAY_FIELDS
 
     parser.add_argument(
         "run_dir", metavar="RUN_DIR", help="folder of a zeta-verify lemmas or learner run (holds results.json)"
@@ -49,8 +59,6 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Draw the figures; prints one line per file written."""
-    from verify.reporting.plots import check_overlay, check_plot_options, render_case, write_figures, write_overlays
-    from verify.running.progress import track
 
     plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     fields = [check_overlay(f, "--overlay") for f in args.overlay]

@@ -41,7 +41,7 @@ def to_png(fig, dpi: int = NOTEBOOK_DPI) -> bytes:
 
 
 def _figure(w: float, h: float, ncols: int = 1):
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # lazy: matplotlib is heavy, only for drawing
 
     fig = Figure(figsize=(w, h), layout="constrained")
     axes = [fig.add_subplot(1, ncols, i + 1) for i in range(ncols)]
@@ -218,7 +218,7 @@ def plot_estimator_convergence(
     margin) against n on ``calib_case`` (at most ``delta``). Missing checks leave a panel's line out.
     ``checks``: the record names (before ``[case]``) of Lemma 1's rate, eq. 12 and Lemma 3."""
     rate_check, variance_check, calib_check = checks
-    from matplotlib.ticker import NullFormatter
+    from matplotlib.ticker import NullFormatter  # lazy: matplotlib is heavy, only for drawing
 
     fig, (a1, a2, a3) = _figure(12.0, 4.6, ncols=3)
     # distinct markers and dashes: estimators that share zeta_hat (or a rate of 0) draw on top of each other

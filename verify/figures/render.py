@@ -73,10 +73,10 @@ def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterato
 
 
 def pyplot():
-    import matplotlib
+    import matplotlib  # lazy: matplotlib is heavy, only for drawing
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib is heavy, only for drawing
 
     return plt
 
@@ -95,7 +95,7 @@ def _two_five_tick(v: float, _pos=None) -> str:
 def figure_bytes(fig) -> bytes:
     """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
     :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
+    from matplotlib.ticker import FuncFormatter, NullFormatter  # lazy: matplotlib is heavy, only for drawing
 
     fmt, dpi = _SETTINGS.get()
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]

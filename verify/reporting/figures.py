@@ -11,18 +11,23 @@ from __future__ import annotations
 
 import math
 import os
+from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from verify.cases import BUDGETS, Budget, Case
 from verify.claims.builtin import EQ11, EQ12, LEMMA1, LEMMA2, LEMMA3
+from verify.claims.lemmas import check_lemma1, run_checks
 from verify.figures import notebooks as _drawn
 
 # The notebooks' figures, drawn in verify.figures; re-exported: this module is the notebooks' import path.
 from verify.figures.notebooks import NOTEBOOK_DPI, plot_final_errors, plot_lemma1_constant, to_png
 from verify.reporting.numbers import format_number
+from verify.reporting.plots import overlay_figures, render_case
+from verify.running.store import to_jsonable
 
 __all__ = [
     "NOTEBOOK_BUDGET_ENV",
@@ -61,7 +66,6 @@ def notebook_budget(default: str = "quick") -> str:
 
 def check_budget(nb_budget: str) -> Budget:
     """The check budget behind a notebook budget (``smoke`` is ``quick`` with no search)."""
-    from dataclasses import replace
 
     if nb_budget == "smoke":
         return replace(BUDGETS["quick"], name="smoke", search_examples=10)
@@ -111,7 +115,6 @@ def plot_estimator_convergence(
 
 
 def _check_dicts(results) -> list[dict]:
-    from verify.running.store import to_jsonable
 
     return [to_jsonable(r.to_dict()) for r in results]
 
@@ -119,7 +122,6 @@ def _check_dicts(results) -> list[dict]:
 def case_pngs(results, *, dpi: int = NOTEBOOK_DPI) -> dict[str, bytes]:
     """The report figures of one case (``zeta-verify lemmas``'s ``plots/<case>-<kind>.png``) from its
     CheckResults, as PNG bytes by kind (``lemma1``, ``variance``, ``calibration``, ``certificate``)."""
-    from verify.reporting.plots import render_case
 
     drawn = render_case(_check_dicts(results), "png", dpi)
     return {k: v for k, v in drawn.items() if isinstance(v, bytes)}
@@ -128,7 +130,6 @@ def case_pngs(results, *, dpi: int = NOTEBOOK_DPI) -> dict[str, bytes]:
 def lemma1_overlays(rows: Sequence[Mapping[str, Any]], field: str = "prior", *, dpi: int = NOTEBOOK_DPI) -> list[bytes]:
     """``zeta-verify plot --overlay field`` on the rows of :func:`lemma1_constant_table`: one PNG per
     group of cases that differ only in ``field``, each case with its predicted ``k C1 / n^2``."""
-    from verify.reporting.plots import overlay_figures
 
     return [png for _, png in overlay_figures(_check_dicts(r["result"] for r in rows), field, "png", dpi).values()]
 
@@ -149,7 +150,6 @@ def lemma1_constant_table(
     the predicted ``k*C1`` and where the pre-asymptotic regime ends; ``row["result"]`` is the
     CheckResult (its curve has ``n^2 <zeta_hat>`` per n).
     """
-    from verify.claims.lemmas import check_lemma1
 
     rows = []
     for name, p in distributions.items():
@@ -178,7 +178,6 @@ def lemma1_summary(rows: Sequence[Mapping[str, Any]]) -> str:
     """What :func:`lemma1_constant_table` found, in a few printed lines: the verdicts, the range of
     the fitted exponents, ``n^2 <zeta_hat> / (k C1)`` at the largest n, and where the
     pre-asymptotic regime ends per prior."""
-    from collections import Counter
 
     verdicts = Counter(r["verdict"] for r in rows)
     ex = np.array([float(r["exponent"]) for r in rows])
@@ -202,7 +201,6 @@ def variance_calibration(
     """eq. 11, eq. 12 and Lemma 3 per case (one shared sample per case): a row per case with the
     three verdicts and statistics, the share of datasets with ``Var zeta_hat > 2 nu(D)``, and the
     CheckResults (``row["results"]``)."""
-    from verify.claims.lemmas import run_checks
 
     rows = []
     for case in cases:

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from verify.cases import expected_failure
+from verify.claims.registry import claim_names, get_claim
 from verify.reporting.numbers import format_number
+from verify.reporting.plots import plot_case
+from verify.running.progress import track
 from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
 __all__ = [
@@ -30,7 +34,6 @@ def md_cell(value: object) -> str:
 
 def _claims_in(checks: list[dict]) -> list[str]:
     """The claims of ``checks`` in registry order (a claim no longer registered goes last)."""
-    from verify.claims.registry import claim_names
 
     present = dict.fromkeys(c["claim"] for c in checks)
     return [cl for cl in claim_names() if cl in present] + [cl for cl in present if cl not in claim_names()]
@@ -63,7 +66,6 @@ def expected_fails(checks: list[dict]) -> list[dict]:
     """The checks of ``checks`` that a built-in case includes on purpose as failing
     (:data:`verify.cases.EXPECTED_FAILURES`), whatever their verdict: ``{"case", "claim",
     "verdict", "reason"}`` each (``meta.expected_failures`` of results.json)."""
-    from verify.cases import expected_failure
 
     out = []
     for c in checks:
@@ -86,7 +88,6 @@ LEGEND = "(number): the claim's statistic (see report.md); (expected): a built-i
 
 def sub_verdict_lines(checks: list[dict]) -> list[str]:
     """One line per check whose claim has sub-verdicts: ``<claim> on <case>: name: verdict; ...``."""
-    from verify.claims.registry import claim_names, get_claim
 
     known = claim_names()
     lines = []
@@ -188,7 +189,6 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
         for e in seen:
             L.append(f"- **{md_cell(e['claim'])}** on {md_cell(e['case'])}: {md_cell(e['reason'])}.")
         L.append("")
-    from verify.claims.registry import claim_names, get_claim
 
     for cl in claims:
         claim = get_claim(cl) if cl in claim_names() else None
@@ -314,12 +314,9 @@ def write_outputs(
     else:
         plot_paths = {}
     if plots:
-        from verify.reporting.plots import plot_case
-
         by_case: dict[str, list[dict]] = {}
         for c in checks:
             by_case.setdefault(c.get("case_key", c["case"]["name"]), []).append(c)
-        from verify.running.progress import track
 
         for key, cs in track(list(by_case.items()), desc="plots", unit="case"):
             plot_paths[cs[0]["case"]["name"]] = plot_case(cs, out / "plots", key, plot_format, dpi)

@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import ctypes
+import multiprocessing as mp
 import numbers
 import os
 import signal
@@ -86,8 +88,6 @@ def _worker_init(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if sys.platform.startswith("linux"):
         try:
-            import ctypes
-
             PR_SET_PDEATHSIG = 1
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
         except (OSError, AttributeError):  # pragma: no cover - no prctl: the watcher thread does it
@@ -165,10 +165,9 @@ def executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf
         raise ValueError(f"workers={workers!r} must be a whole number >= 1")
     if dask:
         try:
-            from dask.distributed import Client, LocalCluster
+            from dask.distributed import Client, LocalCluster  # lazy: optional dependency (dask)
         except ImportError:  # pragma: no cover - depends on the installation
             raise ValueError(f"dask={dask!r} needs dask.distributed: pip install 'zeta-theory[dask]'") from None
-        import multiprocessing as mp
 
         cluster = None
         procs: list = []  # the local cluster's worker processes (children of this process)
@@ -208,8 +207,6 @@ def executor(workers: int | None = None, dask: str | None = None) -> Iterator[cf
         if cluster is not None:
             cluster.close()
     elif workers is not None and workers > 1:
-        import multiprocessing as mp
-
         ex = cf.ProcessPoolExecutor(
             max_workers=int(workers),
             mp_context=mp.get_context("spawn"),

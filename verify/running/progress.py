@@ -79,7 +79,7 @@ class ProgressBar:
         if not progress_enabled(enabled):
             return
         try:
-            from tqdm import tqdm
+            from tqdm import tqdm  # lazy: optional dependency (tqdm)
         except ImportError:  # pragma: no cover - tqdm is a dependency
             return
         self._bar = tqdm(

@@ -20,8 +20,17 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.lemmas import apply_holm
+from verify.claims.lemmas import VERDICTS, apply_holm, run_checks
 from verify.claims.registry import check_claim_names, claim_names, get_claim
+from verify.reporting.plots import (
+    DEFAULT_DPI,
+    check_overlay,
+    check_plot_options,
+    render_case,
+    write_figures,
+    write_overlays,
+)
+from verify.reporting.report import expected_fails, verdict_table_text, write_outputs
 from verify.running.execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
 from verify.running.progress import progress_bar, progress_setting, track
 from verify.running.store import (
@@ -33,6 +42,7 @@ from verify.running.store import (
     run_stored,
     to_jsonable,
 )
+from verify.search import search_claim, search_plan
 
 __all__ = [
     "Executed",
@@ -62,7 +72,6 @@ def run_case(
 
     ``key`` is the case key computed by the caller (a learner's repr may differ in a worker).
     """
-    from verify.claims.lemmas import run_checks
 
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
@@ -85,7 +94,6 @@ def _case_doc(doc: Any, settings: dict[str, dict]) -> dict:
     """The schema check of a saved case result (a ValueError/TypeError/KeyError names what is
     wrong; the store then recomputes it): the case's key, index, claims and one check per claim,
     each with its verdict, statistic, interval, details and case."""
-    from verify.claims.lemmas import VERDICTS
 
     if not isinstance(doc, dict) or doc["key"] not in settings:
         raise ValueError("not a case result of this run")
@@ -117,13 +125,11 @@ def _case_doc(doc: Any, settings: dict[str, dict]) -> dict:
 
 
 def _plot_task(case_checks: list[dict], plot_format: str = "png", dpi: int = 150) -> dict:
-    from verify.reporting.plots import render_case
 
     return render_case(case_checks, plot_format, dpi)
 
 
 def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]:
-    from verify.search import search_claim
 
     return to_jsonable(search_claim(claim, budget=budget, seed=seed, min_n=min_n))
 
@@ -136,7 +142,6 @@ class RunSummary:
     search: list[dict] = field(default_factory=list)
 
     def verdict_table(self) -> str:
-        from verify.reporting.report import verdict_table_text
 
         return verdict_table_text(self.checks)
 
@@ -249,12 +254,9 @@ def parse_run(
     case-level claims when None), the seed and ``out``. Bad input raises ValueError/TypeError
     naming the argument; nothing is written."""
     budget = get_budget(budget)
-    from verify.reporting.plots import DEFAULT_DPI, check_plot_options
 
     plot_format, dpi = check_plot_options(plot_format, DEFAULT_DPI if dpi is None else dpi)
     if overlay is not None:
-        from verify.reporting.plots import check_overlay
-
         check_overlay(overlay)
         if not plots:
             raise ValueError(f"overlay={overlay!r} needs plots=True")
@@ -408,7 +410,6 @@ def _search(plan: RunPlan, ex) -> list[dict]:
     lemma1 searches only lemma1), on the same executor; results in claim order."""
     if not (plan.search and plan.budget.search_examples > 0):
         return []
-    from verify.search import search_plan
 
     keys = search_plan([cl for cl in plan.claims if get_claim(cl).searchable and any(c.covers(cl) for c in plan.cases)])
     found = dict(
@@ -440,7 +441,6 @@ def _draw(plan: RunPlan, checks: list[dict], out: Path, ex) -> dict[str, dict]:
     """Each case's figures, drawn on the executor and written here (workers may not share this
     filesystem), and with ``overlay`` the figures of several cases drawn here from the checks;
     returns the figure paths by case name."""
-    from verify.reporting.plots import write_figures
 
     by_case: dict[str, list[dict]] = {}
     for chk in checks:
@@ -455,8 +455,6 @@ def _draw(plan: RunPlan, checks: list[dict], out: Path, ex) -> dict[str, dict]:
         plot_paths[key] = write_figures(figs, out / "plots", key, plan.plot_format)
     plot_paths = {by_case[key][0]["case"]["name"]: plot_paths[key] for key in by_case}
     if plan.overlay is not None:  # several cases in one figure, drawn here from the checks
-        from verify.reporting.plots import write_overlays
-
         plot_paths.update(write_overlays(checks, out / "plots", plan.overlay, plan.plot_format, plan.dpi))
     return plot_paths
 
@@ -465,7 +463,6 @@ def run_meta_of(plan: RunPlan, done: Executed, *, started: float, n_tasks: int) 
     """results.json's ``meta`` (without its ``wall_time_s``): versions, seed, command and
     executor, the budget and claims, the counts of cases run and resumed, the multiple-testing
     rule and the checks expected to fail."""
-    from verify.reporting.report import expected_fails
 
     return {
         **run_meta(seed=plan.seed, started=started, command=plan.command, workers=plan.workers, dask=plan.dask),
@@ -485,7 +482,6 @@ def run_meta_of(plan: RunPlan, done: Executed, *, started: float, n_tasks: int) 
 def write_run_outputs(done: Executed, meta: dict, *, plots: bool, started: float) -> None:
     """Write results.json first (a failure while drawing or reporting must not lose it), then the
     report writers' outputs, then results.json again with the final ``wall_time_s``."""
-    from verify.reporting.report import write_outputs
 
     out, checks, search_results = done.out, done.checks, done.search
     with sigterm_as_interrupt():  # a SIGTERM here still unwinds through the atomic writers' cleanup

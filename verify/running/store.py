@@ -17,11 +17,17 @@ import os
 import platform
 import sys
 import tempfile
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy
+
+from verify.running.execution import run_tasks
+from verify.running.progress import progress_bar
+from zeta_theory import __version__
 
 __all__ = [
     "STORE_FORMAT",
@@ -187,10 +193,7 @@ def ensure_out_dir(out: str | os.PathLike, name: str = "out", *, lock: bool = Fa
 
 def versions() -> dict[str, str]:
     """Versions of Python, the platform and the scientific stack, for ``results.json`` meta."""
-    import scipy
-    import statsmodels
-
-    from zeta_theory import __version__
+    import statsmodels  # lazy: statsmodels is heavy
 
     return {
         "zeta_theory": __version__,
@@ -209,7 +212,6 @@ STORE_FORMAT = 3
 
 
 def _package_version() -> str:
-    from zeta_theory import __version__
 
     return __version__
 
@@ -367,8 +369,6 @@ def run_stored(
     a progress bar of that name over the tasks (:mod:`verify.running.progress`; resumed tasks count
     as done).
     """
-    from verify.running.execution import run_tasks
-    from verify.running.progress import progress_bar
 
     if desc is not None:
         bar = progress_bar(len(tasks), desc, unit)
@@ -423,7 +423,7 @@ def _lock_out_dir(path: Path, name: str) -> None:
     if any(k == key for k, _ in _HELD):
         return
     try:
-        import fcntl
+        import fcntl  # lazy: POSIX only
     except ImportError:  # pragma: no cover - not POSIX: nothing is locked
         return
     fh = open(path / ".lock", "a+")  # noqa: SIM115 - held open until the run ends
@@ -467,7 +467,6 @@ def run_meta(
     """The meta block every command's results.json opens with: versions, root seed, the command
     line, the start time (UTC) and the executor. The caller adds its own fields and, last,
     ``wall_time_s``."""
-    import time
 
     return {
         "versions": versions(),

@@ -1056,9 +1056,13 @@ def build() -> str | None:
         return UNAVAILABLE_REASON
     try:
         # deliberately lazy: numba costs 2-3 s to import, which only a compiled run needs
-        from numba import njit as _njit
-        from numba import types
-        from numba.np.linalg import _LAPACK, F_INT_nptype, get_blas_kind
+        from numba import njit as _njit  # lazy: numba is heavy, only for a compiled run
+        from numba import types  # lazy: numba is heavy, only for a compiled run
+        from numba.np.linalg import (  # lazy: numba is heavy, only for a compiled run
+            _LAPACK,
+            F_INT_nptype,
+            get_blas_kind,
+        )
 
         # numba's own LAPACK solve (what its np.linalg.solve calls), without the allocations, so
         # that the engine's kernels can run without reference counting

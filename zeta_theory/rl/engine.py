@@ -65,7 +65,7 @@ def __getattr__(name: str) -> Any:
     if name == "PIVOT_DTYPE":
         compiled_unavailable_reason()  # builds the compiled module (imports numba), once
         # read after the build, which sets it (a top-level import would hold the placeholder)
-        from zeta_theory.rl._compiled import PIVOT_DTYPE
+        from zeta_theory.rl._compiled import PIVOT_DTYPE  # lazy: loads numba, only for a compiled run
 
         return PIVOT_DTYPE
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -290,7 +290,7 @@ class CompiledRun:
     def experiment_segment(self, t0, t1, final, mc, env_u, cdf, R_state, loop, out) -> None:
         """run_agent's steps ``t0 .. t1 - 1`` (see :func:`zeta_theory.rl._compiled._experiment_segment`)."""
         # deliberately lazy: the compiled module imports numba, which only a compiled run needs
-        from zeta_theory.rl._compiled import experiment_segment
+        from zeta_theory.rl._compiled import experiment_segment  # lazy: loads numba, only for a compiled run
 
         assert self.minc is not None
         experiment_segment(
@@ -301,7 +301,7 @@ class CompiledRun:
     def pac_segment(self, t0, t1, env_u, cdf, R_state, pm, events) -> None:
         """measure_sample_complexity's steps ``t0 .. t1 - 1``."""
         # deliberately lazy: the compiled module imports numba, which only a compiled run needs
-        from zeta_theory.rl._compiled import pac_segment
+        from zeta_theory.rl._compiled import pac_segment  # lazy: loads numba, only for a compiled run
 
         sa = np.zeros((self.agent.n_runs, 3), dtype=np.int64)
         pac_segment(

@@ -21,6 +21,8 @@ numbers), and results do not depend on the number of workers.
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import time
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -261,7 +263,7 @@ def run_agent(
         pm = agent.greedy_model_policy()
         if kept:
             # deliberately lazy: the compiled module imports numba (kept: it is available)
-            from zeta_theory.rl._compiled import eval_update
+            from zeta_theory.rl._compiled import eval_update  # lazy: loads numba, only for a compiled run
 
             eps = float(agent.strategy.epsilon)
             if arrays[0] is None or eps != arrays[1]:
@@ -350,8 +352,6 @@ def _strategy(name, kw):
     try:
         return _STRATEGIES[name](**kw)
     except TypeError as e:  # an unknown key: name the agent and what it accepts
-        import dataclasses
-
         allowed = sorted(
             (
                 {f.name for f in dataclasses.fields(_STRATEGIES[name]) if f.init}
@@ -546,7 +546,6 @@ def fit_parameters(
     """Grid search of one agent's parameters on one experiment: the score is the mean policy value
     error (model metric) over all recorded steps (area under the curve, lower is better). The seed
     is separate from the evaluation seeds. Returns one row per grid point, best first."""
-    import itertools
 
     mdp = make_gridworld() if mdp is None else mdp
     keys = sorted(grid)

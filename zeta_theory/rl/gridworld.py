@@ -35,6 +35,8 @@ import zlib
 from typing import Any
 
 import numpy as np
+from numpy.lib import format as npy_format
+from scipy.special import digamma
 
 from zeta_theory.rl.mdp import FiniteMDP, check_transitions
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real, check_regular_file, short_repr
@@ -200,7 +202,6 @@ def npz_headers(path) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
 
     Raises ValueError naming the file (and the array) when the archive or a header cannot be read.
     """
-    from numpy.lib import format as npy_format
 
     out: dict[str, tuple[tuple[int, ...], np.dtype]] = {}
     try:
@@ -454,7 +455,6 @@ def noisier_cells(mdp: FiniteMDP) -> list[int]:
 def row_entropy_report(mdp: FiniteMDP) -> dict:
     """Mean successor entropy (nats) of noisy and of other cells' rows, and the theoretical
     Dirichlet means for both readings over 5 outcomes."""
-    from scipy.special import digamma
 
     H = _entropy_rows(mdp.T)
     noisy = list(mdp.meta.get("noisy", NOISY))

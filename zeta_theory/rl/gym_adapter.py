@@ -27,7 +27,7 @@ __all__ = ["mdp_from_gym", "run_gym"]
 def _make(env, **kwargs):
     if isinstance(env, str):
         try:
-            import gymnasium as gym
+            import gymnasium as gym  # lazy: optional dependency (gymnasium)
         except ImportError:  # pragma: no cover - depends on the installation
             raise ValueError("env needs gymnasium: pip install 'zeta-theory[gym]'") from None
         return gym.make(env, **kwargs)
@@ -42,7 +42,7 @@ def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
     the terminal states.
     """
     env = _make(env, **make_kwargs)
-    from gymnasium.spaces import Discrete
+    from gymnasium.spaces import Discrete  # lazy: optional dependency (gymnasium)
 
     if not isinstance(env.observation_space, Discrete) or not isinstance(env.action_space, Discrete):
         raise ValueError(f"env={env!r} must have Discrete observation and action spaces")
@@ -91,7 +91,7 @@ def _instances(env, n_runs, make_kwargs):
             f"env={env!r} has no spec to make the other {n_runs - 1} runs' instances from; "
             "pass its id (and make_kwargs) instead"
         )
-    import gymnasium as gym
+    import gymnasium as gym  # lazy: optional dependency (gymnasium)
 
     return [env] + [gym.make(spec) for _ in range(n_runs - 1)]
 

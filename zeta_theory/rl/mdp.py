@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from zeta_theory.rl.planning import policy_iteration
 from zeta_theory.validation import as_rng, check_int, check_real, check_transitions, short_repr
 
 __all__ = [
@@ -277,7 +278,6 @@ class FiniteMDP:
 
     def solve(self, gamma: float, **kwargs):
         """Optimal values and policy (:func:`zeta_theory.rl.planning.policy_iteration`)."""
-        from zeta_theory.rl.planning import policy_iteration
 
         return policy_iteration(self.T, self.r, gamma, **kwargs)
 

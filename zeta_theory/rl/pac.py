@@ -48,6 +48,8 @@ from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from zeta_theory.estimators import margin_factor
 from zeta_theory.rl._compiled import PacArrays, PacEvents
@@ -124,8 +126,6 @@ DEFAULT_AGENT_PARAMS: dict[str, dict[str, Any]] = {
 def is_communicating(T: np.ndarray) -> bool:
     """True when the support graph of ``T`` (an edge s -> s' if some action reaches s') is
     strongly connected: every state can reach every other, so every pair can be revisited."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
 
     adj = csr_matrix((np.asarray(T) > 0).any(axis=1))
     n, _ = connected_components(adj, directed=True, connection="strong")
@@ -347,7 +347,7 @@ def measure_sample_complexity(
     compiled = use_compiled(engine, agent)
     if compiled:  # the same loop in compiled segments
         # deliberately lazy: the compiled module imports numba, which only a compiled run needs
-        from zeta_theory.rl._compiled import PIVOT_DTYPE
+        from zeta_theory.rl._compiled import PIVOT_DTYPE  # lazy: loads numba, only for a compiled run
 
         run = CompiledRun(agent, model=False)
         track = track_known and unk is not None

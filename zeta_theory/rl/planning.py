@@ -580,7 +580,7 @@ class IncrementalPI:
     def _update_compiled(self, T, r, rows, policy):
         """:meth:`update` by the compiled twin (same algorithm, one run at a time)."""
         # deliberately lazy: the compiled module imports numba (this engine was checked available)
-        from zeta_theory.rl._compiled import inc_update
+        from zeta_theory.rl._compiled import inc_update  # lazy: loads numba, only for a compiled run
 
         B, S, A = self.Q.shape
         if rows is None:
