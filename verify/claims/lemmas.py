@@ -207,7 +207,7 @@ def _asymptotic_range(ns, ests, alpha, n_min=0.0, ztols=None):
     """Indices of the asymptotic range of |<zeta_hat>|: after the last resolved sign change, where
     the local log-log exponent has stabilised. Also returns sign-change points and zero flags."""
     zq = z_quantile(alpha / 2)
-    signs = []
+    signs: list[int | None] = []
     ztols = ztols or [0.0] * len(ests)
     for e, zt_ in zip(ests, ztols):
         v = e.value

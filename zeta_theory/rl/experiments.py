@@ -247,7 +247,7 @@ def run_agent(
 
     # values at the start state of the last evaluated policies, per run (agents not kept): a run
     # whose policy did not change since the last record (and the true model neither) keeps its value
-    last = {"model": [None, None], "agent": [None, None]}
+    last: dict[str, list[Any]] = {"model": [None, None], "agent": [None, None]}
 
     def value_at_start(kind, key, policy):
         prev_key, val = last[kind]

@@ -15,6 +15,8 @@ lazily.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from zeta_theory.rl.agents import LockstepAgent, Strategy
@@ -72,7 +74,7 @@ def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
         isd = np.zeros(S)
         isd[int(obs)] = 1.0
     start = int(np.argmax(isd))
-    spec = getattr(env, "spec", None)
+    spec: Any = getattr(env, "spec", None)
     return FiniteMDP(
         T, R, start, {"name": getattr(spec, "id", type(u).__name__), "isd": isd.tolist(), "terminal": sorted(terminal)}
     )
@@ -85,7 +87,7 @@ def _instances(env, n_runs, make_kwargs):
         return [_make(env, **make_kwargs) for _ in range(n_runs)]
     if make_kwargs:
         raise ValueError(f"make_kwargs={make_kwargs!r} apply to an env id only; env={env!r} is already made")
-    spec = getattr(env, "spec", None)
+    spec: Any = getattr(env, "spec", None)
     if n_runs > 1 and spec is None:
         raise ValueError(
             f"env={env!r} has no spec to make the other {n_runs - 1} runs' instances from; "
