@@ -17,6 +17,7 @@ from typing import Any, Literal, overload
 import numpy as np
 
 from zeta_theory.learners import DirichletLearner, _neg_log, check_learner_object, loo_losses
+from zeta_theory.tags import get_tags
 from zeta_theory.validation import check_choice, check_counts, check_int, check_real, short_repr
 
 __all__ = [
@@ -62,12 +63,27 @@ _FAST_COUNT_MAX = 2**40
 _BLOCK_ROWS = 8192
 
 
+#: Per learner class, whether its tags declare the Dirichlet closed forms (the tabulated kernel and
+#: the closed-form leave-one-out apply exactly to those learners). Read once per class: the kernel
+#: asks on every call, and ``dirichlet_closed_forms`` is a tag a class declares for itself (never
+#: inherited, :data:`zeta_theory.tags.OWN_TAGS`).
+_CLOSED_FORMS: dict[type, bool] = {}
+
+
+def _closed_forms(learner: Any) -> bool:
+    """Whether ``learner``'s tags declare ``dirichlet_closed_forms`` (cached per class)."""
+    known = _CLOSED_FORMS.get(type(learner))
+    if known is None:
+        known = _CLOSED_FORMS[type(learner)] = bool(get_tags(learner).dirichlet_closed_forms)
+    return known
+
+
 def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
     """``x`` itself when the tabulated kernel can index with it as it is: a large enough array of
     non-negative integers below :data:`_FAST_COUNT_MAX`, for the Dirichlet learner; else None
     (the caller validates with ``check_counts``, which also words the errors)."""
     if not (
-        type(learner) is DirichletLearner
+        _closed_forms(learner)
         and isinstance(x, np.ndarray)
         and (x.dtype.kind == "i" or (x.dtype.kind == "u" and x.dtype.itemsize < 8))
         and x.ndim >= 1
@@ -112,7 +128,7 @@ class _LooTable:
     @staticmethod
     def fits(learner: Any, counts: np.ndarray, c_max: float) -> bool:
         """Whether tabulating ``0..c_max`` pays off (and is exact) for these counts."""
-        if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
+        if not _closed_forms(learner) or counts.size < _TABLE_MIN_SIZE:
             return False
         if not (counts.dtype.kind in "iu" or counts.dtype == np.float64):
             return False
@@ -253,7 +269,7 @@ def _finish(
 def _table_for(learner: Any, counts: np.ndarray, c_max: Any = None) -> _LooTable | None:
     """The table of the tabulated kernel for these counts, or None where the direct evaluation
     is used (other learners, small arrays, counts too large to tabulate)."""
-    if type(learner) is not DirichletLearner or counts.size < _TABLE_MIN_SIZE:
+    if not _closed_forms(learner) or counts.size < _TABLE_MIN_SIZE:
         return None
     if c_max is None:
         c_max = counts.max()
@@ -292,7 +308,7 @@ def _cv_nu_unchecked(
         n = _row_sum(counts)
     nu = None
     with np.errstate(invalid="ignore", divide="ignore"):
-        if type(learner) is DirichletLearner:
+        if _closed_forms(learner):
             # l_j = log(n - 1 + A) - log(c_j - 1 + a_j): CV = log(n-1+A) - mean(log num); nu is the
             # weighted variance of log num (the constant cancels). Two-pass for accuracy.
             log_num, log_den = learner.log_loo_numerators(counts, n)
@@ -325,7 +341,7 @@ def _zeta_nu_unchecked(
     (:func:`_loo_terms`; ``head_name``: check there that every head has a sample).
     """
     table = None
-    if type(learner) is DirichletLearner and h.size >= _TABLE_MIN_SIZE:
+    if _closed_forms(learner) and h.size >= _TABLE_MIN_SIZE:
         table = _table_for(learner, h, h.max() + t.max())
     if table is not None:
         cv, nu, cv_h = _loo_terms(table, h, t, want_nu, head_name)

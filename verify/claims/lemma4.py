@@ -1030,14 +1030,14 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
     # CheckResult.case is annotated Case, but lemma4's result holds its PACCase (it has the
     # to_dict that CheckResult.to_dict calls)
     return CheckResult(
-        "lemma4",
-        cast(Any, case),
-        z["verdict"],
-        float(fit["delta_aic"]),
-        tuple(fit["delta_aic_ci"]),
-        details,
-        counter,
-        float(z["p_fail"]),
+        claim="lemma4",
+        case=cast(Any, case),
+        verdict=z["verdict"],
+        statistic=float(fit["delta_aic"]),
+        ci=tuple(fit["delta_aic_ci"]),
+        details=details,
+        counterexample=counter,
+        p_fail=float(z["p_fail"]),
     )
 
 

@@ -7,7 +7,8 @@ import importlib
 import os
 import sys
 
-from verify.cases import BUDGETS, builtin_cases, get_budget, load_cases
+import verify.cases
+from verify.cases import BUDGETS, get_budget, load_cases
 from verify.claims.registry import claim_names
 from verify.cli import add_out_option, add_progress_option, nonempty
 from verify.reporting.plots import check_overlay, check_plot_options
@@ -120,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
         check_overlay(args.overlay, "--overlay")
         if args.no_plots:
             raise ValueError(f"--overlay {args.overlay} draws plots: it cannot go with --no-plots")
-    cases = load_cases(args.cases) if args.cases else builtin_cases()
+    cases = load_cases(args.cases) if args.cases else verify.cases.builtin_cases()  # read at run time: replaceable
     summary = run_cases(
         cases,
         claims=claims,
