@@ -30,9 +30,9 @@ def test_the_kernel_reads_the_tag_per_class():
 
 def test_tabulated_and_direct_kernels_agree():
     counts = np.random.default_rng(0).integers(1, 6, size=(estimators._TABLE_MIN_SIZE, 3))
-    tab = estimators._table_for(DirichletLearner(1.0), counts)
-    assert tab is not None and estimators._table_for(_Sub(1.0), counts) is None
-    assert estimators._table_for(_Declares(1.0), counts) is not None
+    assert estimators._tabulates(DirichletLearner(1.0), counts)
+    assert not estimators._tabulates(_Sub(1.0), counts)
+    assert estimators._tabulates(_Declares(1.0), counts)
     np.testing.assert_allclose(
         estimators.cv_and_variance(counts, _Sub(1.0)), estimators.cv_and_variance(counts, DirichletLearner(1.0)),
         rtol=1e-9, atol=1e-12,
