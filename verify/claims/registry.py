@@ -27,6 +27,7 @@ order; the registry's order is the report's order.
 from __future__ import annotations
 
 import importlib
+import importlib.metadata
 import math
 import os
 import re
@@ -34,7 +35,6 @@ import types
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from importlib.metadata import entry_points
 from typing import Any, Literal
 
 from verify.claims.guard import UserCodeError, user_code, user_code_error
@@ -320,7 +320,7 @@ def _load_entry_points() -> None:
     _BUILTIN_NAMES.update(_REGISTRY)
     _BUILTIN_CLAIMS.update(_REGISTRY)
     try:
-        eps = list(entry_points(group=ENTRY_POINT_GROUP))
+        eps = list(importlib.metadata.entry_points(group=ENTRY_POINT_GROUP))
     except Exception as exc:  # broken installed metadata: no entry point, said once
         warnings.warn(
             f"cannot read the {ENTRY_POINT_GROUP} entry points ({exc}); none is loaded", EntryPointWarning, stacklevel=2
