@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import binomtest
 
 from verify.claims.api import CalibrationFamily
 from verify.claims.registry import Claim, claim_names, get_claim
@@ -912,7 +913,6 @@ def property_share(
     method: str = "clopper-pearson",
 ) -> PropertyShare:
     """Measure the share of instances (seeds ``first_seed .. first_seed + n - 1``) with the property."""
-    from scipy.stats import binomtest
 
     n = check_int(n_instances, "n_instances", low=1)
     first = check_int(first_seed, "first_seed", low=0)
@@ -1071,6 +1071,8 @@ EXPERIMENT_CLAIMS = tuple(
         check=functools.partial(score_claim, (exp, cid, text, agents, kind)),
         level="experiment",
         calibration=functools.partial(_claim_families, f"exp{cid}"),
+        experiment=exp,
+        meta={"id": cid, "text": text, "agents": agents, "kind": kind},
     )
     for exp, cid, text, agents, kind in CLAIMS
 )

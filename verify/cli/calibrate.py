@@ -15,7 +15,12 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from verify.calibration import CALIBRATION_SETS, calibrate, calibration_families, sets_for, table_markdown, table_text
+from verify.claims.registry import all_claims
 from verify.cli import add_out_option, add_progress_option
+from verify.cli.lemmas import import_claims_module
+from verify.figures.calibration import calibration_figure
+from verify.running.store import atomic_write_bytes
 
 __all__ = ["INTERRUPT_HINT", "Plan", "configure_parser", "decide", "draw", "plan", "report", "run"]
 
@@ -25,7 +30,6 @@ INTERRUPT_HINT = "nothing is saved before the end: rerun it"
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify calibrate``."""
-    from verify.calibration import CALIBRATION_SETS
 
     sets = ", ".join(f"{k} {v}" for k, v in CALIBRATION_SETS.items())
     parser.add_argument(
@@ -72,8 +76,6 @@ class Plan:
 def plan(args: argparse.Namespace) -> Plan:
     """The options checked (ValueError naming the option): the families' claims known and with
     families, the sets, seed and workers whole numbers."""
-    from verify.calibration import calibration_families, sets_for
-    from verify.cli.lemmas import import_claims_module
 
     for module in args.imports:
         import_claims_module(module)
@@ -89,8 +91,6 @@ def plan(args: argparse.Namespace) -> Plan:
         raise ValueError(f"--budget {args.budget!r} must be quick, standard or full") from None
     claims = tuple(args.claims) if args.claims else None
     if claims:
-        from verify.claims.registry import all_claims
-
         known = [c.name for c in all_claims() if c.calibration is not None]
         for c in claims:
             if c not in known:
@@ -119,8 +119,6 @@ def decide(doc: dict) -> int:
 
 def report(doc: dict, p: Plan) -> None:
     """The table on the terminal; ``calibration.md`` and ``calibration.json`` in ``--out``."""
-    from verify.calibration import table_markdown, table_text
-    from verify.running.store import atomic_write_bytes
 
     p.out.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(p.out / "calibration.json", json.dumps(doc, indent=1, allow_nan=True).encode())
@@ -145,15 +143,12 @@ def draw(doc: dict, p: Plan) -> None:
     """``calibration.png`` in ``--out`` (unless ``--no-plots``)."""
     if not p.plots:
         return
-    from verify.figures.calibration import calibration_figure
-    from verify.running.store import atomic_write_bytes
 
     atomic_write_bytes(p.out / "calibration.png", calibration_figure(doc))
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify calibrate``: parse, plan, run, decide, report, draw."""
-    from verify.calibration import calibrate
 
     p = plan(args)
     result = calibrate(p.claims, sets=p.sets, seed=p.seed, workers=p.workers, imports=p.imports, progress=p.progress)

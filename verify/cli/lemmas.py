@@ -7,8 +7,14 @@ import importlib
 import os
 import sys
 
+import verify.cases
+from verify.cases import BUDGETS, expected_failure, get_budget, load_cases
 from verify.claims.guard import user_code, user_code_error
+from verify.claims.registry import claim_names
 from verify.cli import add_out_option, add_progress_option, nonempty
+from verify.reporting.plots import check_overlay, check_plot_options
+from verify.reporting.report import search_text
+from verify.running.runner import run as run_cases
 
 __all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run", "strict_problems"]
 
@@ -18,8 +24,6 @@ INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify lemmas``."""
-    from verify.cases import BUDGETS
-    from verify.claims.registry import claim_names
 
     default = claim_names(level=("case", "run"), default=True)
     other = claim_names(level=("case", "run"), default=False)
@@ -92,8 +96,6 @@ def strict_problems(checks: list[dict]) -> list[str]:
     """The checks of a finished run that ``--strict`` counts against it, one line each: a ``fails``
     that is not an expected failure of a built-in case (:func:`verify.cases.expected_failure`), and
     an ``inconclusive`` (not decided)."""
-    from verify.cases import expected_failure
-
     out = []
     for c in checks:
         raw = c.get("case")
@@ -126,9 +128,6 @@ def import_claims_module(module: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify lemmas``; prints the verdict table."""
-    from verify.cases import builtin_cases, get_budget, load_cases
-    from verify.claims.registry import claim_names
-    from verify.running.runner import run as run_cases
 
     for module in args.imports:
         import_claims_module(module)
@@ -143,16 +142,13 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1")
-    from verify.reporting.plots import check_plot_options
 
     plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     if args.overlay is not None:
-        from verify.reporting.plots import check_overlay
-
         check_overlay(args.overlay, "--overlay")
         if args.no_plots:
             raise ValueError(f"--overlay {args.overlay} draws plots: it cannot go with --no-plots")
-    cases = load_cases(args.cases) if args.cases else builtin_cases()
+    cases = load_cases(args.cases) if args.cases else verify.cases.builtin_cases()  # read at run time: replaceable
     summary = run_cases(
         cases,
         claims=claims,
@@ -172,8 +168,6 @@ def run(args: argparse.Namespace) -> int:
     )
     print(summary.verdict_table())
     if summary.search:
-        from verify.reporting.report import search_text
-
         print(search_text(summary.search))
     print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
     if getattr(args, "strict", False):

@@ -11,7 +11,18 @@ import json
 from pathlib import Path
 
 from verify.cli import add_progress_option, nonempty
+from verify.reporting.plots import (
+    DEFAULT_DPI,
+    DPI_RANGE,
+    OVERLAY_FIELDS,
+    check_overlay,
+    check_plot_options,
+    render_case,
+    write_figures,
+    write_overlays,
+)
 from verify.reporting.text import terminal_text
+from verify.running.progress import track
 from verify.running.store import read_input_file
 
 __all__ = ["MAX_RESULTS_BYTES", "configure_parser", "run", "safe_file_stem"]
@@ -31,7 +42,6 @@ def safe_file_stem(key: object) -> str:
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify plot``."""
-    from verify.reporting.plots import DEFAULT_DPI, DPI_RANGE, OVERLAY_FIELDS
 
     parser.add_argument(
         "run_dir", metavar="RUN_DIR", help="folder of a zeta-verify lemmas or learner run (holds results.json)"
@@ -63,8 +73,6 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Draw the figures; prints one line per file written."""
-    from verify.reporting.plots import check_overlay, check_plot_options, render_case, write_figures, write_overlays
-    from verify.running.progress import track
 
     plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     fields = [check_overlay(f, "--overlay") for f in args.overlay]
