@@ -196,8 +196,14 @@ def test_generic_learner_runs_every_check_with_generic_loo():
     res = run_checks(case, budget=EXACT, rng=0)
     ref_res = run_checks(ref, budget=EXACT, rng=0)
     for a, b in zip(res, ref_res):
+        assert a.claim == b.claim
         assert a.verdict == b.verdict, a.claim
-        if math.isfinite(b.statistic):
+        if a.claim == "progress_sign":
+            # the statistic is the worst point of the asymptotic range, which starts later for the
+            # Dirichlet learner (n >= 10 A): compare the curves, n by n
+            for ra, rb in zip(a.details["curves"]["progress_sign"], b.details["curves"]["progress_sign"]):
+                assert ra["n"] == rb["n"] and ra["n2_mean"] == pytest.approx(rb["n2_mean"], rel=1e-6, abs=1e-9)
+        elif math.isfinite(b.statistic):
             assert a.statistic == pytest.approx(b.statistic, rel=1e-6, abs=1e-9)
     assert res[0].details["constant"]["status"] == "not applicable"
 
@@ -283,7 +289,14 @@ def test_check_results_are_frozen_complete_and_jsonable():
     # exact enumeration: eq. 11/12 hold with the core's ratios; every false-known rate is 0 (statistic
     # -min(delta)); the grid is below the asymptotic regime (n >= 5 / min p = 12.5 and 10 x prior 2 = 20)
     # of lemmas 1 and 2
-    want = {"lemma1": "inconclusive", "eq11": "holds", "eq12": "holds", "lemma2": "inconclusive", "lemma3": "holds"}
+    want = {
+        "lemma1": "inconclusive",
+        "progress_sign": "inconclusive",
+        "eq11": "holds",
+        "eq12": "holds",
+        "lemma2": "inconclusive",
+        "lemma3": "holds",
+    }
     ms = [zt.moments(case.p, n, case.k, case.get_learner()) for n in case.n]
     stats = {
         "eq11": max(m.var_cv / m.mean_nu for m in ms),
