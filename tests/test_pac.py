@@ -3,10 +3,14 @@ equals one-at-a-time, determinism, level-off detection, the generator, the phase
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from zeta_theory.rl import pac
+from zeta_theory.rl import _compiled, pac
 from zeta_theory.rl.agents import RunStreams
-from zeta_theory.rl.mdp import iterative_policy_evaluation
+from zeta_theory.rl.backends import compiled_available
+from zeta_theory.rl.experiments import _kept_state
+from zeta_theory.rl.mdp import iterative_policy_evaluation, policy_evaluation
 from zeta_theory.rl.planning import value_iteration
 
 
@@ -227,3 +231,94 @@ def test_combination_lock_and_the_random_walk_saboteur():
     a = pac.run_instance(4, 2, 0, "random-walk", seed=5, n_runs=2, min_horizon=200, family="combination-lock")
     b = pac.run_instance(4, 2, 0, "random-walk", seed=5, n_runs=2, min_horizon=200, family="combination-lock")
     assert a["sample_complexity"] == b["sample_complexity"] and a["family"] == "combination-lock"
+
+
+# ----------------------------------------------------------------------------------- kept evaluations
+needs_kept = pytest.mark.skipif(not compiled_available(), reason="the kept evaluations need numba")
+
+
+@needs_kept
+@settings(max_examples=30, deadline=None)
+@given(
+    S=st.integers(1, 9),
+    A=st.integers(1, 4),
+    R=st.integers(1, 3),
+    n_changes=st.integers(0, 12),
+    seed=st.integers(0, 2**20),
+)
+def test_kept_evaluations_of_one_shared_model_are_the_solves(S, A, R, n_changes, seed):
+    """Lemma 4's loop keeps the runs' evaluations in one true model (shape (1, S, A, S)): through
+    any sequence of policies, rank-one updates per changed state (from scratch past S/2 changes)
+    give a solve's values."""
+    rng = np.random.default_rng(seed)
+    T = rng.dirichlet(np.full(S, 0.5), size=(S, A))
+    r = rng.random((S, A))
+    ev, pol = _kept_state(R, S, A), rng.integers(0, A, (R, S))
+    key, known = np.zeros((R, S), dtype=np.intp), np.zeros(R, dtype=np.bool_)
+    for _ in range(6):
+        _compiled.eval_update(T[None], r[None], pol, key, known, 0.9, ev)
+        known[:] = True
+        want = policy_evaluation(np.broadcast_to(T, (R, S, A, S)), np.broadcast_to(r, (R, S, A)), pol, 0.9)
+        assert np.allclose(ev.V, want, rtol=1e-10, atol=1e-10)
+        assert np.array_equal(key, pol)
+        pol = pol.copy()
+        b, s = rng.integers(0, R, n_changes), rng.integers(0, S, n_changes)
+        pol[b, s] = rng.integers(0, A, n_changes)
+
+
+def _checking_eval_update(monkeypatch, seen, corrupt=False):
+    """Wrap the kept evaluations of the python loop: after each update, the values of the
+    evaluated policies against a solve (``corrupt``: a saboteur that skips the updates)."""
+    real = _compiled.eval_update
+
+    def spy(T, r, pol, key, known, gamma, ev):
+        if not (corrupt and known.all()):
+            real(T, r, pol, key, known, gamma, ev)
+        else:
+            key[:] = pol
+        R = pol.shape[0]
+        want = policy_evaluation(np.broadcast_to(T[0], (R, *T.shape[1:])), np.broadcast_to(r[0], (R, *r.shape[1:])),
+                                 pol, gamma)  # fmt: skip
+        seen.append(float(np.abs(ev.V - want).max()))
+
+    monkeypatch.setattr(_compiled, "eval_update", spy)
+
+
+@needs_kept
+@settings(max_examples=8, deadline=None)
+@given(S=st.integers(2, 7), A=st.integers(1, 3), seed=st.integers(0, 2**16), name=st.sampled_from(pac.AGENTS))
+def test_the_pac_loop_keeps_the_values_of_solves(S, A, seed, name):
+    """measure_sample_complexity (python engine): every kept evaluation is a solve's, and the
+    counts, curves, events and evaluations are those of the loop that solves (numba absent)."""
+    mdp_seed, env_seeds, agent_seeds = pac.instance_seeds(seed, S, A, 0, 2)
+    mdp = pac.make_mdp("random", S, A, rng=np.random.default_rng(mdp_seed))
+    params = {"m": 2} if name == "R-MAX" else None
+    seen: list[float] = []
+    with pytest.MonkeyPatch.context() as mp:
+        _checking_eval_update(mp, seen)
+        kept = pac.measure_sample_complexity(
+            mdp, pac.make_agent(name, S, A, agent_seeds, params=params, engine="python"), env_seeds, horizon=150,
+            engine="python",
+        )  # fmt: skip
+    assert len(seen) >= 1 and max(seen) < 1e-10
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pac, "compiled_available", lambda: False)
+        solved = pac.measure_sample_complexity(
+            mdp, pac.make_agent(name, S, A, agent_seeds, params=params, engine="python"), env_seeds, horizon=150,
+            engine="python",
+        )  # fmt: skip
+    for key in ("curve", "sample_complexity", "ever_known"):
+        assert np.array_equal(getattr(kept, key), getattr(solved, key)), key
+    assert kept.n_evaluations == solved.n_evaluations and kept.known_events == solved.known_events
+
+
+@needs_kept
+def test_the_kept_values_check_bites(monkeypatch):
+    """A saboteur that keeps the first evaluations and skips every update is caught."""
+    mdp_seed, env_seeds, agent_seeds = pac.instance_seeds(0, 6, 2, 0, 2)
+    mdp = pac.make_mdp("random", 6, 2, rng=np.random.default_rng(mdp_seed))
+    seen: list[float] = []
+    _checking_eval_update(monkeypatch, seen, corrupt=True)
+    agent = pac.make_agent("R-MAX", 6, 2, agent_seeds, params={"m": 2}, engine="python")
+    pac.measure_sample_complexity(mdp, agent, env_seeds, horizon=150, engine="python")
+    assert len(seen) > 1 and max(seen) > 1e-3

@@ -16,7 +16,8 @@ place): acting, the environment's inversion sampling (the uniforms are drawn bef
 same per-run streams, so the numbers are the same), the counts, the model rows and rewards, the
 tracker's leave-one-out losses of the visited pair, the strategy's rule for that pair, the
 planning model's changed entries, the incremental planner and the metric's policy evaluations in
-the true model (LAPACK solves, as numpy's, so the curves are the same bits).
+the true model (kept inverses with a rank-one update per changed state, :func:`eval_update_run`,
+which the python loops call too, so the curves are the same bits).
 :mod:`zeta_theory.rl.engine` packs an agent into the tuples below and decides when this path
 applies; ``tests/test_engine.py`` checks that both engines give the same runs.
 
@@ -254,8 +255,8 @@ class PacArrays(NamedTuple):
     Tt: np.ndarray  # (1,S,A,S)
     rt: np.ndarray  # (1,S,A)
     thresh: np.ndarray  # (S,)
-    pol_prev: np.ndarray
-    V_pi: np.ndarray
+    pol_prev: np.ndarray  # the evaluated policies (the key of ``ev``)
+    ev: KeptEvaluation  # their evaluations in the true model, kept up to date (ev.V: the values)
     n_below: np.ndarray  # per run: steps whose policy was below V* - eps at the state
     states: np.ndarray
     ckpt: np.ndarray
@@ -264,9 +265,6 @@ class PacArrays(NamedTuple):
     track: bool
     ever_known: np.ndarray
     n_eval: np.ndarray  # (1,)
-    M: np.ndarray
-    rhs: np.ndarray
-    piv: np.ndarray
 
 
 class PacEvents(NamedTuple):
@@ -526,12 +524,14 @@ def _check(T, r, b, gamma, tol, pol, V, V_Q, Q, supp, nnz, pend):
 
 
 def _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work):
-    """Sherman-Morrison: row s of run b's policy matrix becomes T[b, s, a] (reward r[b, s, a]);
-    ``work`` (3, S) scratch (no allocation per update)."""
+    """Sherman-Morrison: row s of run b's policy matrix becomes T[c, s, a] (reward r[c, s, a]),
+    ``c = b``, or 0 when the model ``T`` (R or 1, S, A, S) is one for all runs; ``work`` (3, S)
+    scratch (no allocation per update)."""
     S = V.shape[1]
+    c = b if T.shape[0] > 1 else 0
     d, v, w = work[0], work[1], work[2]
     for i in range(S):
-        d[i] = T[b, s, a, i] - P[b, s, i]
+        d[i] = T[c, s, a, i] - P[b, s, i]
         v[i] = 0.0
     for i in range(S):
         di = d[i]
@@ -539,7 +539,7 @@ def _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work):
             for j in range(S):
                 v[j] += di * N[b, i, j]
     denom = 1.0 - gamma * v[s]
-    rho = r[b, s, a] - rp[b, s]
+    rho = r[c, s, a] - rp[b, s]
     for i in range(S):
         rho += gamma * d[i] * V[b, i]
     for i in range(S):
@@ -550,19 +550,21 @@ def _rank_one(T, r, b, s, a, gamma, V, N, P, rp, work):
             N[b, i, j] += gw * v[j]
         V[b, i] += w[i] * rho
     for j in range(S):
-        P[b, s, j] = T[b, s, a, j]
-    rp[b, s] = r[b, s, a]
+        P[b, s, j] = T[c, s, a, j]
+    rp[b, s] = r[c, s, a]
 
 
 def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M):
-    """Run b's policy evaluated from scratch: rows, inverse, values (``M`` (S, S) scratch)."""
+    """Run b's policy evaluated from scratch: rows, inverse, values (``M`` (S, S) scratch); the
+    model ``T`` (R or 1, S, A, S) as in :func:`_rank_one`."""
     S = V.shape[1]
+    c = b if T.shape[0] > 1 else 0
     for s in range(S):
         a = pol[b, s]
         for t in range(S):
-            P[b, s, t] = T[b, s, a, t]
-            M[s, t] = (1.0 if s == t else 0.0) - gamma * T[b, s, a, t]
-        rp[b, s] = r[b, s, a]
+            P[b, s, t] = T[c, s, a, t]
+            M[s, t] = (1.0 if s == t else 0.0) - gamma * T[c, s, a, t]
+        rp[b, s] = r[c, s, a]
     Nb = N[b]
     inv_dd(M, Nb)
     for i in range(S):
@@ -574,7 +576,8 @@ def _fresh(T, r, b, gamma, pol, V, N, P, rp, nrank, M):
 
 
 def _eval_update_run(b, T, r, pol, key, known, gamma, ev):
-    """Run ``b``'s policy ``pol`` evaluated exactly in the model ``(T, r)``, kept up to date:
+    """Run ``b``'s policy ``pol`` evaluated exactly in the model ``(T, r)`` (R or 1, S, A, S),
+    (R or 1, S, A), kept up to date:
     ``ev`` = (N, V, P, rp, nrank, work, M), the inverse of ``I - gamma P_pol``, the values, the
     policy's rows and rewards, the rank-one updates since the last inversion, and scratch (as the
     planner's, :func:`_fresh` and :func:`_rank_one`). A rank-one update per state whose action
@@ -985,12 +988,13 @@ def _experiment_segment(t0, t1, final, ag, tr, inc, minc, mc, pr, env_u, cdf, R_
 
 def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events, sa):
     """Steps ``t0 .. t1 - 1`` of measure_sample_complexity: score each run's policy at its state
-    in the true MDP (re-evaluated where the policy changed), act, learn, plan, record the pairs
-    that became known and the checkpoints. ``pm`` = (Tt (1,S,A,S), rt (1,S,A), thresh (S,),
-    pol_prev, V_pi, count, states, ckpt, ci (1,), curve, track, ever_known, n_eval (1,), M, rhs);
-    ``events`` = (ints (cap, 5): run, step, s, a, n; l1 (cap,); n (1,)); ``sa`` (R, 3) int64
-    scratch."""
-    Tt, rt, thresh, pol_prev, V_pi, count, states, ckpt, ci, curve, track, ever_known, n_eval, M, rhs, piv = pm
+    in the true MDP (its evaluation kept up to date where the policy changed: a rank-one update
+    per changed state, :func:`_eval_update_run`), act, learn, plan, record the pairs that became
+    known and the checkpoints. ``pm`` = (Tt (1,S,A,S), rt (1,S,A), thresh (S,), pol_prev, ev,
+    count, states, ckpt, ci (1,), curve, track, ever_known, n_eval (1,)); ``events`` = (ints
+    (cap, 5): run, step, s, a, n; l1 (cap,); n (1,)); ``sa`` (R, 3) int64 scratch."""
+    Tt, rt, thresh, pol_prev, ev, count, states, ckpt, ci, curve, track, ever_known, n_eval = pm
+    V_pi = ev.V
     ev_int, ev_l1, n_ev = events
     T_hat, n, unk, counters = ag.T_hat, ag.n, ag.unk, ag.counters
     pol = inc.policy
@@ -1002,10 +1006,7 @@ def _pac_segment(t0, t1, ag, tr, inc, pr, env_u, cdf, R_state, pm, events, sa):
     for t in range(t0, t1):
         for b in range(R):
             if not _same_policy(pol, pol_prev, b):
-                _values(Tt, rt, b, pol, 0.0, gamma, M, rhs, piv)
-                for s in range(S):
-                    V_pi[b, s] = rhs[s]
-                    pol_prev[b, s] = pol[b, s]
+                eval_update_run(b, Tt, rt, pol, pol_prev, True, gamma, ev)
                 n_eval[0] += 1
             st = states[b]
             if V_pi[b, st] < thresh[st]:

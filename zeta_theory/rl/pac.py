@@ -5,8 +5,10 @@ time steps ``t`` at which its current policy ``pi_t`` is not eps-optimal at the 
 
     V^{pi_t}(s_t) < V*(s_t) - eps,
 
-both values exact in the *true* MDP (batched linear solves; a run's policy value is recomputed only
-when its policy changed). Lemma 4 says zeta-R-MAX with a Dirichlet learner has, for some threshold
+both values exact in the *true* MDP (a run's policy values are updated only when its policy
+changed: one rank-one update of the kept inverse of ``I - gamma P_pi`` per state whose action
+changed, as :func:`zeta_theory.rl.experiments.run_agent` keeps its evaluations; batched linear
+solves where numba is missing). Lemma 4 says zeta-R-MAX with a Dirichlet learner has, for some threshold
 ``m``, a sample complexity polynomial in ``|S|`` and ``|A|`` (with probability ``1 - delta``).
 This module runs the measurement; the verdict rules (fits, level-off, known-implies-accurate) live
 in ``verify.claims.lemma4``.
@@ -54,8 +56,9 @@ from scipy.sparse.csgraph import connected_components
 from zeta_theory.estimators import margin_factor
 from zeta_theory.rl._compiled import PacArrays, PacEvents
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
-from zeta_theory.rl.backends import resolve
+from zeta_theory.rl.backends import compiled_available, resolve
 from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
+from zeta_theory.rl.experiments import _kept_state
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
@@ -335,8 +338,24 @@ def measure_sample_complexity(
     steps = np.unique(np.linspace(0, horizon, n_checkpoints + 1).round().astype(np.int64))[1:]
     curve = np.zeros((R, steps.size), dtype=np.int64)
     count = np.zeros(R, dtype=np.int64)
-    pol_prev = agent.policy.copy()
-    V_pi = _values(T, r, pol_prev, gamma, eye)
+    # the policies' values in the true MDP are kept up to date by rank-one updates per changed
+    # state (zeta_theory.rl._compiled.eval_update, the same kernel in both engines, so the same
+    # bits; O(S^2) per changed state instead of a solve's O(S^3)); without numba, by solves
+    kept = compiled_available()  # (may import numba: a run starts)
+    Tc, rc = as_c64(T)[None], as_c64(r)[None]
+    ev = _kept_state(R, S, A)
+    pol_prev = np.ascontiguousarray(agent.policy, dtype=np.intp).copy()
+    if kept:
+        # deliberately lazy: the compiled module imports numba (kept: it is available)
+        from zeta_theory.rl._compiled import eval_update  # lazy: loads numba, only where it is available
+
+        # the agent's gamma, as the compiled loop's (equal to gamma within 1e-12, checked above)
+        g_eval = float(agent.gamma)
+        eval_update(Tc, rc, pol_prev, pol_prev.copy(), np.zeros(R, dtype=np.bool_), g_eval, ev)
+        V_pi = ev.V
+        known = np.ones(R, dtype=np.bool_)
+    else:
+        V_pi = _values(T, r, pol_prev, gamma, eye)
     n_eval = R
     states = np.full(R, mdp.start, dtype=np.intp)
     thresh = v_star - eps
@@ -346,17 +365,13 @@ def measure_sample_complexity(
     ci = 0
     compiled = use_compiled(engine, agent)
     if compiled:  # the same loop in compiled segments
-        # deliberately lazy: the compiled module imports numba, which only a compiled run needs
-        from zeta_theory.rl._compiled import PIVOT_DTYPE  # lazy: loads numba, only for a compiled run
-
         run = CompiledRun(agent, model=False)
         track = track_known and unk is not None
-        known = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
+        known_sa = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
         n_ev, ci_arr, n_ev_arr = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.array([n_eval])
         pm = PacArrays(
-            Tt=as_c64(T)[None], rt=as_c64(r)[None], thresh=as_c64(thresh), pol_prev=pol_prev, V_pi=V_pi,
-            n_below=count, states=states, ckpt=steps, ci=ci_arr, curve=curve, track=track, ever_known=known,
-            n_eval=n_ev_arr, M=np.empty((S, S)), rhs=np.empty(S), piv=np.empty(S, dtype=PIVOT_DTYPE),
+            Tt=Tc, rt=rc, thresh=as_c64(thresh), pol_prev=pol_prev, ev=ev, n_below=count, states=states, ckpt=steps,
+            ci=ci_arr, curve=curve, track=track, ever_known=known_sa, n_eval=n_ev_arr,
         )  # fmt: skip
         cdf = as_c64(mdp.cdf)[None]
         R_arr = as_c64(mdp.R)
@@ -378,8 +393,11 @@ def measure_sample_complexity(
         pol = agent.policy
         changed = np.nonzero((pol != pol_prev).any(axis=1))[0]
         if changed.size:
-            V_pi[changed] = _values(T, r, pol[changed], gamma, eye)
-            pol_prev[changed] = pol[changed]
+            if kept:  # a rank-one update per changed state of the changed runs (the others: none)
+                eval_update(Tc, rc, np.ascontiguousarray(pol, dtype=np.intp), pol_prev, known, g_eval, ev)
+            else:
+                V_pi[changed] = _values(T, r, pol[changed], gamma, eye)
+                pol_prev[changed] = pol[changed]
             n_eval += changed.size
         count += V_pi[ri, states] < thresh[states]
         a = agent.act(states)
