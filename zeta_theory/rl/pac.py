@@ -343,7 +343,7 @@ def measure_sample_complexity(
     # bits; O(S^2) per changed state instead of a solve's O(S^3)); without numba, by solves
     kept = compiled_available()  # (may import numba: a run starts)
     Tc, rc = as_c64(T)[None], as_c64(r)[None]
-    ev = _kept_state(R, S, A)
+    kept_ev = _kept_state(R, S, A)
     pol_prev = np.ascontiguousarray(agent.policy, dtype=np.intp).copy()
     if kept:
         # deliberately lazy: the compiled module imports numba (kept: it is available)
@@ -351,8 +351,8 @@ def measure_sample_complexity(
 
         # the agent's gamma, as the compiled loop's (equal to gamma within 1e-12, checked above)
         g_eval = float(agent.gamma)
-        eval_update(Tc, rc, pol_prev, pol_prev.copy(), np.zeros(R, dtype=np.bool_), g_eval, ev)
-        V_pi = ev.V
+        eval_update(Tc, rc, pol_prev, pol_prev.copy(), np.zeros(R, dtype=np.bool_), g_eval, kept_ev)
+        V_pi = kept_ev.V
         known = np.ones(R, dtype=np.bool_)
     else:
         V_pi = _values(T, r, pol_prev, gamma, eye)
@@ -370,7 +370,7 @@ def measure_sample_complexity(
         known_sa = np.zeros((R, S, A), dtype=bool) if ever_known is None else ever_known
         n_ev, ci_arr, n_ev_arr = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), np.array([n_eval])
         pm = PacArrays(
-            Tt=Tc, rt=rc, thresh=as_c64(thresh), pol_prev=pol_prev, ev=ev, n_below=count, states=states, ckpt=steps,
+            Tt=Tc, rt=rc, thresh=as_c64(thresh), pol_prev=pol_prev, ev=kept_ev, n_below=count, states=states, ckpt=steps,
             ci=ci_arr, curve=curve, track=track, ever_known=known_sa, n_eval=n_ev_arr,
         )  # fmt: skip
         cdf = as_c64(mdp.cdf)[None]
@@ -394,7 +394,7 @@ def measure_sample_complexity(
         changed = np.nonzero((pol != pol_prev).any(axis=1))[0]
         if changed.size:
             if kept:  # a rank-one update per changed state of the changed runs (the others: none)
-                eval_update(Tc, rc, np.ascontiguousarray(pol, dtype=np.intp), pol_prev, known, g_eval, ev)
+                eval_update(Tc, rc, np.ascontiguousarray(pol, dtype=np.intp), pol_prev, known, g_eval, kept_ev)
             else:
                 V_pi[changed] = _values(T, r, pol[changed], gamma, eye)
                 pol_prev[changed] = pol[changed]
