@@ -173,6 +173,27 @@ def test_lemma4_measurement_compiled_is_the_python_one(name, S, A):
 
 
 @pytest.mark.full
+@pytest.mark.parametrize("family,name,S,A", [("random", "zeta-R-MAX", 30, 3), ("combination-lock", "R-MAX", 8, 3)])
+def test_lemma4_kept_evaluations_count_as_the_solves(family, name, S, A, monkeypatch):
+    """The compiled loop's kept evaluations against the python loop that solves per changed policy
+    (numba taken away from it): the same counts, curves, events and evaluations, also on the
+    combination lock, whose values tie with the thresholds in exact arithmetic."""
+    out = {}
+    for eng in ("compiled", "python"):
+        if eng == "python":
+            monkeypatch.setattr(pac, "compiled_available", lambda: False)
+        mdp_seed, env_seeds, agent_seeds = pac.instance_seeds(2, S, A, 0, 3)
+        mdp = pac.make_mdp(family, S, A, rng=np.random.default_rng(mdp_seed))
+        ag = pac.make_agent(name, S, A, agent_seeds, params={"m": 3} if name == "R-MAX" else None)
+        out[eng] = pac.measure_sample_complexity(mdp, ag, env_seeds, horizon=1500, engine=eng)
+    x, y = out["compiled"], out["python"]
+    for key in ("curve", "sample_complexity", "ever_known", "visits"):
+        assert np.array_equal(getattr(x, key), getattr(y, key)), key
+    assert x.n_evaluations == y.n_evaluations > 3 and x.known_events == y.known_events
+    assert x.sample_complexity.sum() > 0
+
+
+@pytest.mark.full
 def test_the_comparison_bites(monkeypatch):
     """A compiled engine that plans with a slightly wrong optimistic reward is told apart."""
     mdp = make_gridworld()
