@@ -52,7 +52,7 @@ def test_terminal_table_marks_expected_failures_and_counts_them():
     checks = _suite_like()
     text = verdict_table_text(checks)
     lines = text.splitlines()
-    assert lines[-1] == "30 checks: 27 holds, 3 fails (3 expected), 0 inconclusive"
+    assert lines[-1] == "36 checks: 33 holds, 3 fails (3 expected), 0 inconclusive"
     assert lines[-2] == LEGEND and "(expected)" in LEGEND and "statistic" in LEGEND
     assert text.count("FAILS (expected) (0.5)") == 3
     # every row as long as the header: cells stay within their column
@@ -69,7 +69,7 @@ def test_an_unexpected_fail_and_an_expected_fail_that_holds_are_shown_plainly():
         if (c["case"]["name"], c["claim"]) == ("uniform3-a1-k2", "lemma1"):
             c["verdict"] = "fails"
     text = verdict_table_text(checks)
-    assert text.splitlines()[-1] == "30 checks: 27 holds, 3 fails (2 expected), 0 inconclusive"
+    assert text.splitlines()[-1] == "36 checks: 33 holds, 3 fails (2 expected), 0 inconclusive"
     assert text.count("FAILS (expected)") == 2
     row = next(line for line in text.splitlines() if line.startswith("uniform3-a1-k2"))
     assert "FAILS (0.5)" in row and "expected" not in row
@@ -103,7 +103,7 @@ def test_a_run_lists_expected_failures_in_meta_and_report_md(tmp_path):
         },
     ]
     assert all("expected" not in c for c in doc["checks"])  # the check records are unchanged
-    assert summary.verdict_table().splitlines()[-1] == "10 checks: 8 holds, 2 fails (2 expected), 0 inconclusive"
+    assert summary.verdict_table().splitlines()[-1] == "12 checks: 10 holds, 2 fails (2 expected), 0 inconclusive"
     md = (tmp_path / "report.md").read_text()
     verdicts = md.split("## Verdicts")[1].split("## lemma1")[0]
     assert verdicts.count("**fails** (expected) (") == 2

@@ -427,7 +427,7 @@ def test_lemma4_runs_only_when_asked_for_by_name(tmp_path, monkeypatch):
     monkeypatch.setitem(registry._REGISTRY, "lemma4", dataclasses.replace(get_claim("lemma4"), run_in_runner=asked))
     case = Case("small", p=(0.6, 0.4), prior=1.0, k=1, n=(4, 8, 16))
     s = run([case], budget="quick", out=tmp_path / "default", search=False, plots=False, progress=False)
-    per_case = ["lemma1", "eq11", "eq12", "lemma2", "lemma3"]
+    per_case = ["lemma1", "progress_sign", "eq11", "eq12", "lemma2", "lemma3"]
     assert [c["claim"] for c in s.checks] == per_case
     assert json.loads((tmp_path / "default" / "results.json").read_text())["meta"]["claims"] == per_case
     with pytest.raises(Asked):  # named: it runs

@@ -58,7 +58,7 @@ def test_outputs_schema_and_resume(tmp_path):
     for key in ("versions", "seed", "budget", "wall_time_s", "claims", "n_cases"):
         assert key in meta
     assert meta["seed"] == 0 and meta["budget"]["name"] == "small"
-    assert len(doc["checks"]) == 5 + 5 + 2
+    assert len(doc["checks"]) == 6 + 6 + 2
     for c in doc["checks"]:
         assert {"claim", "case", "verdict", "statistic", "ci", "details"} <= set(c)
     for name in ("lemma1", "eq11", "eq12", "lemma2", "lemma2_certificate", "lemma3", "lemma3_coverage"):
@@ -149,7 +149,7 @@ def test_degenerate_and_infinite_cases_run_to_the_end_with_plots(tmp_path):
         Case("deg", p=(1.0, 0.0, 0.0), prior=0.5, k=2, n=(5, 10, 20, 40)),
     ]
     s = run(cases, budget=SMALL, seed=0, out=tmp_path / "d", search=False)
-    assert len(s.checks) == 15
+    assert len(s.checks) == 18
     assert len(list((tmp_path / "d" / "plots").glob("*.png"))) == 12
     doc = _load(tmp_path / "d")
     assert {c["verdict"] for c in doc["checks"] if c["case"]["name"] == "ml"} == {"inconclusive"}
