@@ -31,6 +31,9 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
+    # a copy of MathJax 3 (shipped by the sphinx-mathjax-offline package) in _static/mathjax, with
+    # mathjax_path pointing there: the formulas render offline, no CDN
+    "sphinx-mathjax-offline",
     "zeta_docs",  # docs/_ext/zeta_docs.py: API pages, notebook pages, zeta-verify --help
 ]
 

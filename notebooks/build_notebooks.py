@@ -200,7 +200,7 @@ on the built-in table and writes these figures under `zeta-report/plots/`."""),
 
 save(
     [
-        md("""# 04 — Validate your own estimator
+        md("""# 04 — Validate your own learner
 
 **The question.** You have your own estimator of the transition probabilities (a different smoothing,
 a shrinkage rule, a neural density) and want to use learning progress with it. Do the paper's lemmas

@@ -142,7 +142,9 @@ def test_worst_is_at_least_the_first_counterexample_and_is_exact():
     assert again.verdict == worst["verdict"] == "fails"
     assert again.statistic == pytest.approx(worst["statistic"], rel=1e-12)
     assert violation_size(again) == pytest.approx(worst["violation"], rel=1e-12)
-    assert "worst violation found" in rec["worst_summary"] and rec["worst_summary"] in search_text([rec])
+    assert "worst violation found" in rec["worst_summary"]
+    text = search_text([rec])
+    assert "searched space n >= 3" in text and "worst violation (" in text and "search: 1 of 1 searches" in text
 
 
 def test_a_search_without_violation_reports_the_closest_case():
@@ -177,7 +179,7 @@ def test_worst_case_search_is_reproducible():
 #: A small space (two successors, n = 3, k = 1) and a lattice of it (81 cases). Measured: the quick
 #: search (30 + 30 examples, then at most 30 refinement steps) reaches the lattice maximum of eq. 12
 #: (1.117e7, at p = (1e-9, 1 - 1e-9), prior (1, 0.001)) exactly at seeds 0, 2 and 3; at seed 1 it
-#: stops at a local maximum 177 (docs/search.md).
+#: stops at a local maximum 177 (docs/counterexample-search.md).
 SMALL = {"max_successors": 2, "max_n": 3, "max_k": 1}
 SMALL_GRID = {"weights": (0.0, 1e-9, 1e-3, 1.0), "priors": (1e-3, 1.0, 3.0)}
 

@@ -1,8 +1,11 @@
 """pytest plugin: the lemma checks of :func:`~verify.check_learner` as tests of your own suite.
 
-Registered as the ``pytest11`` entry point ``zeta_verify``; from a source checkout without the entry
-point, load it with ``-p verify.pytest_plugin`` (not both: pytest refuses to register one module
-under two names; :func:`plugin_args` gives the right arguments). It provides
+Registered as the ``pytest11`` entry point ``zeta_verify`` (after ``pip install``, pytest loads it
+itself; ``-p zeta_verify`` names it); from a source checkout without the entry point, load it with
+``-p verify.pytest_plugin``. Both spellings work either way: loaded by ``-p verify.pytest_plugin``
+while the entry point is installed, the module blocks the entry point's name
+(:func:`pytest_plugin_registered`), so pytest does not register it a second time under another
+name. It provides
 
 * :func:`parametrize_with_lemma_checks`, like scikit-learn's ``parametrize_with_checks``: every check
   of every learner becomes its own test, with an id ``<learner>-<check>``::
@@ -55,6 +58,7 @@ __all__ = [
     "plugin_installed",
     "pytest_addoption",
     "pytest_configure",
+    "pytest_plugin_registered",
     "pytest_report_header",
     "register_hypothesis_profiles",
 ]
@@ -126,6 +130,21 @@ def plugin_args() -> list[str]:
 
 
 # ---------------------------------------------------------------------------- pytest hooks
+#: the name of this module's ``pytest11`` entry point (pyproject.toml)
+ENTRY_POINT = "zeta_verify"
+
+
+def pytest_plugin_registered(plugin, manager) -> None:
+    """Registered under its module name (``-p verify.pytest_plugin``), this module blocks its entry
+    point's name, so that pytest's loading of the ``pytest11`` entry points that follows skips it
+    (registering one module under two names is an error in pytest)."""
+    import sys
+
+    if plugin is sys.modules[__name__] and manager.get_name(plugin) != ENTRY_POINT:
+        if manager.get_plugin(ENTRY_POINT) is None and not manager.is_blocked(ENTRY_POINT):
+            manager.set_blocked(ENTRY_POINT)
+
+
 def pytest_addoption(parser) -> None:
     group = parser.getgroup("zeta-verify")
     group.addoption(

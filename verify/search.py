@@ -19,7 +19,7 @@ hypothesis, which steers its generation towards larger values. The third climbs 
 case so far to neighbouring cases while the violation grows (deterministic). The record's
 ``worst`` is the candidate with the largest violation over the three (the case, its statistic and
 its violation, exact). :func:`brute_force_max` evaluates the same checks on a lattice of the same
-space, which tells how close the search gets (``benchmarks/bench_search.py``, docs/search.md).
+space, which tells how close the search gets (``benchmarks/bench_search.py``, docs/counterexample-search.md).
 
 Reproducibility: hypothesis (6.131 and later) also draws, now and then, literal constants that it
 finds in the source of every imported module outside site-packages. The examples a seed produces

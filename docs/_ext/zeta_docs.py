@@ -7,7 +7,11 @@
 * ``notebooks/``: the notebooks of ``notebooks/`` as stored, outputs included (myst-nb renders
   them; nothing is executed at build time: the test suite executes them).
 * the ``zeta-verify-help`` directive: the ``--help`` text of a ``zeta-verify`` command, produced by
-  the command's own argparse parser when the docs are built.
+  the command's own argparse parser when the docs are built; ``zeta-verify-commands``: the list of
+  subcommands (name and one-line help) from ``verify.cli.SUBCOMMANDS``; ``zeta-verify-other-commands``:
+  a heading and the ``--help`` of every subcommand the page has no ``## zeta-verify NAME`` section
+  for, so that a new subcommand is on the page the day it is added; ``zeta-notebooks``: the stored
+  notebooks with their titles.
 
 The generated folders are rewritten only when their content changes (Sphinx then rebuilds only
 what changed) and are not under version control.
@@ -199,6 +203,72 @@ class ZetaVerifyHelp(SphinxDirective):
         return [block]
 
 
+def subcommands() -> dict[str, str]:
+    """name -> one-line help of every ``zeta-verify`` subcommand, from the command's own table."""
+    from verify.cli import SUBCOMMANDS
+
+    return {name: help_ for name, (_module, help_) in SUBCOMMANDS.items()}
+
+
+class ZetaVerifyCommands(SphinxDirective):
+    """``zeta-verify-commands``: a bullet list of the subcommands, ``name``: help."""
+
+    def run(self):
+        items = nodes.bullet_list()
+        for name, help_ in subcommands().items():
+            para = nodes.paragraph()
+            para += nodes.literal(name, name)
+            para += nodes.Text(f": {help_}")
+            items += nodes.list_item("", para)
+        return [items]
+
+
+class ZetaVerifyOtherCommands(SphinxDirective):
+    """``zeta-verify-other-commands``: for each subcommand without its own ``## zeta-verify NAME``
+    section on this page, a heading (a rubric) and its ``--help``."""
+
+    def run(self):
+        source = Path(self.env.doc2path(self.env.docname)).read_text()
+        described = set(re.findall(r"^#+ zeta-verify (\S+)\s*$", source, flags=re.M))
+        out: list[nodes.Node] = []
+        for name in subcommands():
+            if name in described:
+                continue
+            out.append(nodes.rubric(f"zeta-verify {name}", f"zeta-verify {name}"))
+            text = command_help(name)
+            block = nodes.literal_block(text, text)
+            block["language"] = "text"
+            out.append(block)
+        return out
+
+
+def notebook_titles() -> dict[str, str]:
+    """file name -> title (the first Markdown heading) of every stored notebook of ``notebooks/``."""
+    import json
+
+    titles = {}
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        cells = json.loads(nb.read_text())["cells"]
+        text = next(("".join(c["source"]) for c in cells if c["cell_type"] == "markdown"), "")
+        heading = next((line.lstrip("#").strip() for line in text.splitlines() if line.startswith("#")), nb.stem)
+        titles[nb.name] = heading
+    return titles
+
+
+class ZetaNotebooks(SphinxDirective):
+    """``zeta-notebooks``: a bullet list of the stored notebooks, file name and title, read from
+    ``notebooks/`` when the site is built."""
+
+    def run(self):
+        items = nodes.bullet_list()
+        for name, title in notebook_titles().items():
+            para = nodes.paragraph()
+            para += nodes.literal(name, name)
+            para += nodes.Text(f": {title}")
+            items += nodes.list_item("", para)
+        return [items]
+
+
 _LITERAL = re.compile(r"(``.*?``|`[^`]*`_?)")
 
 
@@ -238,4 +308,7 @@ def setup(app):
     app.connect("autodoc-process-docstring", attribute_prose, priority=401)
     app.connect("autodoc-process-docstring", plain_bars)
     app.add_directive("zeta-verify-help", ZetaVerifyHelp)
+    app.add_directive("zeta-verify-commands", ZetaVerifyCommands)
+    app.add_directive("zeta-verify-other-commands", ZetaVerifyOtherCommands)
+    app.add_directive("zeta-notebooks", ZetaNotebooks)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -82,7 +82,7 @@ def configure_parser(parser: argparse.ArgumentParser, subject: Subject = LEARNER
     parser.add_argument(
         "target",
         metavar="MODULE:OBJECT",
-        help=f"a {subject.word} instance or a class with a no-argument constructor, e.g. {subject.example}",
+        help=f"{'an' if subject.word[0] in 'aeiou' else 'a'} {subject.word} instance or a class with a no-argument constructor, e.g. {subject.example}",
     )
     parser.add_argument(
         "--claim",

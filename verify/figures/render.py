@@ -25,6 +25,7 @@ __all__ = [
     "DPI_RANGE",
     "FIGSIZE",
     "PLOT_FORMATS",
+    "RC_PARAMS",
     "WIDE_FIGSIZE",
     "as_float",
     "check_plot_options",
@@ -72,10 +73,16 @@ def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterato
         _SETTINGS.reset(token)
 
 
+#: matplotlib settings of every figure: TrueType (Type 42) fonts in PDF and PostScript, not the Type 3
+#: fonts matplotlib embeds by default (camera-ready checks reject Type 3)
+RC_PARAMS = {"pdf.fonttype": 42, "ps.fonttype": 42}
+
+
 def pyplot():
     import matplotlib
 
     matplotlib.use("Agg", force=True)
+    matplotlib.rcParams.update(RC_PARAMS)
     import matplotlib.pyplot as plt
 
     return plt
@@ -108,7 +115,10 @@ def figure_bytes(fig) -> bytes:
         if ax.get_yscale() == "log":
             ax.yaxis.set_minor_formatter(NullFormatter())
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+    import matplotlib  # lazy: matplotlib is heavy
+
+    with matplotlib.rc_context(RC_PARAMS):
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
     pyplot().close(fig)
     return buf.getvalue()
 

@@ -9,8 +9,13 @@ from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
 __all__ = [
     "LEGEND",
+    "LEGEND_EXPECTED",
+    "LEGEND_STATISTIC",
+    "SEARCH_SPACES",
     "expected_fails",
+    "legend",
     "md_cell",
+    "search_found",
     "search_text",
     "sub_verdict_lines",
     "verdict_rows",
@@ -81,7 +86,17 @@ def _is_expected(c: dict, expected: set[tuple[str, str]]) -> bool:
     return c["verdict"] == "fails" and (c["case"]["name"], c["claim"]) in expected
 
 
-LEGEND = "(number): the claim's statistic (see report.md); (expected): a built-in case where the bound is known to fail"
+#: The legend of the verdict table: what a cell's number is, and what ``(expected)`` marks.
+LEGEND_STATISTIC = "(number): the claim's statistic (see report.md)"
+LEGEND_EXPECTED = "(expected): a built-in case where the bound is known to fail"
+LEGEND = f"{LEGEND_STATISTIC}; {LEGEND_EXPECTED}"
+
+
+def legend(any_expected: bool, *, in_report: bool = False) -> str:
+    """The verdict table's legend: the ``(expected)`` part only when a cell is so marked; in report.md
+    itself the statistic is explained in each claim's section below the table."""
+    first = "(number): the claim's statistic (each claim's section below says which)" if in_report else LEGEND_STATISTIC
+    return f"{first}; {LEGEND_EXPECTED}" if any_expected else first
 
 
 def sub_verdict_lines(checks: list[dict]) -> list[str]:
@@ -103,16 +118,85 @@ def sub_verdict_lines(checks: list[dict]) -> list[str]:
     return lines
 
 
+def _vector_text(value: object) -> str:
+    """A number or a list of numbers at 4 significant digits (``[1e-09, 1, 1e-09]``)."""
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(format_number(v) for v in value) + "]"
+    return format_number(value)
+
+
+def _case_text(case: dict) -> str:
+    """A searched case in one line, every number at 4 significant digits."""
+    return f"p={_vector_text(case['p'])}, prior={_vector_text(case['prior'])}, k={case['k']}, n={_vector_text(case['n'])}"
+
+
+def _statistic_text(statistic: object) -> str:
+    try:
+        infinite = float(statistic) == float("inf")  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        infinite = False
+    note = " (<nu> = 0: nu(D) = 0 for every dataset)" if infinite else ""
+    return f"statistic {format_number(statistic)}{note}"
+
+
+def search_found(s: dict) -> bool:
+    """Whether a search record found a violation: the minimal search did, or the maximising search
+    or the local refinement reached a case with a positive violation size."""
+    worst = s.get("worst") or {}
+    return bool(s.get("found")) or (worst.get("violation") is not None and float(worst["violation"]) > 0)
+
+
+#: What each searched space is, by its smallest n, for the terminal and report.md.
+SEARCH_SPACES = {
+    2: "n >= 2, every searchable claim",
+    3: "n >= 3, the bounds checked at a single n again, without n = 2 (where nu(D) = 0 for every dataset)",
+}
+
+
+def _search_lines(s: dict) -> list[str]:
+    """Two lines of one search: what it found (or how many examples held), then the worst case."""
+    claim, worst = s["claim"], s.get("worst")
+    if s.get("found"):
+        first = f"  {claim}: FAILS; minimal case {_case_text(s['counterexample'])}: {_statistic_text(s['statistic'])}"
+    else:
+        v = s.get("verdicts", {})
+        tried = f"{v.get('holds', 0)} held, {v.get('inconclusive', 0)} inconclusive"
+        if search_found(s):
+            first = (
+                f"  {claim}: FAILS, found by the {worst['found_by']} (the minimal search's {s['max_examples']} "
+                f"examples: {tried})"
+            )
+        else:
+            first = f"  {claim}: no violation in {s['max_examples']} examples ({tried}; inconclusive cannot fail)"
+    if worst is None:
+        return [first, "      no candidate had a defined violation size (every check was undecided)"]
+    what = "worst violation" if float(worst["violation"]) > 0 else "closest case"
+    if s.get("found") and worst.get("case") == s.get("counterexample"):
+        found_at = "the minimal case"
+    else:
+        found_at = f"{_case_text(worst['case'])}: {_statistic_text(worst['statistic'])}"
+    return [first, f"      {what} ({worst['found_by']}): {found_at}, violation {format_number(worst['violation'])}"]
+
+
 def search_text(search: list[dict]) -> str:
-    """The counterexample search in plain text (one line per search: the minimal case or the
-    budget, then the worst case found), for the terminal; empty when no search ran."""
+    """The counterexample search in plain text, for the terminal: one block per searched space
+    (:data:`SEARCH_SPACES`), two lines per claim (what the search found, the worst case), numbers at
+    4 significant digits, and a summary line that counts the searches that found a violation;
+    empty when no search ran. The full records are in results.json and report.md."""
     if not search:
         return ""
-    lines = ["counterexample search (minimal case; worst case found):"]
-    for s in search:
-        lines.append(f"  {s['summary']}")
-        if "worst_summary" in s:
-            lines.append(f"    {s['worst_summary']}")
+    lines = ["counterexample search (exact checks; minimal case shrunk, then the worst case found):"]
+    spaces = sorted({int(s["space"].get("min_n", 2)) for s in search})
+    for min_n in spaces:
+        lines.append(f" searched space {SEARCH_SPACES.get(min_n, f'n >= {min_n}')}:")
+        for s in search:
+            if int(s["space"].get("min_n", 2)) == min_n:
+                lines += _search_lines(s)
+    found = [s for s in search if search_found(s)]
+    where = ", ".join(f"{s['claim']} (n >= {s['space'].get('min_n', 2)})" for s in found)
+    lines.append(
+        f"search: {len(found)} of {len(search)} searches found a violation" + (f": {where}" if found else "")
+    )
     return "\n".join(lines)
 
 
@@ -143,7 +227,7 @@ def verdict_table_text(checks: list[dict]) -> str:
     n_expected = sum(_is_expected(c, expected) for c in checks)
     fails = f"{counts['fails']} fails" + (f" ({n_expected} expected)" if n_expected else "")
     lines += sub_verdict_lines(checks)
-    lines.append(LEGEND)
+    lines.append(legend(n_expected > 0))
     lines.append(f"{len(checks)} checks: {counts['holds']} holds, {fails}, {counts['inconclusive']} inconclusive")
     return "\n".join(lines)
 
@@ -179,7 +263,7 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
     L.append("")
     subs = sub_verdict_lines(checks)
     L += [f"- {md_cell(line)}" for line in subs] + ([""] if subs else [])
-    L.append(f"{LEGEND}.")
+    L.append(legend(any(_is_expected(c, expected) for c in checks), in_report=True) + ".")
     L.append("")
     seen = [e for e in expected_list if e["verdict"] == "fails"]
     if seen:
