@@ -43,6 +43,7 @@ name. It provides
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
@@ -138,11 +139,13 @@ def pytest_plugin_registered(plugin, manager) -> None:
     """Registered under its module name (``-p verify.pytest_plugin``), this module blocks its entry
     point's name, so that pytest's loading of the ``pytest11`` entry points that follows skips it
     (registering one module under two names is an error in pytest)."""
-    import sys
-
-    if plugin is sys.modules[__name__] and manager.get_name(plugin) != ENTRY_POINT:
-        if manager.get_plugin(ENTRY_POINT) is None and not manager.is_blocked(ENTRY_POINT):
-            manager.set_blocked(ENTRY_POINT)
+    if (
+        plugin is sys.modules[__name__]
+        and manager.get_name(plugin) != ENTRY_POINT
+        and manager.get_plugin(ENTRY_POINT) is None
+        and not manager.is_blocked(ENTRY_POINT)
+    ):
+        manager.set_blocked(ENTRY_POINT)
 
 
 def pytest_addoption(parser) -> None:

@@ -10,9 +10,10 @@ Outputs in ``--out``:
   :func:`run`'s docstring and docs/outputs.md), strict JSON;
 * ``curves.csv`` (tidy: experiment, agent, metric, step, mean, std, stderr, runs),
   ``final_errors.csv`` (per run), ``claims.csv`` (per claim and agent);
-* ``figure1_model_error.png`` and ``figure1_agent_error.png`` (mean +/- std bands, one panel per
-  experiment), ``final_errors.png`` (each run's final error with the tolerance lines),
-  ``environment.png``;
+* ``figure1_model_error.png`` and ``figure1_agent_error.png`` (the mean over runs with a 95 %
+  bootstrap interval of the mean, clipped to [0, |V*(s_I)|], one panel per experiment),
+  ``final_errors.png`` (each run's final error with the tolerance lines), ``environment.png``;
+  ``.pdf`` or ``.svg`` with ``--format``, at ``--dpi``;
 * ``report.md`` -- the paper's Section 4 claims with the measured numbers and a verdict each;
 * ``tasks/<experiment>-<agent>.json`` -- each (experiment, agent) result, written atomically as
   it finishes, with the settings it was computed for. An interrupted run (Ctrl-C, SIGTERM) keeps
@@ -42,6 +43,8 @@ from verify.claims.experiments import (
     tolerance_sensitivity,
 )
 from verify.cli import add_out_option, add_progress_option, nonempty
+from verify.figures.render import DEFAULT_DPI as FIGURE_DPI
+from verify.figures.render import check_plot_options
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
 from verify.running.store import (
@@ -87,6 +90,7 @@ __all__ = [
     "METRICS",
     "MIN_DECISIVE_RUNS",
     "TASK_ORDER",
+    "TERMINAL_FLAG_FLOOR",
     "ExperimentPlan",
     "Tables",
     "TaskOutcome",
@@ -96,12 +100,14 @@ __all__ = [
     "decide",
     "draw_figures",
     "exploratory_reasons",
+    "overall_line",
     "parse_plan",
     "plan_tasks",
     "print_summary",
     "run",
     "run_planned_tasks",
     "summarise",
+    "terminal_flags",
     "write_results",
 ]
 
@@ -221,6 +227,27 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "lockstep step at a time (the reference); auto (default): compiled where it applies. The same runs either way",
     )
     _add_execution_options(parser)
+    _add_figure_options(parser)
+
+
+def _add_figure_options(parser: argparse.ArgumentParser) -> None:
+    """``--format`` and ``--dpi`` of every figure the command writes."""
+    from verify.figures.render import DPI_RANGE, PLOT_FORMATS
+
+    parser.add_argument(
+        "--format",
+        dest="plot_format",
+        default="png",
+        metavar="|".join(PLOT_FORMATS),
+        help="file type of every figure (default png; the extension follows)",
+    )
+    parser.add_argument(
+        "--dpi",
+        type=int,
+        default=FIGURE_DPI,
+        metavar="N",
+        help=f"resolution of every figure, {DPI_RANGE[0]} to {DPI_RANGE[1]} (default {FIGURE_DPI})",
+    )
 
 
 def _add_execution_options(parser: argparse.ArgumentParser) -> None:
@@ -607,6 +634,9 @@ def _run(args: argparse.Namespace) -> int:
     :func:`print_summary`.
     """
     t_start = time.time()
+    figure_options = check_plot_options(
+        getattr(args, "plot_format", "png"), getattr(args, "dpi", FIGURE_DPI), names=("--format", "--dpi")
+    )
     plan = parse_plan(args)
     inst_meta, path = _instance_meta(plan.mdp, plan.first.gamma)
     tasks, settings = plan_tasks(plan)
@@ -615,7 +645,7 @@ def _run(args: argparse.Namespace) -> int:
     tables = summarise(plan, done.results, verdicts.claims)
     meta = build_meta(plan, done, inst_meta, started=t_start, n_tasks=len(tasks))
     write_results(done.out, meta, verdicts, tables)
-    draw_figures(plan, tables, done.results, path, done.out)
+    draw_figures(plan, tables, done.results, path, done.out, *figure_options)
     report = _report(meta, tables.experiments, verdicts.claims, verdicts.tolerance, verdicts.published)
     atomic_write_text(done.out / "report.md", report)
     print_summary(verdicts, n_tasks=len(tasks), n_resumed=done.n_resumed, wall=done.wall, out=done.out)
@@ -933,39 +963,93 @@ def write_results(out: Path, meta: dict, verdicts: Verdicts, tables: Tables) -> 
     write_csv(out / "claims.csv", tables.claim_rows)
 
 
-def draw_figures(plan: ExperimentPlan, tables: Tables, results: dict, path: list, out: Path) -> None:
+def draw_figures(
+    plan: ExperimentPlan,
+    tables: Tables,
+    results: dict,
+    path: list,
+    out: Path,
+    plot_format: str = "png",
+    dpi: int = FIGURE_DPI,
+) -> None:
     """Draw the :data:`~verify.claims.experiment_specs.FIGURES` (each with a panel per experiment
-    whose spec lists it) and, on the 5 x 5 grid world, ``environment.png`` with the optimal
-    ``path``."""
+    whose spec lists it) and, on the 5 x 5 grid world, ``environment.<format>`` with the optimal
+    ``path``, every one as ``plot_format`` at ``dpi``. The curves' bands are bootstrap intervals
+    over the runs (the per-run curves of ``results``), clipped to [0, |V*(s_I)|]."""
     from verify.reporting.experiment_plots import plot_environment, plot_final_errors, plot_panels
 
     agents_out = {e: tables.experiments[e]["agents"] for e in plan.exps}
+    v_star = {e: abs(float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1]))) for e in plan.exps}
     for fig in FIGURES:
         exps = [e for e in plan.exps if fig.name in get_experiment(e).figures]
         if not exps:
             continue
-        file = out / f"{fig.name}.png"
+        file = out / f"{fig.name}.{plot_format}"
         if fig.kind == "panels":
             curves = {
-                e: {n: {"steps": a["steps"], **{m: a[m] for m in METRICS}} for n, a in agents_out[e].items()}
+                e: {
+                    n: {"steps": a["steps"], **{m: {**a[m], "per_run": results[e][n][m]} for m in METRICS}}
+                    for n, a in agents_out[e].items()
+                }
                 for e in exps
             }
-            plot_panels(curves, file, metric=fig.metric, ylabel=fig.ylabel, change_at=plan.first.change_at)
+            top = max(v_star[e] for e in exps)
+            data_max = max(float(np.max(results[e][n][fig.metric])) for e in exps for n in agents_out[e])
+            plot_panels(
+                curves,
+                file,
+                metric=fig.metric,
+                ylabel=fig.ylabel,
+                change_at=plan.first.change_at,
+                dpi=dpi,
+                value_range=(0.0, top if data_max <= top else None),  # [0, |V*|]: the error's range
+            )
         else:
             plot_final_errors(
                 {e: {n: a[f"final_{fig.metric}"]["per_run"] for n, a in agents_out[e].items()} for e in exps},
-                {e: float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1])) for e in exps},
+                v_star,
                 file,
                 fractions=TOLERANCE_FRACTIONS,
                 ylabel=fig.ylabel,
+                dpi=dpi,
             )
     if plan.mdp.n_states == 25:
-        plot_environment(plan.mdp, path, out / "environment.png")
+        plot_environment(plan.mdp, path, out / f"environment.{plot_format}", dpi=dpi)
+
+
+#: Evidence flags that are shares of pairs (``never_tried``, ``known_at_step_0``) below this share are
+#: listed in report.md only, not on the terminal (a pair or two of a grid's, in a few runs, is noise),
+#: unless the flag decides a verdict.
+TERMINAL_FLAG_FLOOR = 0.01
+_SHARE_FLAGS = ("never_tried", "known_at_step_0")
+
+
+def terminal_flags(flags: list[dict]) -> list[dict]:
+    """The evidence flags worth the terminal: those that decide a verdict, and those at or above
+    :data:`TERMINAL_FLAG_FLOOR` (the flags that are shares of pairs; the others always)."""
+    return [
+        f for f in flags if f["decides"] or f["flag"] not in _SHARE_FLAGS or float(f["value"]) >= TERMINAL_FLAG_FLOOR
+    ]
+
+
+def overall_line(verdicts: Verdicts) -> str:
+    """One line: how many claims each verdict has under the paper's metric, how many are robust to the
+    tolerance, and whether the run is exploratory."""
+    claims = verdicts.claims["model_error"]
+    counts: dict[str, int] = {}
+    for c in claims:
+        counts[c["verdict"]] = counts.get(c["verdict"], 0) + 1
+    robust = robust_claims(verdicts.tolerance["model_error"])
+    parts = ", ".join(f"{n} {v}" for v, n in counts.items())
+    n_robust = sum(bool(robust.get(c["id"])) for c in claims)
+    tail = "; EXPLORATORY (too small to decide)" if verdicts.exploratory else ""
+    return f"overall: {len(claims)} claims, {parts} (paper metric); {n_robust} robust to the tolerance{tail}"
 
 
 def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: float, out: Path) -> None:
     """The terminal's summary: the exploratory warning, one line per claim (verdicts under both
-    metrics, robustness, text) with its evidence flags, the published comparison, the tasks."""
+    metrics, robustness, text) with its evidence flags at or above :data:`TERMINAL_FLAG_FLOOR`
+    (all of them are in report.md), the published comparison, the overall line, the tasks."""
     claims_all = verdicts.claims
     if verdicts.exploratory:
         print("EXPLORATORY run, too small to decide the claims: " + "; ".join(verdicts.exploratory))
@@ -976,11 +1060,12 @@ def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: flo
         rb = "yes" if robust.get(c["id"]) else "no"
         av = agent_verdicts.get((c["experiment"], c["id"]), "")
         print(f"{c['id']:6s} {c['verdict']:15s} {av:15s} {rb:7s} {c['claim']}")
-        for f in _claim_flags(c, claims_all["agent_error"]):
+        for f in terminal_flags(_claim_flags(c, claims_all["agent_error"])):
             print(
                 f"{'':6s} {'! ' if f['decides'] else '- '}{f['text']}{' (decides the verdict)' if f['decides'] else ''}"
             )
     if verdicts.published:
         inside = sum(r["inside"] for r in verdicts.published)
         print(f"published replication numbers inside our 95 % interval: {inside}/{len(verdicts.published)} (report.md)")
+    print(overall_line(verdicts))
     print(f"{n_tasks} tasks run, {n_resumed} resumed, {wall:.1f} s; report: {out / 'report.md'}")

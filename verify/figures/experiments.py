@@ -1,7 +1,9 @@
-"""The figures of ``zeta-verify experiments`` (matplotlib, Agg backend, PNG files).
+"""The figures of ``zeta-verify experiments`` (matplotlib, Agg backend; PNG, PDF or SVG files, the
+format from the file's suffix, at a chosen dpi).
 
-* :func:`plot_panels` -- one panel per experiment, each agent's mean policy value error with a
-  +/- one standard deviation band across runs (the layout of the paper's Figure 1(b)-(d)).
+* :func:`plot_panels` -- one panel per experiment, each agent's mean policy value error over runs
+  with a 95 % bootstrap interval of the mean, clipped to the metric's range (the layout of the
+  paper's Figure 1(b)-(d)).
 * :func:`plot_final_errors` -- one panel per experiment, each run's final error per agent (one
   dot a run) with the tolerance lines at fractions of |V*(s_I)| that the verdicts are scored at.
 * :func:`plot_environment` -- the grid: cells coloured by kind (noisy, negative, goal, start),
@@ -18,13 +20,27 @@ import matplotlib
 
 matplotlib.use("Agg")
 import itertools
+import textwrap
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from verify.running.store import atomic_write_bytes
 
-__all__ = ["COLORS", "DPI", "TITLES", "plot_environment", "plot_final_errors", "plot_panels"]
+__all__ = [
+    "BAND_LEVEL",
+    "BOOTSTRAP_RESAMPLES",
+    "COLORS",
+    "DPI",
+    "FONTS",
+    "TITLES",
+    "bootstrap_band",
+    "final_errors_figure",
+    "panels_figure",
+    "plot_environment",
+    "plot_final_errors",
+    "plot_panels",
+]
 
 COLORS = {
     "epsilon-greedy": "#ff7763",
@@ -42,12 +58,116 @@ TITLES = {
 }
 
 
+#: font sizes of the experiment figures, in points at the figure's own size (a three-panel figure is
+#: 12.6 in wide: at a 7 in text width the ticks print at about 6 pt, the labels at about 7 pt)
+FONTS = {"title": 13, "label": 13, "tick": 11.5, "legend": 11.5}
+#: confidence level and bootstrap resamples of the bands of :func:`plot_panels`
+BAND_LEVEL = 0.95
+BOOTSTRAP_RESAMPLES = 2000
+
+
 def _save(fig, path: Path, dpi: int = DPI, tight: bool = True) -> Path:
+    """Write ``fig`` to ``path`` in the format of its suffix (png, pdf or svg; Type 42 fonts in PDF,
+    no creation date), at ``dpi``; the tight bounding box keeps every label on the canvas."""
+    from verify.figures.render import RC_PARAMS, check_plot_options
+
+    path = Path(path)
+    fmt, dpi = check_plot_options(path.suffix.lstrip(".") or "png", dpi, names=("path suffix", "dpi"))
+    metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     buf = io.BytesIO()
-    # a tight bounding box draws the figure twice; the panels set their margins instead
-    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight" if tight else None)
+    with matplotlib.rc_context(RC_PARAMS):
+        fig.savefig(
+            buf, format=fmt, dpi=dpi, metadata=metadata, bbox_inches="tight" if tight else None, pad_inches=0.08
+        )
     plt.close(fig)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def bootstrap_band(
+    per_run, *, level: float = BAND_LEVEL, resamples: int = BOOTSTRAP_RESAMPLES, value_range=(0.0, None), seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(mean, low, high)`` of curves ``per_run`` (shape (runs, K)): the mean over runs and a
+    percentile bootstrap interval of it (``resamples`` resamples of the runs, with replacement, at
+    ``level``), clipped to ``value_range`` (the metric's range: a policy value error lies in
+    [0, |V*|]; None: unbounded). With one run the band is the curve itself."""
+    x = np.asarray(per_run, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 1:
+        raise ValueError(f"per_run has shape {x.shape}; it must be (runs >= 1, K)")
+    if not 0 < level < 1:
+        raise ValueError(f"level={level!r} must be in (0, 1)")
+    mean = x.mean(axis=0)
+    if x.shape[0] == 1:
+        low, high = mean.copy(), mean.copy()
+    else:
+        idx = np.random.default_rng(seed).integers(0, x.shape[0], size=(int(resamples), x.shape[0]))
+        means = x[idx].mean(axis=1)  # (resamples, K)
+        low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=0)
+    lo_r, hi_r = value_range
+    low = np.clip(low, lo_r, hi_r)
+    high = np.clip(high, lo_r, hi_r)
+    return mean, low, high
+
+
+def _band(c: dict, value_range) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean and band of one agent's curve: the bootstrap of ``per_run`` when given, else a normal 95 %
+    interval of the mean from ``stderr`` (``results.json`` keeps no per-run curves), clipped."""
+    if c.get("per_run") is not None:
+        return bootstrap_band(c["per_run"], value_range=value_range)
+    m = np.asarray(c["mean"], dtype=float)
+    se = np.asarray(c.get("stderr", np.zeros_like(m)), dtype=float)
+    lo_r, hi_r = value_range
+    return m, np.clip(m - 1.96 * se, lo_r, hi_r), np.clip(m + 1.96 * se, lo_r, hi_r)
+
+
+def panels_figure(
+    curves: dict,
+    *,
+    metric: str = "model_error",
+    ylabel: str = "policy value error",
+    change_at: int | None = None,
+    value_range=(0.0, None),
+):
+    """The figure of :func:`plot_panels` (a matplotlib ``Figure``, not written)."""
+    exps = sorted(curves, key=lambda e: int(e))
+    n = len(exps)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.7), squeeze=False, sharey=True)
+    bootstrapped = False
+    for ax, e in zip(axes[0], exps):
+        for name, c in curves[e].items():
+            steps = np.asarray(c["steps"])
+            bootstrapped |= c[metric].get("per_run") is not None
+            m, lo, hi = _band(c[metric], value_range)
+            col = COLORS.get(name)
+            ax.plot(steps, m, label=name, color=col, lw=1.6)
+            ax.fill_between(steps, lo, hi, color=col, alpha=0.18, lw=0)
+        if int(e) == 3 and change_at is not None:
+            ax.axvline(change_at, color="grey", ls="--", lw=1.2, label=f"change of dynamics (step {change_at})")
+        ax.set_title(TITLES.get(int(e), f"Experiment {e}"), fontsize=FONTS["title"])
+        ax.set_xlabel("step", fontsize=FONTS["label"])
+        ax.tick_params(labelsize=FONTS["tick"])
+        ax.grid(ls=":", alpha=0.6)
+    # a long label on two lines: one line longer than the axes runs off the canvas
+    axes[0][0].set_ylabel(textwrap.fill(ylabel, 26), fontsize=FONTS["label"])
+    if value_range[0] is not None:
+        axes[0][0].set_ylim(bottom=value_range[0])
+    # one legend below the panels (never over a curve): the agents, the band, the change where drawn
+    handles: dict[str, Any] = {}
+    for ax in axes[0]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    how = "bootstrap over runs" if bootstrapped else "normal, from the standard error"
+    band = f"line: mean over runs; band: {100 * BAND_LEVEL:g} % CI of the mean ({how})"
+    handles[band] = plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.3, lw=0)
+    fig.legend(
+        list(handles.values()),
+        list(handles),
+        loc="outside lower center",
+        ncol=min(len(handles), 4),
+        fontsize=FONTS["legend"],
+        frameon=False,
+    )
+    fig.set_layout_engine("constrained")
+    return fig
 
 
 def plot_panels(
@@ -58,54 +178,24 @@ def plot_panels(
     ylabel: str = "policy value error",
     change_at: int | None = None,
     dpi: int = DPI,
+    value_range=(0.0, None),
 ) -> Path:
-    """``curves[experiment][agent] = {"steps": (K,), metric: {"mean": (K,), "std": (K,)}}`` (the
-    layout of ``results.json["experiments"][e]["agents"]``), one panel per experiment."""
-    exps = sorted(curves)
-    fig, axes = plt.subplots(1, len(exps), figsize=(5.2 * len(exps), 4.0), squeeze=False, sharey=True)
-    for ax, e in zip(axes[0], exps):
-        for name, c in curves[e].items():
-            steps = np.asarray(c["steps"])
-            m = np.asarray(c[metric]["mean"], dtype=float)
-            sd = np.asarray(c[metric]["std"], dtype=float)
-            col = COLORS.get(name)
-            ax.plot(steps, m, label=name, color=col, lw=1.4)
-            ax.fill_between(steps, m - sd, m + sd, color=col, alpha=0.15, lw=0)
-        if e == 3 and change_at is not None:
-            ax.axvline(change_at, color="grey", ls="--", lw=1, label=f"change of dynamics (step {change_at})")
-        ax.set_title(TITLES.get(e, f"Experiment {e}"), fontsize=10)
-        ax.set_xlabel("step")
-        ax.grid(ls=":", alpha=0.6)
-    axes[0][0].set_ylabel(ylabel + " (mean ± std)")
-    # one legend below the panels (never over a curve): the agents, and the change where drawn
-    handles: dict[str, Any] = {}
-    for ax in axes[0]:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            handles.setdefault(lab, h)
-    fig.set_figheight(fig.get_figheight() + 0.5)
-    fig.legend(list(handles.values()), list(handles), loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
-    width, height = fig.get_figwidth(), fig.get_figheight()  # margins in inches: the y label, ticks, legend
-    fig.subplots_adjust(
-        left=0.8 / width, right=1 - 0.1 / width, bottom=1.0 / height, top=1 - 0.35 / height, wspace=0.06
-    )
-    return _save(fig, Path(path), dpi, tight=False)
+    """``curves[experiment][agent] = {"steps": (K,), metric: {"mean": (K,), "stderr": (K,)}}`` (the
+    layout of ``results.json["experiments"][e]["agents"]``; experiment keys ints or the strings
+    ``"1"``, ``"2"``, ``"3"``), one panel per experiment: each agent's mean over runs with a 95 %
+    interval of the mean, a bootstrap over runs where ``metric`` has ``"per_run"`` curves (shape
+    (runs, K)), else a normal interval from ``stderr``; clipped to ``value_range``. Written in the
+    format of ``path``'s suffix (png, pdf or svg) at ``dpi``."""
+    fig = panels_figure(curves, metric=metric, ylabel=ylabel, change_at=change_at, value_range=value_range)
+    return _save(fig, Path(path), dpi)
 
 
-def plot_final_errors(
-    finals: dict,
-    v_star: dict,
-    path,
-    *,
-    fractions=(0.01, 0.02, 0.05, 0.10),
-    ylabel: str = "final policy value error",
-    dpi: int = 110,
-) -> Path:
-    """``finals[experiment][agent]`` = per-run final errors (non-negative); ``v_star[experiment]`` =
-    |V*(s_I)|. One panel per experiment, a column of dots (one a run, jittered sideways) per agent on
-    a log axis, and a dashed line at each tolerance ``fraction * |V*(s_I)|``. Errors below the
-    axis' floor (1e-3 of |V*|, exact zeros included) are drawn on it as open markers."""
-    exps = sorted(finals)
-    fig, axes = plt.subplots(1, len(exps), figsize=(4.6 * len(exps), 4.2), squeeze=False, sharey=True)
+def final_errors_figure(
+    finals: dict, v_star: dict, *, fractions=(0.01, 0.02, 0.05, 0.10), ylabel: str = "final policy value error"
+):
+    """The figure of :func:`plot_final_errors` (a matplotlib ``Figure``, not written)."""
+    exps = sorted(finals, key=lambda e: int(e))
+    fig, axes = plt.subplots(1, len(exps), figsize=(4.2 * len(exps), 4.0), squeeze=False, sharey=True)
     rng = np.random.default_rng(0)  # the sideways jitter only
     vmax = max(abs(float(v)) for v in v_star.values()) or 1.0
     floor = 1e-3 * vmax
@@ -117,37 +207,52 @@ def plot_final_errors(
             low = x < floor
             jit = i + rng.uniform(-0.18, 0.18, size=x.size)
             col = COLORS.get(name)
-            ax.scatter(jit[~low], x[~low], s=14, color=col, alpha=0.8, lw=0)
+            ax.scatter(jit[~low], x[~low], s=18, color=col, alpha=0.8, lw=0)
             if low.any():
-                ax.scatter(jit[low], np.full(low.sum(), floor), s=16, facecolors="none", edgecolors=col, lw=0.8)
-            ax.plot([i - 0.28, i + 0.28], [max(x.mean(), floor)] * 2, color="black", lw=1.2)
+                ax.scatter(jit[low], np.full(low.sum(), floor), s=20, facecolors="none", edgecolors=col, lw=0.9)
+            ax.plot([i - 0.28, i + 0.28], [max(x.mean(), floor)] * 2, color="black", lw=1.4)
         vs = abs(float(v_star[e]))
         for f, ls in zip(fractions, itertools.cycle(styles)):
-            ax.axhline(f * vs, color="grey", ls=ls, lw=0.9, label=f"tol {100 * f:g} % of |V*| = {f * vs:.2f}")
+            ax.axhline(f * vs, color="grey", ls=ls, lw=1.0, label=f"tol {100 * f:g} % of |V*| = {f * vs:.2f}")
         ax.set_yscale("log")
         ax.set_xticks(range(len(names)))
-        ax.set_xticklabels(names, rotation=30, ha="right", fontsize=8)
-        ax.set_title(TITLES.get(e, f"Experiment {e}"), fontsize=10)
+        ax.set_xticklabels(names, rotation=30, ha="right", fontsize=FONTS["tick"])
+        ax.tick_params(axis="y", labelsize=FONTS["tick"])
+        # on two lines: the panels are narrow, one-line titles would run into each other
+        ax.set_title(TITLES.get(int(e), f"Experiment {e}").replace(": ", ":\n"), fontsize=FONTS["title"])
         ax.grid(axis="y", ls=":", alpha=0.5)
-    axes[0][0].set_ylabel(ylabel)
+    axes[0][0].set_ylabel(textwrap.fill(ylabel, 26), fontsize=FONTS["label"])
     handles, labels = axes[0][-1].get_legend_handles_labels()
     handles += [
-        plt.Line2D([], [], ls="", marker="o", ms=4, color="grey"),
-        plt.Line2D([], [], ls="", marker="o", ms=4, mfc="none", color="grey"),
-        plt.Line2D([], [], color="black", lw=1.2),
+        plt.Line2D([], [], ls="", marker="o", ms=5, color="grey"),
+        plt.Line2D([], [], ls="", marker="o", ms=5, mfc="none", color="grey"),
+        plt.Line2D([], [], color="black", lw=1.4),
     ]
     labels += ["one run", f"a run below {floor:.2g} (axis floor)", "mean over runs"]
-    axes[0][-1].legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    # margins in inches (the y label; the rotated agent names; the legend on the right), as
-    # plot_panels: no tight bounding box, so the figure is drawn once
-    width, height = fig.get_figwidth(), fig.get_figheight()
-    fig.subplots_adjust(
-        left=0.75 / width, right=1 - 2.0 / width, bottom=0.85 / height, top=1 - 0.35 / height, wspace=0.15
-    )
-    return _save(fig, Path(path), dpi, tight=False)
+    fig.legend(handles, labels, fontsize=FONTS["legend"], loc="outside right center", frameon=False)
+    fig.set_layout_engine("constrained")
+    return fig
 
 
-def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
+def plot_final_errors(
+    finals: dict,
+    v_star: dict,
+    path,
+    *,
+    fractions=(0.01, 0.02, 0.05, 0.10),
+    ylabel: str = "final policy value error",
+    dpi: int = DPI,
+) -> Path:
+    """``finals[experiment][agent]`` = per-run final errors (non-negative); ``v_star[experiment]`` =
+    |V*(s_I)|. One panel per experiment, a column of dots (one a run, jittered sideways) per agent on
+    a log axis, and a dashed line at each tolerance ``fraction * |V*(s_I)|``. Errors below the
+    axis' floor (1e-3 of |V*|, exact zeros included) are drawn on it as open markers. Written in
+    the format of ``path``'s suffix (png, pdf or svg) at ``dpi``."""
+    fig = final_errors_figure(finals, v_star, fractions=fractions, ylabel=ylabel)
+    return _save(fig, Path(path), dpi)
+
+
+def plot_environment(mdp, path_states, path, *, shape=(5, 5), dpi: int = DPI) -> Path:
     """The grid world with noisy/negative/goal/start cells and the optimal path."""
     rows, cols = shape
     noisy = set(mdp.meta.get("noisy", []))
@@ -191,4 +296,4 @@ def plot_environment(mdp, path_states, path, *, shape=(5, 5)) -> Path:
         fontsize=7,
         frameon=False,
     )
-    return _save(fig, Path(path))
+    return _save(fig, Path(path), dpi)

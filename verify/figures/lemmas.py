@@ -96,7 +96,7 @@ def _plot_lemma1(chk: dict) -> bytes:
     fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
     ok = np.isfinite(m) & (m > 0)
     exact = all(str(r.get("method", "")).startswith("exact") for r in rows)
-    ax.loglog(n[ok], m[ok], "o-", color="C0", zorder=3, label=f"${ZETA}$" + (" (exact)" if exact else ""))
+    ax.loglog(n[ok], m[ok], "o-", ms=5, color="C0", zorder=4, label=f"${ZETA}$" + (" (exact)" if exact else ""))
     # a band only where the interval has width: exact values have none
     band_lo = np.where(np.sign(lo) == np.sign(hi), np.minimum(np.abs(lo), np.abs(hi)), np.nan)
     band_hi = np.maximum(np.abs(lo), np.abs(hi))
@@ -121,9 +121,10 @@ def _plot_lemma1(chk: dict) -> bytes:
             np.exp(_num(d["fit_intercept"])) * xs**slope,
             "-",
             color="C1",
-            lw=2.5,
-            alpha=0.8,
-            zorder=4,
+            lw=7,
+            alpha=0.35,
+            solid_capstyle="butt",
+            zorder=2,  # a wide pale stroke under the points: the fit never hides them
             label=f"fit on $n\\geq{int(min(xs))}$: $n^{{{format_number(slope, decimals=2)}}}$ ({chk['verdict']})",
         )
     const = d.get("constant", {})
@@ -131,10 +132,13 @@ def _plot_lemma1(chk: dict) -> bytes:
         ax.loglog(
             n,
             _num(const["kC1"]) / n**2,
-            "-.",
+            ls="--",
+            marker="D",
+            ms=5,
+            mfc="none",
             color="C2",
-            lw=1.2,
-            zorder=4,
+            lw=1.4,
+            zorder=5,  # dashed with open diamonds at each n: told apart from the points and the fit
             label=f"$kC_1/n^2$ ($kC_1={_g(const['kC1'])}$)",
         )
     if ok.any():
@@ -143,10 +147,10 @@ def _plot_lemma1(chk: dict) -> bytes:
         ax.loglog(
             n,
             3.0 * m[j] * (n / n[j]) ** -2.0,
-            ls=(0, (5, 3)),
+            ls=(0, (1, 2)),
             color="C3",
-            lw=1.4,
-            zorder=5,
+            lw=1.6,
+            zorder=3,
             label="$n^{-2}$ reference (offset $\\times 3$)",
         )
     else:
@@ -210,8 +214,13 @@ def _plot_calibration(chk: dict) -> bytes:
     cov = chk["details"]["curves"]["lemma3_coverage"]
     fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     ns = sorted({r["n"] for r in rows})
-    # the smallest, a middle and the largest n: every line drawn is named in the legend
+    # the smallest, a middle and the largest n, and the n that decides the verdict (the worst
+    # (n, delta) of the check): every line drawn is named in the legend
     shown = sorted({ns[0], ns[len(ns) // 2], ns[-1]}) if ns else []
+    worst = chk["details"].get("worst_n_delta")
+    deciding = worst[0] if isinstance(worst, (list, tuple)) and worst and worst[0] in ns else None
+    if deciding is not None and deciding not in shown:
+        shown = sorted([*shown, deciding])
     # hollow circles under small squares: both margins stay visible where they coincide; the
     # circles shrink with n, so equal rates at several n show as nested rings
     styles = {"paper": ("-", "o", "paper margin"), "eq12": ("--", "s", "eq. 12 margin")}
@@ -226,9 +235,9 @@ def _plot_calibration(chk: dict) -> bytes:
                 [_num(r["false_known_rate"]) for r in rr],
                 ls=ls,
                 marker=mk,
-                **(marks[mk] | ({"ms": 12 - 3 * i} if mk == "o" else {})),
+                **(marks[mk] | ({"ms": 13 - 2.5 * i} if mk == "o" else {})),
                 color=f"C{i}",
-                label=f"$n={n}$, {mlab}",
+                label=f"$n={n}$, {mlab}" + (" (decides)" if n == deciding else ""),
             )
     dl = sorted({r["delta"] for r in rows})
     if dl:
@@ -236,7 +245,7 @@ def _plot_calibration(chk: dict) -> bytes:
     a1.set_xlabel(r"$\delta$")
     a1.set_ylabel(r"false-known rate at $\epsilon^* = " + ZETA + "$")
     _title(a1, "Lemma 3", chk, chk["verdict"])
-    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
+    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2 if len(shown) > 3 else 3)
     nmax = max((r["n"] for r in cov), default=None)
     for i, (mg, (ls, mk, mlab)) in enumerate(styles.items()):
         rr = sorted((r for r in cov if r["n"] == nmax and r["margin"] == mg), key=lambda r: r["nominal"])
@@ -370,7 +379,7 @@ def _overlay_label(case: Mapping, field: str) -> str:
 
 def _plot_overlay(chks: list[dict], field: str, subtitle: str) -> bytes:
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(FIGSIZE[0], FIGSIZE[1] + 1.4), layout="constrained")
+    fig, ax = plt.subplots(figsize=(FIGSIZE[0], FIGSIZE[1] + 1.0), layout="constrained")
     banded = False
     drawn = 0
     predicted: dict[str, list[tuple[str, dict, np.ndarray]]] = {}
@@ -414,14 +423,29 @@ def _plot_overlay(chks: list[dict], field: str, subtitle: str) -> bytes:
     if not drawn:
         ax.set_yscale("linear")
         ax.text(0.5, 0.5, r"no finite non-zero $\langle\hat\zeta\rangle$", transform=ax.transAxes, ha="center")
+    if drawn > 1 and len(predicted) == 1 and len(next(iter(predicted.values()))) == drawn:
+        # every case has the same k*C1: Lemma 1 predicts one curve for all, and the figure says so
+        ax.text(
+            0.98,
+            0.97,
+            f"all {drawn} cases share $kC_1$: one predicted curve;\nthe cases differ only where the points part",
+            transform=ax.transAxes,
+            ha="right",
+            va="top",
+            fontsize=8,
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9},
+        )
     if banded:  # the shaded areas are not lines: one proxy entry says what they are
         ax.fill_between([], [], [], color="0.6", alpha=0.3, lw=0, label="shaded: confidence interval")
     ax.set_xlabel("$n$ (observations)")
     ax.set_ylabel(f"${ZETA}$")
     what = {"prior": "priors", "k": "values of $k$", "p": "distributions", "case": "cases"}[field]
     ax.set_title(f"Lemma 1 over {what}" + (f"\n{subtitle}" if subtitle else ""), fontsize=10)
-    n_entries = len(ax.get_legend_handles_labels()[0])
-    _legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1 if n_entries <= 5 else 2, fontsize=7.5)
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:  # below the axes, next to the x label (a figure legend: no gap to fill)
+        fig.legend(
+            handles, labels, loc="outside lower center", ncol=1 if len(handles) <= 5 else 2, fontsize=7.5, frameon=False
+        )
     return figure_bytes(fig)
 
 

@@ -55,6 +55,20 @@ def _legends_below(axes, ncol: int = 1) -> None:
         a.grid(alpha=0.3)
 
 
+def _plain_log_ticks(ax, ns) -> None:
+    """A log x axis with ticks at the n of the data (at most 8, spread), as plain integers: no
+    minor tick labels (matplotlib's 2x10^1, 3x10^1, ... run into each other)."""
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator, StrMethodFormatter
+
+    ns = [int(v) for v in ns]
+    if len(ns) > 8:
+        ns = [ns[i] for i in np.linspace(0, len(ns) - 1, 8).round().astype(int)]
+    ax.xaxis.set_major_locator(FixedLocator(ns))
+    ax.xaxis.set_major_formatter(StrMethodFormatter("{x:.0f}"))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
     """``n^2 <zeta_hat> / (k C1)`` against n per row: 1 is Lemma 1's constant; colour by
     distribution, marker and line style by prior; the grey band is within 10% of the constant."""
@@ -74,9 +88,11 @@ def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
             styles[priors.index(row["prior"]) % len(styles)],
             ms=4,
             lw=1.3,
-            color=f"C{dists.index(row['p']) % 10}",
+            # colour by row (the colour cycle), marker and line style by prior
+            color=f"C{rows.index(row) % 10}" if len(dists) == 1 else f"C{dists.index(row['p']) % 10}",
             label=f"{row['p']}, prior {row['prior']:g} ($kC_1={format_number(row['kC1'], 3)}$)",
         )
+    _plain_log_ticks(ax, sorted({c["n"] for row in rows for c in row["result"].details["curves"]["lemma1"]}))
     ax.set_xlabel("$n$ (observations)")
     ax.set_ylabel("$n^2\\langle\\hat\\zeta\\rangle\\,/\\,kC_1$")
     ax.set_title("Lemma 1's constant: $n^2\\langle\\hat\\zeta\\rangle \\to kC_1$", fontsize=10)

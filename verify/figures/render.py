@@ -96,7 +96,33 @@ def _two_five_tick(v: float, _pos=None) -> str:
     if not v > 0:
         return ""
     mantissa = v / 10 ** math.floor(math.log10(v) + 1e-12)
-    return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+    return _log_tick(v) if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+
+
+def _log_tick(v: float, _pos=None) -> str:
+    """One format for every tick of a log axis: plain between 0.001 and 10^4, else a power of ten
+    (``10^-5``, ``2 x 10^-5`` in mathtext)."""
+    if not v > 0:
+        return ""
+    if 1e-3 <= v < 1e4:
+        return f"{v:g}"
+    e = math.floor(math.log10(v) + 1e-12)
+    mantissa = round(v / 10**e, 6)
+    return f"$10^{{{e}}}$" if mantissa == 1 else f"${mantissa:g}\\times10^{{{e}}}$"
+
+
+def _log_y_ticks(ax) -> None:
+    """A log y axis labelled in :func:`_log_tick`'s one format; where fewer than two decades' ticks
+    are in view (a narrow range), the 2 and 5 of each decade are labelled too."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    lo, hi = ax.get_ylim()
+    if not (lo > 0 and hi > lo):
+        return
+    ax.yaxis.set_major_formatter(FuncFormatter(_log_tick))
+    if math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) < 1:  # at most one power of ten in view
+        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_minor_formatter(NullFormatter())
 
 
 def figure_bytes(fig) -> bytes:
@@ -108,12 +134,12 @@ def figure_bytes(fig) -> bytes:
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     for ax in fig.axes:  # matplotlib's labelled minor ticks of a short log axis run into each other
         if ax.get_xscale() == "log":  # label 1, 2 and 5 per decade, as plain numbers
-            ax.xaxis.set_major_formatter(FuncFormatter(_plain_tick))
+            ax.xaxis.set_major_formatter(FuncFormatter(_log_tick))
             lo, hi = ax.get_xlim()
             wide = lo > 0 and hi / lo > 10**2.5  # beyond 2.5 decades 2 and 5 run into their neighbours
             ax.xaxis.set_minor_formatter(NullFormatter() if wide else FuncFormatter(_two_five_tick))
         if ax.get_yscale() == "log":
-            ax.yaxis.set_minor_formatter(NullFormatter())
+            _log_y_ticks(ax)
     buf = io.BytesIO()
     import matplotlib  # lazy: matplotlib is heavy
 

@@ -127,7 +127,9 @@ def _vector_text(value: object) -> str:
 
 def _case_text(case: dict) -> str:
     """A searched case in one line, every number at 4 significant digits."""
-    return f"p={_vector_text(case['p'])}, prior={_vector_text(case['prior'])}, k={case['k']}, n={_vector_text(case['n'])}"
+    return (
+        f"p={_vector_text(case['p'])}, prior={_vector_text(case['prior'])}, k={case['k']}, n={_vector_text(case['n'])}"
+    )
 
 
 def _statistic_text(statistic: object) -> str:
@@ -194,9 +196,7 @@ def search_text(search: list[dict]) -> str:
                 lines += _search_lines(s)
     found = [s for s in search if search_found(s)]
     where = ", ".join(f"{s['claim']} (n >= {s['space'].get('min_n', 2)})" for s in found)
-    lines.append(
-        f"search: {len(found)} of {len(search)} searches found a violation" + (f": {where}" if found else "")
-    )
+    lines.append(f"search: {len(found)} of {len(search)} searches found a violation" + (f": {where}" if found else ""))
     return "\n".join(lines)
 
 
