@@ -2,6 +2,11 @@
 ``results.json``, without rerunning a check: several cases in one convergence figure
 (``--overlay prior|k|p|case``, with the predicted ``k C1 / n^2`` of each case) and, with
 ``--per-case`` or without ``--overlay``, every per-case figure, in any ``--format`` and ``--dpi``.
+
+The folder of a ``zeta-verify experiments`` run works too: Figure 1's panels and the final errors are
+drawn again from its ``results.json`` and the per-run curves of its ``tasks/`` (bootstrap bands, as
+the run drew them; without ``tasks/``, normal intervals from the stored standard errors), in
+``--format`` at ``--dpi`` (the grid-world figure needs the instance: rerun ``experiments`` for it).
 """
 
 from __future__ import annotations
@@ -61,7 +66,10 @@ def run(args: argparse.Namespace) -> int:
             f"RUN_DIR {args.run_dir!r} holds no results.json (give the --out folder of a lemmas or learner run)"
         )
     try:
-        checks = json.loads(results.read_text())["checks"]
+        doc = json.loads(results.read_text())
+        if isinstance(doc, dict) and "experiments" in doc and "checks" not in doc:
+            return _redraw_experiments(run_dir, doc, Path(args.out) if args.out else run_dir, plot_format, dpi)
+        checks = doc["checks"]
         if not isinstance(checks, list) or not all(isinstance(c, dict) and "claim" in c for c in checks):
             raise TypeError
     except (ValueError, KeyError, TypeError):
@@ -80,4 +88,61 @@ def run(args: argparse.Namespace) -> int:
     for name, kinds in written.items():
         for kind, path in kinds.items():
             print(f"{name} / {kind}: {path}")
+    return 0
+
+
+def _experiment_runs(run_dir: Path, e: str, agents) -> dict[str, dict] | None:
+    """The per-run curves of experiment ``e`` from ``run_dir/tasks`` (None when a task is missing)."""
+    from verify.cli.experiments import _decode_task
+
+    out = {}
+    for name in agents:
+        task = run_dir / "tasks" / f"{e}-{name}.json"
+        if not task.is_file():
+            return None
+        res = _decode_task(json.loads(task.read_text()).get("result"))
+        if res is None:
+            return None
+        out[name] = res
+    return out
+
+
+def _redraw_experiments(run_dir: Path, doc: dict, out: Path, plot_format: str, dpi: int) -> int:
+    """Figure 1's panels and the final errors of an ``experiments`` run, from its results.json and
+    tasks/; prints one line per file written."""
+    import numpy as np
+
+    from verify.claims.experiment_specs import FIGURES, get_experiment
+    from verify.claims.experiments import TOLERANCE_FRACTIONS
+    from verify.reporting.experiment_plots import plot_final_errors, plot_panels
+
+    exps = doc["experiments"]
+    runs = {e: _experiment_runs(run_dir, e, x["agents"]) for e, x in exps.items()}
+    v_start = abs(float(doc["meta"]["instance"]["v_star_start"]))
+    v_star = {e: abs(float(np.mean(r[next(iter(r))]["v_star"][:, -1]))) if r else v_start for e, r in runs.items()}
+    change_at = next((x["config"].get("change_at") for x in exps.values()), None)
+    out.mkdir(parents=True, exist_ok=True)
+    for fig in FIGURES:
+        chosen = [e for e in exps if fig.name in get_experiment(int(e)).figures]
+        if not chosen:
+            continue
+        file = out / f"{fig.name}.{plot_format}"
+        if fig.kind == "panels":
+            curves = {}
+            for e in chosen:
+                curves[e] = {}
+                for name, a in exps[e]["agents"].items():
+                    per_run = runs[e][name][fig.metric] if runs[e] else None
+                    curves[e][name] = {"steps": a["steps"], fig.metric: {**a[fig.metric], "per_run": per_run}}
+            top = max(v_star[e] for e in chosen)
+            highest = max(max(a[fig.metric]["mean"]) for e in chosen for a in exps[e]["agents"].values())
+            value_range = (0.0, top if highest <= top else None)
+            plot_panels(curves, file, metric=fig.metric, ylabel=fig.ylabel, change_at=change_at, dpi=dpi,
+                        value_range=value_range)  # fmt: skip
+        else:
+            finals = {e: {n: a[f"final_{fig.metric}"]["per_run"] for n, a in exps[e]["agents"].items()} for e in chosen}
+            plot_final_errors(
+                finals, {e: v_star[e] for e in chosen}, file, fractions=TOLERANCE_FRACTIONS, ylabel=fig.ylabel, dpi=dpi
+            )
+        print(f"{fig.name}: {file}")
     return 0

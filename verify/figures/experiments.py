@@ -156,13 +156,13 @@ def panels_figure(
         for h, lab in zip(*ax.get_legend_handles_labels()):
             handles.setdefault(lab, h)
     how = "bootstrap over runs" if bootstrapped else "normal, from the standard error"
-    band = f"line: mean over runs; band: {100 * BAND_LEVEL:g} % CI of the mean ({how})"
+    band = f"line: mean over runs; shaded: its {100 * BAND_LEVEL:g} % CI ({how})"
     handles[band] = plt.Rectangle((0, 0), 1, 1, color="grey", alpha=0.3, lw=0)
     fig.legend(
         list(handles.values()),
         list(handles),
         loc="outside lower center",
-        ncol=min(len(handles), 4),
+        ncol=min(len(handles), 3),
         fontsize=FONTS["legend"],
         frameon=False,
     )

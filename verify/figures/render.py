@@ -11,9 +11,10 @@ from __future__ import annotations
 import contextvars
 import io
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,6 +32,7 @@ __all__ = [
     "check_plot_options",
     "figure_bytes",
     "figure_extension",
+    "inspect_figures",
     "png_bytes",
     "pyplot",
     "render_settings",
@@ -50,6 +52,9 @@ WIDE_FIGSIZE = (11.0, 4.4)
 
 _SETTINGS: contextvars.ContextVar[tuple[str, int]] = contextvars.ContextVar(
     "zeta_plot_settings", default=("png", DEFAULT_DPI)
+)
+_INSPECT: contextvars.ContextVar[Callable[[Any], None] | None] = contextvars.ContextVar(
+    "zeta_plot_inspect", default=None
 )
 _MAGIC = ((b"\x89PNG", "png"), (b"%PDF", "pdf"), (b"<?xml", "svg"), (b"<svg", "svg"))
 
@@ -76,6 +81,17 @@ def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterato
 #: matplotlib settings of every figure: TrueType (Type 42) fonts in PDF and PostScript, not the Type 3
 #: fonts matplotlib embeds by default (camera-ready checks reject Type 3)
 RC_PARAMS = {"pdf.fonttype": 42, "ps.fonttype": 42}
+
+
+@contextmanager
+def inspect_figures(callback: Callable[[Any], None]) -> Iterator[None]:
+    """Within the block, :func:`figure_bytes` calls ``callback(fig)`` on each figure (drawn) before
+    rendering it: for tests that look at a figure's artists (every text on the canvas)."""
+    token = _INSPECT.set(callback)
+    try:
+        yield
+    finally:
+        _INSPECT.reset(token)
 
 
 def pyplot():
@@ -140,6 +156,11 @@ def figure_bytes(fig) -> bytes:
             ax.xaxis.set_minor_formatter(NullFormatter() if wide else FuncFormatter(_two_five_tick))
         if ax.get_yscale() == "log":
             _log_y_ticks(ax)
+    inspect = _INSPECT.get()
+    if inspect is not None:
+        fig.canvas.draw()
+        fig.canvas.draw()  # the second draw lays out as savefig's does (constrained layout settles)
+        inspect(fig)
     buf = io.BytesIO()
     import matplotlib  # lazy: matplotlib is heavy
 
