@@ -201,3 +201,29 @@ def test_the_calibration_figure_shows_the_deciding_n():
     with inspect_figures(legend_texts):
         render_case([chk])
     assert any(f"$n={deciding}$" in lab and "(decides)" in lab for lab in labels), labels
+
+
+def _constant_rows(p=(0.5, 0.5), priors=(0.5, 1.0, 2.0), ns=(16, 32, 64, 128, 256, 512)):
+    from types import SimpleNamespace
+
+    rows = []
+    for a in priors:
+        curve = [{"n": n, "n2_mean": 1.0 + a / n} for n in ns]
+        rows.append({"p": p, "prior": a, "kC1": 1.0, "result": SimpleNamespace(details={"curves": {"lemma1": curve}})})
+    return rows
+
+
+def test_the_lemma1_constant_figure_has_plain_ticks_and_a_colour_per_line():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from verify.figures.notebooks import plot_lemma1_constant
+
+    fig = plot_lemma1_constant(_constant_rows())
+    FigureCanvasAgg(fig).draw()
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["16", "32", "64", "128", "256", "512"]
+    assert [t.get_text() for t in ax.get_xticklabels(minor=True) if t.get_text()] == []
+    colours = {tuple(line.get_color()) if not isinstance(line.get_color(), str) else line.get_color()
+               for line in ax.get_lines()[1:]}  # fmt: skip
+    assert len(colours) == 3
+    assert texts_off_canvas(fig) == []
