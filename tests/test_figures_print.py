@@ -95,6 +95,22 @@ def _curves(runs=6, k=30, seed=0, exps=("1", "2", "3")):
     return out
 
 
+@pytest.mark.parametrize("exps", [("1",), ("1", "2", "3")])
+def test_one_or_three_panels_keep_every_text_on_the_canvas(exps):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # "constrained_layout not applied": a legend too wide for the figure
+        fig = xfig.panels_figure(_curves(exps=exps), change_at=90, value_range=(0.0, 13.0))
+        fig.canvas.draw()
+        finals = {e: {n: np.ones(3) for n in xfig.COLORS} for e in exps}
+        fig2 = xfig.final_errors_figure(finals, {e: 13.0 for e in exps})
+        fig2.canvas.draw()
+    assert texts_off_canvas(fig) == [] == texts_off_canvas(fig2)
+    pyplot().close(fig)
+    pyplot().close(fig2)
+
+
 def test_figure1_keeps_every_text_on_the_canvas_and_names_its_band():
     fig = xfig.panels_figure(_curves(), change_at=90, value_range=(0.0, 13.0))
     fig.canvas.draw()

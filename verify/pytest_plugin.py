@@ -49,6 +49,7 @@ from typing import Any
 
 __all__ = [
     "BUDGET_ENV",
+    "ENTRY_POINT",
     "PROFILES",
     "PROFILE_ENV",
     "LemmaCheck",

@@ -130,7 +130,8 @@ def panels_figure(
     """The figure of :func:`plot_panels` (a matplotlib ``Figure``, not written)."""
     exps = sorted(curves, key=lambda e: int(e))
     n = len(exps)
-    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.7), squeeze=False, sharey=True)
+    # 4.2 in a panel; one panel alone 7.5 in wide, room for the legend below it
+    fig, axes = plt.subplots(1, n, figsize=(max(4.2 * n, 7.5), 3.7 + 0.6 * (n == 1)), squeeze=False, sharey=True)
     bootstrapped = False
     for ax, e in zip(axes[0], exps):
         for name, c in curves[e].items():
@@ -162,7 +163,7 @@ def panels_figure(
         list(handles.values()),
         list(handles),
         loc="outside lower center",
-        ncol=min(len(handles), 3),
+        ncol=min(len(handles), 3 if n > 1 else 2),
         fontsize=FONTS["legend"],
         frameon=False,
     )
@@ -195,7 +196,8 @@ def final_errors_figure(
 ):
     """The figure of :func:`plot_final_errors` (a matplotlib ``Figure``, not written)."""
     exps = sorted(finals, key=lambda e: int(e))
-    fig, axes = plt.subplots(1, len(exps), figsize=(4.2 * len(exps), 4.0), squeeze=False, sharey=True)
+    # 4.2 in a panel, and room for the legend on the right
+    fig, axes = plt.subplots(1, len(exps), figsize=(4.2 * len(exps) + 3.2, 4.0), squeeze=False, sharey=True)
     rng = np.random.default_rng(0)  # the sideways jitter only
     vmax = max(abs(float(v)) for v in v_star.values()) or 1.0
     floor = 1e-3 * vmax
