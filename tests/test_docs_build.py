@@ -4,6 +4,7 @@
 read again, so a warning of any page shows). The notebooks are rendered from their stored outputs,
 not executed (``tests/test_notebooks.py`` executes them). Skipped without the docs extra."""
 
+import html
 import html.parser
 import importlib
 import json
@@ -151,7 +152,7 @@ def test_the_cli_page_lists_every_subcommand_with_its_help(site):
 
 def test_the_notebooks_are_listed_from_the_folder(site):
     _, out = site
-    text = (out / "figures-and-progress.html").read_text()
+    text = html.unescape((out / "figures-and-progress.html").read_text()).replace("\u2019", "'")
     for name, title in zeta_docs.notebook_titles().items():
         assert name in text and title.split("—")[-1].strip() in text, name
 
