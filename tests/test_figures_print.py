@@ -104,7 +104,7 @@ def test_one_or_three_panels_keep_every_text_on_the_canvas(exps):
         fig = xfig.panels_figure(_curves(exps=exps), change_at=90, value_range=(0.0, 13.0))
         fig.canvas.draw()
         finals = {e: {n: np.ones(3) for n in xfig.COLORS} for e in exps}
-        fig2 = xfig.final_errors_figure(finals, {e: 13.0 for e in exps})
+        fig2 = xfig.final_errors_figure(finals, dict.fromkeys(exps, 13.0))
         fig2.canvas.draw()
     assert texts_off_canvas(fig) == [] == texts_off_canvas(fig2)
     pyplot().close(fig)
