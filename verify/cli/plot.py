@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import Any
 
 from verify.cli import add_progress_option, nonempty
 
@@ -128,11 +129,12 @@ def _redraw_experiments(run_dir: Path, doc: dict, out: Path, plot_format: str, d
             continue
         file = out / f"{fig.name}.{plot_format}"
         if fig.kind == "panels":
-            curves = {}
+            curves: dict[str, dict[str, Any]] = {}
             for e in chosen:
                 curves[e] = {}
+                found = runs[e]
                 for name, a in exps[e]["agents"].items():
-                    per_run = runs[e][name][fig.metric] if runs[e] else None
+                    per_run = found[name][fig.metric] if found else None
                     curves[e][name] = {"steps": a["steps"], fig.metric: {**a[fig.metric], "per_run": per_run}}
             top = max(v_star[e] for e in chosen)
             highest = max(max(a[fig.metric]["mean"]) for e in chosen for a in exps[e]["agents"].values())

@@ -75,7 +75,7 @@ def _save(fig, path: Path, dpi: int = DPI, tight: bool = True) -> Path:
     fmt, dpi = check_plot_options(path.suffix.lstrip(".") or "png", dpi, names=("path suffix", "dpi"))
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     buf = io.BytesIO()
-    with matplotlib.rc_context(RC_PARAMS):
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         fig.savefig(
             buf, format=fmt, dpi=dpi, metadata=metadata, bbox_inches="tight" if tight else None, pad_inches=0.08
         )

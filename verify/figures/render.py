@@ -80,7 +80,7 @@ def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterato
 
 #: matplotlib settings of every figure: TrueType (Type 42) fonts in PDF and PostScript, not the Type 3
 #: fonts matplotlib embeds by default (camera-ready checks reject Type 3)
-RC_PARAMS = {"pdf.fonttype": 42, "ps.fonttype": 42}
+RC_PARAMS: dict[str, Any] = {"pdf.fonttype": 42, "ps.fonttype": 42}
 
 
 @contextmanager
@@ -164,7 +164,7 @@ def figure_bytes(fig) -> bytes:
     buf = io.BytesIO()
     import matplotlib  # lazy: matplotlib is heavy
 
-    with matplotlib.rc_context(RC_PARAMS):
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
     pyplot().close(fig)
     return buf.getvalue()

@@ -163,7 +163,7 @@ def _search_lines(s: dict) -> list[str]:
     else:
         v = s.get("verdicts", {})
         tried = f"{v.get('holds', 0)} held, {v.get('inconclusive', 0)} inconclusive"
-        if search_found(s):
+        if search_found(s) and worst is not None:
             first = (
                 f"  {claim}: FAILS, found by the {worst['found_by']} (the minimal search's {s['max_examples']} "
                 f"examples: {tried})"
