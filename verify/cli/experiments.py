@@ -35,6 +35,8 @@ import numpy as np
 from verify.claims.experiment_specs import EXPERIMENTS, FIGURES, get_experiment
 from verify.claims.experiments import (
     CLAIMS,
+    EXACT_TOL,
+    REPLICATION_PROVENANCE,
     TOLERANCE_FRACTIONS,
     claims_rule,
     compare_published,
@@ -58,7 +60,7 @@ from verify.running.store import (
     to_jsonable,
     write_csv,
 )
-from zeta_theory.rl.agents import AGENT_NAMES
+from zeta_theory.rl.agents import AGENT_NAMES, BEB_MODELS, TIE_RULES
 from zeta_theory.rl.engine import ENGINES
 from zeta_theory.rl.experiments import (
     AGENT_PARAMS,
@@ -218,6 +220,21 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="pi: exact policy iteration kept up to date incrementally (default; its engine is --engine's), "
         "reference: warm-started policy iteration re-run at every plan (the test oracle: same decisions, "
         "slower), vi: value iteration; pi-numpy: deprecated, use --planner pi --engine python",
+    )
+    parser.add_argument(
+        "--ties",
+        default=None,
+        choices=list(TIE_RULES),
+        help="how greedy policies pick among tied actions: keep the previous action (default; exact policy "
+        "iteration's rule), the first tied action, or one at random (--preset replication); other than keep "
+        "runs in python",
+    )
+    parser.add_argument(
+        "--beb-model",
+        default=None,
+        choices=list(BEB_MODELS),
+        help="BEB plans on the posterior mean (default) or on rows drawn from the Dirichlet posterior after "
+        "each visit (sample; --preset replication); sample runs in python",
     )
     parser.add_argument(
         "--engine",
@@ -417,6 +434,7 @@ def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
         ("agent_error", "the agents' own acting policies"),
     ):
         lines += _claims_lines(claims_all[metric], title)
+        lines += _critical_lines(claims_all[metric], title)
         lines += _tolerance_lines(tol_sens[metric], title)
     lines += _final_error_lines(exps_out)
     if published:
@@ -425,7 +443,8 @@ def _report(meta, exps_out, claims_all, tol_sens, published=None) -> str:
         "",
         "Figures: `figure1_model_error.png`, `figure1_agent_error.png` (mean ± std across runs), "
         "`final_errors.png` (each run's final error, paper's metric, with the tolerance lines at "
-        "1, 2, 5 and 10 % of |V*(s_I)|), `environment.png`. Every parameter and seed is in `results.json`.",
+        "1, 2, 5 and 10 % of |V*(s_I)|), `performance_profile.png` (the share of runs whose final error is at "
+        "most tau, against tau, with 95 % bootstrap bands), `environment.png`. Every parameter and seed is in `results.json`.",
         "",
     ]
     return "\n".join(lines)
@@ -486,8 +505,12 @@ def _claims_lines(claims: list[dict], title: str) -> list[str]:
             if "ratio" in r:
                 settle = [format_number(r[key], decimals=0) for key in ("settling_mean", "settling_mean_original")]
                 ratio = [format_number(r[key], decimals=2) for key in ("ratio", "ratio_ci_low", "ratio_ci_high")]
+                surv = [format_number(r[key], decimals=2) for key in _SURVIVAL_KEYS]
                 extra = (
-                    f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}] vs {r['compared_with']}; "
+                    f"Kaplan-Meier median-time ratio {surv[0]} [{surv[1]}, {surv[2]}] vs {r['compared_with']} "
+                    f"(to the level it reaches, {format_number(r['level'], decimals=2)}; restricted-mean ratio "
+                    f"{format_number(r['rmst_ratio'], decimals=2)}); "
+                    f"error-area ratio {ratio[0]} [{ratio[1]}, {ratio[2]}]; "
                     f"settling {settle[0]} vs {settle[1]} steps, never settled "
                     f"{r['censored_runs']}/{r['runs']} vs {r['censored_runs_original']}/{r['runs']}"
                 )
@@ -508,6 +531,54 @@ def _claims_lines(claims: list[dict], title: str) -> list[str]:
         "the agent's verdict by itself: that verdict follows from the setup, not from what was learned.",
         "",
     ]
+    return lines
+
+
+_SURVIVAL_KEYS = ("survival_ratio", "survival_ratio_ci_low", "survival_ratio_ci_high")
+
+
+def _critical_text(c: dict) -> str:
+    """A claim's critical value with its interval, as a percentage of |V*(s_I)| or a factor."""
+    crit = c["critical"]
+    pct = crit["parameter"] == "converge_tol_fraction"
+    vals = [crit["value"], *crit["ci"], crit["default"]]
+    f = [format_number(100 * v if pct else v, decimals=2) + (" %" if pct else "") for v in vals]
+    name = "tol" if pct else "factor"
+    return f"{name} {f[0]} [{f[1]}, {f[2]}] (default {f[3]})"
+
+
+def _exact_text(c: dict) -> str:
+    """Each agent's share of runs ending on an exactly optimal greedy policy."""
+    return "; ".join(
+        f"{r['agent']} {r['exact_optimal_runs']}/{r['runs']} [{100 * r['exact_optimal_ci'][0]:.0f}, "
+        f"{100 * r['exact_optimal_ci'][1]:.0f} %]"
+        for r in c["per_agent"]
+    )
+
+
+def _critical_lines(claims: list[dict], title: str) -> list[str]:
+    """report.md's table of each claim's critical value, whether the reading decides its verdict,
+    and the constant-free reading (exactly optimal final policies)."""
+    lines = [
+        f"### Critical values and the exact-policy reading — {title}",
+        "",
+        "The critical value is the value of the claim's constant (tol as a percentage of |V*(s_I)|, or the "
+        "slowdown factor) at which its verdict changes, with a 95 % bootstrap interval over runs; when the "
+        "interval contains the default, the verdict *depends on the reading*. The exact-policy reading needs no "
+        "constant: the runs whose last greedy policy is exactly optimal at s_I (Clopper-Pearson interval). "
+        "Each claim's verdict at every value of the grid is `profile` in results.json.",
+        "",
+        "| claim | headline verdict | reading | critical value (95% CI) | tolerance verdict | "
+        "exactly optimal final policy | policy verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for c in claims:
+        mark = " (depends on the reading)" if c["depends_on_reading"] else ""
+        lines.append(
+            f"| {c['id']} | **{c['verdict']}**{mark} | {c['reading']} | {_critical_text(c)} | "
+            f"{c['tolerance_verdict']} | {_exact_text(c)} | {c['policy_verdict']} |"
+        )
+    lines.append("")
     return lines
 
 
@@ -559,14 +630,29 @@ def _published_lines(rows: list[dict]) -> list[str]:
         "over runs. Where a number lies outside our interval, docs/experiment-readings.md says why the two "
         "implementations differ.",
         "",
-        "| agent | measure | published | ours (95% CI) | inside our interval |",
-        "|---|---|---|---|---|",
+        "Sources: *reproduced* = "
+        + REPLICATION_PROVENANCE["reproduced"]
+        + "; *stored* = "
+        + REPLICATION_PROVENANCE["stored"]
+        + " (where the two differ, the stored file's number is shown too). "
+        "Where the published standard error is known, the last column is Welch's two-sample interval of "
+        "ours minus the published.",
+        "",
+        "| agent | measure | published (source) | ours (95% CI) | inside our interval | ours - published (Welch 95%) |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
         ours = [format_number(r[k], decimals=2) for k in ("mean", "ci_low", "ci_high")]
+        src = r.get("source", "stored")
+        if "stored_file_value" in r:
+            src += f"; stored file {r['stored_file_value']:g}"
+        diff = "published standard error not known"
+        if "difference_ci" in r:
+            d = [format_number(v, decimals=2) for v in r["difference_ci"]]
+            diff = f"[{d[0]}, {d[1]}]" + (" (consistent)" if r["consistent"] else "")
         lines.append(
-            f"| {r['agent']} | {r['measure']} | {r['published']:g} | {ours[0]} [{ours[1]}, {ours[2]}] | "
-            f"{'yes' if r['inside'] else 'no'} |"
+            f"| {r['agent']} | {r['measure']} | {r['published']:g} ({src}) | {ours[0]} [{ours[1]}, {ours[2]}] | "
+            f"{'yes' if r['inside'] else 'no'} | {diff} |"
         )
     return lines
 
@@ -693,6 +779,10 @@ def parse_plan(args: argparse.Namespace) -> ExperimentPlan:
     preset = REPLICATION_PRESET if args.preset == "replication" else {"config": {}, "agent_params": {}}
     wrong_prior = _wrong_prior(args, preset["config"])
     extra = {k: v for k, v in preset["config"].items() if k in ("final_window_fraction", "change_states")}
+    for key in ("ties", "beb_model"):  # the option given, else the preset's, else the default
+        given = getattr(args, key, None)
+        if given is not None or key in preset["config"]:
+            extra[key] = given if given is not None else preset["config"][key]
     cfgs = {
         e: ExperimentConfig(
             **get_experiment(e).settings,
@@ -1004,6 +1094,8 @@ def draw_figures(
                 dpi=dpi,
                 value_range=(0.0, top if data_max <= top else None),  # [0, |V*|]: the error's range
             )
+        elif fig.kind == "performance_profile":
+            _draw_profiles(plan, agents_out, results, exps, file, fig.metric, dpi=dpi)
         else:
             plot_final_errors(
                 {e: {n: a[f"final_{fig.metric}"]["per_run"] for n, a in agents_out[e].items()} for e in exps},
@@ -1046,6 +1138,29 @@ def overall_line(verdicts: Verdicts) -> str:
     return f"overall: {len(claims)} claims, {parts} (paper metric); {n_robust} robust to the tolerance{tail}"
 
 
+def _draw_profiles(
+    plan: ExperimentPlan, agents_out: dict, results: dict, exps: list, file: Path, metric: str, dpi: int = FIGURE_DPI
+) -> None:
+    """performance_profile.<format>: each experiment's share of runs with final error at most tau, at ``dpi``."""
+    from verify.figures.experiments import plot_performance_profiles  # lazy: matplotlib is heavy
+
+    exact = {}
+    for e in exps:
+        scale = {n: np.maximum(1.0, np.abs(np.asarray(r["v_star"])[:, -1])) for n, r in results[e].items()}
+        exact[e] = {
+            n: (int((np.asarray(r[metric])[:, -1] <= EXACT_TOL * scale[n]).sum()), int(np.asarray(r[metric]).shape[0]))
+            for n, r in results[e].items()
+        }
+    plot_performance_profiles(
+        {e: {n: a[f"final_{metric}"]["per_run"] for n, a in agents_out[e].items()} for e in exps},
+        {e: float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1])) for e in exps},
+        file,
+        exact=exact,
+        default=plan.first.converge_tol_fraction,
+        dpi=dpi,
+    )
+
+
 def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: float, out: Path) -> None:
     """The terminal's summary: the exploratory warning, one line per claim (verdicts under both
     metrics, robustness, text) with its evidence flags at or above :data:`TERMINAL_FLAG_FLOOR`
@@ -1060,6 +1175,8 @@ def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: flo
         rb = "yes" if robust.get(c["id"]) else "no"
         av = agent_verdicts.get((c["experiment"], c["id"]), "")
         print(f"{c['id']:6s} {c['verdict']:15s} {av:15s} {rb:7s} {c['claim']}")
+        mark = ", depends on the reading" if c["depends_on_reading"] else ""
+        print(f"{'':6s} - critical {_critical_text(c)}{mark}; exactly optimal: {_exact_text(c)}")
         for f in terminal_flags(_claim_flags(c, claims_all["agent_error"])):
             print(
                 f"{'':6s} {'! ' if f['decides'] else '- '}{f['text']}{' (decides the verdict)' if f['decides'] else ''}"
