@@ -51,7 +51,8 @@ def test_overlay_draws_the_predictions_and_names_every_line(checks, monkeypatch)
     lines = [ln for ln in ax.get_lines() if len(ln.get_xdata())]
     assert all(not ln.get_label().startswith("_") for ln in lines)
     handles, labels = ax.get_legend_handles_labels()
-    assert len(ax.get_legend().get_texts()) == len(handles)
+    legend = ax.get_legend() or fig.legends[0]  # a figure legend below the x label
+    assert len(legend.get_texts()) == len(handles)
     predicted = [ln for ln in lines if ln.get_label().startswith("predicted")]
     # the two priors share k*C1 = 2 (full support): one shared line; the sparse cases have their own
     want = sorted({zeta_hat_limit(c.p, c.k, c.prior) for c in CASES})
@@ -62,8 +63,10 @@ def test_overlay_draws_the_predictions_and_names_every_line(checks, monkeypatch)
         assert np.allclose(y * x**2, kc1) and min(abs(kc1 - w) for w in want) < 1e-9
     assert sum("(2 cases)" in lab for lab in labels) == 1
     assert sum(lab.startswith("prior") or "fit $n^" in lab for lab in labels) == 4
-    bb, box = ax.get_tightbbox(fig.canvas.get_renderer()), fig.bbox  # legend below the axes, inside the figure
-    assert box.x0 - 1 <= bb.x0 and bb.x1 <= box.x1 + 1 and box.y0 - 1 <= bb.y0 and bb.y1 <= box.y1 + 1
+    renderer = fig.canvas.get_renderer()
+    for bb in (ax.get_tightbbox(renderer), legend.get_window_extent(renderer)):  # legend below, inside the figure
+        box = fig.bbox
+        assert box.x0 - 1 <= bb.x0 and bb.x1 <= box.x1 + 1 and box.y0 - 1 <= bb.y0 and bb.y1 <= box.y1 + 1
     pyplot().close(fig)
 
 
