@@ -40,8 +40,8 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget
-from verify.claims.api import CheckResult, apply_holm, learner_reading
-from verify.claims.guard import UserCodeExit, user_code
+from verify.claims.api import CheckResult, apply_holm, learner_reading, run_claim_check
+from verify.claims.guard import UserCodeError, UserCodeExit, user_code
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
@@ -131,6 +131,10 @@ class LearnerCheckStatus:
         Root seed of the run (``check_learner(..., rng=seed)`` reproduces it).
     reason : str or None
         Why skipped / expected to fail / failed, when there is more to say.
+    applicable : bool
+        False for a lemma check that does not apply to the object under test (skipped by a
+        capability tag, or a part of a claim that is another learner's closed form, such as
+        ``lemma1_constant``): such a check is not *undecided* and ``strict`` does not count it.
     result : CheckResult or None
         The check's full result (details, curves, counterexample) for lemma checks.
     resumed : bool
@@ -152,6 +156,7 @@ class LearnerCheckStatus:
     reason: str | None = None
     result: Any = field(default=None, repr=False, compare=False)
     resumed: bool = field(default=False, repr=False, compare=False)
+    applicable: bool = True
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -630,6 +635,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
             seed,
             r.not_applicable,
             res,
+            applicable=False,
         )
     verdict, reason = r.verdict, r.reason
     status = {"holds": "passed", "fails": "failed", "inconclusive": "skipped"}[verdict]
@@ -809,8 +815,9 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     try:
         with user_code(), np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            caches[memo_key] = get_claim(chk.claim).check(case, budget=budget, cache=caches[key])
-    except Exception as exc:  # the learner broke the computation: a failure, with the cause
+            # a user claim's check is guarded and its result validated (UserCodeError naming the claim)
+            caches[memo_key] = run_claim_check(get_claim(chk.claim), case, budget=budget, cache=caches[key])
+    except Exception as exc:  # the learner (or a user claim) broke the computation: a failure, with the cause
         caches[memo_key] = exc
     else:
         if saving is not None:
@@ -820,12 +827,14 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
 
 def _exception_status(chk: LearnerCheck, exc: Exception, seed: int) -> LearnerCheckStatus:
     reason = _raised(exc)
+    what = f"computing it with this learner {reason}"
+    if isinstance(exc, UserCodeError):  # names the user claim whose check raised or returned an unusable result
+        what = " ".join(str(exc).split())[:300]
     return LearnerCheckStatus(
         chk.name,
         chk.claim,
         "failed",
-        f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.lemma_case.name}, "
-        f"n={_ns(chk.lemma_case.n)}, seed={seed}",
+        f"{chk.name} FAILED: {what}; case {chk.lemma_case.name}, n={_ns(chk.lemma_case.n)}, seed={seed}",
         chk.lemma_case.name,
         None,
         n=tuple(chk.lemma_case.n),
@@ -858,6 +867,7 @@ def _skip_status(chk: LearnerCheck, seed: int) -> LearnerCheckStatus:
         n=tuple(chk.lemma_case.n),
         seed=seed,
         reason=chk.skip,
+        applicable=False,
     )
 
 
@@ -868,14 +878,29 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
     if not isinstance(expected, Mapping):
         raise TypeError(f"expected_failures={short_repr(expected)} must map check names to reasons")
     out: dict[str, str] = {}
+    known = _known_check_bases()
     for key, reason in expected.items():
+        if not isinstance(key, str):
+            raise TypeError(f"expected_failures: key {short_repr(key)} must be a check name (str)")
         hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
-        if not hits:
+        base = key.split("[", 1)[0]
+        if not hits and base not in known and not base.startswith("check_"):
             raise ValueError(
-                f"expected_failures: {key!r} matches no check; checks are {', '.join(c.name for c in checks)}"
+                f"expected_failures: {key!r} matches no check; checks of this run are "
+                f"{', '.join(c.name for c in checks)}; other checks are {', '.join(sorted(known))}"
             )
         for h in hits:
             out.setdefault(h, str(reason))
+    return out
+
+
+def _known_check_bases() -> set[str]:
+    """Every check base name a run may have, whether or not this run has it (beside any contract
+    check, ``check_*``): the learner's contract checks, the case-level claims and their parts (``lemma1_rate``, ``lemma1_constant``)."""
+    out = set(API_CHECKS) | {"api"}
+    for cl in claim_names(level="case"):
+        out.add(cl)
+        out.update(f"{cl}_{part}" for part in get_claim(cl).learner_parts if part)
     return out
 
 
@@ -912,7 +937,9 @@ def check_learner(
     expected_failures : mapping, optional
         Check name (full, e.g. ``"lemma3[calib-three]"``, base, e.g. ``"lemma3"``, or claim) to
         the reason it is expected to fail. Such a check that fails is ``xfail``; one that passes is
-        ``passed`` and its message says it was expected to fail.
+        ``passed`` and its message says it was expected to fail. Any check may be named, also one
+        this run does not have (another ``claims`` selection or table of cases); a name that is no
+        check at all raises ValueError.
     store : TaskStore, optional
         Save the raw result of every lemma check (the claim's CheckResult, one per case, n grid
         and claim) in this store as it finishes, so that an interrupted run keeps them. The
@@ -929,8 +956,8 @@ def check_learner(
         runs over the reused and new lemma results together, so a resumed run gives the statuses
         of an uninterrupted one.
     strict : bool
-        Count the lemma checks that were not decided (``skipped``: not applicable, or
-        inconclusive at this budget) as failures for ``on_fail``: the error or warning lists them
+        Count the lemma checks that were not decided (``skipped`` because inconclusive at this
+        budget; not the ones that do not apply, ``applicable`` False) as failures for ``on_fail``: the error or warning lists them
         beside the failed ones (:func:`undecided_lemma_checks`). Their records keep the status
         ``skipped``.
 
@@ -1041,8 +1068,10 @@ def _run_checks(
 
 def undecided_lemma_checks(statuses: Sequence[LearnerCheckStatus]) -> list[LearnerCheckStatus]:
     """The lemma checks (not the contract checks) of ``statuses`` that were not decided: status
-    ``skipped`` (not applicable to this learner, or inconclusive at this budget)."""
-    return [s for s in statuses if s.claim != "api" and s.status == "skipped"]
+    ``skipped`` because inconclusive at this budget. A check that does not apply to the object
+    under test (``applicable`` False: a missing capability tag, another learner's closed form) is
+    not undecided: there is nothing to decide."""
+    return [s for s in statuses if s.claim != "api" and s.status == "skipped" and s.applicable]
 
 
 def _reason_key(s: LearnerCheckStatus) -> str:
@@ -1053,13 +1082,17 @@ def _reason_key(s: LearnerCheckStatus) -> str:
 
 
 def decided_summary(statuses: Sequence[LearnerCheckStatus], label: str = "the learner") -> tuple[int, int, str]:
-    """``(decided, total, line)`` over the lemma checks of ``statuses``: how many were decided
+    """``(decided, total, line)`` over the applicable lemma checks of ``statuses`` (the ones that do
+    not apply are named in the line, not counted): how many were decided
     (passed, failed or xfail) and one line saying so, with the most common reasons of the rest,
     e.g. ``"a:B: 2 of 23 lemma checks decided; 21 skipped (8: ratio undefined; ...)"``."""
-    lemma = [s for s in statuses if s.claim != "api"]
+    lemma = [s for s in statuses if s.claim != "api" and s.applicable]
     undecided = undecided_lemma_checks(statuses)
     decided = len(lemma) - len(undecided)
+    n_na = sum(1 for s in statuses if s.claim != "api" and not s.applicable)
     line = f"{label}: {decided} of {len(lemma)} lemma checks decided"
+    if n_na:
+        line += f" ({n_na} not applicable)"
     if undecided:
         counts = Counter(_reason_key(s) for s in undecided)
         top = [f"{n}: {reason if len(reason) <= 70 else reason[:67] + '...'}" for reason, n in counts.most_common(3)]
