@@ -31,19 +31,32 @@ def test_the_search_block_has_one_block_per_space_and_counts_its_findings():
     assert "e-10" not in text and "1.7808994146018593" not in text
 
 
+def _with_worst(rec: dict, violation: float, found_by: str = "local refinement") -> dict:
+    """A search record with the worst case of its maximising stages (the golden file keeps none)."""
+    case = {"p": [0.5, 0.5], "prior": [0.001, 1.0], "k": 2, "n": [3]}
+    worst = {"case": case, "statistic": 1 + violation, "violation": violation, "found_by": found_by}
+    return {**rec, "worst": worst}
+
+
 def test_a_violation_found_only_by_the_maximising_search_counts_as_found():
-    rec = next(s for s in GOLDEN["search"] if not s["found"] and s["worst"]["violation"] > 0)
+    plain = next(s for s in GOLDEN["search"] if not s["found"] and s["space"]["min_n"] == 3)
+    assert not search_found(plain)
+    rec = _with_worst(plain, 0.4990000001)
     assert search_found(rec)
     text = search_text([rec])
-    assert f"{rec['claim']}: FAILS, found by the {rec['worst']['found_by']}" in text
-    assert "no violation" not in text and text.endswith(f"{rec['claim']} (n >= {rec['space']['min_n']})")
+    assert f"{rec['claim']}: FAILS, found by the local refinement" in text
+    assert "worst violation (local refinement): p=[0.5, 0.5], prior=[0.001, 1], k=2, n=[3]" in text
+    assert "violation 0.499" in text and "0.4990000001" not in text
+    assert "no violation" not in text and text.endswith(f"{rec['claim']} (n >= 3)")
 
 
 def test_a_search_that_found_nothing_says_so():
     rec = next(s for s in GOLDEN["search"] if not search_found(s))
     text = search_text([rec])
-    assert f"{rec['claim']}: no violation in {rec['max_examples']} examples" in text and "closest case" in text
+    assert f"{rec['claim']}: no violation in {rec['max_examples']} examples" in text
     assert text.endswith("search: 0 of 1 searches found a violation")
+    closest = search_text([_with_worst(rec, -0.1639, "maximising search")])
+    assert "closest case (maximising search)" in closest and "0 of 1 searches" in closest
     assert search_text([]) == ""
 
 

@@ -170,6 +170,8 @@ def _search_lines(s: dict) -> list[str]:
             )
         else:
             first = f"  {claim}: no violation in {s['max_examples']} examples ({tried}; inconclusive cannot fail)"
+    if "worst" not in s:  # a record of a search without its maximising stages
+        return [first]
     if worst is None:
         return [first, "      no candidate had a defined violation size (every check was undecided)"]
     what = "worst violation" if float(worst["violation"]) > 0 else "closest case"
