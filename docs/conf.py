@@ -41,7 +41,8 @@ source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 root_doc = "index"
 exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints"]
 
-# Markdown
+# Markdown; smart quotes and ellipses, but no dashes: "--overlay" stays an option, not an en dash
+smartquotes_action = "qe"
 myst_enable_extensions = ["colon_fence", "dollarmath", "deflist"]
 myst_heading_anchors = 3  # [text](page.md#a-heading) links
 

@@ -31,7 +31,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "learner": ("verify.cli.learner", "validate your own learner against the lemmas"),
     "plot": (
         "verify.cli.plot",
-        "draw the figures of a finished lemmas or learner run again: several cases in one figure (--overlay)",
+        "draw the figures of a finished lemmas, learner or experiments run again: several cases in one "
+        "figure (--overlay)",
     ),
     "estimator": ("verify.cli.estimator", "validate your own learning-progress estimator against the lemmas"),
     "calibrate": (

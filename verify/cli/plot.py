@@ -40,7 +40,9 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     from verify.reporting.plots import DEFAULT_DPI, DPI_RANGE, OVERLAY_FIELDS
 
     parser.add_argument(
-        "run_dir", metavar="RUN_DIR", help="folder of a zeta-verify lemmas or learner run (holds results.json)"
+        "run_dir",
+        metavar="RUN_DIR",
+        help="folder of a zeta-verify lemmas, learner or experiments run (holds results.json)",
     )
     parser.add_argument(
         "--overlay",
