@@ -51,6 +51,7 @@ from verify.learner_checks import (
 )
 from verify.reporting.numbers import format_number
 from verify.running.store import TaskStore
+from zeta_theory.progress import check_estimator_object
 
 __all__ = [
     "DEFINED_MAX_HEAD",
@@ -404,7 +405,6 @@ def check_estimator(
     -------
     list of LearnerCheckStatus
     """
-    from zeta_theory.progress import check_estimator_object
 
     check_estimator_object(estimator)
     _check_run_options(on_fail, store, resume)

@@ -17,6 +17,7 @@ from typing import Any, Literal, overload
 import numpy as np
 
 from zeta_theory.learners import DirichletLearner, _neg_log, check_learner_object, loo_losses
+from zeta_theory.tags import get_tags
 from zeta_theory.validation import check_choice, check_counts, check_int, check_real, short_repr
 
 __all__ = [
@@ -55,13 +56,28 @@ _FAST_COUNT_MAX = 2**40
 _BLOCK_ROWS = 8192
 
 
+#: Per learner class, whether its tags declare the Dirichlet closed forms (the tabulated kernel and
+#: the closed-form leave-one-out apply exactly to those learners). Read once per class: the kernel
+#: asks on every call, and ``dirichlet_closed_forms`` is a tag a class declares for itself (never
+#: inherited, :data:`zeta_theory.tags.OWN_TAGS`).
+_CLOSED_FORMS: dict[type, bool] = {}
+
+
+def _closed_forms(learner: Any) -> bool:
+    """Whether ``learner``'s tags declare ``dirichlet_closed_forms`` (cached per class)."""
+    known = _CLOSED_FORMS.get(type(learner))
+    if known is None:
+        known = _CLOSED_FORMS[type(learner)] = bool(get_tags(learner).dirichlet_closed_forms)
+    return known
+
+
 def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
     """``x`` itself when the tabulated kernel may index with it as it is: a large enough integer
     array (unsigned of at most 32 bits, or signed) for the Dirichlet learner; else None. Its values
     are checked by the kernel, block by block (:func:`_loo_terms`); where they do not fit, the
     caller validates with ``check_counts``, which also words the errors."""
     if (
-        type(learner) is DirichletLearner
+        _closed_forms(learner)
         and isinstance(x, np.ndarray)
         and (x.dtype.kind == "i" or (x.dtype.kind == "u" and x.dtype.itemsize < 8))
         and x.ndim >= 1
@@ -74,7 +90,7 @@ def _fast_counts(x: Any, learner: Any) -> np.ndarray | None:
 def _tabulates(learner: Any, counts: np.ndarray) -> bool:
     """Whether the tabulated kernel may take these counts (it still checks their values)."""
     return (
-        type(learner) is DirichletLearner
+        _closed_forms(learner)
         and counts.ndim >= 1
         and counts.size >= _TABLE_MIN_SIZE
         and (counts.dtype.kind in "iu" or counts.dtype == np.float64)
@@ -309,7 +325,7 @@ def _cv_nu_unchecked(
         n = _row_sum(counts)
     nu = None
     with np.errstate(invalid="ignore", divide="ignore"):
-        if type(learner) is DirichletLearner:
+        if _closed_forms(learner):
             # l_j = log(n - 1 + A) - log(c_j - 1 + a_j): CV = log(n-1+A) - mean(log num); nu is the
             # weighted variance of log num (the constant cancels). Two-pass for accuracy.
             log_num, log_den = learner.log_loo_numerators(counts, n)

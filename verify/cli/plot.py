@@ -16,8 +16,24 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from verify.claims.experiment_specs import FIGURES, get_experiment
+from verify.claims.experiments import TOLERANCE_FRACTIONS
 from verify.cli import add_progress_option, nonempty
+from verify.reporting.experiment_plots import plot_final_errors, plot_panels
+from verify.reporting.plots import (
+    DEFAULT_DPI,
+    DPI_RANGE,
+    OVERLAY_FIELDS,
+    check_overlay,
+    check_plot_options,
+    render_case,
+    write_figures,
+    write_overlays,
+)
 from verify.reporting.text import terminal_text
+from verify.running.progress import track
 from verify.running.store import read_input_file
 
 __all__ = ["MAX_RESULTS_BYTES", "configure_parser", "run", "safe_file_stem"]
@@ -37,7 +53,6 @@ def safe_file_stem(key: object) -> str:
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify plot``."""
-    from verify.reporting.plots import DEFAULT_DPI, DPI_RANGE, OVERLAY_FIELDS
 
     parser.add_argument(
         "run_dir",
@@ -71,8 +86,6 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Draw the figures; prints one line per file written."""
-    from verify.reporting.plots import check_overlay, check_plot_options, render_case, write_figures, write_overlays
-    from verify.running.progress import track
 
     plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     fields = [check_overlay(f, "--overlay") for f in args.overlay]
@@ -113,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _experiment_runs(run_dir: Path, e: str, agents) -> dict[str, dict] | None:
     """The per-run curves of experiment ``e`` from ``run_dir/tasks`` (None when a task is missing)."""
-    from verify.cli.experiments import _decode_task
+    from verify.cli.experiments import _decode_task  # lazy: that module loads the agents and their engine
 
     out = {}
     for name in agents:
@@ -131,12 +144,6 @@ def _experiment_runs(run_dir: Path, e: str, agents) -> dict[str, dict] | None:
 def _redraw_experiments(run_dir: Path, doc: dict, out: Path, plot_format: str, dpi: int) -> int:
     """Figure 1's panels and the final errors of an ``experiments`` run, from its results.json and
     tasks/; prints one line per file written."""
-    import numpy as np
-
-    from verify.claims.experiment_specs import FIGURES, get_experiment
-    from verify.claims.experiments import TOLERANCE_FRACTIONS
-    from verify.reporting.experiment_plots import plot_final_errors, plot_panels
-
     exps = doc["experiments"]
     runs = {e: _experiment_runs(run_dir, e, x["agents"]) for e, x in exps.items()}
     v_start = abs(float(doc["meta"]["instance"]["v_star_start"]))

@@ -28,6 +28,7 @@ import textwrap
 import matplotlib.pyplot as plt
 import numpy as np
 
+from verify.figures.render import RC_PARAMS, check_plot_options
 from verify.running.store import atomic_write_bytes
 
 __all__ = [
@@ -74,8 +75,6 @@ BOOTSTRAP_RESAMPLES = 2000
 def _save(fig, path: Path, dpi: int = DPI, tight: bool = True) -> Path:
     """Write ``fig`` to ``path`` in the format of its suffix (png, pdf or svg; Type 42 fonts in PDF,
     no creation date), at ``dpi``; the tight bounding box keeps every label on the canvas."""
-    from verify.figures.render import RC_PARAMS, check_plot_options
-
     path = Path(path)
     fmt, dpi = check_plot_options(path.suffix.lstrip(".") or "png", dpi, names=("path suffix", "dpi"))
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]

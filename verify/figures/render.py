@@ -95,11 +95,11 @@ def inspect_figures(callback: Callable[[Any], None]) -> Iterator[None]:
 
 
 def pyplot():
-    import matplotlib
+    import matplotlib  # lazy: matplotlib is heavy, only for drawing
 
     matplotlib.use("Agg", force=True)
     matplotlib.rcParams.update(RC_PARAMS)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib is heavy, only for drawing
 
     return plt
 
@@ -144,7 +144,7 @@ def _log_y_ticks(ax) -> None:
 def figure_bytes(fig) -> bytes:
     """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
     :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
-    from matplotlib.ticker import FuncFormatter, NullFormatter
+    from matplotlib.ticker import FuncFormatter, NullFormatter  # lazy: matplotlib is heavy, only for drawing
 
     fmt, dpi = _SETTINGS.get()
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]

@@ -18,13 +18,18 @@ import platform
 import stat
 import sys
 import tempfile
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy
 
 from verify.reporting.text import csv_cell
+from verify.running.execution import run_tasks
+from verify.running.progress import progress_bar
+from zeta_theory import __version__
 
 __all__ = [
     "MAX_TASK_FILE_BYTES",
@@ -231,10 +236,7 @@ def ensure_out_dir(out: str | os.PathLike, name: str = "out", *, lock: bool = Fa
 
 def versions() -> dict[str, str]:
     """Versions of Python, the platform and the scientific stack, for ``results.json`` meta."""
-    import scipy
-    import statsmodels
-
-    from zeta_theory import __version__
+    import statsmodels  # lazy: statsmodels is heavy
 
     return {
         "zeta_theory": __version__,
@@ -253,7 +255,6 @@ STORE_FORMAT = 3
 
 
 def _package_version() -> str:
-    from zeta_theory import __version__
 
     return __version__
 
@@ -455,8 +456,6 @@ def run_stored(
     a progress bar of that name over the tasks (:mod:`verify.running.progress`; resumed tasks count
     as done).
     """
-    from verify.running.execution import run_tasks
-    from verify.running.progress import progress_bar
 
     if desc is not None:
         bar = progress_bar(len(tasks), desc, unit)
@@ -511,7 +510,7 @@ def _lock_out_dir(path: Path, name: str) -> None:
     if any(k == key for k, _ in _HELD):
         return
     try:
-        import fcntl
+        import fcntl  # lazy: POSIX only
     except ImportError:  # pragma: no cover - not POSIX: nothing is locked
         return
     fh = _open_lock_file(path / ".lock", name)
@@ -571,7 +570,6 @@ def run_meta(
     """The meta block every command's results.json opens with: versions, root seed, the command
     line, the start time (UTC) and the executor. The caller adds its own fields and, last,
     ``wall_time_s``."""
-    import time
 
     return {
         "versions": versions(),
