@@ -225,7 +225,14 @@ def _constant_rows(p=(0.5, 0.5), priors=(0.5, 1.0, 2.0), ns=(16, 32, 64, 128, 25
     rows = []
     for a in priors:
         curve = [{"n": n, "n2_mean": 1.0 + a / n} for n in ns]
-        rows.append({"p": p, "prior": a, "kC1": 1.0, "result": SimpleNamespace(details={"curves": {"lemma1": curve}})})
+        rows.append(
+            {
+                "p": p,
+                "prior": a,
+                "kC1": 1.0,
+                "result": SimpleNamespace(claim="lemma1", details={"curves": {"lemma1": curve}}),
+            }
+        )
     return rows
 
 

@@ -46,7 +46,7 @@ from verify.claims.experiments import (
 from verify.claims.registry import Claim, all_claims
 from verify.cli import add_out_option, add_progress_option, nonempty
 from verify.figures.render import DEFAULT_DPI as FIGURE_DPI
-from verify.figures.render import check_plot_options
+from verify.figures.render import DPI_RANGE, PLOT_FORMATS, check_plot_options
 from verify.reporting.experiment_plots import plot_environment, plot_final_errors, plot_panels
 from verify.reporting.numbers import format_number
 from verify.running.execution import LOCAL_DASK_WORKERS, executor, sigterm_as_interrupt
@@ -251,8 +251,6 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 def _add_figure_options(parser: argparse.ArgumentParser) -> None:
     """``--format`` and ``--dpi`` of every figure the command writes."""
-    from verify.figures.render import DPI_RANGE, PLOT_FORMATS
-
     parser.add_argument(
         "--format",
         dest="plot_format",

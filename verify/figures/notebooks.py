@@ -58,7 +58,12 @@ def _legends_below(axes, ncol: int = 1) -> None:
 def _plain_log_ticks(ax, ns) -> None:
     """A log x axis with ticks at the n of the data (at most 8, spread), as plain integers: no
     minor tick labels (matplotlib's 2x10^1, 3x10^1, ... run into each other)."""
-    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator, StrMethodFormatter  # lazy: matplotlib is heavy
+    from matplotlib.ticker import (  # lazy: matplotlib is heavy
+        FixedLocator,
+        NullFormatter,
+        NullLocator,
+        StrMethodFormatter,
+    )
 
     ns = [int(v) for v in ns]
     if len(ns) > 8:
@@ -92,7 +97,7 @@ def plot_lemma1_constant(rows: Sequence[Mapping[str, Any]]):
             color=f"C{rows.index(row) % 10}" if len(dists) == 1 else f"C{dists.index(row['p']) % 10}",
             label=f"{row['p']}, prior {row['prior']:g} ($kC_1={format_number(row['kC1'], 3)}$)",
         )
-    _plain_log_ticks(ax, sorted({c["n"] for row in rows for c in row["result"].details["curves"]["lemma1"]}))
+    _plain_log_ticks(ax, sorted({c["n"] for row in rows for c in row["result"].details["curves"][row["result"].claim]}))
     ax.set_xlabel("$n$ (observations)")
     ax.set_ylabel("$n^2\\langle\\hat\\zeta\\rangle\\,/\\,kC_1$")
     ax.set_title("Lemma 1's constant: $n^2\\langle\\hat\\zeta\\rangle \\to kC_1$", fontsize=10)

@@ -98,7 +98,7 @@ def pyplot():
     import matplotlib  # lazy: matplotlib is heavy, only for drawing
 
     matplotlib.use("Agg", force=True)
-    matplotlib.rcParams.update(RC_PARAMS)
+    matplotlib.rcParams.update(RC_PARAMS)  # type: ignore[arg-type]
     import matplotlib.pyplot as plt  # lazy: matplotlib is heavy, only for drawing
 
     return plt
@@ -130,7 +130,7 @@ def _log_tick(v: float, _pos=None) -> str:
 def _log_y_ticks(ax) -> None:
     """A log y axis labelled in :func:`_log_tick`'s one format; where fewer than two decades' ticks
     are in view (a narrow range), the 2 and 5 of each decade are labelled too."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # lazy: matplotlib is heavy
 
     lo, hi = ax.get_ylim()
     if not (lo > 0 and hi > lo):
