@@ -284,7 +284,7 @@ def plot_performance_profiles(
     default: float = 0.02,
     max_fraction: float = 0.10,
     bootstrap: int = 1000,
-    dpi: int = 110,
+    dpi: int = DPI,
 ) -> Path:
     """One panel per experiment: for each agent the share of runs whose final error is at most tau
     (tau as a fraction of |V*(s_I)|, 0 .. ``max_fraction``) with a 95 % stratified-bootstrap band,
@@ -292,7 +292,8 @@ def plot_performance_profiles(
     ending on an exactly optimal policy, the reading that needs no tolerance) when given."""
     exps = sorted(finals)
     taus = np.linspace(0.0, max_fraction, 201)
-    fig, axes = plt.subplots(1, len(exps), figsize=(4.6 * len(exps), 4.0), squeeze=False, sharey=True)
+    # legends under the panels (each names its own exactly-optimal shares), fonts as the panels'
+    fig, axes = plt.subplots(1, len(exps), figsize=(4.6 * len(exps), 5.9), squeeze=False, sharey=True)
     for ax, e in zip(axes[0], exps):
         vs = abs(float(v_star[e])) or 1.0
         for name, x in finals[e].items():
@@ -302,17 +303,20 @@ def plot_performance_profiles(
             if exact and name in exact.get(e, {}):
                 k, n = exact[e][name]
                 label += f" (exactly optimal {k}/{n})"
-            ax.step(100 * taus, share, where="post", color=col, lw=1.4, label=label)
+            ax.step(100 * taus, share, where="post", color=col, lw=1.6, label=label)
             ax.fill_between(100 * taus, lo, hi, step="post", color=col, alpha=0.15, lw=0)
-        ax.axvline(100 * default, color="grey", ls="--", lw=0.9)
+        ax.axvline(100 * default, color="grey", ls="--", lw=1.0, label=f"default tolerance ({100 * default:g} %)")
         ax.set_ylim(-0.02, 1.02)
-        ax.set_xlabel("tau (% of |V*(s_I)|)")
-        ax.set_title(TITLES.get(e, f"Experiment {e}"), fontsize=10)
+        ax.set_xlabel("τ (% of |V*(s_I)|)", fontsize=FONTS["label"])
+        ax.set_title(TITLES.get(e, f"Experiment {e}"), fontsize=FONTS["title"])
+        ax.tick_params(labelsize=FONTS["tick"])
         ax.grid(ls=":", alpha=0.5)
-        ax.legend(fontsize=6.5, loc="lower right", frameon=False)
-    axes[0][0].set_ylabel("share of runs with final error <= tau")
+        ax.legend(fontsize=FONTS["legend"] - 1.5, loc="upper center", bbox_to_anchor=(0.5, -0.17), frameon=False)
+    axes[0][0].set_ylabel("share of runs with final error ≤ τ", fontsize=FONTS["label"])
     width, height = fig.get_figwidth(), fig.get_figheight()
-    fig.subplots_adjust(left=0.75 / width, right=1 - 0.2 / width, bottom=0.6 / height, top=1 - 0.35 / height)
+    fig.subplots_adjust(
+        left=0.85 / width, right=1 - 0.2 / width, bottom=2.0 / height, top=1 - 0.4 / height, wspace=0.12
+    )
     return _save(fig, Path(path), dpi, tight=False)
 
 
