@@ -9,6 +9,7 @@ claim: the functions take plain dicts, arrays and bytes.
 from __future__ import annotations
 
 import contextvars
+import functools
 import io
 import math
 from collections.abc import Iterator
@@ -24,12 +25,14 @@ __all__ = [
     "DEFAULT_DPI",
     "DPI_RANGE",
     "FIGSIZE",
+    "MATHTEXT_CACHE_SIZE",
     "PLOT_FORMATS",
     "WIDE_FIGSIZE",
     "as_float",
     "check_plot_options",
     "figure_bytes",
     "figure_extension",
+    "figures_not_rendered",
     "png_bytes",
     "pyplot",
     "render_settings",
@@ -78,7 +81,39 @@ def pyplot():
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt  # lazy: matplotlib is heavy, only for drawing
 
+    _share_mathtext_parser()
     return plt
+
+
+#: how many parsed mathtext strings the shared parser keeps (matplotlib's own cache keeps 50 per renderer)
+MATHTEXT_CACHE_SIZE = 2048
+
+
+@functools.cache
+def _share_mathtext_parser() -> None:
+    """Every Agg renderer of the process parses mathtext through one parser, so its cache stays warm.
+
+    matplotlib builds a ``MathTextParser`` per ``RendererAgg`` (one per figure saved), and the
+    parser's cache of parsed strings (an ``lru_cache`` keyed by the parser instance, the string,
+    the dpi and the font) starts empty with each: the same tick labels (``$10^{2}$``) are parsed
+    again for every figure. Parsing is pure (matplotlib keeps the pyparsing grammar class-wide
+    already), so one shared parser with a larger cache draws byte-identical figures, faster.
+    """
+    from matplotlib.backends import backend_agg  # lazy: matplotlib is heavy, only for drawing
+    from matplotlib.mathtext import MathTextParser  # lazy: matplotlib is heavy, only for drawing
+
+    class _SharedMathTextParser(MathTextParser):
+        _parse_cached = functools.lru_cache(MATHTEXT_CACHE_SIZE)(MathTextParser._parse_cached.__wrapped__)
+
+    shared = _SharedMathTextParser("path")
+    init = backend_agg.RendererAgg.__init__
+
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs) -> None:
+        init(self, *args, **kwargs)
+        self.mathtext_parser = shared
+
+    backend_agg.RendererAgg.__init__ = __init__
 
 
 def _plain_tick(v: float, _pos=None) -> str:
@@ -92,11 +127,30 @@ def _two_five_tick(v: float, _pos=None) -> str:
     return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
 
 
+_NOT_RENDERED: contextvars.ContextVar[bool] = contextvars.ContextVar("zeta_plot_not_rendered", default=False)
+
+
+@contextmanager
+def figures_not_rendered() -> Iterator[None]:
+    """Within the block, :func:`figure_bytes` closes each figure without drawing it and returns
+    ``b""``: which figures (kinds) a claim's ``figures`` function makes, for the cost of building
+    them (about 15 ms each) rather than of drawing and encoding them (ten times that)."""
+    token = _NOT_RENDERED.set(True)
+    try:
+        yield
+    finally:
+        _NOT_RENDERED.reset(token)
+
+
 def figure_bytes(fig) -> bytes:
     """The figure rendered in the current format and dpi (:func:`render_settings`; PNG at
-    :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes."""
+    :data:`DEFAULT_DPI` outside it) and closed. No dates in PDF/SVG: equal figures, equal bytes.
+    Inside :func:`figures_not_rendered`: closed, not drawn, ``b""``."""
     from matplotlib.ticker import FuncFormatter, NullFormatter  # lazy: matplotlib is heavy, only for drawing
 
+    if _NOT_RENDERED.get():
+        pyplot().close(fig)
+        return b""
     fmt, dpi = _SETTINGS.get()
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     for ax in fig.axes:  # matplotlib's labelled minor ticks of a short log axis run into each other
