@@ -45,6 +45,7 @@ from verify.cases import Budget, Case, get_budget
 from verify.claims.api import CheckResult
 from verify.claims.registry import all_claims, get_claim
 from verify.reporting.numbers import format_number
+from verify.samplers import MarginalMoments, Sample, SampleCache
 from zeta_theory.validation import check_int, check_real
 
 __all__ = [
@@ -166,13 +167,22 @@ def case_candidates(claim: str, min_n: int = 2, space: dict[str, Any] | None = N
 
     sp = _space(space, min_n)
     single = _single_n(claim)
+    # each strategy built once, not on every draw (building a composite strategy reads its source):
+    # the same strategies, so the same draws
+    shapes = sizes(max_successors=sp["max_successors"], min_n=min_n, max_n=sp["max_n"], max_k=sp["max_k"])
+    by_size: dict[int, tuple[Any, Any]] = {}
 
     @st.composite
     def build(draw):
-        S, n, k = draw(sizes(max_successors=sp["max_successors"], min_n=min_n, max_n=sp["max_n"], max_k=sp["max_k"]))
+        S, n, k = draw(shapes)
         S = max(S, 2)
-        p = draw(probability_vectors(min_size=S, max_size=S))
-        prior = draw(priors(S, allow_zero=False, max_value=sp["max_prior"]))
+        if S not in by_size:
+            by_size[S] = (
+                probability_vectors(min_size=S, max_size=S),
+                priors(S, allow_zero=False, max_value=sp["max_prior"]),
+            )
+        p = draw(by_size[S][0])
+        prior = draw(by_size[S][1])
         prior = tuple(float(x) for x in prior) if np.ndim(prior) else float(prior)
         if single:
             ns: tuple[int, ...] = (n,)
@@ -185,6 +195,45 @@ def case_candidates(claim: str, min_n: int = 2, space: dict[str, Any] | None = N
 
 def _exact_budget(budget: Budget) -> Budget:
     return replace(budget, name=f"{budget.name}-search", mc_replicates=1, max_enumeration=10**12)
+
+
+#: at most this many exact samples and marginals kept by :class:`_SharedExact` (the oldest go first)
+SHARED_EXACT_SIZE = 4096
+_SHARED_EXACT: dict[tuple, Sample | MarginalMoments] = {}
+
+
+class _SharedExact(SampleCache):
+    """The :class:`~verify.samplers.SampleCache` of a searched case whose exact samples and binomial
+    marginals are shared with every other searched case of the same ``(p, prior, k, n)`` and budget:
+    the searches of eq. 11, eq. 12 and Lemma 3 draw the same candidates, and each stage revisits
+    cases. Exact data do not depend on the random stream, so sharing changes no number; only
+    cases with the default Dirichlet learner (the search's) share."""
+
+    def _key(self, what: str, n: int) -> tuple | None:
+        c = self.case
+        if c.learner is not None or c.estimator is not None:
+            return None
+        return (what, c.p, c.prior_vector.tobytes(), c.k, n, self.budget)
+
+    def _shared(self, what: str, n: int, compute: Callable[[int], Any]) -> Any:
+        key = self._key(what, n)
+        if key is None:
+            return compute(n)
+        if key not in _SHARED_EXACT:
+            if len(_SHARED_EXACT) >= SHARED_EXACT_SIZE:
+                del _SHARED_EXACT[next(iter(_SHARED_EXACT))]
+            _SHARED_EXACT[key] = compute(n)
+        return _SHARED_EXACT[key]
+
+    def get(self, n: int) -> Sample:
+        """The sample at ``n`` (shared when exact)."""
+        if self.method(n) != "exact":
+            return super().get(n)
+        return self._shared("sample", n, super().get)
+
+    def marginal(self, n: int) -> MarginalMoments:
+        """The binomial-marginal moments at ``n`` (shared)."""
+        return self._shared("marginal", n, super().marginal)
 
 
 def _case_text(case: Case) -> str:
@@ -322,7 +371,7 @@ def search_claim(
     def evaluate(case: Case, run: str) -> CheckResult:
         res = results.get(case)
         if res is None:
-            res = results[case] = check(case, budget=exact_budget, rng=0)
+            res = results[case] = check(case, budget=exact_budget, cache=_SharedExact(case, exact_budget, 0))
         v = violation_size(res)
         if not math.isnan(v) and ("v" not in best or v > best["v"]):
             best.update(v=v, case=case, res=res, run=run)
