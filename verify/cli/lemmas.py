@@ -14,6 +14,7 @@ from verify.claims.registry import claim_names
 from verify.cli import add_out_option, add_progress_option, nonempty
 from verify.reporting.plots import check_overlay, check_plot_options
 from verify.reporting.report import search_text
+from verify.running.plot_selection import on_demand_note
 from verify.running.runner import run as run_cases
 
 __all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run", "strict_problems"]
@@ -65,6 +66,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resume", action="store_true", help="skip cases already finished in --out")
     parser.add_argument("--no-search", action="store_true", help="skip the hypothesis counterexample search")
     parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    parser.add_argument(
+        "--all-plots",
+        action="store_true",
+        help="draw every figure (default: only the figures of the checks that fail or are inconclusive; "
+        "zeta-verify plot RUN_DIR draws the others later)",
+    )
     parser.add_argument(
         "--format",
         dest="plot_format",
@@ -148,6 +155,8 @@ def run(args: argparse.Namespace) -> int:
         check_overlay(args.overlay, "--overlay")
         if args.no_plots:
             raise ValueError(f"--overlay {args.overlay} draws plots: it cannot go with --no-plots")
+    if args.all_plots and args.no_plots:
+        raise ValueError("--all-plots draws every plot: it cannot go with --no-plots")
     cases = load_cases(args.cases) if args.cases else verify.cases.builtin_cases()  # read at run time: replaceable
     summary = run_cases(
         cases,
@@ -165,10 +174,13 @@ def run(args: argparse.Namespace) -> int:
         dpi=dpi,
         overlay=args.overlay,
         command=" ".join(["zeta-verify", *getattr(args, "argv", [])]),
+        plot_selection="all" if args.all_plots else "attention",
     )
     print(summary.verdict_table())
     if summary.search:
         print(search_text(summary.search))
+    if summary.figures_left:
+        print(on_demand_note(summary.figures_left, args.out))
     print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
     if getattr(args, "strict", False):
         problems = strict_problems(summary.checks)

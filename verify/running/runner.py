@@ -27,12 +27,12 @@ from verify.reporting.plots import (
     DEFAULT_DPI,
     check_overlay,
     check_plot_options,
-    render_case,
     write_figures,
     write_overlays,
 )
 from verify.reporting.report import expected_fails, verdict_table_text, write_outputs
 from verify.running.execution import child_seeds, executor, run_tasks, sigterm_as_interrupt
+from verify.running.plot_selection import check_plot_selection, on_demand_note, render_selected
 from verify.running.progress import progress_bar, progress_setting, track
 from verify.running.store import (
     TaskStore,
@@ -125,9 +125,11 @@ def _case_doc(doc: Any, settings: dict[str, dict]) -> dict:
     return doc
 
 
-def _plot_task(case_checks: list[dict], plot_format: str = "png", dpi: int = 150) -> dict:
-
-    return render_case(case_checks, plot_format, dpi)
+def _plot_task(
+    case_checks: list[dict], plot_format: str = "png", dpi: int = 150, selection: str = "all"
+) -> tuple[dict, int]:
+    """The figures of one case that ``selection`` draws, and how many it left out."""
+    return render_selected(case_checks, plot_format, dpi, selection)
 
 
 def _search_task(claim: str, min_n: int, budget: Budget, seed) -> dict[str, Any]:
@@ -141,6 +143,8 @@ class RunSummary:
     checks: list[dict]
     meta: dict
     search: list[dict] = field(default_factory=list)
+    #: figures left to ``zeta-verify plot`` by ``plot_selection="attention"``
+    figures_left: int = 0
 
     def verdict_table(self) -> str:
 
@@ -169,6 +173,7 @@ def run(
     dpi: int | None = None,
     overlay: str | None = None,
     command: str | None = None,
+    plot_selection: str = "all",
 ) -> RunSummary:
     """Run ``claims`` on ``cases`` and write every output under ``out``.
 
@@ -176,7 +181,9 @@ def run(
     executor or the number of workers. ``plot_format`` (png, pdf, svg) and ``dpi`` (50-600,
     default 150): how the figures under ``out/plots`` are rendered. ``overlay`` (prior, k, p or
     case; needs ``plots``): also one convergence figure per group of Lemma 1 cases differing only in
-    that field (:func:`verify.reporting.plots.write_overlays`). Raises ValueError/TypeError on bad input before writing
+    that field (:func:`verify.reporting.plots.write_overlays`). ``plot_selection``: ``all`` figures,
+    or (``attention``) only those of the checks that fail or are inconclusive, the others left to
+    ``zeta-verify plot`` (:mod:`verify.running.plot_selection`; ``RunSummary.figures_left``). Raises ValueError/TypeError on bad input before writing
     anything; KeyboardInterrupt after saving every finished case.
     """
     t_start = time.time()
@@ -196,12 +203,13 @@ def run(
         dpi=dpi,
         overlay=overlay,
         command=command,
+        plot_selection=plot_selection,
     )
     tasks, settings = plan_case_tasks(plan)
     done = execute(plan, tasks, settings)
     meta = run_meta_of(plan, done, started=t_start, n_tasks=len(tasks))
     write_run_outputs(done, meta, plots=plan.plots, started=t_start)
-    return RunSummary(done.out, done.checks, meta, done.search)
+    return RunSummary(done.out, done.checks, meta, done.search, done.figures_left)
 
 
 @dataclass(frozen=True)
@@ -225,6 +233,7 @@ class RunPlan:
     dpi: int
     overlay: str | None
     command: str | None
+    plot_selection: str = "all"
 
     @property
     def cases_dir(self) -> Path:
@@ -249,6 +258,7 @@ def parse_run(
     dpi: int | None,
     overlay: str | None,
     command: str | None,
+    plot_selection: str = "all",
 ) -> RunPlan:
     """:func:`run`'s arguments checked and turned into a :class:`RunPlan`: the budget, the plot
     options, the cases (at least one, all different), the claims (the registry's default
@@ -257,6 +267,7 @@ def parse_run(
     budget = get_budget(budget)
 
     plot_format, dpi = check_plot_options(plot_format, DEFAULT_DPI if dpi is None else dpi)
+    check_plot_selection(plot_selection)
     if overlay is not None:
         check_overlay(overlay)
         if not plots:
@@ -296,6 +307,7 @@ def parse_run(
         dpi=dpi,
         overlay=overlay,
         command=command,
+        plot_selection=plot_selection,
     )
 
 
@@ -331,6 +343,7 @@ class Executed:
     checks: list[dict]
     search: list[dict]
     plot_paths: dict[str, dict] | None
+    figures_left: int = 0
 
 
 def execute(plan: RunPlan, tasks: list, settings: dict) -> Executed:
@@ -356,7 +369,7 @@ def execute(plan: RunPlan, tasks: list, settings: dict) -> Executed:
             run_level = _run_level_checks(plan, out, ex)
             search_results = _search(plan, ex)
             checks = decide_checks(docs, run_level, plan.budget.alpha)
-            plot_paths = _draw(plan, checks, out, ex) if plan.plots else None
+            plot_paths, left = _draw(plan, checks, out, ex) if plan.plots else (None, 0)
     except BaseException as exc:
         exc_info = (type(exc), exc, exc.__traceback__)
         raise
@@ -364,7 +377,7 @@ def execute(plan: RunPlan, tasks: list, settings: dict) -> Executed:
         if bar is not None:
             bar.close()
         ex_cm.__exit__(*exc_info)
-    return Executed(out, docs, n_resumed, checks, search_results, plot_paths)
+    return Executed(out, docs, n_resumed, checks, search_results, plot_paths, left)
 
 
 def _run_cases(plan: RunPlan, tasks: list, settings: dict, store: TaskStore, ex, bar) -> tuple[dict, int]:
@@ -439,26 +452,26 @@ def decide_checks(docs: dict[str, dict], run_level: list[dict], alpha: float) ->
     return apply_holm(checks, alpha)
 
 
-def _draw(plan: RunPlan, checks: list[dict], out: Path, ex) -> dict[str, dict]:
-    """Each case's figures, drawn on the executor and written here (workers may not share this
-    filesystem), and with ``overlay`` the figures of several cases drawn here from the checks;
-    returns the figure paths by case name."""
+def _draw(plan: RunPlan, checks: list[dict], out: Path, ex) -> tuple[dict[str, dict], int]:
+    """Each case's figures (those of ``plan.plot_selection``), drawn on the executor and written
+    here (workers may not share this filesystem), and with ``overlay`` the figures of several cases
+    drawn here from the checks; returns the figure paths by case name (a case's figures left to
+    ``zeta-verify plot`` as a ``"not drawn: ..."`` entry) and how many figures were left."""
 
     by_case: dict[str, list[dict]] = {}
     for chk in checks:
         by_case.setdefault(chk["case_key"], []).append(chk)
     plot_paths: dict[str, dict] = {}
-    for key, figs in track(
-        run_tasks(_plot_task, [(key, (cs, plan.plot_format, plan.dpi)) for key, cs in by_case.items()], ex),
-        total=len(by_case),
-        desc="plots",
-        unit="case",
-    ):
+    left: dict[str, int] = {}
+    args = [(key, (cs, plan.plot_format, plan.dpi, plan.plot_selection)) for key, cs in by_case.items()]
+    for key, (figs, left[key]) in track(run_tasks(_plot_task, args, ex), total=len(by_case), desc="plots", unit="case"):
         plot_paths[key] = write_figures(figs, out / "plots", key, plan.plot_format)
+        if left[key]:
+            plot_paths[key]["other figures"] = "not drawn: " + on_demand_note(left[key], str(plan.out), short=True)
     plot_paths = {by_case[key][0]["case"]["name"]: plot_paths[key] for key in by_case}
     if plan.overlay is not None:  # several cases in one figure, drawn here from the checks
         plot_paths.update(write_overlays(checks, out / "plots", plan.overlay, plan.plot_format, plan.dpi))
-    return plot_paths
+    return plot_paths, sum(left.values())
 
 
 def run_meta_of(plan: RunPlan, done: Executed, *, started: float, n_tasks: int) -> dict:
