@@ -287,7 +287,7 @@ def test_format_svg_writes_svg_plots_and_links_them(tmp_path):
     out = tmp_path / "o"
     r = _cli(
         "lemmas", "--cases", str(f), "--out", str(out), "--claim", "eq11", "--no-search", "--no-progress",
-        "--format", "svg", "--dpi", "72",
+        "--format", "svg", "--dpi", "72", "--all-plots",
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     svgs = sorted((out / "plots").glob("*.svg"))

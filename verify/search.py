@@ -51,6 +51,7 @@ from zeta_theory.validation import check_int, check_real
 __all__ = [
     "BRUTE_FORCE_GRID",
     "SEARCH_SPACE",
+    "SHARED_EXACT_SIZE",
     "VIOLATION_SIZES",
     "brute_force_cases",
     "brute_force_max",
