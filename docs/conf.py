@@ -31,6 +31,9 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
+    # a copy of MathJax 3 (shipped by the sphinx-mathjax-offline package) in _static/mathjax, with
+    # mathjax_path pointing there: the formulas render offline, no CDN
+    "sphinx-mathjax-offline",
     "zeta_docs",  # docs/_ext/zeta_docs.py: API pages, notebook pages, zeta-verify --help
 ]
 
@@ -38,7 +41,8 @@ source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
 root_doc = "index"
 exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints"]
 
-# Markdown
+# Markdown; smart quotes and ellipses, but no dashes: "--overlay" stays an option, not an en dash
+smartquotes_action = "qe"
 myst_enable_extensions = ["colon_fence", "dollarmath", "deflist"]
 myst_heading_anchors = 3  # [text](page.md#a-heading) links
 

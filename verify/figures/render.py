@@ -12,9 +12,10 @@ import contextvars
 import functools
 import io
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -27,12 +28,14 @@ __all__ = [
     "FIGSIZE",
     "MATHTEXT_CACHE_SIZE",
     "PLOT_FORMATS",
+    "RC_PARAMS",
     "WIDE_FIGSIZE",
     "as_float",
     "check_plot_options",
     "figure_bytes",
     "figure_extension",
     "figures_not_rendered",
+    "inspect_figures",
     "png_bytes",
     "pyplot",
     "render_settings",
@@ -52,6 +55,9 @@ WIDE_FIGSIZE = (11.0, 4.4)
 
 _SETTINGS: contextvars.ContextVar[tuple[str, int]] = contextvars.ContextVar(
     "zeta_plot_settings", default=("png", DEFAULT_DPI)
+)
+_INSPECT: contextvars.ContextVar[Callable[[Any], None] | None] = contextvars.ContextVar(
+    "zeta_plot_inspect", default=None
 )
 _MAGIC = ((b"\x89PNG", "png"), (b"%PDF", "pdf"), (b"<?xml", "svg"), (b"<svg", "svg"))
 
@@ -75,10 +81,27 @@ def render_settings(plot_format: str = "png", dpi: int = DEFAULT_DPI) -> Iterato
         _SETTINGS.reset(token)
 
 
+#: matplotlib settings of every figure: TrueType (Type 42) fonts in PDF and PostScript, not the Type 3
+#: fonts matplotlib embeds by default (camera-ready checks reject Type 3)
+RC_PARAMS: dict[str, Any] = {"pdf.fonttype": 42, "ps.fonttype": 42}
+
+
+@contextmanager
+def inspect_figures(callback: Callable[[Any], None]) -> Iterator[None]:
+    """Within the block, :func:`figure_bytes` calls ``callback(fig)`` on each figure (drawn) before
+    rendering it: for tests that look at a figure's artists (every text on the canvas)."""
+    token = _INSPECT.set(callback)
+    try:
+        yield
+    finally:
+        _INSPECT.reset(token)
+
+
 def pyplot():
     import matplotlib  # lazy: matplotlib is heavy, only for drawing
 
     matplotlib.use("Agg", force=True)
+    matplotlib.rcParams.update(RC_PARAMS)  # type: ignore[arg-type]
     import matplotlib.pyplot as plt  # lazy: matplotlib is heavy, only for drawing
 
     _share_mathtext_parser()
@@ -124,7 +147,33 @@ def _two_five_tick(v: float, _pos=None) -> str:
     if not v > 0:
         return ""
     mantissa = v / 10 ** math.floor(math.log10(v) + 1e-12)
-    return f"{v:g}" if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+    return _log_tick(v) if round(mantissa) in (2, 5) and abs(mantissa - round(mantissa)) < 1e-6 else ""
+
+
+def _log_tick(v: float, _pos=None) -> str:
+    """One format for every tick of a log axis: plain between 0.001 and 10^4, else a power of ten
+    (``10^-5``, ``2 x 10^-5`` in mathtext)."""
+    if not v > 0:
+        return ""
+    if 1e-3 <= v < 1e4:
+        return f"{v:g}"
+    e = math.floor(math.log10(v) + 1e-12)
+    mantissa = round(v / 10**e, 6)
+    return f"$10^{{{e}}}$" if mantissa == 1 else f"${mantissa:g}\\times10^{{{e}}}$"
+
+
+def _log_y_ticks(ax) -> None:
+    """A log y axis labelled in :func:`_log_tick`'s one format; where fewer than two decades' ticks
+    are in view (a narrow range), the 2 and 5 of each decade are labelled too."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # lazy: matplotlib is heavy
+
+    lo, hi = ax.get_ylim()
+    if not (lo > 0 and hi > lo):
+        return
+    ax.yaxis.set_major_formatter(FuncFormatter(_log_tick))
+    if math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) < 1:  # at most one power of ten in view
+        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_minor_formatter(NullFormatter())
 
 
 _NOT_RENDERED: contextvars.ContextVar[bool] = contextvars.ContextVar("zeta_plot_not_rendered", default=False)
@@ -155,14 +204,22 @@ def figure_bytes(fig) -> bytes:
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     for ax in fig.axes:  # matplotlib's labelled minor ticks of a short log axis run into each other
         if ax.get_xscale() == "log":  # label 1, 2 and 5 per decade, as plain numbers
-            ax.xaxis.set_major_formatter(FuncFormatter(_plain_tick))
+            ax.xaxis.set_major_formatter(FuncFormatter(_log_tick))
             lo, hi = ax.get_xlim()
             wide = lo > 0 and hi / lo > 10**2.5  # beyond 2.5 decades 2 and 5 run into their neighbours
             ax.xaxis.set_minor_formatter(NullFormatter() if wide else FuncFormatter(_two_five_tick))
         if ax.get_yscale() == "log":
-            ax.yaxis.set_minor_formatter(NullFormatter())
+            _log_y_ticks(ax)
+    inspect = _INSPECT.get()
+    if inspect is not None:
+        fig.canvas.draw()
+        fig.canvas.draw()  # the second draw lays out as savefig's does (constrained layout settles)
+        inspect(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+    import matplotlib  # lazy: matplotlib is heavy
+
+    with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
     pyplot().close(fig)
     return buf.getvalue()
 
