@@ -126,7 +126,9 @@ def _share_mathtext_parser() -> None:
     from matplotlib.mathtext import MathTextParser  # lazy: matplotlib is heavy, only for drawing
 
     class _SharedMathTextParser(MathTextParser):
-        _parse_cached = functools.lru_cache(MATHTEXT_CACHE_SIZE)(MathTextParser._parse_cached.__wrapped__)
+        _parse_cached = functools.lru_cache(MATHTEXT_CACHE_SIZE)(
+            MathTextParser._parse_cached.__wrapped__  # type: ignore[attr-defined]  # matplotlib's lru_cache
+        )
 
     shared = _SharedMathTextParser("path")
     init = backend_agg.RendererAgg.__init__
@@ -136,7 +138,7 @@ def _share_mathtext_parser() -> None:
         init(self, *args, **kwargs)
         self.mathtext_parser = shared
 
-    backend_agg.RendererAgg.__init__ = __init__
+    backend_agg.RendererAgg.__init__ = __init__  # type: ignore[method-assign]
 
 
 def _plain_tick(v: float, _pos=None) -> str:

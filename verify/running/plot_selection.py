@@ -62,7 +62,7 @@ def render_selected(
     out: dict[str, bytes | str] = {}
     with render_settings(plot_format, dpi):
         for cl in drawing:
-            if not kinds[cl.name] & wanted:
+            if cl.figures is None or not kinds[cl.name] & wanted:
                 continue
             try:
                 out.update(cl.figures(by))
