@@ -131,6 +131,7 @@ def test_the_command_line_shows_the_toy_claims_own_text(tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(tmp_path)]), CI="1")
     cmd = [sys.executable, "-m", "verify", "lemmas", "--import", "toy_claims_surface"]
     cmd += ["--claim", "toy", "--claim", "toyfail", "--budget", "quick", "--out", "out", "--no-progress"]
+    cmd += ["--all-plots"]  # the toy's checks hold: by default only failing checks' figures are drawn
     run = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, check=False)
     assert run.returncode in (0, 1), run.stderr
     out = tmp_path / "out"
