@@ -14,7 +14,7 @@ the laboratory's, in the ``verify`` package.
 
 __version__ = "0.2.0"
 
-from zeta_theory import asymptotics, exact, progress, reference
+from zeta_theory import asymptotics, exact, families, likelihood, progress, reference
 from zeta_theory.asymptotics import c1, entropy, predicted_mean_cv, predicted_mean_zeta_hat, varentropy, zeta_hat_limit
 from zeta_theory.estimators import (
     MARGINS,
@@ -28,19 +28,54 @@ from zeta_theory.estimators import (
     zeta_hat_insample,
 )
 from zeta_theory.exact import ExactMoments, moments
+from zeta_theory.families import (
+    CategoricalLaw,
+    CategoricalLearner,
+    GaussianLaw,
+    GaussianLearner,
+    LaplaceLaw,
+    LinearGaussianLearner,
+    PoissonLaw,
+    PoissonLearner,
+    RegressionLaw,
+    law_from_spec,
+    learner_from_spec,
+)
 from zeta_theory.learners import DirichletLearner, Learner, generic_loo_losses, loo_losses
+from zeta_theory.likelihood import (
+    LikelihoodLearner,
+    likelihood_cv,
+    likelihood_cv_and_variance,
+    likelihood_zeta,
+    likelihood_zeta_hat,
+    likelihood_zeta_hat_and_nu,
+    loo_logpdf,
+    numerical_takeuchi_trace,
+    takeuchi_trace,
+    zeta_hat_limit_any,
+)
 from zeta_theory.progress import PaperEstimator, ProgressEstimator
 from zeta_theory.tags import Tags, get_tags
 from zeta_theory.tracker import ProgressTracker
 
 __all__ = [
     "MARGINS",
+    "CategoricalLaw",
+    "CategoricalLearner",
     "DirichletLearner",
     "ExactMoments",
+    "GaussianLaw",
+    "GaussianLearner",
+    "LaplaceLaw",
     "Learner",
+    "LikelihoodLearner",
+    "LinearGaussianLearner",
     "PaperEstimator",
+    "PoissonLaw",
+    "PoissonLearner",
     "ProgressEstimator",
     "ProgressTracker",
+    "RegressionLaw",
     "Tags",
     "__version__",
     "asymptotics",
@@ -50,19 +85,32 @@ __all__ = [
     "cv_variance",
     "entropy",
     "exact",
+    "families",
     "generic_loo_losses",
     "get_tags",
     "insample_loss",
+    "law_from_spec",
+    "learner_from_spec",
+    "likelihood",
+    "likelihood_cv",
+    "likelihood_cv_and_variance",
+    "likelihood_zeta",
+    "likelihood_zeta_hat",
+    "likelihood_zeta_hat_and_nu",
+    "loo_logpdf",
     "loo_losses",
     "moments",
+    "numerical_takeuchi_trace",
     "predicted_mean_cv",
     "predicted_mean_zeta_hat",
     "progress",
     "reference",
     "split_sequence",
+    "takeuchi_trace",
     "varentropy",
     "zeta",
     "zeta_hat",
     "zeta_hat_insample",
     "zeta_hat_limit",
+    "zeta_hat_limit_any",
 ]

@@ -53,6 +53,9 @@ class Tags:
         (Lemma 2 speaks of its error).
     batched : bool
         Leading axes are independent datasets (one call scores a whole batch).
+    likelihood : bool
+        It has ``fit(data) -> model`` and ``logpdf(model, x)``: the likelihood-learner protocol of
+        :mod:`zeta_theory.likelihood` (any observations; the checks of the likelihood claims apply).
     """
 
     observations: Literal["counts", "any"] = "counts"
@@ -63,6 +66,7 @@ class Tags:
     has_loss: bool = False
     has_learner: bool = False
     batched: bool = True
+    likelihood: bool = False
 
     def __post_init__(self) -> None:
         if self.observations not in ("counts", "any"):
@@ -85,6 +89,7 @@ BOOLEAN_TAGS = (
     "has_loss",
     "has_learner",
     "batched",
+    "likelihood",
 )
 
 #: Tags a subclass does not inherit unless it defines ``__zeta_tags__`` itself.
@@ -99,13 +104,23 @@ TAG_HELP = {
     "has_loss": "a loss of the data, loss(counts)",
     "has_learner": "a learner attribute: the model whose error is measured",
     "batched": "leading axes treated as independent datasets",
+    "likelihood": "fit(data) and logpdf(model, x) methods (the likelihood-learner protocol, any observations)",
 }
 
 
 def infer_tags(obj: Any) -> Tags:
     """The tags of an object that declares none, from its attributes: ``predict``, ``estimate``,
     ``loo_losses``, ``loss`` and ``learner``. A learner (``predict`` without ``estimate``) has a loss
-    (the log-loss of its predictions) and is its own model."""
+    (the log-loss of its predictions) and is its own model. An object with ``fit`` and ``logpdf`` is
+    a likelihood learner (``observations="any"``; ``loo_logpdf`` is its closed form)."""
+    if callable(getattr(obj, "fit", None)) and callable(getattr(obj, "logpdf", None)):
+        return Tags(
+            observations="any",
+            likelihood=True,
+            closed_form_loo=callable(getattr(obj, "loo_logpdf", None)),
+            has_loss=True,
+            has_learner=True,
+        )
     predict = callable(getattr(obj, "predict", None))
     estimate = callable(getattr(obj, "estimate", None))
     is_learner = predict and not estimate

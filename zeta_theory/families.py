@@ -1,0 +1,592 @@
+"""Reference likelihood learners with closed forms, and the data laws they are checked on.
+
+Learners (the protocol of :mod:`zeta_theory.likelihood`: ``fit``, ``logpdf``, closed-form
+``loo_logpdf``, the closed-form ``takeuchi_trace(law)`` and the pseudo-true model ``pseudo_true(law)``):
+
+* :class:`GaussianLearner`: a normal model, mean and variance (``variance=None``) or the mean
+  alone with a known variance; maximum likelihood, or with ``prior`` the posterior-mean plug-in of a
+  conjugate prior (normal-inverse-gamma ``(mu0, kappa0, a0, b0)``, with the variance ``b_n / a_n``,
+  the inverse of the posterior mean precision; or normal ``(mu0, kappa0)`` for the mean with a
+  known variance). Leave-one-out by downdating the mean and the sum of squares.
+* :class:`PoissonLearner`: rate ``(a + sum x) / (b + n)`` (``prior=(a, b)``, a Gamma prior's
+  posterior mean; ``prior=None``: maximum likelihood).
+* :class:`LinearGaussianLearner`: ``y = x . beta + noise`` with unknown noise variance,
+  observations ``(x_1..x_p, y)``; least squares or ridge (``ridge > 0``); leave-one-out by the
+  hat-matrix identity ``y_i - x_i . beta^{-i} = e_i / (1 - h_ii)`` and a downdate of the residual
+  sum of squares.
+* :class:`CategoricalLearner`: the paper's Dirichlet learner on category labels.
+
+Laws (``sample(rng, shape) -> (*shape, *obs)`` and their moments): :class:`GaussianLaw`,
+:class:`LaplaceLaw`, :class:`PoissonLaw`, :class:`RegressionLaw`, :class:`CategoricalLaw`;
+:func:`law_from_spec` and :func:`learner_from_spec` read them from plain mappings (case files).
+
+Takeuchi's trace ``tr(J^-1 K)`` in closed form (``kappa`` the kurtosis ``E(x - mu)^4 / sigma^4``):
+Gaussian with unknown variance ``1 + (kappa - 1) / 2`` (2 on normal data, 3.5 on Laplace data);
+known variance ``sigma0^2``: ``Var x / sigma0^2``; Poisson ``Var x / E x``; linear-Gaussian with
+``p`` coefficients on a standard-normal design ``p + (kappa_noise - 1) / 2``; categorical ``2 C1``
+(:func:`zeta_theory.asymptotics.c1`: ``S+ - 1`` plus the prior put off the support).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from scipy.special import gammaln
+
+from zeta_theory.asymptotics import c1
+from zeta_theory.learners import DirichletLearner
+from zeta_theory.tags import Tags
+from zeta_theory.validation import check_int, check_probability_vector, check_real, short_repr
+
+__all__ = [
+    "LAWS",
+    "LEARNERS",
+    "CategoricalLaw",
+    "CategoricalLearner",
+    "GaussianLaw",
+    "GaussianLearner",
+    "LaplaceLaw",
+    "LinearGaussianLearner",
+    "PoissonLaw",
+    "PoissonLearner",
+    "RegressionLaw",
+    "law_from_spec",
+    "learner_from_spec",
+]
+
+_LOG_2PI = math.log(2 * math.pi)
+
+
+def _tags() -> Tags:
+    return Tags(observations="any", likelihood=True, closed_form_loo=True, has_loss=True, has_learner=True)
+
+
+def _gauss_logpdf(r: np.ndarray, var: np.ndarray) -> np.ndarray:
+    """``log N(r; 0, var)``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = r * r / var
+        out += np.log(var)
+        out += _LOG_2PI
+        out *= -0.5
+    return out
+
+
+# ----------------------------------------------------------------------------------- laws
+class _Law:
+    obs_shape: tuple[int, ...] = ()
+    name = ""
+
+    def spec(self) -> dict[str, Any]:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.spec().items() if k != "law")
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self.spec() == other.spec()  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+
+class GaussianLaw(_Law):
+    """Normal observations ``N(loc, scale^2)``."""
+
+    name = "gaussian"
+
+    def __init__(self, loc: float = 0.0, scale: float = 1.0):
+        self.loc = check_real(loc, "loc")
+        self.scale = check_real(scale, "scale", low=0.0, low_open=True)
+        self.mean, self.var, self.kurtosis = self.loc, self.scale**2, 3.0
+
+    def spec(self) -> dict[str, Any]:
+        return {"law": self.name, "loc": self.loc, "scale": self.scale}
+
+    def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        return rng.normal(self.loc, self.scale, size=shape)
+
+
+class LaplaceLaw(_Law):
+    """Laplace observations (density ``exp(-|x - loc| / scale) / (2 scale)``): variance ``2 scale^2``,
+    kurtosis 6 (excess 3)."""
+
+    name = "laplace"
+
+    def __init__(self, loc: float = 0.0, scale: float = 1.0):
+        self.loc = check_real(loc, "loc")
+        self.scale = check_real(scale, "scale", low=0.0, low_open=True)
+        self.mean, self.var, self.kurtosis = self.loc, 2 * self.scale**2, 6.0
+
+    def spec(self) -> dict[str, Any]:
+        return {"law": self.name, "loc": self.loc, "scale": self.scale}
+
+    def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        return rng.laplace(self.loc, self.scale, size=shape)
+
+
+class PoissonLaw(_Law):
+    """Poisson counts of mean ``rate`` (as floats)."""
+
+    name = "poisson"
+
+    def __init__(self, rate: float = 3.0):
+        self.rate = check_real(rate, "rate", low=0.0, low_open=True)
+        self.mean, self.var, self.kurtosis = self.rate, self.rate, 3.0 + 1.0 / self.rate
+
+    def spec(self) -> dict[str, Any]:
+        return {"law": self.name, "rate": self.rate}
+
+    def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        return rng.poisson(self.rate, size=shape).astype(np.float64)
+
+
+class RegressionLaw(_Law):
+    """``y = x . coef + noise``: observations ``(x_1..x_p, y)`` with a standard-normal design (the first
+    column all ones when ``intercept``) and Gaussian or Laplace noise of scale ``scale``."""
+
+    name = "regression"
+    NOISES = ("gaussian", "laplace")
+    DESIGNS = ("gaussian",)
+
+    def __init__(
+        self,
+        coef: Any = (1.0, -0.5),
+        noise: str = "gaussian",
+        scale: float = 1.0,
+        intercept: bool = False,
+        design: str = "gaussian",
+    ):
+        arr = np.asarray(coef, dtype=np.float64)
+        if arr.ndim != 1 or arr.size < 1 or not np.isfinite(arr).all():
+            raise ValueError(f"coef={short_repr(coef)} must be a non-empty list of finite numbers (one per feature)")
+        if noise not in self.NOISES:
+            raise ValueError(f"noise={noise!r} must be one of {', '.join(self.NOISES)}")
+        if design not in self.DESIGNS:
+            raise ValueError(f"design={design!r} must be one of {', '.join(self.DESIGNS)}")
+        if not isinstance(intercept, bool):
+            raise TypeError(f"intercept={intercept!r} must be True or False")
+        self.coef = tuple(float(c) for c in arr)
+        self.noise, self.design, self.intercept = noise, design, intercept
+        self.scale = check_real(scale, "scale", low=0.0, low_open=True)
+        self.p = arr.size
+        self.obs_shape = (self.p + 1,)
+        self.noise_var = self.scale**2 * (1.0 if noise == "gaussian" else 2.0)
+        self.noise_kurtosis = 3.0 if noise == "gaussian" else 6.0
+
+    def spec(self) -> dict[str, Any]:
+        return {
+            "law": self.name,
+            "coef": list(self.coef),
+            "noise": self.noise,
+            "scale": self.scale,
+            "intercept": self.intercept,
+            "design": self.design,
+        }
+
+    def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        out = np.empty((*shape, self.p + 1))
+        out[..., : self.p] = rng.standard_normal((*shape, self.p))
+        if self.intercept:
+            out[..., 0] = 1.0
+        eps = rng.normal(0.0, self.scale, shape) if self.noise == "gaussian" else rng.laplace(0.0, self.scale, shape)
+        out[..., self.p] = out[..., : self.p] @ np.asarray(self.coef) + eps
+        return out
+
+
+class CategoricalLaw(_Law):
+    """Category labels ``0..S-1`` with probabilities ``p`` (as floats)."""
+
+    name = "categorical"
+
+    def __init__(self, p: Any = (0.6, 0.3, 0.1)):
+        self.p = tuple(float(x) for x in check_probability_vector(p, "p", atol=1e-6))
+
+    def spec(self) -> dict[str, Any]:
+        return {"law": self.name, "p": list(self.p)}
+
+    def sample(self, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+        return rng.choice(len(self.p), size=shape, p=np.asarray(self.p)).astype(np.float64)
+
+
+#: The laws by name (``law_from_spec``), with the keys each accepts.
+LAWS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "gaussian": (GaussianLaw, ("loc", "scale")),
+    "laplace": (LaplaceLaw, ("loc", "scale")),
+    "poisson": (PoissonLaw, ("rate",)),
+    "regression": (RegressionLaw, ("coef", "noise", "scale", "intercept", "design")),
+    "categorical": (CategoricalLaw, ("p",)),
+}
+
+
+def _from_spec(spec: Any, what: str, key: str, table: Mapping[str, tuple[type, tuple[str, ...]]]) -> Any:
+    if isinstance(spec, str):
+        spec = {key: spec}
+    if not isinstance(spec, Mapping):
+        raise TypeError(f"{what}={short_repr(spec)} must be a mapping with a {key!r} key (or a name)")
+    name = spec.get(key)
+    if name not in table:
+        raise ValueError(f"{what}: {key}={name!r} must be one of {', '.join(table)}")
+    cls, keys = table[name]
+    extra = [k for k in spec if k != key and k not in keys]
+    if extra:
+        raise ValueError(f"{what} ({name}): unknown key {extra[0]!r} (allowed: {', '.join(keys) or 'none'})")
+    kwargs = {k: v for k, v in spec.items() if k != key}
+    try:
+        return cls(**kwargs)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} ({name}): {exc}") from None
+
+
+def law_from_spec(spec: Any) -> Any:
+    """A law from a mapping such as ``{"law": "laplace", "scale": 1.0}`` (or a law object itself).
+    Names and keys: :data:`LAWS`; ValueError naming an unknown name or key."""
+    if isinstance(spec, _Law):
+        return spec
+    return _from_spec(spec, "law", "law", LAWS)
+
+
+def _check_law(law: Any, *attrs: str) -> Any:
+    missing = [a for a in attrs if not hasattr(law, a)]
+    if missing:
+        raise ValueError(f"law={short_repr(law)} has no {missing[0]!r}: this closed form needs {', '.join(attrs)}")
+    return law
+
+
+# ----------------------------------------------------------------------------------- learners
+class GaussianLearner:
+    """A normal model of scalar observations (``data`` of shape ``(..., n)``).
+
+    Parameters
+    ----------
+    variance : float, optional
+        None: the variance is a parameter too (d = 2); a number: known variance, the mean alone
+        (d = 1).
+    prior : tuple, optional
+        None: maximum likelihood. Unknown variance: ``(mu0, kappa0, a0, b0)`` of a
+        normal-inverse-gamma prior (model: the posterior mean of the mean, and ``b_n / a_n``); known
+        variance: ``(mu0, kappa0)``, a normal prior of variance ``variance / kappa0`` on the mean.
+    """
+
+    obs_ndim = 0
+
+    def __init__(self, variance: float | None = None, prior: Any = None):
+        self.variance = None if variance is None else check_real(variance, "variance", low=0.0, low_open=True)
+        want = 4 if self.variance is None else 2
+        if prior is not None:
+            vals = tuple(prior) if isinstance(prior, list | tuple) else None
+            if vals is None or len(vals) != want:
+                names = "(mu0, kappa0, a0, b0)" if want == 4 else "(mu0, kappa0)"
+                raise ValueError(f"prior={short_repr(prior)} must be None or {names}")
+            mu0 = check_real(vals[0], "prior mu0")
+            rest = tuple(check_real(v, "prior", low=0.0) for v in vals[1:])
+            prior = (mu0, *rest)
+        self.prior = prior
+        self.n_params = 2 if self.variance is None else 1
+        #: smallest n for which the leave-one-out fit is defined
+        self.n_min = 3 if self.variance is None and (prior is None or prior[3] == 0) else 2
+
+    def __repr__(self) -> str:
+        return f"GaussianLearner(variance={self.variance!r}, prior={self.prior!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, GaussianLearner) and repr(self) == repr(other)
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+    def __zeta_tags__(self) -> Tags:
+        return _tags()
+
+    def _model(self, n: Any, m: np.ndarray, ss: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(mean, variance)`` of the model fitted to ``n`` points of mean ``m`` and sum of squares ``ss``."""
+        if self.prior is None:
+            var = ss / n if self.variance is None else np.full(np.shape(m), self.variance)
+            return m, var
+        mu0, kappa0 = self.prior[0], self.prior[1]
+        kappa = kappa0 + n
+        mu = (kappa0 * mu0 + n * m) / kappa
+        if self.variance is not None:
+            return mu, np.full(np.shape(m), self.variance)
+        a = self.prior[2] + 0.5 * n
+        b = self.prior[3] + 0.5 * ss + 0.5 * kappa0 * n * (m - mu0) ** 2 / kappa
+        return mu, b / a
+
+    def fit(self, data: Any) -> dict[str, np.ndarray]:
+        x = np.asarray(data, dtype=np.float64)
+        n = x.shape[-1]
+        m = x.mean(axis=-1)
+        d = x - m[..., None]
+        ss = np.einsum("...i,...i->...", d, d)
+        mu, var = self._model(n, m, ss)
+        if self.variance is not None:
+            return {"mean": mu}
+        return {"mean": mu, "var": var}
+
+    def _var(self, model: Mapping[str, Any]) -> np.ndarray:
+        return np.asarray(model["var"]) if self.variance is None else np.asarray(self.variance)
+
+    def logpdf(self, model: Mapping[str, Any], x: Any) -> np.ndarray:
+        x = np.asarray(x, dtype=np.float64)
+        mu = np.asarray(model["mean"])[..., None]
+        var = self._var(model)
+        return _gauss_logpdf(x - mu, var[..., None] if var.ndim else var)
+
+    def loo_logpdf(self, data: Any) -> np.ndarray:
+        x = np.asarray(data, dtype=np.float64)
+        n = x.shape[-1]
+        m = x @ np.full(n, 1.0 / n)
+        d = x - m[..., None]
+        ss = np.einsum("...i,...i->...", d, d)
+        # without i: mean m_i = m - d_i / (n-1), sum of squares ss - n/(n-1) d_i^2
+        m_i = m[..., None] - d / (n - 1)
+        ss_i = np.maximum(ss[..., None] - (n / (n - 1)) * d * d, 0.0)
+        mu_i, var_i = self._model(n - 1, m_i, ss_i)
+        return _gauss_logpdf(x - mu_i, var_i)
+
+    def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
+        """The model the fit tends to on data from ``law`` (leading dataset axis of size 1)."""
+        _check_law(law, "mean", "var")
+        if self.variance is not None:
+            return {"mean": np.array([law.mean])}
+        return {"mean": np.array([law.mean]), "var": np.array([law.var])}
+
+    def takeuchi_trace(self, law: Any) -> float:
+        """``1 + (kurtosis - 1) / 2`` (mean and variance), ``Var x / variance`` (known variance)."""
+        if self.variance is not None:
+            return float(_check_law(law, "var").var / self.variance)
+        return 1.0 + 0.5 * (float(_check_law(law, "kurtosis").kurtosis) - 1.0)
+
+
+class PoissonLearner:
+    """A Poisson model of counts (``data`` of shape ``(..., n)``, non-negative whole numbers):
+    rate ``(a + sum x) / (b + n)`` with ``prior=(a, b)`` (a Gamma prior's posterior mean), the sample
+    mean with ``prior=None``."""
+
+    obs_ndim = 0
+    n_params = 1
+
+    def __init__(self, prior: Any = None):
+        if prior is not None:
+            vals = tuple(prior) if isinstance(prior, list | tuple) else ()
+            if len(vals) != 2:
+                raise ValueError(f"prior={short_repr(prior)} must be None or (a, b), a Gamma prior's shape and rate")
+            prior = (check_real(vals[0], "prior a", low=0.0), check_real(vals[1], "prior b", low=0.0))
+        self.prior = prior
+        self.n_min = 2
+
+    def __repr__(self) -> str:
+        return f"PoissonLearner(prior={self.prior!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, PoissonLearner) and self.prior == other.prior
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+    def __zeta_tags__(self) -> Tags:
+        return _tags()
+
+    @staticmethod
+    def _counts(data: Any) -> np.ndarray:
+        x = np.asarray(data, dtype=np.float64)
+        if x.size and (x.min() < 0 or not np.array_equal(x, np.floor(x))):
+            raise ValueError(f"data={short_repr(data)} must hold non-negative whole numbers (Poisson counts)")
+        return x
+
+    def _rate(self, total: np.ndarray, n: Any) -> np.ndarray:
+        a, b = self.prior if self.prior is not None else (0.0, 0.0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (total + a) / (n + b)
+
+    def fit(self, data: Any) -> dict[str, np.ndarray]:
+        x = self._counts(data)
+        return {"rate": self._rate(x.sum(axis=-1), x.shape[-1])}
+
+    @staticmethod
+    def _logpmf(x: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        top = int(x.max()) if x.size else 0
+        table = gammaln(np.arange(top + 1.0) + 1.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = np.where(x > 0, x * np.log(rate), 0.0)
+        out -= rate
+        out -= np.take(table, x.astype(np.intp))
+        return out
+
+    def logpdf(self, model: Mapping[str, Any], x: Any) -> np.ndarray:
+        x = self._counts(x)
+        return self._logpmf(x, np.asarray(model["rate"])[..., None])
+
+    def loo_logpdf(self, data: Any) -> np.ndarray:
+        x = self._counts(data)
+        n = x.shape[-1]
+        total = x @ np.ones(n)
+        return self._logpmf(x, self._rate(total[..., None] - x, n - 1))
+
+    def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
+        return {"rate": np.array([float(_check_law(law, "mean").mean)])}
+
+    def takeuchi_trace(self, law: Any) -> float:
+        """``Var x / E x`` (1 on Poisson data)."""
+        _check_law(law, "mean", "var")
+        return float(law.var / law.mean)
+
+
+class LinearGaussianLearner:
+    """Linear regression with Gaussian noise of unknown variance: observations ``(x_1..x_p, y)``
+    (``data`` of shape ``(..., n, p + 1)``); least squares (``ridge=0``) or ridge, noise variance the
+    mean squared residual."""
+
+    obs_ndim = 1
+
+    def __init__(self, ridge: float = 0.0):
+        self.ridge = check_real(ridge, "ridge", low=0.0)
+
+    def __repr__(self) -> str:
+        return f"LinearGaussianLearner(ridge={self.ridge!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, LinearGaussianLearner) and self.ridge == other.ridge
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+    def __zeta_tags__(self) -> Tags:
+        return _tags()
+
+    def n_min_for(self, p: int) -> int:
+        """Smallest n with a leave-one-out fit of ``p`` coefficients and a positive noise variance."""
+        return p + 2
+
+    @staticmethod
+    def _split(data: Any) -> tuple[np.ndarray, np.ndarray]:
+        z = np.asarray(data, dtype=np.float64)
+        if z.ndim < 2 or z.shape[-1] < 2:
+            raise ValueError(f"data={short_repr(data)} must have shape (..., n, p + 1): features then the response")
+        return z[..., :-1], z[..., -1]
+
+    def _gram_inv(self, X: np.ndarray) -> np.ndarray:
+        A = np.einsum("...ip,...iq->...pq", X, X)
+        if self.ridge:
+            A = A + self.ridge * np.eye(X.shape[-1])
+        return np.linalg.inv(A)
+
+    def fit(self, data: Any) -> dict[str, np.ndarray]:
+        X, y = self._split(data)
+        Ainv = self._gram_inv(X)
+        coef = np.einsum("...pq,...iq,...i->...p", Ainv, X, y)
+        e = y - np.einsum("...ip,...p->...i", X, coef)
+        return {"coef": coef, "var": np.einsum("...i,...i->...", e, e) / X.shape[-2]}
+
+    def logpdf(self, model: Mapping[str, Any], x: Any) -> np.ndarray:
+        X, y = self._split(x)
+        mu = np.einsum("...ip,...p->...i", X, np.asarray(model["coef"]))
+        return _gauss_logpdf(y - mu, np.asarray(model["var"])[..., None])
+
+    def loo_logpdf(self, data: Any) -> np.ndarray:
+        X, y = self._split(data)
+        n = X.shape[-2]
+        Ainv = self._gram_inv(X)
+        XA = np.einsum("...ip,...pq->...iq", X, Ainv)
+        coef = np.einsum("...iq,...i->...q", XA, y)
+        e = y - np.einsum("...ip,...p->...i", X, coef)
+        h = np.einsum("...ip,...ip->...i", XA, X)
+        c = e / (1.0 - h)  # y_i - x_i . beta^{-i}
+        rss = np.einsum("...i,...i->...", e, e)[..., None]
+        if self.ridge:
+            # sum_{j != i} (e_j + H_ji c_i)^2 = RSS + 2 c_i (He)_i + c_i^2 (H^2)_ii - c_i^2
+            he = np.einsum("...iq,...q->...i", XA, np.einsum("...jq,...j->...q", X, e))
+            gram = np.einsum("...ip,...iq->...pq", X, X)
+            hh = np.einsum("...ip,...pq,...iq->...i", XA, gram, XA)
+            rss_i = rss + 2 * c * he + c * c * (hh - 1.0)
+        else:
+            rss_i = rss - c * c * (1.0 - h)  # = RSS - e_i^2 / (1 - h_ii)
+        return _gauss_logpdf(c, np.maximum(rss_i, 0.0) / (n - 1))
+
+    def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
+        _check_law(law, "coef", "noise_var")
+        return {"coef": np.asarray([law.coef]), "var": np.array([law.noise_var])}
+
+    def takeuchi_trace(self, law: Any) -> float:
+        """``p + (kurtosis of the noise - 1) / 2`` on a standard-normal design independent of the noise."""
+        _check_law(law, "p", "noise_kurtosis")
+        return float(law.p) + 0.5 * (float(law.noise_kurtosis) - 1.0)
+
+
+class CategoricalLearner:
+    """The paper's Dirichlet learner on category labels ``0..S-1`` (``data`` of shape ``(..., n)``):
+    the model is ``T_hat = (c + a) / (n + A)`` (its first ``S - 1`` entries, the free parameters)."""
+
+    obs_ndim = 0
+
+    def __init__(self, n_categories: int, prior: Any = 1.0):
+        self.S = check_int(n_categories, "n_categories", low=2)
+        self.dirichlet = prior if isinstance(prior, DirichletLearner) else DirichletLearner(prior)
+        self.dirichlet.pseudo_counts(self.S)
+        self.n_params = self.S - 1
+        self.n_min = 2
+
+    def __repr__(self) -> str:
+        return f"CategoricalLearner(n_categories={self.S}, prior={self.dirichlet.prior!r})"
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, CategoricalLearner) and repr(self) == repr(other)
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+    def __zeta_tags__(self) -> Tags:
+        return _tags()
+
+    def _labels(self, data: Any) -> np.ndarray:
+        x = np.asarray(data, dtype=np.float64)
+        if x.size and (x.min() < 0 or x.max() > self.S - 1 or not np.array_equal(x, np.floor(x))):
+            raise ValueError(f"data={short_repr(data)} must hold category labels 0..{self.S - 1}")
+        return x.astype(np.intp)
+
+    def _counts(self, labels: np.ndarray) -> np.ndarray:
+        return (labels[..., None] == np.arange(self.S)).sum(axis=-2).astype(np.float64)
+
+    def fit(self, data: Any) -> dict[str, np.ndarray]:
+        probs = self.dirichlet.predict(self._counts(self._labels(data)))
+        return {"prob": probs[..., :-1]}
+
+    def logpdf(self, model: Mapping[str, Any], x: Any) -> np.ndarray:
+        head = np.asarray(model["prob"])
+        probs = np.concatenate([head, 1.0 - head.sum(axis=-1, keepdims=True)], axis=-1)
+        labels = self._labels(x)
+        with np.errstate(divide="ignore"):
+            return np.log(np.take_along_axis(probs, labels, axis=-1))
+
+    def loo_logpdf(self, data: Any) -> np.ndarray:
+        labels = self._labels(data)
+        losses = self.dirichlet.loo_losses(self._counts(labels))
+        return -np.take_along_axis(losses, labels, axis=-1)
+
+    def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
+        return {"prob": np.asarray([_check_law(law, "p").p[:-1]])}
+
+    def takeuchi_trace(self, law: Any) -> float:
+        """``2 C1``: ``S+ - 1`` plus twice the prior put off the support (the toolkit's ``k C1`` is
+        ``(k/2)`` times this)."""
+        return 2.0 * c1(np.asarray(_check_law(law, "p").p), self.dirichlet)
+
+
+#: The reference learners by name (``learner_from_spec``), with the keys each accepts.
+LEARNERS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "gaussian": (GaussianLearner, ("variance", "prior")),
+    "poisson": (PoissonLearner, ("prior",)),
+    "linear-gaussian": (LinearGaussianLearner, ("ridge",)),
+    "categorical": (CategoricalLearner, ("n_categories", "prior")),
+}
+
+
+def learner_from_spec(spec: Any) -> Any:
+    """A reference learner from a name or a mapping such as ``{"name": "gaussian", "variance": 1.0}``
+    (an object with ``fit`` and ``logpdf`` is returned as it is). Names and keys: :data:`LEARNERS`."""
+    if callable(getattr(spec, "fit", None)) and callable(getattr(spec, "logpdf", None)):
+        return spec
+    return _from_spec(spec, "learner", "name", LEARNERS)
