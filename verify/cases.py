@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from zeta_theory.families import law_from_spec, learner_from_spec
+from zeta_theory.likelihood import check_likelihood_learner
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import (
     check_int,
@@ -32,15 +34,18 @@ __all__ = [
     "BUDGETS",
     "CASE_KEYS",
     "EXPECTED_FAILURES",
+    "LAW_CASE_KEYS",
     "MAX_CASE_FILE_BYTES",
     "MAX_GRID",
     "MAX_N",
     "MAX_SUCCESSORS",
     "Budget",
     "Case",
+    "LawCase",
     "builtin_cases",
     "expected_failure",
     "get_budget",
+    "likelihood_claim_names",
     "load_cases",
     "parse_case",
 ]
@@ -57,6 +62,17 @@ MAX_CASE_FILE_BYTES = 10 * 1024 * 1024
 
 #: Keys allowed in a ``[[case]]`` table of a case file.
 CASE_KEYS = ("name", "p", "prior", "k", "n", "claims", "deltas")
+
+
+#: Keys allowed in a ``[[case]]`` table that names a data law (a :class:`LawCase`).
+LAW_CASE_KEYS = ("name", "law", "learner", "k", "n", "claims", "deltas")
+
+
+def likelihood_claim_names() -> tuple[str, ...]:
+    """The case-level claims about likelihood learners: those that require the tag ``likelihood``."""
+    from verify.claims.registry import all_claims
+
+    return tuple(c.name for c in all_claims() if c.level == "case" and "likelihood" in c.requires)
 
 
 def _default_claims() -> tuple[str, ...]:
@@ -252,6 +268,109 @@ class Case:
 
 
 @dataclass(frozen=True)
+class LawCase(Case):
+    """A case of a likelihood learner on data from a named law (any observations, not counts).
+
+    Parameters
+    ----------
+    name : str
+    law : law object or mapping
+        The data law, e.g. ``{"law": "laplace", "scale": 1.0}`` or a regression design
+        ``{"law": "regression", "coef": [1.0, -0.5], "noise": "gaussian"}``
+        (:func:`zeta_theory.families.law_from_spec`).
+    model : learner object, name or mapping
+        The likelihood learner (``fit``/``logpdf``), or a reference learner's spec such as
+        ``{"name": "gaussian"}`` (:func:`zeta_theory.families.learner_from_spec`).
+    k, n, deltas
+        As for :class:`Case`; ``n - k`` must be at least the learner's ``n_min`` when it has one.
+    claims : sequence of str, optional
+        Case-level claims that require the tag ``likelihood``; default all of them
+        (:func:`likelihood_claim_names`).
+
+    ``p`` is not used (a placeholder); ``is_dirichlet`` is False and ``get_learner()`` is the model.
+    """
+
+    p: tuple[float, ...] = (1.0,)
+    law: Any = None
+    model: Any = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.law is None:
+            raise ValueError(f"case {self.name!r}: law=None; a LawCase needs a data law, e.g. {{'law': 'gaussian'}}")
+        if self.model is None:
+            raise ValueError(f"case {self.name!r}: model=None; a LawCase needs a likelihood learner")
+        if self.learner is not None or self.estimator is not None:
+            raise ValueError("a LawCase takes its learner as model=; learner and estimator must be None")
+        object.__setattr__(self, "law", law_from_spec(self.law))
+        object.__setattr__(self, "model", check_likelihood_learner(learner_from_spec(self.model), "model"))
+        claims = self.claims
+        object.__setattr__(self, "claims", None)
+        super().__post_init__()
+        if claims is not None:
+            if isinstance(claims, str | bytes) or not hasattr(claims, "__iter__"):
+                raise TypeError(f"claims={short_repr(claims)} must be a list of claim names")
+            from verify.claims.registry import check_claim_names  # the registry's modules import this one
+
+            allowed = likelihood_claim_names()
+            names = check_claim_names(claims, "claims", level="case")
+            bad = [c for c in names if c not in allowed]
+            if bad:
+                raise ValueError(
+                    f"claims: {bad[0]!r} is a claim about count data; a case with a data law takes "
+                    f"{', '.join(allowed) or 'no claims'}"
+                )
+            object.__setattr__(self, "claims", names)
+        need = self.n_min
+        if self.n[0] - self.k < need:
+            raise ValueError(
+                f"n={self.n[0]} with k={self.k} leaves n - k = {self.n[0] - self.k} observations in D^{{-k}}; "
+                f"{self.model!r} needs at least {need} on {self.law!r}"
+            )
+
+    @property
+    def n_min(self) -> int:
+        """The fewest observations the learner's leave-one-out fit needs (its ``n_min``, or
+        ``n_min_for(p)`` for a regression learner; 2 when it says nothing)."""
+        fn = getattr(self.model, "n_min_for", None)
+        if callable(fn):
+            return int(fn(getattr(self.law, "p", 1)))
+        return int(getattr(self.model, "n_min", 2))
+
+    def get_learner(self):
+        return self.model
+
+    @property
+    def is_dirichlet(self) -> bool:
+        return False
+
+    @property
+    def learner_is_dirichlet(self) -> bool:
+        return False
+
+    @property
+    def kc1_applies(self) -> bool:
+        return False
+
+    @property
+    def claim_list(self) -> tuple[str, ...]:
+        return likelihood_claim_names() if self.claims is None else self.claims
+
+    def covers(self, claim: str) -> bool:
+        return claim in self.claim_list
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "law": self.law.spec() if callable(getattr(self.law, "spec", None)) else safe_repr(self.law),
+            "learner": safe_repr(self.model),
+            "k": self.k,
+            "n": list(self.n),
+            "claims": list(self.claim_list),
+            "deltas": list(self.deltas),
+        }
+
+
+@dataclass(frozen=True)
 class Budget:
     """How much work a check may do.
 
@@ -350,6 +469,8 @@ def parse_case(table: Any, index: int = 0) -> Case:
     where = f"case #{index + 1}"
     if not isinstance(table, dict):
         raise ValueError(f"{where} must be a table")
+    if "law" in table:
+        return _parse_law_case(table, where, index)
     unknown = [key for key in table if key not in CASE_KEYS]
     if unknown:
         raise ValueError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(CASE_KEYS)})")
@@ -369,6 +490,28 @@ def parse_case(table: Any, index: int = 0) -> Case:
         kwargs["prior"] = tuple(kwargs["prior"])
     try:
         return Case(**kwargs)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"{where} ({kwargs.get('name')}): {exc}") from None
+
+
+def _parse_law_case(table: dict, where: str, index: int) -> LawCase:
+    """A :class:`LawCase` from a ``[[case]]`` table with a ``law`` key (and a ``learner``)."""
+    unknown = [key for key in table if key not in LAW_CASE_KEYS]
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r} (a case with a law allows: {', '.join(LAW_CASE_KEYS)})")
+    missing = [key for key in ("law", "learner", "k", "n") if key not in table]
+    if missing:
+        raise ValueError(f"{where}: missing key {missing[0]!r}")
+    kwargs = dict(table)
+    kwargs.setdefault("name", f"case{index + 1}")
+    kwargs["model"] = kwargs.pop("learner")
+    for key in ("n", "claims", "deltas"):
+        if key in kwargs:
+            if not isinstance(kwargs[key], list):
+                raise ValueError(f"{where}: {key}={kwargs[key]!r} must be a list")
+            kwargs[key] = tuple(kwargs[key])
+    try:
+        return LawCase(**kwargs)
     except (ValueError, TypeError) as exc:
         raise ValueError(f"{where} ({kwargs.get('name')}): {exc}") from None
 

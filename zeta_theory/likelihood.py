@@ -52,6 +52,7 @@ __all__ = [
     "is_likelihood_learner",
     "likelihood_cv",
     "likelihood_cv_and_variance",
+    "likelihood_estimates",
     "likelihood_zeta",
     "likelihood_zeta_hat",
     "likelihood_zeta_hat_and_nu",
@@ -249,25 +250,31 @@ def likelihood_cv(data: Any, learner: Any) -> np.ndarray:
     return likelihood_cv_and_variance(data, learner)[0]
 
 
-def likelihood_zeta_hat_and_nu(data: Any, learner: Any, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(zeta_hat, nu(D))`` of each dataset: ``CV(D^{-k}) - CV(D)`` with ``D^{-k}`` the first
-    ``n - k`` observations (eq. 7), and eq. 9's ``nu`` of all of ``D``."""
+def likelihood_estimates(data: Any, learner: Any, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(zeta_hat, nu(D), CV(D), CV(D^{-k}))`` of each dataset of ``data`` in one pass: ``D^{-k}`` the
+    first ``n - k`` observations, ``zeta_hat = CV(D^{-k}) - CV(D)`` (eq. 7), ``nu`` eq. 9's of all of D."""
     check_likelihood_learner(learner)
     k = check_int(k, "k", low=1)
     arr = _check_data(data, learner, min_n=k + 2)
     ax = _sample_axis(arr, learner)
     lead, flat, blocks = _blocks(arr, ax)
     n = arr.shape[ax]
-    zh = np.empty(flat.shape[0])
-    nu = np.empty(flat.shape[0])
+    out = np.empty((4, flat.shape[0]))
     for i, j in blocks:
         block = flat[i:j]
         cv_h, _ = cv_and_nu_from_losses(_loss_block(learner, block[:, : n - k]), want_nu=False)
         cv, v = cv_and_nu_from_losses(_loss_block(learner, block))
         with np.errstate(invalid="ignore"):
-            zh[i:j] = cv_h - cv
-        nu[i:j] = v
-    return zh.reshape(lead), nu.reshape(lead)
+            out[0, i:j] = cv_h - cv
+        out[1, i:j], out[2, i:j], out[3, i:j] = v, cv, cv_h
+    zh, nu, cv_all, cv_head = (row.reshape(lead) for row in out)
+    return zh, nu, cv_all, cv_head
+
+
+def likelihood_zeta_hat_and_nu(data: Any, learner: Any, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(zeta_hat, nu(D))`` of each dataset (:func:`likelihood_estimates`)."""
+    zh, nu, _, _ = likelihood_estimates(data, learner, k)
+    return zh, nu
 
 
 def likelihood_zeta_hat(data: Any, learner: Any, k: int) -> np.ndarray:

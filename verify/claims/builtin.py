@@ -18,6 +18,7 @@ from verify.cases import Case
 from verify.claims import lemma4, lemmas
 from verify.claims.api import CheckResult, LearnerReading
 from verify.claims.experiments import EXPERIMENT_CLAIMS
+from verify.claims.likelihood import LIKELIHOOD_CLAIMS
 from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY, ConstantExtension, asymptotic_n_min
 from verify.claims.registry import Claim, add_claim
 from verify.figures import lemmas as plots
@@ -355,5 +356,5 @@ BUILTIN_CLAIMS = (
     ),
 )
 
-for _claim in BUILTIN_CLAIMS + EXPERIMENT_CLAIMS:
+for _claim in BUILTIN_CLAIMS + LIKELIHOOD_CLAIMS + EXPERIMENT_CLAIMS:
     add_claim(_claim)

@@ -1,0 +1,601 @@
+"""The lemmas for likelihood learners of any observations, on cases that name a data law.
+
+Each check draws ``budget.mc_replicates`` datasets of every n of a :class:`~verify.cases.LawCase`
+from its law and evaluates the learner's ``zeta_hat``, ``CV`` and ``nu`` through the one code path of
+:mod:`zeta_theory.likelihood` (closed-form leave-one-out where the learner has it). There is no
+enumeration: the means are Monte-Carlo, with control variates of known mean zero:
+
+* the plug-in progress of a fixed model ``theta`` (the learner's ``pseudo_true(law)``, or a fit on a
+  large independent sample), ``n^2 (CV_theta(D^{-k}) - CV_theta(D))``, zero in mean by
+  exchangeability whatever ``theta`` is;
+* with the pseudo-true model (mean score zero under the law): the products ``n s_a(tail) sbar_b(head)``
+  of the summed scores of the last k observations and the mean scores of the first n - k
+  (independent, so zero in mean), the first-order part of ``zeta_hat``'s fluctuation.
+
+Together they remove about 99.9% of the variance of ``n^2 zeta_hat`` on the reference families.
+
+Claims (registered by :mod:`verify.claims.builtin`; they require the tag ``likelihood``):
+
+* ``lik_lemma1``: Lemma 1's rate (the exponent of ``<zeta_hat>`` in n is below ``-2 + 0.25``) and
+  its constant: ``n^2 <zeta_hat> -> (k/2) tr(J^-1 K)`` (Takeuchi's trace, :mod:`zeta_theory.likelihood`),
+  the limit extrapolated by a weighted fit ``n^2 <zeta_hat> = L + b / n`` on the grid, within its
+  interval or 5% of the prediction;
+* ``lik_eq11``, ``lik_eq12``: ``Var CV <= <nu>``, ``Var zeta_hat <= 2 <nu>`` at every n (the grid rule
+  of :mod:`verify.claims.lemmas`; a failure names the smallest failing n);
+* ``lik_lemma3``: the false-known rate of ``|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|`` is at most
+  delta for ``alpha = Phi^-1(1 - delta)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy import stats as sps
+
+from verify.cases import Budget, Case, LawCase
+from verify.claims.api import CheckResult, LearnerReading, claim_check
+from verify.claims.lemmas import LEMMA1_SLOPE_TOL, FalseKnown, decide_lemma3, decide_variance_bound
+from verify.claims.registry import Claim
+from verify.reporting.numbers import format_number as _fmt
+from verify.samplers import SampleCache, control_variate_mean
+from verify.stats import Estimate, clopper_pearson, var_ratio, wls_fit
+from zeta_theory.families import (
+    CategoricalLaw,
+    CategoricalLearner,
+    GaussianLaw,
+    GaussianLearner,
+    LaplaceLaw,
+    LinearGaussianLearner,
+    PoissonLaw,
+    PoissonLearner,
+    RegressionLaw,
+)
+from zeta_theory.likelihood import likelihood_estimates, model_parameters, takeuchi_trace, zeta_hat_limit_any
+
+__all__ = [
+    "CONSTANT_REL_TOL",
+    "LIKELIHOOD_CLAIMS",
+    "LikelihoodSample",
+    "as_law_case",
+    "check_lik_eq11",
+    "check_lik_eq12",
+    "check_lik_lemma1",
+    "check_lik_lemma3",
+    "likelihood_cases",
+    "likelihood_sample",
+    "predicted_limit",
+]
+
+#: Relative tolerance of Lemma 1's constant: the extrapolated limit within 5% of (k/2) tr(J^-1 K).
+CONSTANT_REL_TOL = 0.05
+#: Observations per chunk of the Monte-Carlo (datasets x n x observation size).
+_CHUNK_OBS = 2_000_000
+#: Size of the independent sample a model without ``pseudo_true`` is fitted on (the control variate).
+_THETA_SAMPLE = 200_000
+
+
+@dataclass
+class LikelihoodSample:
+    """Per-dataset values at one n: ``zeta_hat``, ``cv`` (of D), ``cv_head`` (of D^{-k}), ``nu`` (of D)
+    and ``controls`` (columns of zero mean, for the control variates of ``n^2 zeta_hat``)."""
+
+    n: int
+    k: int
+    size: int
+    zeta_hat: np.ndarray
+    cv: np.ndarray
+    cv_head: np.ndarray
+    nu: np.ndarray
+    controls: np.ndarray
+    method: str = "mc"
+
+    @property
+    def exact(self) -> bool:
+        return False
+
+
+def as_law_case(case: Case) -> LawCase | None:
+    """``case`` itself when it is a :class:`LawCase`; a count case of the core Dirichlet learner as the
+    categorical law with :class:`~zeta_theory.families.CategoricalLearner`; None otherwise."""
+    if isinstance(case, LawCase):
+        return case
+    if not case.is_dirichlet:
+        return None
+    return LawCase(
+        case.name,
+        law=CategoricalLaw(case.p),
+        model=CategoricalLearner(case.S, case.get_learner()),
+        k=case.k,
+        n=tuple(n for n in case.n if n - case.k >= 2) or (case.k + 2,),
+        deltas=case.deltas,
+    )
+
+
+def predicted_limit(case: LawCase) -> tuple[float, float, str]:
+    """``(tr(J^-1 K), (k/2) tr, method)`` for the case's learner and law: the learner's closed form,
+    or numerical differentiation (:func:`zeta_theory.likelihood.numerical_takeuchi_trace`)."""
+    method = "closed form" if callable(getattr(case.model, "takeuchi_trace", None)) else "numerical"
+    tr = takeuchi_trace(case.model, case.law, rng=0)
+    return tr, zeta_hat_limit_any(tr, case.k), method
+
+
+def _reference_model(case: LawCase) -> tuple[Any, bool]:
+    """A fixed model for the control variates and whether it is the pseudo-true one."""
+    fn = getattr(case.model, "pseudo_true", None)
+    if callable(fn):
+        return fn(case.law), True
+    x = case.law.sample(np.random.default_rng(20121203), (1, _THETA_SAMPLE))
+    return case.model.fit(x), False
+
+
+def _scores(learner: Any, model: Any, x: np.ndarray, step: float = 1e-5) -> np.ndarray | None:
+    """Per-observation scores of ``logpdf`` in the model's parameters (central differences), or None
+    when the model cannot be differentiated."""
+    try:
+        theta, rebuild = model_parameters(model)
+    except TypeError:
+        return None
+    out = []
+    for a in range(theta.size):
+        e = np.zeros(theta.size)
+        e[a] = step * max(1.0, abs(theta[a]))
+        diff = np.asarray(learner.logpdf(rebuild(theta + e), x)) - np.asarray(learner.logpdf(rebuild(theta - e), x))
+        out.append(diff / (2 * e[a]))
+    return np.stack(out, axis=-1) if out else None
+
+
+def _controls(case: LawCase, x: np.ndarray, n: int, ref: Any, exact_ref: bool) -> np.ndarray:
+    k = case.k
+    f = -np.broadcast_to(np.asarray(case.model.logpdf(ref, x), dtype=np.float64), x.shape[:2])
+    plug = f[:, : n - k].mean(axis=1) - f.mean(axis=1)
+    cols = [n * n * plug]
+    s = _scores(case.model, ref, x) if exact_ref else None
+    if s is not None and np.isfinite(s).all():
+        tail = s[:, n - k :].sum(axis=1)
+        head = s[:, : n - k].mean(axis=1)
+        cols += [n * tail[:, a] * head[:, b] for a in range(s.shape[-1]) for b in range(s.shape[-1])]
+    return np.stack(cols, axis=1)
+
+
+def likelihood_sample(case: LawCase, n: int, replicates: int, rng: np.random.Generator) -> LikelihoodSample:
+    """``replicates`` datasets of size ``n`` from the case's law, evaluated in chunks."""
+    ref, exact_ref = _reference_model(case)
+    obs = int(np.prod(getattr(case.law, "obs_shape", ()) or (1,)))
+    rows = max(1, min(replicates, _CHUNK_OBS // (n * obs)))
+    parts: dict[str, list[np.ndarray]] = {key: [] for key in ("zh", "cv", "cvh", "nu", "c")}
+    done = 0
+    while done < replicates:
+        r = min(rows, replicates - done)
+        x = np.asarray(case.law.sample(rng, (r, n)), dtype=np.float64)
+        zh, nu, cv, cv_head = likelihood_estimates(x, case.model, case.k)
+        parts["zh"].append(zh)
+        parts["cv"].append(cv)
+        parts["cvh"].append(cv_head)
+        parts["nu"].append(nu)
+        parts["c"].append(_controls(case, x, n, ref, exact_ref))
+        done += r
+    return LikelihoodSample(
+        n=n,
+        k=case.k,
+        size=replicates,
+        zeta_hat=np.concatenate(parts["zh"]),
+        cv=np.concatenate(parts["cv"]),
+        cv_head=np.concatenate(parts["cvh"]),
+        nu=np.concatenate(parts["nu"]),
+        controls=np.concatenate(parts["c"]),
+    )
+
+
+def _get(cache: SampleCache, case: LawCase, n: int) -> LikelihoodSample:
+    """The case's sample at n, shared by the likelihood claims through the case's SampleCache (its
+    per-n child generator, so a sample does not depend on which claims run)."""
+    key = ("likelihood", n)
+    store = cache._samples
+    if key not in store:
+        store[key] = likelihood_sample(case, n, cache.budget.mc_replicates, cache._children[n])
+    return store[key]
+
+
+def _cv_mean(x: np.ndarray, controls: np.ndarray) -> Estimate:
+    """Mean of ``x`` with the zero-mean ``controls`` (least-squares coefficients)."""
+    ok = np.isfinite(x).all() and np.isfinite(controls).all()
+    if not ok or controls.shape[1] == 0:
+        return control_variate_mean(x, None, 0.0)
+    if controls.shape[1] == 1:
+        return control_variate_mean(x, controls[:, 0], 0.0)
+    cc = controls - controls.mean(axis=0)
+    beta = np.linalg.lstsq(cc, x - x.mean(), rcond=None)[0]
+    y = x - controls @ beta
+    plain = control_variate_mean(x, None, 0.0)
+    se = float(np.std(y, ddof=1) / math.sqrt(len(y)))
+    return plain if se >= plain.se else Estimate(float(np.mean(y)), se, False)
+
+
+def _not_applicable(case: Case, claim: str) -> CheckResult:
+    why = "the likelihood claims need a case with a data law (LawCase) or the core Dirichlet learner"
+    return CheckResult(
+        claim=claim,
+        case=case,
+        verdict="inconclusive",
+        statistic=math.nan,
+        ci=(math.nan, math.nan),
+        details={"reason": why, "method": "none"},
+    )
+
+
+# ------------------------------------------------------------------------------------ Lemma 1
+def _n2_rows(case: LawCase, cache: SampleCache) -> tuple[list[dict[str, Any]], list[Estimate]]:
+    rows, ests = [], []
+    for n in case.n:
+        s = _get(cache, case, n)
+        est = _cv_mean(n * n * s.zeta_hat, s.controls)
+        plain = control_variate_mean(n * n * s.zeta_hat, None, 0.0)
+        ests.append(est)
+        rows.append(
+            {
+                "n": n,
+                "method": s.method,
+                "size": s.size,
+                "n2_mean_zeta_hat": est.value,
+                "se": est.se,
+                "se_without_control_variates": plain.se,
+                "mean_zeta_hat": est.value / n**2,
+                "mean_nu": float(np.mean(s.nu)),
+            }
+        )
+    return rows, ests
+
+
+def _rate(ns: np.ndarray, ests: list[Estimate], alpha: float) -> dict[str, Any]:
+    vals = np.array([e.value for e in ests]) / ns**2
+    se = np.array([e.se for e in ests]) / ns**2
+    use = (vals > 0) & (vals - 3 * se > 0)
+    bound = -2.0 + LEMMA1_SLOPE_TOL
+    if use.sum() < 3:
+        return {
+            "verdict": "inconclusive",
+            "reason": "fewer than 3 n with <zeta_hat> significantly > 0",
+            "slope": math.nan,
+        }
+    fit = wls_fit(np.log(ns[use]), np.log(vals[use]), se[use] / vals[use], level=1 - 2 * alpha)
+    p_fail = float(sps.norm.sf((fit.slope - bound) / fit.se)) if fit.se > 0 else float(fit.slope > bound)
+    if fit.ci[1] < bound:
+        verdict = "holds"
+    elif p_fail <= alpha:
+        verdict = "fails"
+    else:
+        verdict = "inconclusive"
+    return {
+        "verdict": verdict,
+        "slope": fit.slope,
+        "ci": list(fit.ci),
+        "p_fail": p_fail,
+        "bound": bound,
+        "fit_range": [int(n) for n in ns[use]],
+    }
+
+
+def _constant(ns: np.ndarray, ests: list[Estimate], limit: float, alpha: float) -> dict[str, Any]:
+    use = ns >= 30 if (ns >= 30).sum() >= 3 else np.arange(len(ns)) >= len(ns) - 3
+    y = np.array([e.value for e in ests])[use]
+    se = np.array([e.se for e in ests])[use]
+    if use.sum() < 3:
+        return {"verdict": "inconclusive", "reason": "fewer than 3 n to extrapolate from", "limit_estimate": math.nan}
+    fit = wls_fit(1.0 / ns[use], y, se, coef=0, level=1 - 2 * alpha)
+    tol = CONSTANT_REL_TOL * abs(limit)
+    dist = abs(fit.slope - limit)
+    p_fail = float(sps.norm.sf((dist - tol) / fit.se)) if fit.se > 0 else float(dist > tol)
+    half = 0.5 * (fit.ci[1] - fit.ci[0])
+    if dist <= max(tol, half) and half <= max(abs(limit), 1e-12):
+        verdict = "holds"
+    elif p_fail <= alpha:
+        verdict = "fails"
+    else:
+        verdict = "inconclusive"
+    return {
+        "verdict": verdict,
+        "status": "applicable",
+        "limit": limit,
+        "limit_estimate": fit.slope,
+        "limit_ci": list(fit.ci),
+        "p_fail": p_fail,
+        "fit_range": [int(n) for n in ns[use]],
+        "n2_mean_at_largest_n": float(ests[-1].value),
+        "n2_se_at_largest_n": float(ests[-1].se),
+    }
+
+
+def _worst(*verdicts: str) -> str:
+    if "fails" in verdicts:
+        return "fails"
+    return "holds" if all(v == "holds" for v in verdicts) else "inconclusive"
+
+
+@claim_check
+def check_lik_lemma1(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+    """Lemma 1 for a likelihood learner: ``<zeta_hat> = O(1/n^2)`` (statistic: the fitted exponent)
+    and ``n^2 <zeta_hat> -> (k/2) tr(J^-1 K)`` (``details["constant"]``). The verdict is the worse of
+    the two; ``p_fail`` the Bonferroni of their p-values."""
+    lc = as_law_case(case)
+    if lc is None:
+        return _not_applicable(case, "lik_lemma1")
+    if lc is not case:
+        cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
+    tr, limit, how = predicted_limit(lc)
+    rows, ests = _n2_rows(lc, cache)
+    for row in rows:
+        row["predicted_limit"] = limit
+    ns = np.array(lc.n, dtype=float)
+    rate = _rate(ns, ests, budget.alpha)
+    const = _constant(ns, ests, limit, budget.alpha)
+    const.update(trace=tr, trace_method=how)
+    verdict = _worst(rate["verdict"], const["verdict"])
+    p_fail = min(1.0, 2 * min(rate.get("p_fail", 1.0), const.get("p_fail", 1.0)))
+    counter = None
+    if verdict == "fails":
+        counter = {"case": lc.name, "n": int(lc.n[-1]), "n2_mean_zeta_hat": ests[-1].value, "predicted": limit}
+    details: dict[str, Any] = {
+        "method": "mc",
+        "law": lc.law.spec(),
+        "learner": repr(lc.model),
+        "rate": rate,
+        "constant": const,
+        "curves": {"lik_lemma1": rows},
+    }
+    reasons = [d["reason"] for d in (rate, const) if "reason" in d]
+    if reasons:
+        details["reason"] = "; ".join(reasons)
+    ci = tuple(rate.get("ci", (math.nan, math.nan)))
+    return CheckResult(
+        claim="lik_lemma1",
+        case=case,
+        verdict=verdict,
+        statistic=float(rate["slope"]),
+        ci=(float(ci[0]), float(ci[1])),
+        details=details,
+        counterexample=counter,
+        p_fail=p_fail,
+        exact=False,
+    )
+
+
+# ------------------------------------------------------------------------------------ eqs. 11-12
+def _variance(case: Case, budget: Budget, cache: SampleCache, claim: str) -> CheckResult:
+    lc = as_law_case(case)
+    if lc is None:
+        return _not_applicable(case, claim)
+    if lc is not case:
+        cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
+    factor = 1.0 if claim == "lik_eq11" else 2.0
+    ests, rows = [], []
+    for n in lc.n:
+        s = _get(cache, lc, n)
+        x = s.cv if claim == "lik_eq11" else s.zeta_hat
+        r = var_ratio(x, s.nu, None, factor)
+        ests.append(r)
+        lo, hi = r.ci(1 - 2 * budget.alpha)
+        rows.append({"n": n, "method": "mc", "size": s.size, "ratio": r.value, "se": r.se, "ci_low": lo, "ci_high": hi})
+    decision = decide_variance_bound(ests, lc.n, budget.alpha)
+    for row, a in zip(rows, decision.adjusted):
+        row["p_adjusted"] = a
+    i = int(np.nanargmax([e.value for e in ests]))
+    details: dict[str, Any] = {
+        "method": "mc",
+        "bound": f"Var {'CV' if factor == 1 else 'zeta_hat'} <= {factor:g} <nu>",
+        "curves": {claim: rows},
+        "argmax_n": lc.n[i],
+    }
+    counter = None
+    if decision.verdict == "fails":
+        j = decision.rejected.index(True)  # the grid is sorted: the smallest failing n
+        counter = {"case": lc.name, "n": int(lc.n[j]), "ratio": ests[j].value}
+        details["smallest_failing_n"] = int(lc.n[j])
+    if decision.reason:
+        details["reason"] = decision.reason
+    return CheckResult(
+        claim=claim,
+        case=case,
+        verdict=decision.verdict,
+        statistic=float(ests[i].value),
+        ci=ests[i].ci(1 - 2 * budget.alpha),
+        details=details,
+        counterexample=counter,
+        p_fail=decision.p_fail,
+        exact=False,
+    )
+
+
+@claim_check
+def check_lik_eq11(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+    """Eq. 11 for a likelihood learner: ``Var CV <= <nu>`` at every n (statistic: the largest ratio)."""
+    return _variance(case, budget, cache, "lik_eq11")
+
+
+@claim_check
+def check_lik_eq12(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+    """Eq. 12 for a likelihood learner: ``Var zeta_hat <= 2 <nu>`` at every n (statistic: the largest ratio)."""
+    return _variance(case, budget, cache, "lik_eq12")
+
+
+# ------------------------------------------------------------------------------------ Lemma 3
+@claim_check
+def check_lik_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+    """Lemma 3 for a likelihood learner: ``P(|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|) <= delta`` at
+    every (n, delta), ``alpha = Phi^-1(1 - delta)``; ``<zeta_hat>`` with control variates, its
+    interval's ends giving the two counts of :class:`~verify.claims.lemmas.FalseKnown`."""
+    lc = as_law_case(case)
+    if lc is None:
+        return _not_applicable(case, "lik_lemma3")
+    if lc is not case:
+        cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
+    alpha = budget.alpha
+    points, rows = [], []
+    for n in lc.n:
+        s = _get(cache, lc, n)
+        est = _cv_mean(n * n * s.zeta_hat, s.controls)
+        lo, hi = est.ci(1 - 2 * alpha)
+        eps = abs(est.value) / n**2
+        eps_lo = 0.0 if lo <= 0 <= hi else min(abs(lo), abs(hi)) / n**2
+        eps_hi = max(abs(lo), abs(hi)) / n**2
+        score = np.abs(s.zeta_hat)
+        for delta in lc.deltas:
+            a = float(sps.norm.ppf(1 - delta))
+            with np.errstate(invalid="ignore"):
+                margin = score + a * np.sqrt(s.nu)
+            rate = float(np.mean(margin < eps))
+            low, high = int(np.sum(margin < eps_lo)), int(np.sum(margin < eps_hi))
+            points.append(FalseKnown(rate, delta, False, not math.isfinite(est.value), low, high, s.size))
+            rows.append({"n": n, "delta": delta, "false_known": rate, "false_known_low": low / s.size})
+    decision = decide_lemma3(points, alpha)
+    excess = [pt.rate - pt.delta for pt in points]
+    i = int(np.argmax(excess))
+    ci_rate = clopper_pearson(points[i].count_high, points[i].total, 2 * alpha)
+    counter = None
+    if decision.verdict == "fails":
+        j = decision.rejected.index(True)
+        counter = {"case": lc.name, "n": rows[j]["n"], "delta": rows[j]["delta"], "false_known": rows[j]["false_known"]}
+    details: dict[str, Any] = {
+        "method": "mc",
+        "curves": {"lik_lemma3": rows},
+        "worst_n_delta": [rows[i]["n"], rows[i]["delta"]],
+    }
+    if decision.verdict == "inconclusive":
+        details["reason"] = "some upper confidence bound of the false-known rate reaches delta"
+    return CheckResult(
+        claim="lik_lemma3",
+        case=case,
+        verdict=decision.verdict,
+        statistic=float(excess[i]),
+        ci=(float(ci_rate[0] - points[i].delta), float(ci_rate[1] - points[i].delta)),
+        details=details,
+        counterexample=counter,
+        p_fail=decision.p_fail,
+        exact=False,
+    )
+
+
+# ------------------------------------------------------------------------------------ cases
+def likelihood_cases(long: bool = False) -> list[LawCase]:
+    """The reference cases: the Gaussian learner on Gaussian and (misspecified) Laplace data, the
+    Poisson learner, linear-Gaussian regression with two features, and the Dirichlet learner on
+    categories. ``long``: the n grid runs to 5120 (else 640)."""
+    top = 10 if long else 7
+    grid = tuple(10 * 2**i for i in range(top))
+    return [
+        LawCase("lik-gauss-k1", law=GaussianLaw(), model=GaussianLearner(), k=1, n=grid),
+        LawCase("lik-laplace-k2", law=LaplaceLaw(), model=GaussianLearner(), k=2, n=grid),
+        LawCase("lik-poisson-k1", law=PoissonLaw(3.0), model=PoissonLearner(), k=1, n=grid),
+        LawCase("lik-regression-k1", law=RegressionLaw(), model=LinearGaussianLearner(), k=1, n=grid),
+        LawCase("lik-categorical-k2", law=CategoricalLaw((0.6, 0.3, 0.1)), model=CategoricalLearner(3), k=2, n=grid),
+    ]
+
+
+# ------------------------------------------------------------------------------------ readings
+def _lemma1_reading(res: CheckResult, part: str) -> LearnerReading:
+    d = res.details
+    if part == "rate":
+        rate = d.get("rate", {})
+        ci = tuple(rate.get("ci", (math.nan, math.nan)))
+        bound = -2.0 + LEMMA1_SLOPE_TOL
+        return LearnerReading(
+            verdict=rate.get("verdict", res.verdict),
+            statistic=float(rate.get("slope", math.nan)),
+            bound=bound,
+            ci=(float(ci[0]), float(ci[1])),
+            n=tuple(rate.get("fit_range") or res.case.n),
+            text=f"exponent of <zeta_hat> in n = {_fmt(rate.get('slope'))} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs bound < {_fmt(bound)}",
+            reason=rate.get("reason"),
+        )
+    c = d.get("constant", {})
+    ci = tuple(c.get("limit_ci", (math.nan, math.nan)))
+    return LearnerReading(
+        verdict=c.get("verdict", "inconclusive"),
+        statistic=float(c.get("limit_estimate", math.nan)),
+        bound=float(c.get("limit", math.nan)),
+        ci=(float(ci[0]), float(ci[1])),
+        n=tuple(c.get("fit_range") or res.case.n),
+        text=(
+            f"extrapolated lim n^2 <zeta_hat> = {_fmt(c.get('limit_estimate'))} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs "
+            f"(k/2) tr(J^-1 K) = {_fmt(c.get('limit'))} (tr = {_fmt(c.get('trace'))}, {c.get('trace_method')}; "
+            f"within its CI or {CONSTANT_REL_TOL:.0%})"
+        ),
+        reason=c.get("reason"),
+        show_counterexample=False,
+    )
+
+
+def _lemma1_note(c: dict) -> str:
+    const = c["details"].get("constant", {})
+    return (
+        f" n^2<zeta_hat> -> {_fmt(const.get('limit_estimate'))} vs (k/2) tr(J^-1 K) = {_fmt(const.get('limit'))}"
+        f" ({const.get('verdict')})"
+    )
+
+
+def _ratio_excess(result: CheckResult) -> float:
+    return float(result.statistic) - 1.0
+
+
+_REQUIRES = frozenset({"likelihood"})
+
+#: The likelihood claims, in report order (registered by :mod:`verify.claims.builtin`). Not in the
+#: default suite of count cases: they run on cases with a data law.
+LIKELIHOOD_CLAIMS = (
+    Claim(
+        name="lik_lemma1",
+        statement="Lemma 1 for a likelihood learner: <zeta_hat> = O(1/n^2) and n^2 <zeta_hat> -> (k/2) tr(J^-1 K)",
+        statistic="fitted exponent of <zeta_hat> in n",
+        check=check_lik_lemma1,
+        default=False,
+        requires=_REQUIRES,
+        kind="rate",
+        report_note=_lemma1_note,
+        learner_parts=("rate", "constant"),
+        labels={
+            "rate": "Lemma 1 <zeta_hat> = O(1/n^2) (likelihood)",
+            "constant": "Lemma 1 constant n^2 <zeta_hat> -> (k/2) tr(J^-1 K)",
+        },
+        learner_cases=("rate",),
+        read_part=_lemma1_reading,
+    ),
+    Claim(
+        name="lik_eq11",
+        statement="eq. 11 for a likelihood learner: Var CV <= <nu>",
+        statistic="max over n of Var CV / <nu>",
+        check=check_lik_eq11,
+        default=False,
+        requires=_REQUIRES,
+        kind="bound",
+        labels={"": "eq. 11 Var CV <= <nu> (likelihood)"},
+        learner_cases=("rate",),
+        violation=_ratio_excess,
+        violation_text="max over n of Var CV / <nu>, minus 1",
+    ),
+    Claim(
+        name="lik_eq12",
+        statement="eq. 12 for a likelihood learner: Var zeta_hat <= 2 <nu>",
+        statistic="max over n of Var zeta_hat / (2 <nu>)",
+        check=check_lik_eq12,
+        default=False,
+        requires=_REQUIRES,
+        kind="bound",
+        labels={"": "eq. 12 Var zeta_hat <= 2 <nu> (likelihood)"},
+        learner_cases=("rate",),
+        violation=_ratio_excess,
+        violation_text="max over n of Var zeta_hat / (2 <nu>), minus 1",
+    ),
+    Claim(
+        name="lik_lemma3",
+        statement="Lemma 3 for a likelihood learner: |zeta_hat| + alpha sqrt(nu) < |<zeta_hat>| with probability at most delta",
+        statistic="max over (n, delta) of false-known rate - delta",
+        check=check_lik_lemma3,
+        default=False,
+        requires=_REQUIRES,
+        kind="bound",
+        labels={"": "Lemma 3 alpha-delta calibration (likelihood)"},
+        learner_cases=("calib",),
+    ),
+)
