@@ -40,18 +40,31 @@ from typing import Any
 
 import numpy as np
 
-from verify.cases import Budget, Case, get_budget
+from verify.cases import Budget, Case, LawCase, get_budget, likelihood_claim_names
 from verify.claims.api import CheckResult, apply_holm, learner_reading
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
 from verify.running.execution import derive_seed, root_seed
 from verify.running.store import TaskStore, from_jsonable, to_jsonable
+from zeta_theory.families import (
+    CategoricalLaw,
+    CategoricalLearner,
+    GaussianLaw,
+    LaplaceLaw,
+    LinearGaussianLearner,
+    PoissonLaw,
+    PoissonLearner,
+    RegressionLaw,
+)
+from zeta_theory.likelihood import check_likelihood_learner, check_loo_against_refit, refit_loo_logpdf
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import safe_repr, short_repr
 
 __all__ = [
     "API_CHECKS",
+    "LIKELIHOOD_API_CHECKS",
+    "LIKELIHOOD_GRID",
     "STATUSES",
     "LearnerCheck",
     "LearnerCheckError",
@@ -62,8 +75,11 @@ __all__ = [
     "check_learner",
     "decided_summary",
     "default_learner_cases",
+    "default_likelihood_cases",
+    "default_likelihood_laws",
     "learner_checks",
     "learner_claim_names",
+    "likelihood_learner_checks",
     "supported_sizes",
     "undecided_lemma_checks",
     "user_code",
@@ -551,6 +567,8 @@ def _check_claims(claims) -> tuple[str, ...]:
 
 
 def _with_learner(case: Case, learner: Any, subject: str = "learner") -> Case:
+    if isinstance(case, LawCase):
+        return dataclasses.replace(case, model=learner)
     if subject == "estimator":
         return dataclasses.replace(case, learner=None, estimator=learner)
     return dataclasses.replace(case, learner=learner)
@@ -567,9 +585,15 @@ def learner_checks(
 
     ``cases``: :class:`~verify.cases.Case` objects (their ``learner`` is replaced by the learner
     under test; their ``claims`` select which lemma checks run on them), a TOML path, or None for
-    :func:`default_learner_cases`.
+    :func:`default_learner_cases`. A likelihood learner (tag ``likelihood``: ``fit``/``logpdf``) gets
+    :func:`likelihood_learner_checks`; a count learner the claims that do not require that tag.
     """
+    if learner is not None and get_tags(learner).likelihood:
+        return likelihood_learner_checks(learner, claims=claims, cases=cases, budget=budget)
+    default_claims = claims is None
     claims = _check_claims(claims)
+    if default_claims:
+        claims = tuple(c for c in claims if c not in likelihood_claim_names())
     table: list[Case]
     if cases is None:
         sizes = supported_sizes(learner) if learner is not None else None
@@ -967,7 +991,10 @@ def check_learner(
     """
     from zeta_theory.learners import check_learner_object
 
-    check_learner_object(learner)
+    if get_tags(learner).likelihood:
+        check_likelihood_learner(learner)
+    else:
+        check_learner_object(learner)
     _check_run_options(on_fail, store, resume)
     budget = get_budget(budget)
     checks = learner_checks(learner, claims=claims, cases=cases, budget=budget)
@@ -1094,3 +1121,121 @@ def decided_summary(statuses: Sequence[LearnerCheckStatus], label: str = "the le
             top.append(f"{sum(n for _r, n in counts.most_common()[3:])} other")
         line += f"; {len(undecided)} skipped ({'; '.join(top)})"
     return decided, len(lemma), line
+
+
+# ------------------------------------------------------------------ likelihood learners
+#: The n grid of the default cases of a likelihood learner.
+LIKELIHOOD_GRID = tuple(12 * 2**i for i in range(7))
+
+
+def default_likelihood_laws(learner: Any) -> list[tuple[str, Any]]:
+    """``(name, law)`` of the default cases of a likelihood learner: its ``default_laws`` attribute
+    when it has one (a list of laws or law specs); by family for the reference learners (the
+    Gaussian learner on Gaussian data of scale 2 and on misspecified Laplace data, Poisson counts,
+    a regression design with two features, three categories); for any other learner of scalar
+    observations (``obs_ndim`` 0, the default) a Gaussian and a Laplace law, of vector
+    observations a regression design."""
+    from zeta_theory.families import law_from_spec
+
+    own = getattr(learner, "default_laws", None)
+    if own is not None:
+        laws = [law_from_spec(x) for x in own]
+        return [(f"lik-{law.name}{i}" if i else f"lik-{law.name}", law) for i, law in enumerate(laws)]
+    if isinstance(learner, PoissonLearner):
+        return [("lik-poisson", PoissonLaw(3.0))]
+    if isinstance(learner, LinearGaussianLearner) or getattr(learner, "obs_ndim", 0) == 1:
+        return [("lik-regression", RegressionLaw())]
+    if isinstance(learner, CategoricalLearner):
+        return [("lik-categorical", CategoricalLaw((0.6, 0.3, 0.1) + (0.0,) * (learner.S - 3)))]
+    return [("lik-gaussian", GaussianLaw(scale=2.0)), ("lik-laplace", LaplaceLaw())]
+
+
+def default_likelihood_cases(learner: Any, budget: str | Budget = "quick") -> list[Case]:
+    """The cases ``check_learner`` runs a likelihood learner on when ``cases`` is None: one per
+    law of :func:`default_likelihood_laws`, ``k = 1``, n = 12..768 (every likelihood claim); n = 12..192
+    for a learner without a closed-form ``loo_logpdf`` (refitting costs n fits per dataset)."""
+    grid = LIKELIHOOD_GRID if callable(getattr(learner, "loo_logpdf", None)) else LIKELIHOOD_GRID[:5]
+    return [LawCase(name, law=law, model=learner, k=1, n=grid) for name, law in default_likelihood_laws(learner)]
+
+
+def _probe_data(learner: Any, rng: np.random.Generator, rows: int = 3, n: int = 9) -> np.ndarray:
+    law = default_likelihood_laws(learner)[0][1]
+    return np.asarray(law.sample(rng, (rows, n)), dtype=np.float64)
+
+
+def _contract_fit_logpdf(learner, rng, sizes):
+    x = _probe_data(learner, rng)
+    out = np.asarray(learner.logpdf(learner.fit(x), x))
+    if out.shape != x.shape[:2]:
+        raise _ContractFailure(
+            f"logpdf(fit(data), data) has shape {out.shape} for data of shape {x.shape}; expected {x.shape[:2]}"
+        )
+    if not np.isfinite(out).all():
+        raise _ContractFailure("logpdf(fit(data), data) is not finite on data from the learner's default law")
+    return 0.0, 0.0, f"fit/logpdf keep the dataset and sample axes (shape {out.shape})"
+
+
+def _contract_fit_batch(learner, rng, sizes):
+    x = _probe_data(learner, rng)
+    whole = np.asarray(learner.logpdf(learner.fit(x), x))
+    rows = np.concatenate([np.asarray(learner.logpdf(learner.fit(x[i : i + 1]), x[i : i + 1])) for i in range(len(x))])
+    err = float(np.max(np.abs(whole - rows)))
+    if not err <= 1e-9 * max(1.0, float(np.max(np.abs(whole)))):
+        raise _ContractFailure(
+            f"a batch of datasets is fitted differently from its rows one by one (max difference {err:.3g})", err, 1e-9
+        )
+    return err, 1e-9, "a batch gives the same log-densities as its rows one by one"
+
+
+def _contract_loo(learner, rng, sizes):
+    x = _probe_data(learner, rng)
+    if not callable(getattr(learner, "loo_logpdf", None)):
+        ref = refit_loo_logpdf(learner, x)
+        if not np.isfinite(ref).all():
+            raise _ContractFailure("the leave-one-out refit gives non-finite log-densities on the default law")
+        raise _ContractSkip("no closed-form loo_logpdf: the toolkit refits the learner once per left-out sample")
+    try:
+        err = check_loo_against_refit(learner, x, rtol=1e-6, atol=1e-8)
+    except ValueError as exc:
+        raise _ContractFailure(f"{exc} (eq. 6: the left-out sample must not be in the fit)", math.inf, 1e-6) from None
+    return err, 1e-6, f"closed-form loo_logpdf equals refitting without the sample (max difference {err:.3g})"
+
+
+#: The contract checks of a likelihood learner.
+LIKELIHOOD_API_CHECKS: dict[str, Callable[..., tuple[float, float, str]]] = {
+    "check_fit_logpdf_shape": _contract_fit_logpdf,
+    "check_fit_batch": _contract_fit_batch,
+    "check_loo_logpdf_matches_refit": _contract_loo,
+}
+
+
+def likelihood_learner_checks(
+    learner: Any,
+    *,
+    claims: Iterable[str] | None = None,
+    cases: Sequence[Case] | Case | str | os.PathLike[str] | None = None,
+    budget: str | Budget = "quick",
+) -> list[LearnerCheck]:
+    """The checks of a likelihood learner (``fit``/``logpdf``): the contract checks of
+    :data:`LIKELIHOOD_API_CHECKS` and the claims that require the tag ``likelihood`` on
+    :func:`default_likelihood_cases` (or ``cases``: :class:`~verify.cases.LawCase` objects or a TOML
+    path; their ``model`` is replaced by the learner)."""
+    allowed = ("api", *likelihood_claim_names())
+    if claims is None:
+        chosen = allowed
+    else:
+        chosen = _check_claims(claims)
+        bad = [c for c in chosen if c not in allowed]
+        if bad:
+            raise ValueError(
+                f"claims: {bad[0]!r} is a claim about count learners; a likelihood learner takes {', '.join(allowed)}"
+            )
+    table = default_likelihood_cases(learner, budget) if cases is None else _given_cases(cases)
+    table = [_with_learner(c, learner) if isinstance(c, LawCase) else c for c in table]
+    out: list[LearnerCheck] = []
+    if "api" in chosen:
+        out += [
+            LearnerCheck(name, "api", func=fn, sizes=lambda _obj: (1,)) for name, fn in LIKELIHOOD_API_CHECKS.items()
+        ]
+    skip = lambda claim: get_claim(claim).skip_reason(learner, "learner")  # noqa: E731
+    return out + _lemma_check_list(table, chosen, "learner", skip)

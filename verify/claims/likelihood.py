@@ -8,9 +8,10 @@ enumeration: the means are Monte-Carlo, with control variates of known mean zero
 * the plug-in progress of a fixed model ``theta`` (the learner's ``pseudo_true(law)``, or a fit on a
   large independent sample), ``n^2 (CV_theta(D^{-k}) - CV_theta(D))``, zero in mean by
   exchangeability whatever ``theta`` is;
-* with the pseudo-true model (mean score zero under the law): the products ``n s_a(tail) sbar_b(head)``
-  of the summed scores of the last k observations and the mean scores of the first n - k
-  (independent, so zero in mean), the first-order part of ``zeta_hat``'s fluctuation.
+* the products ``n s_a(tail) sbar_b(head)`` of the summed scores (in the fixed model's parameters,
+  by central differences) of the last k observations and the mean scores of the first n - k:
+  independent, so zero in mean when the fixed model is the pseudo-true one (the mean score is then
+  zero); the first-order part of ``zeta_hat``'s fluctuation.
 
 Together they remove about 99.9% of the variance of ``n^2 zeta_hat`` on the reference families.
 
@@ -74,7 +75,7 @@ CONSTANT_REL_TOL = 0.05
 #: Observations per chunk of the Monte-Carlo (datasets x n x observation size).
 _CHUNK_OBS = 2_000_000
 #: Size of the independent sample a model without ``pseudo_true`` is fitted on (the control variate).
-_THETA_SAMPLE = 200_000
+_THETA_SAMPLE = 1_000_000
 
 
 @dataclass
@@ -122,13 +123,15 @@ def predicted_limit(case: LawCase) -> tuple[float, float, str]:
     return tr, zeta_hat_limit_any(tr, case.k), method
 
 
-def _reference_model(case: LawCase) -> tuple[Any, bool]:
-    """A fixed model for the control variates and whether it is the pseudo-true one."""
+def _reference_model(case: LawCase) -> Any:
+    """A fixed model for the control variates: the learner's ``pseudo_true(law)``, else its fit on
+    :data:`_THETA_SAMPLE` independent observations (then the score products have a mean of order
+    ``n k / _THETA_SAMPLE`` instead of 0: below 0.1% of the limit on the default grids)."""
     fn = getattr(case.model, "pseudo_true", None)
     if callable(fn):
-        return fn(case.law), True
+        return fn(case.law)
     x = case.law.sample(np.random.default_rng(20121203), (1, _THETA_SAMPLE))
-    return case.model.fit(x), False
+    return case.model.fit(x)
 
 
 def _scores(learner: Any, model: Any, x: np.ndarray, step: float = 1e-5) -> np.ndarray | None:
@@ -147,12 +150,12 @@ def _scores(learner: Any, model: Any, x: np.ndarray, step: float = 1e-5) -> np.n
     return np.stack(out, axis=-1) if out else None
 
 
-def _controls(case: LawCase, x: np.ndarray, n: int, ref: Any, exact_ref: bool) -> np.ndarray:
+def _controls(case: LawCase, x: np.ndarray, n: int, ref: Any) -> np.ndarray:
     k = case.k
     f = -np.broadcast_to(np.asarray(case.model.logpdf(ref, x), dtype=np.float64), x.shape[:2])
     plug = f[:, : n - k].mean(axis=1) - f.mean(axis=1)
     cols = [n * n * plug]
-    s = _scores(case.model, ref, x) if exact_ref else None
+    s = _scores(case.model, ref, x)
     if s is not None and np.isfinite(s).all():
         tail = s[:, n - k :].sum(axis=1)
         head = s[:, : n - k].mean(axis=1)
@@ -162,7 +165,7 @@ def _controls(case: LawCase, x: np.ndarray, n: int, ref: Any, exact_ref: bool) -
 
 def likelihood_sample(case: LawCase, n: int, replicates: int, rng: np.random.Generator) -> LikelihoodSample:
     """``replicates`` datasets of size ``n`` from the case's law, evaluated in chunks."""
-    ref, exact_ref = _reference_model(case)
+    ref = _reference_model(case)
     obs = int(np.prod(getattr(case.law, "obs_shape", ()) or (1,)))
     rows = max(1, min(replicates, _CHUNK_OBS // (n * obs)))
     parts: dict[str, list[np.ndarray]] = {key: [] for key in ("zh", "cv", "cvh", "nu", "c")}
@@ -175,7 +178,7 @@ def likelihood_sample(case: LawCase, n: int, replicates: int, rng: np.random.Gen
         parts["cv"].append(cv)
         parts["cvh"].append(cv_head)
         parts["nu"].append(nu)
-        parts["c"].append(_controls(case, x, n, ref, exact_ref))
+        parts["c"].append(_controls(case, x, n, ref))
         done += r
     return LikelihoodSample(
         n=n,
