@@ -18,8 +18,8 @@ from verify.cases import Case
 from verify.claims import lemma4, lemmas
 from verify.claims.api import CheckResult, LearnerReading
 from verify.claims.experiments import EXPERIMENT_CLAIMS
-from verify.claims.likelihood import LIKELIHOOD_CLAIMS
 from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY, ConstantExtension, asymptotic_n_min
+from verify.claims.likelihood import LIKELIHOOD_CLAIMS
 from verify.claims.registry import Claim, add_claim
 from verify.figures import lemmas as plots
 from verify.reporting.numbers import format_number as _fmt
