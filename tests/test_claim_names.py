@@ -17,6 +17,7 @@ import pytest
 
 from verify.claims.builtin import BUILTIN_CLAIMS
 from verify.claims.experiments import EXPERIMENT_CLAIMS
+from verify.claims.likelihood import LIKELIHOOD_CLAIMS
 
 ROOT = Path(__file__).resolve().parents[1]
 VERIFY = ROOT / "verify"
@@ -34,7 +35,11 @@ def _module_of(path: Path) -> str:
 
 def _defining_modules() -> dict[str, set[str]]:
     out: dict[str, set[str]] = {}
-    for claims, home in ((BUILTIN_CLAIMS, "verify.claims.builtin"), (EXPERIMENT_CLAIMS, "verify.claims.experiments")):
+    for claims, home in (
+        (BUILTIN_CLAIMS, "verify.claims.builtin"),
+        (LIKELIHOOD_CLAIMS, "verify.claims.likelihood"),
+        (EXPERIMENT_CLAIMS, "verify.claims.experiments"),
+    ):
         for c in claims:
             out[c.name] = {home, c.check.__module__}
     return out

@@ -75,7 +75,8 @@ def toy():
 
 def test_builtin_claims_in_report_order():
     experiments = tuple(f"exp{c}" for c in ("1a", "1b", "1c", "1d", "2a", "2b", "3a", "3b"))
-    assert claim_names() == ("lemma1", "eq11", "eq12", "lemma2", "lemma3", "lemma4", *experiments)
+    likelihood = ("lik_lemma1", "lik_eq11", "lik_eq12", "lik_lemma3")
+    assert claim_names() == ("lemma1", "eq11", "eq12", "lemma2", "lemma3", "lemma4", *likelihood, *experiments)
     assert claim_names(level="experiment") == experiments
     assert get_claim("exp3a").statement == "Experiment 3: After the change, R-MAX and BEB cannot compensate"
     assert claim_names(level="case", default=True) == ("lemma1", "eq11", "eq12", "lemma2", "lemma3")
