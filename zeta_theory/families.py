@@ -489,18 +489,19 @@ class LinearGaussianLearner:
     def loo_logpdf(self, data: Any) -> np.ndarray:
         X, y = self._split(data)
         n = X.shape[-2]
-        Ainv = self._gram_inv(X)
-        XA = np.einsum("...ip,...pq->...iq", X, Ainv)
-        coef = np.einsum("...iq,...i->...q", XA, y)
-        e = y - np.einsum("...ip,...p->...i", X, coef)
-        h = np.einsum("...ip,...ip->...i", XA, X)
+        Xt = np.swapaxes(X, -1, -2)
+        gram = Xt @ X
+        A = gram + self.ridge * np.eye(X.shape[-1]) if self.ridge else gram
+        XA = X @ np.linalg.inv(A)
+        coef = (np.swapaxes(XA, -1, -2) @ y[..., None])[..., 0]
+        e = y - (X @ coef[..., None])[..., 0]
+        h = (XA * X).sum(axis=-1)
         c = e / (1.0 - h)  # y_i - x_i . beta^{-i}
-        rss = np.einsum("...i,...i->...", e, e)[..., None]
+        rss = (e * e).sum(axis=-1)[..., None]
         if self.ridge:
             # sum_{j != i} (e_j + H_ji c_i)^2 = RSS + 2 c_i (He)_i + c_i^2 (H^2)_ii - c_i^2
-            he = np.einsum("...iq,...q->...i", XA, np.einsum("...jq,...j->...q", X, e))
-            gram = np.einsum("...ip,...iq->...pq", X, X)
-            hh = np.einsum("...ip,...pq,...iq->...i", XA, gram, XA)
+            he = (XA @ (Xt @ e[..., None]))[..., 0]
+            hh = ((XA @ gram) * XA).sum(axis=-1)
             rss_i = rss + 2 * c * he + c * c * (hh - 1.0)
         else:
             rss_i = rss - c * c * (1.0 - h)  # = RSS - e_i^2 / (1 - h_ii)
