@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from verify.cases import Budget, Case, get_budget
+from verify.cases import Budget, Case, get_budget, likelihood_claim_names
 from verify.claims.registry import get_claim
 from verify.learner_checks import (
     LearnerCheck,
@@ -230,8 +230,11 @@ def estimator_checks(
 
     ``cases``: :class:`~verify.cases.Case` objects (the estimator under test replaces their learner),
     a TOML path, or None for the default cases of ``check_learner`` on the sizes S the estimator
-    supports."""
+    supports. The claims about likelihood learners (tag ``likelihood``) are not among the default ones."""
+    default_claims = claims is None
     claims = _check_claims(claims)
+    if default_claims:
+        claims = tuple(c for c in claims if c not in likelihood_claim_names())
     if cases is None:
         sizes = supported_estimator_sizes(estimator) if estimator is not None else None
         table = default_learner_cases(budget, sizes if sizes else None)

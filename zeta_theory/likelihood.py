@@ -65,7 +65,7 @@ __all__ = [
 ]
 
 #: Datasets per block of the vectorised path: a block's temporaries stay in the CPU cache.
-BLOCK_ROWS = 4096
+BLOCK_ROWS = 1024
 
 
 @runtime_checkable
