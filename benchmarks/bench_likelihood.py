@@ -47,18 +47,18 @@ def main(argv=None) -> dict:
     }
     base_x = rng.uniform(0.5, 2.0, size=(N, n))
     out_buf = np.empty_like(base_x)
-    log_t = float(np.median([_cpu(lambda: np.log(base_x, out=out_buf)) for _ in range(args.repeats)]))
-    del out_buf
+    log_t = float(np.median([_cpu(lambda b=out_buf: np.log(base_x, out=b)) for _ in range(args.repeats)]))
     rows = {}
     print(f"{N} datasets of n = {n}; one np.log pass over {N * n} float64: {log_t:.3f} s CPU")
     for name, (learner, law) in cases.items():
         data = law.sample(rng, (N, n))
         t = float(
-            np.median([_cpu(lambda: zt.likelihood_zeta_hat_and_nu(data, learner, 1)) for _ in range(args.repeats)])
+            np.median(
+                [_cpu(lambda d=data, lr=learner: zt.likelihood_zeta_hat_and_nu(d, lr, 1)) for _ in range(args.repeats)]
+            )
         )
         rows[name] = {"seconds": t, "ratio_to_log": t / log_t}
         print(f"  {name:32s} {t:7.3f} s CPU  = {t / log_t:5.2f} x the log pass")
-        del data
     result = {"datasets": N, "n": n, "log_seconds": log_t, "learners": rows}
     if args.json:
         with open(args.json, "w") as fh:

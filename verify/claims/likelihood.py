@@ -40,6 +40,7 @@ from verify.cases import Budget, Case, LawCase
 from verify.claims.api import CheckResult, LearnerReading, claim_check
 from verify.claims.lemmas import LEMMA1_SLOPE_TOL, FalseKnown, decide_lemma3, decide_variance_bound
 from verify.claims.registry import Claim
+from verify.figures.likelihood import likelihood_figures
 from verify.reporting.numbers import format_number as _fmt
 from verify.samplers import SampleCache, control_variate_mean
 from verify.stats import Estimate, clopper_pearson, var_ratio, wls_fit
@@ -555,6 +556,7 @@ LIKELIHOOD_CLAIMS = (
         default=False,
         requires=_REQUIRES,
         kind="rate",
+        figures=likelihood_figures,
         report_note=_lemma1_note,
         learner_parts=("rate", "constant"),
         labels={
