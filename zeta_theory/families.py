@@ -87,7 +87,7 @@ class _Law:
         return f"{type(self).__name__}({args})"
 
     def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and self.spec() == other.spec()  # type: ignore[attr-defined]
+        return type(other) is type(self) and self.spec() == other.spec()
 
     def __hash__(self) -> int:
         return hash(repr(self))
@@ -228,7 +228,7 @@ def _from_spec(spec: Any, what: str, key: str, table: Mapping[str, tuple[type, t
     if not isinstance(spec, Mapping):
         raise TypeError(f"{what}={short_repr(spec)} must be a mapping with a {key!r} key (or a name)")
     name = spec.get(key)
-    if name not in table:
+    if not isinstance(name, str) or name not in table:
         raise ValueError(f"{what}: {key}={name!r} must be one of {', '.join(table)}")
     cls, keys = table[name]
     extra = [k for k in spec if k != key and k not in keys]
