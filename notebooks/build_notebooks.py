@@ -498,4 +498,106 @@ print(f"jackknife nu fails eq. 12 at k = {failing} (ratio above 1 at the largest
     ],
     str(HERE / "05_validate_a_progress_estimator.ipynb"),
 )
+save(
+    [
+        md("""# 06 — Likelihood models: validating a continuous learner's progress estimate
+
+**The question.** The paper states its estimator for any learner that minimises a loss (Section 3).
+For a regular model fitted by maximum likelihood, Takeuchi's correction predicts the constant of
+Lemma 1 from the model itself:
+
+$$n^2\\langle\\hat\\zeta\\rangle \\to \\frac{k}{2}\\,\\mathrm{tr}(J^{-1}K)\\qquad(= k d / 2 \\text{ when well specified}),$$
+
+$J$ the expected Hessian of the negative log-likelihood at the pseudo-true parameter, $K$ the
+expected outer product of its score. Does the measured $n^2\\langle\\hat\\zeta\\rangle$ reach it for a
+Gaussian (mean and variance) on Gaussian data ($\\mathrm{tr} = 2$), on Laplace data (misspecified:
+$\\mathrm{tr} = 3.5$), a Poisson rate ($\\mathrm{tr} = 1$), a linear-Gaussian regression with two
+features ($\\mathrm{tr} = 3$) and the paper's Dirichlet learner ($\\mathrm{tr} = S - 1$)? And what do
+the variance bounds of eqs. 11-12 do for each?
+
+**How.** The likelihood claims of `verify.claims.likelihood` on the cases of `likelihood_cases()`:
+Monte-Carlo with control variates of mean zero (there is no enumeration of continuous data), the
+constant extrapolated by a weighted fit $n^2\\langle\\hat\\zeta\\rangle = L + b/n$.
+`ZETA_NOTEBOOK_BUDGET=smoke` (used by the test suite) runs fewer datasets on a shorter grid."""),
+        code("""import dataclasses
+
+from IPython.display import Image, display
+
+from verify.cases import get_budget
+from verify.claims.likelihood import (check_lik_eq11, check_lik_eq12, check_lik_lemma1, check_lik_lemma3,
+                                      likelihood_cases)
+from verify.figures.likelihood import plot_likelihood_convergence, plot_likelihood_variance
+from verify.reporting.figures import format_table, notebook_budget, to_png
+from verify.samplers import SampleCache
+
+budget = notebook_budget()
+small = budget == "smoke"
+b = dataclasses.replace(get_budget("quick"), mc_replicates=1500 if small else 20_000)
+cases = likelihood_cases(long=not small)
+if small:
+    cases = [dataclasses.replace(c, n=c.n[:5]) for c in cases[:4]]
+labels = {"lik-gauss-k1": "Gaussian on Gaussian, k=1", "lik-laplace-k2": "Gaussian on Laplace, k=2",
+          "lik-poisson-k1": "Poisson, k=1", "lik-regression-k1": "regression p=2, k=1",
+          "lik-categorical-k2": "Dirichlet, 3 categories, k=2"}
+rows, conv, var = [], {}, {}
+for case in cases:
+    cache = SampleCache(case, b, 7)
+    r1, r11, r12, r3 = (chk(case, budget=b, cache=cache)
+                        for chk in (check_lik_lemma1, check_lik_eq11, check_lik_eq12, check_lik_lemma3))
+    c = r1.details["constant"]
+    rows.append({"case": labels[case.name], "tr(J^-1 K)": c["trace"], "(k/2) tr": c["limit"],
+                 "extrapolated": c.get("limit_estimate"), "CI": c.get("limit_ci"), "constant": c["verdict"],
+                 "rate": r1.details["rate"]["verdict"], "eq11": r11.verdict, "eq12": r12.verdict, "lemma3": r3.verdict})
+    conv[labels[case.name]] = r1.details["curves"]["lik_lemma1"]
+    var[labels[case.name]] = {"eq11": r11.details["curves"]["lik_eq11"], "eq12": r12.details["curves"]["lik_eq12"]}
+print(format_table(rows))"""),
+        md("""$n^2\\langle\\hat\\zeta\\rangle$ divided by its predicted limit, with its interval (1.96 standard errors
+after the control variates); 1 is the prediction, the grey band within 5% of it:"""),
+        code("""display(Image(to_png(plot_likelihood_convergence(conv))))"""),
+        md("""**Reading.** Every curve starts above 1 (the $O(1/n)$ correction is positive at small $n$: the
+variance estimate is biased and the leave-one-out fits use $n - 1$ points) and settles on the
+prediction, the misspecified Laplace case on $1.75k$, not on the $k$ a count of parameters would
+give. The control variates keep the interval about as narrow at the largest $n$ as at the smallest,
+where the plain Monte-Carlo error of $n^2\\hat\\zeta$ grows like $\\sqrt n$.
+
+Eqs. 11-12 for the same cases (bound 1):"""),
+        code("""display(Image(to_png(plot_likelihood_variance(var))))"""),
+        md("""Both bounds hold with a wide margin here: $\\mathrm{Var}\\,CV$ is of order $\\nu/n$ and
+$\\mathrm{Var}\\,\\hat\\zeta$ of order $k\\nu/n^2$. A failing bound would name its smallest failing $n$
+(`details["smallest_failing_n"]`).
+
+## Your own model
+
+A model defined by `fit` and `logpdf` alone (no closed-form leave-one-out, no closed-form trace):
+the toolkit refits it once per left-out sample and differentiates `logpdf` numerically for
+$\\mathrm{tr}(J^{-1}K)$."""),
+        code("""import numpy as np
+
+from verify import check_learner
+from verify.cases import LawCase
+
+
+class MyGaussian:
+    def fit(self, data):
+        return {"mu": data.mean(-1), "s2": data.var(-1)}
+
+    def logpdf(self, model, x):
+        s2 = model["s2"][..., None]
+        return -0.5 * np.log(2 * np.pi * s2) - (x - model["mu"][..., None]) ** 2 / (2 * s2)
+
+
+mine = [LawCase("mine-laplace", law={"law": "laplace"}, model=MyGaussian(), k=1, n=(12, 24, 48, 96, 192)[: 3 if small else 5])]
+statuses = check_learner(MyGaussian(), cases=mine, budget=dataclasses.replace(b, mc_replicates=500 if small else 8000),
+                         rng=0, on_fail=None)
+for s in statuses:
+    print(s.status, "-", s.message[:150])"""),
+        md("""## What to conclude
+
+Computed above, not typed in:"""),
+        code("""held = [r["case"] for r in rows if r["constant"] == "holds"]
+print(f"the constant (k/2) tr(J^-1 K) agrees with n^2 <zeta_hat> for {len(held)} of {len(rows)} cases: {', '.join(held)}")
+print("eqs. 11-12 hold on", sum(r["eq11"] == r["eq12"] == "holds" for r in rows), "of", len(rows), "cases")"""),
+    ],
+    str(HERE / "06_likelihood_models.ipynb"),
+)
 print("built")

@@ -252,9 +252,10 @@ def test_constant_agrees_on_a_long_grid(case):
 
 
 @pytest.mark.full
-def test_eq12_at_small_n_gaussian():
-    case = LawCase("g-small", law=GaussianLaw(), model=GaussianLearner(), k=1, n=(4, 5, 6, 8, 12, 16))
-    res = check_lik_eq12(case, budget=dataclasses.replace(get_budget("quick"), mc_replicates=40_000), rng=0)
-    assert res.verdict in ("holds", "fails")
-    if res.verdict == "fails":
-        assert res.counterexample["n"] == res.details["smallest_failing_n"]
+def test_eq12_fails_at_small_n_for_the_gaussian_learner():
+    # Var zeta_hat is infinite while the leave-one-out variance estimates of D^{-k} rest on chi^2
+    # with at most 4 degrees of freedom (n - k <= 6); the Monte-Carlo finds the violation at n = 7
+    case = LawCase("g-small", law=GaussianLaw(), model=GaussianLearner(), k=2, n=tuple(range(5, 13)))
+    res = check_lik_eq12(case, budget=dataclasses.replace(get_budget("quick"), mc_replicates=200_000), rng=0)
+    assert res.verdict == "fails"
+    assert res.counterexample["n"] == res.details["smallest_failing_n"] <= case.k + 6

@@ -16,6 +16,7 @@ NOTEBOOKS = [
     "03_paper_experiments.ipynb",
     "04_validate_your_estimator.ipynb",
     "05_validate_a_progress_estimator.ipynb",
+    "06_likelihood_models.ipynb",
 ]
 
 #: figures each notebook shows (committed at the default budget; the smoke run may show fewer)
@@ -25,6 +26,7 @@ MIN_FIGURES = {
     "03_paper_experiments.ipynb": 3,
     "04_validate_your_estimator.ipynb": 3,
     "05_validate_a_progress_estimator.ipynb": 2,
+    "06_likelihood_models.ipynb": 2,
 }
 #: at most this many bytes per committed notebook (its figures are base64 PNGs at 150 dpi)
 MAX_NOTEBOOK_BYTES = 1_000_000

@@ -41,6 +41,7 @@ def plot_likelihood_convergence(curves: Mapping[str, Sequence[Mapping[str, Any]]
         colour = f"C{i % 10}"
         ax.fill_between(n, y - z * se, y + z * se, color=colour, alpha=0.18, lw=0)
         ax.semilogx(n, y, "o-", ms=4, lw=1.3, color=colour, label=f"{label} (limit {lim[0]:.4g})")
+    ax.set_yscale("log")  # the small-n values are several times the limit
     ax.set_xlabel("$n$ (observations)")
     ax.set_ylabel("$n^2\\langle\\hat\\zeta\\rangle\\,/\\,(k/2)\\,\\mathrm{tr}(J^{-1}K)$")
     ax.set_title("Lemma 1's constant for likelihood learners (Takeuchi)", fontsize=10)
