@@ -340,12 +340,37 @@ class GaussianLearner:
         n = x.shape[-1]
         m = x @ np.full(n, 1.0 / n)
         d = x - m[..., None]
+        if self.prior is None:
+            return self._loo_ml(d, n)
         ss = np.einsum("...i,...i->...", d, d)
         # without i: mean m_i = m - d_i / (n-1), sum of squares ss - n/(n-1) d_i^2
         m_i = m[..., None] - d / (n - 1)
         ss_i = np.maximum(ss[..., None] - (n / (n - 1)) * d * d, 0.0)
         mu_i, var_i = self._model(n - 1, m_i, ss_i)
         return _gauss_logpdf(x - mu_i, var_i)
+
+    def _loo_ml(self, d: np.ndarray, n: int) -> np.ndarray:
+        """Maximum likelihood's leave-one-out log-densities from the deviations ``d = x - mean``, in
+        place: ``x_i - m_i = n/(n-1) d_i`` and ``ss_i = ss - n/(n-1) d_i^2``."""
+        c = n / (n - 1.0)
+        d *= d  # d^2
+        if self.variance is not None:
+            d *= -0.5 * c * c / self.variance
+            d -= 0.5 * (_LOG_2PI + math.log(self.variance))
+            return d
+        ss = d @ np.ones(n)
+        r2 = d * (c * c)
+        d *= -c
+        d += ss[..., None]
+        np.maximum(d, 0.0, out=d)
+        d *= 1.0 / (n - 1)  # var_i
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r2 /= d
+            np.log(d, out=d)
+        d += r2
+        d += _LOG_2PI
+        d *= -0.5
+        return d
 
     def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
         """The model the fit tends to on data from ``law`` (leading dataset axis of size 1)."""

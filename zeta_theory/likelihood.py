@@ -197,13 +197,15 @@ def cv_and_nu_from_losses(losses: Any, want_nu: bool = True) -> tuple[np.ndarray
     if l.ndim < 1 or l.shape[-1] < 1:
         raise ValueError(f"losses={short_repr(losses)} must have a last axis of at least one sample")
     n = l.shape[-1]
+    ones = np.full(n, 1.0 / n)
     with np.errstate(invalid="ignore"):
-        cv = l.sum(axis=-1) / n
-        infinite = np.isposinf(cv) | np.isposinf(l).any(axis=-1)
+        cv = l @ ones
+        infinite = np.isposinf(cv)
         nu = None
         if want_nu:
             dev = l - cv[..., None]
-            nu = np.einsum("...i,...i->...", dev, dev) / n
+            np.multiply(dev, dev, out=dev)
+            nu = dev @ ones
     return _finish(cv, nu, infinite, np.full(cv.shape, float(n)))
 
 

@@ -275,7 +275,7 @@ def _rate(ns: np.ndarray, ests: list[Estimate], alpha: float) -> dict[str, Any]:
     return {
         "verdict": verdict,
         "slope": fit.slope,
-        "ci": list(fit.ci),
+        "ci": [float(v) for v in fit.ci],
         "p_fail": p_fail,
         "bound": bound,
         "fit_range": [int(n) for n in ns[use]],
@@ -304,7 +304,7 @@ def _constant(ns: np.ndarray, ests: list[Estimate], limit: float, alpha: float) 
         "status": "applicable",
         "limit": limit,
         "limit_estimate": fit.slope,
-        "limit_ci": list(fit.ci),
+        "limit_ci": [float(v) for v in fit.ci],
         "p_fail": p_fail,
         "fit_range": [int(n) for n in ns[use]],
         "n2_mean_at_largest_n": float(ests[-1].value),
