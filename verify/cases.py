@@ -18,8 +18,12 @@ from typing import Any
 
 import numpy as np
 
+from verify.claims.registry import check_claim_names, claim_names
+from zeta_theory import DirichletLearner
 from zeta_theory.families import law_from_spec, learner_from_spec
+from zeta_theory.learners import MAX_TOTAL_PRIOR
 from zeta_theory.likelihood import check_likelihood_learner
+from zeta_theory.progress import check_estimator_object
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import (
     check_int,
@@ -36,9 +40,11 @@ __all__ = [
     "EXPECTED_FAILURES",
     "LAW_CASE_KEYS",
     "MAX_CASE_FILE_BYTES",
+    "MAX_DELTAS",
     "MAX_GRID",
     "MAX_N",
     "MAX_SUCCESSORS",
+    "MAX_WORK",
     "Budget",
     "Case",
     "LawCase",
@@ -57,6 +63,12 @@ MAX_GRID = 1000
 #: Most successors (``len(p)``) of a case.
 MAX_SUCCESSORS = 1000
 
+#: Most failure probabilities in one case's ``deltas``.
+MAX_DELTAS = 100
+#: Largest ``len(p) * max(n)`` of a case: the work of one sample of its largest data size, which
+#: every claim repeats many times (each size has its own bound, their product has this one).
+MAX_WORK = 10**9
+
 #: Largest case file read, in bytes.
 MAX_CASE_FILE_BYTES = 10 * 1024 * 1024
 
@@ -70,13 +82,12 @@ LAW_CASE_KEYS = ("name", "law", "learner", "k", "n", "claims", "deltas")
 
 def likelihood_claim_names() -> tuple[str, ...]:
     """The case-level claims about likelihood learners: those that require the tag ``likelihood``."""
-    from verify.claims.registry import all_claims
+    from verify.claims.registry import all_claims  # the registry's modules import this one
 
     return tuple(c.name for c in all_claims() if c.level == "case" and "likelihood" in c.requires)
 
 
 def _default_claims() -> tuple[str, ...]:
-    from verify.claims.registry import claim_names
 
     return claim_names(level="case", default=True)
 
@@ -143,6 +154,12 @@ class Case:
                     f"prior={short_repr(self.prior)} must be a number or a list of {S} numbers (one per successor)"
                 )
             prior = tuple(check_real(float(x), "prior", low=0.0) for x in arr)
+        total = prior * S if isinstance(prior, float) else sum(prior)  # Python floats: inf, no warning
+        if total > MAX_TOTAL_PRIOR:
+            raise ValueError(
+                f"prior={short_repr(self.prior)} with S={S} successors is a total pseudo-count of {total!r}; "
+                f"it must be at most {MAX_TOTAL_PRIOR:g} (larger totals overflow)"
+            )
         object.__setattr__(self, "prior", prior)
         k = check_int(self.k, "k", low=1, high=MAX_N - 1)
         object.__setattr__(self, "k", k)
@@ -155,13 +172,18 @@ class Case:
             raise ValueError("n=[] must hold at least one data size")
         if ns[0] <= k:
             raise ValueError(f"k={k} must be < every n (got n={ns[0]}): zeta_hat needs n > k")
+        if S * ns[-1] > MAX_WORK:
+            raise ValueError(
+                f"S=len(p)={S} with n up to {ns[-1]}: S * max(n) = {S * ns[-1]} must be <= {MAX_WORK} "
+                "(each is within its own bound, together they are too much work); use fewer successors or smaller n"
+            )
         object.__setattr__(self, "n", tuple(ns))
         if self.claims is not None:
-            from verify.claims.registry import check_claim_names
-
             if isinstance(self.claims, str | bytes) or not hasattr(self.claims, "__iter__"):
                 raise TypeError(f"claims={short_repr(self.claims)} must be a list of claim names")
             object.__setattr__(self, "claims", check_claim_names(self.claims, "claims", level="case"))
+        if hasattr(self.deltas, "__len__") and len(self.deltas) > MAX_DELTAS:
+            raise ValueError(f"deltas has {len(self.deltas)} entries; at most {MAX_DELTAS} failure probabilities")
         ds = tuple(check_real(d, "deltas", low=0.0, high=1.0, low_open=True, high_open=True) for d in self.deltas)
         if not ds:
             raise ValueError("deltas=[] must hold at least one failure probability in (0, 1)")
@@ -169,8 +191,6 @@ class Case:
         if self.learner is not None and not callable(getattr(self.learner, "predict", None)):
             raise TypeError(f"learner={short_repr(self.learner)} must have a predict(counts) method")
         if self.estimator is not None:
-            from zeta_theory.progress import check_estimator_object
-
             check_estimator_object(self.estimator)
             if self.learner is not None:
                 raise ValueError("a case with an estimator must have learner=None (the estimator's learner is used)")
@@ -183,7 +203,6 @@ class Case:
             return getattr(self.estimator, "learner", None)
         if self.learner is not None:
             return self.learner
-        from zeta_theory import DirichletLearner
 
         return DirichletLearner(np.asarray(self.prior) if isinstance(self.prior, tuple) else self.prior)
 
@@ -239,7 +258,6 @@ class Case:
         ``claims`` covers every case-level claim, including ones registered later)."""
         if self.claims is not None:
             return claim in self.claims
-        from verify.claims.registry import claim_names
 
         return claim in claim_names(level="case")
 
@@ -309,8 +327,6 @@ class LawCase(Case):
         if claims is not None:
             if isinstance(claims, str | bytes) or not hasattr(claims, "__iter__"):
                 raise TypeError(f"claims={short_repr(claims)} must be a list of claim names")
-            from verify.claims.registry import check_claim_names  # the registry's modules import this one
-
             allowed = likelihood_claim_names()
             names = check_claim_names(claims, "claims", level="case")
             bad = [c for c in names if c not in allowed]

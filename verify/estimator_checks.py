@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, get_budget, likelihood_claim_names
+from verify.claims.guard import user_code
 from verify.claims.registry import get_claim
 from verify.learner_checks import (
     LearnerCheck,
@@ -50,8 +51,11 @@ from verify.learner_checks import (
 )
 from verify.reporting.numbers import format_number
 from verify.running.store import TaskStore
+from zeta_theory.progress import check_estimator_object
 
 __all__ = [
+    "DEFINED_MAX_HEAD",
+    "DEFINED_MAX_K",
     "ESTIMATOR_API_CHECKS",
     "check_estimator",
     "estimator_checks",
@@ -70,10 +74,10 @@ def supported_estimator_sizes(estimator: Any, sizes: Iterable[int] = range(2, 9)
         t = np.zeros((2, S))
         t[:, -1] = 1
         try:
-            with np.errstate(all="ignore"), warnings.catch_warnings():
+            with user_code(), np.errstate(all="ignore"), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 z, nu = estimator.estimate(h, t)
-        except Exception:
+        except Exception:  # SystemExit too (the user-code boundary): this S is not supported
             continue
         if np.shape(z) == (2,) and np.shape(nu) == (2,):
             out.append(S)
@@ -93,7 +97,29 @@ def _estimate(estimator, head, tail) -> tuple[np.ndarray, np.ndarray]:
     out = estimator.estimate(head, tail)
     if not (isinstance(out, tuple) and len(out) == 2):
         raise _ContractFailure(f"estimate(head, tail) returned {type(out).__name__}, not a pair (zeta_hat, nu)")
-    return np.asarray(out[0], dtype=np.float64), np.asarray(out[1], dtype=np.float64)
+    return _real(out[0], "estimate's zeta_hat"), _real(out[1], "estimate's nu")
+
+
+def _real(x: Any, what: str) -> np.ndarray:
+    """``x`` as a float array; a complex (the imaginary part would be dropped) or non-numeric
+    output fails the contract, naming ``what``."""
+    if np.iscomplexobj(x):
+        raise _ContractFailure(f"{what} is complex ({np.asarray(x).dtype}); it must be real numbers")
+    try:
+        return np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise _ContractFailure(f"{what} is not an array of numbers ({type(exc).__name__}: {exc})") from None
+
+
+def _require_some_finite(values: np.ndarray, what: str, n: int) -> None:
+    """An output that is NaN (or not finite) on every probe dataset is wrong everywhere: it fails."""
+    if values.size and not np.isfinite(values).any():
+        raise _ContractFailure(
+            f"{what} is not finite on any of the {n} probe datasets (first value {float(values.flat[0])!r}): "
+            "an output that is wrong everywhere cannot be checked against the lemmas",
+            math.nan,
+            math.nan,
+        )
 
 
 def _probe_pairs(rng: np.random.Generator, S: int, rows: int = 24) -> tuple[np.ndarray, np.ndarray]:
@@ -119,6 +145,8 @@ def _contract_estimate_shape(estimator, rng, sizes):
                     f"estimate(counts of shape {shape}) returned zeta_hat of shape {z.shape} and nu of shape "
                     f"{nu.shape}; both must have the leading shape {shape[:-1]}"
                 )
+    h, t = _probe_pairs(rng, sizes[0])
+    _require_some_finite(_estimate(estimator, h, t)[0], "zeta_hat", len(h))
     return (
         math.nan,
         math.nan,
@@ -207,6 +235,106 @@ def _contract_estimator_learner(estimator, rng, sizes):
     return stat, bound, f"its learner's predict: {summary}"
 
 
+#: The smallest data sets of the contract check of undefined values: every (head, tail) pair with
+#: k = 1..DEFINED_MAX_K tail samples and 1..DEFINED_MAX_HEAD head samples (n = k + 1 is the smallest
+#: n of each k), on the two smallest supported S.
+DEFINED_MAX_K = 3
+DEFINED_MAX_HEAD = 4
+
+
+def _compositions(total: int, S: int) -> np.ndarray:
+    """Every count vector of ``S`` successors summing to ``total``, one per row."""
+    if S == 1:
+        return np.array([[total]], dtype=np.float64)
+    rows = [
+        np.concatenate([[first], rest])
+        for first in range(total, -1, -1)
+        for rest in _compositions(total - first, S - 1)
+    ]
+    return np.array(rows, dtype=np.float64)
+
+
+def _small_pairs(S: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(head, tail, head_size)``: every pair of :data:`DEFINED_MAX_K` / :data:`DEFINED_MAX_HEAD`."""
+    heads, tails, sizes = [], [], []
+    for k in range(1, DEFINED_MAX_K + 1):
+        tk = _compositions(k, S)
+        for m in range(1, DEFINED_MAX_HEAD + 1):
+            hm = _compositions(m, S)
+            heads.append(np.repeat(hm, len(tk), axis=0))
+            tails.append(np.tile(tk, (len(hm), 1)))
+            sizes.append(np.full(len(hm) * len(tk), m))
+    return np.concatenate(heads), np.concatenate(tails), np.concatenate(sizes)
+
+
+def _learner_can_be_undefined(estimator: Any) -> bool:
+    """Whether the estimator's learner makes ``zeta_hat`` undefined on some small data sets: its
+    ``predict`` of all-zero counts is not finite (it cannot predict without data: a leave-one-out
+    refit on a ``D^-k`` of one sample is undefined), or it gives a successor probability 0 after
+    one sample (a maximum-likelihood learner: leave-one-out losses are then +inf and ``zeta_hat``
+    can be ``inf - inf``)."""
+    learner = getattr(estimator, "learner", None)
+    if learner is None or not callable(getattr(learner, "predict", None)):
+        return False
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            probs = np.asarray(learner.predict(np.array([[0.0, 0.0], [1.0, 0.0]])), dtype=np.float64)
+    except Exception:
+        return True
+    return not bool(np.isfinite(probs).all()) or bool((probs <= 0).any())
+
+
+def _contract_estimate_defined(estimator, rng, sizes):
+    """Undefined values are seen: ``zeta_hat`` must be a number (finite, or +-inf where a learner
+    gives a seen successor probability 0) on every data set with ``n > k``, the smallest included;
+    NaN is allowed only when the estimator's learner makes it undefined
+    (:func:`_learner_can_be_undefined`). NaN and inf are counted and reported."""
+    allow = _learner_can_be_undefined(estimator)
+    total = n_nan = n_inf = n_allowed = 0
+    for S in sizes[:2]:
+        h, t, m = _small_pairs(S)
+        z, _nu = _estimate(estimator, h, t)
+        if z.shape != (len(h),):
+            raise _ContractFailure(f"estimate of {len(h)} data sets returned zeta_hat of shape {z.shape}")
+        nan = np.isnan(z)
+        allowed = nan if allow else np.zeros_like(nan)
+        bad = nan & ~allowed
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise _ContractFailure(
+                f"zeta_hat is NaN on {int(bad.sum())} of {len(h)} small data sets with n > k (S = {S}), e.g. "
+                f"head {h[i].tolist()}, tail {t[i].tolist()} (D^-k of {int(m[i])} samples): zeta_hat is defined "
+                "wherever n > k when the learner predicts positive probabilities from any data, none included",
+                float(bad.sum()),
+                0.0,
+            )
+        total, n_nan, n_allowed = total + len(h), n_nan + int(nan.sum()), n_allowed + int(allowed.sum())
+        n_inf += int(np.isinf(z).sum())
+    summary = f"zeta_hat on all {total} data sets with k <= {DEFINED_MAX_K}, n = k+1..k+{DEFINED_MAX_HEAD}: "
+    summary += f"NaN on {n_nan}" + (" (allowed: the learner gives probability 0 or none without data)" if n_nan else "")
+    summary += f", +-inf on {n_inf}"
+    return float(n_nan + n_inf), 0.0, summary
+
+
+def _contract_estimator_loss(estimator, rng, sizes):
+    loss = getattr(estimator, "loss", None)
+    if loss is None:
+        raise _ContractSkip("the estimator has no loss(counts) method (eq. 11 is skipped)")
+    n = 0
+    for S in sizes:
+        counts = _probe_counts(rng, S)
+        out = _real(loss(counts), "loss(counts)")
+        if out.shape != counts.shape[:-1]:
+            raise _ContractFailure(
+                f"loss(counts of shape {counts.shape}) returned shape {out.shape}; it must have the leading shape "
+                f"{counts.shape[:-1]}"
+            )
+        _require_some_finite(out, "loss(counts)", len(counts))
+        n += len(counts)
+    return math.nan, math.nan, f"real, counts-shaped and finite somewhere on {n} datasets"
+
+
 #: The contract checks of an estimator: name -> function(estimator, rng, sizes) -> (statistic, bound, summary).
 ESTIMATOR_API_CHECKS: dict[str, Callable] = {
     "check_estimate_shape": _contract_estimate_shape,
@@ -214,6 +342,8 @@ ESTIMATOR_API_CHECKS: dict[str, Callable] = {
     "check_estimate_deterministic": _contract_estimate_deterministic,
     "check_nu_nonnegative": _contract_nu_nonnegative,
     "check_estimator_learner": _contract_estimator_learner,
+    "check_estimate_defined": _contract_estimate_defined,
+    "check_estimator_loss": _contract_estimator_loss,
 }
 
 
@@ -278,7 +408,6 @@ def check_estimator(
     -------
     list of LearnerCheckStatus
     """
-    from zeta_theory.progress import check_estimator_object
 
     check_estimator_object(estimator)
     _check_run_options(on_fail, store, resume)

@@ -27,8 +27,8 @@ the count vectors), so for them the verdicts are deterministic.
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
+import hashlib
 import math
 import os
 import re
@@ -40,13 +40,17 @@ from typing import Any
 
 import numpy as np
 
-from verify.cases import Budget, Case, LawCase, get_budget, likelihood_claim_names
-from verify.claims.api import CheckResult, apply_holm, learner_reading
+from verify.cases import Budget, Case, LawCase, get_budget, likelihood_claim_names, load_cases
+from verify.claims.api import CheckResult, apply_holm, learner_reading, run_claim_check
+from verify.claims.guard import UserCodeError, UserCodeExit, user_code
 from verify.claims.lemmas import PRIOR_N_FACTOR
 from verify.claims.registry import all_claims, claim_names, get_claim
 from verify.reporting.numbers import format_number
 from verify.running.execution import derive_seed, root_seed
+from verify.running.progress import track
 from verify.running.store import TaskStore, from_jsonable, to_jsonable
+from verify.samplers import SampleCache
+from zeta_theory import generic_loo_losses
 from zeta_theory.families import (
     CategoricalLaw,
     CategoricalLearner,
@@ -57,6 +61,7 @@ from zeta_theory.families import (
     PoissonLearner,
     RegressionLaw,
 )
+from zeta_theory.learners import check_learner_object
 from zeta_theory.likelihood import check_likelihood_learner, check_loo_against_refit, refit_loo_logpdf
 from zeta_theory.tags import get_tags
 from zeta_theory.validation import safe_repr, short_repr
@@ -147,6 +152,10 @@ class LearnerCheckStatus:
         Root seed of the run (``check_learner(..., rng=seed)`` reproduces it).
     reason : str or None
         Why skipped / expected to fail / failed, when there is more to say.
+    applicable : bool
+        False for a lemma check that does not apply to the object under test (skipped by a
+        capability tag, or a part of a claim that is another learner's closed form, such as
+        ``lemma1_constant``): such a check is not *undecided* and ``strict`` does not count it.
     result : CheckResult or None
         The check's full result (details, curves, counterexample) for lemma checks.
     resumed : bool
@@ -168,6 +177,7 @@ class LearnerCheckStatus:
     reason: str | None = None
     result: Any = field(default=None, repr=False, compare=False)
     resumed: bool = field(default=False, repr=False, compare=False)
+    applicable: bool = True
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -358,33 +368,6 @@ def _probe_counts(rng: np.random.Generator, S: int, rows: int = 24) -> np.ndarra
     return np.asarray(out, dtype=np.float64)
 
 
-class UserCodeExit(Exception):
-    """The learner's code raised ``SystemExit`` (or another ``BaseException`` that is not Ctrl-C):
-    turned into an ordinary exception, so the check fails as the learner's fault and the run goes on."""
-
-    def __init__(self, exc: BaseException) -> None:
-        self.original = exc
-        why = " ".join(str(exc).split())
-        super().__init__(
-            f"{type(exc).__name__}({why}): the learner tried to stop the process"
-            if isinstance(exc, SystemExit)
-            else f"{type(exc).__name__}: {why}"
-        )
-
-
-@contextlib.contextmanager
-def user_code():
-    """Run the learner's code (``predict``, ``loo_losses``, a lemma computed with it): its
-    ``SystemExit`` and other non-``Exception`` escapes become :class:`UserCodeExit`, caught with
-    the learner's other exceptions; Ctrl-C (KeyboardInterrupt) still interrupts."""
-    try:
-        yield
-    except (KeyboardInterrupt, Exception):
-        raise
-    except BaseException as exc:
-        raise UserCodeExit(exc) from None
-
-
 def _raised(exc: BaseException) -> str:
     """``"raised NAME: MESSAGE"`` for the learner's exception (its own name for a UserCodeExit)."""
     if isinstance(exc, UserCodeExit):
@@ -499,7 +482,6 @@ def _contract_predict_deterministic(learner, rng, sizes):
 
 
 def _contract_loo_losses(learner, rng, sizes):
-    from zeta_theory import generic_loo_losses
 
     fn = getattr(learner, "loo_losses", None)
     if not callable(fn):
@@ -612,7 +594,6 @@ def learner_checks(
 
 def _given_cases(cases: Sequence[Case] | Case | str | os.PathLike[str]) -> list[Case]:
     """The case table of a ``cases`` argument that is not None: a TOML path, a Case or cases."""
-    from verify.cases import load_cases
 
     if isinstance(cases, (str, bytes)) or hasattr(cases, "__fspath__"):
         return load_cases(cases)  # type: ignore[arg-type]  # a path; load_cases names a bad one
@@ -681,6 +662,7 @@ def _status_from_result(chk: LearnerCheck, res, seed: int) -> LearnerCheckStatus
             seed,
             r.not_applicable,
             res,
+            applicable=False,
         )
     verdict, reason = r.verdict, r.reason
     status = {"holds": "passed", "fails": "failed", "inconclusive": "skipped"}[verdict]
@@ -765,7 +747,6 @@ def _learner_text(learner: Any) -> str:
 def _task_key(case: Case, claim: str) -> tuple[str, ...]:
     """The task-store key of the raw result of ``claim`` on ``case``: its name, the claim and n
     (first, last and a digest of the whole grid, so a long grid keeps the file name short)."""
-    import hashlib
 
     digest = hashlib.sha256(",".join(map(str, case.n)).encode()).hexdigest()[:8]
     return (case.name[:60], claim, f"n{case.n[0]}-{case.n[-1]}", digest)
@@ -840,7 +821,6 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     With ``saving``: a result is reused from its store when ``saving.resume`` and its saved
     settings match (its memo key then joins ``saving.resumed``), and every new result is saved
     as it finishes; an exception of the learner is never saved."""
-    from verify.samplers import SampleCache
 
     case = _with_learner(chk.lemma_case, learner, chk.subject)
     memo_key = ("result", chk.lemma_case.name, chk.lemma_case.n, chk.claim)
@@ -860,8 +840,9 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
     try:
         with user_code(), np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            caches[memo_key] = get_claim(chk.claim).check(case, budget=budget, cache=caches[key])
-    except Exception as exc:  # the learner broke the computation: a failure, with the cause
+            # a user claim's check is guarded and its result validated (UserCodeError naming the claim)
+            caches[memo_key] = run_claim_check(get_claim(chk.claim), case, budget=budget, cache=caches[key])
+    except Exception as exc:  # the learner (or a user claim) broke the computation: a failure, with the cause
         caches[memo_key] = exc
     else:
         if saving is not None:
@@ -871,12 +852,14 @@ def _raw_lemma(chk: LearnerCheck, learner, budget: Budget, seed: int, caches: di
 
 def _exception_status(chk: LearnerCheck, exc: Exception, seed: int) -> LearnerCheckStatus:
     reason = _raised(exc)
+    what = f"computing it with this learner {reason}"
+    if isinstance(exc, UserCodeError):  # names the user claim whose check raised or returned an unusable result
+        what = " ".join(str(exc).split())[:300]
     return LearnerCheckStatus(
         chk.name,
         chk.claim,
         "failed",
-        f"{chk.name} FAILED: computing it with this learner {reason}; case {chk.lemma_case.name}, "
-        f"n={_ns(chk.lemma_case.n)}, seed={seed}",
+        f"{chk.name} FAILED: {what}; case {chk.lemma_case.name}, n={_ns(chk.lemma_case.n)}, seed={seed}",
         chk.lemma_case.name,
         None,
         n=tuple(chk.lemma_case.n),
@@ -909,6 +892,7 @@ def _skip_status(chk: LearnerCheck, seed: int) -> LearnerCheckStatus:
         n=tuple(chk.lemma_case.n),
         seed=seed,
         reason=chk.skip,
+        applicable=False,
     )
 
 
@@ -919,14 +903,29 @@ def _match_expected(expected: Mapping[str, str] | None, checks: list[LearnerChec
     if not isinstance(expected, Mapping):
         raise TypeError(f"expected_failures={short_repr(expected)} must map check names to reasons")
     out: dict[str, str] = {}
+    known = _known_check_bases()
     for key, reason in expected.items():
+        if not isinstance(key, str):
+            raise TypeError(f"expected_failures: key {short_repr(key)} must be a check name (str)")
         hits = [c.name for c in checks if key in (c.name, c.base, c.claim)]
-        if not hits:
+        base = key.split("[", 1)[0]
+        if not hits and base not in known and not base.startswith("check_"):
             raise ValueError(
-                f"expected_failures: {key!r} matches no check; checks are {', '.join(c.name for c in checks)}"
+                f"expected_failures: {key!r} matches no check; checks of this run are "
+                f"{', '.join(c.name for c in checks)}; other checks are {', '.join(sorted(known))}"
             )
         for h in hits:
             out.setdefault(h, str(reason))
+    return out
+
+
+def _known_check_bases() -> set[str]:
+    """Every check base name a run may have, whether or not this run has it (beside any contract
+    check, ``check_*``): the learner's contract checks, the case-level claims and their parts (``lemma1_rate``, ``lemma1_constant``)."""
+    out = set(API_CHECKS) | {"api"}
+    for cl in claim_names(level="case"):
+        out.add(cl)
+        out.update(f"{cl}_{part}" for part in get_claim(cl).learner_parts if part)
     return out
 
 
@@ -963,7 +962,9 @@ def check_learner(
     expected_failures : mapping, optional
         Check name (full, e.g. ``"lemma3[calib-three]"``, base, e.g. ``"lemma3"``, or claim) to
         the reason it is expected to fail. Such a check that fails is ``xfail``; one that passes is
-        ``passed`` and its message says it was expected to fail.
+        ``passed`` and its message says it was expected to fail. Any check may be named, also one
+        this run does not have (another ``claims`` selection or table of cases); a name that is no
+        check at all raises ValueError.
     store : TaskStore, optional
         Save the raw result of every lemma check (the claim's CheckResult, one per case, n grid
         and claim) in this store as it finishes, so that an interrupted run keeps them. The
@@ -980,8 +981,8 @@ def check_learner(
         runs over the reused and new lemma results together, so a resumed run gives the statuses
         of an uninterrupted one.
     strict : bool
-        Count the lemma checks that were not decided (``skipped``: not applicable, or
-        inconclusive at this budget) as failures for ``on_fail``: the error or warning lists them
+        Count the lemma checks that were not decided (``skipped`` because inconclusive at this
+        budget; not the ones that do not apply, ``applicable`` False) as failures for ``on_fail``: the error or warning lists them
         beside the failed ones (:func:`undecided_lemma_checks`). Their records keep the status
         ``skipped``.
 
@@ -989,7 +990,6 @@ def check_learner(
     -------
     list of LearnerCheckStatus
     """
-    from zeta_theory.learners import check_learner_object
 
     if get_tags(learner).likelihood:
         check_likelihood_learner(learner)
@@ -1031,8 +1031,6 @@ def _run_checks(
     saving = None if store is None else _Saving(store, bool(resume), _learner_text(learner))
     interrupted = False
     try:
-        from verify.running.progress import track
-
         lemma_checks = [c for c in checks if c.claim != "api" and c.skip is None]
         desc = f"{checks[0].subject} checks" if checks else "checks"
         for chk in track(lemma_checks, desc=desc, unit="check"):
@@ -1095,8 +1093,10 @@ def _run_checks(
 
 def undecided_lemma_checks(statuses: Sequence[LearnerCheckStatus]) -> list[LearnerCheckStatus]:
     """The lemma checks (not the contract checks) of ``statuses`` that were not decided: status
-    ``skipped`` (not applicable to this learner, or inconclusive at this budget)."""
-    return [s for s in statuses if s.claim != "api" and s.status == "skipped"]
+    ``skipped`` because inconclusive at this budget. A check that does not apply to the object
+    under test (``applicable`` False: a missing capability tag, another learner's closed form) is
+    not undecided: there is nothing to decide."""
+    return [s for s in statuses if s.claim != "api" and s.status == "skipped" and s.applicable]
 
 
 def _reason_key(s: LearnerCheckStatus) -> str:
@@ -1107,13 +1107,17 @@ def _reason_key(s: LearnerCheckStatus) -> str:
 
 
 def decided_summary(statuses: Sequence[LearnerCheckStatus], label: str = "the learner") -> tuple[int, int, str]:
-    """``(decided, total, line)`` over the lemma checks of ``statuses``: how many were decided
+    """``(decided, total, line)`` over the applicable lemma checks of ``statuses`` (the ones that do
+    not apply are named in the line, not counted): how many were decided
     (passed, failed or xfail) and one line saying so, with the most common reasons of the rest,
     e.g. ``"a:B: 2 of 23 lemma checks decided; 21 skipped (8: ratio undefined; ...)"``."""
-    lemma = [s for s in statuses if s.claim != "api"]
+    lemma = [s for s in statuses if s.claim != "api" and s.applicable]
     undecided = undecided_lemma_checks(statuses)
     decided = len(lemma) - len(undecided)
+    n_na = sum(1 for s in statuses if s.claim != "api" and not s.applicable)
     line = f"{label}: {decided} of {len(lemma)} lemma checks decided"
+    if n_na:
+        line += f" ({n_na} not applicable)"
     if undecided:
         counts = Counter(_reason_key(s) for s in undecided)
         top = [f"{n}: {reason if len(reason) <= 70 else reason[:67] + '...'}" for reason, n in counts.most_common(3)]

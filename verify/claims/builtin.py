@@ -9,14 +9,15 @@ needs (below).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 
 import numpy as np
 
-from verify.cases import Case
+from verify.cases import Budget, Case
 from verify.claims import lemma4, lemmas
-from verify.claims.api import CheckResult, LearnerReading
+from verify.claims.api import CalibrationFamily, CheckResult, LearnerReading
 from verify.claims.experiments import EXPERIMENT_CLAIMS
 from verify.claims.lemmas import LEMMA1_SLOPE_TOL, LEMMA2_MIN_DECAY, ConstantExtension, asymptotic_n_min
 from verify.claims.likelihood import LIKELIHOOD_CLAIMS
@@ -25,8 +26,27 @@ from verify.figures import lemmas as plots
 from verify.reporting.numbers import format_number as _fmt
 from verify.samplers import dirichlet_marginal
 from zeta_theory import asymptotics
+from zeta_theory.example_estimators import JackknifeEstimator
+from zeta_theory.learners import DirichletLearner
+from zeta_theory.progress import PaperEstimator, head_tail
+from zeta_theory.reference import PredictOnlyDirichlet
 
-__all__ = ["BUILTIN_CLAIMS", "extend_constant"]
+__all__ = [
+    "BUILTIN_CLAIMS",
+    "CALIBRATION_BUDGET",
+    "EQ11",
+    "EQ12",
+    "LEMMA1",
+    "LEMMA2",
+    "LEMMA3",
+    "extend_constant",
+    "lemma_calibration_cases",
+]
+
+#: The names of the built-in lemma claims, for the code that shows one claim's results (the
+#: notebooks' tables and figures, :mod:`verify.reporting.figures`): spelled here, beside their
+#: ``Claim``, and nowhere else.
+LEMMA1, EQ11, EQ12, LEMMA2, LEMMA3 = "lemma1", "eq11", "eq12", "lemma2", "lemma3"
 
 
 def _lemma1_note(c: dict) -> str:
@@ -39,10 +59,29 @@ def _lemma1_note(c: dict) -> str:
             f"pre-asymptotic ends at n = {const.get('pre_asymptotic_ends_at_n')}"
         )
     else:
-        note = " k*C1: not applicable (non-Dirichlet learner)"
+        note = f" k*C1: not applicable ({_not_dirichlet(c)})"
     if d.get("sign_changes"):
-        note += f"; sign changes {d['sign_changes']}"
+        where = ", ".join(f"n={a}..{b}" for a, b in (s["between_n"] for s in d["sign_changes"]))
+        note += f"; <zeta_hat> of the {_subject(c)} changes sign between {where} (progress_sign judges the sign)"
     return note
+
+
+def _subject(c: dict) -> str:
+    """What a check dict is about: ``"estimator"`` (a case with an estimator) or ``"learner"``."""
+    return "estimator" if c.get("case", {}).get("estimator") is not None else "learner"
+
+
+def _not_dirichlet(c: dict) -> str:
+    if _subject(c) == "estimator":
+        return "the estimator is not the paper's estimator with the Dirichlet learner"
+    return "the learner is not the Dirichlet learner"
+
+
+def _progress_sign_note(c: dict) -> str:
+    d = c["details"]
+    if "worst_n" not in d:
+        return ""
+    return f" smallest n^2<zeta_hat> lower bound at n = {d['worst_n']} of the {_subject(c)}"
 
 
 def _eq12_note(c: dict) -> str:
@@ -66,6 +105,12 @@ def _lemma4_sub_verdicts(c: dict) -> dict[str, str]:
 
 def _lemma4_figures(by_claim: Mapping[str, dict]) -> dict[str, bytes]:
     return lemma4.render_lemma4(by_claim["lemma4"])
+
+
+#: the claims whose variance ratios share one figure (eq. 11's, eq. 12's; drawn by the second)
+_VARIANCE_CLAIMS = (EQ11, EQ12)
+#: Lemma 3's margins (the paper's first) and their legend labels in its calibration figure
+_LEMMA3_MARGINS = {"paper": "paper margin", "eq12": "eq. 12 margin"}
 
 
 # ------------------------------------------------------------------ check_learner's readings
@@ -179,6 +224,20 @@ def _lemma1_reading(res: CheckResult, part: str) -> LearnerReading:
     )
 
 
+def _progress_sign_reading(res: CheckResult, part: str) -> LearnerReading:
+    n = res.details.get("worst_n")
+    text = f"n^2 <zeta_hat> (smallest lower bound on the asymptotic range) = {_ci_text(res)} vs bound > 0"
+    return LearnerReading(
+        verdict=res.verdict,
+        statistic=res.statistic,
+        bound=0.0,
+        ci=res.ci,
+        n=(n,) if n is not None else tuple(res.case.n),
+        text=text,
+        reason=_reason(res),
+    )
+
+
 def _variance_reading(var: str, factor: str):
     def read(res: CheckResult, part: str) -> LearnerReading:
         d = res.details
@@ -239,6 +298,151 @@ def _lemma2_margin(result: CheckResult) -> float:
     return float(result.ci[0]) + LEMMA2_MIN_DECAY
 
 
+# ------------------------------------------------------------------ calibration families
+#: The Monte-Carlo path of the lemma checks as the calibration runs it: enumeration off, so that
+#: every number is Monte-Carlo, at the level of a run (false fails at most alpha per check).
+CALIBRATION_BUDGET = Budget("calibration", mc_replicates=4000, max_enumeration=0, search_examples=0, alpha=0.01)
+_EXACT = Budget("exact", mc_replicates=1, max_enumeration=10**9, search_examples=0, alpha=0.01)
+
+
+class _TrainingLossDifference:
+    """Saboteur estimator: the training-loss difference without leave-one-out, ``L(T_hat^{-k};
+    D^{-k}) - L(T_hat; D)``, whose mean is negative (about ``-(S-1) k / (2 n^2)``)."""
+
+    learner = DirichletLearner(1.0)
+
+    def __repr__(self) -> str:
+        return "TrainingLossDifference()"
+
+    def _loss(self, c: np.ndarray) -> np.ndarray:
+        probs = np.asarray(self.learner.predict(c), dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return -(np.where(c > 0, c * np.log(probs), 0.0)).sum(-1) / c.sum(-1)
+
+    def estimate(self, head, tail):
+        h, t = head_tail(head, tail, self.learner)
+        return self._loss(h) - self._loss(h + t), np.ones(h.shape[:-1])
+
+
+class _SlowProgress:
+    """Saboteur estimator: the paper's ``zeta_hat`` plus ``1 / n``, so that ``<zeta_hat>`` decays like
+    ``n^-1``, not ``n^-2``."""
+
+    inner = PaperEstimator()
+    learner = inner.learner
+
+    def __repr__(self) -> str:
+        return "SlowProgress()"
+
+    def estimate(self, head, tail):
+        z, nu = self.inner.estimate(head, tail)
+        n = np.asarray(head, dtype=np.float64).sum(-1) + np.asarray(tail, dtype=np.float64).sum(-1)
+        return z + 1.0 / n, nu
+
+
+def lemma_calibration_cases() -> dict[str, list[tuple[str, Case, str]]]:
+    """The synthetic cases of the lemma claims' calibration families: claim -> ``(family name, case,
+    effect name)``. The truth of each is its exact verdict (enumeration); the family decides it on
+    the Monte-Carlo path (:data:`CALIBRATION_BUDGET`). The null cases are those of
+    ``benchmarks/false_fail.py`` (the measured false-fail table), with the boundary of eq. 11."""
+    rates = Case("rates", p=(0.5, 0.5), prior=0.5, k=1, n=(10, 20, 40, 80, 160), learner=PredictOnlyDirichlet(1.0))
+    near = Case("near-eq11", p=(0.8, 0.2), prior=0.5, k=1, n=(4, 5, 6))
+    three = Case("three", p=(0.5, 0.3, 0.2), prior=1.0, k=2, n=(6, 10, 20))
+    slope = "fitted exponent + 1.75"
+    ratio = "ratio - 1"
+    excess = "false-known rate - delta"
+    return {
+        "lemma1": [
+            ("Dirichlet seen through predict (holds)", rates, slope),
+            (
+                "paper's zeta_hat + 1/n (fails)",
+                Case("slow", p=(0.5, 0.5), k=1, n=rates.n, estimator=_SlowProgress()),
+                slope,
+            ),
+        ],
+        "progress_sign": [
+            ("Dirichlet seen through predict (holds)", rates, "smallest n^2 <zeta_hat>"),
+            (
+                "training-loss difference (fails)",
+                Case("training-loss", p=(0.8, 0.2), k=1, n=(32, 64, 128, 256), estimator=_TrainingLossDifference()),
+                "smallest n^2 <zeta_hat>",
+            ),
+        ],
+        "eq11": [
+            (
+                "boundary, Var CV / <nu> = 0.9974 (holds)",
+                Case("boundary-eq11", p=(0.95, 0.05), prior=0.48, k=1, n=(4,)),
+                ratio,
+            ),
+            ("p = (0.8, 0.2), a = 0.5 (holds)", near, ratio),
+            (
+                "p = (0.9, 0.1), a = 0.2, n = 3, 4 (fails)",
+                Case("eq11-fails", p=(0.9, 0.1), prior=0.2, k=1, n=(3, 4)),
+                ratio,
+            ),
+        ],
+        "eq12": [
+            ("p = (0.8, 0.2), a = 0.5 (holds)", near, ratio),
+            (
+                "jackknife nu, k = 1 (fails)",
+                Case("jackknife", p=(0.8, 0.2), k=1, n=(8, 16), estimator=JackknifeEstimator()),
+                ratio,
+            ),
+        ],
+        "lemma2": [("Dirichlet seen through predict (holds)", rates, "error exponent + 0.1")],
+        "lemma3": [
+            ("three successors, k = 2 (holds)", three, excess),
+            ("a = 0.05, n = 3..6 (fails)", Case("lemma3-fails", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)), excess),
+        ],
+    }
+
+
+def _effect(claim: str, res: CheckResult) -> float:
+    """The exact statistic's signed distance from the claim's boundary (> 0: violated)."""
+    if claim == "lemma1":
+        return float(res.statistic) - (-2 + LEMMA1_SLOPE_TOL)
+    if claim == "lemma2":
+        return float(res.statistic) + LEMMA2_MIN_DECAY
+    if claim == "progress_sign":
+        return -float(res.statistic)
+    if claim == "lemma3":
+        return float(res.statistic)
+    return float(res.statistic) - 1.0
+
+
+def _simulator(check, case: Case):
+    def simulate(rng) -> str:
+        return check(case, budget=CALIBRATION_BUDGET, rng=rng).verdict
+
+    return simulate
+
+
+def _lemma_families(claim: str, check):
+    """The families of a lemma claim (:func:`lemma_calibration_cases`), truth and effect from the
+    exact verdict."""
+
+    def families() -> list[CalibrationFamily]:
+        out = []
+        for name, case, effect_name in lemma_calibration_cases()[claim]:
+            exact = check(case, budget=_EXACT, rng=0)
+            if exact.verdict not in ("holds", "fails"):
+                raise ValueError(f"calibration case {case.name!r} of {claim!r}: exact verdict {exact.verdict!r}")
+            out.append(
+                CalibrationFamily(
+                    name=name,
+                    claim=claim,
+                    truth=exact.verdict,
+                    nominal=CALIBRATION_BUDGET.alpha,
+                    simulate=_simulator(check, case),
+                    effect=_effect(claim, exact) if exact.verdict == "fails" else None,
+                    effect_name=effect_name,
+                )
+            )
+        return out
+
+    return families
+
+
 # Every violation size is the margin of the check's own verdict rule on exact data, so that its
 # value is > 0 exactly when the check fails (Claim.violation_size enforces that for the others).
 BUILTIN_CLAIMS = (
@@ -247,9 +451,10 @@ BUILTIN_CLAIMS = (
         statement="Lemma 1: the expected learning progress <zeta_hat> of the Dirichlet learner decays as O(1/n^2)",
         statistic="fitted exponent of |<zeta_hat>| in n",
         check=lemmas.check_lemma1,
+        calibration=_lemma_families("lemma1", lemmas.check_lemma1),
         kind="rate",
         searchable=True,
-        figures=plots.lemma1_figures,
+        figures=functools.partial(plots.lemma1_figures, claim=LEMMA1),
         report_note=_lemma1_note,
         learner_parts=("rate", "constant"),
         labels={"rate": "Lemma 1 <zeta_hat> = O(1/n^2)", "constant": "Lemma 1 constant n^2 <zeta_hat> -> k*C1"},
@@ -262,13 +467,26 @@ BUILTIN_CLAIMS = (
         ),
     ),
     Claim(
+        name="progress_sign",
+        statement="the mean progress <zeta_hat> is positive where the model still learns (the asymptotic range)",
+        statistic="n^2 <zeta_hat> at the point of the asymptotic range with the smallest lower bound",
+        check=lemmas.check_progress_sign,
+        calibration=_lemma_families("progress_sign", lemmas.check_progress_sign),
+        kind="rate",
+        report_note=_progress_sign_note,
+        labels={"": "mean progress n^2 <zeta_hat> > 0"},
+        learner_cases=("rate",),
+        read_part=_progress_sign_reading,
+    ),
+    Claim(
         name="eq11",
         statement="eq. 11: the variance of the cross-validation loss is at most <nu>",
         statistic="max over n of Var CV / <nu>",
         check=lemmas.check_eq11,
+        calibration=_lemma_families("eq11", lemmas.check_eq11),
         kind="bound",
         searchable=True,
-        figures=plots.eq11_figures,
+        figures=functools.partial(plots.eq11_figures, claims=_VARIANCE_CLAIMS),
         requires=frozenset({"has_loss"}),
         labels={"": "eq. 11 Var CV <= <nu>"},
         learner_cases=("rate",),
@@ -287,9 +505,10 @@ BUILTIN_CLAIMS = (
         statement="eq. 12: the variance of zeta_hat is at most 2 <nu>",
         statistic="max over n of Var zeta_hat / (2 <nu>)",
         check=lemmas.check_eq12,
+        calibration=_lemma_families("eq12", lemmas.check_eq12),
         kind="bound",
         searchable=True,
-        figures=plots.variance_figures,
+        figures=functools.partial(plots.variance_figures, claims=_VARIANCE_CLAIMS),
         report_note=_eq12_note,
         labels={"": "eq. 12 Var zeta_hat <= 2 <nu>"},
         learner_cases=("rate",),
@@ -302,9 +521,10 @@ BUILTIN_CLAIMS = (
         statement="Lemma 2: a small |<zeta_hat>| certifies a small model error E||T_hat - T||_1",
         statistic="exponent of E||T_hat - T||_1 in n (upper grid)",
         check=lemmas.check_lemma2,
+        calibration=_lemma_families("lemma2", lemmas.check_lemma2),
         kind="rate",
         searchable=True,
-        figures=plots.certificate_figures,
+        figures=functools.partial(plots.certificate_figures, claim=LEMMA2),
         requires=frozenset({"has_learner"}),
         labels={"": "Lemma 2 small |<zeta_hat>| => small model error"},
         learner_cases=("rate",),
@@ -320,9 +540,10 @@ BUILTIN_CLAIMS = (
         statement="Lemma 3: with alpha = Phi^-1(1 - delta), zeta_hat + alpha sqrt(nu) < 0 (known) wrongly with probability at most delta",
         statistic="max over (n, delta) of false-known rate - delta (paper margin)",
         check=lemmas.check_lemma3,
+        calibration=_lemma_families("lemma3", lemmas.check_lemma3),
         kind="bound",
         searchable=True,
-        figures=plots.calibration_figures,
+        figures=functools.partial(plots.calibration_figures, claim=LEMMA3, margins=_LEMMA3_MARGINS),
         report_note=_lemma3_note,
         labels={"": "Lemma 3 alpha-delta calibration"},
         learner_cases=("calib",),
@@ -353,6 +574,7 @@ BUILTIN_CLAIMS = (
         report_note=lemma4.report_note,
         sub_verdicts=_lemma4_sub_verdicts,
         run_in_runner=lemma4.run_in_runner,
+        calibration=lemma4.lemma4_calibration_families,
     ),
 )
 

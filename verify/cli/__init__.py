@@ -18,6 +18,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from verify.reporting.text import terminal_text
+
 __all__ = ["PROG", "SUBCOMMANDS", "UsageError", "add_out_option", "add_progress_option", "main", "nonempty"]
 
 PROG = "zeta-verify"
@@ -32,6 +34,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "draw the figures of a finished lemmas or learner run again: several cases in one figure (--overlay)",
     ),
     "estimator": ("verify.cli.estimator", "validate your own learning-progress estimator against the lemmas"),
+    "calibrate": (
+        "verify.cli.calibrate",
+        "measure the verdict rules' rates of wrong decisions on synthetic data with a known truth",
+    ),
 }
 
 
@@ -76,7 +82,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
     parser = _Parser(prog=PROG, description="Empirical verification of Lopes et al. (NIPS 2012), Section 3.")
-    from zeta_theory import __version__
+    from zeta_theory import __version__  # lazy: `import verify.cli` stays free of numpy and scipy
 
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -113,17 +119,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command is None:
             raise UsageError(f"choose a command: {', '.join(SUBCOMMANDS)}")
         args.argv = argv
-        from verify.running.execution import sigterm_as_interrupt
-        from verify.running.progress import progress_setting
+        from verify.running.execution import sigterm_as_interrupt  # lazy: after parsing; --help stays light
+        from verify.running.progress import progress_setting  # lazy: after parsing; --help stays light
 
         # SIGTERM anywhere in the run (also while writing outputs) is Ctrl-C; --progress/--no-progress
         with sigterm_as_interrupt(), progress_setting(getattr(args, "progress", None)):
             return int(modules[args.command].run(args) or 0)
     except UsageError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {terminal_text(exc, newlines=False)}", file=sys.stderr)
         return 2
     except (ValueError, TypeError) as exc:
-        msg = " ".join(str(exc).split())
+        msg = terminal_text(" ".join(str(exc).split()), newlines=False)
         print(f"{PROG}: error: {msg}", file=sys.stderr)
         return 2
     except MemoryError as exc:

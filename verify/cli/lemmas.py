@@ -3,10 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import os
+import sys
 
+import verify.cases
+from verify.cases import BUDGETS, expected_failure, get_budget, load_cases
+from verify.claims.guard import user_code, user_code_error
+from verify.claims.registry import claim_names
 from verify.cli import add_out_option, add_progress_option, nonempty
+from verify.reporting.plots import check_overlay, check_plot_options
+from verify.reporting.report import search_text
+from verify.running.runner import run as run_cases
 
-__all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run"]
+__all__ = ["INTERRUPT_HINT", "configure_parser", "import_claims_module", "run", "strict_problems"]
 
 #: what an interrupted ``lemmas`` run keeps
 INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
@@ -14,8 +24,6 @@ INTERRUPT_HINT = "finished cases are saved, rerun with --resume"
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Options of ``zeta-verify lemmas``."""
-    from verify.cases import BUDGETS
-    from verify.claims.registry import claim_names
 
     default = claim_names(level=("case", "run"), default=True)
     other = claim_names(level=("case", "run"), default=False)
@@ -75,31 +83,51 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "cases that differ only in FIELD (case: all of them), each with its predicted k*C1/n^2 as a pale line; "
         "zeta-verify plot draws them from a finished run",
     )
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit with status 1 when a check fails (other than a built-in case's expected failure) or is "
+        "inconclusive, and list them (a CI gate)",
+    )
     add_progress_option(parser)
+
+
+def strict_problems(checks: list[dict]) -> list[str]:
+    """The checks of a finished run that ``--strict`` counts against it, one line each: a ``fails``
+    that is not an expected failure of a built-in case (:func:`verify.cases.expected_failure`), and
+    an ``inconclusive`` (not decided)."""
+    out = []
+    for c in checks:
+        raw = c.get("case")
+        case: dict = raw if isinstance(raw, dict) else {}
+        where = f"{c.get('claim')} on {case.get('name', '?')}"
+        if c.get("verdict") == "fails" and expected_failure(case, c.get("claim", "")) is None:
+            out.append(f"{where}: fails")
+        elif c.get("verdict") == "inconclusive":
+            reason = (c.get("details") or {}).get("reason")
+            out.append(f"{where}: inconclusive" + (f" ({reason})" if isinstance(reason, str) else ""))
+    return out
 
 
 def import_claims_module(module: str) -> None:
     """Import ``module`` (from the current directory too), which registers claims; ValueError
-    naming it when it cannot be imported."""
-    import importlib
-    import os
-    import sys
-
+    naming it when it cannot be imported or its code raises anything (``SystemExit`` included:
+    the user-code boundary, :mod:`verify.claims.guard`)."""
     if not isinstance(module, str) or not module.strip():
         raise ValueError(f"--import {module!r} must name a module")
     if os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())
     try:
-        importlib.import_module(module)
+        with user_code():
+            importlib.import_module(module)
     except ImportError as exc:
-        raise ValueError(f"--import {module!r}: cannot import it ({exc})") from None
+        raise ValueError(f"--import {module!r}: cannot import it ({' '.join(str(exc).split())})") from None
+    except Exception as exc:
+        raise user_code_error(f"--import {module!r}: importing it", exc) from None
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``zeta-verify lemmas``; prints the verdict table."""
-    from verify.cases import builtin_cases, get_budget, load_cases
-    from verify.claims.registry import claim_names
-    from verify.running.runner import run as run_cases
 
     for module in args.imports:
         import_claims_module(module)
@@ -114,16 +142,13 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed} must be >= 0")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers} must be >= 1")
-    from verify.reporting.plots import check_plot_options
 
     plot_format, dpi = check_plot_options(args.plot_format, args.dpi, names=("--format", "--dpi"))
     if args.overlay is not None:
-        from verify.reporting.plots import check_overlay
-
         check_overlay(args.overlay, "--overlay")
         if args.no_plots:
             raise ValueError(f"--overlay {args.overlay} draws plots: it cannot go with --no-plots")
-    cases = load_cases(args.cases) if args.cases else builtin_cases()
+    cases = load_cases(args.cases) if args.cases else verify.cases.builtin_cases()  # read at run time: replaceable
     summary = run_cases(
         cases,
         claims=claims,
@@ -143,8 +168,13 @@ def run(args: argparse.Namespace) -> int:
     )
     print(summary.verdict_table())
     if summary.search:
-        from verify.reporting.report import search_text
-
         print(search_text(summary.search))
     print(f"wall time {summary.meta['wall_time_s']:.1f} s; report: {summary.out / 'report.md'}")
+    if getattr(args, "strict", False):
+        problems = strict_problems(summary.checks)
+        if problems:
+            print(f"--strict: {len(problems)} checks failed or were not decided:")
+            for line in problems:
+                print(f"  - {line}")
+            return 1
     return 0

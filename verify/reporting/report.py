@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
+from verify.cases import expected_failure
+from verify.claims.registry import claim_names, get_claim
 from verify.reporting.numbers import format_number
+from verify.reporting.plots import plot_case
+from verify.reporting.text import md_cell, terminal_text
+from verify.running.progress import track
 from verify.running.store import atomic_write_text, to_jsonable, write_csv
 
 __all__ = [
@@ -21,16 +27,8 @@ __all__ = [
 _ABBR = {"holds": "holds", "fails": "FAILS", "inconclusive": "inconcl."}
 
 
-def md_cell(value: object) -> str:
-    """``value`` as the text of one Markdown table cell: backslashes and ``|`` escaped, line
-    breaks as ``<br>`` (a raw newline or ``|`` would end the row or add a column)."""
-    text = str(value).replace("\\", "\\\\").replace("|", "\\|")
-    return "<br>".join(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"))
-
-
 def _claims_in(checks: list[dict]) -> list[str]:
     """The claims of ``checks`` in registry order (a claim no longer registered goes last)."""
-    from verify.claims.registry import claim_names
 
     present = dict.fromkeys(c["claim"] for c in checks)
     return [cl for cl in claim_names() if cl in present] + [cl for cl in present if cl not in claim_names()]
@@ -38,6 +36,11 @@ def _claims_in(checks: list[dict]) -> list[str]:
 
 def _case_order(checks: list[dict]) -> list[str]:
     return list(dict.fromkeys(c["case"]["name"] for c in checks))
+
+
+def _shown(name: Any) -> str:
+    """A case or claim name for the terminal (:func:`verify.reporting.text.terminal_text`, one line)."""
+    return terminal_text(name, newlines=False)
 
 
 def verdict_rows(checks: list[dict]) -> list[dict]:
@@ -63,7 +66,6 @@ def expected_fails(checks: list[dict]) -> list[dict]:
     """The checks of ``checks`` that a built-in case includes on purpose as failing
     (:data:`verify.cases.EXPECTED_FAILURES`), whatever their verdict: ``{"case", "claim",
     "verdict", "reason"}`` each (``meta.expected_failures`` of results.json)."""
-    from verify.cases import expected_failure
 
     out = []
     for c in checks:
@@ -86,7 +88,6 @@ LEGEND = "(number): the claim's statistic (see report.md); (expected): a built-i
 
 def sub_verdict_lines(checks: list[dict]) -> list[str]:
     """One line per check whose claim has sub-verdicts: ``<claim> on <case>: name: verdict; ...``."""
-    from verify.claims.registry import claim_names, get_claim
 
     known = claim_names()
     lines = []
@@ -99,7 +100,7 @@ def sub_verdict_lines(checks: list[dict]) -> list[str]:
         except (KeyError, TypeError):  # a record without them (an older or partial result)
             continue
         parts = "; ".join(f"{name}: {verdict}" for name, verdict in subs.items())
-        lines.append(f"{c['claim']} on {c['case']['name']}: {c['verdict']} ({parts})")
+        lines.append(terminal_text(f"{c['claim']} on {c['case']['name']}: {c['verdict']} ({parts})", newlines=False))
     return lines
 
 
@@ -110,9 +111,9 @@ def search_text(search: list[dict]) -> str:
         return ""
     lines = ["counterexample search (minimal case; worst case found):"]
     for s in search:
-        lines.append(f"  {s['summary']}")
+        lines.append(f"  {terminal_text(s['summary'])}")
         if "worst_summary" in s:
-            lines.append(f"    {s['worst_summary']}")
+            lines.append(f"    {terminal_text(s['worst_summary'])}")
     return "\n".join(lines)
 
 
@@ -134,11 +135,12 @@ def verdict_table_text(checks: list[dict]) -> str:
 
     cells = {(n, cl): cell(table.get((n, cl))) for n in names for cl in claims}
     widths = {cl: max([22] + [len(cells[(n, cl)]) for n in names]) for cl in claims}
-    w0 = max([4] + [len(n) for n in names])
-    head = "case".ljust(w0) + "  " + "  ".join(cl.ljust(widths[cl]) for cl in claims)
+    shown = {n: _shown(n) for n in names}
+    w0 = max([4] + [len(shown[n]) for n in names])
+    head = "case".ljust(w0) + "  " + "  ".join(_shown(cl).ljust(widths[cl]) for cl in claims)
     lines = [head, "-" * len(head)]
     for n in names:
-        lines.append(n.ljust(w0) + "  " + "  ".join(cells[(n, cl)].ljust(widths[cl]) for cl in claims))
+        lines.append(shown[n].ljust(w0) + "  " + "  ".join(cells[(n, cl)].ljust(widths[cl]) for cl in claims))
     counts = {v: sum(c["verdict"] == v for c in checks) for v in ("holds", "fails", "inconclusive")}
     n_expected = sum(_is_expected(c, expected) for c in checks)
     fails = f"{counts['fails']} fails" + (f" ({n_expected} expected)" if n_expected else "")
@@ -188,7 +190,6 @@ def _markdown(checks: list[dict], meta: dict, search: list[dict], plot_paths: di
         for e in seen:
             L.append(f"- **{md_cell(e['claim'])}** on {md_cell(e['case'])}: {md_cell(e['reason'])}.")
         L.append("")
-    from verify.claims.registry import claim_names, get_claim
 
     for cl in claims:
         claim = get_claim(cl) if cl in claim_names() else None
@@ -314,12 +315,9 @@ def write_outputs(
     else:
         plot_paths = {}
     if plots:
-        from verify.reporting.plots import plot_case
-
         by_case: dict[str, list[dict]] = {}
         for c in checks:
             by_case.setdefault(c.get("case_key", c["case"]["name"]), []).append(c)
-        from verify.running.progress import track
 
         for key, cs in track(list(by_case.items()), desc="plots", unit="case"):
             plot_paths[cs[0]["case"]["name"]] = plot_case(cs, out / "plots", key, plot_format, dpi)

@@ -21,6 +21,8 @@ numbers), and results do not depend on the number of workers.
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import time
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -28,7 +30,18 @@ from typing import Any
 import numpy as np
 
 from zeta_theory.rl._compiled import KeptEvaluation, LoopState, MetricModel, Records
-from zeta_theory.rl.agents import AGENT_NAMES, BEB, EpsilonGreedy, LockstepAgent, RMax, RunStreams, ZetaEB, ZetaRMax
+from zeta_theory.rl.agents import (
+    AGENT_NAMES,
+    BEB,
+    BEB_MODELS,
+    TIE_RULES,
+    EpsilonGreedy,
+    LockstepAgent,
+    RMax,
+    RunStreams,
+    ZetaEB,
+    ZetaRMax,
+)
 from zeta_theory.rl.backends import compiled_available, compiled_unavailable_reason, resolve
 from zeta_theory.rl.engine import (
     SEGMENT_STEPS,
@@ -46,17 +59,20 @@ from zeta_theory.rl.gridworld import (
     permute_state_actions,
 )
 from zeta_theory.rl.mdp import FiniteMDP, expected_rewards, policy_evaluation, sample_successors, transition_cdf
-from zeta_theory.rl.planning import policy_iteration
+from zeta_theory.rl.planning import bellman_q, policy_iteration
 from zeta_theory.validation import check_choice, check_int, check_real
 
 __all__ = [
     "AGENT_OPTIONS",
     "AGENT_PARAMS",
+    "MAX_RUNS",
     "MAX_STEPS",
     "REPLICATION_PRESET",
     "WRONG_PRIORS",
     "ExperimentConfig",
+    "epsilon_soft_floor",
     "experiment_agents",
+    "final_policy_optimal",
     "fit_parameters",
     "random_action_floor",
     "run_agent",
@@ -104,10 +120,12 @@ class ExperimentConfig:
     replan_every: int = 1
     wrong_prior: str = "every"  # experiment 2's reading: WRONG_PRIORS
     change_states: tuple | None = None  # experiment 3: the states one of which changes (None: the optimal path's)
+    ties: str = "keep"  # zeta_theory.rl.agents.TIE_RULES: how greedy policies pick among tied actions
+    beb_model: str = "mean"  # zeta_theory.rl.agents.BEB_MODELS: BEB plans on the posterior mean or a draw
 
     def __post_init__(self):
         self.experiment = check_int(self.experiment, "experiment", low=1, high=3)
-        self.n_runs = check_int(self.n_runs, "runs", low=1)
+        self.n_runs = check_int(self.n_runs, "runs", low=1, high=MAX_RUNS)
         self.n_steps = check_int(self.n_steps, "steps", low=1, high=MAX_STEPS)
         self.reset_every = check_int(self.reset_every, "reset_every", low=1)
         self.k = check_int(self.k, "k", low=1)
@@ -123,6 +141,13 @@ class ExperimentConfig:
             raise ValueError(
                 f"engine='compiled' needs planner='pi' and the compiled engine (planner={self.planner!r}; "
                 f"{compiled_unavailable_reason() or 'compiled engine available'}); use engine='auto' or 'python'"
+            )
+        self.ties = check_choice(self.ties, "ties", TIE_RULES)
+        self.beb_model = check_choice(self.beb_model, "beb_model", BEB_MODELS)
+        if self.engine == "compiled" and (self.ties != "keep" or self.beb_model != "mean"):
+            raise ValueError(
+                f"engine='compiled' keeps the previous action on ties and plans BEB on the posterior mean "
+                f"(ties={self.ties!r}, beb_model={self.beb_model!r}); use engine='auto' or 'python' (python runs them)"
             )
         if self.change_states is not None:
             states = tuple(check_int(x, "change_states", low=0) for x in self.change_states)
@@ -143,6 +168,8 @@ WRONG_PRIORS = ("every", "support", "thresholds")
 
 #: upper bound of a run's length (a billion steps take days; larger numbers are typing errors)
 MAX_STEPS = 10**9
+#: Most independent runs of one experiment (each holds its own model of the MDP in memory).
+MAX_RUNS = 100_000
 
 
 def run_seeds(seed: int, experiment: int, n_runs: int):
@@ -245,7 +272,7 @@ def run_agent(
 
     # values at the start state of the last evaluated policies, per run (agents not kept): a run
     # whose policy did not change since the last record (and the true model neither) keeps its value
-    last = {"model": [None, None], "agent": [None, None]}
+    last: dict[str, list[Any]] = {"model": [None, None], "agent": [None, None]}
 
     def value_at_start(kind, key, policy):
         prev_key, val = last[kind]
@@ -261,7 +288,7 @@ def run_agent(
         pm = agent.greedy_model_policy()
         if kept:
             # deliberately lazy: the compiled module imports numba (kept: it is available)
-            from zeta_theory.rl._compiled import eval_update
+            from zeta_theory.rl._compiled import eval_update  # lazy: loads numba, only for a compiled run
 
             eps = float(agent.strategy.epsilon)
             if arrays[0] is None or eps != arrays[1]:
@@ -350,8 +377,6 @@ def _strategy(name, kw):
     try:
         return _STRATEGIES[name](**kw)
     except TypeError as e:  # an unknown key: name the agent and what it accepts
-        import dataclasses
-
         allowed = sorted(
             (
                 {f.name for f in dataclasses.fields(_STRATEGIES[name]) if f.init}
@@ -411,6 +436,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
         engine="python" if cfg.engine == "python" else "auto",
         replan_every=cfg.replan_every,
         reward_kind="arrival" if mdp.reward_on_arrival else "state_action",
+        ties=cfg.ties,
     )
     p_rm, p_beb = params["R-MAX"], params["BEB"]
     m_inf = np.full((S, A), float(p_rm["m_other"]))
@@ -438,7 +464,7 @@ def experiment_agents(cfg: ExperimentConfig, mdp: FiniteMDP, seeds, params=None)
         if name == "R-MAX":
             kw = {**kw, **rm_kw}
         elif name == "BEB":
-            kw = {**kw, "prior": beb_prior}
+            kw = {"model": cfg.beb_model, **kw, "prior": beb_prior}
         elif name in ("zeta-R-MAX", "zeta-EB"):
             kw = {"k": cfg.k, **kw}
         out[name] = LockstepAgent(S, A, _strategy(name, kw), **base, **agent_kw)
@@ -501,15 +527,34 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
         unk1 = agent.strategy.unknown(agent)
         res["known_at_start"] = (~unk0).reshape(agent.n_runs, -1).sum(axis=1)
         res["known_at_end"] = (~unk1).reshape(agent.n_runs, -1).sum(axis=1)
+    res["final_policy_optimal"] = final_policy_optimal(mdp, agent, cfg.gamma, T_after)
     eps = agent.strategy.epsilon
     res["random_action_floor"] = random_action_floor(mdp, eps, cfg.gamma) if eps > 0 else 0.0
+    res["epsilon_soft_floor"] = epsilon_soft_floor(mdp, eps, cfg.gamma) if eps > 0 else 0.0
     return res
+
+
+def final_policy_optimal(mdp: FiniteMDP, agent: LockstepAgent, gamma: float = GAMMA, T_final=None) -> np.ndarray:
+    """Per run: whether the agent's greedy policy of the learned model is optimal in every state of
+    the true model (``T_final``, (S, A, S) or (R, S, A, S); default ``mdp.T``): each state's action
+    reaches the optimal value there, ``Q*(s, pi(s)) >= V*(s) - 1e-9 (1 + |V*(s)|)`` (ties among
+    optimal actions count as optimal)."""
+    R = agent.n_runs
+    T = np.broadcast_to(np.asarray(mdp.T if T_final is None else T_final, dtype=np.float64), (R, *mdp.T.shape))
+    r = expected_rewards(T, mdp.R, "arrival" if mdp.reward_on_arrival else "state_action")
+    opt = policy_iteration(T, r, gamma)
+    Q = bellman_q(T, r, opt.V, gamma)
+    pi = agent.greedy_model_policy()
+    q_pi = np.take_along_axis(Q, pi[..., None], axis=-1)[..., 0]
+    return np.all(q_pi >= opt.V - 1e-9 * (1.0 + np.abs(opt.V)), axis=-1)
 
 
 def random_action_floor(mdp: FiniteMDP, epsilon: float, gamma: float = GAMMA) -> float:
     """``V*(s_I) - V^pi(s_I)`` in ``mdp`` for the policy that acts optimally w.p. ``1 - epsilon`` and
     uniformly at random otherwise: the error random actions alone put under an epsilon-greedy agent's
-    acting policy, however well it has learned (its best acting policy's error)."""
+    acting policy, however well it has learned (the optimal policy's error once mixed with random
+    actions; the best epsilon-soft policy, optimal for the mixed model, can do slightly better:
+    :func:`epsilon_soft_floor`)."""
     epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
     opt = mdp.solve(gamma)
     S, A = mdp.n_states, mdp.n_actions
@@ -518,6 +563,20 @@ def random_action_floor(mdp: FiniteMDP, epsilon: float, gamma: float = GAMMA) ->
     r = expected_rewards(mdp.T, mdp.R, "arrival" if mdp.reward_on_arrival else "state_action")
     v = policy_evaluation(mdp.T, r, P, gamma)
     return float(opt.V[mdp.start] - v[mdp.start])
+
+
+def epsilon_soft_floor(mdp: FiniteMDP, epsilon: float, gamma: float = GAMMA) -> float:
+    """``V*(s_I) - max_pi V^pi(s_I)`` over the epsilon-soft policies (the chosen action w.p.
+    ``1 - epsilon``, uniformly random otherwise): the least error any acting policy with ``epsilon``
+    random actions can have; the optimal policy of the mixed model ``(1 - epsilon) T(s, a) +
+    epsilon mean_b T(s, b)``. At most :func:`random_action_floor`."""
+    epsilon = check_real(epsilon, "epsilon", low=0.0, high=1.0)
+    opt = mdp.solve(gamma)
+    r = expected_rewards(mdp.T, mdp.R, "arrival" if mdp.reward_on_arrival else "state_action")
+    T_mix = (1.0 - epsilon) * mdp.T + epsilon * mdp.T.mean(axis=1, keepdims=True)
+    r_mix = (1.0 - epsilon) * r + epsilon * r.mean(axis=1, keepdims=True)
+    best = policy_iteration(T_mix, r_mix, gamma)
+    return float(opt.V[mdp.start] - best.V[mdp.start])
 
 
 def summarize(curves: np.ndarray) -> dict:
@@ -546,7 +605,6 @@ def fit_parameters(
     """Grid search of one agent's parameters on one experiment: the score is the mean policy value
     error (model metric) over all recorded steps (area under the curve, lower is better). The seed
     is separate from the evaluation seeds. Returns one row per grid point, best first."""
-    import itertools
 
     mdp = make_gridworld() if mdp is None else mdp
     keys = sorted(grid)
@@ -584,6 +642,8 @@ REPLICATION_PRESET: dict[str, dict[str, Any]] = {
         "record_every": 50,
         "final_window_fraction": 500 / 3000,
         "change_states": (0, 5, 15, 16, 17, 18, 19, 14),
+        "ties": "random",  # its value iteration breaks ties at random
+        "beb_model": "sample",  # its BEB draws each visited pair's row from the Dirichlet posterior
     },
     "agent_params": {
         "epsilon-greedy": {"unvisited_model": "uniform"},

@@ -15,6 +15,8 @@ lazily.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from zeta_theory.rl.agents import LockstepAgent, Strategy
@@ -27,7 +29,7 @@ __all__ = ["mdp_from_gym", "run_gym"]
 def _make(env, **kwargs):
     if isinstance(env, str):
         try:
-            import gymnasium as gym
+            import gymnasium as gym  # lazy: optional dependency (gymnasium)
         except ImportError:  # pragma: no cover - depends on the installation
             raise ValueError("env needs gymnasium: pip install 'zeta-theory[gym]'") from None
         return gym.make(env, **kwargs)
@@ -42,7 +44,7 @@ def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
     the terminal states.
     """
     env = _make(env, **make_kwargs)
-    from gymnasium.spaces import Discrete
+    from gymnasium.spaces import Discrete  # lazy: optional dependency (gymnasium)
 
     if not isinstance(env.observation_space, Discrete) or not isinstance(env.action_space, Discrete):
         raise ValueError(f"env={env!r} must have Discrete observation and action spaces")
@@ -72,7 +74,7 @@ def mdp_from_gym(env, **make_kwargs) -> FiniteMDP:
         isd = np.zeros(S)
         isd[int(obs)] = 1.0
     start = int(np.argmax(isd))
-    spec = getattr(env, "spec", None)
+    spec: Any = getattr(env, "spec", None)
     return FiniteMDP(
         T, R, start, {"name": getattr(spec, "id", type(u).__name__), "isd": isd.tolist(), "terminal": sorted(terminal)}
     )
@@ -85,13 +87,13 @@ def _instances(env, n_runs, make_kwargs):
         return [_make(env, **make_kwargs) for _ in range(n_runs)]
     if make_kwargs:
         raise ValueError(f"make_kwargs={make_kwargs!r} apply to an env id only; env={env!r} is already made")
-    spec = getattr(env, "spec", None)
+    spec: Any = getattr(env, "spec", None)
     if n_runs > 1 and spec is None:
         raise ValueError(
             f"env={env!r} has no spec to make the other {n_runs - 1} runs' instances from; "
             "pass its id (and make_kwargs) instead"
         )
-    import gymnasium as gym
+    import gymnasium as gym  # lazy: optional dependency (gymnasium)
 
     return [env] + [gym.make(spec) for _ in range(n_runs - 1)]
 
