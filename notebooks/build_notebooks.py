@@ -524,7 +524,7 @@ constant extrapolated by a weighted fit $n^2\\langle\\hat\\zeta\\rangle = L + b/
 from IPython.display import Image, display
 
 from verify.cases import get_budget
-from verify.claims.likelihood import (check_lik_eq11, check_lik_eq12, check_lik_lemma1, check_lik_lemma3,
+from verify.claims.likelihood import (check_lik_cv_variance, check_lik_zeta_variance, check_lik_progress, check_lik_calibration,
                                       likelihood_cases)
 from verify.figures.likelihood import plot_likelihood_convergence, plot_likelihood_variance
 from verify.reporting.figures import format_table, notebook_budget, to_png
@@ -543,13 +543,13 @@ rows, conv, var = [], {}, {}
 for case in cases:
     cache = SampleCache(case, b, 7)
     r1, r11, r12, r3 = (chk(case, budget=b, cache=cache)
-                        for chk in (check_lik_lemma1, check_lik_eq11, check_lik_eq12, check_lik_lemma3))
+                        for chk in (check_lik_progress, check_lik_cv_variance, check_lik_zeta_variance, check_lik_calibration))
     c = r1.details["constant"]
     rows.append({"case": labels[case.name], "tr(J^-1 K)": c["trace"], "(k/2) tr": c["limit"],
                  "extrapolated": c.get("limit_estimate"), "CI": c.get("limit_ci"), "constant": c["verdict"],
-                 "rate": r1.details["rate"]["verdict"], "eq11": r11.verdict, "eq12": r12.verdict, "lemma3": r3.verdict})
-    conv[labels[case.name]] = r1.details["curves"]["lik_lemma1"]
-    var[labels[case.name]] = {"eq11": r11.details["curves"]["lik_eq11"], "eq12": r12.details["curves"]["lik_eq12"]}
+                 "rate": r1.details["rate"]["verdict"], "eq. 11": r11.verdict, "eq. 12": r12.verdict, "Lemma 3": r3.verdict})
+    conv[labels[case.name]] = r1.details["curves"]["lik_progress"]
+    var[labels[case.name]] = {"cv": r11.details["curves"]["lik_cv_variance"], "zeta": r12.details["curves"]["lik_zeta_variance"]}
 print(format_table(rows))"""),
         md("""$n^2\\langle\\hat\\zeta\\rangle$ divided by its predicted limit, with its interval (1.96 standard errors
 after the control variates); 1 is the prediction, the grey band within 5% of it:"""),
@@ -571,23 +571,19 @@ $\\mathrm{Var}\\,\\hat\\zeta$ of order $k\\nu/n^2$. A failing bound would name i
 A model defined by `fit` and `logpdf` alone (no closed-form leave-one-out, no closed-form trace):
 the toolkit refits it once per left-out sample and differentiates `logpdf` numerically for
 $\\mathrm{tr}(J^{-1}K)$."""),
-        code("""import numpy as np
+        code("""from types import SimpleNamespace
+
+import numpy as np
 
 from verify import check_learner
 from verify.cases import LawCase
 
-
-class MyGaussian:
-    def fit(self, data):
-        return {"mu": data.mean(-1), "s2": data.var(-1)}
-
-    def logpdf(self, model, x):
-        s2 = model["s2"][..., None]
-        return -0.5 * np.log(2 * np.pi * s2) - (x - model["mu"][..., None]) ** 2 / (2 * s2)
-
-
-mine = [LawCase("mine-laplace", law={"law": "laplace"}, model=MyGaussian(), k=1, n=(12, 24, 48, 96, 192)[: 3 if small else 5])]
-statuses = check_learner(MyGaussian(), cases=mine, budget=dataclasses.replace(b, mc_replicates=500 if small else 8000),
+my_gaussian = SimpleNamespace(  # any object with fit and logpdf
+    fit=lambda data: {"mu": data.mean(-1), "s2": data.var(-1)},
+    logpdf=lambda m, x: -0.5 * np.log(2 * np.pi * m["s2"][..., None]) - (x - m["mu"][..., None]) ** 2 / (2 * m["s2"][..., None]),
+)
+mine = [LawCase("mine-laplace", law={"law": "laplace"}, model=my_gaussian, k=1, n=(12, 24, 48, 96, 192)[: 3 if small else 5])]
+statuses = check_learner(my_gaussian, cases=mine, budget=dataclasses.replace(b, mc_replicates=500 if small else 8000),
                          rng=0, on_fail=None)
 for s in statuses:
     print(s.status, "-", s.message[:150])"""),
@@ -596,7 +592,7 @@ for s in statuses:
 Computed above, not typed in:"""),
         code("""held = [r["case"] for r in rows if r["constant"] == "holds"]
 print(f"the constant (k/2) tr(J^-1 K) agrees with n^2 <zeta_hat> for {len(held)} of {len(rows)} cases: {', '.join(held)}")
-print("eqs. 11-12 hold on", sum(r["eq11"] == r["eq12"] == "holds" for r in rows), "of", len(rows), "cases")"""),
+print("eqs. 11-12 hold on", sum(r["eq. 11"] == r["eq. 12"] == "holds" for r in rows), "of", len(rows), "cases")"""),
     ],
     str(HERE / "06_likelihood_models.ipynb"),
 )

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from verify import check_learner
 from verify.cases import LawCase, get_budget, load_cases, parse_case
-from verify.claims.likelihood import check_lik_eq12, check_lik_lemma1, likelihood_cases
+from verify.claims.likelihood import check_lik_progress, check_lik_zeta_variance, likelihood_cases
 from verify.learner_checks import learner_checks
 from zeta_theory import (
     CategoricalLaw,
@@ -150,12 +150,12 @@ def test_law_cases_from_a_case_file(tmp_path):
     path.write_text(
         '[[case]]\nname = "lap"\nlaw = {law = "laplace", scale = 1.0}\nlearner = "gaussian"\nk = 2\nn = [10, 20]\n'
         '[[case]]\nname = "reg"\nlaw = {law = "regression", coef = [1.0, 2.0], noise = "gaussian"}\n'
-        'learner = {name = "linear-gaussian", ridge = 0.1}\nk = 1\nn = [8, 16]\nclaims = ["lik_lemma1"]\n'
+        'learner = {name = "linear-gaussian", ridge = 0.1}\nk = 1\nn = [8, 16]\nclaims = ["lik_progress"]\n'
         '[[case]]\nname = "counts"\np = [0.5, 0.5]\nk = 1\nn = [4, 8]\n'
     )
     lap, reg, counts = load_cases(path)
     assert isinstance(lap, LawCase) and lap.law == LaplaceLaw() and isinstance(lap.get_learner(), GaussianLearner)
-    assert not lap.is_dirichlet and "lik_eq12" in lap.claim_list and reg.claim_list == ("lik_lemma1",)
+    assert not lap.is_dirichlet and "lik_zeta_variance" in lap.claim_list and reg.claim_list == ("lik_progress",)
     assert not isinstance(counts, LawCase)
     with pytest.raises(ValueError, match="unknown key 'p'"):
         parse_case({"law": {"law": "gaussian"}, "learner": "gaussian", "k": 1, "n": [5], "p": [1.0]})
@@ -167,7 +167,7 @@ def test_law_cases_from_a_case_file(tmp_path):
 
 def test_lemma1_constant_cheap():
     case = LawCase("g", law=GaussianLaw(), model=GaussianLearner(), k=1, n=(20, 40, 80, 160))
-    res = check_lik_lemma1(case, budget=SMALL, rng=0)
+    res = check_lik_progress(case, budget=SMALL, rng=0)
     const = res.details["constant"]
     assert const["limit"] == 1.0 and const["trace_method"] == "closed form"
     assert abs(const["limit_estimate"] - 1.0) < 0.5
@@ -178,7 +178,7 @@ def test_count_learners_keep_their_checks():
     names = {c.claim for c in learner_checks(DirichletLearner(1.0))}
     assert "lemma1" in names and not any(n.startswith("lik_") for n in names)
     lik = {c.claim for c in learner_checks(GaussianLearner())}
-    assert "lik_lemma1" in lik and "lemma1" not in lik
+    assert "lik_progress" in lik and "lemma1" not in lik
 
 
 class _InSampleLoo(GaussianLearner):
@@ -207,8 +207,8 @@ def test_in_sample_saboteur_fails_the_contract():
 
 def test_fixed_variance_saboteur_is_caught():
     case = LawCase("g", law=GaussianLaw(scale=2.0), model=_FixedVariance(), k=1, n=(20, 40, 80, 160))
-    statuses = check_learner(_FixedVariance(), cases=[case], claims=["lik_lemma1"], budget=SMALL, on_fail=None, rng=0)
-    assert {s.check: s.status for s in statuses}["lik_lemma1_constant[g]"] == "failed"
+    statuses = check_learner(_FixedVariance(), cases=[case], claims=["lik_progress"], budget=SMALL, on_fail=None, rng=0)
+    assert {s.check: s.status for s in statuses}["lik_progress_constant[g]"] == "failed"
 
 
 class _UserGauss:
@@ -228,7 +228,7 @@ def test_user_model_runs_through_check_learner_cheap():
         _UserGauss(), cases=[case], budget=dataclasses.replace(SMALL, mc_replicates=500), on_fail=None, rng=0
     )
     assert {s.status for s in statuses} <= {"passed", "skipped"}
-    assert any(s.claim == "lik_lemma1" for s in statuses)
+    assert any(s.claim == "lik_progress" for s in statuses)
 
 
 @pytest.mark.full
@@ -243,7 +243,7 @@ def test_user_model_runs_through_check_learner():
 @pytest.mark.parametrize("case", likelihood_cases(long=True), ids=lambda c: c.name)
 def test_constant_agrees_on_a_long_grid(case):
     budget = dataclasses.replace(get_budget("quick"), mc_replicates=20_000)
-    res = check_lik_lemma1(case, budget=budget, rng=1)
+    res = check_lik_progress(case, budget=budget, rng=1)
     const = res.details["constant"]
     lo, hi = const["limit_ci"]
     assert const["verdict"] == "holds", const
@@ -256,6 +256,6 @@ def test_eq12_fails_at_small_n_for_the_gaussian_learner():
     # Var zeta_hat is infinite while the leave-one-out variance estimates of D^{-k} rest on chi^2
     # with at most 4 degrees of freedom (n - k <= 6); the Monte-Carlo finds the violation at n = 7
     case = LawCase("g-small", law=GaussianLaw(), model=GaussianLearner(), k=2, n=tuple(range(5, 13)))
-    res = check_lik_eq12(case, budget=dataclasses.replace(get_budget("quick"), mc_replicates=200_000), rng=0)
+    res = check_lik_zeta_variance(case, budget=dataclasses.replace(get_budget("quick"), mc_replicates=200_000), rng=0)
     assert res.verdict == "fails"
     assert res.counterexample["n"] == res.details["smallest_failing_n"] <= case.k + 6

@@ -60,6 +60,7 @@ from zeta_theory.families import (
     PoissonLaw,
     PoissonLearner,
     RegressionLaw,
+    law_from_spec,
 )
 from zeta_theory.learners import check_learner_object
 from zeta_theory.likelihood import check_likelihood_learner, check_loo_against_refit, refit_loo_logpdf
@@ -1139,8 +1140,6 @@ def default_likelihood_laws(learner: Any) -> list[tuple[str, Any]]:
     a regression design with two features, three categories); for any other learner of scalar
     observations (``obs_ndim`` 0, the default) a Gaussian and a Laplace law, of vector
     observations a regression design."""
-    from zeta_theory.families import law_from_spec
-
     own = getattr(learner, "default_laws", None)
     if own is not None:
         laws = [law_from_spec(x) for x in own]

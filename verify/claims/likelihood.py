@@ -17,13 +17,13 @@ Together they remove about 99.9% of the variance of ``n^2 zeta_hat`` on the refe
 
 Claims (registered by :mod:`verify.claims.builtin`; they require the tag ``likelihood``):
 
-* ``lik_lemma1``: Lemma 1's rate (the exponent of ``<zeta_hat>`` in n is below ``-2 + 0.25``) and
+* ``lik_progress``: Lemma 1's rate (the exponent of ``<zeta_hat>`` in n is below ``-2 + 0.25``) and
   its constant: ``n^2 <zeta_hat> -> (k/2) tr(J^-1 K)`` (Takeuchi's trace, :mod:`zeta_theory.likelihood`),
   the limit extrapolated by a weighted fit ``n^2 <zeta_hat> = L + b / n`` on the grid, within its
   interval or 5% of the prediction;
-* ``lik_eq11``, ``lik_eq12``: ``Var CV <= <nu>``, ``Var zeta_hat <= 2 <nu>`` at every n (the grid rule
+* ``lik_cv_variance``, ``lik_zeta_variance``: ``Var CV <= <nu>``, ``Var zeta_hat <= 2 <nu>`` at every n (the grid rule
   of :mod:`verify.claims.lemmas`; a failure names the smallest failing n);
-* ``lik_lemma3``: the false-known rate of ``|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|`` is at most
+* ``lik_calibration``: the false-known rate of ``|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|`` is at most
   delta for ``alpha = Phi^-1(1 - delta)``.
 """
 
@@ -62,10 +62,10 @@ __all__ = [
     "LIKELIHOOD_CLAIMS",
     "LikelihoodSample",
     "as_law_case",
-    "check_lik_eq11",
-    "check_lik_eq12",
-    "check_lik_lemma1",
-    "check_lik_lemma3",
+    "check_lik_calibration",
+    "check_lik_cv_variance",
+    "check_lik_progress",
+    "check_lik_zeta_variance",
     "likelihood_cases",
     "likelihood_sample",
     "predicted_limit",
@@ -319,13 +319,13 @@ def _worst(*verdicts: str) -> str:
 
 
 @claim_check
-def check_lik_lemma1(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+def check_lik_progress(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Lemma 1 for a likelihood learner: ``<zeta_hat> = O(1/n^2)`` (statistic: the fitted exponent)
     and ``n^2 <zeta_hat> -> (k/2) tr(J^-1 K)`` (``details["constant"]``). The verdict is the worse of
     the two; ``p_fail`` the Bonferroni of their p-values."""
     lc = as_law_case(case)
     if lc is None:
-        return _not_applicable(case, "lik_lemma1")
+        return _not_applicable(case, "lik_progress")
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
     tr, limit, how = predicted_limit(lc)
@@ -347,14 +347,14 @@ def check_lik_lemma1(case: Case, *, budget: Budget, cache: SampleCache) -> Check
         "learner": repr(lc.model),
         "rate": rate,
         "constant": const,
-        "curves": {"lik_lemma1": rows},
+        "curves": {"lik_progress": rows},
     }
     reasons = [d["reason"] for d in (rate, const) if "reason" in d]
     if reasons:
         details["reason"] = "; ".join(reasons)
     ci = tuple(rate.get("ci", (math.nan, math.nan)))
     return CheckResult(
-        claim="lik_lemma1",
+        claim="lik_progress",
         case=case,
         verdict=verdict,
         statistic=float(rate["slope"]),
@@ -373,11 +373,11 @@ def _variance(case: Case, budget: Budget, cache: SampleCache, claim: str) -> Che
         return _not_applicable(case, claim)
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
-    factor = 1.0 if claim == "lik_eq11" else 2.0
+    factor = 1.0 if claim == "lik_cv_variance" else 2.0
     ests, rows = [], []
     for n in lc.n:
         s = _get(cache, lc, n)
-        x = s.cv if claim == "lik_eq11" else s.zeta_hat
+        x = s.cv if claim == "lik_cv_variance" else s.zeta_hat
         r = var_ratio(x, s.nu, None, factor)
         ests.append(r)
         lo, hi = r.ci(1 - 2 * budget.alpha)
@@ -413,26 +413,26 @@ def _variance(case: Case, budget: Budget, cache: SampleCache, claim: str) -> Che
 
 
 @claim_check
-def check_lik_eq11(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+def check_lik_cv_variance(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Eq. 11 for a likelihood learner: ``Var CV <= <nu>`` at every n (statistic: the largest ratio)."""
-    return _variance(case, budget, cache, "lik_eq11")
+    return _variance(case, budget, cache, "lik_cv_variance")
 
 
 @claim_check
-def check_lik_eq12(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+def check_lik_zeta_variance(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Eq. 12 for a likelihood learner: ``Var zeta_hat <= 2 <nu>`` at every n (statistic: the largest ratio)."""
-    return _variance(case, budget, cache, "lik_eq12")
+    return _variance(case, budget, cache, "lik_zeta_variance")
 
 
 # ------------------------------------------------------------------------------------ Lemma 3
 @claim_check
-def check_lik_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+def check_lik_calibration(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
     """Lemma 3 for a likelihood learner: ``P(|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|) <= delta`` at
     every (n, delta), ``alpha = Phi^-1(1 - delta)``; ``<zeta_hat>`` with control variates, its
     interval's ends giving the two counts of :class:`~verify.claims.lemmas.FalseKnown`."""
     lc = as_law_case(case)
     if lc is None:
-        return _not_applicable(case, "lik_lemma3")
+        return _not_applicable(case, "lik_calibration")
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
     alpha = budget.alpha
@@ -463,13 +463,13 @@ def check_lik_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> Check
         counter = {"case": lc.name, "n": rows[j]["n"], "delta": rows[j]["delta"], "false_known": rows[j]["false_known"]}
     details: dict[str, Any] = {
         "method": "mc",
-        "curves": {"lik_lemma3": rows},
+        "curves": {"lik_calibration": rows},
         "worst_n_delta": [rows[i]["n"], rows[i]["delta"]],
     }
     if decision.verdict == "inconclusive":
         details["reason"] = "some upper confidence bound of the false-known rate reaches delta"
     return CheckResult(
-        claim="lik_lemma3",
+        claim="lik_calibration",
         case=case,
         verdict=decision.verdict,
         statistic=float(excess[i]),
@@ -549,10 +549,10 @@ _REQUIRES = frozenset({"likelihood"})
 #: default suite of count cases: they run on cases with a data law.
 LIKELIHOOD_CLAIMS = (
     Claim(
-        name="lik_lemma1",
+        name="lik_progress",
         statement="Lemma 1 for a likelihood learner: <zeta_hat> = O(1/n^2) and n^2 <zeta_hat> -> (k/2) tr(J^-1 K)",
         statistic="fitted exponent of <zeta_hat> in n",
-        check=check_lik_lemma1,
+        check=check_lik_progress,
         default=False,
         requires=_REQUIRES,
         kind="rate",
@@ -567,10 +567,10 @@ LIKELIHOOD_CLAIMS = (
         read_part=_lemma1_reading,
     ),
     Claim(
-        name="lik_eq11",
+        name="lik_cv_variance",
         statement="eq. 11 for a likelihood learner: Var CV <= <nu>",
         statistic="max over n of Var CV / <nu>",
-        check=check_lik_eq11,
+        check=check_lik_cv_variance,
         default=False,
         requires=_REQUIRES,
         kind="bound",
@@ -580,10 +580,10 @@ LIKELIHOOD_CLAIMS = (
         violation_text="max over n of Var CV / <nu>, minus 1",
     ),
     Claim(
-        name="lik_eq12",
+        name="lik_zeta_variance",
         statement="eq. 12 for a likelihood learner: Var zeta_hat <= 2 <nu>",
         statistic="max over n of Var zeta_hat / (2 <nu>)",
-        check=check_lik_eq12,
+        check=check_lik_zeta_variance,
         default=False,
         requires=_REQUIRES,
         kind="bound",
@@ -593,10 +593,10 @@ LIKELIHOOD_CLAIMS = (
         violation_text="max over n of Var zeta_hat / (2 <nu>), minus 1",
     ),
     Claim(
-        name="lik_lemma3",
+        name="lik_calibration",
         statement="Lemma 3 for a likelihood learner: |zeta_hat| + alpha sqrt(nu) < |<zeta_hat>| with probability at most delta",
         statistic="max over (n, delta) of false-known rate - delta",
-        check=check_lik_lemma3,
+        check=check_lik_calibration,
         default=False,
         requires=_REQUIRES,
         kind="bound",

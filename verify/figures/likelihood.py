@@ -52,10 +52,10 @@ def plot_likelihood_convergence(curves: Mapping[str, Sequence[Mapping[str, Any]]
 
 def plot_likelihood_variance(curves: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]]):
     """Eq. 11 (``Var CV / <nu>``, left) and eq. 12 (``Var zeta_hat / 2<nu>``, right) against n per case
-    (``label -> {"eq11": rows, "eq12": rows}``, rows with ``n`` and ``ratio``); the bound is 1."""
+    (``label -> {"cv": rows, "zeta": rows}``, rows with ``n`` and ``ratio``); the bound is 1."""
     fig, axes = _figure(10.0, 4.2, ncols=2)
     for i, (label, parts) in enumerate(curves.items()):
-        for ax, key in zip(axes, ("eq11", "eq12")):
+        for ax, key in zip(axes, ("cv", "zeta")):
             rows = parts.get(key) or ()
             if rows:
                 ax.loglog(
