@@ -19,6 +19,7 @@ import pytest
 from verify.claims.builtin import BUILTIN_CLAIMS
 from verify.claims.experiment_specs import EXPERIMENTS, get_experiment
 from verify.claims.experiments import CLAIMS, EXPERIMENT_CLAIMS
+from verify.claims.likelihood import LIKELIHOOD_CLAIMS
 from verify.claims.registry import Claim, all_claims, register_claim, unregister_claim
 from verify.cli.experiments import _claim_row
 
@@ -34,7 +35,11 @@ def _module_of(path: Path) -> str:
 
 def _defining_modules() -> dict[str, set[str]]:
     out: dict[str, set[str]] = {}
-    for claims, home in ((BUILTIN_CLAIMS, "verify.claims.builtin"), (EXPERIMENT_CLAIMS, "verify.claims.experiments")):
+    for claims, home in (
+        (BUILTIN_CLAIMS, "verify.claims.builtin"),
+        (LIKELIHOOD_CLAIMS, "verify.claims.likelihood"),
+        (EXPERIMENT_CLAIMS, "verify.claims.experiments"),
+    ):
         for c in claims:
             out[c.name] = {home, c.check.__module__}
     return out
