@@ -97,7 +97,7 @@ def test_builtin_claims_in_report_order():
 def test_registering_a_claim_and_running_it_from_the_command_line(toy, tmp_path, capsys):
     assert "toy" in claim_names() and "toy" not in claim_names(default=True)
     out = tmp_path / "out"
-    assert main(["lemmas", "--claim", "toy", "--out", str(out), "--no-progress"]) == 0
+    assert main(["lemmas", "--claim", "toy", "--out", str(out), "--no-progress", "--all-plots"]) == 0
     doc = json.loads((out / "results.json").read_text())
     assert doc["meta"]["claims"] == ["toy"]
     toys = [c for c in doc["checks"] if c["claim"] == "toy"]
