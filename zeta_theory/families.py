@@ -74,6 +74,19 @@ def _gauss_logpdf(r: np.ndarray, var: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Largest table (entries) a tabulated leave-one-out kernel builds per block.
+_TABLE_MAX = 1 << 16
+
+
+def _whole_numbers(x: np.ndarray) -> np.ndarray | None:
+    """``x`` as ``intp`` when every entry is a non-negative whole number that fits, else None."""
+    with np.errstate(invalid="ignore"):
+        xi = x.astype(np.intp)
+    if xi.size and (xi.min() < 0 or (xi != x).any()):
+        return None
+    return xi
+
+
 # ----------------------------------------------------------------------------------- laws
 class _Law:
     obs_shape: tuple[int, ...] = ()
@@ -446,10 +459,33 @@ class PoissonLearner:
         return self._logpmf(x, np.asarray(model["rate"])[..., None])
 
     def loo_logpdf(self, data: Any) -> np.ndarray:
-        x = self._counts(data)
+        x = np.asarray(data, dtype=np.float64)
+        xi = _whole_numbers(x)
+        if xi is None:  # not small whole numbers: validate (ValueError) and use the formula
+            x = self._counts(data)
         n = x.shape[-1]
         total = x @ np.ones(n)
+        if xi is not None:
+            fast = self._loo_tabulated(xi, total, n)
+            if fast is not None:
+                return fast
         return self._logpmf(x, self._rate(total[..., None] - x, n - 1))
+
+    def _loo_tabulated(self, xi: np.ndarray, total: np.ndarray, n: int) -> np.ndarray | None:
+        """The leave-one-out log-pmf gathered from a table over the pairs ``(x_i, S - x_i)``: the
+        values :meth:`_logpmf` gives, bit for bit (``S`` the dataset's total; None when the table
+        would be large)."""
+        if not xi.size:
+            return None
+        top, tmax = int(xi.max()), int(total.max())
+        if (top + 1) * (tmax + 1) > _TABLE_MAX:
+            return None
+        rest = np.arange(tmax + 1.0)
+        table = self._logpmf(np.arange(top + 1.0)[:, None], self._rate(rest, n - 1)[None, :])
+        # x_i * (tmax + 1) + (S - x_i) = x_i * tmax + S
+        idx = xi * tmax
+        idx += total.astype(np.intp)[..., None]
+        return np.take(table.ravel(), idx)
 
     def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
         return {"rate": np.array([float(_check_law(law, "mean").mean)])}
@@ -588,9 +624,20 @@ class CategoricalLearner:
             return np.log(np.take_along_axis(probs, labels, axis=-1))
 
     def loo_logpdf(self, data: Any) -> np.ndarray:
-        labels = self._labels(data)
-        losses = self.dirichlet.loo_losses(self._counts(labels))
-        return -np.take_along_axis(losses, labels, axis=-1)
+        x = np.asarray(data, dtype=np.float64)
+        xi = _whole_numbers(x)
+        if xi is None or not xi.size or xi.max() > self.S - 1:  # validate (ValueError) the slow way
+            labels = self._labels(data)
+            losses = self.dirichlet.loo_losses(self._counts(labels))
+            return -np.take_along_axis(losses, labels, axis=-1)
+        # the loss of sample i depends on its category's count alone: count each dataset's labels
+        # with one bincount of (dataset, label) indices, then gather the O(S) losses per dataset
+        flat = xi.reshape(-1, x.shape[-1])
+        idx = flat + (np.arange(flat.shape[0]) * self.S)[:, None]
+        counts = np.bincount(idx.ravel(), minlength=flat.shape[0] * self.S).astype(np.float64)
+        losses = self.dirichlet.loo_losses(counts.reshape(-1, self.S))
+        out = np.take(losses.ravel(), idx)
+        return np.negative(out, out=out).reshape(x.shape)
 
     def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
         return {"prob": np.asarray([_check_law(law, "p").p[:-1]])}
