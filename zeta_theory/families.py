@@ -82,7 +82,7 @@ def _whole_numbers(x: np.ndarray) -> np.ndarray | None:
     """``x`` as ``intp`` when every entry is a non-negative whole number that fits, else None."""
     with np.errstate(invalid="ignore"):
         xi = x.astype(np.intp)
-    if xi.size and (xi.min() < 0 or (xi != x).any()):
+    if xi.size and ((xi != x).any() or xi.min() < 0):
         return None
     return xi
 
@@ -485,7 +485,7 @@ class PoissonLearner:
         # x_i * (tmax + 1) + (S - x_i) = x_i * tmax + S
         idx = xi * tmax
         idx += total.astype(np.intp)[..., None]
-        return np.take(table.ravel(), idx)
+        return np.take(table.ravel(), idx, mode="clip")
 
     def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
         return {"rate": np.array([float(_check_law(law, "mean").mean)])}
@@ -590,6 +590,7 @@ class CategoricalLearner:
         self.dirichlet.pseudo_counts(self.S)
         self.n_params = self.S - 1
         self.n_min = 2
+        self._tables: dict[int, np.ndarray] = {}  # n -> the losses of counts 0..n
 
     def __repr__(self) -> str:
         return f"CategoricalLearner(n_categories={self.S}, prior={self.dirichlet.prior!r})"
@@ -632,12 +633,39 @@ class CategoricalLearner:
             return -np.take_along_axis(losses, labels, axis=-1)
         # the loss of sample i depends on its category's count alone: count each dataset's labels
         # with one bincount of (dataset, label) indices, then gather the O(S) losses per dataset
-        flat = xi.reshape(-1, x.shape[-1])
-        idx = flat + (np.arange(flat.shape[0]) * self.S)[:, None]
-        counts = np.bincount(idx.ravel(), minlength=flat.shape[0] * self.S).astype(np.float64)
-        losses = self.dirichlet.loo_losses(counts.reshape(-1, self.S))
-        out = np.take(losses.ravel(), idx)
+        n, S = x.shape[-1], self.S
+        flat = xi.reshape(-1, n)
+        idx = flat + (np.arange(flat.shape[0]) * S)[:, None]
+        bits = n.bit_length()
+        if S * bits <= 52:  # each label a bit field of its own (exact in float64): one row sum counts all S
+            fields = np.take(np.ldexp(1.0, np.arange(S) * bits), flat, mode="clip")
+            packed = (fields @ np.ones(n)).astype(np.int64)[:, None]
+            counts = np.right_shift(packed, np.arange(S) * bits) & ((1 << bits) - 1)
+        else:
+            counts = np.bincount(idx.ravel(), minlength=flat.shape[0] * S)
+        if type(self.dirichlet) is DirichletLearner:  # the losses of counts 0..n, tabulated once
+            cell = counts.reshape(-1, S) * S
+            cell += np.arange(S)
+            losses = np.take(self._loss_table(n).ravel(), cell, mode="clip")
+        else:
+            losses = self.dirichlet.loo_losses(counts.reshape(-1, S).astype(np.float64))
+        out = np.take(losses.ravel(), idx, mode="clip")
         return np.negative(out, out=out).reshape(x.shape)
+
+    def _loss_table(self, n: int) -> np.ndarray:
+        """``DirichletLearner.loo_losses`` of a category seen ``c = 0..n`` times in ``n`` samples,
+        shape ``(n + 1, S)`` (the same operations, so the same numbers)."""
+        table = self._tables.get(n)
+        if table is None:
+            c = np.repeat(np.arange(n + 1.0)[:, None], self.S, axis=1)
+            log_num, log_den = self.dirichlet.log_loo_numerators(c, np.full(n + 1, float(n)))
+            with np.errstate(invalid="ignore"):
+                out = log_den[:, None] - log_num
+            out = np.where(np.isneginf(log_num), np.inf, out)
+            table = np.where(c > 0, out, np.nan)
+            if len(self._tables) < 64:
+                self._tables[n] = table
+        return table
 
     def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
         return {"prob": np.asarray([_check_law(law, "p").p[:-1]])}
