@@ -87,6 +87,27 @@ def _whole_numbers(x: np.ndarray) -> np.ndarray | None:
     return xi
 
 
+def _sym_inverse(g: Mapping[tuple[int, int], np.ndarray], p: int) -> dict[tuple[int, int], np.ndarray]:
+    """The upper triangle ``{(j, k): (A^-1)_jk}`` of symmetric ``p x p`` matrices (``p <= 3``) given by
+    their upper triangle ``g``, by the adjugate (batched over the entries' shape)."""
+    if p == 1:
+        return {(0, 0): 1.0 / g[0, 0]}
+    if p == 2:
+        det = g[0, 0] * g[1, 1] - g[0, 1] * g[0, 1]
+        return {(0, 0): g[1, 1] / det, (0, 1): -g[0, 1] / det, (1, 1): g[0, 0] / det}
+    a, b, c, d, e, f = g[0, 0], g[0, 1], g[0, 2], g[1, 1], g[1, 2], g[2, 2]
+    adj = {
+        (0, 0): d * f - e * e,
+        (0, 1): c * e - b * f,
+        (0, 2): b * e - c * d,
+        (1, 1): a * f - c * c,
+        (1, 2): b * c - a * e,
+        (2, 2): a * d - b * b,
+    }
+    det = a * adj[0, 0] + b * adj[0, 1] + c * adj[0, 2]
+    return {jk: v / det for jk, v in adj.items()}
+
+
 # ----------------------------------------------------------------------------------- laws
 class _Law:
     obs_shape: tuple[int, ...] = ()
@@ -550,6 +571,8 @@ class LinearGaussianLearner:
     def loo_logpdf(self, data: Any) -> np.ndarray:
         X, y = self._split(data)
         n = X.shape[-2]
+        if X.shape[-1] <= 3 and not self.ridge:
+            return self._loo_small(X, y)
         Xt = np.swapaxes(X, -1, -2)
         gram = Xt @ X
         A = gram + self.ridge * np.eye(X.shape[-1]) if self.ridge else gram
@@ -567,6 +590,33 @@ class LinearGaussianLearner:
         else:
             rss_i = rss - c * c * (1.0 - h)  # = RSS - e_i^2 / (1 - h_ii)
         return _gauss_logpdf(c, np.maximum(rss_i, 0.0) / (n - 1))
+
+    @staticmethod
+    def _loo_small(X: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Least squares' leave-one-out log-densities for ``p <= 3`` features, column by column: the
+        Gram matrix of each dataset inverted by explicit formulas (no per-dataset linear algebra)."""
+        n, p = X.shape[-2], X.shape[-1]
+        ones = np.ones(n)
+        cols = [X[..., j] for j in range(p)]
+        prods = {(j, k): cols[j] * cols[k] for j in range(p) for k in range(j, p)}
+        g = {jk: v @ ones for jk, v in prods.items()}
+        inv = _sym_inverse(g, p)
+        b = [(cols[j] * y) @ ones for j in range(p)]
+        e = y.copy()
+        for j in range(p):
+            coef_j = sum(inv[min(j, q), max(j, q)] * b[q] for q in range(p))
+            e -= coef_j[..., None] * cols[j]
+        omh = np.ones(e.shape)  # 1 - h_ii, h_ii = x_i' A^-1 x_i
+        for (j, k), v in prods.items():
+            v *= (inv[j, k] if j == k else 2.0 * inv[j, k])[..., None]
+            omh -= v
+        c = e / omh  # y_i - x_i . beta^{-i}
+        rss = (e * e) @ ones
+        e *= c  # c_i^2 (1 - h_ii) = e_i^2 / (1 - h_ii)
+        np.subtract(rss[..., None], e, out=e)
+        np.maximum(e, 0.0, out=e)
+        e *= 1.0 / (n - 1)
+        return _gauss_logpdf(c, e)
 
     def pseudo_true(self, law: Any) -> dict[str, np.ndarray]:
         _check_law(law, "coef", "noise_var")
