@@ -24,7 +24,11 @@ Claims (registered by :mod:`verify.claims.builtin`; they require the tag ``likel
 * ``lik_cv_variance``, ``lik_zeta_variance``: ``Var CV <= <nu>``, ``Var zeta_hat <= 2 <nu>`` at every n (the grid rule
   of :mod:`verify.claims.lemmas`; a failure names the smallest failing n);
 * ``lik_calibration``: the false-known rate of ``|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|`` is at most
-  delta for ``alpha = Phi^-1(1 - delta)``.
+  delta for ``alpha = Phi^-1(1 - delta)``;
+* ``lik_certificate``: Lemma 2 where a model error is defined (the learner has ``pseudo_true(law)``):
+  a small ``|<zeta_hat>|`` certifies a small model error ``E||theta_hat - theta*||_1`` (the fitted
+  parameters against the pseudo-true ones), decided as the count cases' Lemma 2: the error's exponent
+  in n on the upper grid must lie below ``-LEMMA2_MIN_DECAY`` while ``|<zeta_hat>|`` decays.
 """
 
 from __future__ import annotations
@@ -38,7 +42,13 @@ from scipy import stats as sps
 
 from verify.cases import Budget, Case, LawCase
 from verify.claims.api import CheckResult, LearnerReading, claim_check
-from verify.claims.lemmas import LEMMA1_SLOPE_TOL, FalseKnown, decide_lemma3, decide_variance_bound
+from verify.claims.lemmas import (
+    LEMMA1_SLOPE_TOL,
+    LEMMA2_MIN_DECAY,
+    FalseKnown,
+    decide_lemma3,
+    decide_variance_bound,
+)
 from verify.claims.registry import Claim
 from verify.figures.likelihood import likelihood_figures
 from verify.reporting.numbers import format_number as _fmt
@@ -63,11 +73,13 @@ __all__ = [
     "LikelihoodSample",
     "as_law_case",
     "check_lik_calibration",
+    "check_lik_certificate",
     "check_lik_cv_variance",
     "check_lik_progress",
     "check_lik_zeta_variance",
     "likelihood_cases",
     "likelihood_sample",
+    "model_error",
     "predicted_limit",
 ]
 
@@ -93,6 +105,8 @@ class LikelihoodSample:
     nu: np.ndarray
     controls: np.ndarray
     method: str = "mc"
+    #: ``||theta_hat - theta*||_1`` per dataset (:func:`model_error`), None without a pseudo-true model
+    error: np.ndarray | None = None
 
     @property
     def exact(self) -> bool:
@@ -151,6 +165,29 @@ def _scores(learner: Any, model: Any, x: np.ndarray, step: float = 1e-5) -> np.n
     return np.stack(out, axis=-1) if out else None
 
 
+def model_error(learner: Any, x: np.ndarray, truth: Any) -> np.ndarray | None:
+    """``||theta_hat - theta*||_1`` of each dataset of ``x``: the learner's fit against the model
+    ``truth`` (its ``pseudo_true(law)``, a leading dataset axis of size 1) over the float entries the
+    two share (:func:`zeta_theory.likelihood.model_parameters`); None when the models are not float
+    arrays or mappings of them, or do not match."""
+    fitted = learner.fit(x)
+    rows = x.shape[0]
+    if isinstance(truth, np.ndarray) and isinstance(fitted, np.ndarray):
+        pairs = [(np.asarray(fitted, dtype=np.float64), truth)]
+    elif isinstance(truth, dict) and isinstance(fitted, dict) and truth.keys() == fitted.keys():
+        pairs = [(np.asarray(fitted[key]), np.asarray(truth[key])) for key in truth]
+        if not all(a.dtype.kind == "f" and b.dtype.kind == "f" for a, b in pairs):
+            return None
+    else:
+        return None
+    out = np.zeros(rows)
+    for fit, true in pairs:
+        if fit.shape[:1] != (rows,) or true.shape[1:] != fit.shape[1:]:
+            return None
+        out += np.abs(fit - true).reshape(rows, -1).sum(axis=1)
+    return out
+
+
 def _controls(case: LawCase, x: np.ndarray, n: int, ref: Any) -> np.ndarray:
     k = case.k
     f = -np.broadcast_to(np.asarray(case.model.logpdf(ref, x), dtype=np.float64), x.shape[:2])
@@ -167,9 +204,10 @@ def _controls(case: LawCase, x: np.ndarray, n: int, ref: Any) -> np.ndarray:
 def likelihood_sample(case: LawCase, n: int, replicates: int, rng: np.random.Generator) -> LikelihoodSample:
     """``replicates`` datasets of size ``n`` from the case's law, evaluated in chunks."""
     ref = _reference_model(case)
+    truth = case.model.pseudo_true(case.law) if callable(getattr(case.model, "pseudo_true", None)) else None
     obs = int(np.prod(getattr(case.law, "obs_shape", ()) or (1,)))
     rows = max(1, min(replicates, _CHUNK_OBS // (n * obs)))
-    parts: dict[str, list[np.ndarray]] = {key: [] for key in ("zh", "cv", "cvh", "nu", "c")}
+    parts: dict[str, list[np.ndarray]] = {key: [] for key in ("zh", "cv", "cvh", "nu", "c", "err")}
     done = 0
     while done < replicates:
         r = min(rows, replicates - done)
@@ -180,6 +218,9 @@ def likelihood_sample(case: LawCase, n: int, replicates: int, rng: np.random.Gen
         parts["cvh"].append(cv_head)
         parts["nu"].append(nu)
         parts["c"].append(_controls(case, x, n, ref))
+        err = None if truth is None else model_error(case.model, x, truth)
+        if err is not None:
+            parts["err"].append(err)
         done += r
     return LikelihoodSample(
         n=n,
@@ -190,6 +231,7 @@ def likelihood_sample(case: LawCase, n: int, replicates: int, rng: np.random.Gen
         cv_head=np.concatenate(parts["cvh"]),
         nu=np.concatenate(parts["nu"]),
         controls=np.concatenate(parts["c"]),
+        error=np.concatenate(parts["err"]) if parts["err"] and len(parts["err"]) == len(parts["c"]) else None,
     )
 
 
@@ -481,6 +523,132 @@ def check_lik_calibration(case: Case, *, budget: Budget, cache: SampleCache) -> 
     )
 
 
+# ------------------------------------------------------------------------------------ Lemma 2
+def _exponent(ns: np.ndarray, vals: np.ndarray, se: np.ndarray, alpha: float) -> Any:
+    """WLS fit of ``log vals`` on ``log n`` (None unless every value is significantly positive)."""
+    if len(ns) < 3 or not (np.isfinite(vals).all() and np.isfinite(se).all()) or not (vals - 3 * se > 0).all():
+        return None
+    return wls_fit(np.log(ns), np.log(vals), np.maximum(se, 1e-300) / vals, level=1 - 2 * alpha)
+
+
+def _certificate(errors: np.ndarray, zetas: np.ndarray, ns: np.ndarray) -> list[dict[str, Any]]:
+    """``eps'(eps) = min{|<zeta_hat>_n| : e_n >= eps}`` on an eps grid (as the count cases' Lemma 2)."""
+    if not (np.isfinite(errors).all() and np.isfinite(zetas).all() and errors.max() > 0):
+        return []
+    out = []
+    pos = errors[errors > 0]
+    for eps in np.unique(np.concatenate([np.geomspace(pos.min(), errors.max() * 1.5, 12), pos])):
+        hit = zetas[errors >= eps]
+        out.append(
+            {
+                "eps": float(eps),
+                "eps_prime": float(hit.min()) if hit.size else math.inf,
+                "n_at_eps_prime": int(ns[errors >= eps][np.argmin(hit)]) if hit.size else None,
+            }
+        )
+    return out
+
+
+@claim_check
+def check_lik_certificate(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResult:
+    """Lemma 2 for a likelihood learner: a small ``|<zeta_hat>|`` certifies a small model error.
+
+    The model error is ``e_n = E||theta_hat - theta*||_1`` (:func:`model_error`: the fitted parameters
+    against the learner's ``pseudo_true(law)``), Monte-Carlo on the datasets the other likelihood
+    claims use. Statistic: the exponent ``beta`` of ``e_n ~ n^beta`` on the upper half of the grid (at
+    least 3 points; WLS with CI). ``holds`` when its CI lies below ``-LEMMA2_MIN_DECAY``; ``fails``
+    when ``p_fail = P(beta <= -LEMMA2_MIN_DECAY)`` (one-sided, normal) is at most alpha while
+    ``|<zeta_hat>|`` does decay on the same range (the exponent's interval below 0): the error stays
+    while the progress vanishes, so no threshold on ``|<zeta_hat>|`` guarantees a small error;
+    ``inconclusive`` otherwise, and when the learner defines no pseudo-true model (no model error).
+    """
+    lc = as_law_case(case)
+    if lc is None:
+        return _not_applicable(case, "lik_certificate")
+    if lc is not case:
+        cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
+    alpha = budget.alpha
+    rows, errs, zetas = [], [], []
+    for n in lc.n:
+        s = _get(cache, lc, n)
+        z = _cv_mean(n * n * s.zeta_hat, s.controls)
+        e = control_variate_mean(s.error, None, 0.0) if s.error is not None else Estimate(math.nan, math.nan, False)
+        errs.append(e)
+        zetas.append(Estimate(abs(z.value) / n**2, z.se / n**2, False))
+        rows.append(
+            {
+                "n": n,
+                "method": s.method,
+                "size": s.size,
+                "mean_model_error": e.value,
+                "model_error_se": e.se,
+                "abs_mean_zeta_hat": abs(z.value) / n**2,
+                "zeta_se": z.se / n**2,
+            }
+        )
+    ns = np.array(lc.n, dtype=float)
+    e_val = np.array([e.value for e in errs])
+    idx = (
+        list(range(len(ns) // 2, len(ns))) if len(ns) - len(ns) // 2 >= 3 else list(range(max(0, len(ns) - 3), len(ns)))
+    )
+    bound = -LEMMA2_MIN_DECAY
+    details: dict[str, Any] = {
+        "method": "mc",
+        "model_error": "E||theta_hat - theta*||_1 (theta* = the learner's pseudo_true(law))",
+        "min_decay": LEMMA2_MIN_DECAY,
+        "fit_range": [int(ns[i]) for i in idx],
+        "curves": {
+            "lik_certificate": rows,
+            "lik_certificate_eps": _certificate(e_val, np.array([z.value for z in zetas]), ns),
+        },
+    }
+    verdict, statistic, ci, counter = "inconclusive", math.nan, (math.nan, math.nan), None
+    p_fail: float | None = None  # a number only when the exponent was tested
+    if not np.isfinite(e_val).all():
+        details["reason"] = "the learner defines no pseudo-true model (pseudo_true(law)): no model error"
+    elif (e_val[idx] <= 1e-15).all():
+        verdict, statistic, ci = "holds", -math.inf, (-math.inf, -math.inf)
+        details["reason"] = "the model error is 0 on the upper grid"
+    else:
+        sel = np.array(idx)
+        fit = _exponent(ns[sel], e_val[sel], np.array([errs[i].se for i in idx]), alpha)
+        zfit = _exponent(ns[sel], np.array([zetas[i].value for i in idx]), np.array([zetas[i].se for i in idx]), alpha)
+        if zfit is not None:
+            details["zeta_exponent"] = zfit.slope
+            details["zeta_exponent_ci"] = [float(v) for v in zfit.ci]
+        if fit is None:
+            details["reason"] = "the model error is not significantly positive on the upper grid"
+        else:
+            statistic, ci = float(fit.slope), (float(fit.ci[0]), float(fit.ci[1]))
+            p_fail = float(sps.norm.cdf((bound - fit.slope) / fit.se)) if fit.se > 0 else float(fit.slope <= bound)
+            zeta_decays = zfit is not None and zfit.ci[1] < 0
+            if ci[1] < bound:
+                verdict = "holds"
+            elif p_fail <= alpha and zeta_decays:
+                verdict = "fails"
+                counter = {
+                    "case": lc.name,
+                    "n": [int(ns[i]) for i in idx],
+                    "error_exponent": statistic,
+                    "mean_model_error_at_largest_n": float(e_val[-1]),
+                }
+            elif not zeta_decays:
+                details["reason"] = "|<zeta_hat>| does not decay on the upper grid: the premise is never approached"
+            else:
+                details["reason"] = "the error exponent's interval straddles -LEMMA2_MIN_DECAY"
+    return CheckResult(
+        claim="lik_certificate",
+        case=case,
+        verdict=verdict,
+        statistic=statistic,
+        ci=ci,
+        details=details,
+        counterexample=counter,
+        p_fail=p_fail,
+        exact=False,
+    )
+
+
 # ------------------------------------------------------------------------------------ cases
 def likelihood_cases(long: bool = False) -> list[LawCase]:
     """The reference cases: the Gaussian learner on Gaussian and (misspecified) Laplace data, the
@@ -543,6 +711,10 @@ def _ratio_excess(result: CheckResult) -> float:
     return float(result.statistic) - 1.0
 
 
+def _certificate_margin(result: CheckResult) -> float:
+    return float(result.ci[0]) + LEMMA2_MIN_DECAY
+
+
 _REQUIRES = frozenset({"likelihood"})
 
 #: The likelihood claims, in report order (registered by :mod:`verify.claims.builtin`). Not in the
@@ -602,5 +774,18 @@ LIKELIHOOD_CLAIMS = (
         kind="bound",
         labels={"": "Lemma 3 alpha-delta calibration (likelihood)"},
         learner_cases=("calib",),
+    ),
+    Claim(
+        name="lik_certificate",
+        statement="Lemma 2 for a likelihood learner: a small |<zeta_hat>| certifies a small model error E||theta_hat - theta*||_1",
+        statistic="exponent of E||theta_hat - theta*||_1 in n (upper grid)",
+        check=check_lik_certificate,
+        default=False,
+        requires=_REQUIRES,
+        kind="rate",
+        labels={"": "Lemma 2 small |<zeta_hat>| => small model error (likelihood)"},
+        learner_cases=("rate",),
+        violation=_certificate_margin,
+        violation_text="lower end of the error exponent's interval + LEMMA2_MIN_DECAY",
     ),
 )
