@@ -75,7 +75,7 @@ def toy():
 
 def test_builtin_claims_in_report_order():
     experiments = tuple(f"exp{c}" for c in ("1a", "1b", "1c", "1d", "2a", "2b", "3a", "3b"))
-    likelihood = ("lik_progress", "lik_cv_variance", "lik_zeta_variance", "lik_calibration")
+    likelihood = ("lik_progress", "lik_cv_variance", "lik_zeta_variance", "lik_calibration", "lik_certificate")
     assert claim_names() == (
         "lemma1",
         "progress_sign",

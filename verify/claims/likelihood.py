@@ -524,9 +524,9 @@ def check_lik_calibration(case: Case, *, budget: Budget, cache: SampleCache) -> 
 
 
 # ------------------------------------------------------------------------------------ Lemma 2
-def _exponent(ns: np.ndarray, vals: np.ndarray, se: np.ndarray, alpha: float) -> Any:
-    """WLS fit of ``log vals`` on ``log n`` (None unless every value is significantly positive)."""
-    if len(ns) < 3 or not (np.isfinite(vals).all() and np.isfinite(se).all()) or not (vals - 3 * se > 0).all():
+def _exponent(ns: np.ndarray, vals: np.ndarray, se: np.ndarray, alpha: float, margin: float = 3.0) -> Any:
+    """WLS fit of ``log vals`` on ``log n`` (None unless every value exceeds ``margin`` standard errors)."""
+    if len(ns) < 3 or not (np.isfinite(vals).all() and np.isfinite(se).all()) or not (vals - margin * se > 0).all():
         return None
     return wls_fit(np.log(ns), np.log(vals), np.maximum(se, 1e-300) / vals, level=1 - 2 * alpha)
 
@@ -612,7 +612,8 @@ def check_lik_certificate(case: Case, *, budget: Budget, cache: SampleCache) -> 
     else:
         sel = np.array(idx)
         fit = _exponent(ns[sel], e_val[sel], np.array([errs[i].se for i in idx]), alpha)
-        zfit = _exponent(ns[sel], np.array([zetas[i].value for i in idx]), np.array([zetas[i].se for i in idx]), alpha)
+        z_val, z_se = np.array([zetas[i].value for i in idx]), np.array([zetas[i].se for i in idx])
+        zfit = _exponent(ns[sel], z_val, z_se, alpha, margin=0.0)  # as Lemma 2's: |<zeta_hat>| > 0 suffices
         if zfit is not None:
             details["zeta_exponent"] = zfit.slope
             details["zeta_exponent_ci"] = [float(v) for v in zfit.ci]
