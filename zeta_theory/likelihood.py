@@ -64,8 +64,9 @@ __all__ = [
     "zeta_hat_limit_any",
 ]
 
-#: Datasets per block of the vectorised path: a block's temporaries stay in the CPU cache.
-BLOCK_ROWS = 1024
+#: Datasets per block of the vectorised path (2048: fastest of 256..4096 at n = 50; fewer numpy calls
+#: per observation, the temporaries of a block still mostly in the L2 and L3 caches).
+BLOCK_ROWS = 2048
 
 
 @runtime_checkable
