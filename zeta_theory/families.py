@@ -604,7 +604,9 @@ class LinearGaussianLearner:
         b = [(cols[j] * y) @ ones for j in range(p)]
         e = y.copy()
         for j in range(p):
-            coef_j = sum(inv[min(j, q), max(j, q)] * b[q] for q in range(p))
+            coef_j = inv[min(j, 0), max(j, 0)] * b[0]
+            for q in range(1, p):
+                coef_j = coef_j + inv[min(j, q), max(j, q)] * b[q]
             e -= coef_j[..., None] * cols[j]
         omh = np.ones(e.shape)  # 1 - h_ii, h_ii = x_i' A^-1 x_i
         for (j, k), v in prods.items():
