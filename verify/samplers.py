@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
-from scipy import stats as sps
 
 from verify.cases import Budget, Case
 from verify.stats import Estimate, ks_normal, mean
@@ -277,6 +276,8 @@ class MarginalMoments:
 
 
 def _mean_cv_marginal(p: np.ndarray, a: np.ndarray, m: int) -> float:
+    from scipy import stats as sps  # lazy: scipy.stats is heavy to import (0.3 s), for these marginals only
+
     A = float(a.sum())
     total = 0.0
     c = np.arange(1, m + 1, dtype=float)
@@ -296,6 +297,8 @@ def dirichlet_marginal(p, prior, n: int, k: int) -> MarginalMoments:
     Valid because the Dirichlet LOO loss of successor j is ``-log((c_j - 1 + a_j)/(n - 1 + A))``,
     a function of ``c_j`` only, and ``T_hat_j = (c_j + a_j)/(n + A)``.
     """
+    from scipy import stats as sps  # lazy: scipy.stats is heavy to import (0.3 s), for these marginals only
+
     p = np.asarray(p, dtype=float)
     a = np.broadcast_to(np.asarray(prior, dtype=float), p.shape)
     A = float(a.sum())

@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import binomtest
+from scipy.special import betaincinv
 
 from verify.claims.api import CalibrationFamily
 from verify.claims.registry import Claim, claim_names, get_claim
@@ -212,12 +212,12 @@ def _exact_optimal(res, metric) -> np.ndarray:
 
 
 def _clopper_pearson(k: int, n: int, confidence: float) -> tuple[float, float]:
-    """Exact binomial interval of ``k`` successes in ``n`` trials."""
-    from scipy.stats import beta  # lazy: scipy.stats is heavy to import
-
+    """Exact binomial interval of ``k`` successes in ``n`` trials: the beta quantiles, by
+    ``scipy.special.betaincinv`` (what ``scipy.stats.beta.ppf`` computes, the same floats, without
+    importing scipy.stats)."""
     a = 1 - confidence
-    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    lo = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, a / 2))
+    hi = 1.0 if k == n else float(betaincinv(k + 1, n - k, 1 - a / 2))
     return lo, hi
 
 
@@ -919,6 +919,8 @@ def property_share(
     confidence = check_real(confidence, "confidence", low=0.0, high=1.0, low_open=True, high_open=True)
     method = check_choice(method, "method", ("clopper-pearson", "wilson"))
     count = sum(has_property(make_gridworld(first + i, reading=reading), gamma) for i in range(n))
+    from scipy.stats import binomtest  # lazy: scipy.stats is heavy to import, needed here only
+
     ci = binomtest(count, n).proportion_ci(
         confidence_level=confidence, method="exact" if method == "clopper-pearson" else "wilson"
     )

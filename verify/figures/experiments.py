@@ -28,7 +28,7 @@ import textwrap
 import matplotlib.pyplot as plt
 import numpy as np
 
-from verify.figures.render import RC_PARAMS, check_plot_options
+from verify.figures.render import RC_PARAMS, _share_mathtext_parser, check_plot_options
 from verify.running.store import atomic_write_bytes
 
 __all__ = [
@@ -79,6 +79,7 @@ def _save(fig, path: Path, dpi: int = DPI, tight: bool = True) -> Path:
     fmt, dpi = check_plot_options(path.suffix.lstrip(".") or "png", dpi, names=("path suffix", "dpi"))
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     buf = io.BytesIO()
+    _share_mathtext_parser()  # the log axes' tick labels parsed once for both draws and every figure
     with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         fig.savefig(
             buf, format=fmt, dpi=dpi, metadata=metadata, bbox_inches="tight" if tight else None, pad_inches=0.08
@@ -103,13 +104,27 @@ def bootstrap_band(
     if x.shape[0] == 1:
         low, high = mean.copy(), mean.copy()
     else:
-        idx = np.random.default_rng(seed).integers(0, x.shape[0], size=(int(resamples), x.shape[0]))
-        means = x[idx].mean(axis=1)  # (resamples, K)
-        low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=0)
+        means = _resample_means(x, int(resamples), seed)  # (K, resamples): quantiles along contiguous rows
+        low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=1)
     lo_r, hi_r = value_range
     low = np.clip(low, lo_r, hi_r)
     high = np.clip(high, lo_r, hi_r)
     return mean, low, high
+
+
+def _resample_means(x: np.ndarray, resamples: int, seed: int) -> np.ndarray:
+    """The means of ``resamples`` bootstrap resamples of the rows of ``x`` (shape (runs, K)), shape
+    (K, resamples): ``x[idx].mean(axis=1).T`` for ``idx`` = one draw of shape (resamples, runs)
+    from ``default_rng(seed)``, computed as ``x.T`` times how often each resample draws each run
+    (a (resamples, runs) count matrix), over runs -- one matrix product instead of a
+    (resamples, runs, K) gather. The same resamples; the sums in another order (rounding level)."""
+    runs = x.shape[0]
+    idx = np.random.default_rng(seed).integers(0, runs, size=(resamples, runs))
+    cell = (np.arange(resamples)[:, None] * runs + idx).ravel()
+    counts = np.bincount(cell, minlength=resamples * runs).reshape(resamples, runs)
+    # einsum's own loop, not BLAS: a threaded BLAS spins its threads on a product this small, and
+    # the process pays for their CPU
+    return np.einsum("kn,rn->kr", x.T, counts.astype(float)) / runs
 
 
 def _band(c: dict, value_range) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -269,10 +284,17 @@ def performance_profile(finals, taus, *, bootstrap: int = 1000, confidence: floa
     if x.size < 2:
         return share, share.copy(), share.copy()
     rng = np.random.default_rng(seed)
-    xs = np.sort(x[rng.integers(x.size, size=(bootstrap, x.size))], axis=1)
-    reps = np.stack([np.searchsorted(row, t, side="right") for row in xs]) / x.size
+    # per resample, how many of its runs are at most each tau (one comparison for all resamples)
+    reps = _count_at_most(x[rng.integers(x.size, size=(bootstrap, x.size))], t) / x.size
     lo, hi = np.quantile(reps, [(1 - confidence) / 2, (1 + confidence) / 2], axis=0)
     return share, lo, hi
+
+
+def _count_at_most(rows: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Per row of ``rows`` (shape (R, n)), how many of its entries are at most each of ``t``: what
+    ``np.searchsorted(np.sort(row), t, side="right")`` counts, as one comparison of shape
+    (R, n, len(t)), summed (NaN is at most nothing in both)."""
+    return (rows[:, :, None] <= t[None, None, :]).sum(axis=1)
 
 
 def plot_performance_profiles(

@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import functools
 import hashlib
+import importlib.metadata
 import io
 import json
 import math
@@ -236,15 +237,13 @@ def ensure_out_dir(out: str | os.PathLike, name: str = "out", *, lock: bool = Fa
 
 def versions() -> dict[str, str]:
     """Versions of Python, the platform and the scientific stack, for ``results.json`` meta."""
-    import statsmodels  # lazy: statsmodels is heavy
-
     return {
         "zeta_theory": __version__,
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "statsmodels": statsmodels.__version__,
+        "statsmodels": importlib.metadata.version("statsmodels"),  # its metadata: importing it costs 0.3 s
     }
 
 
