@@ -309,7 +309,12 @@ def payload_checksum(payload: Mapping[str, Any]) -> str:
     """``"sha256:<hex>"`` of the canonical JSON of ``payload`` (keys sorted, no spaces, ASCII): what
     a task file's ``checksum`` holds for its ``format``, ``zeta_theory``, ``kind``, ``settings`` and
     ``result``."""
-    text = json.dumps(to_jsonable(payload), sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return _checksum_of_json(to_jsonable(payload))
+
+
+def _checksum_of_json(payload: Any) -> str:
+    """:func:`payload_checksum` of a ``payload`` that is JSON values already (``to_jsonable``'s output)."""
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     return "sha256:" + hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
@@ -393,9 +398,10 @@ class TaskStore:
             "settings": to_jsonable(settings),
             "result": to_jsonable(result),
         }
-        doc["checksum"] = payload_checksum(doc)
-        # compact: task files are read back by the store (results.json and report.md are for people)
-        return atomic_write_json(self.path(key), doc, indent=None)
+        doc["checksum"] = _checksum_of_json(doc)  # the doc is JSON values already: converted once
+        # compact: task files are read back by the store (results.json and report.md are for people);
+        # what atomic_write_json(indent=None) writes, without converting the doc a second time
+        return atomic_write_text(self.path(key), json.dumps(doc, allow_nan=False) + "\n")
 
 
 def _short(x: Any, limit: int = 80) -> str:
