@@ -32,6 +32,7 @@ import numpy as np
 
 from verify.cases import Budget, Case
 from verify.stats import Estimate, ks_normal, mean
+from verify.stats import scipy_stats as sps  # scipy.stats on first use
 from zeta_theory import DirichletLearner, cv_and_variance, cv_loss
 from zeta_theory.exact import compositions, count_vectors
 from zeta_theory.exact import enumeration_size as _core_enumeration_size
@@ -276,8 +277,6 @@ class MarginalMoments:
 
 
 def _mean_cv_marginal(p: np.ndarray, a: np.ndarray, m: int) -> float:
-    from scipy import stats as sps  # lazy: scipy.stats is heavy to import (0.3 s), for these marginals only
-
     A = float(a.sum())
     total = 0.0
     c = np.arange(1, m + 1, dtype=float)
@@ -297,8 +296,6 @@ def dirichlet_marginal(p, prior, n: int, k: int) -> MarginalMoments:
     Valid because the Dirichlet LOO loss of successor j is ``-log((c_j - 1 + a_j)/(n - 1 + A))``,
     a function of ``c_j`` only, and ``T_hat_j = (c_j + a_j)/(n + A)``.
     """
-    from scipy import stats as sps  # lazy: scipy.stats is heavy to import (0.3 s), for these marginals only
-
     p = np.asarray(p, dtype=float)
     a = np.broadcast_to(np.asarray(prior, dtype=float), p.shape)
     A = float(a.sum())

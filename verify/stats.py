@@ -8,11 +8,12 @@ Conventions. For an exact sample (``w`` = probabilities) every estimate has stan
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
-from scipy import stats as sps
 
 __all__ = [
     "REL_TOL",
@@ -25,11 +26,28 @@ __all__ = [
     "mean",
     "p_greater",
     "proportion",
+    "scipy_stats",
     "var_ratio",
     "variance",
     "wls_fit",
     "z_quantile",
 ]
+
+
+class _LazyModule:
+    """A module imported on the first attribute read (``scipy_stats.norm``)."""
+
+    def __init__(self, name: str) -> None:
+        self._name = name
+
+    def __getattr__(self, attr: str) -> Any:
+        return getattr(importlib.import_module(self._name), attr)  # lazy: see scipy_stats
+
+
+#: ``scipy.stats``, imported on first use: it costs 0.3-0.4 s to import, and a command that computes
+#: none of these statistics (``zeta-verify experiments``, ``--help``) should not pay for it
+scipy_stats = _LazyModule("scipy.stats")
+_sps = scipy_stats
 
 #: relative tolerance for exact comparisons (floating point, not statistics)
 REL_TOL = 1e-9
@@ -46,7 +64,7 @@ class Estimate:
     def ci(self, level: float = 0.95) -> tuple[float, float]:
         if self.exact or not math.isfinite(self.se):
             return (self.value, self.value) if self.exact else (-math.inf, math.inf)
-        z = sps.norm.ppf(0.5 + level / 2)
+        z = _sps.norm.ppf(0.5 + level / 2)
         return (self.value - z * self.se, self.value + z * self.se)
 
     def upper(self, alpha: float) -> float:
@@ -63,7 +81,7 @@ class Estimate:
 
 def z_quantile(alpha: float) -> float:
     """``Phi^{-1}(1 - alpha)``."""
-    return float(sps.norm.isf(alpha))
+    return float(_sps.norm.isf(alpha))
 
 
 def _finite(x: np.ndarray, w: np.ndarray | None) -> bool:
@@ -166,14 +184,14 @@ def p_greater(est: Estimate, bound: float) -> float:
         return 0.0 if est.value > bound + REL_TOL * max(1.0, abs(bound)) else 1.0
     if est.se <= 0:
         return 0.0 if est.value > bound else 1.0
-    return float(sps.norm.sf((est.value - bound) / est.se))
+    return float(_sps.norm.sf((est.value - bound) / est.se))
 
 
 def binom_p_greater(count: int, total: int, p0: float) -> float:
     """Exact binomial one-sided p-value of H0: rate <= p0."""
     if total == 0:
         return 1.0
-    return float(sps.binomtest(count, total, p0, alternative="greater").pvalue)
+    return float(_sps.binomtest(count, total, p0, alternative="greater").pvalue)
 
 
 @dataclass(frozen=True)
@@ -220,12 +238,12 @@ def wls_fit(
         scale = max(1.0, float(res.scale)) if dof > 0 else 1.0
         cov = res.normalized_cov_params * scale
         b, s = float(res.params[coef]), float(math.sqrt(cov[coef, coef]))
-        q = sps.t.ppf(0.5 + level / 2, dof) if dof > 0 else sps.norm.ppf(0.5 + level / 2)
+        q = _sps.t.ppf(0.5 + level / 2, dof) if dof > 0 else _sps.norm.ppf(0.5 + level / 2)
     else:
         res = sm.OLS(y, X).fit()
         dof = npts - X.shape[1]
         b, s = float(res.params[coef]), float(res.bse[coef])
-        q = sps.t.ppf(0.5 + level / 2, dof)
+        q = _sps.t.ppf(0.5 + level / 2, dof)
     return Fit(b, (b - q * s, b + q * s), s, npts, tuple(float(v) for v in res.params))
 
 
@@ -274,5 +292,5 @@ def ks_normal(x: np.ndarray, w: np.ndarray | None, sigma: float) -> float:
     cw = np.add.reduceat(ws, idx)
     F = np.cumsum(cw)
     Fm = F - cw
-    G = sps.norm.cdf(uniq / sigma)
+    G = _sps.norm.cdf(uniq / sigma)
     return float(np.max(np.maximum(np.abs(F - G), np.abs(Fm - G))))

@@ -104,7 +104,6 @@ from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
-from scipy import stats as sps
 
 from verify.claims.api import CalibrationFamily
 from verify.claims.lemmas import CheckResult
@@ -116,6 +115,7 @@ from verify.running.execution import SerialExecutor, root_seed, run_tasks
 from verify.running.progress import track
 from verify.running.store import TaskStore, from_jsonable, run_stored, to_jsonable
 from verify.stats import clopper_pearson, holm, wls_fit
+from verify.stats import scipy_stats as sps  # scipy.stats on first use
 from zeta_theory.rl import pac
 from zeta_theory.validation import check_choice, check_int, check_real
 

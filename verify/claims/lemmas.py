@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import stats as sps
 
 from verify.cases import Budget, Case, get_budget
 from verify.claims.api import VERDICTS, CheckResult, Decision, apply_holm, claim_check, holm_outcome, run_claim_check
@@ -47,6 +46,7 @@ from verify.stats import (
     wls_fit,
     z_quantile,
 )
+from verify.stats import scipy_stats as sps  # scipy.stats on first use
 from zeta_theory.asymptotics import c1
 from zeta_theory.estimators import MARGINS
 

@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import stats as sps
 
 from verify.cases import Budget, Case, LawCase
 from verify.claims.api import CheckResult, LearnerReading, claim_check
@@ -44,6 +43,7 @@ from verify.figures.likelihood import likelihood_figures
 from verify.reporting.numbers import format_number as _fmt
 from verify.samplers import SampleCache, control_variate_mean
 from verify.stats import Estimate, clopper_pearson, var_ratio, wls_fit
+from verify.stats import scipy_stats as sps  # scipy.stats on first use
 from zeta_theory.families import (
     CategoricalLaw,
     CategoricalLearner,
