@@ -1,20 +1,29 @@
-"""What a new user meets first, against its own baseline in the same run: CPU (user + sys of the
-process and its children) of ``zeta-verify`` (the quick suite, as it runs by default) and of the
-same command without plots and search (its checks alone), three repeats each, interleaved so that
-both see the same load; prints the medians and their ratio (the goal: at most 2).
+"""What a new user meets first, against its own baseline in the same run, CPU (user + sys of the
+process and its children), repeats interleaved so that every command sees the same load:
 
-    python benchmarks/bench_first_contact.py [--repeats 3]
+* ``zeta-verify`` (the quick suite, as it runs by default) against the same command without plots
+  and search (its checks alone; the goal: at most 2x);
+* ``zeta-verify experiments`` (Figure 1, its defaults) against its agents' CPU, the sum of its
+  tasks' ``cpu_seconds`` (``meta.task_cpu_seconds`` of its results.json; the goal: at most 2x).
+
+Prints each command's CPU per repeat, the medians and both ratios (the medians' ratio; for the
+experiments also the ratio per repeat, the agents measured in the same process).
+
+    python benchmarks/bench_first_contact.py [--repeats 3] [--parts main,experiments]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import statistics
 import subprocess
 import sys
 import tempfile
+
+PARTS = ("main", "experiments")
 
 
 def _cpu(args: list[str], out: str) -> float:
@@ -25,21 +34,45 @@ def _cpu(args: list[str], out: str) -> float:
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
+def _series(name: str, xs: list[float]) -> str:
+    return f"{name}: {', '.join(f'{x:.2f}' for x in xs)} s CPU, median {statistics.median(xs):.2f}"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--parts", default=",".join(PARTS), help=f"comma-separated, of {', '.join(PARTS)}")
     opts = parser.parse_args(argv)
-    full, checks = [], []
+    parts = [p for p in opts.parts.split(",") if p]
+    if not parts or any(p not in PARTS for p in parts):
+        parser.error(f"--parts={opts.parts!r} must name some of {', '.join(PARTS)}")
+    full: list[float] = []
+    checks: list[float] = []
+    exp: list[float] = []
+    agents: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(opts.repeats):
-            full.append(_cpu(["--no-progress"], os.path.join(tmp, f"full{i}")))
-            checks.append(
-                _cpu(["lemmas", "--no-plots", "--no-search", "--no-progress"], os.path.join(tmp, f"checks{i}"))
-            )
-    f, c = statistics.median(full), statistics.median(checks)
-    print(f"zeta-verify (quick suite): {', '.join(f'{x:.2f}' for x in full)} s CPU, median {f:.2f}")
-    print(f"its checks alone (--no-plots --no-search): {', '.join(f'{x:.2f}' for x in checks)} s CPU, median {c:.2f}")
-    print(f"main job / checks alone: {f / c:.2f}x (goal <= 2)")
+            if "main" in parts:
+                full.append(_cpu(["--no-progress"], os.path.join(tmp, f"full{i}")))
+                checks.append(
+                    _cpu(["lemmas", "--no-plots", "--no-search", "--no-progress"], os.path.join(tmp, f"checks{i}"))
+                )
+            if "experiments" in parts:
+                out = os.path.join(tmp, f"exp{i}")
+                exp.append(_cpu(["experiments", "--no-progress"], out))
+                with open(os.path.join(out, "results.json"), encoding="utf-8") as fh:
+                    agents.append(float(json.load(fh)["meta"]["task_cpu_seconds"]))
+    if full:
+        f, c = statistics.median(full), statistics.median(checks)
+        print(_series("zeta-verify (quick suite)", full))
+        print(_series("its checks alone (--no-plots --no-search)", checks))
+        print(f"main job / checks alone: {f / c:.2f}x (goal <= 2)")
+    if exp:
+        e, a = statistics.median(exp), statistics.median(agents)
+        print(_series("zeta-verify experiments", exp))
+        print(_series("its agents (meta.task_cpu_seconds)", agents))
+        per = ", ".join(f"{x / y:.2f}" for x, y in zip(exp, agents))
+        print(f"experiments / its agents: {e / a:.2f}x (goal <= 2); per repeat {per}")
     return 0
 
 
