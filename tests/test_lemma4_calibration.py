@@ -101,7 +101,9 @@ def test_analyse_counts_rejects_bad_input(rows, kw, exc, name):
 def test_families_are_registered_on_the_claim():
     fams = get_claim("lemma4").calibration()
     assert all(isinstance(f, CalibrationFamily) for f in fams)
-    assert {f.truth for f in fams} == {"holds", "fails"} and len(fams) == 9
+    assert {f.truth for f in fams} == {"holds", "fails"} and len(fams) == 15
+    assert {f.rule for f in fams} == {"main", "relative to R-MAX"}
+    assert sum(f.rule == "relative to R-MAX" for f in fams) == 2 * len(lemma4.SYNTHETIC_LAWS)
     assert {f.name.rsplit(", ", 1)[1] for f in fams} == {"quick grid", "standard grid", "full grid"}
     assert all(f.nominal == lemma4.LAW_LEVEL for f in fams)
 
@@ -113,9 +115,43 @@ def _wrong(fam: CalibrationFamily, n: int, seed: int) -> int:
 
 @pytest.mark.parametrize("i", range(3))
 def test_quick_grid_families_rarely_decide_wrongly(i):
-    fam = [f for f in lemma4.lemma4_calibration_families(n_boot=200) if f.name.endswith("quick grid")][i]
+    fam = [
+        f for f in lemma4.lemma4_calibration_families(n_boot=200) if f.name.endswith("quick grid") and f.rule == "main"
+    ][i]
     # at the nominal 2.5 %, 3 or more wrong decisions in 20 sets happen with probability 1.4 %
     assert _wrong(fam, 20, seed=7) <= 2
+
+
+@pytest.mark.parametrize("grid", ["quick grid", "standard grid"])
+def test_relative_families_rarely_decide_wrongly(grid):
+    fams = [f for f in lemma4.lemma4_calibration_families() if f.rule == "relative to R-MAX" and f.name.endswith(grid)]
+    assert [f.truth for f in fams] == ["holds", "fails"]
+    for fam in fams:  # at the nominal 2.5 %, 2 or more wrong decisions in 8 sets happen with probability 1.7 %
+        assert _wrong(fam, 8, seed=11) <= 1, fam.name
+
+
+def test_relative_to_r_max_uses_both_quasi_poisson_fits():
+    law = lemma4.SYNTHETIC_LAWS["standard"]["power-real"]
+    faster = (law[0], law[1], law[2] + 1.0, law[3])
+    rng = np.random.default_rng(3)
+    ref = lemma4.synthetic_counts(rng, "standard", law, agent="R-MAX")
+    same = lemma4.analyse_counts(ref + lemma4.synthetic_counts(rng, "standard", law), n_boot=10)
+    fast = lemma4.analyse_counts(ref + lemma4.synthetic_counts(rng, "standard", faster), n_boot=10)
+    for rec in (same, fast):
+        rel, a, r = rec["relative"], rec["fit"], rec["reference"]["fit"]
+        assert rel["exponent_difference"] == pytest.approx(a["b_S"] - r["b_S"], rel=1e-12)
+        assert rel["se"] == pytest.approx(np.hypot(a["se_S"], r["se_S"]), rel=1e-12)
+        assert rel["ci"][0] < rel["exponent_difference"] < rel["ci"][1]
+    assert same["relative"]["verdict"] == "holds" and fast["relative"]["verdict"] == "fails"
+    assert "relative" not in lemma4.analyse_counts(ref, agent="R-MAX", n_boot=10)
+
+
+def test_relative_exponent_is_undefined_without_a_usable_fit():
+    fit = {"b_S": 1.0, "se_S": 0.1, "df_S": 5}
+    rel = lemma4.relative_exponent(fit, {"b_S": float("nan"), "se_S": float("nan"), "df_S": 0})
+    assert rel["verdict"] == "inconclusive" and "undefined" in rel["reason"]
+    with pytest.raises(ValueError, match="margin"):
+        lemma4.relative_exponent(fit, fit, margin=-1.0)
 
 
 @pytest.mark.full

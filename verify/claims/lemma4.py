@@ -131,6 +131,7 @@ __all__ = [
     "PHASE_MIN_VISITS",
     "REAL_NOISE",
     "REFERENCE",
+    "RELATIVE_EFFECTS",
     "RULE",
     "SYNTHETIC_LAWS",
     "PACBudget",
@@ -145,6 +146,7 @@ __all__ = [
     "design",
     "get_pac_budget",
     "lemma4_calibration_families",
+    "relative_exponent",
     "render_lemma4",
     "report_note",
     "run_in_runner",
@@ -1043,7 +1045,12 @@ def _law_analysis(rows: list[dict], *, n_boot: int, seed: int, salt: int) -> dic
         tq = float(sps.t.ppf(0.975, df))
         beta = o["beta"][0]
         se = np.sqrt(np.diag(cov))
-        fits[law] = {"beta": beta, "se": se, "ci": [[float(b - tq * s), float(b + tq * s)] for b, s in zip(beta, se)]}
+        fits[law] = {
+            "beta": beta,
+            "se": se,
+            "df": int(df),
+            "ci": [[float(b - tq * s), float(b + tq * s)] for b, s in zip(beta, se)],
+        }
         gof[law] = {
             "chi2": float(o["chi2"][0]),
             "dof": int(o["dof"]),
@@ -1058,6 +1065,7 @@ def _law_analysis(rows: list[dict], *, n_boot: int, seed: int, salt: int) -> dic
         "b_S": float(fp["beta"][1]),
         "ci_S": fp["ci"][1],
         "se_S": float(fp["se"][1]),
+        "df_S": int(fp["df"]),
         "b_A": float(fp["beta"][2]) if vary_A else math.nan,
         "ci_A": fp["ci"][2] if vary_A else [math.nan, math.nan],
         "se_A": float(fp["se"][2]) if vary_A else math.nan,
@@ -1232,6 +1240,7 @@ def analyse_counts(
     min_sizes: int = MIN_SIZES,
     delta: float = 0.1,
     level_off_level: float = 0.01,
+    margin: float = EXPONENT_MARGIN,
 ) -> dict:
     """Lemma 4's verdict from a plain table of measured sample complexities (pure but for ``seed``).
 
@@ -1265,6 +1274,7 @@ def analyse_counts(
     min_sizes = check_int(min_sizes, "min_sizes", low=2)
     delta = check_real(delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
     level_off_level = check_real(level_off_level, "level_off_level", low=0.0, high=1.0, low_open=True)
+    margin = check_real(margin, "margin", low=0.0)
     agents = sorted({r["agent"] for r in rows})
     if agent not in agents:
         raise ValueError(f"agent={agent!r} has no rows; the rows' agents are {', '.join(map(repr, agents))}")
@@ -1320,7 +1330,36 @@ def analyse_counts(
     res["rule"] = RULE
     if len(out) > 1 and reference is not None:
         res["reference"] = out[reference]
+        res["relative"] = relative_exponent(out[agent]["fit"], out[reference]["fit"], margin=margin)
     return res
+
+
+def relative_exponent(fit: dict, reference_fit: dict, *, margin: float = EXPONENT_MARGIN) -> dict:
+    """ "Inherits R-MAX's growth" from the two agents' quasi-Poisson power-law fits (the ``fit``
+    records of :func:`analyse_counts`; pure): the difference of the |S| exponents, its standard error
+    ``sqrt(se_agent^2 + se_reference^2)`` (each with its law's pure-error dispersion inflated by its
+    lack of fit) and its 95 % t interval on the smaller of the two fits' degrees of freedom, then
+    :func:`decide_relative`. The two agents run on the same MDPs, so their estimates are positively
+    correlated and the interval without the covariance is conservative (wider than the paired one)."""
+    margin = check_real(margin, "margin", low=0.0)
+    b = float(fit["b_S"]) - float(reference_fit["b_S"])
+    se = math.hypot(float(fit["se_S"]), float(reference_fit["se_S"]))
+    df = min(int(fit.get("df_S", 0) or 0), int(reference_fit.get("df_S", 0) or 0))
+    if math.isfinite(b) and math.isfinite(se) and df >= 1:
+        tq = float(sps.t.ppf(0.975, df))
+        ci = [b - tq * se, b + tq * se]
+    else:
+        ci = [math.nan, math.nan]
+    v, reason = decide_relative(ci, margin=margin)
+    return {
+        "verdict": v,
+        "reason": reason,
+        "exponent_difference": b,
+        "ci": ci,
+        "se": se,
+        "df": df,
+        "margin": margin,
+    }
 
 
 def _rows_from_sweep(sweep: list[dict]) -> list[dict]:
@@ -1360,6 +1399,7 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
         min_sizes=case.min_sizes,
         delta=case.delta,
         level_off_level=b.level,
+        margin=case.exponent_margin,
     )
     per_agent = {}
     for a, rec in ((agent, counts), (ref, counts.get("reference"))):
@@ -1375,19 +1415,16 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
             "bad": rec["bad"],
             "accuracy": _accuracy(sweep, a, case, seed),
         }
-    rel_v, rel_reason = decide_relative(boot["exponent_difference_ci"], margin=case.exponent_margin)
     relative = {
-        "verdict": rel_v,
-        "reason": rel_reason,
-        "exponent_difference": boot["exponent_difference"],
-        "ci": boot["exponent_difference_ci"],
-        "se": boot["exponent_difference_se"],
-        "margin": case.exponent_margin,
+        **counts["relative"],
         "bootstrap_ci": boot["exponent_difference_bootstrap_ci"],
-        "method": f"WLS of log(mean {agent} / mean {ref}) per configuration (same MDPs and streams) on "
-        "[1, log S, log A]: the slope is the difference of the |S| exponents; per-point standard errors from "
-        f"the paired units ({boot['unit']}), residual scale >= 1, 95% t CI. Beside it (bootstrap_ci): the paired "
-        f"bootstrap ({boot['n_boot']} replicates) of the difference of the two separate fits (sampling noise only)",
+        "wls_ci": boot["exponent_difference_ci"],
+        "method": f"difference of the |S| exponents of the quasi-Poisson power-law fits of {agent} and {ref} (the "
+        "main verdict's fits: pure-error dispersion inflated by each law's lack of fit), standard error "
+        "sqrt(se^2 + se_ref^2) (the positive covariance of the paired runs left out: conservative), 95% t CI on the "
+        "smaller degrees of freedom. Beside it: the paired bootstrap of the difference of the two separate WLS fits "
+        f"(bootstrap_ci, {boot['n_boot']} replicates, sampling noise only) and the former paired WLS of "
+        "log(mean ratio) with residual scale >= 1 (wls_ci)",
     }
     z = per_agent[agent]
     counter = None
@@ -1717,6 +1754,23 @@ def _family_simulate(budget: str, law: tuple, n_boot: int):
     return simulate
 
 
+#: The |S| exponent differences (agent minus R-MAX) of the "relative to R-MAX" families: 0 (the same
+#: growth, truth ``holds``) and twice the margin (clearly faster growth, truth ``fails``).
+RELATIVE_EFFECTS = (0.0, 2 * EXPONENT_MARGIN)
+
+
+def _relative_simulate(budget: str, law: tuple, difference: float):
+    zeta_law = (law[0], law[1], law[2] + difference, law[3])
+
+    def simulate(rng: np.random.Generator) -> str:
+        rows = synthetic_counts(rng, budget, law, agent=REFERENCE) + synthetic_counts(rng, budget, zeta_law)
+        seed = int(rng.integers(0, 2**31))
+        # the bootstraps do not enter the relative verdict: the fewest replicates the analysis takes
+        return analyse_counts(rows, n_boot=10, seed=seed)["relative"]["verdict"]
+
+    return simulate
+
+
 def lemma4_calibration_families(n_boot: int = N_BOOT) -> list[CalibrationFamily]:
     """Lemma 4's calibration families: synthetic power laws (truth ``holds``) and exponential laws
     (truth ``fails``) on every built-in grid (quick, standard, full) with the real noise
@@ -1735,6 +1789,19 @@ def lemma4_calibration_families(n_boot: int = N_BOOT) -> list[CalibrationFamily]
                     simulate=_family_simulate(budget, law, n_boot),
                     effect=float(law[2]),
                     effect_name="power-law exponent in |S|" if law[0] == "power" else "exponential rate per state",
+                )
+            )
+        for diff in RELATIVE_EFFECTS:  # "relative to R-MAX": R-MAX on the real power law, zeta-R-MAX beside it
+            out.append(
+                CalibrationFamily(
+                    name=f"relative to R-MAX, |S| exponent difference {diff:+g}, {budget} grid",
+                    claim="lemma4",
+                    truth="fails" if diff > EXPONENT_MARGIN else "holds",
+                    nominal=LAW_LEVEL,
+                    simulate=_relative_simulate(budget, laws["power-real"], diff),
+                    effect=float(diff),
+                    effect_name="|S| exponent difference (agent minus R-MAX)",
+                    rule="relative to R-MAX",
                 )
             )
     return out
