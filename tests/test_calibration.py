@@ -60,6 +60,19 @@ def test_lemma_families_truth_is_the_exact_verdict_and_covers_holds_and_fails():
     assert [f.effect is None for f in fams] == [f.truth == "holds" for f in fams]
 
 
+def test_every_lemma_claim_has_a_holding_and_a_violating_family():
+    for claim in lemma_calibration_cases():
+        fams = calibration_families([claim])
+        assert {f.truth for f in fams} == {"holds", "fails"}, claim
+
+
+def test_lemma2_biased_mixture_is_decided_fails_on_the_monte_carlo_path():
+    fam = next(f for f in calibration_families(["lemma2"]) if f.truth == "fails")
+    assert fam.effect is not None and fam.effect > 0  # the exact error exponent lies above -0.1
+    verdicts = [fam.simulate(np.random.default_rng(i)) for i in range(3)]
+    assert "holds" not in verdicts and "fails" in verdicts
+
+
 def _saboteur_claim(nominal_rate: float) -> Claim:
     """A user claim whose rule says fails on a holding truth with probability ``nominal_rate``."""
 

@@ -470,8 +470,10 @@ def test_quick_budget_end_to_end():
     assert res.details["fit"]["b_S"] == pytest.approx(1.659, abs=0.005)
     assert res.details["R-MAX"]["verdict"] == "inconclusive"
     assert res.details["R-MAX"]["fit"]["b_S"] == pytest.approx(1.557, abs=0.005)
-    assert res.details["relative_to_R-MAX"]["verdict"] == "holds"
-    assert res.details["relative_to_R-MAX"]["ci"] == pytest.approx((0.267, 0.355), abs=0.005)
+    # the quasi-Poisson fits of four sizes with two instances: too wide to say
+    assert res.details["relative_to_R-MAX"]["verdict"] == "inconclusive"
+    assert res.details["relative_to_R-MAX"]["ci"] == pytest.approx((-1.464, 1.844), abs=0.005)
+    assert res.details["relative_to_R-MAX"]["wls_ci"] == pytest.approx((0.267, 0.355), abs=0.005)
     assert res.details["premise"]["verdict"] == "fails"
     assert res.details["premise"]["share"] == pytest.approx(0.1406, abs=0.0005)
 

@@ -340,6 +340,23 @@ class _SlowProgress:
         return z + 1.0 / n, nu
 
 
+class _BiasedMixture:
+    """Saboteur learner: ``0.8 * Dirichlet(0.5) + 0.2 * q`` with a fixed wrong ``q = (0.95, 0.05)``.
+    Its model error levels off at ``0.2 ||q - p||_1`` (0.18 for ``p = (0.5, 0.5)``) while its
+    ``|<zeta_hat>|`` vanishes: Lemma 2's certificate fails."""
+
+    weight = 0.2
+    wrong = (0.95, 0.05)
+    inner = DirichletLearner(0.5)
+
+    def __repr__(self) -> str:
+        return "BiasedMixture()"
+
+    def predict(self, counts):
+        probs = np.asarray(self.inner.predict(counts), dtype=np.float64)
+        return (1.0 - self.weight) * probs + self.weight * np.asarray(self.wrong)
+
+
 def lemma_calibration_cases() -> dict[str, list[tuple[str, Case, str]]]:
     """The synthetic cases of the lemma claims' calibration families: claim -> ``(family name, case,
     effect name)``. The truth of each is its exact verdict (enumeration); the family decides it on
@@ -389,7 +406,14 @@ def lemma_calibration_cases() -> dict[str, list[tuple[str, Case, str]]]:
                 ratio,
             ),
         ],
-        "lemma2": [("Dirichlet seen through predict (holds)", rates, "error exponent + 0.1")],
+        "lemma2": [
+            ("Dirichlet seen through predict (holds)", rates, "error exponent + 0.1"),
+            (
+                "0.8 Dirichlet + 0.2 fixed wrong q, n = 10..640 (fails)",
+                Case("biased-mixture", p=(0.5, 0.5), k=1, n=(10, 20, 40, 80, 160, 320, 640), learner=_BiasedMixture()),
+                "error exponent + 0.1",
+            ),
+        ],
         "lemma3": [
             ("three successors, k = 2 (holds)", three, excess),
             ("a = 0.05, n = 3..6 (fails)", Case("lemma3-fails", p=(0.5, 0.5), prior=0.05, k=1, n=(3, 4, 6)), excess),

@@ -1418,7 +1418,7 @@ def analyse(case: PACCase, budget, sweep: list[dict], phase: list[dict], seed: i
     relative = {
         **counts["relative"],
         "bootstrap_ci": boot["exponent_difference_bootstrap_ci"],
-        "wls_ci": boot["exponent_difference_ci"],
+        "wls_ci": [float(v) for v in boot["exponent_difference_ci"]],
         "method": f"difference of the |S| exponents of the quasi-Poisson power-law fits of {agent} and {ref} (the "
         "main verdict's fits: pure-error dispersion inflated by each law's lack of fit), standard error "
         "sqrt(se^2 + se_ref^2) (the positive covariance of the paired runs left out: conservative), 95% t CI on the "
