@@ -61,12 +61,12 @@ at most 0.025) are measured on synthetic laws with the real noise on every built
 (:func:`lemma4_calibration_families`). A polynomial law can never be proven from finitely many
 sizes: the verdict is about the measured range.
 
-**Relative to R-MAX** (:func:`decide_relative`). The difference of the |S| exponents (agent minus
-R-MAX): WLS of ``log(mean_agent / mean_R-MAX)`` per configuration on ``[1, log S, log A]``, whose
-slope is that difference; the two agents run on the same MDPs with the same environment streams,
-so each point's standard error comes from the paired units (instances, or runs with one
-instance); residual scale never below 1, 95 % t CI (a paired bootstrap of the two separate fits
-is shown beside it; it sees the sampling noise only, not the lack of fit). ``holds`` ("inherits R-MAX's growth") when its 95 % interval lies within
+**Relative to R-MAX** (:func:`relative_exponent`, :func:`decide_relative`). The difference of the
+|S| exponents (agent minus R-MAX) of the two agents' quasi-Poisson power-law fits above (each with
+its pure-error dispersion inflated by its lack of fit), standard error ``sqrt(se^2 + se_ref^2)``
+(the positive covariance of the paired runs left out: conservative), 95 % t interval on the smaller
+residual degrees of freedom; the former paired WLS of the log ratio (residual scale >= 1) and a
+paired bootstrap of the separate WLS fits are shown beside it. ``holds`` ("inherits R-MAX's growth") when its 95 % interval lies within
 ``+-EXPONENT_MARGIN`` (0.5: half a degree, which cannot change the degree rounded to an integer)
 or below ``-EXPONENT_MARGIN`` (slower than R-MAX); ``fails`` above the margin; else
 ``inconclusive``. Shown beside the main verdict (details, report note).
