@@ -39,10 +39,14 @@ def test_critical_value_is_the_worst_agents_mean_error_and_marks_the_reading():
     assert c["critical"]["value"] == pytest.approx(np.mean(curves["BEB"][:, -1]) / 10.0)
     lo, hi = c["critical"]["ci"]
     assert lo < c["critical"]["value"] < hi and hi < 0.035
-    assert c["verdict"] == "not reproduced" and not c["depends_on_reading"]
-    # at the critical value's neighbourhood the verdict changes: the default 3 % is inside
+    assert c["tolerance_verdict"] == "not reproduced" and not c["depends_on_reading"]
+    # 1a is about the policy: its headline is the policy reading (no run ends exactly optimal here)
+    assert c["reading"] == "policy" and c["verdict"] == c["policy_verdict"] == "not reproduced"
+    # at the critical value's neighbourhood the tolerance verdict changes: the default 3 % is inside;
+    # the headline (the policy reading) does not depend on the tolerance
     (c3,) = score_claims(curves, STEPS, 10.0, experiment=1, tol_fraction=0.03)
-    assert c3["depends_on_reading"] and c3["verdict"] == "inconclusive"
+    lo3, hi3 = c3["critical"]["ci"]
+    assert lo3 <= 0.03 <= hi3 and c3["tolerance_verdict"] == "inconclusive" and not c3["depends_on_reading"]
     prof = reading_profile(c)
     assert prof["verdicts"][0] == "not reproduced" and prof["verdicts"][-1] == "reproduced"
     first_yes = prof["values"][prof["verdicts"].index("reproduced")]

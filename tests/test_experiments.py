@@ -79,7 +79,9 @@ def fake(err, n_steps=100, vstar=10.0):
 def test_verdicts_follow_the_data():
     cfg = ExperimentConfig(experiment=2, n_runs=10, n_steps=100)
     rng = np.random.default_rng(0)
-    good = fake(np.abs(rng.normal(0, 0.01, (10, 11))))
+    good = np.abs(rng.normal(0, 0.01, (10, 11)))
+    good[:, -1] = 0.0  # 2a and 2b are read about the policy: every run ends exactly optimal
+    good = fake(good)
     bad = fake(5 + rng.normal(0, 0.1, (10, 11)))
     noisy = fake(np.where(np.arange(10)[:, None] < 5, 0.0, 0.5) + np.zeros((10, 11)))
     res = {2: {"R-MAX": bad, "BEB": bad, "zeta-R-MAX": good, "zeta-EB": good}}
@@ -648,7 +650,7 @@ def test_one_run_or_zero_value_gives_no_verdict_and_negative_values_keep_a_posit
         cfg = ExperimentConfig(experiment=2, n_runs=R, n_steps=100)
         res = {2: {"R-MAX": bad(R, v), "BEB": bad(R, v), "zeta-R-MAX": good(R, v), "zeta-EB": good(R, v)}}
         cl = evaluate_claims(res, {2: cfg})
-        assert {c["verdict"] for c in cl} == {want}, (R, v)
+        assert {c["tolerance_verdict"] for c in cl} == {want}, (R, v)  # 2a, 2b: read about the policy beside it
         assert all(r["tol"] == 0.02 * abs(v) for c in cl for r in c["per_agent"])
 
 

@@ -198,9 +198,11 @@ PROFILE_GRID = {
 #: its median time would lie at the horizon)
 LEVEL_QUANTILE = 0.75
 
-#: claims whose words are about the policy itself ("the correct final policy"): their headline
-#: verdict is the exact-optimal reading, the tolerance profile beside it
-POLICY_CLAIMS = ("1b",)
+#: claims whose words are about the policy itself ("converge to the optimal policy", "the correct
+#: final policy", "does not find the optimal policy", "recover the optimal policy"): their headline
+#: verdict is the exact-optimal reading, the tolerance profile beside it. 1c (speed) and 3a
+#: ("cannot compensate": the error) are about the error and keep the tolerance reading.
+POLICY_CLAIMS = ("1a", "1b", "1d", "2a", "2b", "3b")
 
 
 def _exact_optimal(res, metric) -> np.ndarray:
@@ -931,9 +933,9 @@ _CAL_VSTAR = 10.0  # |V*(s_I)|: tol = 0.2 at the default fraction
 _CAL_RUNS = 20  # the default number of runs of zeta-verify experiments
 
 
-def _cal_verdict(claims: list, cid: str) -> str:
-    """The calibration's verdict names of claim ``cid``'s verdict (reproduced -> holds)."""
-    v = next(c["verdict"] for c in claims if c["id"] == cid)
+def _cal_verdict(claims: list, cid: str, key: str = "verdict") -> str:
+    """The calibration's verdict names of claim ``cid``'s verdict ``key`` (reproduced -> holds)."""
+    v = next(c[key] for c in claims if c["id"] == cid)
     return {"reproduced": "holds", "not reproduced": "fails"}.get(v, "inconclusive")
 
 
@@ -942,13 +944,15 @@ def _flat(errors: np.ndarray) -> np.ndarray:
     return np.repeat(np.asarray(errors, dtype=np.float64)[:, None], _CAL_STEPS.size, axis=1)
 
 
-def _final_error_family(cid, exp, agents, ratio, bootstrap, runs):
-    """Final errors with a true mean ``ratio * tol`` (gamma, shape 2: skewed as the runs' are)."""
+def _final_error_family(cid, exp, agents, ratio, bootstrap, runs, key="verdict"):
+    """Final errors with a true mean ``ratio * tol`` (gamma, shape 2: skewed as the runs' are);
+    ``key``: the verdict judged (``"tolerance_verdict"`` for a policy claim's tolerance reading)."""
     tol = 0.02 * _CAL_VSTAR
 
     def simulate(rng):
         curves = {a: _flat(rng.gamma(2.0, ratio * tol / 2.0, size=runs)) for a in agents}
-        return _cal_verdict(score_claims(curves, _CAL_STEPS, _CAL_VSTAR, experiment=exp, bootstrap=bootstrap), cid)
+        scored = score_claims(curves, _CAL_STEPS, _CAL_VSTAR, experiment=exp, bootstrap=bootstrap)
+        return _cal_verdict(scored, cid, key)
 
     return simulate
 
@@ -996,11 +1000,24 @@ def _families_of(cid: str, bootstrap: int, runs: int) -> list[CalibrationFamily]
                 CalibrationFamily(
                     name=f"policy reading: P(exactly optimal) = {p:g}",
                     claim=name,
-                    truth="holds" if p > 0.5 else "fails",
+                    truth="holds" if (p > 0.5) == (kind == "converges") else "fails",
                     nominal=0.05,
                     simulate=_policy_family(cid, exp, agents, p, bootstrap, runs),
                     effect=abs(p - 0.5),
                     effect_name="|P(exactly optimal) - 1/2|",
+                )
+            )
+        for ratio in (0.5, 2.0):  # the tolerance reading shown beside the headline
+            fams.append(
+                CalibrationFamily(
+                    name=f"tolerance reading, {kind}: true mean final error {ratio:g} tol",
+                    claim=name,
+                    truth="holds" if (ratio < 1) == (kind == "converges") else "fails",
+                    nominal=0.05,
+                    simulate=_final_error_family(cid, exp, agents, ratio, bootstrap, runs, "tolerance_verdict"),
+                    effect=abs(math.log(ratio)),
+                    effect_name="|log(true mean error / tol)|",
+                    rule="tolerance reading",
                 )
             )
     elif kind == "moderately_slower":
@@ -1038,9 +1055,11 @@ def experiment_calibration_families(*, bootstrap: int = 2000, runs: int = _CAL_R
     (:func:`score_claims`, ``bootstrap`` resamples, ``runs`` runs per agent, |V*(s_I)| = 10, the
     default tolerance 2 % and factor 3), one claim per kind:
 
-    * "converges" (1a) and "fails" (2a) on final errors whose true mean is a multiple of tol (below
-      it: the claim holds for "converges", fails for "fails");
-    * the policy reading (1b) on runs that end exactly optimal with probability p (holds: p > 1/2);
+    * the policy reading, "converges" (1a) and "fails" (2a), on runs that end exactly optimal with
+      probability p (1a holds when p > 1/2, 2a when p < 1/2), and their tolerance readings (shown
+      beside the headline) on final errors of true mean 0.5 tol and 2 tol;
+    * "fails" read by the tolerance (3a) on final errors whose true mean is a multiple of tol (above
+      it: the claim holds);
     * "moderately more steps" (1c) on decaying curves whose zeta agents are their originals
       stretched in time by a known factor (holds: stretch below 3).
 
@@ -1049,7 +1068,7 @@ def experiment_calibration_families(*, bootstrap: int = 2000, runs: int = _CAL_R
     claim's own families (its agents, its experiment) are its ``Claim.calibration``."""
     check_int(bootstrap, "bootstrap", low=10)
     check_int(runs, "runs", low=2)
-    return [f for cid in ("1a", "2a", "1b", "1c") for f in _families_of(cid, bootstrap, runs)]
+    return [f for cid in ("1a", "2a", "3a", "1c") for f in _families_of(cid, bootstrap, runs)]
 
 
 def _claim_families(name: str) -> list[CalibrationFamily]:
