@@ -303,7 +303,7 @@ def test_check_results_are_frozen_complete_and_jsonable():
         "eq12": max(m.var_zeta_hat / (2 * m.mean_nu) for m in ms),
         "lemma3": -0.05,
     }
-    for claim in claim_names(level="case"):
+    for claim in claim_names(level="case", default=True):  # the count claims (not the likelihood ones)
         r = get_claim(claim).check(case, budget="quick", rng=0)
         assert r.claim == claim and r.case is case
         assert r.verdict == want[claim], (claim, r.details.get("reason"))
@@ -430,7 +430,7 @@ def test_every_check_runs_on_arbitrary_cases(p, snk, prior, mult):
     case = Case("fuzz", p=tuple(p), prior=float(prior), k=k, n=(n, n * mult, n * mult * mult))
     budget = Budget("fuzz", mc_replicates=500, max_enumeration=3000, search_examples=0)
     res = run_checks(case, budget=budget, rng=0)
-    assert [r.claim for r in res] == list(claim_names(level="case"))
+    assert [r.claim for r in res] == list(claim_names(level="case", default=True))
     for r in res:
         assert (r.verdict == "fails") == (r.counterexample is not None)
         lo, hi = r.ci
