@@ -1330,7 +1330,9 @@ def analyse_counts(
     res["rule"] = RULE
     if len(out) > 1 and reference is not None:
         res["reference"] = out[reference]
-        res["relative"] = relative_exponent(out[agent]["fit"], out[reference]["fit"], margin=margin)
+        res["relative"] = relative_exponent(
+            cast(dict, out[agent]["fit"]), cast(dict, out[reference]["fit"]), margin=margin
+        )
     return res
 
 
