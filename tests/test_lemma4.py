@@ -288,14 +288,16 @@ def test_saboteur_needs_exponentially_many_steps_and_fails_on_its_law():
             S = r["n_states"]
             r["sample_complexity"] = rng.geometric(2.0**-S, size=32).tolist()
     res = lemma4.analyse(case, TINY, sweep, [], 0)
-    assert res.verdict == "fails" and res.details["reason"].startswith("exponential growth in S"), res.details["reason"]
+    assert res.verdict == "fails" and "exponential growth in S" in res.details["reason"], res.details["reason"]
 
 
 @pytest.mark.slow
 def test_saboteur_random_walk_on_combination_locks_fails():
     res = _saboteur((2, 3, 4, 5, 6, 7), runs=32, mult=16)
     assert res.verdict == "fails", res.details["reason"]
-    assert res.details["reason"].startswith("exponential growth in S") and res.ci[1] < -2.0
+    # the headline names the premise first ("conclusion fails; premise met: exponential growth ..."); the
+    # calibrated dAIC leans exponential (the verdict is the parametric bootstrap's p-value, not the interval)
+    assert "exponential growth in S" in res.details["reason"] and res.statistic < 0
     assert res.details["agent"] == "random-walk" and res.counterexample["agent"] == "random-walk"
     assert res.details["fit"]["rate_S"] > 0.5  # near log 2 per state
     assert res.details["relative_to_R-MAX"]["verdict"] == "fails"  # grows faster than R-MAX
@@ -304,7 +306,7 @@ def test_saboteur_random_walk_on_combination_locks_fails():
 @pytest.mark.slow
 def test_saboteur_fails_on_a_wider_range():
     res = _saboteur((2, 3, 4, 6, 8, 10), runs=32, mult=16)
-    assert res.verdict == "fails" and res.details["reason"].startswith("exponential growth"), res.details["reason"]
+    assert res.verdict == "fails" and "exponential growth" in res.details["reason"], res.details["reason"]
     assert res.details["relative_to_R-MAX"]["verdict"] == "fails"
 
 
@@ -465,11 +467,13 @@ def test_quick_budget_end_to_end():
     # docs/lemma4.md's quick-budget numbers for seed 0: four sizes 4..16 cannot separate the laws
     res = lemma4.check_lemma4(budget="quick", rng=0)
     assert res.verdict == "inconclusive", res.details["reason"]
-    assert res.statistic == pytest.approx(4.055, abs=0.005)
-    assert res.ci == pytest.approx((0.086, 7.679), abs=0.005)
-    assert res.details["fit"]["b_S"] == pytest.approx(1.659, abs=0.005)
+    # the calibrated dAIC of the quasi-Poisson fits (docs/lemma4.md): the laws are not separated
+    assert "the laws are not separated" in res.details["reason"]
+    assert res.statistic == pytest.approx(0.507, abs=0.005)
+    assert res.ci == pytest.approx((-4.050, 6.230), abs=0.005)
+    assert res.details["fit"]["b_S"] == pytest.approx(1.615, abs=0.005)
     assert res.details["R-MAX"]["verdict"] == "inconclusive"
-    assert res.details["R-MAX"]["fit"]["b_S"] == pytest.approx(1.557, abs=0.005)
+    assert res.details["R-MAX"]["fit"]["b_S"] == pytest.approx(1.425, abs=0.005)
     # the quasi-Poisson fits of four sizes with two instances: too wide to say
     assert res.details["relative_to_R-MAX"]["verdict"] == "inconclusive"
     assert res.details["relative_to_R-MAX"]["ci"] == pytest.approx((-1.464, 1.844), abs=0.005)
