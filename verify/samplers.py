@@ -29,10 +29,10 @@ from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
-from scipy import stats as sps
 
 from verify.cases import Budget, Case
 from verify.stats import Estimate, ks_normal, mean
+from verify.stats import scipy_stats as sps  # scipy.stats on first use
 from zeta_theory import DirichletLearner, cv_and_variance, cv_loss
 from zeta_theory.exact import compositions, count_vectors
 from zeta_theory.exact import enumeration_size as _core_enumeration_size
