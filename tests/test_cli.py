@@ -219,7 +219,7 @@ def test_quick_builtin_suite_on_2_workers(tmp_path):
         timeout=600,
     )
     assert r.returncode == 0, r.stderr
-    assert "30 checks" in r.stdout
+    assert "36 checks" in r.stdout
 
 
 def test_sigterm_anywhere_in_a_run_is_an_interrupt(monkeypatch, capsys):

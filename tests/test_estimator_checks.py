@@ -414,8 +414,8 @@ def test_plugin_parametrisation(pytester, monkeypatch):
     monkeypatch.setenv("PYTEST_DISABLE_PLUGIN_AUTOLOAD", "1")
     pytester.makepyfile(test_suite=SUITE)
     r = pytester.runpytest_subprocess("-p", "verify.pytest_plugin", "-rA")
-    # PaperEstimator: 6 contract + eq12 pass; Shrunk: 4 contract pass, learner and loss checks skipped, eq12 fails
-    r.assert_outcomes(passed=11, failed=1, skipped=2)
+    # PaperEstimator: 7 contract + eq12 pass; Shrunk: 6 contract pass, learner and loss checks skipped, eq12 fails
+    r.assert_outcomes(passed=13, failed=1, skipped=2)
     out = r.stdout.str()
     assert "test_estimators[Shrunk()-eq12[a]]" in out and "eq12[a] FAILED" in out
 
@@ -473,11 +473,13 @@ def test_measured_verdicts_of_the_examples_are_those_of_the_docs():
     want = {
         InSampleEstimator(): (set(), const),
         KFoldEstimator(): (
-            set(),
+            # negative mean progress where n mod K leaves a fold short (docs/estimators.md)
+            {"progress_sign[rate-binary]", "progress_sign[rate-skewed]", "progress_sign[rate-three]"},
             const | {"lemma1_rate[rate-binary]", "lemma1_rate[rate-sparse]", "lemma1_rate[rate-three]"},
         ),
-        JackknifeEstimator(): ({f"eq12[{c}]" for c in rate}, const | eq11),
-        InformationGainEstimator(): (set(), const | eq11),
+        # no loss(counts): eq. 11 and the loss contract are skipped
+        JackknifeEstimator(): ({f"eq12[{c}]" for c in rate}, const | eq11 | {"check_estimator_loss"}),
+        InformationGainEstimator(): (set(), const | eq11 | {"check_estimator_loss"}),
     }
     for est, (failed, skipped) in want.items():
         st = check_estimator(est, rng=0, on_fail=None)

@@ -168,8 +168,9 @@ def test_cli_end_to_end(tmp_path, capsys):
     # (3a under the paper's metric: "not reproduced" since the defaults follow eqs. 1-2 and give never-tried
     # pairs optimistic initial values; with the absorbing construction it was "reproduced")
     assert verdicts == {
-        "model_error": {"3a": "not reproduced", "3b": "not reproduced"},
-        "agent_error": {"3a": "reproduced", "3b": "not reproduced"},
+        # 3b is read about the policy (a majority of runs exactly optimal): 2 runs cannot decide it
+        "model_error": {"3a": "not reproduced", "3b": "inconclusive"},
+        "agent_error": {"3a": "reproduced", "3b": "inconclusive"},
     }
     # every per-agent verdict follows the rule applied to the per-run final errors written to final_errors.csv
     rows = list(csv.DictReader((out / "final_errors.csv").open()))
@@ -197,7 +198,7 @@ def test_cli_end_to_end(tmp_path, capsys):
         for r in c["per_agent"]
     }
     assert re.search(r"^3a\s+not reproduced\s+reproduced\s+(yes|no)\s+After the change at step 27,", printed, re.M)
-    assert re.search(r"^3b\s+not reproduced\s+not reproduced\s+(yes|no)\s+After the change,", printed, re.M)
+    assert re.search(r"^3b\s+inconclusive\s+inconclusive\s+(yes|no)\s+After the change,", printed, re.M)
     # 2 runs x 90 steps is too small to decide: labelled exploratory everywhere
     assert data["meta"]["exploratory"] is True
     assert data["meta"]["exploratory_reasons"] == [
@@ -230,7 +231,7 @@ def test_cli_end_to_end(tmp_path, capsys):
     )
     assert md.count("**overall: 3a** | | | | | | **not reproduced**") == 1  # the paper's metric
     assert md.count("**overall: 3a** | | | | | | **reproduced**") == 1  # the acting policies
-    assert md.count("**overall: 3b** | | | | | | **not reproduced**") == 2
+    assert md.count("**overall: 3b** | | | | | | **inconclusive**") == 2
     assert "| evidence flags |" in md
 
 
@@ -362,14 +363,15 @@ def test_full_experiment_1_claims():
     # docs/experiment-readings.md §6 (default instance, seed 0, 20 runs x 3000 steps, this version's
     # defaults and tie rule): R-MAX's and zeta-R-MAX's final errors straddle tol (0.26)
     assert {k: c["verdict"] for k, c in claims.items()} == {
-        "1a": "inconclusive",
+        "1a": "not reproduced",  # read about the policy: 1 of 40 runs of R-MAX and BEB ends exactly optimal
         "1b": "not reproduced",  # read about the policy: no run ends on an exactly optimal policy
         "1c": "inconclusive",  # time ratios below 3, zeta-R-MAX straddles tol
-        "1d": "not reproduced",
+        "1d": "reproduced",  # epsilon-greedy's acting policy is never exactly optimal
     }
     assert claims["1b"]["tolerance_verdict"] == "inconclusive"
     assert [r["exact_optimal_runs"] for r in claims["1b"]["per_agent"]] == [0, 0]
-    assert claims["1a"]["depends_on_reading"] and not claims["1c"]["depends_on_reading"]
+    # 1a is read about the policy: its headline does not hang on the tolerance (its profile is beside it)
+    assert claims["1a"]["critical"]["parameter"] and not claims["1c"]["depends_on_reading"]
     surv = [r["survival_ratio"] for r in claims["1c"]["per_agent"]]
     assert surv == pytest.approx([1.39, 1.35], abs=0.01)
     final = {r["agent"]: r["final_error_mean"] for k in ("1a", "1b", "1d") for r in claims[k]["per_agent"]}

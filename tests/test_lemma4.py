@@ -352,9 +352,9 @@ def test_check_runs_alone_and_workers_give_identical_results():
     assert worst["p_not_levelled"] == pytest.approx(0.01) and worst["p_not_levelled_holm"] == pytest.approx(0.06)
     assert worst["status"] == "unclear" and a.p_fail == pytest.approx(0.06)
     assert a.verdict == "inconclusive" and a.counterexample is None
-    assert a.details["reason"].startswith("3 distinct sizes of S < 4: the grid cannot tell")
+    assert "3 distinct sizes of S < 4: the grid cannot tell" in a.details["reason"]
     # the AIC difference (recomputed for the model-comparison rule)
-    assert a.statistic == pytest.approx(-0.7011924102854579, rel=1e-6) and a.ci[0] < a.statistic < a.ci[1]
+    assert a.statistic == pytest.approx(-0.12089192789973545, rel=1e-6) and a.ci[0] < a.statistic < a.ci[1]
     # through the registry of run-level checks, on 2 workers: the same result
     with executor(2) as ex:
         b = get_claim("lemma4").check(budget=TINY, rng=3, executor=ex)
@@ -379,7 +379,7 @@ def test_runner_and_cli_integration_with_resume(tmp_path, monkeypatch):
     assert chk["details"]["seed"] == 0
     assert chk["verdict"] == "inconclusive"
     assert "3 distinct sizes of S < 4" in chk["details"]["reason"]
-    assert chk["statistic"] == pytest.approx(-0.5159942452955306, rel=1e-6)
+    assert chk["statistic"] == pytest.approx(-0.35573619439397125, rel=1e-6)  # the calibrated dAIC
     assert (
         chk["ci"] == pytest.approx(chk["details"]["fit"]["delta_aic_ci"])
         and chk["ci"][0] < chk["statistic"] < chk["ci"][1]

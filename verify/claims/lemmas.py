@@ -47,7 +47,7 @@ from verify.stats import (
     z_quantile,
 )
 from verify.stats import scipy_stats as sps  # scipy.stats on first use
-from zeta_theory.asymptotics import c1
+from zeta_theory import asymptotics
 from zeta_theory.estimators import MARGINS
 
 __all__ = [
@@ -169,7 +169,9 @@ def decide_grid(
 # ------------------------------------------------------------------------------------ lemma 1
 def _core_c1(case: Case) -> float:
 
-    return float(c1(np.asarray(case.p), case.prior_vector))
+    return float(
+        asymptotics.c1(np.asarray(case.p), case.prior_vector)
+    )  # looked up at call time: the closed form under test
 
 
 def _mean_rows(case: Case, cache: SampleCache):
