@@ -184,7 +184,7 @@ class RegressionLaw(_Law):
 
     name = "regression"
     NOISES = ("gaussian", "laplace")
-    DESIGNS = ("gaussian",)
+    FEATURE_LAWS = ("gaussian",)
 
     def __init__(
         self,
@@ -199,8 +199,8 @@ class RegressionLaw(_Law):
             raise ValueError(f"coef={short_repr(coef)} must be a non-empty list of finite numbers (one per feature)")
         if noise not in self.NOISES:
             raise ValueError(f"noise={noise!r} must be one of {', '.join(self.NOISES)}")
-        if design not in self.DESIGNS:
-            raise ValueError(f"design={design!r} must be one of {', '.join(self.DESIGNS)}")
+        if design not in self.FEATURE_LAWS:
+            raise ValueError(f"design={design!r} must be one of {', '.join(self.FEATURE_LAWS)}")
         if not isinstance(intercept, bool):
             raise TypeError(f"intercept={intercept!r} must be True or False")
         self.coef = tuple(float(c) for c in arr)

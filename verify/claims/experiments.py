@@ -29,7 +29,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import betaincinv
+from scipy.special import betaincinv, ndtr, stdtrit
 
 from verify.claims.api import CalibrationFamily
 from verify.claims.registry import Claim, claim_names, get_claim
@@ -157,15 +157,25 @@ def _adjusted(x, confidence, bootstrap, rng, k):
     x = np.asarray(x, dtype=np.float64)
     state = rng.bit_generator.state
     m, lo, hi = _boot_mean_ci(x, confidence, bootstrap, rng)
-    if k <= 1 or x.size < 2 or np.all(x == x[0]):
+    if x.size < 2 or np.all(x == x[0]):
         return m, lo, hi, lo, hi
     after = rng.bit_generator.state
     rng.bit_generator.state = state  # the same draws as the interval's
     means = x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1)
     rng.bit_generator.state = after
-    a = (1 - confidence) / k
+    a = _expanded_level((1 - confidence) / max(k, 1), x.size)
     lo_k, hi_k = np.quantile(means, [a / 2, 1 - a / 2])
     return m, lo, hi, float(lo_k), float(hi_k)
+
+
+def _expanded_level(a: float, n: int) -> float:
+    """The two-sided level of Hesterberg's expanded percentile interval (2015, "What teachers should
+    know about the bootstrap"): quantiles at ``Phi(-sqrt(n / (n - 1)) t_{n-1, 1 - a/2})`` instead of
+    ``a / 2``. A percentile interval of a mean of few skewed values is too narrow (its coverage
+    is below nominal: the calibration measured 23/400 false refutations of experiment 3a at a
+    nominal 5 % with 20 runs); the expansion restores it. It widens only the bounds that refute a
+    claim."""
+    return float(2 * ndtr(-math.sqrt(n / (n - 1)) * stdtrit(n - 1, 1 - a / 2)))
 
 
 def _boot_mean_ci(x, confidence, bootstrap, rng):
