@@ -434,21 +434,29 @@ def _configs(sweep: list[dict], agent: str, case: PACCase, level: float) -> list
     return out
 
 
+def _undefined_fit() -> dict[str, Any]:
+    """The estimates of a law fit that could not be made (every number nan), shared by the fits'
+    records."""
+    return {
+        "b_S": math.nan,
+        "ci_S": [math.nan, math.nan],
+        "se_S": math.nan,
+        "b_A": math.nan,
+        "ci_A": [math.nan, math.nan],
+        "se_A": math.nan,
+        "intercept": math.nan,
+        "rate_S": math.nan,
+        "ci_rate_S": [math.nan, math.nan],
+    }
+
+
 def _fit(configs: list[dict]) -> dict:
     """The power law: WLS of log mean count on [1, log S, log A] (95 % t CIs, residual scale >= 1);
     and the exponential law on [1, S, log A] beside it (its slope is the growth rate per state)."""
     pts = [c for c in configs if c["mean"] > 0]
     nan2 = [math.nan, math.nan]
     empty = {
-        "b_S": math.nan,
-        "ci_S": nan2,
-        "se_S": math.nan,
-        "b_A": math.nan,
-        "ci_A": nan2,
-        "se_A": math.nan,
-        "intercept": math.nan,
-        "rate_S": math.nan,
-        "ci_rate_S": nan2,
+        **_undefined_fit(),
         "n_points": len(pts),
         "n_sizes": len({c["n_states"] for c in pts}),
         "note": "too few configurations with a positive count to fit",
@@ -969,15 +977,7 @@ def _nan_law_record(reason: str, n_sizes: int, n_points: int) -> dict:
         "p_fails": math.nan,
         "gof": {law: {"chi2": math.nan, "dof": 0, "F": math.nan, "p": math.nan, "phi": math.nan} for law in LAWS},
         "fit": {
-            "b_S": math.nan,
-            "ci_S": nan2,
-            "se_S": math.nan,
-            "b_A": math.nan,
-            "ci_A": nan2,
-            "se_A": math.nan,
-            "intercept": math.nan,
-            "rate_S": math.nan,
-            "ci_rate_S": nan2,
+            **_undefined_fit(),
             "intercept_exp": math.nan,
             "b_A_exp": math.nan,
             "n_points": n_points,
