@@ -1,14 +1,16 @@
 """The fast leave-one-out kernels of the reference learners (tabulated Poisson, counted categorical,
-explicit-inverse least squares) against a private copy of the straightforward implementations they
+explicit-inverse least squares, the fused least-squares kernel) against a private copy of the straightforward implementations they
 replaced: the same leave-one-out log-densities, CV, nu and zeta_hat."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.special import gammaln
 
+import zeta_theory.families as fam
 from zeta_theory import (
     CategoricalLaw,
     CategoricalLearner,
@@ -148,3 +150,136 @@ def test_bad_counts_still_raise():
         assert "whole numbers" in str(exc)
     else:  # pragma: no cover
         raise AssertionError("0.5 accepted as a count")
+
+
+# ------------------------------------------------ the fused least-squares kernel (compiled with numba)
+def _ref_estimates(z: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(CV(D^{-k}), CV(D), nu(D)) from the reference leave-one-out losses."""
+    n = z.shape[1]
+    cv, nu = cv_and_nu_from_losses(-_ref_regression(z))
+    cv_head, _ = cv_and_nu_from_losses(-_ref_regression(z[:, : n - k]), want_nu=False)
+    return cv_head, cv, nu
+
+
+def _refit_extended(z: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(CV(D^{-k}), CV(D), nu(D)) by refitting without each observation, in long double: the normal
+    equations solved by Cramer's rule, the loss the normal log-density of the held-out residual."""
+    zl = z.astype(np.longdouble)
+    log2pi = np.log(np.longdouble(2.0) * np.pi)
+
+    def losses(zz: np.ndarray) -> np.ndarray:
+        N, n, _ = zz.shape
+        out = np.empty((N, n), dtype=np.longdouble)
+        for d in range(N):
+            for i in range(n):
+                keep = np.arange(n) != i
+                X, y = zz[d, keep, :2], zz[d, keep, 2]
+                A, b = X.T @ X, X.T @ y
+                det = A[0, 0] * A[1, 1] - A[0, 1] ** 2
+                coef = np.array([A[1, 1] * b[0] - A[0, 1] * b[1], A[0, 0] * b[1] - A[0, 1] * b[0]]) / det
+                r = y - X @ coef
+                var = (r @ r) / (n - 1)
+                ri = zz[d, i, 2] - zz[d, i, :2] @ coef
+                out[d, i] = 0.5 * (ri * ri / var + np.log(var) + log2pi)
+        return out
+
+    full, head = losses(zl), losses(zl[:, : z.shape[1] - k])
+    cv = full.mean(axis=1)
+    nu = ((full - cv[:, None]) ** 2).mean(axis=1)
+    return head.mean(axis=1).astype(np.float64), cv.astype(np.float64), nu.astype(np.float64)
+
+
+def _same_fused(got, ref, rtol: float = 1e-12) -> None:
+    for new, old in zip(got, ref):
+        _same(np.asarray(new), old, rtol=rtol, atol=0.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    coef=st.sampled_from([(1.0, -0.5), (0.3, 2.0), (0.0, 0.0)]),
+    intercept=st.booleans(),
+    noise=st.sampled_from(["gaussian", "laplace"]),
+    scale=st.sampled_from([0.1, 1.0, 50.0]),
+    n=st.integers(8, 24),
+    k=st.integers(1, 2),
+    seed=st.integers(0, 2**31),
+)
+def test_fused_kernel_equals_the_reference(coef, intercept, noise, scale, n, k, seed):
+    """The fused kernel's own source, run as plain python on a few datasets (cheap: nothing compiled),
+    against the reference implementation and against refitting in extended precision: CV of the
+    head and of D, nu, to 1e-12 relative. (On ill-conditioned data, noise 1e-3 of the signal and
+    n = 6, both this kernel and the former one are 1e-11 off the extended-precision values.)"""
+    z = RegressionLaw(coef, noise=noise, scale=scale, intercept=intercept).sample(np.random.default_rng(seed), (3, n))
+    got = fam._fused_ls2(z, k, (fam._ls2_terms, fam._fused_finish))
+    _same_fused(got, _ref_estimates(z, k))
+    _same_fused(got, _refit_extended(z, k))
+
+
+def test_fused_kernel_degenerate_fits_are_nan_as_the_former_kernel():
+    """A perfect fit (y = 0: every residual and RSS exactly 0) and collinear features (a singular
+    Gram matrix): NaN where the former kernel (loo_logpdf's explicit inverses) gives NaN."""
+
+    class Former(LinearGaussianLearner):
+        loo_estimates = None
+
+    rng = np.random.default_rng(5)
+    z = RegressionLaw().sample(rng, (4, 8))
+    z[0, :, 2] = 0.0
+    z[1, :, 1] = z[1, :, 0]
+    got = fam._fused_ls2(z, 1, (fam._ls2_terms, fam._fused_finish))
+    with np.errstate(all="ignore"):
+        _, nu, cv, cv_head = likelihood_estimates(z, Former(), 1)
+    assert np.isnan(got[1][0]) and np.isnan(got[2][0]) and np.isnan(cv[0]) and np.isnan(nu[0])
+    for new, old in zip(got, (cv_head, cv, nu)):
+        np.testing.assert_allclose(new[2:], old[2:], rtol=1e-12)
+        assert np.array_equal(np.isfinite(new), np.isfinite(old))
+
+
+def test_fused_kernel_saboteur_is_caught():
+    """A kernel that forgets to leave the observation out (in-sample residuals) differs."""
+    z = RegressionLaw().sample(np.random.default_rng(2), (5, 12))
+
+    def in_sample_terms(zb, k, W, T, *scratch):
+        fam._ls2_terms(zb, k, W, T, *scratch)
+        T *= 0.9  # t_i scaled: as if the residual were not inflated by 1 / (1 - h_ii)
+
+    got = fam._fused_ls2(z, 1, (in_sample_terms, fam._fused_finish))
+    with pytest.raises(AssertionError):
+        _same_fused(got, _ref_estimates(z, 1))
+
+
+def test_fused_path_applies_only_where_it_may(monkeypatch):
+    """Small inputs, ridge, other p, and a missing numba take the loo_logpdf path (None)."""
+    learner = LinearGaussianLearner()
+    small = RegressionLaw().sample(np.random.default_rng(0), (10, 20))
+    assert learner.loo_estimates(small, 1) is None
+    big = np.zeros((fam._COMPILED_MIN_OBS // 10 + 1, 10, 3))
+    assert LinearGaussianLearner(ridge=1.0).loo_estimates(big, 1) is None
+    assert learner.loo_estimates(np.zeros((big.shape[0], 10, 4)), 1) is None
+    assert learner.loo_estimates(big, 7) is None  # a head of 3 < p + 2
+    monkeypatch.setattr(fam, "_COMPILED", {"unavailable": "numba is not installed"})
+    assert learner.loo_estimates(big, 1) is None
+    assert fam._compiled_kernels() is None
+
+
+@pytest.mark.full
+@settings(max_examples=6, deadline=None)
+@given(
+    noise=st.sampled_from(["gaussian", "laplace"]),
+    intercept=st.booleans(),
+    n=st.sampled_from([13, 30, 50]),
+    k=st.integers(1, 3),
+    seed=st.integers(0, 2**31),
+)
+def test_compiled_fused_kernel_equals_the_reference(noise, intercept, n, k, seed):
+    """The compiled kernel, through likelihood_estimates (enough observations to take it), against the
+    reference: CV, CV of the head, nu to 1e-12 relative, zeta_hat to 1e-12 of the CV's scale."""
+    pytest.importorskip("numba")
+    N = fam._COMPILED_MIN_OBS // n + 3
+    z = RegressionLaw(noise=noise, intercept=intercept).sample(np.random.default_rng(seed), (N, n))
+    learner = LinearGaussianLearner()
+    assert learner.loo_estimates(z, k) is not None
+    zh, nu, cv, cv_head = likelihood_estimates(z, learner, k)
+    ref_head, ref_cv, ref_nu = _ref_estimates(z, k)
+    _same_fused((cv_head, cv, nu), (ref_head, ref_cv, ref_nu))
+    np.testing.assert_allclose(zh, ref_head - ref_cv, rtol=0.0, atol=1e-12 * np.max(np.abs(ref_cv)))

@@ -29,6 +29,7 @@ known variance ``sigma0^2``: ``Var x / sigma0^2``; Poisson ``Var x / E x``; line
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -517,6 +518,182 @@ class PoissonLearner:
         return float(law.var / law.mean)
 
 
+# ------------------------------------------------ compiled fused kernels (optional: needs numba)
+#: Fewest observations (datasets x n) for which :meth:`LinearGaussianLearner.loo_estimates` uses
+#: the compiled kernel: below it, the numpy kernel costs less than loading the compiled code.
+_COMPILED_MIN_OBS = 1 << 16
+#: Datasets per block of the compiled kernel (a block's per-observation terms, 2 x 2048 x (2n - k)
+#: floats, stay in the L2 cache; 512..8192 were within a few percent of each other at n = 50).
+_FUSED_ROWS = 2048
+#: The compiled kernels once built (``"ls2"``), or why they could not be (``"unavailable"``).
+_COMPILED: dict[str, Any] = {}
+
+
+def _ls2_terms(z: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, x1: np.ndarray, x2: np.ndarray,
+               y: np.ndarray, es: np.ndarray) -> None:  # fmt: skip
+    """Least squares of two coefficients, leave-one-out of the head ``D^{-k}`` and of ``D``, dataset by
+    dataset of ``z`` (shape ``(b, n, 3)``): for each left-out observation, ``w_i = RSS_{-i}`` into
+    ``W[d, off + i]`` and ``t_i = (m - 1) c_i^2 / w_i`` into ``T[d, off + i]`` (``c_i = e_i / (1 - h_ii)``
+    the leave-one-out residual, ``m`` the fit's size; ``off = 0`` for the head's ``n - k``, ``n - k``
+    for D's ``n``). The Gram sums of D are the head's plus its last ``k`` observations (one pass).
+
+    Per observation one division: with ``a = 1 - h_ii`` and ``q = RSS a - e^2``, ``w = q / a`` and
+    ``t = (m - 1) e^2 / (a q)``, both from ``1 / (a q)``. Where ``a`` or ``q`` is not positive (a
+    leverage of 1, a perfect fit), the numpy kernel's own formula (NaN there)."""
+    N, n = z.shape[0], z.shape[1]
+    mh = n - k
+    for d in range(N):
+        for i in range(n):
+            x1[i] = z[d, i, 0]
+            x2[i] = z[d, i, 1]
+            y[i] = z[d, i, 2]
+        g11 = g12 = g22 = t1 = t2 = 0.0
+        for i in range(mh):
+            g11 += x1[i] * x1[i]
+            g12 += x1[i] * x2[i]
+            g22 += x2[i] * x2[i]
+            t1 += x1[i] * y[i]
+            t2 += x2[i] * y[i]
+        h11, h12, h22, u1, u2 = g11, g12, g22, t1, t2
+        for i in range(mh, n):
+            g11 += x1[i] * x1[i]
+            g12 += x1[i] * x2[i]
+            g22 += x2[i] * x2[i]
+            t1 += x1[i] * y[i]
+            t2 += x2[i] * y[i]
+        for which in range(2):
+            if which == 0:
+                m, off, a11, a12, a22, v1, v2 = mh, 0, h11, h12, h22, u1, u2
+            else:
+                m, off, a11, a12, a22, v1, v2 = n, mh, g11, g12, g22, t1, t2
+            det = a11 * a22 - a12 * a12
+            i11 = a22 / det
+            i12 = -a12 / det
+            i22 = a11 / det
+            b1 = i11 * v1 + i12 * v2
+            b2 = i12 * v1 + i22 * v2
+            ii12 = 2.0 * i12
+            for i in range(m):
+                es[i] = y[i] - b1 * x1[i] - b2 * x2[i]
+            r0 = r1 = r2 = r3 = 0.0  # four running sums: no chain of dependent additions
+            i = 0
+            while i + 4 <= m:
+                r0 += es[i] * es[i]
+                r1 += es[i + 1] * es[i + 1]
+                r2 += es[i + 2] * es[i + 2]
+                r3 += es[i + 3] * es[i + 3]
+                i += 4
+            while i < m:
+                r0 += es[i] * es[i]
+                i += 1
+            rss = (r0 + r1) + (r2 + r3)
+            mm = m - 1.0
+            bad = 0
+            for i in range(m):
+                u = x1[i]
+                v = x2[i]
+                a = 1.0 - i11 * (u * u) - ii12 * (u * v) - i22 * (v * v)
+                e = es[i]
+                ee = e * e
+                q = rss * a - ee
+                inv = 1.0 / (a * q)
+                W[d, off + i] = q * q * inv
+                T[d, off + i] = mm * ee * inv
+                bad += not (a > 0.0 and q > 0.0)
+            if bad:
+                for i in range(m):
+                    u = x1[i]
+                    v = x2[i]
+                    a = 1.0 - i11 * (u * u) - ii12 * (u * v) - i22 * (v * v)
+                    e = es[i]
+                    if not (a > 0.0 and rss * a - e * e > 0.0):
+                        c = e / a
+                        w = max(rss - e * c, 0.0)
+                        W[d, off + i] = w
+                        T[d, off + i] = mm * (c * c) / w
+
+
+def _row_sum(x: np.ndarray, d: int, lo: int, hi: int) -> float:
+    """``sum(x[d, lo:hi])`` in four running sums (no chain of dependent additions)."""
+    r0 = r1 = r2 = r3 = 0.0
+    i = lo
+    while i + 4 <= hi:
+        r0 += x[d, i]
+        r1 += x[d, i + 1]
+        r2 += x[d, i + 2]
+        r3 += x[d, i + 3]
+        i += 4
+    while i < hi:
+        r0 += x[d, i]
+        i += 1
+    return (r0 + r1) + (r2 + r3)
+
+
+def _fused_finish(L: np.ndarray, T: np.ndarray, n: int, k: int, cv_head: np.ndarray, cv: np.ndarray,
+                  nu: np.ndarray) -> None:  # fmt: skip
+    """CV of the head and of D, and nu of D (eqs. 6, 9), from ``L = log w`` and ``T`` of
+    :func:`_ls2_terms`: each loss is ``0.5 (t_i + log w_i - log(m - 1) + log 2 pi)`` (the normal
+    log-density of ``c_i`` with variance ``w_i / (m - 1)``); nu two-pass, as the numpy path."""
+    mh = n - k
+    ch = 0.5 * (_LOG_2PI - math.log(mh - 1.0))
+    cf = 0.5 * (_LOG_2PI - math.log(n - 1.0))
+    for d in range(L.shape[0]):
+        for i in range(mh + n):
+            L[d, i] += T[d, i]  # t_i + log w_i
+        cv_head[d] = 0.5 * (_row_sum(L, d, 0, mh) / mh) + ch
+        mean = _row_sum(L, d, mh, mh + n) / n
+        cv[d] = 0.5 * mean + cf
+        for i in range(mh, mh + n):
+            dv = L[d, i] - mean
+            L[d, i] = dv * dv
+        nu[d] = 0.25 * (_row_sum(L, d, mh, mh + n) / n)
+
+
+def _fused_ls2(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(CV(D^{-k}), CV(D), nu(D))`` of datasets ``z`` (shape ``(N, n, 3)``) by ``kernels``
+    (:func:`_ls2_terms`, :func:`_fused_finish`: compiled, or the plain functions), block by block of
+    :data:`_FUSED_ROWS`, the logarithms by numpy between them (vectorised: numba's are not)."""
+    terms, finish = kernels
+    N, n = z.shape[0], z.shape[1]
+    rows = max(1, min(_FUSED_ROWS, N))
+    W = np.empty((rows, 2 * n - k))
+    T = np.empty_like(W)
+    scratch = [np.empty(n) for _ in range(4)]
+    out = np.empty((3, N))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(0, N, rows):
+            j = min(N, i + rows)
+            w, t = W[: j - i], T[: j - i]
+            terms(z[i:j], k, w, t, *scratch)
+            np.log(w, out=w)
+            finish(w, t, n, k, out[0, i:j], out[1, i:j], out[2, i:j])
+    return out[0], out[1], out[2]
+
+
+def _compiled_kernels() -> tuple[Any, Any] | None:
+    """The compiled :func:`_ls2_terms` and :func:`_fused_finish` (built once, numba's on-disk cache
+    after the first build), or None where numba is missing or fails (the reason in
+    ``_COMPILED["unavailable"]``)."""
+    if "ls2" in _COMPILED:
+        return _COMPILED["ls2"]
+    if "unavailable" in _COMPILED:
+        return None
+    if importlib.util.find_spec("numba") is None:  # cheap: no import
+        _COMPILED["unavailable"] = "numba is not installed (pip install 'zeta-theory[fast]')"
+        return None
+    try:
+        from numba import njit  # lazy: numba is heavy and optional
+
+        # error_model="numpy": a division by zero gives inf/NaN as numpy does (and lets the loops vectorise)
+        jit = njit(cache=True, error_model="numpy")
+        globals()["_row_sum"] = jit(_row_sum)  # called by _fused_finish: compiled first, under its name
+        _COMPILED["ls2"] = (jit(_ls2_terms), jit(_fused_finish))
+    except Exception as exc:  # pragma: no cover - a broken numba install
+        _COMPILED["unavailable"] = f"numba failed: {exc!r}"
+        return None
+    return _COMPILED["ls2"]
+
+
 class LinearGaussianLearner:
     """Linear regression with Gaussian noise of unknown variance: observations ``(x_1..x_p, y)``
     (``data`` of shape ``(..., n, p + 1)``); least squares (``ridge=0``) or ridge, noise variance the
@@ -590,6 +767,22 @@ class LinearGaussianLearner:
         else:
             rss_i = rss - c * c * (1.0 - h)  # = RSS - e_i^2 / (1 - h_ii)
         return _gauss_logpdf(c, np.maximum(rss_i, 0.0) / (n - 1))
+
+    def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n, p + 1)``) by the
+        compiled fused kernel (least squares of two coefficients, at least :data:`_COMPILED_MIN_OBS`
+        observations, numba installed), or None where it does not apply: then
+        :func:`zeta_theory.likelihood.likelihood_estimates` takes :meth:`loo_logpdf`'s path. The same
+        numbers within rounding (``tests/test_likelihood_speed.py``)."""
+        z = np.asarray(data)
+        if self.ridge or z.ndim != 3 or z.shape[-1] != 3 or z.dtype != np.float64 or z.size < 3 * _COMPILED_MIN_OBS:
+            return None
+        if z.shape[1] - k < self.n_min_for(2):
+            return None
+        kernels = _compiled_kernels()
+        if kernels is None:
+            return None
+        return _fused_ls2(np.ascontiguousarray(z), k, kernels)
 
     @staticmethod
     def _loo_small(X: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -13,6 +13,10 @@ module covers learners of any regular likelihood model:
 * optional ``loo_logpdf(data) -> (..., n)``: a closed form of the leave-one-out log-densities
   ``log p(x_i | D without i)``; :func:`loo_logpdf` uses it when present and refits otherwise, and
   compares the two when asked (``check=True``).
+* optional ``loo_estimates(data, k) -> (CV(D^{-k}), CV(D), nu(D)) or None``: a fused kernel over
+  datasets ``data`` of shape ``(N, n, *obs)`` (validated), for speed; :func:`likelihood_estimates`
+  uses it when it returns arrays, and the per-sample losses of ``loo_logpdf`` otherwise (None: the
+  kernel does not apply to these data).
 
 From the per-sample leave-one-out losses ``l_i = -log p(x_i | D without i)`` one code path
 (:func:`cv_and_nu_from_losses`) gives the paper's ``CV(D) = (1/n) sum_i l_i`` (eq. 6) and
@@ -253,6 +257,26 @@ def likelihood_cv(data: Any, learner: Any) -> np.ndarray:
     return likelihood_cv_and_variance(data, learner)[0]
 
 
+def _fused_estimates(learner: Any, flat: np.ndarray, k: int, out: np.ndarray) -> bool:
+    """``out[:] = (zeta_hat, nu, CV(D), CV(D^{-k}))`` by the learner's ``loo_estimates`` fused kernel
+    (``(CV(D^{-k}), CV(D), nu(D))``, with ``nu = +inf`` where CV is, as :func:`cv_and_nu_from_losses`);
+    False (``out`` untouched) where it has none or it returns None."""
+    fused = getattr(learner, "loo_estimates", None)
+    got = fused(flat, k) if callable(fused) else None
+    if got is None:
+        return False
+    cv_h, cv, v = (np.asarray(a, dtype=np.float64) for a in got)
+    if not cv_h.shape == cv.shape == v.shape == (flat.shape[0],):
+        raise ValueError(
+            f"learner.loo_estimates returned shapes {cv_h.shape}, {cv.shape}, {v.shape} for {flat.shape[0]} datasets"
+        )
+    with np.errstate(invalid="ignore"):
+        out[0] = cv_h - cv
+    out[1] = np.where(np.isposinf(cv), np.inf, v)
+    out[2], out[3] = cv, cv_h
+    return True
+
+
 def likelihood_estimates(data: Any, learner: Any, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(zeta_hat, nu(D), CV(D), CV(D^{-k}))`` of each dataset of ``data`` in one pass: ``D^{-k}`` the
     first ``n - k`` observations, ``zeta_hat = CV(D^{-k}) - CV(D)`` (eq. 7), ``nu`` eq. 9's of all of D."""
@@ -263,6 +287,8 @@ def likelihood_estimates(data: Any, learner: Any, k: int) -> tuple[np.ndarray, n
     lead, flat, blocks = _blocks(arr, ax)
     n = arr.shape[ax]
     out = np.empty((4, flat.shape[0]))
+    if _fused_estimates(learner, flat, k, out):
+        blocks = []
     for i, j in blocks:
         block = flat[i:j]
         cv_h, _ = cv_and_nu_from_losses(_loss_block(learner, block[:, : n - k]), want_nu=False)
