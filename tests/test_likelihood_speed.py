@@ -15,6 +15,9 @@ from zeta_theory import (
     CategoricalLaw,
     CategoricalLearner,
     DirichletLearner,
+    GaussianLaw,
+    GaussianLearner,
+    LaplaceLaw,
     LinearGaussianLearner,
     PoissonLaw,
     PoissonLearner,
@@ -210,7 +213,7 @@ def test_fused_kernel_equals_the_reference(coef, intercept, noise, scale, n, k, 
     head and of D, nu, to 1e-12 relative. (On ill-conditioned data, noise 1e-3 of the signal and
     n = 6, both this kernel and the former one are 1e-11 off the extended-precision values.)"""
     z = RegressionLaw(coef, noise=noise, scale=scale, intercept=intercept).sample(np.random.default_rng(seed), (3, n))
-    got = fam._fused_ls2(z, k, (fam._ls2_terms, fam._fused_finish))
+    got = fam._fused(z, k, (fam._ls2_terms, fam._fused_finish))
     _same_fused(got, _ref_estimates(z, k))
     _same_fused(got, _refit_extended(z, k))
 
@@ -226,7 +229,7 @@ def test_fused_kernel_degenerate_fits_are_nan_as_the_former_kernel():
     z = RegressionLaw().sample(rng, (4, 8))
     z[0, :, 2] = 0.0
     z[1, :, 1] = z[1, :, 0]
-    got = fam._fused_ls2(z, 1, (fam._ls2_terms, fam._fused_finish))
+    got = fam._fused(z, 1, (fam._ls2_terms, fam._fused_finish))
     with np.errstate(all="ignore"):
         _, nu, cv, cv_head = likelihood_estimates(z, Former(), 1)
     assert np.isnan(got[1][0]) and np.isnan(got[2][0]) and np.isnan(cv[0]) and np.isnan(nu[0])
@@ -243,7 +246,7 @@ def test_fused_kernel_saboteur_is_caught():
         fam._ls2_terms(zb, k, W, T, *scratch)
         T *= 0.9  # t_i scaled: as if the residual were not inflated by 1 / (1 - h_ii)
 
-    got = fam._fused_ls2(z, 1, (in_sample_terms, fam._fused_finish))
+    got = fam._fused(z, 1, (in_sample_terms, fam._fused_finish))
     with pytest.raises(AssertionError):
         _same_fused(got, _ref_estimates(z, 1))
 
@@ -283,3 +286,92 @@ def test_compiled_fused_kernel_equals_the_reference(noise, intercept, n, k, seed
     ref_head, ref_cv, ref_nu = _ref_estimates(z, k)
     _same_fused((cv_head, cv, nu), (ref_head, ref_cv, ref_nu))
     np.testing.assert_allclose(zh, ref_head - ref_cv, rtol=0.0, atol=1e-12 * np.max(np.abs(ref_cv)))
+
+
+# ------------------------------------------------ the fused normal kernel (mean and variance)
+class _FormerGaussian(GaussianLearner):
+    loo_estimates = None  # the loo_logpdf path: the former kernel
+
+
+def _gauss_extended(x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(CV(D^{-k}), CV(D), nu(D)) by refitting the normal model without each observation, in long double."""
+    xl = x.astype(np.longdouble)
+    log2pi = np.log(np.longdouble(2.0) * np.pi)
+
+    def losses(xx: np.ndarray) -> np.ndarray:
+        n = xx.shape[1]
+        out = np.empty(xx.shape, dtype=np.longdouble)
+        for i in range(n):
+            rest = np.delete(xx, i, axis=1)
+            mu = rest.mean(axis=1)
+            var = ((rest - mu[:, None]) ** 2).mean(axis=1)
+            out[:, i] = 0.5 * ((xx[:, i] - mu) ** 2 / var + np.log(var) + log2pi)
+        return out
+
+    full, head = losses(xl), losses(xl[:, : x.shape[1] - k])
+    cv = full.mean(axis=1)
+    nu = ((full - cv[:, None]) ** 2).mean(axis=1)
+    return head.mean(axis=1).astype(np.float64), cv.astype(np.float64), nu.astype(np.float64)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    law=st.sampled_from([GaussianLaw(0.0, 1.0), GaussianLaw(5.0, 2.0), LaplaceLaw(-2.0, 3.0)]),
+    n=st.integers(8, 30),
+    k=st.integers(1, 2),
+    seed=st.integers(0, 2**31),
+)
+def test_fused_gaussian_kernel_equals_the_former_kernel(law, n, k, seed):
+    """The normal kernel's own source as plain python (cheap) against the former kernel and an
+    extended-precision refit: CV of the head and of D, nu, to 1e-12 relative. (For n of 3 to 5 the
+    downdated sum of squares ``ss - c d_i^2`` cancels: both kernels are some 1e-11 apart there.)"""
+    x = law.sample(np.random.default_rng(seed), (4, n))
+    got = fam._fused(x, k, (fam._gauss_terms, fam._fused_finish))
+    _, nu, cv, cv_head = likelihood_estimates(x, _FormerGaussian(), k)
+    _same_fused(got, (cv_head, cv, nu))
+    _same_fused(got, _gauss_extended(x, k))
+
+
+def _worst(got, truth) -> float:
+    return max(float(np.max(np.abs(g / t - 1.0))) for g, t in zip(got, truth))
+
+
+def test_fused_kernels_ill_conditioned_as_accurate_as_the_former():
+    """Where float64 itself loses digits (a mean 500 standard deviations from 0 with n = 8; least
+    squares with noise 1e-3 of the signal and n = 6), both kernels are some 1e-11 off the
+    extended-precision values: the fused kernels no further off than the former ones."""
+    rng = np.random.default_rng(11)
+    x = GaussianLaw(5.0, 0.01).sample(rng, (40, 8))
+    new = fam._fused(x, 2, (fam._gauss_terms, fam._fused_finish))
+    _, nu, cv, cv_head = likelihood_estimates(x, _FormerGaussian(), 2)
+    truth = _gauss_extended(x, 2)
+    assert _worst(new, truth) <= 1.5 * _worst((cv_head, cv, nu), truth) + 1e-13
+
+    class Former(LinearGaussianLearner):
+        loo_estimates = None
+
+    z = RegressionLaw(scale=1e-3).sample(rng, (40, 6))
+    new = fam._fused(z, 1, (fam._ls2_terms, fam._fused_finish))
+    _, nu, cv, cv_head = likelihood_estimates(z, Former(), 1)
+    truth = _refit_extended(z, 1)
+    assert _worst(new, truth) <= 1.5 * _worst((cv_head, cv, nu), truth) + 1e-13
+
+
+def test_fused_gaussian_applies_only_to_maximum_likelihood():
+    big = np.zeros((fam._COMPILED_MIN_OBS // 10 + 1, 10))
+    assert GaussianLearner(variance=1.0).loo_estimates(big, 1) is None
+    assert GaussianLearner(prior=(0.0, 1.0, 1.0, 1.0)).loo_estimates(big, 1) is None
+    assert GaussianLearner().loo_estimates(big[:10], 1) is None
+
+
+@pytest.mark.full
+@settings(max_examples=6, deadline=None)
+@given(n=st.sampled_from([10, 20, 50]), k=st.integers(1, 2), seed=st.integers(0, 2**31))
+def test_compiled_fused_gaussian_kernel_equals_the_former_kernel(n, k, seed):
+    pytest.importorskip("numba")
+    x = LaplaceLaw().sample(np.random.default_rng(seed), (fam._COMPILED_MIN_OBS // n + 3, n))
+    assert GaussianLearner().loo_estimates(x, k) is not None
+    got = likelihood_estimates(x, GaussianLearner(), k)
+    ref = likelihood_estimates(x, _FormerGaussian(), k)
+    _same_fused(got[1:], ref[1:])
+    np.testing.assert_allclose(got[0], ref[0], rtol=0.0, atol=1e-12 * np.max(np.abs(ref[2])))

@@ -384,6 +384,21 @@ class GaussianLearner:
         mu_i, var_i = self._model(n - 1, m_i, ss_i)
         return _gauss_logpdf(x - mu_i, var_i)
 
+    def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n)``) by the compiled
+        fused kernel (maximum likelihood, mean and variance, at least :data:`_COMPILED_MIN_OBS`
+        observations, numba installed), or None where it does not apply (then :meth:`loo_logpdf`'s
+        path). The same numbers within rounding (``tests/test_likelihood_speed.py``)."""
+        x = np.asarray(data)
+        if self.prior is not None or self.variance is not None or x.ndim != 2 or x.dtype != np.float64:
+            return None
+        if x.size < _COMPILED_MIN_OBS or x.shape[1] - k < self.n_min:
+            return None
+        kernels = _compiled_kernels("gauss")
+        if kernels is None:
+            return None
+        return _fused(np.ascontiguousarray(x), k, kernels)
+
     def _loo_ml(self, d: np.ndarray, n: int) -> np.ndarray:
         """Maximum likelihood's leave-one-out log-densities from the deviations ``d = x - mean``, in
         place: ``x_i - m_i = n/(n-1) d_i`` and ``ss_i = ss - n/(n-1) d_i^2``."""
@@ -613,6 +628,46 @@ def _ls2_terms(z: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, x1: np.ndarr
                         T[d, off + i] = mm * (c * c) / w
 
 
+def _gauss_terms(x: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, es: np.ndarray) -> None:
+    """The maximum-likelihood normal model (mean and variance), leave-one-out of the head ``D^{-k}``
+    and of ``D``, dataset by dataset of ``x`` (shape ``(b, n)``): for each left-out observation
+    ``w_i = ss - c d_i^2`` (``d_i = x_i - mean``, ``ss`` the sum of the ``d^2``, ``c = m / (m - 1)``,
+    the numpy kernel's two-pass downdate) into ``W[d, off + i]`` and ``t_i = (m - 1) c^2 d_i^2 / w_i``
+    into ``T[d, off + i]`` (``off`` as :func:`_ls2_terms`)."""
+    N, n = x.shape[0], x.shape[1]
+    mh = n - k
+    for d in range(N):
+        for which in range(2):
+            m, off = (mh, 0) if which == 0 else (n, mh)
+            mean = _row_sum(x, d, 0, m) / m
+            for i in range(m):
+                dv = x[d, i] - mean
+                es[i] = dv * dv
+            ss = _vec_sum(es, m)
+            c = m / (m - 1.0)
+            cc = (m - 1.0) * (c * c)
+            for i in range(m):
+                w = max(ss - c * es[i], 0.0)
+                W[d, off + i] = w
+                T[d, off + i] = cc * es[i] / w
+
+
+def _vec_sum(x: np.ndarray, m: int) -> float:
+    """``sum(x[:m])`` in four running sums."""
+    r0 = r1 = r2 = r3 = 0.0
+    i = 0
+    while i + 4 <= m:
+        r0 += x[i]
+        r1 += x[i + 1]
+        r2 += x[i + 2]
+        r3 += x[i + 3]
+        i += 4
+    while i < m:
+        r0 += x[i]
+        i += 1
+    return (r0 + r1) + (r2 + r3)
+
+
 def _row_sum(x: np.ndarray, d: int, lo: int, hi: int) -> float:
     """``sum(x[d, lo:hi])`` in four running sums (no chain of dependent additions)."""
     r0 = r1 = r2 = r3 = 0.0
@@ -649,16 +704,17 @@ def _fused_finish(L: np.ndarray, T: np.ndarray, n: int, k: int, cv_head: np.ndar
         nu[d] = 0.25 * (_row_sum(L, d, mh, mh + n) / n)
 
 
-def _fused_ls2(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(CV(D^{-k}), CV(D), nu(D))`` of datasets ``z`` (shape ``(N, n, 3)``) by ``kernels``
-    (:func:`_ls2_terms`, :func:`_fused_finish`: compiled, or the plain functions), block by block of
-    :data:`_FUSED_ROWS`, the logarithms by numpy between them (vectorised: numba's are not)."""
+def _fused(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(CV(D^{-k}), CV(D), nu(D))`` of datasets ``z`` (shape ``(N, n, *obs)``) by ``kernels`` (the
+    terms, :func:`_ls2_terms` or :func:`_gauss_terms`, then :func:`_fused_finish`: compiled, or the
+    plain functions), block by block of :data:`_FUSED_ROWS`, the logarithms by numpy between them
+    (vectorised: numba's are not)."""
     terms, finish = kernels
     N, n = z.shape[0], z.shape[1]
     rows = max(1, min(_FUSED_ROWS, N))
     W = np.empty((rows, 2 * n - k))
     T = np.empty_like(W)
-    scratch = [np.empty(n) for _ in range(4)]
+    scratch = [np.empty(n) for _ in range(4 if z.ndim == 3 else 1)]
     out = np.empty((3, N))
     with np.errstate(divide="ignore", invalid="ignore"):
         for i in range(0, N, rows):
@@ -670,12 +726,12 @@ def _fused_ls2(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndar
     return out[0], out[1], out[2]
 
 
-def _compiled_kernels() -> tuple[Any, Any] | None:
-    """The compiled :func:`_ls2_terms` and :func:`_fused_finish` (built once, numba's on-disk cache
-    after the first build), or None where numba is missing or fails (the reason in
-    ``_COMPILED["unavailable"]``)."""
-    if "ls2" in _COMPILED:
-        return _COMPILED["ls2"]
+def _compiled_kernels(which: str = "ls2") -> tuple[Any, Any] | None:
+    """The compiled terms (``which``: ``"ls2"`` :func:`_ls2_terms`, ``"gauss"`` :func:`_gauss_terms`)
+    and :func:`_fused_finish` (built once, numba's on-disk cache after the first build), or None
+    where numba is missing or fails (the reason in ``_COMPILED["unavailable"]``)."""
+    if which in _COMPILED:
+        return _COMPILED[which]
     if "unavailable" in _COMPILED:
         return None
     if importlib.util.find_spec("numba") is None:  # cheap: no import
@@ -686,12 +742,15 @@ def _compiled_kernels() -> tuple[Any, Any] | None:
 
         # error_model="numpy": a division by zero gives inf/NaN as numpy does (and lets the loops vectorise)
         jit = njit(cache=True, error_model="numpy")
-        globals()["_row_sum"] = jit(_row_sum)  # called by _fused_finish: compiled first, under its name
-        _COMPILED["ls2"] = (jit(_ls2_terms), jit(_fused_finish))
+        for helper in ("_row_sum", "_vec_sum"):  # called by the kernels: compiled first, under their names
+            globals()[helper] = jit(globals()[helper])
+        finish = jit(_fused_finish)
+        _COMPILED["ls2"] = (jit(_ls2_terms), finish)
+        _COMPILED["gauss"] = (jit(_gauss_terms), finish)
     except Exception as exc:  # pragma: no cover - a broken numba install
         _COMPILED["unavailable"] = f"numba failed: {exc!r}"
         return None
-    return _COMPILED["ls2"]
+    return _COMPILED[which]
 
 
 class LinearGaussianLearner:
@@ -782,7 +841,7 @@ class LinearGaussianLearner:
         kernels = _compiled_kernels()
         if kernels is None:
             return None
-        return _fused_ls2(np.ascontiguousarray(z), k, kernels)
+        return _fused(np.ascontiguousarray(z), k, kernels)
 
     @staticmethod
     def _loo_small(X: np.ndarray, y: np.ndarray) -> np.ndarray:
