@@ -115,7 +115,9 @@ def test_categorical_kernel_equals_the_formula(S, prior, n, seed):
     x = CategoricalLaw(p / p.sum()).sample(np.random.default_rng(seed + 1), (30, n))
     learner = CategoricalLearner(S, prior)
     _same(learner.loo_logpdf(x), _ref_categorical(x, S, prior), rtol=0.0)
-    _same_estimates(x, learner, lambda d: _ref_categorical(d, S, prior), atol=0.0)
+    # the estimates from the label counts (loo_estimates): the same up to rounding (nu exactly 0, not
+    # 1e-32, where every label of a dataset is one category)
+    _same_estimates(x, learner, lambda d: _ref_categorical(d, S, prior), atol=1e-12)
 
 
 def test_categorical_vector_prior_and_leading_axes():
@@ -375,3 +377,11 @@ def test_compiled_fused_gaussian_kernel_equals_the_former_kernel(n, k, seed):
     ref = likelihood_estimates(x, _FormerGaussian(), k)
     _same_fused(got[1:], ref[1:])
     np.testing.assert_allclose(got[0], ref[0], rtol=0.0, atol=1e-12 * np.max(np.abs(ref[2])))
+
+
+def test_count_path_still_validates_labels():
+    """Labels out of range or not whole: the count path declines, loo_logpdf's path raises."""
+    for bad in ([[0.0, 3.0, 1.0, 2.0]], [[0.0, 0.5, 1.0, 2.0]], [[0.0, -1.0, 1.0, 2.0]]):
+        assert CategoricalLearner(3).loo_estimates(np.asarray(bad), 1) is None
+        with pytest.raises(ValueError, match="category labels"):
+            likelihood_estimates(np.asarray(bad), CategoricalLearner(3), 1)

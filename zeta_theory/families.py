@@ -544,16 +544,27 @@ _FUSED_ROWS = 2048
 _COMPILED: dict[str, Any] = {}
 
 
+def _inv2(a11: float, a12: float, a22: float, v1: float, v2: float) -> tuple[float, float, float, float, float]:
+    """``(A^-1_11, 2 A^-1_12, A^-1_22, beta_1, beta_2)`` of the Gram matrix ``A`` (upper triangle
+    ``a``) and ``X'y = v``, by the adjugate (the numpy kernel's explicit formulas)."""
+    det = a11 * a22 - a12 * a12
+    i11 = a22 / det
+    i12 = -a12 / det
+    i22 = a11 / det
+    return i11, 2.0 * i12, i22, i11 * v1 + i12 * v2, i12 * v1 + i22 * v2
+
+
 def _ls2_terms(z: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, x1: np.ndarray, x2: np.ndarray,
-               y: np.ndarray, es: np.ndarray) -> None:  # fmt: skip
+               y: np.ndarray, eh: np.ndarray, ef: np.ndarray) -> None:  # fmt: skip
     """Least squares of two coefficients, leave-one-out of the head ``D^{-k}`` and of ``D``, dataset by
     dataset of ``z`` (shape ``(b, n, 3)``): for each left-out observation, ``w_i = RSS_{-i}`` into
     ``W[d, off + i]`` and ``t_i = (m - 1) c_i^2 / w_i`` into ``T[d, off + i]`` (``c_i = e_i / (1 - h_ii)``
     the leave-one-out residual, ``m`` the fit's size; ``off = 0`` for the head's ``n - k``, ``n - k``
-    for D's ``n``). The Gram sums of D are the head's plus its last ``k`` observations (one pass).
+    for D's ``n``). The Gram sums of D are the head's plus its last ``k`` observations, and both fits'
+    residuals and leverages come from the same loads and products of each observation.
 
-    Per observation one division: with ``a = 1 - h_ii`` and ``q = RSS a - e^2``, ``w = q / a`` and
-    ``t = (m - 1) e^2 / (a q)``, both from ``1 / (a q)``. Where ``a`` or ``q`` is not positive (a
+    Per observation and fit one division: with ``a = 1 - h_ii`` and ``q = RSS a - e^2``, ``w = q / a``
+    and ``t = (m - 1) e^2 / (a q)``, both from ``1 / (a q)``. Where ``a`` or ``q`` is not positive (a
     leverage of 1, a perfect fit), the numpy kernel's own formula (NaN there)."""
     N, n = z.shape[0], z.shape[1]
     mh = n - k
@@ -569,63 +580,69 @@ def _ls2_terms(z: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, x1: np.ndarr
             g22 += x2[i] * x2[i]
             t1 += x1[i] * y[i]
             t2 += x2[i] * y[i]
-        h11, h12, h22, u1, u2 = g11, g12, g22, t1, t2
+        hi11, hi12, hi22, hb1, hb2 = _inv2(g11, g12, g22, t1, t2)
         for i in range(mh, n):
             g11 += x1[i] * x1[i]
             g12 += x1[i] * x2[i]
             g22 += x2[i] * x2[i]
             t1 += x1[i] * y[i]
             t2 += x2[i] * y[i]
-        for which in range(2):
-            if which == 0:
-                m, off, a11, a12, a22, v1, v2 = mh, 0, h11, h12, h22, u1, u2
-            else:
-                m, off, a11, a12, a22, v1, v2 = n, mh, g11, g12, g22, t1, t2
-            det = a11 * a22 - a12 * a12
-            i11 = a22 / det
-            i12 = -a12 / det
-            i22 = a11 / det
-            b1 = i11 * v1 + i12 * v2
-            b2 = i12 * v1 + i22 * v2
-            ii12 = 2.0 * i12
-            for i in range(m):
-                es[i] = y[i] - b1 * x1[i] - b2 * x2[i]
-            r0 = r1 = r2 = r3 = 0.0  # four running sums: no chain of dependent additions
-            i = 0
-            while i + 4 <= m:
-                r0 += es[i] * es[i]
-                r1 += es[i + 1] * es[i + 1]
-                r2 += es[i + 2] * es[i + 2]
-                r3 += es[i + 3] * es[i + 3]
-                i += 4
-            while i < m:
-                r0 += es[i] * es[i]
-                i += 1
-            rss = (r0 + r1) + (r2 + r3)
-            mm = m - 1.0
-            bad = 0
-            for i in range(m):
+        fi11, fi12, fi22, fb1, fb2 = _inv2(g11, g12, g22, t1, t2)
+        for i in range(n):
+            eh[i] = y[i] - hb1 * x1[i] - hb2 * x2[i]
+            ef[i] = y[i] - fb1 * x1[i] - fb2 * x2[i]
+        for i in range(n):  # the squared residuals (the residuals themselves are not needed again)
+            eh[i] = eh[i] * eh[i]
+            ef[i] = ef[i] * ef[i]
+        rh = _vec_sum(eh, mh)
+        rf = _vec_sum(ef, n)
+        mmh = mh - 1.0
+        mmf = n - 1.0
+        bad = 0
+        for i in range(mh):  # both fits
+            u = x1[i]
+            v = x2[i]
+            uu = u * u
+            uv = u * v
+            vv = v * v
+            a = 1.0 - hi11 * uu - hi12 * uv - hi22 * vv
+            q = rh * a - eh[i]
+            inv = 1.0 / (a * q)
+            W[d, i] = q * q * inv
+            T[d, i] = mmh * eh[i] * inv
+            bad += not (a > 0.0 and q > 0.0)
+            a = 1.0 - fi11 * uu - fi12 * uv - fi22 * vv
+            q = rf * a - ef[i]
+            inv = 1.0 / (a * q)
+            W[d, mh + i] = q * q * inv
+            T[d, mh + i] = mmf * ef[i] * inv
+            bad += not (a > 0.0 and q > 0.0)
+        for i in range(mh, n):  # D's last k
+            u = x1[i]
+            v = x2[i]
+            a = 1.0 - fi11 * (u * u) - fi12 * (u * v) - fi22 * (v * v)
+            q = rf * a - ef[i]
+            inv = 1.0 / (a * q)
+            W[d, mh + i] = q * q * inv
+            T[d, mh + i] = mmf * ef[i] * inv
+            bad += not (a > 0.0 and q > 0.0)
+        if bad:  # the formula where a or q is not positive (e^2 and the residual's sign: e c = e^2 / a)
+            for i in range(n):
                 u = x1[i]
                 v = x2[i]
-                a = 1.0 - i11 * (u * u) - ii12 * (u * v) - i22 * (v * v)
-                e = es[i]
-                ee = e * e
-                q = rss * a - ee
-                inv = 1.0 / (a * q)
-                W[d, off + i] = q * q * inv
-                T[d, off + i] = mm * ee * inv
-                bad += not (a > 0.0 and q > 0.0)
-            if bad:
-                for i in range(m):
-                    u = x1[i]
-                    v = x2[i]
-                    a = 1.0 - i11 * (u * u) - ii12 * (u * v) - i22 * (v * v)
-                    e = es[i]
-                    if not (a > 0.0 and rss * a - e * e > 0.0):
-                        c = e / a
-                        w = max(rss - e * c, 0.0)
-                        W[d, off + i] = w
-                        T[d, off + i] = mm * (c * c) / w
+                for which in range(2):
+                    if which == 0 and i >= mh:
+                        continue
+                    i11, i12, i22, rss, ee, mm, col = (
+                        (hi11, hi12, hi22, rh, eh[i], mmh, i)
+                        if which == 0
+                        else (fi11, fi12, fi22, rf, ef[i], mmf, mh + i)
+                    )
+                    a = 1.0 - i11 * (u * u) - i12 * (u * v) - i22 * (v * v)
+                    if not (a > 0.0 and rss * a - ee > 0.0):
+                        w = max(rss - ee / a, 0.0)
+                        W[d, col] = w
+                        T[d, col] = mm * (ee / (a * a)) / w
 
 
 def _gauss_terms(x: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, es: np.ndarray) -> None:
@@ -714,7 +731,7 @@ def _fused(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndarray,
     rows = max(1, min(_FUSED_ROWS, N))
     W = np.empty((rows, 2 * n - k))
     T = np.empty_like(W)
-    scratch = [np.empty(n) for _ in range(4 if z.ndim == 3 else 1)]
+    scratch = [np.empty(n) for _ in range(5 if z.ndim == 3 else 1)]
     out = np.empty((3, N))
     with np.errstate(divide="ignore", invalid="ignore"):
         for i in range(0, N, rows):
@@ -742,7 +759,7 @@ def _compiled_kernels(which: str = "ls2") -> tuple[Any, Any] | None:
 
         # error_model="numpy": a division by zero gives inf/NaN as numpy does (and lets the loops vectorise)
         jit = njit(cache=True, error_model="numpy")
-        for helper in ("_row_sum", "_vec_sum"):  # called by the kernels: compiled first, under their names
+        for helper in ("_row_sum", "_vec_sum", "_inv2"):  # called by the kernels: compiled first, under their names
             globals()[helper] = jit(globals()[helper])
         finish = jit(_fused_finish)
         _COMPILED["ls2"] = (jit(_ls2_terms), finish)
@@ -955,6 +972,54 @@ class CategoricalLearner:
             losses = self.dirichlet.loo_losses(counts.reshape(-1, S).astype(np.float64))
         out = np.take(losses.ravel(), idx, mode="clip")
         return np.negative(out, out=out).reshape(x.shape)
+
+    def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n)``) from each
+        dataset's label counts alone (the loss of a sample depends on its category's count only:
+        ``CV = sum_j c_j l(c_j) / m``, ``nu = sum_j c_j (l(c_j) - CV)^2 / m``), the head's counts those
+        of D less its last ``k`` labels; the Dirichlet learner's losses tabulated per ``m``
+        (:meth:`_loss_table`). None where it does not apply (then :meth:`loo_logpdf`'s path, which
+        validates the labels): a prior other than a plain :class:`DirichletLearner`, labels not all
+        in ``0..S-1``, too many categories for the bit fields."""
+        x = np.asarray(data)
+        if x.ndim != 2 or type(self.dirichlet) is not DirichletLearner:
+            return None
+        N, n = x.shape
+        bits = n.bit_length()
+        if self.S * bits > 52:
+            return None
+        out = np.empty((3, N))
+        field = np.ldexp(1.0, np.arange(self.S) * bits)
+        shifts = np.arange(self.S) * bits
+        tables = (self._loss_table(n - k), self._loss_table(n))
+        rows = 8192
+        for i in range(0, N, rows):
+            xi = _whole_numbers(x[i : i + rows])
+            if xi is None or not xi.size or xi.max() > self.S - 1:
+                return None
+            fields = np.take(field, xi, mode="clip")
+            packed = (fields @ np.ones(n)).astype(np.int64)
+            tail = (fields[:, n - k :] @ np.ones(k)).astype(np.int64)
+            full = np.right_shift(packed[:, None], shifts) & ((1 << bits) - 1)
+            head = full - (np.right_shift(tail[:, None], shifts) & ((1 << bits) - 1))
+            out[0, i : i + rows], _ = self._count_terms(head, tables[0], n - k, want_nu=False)
+            out[1, i : i + rows], out[2, i : i + rows] = self._count_terms(full, tables[1], n, want_nu=True)
+        return out[0], out[1], out[2]
+
+    def _count_terms(self, counts: np.ndarray, table: np.ndarray, m: int, want_nu: bool) -> tuple[np.ndarray, Any]:
+        """CV and nu (eqs. 6, 9) of datasets of ``m`` labels from their counts (``(b, S)`` integers)."""
+        cell = counts * self.S
+        cell += np.arange(self.S)
+        losses = np.take(table.ravel(), cell, mode="clip")  # NaN where a count is 0: weighted out below
+        seen = counts > 0
+        w = counts.astype(np.float64)
+        with np.errstate(invalid="ignore"):
+            cv = np.where(seen, w * losses, 0.0).sum(axis=1) / m
+            if not want_nu:
+                return cv, None
+            dev = losses - cv[:, None]
+            nu = np.where(seen, w * (dev * dev), 0.0).sum(axis=1) / m
+        return cv, nu
 
     def _loss_table(self, n: int) -> np.ndarray:
         """``DirichletLearner.loo_losses`` of a category seen ``c = 0..n`` times in ``n`` samples,
