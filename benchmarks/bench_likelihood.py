@@ -9,6 +9,12 @@ leave-one-out and the one code path of :mod:`zeta_theory.likelihood`) over N = 1
 n = 50 observations, against the baseline: one ``np.log`` pass (into a preallocated array) over the
 same number N n of float64 observations. Target: every learner within 10x of the log pass.
 
+The call is the public one, validation included. With numba installed (the ``fast`` extra) the
+maximum-likelihood normal model and least squares of two coefficients take their fused compiled
+kernels (``loo_estimates``; numba's on-disk cache, so the first repeat may include a compilation);
+without it they take the numpy kernels of ``loo_logpdf``. The categorical learner works from each
+dataset's label counts (numpy).
+
 Each ratio is the median over ``--repeats`` timings of the CPU time of this process.
 """
 
