@@ -19,8 +19,9 @@ Claims (registered by :mod:`verify.claims.builtin`; they require the tag ``likel
 
 * ``lik_progress``: Lemma 1's rate (the exponent of ``<zeta_hat>`` in n is below ``-2 + 0.25``) and
   its constant: ``n^2 <zeta_hat> -> (k/2) tr(J^-1 K)`` (Takeuchi's trace, :mod:`zeta_theory.likelihood`),
-  the limit extrapolated by a weighted fit ``n^2 <zeta_hat> = L + b / n`` on the grid, within its
-  interval or 5% of the prediction;
+  the limit extrapolated by a weighted fit ``n^2 <zeta_hat> = L + b / n`` on the grid: holds when the
+  limit's whole interval lies within 5% of the prediction (two one-sided tests), fails when it is
+  significantly more than 5% off;
 * ``lik_cv_variance``, ``lik_zeta_variance``: ``Var CV <= <nu>``, ``Var zeta_hat <= 2 <nu>`` at every n (the grid rule
   of :mod:`verify.claims.lemmas`; a failure names the smallest failing n);
 * ``lik_calibration``: the false-known rate of ``|zeta_hat| + alpha sqrt(nu) < |<zeta_hat>|`` is at most
@@ -33,6 +34,8 @@ Claims (registered by :mod:`verify.claims.builtin`; they require the tag ``likel
 
 from __future__ import annotations
 
+import functools
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -40,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from verify.cases import Budget, Case, LawCase
-from verify.claims.api import CheckResult, LearnerReading, claim_check
+from verify.claims.api import CalibrationFamily, CheckResult, LearnerReading, claim_check
 from verify.claims.lemmas import (
     LEMMA1_SLOPE_TOL,
     LEMMA2_MIN_DECAY,
@@ -77,6 +80,7 @@ __all__ = [
     "check_lik_cv_variance",
     "check_lik_progress",
     "check_lik_zeta_variance",
+    "likelihood_calibration_families",
     "likelihood_cases",
     "likelihood_sample",
     "model_error",
@@ -273,10 +277,15 @@ def _not_applicable(case: Case, claim: str) -> CheckResult:
 
 
 # ------------------------------------------------------------------------------------ Lemma 1
-def _n2_rows(case: LawCase, cache: SampleCache) -> tuple[list[dict[str, Any]], list[Estimate]]:
+def _samples(case: LawCase, cache: SampleCache) -> list[LikelihoodSample]:
+    """The case's sample at every n of its grid (:func:`_get`)."""
+    return [_get(cache, case, n) for n in case.n]
+
+
+def _n2_rows(samples: list[LikelihoodSample]) -> tuple[list[dict[str, Any]], list[Estimate]]:
     rows, ests = [], []
-    for n in case.n:
-        s = _get(cache, case, n)
+    for s in samples:
+        n = s.n
         est = _cv_mean(n * n * s.zeta_hat, s.controls)
         plain = control_variate_mean(n * n * s.zeta_hat, None, 0.0)
         ests.append(est)
@@ -334,8 +343,10 @@ def _constant(ns: np.ndarray, ests: list[Estimate], limit: float, alpha: float) 
     tol = CONSTANT_REL_TOL * abs(limit)
     dist = abs(fit.slope - limit)
     p_fail = float(sps.norm.sf((dist - tol) / fit.se)) if fit.se > 0 else float(dist > tol)
-    half = 0.5 * (fit.ci[1] - fit.ci[0])
-    if dist <= max(tol, half) and half <= max(abs(limit), 1e-12):
+    # holds: the whole interval inside the tolerance (two one-sided tests at level alpha). "Within
+    # its interval or 5%" (holds whenever the interval reaches the prediction) held limits 12% off
+    # the prediction in every set of its calibration family: a wide interval is no agreement.
+    if limit - tol <= fit.ci[0] and fit.ci[1] <= limit + tol:
         verdict = "holds"
     elif p_fail <= alpha:
         verdict = "fails"
@@ -370,13 +381,19 @@ def check_lik_progress(case: Case, *, budget: Budget, cache: SampleCache) -> Che
         return _not_applicable(case, "lik_progress")
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
+    return _progress_result(case, lc, _samples(lc, cache), budget.alpha)
+
+
+def _progress_result(case: Case, lc: LawCase, samples: list[LikelihoodSample], alpha: float) -> CheckResult:
+    """Lemma 1's verdict from the samples (the check's rule; the calibration families call it on
+    synthetic samples)."""
     tr, limit, how = predicted_limit(lc)
-    rows, ests = _n2_rows(lc, cache)
+    rows, ests = _n2_rows(samples)
     for row in rows:
         row["predicted_limit"] = limit
     ns = np.array(lc.n, dtype=float)
-    rate = _rate(ns, ests, budget.alpha)
-    const = _constant(ns, ests, limit, budget.alpha)
+    rate = _rate(ns, ests, alpha)
+    const = _constant(ns, ests, limit, alpha)
     const.update(trace=tr, trace_method=how)
     verdict = _worst(rate["verdict"], const["verdict"])
     p_fail = min(1.0, 2 * min(rate.get("p_fail", 1.0), const.get("p_fail", 1.0)))
@@ -415,16 +432,21 @@ def _variance(case: Case, budget: Budget, cache: SampleCache, claim: str) -> Che
         return _not_applicable(case, claim)
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
+    return _variance_result(case, lc, _samples(lc, cache), claim, budget.alpha)
+
+
+def _variance_result(case: Case, lc: LawCase, samples: list[LikelihoodSample], claim: str, alpha: float) -> CheckResult:
+    """Eq. 11's or 12's verdict from the samples (the check's rule; also the calibration families')."""
     factor = 1.0 if claim == "lik_cv_variance" else 2.0
     ests, rows = [], []
-    for n in lc.n:
-        s = _get(cache, lc, n)
+    for s in samples:
+        n = s.n
         x = s.cv if claim == "lik_cv_variance" else s.zeta_hat
         r = var_ratio(x, s.nu, None, factor)
         ests.append(r)
-        lo, hi = r.ci(1 - 2 * budget.alpha)
+        lo, hi = r.ci(1 - 2 * alpha)
         rows.append({"n": n, "method": "mc", "size": s.size, "ratio": r.value, "se": r.se, "ci_low": lo, "ci_high": hi})
-    decision = decide_variance_bound(ests, lc.n, budget.alpha)
+    decision = decide_variance_bound(ests, lc.n, alpha)
     for row, a in zip(rows, decision.adjusted):
         row["p_adjusted"] = a
     i = int(np.nanargmax([e.value for e in ests]))
@@ -446,7 +468,7 @@ def _variance(case: Case, budget: Budget, cache: SampleCache, claim: str) -> Che
         case=case,
         verdict=decision.verdict,
         statistic=float(ests[i].value),
-        ci=ests[i].ci(1 - 2 * budget.alpha),
+        ci=ests[i].ci(1 - 2 * alpha),
         details=details,
         counterexample=counter,
         p_fail=decision.p_fail,
@@ -477,10 +499,14 @@ def check_lik_calibration(case: Case, *, budget: Budget, cache: SampleCache) -> 
         return _not_applicable(case, "lik_calibration")
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
-    alpha = budget.alpha
+    return _calibration_result(case, lc, _samples(lc, cache), budget.alpha)
+
+
+def _calibration_result(case: Case, lc: LawCase, samples: list[LikelihoodSample], alpha: float) -> CheckResult:
+    """Lemma 3's verdict from the samples (the check's rule; also the calibration families')."""
     points, rows = [], []
-    for n in lc.n:
-        s = _get(cache, lc, n)
+    for s in samples:
+        n = s.n
         est = _cv_mean(n * n * s.zeta_hat, s.controls)
         lo, hi = est.ci(1 - 2 * alpha)
         eps = abs(est.value) / n**2
@@ -567,10 +593,14 @@ def check_lik_certificate(case: Case, *, budget: Budget, cache: SampleCache) -> 
         return _not_applicable(case, "lik_certificate")
     if lc is not case:
         cache = SampleCache(lc, budget, np.random.default_rng(cache._children[case.n[0]].integers(2**63)))
-    alpha = budget.alpha
+    return _certificate_result(case, lc, _samples(lc, cache), budget.alpha)
+
+
+def _certificate_result(case: Case, lc: LawCase, samples: list[LikelihoodSample], alpha: float) -> CheckResult:
+    """Lemma 2's verdict from the samples (the check's rule; also the calibration families')."""
     rows, errs, zetas = [], [], []
-    for n in lc.n:
-        s = _get(cache, lc, n)
+    for s in samples:
+        n = s.n
         z = _cv_mean(n * n * s.zeta_hat, s.controls)
         e = control_variate_mean(s.error, None, 0.0) if s.error is not None else Estimate(math.nan, math.nan, False)
         errs.append(e)
@@ -666,6 +696,268 @@ def likelihood_cases(long: bool = False) -> list[LawCase]:
     ]
 
 
+# ------------------------------------------------------------------------------------ calibration
+#: The grid, k and replicates of the calibration families' synthetic samples: those of the reference
+#: cases (n = 10..640, k = 1) at the calibration budget's replicates.
+_CAL_GRID = tuple(10 * 2**i for i in range(7))
+
+
+def _cal_case() -> LawCase:
+    """The case whose grid, k, deltas and predicted limit ((k/2) tr(J^-1 K) = 1: the normal learner
+    on normal data) the synthetic samples stand for."""
+    return LawCase("calibration-synthetic", law=GaussianLaw(), model=GaussianLearner(), k=1, n=_CAL_GRID)
+
+
+def _skewed(rng: np.random.Generator, size: int) -> np.ndarray:
+    """Noise of mean 0 and variance 1, skewed as second-order terms are (a normal and a centred chi^2_1)."""
+    g = rng.standard_normal(size)
+    return 0.6 * rng.standard_normal(size) + 0.8 * (g * g - 1.0) / math.sqrt(2.0)
+
+
+def _synthetic(
+    rng: np.random.Generator,
+    n: int,
+    R: int,
+    n2_mean: float,
+    *,
+    cv_ratio: float = 0.05,
+    zeta_ratio: float | None = None,
+    error_mean: float | None = None,
+) -> LikelihoodSample:
+    """One n's synthetic sample with known truth, shaped as the reference families' (the normal
+    learner's magnitudes at the calibration budget): ``n^2 zeta_hat = n2_mean + 0.7 n c + (4 + 140/n) e``
+    with a control ``c`` of mean 0 (its correlation with ``n^2 zeta_hat`` the first-order fluctuation
+    the control variates remove) and skewed noise ``e``; ``nu`` Gamma-distributed of mean 0.5;
+    ``CV`` with ``Var CV = cv_ratio <nu>``; ``zeta_hat``'s variance is that of the first line
+    unless ``zeta_ratio`` is given as ``Var zeta_hat / (2 <nu>)`` (then a rescaled copy); the model
+    error (``error_mean`` given) Gamma of shape 2 around its mean."""
+    c = rng.standard_normal(R)
+    y = n2_mean + 0.7 * n * c + (4.0 + 140.0 / n) * _skewed(rng, R)
+    nu = rng.gamma(4.0, 0.5 / 4.0, R)
+    zh = y / n**2
+    if zeta_ratio is not None:
+        zh = n2_mean / n**2 + math.sqrt(2.0 * zeta_ratio * 0.5) * _skewed(rng, R)
+    cv = 1.4 + math.sqrt(cv_ratio * 0.5) * _skewed(rng, R)
+    err = None if error_mean is None else error_mean * rng.gamma(2.0, 0.5, R)
+    return LikelihoodSample(
+        n=n, k=1, size=R, zeta_hat=zh, cv=cv, cv_head=cv + zh, nu=nu, controls=c[:, None], error=err
+    )
+
+
+def _synthetic_false_known(
+    rng: np.random.Generator, n: int, R: int, deltas: tuple[float, ...], rates: dict[float, float]
+) -> LikelihoodSample:
+    """One n's synthetic sample whose false-known rate ``P(|zeta_hat| + alpha_delta sqrt(nu) < <zeta_hat>)``
+    is exactly ``rates[delta]`` for each delta (``alpha_delta = Phi^-1(1 - delta)``): ``nu = 1``,
+    ``<zeta_hat> = 3``; ``zeta_hat >= 0`` uniform between consecutive thresholds
+    ``t_delta = 3 - alpha_delta`` with the masses the rates ask for, beyond the last one
+    ``t + Exp`` with the mean that makes ``<zeta_hat> = 3``. (Per n the scale is free: the rule sees
+    ``n^2 zeta_hat``.)"""
+    mu = 3.0
+    order = sorted(deltas)  # thresholds increase with delta
+    t = [mu - float(sps.norm.ppf(1.0 - d)) for d in order]
+    q = [rates[d] for d in order]
+    if not all(a <= b for a, b in itertools.pairwise(q)) or t[0] <= 0:
+        raise ValueError(f"rates={rates!r}: the false-known rates must not decrease with delta")
+    edges, masses = [0.0, *t], [q[0]] + [b - a for a, b in itertools.pairwise(q)]
+    mean_low = sum(m * 0.5 * (lo + hi) for m, lo, hi in zip(masses, edges, edges[1:]))
+    tail = (mu - mean_low) / (1.0 - q[-1]) - t[-1]
+    part = rng.choice(len(masses) + 1, size=R, p=[*masses, 1.0 - q[-1]])
+    u = rng.random(R)
+    z = np.empty(R)
+    for j in range(len(masses)):
+        sel = part == j
+        z[sel] = edges[j] + (edges[j + 1] - edges[j]) * u[sel]
+    last = part == len(masses)
+    z[last] = t[-1] + rng.exponential(tail, int(last.sum()))
+    zh = z / n**2
+    nu = np.full(R, 1.0 / n**4)
+    return LikelihoodSample(
+        n=n, k=1, size=R, zeta_hat=zh, cv=np.zeros(R), cv_head=zh, nu=nu, controls=rng.standard_normal((R, 1))
+    )
+
+
+def _cal_simulate(claim: str, rule: str, make: Any) -> Any:
+    """``simulate(rng)``: the synthetic samples ``make(rng, n, R)`` at every n of the grid, through
+    the claim's own decision (the function its check calls), its verdict (``rule`` ``"main"``) or a
+    sub-verdict (``details[rule]["verdict"]``)."""
+
+    def simulate(rng: np.random.Generator) -> str:
+        from verify.claims.builtin import CALIBRATION_BUDGET  # lazy: builtin imports this module
+
+        case = _cal_case()
+        R, alpha = CALIBRATION_BUDGET.mc_replicates, CALIBRATION_BUDGET.alpha
+        samples = [make(rng, n, R) for n in case.n]
+        if claim == "lik_progress":
+            res = _progress_result(case, case, samples, alpha)
+        elif claim in ("lik_cv_variance", "lik_zeta_variance"):
+            res = _variance_result(case, case, samples, claim, alpha)
+        elif claim == "lik_calibration":
+            res = _calibration_result(case, case, samples, alpha)
+        else:
+            res = _certificate_result(case, case, samples, alpha)
+        return res.verdict if rule == "main" else res.details[rule]["verdict"]
+
+    return simulate
+
+
+def _progress_families() -> list[tuple[str, str, str, Any, float | None, str]]:
+    """(name, rule, truth, make, effect, effect name) of Lemma 1's families: the rate rule on
+    ``<zeta_hat> = C n^beta`` (at the bound ``beta = -1.75`` and beyond it), the constant rule on
+    ``n^2 <zeta_hat> = L (1 + 10/n + 350/n^2)`` against the predicted 1 (the reference families'
+    pre-asymptotic shape), L at the prediction, at the 5% tolerance, and beyond it."""
+    bound = -2.0 + LEMMA1_SLOPE_TOL
+    out: list[tuple[str, str, str, Any, float | None, str]] = []
+    for beta, truth in ((-2.0, "holds"), (bound, "holds"), (-1.6, "fails"), (-1.45, "fails")):
+        make = functools.partial(_power_law_sample, beta=beta)
+        label = "at the bound" if beta == bound else ("the paper's" if beta == -2.0 else "above the bound")
+        out.append(
+            (
+                f"rate, exponent {beta:g} ({label}, {truth})",
+                "rate",
+                truth,
+                make,
+                None if truth == "holds" else beta - bound,
+                "exponent + 1.75",
+            )
+        )
+    for L, truth in (
+        (1.0, "holds"),
+        (1.0 + CONSTANT_REL_TOL, "holds"),
+        (1.12, "fails"),
+        (1.2, "fails"),
+        (1.35, "fails"),
+    ):
+        make = functools.partial(_limit_sample, limit=L)
+        where = "at the prediction" if L == 1.0 else ("at the 5% tolerance" if truth == "holds" else "beyond it")
+        out.append(
+            (
+                f"constant, limit {L:g} x predicted ({where}, {truth})",
+                "constant",
+                truth,
+                make,
+                None if truth == "holds" else L - 1.0 - CONSTANT_REL_TOL,
+                "|limit / predicted - 1| - 0.05",
+            )
+        )
+    return out
+
+
+def _power_law_sample(rng: np.random.Generator, n: int, R: int, *, beta: float) -> LikelihoodSample:
+    return _synthetic(rng, n, R, (n / 640.0) ** (beta + 2.0))
+
+
+def _limit_sample(rng: np.random.Generator, n: int, R: int, *, limit: float) -> LikelihoodSample:
+    return _synthetic(rng, n, R, limit * (1.0 + 10.0 / n + 350.0 / n**2))
+
+
+def _ratio_sample(rng: np.random.Generator, n: int, R: int, *, claim: str, ratio: Any) -> LikelihoodSample:
+    r = float(ratio(n))
+    if claim == "lik_cv_variance":
+        return _synthetic(rng, n, R, 1.0, cv_ratio=r)
+    return _synthetic(rng, n, R, 1.0, zeta_ratio=r)
+
+
+def _variance_families(claim: str) -> list[tuple[str, str, str, Any, float | None, str]]:
+    """Eq. 11's or 12's families: the ratio exactly at the bound 1 at every n (the grid rule's
+    hardest null), and above it at every n or at one n only."""
+    rows: list[tuple[str, str, Any, float | None]] = [
+        ("ratio 1 at every n (at the bound, holds)", "holds", lambda n: 1.0, None),
+        ("ratio 0.5 at every n (holds)", "holds", lambda n: 0.5, None),
+        ("ratio 1.05 at every n (fails)", "fails", lambda n: 1.05, 0.05),
+        ("ratio 1.1 at every n (fails)", "fails", lambda n: 1.1, 0.1),
+        ("ratio 1.3 at n = 20 only, 0.5 elsewhere (fails)", "fails", lambda n: 1.3 if n == 20 else 0.5, 0.3),
+    ]
+    return [
+        (name, "main", truth, functools.partial(_ratio_sample, claim=claim, ratio=ratio), effect, "ratio - 1")
+        for name, truth, ratio, effect in rows
+    ]
+
+
+def _false_known_sample(rng: np.random.Generator, n: int, R: int, *, rates: Any) -> LikelihoodSample:
+    return _synthetic_false_known(rng, n, R, (0.05, 0.1, 0.2), rates(n))
+
+
+def _calibration_families() -> list[tuple[str, str, str, Any, float | None, str]]:
+    """Lemma 3's families (deltas 0.05, 0.1, 0.2): the false-known rate exactly delta at every
+    (n, delta) (the hardest null: 21 points at the bound), half of it, and above it."""
+    at = {0.05: 0.05, 0.1: 0.1, 0.2: 0.2}
+    half = {d: d / 2 for d in at}
+    rows: list[tuple[str, str, Any, float | None]] = [
+        ("rate = delta at every (n, delta) (at the bound, holds)", "holds", lambda n: at, None),
+        ("rate = delta / 2 (holds)", "holds", lambda n: half, None),
+        ("rate 0.07 at delta = 0.05, every n (fails)", "fails", lambda n: {**at, 0.05: 0.07, 0.1: 0.1}, 0.02),
+        ("rate 0.1 at delta = 0.05, every n (fails)", "fails", lambda n: {**at, 0.05: 0.1}, 0.05),
+        (
+            "rate 0.3 at delta = 0.2, n = 80 only (fails)",
+            "fails",
+            lambda n: {**half, 0.2: 0.3} if n == 80 else half,
+            0.1,
+        ),
+    ]
+    return [
+        (name, "main", truth, functools.partial(_false_known_sample, rates=rates), effect, "false-known rate - delta")
+        for name, truth, rates, effect in rows
+    ]
+
+
+def _error_sample(rng: np.random.Generator, n: int, R: int, *, beta: float) -> LikelihoodSample:
+    return _synthetic(rng, n, R, 1.0 + 10.0 / n + 350.0 / n**2, error_mean=0.8 * (n / 10.0) ** beta)
+
+
+def _certificate_families() -> list[tuple[str, str, str, Any, float | None, str]]:
+    """Lemma 2's families: the model error ``E||theta_hat - theta*||_1 ~ n^beta`` while ``<zeta_hat>``
+    decays as the reference families' (``n^2 <zeta_hat> -> 1``): beta = -1/2 (a regular model),
+    at the bound ``-LEMMA2_MIN_DECAY``, and above it (the error levelling off)."""
+    bound = -LEMMA2_MIN_DECAY
+    out: list[tuple[str, str, str, Any, float | None, str]] = []
+    for beta, truth in ((-0.5, "holds"), (bound, "holds"), (-0.09, "fails"), (-0.05, "fails"), (0.0, "fails")):
+        label = "at the bound, " if beta == bound else ""
+        out.append(
+            (
+                f"error exponent {beta:g} ({label}{truth})",
+                "main",
+                truth,
+                functools.partial(_error_sample, beta=beta),
+                None if truth == "holds" else beta - bound,
+                "error exponent + 0.1",
+            )
+        )
+    return out
+
+
+def likelihood_calibration_families(claim: str) -> list[CalibrationFamily]:
+    """The calibration families of a likelihood claim: synthetic samples of known truth (the
+    per-dataset ``zeta_hat``, ``CV``, ``nu``, control variates and model errors a check computes from
+    data), at the reference cases' grid and the calibration budget's replicates, decided by the
+    claim's own rule (the function its check calls after drawing the data). Cheap: no learner is
+    fitted. Nominal: the budget's alpha."""
+    from verify.claims.builtin import CALIBRATION_BUDGET  # lazy: builtin imports this module
+
+    table: dict[str, Any] = {
+        "lik_progress": _progress_families,
+        "lik_cv_variance": functools.partial(_variance_families, "lik_cv_variance"),
+        "lik_zeta_variance": functools.partial(_variance_families, "lik_zeta_variance"),
+        "lik_calibration": _calibration_families,
+        "lik_certificate": _certificate_families,
+    }
+    if claim not in table:
+        raise ValueError(f"claim={claim!r} must be one of {', '.join(table)}")
+    return [
+        CalibrationFamily(
+            name=name,
+            claim=claim,
+            truth=truth,
+            nominal=CALIBRATION_BUDGET.alpha,
+            simulate=_cal_simulate(claim, rule, make),
+            effect=effect,
+            effect_name=effect_name,
+            rule=rule,
+        )
+        for name, rule, truth, make, effect, effect_name in table[claim]()
+    ]
+
+
 # ------------------------------------------------------------------------------------ readings
 def _lemma1_reading(res: CheckResult, part: str) -> LearnerReading:
     d = res.details
@@ -693,7 +985,7 @@ def _lemma1_reading(res: CheckResult, part: str) -> LearnerReading:
         text=(
             f"extrapolated lim n^2 <zeta_hat> = {_fmt(c.get('limit_estimate'))} (CI [{_fmt(ci[0])}, {_fmt(ci[1])}]) vs "
             f"(k/2) tr(J^-1 K) = {_fmt(c.get('limit'))} (tr = {_fmt(c.get('trace'))}, {c.get('trace_method')}; "
-            f"within its CI or {CONSTANT_REL_TOL:.0%})"
+            f"holds when the CI lies within {CONSTANT_REL_TOL:.0%})"
         ),
         reason=c.get("reason"),
         show_counterexample=False,
@@ -723,6 +1015,7 @@ _REQUIRES = frozenset({"likelihood"})
 LIKELIHOOD_CLAIMS = (
     Claim(
         name="lik_progress",
+        calibration=functools.partial(likelihood_calibration_families, "lik_progress"),
         statement="Lemma 1 for a likelihood learner: <zeta_hat> = O(1/n^2) and n^2 <zeta_hat> -> (k/2) tr(J^-1 K)",
         statistic="fitted exponent of <zeta_hat> in n",
         check=check_lik_progress,
@@ -741,6 +1034,7 @@ LIKELIHOOD_CLAIMS = (
     ),
     Claim(
         name="lik_cv_variance",
+        calibration=functools.partial(likelihood_calibration_families, "lik_cv_variance"),
         statement="eq. 11 for a likelihood learner: Var CV <= <nu>",
         statistic="max over n of Var CV / <nu>",
         check=check_lik_cv_variance,
@@ -754,6 +1048,7 @@ LIKELIHOOD_CLAIMS = (
     ),
     Claim(
         name="lik_zeta_variance",
+        calibration=functools.partial(likelihood_calibration_families, "lik_zeta_variance"),
         statement="eq. 12 for a likelihood learner: Var zeta_hat <= 2 <nu>",
         statistic="max over n of Var zeta_hat / (2 <nu>)",
         check=check_lik_zeta_variance,
@@ -767,6 +1062,7 @@ LIKELIHOOD_CLAIMS = (
     ),
     Claim(
         name="lik_calibration",
+        calibration=functools.partial(likelihood_calibration_families, "lik_calibration"),
         statement="Lemma 3 for a likelihood learner: |zeta_hat| + alpha sqrt(nu) < |<zeta_hat>| with probability at most delta",
         statistic="max over (n, delta) of false-known rate - delta",
         check=check_lik_calibration,
@@ -778,6 +1074,7 @@ LIKELIHOOD_CLAIMS = (
     ),
     Claim(
         name="lik_certificate",
+        calibration=functools.partial(likelihood_calibration_families, "lik_certificate"),
         statement="Lemma 2 for a likelihood learner: a small |<zeta_hat>| certifies a small model error E||theta_hat - theta*||_1",
         statistic="exponent of E||theta_hat - theta*||_1 in n (upper grid)",
         check=check_lik_certificate,
