@@ -385,3 +385,25 @@ def test_count_path_still_validates_labels():
         assert CategoricalLearner(3).loo_estimates(np.asarray(bad), 1) is None
         with pytest.raises(ValueError, match="category labels"):
             likelihood_estimates(np.asarray(bad), CategoricalLearner(3), 1)
+
+
+def test_subclasses_take_their_own_loo_logpdf():
+    """A subclass may change loo_logpdf (a saboteur does): the fused kernels are their class's only."""
+
+    class Sub(GaussianLearner):
+        def loo_logpdf(self, data):
+            return self.logpdf(self.fit(data), data)  # in-sample
+
+    class SubLS(LinearGaussianLearner):
+        pass
+
+    class SubCat(CategoricalLearner):
+        pass
+
+    x = np.zeros((fam._COMPILED_MIN_OBS // 10 + 1, 10))
+    assert Sub().loo_estimates(x, 1) is None
+    assert SubLS().loo_estimates(np.zeros(x.shape + (3,)), 1) is None
+    assert SubCat(3).loo_estimates(x, 1) is None
+    data = GaussianLaw().sample(np.random.default_rng(0), (50, 8))
+    cv = likelihood_estimates(data, Sub(), 1)[2]
+    np.testing.assert_allclose(cv, -Sub().loo_logpdf(data).mean(axis=1), rtol=1e-12)

@@ -390,6 +390,8 @@ class GaussianLearner:
         observations, numba installed), or None where it does not apply (then :meth:`loo_logpdf`'s
         path). The same numbers within rounding (``tests/test_likelihood_speed.py``)."""
         x = np.asarray(data)
+        if type(self) is not GaussianLearner:  # a subclass may change loo_logpdf: the kernel is this class's
+            return None
         if self.prior is not None or self.variance is not None or x.ndim != 2 or x.dtype != np.float64:
             return None
         if x.size < _COMPILED_MIN_OBS or x.shape[1] - k < self.n_min:
@@ -851,6 +853,8 @@ class LinearGaussianLearner:
         :func:`zeta_theory.likelihood.likelihood_estimates` takes :meth:`loo_logpdf`'s path. The same
         numbers within rounding (``tests/test_likelihood_speed.py``)."""
         z = np.asarray(data)
+        if type(self) is not LinearGaussianLearner:  # a subclass may change loo_logpdf: the kernel is this class's
+            return None
         if self.ridge or z.ndim != 3 or z.shape[-1] != 3 or z.dtype != np.float64 or z.size < 3 * _COMPILED_MIN_OBS:
             return None
         if z.shape[1] - k < self.n_min_for(2):
@@ -980,8 +984,10 @@ class CategoricalLearner:
         of D less its last ``k`` labels; the Dirichlet learner's losses tabulated per ``m``
         (:meth:`_loss_table`). None where it does not apply (then :meth:`loo_logpdf`'s path, which
         validates the labels): a prior other than a plain :class:`DirichletLearner`, labels not all
-        in ``0..S-1``, too many categories for the bit fields."""
+        in ``0..S-1``, too many categories for the bit fields, a subclass."""
         x = np.asarray(data)
+        if type(self) is not CategoricalLearner:  # a subclass may change loo_logpdf: the counts are this class's
+            return None
         if x.ndim != 2 or type(self.dirichlet) is not DirichletLearner:
             return None
         N, n = x.shape

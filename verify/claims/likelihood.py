@@ -71,6 +71,7 @@ from zeta_theory.families import (
 from zeta_theory.likelihood import likelihood_estimates, model_parameters, takeuchi_trace, zeta_hat_limit_any
 
 __all__ = [
+    "CALIBRATION_BUDGET",
     "CONSTANT_REL_TOL",
     "LIKELIHOOD_CLAIMS",
     "LikelihoodSample",
@@ -697,8 +698,11 @@ def likelihood_cases(long: bool = False) -> list[LawCase]:
 
 
 # ------------------------------------------------------------------------------------ calibration
-#: The grid, k and replicates of the calibration families' synthetic samples: those of the reference
-#: cases (n = 10..640, k = 1) at the calibration budget's replicates.
+#: The budget of the calibration families: the lemma claims' (``verify.claims.builtin.CALIBRATION_BUDGET``,
+#: which imports this module; ``tests/test_likelihood_calibration.py`` checks they are equal).
+CALIBRATION_BUDGET = Budget("calibration", mc_replicates=4000, max_enumeration=0, search_examples=0, alpha=0.01)
+#: The grid and k of the calibration families' synthetic samples: those of the reference cases
+#: (n = 10..640, k = 1), at the calibration budget's replicates.
 _CAL_GRID = tuple(10 * 2**i for i in range(7))
 
 
@@ -783,8 +787,6 @@ def _cal_simulate(claim: str, rule: str, make: Any) -> Any:
     sub-verdict (``details[rule]["verdict"]``)."""
 
     def simulate(rng: np.random.Generator) -> str:
-        from verify.claims.builtin import CALIBRATION_BUDGET  # lazy: builtin imports this module
-
         case = _cal_case()
         R, alpha = CALIBRATION_BUDGET.mc_replicates, CALIBRATION_BUDGET.alpha
         samples = [make(rng, n, R) for n in case.n]
@@ -932,8 +934,6 @@ def likelihood_calibration_families(claim: str) -> list[CalibrationFamily]:
     data), at the reference cases' grid and the calibration budget's replicates, decided by the
     claim's own rule (the function its check calls after drawing the data). Cheap: no learner is
     fitted. Nominal: the budget's alpha."""
-    from verify.claims.builtin import CALIBRATION_BUDGET  # lazy: builtin imports this module
-
     table: dict[str, Any] = {
         "lik_progress": _progress_families,
         "lik_cv_variance": functools.partial(_variance_families, "lik_cv_variance"),
