@@ -515,17 +515,20 @@ $\\mathrm{tr} = 3.5$), a Poisson rate ($\\mathrm{tr} = 1$), a linear-Gaussian re
 features ($\\mathrm{tr} = 3$) and the paper's Dirichlet learner ($\\mathrm{tr} = S - 1$)? And what do
 the variance bounds of eqs. 11-12 do for each?
 
-**How.** The likelihood claims of `verify.claims.likelihood` on the cases of `likelihood_cases()`:
-Monte-Carlo with control variates of mean zero (there is no enumeration of continuous data), the
-constant extrapolated by a weighted fit $n^2\\langle\\hat\\zeta\\rangle = L + b/n$.
+**How.** Every likelihood claim of `verify.claims.likelihood` (`LIKELIHOOD_CLAIMS`: Lemma 1's rate
+and constant, eqs. 11 and 12, Lemma 3's calibration, Lemma 2's certificate) on the cases of
+`likelihood_cases()`, the five sharing one Monte-Carlo sample per case and $n$, with control
+variates of mean zero (there is no enumeration of continuous data). The constant is extrapolated
+by a weighted fit $n^2\\langle\\hat\\zeta\\rangle = L + b/n$; it *holds* when the whole interval of
+$L$ lies within 5% of the prediction, *fails* when $L$ is significantly more than 5% off, and is
+*inconclusive* otherwise (its calibration: docs/calibration.md).
 `ZETA_NOTEBOOK_BUDGET=smoke` (used by the test suite) runs fewer datasets on a shorter grid."""),
         code("""import dataclasses
 
 from IPython.display import Image, display
 
 from verify.cases import get_budget
-from verify.claims.likelihood import (check_lik_cv_variance, check_lik_zeta_variance, check_lik_progress, check_lik_calibration,
-                                      likelihood_cases)
+from verify.claims.likelihood import LIKELIHOOD_CLAIMS, likelihood_cases
 from verify.figures.likelihood import plot_likelihood_convergence, plot_likelihood_variance
 from verify.reporting.figures import format_table, notebook_budget, to_png
 from verify.samplers import SampleCache
@@ -539,17 +542,21 @@ if small:
 labels = {"lik-gauss-k1": "Gaussian on Gaussian, k=1", "lik-laplace-k2": "Gaussian on Laplace, k=2",
           "lik-poisson-k1": "Poisson, k=1", "lik-regression-k1": "regression p=2, k=1",
           "lik-categorical-k2": "Dirichlet, 3 categories, k=2"}
-rows, conv, var = [], {}, {}
+print("claims:", ", ".join(f"{c.name} ({c.statement.split(':')[0]})" for c in LIKELIHOOD_CLAIMS))
+progress, cv_var, zeta_var, calib, cert = (c.name for c in LIKELIHOOD_CLAIMS)
+rows, conv, var, results = [], {}, {}, {}
 for case in cases:
-    cache = SampleCache(case, b, 7)
-    r1, r11, r12, r3 = (chk(case, budget=b, cache=cache)
-                        for chk in (check_lik_progress, check_lik_cv_variance, check_lik_zeta_variance, check_lik_calibration))
-    c = r1.details["constant"]
+    cache = SampleCache(case, b, 7)  # one sample per n, shared by the five claims
+    res = results[case.name] = {c.name: c.check(case, budget=b, cache=cache) for c in LIKELIHOOD_CLAIMS}
+    c = res[progress].details["constant"]
+    lo, hi = c.get("limit_ci", (float("nan"),) * 2)
     rows.append({"case": labels[case.name], "tr(J^-1 K)": c["trace"], "(k/2) tr": c["limit"],
-                 "extrapolated": c.get("limit_estimate"), "CI": c.get("limit_ci"), "constant": c["verdict"],
-                 "rate": r1.details["rate"]["verdict"], "eq. 11": r11.verdict, "eq. 12": r12.verdict, "Lemma 3": r3.verdict})
-    conv[labels[case.name]] = r1.details["curves"]["lik_progress"]
-    var[labels[case.name]] = {"cv": r11.details["curves"]["lik_cv_variance"], "zeta": r12.details["curves"]["lik_zeta_variance"]}
+                 "extrapolated": c.get("limit_estimate"), "CI": f"[{lo:.4g}, {hi:.4g}]",
+                 "in CI": lo <= c["limit"] <= hi, "constant": c["verdict"], "rate": res[progress].details["rate"]["verdict"],
+                 "eq. 11": res[cv_var].verdict, "eq. 12": res[zeta_var].verdict, "Lemma 3": res[calib].verdict,
+                 "Lemma 2": res[cert].verdict})
+    conv[labels[case.name]] = res[progress].details["curves"][progress]
+    var[labels[case.name]] = {"cv": res[cv_var].details["curves"][cv_var], "zeta": res[zeta_var].details["curves"][zeta_var]}
 print(format_table(rows))"""),
         md("""$n^2\\langle\\hat\\zeta\\rangle$ divided by its predicted limit, with its interval (1.96 standard errors
 after the control variates); 1 is the prediction, the grey band within 5% of it:"""),
@@ -562,9 +569,30 @@ where the plain Monte-Carlo error of $n^2\\hat\\zeta$ grows like $\\sqrt n$.
 
 Eqs. 11-12 for the same cases (bound 1):"""),
         code("""display(Image(to_png(plot_likelihood_variance(var))))"""),
-        md("""Both bounds hold with a wide margin here: $\\mathrm{Var}\\,CV$ is of order $\\nu/n$ and
-$\\mathrm{Var}\\,\\hat\\zeta$ of order $k\\nu/n^2$. A failing bound would name its smallest failing $n$
-(`details["smallest_failing_n"]`).
+        md("""What the bounds do for each case: the largest ratio over the grid, where it is, and at the largest $n$:"""),
+        code("""bounds = []
+for name, res in results.items():
+    for claim in (cv_var, zeta_var):
+        curve = res[claim].details["curves"][claim]
+        worst = max(curve, key=lambda row: row["ratio"])
+        bounds.append({"case": labels[name], "bound": res[claim].details["bound"], "largest ratio": worst["ratio"],
+                       "at n": worst["n"], f"ratio at n = {curve[-1]['n']}": curve[-1]["ratio"], "verdict": res[claim].verdict})
+print(format_table(bounds))"""),
+        md("""Both bounds hold with a wide margin here, and the margin grows with $n$: $\\mathrm{Var}\\,CV$ is of
+order $\\nu/n$ and $\\mathrm{Var}\\,\\hat\\zeta$ of order $k\\nu/n^2$, so the ratios fall like $1/n$ and $1/n^2$
+and the largest sits at the smallest $n$. The misspecified Laplace case has the largest ratios (its
+losses have the heaviest tails). A failing bound would name its smallest failing $n$
+(`details["smallest_failing_n"]`); eq. 12 does fail for the Gaussian learner at $n - k \\le 6$, below
+this grid, where $\\mathrm{Var}\\,\\hat\\zeta$ is infinite (docs/likelihood-models.md).
+
+Lemma 2's certificate: the exponent of the model error $E\\|\\hat\\theta - \\theta^*\\|_1$ in $n$ on the upper
+half of the grid (bound $-0.1$), beside the exponent of $|\\langle\\hat\\zeta\\rangle|$:"""),
+        code("""print(format_table([{"case": labels[name], "error exponent": res[cert].statistic, "CI": res[cert].ci,
+                     "zeta exponent": res[cert].details.get("zeta_exponent"), "verdict": res[cert].verdict}
+                    for name, res in results.items()]))"""),
+        md("""The parameters of every reference model converge like $n^{-1/2}$ (the misspecified Laplace case
+to its KL projection), while $|\\langle\\hat\\zeta\\rangle|$ falls like $n^{-2}$: a small progress certifies a
+small model error.
 
 ## Your own model
 
@@ -590,9 +618,13 @@ for s in statuses:
         md("""## What to conclude
 
 Computed above, not typed in:"""),
-        code("""held = [r["case"] for r in rows if r["constant"] == "holds"]
-print(f"the constant (k/2) tr(J^-1 K) agrees with n^2 <zeta_hat> for {len(held)} of {len(rows)} cases: {', '.join(held)}")
-print("eqs. 11-12 hold on", sum(r["eq. 11"] == r["eq. 12"] == "holds" for r in rows), "of", len(rows), "cases")"""),
+        code("""inside = [r["case"] for r in rows if r["in CI"]]
+held = [r["case"] for r in rows if r["constant"] == "holds"]
+print(f"(k/2) tr(J^-1 K) lies inside the interval of the extrapolated n^2 <zeta_hat> for {len(inside)} of {len(rows)} cases")
+print(f"the constant holds (interval within 5%) for {len(held)}: {', '.join(held) or 'none'};",
+      f"fails for {sum(r['constant'] == 'fails' for r in rows)}; the others' intervals are wider than 5%")
+print("eqs. 11-12 hold on", sum(r["eq. 11"] == r["eq. 12"] == "holds" for r in rows), "of", len(rows), "cases;",
+      "Lemma 3 on", sum(r["Lemma 3"] == "holds" for r in rows), "; Lemma 2 on", sum(r["Lemma 2"] == "holds" for r in rows))"""),
     ],
     str(HERE / "06_likelihood_models.ipynb"),
 )
