@@ -569,7 +569,8 @@ where the plain Monte-Carlo error of $n^2\\hat\\zeta$ grows like $\\sqrt n$.
 
 Eqs. 11-12 for the same cases (bound 1):"""),
         code("""display(Image(to_png(plot_likelihood_variance(var))))"""),
-        md("""What the bounds do for each case: the largest ratio over the grid, where it is, and at the largest $n$:"""),
+        md("""What the bounds do for each case: the largest ratio over the grid, where it is, and the ratio
+at the largest $n$:"""),
         code("""bounds = []
 for name, res in results.items():
     for claim in (cv_var, zeta_var):

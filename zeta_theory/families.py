@@ -539,10 +539,10 @@ class PoissonLearner:
 #: Fewest observations (datasets x n) for which :meth:`LinearGaussianLearner.loo_estimates` uses
 #: the compiled kernel: below it, the numpy kernel costs less than loading the compiled code.
 _COMPILED_MIN_OBS = 1 << 16
-#: Datasets per block of the compiled kernel (a block's per-observation terms, 2 x 2048 x (2n - k)
-#: floats, stay in the L2 cache; 512..8192 were within a few percent of each other at n = 50).
+#: Datasets per block of the compiled kernels (their per-observation terms W and T between the two
+#: compiled passes; 128..2048 measured at n = 50: 2048 the fastest, by a few percent).
 _FUSED_ROWS = 2048
-#: The compiled kernels once built (``"ls2"``), or why they could not be (``"unavailable"``).
+#: The compiled kernels once built (``"ls2"``, ``"gauss"``), or why they could not be (``"unavailable"``).
 _COMPILED: dict[str, Any] = {}
 
 
