@@ -581,14 +581,16 @@ for name, res in results.items():
 print(format_table(bounds))"""),
         md("""Both bounds hold with a wide margin here, and the margin grows with $n$: $\\mathrm{Var}\\,CV$ is of
 order $\\nu/n$ and $\\mathrm{Var}\\,\\hat\\zeta$ of order $k\\nu/n^2$, so the ratios fall like $1/n$ and $1/n^2$
-and the largest sits at the smallest $n$. The misspecified Laplace case has the largest ratios (its
-losses have the heaviest tails). A failing bound would name its smallest failing $n$
+and the largest sits at the smallest $n$ (here $n = 10$). The categorical learner has the largest
+eq. 11 ratio, the misspecified Laplace case the largest eq. 12 ratio (its losses have the heaviest
+tails); at the largest $n$ every case's eq. 11 ratio is about $1/n$. A failing bound would name its smallest failing $n$
 (`details["smallest_failing_n"]`); eq. 12 does fail for the Gaussian learner at $n - k \\le 6$, below
 this grid, where $\\mathrm{Var}\\,\\hat\\zeta$ is infinite (docs/likelihood-models.md).
 
 Lemma 2's certificate: the exponent of the model error $E\\|\\hat\\theta - \\theta^*\\|_1$ in $n$ on the upper
 half of the grid (bound $-0.1$), beside the exponent of $|\\langle\\hat\\zeta\\rangle|$:"""),
-        code("""print(format_table([{"case": labels[name], "error exponent": res[cert].statistic, "CI": res[cert].ci,
+        code("""print(format_table([{"case": labels[name], "error exponent": res[cert].statistic,
+                     "CI": "[{:.4g}, {:.4g}]".format(*res[cert].ci),
                      "zeta exponent": res[cert].details.get("zeta_exponent"), "verdict": res[cert].verdict}
                     for name, res in results.items()]))"""),
         md("""The parameters of every reference model converge like $n^{-1/2}$ (the misspecified Laplace case
