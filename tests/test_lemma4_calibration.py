@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import stats as sps
 
 from verify.claims import lemma4
 from verify.claims.api import CalibrationFamily
@@ -101,11 +102,73 @@ def test_analyse_counts_rejects_bad_input(rows, kw, exc, name):
 def test_families_are_registered_on_the_claim():
     fams = get_claim("lemma4").calibration()
     assert all(isinstance(f, CalibrationFamily) for f in fams)
-    assert {f.truth for f in fams} == {"holds", "fails"} and len(fams) == 15
-    assert {f.rule for f in fams} == {"main", "relative to R-MAX"}
+    n_premise = len(lemma4.PREMISE_CLUSTERS) * (1 + len(lemma4.PREMISE_EFFECTS))
+    assert {f.truth for f in fams} == {"holds", "fails"} and len(fams) == 15 + n_premise
+    assert {f.rule for f in fams} == {"main", "relative to R-MAX", lemma4.PREMISE_RULE}
     assert sum(f.rule == "relative to R-MAX" for f in fams) == 2 * len(lemma4.SYNTHETIC_LAWS)
     assert {f.name.rsplit(", ", 1)[1] for f in fams} == {"quick grid", "standard grid", "full grid"}
-    assert all(f.nominal == lemma4.LAW_LEVEL for f in fams)
+    assert all(f.nominal == lemma4.LAW_LEVEL for f in fams if f.rule != lemma4.PREMISE_RULE)
+    premise = [f for f in fams if f.rule == lemma4.PREMISE_RULE]
+    assert len(premise) == n_premise and all(f.nominal == lemma4.PREMISE_LEVEL for f in premise)
+    # per grid: the truth-holds family at delta (the rule's worst case), then the violating ones
+    assert [f.effect for f in premise[: 1 + len(lemma4.PREMISE_EFFECTS)]] == [0.0, *lemma4.PREMISE_EFFECTS]
+    assert [f.truth for f in premise[:2]] == ["holds", "fails"]
+
+
+def test_synthetic_premise_counts_have_the_real_structure_and_rate():
+    rng = np.random.default_rng(0)
+    for budget, spec in lemma4.PREMISE_CLUSTERS.items():
+        above, total = lemma4.synthetic_premise_counts(rng, budget, 0.1)
+        assert total.tolist() == list(spec["events"]) and np.all((above >= 0) & (above <= total))
+    # the events-weighted share is unbiased for the true rate (100 standard tables: sd ~ 0.0003)
+    shares = [
+        a.sum() / t.sum() for a, t in (lemma4.synthetic_premise_counts(rng, "standard", 0.12) for _ in range(100))
+    ]
+    assert np.mean(shares) == pytest.approx(0.12, abs=0.0015)
+    with pytest.raises(ValueError, match="rate"):
+        lemma4.synthetic_premise_counts(rng, "quick", 1.5)
+
+
+def test_premise_interval_is_the_expanded_percentile_at_the_effective_clusters():
+    above = np.array([10.0, 20.0, 30.0, 5.0, 12.0, 18.0, 9.0, 25.0])
+    for total in (np.full(8, 100.0), np.array([100.0, 100.0, 100.0, 100.0, 400.0, 400.0, 50.0, 50.0])):
+        ci = lemma4.premise_interval(above, total, n_boot=400, rng=np.random.default_rng(1))
+        # n_e = (sum t^2)^2 / sum t^4 (8 for equal clusters), quantiles Phi(-sqrt(n_e/(n_e-1)) t_{n_e-1}(0.975))
+        n_e = (total**2).sum() ** 2 / (total**4).sum()
+        q = sps.norm.cdf(-np.sqrt(n_e / (n_e - 1)) * sps.t.ppf(0.975, n_e - 1))
+        idx = np.random.default_rng(1).integers(0, 8, size=(400, 8))
+        boot = above[idx].sum(1) / total[idx].sum(1)
+        assert ci == pytest.approx(np.quantile(boot, [q, 1 - q]), rel=1e-12)
+        assert q < 0.025 and ci[0] <= np.percentile(boot, 2.5) and ci[1] >= np.percentile(boot, 97.5)
+    assert n_e < 8  # unequal clusters count as fewer
+    assert np.isnan(lemma4.premise_interval([1.0, 0.0], [5.0, 0.0], n_boot=10, rng=np.random.default_rng(0))).all()
+    with pytest.raises(ValueError, match="above and total"):
+        lemma4.premise_interval([1.0], [1.0, 2.0], rng=np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("grid", ["quick grid", "standard grid"])
+def test_premise_families_rarely_decide_wrongly(grid):
+    # the boundary family (true rate = delta) and the nearest violating one; at the nominal 2.5 %, 3 or
+    # more wrong decisions in 30 sets happen with probability 4 %
+    fams = [f for f in lemma4.premise_calibration_families(n_boot=400) if f.name.endswith(grid)][:2]
+    for fam in fams:
+        assert _wrong(fam, 30, seed=5) <= 2, fam.name
+
+
+def test_premise_saboteur_the_plain_percentile_interval_errs_more_often():
+    """The expansion matters: the plain 2.5 % / 97.5 % percentiles of the same bootstrap make more
+    false ``fails`` at a true rate of delta on the quick grid's 16 clusters than the rule does."""
+    rng = np.random.default_rng(3)
+    plain = expanded = 0
+    for _ in range(300):
+        above, total = lemma4.synthetic_premise_counts(rng, "quick", 0.1)
+        seed = int(rng.integers(2**31))
+        ci = lemma4.premise_interval(above, total, n_boot=400, rng=np.random.default_rng(seed))
+        idx = np.random.default_rng(seed).integers(0, total.size, size=(400, total.size))
+        lo = np.percentile(above[idx].sum(1) / total[idx].sum(1), 2.5)
+        expanded += lemma4.decide_premise(ci, 0.1)[0] == "fails"
+        plain += lo > 0.1
+    assert expanded < plain
 
 
 def _wrong(fam: CalibrationFamily, n: int, seed: int) -> int:

@@ -75,9 +75,11 @@ or below ``-EXPONENT_MARGIN`` (slower than R-MAX); ``fails`` above the margin; e
 change of a visited pair is an event with ``||T_hat(s,a) - T(s,a)||_1``; the share of events
 above ``accuracy_tol`` (0.5, i.e. total variation 0.25) at the configured ``(m, alpha)``, with a
 95 % cluster-bootstrap interval over MDP instances (events of one run are dependent: a pair can be
-marked known more than once; the Clopper-Pearson interval over events is shown as indicative).
-``holds`` when the interval lies at or below ``delta`` (0.1), ``fails`` above, else
-``inconclusive``. A sub-verdict beside the main one; in the phase diagram the same rule per cell
+marked known more than once; the Clopper-Pearson interval over events is shown as indicative),
+read as Hesterberg's expanded percentile interval at the clusters' effective number
+(:func:`premise_interval`). ``holds`` when the interval lies at or below ``delta`` (0.1), ``fails``
+above, else ``inconclusive``; its false decision rates (at most 0.025 each way) are measured on
+synthetic counts with the real clusters (:func:`premise_calibration_families`). A sub-verdict beside the main one; in the phase diagram the same rule per cell
 (Clopper-Pearson over events, indicative) gives the (m, alpha) region where it holds, beside the
 predicted boundary ``m = alpha sqrt(varentropy)``.
 
@@ -129,6 +131,10 @@ __all__ = [
     "PAC_BUDGETS",
     "PHASE_CLEAR",
     "PHASE_MIN_VISITS",
+    "PREMISE_CLUSTERS",
+    "PREMISE_EFFECTS",
+    "PREMISE_LEVEL",
+    "PREMISE_RULE",
     "REAL_NOISE",
     "REFERENCE",
     "RELATIVE_EFFECTS",
@@ -146,6 +152,8 @@ __all__ = [
     "design",
     "get_pac_budget",
     "lemma4_calibration_families",
+    "premise_calibration_families",
+    "premise_interval",
     "relative_exponent",
     "render_lemma4",
     "report_note",
@@ -153,6 +161,7 @@ __all__ = [
     "run_task",
     "sweep_tasks",
     "synthetic_counts",
+    "synthetic_premise_counts",
     "wls_aic",
 ]
 
@@ -684,6 +693,35 @@ def decide_premise(share_ci, delta: float) -> tuple[str, str]:
     return "inconclusive", f"share of inaccurate known pairs {txt} contains delta {format_number(delta)}"
 
 
+def premise_interval(above, total, *, n_boot: int = N_BOOT, rng: np.random.Generator) -> list[float]:
+    """The 95 % interval of the share of inaccurate known events, ``sum(above) / sum(total)``, from
+    per-cluster counts (one cluster per MDP instance: ``above[i]`` of its ``total[i]`` known events
+    were inaccurate), the interval :func:`decide_premise` decides on (the real sweep's and the
+    calibration families'): a bootstrap over the clusters (``n_boot`` resamples drawn from ``rng``),
+    read as Hesterberg's expanded percentile interval (2015) at the clusters' effective number
+    ``n_e = (sum total^2)^2 / sum total^4`` (Satterthwaite's degrees of freedom of the cluster
+    variance when each cluster's variance grows like its size squared; ``n_e`` = the number of
+    clusters when all are of one size): quantiles ``Phi(-sqrt(n_e / (n_e - 1)) t_{n_e - 1, 0.975})``
+    and one minus it. The plain 2.5 % / 97.5 % percentiles are too narrow with few, unequal clusters
+    (measured: 15, 17 and 14 false ``fails`` in 400 at a true rate of delta on the quick, standard and
+    full grids, against a nominal 2.5 %; docs/calibration.md). ``[nan, nan]`` with fewer than two
+    clusters that have events."""
+    above = np.asarray(above, float)
+    total = np.asarray(total, float)
+    if above.shape != total.shape or above.ndim != 1:
+        raise ValueError(f"above and total must be two 1-d arrays of one length, not {above.shape} and {total.shape}")
+    n_boot = check_int(n_boot, "n_boot", low=10)
+    if (total > 0).sum() < 2:
+        return [math.nan, math.nan]
+    idx = rng.integers(0, total.size, size=(n_boot, total.size))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share_b = above[idx].sum(1) / total[idx].sum(1)
+    share_b = share_b[np.isfinite(share_b)]
+    n_e = float((total**2).sum() ** 2 / (total**4).sum())
+    q = float(sps.norm.cdf(-math.sqrt(n_e / (n_e - 1.0)) * sps.t.ppf(0.975, n_e - 1.0)))
+    return [float(v) for v in np.quantile(share_b, [q, 1.0 - q])]
+
+
 def _accuracy(sweep: list[dict], agent: str, case: PACCase, seed: int = 0) -> dict:
     """Known implies accurate: the share of known events with ``||T_hat - T||_1 > tol``; the main
     interval is a cluster bootstrap over MDP instances (every (S, A, instance) is one cluster, its
@@ -711,14 +749,8 @@ def _accuracy(sweep: list[dict], agent: str, case: PACCase, seed: int = 0) -> di
     N = main["events"]
     above = np.array([sum(not (e["l1_error"] <= case.accuracy_tol) for e in r["known_events"]) for r in runs], float)
     total = np.array([len(r["known_events"]) for r in runs], float)
-    ci = [math.nan, math.nan]
-    if (total > 0).sum() >= 2:
-        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 5, len(agent)]))
-        idx = rng.integers(0, total.size, size=(case.n_boot, total.size))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            share_b = above[idx].sum(1) / total[idx].sum(1)
-        share_b = share_b[np.isfinite(share_b)]
-        ci = [float(v) for v in np.percentile(share_b, [2.5, 97.5])]
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), 5, len(agent)]))
+    ci = premise_interval(above, total, n_boot=case.n_boot, rng=rng)
     verdict, reason = decide_premise(ci, case.delta)
     return {
         "tol": case.accuracy_tol,
@@ -1773,6 +1805,97 @@ def _relative_simulate(budget: str, law: tuple, difference: float):
     return simulate
 
 
+#: The premise's data per budget, from zeta-R-MAX's sweep at seed 0 (m = 2, alpha = 1.28): the known
+#: events of each cluster (one MDP instance, its runs pooled; the sweep's order), and the
+#: intra-cluster correlation ``rho`` of "inaccurate" (the moment estimate from the clusters' Pearson
+#: chi-square around the pooled share; measured share 0.141, 0.135, 0.134 at quick, standard, full).
+PREMISE_CLUSTERS: dict[str, dict[str, Any]] = {
+    "quick": {
+        "events": (64, 56, 71, 77, 132, 121, 170, 165, 177, 180, 241, 243, 226, 240, 320, 326),
+        "rho": 0.0037,
+    },
+    "standard": {
+        "events": (
+            *(94, 91, 78, 142, 135, 148, 248, 213, 210, 141, 151, 164, 284, 283, 271, 449, 453, 475, 270, 289),
+            *(280, 528, 492, 498, 918, 980, 917, 549, 509, 551, 1087, 1096, 1017, 1889, 1929, 1905, 1117, 1121),
+            *(1126, 2119, 2142, 2184, 3823, 3995, 3863),
+        ),
+        "rho": 0.00189,
+    },
+    "full": {
+        "events": (
+            *(178, 165, 165, 183, 164, 286, 283, 282, 281, 273, 507, 447, 441, 487, 492, 278, 306, 327, 314, 318),
+            *(543, 556, 556, 530, 549, 904, 912, 1007, 983, 959, 591, 592, 582, 582, 577, 1055, 986, 1013, 1130),
+            *(1030, 1882, 1967, 1836, 1886, 1959, 1087, 1104, 1109, 1178, 1181, 2111, 2223, 2073, 2053, 2114),
+            *(3814, 3858, 3791, 3890, 3872, 2268, 2267, 2268, 2283, 2314, 4293, 4321, 4300, 4200, 4160, 7731),
+            *(8048, 7749, 8015, 7464),
+        ),
+        "rho": 0.00194,
+    },
+}
+#: The premise families' true false-known rates above delta (truth ``fails``): the rate minus delta.
+#: 0.035 is the measured excess (0.135 against 0.1).
+PREMISE_EFFECTS = (0.005, 0.01, 0.02, 0.035)
+#: One side of the premise's 95 % interval: a false ``fails`` at a true rate delta, and a false
+#: ``holds`` above it, each at most this often.
+PREMISE_LEVEL = 0.025
+#: The rule name of the premise's calibration families.
+PREMISE_RULE = "known implies accurate"
+
+
+def synthetic_premise_counts(
+    rng: np.random.Generator, budget: Any, rate: float, *, rho: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """One synthetic premise table ``(above, total)`` on the cluster structure of ``budget``
+    (:data:`PREMISE_CLUSTERS`: the real sweep's known events per MDP instance): cluster ``i`` has
+    ``total[i]`` events, its own rate drawn from a beta law of mean ``rate`` and intra-cluster
+    correlation ``rho`` (default: the budget's measured one), and ``above[i]`` binomial. The true
+    false-known rate (the events-weighted share's expectation) is ``rate``."""
+    b = get_pac_budget(budget)
+    rate = check_real(rate, "rate", low=0.0, high=1.0, low_open=True, high_open=True)
+    spec = PREMISE_CLUSTERS[b.name]
+    rho = check_real(spec["rho"] if rho is None else rho, "rho", low=0.0, high=1.0, low_open=True, high_open=True)
+    total = np.asarray(spec["events"], np.int64)
+    k = (1.0 - rho) / rho
+    p_i = rng.beta(rate * k, (1.0 - rate) * k, size=total.size)
+    return rng.binomial(total, p_i).astype(float), total.astype(float)
+
+
+def _premise_simulate(budget: str, rate: float, delta: float, n_boot: int):
+    def simulate(rng: np.random.Generator) -> str:
+        above, total = synthetic_premise_counts(rng, budget, rate)
+        return decide_premise(premise_interval(above, total, n_boot=n_boot, rng=rng), delta)[0]
+
+    return simulate
+
+
+def premise_calibration_families(n_boot: int = N_BOOT, delta: float = 0.1) -> list[CalibrationFamily]:
+    """The premise's ("known implies accurate") calibration families on every built-in grid: the true
+    false-known rate at ``delta`` (truth ``holds``; the rule errs there most often, a false ``fails``)
+    and above it by :data:`PREMISE_EFFECTS` (truth ``fails``; a false ``holds``), on the real sweep's
+    cluster structure and noise (:func:`synthetic_premise_counts`), each through
+    :func:`premise_interval` and :func:`decide_premise`; nominal :data:`PREMISE_LEVEL`."""
+    n_boot = check_int(n_boot, "n_boot", low=10)
+    delta = check_real(delta, "delta", low=0.0, high=1.0, low_open=True, high_open=True)
+    out = []
+    for budget in PREMISE_CLUSTERS:
+        for effect in (0.0, *PREMISE_EFFECTS):
+            rate = delta + effect
+            out.append(
+                CalibrationFamily(
+                    name=f"known implies accurate, false-known rate {rate:g} vs delta {delta:g}, {budget} grid",
+                    claim="lemma4",
+                    truth="holds" if effect == 0.0 else "fails",
+                    nominal=PREMISE_LEVEL,
+                    simulate=_premise_simulate(budget, rate, delta, n_boot),
+                    effect=float(effect),
+                    effect_name="false-known rate - delta",
+                    rule=PREMISE_RULE,
+                )
+            )
+    return out
+
+
 def lemma4_calibration_families(n_boot: int = N_BOOT) -> list[CalibrationFamily]:
     """Lemma 4's calibration families: synthetic power laws (truth ``holds``) and exponential laws
     (truth ``fails``) on every built-in grid (quick, standard, full) with the real noise
@@ -1806,4 +1929,4 @@ def lemma4_calibration_families(n_boot: int = N_BOOT) -> list[CalibrationFamily]
                     rule="relative to R-MAX",
                 )
             )
-    return out
+    return out + premise_calibration_families(n_boot)
