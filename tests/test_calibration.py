@@ -123,6 +123,58 @@ def test_calibration_figure_draws():
     assert calibration_figure(doc)[:4] == b"\x89PNG"
 
 
+def _fake_doc(n_claims: int, per_claim: int) -> dict:
+    fams = []
+    for c in range(n_claims):
+        for j in range(per_claim):
+            truth = "fails" if j % 2 else "holds"
+            fams.append(
+                {
+                    "claim": f"claim{c}",
+                    "family": f"a family whose name is rather long, setting {j}, grid {j % 3}",
+                    "rule": "main" if c % 3 else "sub rule",
+                    "truth": truth,
+                    "nominal": 0.01 if c % 2 else 0.05,
+                    "rate": 0.0 if j % 4 else 0.02,
+                    "ci": [0.0, 0.03],
+                    "status": "at or below nominal",
+                    "calibrated": True,
+                    "effect": float(j) if truth == "fails" else None,
+                    "effect_name": f"unit {c % 4}",
+                    "power": 0.5 if truth == "fails" else None,
+                }
+            )
+    return {"families": fams, "sets": 400, "ci_level": 0.95}
+
+
+def test_calibration_figure_shows_every_family_in_a_bounded_height():
+    """Every family is a labelled row (grouped by claim and rule, in columns), the figure stays under
+    2000 px at the default dpi for 130 families, and power has one panel per effect unit with its own
+    x label; the layout is fixed (no constrained layout)."""
+    from verify.figures.calibration import calibration_layout, calibration_plot
+    from verify.figures.render import DEFAULT_DPI, pyplot
+
+    fig = calibration_plot(_fake_doc(13, 10))  # built, not rendered (the other test renders)
+    assert fig.get_figheight() * DEFAULT_DPI <= 2000 and not fig.get_constrained_layout()
+    rate_axes = [ax for ax in fig.axes if ax.get_xlabel() == "wrong-decision rate / nominal"]
+    labels = [t.get_text() for ax in rate_axes for t in ax.get_yticklabels()]
+    assert len(labels) == 130 and 2 <= len(rate_axes) <= 4
+    power_axes = [ax for ax in fig.axes if ax not in rate_axes]
+    assert sorted(ax.get_xlabel() for ax in power_axes) == [f"unit {u}" for u in range(4)]
+    pyplot().close(fig)
+    per, cols = calibration_layout([10] * 13)
+    assert sorted(i for c in cols for i in c) == list(range(13)) and per * len(cols) >= 13 * 11
+
+
+def test_calibration_layout_keeps_groups_whole_when_they_fit():
+    from verify.figures.calibration import ROWS_PER_COLUMN, calibration_layout
+
+    per, cols = calibration_layout([3, 4, 2])
+    assert cols == [[0, 1, 2]] and per == 12
+    per, cols = calibration_layout([ROWS_PER_COLUMN + 5, 2])  # a group longer than a column
+    assert per >= ROWS_PER_COLUMN + 6 and [i for c in cols for i in c] == [0, 1]
+
+
 @pytest.mark.slow
 def test_every_registered_family_is_calibrated_on_the_full_grid():
     result = calibrate(budget="standard", seed=0, workers=2)
