@@ -80,12 +80,13 @@ def check_verdict_rows(text: str) -> int:
     rows = [line for line in lines if line.split()[:1] and line.split()[0] in names]
     for row in rows:
         name = row.split()[0]
-        cells = re.findall(r"(holds|FAILS(?: \(expected\))?|inconclusive) \(([-\d.e+]+)\)", row)
+        cells = re.findall(r"(holds|FAILS(?: \(expected\))?|inconclusive) \(([-\d.e+]+|-?inf)\)", row)
         assert len(cells) == len(header) - 1, row
         for claim, (verdict, stat) in zip(header[1:], cells):
             check = checks[(name, claim)]
             assert verdict.split()[0].lower() == check["verdict"], (name, claim)
-            assert float(stat) == float(f"{check['statistic']:.3g}"), (name, claim, stat, check["statistic"])
+            want = float(check["statistic"])  # "inf" is stored as a string
+            assert float(stat) == float(f"{want:.3g}"), (name, claim, stat, check["statistic"])
             assert ("expected" in verdict) == (check["verdict"] == "fails"), (name, claim)
     summary = re.search(r"(\d+) checks: (\d+) holds, (\d+) fails", text)
     assert summary, "no summary line"

@@ -9,7 +9,10 @@ added (the old file plus that key, the only difference from a new run), and once
 records gained ``violation``, ``worst``, ``worst_search`` and ``worst_summary`` (the directed
 search for the worst case; every other key unchanged, checked before it was written), and once when
 the default claim ``progress_sign`` was added (its rows, each case's ``claims`` and ``case_key``; every
-other key unchanged, checked with :func:`differences` before it was written);
+other key unchanged, checked with :func:`differences` before it was written), and once when every
+built-in case's grid gained its smallest n, ``n = k + 1`` (the rows of those n, the verdicts they change:
+five new expected failures, and Lemma 2's fit on the upper half of two longer grids; the search records
+unchanged, checked with :func:`differences` before it was written);
 ``test_golden.py`` compares every later run with it, so
 a change of any verdict, statistic or counterexample at the default seed shows up as a failure.
 Regenerate it (``python tests/golden.py OUT/results.json``) only with a CHANGELOG entry that says

@@ -63,7 +63,7 @@ def test_a_search_that_found_nothing_says_so():
 def test_the_legend_names_expected_failures_only_when_there_are_some():
     assert legend(True) == LEGEND
     assert LEGEND_EXPECTED not in legend(False)
-    plain = [c for c in GOLDEN["checks"] if c["case"]["name"] == "uniform3-a1-k2"]
+    plain = [c for c in GOLDEN["checks"] if c["case"]["name"] == "paper4-a1-k10"]
     assert LEGEND_EXPECTED not in verdict_table_text(plain)
     assert LEGEND_EXPECTED in verdict_table_text(GOLDEN["checks"])
     assert "see report.md" not in legend(True, in_report=True)

@@ -518,9 +518,19 @@ BUILTIN_CLAIMS = (
         violation=_ratio_excess,
         violation_text="max over n of Var CV / <nu>, minus 1",
         expected_failures={
+            "uniform3-a1-k2": (
+                "eq. 11 (Var CV <= <nu>) fails at the smallest n, n = k + 1 = 3: the datasets whose "
+                "leave-one-out losses are all equal (counts (1, 1, 1) and (3, 0, 0)) have nu(D) = 0, and "
+                "Var CV / <nu> = 1.28 (smallest failing n = 3)"
+            ),
             "neardeg2-a0.5-k2": (
                 "eq. 11 (Var CV <= <nu>) is not exact at small n: at the nearly degenerate p=(0.95, 0.05) "
-                "with the small prior a=0.5 the ratio Var CV / <nu> exceeds 1 at n=4"
+                "with the small prior a=0.5 the ratio Var CV / <nu> exceeds 1 at n = k + 1 = 3 (2.46: the "
+                "datasets (3, 0) and (0, 3) have nu(D) = 0; smallest failing n = 3) and at n=4 (1.011)"
+            ),
+            "binary-a0.05-k1": (
+                "eq. 11 (Var CV <= <nu>) fails at the smallest n, n = k + 1 = 2: nu(D) = 0 for every dataset "
+                "of two samples, so <nu> = 0 < Var CV (ratio inf; smallest failing n = 2)"
             ),
         },
     ),
@@ -539,6 +549,17 @@ BUILTIN_CLAIMS = (
         read_part=_variance_reading("zeta_hat", "2 "),
         violation=_ratio_excess,
         violation_text="max over n of Var zeta_hat / (2 <nu>), minus 1",
+        expected_failures={
+            "neardeg2-a0.5-k2": (
+                "eq. 12 (Var zeta_hat <= 2 <nu>) fails at the smallest n, n = k + 1 = 3: at the nearly "
+                "degenerate p=(0.95, 0.05) with the small prior a=0.5 the datasets (3, 0) and (0, 3) have "
+                "nu(D) = 0, and Var zeta_hat / (2 <nu>) = 1.23 (smallest failing n = 3)"
+            ),
+            "binary-a0.05-k1": (
+                "eq. 12 (Var zeta_hat <= 2 <nu>) fails at the smallest n, n = k + 1 = 2: nu(D) = 0 for every "
+                "dataset of two samples, so <nu> = 0 < Var zeta_hat (ratio inf; smallest failing n = 2)"
+            ),
+        },
     ),
     Claim(
         name="lemma2",
@@ -575,15 +596,20 @@ BUILTIN_CLAIMS = (
         violation=_false_known_excess,
         violation_text="max over (n, delta) of the false-known rate minus delta (paper margin)",
         expected_failures={
+            "skewed3-a1-k5": (
+                "Lemma 3 fails at the smallest n, n = k + 1 = 6: datasets whose leave-one-out losses are all "
+                "equal have nu(D) = 0, so the margin alpha sqrt(nu) vanishes and the false-known rate, 0.0619 "
+                "at every delta, exceeds delta = 0.05 (smallest failing n = 6)"
+            ),
             "sparse4-a0.1-k3": (
                 "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
                 "small prior a=0.1 on a sparse p (two of four successors never seen): the false-known rate "
-                "exceeds delta"
+                "exceeds delta (smallest failing n = k + 1 = 4)"
             ),
             "binary-a0.05-k1": (
                 "Lemma 3 rests on the asymptotic normality of zeta_hat, which fails at small n with the "
                 "very small prior a=0.05 (zeta_hat takes few, far-apart values): the false-known rate "
-                "exceeds delta"
+                "exceeds delta (smallest failing n = k + 1 = 2, and every n of the grid)"
             ),
         },
     ),

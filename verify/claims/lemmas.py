@@ -697,6 +697,12 @@ def decide_variance_bound(ratios: Sequence[Estimate], ns: Sequence[int], alpha: 
     return dataclasses.replace(d, reason=reason)
 
 
+def _failing_n_reason(failing: Sequence[int], what: str) -> str:
+    """The reason of a grid check that fails: the smallest failing n first, what is wrong there, and
+    every failing n."""
+    return f"fails first at n={failing[0]} (the smallest failing n: {what}); fails at n=" + ",".join(map(str, failing))
+
+
 def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) -> CheckResult:
     alpha = budget.alpha
     factor = 1.0 if claim == "eq11" else 2.0
@@ -753,6 +759,12 @@ def _variance_check(case: Case, budget: Budget, cache: SampleCache, claim: str) 
     if decision.verdict == "fails":
         j = decision.rejected.index(True)
         counter = _case_point(case, n=case.n[j], ratio=ests[j].value, method=rows[j]["method"])
+        details["reason"] = _failing_n_reason(
+            [n for n, rj in zip(case.n, decision.rejected) if rj],
+            f"Var {'CV / <nu>' if claim == 'eq11' else 'zeta_hat / (2 <nu>)'} = "
+            f"{format_number(ests[j].value, 4)} > 1"
+            + ("; <nu> = 0: nu(D) = 0 for every dataset" if rows[j]["mean_nu"] == 0 else ""),
+        )
     # tightness: ratio at the largest n
     details["ratio_at_largest_n"] = rows[-1]["ratio"]
     return CheckResult(
@@ -1205,6 +1217,10 @@ def check_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResu
         n, delta = combos[j]
         counter = _case_point(
             case, n=n, delta=delta, false_known_rate=float(excess["paper"][j] + delta), margin="paper"
+        )
+        details["reason"] = _failing_n_reason(
+            sorted({combos[i][0] for i, rj in enumerate(paper.rejected) if rj}),
+            f"false-known rate {format_number(float(excess['paper'][j] + delta), 4)} > delta {format_number(delta)}",
         )
     i = int(np.argmax(excess["eq12"]))
     details["eq12_margin"] = {

@@ -44,7 +44,7 @@ _LABEL_IN = 2.55  # room for the labels left of a rate column
 _PLOT_IN = 1.55  # width of a rate column's axes
 _GAP_IN = 0.3  # between columns
 _POWER_IN = (2.1, 1.45)  # one power panel's axes (width, height)
-_TOP_IN, _RATES_BOTTOM_IN, _POWER_TITLE_IN, _POWER_BOTTOM_IN, _SIDE_IN = 0.75, 0.5, 0.45, 0.75, 0.25
+_TOP_IN, _RATES_BOTTOM_IN, _POWER_TITLE_IN, _POWER_BOTTOM_IN, _SIDE_IN = 0.75, 0.5, 0.55, 0.75, 0.25
 _COLOURS = {"at or below nominal": "tab:blue", "within noise of nominal": "tab:orange", "above nominal": "tab:red"}
 
 
@@ -174,15 +174,23 @@ def _power_units(fams: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, list[
 
 
 def _power_panel(ax, unit: str, lines: Mapping[str, list[tuple[float, float]]]) -> None:
-    for key, pts in lines.items():
+    """One unit's power lines; when they all belong to one claim and rule, that is the panel's title
+    and the legend names only what tells the lines apart."""
+    keys = [k.removesuffix(" (points)") for k in lines]
+    common = next((g for g in {k.split(", ")[0] for k in keys} if all(k.split(", ")[0] == g for k in keys)), None)
+    for key, label, pts in zip(lines, keys, lines.values()):
         pts = sorted(pts)
         style = "o" if key.endswith(" (points)") else "o-"
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], style, ms=3, lw=1, label=key.removesuffix(" (points)"))
+        short = label[len(common) + 2 :] if common and label != common else label
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], style, ms=3, lw=1, label=short)
     ax.set_ylim(-0.04, 1.04)
     ax.set_xlabel("\n".join(textwrap.wrap(unit, 34)), fontsize=6.5)
     ax.tick_params(labelsize=6)
     ax.grid(color="0.88", lw=0.5)
-    ax.legend(fontsize=5, loc="best", handlelength=1.5, borderaxespad=0.3, framealpha=0.8)
+    if common:
+        ax.set_title(common, fontsize=6.5)
+    if len(lines) > 1:
+        ax.legend(fontsize=5, loc="best", handlelength=1.5, borderaxespad=0.3, framealpha=0.8)
 
 
 def calibration_figure(doc: Mapping[str, Any]) -> bytes:
