@@ -758,7 +758,8 @@ def _accuracy(sweep: list[dict], agent: str, case: PACCase, seed: int = 0) -> di
         "clusters": int((total > 0).sum()),
         "share": main["share"],
         "ci": ci,
-        "ci_method": "percentile bootstrap over MDP instances (clusters of dependent events), 95%",
+        "ci_method": "expanded percentile bootstrap over MDP instances (clusters of dependent events; at their "
+        "effective number), 95%",
         "ci_clopper_pearson": [main["ci_low"], main["ci_high"]],
         "delta": case.delta,
         "verdict": verdict,
