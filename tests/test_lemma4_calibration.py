@@ -219,10 +219,12 @@ def test_relative_exponent_is_undefined_without_a_usable_fit():
 
 @pytest.mark.full
 def test_every_family_is_at_or_below_its_nominal_rate(capsys):
-    n = 200
     lines = []
     bad = []
     for fam in lemma4.lemma4_calibration_families():
+        # the premise's families are cheap and its boundary family's true rate (about 0.016, measured
+        # on 4000 sets per grid) is near its nominal 0.025: 200 sets would exceed it 1 time in 10
+        n = 2000 if fam.rule == lemma4.PREMISE_RULE else 200
         w = _wrong(fam, n, seed=2024)
         lo, hi = clopper_pearson(w, n, 0.05)
         lines.append(
