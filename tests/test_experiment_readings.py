@@ -13,7 +13,13 @@ import pytest
 from verify.claims.experiments import REPLICATION_PUBLISHED, compare_published, evidence_flags
 from verify.cli.experiments import configure_parser, run
 from zeta_theory.rl.agents import NEGATIVE_FLOOR, LockstepAgent, ZetaEB
-from zeta_theory.rl.experiments import REPLICATION_PRESET, ExperimentConfig, random_action_floor, run_one
+from zeta_theory.rl.experiments import (
+    REPLICATION_PRESET,
+    ExperimentConfig,
+    epsilon_soft_floor,
+    random_action_floor,
+    run_one,
+)
 from zeta_theory.rl.gridworld import load_instance, make_gridworld
 from zeta_theory.rl.mdp import expected_rewards, policy_evaluation
 
@@ -35,6 +41,41 @@ def test_random_action_floor_is_the_error_of_the_epsilon_mixed_optimal_policy():
     assert random_action_floor(MDP, 1.0) == pytest.approx(opt.V[MDP.start] - v_uniform, rel=1e-10)
     f = [random_action_floor(MDP, e) for e in (0.1, 0.3, 0.6)]
     assert 0 < f[0] < f[1] < f[2]
+
+
+def test_epsilon_soft_floor_is_the_best_epsilon_soft_policys_error():
+    # by hand: value iteration on the epsilon-mixed model, independent of the policy iteration used
+    eps, gamma = 0.3, 0.95
+    r = expected_rewards(MDP.T, MDP.R, "arrival")
+    T_mix = (1 - eps) * MDP.T + eps * MDP.T.mean(axis=1, keepdims=True)
+    r_mix = (1 - eps) * r + eps * r.mean(axis=1, keepdims=True)
+    v = np.zeros(MDP.n_states)
+    for _ in range(2000):
+        v = (r_mix + gamma * T_mix @ v).max(axis=1)
+    v_star = MDP.solve(gamma).V[MDP.start]
+    soft, floor = epsilon_soft_floor(MDP, eps), random_action_floor(MDP, eps)
+    assert soft == pytest.approx(v_star - v[MDP.start], abs=1e-9)
+    assert round(soft, 2) == 6.04 and round(floor, 2) == 6.16  # the default instance's numbers
+    # no epsilon-soft policy does better: random base policies, each evaluated exactly
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        base = rng.integers(0, MDP.n_actions, MDP.n_states)
+        P = np.full((MDP.n_states, MDP.n_actions), eps / MDP.n_actions)
+        P[np.arange(MDP.n_states), base] += 1 - eps
+        assert v_star - policy_evaluation(MDP.T, r, P, gamma)[MDP.start] >= soft - 1e-9
+    assert epsilon_soft_floor(MDP, 0.0) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_random_action_flag_names_both_floors_and_the_soft_one_decides():
+    res = {"n_pairs": 125, "random_action_floor": 0.30, "epsilon_soft_floor": 0.20}
+    (flag,) = evidence_flags(res, "epsilon-greedy", "fails", "agent_error", 0.25)
+    assert flag["flag"] == "random_action_floor" and flag["value"] == 0.30
+    assert "0.30 under the optimal policy" in flag["text"]
+    assert "at least 0.20 under any epsilon-soft policy" in flag["text"]
+    assert not flag["decides"]  # the best epsilon-soft policy (0.20) is below tol 0.25
+    (flag,) = evidence_flags({**res, "epsilon_soft_floor": 0.26}, "epsilon-greedy", "fails", "agent_error", 0.25)
+    assert flag["decides"]
+    assert "best acting" not in flag["text"]
 
 
 @pytest.mark.full
@@ -106,7 +147,23 @@ def test_compare_published_marks_numbers_inside_our_interval():
     by = {r["measure"]: r for r in rows}
     assert set(by) == set(REPLICATION_PUBLISHED) and all(r["agent"] == "R-MAX" for r in rows)
     assert by["last 500 steps"]["inside"] and by["last 500 steps"]["mean"] == pytest.approx(0.16)
-    assert not by["step 900"]["inside"]  # 1.37 lies below our [1.39, 1.41]
+    assert not by["step 900"]["inside"]  # 2.13 lies above our [1.39, 1.41]
+    assert by["step 900"]["source"] == "reproduced" and by["step 900"]["stored_file_value"] == 1.37
+
+
+def test_report_table_shows_the_two_sample_interval_and_the_code_s_number():
+    from verify.cli.experiments import _published_lines
+
+    steps = np.arange(0, 3001, 50)
+    rng = np.random.default_rng(2)
+    res = {a: {"steps": steps, "model_error": rng.gamma(2.0, 0.2, (20, steps.size))} for a in ("R-MAX", "BEB")}
+    rows = compare_published(res, ExperimentConfig(n_steps=3000, record_every=50))
+    text = "\n".join(_published_lines(rows))
+    r900 = next(line for line in text.splitlines() if line.startswith("| R-MAX | step 900 |"))
+    d = next(r for r in rows if r["agent"] == "R-MAX" and r["measure"] == "step 900")["difference_ci"]
+    assert f"[{d[0]:.2f}, {d[1]:.2f}]" in r900 and "reproduced; stored file 1.37" in r900
+    b900 = next(line for line in text.splitlines() if line.startswith("| BEB | step 900 |"))
+    assert "0.54 (stored; its code gives 0.61)" in b900 and "published standard error not known" in b900
 
 
 @pytest.mark.parametrize("argv, match", [(("--wrong-prior", "every", "--prior-support", "support"), "contradicts")])
@@ -122,6 +179,7 @@ def test_cli_preset_replication(tmp_path, capsys):
     run(parse("--preset", "replication", *argv))
     printed = capsys.readouterr().out
     assert "published replication numbers inside our 95 % interval:" in printed
+    assert "consistent with the published mean and its standard error (Welch 95 %): " in printed
     data = json.loads((out / "results.json").read_text())
     meta = data["meta"]
     assert meta["preset"] == "replication" and meta["wrong_prior"] == "thresholds" and meta["record_every"] == 50

@@ -167,11 +167,74 @@ def test_published_comparison_carries_the_published_standard_error():
     lo, hi = row["difference_ci"]
     x = err[:, steps == 900][:, 0]
     assert lo < x.mean() - 1.3 < hi and row["consistent"] == (lo <= 0 <= hi)
+    assert row["source"] == "given" and "rerun_mean" not in row
     # Welch's interval contains 0 exactly when Welch's test does not reject at 5 %
     p = ttest_ind_from_stats(x.mean(), x.std(ddof=1), 20, 1.3, 0.2 * np.sqrt(20), 20, equal_var=False).pvalue
     assert (p > 0.05) == row["consistent"]
-    # the defaults: the numbers the replication's code reproduces, with the stored file's beside them
     assert REPLICATION_PUBLISHED["step 900"]["R-MAX"] == 2.13
-    rows = compare_published(res, ExperimentConfig())
-    r = next(r for r in rows if r["measure"] == "step 900")
-    assert r["source"] == "reproduced" and r["stored_file_value"] == 1.37 and "difference_ci" not in r
+
+
+def test_welch_interval_by_hand():
+    from scipy.stats import t as student
+
+    from verify.claims.experiments import compare_published
+    from zeta_theory.rl.experiments import ExperimentConfig
+
+    # ours: 4 runs with step-900 errors 1, 2, 3, 6 (mean 3, s^2 = 14/3); published 2.0 +- 0.5 over 5 runs
+    steps = np.array([0, 900, 1800])
+    err = np.array([[0.0, 1.0, 0.0], [0.0, 2.0, 0.0], [0.0, 3.0, 0.0], [0.0, 6.0, 0.0]])
+    res = {"R-MAX": {"steps": steps, "model_error": err}}
+    (row,) = compare_published(
+        res,
+        ExperimentConfig(),
+        {"step 900": {"R-MAX": 2.0}},
+        published_se={"step 900": {"R-MAX": 0.5}},
+        published_runs=5,
+    )
+    v1, v2 = (14 / 3) / 4, 0.25  # s^2/n and se_pub^2
+    df = (v1 + v2) ** 2 / (v1**2 / 3 + v2**2 / 4)  # Welch-Satterthwaite
+    assert df == pytest.approx(2.00694 / 0.46933, rel=1e-4)  # 4.276
+    q = student.ppf(0.975, df)  # 2.7071, between the tables' 2.7764 (df 4) and 2.5706 (df 5)
+    assert 2.5706 < q < 2.7764
+    half = q * math.sqrt(v1 + v2)  # 3.222
+    assert row["difference_ci"] == pytest.approx([1.0 - half, 1.0 + half], rel=1e-9)
+    assert row["difference_ci"] == pytest.approx([-2.222, 4.222], abs=1e-3)
+    assert row["consistent"]
+    with pytest.raises(ValueError, match="published_runs"):
+        compare_published(res, ExperimentConfig(), {"step 900": {"R-MAX": 2.0}}, published_runs=1)
+
+
+def test_default_published_table_has_a_two_sample_interval_wherever_the_se_is_known():
+    from verify.claims.experiments import (
+        REPLICATION_PUBLISHED,
+        REPLICATION_PUBLISHED_SE,
+        REPLICATION_RERUN,
+        REPLICATION_STORED_FILE,
+        compare_published,
+    )
+    from zeta_theory.rl.experiments import ExperimentConfig
+
+    # the standard errors are given exactly for the published numbers the re-run reproduces
+    for measure, by_agent in REPLICATION_PUBLISHED.items():
+        for agent, value in by_agent.items():
+            rerun = REPLICATION_RERUN[measure][agent]
+            reproduced = round(rerun["mean"], 2) == value
+            assert (agent in REPLICATION_PUBLISHED_SE.get(measure, {})) == reproduced, (measure, agent)
+            if reproduced:
+                assert REPLICATION_PUBLISHED_SE[measure][agent] == rerun["se"]
+    assert sum(len(v) for v in REPLICATION_PUBLISHED_SE.values()) == 5
+    rng = np.random.default_rng(1)
+    res = {a: {"steps": STEPS, "model_error": rng.gamma(2.0, 0.2, (20, STEPS.size))} for a in AGENTS}
+    rows = compare_published(res, ExperimentConfig(record_every=50))
+    assert len(rows) == 10
+    for r in rows:
+        known = r["agent"] in REPLICATION_PUBLISHED_SE.get(r["measure"], {})
+        assert ("difference_ci" in r) == known and ("consistent" in r) == known
+        assert r["source"] == ("reproduced" if known else "stored")
+        assert r["rerun_mean"] == REPLICATION_RERUN[r["measure"]][r["agent"]]["mean"]
+        if known:
+            lo, hi = r["difference_ci"]
+            assert lo < r["mean"] - r["published"] < hi and r["consistent"] == (lo <= 0 <= hi)
+        assert ("stored_file_value" in r) == (r["agent"] in REPLICATION_STORED_FILE.get(r["measure"], {}))
+    r = next(r for r in rows if r["measure"] == "step 900" and r["agent"] == "R-MAX")
+    assert r["stored_file_value"] == 1.37 and r["published"] == 2.13

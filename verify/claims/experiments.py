@@ -47,6 +47,8 @@ __all__ = [
     "REPLICATION_PROVENANCE",
     "REPLICATION_PUBLISHED",
     "REPLICATION_PUBLISHED_SE",
+    "REPLICATION_RERUN",
+    "REPLICATION_RUNS",
     "REPLICATION_STORED_FILE",
     "TOLERANCE_FRACTIONS",
     "PropertyShare",
@@ -793,9 +795,10 @@ def _critical_factor(rows) -> dict:
 #: The published replication's Figure 2 (experiment 1, correct prior, the paper's metric with the
 #: sign dropped; Chartouny, Nadal, Khamassi, ReScience C): the mean error over the last 500 steps
 #: and the error at step 900, per agent. The step-900 numbers of R-MAX and zeta-R-MAX are those its
-#: code reproduces at its seeds (main.py's first evaluation: 20 iterations from seed 100), 2.13 and
-#: 8.75; the stored result file of its article's figure says 1.37 and 8.19
-#: (:data:`REPLICATION_STORED_FILE`), which its current code and seeds do not reproduce.
+#: code reproduces at its seeds (:data:`REPLICATION_RERUN`), 2.13 and 8.75; the stored result of
+#: its article's figure says 1.37 and 8.19 (:data:`REPLICATION_STORED_FILE`). The other eight are
+#: the article's figure's; its code at its seeds reproduces three of them (R-MAX's last 500 steps,
+#: epsilon-greedy's both), not the other five (:data:`REPLICATION_RERUN` has what it gives).
 REPLICATION_PUBLISHED = {
     "last 500 steps": {"R-MAX": 0.16, "zeta-R-MAX": 0.15, "BEB": 0.19, "zeta-EB": 0.12, "epsilon-greedy": 0.16},
     "step 900": {"R-MAX": 2.13, "zeta-R-MAX": 8.75, "BEB": 0.54, "zeta-EB": 0.43, "epsilon-greedy": 0.37},
@@ -803,23 +806,67 @@ REPLICATION_PUBLISHED = {
 
 #: Where each published number comes from (shown in report.md's table).
 REPLICATION_PROVENANCE = {
-    "reproduced": "the replication's main.py (its first evaluation: 20 iterations from seed 100) re-run",
-    "stored": "the replication's stored result of its article's Figure 2 (Data/Article/OptimalPolicy/)",
+    "reproduced": (
+        "the replication's main.py re-run (its first evaluation, the article's Figure 2: environment 'Lopes', "
+        "agent_param_opt, 20 iterations per agent, seeds 100-199; main.py at commit eba924f, main_functions.py "
+        "at 6667179)"
+    ),
+    "stored": (
+        "the replication's stored result of its article's Figure 2 (a time-stamped "
+        "Data/Article/OptimalPolicy/NNNNNNN_polerror_opti.npy; which one is not recorded, see "
+        "docs/experiment-readings.md), not reproduced by its code at its seeds"
+    ),
 }
 
 #: The stored file's step-900 numbers that differ from what the code reproduces.
 REPLICATION_STORED_FILE = {"step 900": {"R-MAX": 1.37, "zeta-R-MAX": 8.19}}
 
-#: The published numbers' standard errors over their runs where known ({measure: {agent: se}});
-#: with one, the comparison is a two-sample (Welch) interval of ours minus the published.
-REPLICATION_PUBLISHED_SE: dict = {}
+#: The replication's code re-run as its main.py's first evaluation runs it (the article's Figure 2:
+#: environment 'Lopes' = its Environments/Transitions_-0.1_1.npy and Rewards_-0.1.npy, parameters
+#: agent_param_opt, 100 trials of 30 steps, the metric every 50 steps; 20 iterations per agent,
+#: seeds 100-119 R-MAX, 120-139 zeta-R-MAX, 140-159 BEB, 160-179 zeta-EB, 180-199 epsilon-greedy,
+#: NumPy's legacy global generator as its play_with_params seeds it): per agent and measure the
+#: mean over the 20 runs of the paper's metric with the sign dropped and its standard error
+#: (sd with ddof=1 over sqrt(20); the replication's own plotted SEM divides np.std, ddof=0, by
+#: sqrt(20): sqrt(19/20) of these).
+REPLICATION_RERUN = {
+    "last 500 steps": {
+        "R-MAX": {"mean": 0.1607, "se": 0.0365},
+        "zeta-R-MAX": {"mean": 0.0922, "se": 0.0203},
+        "BEB": {"mean": 0.2054, "se": 0.0429},
+        "zeta-EB": {"mean": 0.0925, "se": 0.0210},
+        "epsilon-greedy": {"mean": 0.1574, "se": 0.0255},
+    },
+    "step 900": {
+        "R-MAX": {"mean": 2.1276, "se": 0.6961},
+        "zeta-R-MAX": {"mean": 8.7491, "se": 0.9587},
+        "BEB": {"mean": 0.6145, "se": 0.1459},
+        "zeta-EB": {"mean": 0.4055, "se": 0.0920},
+        "epsilon-greedy": {"mean": 0.3686, "se": 0.0708},
+    },
+}
+
+#: The number of runs behind each published mean (20 iterations per agent in main.py's first evaluation).
+REPLICATION_RUNS = 20
+
+#: The published numbers' standard errors over their :data:`REPLICATION_RUNS` runs ({measure: {agent:
+#: se}}), from :data:`REPLICATION_RERUN`, for the published numbers its code reproduces (the re-run's
+#: mean rounds to the published number): R-MAX and zeta-R-MAX at step 900, R-MAX over the last 500
+#: steps, epsilon-greedy at both. The other five published numbers are not the re-run's means (BEB
+#: 0.54 at step 900 against its 0.61, zeta-EB 0.43 against 0.41; over the last 500 steps
+#: zeta-R-MAX 0.15 against 0.09, BEB 0.19 against 0.21, zeta-EB 0.12 against 0.09): their standard
+#: errors are not known and they are left out. With one, the comparison is a two-sample (Welch)
+#: interval of ours minus the published.
+REPLICATION_PUBLISHED_SE = {
+    "last 500 steps": {"R-MAX": 0.0365, "epsilon-greedy": 0.0255},
+    "step 900": {"R-MAX": 0.6961, "zeta-R-MAX": 0.9587, "epsilon-greedy": 0.0708},
+}
 
 
 def _welch(x, published: float, se_pub: float, n_pub: int, confidence: float) -> tuple[float, float]:
     """Welch's interval for mean(x) - published, the published mean carrying its standard error
-    ``se_pub`` from ``n_pub`` runs."""
-    from scipy.stats import t as student  # lazy: scipy.stats is heavy to import
-
+    ``se_pub`` from ``n_pub`` runs: ``d -+ t_q(df) sqrt(s^2/n + se_pub^2)`` with d the difference of
+    the means and Welch-Satterthwaite's df."""
     x = np.asarray(x, dtype=np.float64)
     v1 = float(x.var(ddof=1)) / x.size if x.size > 1 else 0.0
     v2 = float(se_pub) ** 2
@@ -828,7 +875,7 @@ def _welch(x, published: float, se_pub: float, n_pub: int, confidence: float) ->
         d = float(x.mean()) - published
         return d, d
     df = (v1 + v2) ** 2 / ((v1**2 / (x.size - 1) if x.size > 1 else 0.0) + (v2**2 / (n_pub - 1) if n_pub > 1 else 0.0))
-    q = float(student.ppf((1 + confidence) / 2, df))
+    q = float(stdtrit(df, (1 + confidence) / 2))
     d = float(x.mean()) - published
     return d - q * se, d + q * se
 
@@ -839,7 +886,7 @@ def compare_published(
     published: dict | None = None,
     *,
     published_se: dict | None = None,
-    published_runs: int = 20,
+    published_runs: int = REPLICATION_RUNS,
     metric: str = "model_error",
     confidence: float = 0.95,
     bootstrap: int = 2000,
@@ -850,17 +897,25 @@ def compare_published(
     ``confidence`` bootstrap percentile interval, and whether the published number lies in it.
     "last 500 steps": a run's mean over the records with ``n_steps - 500 <= step < n_steps`` (the
     replication records every 50 steps before acting, so its last record is step 2950); "step 900":
-    the record at step 900. A measure the run has no record for is left out. Each row says where the
-    number comes from (``source``: "reproduced" by the replication's code, or its "stored" file;
-    ``stored_file_value`` where the two differ). With ``published_se`` (``{measure: {agent: se}}``,
-    the published means' standard errors over ``published_runs`` runs) a row also has
-    ``difference_ci``, Welch's interval of ours minus the published, and ``consistent`` (it
-    contains 0): the published mean's own error counts."""
+    the record at step 900. A measure the run has no record for is left out.
+
+    With ``published_se`` (``{measure: {agent: se}}``, the published means' standard errors over
+    ``published_runs`` runs) a row also has ``difference_ci``, Welch's interval of ours minus the
+    published, and ``consistent`` (it contains 0): the published mean's own error counts.
+
+    The default table (``published`` not given; ``published_se`` defaults to
+    :data:`REPLICATION_PUBLISHED_SE`) also says where each number comes from: ``source``
+    "reproduced" (the replication's code re-run at its seeds gives it, :data:`REPLICATION_RERUN`)
+    or "stored" (its article's figure only); ``rerun_mean`` and ``rerun_se``, what the re-run gives;
+    ``stored_file_value`` where the stored file differs from a reproduced number. A given
+    ``published`` table has ``source`` "given"."""
+    default = published is None
     if published is None:
         published, published_se = (
             REPLICATION_PUBLISHED,
             REPLICATION_PUBLISHED_SE if published_se is None else published_se,
         )
+    n_pub = check_int(published_runs, "published_runs", low=2)
     rng = np.random.default_rng(seed)
     rows = []
     for measure, by_agent in published.items():
@@ -886,14 +941,22 @@ def compare_published(
                 "ci_low": lo,
                 "ci_high": hi,
                 "inside": bool(lo <= value <= hi),
-                "source": "stored" if agent not in REPLICATION_STORED_FILE.get(measure, {}) else "reproduced",
+                "source": "given",
             }
-            stored = REPLICATION_STORED_FILE.get(measure, {}).get(agent)
-            if stored is not None and published is REPLICATION_PUBLISHED:
-                row["stored_file_value"] = float(stored)
+            rerun = REPLICATION_RERUN.get(measure, {}).get(agent) if default else None
+            if rerun is not None:
+                reproduced = round(rerun["mean"], 2) == round(float(value), 2)
+                row.update(
+                    source="reproduced" if reproduced else "stored",
+                    rerun_mean=float(rerun["mean"]),
+                    rerun_se=float(rerun["se"]),
+                )
+                stored = REPLICATION_STORED_FILE.get(measure, {}).get(agent)
+                if stored is not None:
+                    row["stored_file_value"] = float(stored)
             se = (published_se or {}).get(measure, {}).get(agent)
             if se is not None:
-                dlo, dhi = _welch(x, float(value), float(se), int(published_runs), confidence)
+                dlo, dhi = _welch(x, float(value), float(se), n_pub, confidence)
                 row.update({"difference_ci": [dlo, dhi], "consistent": bool(dlo <= 0.0 <= dhi)})
             rows.append(row)
     return rows

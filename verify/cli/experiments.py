@@ -634,7 +634,7 @@ def _published_lines(rows: list[dict]) -> list[str]:
         + REPLICATION_PROVENANCE["reproduced"]
         + "; *stored* = "
         + REPLICATION_PROVENANCE["stored"]
-        + " (where the two differ, the stored file's number is shown too). "
+        + " (where they differ, the other number is shown too). "
         "Where the published standard error is known, the last column is Welch's two-sample interval of "
         "ours minus the published.",
         "",
@@ -646,6 +646,8 @@ def _published_lines(rows: list[dict]) -> list[str]:
         src = r.get("source", "stored")
         if "stored_file_value" in r:
             src += f"; stored file {r['stored_file_value']:g}"
+        if r.get("source") == "stored" and "rerun_mean" in r:
+            src += f"; its code gives {r['rerun_mean']:.2f}"
         diff = "published standard error not known"
         if "difference_ci" in r:
             d = [format_number(v, decimals=2) for v in r["difference_ci"]]
@@ -1204,5 +1206,9 @@ def print_summary(verdicts: Verdicts, *, n_tasks: int, n_resumed: int, wall: flo
     if verdicts.published:
         inside = sum(r["inside"] for r in verdicts.published)
         print(f"published replication numbers inside our 95 % interval: {inside}/{len(verdicts.published)} (report.md)")
+        known = [r for r in verdicts.published if "consistent" in r]
+        if known:
+            ok = sum(r["consistent"] for r in known)
+            print(f"  consistent with the published mean and its standard error (Welch 95 %): {ok}/{len(known)}")
     print(overall_line(verdicts))
     print(f"{n_tasks} tasks run, {n_resumed} resumed, {wall:.1f} s; report: {out / 'report.md'}")
