@@ -333,14 +333,14 @@ def test_kept_evaluations_are_the_solves(S, A, R, eps, n_changes, seed):
     """The metric's kept evaluations (rank-one updates per changed state, from scratch past S/2 or
     when the model is new) give the values of a solve, through any sequence of policies."""
     from zeta_theory.rl import _compiled
-    from zeta_theory.rl.experiments import _kept_state, _mixture
+    from zeta_theory.rl.experiments import _mixture, kept_evaluations
     from zeta_theory.rl.mdp import policy_evaluation
 
     rng = np.random.default_rng(seed)
     T = rng.dirichlet(np.full(S, 0.5), size=(R, S, A)) * (rng.random((R, S, A, 1)) < 0.9)  # some rows 0
     r = rng.random((R, S, A))
     Tx, rx = _mixture(T, r, eps)
-    ev, key, known = _kept_state(R, S, A), np.zeros((R, S), dtype=np.intp), np.zeros(R, dtype=np.bool_)
+    ev, key, known = kept_evaluations(R, S, A), np.zeros((R, S), dtype=np.intp), np.zeros(R, dtype=np.bool_)
     pol = rng.integers(0, A, (R, S))
     for _ in range(6):
         _compiled.eval_update(Tx, rx, pol, key, known, 0.9, ev)

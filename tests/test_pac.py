@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from zeta_theory.rl import _compiled, pac
 from zeta_theory.rl.agents import RunStreams
 from zeta_theory.rl.backends import compiled_available
-from zeta_theory.rl.experiments import _kept_state
+from zeta_theory.rl.experiments import kept_evaluations
 from zeta_theory.rl.mdp import iterative_policy_evaluation, policy_evaluation
 from zeta_theory.rl.planning import value_iteration
 
@@ -253,7 +253,7 @@ def test_kept_evaluations_of_one_shared_model_are_the_solves(S, A, R, n_changes,
     rng = np.random.default_rng(seed)
     T = rng.dirichlet(np.full(S, 0.5), size=(S, A))
     r = rng.random((S, A))
-    ev, pol = _kept_state(R, S, A), rng.integers(0, A, (R, S))
+    ev, pol = kept_evaluations(R, S, A), rng.integers(0, A, (R, S))
     key, known = np.zeros((R, S), dtype=np.intp), np.zeros(R, dtype=np.bool_)
     for _ in range(6):
         _compiled.eval_update(T[None], r[None], pol, key, known, 0.9, ev)

@@ -74,6 +74,7 @@ __all__ = [
     "experiment_agents",
     "final_policy_optimal",
     "fit_parameters",
+    "kept_evaluations",
     "random_action_floor",
     "run_agent",
     "run_experiment",
@@ -177,8 +178,9 @@ def run_seeds(seed: int, experiment: int, n_runs: int):
     return [tuple(np.random.SeedSequence(seed, spawn_key=(experiment, i)).spawn(4)) for i in range(n_runs)]
 
 
-def _kept_state(R: int, S: int, A: int) -> KeptEvaluation:
-    """The state of kept evaluations of R policies (zeta_theory.rl._compiled.eval_update)."""
+def kept_evaluations(R: int, S: int, A: int) -> KeptEvaluation:
+    """Empty kept evaluations of R policies on S states and A actions, the state that
+    :func:`zeta_theory.rl._compiled.eval_update` keeps up to date (rank-one updates per switched state)."""
     return KeptEvaluation(
         N=np.zeros((R, S, S)), V=np.zeros((R, S)), P=np.zeros((R, S, S)), rp=np.zeros((R, S)),
         nrank=np.zeros(R, dtype=np.int64), work=np.zeros((4, max(S, A))), M=np.zeros((S, S)),
@@ -260,7 +262,7 @@ def run_agent(
     kept = standard_acting_policy(agent) and compiled_available()  # (may import numba: a run starts)
     key_m, key_a = np.zeros((R, S), dtype=np.intp), np.zeros((R, S), dtype=np.intp)
     known = np.zeros(R, dtype=np.bool_)  # per run: evaluated since the true model was set
-    ev_m, ev_a = _kept_state(R, S, A), _kept_state(R, S, A)
+    ev_m, ev_a = kept_evaluations(R, S, A), kept_evaluations(R, S, A)
 
     def true_arrays(eps):
         Tc, rc = as_c64(T_true), as_c64(r_true)

@@ -58,7 +58,7 @@ from zeta_theory.rl._compiled import PacArrays, PacEvents
 from zeta_theory.rl.agents import LockstepAgent, RandomWalkAgent, RMax, RunStreams, ZetaRMax
 from zeta_theory.rl.backends import compiled_available, resolve
 from zeta_theory.rl.engine import SEGMENT_STEPS, CompiledRun, as_c64, use_compiled
-from zeta_theory.rl.experiments import _kept_state
+from zeta_theory.rl.experiments import kept_evaluations
 from zeta_theory.rl.mdp import FiniteMDP, random_mdp
 from zeta_theory.rl.planning import _policy_values, policy_iteration
 from zeta_theory.validation import as_rng, check_choice, check_int, check_real
@@ -343,7 +343,7 @@ def measure_sample_complexity(
     # bits; O(S^2) per changed state instead of a solve's O(S^3)); without numba, by solves
     kept = compiled_available()  # (may import numba: a run starts)
     Tc, rc = as_c64(T)[None], as_c64(r)[None]
-    kept_ev = _kept_state(R, S, A)
+    kept_ev = kept_evaluations(R, S, A)
     pol_prev = np.ascontiguousarray(agent.policy, dtype=np.intp).copy()
     if kept:
         # deliberately lazy: the compiled module imports numba (kept: it is available)
