@@ -151,7 +151,7 @@ def test_compare_published_marks_numbers_inside_our_interval():
     assert by["step 900"]["source"] == "reproduced" and by["step 900"]["stored_file_value"] == 1.37
 
 
-def test_report_table_shows_the_two_sample_interval_and_the_code_s_number():
+def test_report_table_shows_the_two_sample_interval_and_the_stored_figure_s_number():
     from verify.cli.experiments import _published_lines
 
     steps = np.arange(0, 3001, 50)
@@ -161,9 +161,9 @@ def test_report_table_shows_the_two_sample_interval_and_the_code_s_number():
     text = "\n".join(_published_lines(rows))
     r900 = next(line for line in text.splitlines() if line.startswith("| R-MAX | step 900 |"))
     d = next(r for r in rows if r["agent"] == "R-MAX" and r["measure"] == "step 900")["difference_ci"]
-    assert f"[{d[0]:.2f}, {d[1]:.2f}]" in r900 and "reproduced; stored file 1.37" in r900
+    assert f"[{d[0]:.2f}, {d[1]:.2f}]" in r900 and "2.13 (reproduced; stored figure 1.37)" in r900
     b900 = next(line for line in text.splitlines() if line.startswith("| BEB | step 900 |"))
-    assert "0.54 (stored; its code gives 0.61)" in b900 and "published standard error not known" in b900
+    assert "0.61 (reproduced; stored figure 0.54)" in b900 and "published standard error not known" not in b900
 
 
 @pytest.mark.parametrize("argv, match", [(("--wrong-prior", "every", "--prior-support", "support"), "contradicts")])

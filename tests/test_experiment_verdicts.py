@@ -214,27 +214,24 @@ def test_default_published_table_has_a_two_sample_interval_wherever_the_se_is_kn
     )
     from zeta_theory.rl.experiments import ExperimentConfig
 
-    # the standard errors are given exactly for the published numbers the re-run reproduces
+    # every published number is what the re-run gives, and carries the re-run's standard error
     for measure, by_agent in REPLICATION_PUBLISHED.items():
         for agent, value in by_agent.items():
             rerun = REPLICATION_RERUN[measure][agent]
-            reproduced = round(rerun["mean"], 2) == value
-            assert (agent in REPLICATION_PUBLISHED_SE.get(measure, {})) == reproduced, (measure, agent)
-            if reproduced:
-                assert REPLICATION_PUBLISHED_SE[measure][agent] == rerun["se"]
-    assert sum(len(v) for v in REPLICATION_PUBLISHED_SE.values()) == 5
+            assert value == round(rerun["mean"], 2) and REPLICATION_PUBLISHED_SE[measure][agent] == rerun["se"]
+            stored = REPLICATION_STORED_FILE.get(measure, {}).get(agent)
+            assert stored is None or stored != value, (measure, agent)
+    assert sum(len(v) for v in REPLICATION_PUBLISHED_SE.values()) == 10
+    assert sum(len(v) for v in REPLICATION_STORED_FILE.values()) == 7
     rng = np.random.default_rng(1)
     res = {a: {"steps": STEPS, "model_error": rng.gamma(2.0, 0.2, (20, STEPS.size))} for a in AGENTS}
     rows = compare_published(res, ExperimentConfig(record_every=50))
     assert len(rows) == 10
     for r in rows:
-        known = r["agent"] in REPLICATION_PUBLISHED_SE.get(r["measure"], {})
-        assert ("difference_ci" in r) == known and ("consistent" in r) == known
-        assert r["source"] == ("reproduced" if known else "stored")
+        assert "difference_ci" in r and "consistent" in r and r["source"] == "reproduced"
         assert r["rerun_mean"] == REPLICATION_RERUN[r["measure"]][r["agent"]]["mean"]
-        if known:
-            lo, hi = r["difference_ci"]
-            assert lo < r["mean"] - r["published"] < hi and r["consistent"] == (lo <= 0 <= hi)
+        lo, hi = r["difference_ci"]
+        assert lo < r["mean"] - r["published"] < hi and r["consistent"] == (lo <= 0 <= hi)
         assert ("stored_file_value" in r) == (r["agent"] in REPLICATION_STORED_FILE.get(r["measure"], {}))
     r = next(r for r in rows if r["measure"] == "step 900" and r["agent"] == "R-MAX")
     assert r["stored_file_value"] == 1.37 and r["published"] == 2.13

@@ -792,43 +792,15 @@ def _critical_factor(rows) -> dict:
     return {"parameter": "slowdown_factor", "value": value, "ci": [float(lo), float(hi)]}
 
 
-#: The published replication's Figure 2 (experiment 1, correct prior, the paper's metric with the
-#: sign dropped; Chartouny, Nadal, Khamassi, ReScience C): the mean error over the last 500 steps
-#: and the error at step 900, per agent. The step-900 numbers of R-MAX and zeta-R-MAX are those its
-#: code reproduces at its seeds (:data:`REPLICATION_RERUN`), 2.13 and 8.75; the stored result of
-#: its article's figure says 1.37 and 8.19 (:data:`REPLICATION_STORED_FILE`). The other eight are
-#: the article's figure's; its code at its seeds reproduces three of them (R-MAX's last 500 steps,
-#: epsilon-greedy's both), not the other five (:data:`REPLICATION_RERUN` has what it gives).
-REPLICATION_PUBLISHED = {
-    "last 500 steps": {"R-MAX": 0.16, "zeta-R-MAX": 0.15, "BEB": 0.19, "zeta-EB": 0.12, "epsilon-greedy": 0.16},
-    "step 900": {"R-MAX": 2.13, "zeta-R-MAX": 8.75, "BEB": 0.54, "zeta-EB": 0.43, "epsilon-greedy": 0.37},
-}
-
-#: Where each published number comes from (shown in report.md's table).
-REPLICATION_PROVENANCE = {
-    "reproduced": (
-        "the replication's main.py re-run (its first evaluation, the article's Figure 2: environment 'Lopes', "
-        "agent_param_opt, 20 iterations per agent, seeds 100-199; main.py at commit eba924f, main_functions.py "
-        "at 6667179)"
-    ),
-    "stored": (
-        "the replication's stored result of its article's Figure 2 (a time-stamped "
-        "Data/Article/OptimalPolicy/NNNNNNN_polerror_opti.npy; which one is not recorded, see "
-        "docs/experiment-readings.md), not reproduced by its code at its seeds"
-    ),
-}
-
-#: The stored file's step-900 numbers that differ from what the code reproduces.
-REPLICATION_STORED_FILE = {"step 900": {"R-MAX": 1.37, "zeta-R-MAX": 8.19}}
-
-#: The replication's code re-run as its main.py's first evaluation runs it (the article's Figure 2:
-#: environment 'Lopes' = its Environments/Transitions_-0.1_1.npy and Rewards_-0.1.npy, parameters
-#: agent_param_opt, 100 trials of 30 steps, the metric every 50 steps; 20 iterations per agent,
-#: seeds 100-119 R-MAX, 120-139 zeta-R-MAX, 140-159 BEB, 160-179 zeta-EB, 180-199 epsilon-greedy,
-#: NumPy's legacy global generator as its play_with_params seeds it): per agent and measure the
-#: mean over the 20 runs of the paper's metric with the sign dropped and its standard error
-#: (sd with ddof=1 over sqrt(20); the replication's own plotted SEM divides np.std, ddof=0, by
-#: sqrt(20): sqrt(19/20) of these).
+#: The published replication's code re-run as its main.py's first evaluation runs it (its article's
+#: Figure 2: environment 'Lopes' = its Environments/Transitions_-0.1_1.npy and Rewards_-0.1.npy,
+#: parameters agent_param_opt, 100 trials of 30 steps, the metric every 50 steps; 20 iterations per
+#: agent, seeds 100-119 R-MAX, 120-139 zeta-R-MAX, 140-159 BEB, 160-179 zeta-EB, 180-199
+#: epsilon-greedy, NumPy's legacy global generator as its play_with_params seeds it; main.py at
+#: commit eba924f, main_functions.py at 6667179): per agent and measure (experiment 1, correct prior,
+#: the paper's metric with the sign dropped; the mean error over the last 500 steps and the error at
+#: step 900) the mean over the 20 runs and its standard error (sd with ddof=1 over sqrt(20); the
+#: replication's own plotted SEM divides np.std, ddof=0, by sqrt(20): sqrt(19/20) of these).
 REPLICATION_RERUN = {
     "last 500 steps": {
         "R-MAX": {"mean": 0.1607, "se": 0.0365},
@@ -846,20 +818,45 @@ REPLICATION_RERUN = {
     },
 }
 
+#: The published numbers the default comparison uses: those the replication's code reproduces at its
+#: seeds (:data:`REPLICATION_RERUN`'s means, to two decimals), so that each carries the standard
+#: error of its own runs (:data:`REPLICATION_PUBLISHED_SE`). Where its article's figure (its stored
+#: result) shows another number, that one is :data:`REPLICATION_STORED_FILE`'s, shown beside it.
+REPLICATION_PUBLISHED = {
+    measure: {agent: round(v["mean"], 2) for agent, v in by_agent.items()}
+    for measure, by_agent in REPLICATION_RERUN.items()
+}
+
+#: Where each published number comes from (shown in report.md's table).
+REPLICATION_PROVENANCE = {
+    "reproduced": (
+        "the replication's main.py re-run (its first evaluation, the article's Figure 2: environment 'Lopes', "
+        "agent_param_opt, 20 iterations per agent, seeds 100-199; main.py at commit eba924f, main_functions.py "
+        "at 6667179)"
+    ),
+    "stored": (
+        "the replication's stored result of its article's Figure 2 (a time-stamped "
+        "Data/Article/OptimalPolicy/NNNNNNN_polerror_opti.npy; which one is not recorded, see "
+        "docs/experiment-readings.md), which its code at its seeds does not reproduce"
+    ),
+}
+
+#: The article's Figure 2 (its stored result) where it differs from what the replication's code
+#: reproduces at its seeds (:data:`REPLICATION_PUBLISHED`); the stored result holds mean curves only,
+#: so these numbers have no standard error.
+REPLICATION_STORED_FILE = {
+    "last 500 steps": {"zeta-R-MAX": 0.15, "BEB": 0.19, "zeta-EB": 0.12},
+    "step 900": {"R-MAX": 1.37, "zeta-R-MAX": 8.19, "BEB": 0.54, "zeta-EB": 0.43},
+}
+
 #: The number of runs behind each published mean (20 iterations per agent in main.py's first evaluation).
 REPLICATION_RUNS = 20
 
 #: The published numbers' standard errors over their :data:`REPLICATION_RUNS` runs ({measure: {agent:
-#: se}}), from :data:`REPLICATION_RERUN`, for the published numbers its code reproduces (the re-run's
-#: mean rounds to the published number): R-MAX and zeta-R-MAX at step 900, R-MAX over the last 500
-#: steps, epsilon-greedy at both. The other five published numbers are not the re-run's means (BEB
-#: 0.54 at step 900 against its 0.61, zeta-EB 0.43 against 0.41; over the last 500 steps
-#: zeta-R-MAX 0.15 against 0.09, BEB 0.19 against 0.21, zeta-EB 0.12 against 0.09): their standard
-#: errors are not known and they are left out. With one, the comparison is a two-sample (Welch)
-#: interval of ours minus the published.
+#: se}}), from :data:`REPLICATION_RERUN`: with one, the comparison is a two-sample (Welch) interval
+#: of ours minus the published.
 REPLICATION_PUBLISHED_SE = {
-    "last 500 steps": {"R-MAX": 0.0365, "epsilon-greedy": 0.0255},
-    "step 900": {"R-MAX": 0.6961, "zeta-R-MAX": 0.9587, "epsilon-greedy": 0.0708},
+    measure: {agent: v["se"] for agent, v in by_agent.items()} for measure, by_agent in REPLICATION_RERUN.items()
 }
 
 
@@ -904,11 +901,10 @@ def compare_published(
     published, and ``consistent`` (it contains 0): the published mean's own error counts.
 
     The default table (``published`` not given; ``published_se`` defaults to
-    :data:`REPLICATION_PUBLISHED_SE`) also says where each number comes from: ``source``
-    "reproduced" (the replication's code re-run at its seeds gives it, :data:`REPLICATION_RERUN`)
-    or "stored" (its article's figure only); ``rerun_mean`` and ``rerun_se``, what the re-run gives;
-    ``stored_file_value`` where the stored file differs from a reproduced number. A given
-    ``published`` table has ``source`` "given"."""
+    :data:`REPLICATION_PUBLISHED_SE`) compares against the numbers the replication's code reproduces
+    (``source`` "reproduced", :data:`REPLICATION_RERUN`; ``rerun_mean`` and ``rerun_se``, unrounded)
+    and has ``stored_file_value`` where its article's figure shows another number
+    (:data:`REPLICATION_STORED_FILE`). A given ``published`` table has ``source`` "given"."""
     default = published is None
     if published is None:
         published, published_se = (
@@ -945,12 +941,7 @@ def compare_published(
             }
             rerun = REPLICATION_RERUN.get(measure, {}).get(agent) if default else None
             if rerun is not None:
-                reproduced = round(rerun["mean"], 2) == round(float(value), 2)
-                row.update(
-                    source="reproduced" if reproduced else "stored",
-                    rerun_mean=float(rerun["mean"]),
-                    rerun_se=float(rerun["se"]),
-                )
+                row.update(source="reproduced", rerun_mean=float(rerun["mean"]), rerun_se=float(rerun["se"]))
                 stored = REPLICATION_STORED_FILE.get(measure, {}).get(agent)
                 if stored is not None:
                     row["stored_file_value"] = float(stored)

@@ -634,7 +634,7 @@ def _published_lines(rows: list[dict]) -> list[str]:
         + REPLICATION_PROVENANCE["reproduced"]
         + "; *stored* = "
         + REPLICATION_PROVENANCE["stored"]
-        + " (where they differ, the other number is shown too). "
+        + " (where it differs, its number is shown too). "
         "Where the published standard error is known, the last column is Welch's two-sample interval of "
         "ours minus the published.",
         "",
@@ -645,9 +645,7 @@ def _published_lines(rows: list[dict]) -> list[str]:
         ours = [format_number(r[k], decimals=2) for k in ("mean", "ci_low", "ci_high")]
         src = r.get("source", "stored")
         if "stored_file_value" in r:
-            src += f"; stored file {r['stored_file_value']:g}"
-        if r.get("source") == "stored" and "rerun_mean" in r:
-            src += f"; its code gives {r['rerun_mean']:.2f}"
+            src += f"; stored figure {r['stored_file_value']:g}"
         diff = "published standard error not known"
         if "difference_ci" in r:
             d = [format_number(v, decimals=2) for v in r["difference_ci"]]
