@@ -195,8 +195,12 @@ def _refit_extended(z: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.n
 
 
 def _same_fused(got, ref, rtol: float = 1e-12) -> None:
+    """Within ``rtol`` relative, and ``rtol`` of the largest value where a CV is near 0 (a mean of
+    losses of both signs: its rounding is that of the losses, not of the mean)."""
     for new, old in zip(got, ref):
-        _same(np.asarray(new), old, rtol=rtol, atol=0.0)
+        fin = np.asarray(old)[np.isfinite(old)]
+        scale = max(1.0, float(np.max(np.abs(fin)))) if fin.size else 1.0
+        _same(np.asarray(new), old, rtol=rtol, atol=rtol * scale)
 
 
 @settings(max_examples=30, deadline=None)
