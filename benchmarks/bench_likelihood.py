@@ -1,6 +1,7 @@
 """The reference likelihood learners' zeta_hat and nu against one np.log pass, in the same run.
 
-Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_likelihood.py [--datasets N] [--n 50] [--repeats R] [--json FILE]
+Run:  OPENBLAS_NUM_THREADS=1 python benchmarks/bench_likelihood.py [--datasets N] [--n 50] [--repeats R]
+      [--no-compiled] [--json FILE]
 
 For each reference learner (Gaussian with unknown variance, Gaussian with known variance, Poisson,
 linear-Gaussian regression with two features, the Dirichlet learner on three categories),
@@ -12,8 +13,10 @@ same number N n of float64 observations. Target: every learner within 10x of the
 The call is the public one, validation included. With numba installed (the ``fast`` extra) the
 maximum-likelihood normal model and least squares of two coefficients take their fused compiled
 kernels (``loo_estimates``; numba's on-disk cache, so the first repeat may include a compilation);
-without it they take the numpy kernels of ``loo_logpdf``. The categorical learner works from each
-dataset's label counts (numpy).
+without it, the same algebra in blocks of numpy (``_ls2_numpy``, ``_gauss_numpy``). The categorical
+learner works from each dataset's label counts (numpy). ``--no-compiled`` times each learner a
+second time with the compiled kernels switched off (as without numba), beside the first, in the
+same run.
 
 Each ratio is the median over ``--repeats`` timings of the CPU time of this process.
 """
@@ -27,6 +30,7 @@ import time
 import numpy as np
 
 import zeta_theory as zt
+import zeta_theory.families as fam
 
 
 def _cpu(fn) -> float:
@@ -35,11 +39,16 @@ def _cpu(fn) -> float:
     return time.process_time() - t
 
 
+def _median_cpu(data: np.ndarray, learner, repeats: int) -> float:
+    return float(np.median([_cpu(lambda: zt.likelihood_zeta_hat_and_nu(data, learner, 1)) for _ in range(repeats)]))
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--datasets", type=int, default=10**6)
     ap.add_argument("--n", type=int, default=50)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--no-compiled", action="store_true", help="also time the numpy path (compiled kernels off)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     N, n = args.datasets, args.n
@@ -58,13 +67,18 @@ def main(argv=None) -> dict:
     print(f"{N} datasets of n = {n}; one np.log pass over {N * n} float64: {log_t:.3f} s CPU")
     for name, (learner, law) in cases.items():
         data = law.sample(rng, (N, n))
-        t = float(
-            np.median(
-                [_cpu(lambda d=data, lr=learner: zt.likelihood_zeta_hat_and_nu(d, lr, 1)) for _ in range(args.repeats)]
-            )
-        )
+        t = _median_cpu(data, learner, args.repeats)
         rows[name] = {"seconds": t, "ratio_to_log": t / log_t}
-        print(f"  {name:32s} {t:7.3f} s CPU  = {t / log_t:5.2f} x the log pass")
+        line = f"  {name:32s} {t:7.3f} s CPU  = {t / log_t:5.2f} x the log pass"
+        if args.no_compiled:
+            fam._USE_COMPILED = False
+            try:
+                tn = _median_cpu(data, learner, args.repeats)
+            finally:
+                fam._USE_COMPILED = True
+            rows[name].update({"numpy_seconds": tn, "numpy_ratio_to_log": tn / log_t})
+            line += f"   numpy path {tn:7.3f} s CPU  = {tn / log_t:5.2f} x"
+        print(line)
     result = {"datasets": N, "n": n, "log_seconds": log_t, "learners": rows}
     if args.json:
         with open(args.json, "w") as fh:

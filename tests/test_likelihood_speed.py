@@ -267,8 +267,16 @@ def test_fused_path_applies_only_where_it_may(monkeypatch):
     assert learner.loo_estimates(np.zeros((big.shape[0], 10, 4)), 1) is None
     assert learner.loo_estimates(big, 7) is None  # a head of 3 < p + 2
     monkeypatch.setattr(fam, "_COMPILED", {"unavailable": "numba is not installed"})
-    assert learner.loo_estimates(big, 1) is None
     assert fam._compiled_kernels() is None
+    # without numba: the numpy version of the fused kernel
+    got = learner.loo_estimates(big, 1)
+    assert got is not None
+    for new, old in zip(got, fam._ls2_numpy(big, 1)):
+        np.testing.assert_array_equal(new, old)
+    monkeypatch.setattr(fam, "_COMPILED", {})
+    monkeypatch.setattr(fam, "_USE_COMPILED", False)  # switched off (the benchmark's --no-compiled)
+    assert fam._compiled_kernels() is None and fam._compiled_kernels("gauss") is None
+    assert learner.loo_estimates(small, 1) is None  # small inputs: still loo_logpdf's path
 
 
 @pytest.mark.full
@@ -411,3 +419,111 @@ def test_subclasses_take_their_own_loo_logpdf():
     data = GaussianLaw().sample(np.random.default_rng(0), (50, 8))
     cv = likelihood_estimates(data, Sub(), 1)[2]
     np.testing.assert_allclose(cv, -Sub().loo_logpdf(data).mean(axis=1), rtol=1e-12)
+
+
+# ------------------------------------------------ the numpy fused kernels (numba absent)
+@settings(max_examples=30, deadline=None)
+@given(
+    coef=st.sampled_from([(1.0, -0.5), (0.3, 2.0), (0.0, 0.0)]),
+    intercept=st.booleans(),
+    noise=st.sampled_from(["gaussian", "laplace"]),
+    scale=st.sampled_from([0.1, 1.0, 50.0]),
+    n=st.integers(8, 30),
+    k=st.integers(1, 2),
+    rows=st.sampled_from([1, 3, 1024]),
+    seed=st.integers(0, 2**31),
+)
+def test_numpy_fused_ls2_equals_the_reference_and_the_compiled_source(coef, intercept, noise, scale, n, k, rows, seed):
+    """The numpy fused least-squares kernel (blocks of ``rows`` datasets, a last partial block
+    included) against the reference per-sample path, the extended-precision refit and the compiled
+    kernel's source run as python: CV of the head and of D, nu, to 1e-12 relative. (n from 8: with a
+    head of 5 observations the three kernels alike are some 1e-10 off the extended-precision values.)"""
+    z = RegressionLaw(coef, noise=noise, scale=scale, intercept=intercept).sample(np.random.default_rng(seed), (7, n))
+    got = fam._ls2_numpy(z, k, rows)
+    _same_fused(got, _ref_estimates(z, k))
+    _same_fused(got, _refit_extended(z, k))
+    _same_fused(got, fam._fused(z, k, (fam._ls2_terms, fam._fused_finish)))
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    law=st.sampled_from([GaussianLaw(0.0, 1.0), GaussianLaw(5.0, 2.0), LaplaceLaw(-2.0, 3.0)]),
+    n=st.integers(6, 30),
+    k=st.integers(1, 2),
+    rows=st.sampled_from([1, 3, 1024]),
+    seed=st.integers(0, 2**31),
+)
+def test_numpy_fused_gaussian_equals_the_former_kernel(law, n, k, rows, seed):
+    """The numpy fused normal kernel against the former kernel (loo_logpdf's), the compiled kernel's
+    source run as python and an extended-precision refit, to 1e-12 relative."""
+    x = law.sample(np.random.default_rng(seed), (7, n))
+    got = fam._gauss_numpy(x, k, rows)
+    _, nu, cv, cv_head = likelihood_estimates(x, _FormerGaussian(), k)
+    _same_fused(got, (cv_head, cv, nu))
+    _same_fused(got, fam._fused(x, k, (fam._gauss_terms, fam._fused_finish)))
+    _same_fused(got, _gauss_extended(x, k))
+
+
+def test_numpy_fused_kernels_degenerate_fits_as_the_former_kernels():
+    """A perfect fit, collinear features, a constant dataset: NaN (or not finite) where the former
+    kernels are, the other datasets' numbers unchanged."""
+
+    class Former(LinearGaussianLearner):
+        loo_estimates = None
+
+    z = RegressionLaw().sample(np.random.default_rng(5), (4, 8))
+    z[0, :, 2] = 0.0
+    z[1, :, 1] = z[1, :, 0]
+    got = fam._ls2_numpy(z, 1)
+    with np.errstate(all="ignore"):
+        _, nu, cv, cv_head = likelihood_estimates(z, Former(), 1)
+    for new, old in zip(got, (cv_head, cv, nu)):
+        assert np.array_equal(np.isfinite(new), np.isfinite(old))
+        np.testing.assert_allclose(new[2:], old[2:], rtol=1e-12)
+    x = GaussianLaw().sample(np.random.default_rng(6), (3, 9))
+    x[0] = 2.5
+    got = fam._gauss_numpy(x, 1)
+    with np.errstate(all="ignore"):
+        _, nu, cv, cv_head = likelihood_estimates(x, _FormerGaussian(), 1)
+    for new, old in zip(got, (cv_head, cv, nu)):
+        assert np.array_equal(np.isfinite(new), np.isfinite(old))
+        np.testing.assert_allclose(new[1:], old[1:], rtol=1e-12)
+
+
+def test_numpy_fused_kernel_saboteur_is_caught():
+    """A numpy kernel that forgets to leave the observation out (leverage 0: in-sample residuals)."""
+    z = RegressionLaw().sample(np.random.default_rng(2), (5, 12))
+    ref = _ref_estimates(z, 1)
+    orig = fam._ls2_numpy_fit
+
+    def in_sample(m, sums, bufs):
+        t, lw = orig(m, sums, bufs)
+        t *= 0.9  # as if the residual were not inflated by 1 / (1 - h_ii)
+        return t, lw
+
+    fam._ls2_numpy_fit = in_sample
+    try:
+        got = fam._ls2_numpy(z, 1)
+    finally:
+        fam._ls2_numpy_fit = orig
+    with pytest.raises(AssertionError):
+        _same_fused(got, ref)
+
+
+def test_without_numba_the_fused_path_is_numpy(monkeypatch):
+    """Enough observations and no compiled kernels: likelihood_estimates takes the numpy fused
+    kernels, the same numbers as the per-sample path to 1e-12."""
+    monkeypatch.setattr(fam, "_USE_COMPILED", False)
+    n = 10
+    N = fam._COMPILED_MIN_OBS // n + 3
+    rng = np.random.default_rng(8)
+    for learner, former, data in (
+        (GaussianLearner(), _FormerGaussian(), LaplaceLaw().sample(rng, (N, n))),
+        (LinearGaussianLearner(), type("F", (LinearGaussianLearner,), {"loo_estimates": None})(),
+         RegressionLaw().sample(rng, (N, n))),
+    ):  # fmt: skip
+        assert learner.loo_estimates(data, 1) is not None
+        got = likelihood_estimates(data, learner, 1)
+        ref = likelihood_estimates(data, former, 1)
+        _same_fused(got[1:], ref[1:])
+        np.testing.assert_allclose(got[0], ref[0], rtol=0.0, atol=1e-12 * np.max(np.abs(ref[2])))

@@ -385,10 +385,11 @@ class GaussianLearner:
         return _gauss_logpdf(x - mu_i, var_i)
 
     def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n)``) by the compiled
-        fused kernel (maximum likelihood, mean and variance, at least :data:`_COMPILED_MIN_OBS`
-        observations, numba installed), or None where it does not apply (then :meth:`loo_logpdf`'s
-        path). The same numbers within rounding (``tests/test_likelihood_speed.py``)."""
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n)``) by a fused
+        kernel (maximum likelihood, mean and variance, at least :data:`_COMPILED_MIN_OBS`
+        observations): the compiled one with numba installed, else its numpy version
+        (:func:`_gauss_numpy`); None where it does not apply (then :meth:`loo_logpdf`'s path). The
+        same numbers within rounding (``tests/test_likelihood_speed.py``)."""
         x = np.asarray(data)
         if type(self) is not GaussianLearner:  # a subclass may change loo_logpdf: the kernel is this class's
             return None
@@ -397,8 +398,8 @@ class GaussianLearner:
         if x.size < _COMPILED_MIN_OBS or x.shape[1] - k < self.n_min:
             return None
         kernels = _compiled_kernels("gauss")
-        if kernels is None:
-            return None
+        if kernels is None:  # numba missing (or switched off): the same algebra in blocks of numpy
+            return _gauss_numpy(x, k)
         return _fused(np.ascontiguousarray(x), k, kernels)
 
     def _loo_ml(self, d: np.ndarray, n: int) -> np.ndarray:
@@ -537,8 +538,12 @@ class PoissonLearner:
 
 # ------------------------------------------------ compiled fused kernels (optional: needs numba)
 #: Fewest observations (datasets x n) for which :meth:`LinearGaussianLearner.loo_estimates` uses
-#: the compiled kernel: below it, the numpy kernel costs less than loading the compiled code.
+#: the fused kernels: below it, the numpy kernel costs less than loading the compiled code (and the
+#: per-sample path's numbers stay those of ``loo_logpdf``, bit for bit).
 _COMPILED_MIN_OBS = 1 << 16
+#: False: :func:`_compiled_kernels` answers None, as without numba (the numpy kernels; the benchmark's
+#: ``--no-compiled`` measures them this way).
+_USE_COMPILED = True
 #: Datasets per block of the compiled kernels (their per-observation terms W and T between the two
 #: compiled passes; 128..2048 measured at n = 50: 2048 the fastest, by a few percent).
 _FUSED_ROWS = 2048
@@ -745,10 +750,148 @@ def _fused(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndarray,
     return out[0], out[1], out[2]
 
 
+#: Datasets per block of the numpy fused kernel (:func:`_ls2_numpy`; 256..2048 measured at n = 50:
+#: 1024 the fastest, its ``(n, rows)`` temporaries of 400 kB mostly in the L2 cache).
+_NUMPY_ROWS = 1024
+
+
+def _ls2_numpy(z: np.ndarray, k: int, rows: int = _NUMPY_ROWS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(CV(D^{-k}), CV(D), nu(D))`` of least squares of two coefficients on datasets ``z`` (shape
+    ``(N, n, 3)``) by numpy alone, where the compiled kernel is not available: the algebra of
+    :func:`_ls2_terms`, block by block of ``rows`` datasets, each block transposed once so that the
+    observations run along its first axis (``(n, rows)`` arrays, each dataset's coefficients
+    broadcast along the contiguous axis), into buffers reused with ``out=``. The Gram sums of the
+    head ``D^{-k}`` by one matrix product, D's as the head's plus its last ``k`` observations'; the
+    inverses by the adjugate; residuals and leverages as linear combinations (``einsum``) of the
+    observations and of their products; one logarithm per left-out observation and fit."""
+    N, n = z.shape[0], z.shape[1]
+    out = np.empty((3, N))
+    rows = max(1, min(rows, N))
+    bufs: dict[int, tuple[np.ndarray, ...]] = {}
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(0, N, rows):
+            j = min(N, i + rows)
+            b = j - i
+            if b not in bufs:
+                bufs[b] = (
+                    np.empty((n, 3, b)),
+                    np.empty((3, n, b)),
+                    *(np.empty((n, b)) for _ in range(3)),
+                    np.empty((3, b)),
+                )
+            _ls2_numpy_block(z[i:j], k, bufs[b], out[:, i:j])
+    return out[0], out[1], out[2]
+
+
+def _ls2_numpy_fit(m: int, sums: tuple[np.ndarray, ...], bufs: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The leave-one-out terms of the fit on the first ``m`` observations of a block (Gram sums
+    ``sums = (g11, g12, g22, t1, t2)``): ``(t, L)`` with ``t_i = c_i^2 / var_i`` and ``L_i = log W_i``,
+    ``W_i = (m - 1)^2 var_i``, so that each loss is ``0.5 (t_i + L_i) + 0.5 (log 2 pi - 2 log(m - 1))``.
+    With ``a_i = (1 - h_ii) / (m - 1)``, ``U_i = e_i^2 / a_i`` and ``W_i = (m - 1) RSS - U_i``:
+    ``t_i = U_i / (a_i W_i)``."""
+    zt, P3, E, A, T, C = bufs
+    g11, g12, g22, t1, t2 = sums
+    det = g11 * g22 - g12 * g12
+    i11, i12, i22 = g22 / det, -g12 / det, g11 / det
+    sc = 1.0 / (m - 1)
+    np.multiply(i11, -t1, out=C[0])  # (-beta_1, -beta_2, 1): e = y - x . beta
+    C[0] -= i12 * t2
+    np.multiply(i12, -t1, out=C[1])
+    C[1] -= i22 * t2
+    C[2] = 1.0
+    e, a, t = E[:m], A[:m], T[:m]
+    np.einsum("ijd,jd->id", zt[:m], C, out=e)
+    e *= e  # e_i^2
+    rss = np.ones(m) @ e
+    np.multiply(i11, -sc, out=C[0])  # h_ii = x_i' A^-1 x_i from the products x1^2, x1 x2, x2^2
+    np.multiply(i12, -2.0 * sc, out=C[1])
+    np.multiply(i22, -sc, out=C[2])
+    np.einsum("jid,jd->id", P3[:, :m], C, out=a)
+    a += sc  # a_i
+    np.divide(e, a, out=e)  # U_i
+    np.subtract((m - 1.0) * rss, e, out=t)  # W_i
+    np.multiply(a, t, out=a)
+    np.divide(e, a, out=e)  # t_i
+    np.log(t, out=t)
+    return e, t
+
+
+def _ls2_numpy_block(zb: np.ndarray, k: int, bufs: tuple[np.ndarray, ...], out: np.ndarray) -> None:
+    """One block of :func:`_ls2_numpy`: ``zb`` of shape ``(b, n, 3)``, ``bufs`` its buffers, ``out``
+    the ``(3, b)`` rows of ``(CV(D^{-k}), CV(D), nu(D))``."""
+    zt, P3 = bufs[0], bufs[1]
+    b, n = zb.shape[0], zb.shape[1]
+    mh = n - k
+    np.copyto(zt.reshape(3 * n, b), zb.reshape(b, 3 * n).T)
+    x1, x2, y = zt[:, 0], zt[:, 1], zt[:, 2]
+    np.multiply(x1, x1, out=P3[0])
+    np.multiply(x1, x2, out=P3[1])
+    np.multiply(x2, x2, out=P3[2])
+    g = np.ones(mh) @ P3[:, :mh]
+    gt = P3[:, mh:].sum(axis=1)
+    t1, t2 = np.einsum("ib,ib->b", x1[:mh], y[:mh]), np.einsum("ib,ib->b", x2[:mh], y[:mh])
+    u1, u2 = np.einsum("ib,ib->b", x1[mh:], y[mh:]), np.einsum("ib,ib->b", x2[mh:], y[mh:])
+    ones = np.ones(n)
+    t, lw = _ls2_numpy_fit(mh, (g[0], g[1], g[2], t1, t2), bufs)
+    out[0] = (0.5 / mh) * (ones[:mh] @ t + ones[:mh] @ lw) + 0.5 * (_LOG_2PI - 2.0 * math.log(mh - 1.0))
+    t, lw = _ls2_numpy_fit(n, (g[0] + gt[0], g[1] + gt[1], g[2] + gt[2], t1 + u1, t2 + u2), bufs)
+    lw += t  # 2 (loss_i - const)
+    mean = (1.0 / n) * (ones @ lw)
+    out[1] = 0.5 * mean + 0.5 * (_LOG_2PI - 2.0 * math.log(n - 1.0))
+    lw -= mean  # nu two-pass, as the per-sample path
+    lw *= lw
+    out[2] = (0.25 / n) * (ones @ lw)
+
+
+def _gauss_numpy(x: np.ndarray, k: int, rows: int = _NUMPY_ROWS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(CV(D^{-k}), CV(D), nu(D))`` of the maximum-likelihood normal model (mean and variance) on
+    datasets ``x`` (shape ``(N, n)``) by numpy alone: the algebra of :func:`_gauss_terms`, block by
+    block of ``rows`` datasets transposed to ``(n, rows)`` (as :func:`_ls2_numpy`). With ``d_i`` the
+    deviation from the fit's mean, ``c = m / (m - 1)`` and ``V_i = ss / c - d_i^2`` (``ss - c d_i^2``
+    over ``c``), each loss is ``0.5 ((m - 1) c d_i^2 / V_i + log V_i) + 0.5 (log 2 pi + log c - log(m - 1))``."""
+    N, n = x.shape
+    out = np.empty((3, N))
+    rows = max(1, min(rows, N))
+    bufs: dict[int, tuple[np.ndarray, ...]] = {}
+    mh = n - k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(0, N, rows):
+            j = min(N, i + rows)
+            b = j - i
+            if b not in bufs:
+                bufs[b] = tuple(np.empty((n, b)) for _ in range(3))
+            xt, D, V = bufs[b]
+            np.copyto(xt, x[i:j].T)
+            for m, row in ((mh, 0), (n, 1)):
+                c = m / (m - 1.0)
+                ones = np.ones(m)
+                d, v = D[:m], V[:m]
+                np.subtract(xt[:m], (1.0 / m) * (ones @ xt[:m]), out=d)
+                d *= d  # d_i^2
+                np.subtract((1.0 / c) * (ones @ d), d, out=v)  # V_i
+                d /= v  # d_i^2 / V_i
+                np.log(v, out=v)
+                const = 0.5 * (_LOG_2PI + math.log(c) - math.log(m - 1.0))
+                if row == 0:
+                    out[0, i:j] = (0.5 / m) * ((m - 1.0) * c * (ones @ d) + ones @ v) + const
+                    continue
+                d *= (m - 1.0) * c
+                v += d  # 2 (loss_i - const)
+                mean = (1.0 / m) * (ones @ v)
+                out[1, i:j] = 0.5 * mean + const
+                v -= mean  # nu two-pass, as the per-sample path
+                v *= v
+                out[2, i:j] = (0.25 / m) * (ones @ v)
+    return out[0], out[1], out[2]
+
+
 def _compiled_kernels(which: str = "ls2") -> tuple[Any, Any] | None:
     """The compiled terms (``which``: ``"ls2"`` :func:`_ls2_terms`, ``"gauss"`` :func:`_gauss_terms`)
     and :func:`_fused_finish` (built once, numba's on-disk cache after the first build), or None
-    where numba is missing or fails (the reason in ``_COMPILED["unavailable"]``)."""
+    where numba is missing or fails (the reason in ``_COMPILED["unavailable"]``) or
+    :data:`_USE_COMPILED` is False."""
+    if not _USE_COMPILED:
+        return None
     if which in _COMPILED:
         return _COMPILED[which]
     if "unavailable" in _COMPILED:
@@ -847,9 +990,10 @@ class LinearGaussianLearner:
         return _gauss_logpdf(c, np.maximum(rss_i, 0.0) / (n - 1))
 
     def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n, p + 1)``) by the
-        compiled fused kernel (least squares of two coefficients, at least :data:`_COMPILED_MIN_OBS`
-        observations, numba installed), or None where it does not apply: then
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n, p + 1)``) by a
+        fused kernel (least squares of two coefficients, at least :data:`_COMPILED_MIN_OBS`
+        observations): the compiled one with numba installed, else its numpy version
+        (:func:`_ls2_numpy`); None where it does not apply: then
         :func:`zeta_theory.likelihood.likelihood_estimates` takes :meth:`loo_logpdf`'s path. The same
         numbers within rounding (``tests/test_likelihood_speed.py``)."""
         z = np.asarray(data)
@@ -860,8 +1004,8 @@ class LinearGaussianLearner:
         if z.shape[1] - k < self.n_min_for(2):
             return None
         kernels = _compiled_kernels()
-        if kernels is None:
-            return None
+        if kernels is None:  # numba missing (or switched off): the same algebra in blocks of numpy
+            return _ls2_numpy(z, k)
         return _fused(np.ascontiguousarray(z), k, kernels)
 
     @staticmethod
