@@ -16,7 +16,14 @@ from hypothesis import strategies as st
 from scipy.stats import beta
 
 from verify.claims.experiments import _clopper_pearson
-from verify.figures.experiments import _count_at_most, _resample_means, bootstrap_band, performance_profile
+from verify.figures.experiments import (
+    _count_at_most,
+    _resample_means,
+    _row_quantiles,
+    bootstrap_band,
+    bootstrap_bands,
+    performance_profile,
+)
 from verify.running.store import TaskStore, payload_checksum
 from verify.stats import _LazyModule
 
@@ -117,3 +124,48 @@ def test_experiments_command_imports_no_scipy_stats():
     )
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
     assert out.split() == ["False", "False"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    rows=st.integers(1, 5).flatmap(
+        lambda r: st.integers(1, 40).flatmap(
+            lambda n: st.lists(
+                st.one_of(st.sampled_from([0.0, 1.0, 1.0, 2.5, np.nan, np.inf]), st.floats(-1e6, 1e6)),
+                min_size=r * n,
+                max_size=r * n,
+            ).map(lambda v: np.reshape(v, (r, n)))
+        )
+    ),
+    qs=st.lists(st.floats(0.0, 1.0), min_size=1, max_size=3),
+)
+def test_row_quantiles_are_numpys(rows, qs):
+    with np.errstate(invalid="ignore"):  # inf - inf inside numpy's interpolation, as in ours
+        expected = np.quantile(rows, qs, axis=1)
+        got = _row_quantiles(rows, qs)
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_row_quantiles_saboteur_the_other_end_differs():
+    x = np.random.default_rng(2).normal(size=(3, 2000))
+    assert not np.array_equal(_row_quantiles(x, [0.025]), np.quantile(x, [0.975], axis=1))
+    np.testing.assert_array_equal(_row_quantiles(x, [0.025, 0.975]), np.quantile(x, [0.025, 0.975], axis=1))
+
+
+def test_bands_of_several_curves_at_once_are_each_alone():
+    rng = np.random.default_rng(4)
+    curves = [
+        rng.gamma(2.0, size=(20, 31)),
+        rng.gamma(2.0, size=(20, 7)),
+        rng.gamma(1.0, size=(5, 31)),
+        np.ones((1, 4)),
+    ]
+    together = bootstrap_bands(curves, value_range=(0.0, 3.0), resamples=500)
+    for x, (m, lo, hi) in zip(curves, together):
+        m1, lo1, hi1 = bootstrap_band(x, value_range=(0.0, 3.0), resamples=500)
+        np.testing.assert_array_equal(m, m1)
+        np.testing.assert_allclose(lo, lo1, rtol=1e-13)
+        np.testing.assert_allclose(hi, hi1, rtol=1e-13)
+    assert not np.allclose(together[0][1], together[0][2])  # saboteur: a band has width
+    with pytest.raises(ValueError, match=r"per_run has shape \(3,\)"):
+        bootstrap_bands([np.ones((2, 2)), np.zeros(3)])

@@ -87,3 +87,67 @@ def test_shared_exact_samples_change_no_result_and_are_computed_once(monkeypatch
     assert [s["statistic"] for s in shared] == [p["statistic"] for p in plain]
     assert [s["verdict"] for s in shared] == [p["verdict"] for p in plain]
     assert len(calls) - n_plain <= 1  # the second claim reused the first one's enumeration
+
+
+def _built_kinds(figures, by: dict) -> set[str]:
+    try:
+        with figures_not_rendered():
+            return set(figures(by))
+    except Exception:
+        pyplot().close("all")
+        return set()
+
+
+def _malformed(cs: list[dict]):
+    """Variants of a case's checks whose figures cannot be built: no details, no curves, a curve
+    missing, rows missing a field."""
+    import copy
+
+    for i in range(len(cs)):
+        for how in ("no details", "no curves", "no curve", "bad rows"):
+            bad = copy.deepcopy(cs)
+            chk = bad[i]
+            if how == "no details":
+                chk.pop("details", None)
+            elif how == "no curves":
+                chk["details"] = {k: v for k, v in chk["details"].items() if k != "curves"}
+            elif how == "no curve":
+                chk["details"]["curves"] = {}
+            else:
+                chk["details"]["curves"] = {k: [{"x": 1}] for k in chk["details"].get("curves", {})}
+            yield bad
+
+
+def _compare_declared_with_built(variants: list[list[dict]]) -> int:
+    from verify.claims.registry import all_claims
+    from verify.figures.render import declared_kinds
+
+    declaring = [cl for cl in all_claims() if hasattr(getattr(cl.figures, "func", cl.figures), "figure_kinds")]
+    assert len(declaring) >= 5  # every built-in lemma claim that draws (the saboteur: none declared)
+    compared = 0
+    for cs in variants:
+        by = {c["claim"]: c for c in cs}
+        for cl in declaring:
+            if cl.name not in by:
+                continue
+            for given in (by, {cl.name: by[cl.name]}):
+                try:
+                    declared = declared_kinds(cl.figures, given)
+                except Exception:
+                    declared = set()
+                assert declared == _built_kinds(cl.figures, given), (cl.name, sorted(given))
+                compared += 1
+    return compared
+
+
+def test_the_kinds_a_figures_function_declares_are_those_its_figures_are_built_for():
+    first = next(iter(_cases().values()))
+    bad = list(_malformed(first))
+    assert _compare_declared_with_built([first, bad[2], bad[-1]]) >= 20
+
+
+@pytest.mark.full
+def test_the_declared_kinds_match_the_built_ones_on_every_golden_case_and_malformed_checks():
+    by_case = _cases()
+    variants = list(by_case.values()) + [bad for cs in list(by_case.values())[:2] for bad in _malformed(cs)]
+    assert _compare_declared_with_built(variants) > 100

@@ -23,6 +23,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import itertools
+import math
 import textwrap
 
 import matplotlib.pyplot as plt
@@ -39,6 +40,7 @@ __all__ = [
     "FONTS",
     "TITLES",
     "bootstrap_band",
+    "bootstrap_bands",
     "final_errors_figure",
     "panels_figure",
     "performance_profile",
@@ -72,14 +74,16 @@ BAND_LEVEL = 0.95
 BOOTSTRAP_RESAMPLES = 2000
 
 
-def _save(fig, path: Path, dpi: int = DPI, tight: bool = True) -> Path:
+def _save(fig, path: Path, dpi: int = DPI, tight: bool = False) -> Path:
     """Write ``fig`` to ``path`` in the format of its suffix (png, pdf or svg; Type 42 fonts in PDF,
-    no creation date), at ``dpi``; the tight bounding box keeps every label on the canvas."""
+    no creation date), at ``dpi``. Every figure here has a fixed layout (margins in inches, set
+    when it is built), so it is drawn once; ``tight`` crops to the drawn bounding box instead (a
+    second draw)."""
     path = Path(path)
     fmt, dpi = check_plot_options(path.suffix.lstrip(".") or "png", dpi, names=("path suffix", "dpi"))
     metadata = {"png": None, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
     buf = io.BytesIO()
-    _share_mathtext_parser()  # the log axes' tick labels parsed once for both draws and every figure
+    _share_mathtext_parser()  # the log axes' tick labels parsed once for every figure
     with matplotlib.rc_context(RC_PARAMS):  # type: ignore[arg-type]
         fig.savefig(
             buf, format=fmt, dpi=dpi, metadata=metadata, bbox_inches="tight" if tight else None, pad_inches=0.08
@@ -95,21 +99,71 @@ def bootstrap_band(
     percentile bootstrap interval of it (``resamples`` resamples of the runs, with replacement, at
     ``level``), clipped to ``value_range`` (the metric's range: a policy value error lies in
     [0, |V*|]; None: unbounded). With one run the band is the curve itself."""
-    x = np.asarray(per_run, dtype=float)
-    if x.ndim != 2 or x.shape[0] < 1:
-        raise ValueError(f"per_run has shape {x.shape}; it must be (runs >= 1, K)")
+    return bootstrap_bands([per_run], level=level, resamples=resamples, value_range=value_range, seed=seed)[0]
+
+
+def bootstrap_bands(
+    curves, *, level: float = BAND_LEVEL, resamples: int = BOOTSTRAP_RESAMPLES, value_range=(0.0, None), seed: int = 0
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """:func:`bootstrap_band` of each of ``curves`` (arrays of shape (runs, K)), all at once: the
+    curves with the same number of runs share one draw of resamples (the draw each would make
+    alone: ``default_rng(seed)``) and its count matrix; each curve's resample means are one
+    product with it, their quantiles one sort of its rows."""
+    xs = [np.asarray(c, dtype=float) for c in curves]
+    for x in xs:
+        if x.ndim != 2 or x.shape[0] < 1:
+            raise ValueError(f"per_run has shape {x.shape}; it must be (runs >= 1, K)")
     if not 0 < level < 1:
         raise ValueError(f"level={level!r} must be in (0, 1)")
-    mean = x.mean(axis=0)
-    if x.shape[0] == 1:
-        low, high = mean.copy(), mean.copy()
-    else:
-        means = _resample_means(x, int(resamples), seed)  # (K, resamples): quantiles along contiguous rows
-        low, high = np.quantile(means, [(1 - level) / 2, (1 + level) / 2], axis=1)
     lo_r, hi_r = value_range
-    low = np.clip(low, lo_r, hi_r)
-    high = np.clip(high, lo_r, hi_r)
-    return mean, low, high
+    qs = ((1 - level) / 2, (1 + level) / 2)
+    counts = {runs: _resample_counts(runs, int(resamples), seed) for runs in {x.shape[0] for x in xs} if runs > 1}
+    out = []
+    for x in xs:
+        mean = x.mean(axis=0)
+        if x.shape[0] == 1:
+            low, high = mean.copy(), mean.copy()
+        else:  # (K, resamples): the quantiles along contiguous rows
+            low, high = _row_quantiles(_counted_means(x, counts[x.shape[0]]), qs)
+        out.append((mean, np.clip(low, lo_r, hi_r), np.clip(high, lo_r, hi_r)))
+    return out
+
+
+def _row_quantiles(values: np.ndarray, qs) -> np.ndarray:
+    """``np.quantile(values, qs, axis=1)`` (its default, linear method) by one sort of the rows:
+    the same floats (numpy's interpolation, step by step), several times faster than numpy's
+    selection by partition on rows of thousands of values. A row holding NaN gives NaN."""
+    v = np.asarray(values, dtype=float)
+    n = v.shape[1]
+    s = np.sort(v, axis=1)  # NaN sorts last
+    out = np.empty((len(qs), v.shape[0]))
+    for j, q in enumerate(qs):
+        h = (n - 1) * float(q)  # numpy's virtual index of the linear method
+        lo = math.floor(h)
+        hi = min(lo + 1, n - 1)
+        g = h - lo
+        a, b = s[:, lo], s[:, hi]
+        d = b - a
+        out[j] = b - d * (1 - g) if g >= 0.5 else a + d * g  # numpy's _lerp, from the nearer end
+    out[:, np.isnan(s[:, -1])] = np.nan
+    return out
+
+
+def _resample_counts(runs: int, resamples: int, seed: int) -> np.ndarray:
+    """How often each of ``resamples`` bootstrap resamples draws each of ``runs`` runs, shape
+    (resamples, runs), float: from one draw ``idx`` of shape (resamples, runs) from
+    ``default_rng(seed)``."""
+    idx = np.random.default_rng(seed).integers(0, runs, size=(resamples, runs))
+    cell = (np.arange(resamples)[:, None] * runs + idx).ravel()
+    return np.bincount(cell, minlength=resamples * runs).reshape(resamples, runs).astype(float)
+
+
+def _counted_means(x: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """The resample means of the rows of ``x`` (shape (runs, K)) for ``counts`` (of
+    :func:`_resample_counts`), shape (K, resamples)."""
+    # einsum's own loop, not BLAS: a threaded BLAS spins its threads on a product this small, and
+    # the process pays for their CPU
+    return np.einsum("kn,rn->kr", x.T, counts) / x.shape[0]
 
 
 def _resample_means(x: np.ndarray, resamples: int, seed: int) -> np.ndarray:
@@ -118,24 +172,49 @@ def _resample_means(x: np.ndarray, resamples: int, seed: int) -> np.ndarray:
     from ``default_rng(seed)``, computed as ``x.T`` times how often each resample draws each run
     (a (resamples, runs) count matrix), over runs -- one matrix product instead of a
     (resamples, runs, K) gather. The same resamples; the sums in another order (rounding level)."""
-    runs = x.shape[0]
-    idx = np.random.default_rng(seed).integers(0, runs, size=(resamples, runs))
-    cell = (np.arange(resamples)[:, None] * runs + idx).ravel()
-    counts = np.bincount(cell, minlength=resamples * runs).reshape(resamples, runs)
-    # einsum's own loop, not BLAS: a threaded BLAS spins its threads on a product this small, and
-    # the process pays for their CPU
-    return np.einsum("kn,rn->kr", x.T, counts.astype(float)) / runs
+    return _counted_means(x, _resample_counts(x.shape[0], resamples, seed))
 
 
-def _band(c: dict, value_range) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean and band of one agent's curve: the bootstrap of ``per_run`` when given, else a normal 95 %
-    interval of the mean from ``stderr`` (``results.json`` keeps no per-run curves), clipped."""
-    if c.get("per_run") is not None:
-        return bootstrap_band(c["per_run"], value_range=value_range)
-    m = np.asarray(c["mean"], dtype=float)
-    se = np.asarray(c.get("stderr", np.zeros_like(m)), dtype=float)
+def _bands(cs: list[dict], value_range) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Mean and band of each agent's curve ``cs[i]``: the bootstrap of ``per_run`` when given (all
+    of them in one :func:`bootstrap_bands`), else a normal 95 % interval of the mean from
+    ``stderr`` (``results.json`` keeps no per-run curves), clipped."""
+    boot = [i for i, c in enumerate(cs) if c.get("per_run") is not None]
+    out: list[Any] = [None] * len(cs)
+    for i, band in zip(boot, bootstrap_bands([cs[i]["per_run"] for i in boot], value_range=value_range)):
+        out[i] = band
     lo_r, hi_r = value_range
-    return m, np.clip(m - 1.96 * se, lo_r, hi_r), np.clip(m + 1.96 * se, lo_r, hi_r)
+    for i, c in enumerate(cs):
+        if out[i] is None:
+            m = np.asarray(c["mean"], dtype=float)
+            se = np.asarray(c.get("stderr", np.zeros_like(m)), dtype=float)
+            out[i] = (m, np.clip(m - 1.96 * se, lo_r, hi_r), np.clip(m + 1.96 * se, lo_r, hi_r))
+    return out
+
+
+def _text_height(points: float, lines: int = 1) -> float:
+    """Inches that ``lines`` lines of text at ``points`` take (DejaVu Sans, matplotlib's line spacing)."""
+    return lines * 1.2 * points / 72
+
+
+def _fixed_margins(fig, *, left: float, right: float, top: float, bottom: float, wspace: float = 0.0) -> None:
+    """Place ``fig``'s grid of axes by margins in inches (``wspace``: the gap between panels, inches)
+    instead of a layout engine: the figure is drawn once, and its axes keep their size whatever
+    the labels' lengths."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    ncols = fig.axes[0].get_subplotspec().get_gridspec().ncols if fig.axes else 1
+    panel = (width - left - right - wspace * (ncols - 1)) / ncols
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / panel if ncols > 1 else 0.0,
+    )
+
+
+#: the height of one panel of :func:`panels_figure`, inches
+PANEL_HEIGHT = 2.15
 
 
 def panels_figure(
@@ -146,17 +225,32 @@ def panels_figure(
     change_at: int | None = None,
     value_range=(0.0, None),
 ):
-    """The figure of :func:`plot_panels` (a matplotlib ``Figure``, not written)."""
+    """The figure of :func:`plot_panels` (a matplotlib ``Figure``, not written), laid out with fixed
+    margins: panels of :data:`PANEL_HEIGHT`, the legend below them."""
     exps = sorted(curves, key=lambda e: int(e))
     n = len(exps)
-    # 4.2 in a panel; one panel alone 7.5 in wide, room for the legend below it
-    fig, axes = plt.subplots(1, n, figsize=(max(4.2 * n, 7.5), 3.7 + 0.6 * (n == 1)), squeeze=False, sharey=True)
-    bootstrapped = False
+    names = {e: list(curves[e]) for e in exps}
+    cells = [curves[e][name] for e in exps for name in names[e]]
+    bands = iter(_bands([c[metric] for c in cells], value_range))
+    bootstrapped = any(c[metric].get("per_run") is not None for c in cells)
+    labelled = any(int(e) == 3 for e in exps) and change_at is not None
+    n_handles = len(dict.fromkeys(name for e in exps for name in names[e])) + labelled + 1
+    ncol = min(n_handles, 3 if n > 1 else 2)
+    legend_rows = -(-n_handles // ncol)
+    ylabel_text = textwrap.fill(ylabel, 26)  # a long label on two lines: one line longer than the axes runs off
+    top = 0.16 + _text_height(FONTS["title"])
+    axis_below = 0.22 + _text_height(FONTS["tick"]) + _text_height(FONTS["label"])  # ticks, labels, x label
+    legend_height = (_text_height(FONTS["legend"]) + 0.06) * legend_rows  # a row: its text and the spacing
+    bottom = axis_below + legend_height + 0.1
+    width = max(4.2 * n, 7.5)  # 4.2 in a panel; one panel alone 7.5 in wide, room for the legend below it
+    fig, axes = plt.subplots(1, n, figsize=(width, top + PANEL_HEIGHT + bottom), squeeze=False, sharey=True)
+    left = 0.2 + _text_height(FONTS["label"], ylabel_text.count("\n") + 1) + 0.5  # y label and tick labels
+    _fixed_margins(fig, left=left, right=0.15, top=top, bottom=bottom, wspace=0.22)
     for ax, e in zip(axes[0], exps):
-        for name, c in curves[e].items():
+        for name in names[e]:
+            c = curves[e][name]
             steps = np.asarray(c["steps"])
-            bootstrapped |= c[metric].get("per_run") is not None
-            m, lo, hi = _band(c[metric], value_range)
+            m, lo, hi = next(bands)
             col = COLORS.get(name)
             ax.plot(steps, m, label=name, color=col, lw=1.6)
             ax.fill_between(steps, lo, hi, color=col, alpha=0.18, lw=0)
@@ -166,8 +260,7 @@ def panels_figure(
         ax.set_xlabel("step", fontsize=FONTS["label"])
         ax.tick_params(labelsize=FONTS["tick"])
         ax.grid(ls=":", alpha=0.6)
-    # a long label on two lines: one line longer than the axes runs off the canvas
-    axes[0][0].set_ylabel(textwrap.fill(ylabel, 26), fontsize=FONTS["label"])
+    axes[0][0].set_ylabel(ylabel_text, fontsize=FONTS["label"])
     if value_range[0] is not None:
         axes[0][0].set_ylim(bottom=value_range[0])
     # one legend below the panels (never over a curve): the agents, the band, the change where drawn
@@ -181,12 +274,14 @@ def panels_figure(
     fig.legend(
         list(handles.values()),
         list(handles),
-        loc="outside lower center",
-        ncol=min(len(handles), 3 if n > 1 else 2),
+        loc="upper center",
+        bbox_to_anchor=(0.5, (bottom - axis_below) / fig.get_figheight()),
+        ncol=ncol,
         fontsize=FONTS["legend"],
         frameon=False,
+        borderaxespad=0.0,
+        borderpad=0.0,
     )
-    fig.set_layout_engine("constrained")
     return fig
 
 
@@ -213,10 +308,14 @@ def plot_panels(
 def final_errors_figure(
     finals: dict, v_star: dict, *, fractions=(0.01, 0.02, 0.05, 0.10), ylabel: str = "final policy value error"
 ):
-    """The figure of :func:`plot_final_errors` (a matplotlib ``Figure``, not written)."""
+    """The figure of :func:`plot_final_errors` (a matplotlib ``Figure``, not written), laid out with
+    fixed margins: the legend on the right of the panels."""
     exps = sorted(finals, key=lambda e: int(e))
     # 4.2 in a panel, and room for the legend on the right
     fig, axes = plt.subplots(1, len(exps), figsize=(4.2 * len(exps) + 3.2, 4.0), squeeze=False, sharey=True)
+    # the agents' names run 30 degrees down to the left of their ticks: room below and between the
+    # panels; two-line titles above; the legend in the right margin
+    _fixed_margins(fig, left=1.25, right=3.3, top=0.25 + _text_height(FONTS["title"], 2), bottom=0.95, wspace=0.75)
     rng = np.random.default_rng(0)  # the sideways jitter only
     vmax = max(abs(float(v)) for v in v_star.values()) or 1.0
     floor = 1e-3 * vmax
@@ -250,8 +349,16 @@ def final_errors_figure(
         plt.Line2D([], [], color="black", lw=1.4),
     ]
     labels += ["one run", f"a run below {floor:.2g} (axis floor)", "mean over runs"]
-    fig.legend(handles, labels, fontsize=FONTS["legend"], loc="outside right center", frameon=False)
-    fig.set_layout_engine("constrained")
+    right_edge = axes[0][-1].get_position().x1
+    fig.legend(
+        handles,
+        labels,
+        fontsize=FONTS["legend"],
+        loc="center left",
+        bbox_to_anchor=(right_edge + 0.1 / fig.get_figwidth(), 0.5),
+        frameon=False,
+        borderaxespad=0.0,
+    )
     return fig
 
 
@@ -349,7 +456,9 @@ def plot_environment(mdp, path_states, path, *, shape=(5, 5), dpi: int = DPI) ->
     negative = set(mdp.meta.get("negative", []))
     goal = mdp.meta.get("goal")
     R = np.asarray(mdp.R) if np.ndim(mdp.R) == 1 else np.asarray(mdp.R).max(axis=1)
-    fig, ax = plt.subplots(figsize=(4.6, 4.6))
+    # a fixed layout: the grid in a square axes of 3.55 in, the legend in the 0.45 in below it
+    fig = plt.figure(figsize=(3.7, 4.08))
+    ax = fig.add_axes((0.075 / 3.7, 0.45 / 4.08, 3.55 / 3.7, 3.55 / 4.08))
     for s in range(rows * cols):
         r, c = divmod(s, cols)
         color = "#f4f4f4"

@@ -25,6 +25,7 @@ from verify.figures.render import (
     FIGSIZE,
     WIDE_FIGSIZE,
     as_float,
+    draws_kinds,
     figure_bytes,
     figure_extension,
     pyplot,
@@ -305,29 +306,86 @@ def _plot_certificate(chk: dict) -> bytes:
 
 # -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: bytes} ---------------
 # The claims attach these with their own names bound (functools.partial in verify.claims.builtin):
-# a figure is drawn from the data it is given and never looks a claim up by name.
+# a figure is drawn from the data it is given and never looks a claim up by name. Each declares the
+# kinds it draws (draws_kinds): which figures a run leaves to ``zeta-verify plot`` is known without
+# building them.
+def _has_rows(chk: Any, *curves: str, keys: tuple[str, ...] = ("n",)) -> bool:
+    """Whether ``chk`` has every curve its figure reads, each a list of rows holding ``keys``
+    (where the figure would raise on a missing field, it is not drawn)."""
+    try:
+        found = chk["details"]["curves"]
+        return all(isinstance(found[c], list) and all(k in r for r in found[c] for k in keys) for c in curves)
+    except (KeyError, TypeError):
+        return False
+
+
+def _lemma1_kinds(by_claim: Mapping[str, dict], *, claim: str) -> set[str]:
+    chk = by_claim[claim]
+    ok = _has_rows(chk, chk["claim"], keys=("n", "abs_mean", "ci_low", "ci_high")) and "statistic" in chk
+    return {claim} if ok else set()
+
+
+@draws_kinds(_lemma1_kinds)
 def lemma1_figures(by_claim: Mapping[str, dict], *, claim: str) -> dict[str, bytes]:
     """The convergence figure of the check of ``claim``, kind ``claim``."""
     return {claim: _plot_lemma1(by_claim[claim])}
 
 
+def _variance_kinds(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> set[str]:
+    present = [c for c in claims if c in by_claim]
+    ok = bool(present) and all(_has_rows(by_claim[c], c, keys=("n", "ratio", "ci_low", "ci_high")) for c in present)
+    return {"variance"} if ok else set()
+
+
+@draws_kinds(_variance_kinds)
 def variance_figures(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> dict[str, bytes]:
     """The variance ratios of ``claims`` (eq. 11's, eq. 12's) share one figure, kind ``variance``."""
     var = {c: by_claim[c] for c in claims if c in by_claim}
     return {"variance": _plot_variance(var, claims)}
 
 
+def _eq11_kinds(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> set[str]:
+    return set() if claims[1] in by_claim else _variance_kinds(by_claim, claims=claims)
+
+
+@draws_kinds(_eq11_kinds)
 def eq11_figures(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> dict[str, bytes]:
     """:func:`variance_figures` unless the second of ``claims`` was checked too (it draws the figure)."""
     return {} if claims[1] in by_claim else variance_figures(by_claim, claims=claims)
 
 
+def _calibration_kinds(by_claim: Mapping[str, dict], *, claim: str, margins: Mapping[str, str]) -> set[str]:
+    chk = by_claim[claim]
+    c = chk.get("claim") if isinstance(chk, Mapping) else None
+    ok = (
+        isinstance(c, str)
+        and _has_rows(chk, c, keys=("n", "margin", "delta", "false_known_rate"))
+        and _has_rows(chk, f"{c}_coverage", keys=("n", "margin", "nominal", "coverage"))
+        and "verdict" in chk
+    )
+    return {"calibration"} if ok else set()
+
+
+@draws_kinds(_calibration_kinds)
 def calibration_figures(by_claim: Mapping[str, dict], *, claim: str, margins: Mapping[str, str]) -> dict[str, bytes]:
     """The calibration figure of ``claim``'s check, kind ``calibration``; ``margins`` maps the
     margins of its rows (the paper's first) to their legend labels."""
     return {"calibration": _plot_calibration(by_claim[claim], margins)}
 
 
+def _certificate_kinds(by_claim: Mapping[str, dict], *, claim: str) -> set[str]:
+    chk = by_claim[claim]
+    c = chk.get("claim") if isinstance(chk, Mapping) else None
+    ok = (
+        isinstance(c, str)
+        and _has_rows(chk, c, keys=("n", "abs_mean_zeta_hat", "mean_l1_error"))
+        and _has_rows(chk, f"{c}_certificate", keys=("eps", "eps_prime"))
+        and "verdict" in chk
+    )
+    return {"certificate"} if ok else set()
+
+
+@draws_kinds(_certificate_kinds)
 def certificate_figures(by_claim: Mapping[str, dict], *, claim: str) -> dict[str, bytes]:
     """The certificate figure of ``claim``'s check, kind ``certificate``."""
     return {"certificate": _plot_certificate(by_claim[claim])}

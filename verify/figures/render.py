@@ -12,7 +12,7 @@ import contextvars
 import functools
 import io
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -32,6 +32,8 @@ __all__ = [
     "WIDE_FIGSIZE",
     "as_float",
     "check_plot_options",
+    "declared_kinds",
+    "draws_kinds",
     "figure_bytes",
     "figure_extension",
     "figures_not_rendered",
@@ -191,6 +193,29 @@ def figures_not_rendered() -> Iterator[None]:
         yield
     finally:
         _NOT_RENDERED.reset(token)
+
+
+def draws_kinds(kinds: Callable[..., set[str]]) -> Callable[[Callable], Callable]:
+    """Decorator of a claim's ``figures(checks_by_claim, **kw)`` function: ``kinds(checks_by_claim,
+    **kw)`` says, without building anything, which kinds it would draw (the keys of its result)
+    from the same arguments, an empty set where it would raise. :func:`declared_kinds` reads it."""
+
+    def attach(figures: Callable) -> Callable:
+        figures.figure_kinds = kinds  # type: ignore[attr-defined]
+        return figures
+
+    return attach
+
+
+def declared_kinds(figures: Callable, by_claim: Mapping[str, dict]) -> set[str] | None:
+    """The kinds ``figures(by_claim)`` draws as its :func:`draws_kinds` declaration says (through a
+    ``functools.partial``, with the partial's arguments), or None when it declares none (then
+    only building its figures tells)."""
+    func, args, kw = figures, (), {}
+    if isinstance(figures, functools.partial):
+        func, args, kw = figures.func, figures.args, figures.keywords
+    kinds = getattr(func, "figure_kinds", None)
+    return None if kinds is None else set(kinds(by_claim, *args, **kw))
 
 
 def figure_bytes(fig) -> bytes:

@@ -7,17 +7,19 @@ figures of its checks whose verdict is ``fails`` or ``inconclusive`` (each the s
 same file, as with ``"all"``); every other figure is left to ``zeta-verify plot RUN_DIR``, which
 draws them all from results.json, and the run says how many it left.
 
-Which figure a claim's check belongs to is learnt by building the figures without drawing them
-(:func:`verify.figures.render.figures_not_rendered`, about 15 ms a figure): a claim's ``figures``
-given its own check alone shows which kinds are its own (eq. 11's variance figure is drawn by
-eq. 12's function when both were checked), and each claim's ``figures`` given every check of the
-case shows which claim draws which kind.
+Which figure a claim's check belongs to is read from what its ``figures`` function declares
+(:func:`verify.figures.render.draws_kinds`: the built-in claims' do), so that only the figures drawn
+are built; for a function that declares nothing it is learnt by building its figures without
+drawing them (:func:`verify.figures.render.figures_not_rendered`, about 15 ms a figure). A claim's
+``figures`` given its own check alone shows which kinds are its own (eq. 11's variance figure is
+drawn by eq. 12's function when both were checked), and each claim's ``figures`` given every check
+of the case shows which claim draws which kind.
 """
 
 from __future__ import annotations
 
 from verify.claims.registry import all_claims
-from verify.figures.render import figures_not_rendered, pyplot, render_settings
+from verify.figures.render import declared_kinds, figures_not_rendered, pyplot, render_settings
 from verify.reporting.plots import render_case
 
 __all__ = ["ATTENTION_VERDICTS", "PLOT_SELECTIONS", "check_plot_selection", "on_demand_note", "render_selected"]
@@ -36,8 +38,12 @@ def check_plot_selection(selection, name: str = "plot_selection") -> str:
 
 
 def _kinds(figures, by: dict) -> set[str]:
-    """The kinds ``figures(by)`` makes, built and not drawn (none when it raises: it is not drawn)."""
+    """The kinds ``figures(by)`` makes: as it declares them, else built and not drawn (none when it
+    raises: it is not drawn)."""
     try:
+        declared = declared_kinds(figures, by)
+        if declared is not None:
+            return declared
         with figures_not_rendered():
             return set(figures(by))
     except Exception:
