@@ -250,7 +250,13 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 
 def _add_figure_options(parser: argparse.ArgumentParser) -> None:
-    """``--format`` and ``--dpi`` of every figure the command writes."""
+    """``--all-plots``, and ``--format`` and ``--dpi`` of every figure the command writes."""
+    parser.add_argument(
+        "--all-plots",
+        action="store_true",
+        help="also draw the secondary figures (final_errors, performance_profile, environment); by default only "
+        "Figure 1's panels are drawn and the run prints the command that draws the others from its saved tasks",
+    )
     parser.add_argument(
         "--format",
         dest="plot_format",
@@ -730,11 +736,23 @@ def _run(args: argparse.Namespace) -> int:
     tables = summarise(plan, done.results, verdicts.claims)
     meta = build_meta(plan, done, inst_meta, started=t_start, n_tasks=len(tasks))
     write_results(done.out, meta, verdicts, tables)
-    draw_figures(plan, tables, done.results, path, done.out, *figure_options)
+    everything = bool(getattr(args, "all_plots", True))
+    left = draw_figures(plan, tables, done.results, path, done.out, *figure_options, secondary=everything)
     report = _report(meta, tables.experiments, verdicts.claims, verdicts.tolerance, verdicts.published)
+    if left:
+        report += f"\nNot drawn by this run: {', '.join(f'`{f}`' for f in left)}; {_more_figures(plan, left)}.\n"
     atomic_write_text(done.out / "report.md", report)
     print_summary(verdicts, n_tasks=len(tasks), n_resumed=done.n_resumed, wall=done.wall, out=done.out)
+    if left:
+        print(f"{len(left)} more figures ({', '.join(left)}): {_more_figures(plan, left)}")
     return 0
+
+
+def _more_figures(plan: ExperimentPlan, left: list[str]) -> str:
+    """How to draw the figures ``left`` of a run of ``plan``: the same command with ``--resume
+    --all-plots`` (its saved tasks are reused: no agent runs again)."""
+    extra = [o for o in ("--resume", "--all-plots") if o not in plan.command.split()]
+    return f"{' '.join([plan.command, *extra])} draws them from the saved tasks"
 
 
 @dataclass(frozen=True)
@@ -1082,17 +1100,25 @@ def draw_figures(
     out: Path,
     plot_format: str = "png",
     dpi: int = FIGURE_DPI,
-) -> None:
+    *,
+    secondary: bool = True,
+) -> list[str]:
     """Draw the :data:`~verify.claims.experiment_specs.FIGURES` (each with a panel per experiment
     whose spec lists it) and, on the 5 x 5 grid world, ``environment.<format>`` with the optimal
-    ``path``, every one as ``plot_format`` at ``dpi``. The curves' bands are bootstrap intervals
-    over the runs (the per-run curves of ``results``), clipped to [0, |V*(s_I)|]."""
+    ``path``, every one as ``plot_format`` at ``dpi``; with ``secondary=False`` only Figure 1's
+    panels (the figures of kind ``panels``). The curves' bands are bootstrap intervals over the
+    runs (the per-run curves of ``results``), clipped to [0, |V*(s_I)|]. Returns the names of the
+    figures left out (empty with ``secondary``)."""
 
     agents_out = {e: tables.experiments[e]["agents"] for e in plan.exps}
     v_star = {e: abs(float(np.mean(results[e][AGENT_NAMES[0]]["v_star"][:, -1]))) for e in plan.exps}
+    left = []
     for fig in FIGURES:
         exps = [e for e in plan.exps if fig.name in get_experiment(e).figures]
         if not exps:
+            continue
+        if fig.kind != "panels" and not secondary:
+            left.append(fig.name)
             continue
         file = out / f"{fig.name}.{plot_format}"
         if fig.kind == "panels":
@@ -1125,8 +1151,11 @@ def draw_figures(
                 ylabel=fig.ylabel,
                 dpi=dpi,
             )
-    if plan.mdp.n_states == 25:
+    if plan.mdp.n_states == 25 and not secondary:
+        left.append("environment")
+    elif plan.mdp.n_states == 25:
         plot_environment(plan.mdp, path, out / f"environment.{plot_format}", dpi=dpi)
+    return left
 
 
 #: Evidence flags that are shares of pairs (``never_tried``, ``known_at_step_0``) below this share are

@@ -29,7 +29,7 @@ import textwrap
 import matplotlib.pyplot as plt
 import numpy as np
 
-from verify.figures.render import RC_PARAMS, _share_mathtext_parser, check_plot_options
+from verify.figures.render import RC_PARAMS, _share_mathtext_parser, check_plot_options, fixed_margins, text_height
 from verify.running.store import atomic_write_bytes
 
 __all__ = [
@@ -192,27 +192,6 @@ def _bands(cs: list[dict], value_range) -> list[tuple[np.ndarray, np.ndarray, np
     return out
 
 
-def _text_height(points: float, lines: int = 1) -> float:
-    """Inches that ``lines`` lines of text at ``points`` take (DejaVu Sans, matplotlib's line spacing)."""
-    return lines * 1.2 * points / 72
-
-
-def _fixed_margins(fig, *, left: float, right: float, top: float, bottom: float, wspace: float = 0.0) -> None:
-    """Place ``fig``'s grid of axes by margins in inches (``wspace``: the gap between panels, inches)
-    instead of a layout engine: the figure is drawn once, and its axes keep their size whatever
-    the labels' lengths."""
-    width, height = fig.get_figwidth(), fig.get_figheight()
-    ncols = fig.axes[0].get_subplotspec().get_gridspec().ncols if fig.axes else 1
-    panel = (width - left - right - wspace * (ncols - 1)) / ncols
-    fig.subplots_adjust(
-        left=left / width,
-        right=1 - right / width,
-        bottom=bottom / height,
-        top=1 - top / height,
-        wspace=wspace / panel if ncols > 1 else 0.0,
-    )
-
-
 #: the height of one panel of :func:`panels_figure`, inches
 PANEL_HEIGHT = 2.15
 
@@ -238,14 +217,14 @@ def panels_figure(
     ncol = min(n_handles, 3 if n > 1 else 2)
     legend_rows = -(-n_handles // ncol)
     ylabel_text = textwrap.fill(ylabel, 26)  # a long label on two lines: one line longer than the axes runs off
-    top = 0.16 + _text_height(FONTS["title"])
-    axis_below = 0.22 + _text_height(FONTS["tick"]) + _text_height(FONTS["label"])  # ticks, labels, x label
-    legend_height = (_text_height(FONTS["legend"]) + 0.06) * legend_rows  # a row: its text and the spacing
+    top = 0.16 + text_height(FONTS["title"])
+    axis_below = 0.22 + text_height(FONTS["tick"]) + text_height(FONTS["label"])  # ticks, labels, x label
+    legend_height = (text_height(FONTS["legend"]) + 0.06) * legend_rows  # a row: its text and the spacing
     bottom = axis_below + legend_height + 0.1
     width = max(4.2 * n, 7.5)  # 4.2 in a panel; one panel alone 7.5 in wide, room for the legend below it
     fig, axes = plt.subplots(1, n, figsize=(width, top + PANEL_HEIGHT + bottom), squeeze=False, sharey=True)
-    left = 0.2 + _text_height(FONTS["label"], ylabel_text.count("\n") + 1) + 0.5  # y label and tick labels
-    _fixed_margins(fig, left=left, right=0.15, top=top, bottom=bottom, wspace=0.22)
+    left = 0.2 + text_height(FONTS["label"], ylabel_text.count("\n") + 1) + 0.5  # y label and tick labels
+    fixed_margins(fig, left=left, right=0.15, top=top, bottom=bottom, wspace=0.22)
     for ax, e in zip(axes[0], exps):
         for name in names[e]:
             c = curves[e][name]
@@ -315,7 +294,7 @@ def final_errors_figure(
     fig, axes = plt.subplots(1, len(exps), figsize=(4.2 * len(exps) + 3.2, 4.0), squeeze=False, sharey=True)
     # the agents' names run 30 degrees down to the left of their ticks: room below and between the
     # panels; two-line titles above; the legend in the right margin
-    _fixed_margins(fig, left=1.25, right=3.3, top=0.25 + _text_height(FONTS["title"], 2), bottom=0.95, wspace=0.75)
+    fixed_margins(fig, left=1.25, right=3.3, top=0.25 + text_height(FONTS["title"], 2), bottom=0.95, wspace=0.75)
     rng = np.random.default_rng(0)  # the sideways jitter only
     vmax = max(abs(float(v)) for v in v_star.values()) or 1.0
     floor = 1e-3 * vmax

@@ -28,9 +28,11 @@ from verify.figures.render import (
     draws_kinds,
     figure_bytes,
     figure_extension,
+    fixed_margins,
     pyplot,
     render_settings,
     short_number,
+    text_height,
 )
 from verify.reporting.numbers import format_number
 from verify.running.store import atomic_write_bytes
@@ -72,11 +74,23 @@ def case_subtitle(case: Mapping) -> str:
     return ", ".join(parts)
 
 
-def _title(ax, what: str, chk: dict, verdict: str | None = None) -> None:
+def _title(ax, what: str, chk: dict, verdict: str | None = None) -> int:
+    """Set ``ax``'s title (the claim, the case and its subtitle); returns its number of lines."""
     case = chk.get("case") or {}
     head = f"{what} — {case.get('name', '?')}" + (f" ({verdict})" if verdict else "")
     sub = case_subtitle(case)
     ax.set_title(head + ("\n" + sub if sub else ""), fontsize=10)
+    return 2 if sub else 1
+
+
+#: the margins of a lemma figure drawn in a fixed layout, inches: the y label and its tick labels
+#: on the left, the tick labels and the x label below (matplotlib's default 10 pt text)
+_LEFT, _RIGHT, _BELOW = 0.85, 0.2, 0.62
+
+
+def _title_margin(lines: int) -> float:
+    """Inches above the axes for a title of ``lines`` lines at 10 pt (mathtext is taller)."""
+    return 0.1 + text_height(10, lines) + 0.03 * lines
 
 
 def _legend(ax, **kw) -> None:
@@ -166,7 +180,7 @@ def _plot_lemma1(chk: dict) -> bytes:
 
 def _plot_variance(chks: dict[str, dict], claims: tuple[str, str]) -> bytes:
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
+    fig, ax = plt.subplots(figsize=FIGSIZE)  # a fixed layout (drawn once): the margins are set below
     drawn = False
     labels = zip(
         claims,
@@ -207,7 +221,8 @@ def _plot_variance(chks: dict[str, dict], claims: tuple[str, str]) -> bytes:
         ax.text(0.5, 0.5, "ratios undefined (infinite moments)", transform=ax.transAxes, ha="center")
     ax.set_xlabel("$n$ (observations)")
     ax.set_ylabel("ratio to the bound")
-    _title(ax, "eqs. 11–12", next(iter(chks.values())))
+    lines = _title(ax, "eqs. 11–12", next(iter(chks.values())))
+    fixed_margins(fig, left=_LEFT, right=_RIGHT, top=_title_margin(lines), bottom=_BELOW)
     _legend(ax, loc="best")
     return figure_bytes(fig)
 
@@ -216,7 +231,6 @@ def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     plt = pyplot()
     rows = chk["details"]["curves"][chk["claim"]]
     cov = chk["details"]["curves"][f"{chk['claim']}_coverage"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     ns = sorted({r["n"] for r in rows})
     # the smallest, a middle and the largest n, and the n that decides the verdict (the worst
     # (n, delta) of the check): every line drawn is named in the legend
@@ -225,6 +239,14 @@ def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     deciding = worst[0] if isinstance(worst, (list, tuple)) and worst and worst[0] in ns else None
     if deciding is not None and deciding not in shown:
         shown = sorted([*shown, deciding])
+    # a fixed layout (drawn once): the legend of the left panel below it, its rows counted here
+    ncol = 2 if len(shown) > 3 else 3
+    legend_rows = -(-(len(margins) * len(shown) + 1) // ncol)
+    below = _BELOW + 0.06 + 0.18 * legend_rows
+    case = chk.get("case") or {}
+    top = _title_margin(2 if case_subtitle(case) else 1)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(WIDE_FIGSIZE[0], top + 2.9 + below))
+    fixed_margins(fig, left=_LEFT, right=_RIGHT, top=top, bottom=below, wspace=0.85)
     # hollow circles under small squares: both margins stay visible where they coincide; the
     # circles shrink with n, so equal rates at several n show as nested rings
     styles = {mg: (ls, mk, label) for (mg, label), (ls, mk) in zip(margins.items(), (("-", "o"), ("--", "s")))}
@@ -249,7 +271,7 @@ def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     a1.set_xlabel(r"$\delta$")
     a1.set_ylabel(r"false-known rate at $\epsilon^* = " + ZETA + "$")
     _title(a1, "Lemma 3", chk, chk["verdict"])
-    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2 if len(shown) > 3 else 3)
+    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -(_BELOW - 0.1) / 2.9), ncol=ncol, borderaxespad=0.0)
     nmax = max((r["n"] for r in cov), default=None)
     for i, (mg, (ls, mk, mlab)) in enumerate(styles.items()):
         rr = sorted((r for r in cov if r["n"] == nmax and r["margin"] == mg), key=lambda r: r["nominal"])

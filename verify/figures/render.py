@@ -37,11 +37,13 @@ __all__ = [
     "figure_bytes",
     "figure_extension",
     "figures_not_rendered",
+    "fixed_margins",
     "inspect_figures",
     "png_bytes",
     "pyplot",
     "render_settings",
     "short_number",
+    "text_height",
     "write_figures",
 ]
 
@@ -141,6 +143,29 @@ def _share_mathtext_parser() -> None:
         self.mathtext_parser = shared
 
     backend_agg.RendererAgg.__init__ = __init__  # type: ignore[method-assign]
+
+
+def text_height(points: float, lines: int = 1) -> float:
+    """Inches that ``lines`` lines of text at ``points`` take (matplotlib's line spacing, 1.2)."""
+    return lines * 1.2 * points / 72
+
+
+def fixed_margins(fig, *, left: float, right: float, top: float, bottom: float, wspace: float = 0.0) -> None:
+    """Place ``fig``'s grid of axes by margins in inches (``wspace``: the gap between panels, inches)
+    instead of a layout engine (constrained layout lays the figure out in a dry run of its draw,
+    a tight bounding box in another): the figure is drawn once, and its axes keep their size
+    whatever the labels' lengths. The margins must hold the labels: the figure tests check that
+    every text stays on the canvas."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    ncols = fig.axes[0].get_subplotspec().get_gridspec().ncols if fig.axes else 1
+    panel = (width - left - right - wspace * (ncols - 1)) / ncols
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / panel if ncols > 1 else 0.0,
+    )
 
 
 def _plain_tick(v: float, _pos=None) -> str:

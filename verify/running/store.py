@@ -187,22 +187,28 @@ def write_csv(
     """Write a tidy table (one mapping per row) as CSV, atomically; strings go through
     :func:`verify.reporting.text.csv_cell` (no formula, no control character)."""
     rows = list(rows)
-    if fieldnames is None:
-        fieldnames = list(dict.fromkeys(k for r in rows for k in r))
+    given = fieldnames is not None
+    fields = list(fieldnames) if fieldnames is not None else list(dict.fromkeys(k for r in rows for k in r))
+    if given:
+        for r in rows:
+            extra = r.keys() - set(fields)
+            if extra:  # as csv.DictWriter refuses them
+                raise ValueError(f"dict contains fields not in fieldnames: {', '.join(map(repr, sorted(extra)))}")
+    cells: dict[str, Any] = {}  # a table repeats its strings (names, labels): each made safe once
+
+    def cell(v: Any) -> Any:
+        t = type(v)
+        if t is str:
+            c = cells.get(v)
+            if c is None:
+                c = cells[v] = csv_cell(v)
+            return c
+        return v if t is int or (t is float and math.isfinite(v)) else to_jsonable(v)
+
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(fieldnames), lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow(
-            {
-                k: csv_cell(v)
-                if type(v) is str
-                else v
-                if type(v) is int or (type(v) is float and math.isfinite(v))
-                else to_jsonable(v)
-                for k, v in ((k, r.get(k, "")) for k in fieldnames)
-            }
-        )
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(fields)
+    w.writerows([cell(r.get(k, "")) for k in fields] for r in rows)
     return atomic_write_text(path, buf.getvalue())
 
 
@@ -314,7 +320,15 @@ def payload_checksum(payload: Mapping[str, Any]) -> str:
 
 def _checksum_of_json(payload: Any) -> str:
     """:func:`payload_checksum` of a ``payload`` that is JSON values already (``to_jsonable``'s output)."""
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return _checksum_of_text(_canonical_json(payload))
+
+
+def _canonical_json(payload: Any) -> str:
+    """The canonical JSON text a checksum is of: keys sorted, no spaces, ASCII."""
+    return json.dumps(payload, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+
+
+def _checksum_of_text(text: str) -> str:
     return "sha256:" + hashlib.sha256(text.encode("ascii")).hexdigest()
 
 
@@ -398,10 +412,10 @@ class TaskStore:
             "settings": to_jsonable(settings),
             "result": to_jsonable(result),
         }
-        doc["checksum"] = _checksum_of_json(doc)  # the doc is JSON values already: converted once
-        # compact: task files are read back by the store (results.json and report.md are for people);
-        # what atomic_write_json(indent=None) writes, without converting the doc a second time
-        return atomic_write_text(self.path(key), json.dumps(doc, allow_nan=False) + "\n")
+        # the file is the checksum's own canonical text (the doc is JSON values already: converted
+        # and encoded once) with the checksum added as its last field
+        text = _canonical_json(doc)
+        return atomic_write_text(self.path(key), f'{text[:-1]},"checksum":"{_checksum_of_text(text)}"}}\n')
 
 
 def _short(x: Any, limit: int = 80) -> str:
