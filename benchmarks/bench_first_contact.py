@@ -9,7 +9,13 @@ process and its children), repeats interleaved so that every command sees the sa
 Prints each command's CPU per repeat, the medians and both ratios (the medians' ratio; for the
 experiments also the ratio per repeat, the agents measured in the same process).
 
-    python benchmarks/bench_first_contact.py [--repeats 3] [--parts main,experiments]
+Warm runs, as a user meets them after the first: each command runs once unmeasured first (numba's
+compile cache and Python's bytecode cache filled), and the commands run with Python's bytecode
+cache on even where the environment turns it off (``PYTHONDONTWRITEBYTECODE``: every run would
+compile every module of the package from source, which an installed package never does);
+``--no-bytecode-cache`` measures with it off.
+
+    python benchmarks/bench_first_contact.py [--repeats 3] [--parts main,experiments] [--no-bytecode-cache]
 """
 
 from __future__ import annotations
@@ -26,10 +32,12 @@ import tempfile
 PARTS = ("main", "experiments")
 
 
-def _cpu(args: list[str], out: str) -> float:
+def _cpu(args: list[str], out: str, env: dict[str, str] | None = None) -> float:
     """CPU seconds of ``python -m verify ARGS --out OUT`` (a child process, waited for)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    subprocess.run([sys.executable, "-m", "verify", *args, "--out", out], check=True, stdout=subprocess.DEVNULL)
+    subprocess.run(
+        [sys.executable, "-m", "verify", *args, "--out", out], check=True, stdout=subprocess.DEVNULL, env=env
+    )
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
@@ -42,24 +50,38 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--parts", default=",".join(PARTS), help=f"comma-separated, of {', '.join(PARTS)}")
+    parser.add_argument(
+        "--no-bytecode-cache",
+        action="store_true",
+        help="run the commands as the environment says (with PYTHONDONTWRITEBYTECODE set: compiled from source)",
+    )
     opts = parser.parse_args(argv)
     parts = [p for p in opts.parts.split(",") if p]
     if not parts or any(p not in PARTS for p in parts):
         parser.error(f"--parts={opts.parts!r} must name some of {', '.join(PARTS)}")
+    env = dict(os.environ)
+    if not opts.no_bytecode_cache:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+    commands = {
+        "full": ["--no-progress"],
+        "checks": ["lemmas", "--no-plots", "--no-search", "--no-progress"],
+        "exp": ["experiments", "--no-progress"],
+    }
+    chosen = [k for k, part in (("full", "main"), ("checks", "main"), ("exp", "experiments")) if part in parts]
     full: list[float] = []
     checks: list[float] = []
     exp: list[float] = []
     agents: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
+        for name in chosen:  # warm-up, not measured: the caches as after a first run
+            _cpu(commands[name], os.path.join(tmp, f"warm-{name}"), env)
         for i in range(opts.repeats):
             if "main" in parts:
-                full.append(_cpu(["--no-progress"], os.path.join(tmp, f"full{i}")))
-                checks.append(
-                    _cpu(["lemmas", "--no-plots", "--no-search", "--no-progress"], os.path.join(tmp, f"checks{i}"))
-                )
+                full.append(_cpu(commands["full"], os.path.join(tmp, f"full{i}"), env))
+                checks.append(_cpu(commands["checks"], os.path.join(tmp, f"checks{i}"), env))
             if "experiments" in parts:
                 out = os.path.join(tmp, f"exp{i}")
-                exp.append(_cpu(["experiments", "--no-progress"], out))
+                exp.append(_cpu(commands["exp"], out, env))
                 with open(os.path.join(out, "results.json"), encoding="utf-8") as fh:
                     agents.append(float(json.load(fh)["meta"]["task_cpu_seconds"]))
     if full:

@@ -119,7 +119,7 @@ def test_cli_wrong_prior_conflict(argv, match, tmp_path):
 def test_cli_preset_replication(tmp_path, capsys):
     out = tmp_path / "rep"
     argv = ("--experiment", "1", "--runs", "2", "--steps", "1000", "--instance", str(REPLICATION), "--out", str(out))
-    run(parse("--preset", "replication", *argv))
+    run(parse("--preset", "replication", "--all-plots", *argv))
     printed = capsys.readouterr().out
     assert "published replication numbers inside our 95 % interval:" in printed
     data = json.loads((out / "results.json").read_text())

@@ -212,17 +212,15 @@ def test_cli_end_to_end(tmp_path, capsys):
     assert set(sens) == {"3a", "3b"} and all(set(v) == {"1%", "2%", "5%", "10%"} for v in sens.values())
     assert {k: v["2%"] for k, v in sens.items()} == verdicts["model_error"]
     assert data["tolerance_robust"]["model_error"] == {k: len(set(v.values())) == 1 for k, v in sens.items()}
-    for f in (
-        "curves.csv",
-        "claims.csv",
-        "final_errors.csv",
-        "figure1_model_error.png",
-        "figure1_agent_error.png",
-        "final_errors.png",
-        "environment.png",
-        "report.md",
-    ):
+    for f in ("curves.csv", "claims.csv", "final_errors.csv", "figure1_model_error.png", "report.md"):
         assert (out / f).stat().st_size > 0
+    # the paper's Figure 1 by default; the secondary figures on demand, the run saying how
+    secondary = ("figure1_agent_error", "final_errors", "performance_profile", "environment")
+    assert not any((out / f"{f}.png").exists() for f in secondary)
+    note = next(line for line in printed.splitlines() if "more figures" in line)
+    assert note.startswith(f"4 more figures ({', '.join(secondary)}): zeta-verify experiments ")
+    assert note.endswith("--resume --all-plots draws them from the saved tasks")
+    assert "Not drawn by this run: `figure1_agent_error`" in (out / "report.md").read_text()
     md = (out / "report.md").read_text()
     assert "| 3 |" in md
     assert "**Exploratory run: too small to decide the claims**" in md
@@ -441,6 +439,11 @@ def test_resume_reuses_matching_tasks_only(tmp_path):
     assert meta["n_tasks_run"] == 5 and meta["n_tasks_resumed"] == 0 and other != first
     run(parse(*argv))  # without --resume: all rerun
     assert _curves(out)[1]["n_tasks_run"] == 5
+    assert not (out / "final_errors.png").exists()  # a secondary figure: drawn on demand
+    run(parse(*argv, "--resume", "--all-plots"))  # what the run's note says: no task runs again
+    assert _curves(out)[1]["n_tasks_resumed"] == 5
+    for f in ("figure1_model_error", "figure1_agent_error", "final_errors", "performance_profile", "environment"):
+        assert (out / f"{f}.png").read_bytes()[:4] == b"\x89PNG"
 
 
 @pytest.mark.full

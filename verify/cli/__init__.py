@@ -14,6 +14,7 @@ take ``--resume``).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import sys
 from collections.abc import Sequence
@@ -106,7 +107,9 @@ def _build(argv: list[str]) -> tuple[argparse.ArgumentParser, dict]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``zeta-verify`` console script and ``python -m verify``."""
+    """Entry point of the ``zeta-verify`` console script and ``python -m verify`` (``argv`` None:
+    the program's own arguments, and the process ends with the command)."""
+    program = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version")):
         argv = ["lemmas", *argv]  # options without a command are options of the default, lemmas
@@ -125,7 +128,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         # SIGTERM anywhere in the run (also while writing outputs) is Ctrl-C; --progress/--no-progress
         with sigterm_as_interrupt(), progress_setting(getattr(args, "progress", None)):
-            return int(modules[args.command].run(args) or 0)
+            status = int(modules[args.command].run(args) or 0)
+        if program:
+            # the run is over and its outputs written: the interpreter's exit need not search the
+            # objects it made for cycles (0.1-0.3 s of CPU after a run, for nothing)
+            gc.freeze()
+        return status
     except UsageError as exc:
         print(f"{PROG}: error: {terminal_text(exc, newlines=False)}", file=sys.stderr)
         return 2

@@ -93,6 +93,7 @@ __all__ = [
     "MAX_RUNS",
     "METRICS",
     "MIN_DECISIVE_RUNS",
+    "PAPER_METRIC",
     "TASK_ORDER",
     "TERMINAL_FLAG_FLOOR",
     "ExperimentPlan",
@@ -119,6 +120,8 @@ __all__ = [
 INTERRUPT_HINT = "finished (experiment, agent) tasks are saved under --out/tasks, rerun with --resume"
 
 METRICS = {"model_error": "greedy policy of the learned model", "agent_error": "the agent's own acting policy"}
+#: the metric of the paper's Figure 1 (its panels are the figure a run draws by default)
+PAPER_METRIC = "model_error"
 
 #: below these sizes a run is exploratory: too small to decide the paper's claims
 MIN_DECISIVE_RUNS = 10
@@ -254,8 +257,9 @@ def _add_figure_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--all-plots",
         action="store_true",
-        help="also draw the secondary figures (final_errors, performance_profile, environment); by default only "
-        "Figure 1's panels are drawn and the run prints the command that draws the others from its saved tasks",
+        help="also draw the secondary figures (figure1_agent_error, final_errors, performance_profile, environment); "
+        "by default only the paper's Figure 1 (figure1_model_error) is drawn and the run prints the command that "
+        "draws the others from its saved tasks",
     )
     parser.add_argument(
         "--format",
@@ -1105,8 +1109,8 @@ def draw_figures(
 ) -> list[str]:
     """Draw the :data:`~verify.claims.experiment_specs.FIGURES` (each with a panel per experiment
     whose spec lists it) and, on the 5 x 5 grid world, ``environment.<format>`` with the optimal
-    ``path``, every one as ``plot_format`` at ``dpi``; with ``secondary=False`` only Figure 1's
-    panels (the figures of kind ``panels``). The curves' bands are bootstrap intervals over the
+    ``path``, every one as ``plot_format`` at ``dpi``; with ``secondary=False`` only the paper's
+    Figure 1 (the panels of :data:`PAPER_METRIC`). The curves' bands are bootstrap intervals over the
     runs (the per-run curves of ``results``), clipped to [0, |V*(s_I)|]. Returns the names of the
     figures left out (empty with ``secondary``)."""
 
@@ -1117,7 +1121,7 @@ def draw_figures(
         exps = [e for e in plan.exps if fig.name in get_experiment(e).figures]
         if not exps:
             continue
-        if fig.kind != "panels" and not secondary:
+        if not (secondary or (fig.kind == "panels" and fig.metric == PAPER_METRIC)):
             left.append(fig.name)
             continue
         file = out / f"{fig.name}.{plot_format}"

@@ -496,11 +496,15 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
     """One agent of one experiment (all runs in lockstep): curves, timing and parameters."""
     cfg = ExperimentConfig(**{**asdict(cfg), "agents": (agent_name,)})
     seeds = run_seeds(seed, cfg.experiment, cfg.n_runs)
+    if cfg.engine != "python":
+        compiled_available()  # numba's import (once a process) is not the agents' work: before their timer
+    # the agents' time: their set-up (priors, first plans, experiment 3's change), their runs and
+    # the check of their final policies
+    t0 = time.perf_counter()
+    c0 = time.process_time()
     agent = experiment_agents(cfg, mdp, seeds, params)[agent_name]
     T_after, changed = _change(cfg, mdp, seeds)
     unk0 = agent.strategy.unknown(agent)
-    t0 = time.perf_counter()
-    c0 = time.process_time()
     res = run_agent(
         mdp,
         agent,
@@ -513,6 +517,7 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
         T_after=T_after,
         engine=cfg.engine,
     )
+    optimal = final_policy_optimal(mdp, agent, cfg.gamma, T_after)
     res["seconds"] = time.perf_counter() - t0
     res["cpu_seconds"] = time.process_time() - c0
     res["params"] = agent.params()
@@ -527,7 +532,7 @@ def run_one(cfg: ExperimentConfig, mdp: FiniteMDP, agent_name: str, seed: int, p
         unk1 = agent.strategy.unknown(agent)
         res["known_at_start"] = (~unk0).reshape(agent.n_runs, -1).sum(axis=1)
         res["known_at_end"] = (~unk1).reshape(agent.n_runs, -1).sum(axis=1)
-    res["final_policy_optimal"] = final_policy_optimal(mdp, agent, cfg.gamma, T_after)
+    res["final_policy_optimal"] = optimal
     eps = agent.strategy.epsilon
     res["random_action_floor"] = random_action_floor(mdp, eps, cfg.gamma) if eps > 0 else 0.0
     res["epsilon_soft_floor"] = epsilon_soft_floor(mdp, eps, cfg.gamma) if eps > 0 else 0.0

@@ -50,8 +50,6 @@ from dataclasses import dataclass, field
 from typing import Any, cast
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from zeta_theory.estimators import margin_factor
 from zeta_theory.rl._compiled import PacArrays, PacEvents
@@ -129,6 +127,9 @@ DEFAULT_AGENT_PARAMS: dict[str, dict[str, Any]] = {
 def is_communicating(T: np.ndarray) -> bool:
     """True when the support graph of ``T`` (an edge s -> s' if some action reaches s') is
     strongly connected: every state can reach every other, so every pair can be revisited."""
+
+    from scipy.sparse import csr_matrix  # lazy: scipy.sparse is heavy, and only this check needs it
+    from scipy.sparse.csgraph import connected_components  # lazy: scipy.sparse is heavy (as above)
 
     adj = csr_matrix((np.asarray(T) > 0).any(axis=1))
     n, _ = connected_components(adj, directed=True, connection="strong")
