@@ -270,7 +270,9 @@ def test_plots_name_every_line_and_clip_nothing(tmp_path, monkeypatch):
         fig.canvas.draw()
         renderer = fig.canvas.get_renderer()
         box = fig.bbox
-        assert tuple(fig.get_size_inches()) in ((6.4, 4.4), (11.0, 4.4))
+        w, h = fig.get_size_inches()
+        # one panel 6.4 x 4.4 in; two 11 in wide, as tall as the legend's rows below the left one need
+        assert (w, h) == (6.4, 4.4) or (w == 11.0 and 4.0 <= h <= 6.5), (w, h)
         for ax in fig.axes:
             # an errorbar is one entry (its container's label), its line and caps none of their own
             in_containers = {id(a) for c in ax.containers for a in c.get_children()}

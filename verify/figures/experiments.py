@@ -38,6 +38,7 @@ __all__ = [
     "COLORS",
     "DPI",
     "FONTS",
+    "PANEL_HEIGHT",
     "TITLES",
     "bootstrap_band",
     "bootstrap_bands",
