@@ -10,10 +10,11 @@ Prints each command's CPU per repeat, the medians and both ratios (the medians' 
 experiments also the ratio per repeat, the agents measured in the same process).
 
 Warm runs, as a user meets them after the first: each command runs once unmeasured first (numba's
-compile cache and Python's bytecode cache filled), and the commands run with Python's bytecode
-cache on even where the environment turns it off (``PYTHONDONTWRITEBYTECODE``: every run would
-compile every module of the package from source, which an installed package never does);
-``--no-bytecode-cache`` measures with it off.
+compile cache and Python's bytecode cache filled), and the commands may write Python's bytecode
+cache even where the environment says not to (``PYTHONDONTWRITEBYTECODE``: in a fresh clone every
+run would compile every module of the package from source, which an installed package never
+does); ``--no-bytecode-cache`` keeps the environment's setting (modules without a cached bytecode
+file then compile at every run).
 
     python benchmarks/bench_first_contact.py [--repeats 3] [--parts main,experiments] [--no-bytecode-cache]
 """
@@ -53,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--no-bytecode-cache",
         action="store_true",
-        help="run the commands as the environment says (with PYTHONDONTWRITEBYTECODE set: compiled from source)",
+        help="keep the environment's PYTHONDONTWRITEBYTECODE (modules without cached bytecode compile at every run)",
     )
     opts = parser.parse_args(argv)
     parts = [p for p in opts.parts.split(",") if p]
