@@ -210,6 +210,16 @@ class _SharedExact(SampleCache):
     cases. Exact data do not depend on the random stream, so sharing changes no number; only
     cases with the default Dirichlet learner (the search's) share."""
 
+    def __post_init__(self) -> None:
+        """Nothing spawned yet: the children of ``rng`` (one per n) only when a sample is drawn
+        (:meth:`__getattr__`); a check that reads only binomial marginals needs none."""
+
+    def __getattr__(self, name: str) -> Any:
+        if name != "_children":
+            raise AttributeError(name)
+        SampleCache.__post_init__(self)  # the same children, spawned on first use
+        return self.__dict__["_children"]
+
     def _key(self, what: str, n: int) -> tuple | None:
         c = self.case
         if c.learner is not None or c.estimator is not None:
