@@ -29,6 +29,7 @@ known variance ``sigma0^2``: ``Var x / sigma0^2``; Poisson ``Var x / E x``; line
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -383,6 +384,23 @@ class GaussianLearner:
         mu_i, var_i = self._model(n - 1, m_i, ss_i)
         return _gauss_logpdf(x - mu_i, var_i)
 
+    def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n)``) by the compiled
+        fused kernel (maximum likelihood, mean and variance, at least :data:`_COMPILED_MIN_OBS`
+        observations, numba installed), or None where it does not apply (then :meth:`loo_logpdf`'s
+        path). The same numbers within rounding (``tests/test_likelihood_speed.py``)."""
+        x = np.asarray(data)
+        if type(self) is not GaussianLearner:  # a subclass may change loo_logpdf: the kernel is this class's
+            return None
+        if self.prior is not None or self.variance is not None or x.ndim != 2 or x.dtype != np.float64:
+            return None
+        if x.size < _COMPILED_MIN_OBS or x.shape[1] - k < self.n_min:
+            return None
+        kernels = _compiled_kernels("gauss")
+        if kernels is None:
+            return None
+        return _fused(np.ascontiguousarray(x), k, kernels)
+
     def _loo_ml(self, d: np.ndarray, n: int) -> np.ndarray:
         """Maximum likelihood's leave-one-out log-densities from the deviations ``d = x - mean``, in
         place: ``x_i - m_i = n/(n-1) d_i`` and ``ss_i = ss - n/(n-1) d_i^2``."""
@@ -517,6 +535,243 @@ class PoissonLearner:
         return float(law.var / law.mean)
 
 
+# ------------------------------------------------ compiled fused kernels (optional: needs numba)
+#: Fewest observations (datasets x n) for which :meth:`LinearGaussianLearner.loo_estimates` uses
+#: the compiled kernel: below it, the numpy kernel costs less than loading the compiled code.
+_COMPILED_MIN_OBS = 1 << 16
+#: Datasets per block of the compiled kernels (their per-observation terms W and T between the two
+#: compiled passes; 128..2048 measured at n = 50: 2048 the fastest, by a few percent).
+_FUSED_ROWS = 2048
+#: The compiled kernels once built (``"ls2"``, ``"gauss"``), or why they could not be (``"unavailable"``).
+_COMPILED: dict[str, Any] = {}
+
+
+def _inv2(a11: float, a12: float, a22: float, v1: float, v2: float) -> tuple[float, float, float, float, float]:
+    """``(A^-1_11, 2 A^-1_12, A^-1_22, beta_1, beta_2)`` of the Gram matrix ``A`` (upper triangle
+    ``a``) and ``X'y = v``, by the adjugate (the numpy kernel's explicit formulas)."""
+    det = a11 * a22 - a12 * a12
+    i11 = a22 / det
+    i12 = -a12 / det
+    i22 = a11 / det
+    return i11, 2.0 * i12, i22, i11 * v1 + i12 * v2, i12 * v1 + i22 * v2
+
+
+def _ls2_terms(z: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, x1: np.ndarray, x2: np.ndarray,
+               y: np.ndarray, eh: np.ndarray, ef: np.ndarray) -> None:  # fmt: skip
+    """Least squares of two coefficients, leave-one-out of the head ``D^{-k}`` and of ``D``, dataset by
+    dataset of ``z`` (shape ``(b, n, 3)``): for each left-out observation, ``w_i = RSS_{-i}`` into
+    ``W[d, off + i]`` and ``t_i = (m - 1) c_i^2 / w_i`` into ``T[d, off + i]`` (``c_i = e_i / (1 - h_ii)``
+    the leave-one-out residual, ``m`` the fit's size; ``off = 0`` for the head's ``n - k``, ``n - k``
+    for D's ``n``). The Gram sums of D are the head's plus its last ``k`` observations, and both fits'
+    residuals and leverages come from the same loads and products of each observation.
+
+    Per observation and fit one division: with ``a = 1 - h_ii`` and ``q = RSS a - e^2``, ``w = q / a``
+    and ``t = (m - 1) e^2 / (a q)``, both from ``1 / (a q)``. Where ``a`` or ``q`` is not positive (a
+    leverage of 1, a perfect fit), the numpy kernel's own formula (NaN there)."""
+    N, n = z.shape[0], z.shape[1]
+    mh = n - k
+    for d in range(N):
+        for i in range(n):
+            x1[i] = z[d, i, 0]
+            x2[i] = z[d, i, 1]
+            y[i] = z[d, i, 2]
+        g11 = g12 = g22 = t1 = t2 = 0.0
+        for i in range(mh):
+            g11 += x1[i] * x1[i]
+            g12 += x1[i] * x2[i]
+            g22 += x2[i] * x2[i]
+            t1 += x1[i] * y[i]
+            t2 += x2[i] * y[i]
+        hi11, hi12, hi22, hb1, hb2 = _inv2(g11, g12, g22, t1, t2)
+        for i in range(mh, n):
+            g11 += x1[i] * x1[i]
+            g12 += x1[i] * x2[i]
+            g22 += x2[i] * x2[i]
+            t1 += x1[i] * y[i]
+            t2 += x2[i] * y[i]
+        fi11, fi12, fi22, fb1, fb2 = _inv2(g11, g12, g22, t1, t2)
+        for i in range(n):
+            eh[i] = y[i] - hb1 * x1[i] - hb2 * x2[i]
+            ef[i] = y[i] - fb1 * x1[i] - fb2 * x2[i]
+        for i in range(n):  # the squared residuals (the residuals themselves are not needed again)
+            eh[i] = eh[i] * eh[i]
+            ef[i] = ef[i] * ef[i]
+        rh = _vec_sum(eh, mh)
+        rf = _vec_sum(ef, n)
+        mmh = mh - 1.0
+        mmf = n - 1.0
+        bad = 0
+        for i in range(mh):  # both fits
+            u = x1[i]
+            v = x2[i]
+            uu = u * u
+            uv = u * v
+            vv = v * v
+            a = 1.0 - hi11 * uu - hi12 * uv - hi22 * vv
+            q = rh * a - eh[i]
+            inv = 1.0 / (a * q)
+            W[d, i] = q * q * inv
+            T[d, i] = mmh * eh[i] * inv
+            bad += not (a > 0.0 and q > 0.0)
+            a = 1.0 - fi11 * uu - fi12 * uv - fi22 * vv
+            q = rf * a - ef[i]
+            inv = 1.0 / (a * q)
+            W[d, mh + i] = q * q * inv
+            T[d, mh + i] = mmf * ef[i] * inv
+            bad += not (a > 0.0 and q > 0.0)
+        for i in range(mh, n):  # D's last k
+            u = x1[i]
+            v = x2[i]
+            a = 1.0 - fi11 * (u * u) - fi12 * (u * v) - fi22 * (v * v)
+            q = rf * a - ef[i]
+            inv = 1.0 / (a * q)
+            W[d, mh + i] = q * q * inv
+            T[d, mh + i] = mmf * ef[i] * inv
+            bad += not (a > 0.0 and q > 0.0)
+        if bad:  # the formula where a or q is not positive (e^2 and the residual's sign: e c = e^2 / a)
+            for i in range(n):
+                u = x1[i]
+                v = x2[i]
+                for which in range(2):
+                    if which == 0 and i >= mh:
+                        continue
+                    i11, i12, i22, rss, ee, mm, col = (
+                        (hi11, hi12, hi22, rh, eh[i], mmh, i)
+                        if which == 0
+                        else (fi11, fi12, fi22, rf, ef[i], mmf, mh + i)
+                    )
+                    a = 1.0 - i11 * (u * u) - i12 * (u * v) - i22 * (v * v)
+                    if not (a > 0.0 and rss * a - ee > 0.0):
+                        w = max(rss - ee / a, 0.0)
+                        W[d, col] = w
+                        T[d, col] = mm * (ee / (a * a)) / w
+
+
+def _gauss_terms(x: np.ndarray, k: int, W: np.ndarray, T: np.ndarray, es: np.ndarray) -> None:
+    """The maximum-likelihood normal model (mean and variance), leave-one-out of the head ``D^{-k}``
+    and of ``D``, dataset by dataset of ``x`` (shape ``(b, n)``): for each left-out observation
+    ``w_i = ss - c d_i^2`` (``d_i = x_i - mean``, ``ss`` the sum of the ``d^2``, ``c = m / (m - 1)``,
+    the numpy kernel's two-pass downdate) into ``W[d, off + i]`` and ``t_i = (m - 1) c^2 d_i^2 / w_i``
+    into ``T[d, off + i]`` (``off`` as :func:`_ls2_terms`)."""
+    N, n = x.shape[0], x.shape[1]
+    mh = n - k
+    for d in range(N):
+        for which in range(2):
+            m, off = (mh, 0) if which == 0 else (n, mh)
+            mean = _row_sum(x, d, 0, m) / m
+            for i in range(m):
+                dv = x[d, i] - mean
+                es[i] = dv * dv
+            ss = _vec_sum(es, m)
+            c = m / (m - 1.0)
+            cc = (m - 1.0) * (c * c)
+            for i in range(m):
+                w = max(ss - c * es[i], 0.0)
+                W[d, off + i] = w
+                T[d, off + i] = cc * es[i] / w
+
+
+def _vec_sum(x: np.ndarray, m: int) -> float:
+    """``sum(x[:m])`` in four running sums."""
+    r0 = r1 = r2 = r3 = 0.0
+    i = 0
+    while i + 4 <= m:
+        r0 += x[i]
+        r1 += x[i + 1]
+        r2 += x[i + 2]
+        r3 += x[i + 3]
+        i += 4
+    while i < m:
+        r0 += x[i]
+        i += 1
+    return (r0 + r1) + (r2 + r3)
+
+
+def _row_sum(x: np.ndarray, d: int, lo: int, hi: int) -> float:
+    """``sum(x[d, lo:hi])`` in four running sums (no chain of dependent additions)."""
+    r0 = r1 = r2 = r3 = 0.0
+    i = lo
+    while i + 4 <= hi:
+        r0 += x[d, i]
+        r1 += x[d, i + 1]
+        r2 += x[d, i + 2]
+        r3 += x[d, i + 3]
+        i += 4
+    while i < hi:
+        r0 += x[d, i]
+        i += 1
+    return (r0 + r1) + (r2 + r3)
+
+
+def _fused_finish(L: np.ndarray, T: np.ndarray, n: int, k: int, cv_head: np.ndarray, cv: np.ndarray,
+                  nu: np.ndarray) -> None:  # fmt: skip
+    """CV of the head and of D, and nu of D (eqs. 6, 9), from ``L = log w`` and ``T`` of
+    :func:`_ls2_terms`: each loss is ``0.5 (t_i + log w_i - log(m - 1) + log 2 pi)`` (the normal
+    log-density of ``c_i`` with variance ``w_i / (m - 1)``); nu two-pass, as the numpy path."""
+    mh = n - k
+    ch = 0.5 * (_LOG_2PI - math.log(mh - 1.0))
+    cf = 0.5 * (_LOG_2PI - math.log(n - 1.0))
+    for d in range(L.shape[0]):
+        for i in range(mh + n):
+            L[d, i] += T[d, i]  # t_i + log w_i
+        cv_head[d] = 0.5 * (_row_sum(L, d, 0, mh) / mh) + ch
+        mean = _row_sum(L, d, mh, mh + n) / n
+        cv[d] = 0.5 * mean + cf
+        for i in range(mh, mh + n):
+            dv = L[d, i] - mean
+            L[d, i] = dv * dv
+        nu[d] = 0.25 * (_row_sum(L, d, mh, mh + n) / n)
+
+
+def _fused(z: np.ndarray, k: int, kernels: tuple[Any, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(CV(D^{-k}), CV(D), nu(D))`` of datasets ``z`` (shape ``(N, n, *obs)``) by ``kernels`` (the
+    terms, :func:`_ls2_terms` or :func:`_gauss_terms`, then :func:`_fused_finish`: compiled, or the
+    plain functions), block by block of :data:`_FUSED_ROWS`, the logarithms by numpy between them
+    (vectorised: numba's are not)."""
+    terms, finish = kernels
+    N, n = z.shape[0], z.shape[1]
+    rows = max(1, min(_FUSED_ROWS, N))
+    W = np.empty((rows, 2 * n - k))
+    T = np.empty_like(W)
+    scratch = [np.empty(n) for _ in range(5 if z.ndim == 3 else 1)]
+    out = np.empty((3, N))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(0, N, rows):
+            j = min(N, i + rows)
+            w, t = W[: j - i], T[: j - i]
+            terms(z[i:j], k, w, t, *scratch)
+            np.log(w, out=w)
+            finish(w, t, n, k, out[0, i:j], out[1, i:j], out[2, i:j])
+    return out[0], out[1], out[2]
+
+
+def _compiled_kernels(which: str = "ls2") -> tuple[Any, Any] | None:
+    """The compiled terms (``which``: ``"ls2"`` :func:`_ls2_terms`, ``"gauss"`` :func:`_gauss_terms`)
+    and :func:`_fused_finish` (built once, numba's on-disk cache after the first build), or None
+    where numba is missing or fails (the reason in ``_COMPILED["unavailable"]``)."""
+    if which in _COMPILED:
+        return _COMPILED[which]
+    if "unavailable" in _COMPILED:
+        return None
+    if importlib.util.find_spec("numba") is None:  # cheap: no import
+        _COMPILED["unavailable"] = "numba is not installed (pip install 'zeta-theory[fast]')"
+        return None
+    try:
+        from numba import njit  # lazy: numba is heavy and optional
+
+        # error_model="numpy": a division by zero gives inf/NaN as numpy does (and lets the loops vectorise)
+        jit = njit(cache=True, error_model="numpy")
+        for helper in ("_row_sum", "_vec_sum", "_inv2"):  # called by the kernels: compiled first, under their names
+            globals()[helper] = jit(globals()[helper])
+        finish = jit(_fused_finish)
+        _COMPILED["ls2"] = (jit(_ls2_terms), finish)
+        _COMPILED["gauss"] = (jit(_gauss_terms), finish)
+    except Exception as exc:  # pragma: no cover - a broken numba install
+        _COMPILED["unavailable"] = f"numba failed: {exc!r}"
+        return None
+    return _COMPILED[which]
+
+
 class LinearGaussianLearner:
     """Linear regression with Gaussian noise of unknown variance: observations ``(x_1..x_p, y)``
     (``data`` of shape ``(..., n, p + 1)``); least squares (``ridge=0``) or ridge, noise variance the
@@ -590,6 +845,24 @@ class LinearGaussianLearner:
         else:
             rss_i = rss - c * c * (1.0 - h)  # = RSS - e_i^2 / (1 - h_ii)
         return _gauss_logpdf(c, np.maximum(rss_i, 0.0) / (n - 1))
+
+    def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n, p + 1)``) by the
+        compiled fused kernel (least squares of two coefficients, at least :data:`_COMPILED_MIN_OBS`
+        observations, numba installed), or None where it does not apply: then
+        :func:`zeta_theory.likelihood.likelihood_estimates` takes :meth:`loo_logpdf`'s path. The same
+        numbers within rounding (``tests/test_likelihood_speed.py``)."""
+        z = np.asarray(data)
+        if type(self) is not LinearGaussianLearner:  # a subclass may change loo_logpdf: the kernel is this class's
+            return None
+        if self.ridge or z.ndim != 3 or z.shape[-1] != 3 or z.dtype != np.float64 or z.size < 3 * _COMPILED_MIN_OBS:
+            return None
+        if z.shape[1] - k < self.n_min_for(2):
+            return None
+        kernels = _compiled_kernels()
+        if kernels is None:
+            return None
+        return _fused(np.ascontiguousarray(z), k, kernels)
 
     @staticmethod
     def _loo_small(X: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -703,6 +976,56 @@ class CategoricalLearner:
             losses = self.dirichlet.loo_losses(counts.reshape(-1, S).astype(np.float64))
         out = np.take(losses.ravel(), idx, mode="clip")
         return np.negative(out, out=out).reshape(x.shape)
+
+    def loo_estimates(self, data: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(CV(D^{-k}), CV(D), nu(D))`` of validated datasets ``data`` (shape ``(N, n)``) from each
+        dataset's label counts alone (the loss of a sample depends on its category's count only:
+        ``CV = sum_j c_j l(c_j) / m``, ``nu = sum_j c_j (l(c_j) - CV)^2 / m``), the head's counts those
+        of D less its last ``k`` labels; the Dirichlet learner's losses tabulated per ``m``
+        (:meth:`_loss_table`). None where it does not apply (then :meth:`loo_logpdf`'s path, which
+        validates the labels): a prior other than a plain :class:`DirichletLearner`, labels not all
+        in ``0..S-1``, too many categories for the bit fields, a subclass."""
+        x = np.asarray(data)
+        if type(self) is not CategoricalLearner:  # a subclass may change loo_logpdf: the counts are this class's
+            return None
+        if x.ndim != 2 or type(self.dirichlet) is not DirichletLearner:
+            return None
+        N, n = x.shape
+        bits = n.bit_length()
+        if self.S * bits > 52:
+            return None
+        out = np.empty((3, N))
+        field = np.ldexp(1.0, np.arange(self.S) * bits)
+        shifts = np.arange(self.S) * bits
+        tables = (self._loss_table(n - k), self._loss_table(n))
+        rows = 8192
+        for i in range(0, N, rows):
+            xi = _whole_numbers(x[i : i + rows])
+            if xi is None or not xi.size or xi.max() > self.S - 1:
+                return None
+            fields = np.take(field, xi, mode="clip")
+            packed = (fields @ np.ones(n)).astype(np.int64)
+            tail = (fields[:, n - k :] @ np.ones(k)).astype(np.int64)
+            full = np.right_shift(packed[:, None], shifts) & ((1 << bits) - 1)
+            head = full - (np.right_shift(tail[:, None], shifts) & ((1 << bits) - 1))
+            out[0, i : i + rows], _ = self._count_terms(head, tables[0], n - k, want_nu=False)
+            out[1, i : i + rows], out[2, i : i + rows] = self._count_terms(full, tables[1], n, want_nu=True)
+        return out[0], out[1], out[2]
+
+    def _count_terms(self, counts: np.ndarray, table: np.ndarray, m: int, want_nu: bool) -> tuple[np.ndarray, Any]:
+        """CV and nu (eqs. 6, 9) of datasets of ``m`` labels from their counts (``(b, S)`` integers)."""
+        cell = counts * self.S
+        cell += np.arange(self.S)
+        losses = np.take(table.ravel(), cell, mode="clip")  # NaN where a count is 0: weighted out below
+        seen = counts > 0
+        w = counts.astype(np.float64)
+        with np.errstate(invalid="ignore"):
+            cv = np.where(seen, w * losses, 0.0).sum(axis=1) / m
+            if not want_nu:
+                return cv, None
+            dev = losses - cv[:, None]
+            nu = np.where(seen, w * (dev * dev), 0.0).sum(axis=1) / m
+        return cv, nu
 
     def _loss_table(self, n: int) -> np.ndarray:
         """``DirichletLearner.loo_losses`` of a category seen ``c = 0..n`` times in ``n`` samples,
