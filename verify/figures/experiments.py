@@ -222,7 +222,7 @@ def panels_figure(
     axis_below = 0.22 + text_height(FONTS["tick"]) + text_height(FONTS["label"])  # ticks, labels, x label
     legend_height = (text_height(FONTS["legend"]) + 0.06) * legend_rows  # a row: its text and the spacing
     bottom = axis_below + legend_height + 0.1
-    width = max(4.2 * n, 7.5)  # 4.2 in a panel; one panel alone 7.5 in wide, room for the legend below it
+    width = max(4.2 * n, 8.8)  # 4.2 in a panel; one panel alone 8.8 in wide: room for its two-column legend
     fig, axes = plt.subplots(1, n, figsize=(width, top + PANEL_HEIGHT + bottom), squeeze=False, sharey=True)
     left = 0.2 + text_height(FONTS["label"], ylabel_text.count("\n") + 1) + 0.5  # y label and tick labels
     fixed_margins(fig, left=left, right=0.15, top=top, bottom=bottom, wspace=0.22)
