@@ -25,11 +25,14 @@ from verify.figures.render import (
     FIGSIZE,
     WIDE_FIGSIZE,
     as_float,
+    draws_kinds,
     figure_bytes,
     figure_extension,
+    fixed_margins,
     pyplot,
     render_settings,
     short_number,
+    text_height,
 )
 from verify.reporting.numbers import format_number
 from verify.running.store import atomic_write_bytes
@@ -71,11 +74,23 @@ def case_subtitle(case: Mapping) -> str:
     return ", ".join(parts)
 
 
-def _title(ax, what: str, chk: dict, verdict: str | None = None) -> None:
+def _title(ax, what: str, chk: dict, verdict: str | None = None) -> int:
+    """Set ``ax``'s title (the claim, the case and its subtitle); returns its number of lines."""
     case = chk.get("case") or {}
     head = f"{what} — {case.get('name', '?')}" + (f" ({verdict})" if verdict else "")
     sub = case_subtitle(case)
     ax.set_title(head + ("\n" + sub if sub else ""), fontsize=10)
+    return 2 if sub else 1
+
+
+#: the margins of a lemma figure drawn in a fixed layout, inches: the y label and its tick labels
+#: on the left, the tick labels and the x label below (matplotlib's default 10 pt text)
+_LEFT, _RIGHT, _BELOW = 0.85, 0.2, 0.62
+
+
+def _title_margin(lines: int) -> float:
+    """Inches above the axes for a title of ``lines`` lines at 10 pt (mathtext is taller)."""
+    return 0.1 + text_height(10, lines) + 0.03 * lines
 
 
 def _legend(ax, **kw) -> None:
@@ -165,7 +180,7 @@ def _plot_lemma1(chk: dict) -> bytes:
 
 def _plot_variance(chks: dict[str, dict], claims: tuple[str, str]) -> bytes:
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=FIGSIZE, layout="constrained")
+    fig, ax = plt.subplots(figsize=FIGSIZE)  # a fixed layout (drawn once): the margins are set below
     drawn = False
     labels = zip(
         claims,
@@ -206,7 +221,8 @@ def _plot_variance(chks: dict[str, dict], claims: tuple[str, str]) -> bytes:
         ax.text(0.5, 0.5, "ratios undefined (infinite moments)", transform=ax.transAxes, ha="center")
     ax.set_xlabel("$n$ (observations)")
     ax.set_ylabel("ratio to the bound")
-    _title(ax, "eqs. 11–12", next(iter(chks.values())))
+    lines = _title(ax, "eqs. 11–12", next(iter(chks.values())))
+    fixed_margins(fig, left=_LEFT, right=_RIGHT, top=_title_margin(lines), bottom=_BELOW)
     _legend(ax, loc="best")
     return figure_bytes(fig)
 
@@ -215,7 +231,6 @@ def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     plt = pyplot()
     rows = chk["details"]["curves"][chk["claim"]]
     cov = chk["details"]["curves"][f"{chk['claim']}_coverage"]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=WIDE_FIGSIZE, layout="constrained")
     ns = sorted({r["n"] for r in rows})
     # the smallest, a middle and the largest n, and the n that decides the verdict (the worst
     # (n, delta) of the check): every line drawn is named in the legend
@@ -224,6 +239,14 @@ def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     deciding = worst[0] if isinstance(worst, (list, tuple)) and worst and worst[0] in ns else None
     if deciding is not None and deciding not in shown:
         shown = sorted([*shown, deciding])
+    # a fixed layout (drawn once): the legend of the left panel below it, its rows counted here
+    ncol = 2 if len(shown) > 3 else 3
+    legend_rows = -(-(len(margins) * len(shown) + 1) // ncol)
+    below = _BELOW + 0.06 + 0.18 * legend_rows
+    case = chk.get("case") or {}
+    top = _title_margin(2 if case_subtitle(case) else 1)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(WIDE_FIGSIZE[0], top + 2.9 + below))
+    fixed_margins(fig, left=_LEFT, right=_RIGHT, top=top, bottom=below, wspace=0.85)
     # hollow circles under small squares: both margins stay visible where they coincide; the
     # circles shrink with n, so equal rates at several n show as nested rings
     styles = {mg: (ls, mk, label) for (mg, label), (ls, mk) in zip(margins.items(), (("-", "o"), ("--", "s")))}
@@ -248,7 +271,7 @@ def _plot_calibration(chk: dict, margins: Mapping[str, str]) -> bytes:
     a1.set_xlabel(r"$\delta$")
     a1.set_ylabel(r"false-known rate at $\epsilon^* = " + ZETA + "$")
     _title(a1, "Lemma 3", chk, chk["verdict"])
-    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2 if len(shown) > 3 else 3)
+    _legend(a1, loc="upper center", bbox_to_anchor=(0.5, -(_BELOW - 0.1) / 2.9), ncol=ncol, borderaxespad=0.0)
     nmax = max((r["n"] for r in cov), default=None)
     for i, (mg, (ls, mk, mlab)) in enumerate(styles.items()):
         rr = sorted((r for r in cov if r["n"] == nmax and r["margin"] == mg), key=lambda r: r["nominal"])
@@ -305,29 +328,86 @@ def _plot_certificate(chk: dict) -> bytes:
 
 # -- the figures of each built-in claim: figures(checks_by_claim) -> {kind: bytes} ---------------
 # The claims attach these with their own names bound (functools.partial in verify.claims.builtin):
-# a figure is drawn from the data it is given and never looks a claim up by name.
+# a figure is drawn from the data it is given and never looks a claim up by name. Each declares the
+# kinds it draws (draws_kinds): which figures a run leaves to ``zeta-verify plot`` is known without
+# building them.
+def _has_rows(chk: Any, *curves: str, keys: tuple[str, ...] = ("n",)) -> bool:
+    """Whether ``chk`` has every curve its figure reads, each a list of rows holding ``keys``
+    (where the figure would raise on a missing field, it is not drawn)."""
+    try:
+        found = chk["details"]["curves"]
+        return all(isinstance(found[c], list) and all(k in r for r in found[c] for k in keys) for c in curves)
+    except (KeyError, TypeError):
+        return False
+
+
+def _lemma1_kinds(by_claim: Mapping[str, dict], *, claim: str) -> set[str]:
+    chk = by_claim[claim]
+    ok = _has_rows(chk, chk["claim"], keys=("n", "abs_mean", "ci_low", "ci_high")) and "statistic" in chk
+    return {claim} if ok else set()
+
+
+@draws_kinds(_lemma1_kinds)
 def lemma1_figures(by_claim: Mapping[str, dict], *, claim: str) -> dict[str, bytes]:
     """The convergence figure of the check of ``claim``, kind ``claim``."""
     return {claim: _plot_lemma1(by_claim[claim])}
 
 
+def _variance_kinds(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> set[str]:
+    present = [c for c in claims if c in by_claim]
+    ok = bool(present) and all(_has_rows(by_claim[c], c, keys=("n", "ratio", "ci_low", "ci_high")) for c in present)
+    return {"variance"} if ok else set()
+
+
+@draws_kinds(_variance_kinds)
 def variance_figures(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> dict[str, bytes]:
     """The variance ratios of ``claims`` (eq. 11's, eq. 12's) share one figure, kind ``variance``."""
     var = {c: by_claim[c] for c in claims if c in by_claim}
     return {"variance": _plot_variance(var, claims)}
 
 
+def _eq11_kinds(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> set[str]:
+    return set() if claims[1] in by_claim else _variance_kinds(by_claim, claims=claims)
+
+
+@draws_kinds(_eq11_kinds)
 def eq11_figures(by_claim: Mapping[str, dict], *, claims: tuple[str, str]) -> dict[str, bytes]:
     """:func:`variance_figures` unless the second of ``claims`` was checked too (it draws the figure)."""
     return {} if claims[1] in by_claim else variance_figures(by_claim, claims=claims)
 
 
+def _calibration_kinds(by_claim: Mapping[str, dict], *, claim: str, margins: Mapping[str, str]) -> set[str]:
+    chk = by_claim[claim]
+    c = chk.get("claim") if isinstance(chk, Mapping) else None
+    ok = (
+        isinstance(c, str)
+        and _has_rows(chk, c, keys=("n", "margin", "delta", "false_known_rate"))
+        and _has_rows(chk, f"{c}_coverage", keys=("n", "margin", "nominal", "coverage"))
+        and "verdict" in chk
+    )
+    return {"calibration"} if ok else set()
+
+
+@draws_kinds(_calibration_kinds)
 def calibration_figures(by_claim: Mapping[str, dict], *, claim: str, margins: Mapping[str, str]) -> dict[str, bytes]:
     """The calibration figure of ``claim``'s check, kind ``calibration``; ``margins`` maps the
     margins of its rows (the paper's first) to their legend labels."""
     return {"calibration": _plot_calibration(by_claim[claim], margins)}
 
 
+def _certificate_kinds(by_claim: Mapping[str, dict], *, claim: str) -> set[str]:
+    chk = by_claim[claim]
+    c = chk.get("claim") if isinstance(chk, Mapping) else None
+    ok = (
+        isinstance(c, str)
+        and _has_rows(chk, c, keys=("n", "abs_mean_zeta_hat", "mean_l1_error"))
+        and _has_rows(chk, f"{c}_certificate", keys=("eps", "eps_prime"))
+        and "verdict" in chk
+    )
+    return {"certificate"} if ok else set()
+
+
+@draws_kinds(_certificate_kinds)
 def certificate_figures(by_claim: Mapping[str, dict], *, claim: str) -> dict[str, bytes]:
     """The certificate figure of ``claim``'s check, kind ``certificate``."""
     return {"certificate": _plot_certificate(by_claim[claim])}

@@ -12,7 +12,7 @@ import contextvars
 import functools
 import io
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -32,14 +32,18 @@ __all__ = [
     "WIDE_FIGSIZE",
     "as_float",
     "check_plot_options",
+    "declared_kinds",
+    "draws_kinds",
     "figure_bytes",
     "figure_extension",
     "figures_not_rendered",
+    "fixed_margins",
     "inspect_figures",
     "png_bytes",
     "pyplot",
     "render_settings",
     "short_number",
+    "text_height",
     "write_figures",
 ]
 
@@ -141,6 +145,29 @@ def _share_mathtext_parser() -> None:
     backend_agg.RendererAgg.__init__ = __init__  # type: ignore[method-assign]
 
 
+def text_height(points: float, lines: int = 1) -> float:
+    """Inches that ``lines`` lines of text at ``points`` take (matplotlib's line spacing, 1.2)."""
+    return lines * 1.2 * points / 72
+
+
+def fixed_margins(fig, *, left: float, right: float, top: float, bottom: float, wspace: float = 0.0) -> None:
+    """Place ``fig``'s grid of axes by margins in inches (``wspace``: the gap between panels, inches)
+    instead of a layout engine (constrained layout lays the figure out in a dry run of its draw,
+    a tight bounding box in another): the figure is drawn once, and its axes keep their size
+    whatever the labels' lengths. The margins must hold the labels: the figure tests check that
+    every text stays on the canvas."""
+    width, height = fig.get_figwidth(), fig.get_figheight()
+    ncols = fig.axes[0].get_subplotspec().get_gridspec().ncols if fig.axes else 1
+    panel = (width - left - right - wspace * (ncols - 1)) / ncols
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / panel if ncols > 1 else 0.0,
+    )
+
+
 def _plain_tick(v: float, _pos=None) -> str:
     return f"{v:g}" if v > 0 else ""
 
@@ -191,6 +218,29 @@ def figures_not_rendered() -> Iterator[None]:
         yield
     finally:
         _NOT_RENDERED.reset(token)
+
+
+def draws_kinds(kinds: Callable[..., set[str]]) -> Callable[[Callable], Callable]:
+    """Decorator of a claim's ``figures(checks_by_claim, **kw)`` function: ``kinds(checks_by_claim,
+    **kw)`` says, without building anything, which kinds it would draw (the keys of its result)
+    from the same arguments, an empty set where it would raise. :func:`declared_kinds` reads it."""
+
+    def attach(figures: Callable) -> Callable:
+        figures.figure_kinds = kinds  # type: ignore[attr-defined]
+        return figures
+
+    return attach
+
+
+def declared_kinds(figures: Callable, by_claim: Mapping[str, dict]) -> set[str] | None:
+    """The kinds ``figures(by_claim)`` draws as its :func:`draws_kinds` declaration says (through a
+    ``functools.partial``, with the partial's arguments), or None when it declares none (then
+    only building its figures tells)."""
+    func, args, kw = figures, (), {}
+    if isinstance(figures, functools.partial):
+        func, args, kw = figures.func, figures.args, figures.keywords
+    kinds = getattr(func, "figure_kinds", None)
+    return None if kinds is None else set(kinds(by_claim, *args, **kw))
 
 
 def figure_bytes(fig) -> bytes:
