@@ -501,3 +501,40 @@ def test_lemma1_large_dirichlet_prior_is_pre_asymptotic_not_a_failure():
     assert r.verdict == "inconclusive" and "10 x its total prior" in r.details["reason"]
     long = Case("prior20", p=(0.7, 0.3, 0.0), prior=20.0, k=1, n=tuple(150 * 2**i for i in range(8)))
     assert check_lemma1(long, budget="quick", rng=0).verdict == "holds"
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.integers(3, 12),
+    st.booleans(),
+    st.booleans(),
+    st.integers(0, 2**32 - 1),
+)
+def test_wls_fit_equals_statsmodels(npts, weighted, extra, seed):
+    """The direct fit gives statsmodels' WLS / OLS: coefficients, standard errors and intervals."""
+    import statsmodels.api as sm
+
+    from verify.stats import wls_fit
+
+    rng = np.random.default_rng(seed)
+    x = np.sort(rng.uniform(0.0, 5.0, npts)) + np.arange(npts)
+    y = 1.0 - 1.7 * x + rng.normal(0.0, 0.3, npts)
+    se = rng.uniform(0.05, 0.5, npts) if weighted else None
+    z = 1.0 / np.exp(x / 4) if extra else None
+    fit = wls_fit(x, y, se, extra=z, level=0.9)
+    X = np.column_stack([np.ones_like(x), x] + ([z] if extra else []))
+    dof = npts - X.shape[1]
+    if dof < (0 if weighted else 1):  # too few points: no fit
+        assert math.isnan(fit.slope) and fit.params == ()
+        return
+    if weighted:
+        res = sm.WLS(y, X, weights=1.0 / se**2).fit()
+        s = math.sqrt(res.normalized_cov_params[1, 1] * (max(1.0, res.scale) if dof > 0 else 1.0))
+    else:
+        res = sm.OLS(y, X).fit()
+        s = float(res.bse[1])
+    q = sps.t.ppf(0.95, dof) if dof > 0 else sps.norm.ppf(0.95)
+    np.testing.assert_allclose(fit.params, res.params, rtol=1e-10, atol=1e-12)
+    if math.isfinite(s):
+        assert fit.se == pytest.approx(s, rel=1e-9)
+        assert fit.ci == pytest.approx((res.params[1] - q * s, res.params[1] + q * s), rel=1e-9, abs=1e-12)

@@ -3,6 +3,8 @@ figures built without drawing (verify.figures.render), and the search's shared e
 
 from __future__ import annotations
 
+import copy
+
 import pytest
 from golden import load_golden
 
@@ -12,6 +14,7 @@ from verify.figures.render import figure_bytes, figures_not_rendered, pyplot
 from verify.running.plot_selection import (
     ATTENTION_VERDICTS,
     check_plot_selection,
+    needs_a_look,
     on_demand_note,
     render_selected,
 )
@@ -25,10 +28,20 @@ def _cases() -> dict[str, list[dict]]:
     return by
 
 
+def _renamed(checks: list[dict]) -> list[dict]:
+    """The checks of a case under another name: a case file's own case, whose failures nobody expects."""
+    out = copy.deepcopy(checks)
+    for c in out:
+        c["case"]["name"] = "own-" + c["case"]["name"]
+    return out
+
+
 def test_attention_draws_only_the_figures_of_failing_checks_the_same_bytes_as_all():
     by = _cases()
-    failing = next(cs for cs in by.values() if any(c["verdict"] in ATTENTION_VERDICTS for c in cs))
+    expected = next(cs for cs in by.values() if any(c["verdict"] == "fails" for c in cs))
+    failing = _renamed(expected)
     holding = next(cs for cs in by.values() if all(c["verdict"] not in ATTENTION_VERDICTS for c in cs))
+    assert any(needs_a_look(c) for c in failing) and not any(needs_a_look(c) for c in holding)
     every, left_all = render_selected(failing, "png", 50, "all")
     some, left = render_selected(failing, "png", 50, "attention")
     assert left_all == 0 and some and set(some) < set(every)
@@ -37,6 +50,21 @@ def test_attention_draws_only_the_figures_of_failing_checks_the_same_bytes_as_al
         assert data == every[kind]
     none, left_none = render_selected(holding, "png", 50, "attention")
     assert none == {} and left_none == len(render_selected(holding, "png", 50, "all")[0])
+
+
+def test_attention_leaves_the_built_in_table_s_expected_failures_to_plot():
+    """A built-in case's expected failure is a known result: its figures are drawn on demand; the
+    same failure on a case of one's own is drawn."""
+    by = _cases()
+    expected = [cs for cs in by.values() if any(c["verdict"] == "fails" for c in cs)]
+    assert expected
+    for cs in expected:
+        fails = [c for c in cs if c["verdict"] == "fails"]
+        assert not any(needs_a_look(c) for c in fails)
+        assert all(needs_a_look(c) for c in _renamed(fails))
+        if not any(needs_a_look(c) for c in cs):
+            drawn, left = render_selected(cs, "png", 50, "attention")
+            assert drawn == {} and left > 0
 
 
 def test_a_bad_selection_is_refused_by_name():

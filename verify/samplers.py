@@ -280,9 +280,11 @@ def _mean_cv_marginal(p: np.ndarray, a: np.ndarray, m: int) -> float:
     A = float(a.sum())
     total = 0.0
     c = np.arange(1, m + 1, dtype=float)
+    js = np.flatnonzero(p > 0)
     with np.errstate(all="ignore"):
-        for j in np.flatnonzero(p > 0):
-            pm = sps.binom.pmf(c, m, p[j])
+        pms = sps.binom.pmf(c, m, p[js, None])  # one call: row i is successor js[i]'s marginal
+        for i, j in enumerate(js):
+            pm = pms[i]
             ell = -np.log((c - 1 + a[j]) / (m - 1 + A))
             keep = pm > 0
             total += float(np.sum(pm[keep] * c[keep] * ell[keep]))
@@ -304,8 +306,9 @@ def dirichlet_marginal(p, prior, n: int, k: int) -> MarginalMoments:
     c = np.arange(0, n + 1, dtype=float)
     l1 = 0.0
     ks = 0.0
+    pms = sps.binom.pmf(c, n, p[:, None])  # one call: row j is successor j's marginal
     for j in range(len(p)):
-        pm = sps.binom.pmf(c, n, p[j])
+        pm = pms[j]
         that = (c + a[j]) / (n + A)
         l1 += float(np.sum(pm * np.abs(that - p[j])))
         if 0 < p[j] < 1:

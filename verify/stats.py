@@ -23,6 +23,7 @@ __all__ = [
     "clopper_pearson",
     "holm",
     "ks_normal",
+    "least_squares",
     "mean",
     "p_greater",
     "proportion",
@@ -214,16 +215,15 @@ def wls_fit(
     level: float = 0.95,
     coef: int = 1,
 ) -> Fit:
-    """statsmodels WLS of ``y`` on ``[1, x (, extra)]``; the reported coefficient is that of ``x``
+    """WLS of ``y`` on ``[1, x (, extra)]``; the reported coefficient is that of ``x``
     (``coef=0``: the intercept's).
 
     With standard errors ``se`` of ``y`` (Monte-Carlo) the weights are ``1/se^2`` and the
     residual scale is estimated from the fit but never taken below 1 (so the CI is at least as wide
     as the sampling error alone); without them (exact values) ordinary least squares, whose CI
-    measures how far the points are from the fitted power law.
+    measures how far the points are from the fitted power law. The fit is statsmodels' WLS / OLS
+    computed directly (:func:`least_squares`: the same pseudo-inverse, without its per-call set-up).
     """
-    import statsmodels.api as sm  # lazy: statsmodels is heavy
-
     x = np.asarray(x, float)
     y = np.asarray(y, float)
     cols = [np.ones_like(x), x] + ([np.asarray(extra, float)] if extra is not None else [])
@@ -231,20 +231,38 @@ def wls_fit(
     npts = len(x)
     if npts < X.shape[1] + 1 - (1 if se is not None else 0) or npts < 2:
         return Fit(math.nan, (math.nan, math.nan), math.nan, npts, ())
+    dof = npts - X.shape[1]
     if se is not None:
         wts = 1.0 / np.maximum(np.asarray(se, float), 1e-300) ** 2
-        res = sm.WLS(y, X, weights=wts).fit()
-        dof = npts - X.shape[1]
-        scale = max(1.0, float(res.scale)) if dof > 0 else 1.0
-        cov = res.normalized_cov_params * scale
-        b, s = float(res.params[coef]), float(math.sqrt(cov[coef, coef]))
+        params, ncov, rss = least_squares(X, y, wts)
+        scale = max(1.0, rss / dof) if dof > 0 else 1.0
+        b, s = float(params[coef]), float(math.sqrt(ncov[coef, coef] * scale))
         q = _sps.t.ppf(0.5 + level / 2, dof) if dof > 0 else _sps.norm.ppf(0.5 + level / 2)
     else:
-        res = sm.OLS(y, X).fit()
-        dof = npts - X.shape[1]
-        b, s = float(res.params[coef]), float(res.bse[coef])
+        params, ncov, rss = least_squares(X, y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = np.float64(rss) / dof  # inf or nan without residual degrees of freedom, as statsmodels'
+        b, s = float(params[coef]), float(np.sqrt(ncov[coef, coef] * scale))
         q = _sps.t.ppf(0.5 + level / 2, dof)
-    return Fit(b, (b - q * s, b + q * s), s, npts, tuple(float(v) for v in res.params))
+    return Fit(b, (b - q * s, b + q * s), s, npts, tuple(float(v) for v in params))
+
+
+def least_squares(
+    X: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Weighted least squares as statsmodels' ``WLS(y, X, weights).fit()`` computes it: the rows
+    scaled by ``sqrt(weights)``, ``params = pinv(Xw) yw``, the normalised covariance
+    ``pinv(Xw) pinv(Xw)^T`` (times the residual scale: the parameters' covariance) and the weighted
+    residual sum of squares. ``weights=None``: ordinary least squares."""
+    X = np.asarray(X, float)
+    y = np.asarray(y, float)
+    if weights is not None:
+        sw = np.sqrt(np.asarray(weights, float))
+        X, y = X * sw[:, None], y * sw
+    pinv = np.linalg.pinv(X, rcond=1e-15)
+    params = pinv @ y
+    resid = y - X @ params
+    return params, pinv @ pinv.T, float(resid @ resid)
 
 
 def holm(pvalues, alpha: float, *, statsmodels: bool = False) -> tuple[np.ndarray, np.ndarray]:

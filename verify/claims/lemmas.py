@@ -38,6 +38,7 @@ from verify.stats import (
     clopper_pearson,
     holm,
     ks_normal,
+    least_squares,
     mean,
     p_greater,
     proportion,
@@ -423,10 +424,8 @@ def _constant_details(ns, curve, rng_idx, alpha: float, c1: float, kc1: float) -
     xs = 1 / np.asarray(ns, float)[idx]
     ys = np.array([curve[i]["n2_mean"] for i in idx])
     if np.isfinite(ys).all() and len(idx) >= 3:
-        import statsmodels.api as sm  # lazy: statsmodels is heavy
-
-        res = sm.OLS(ys, np.column_stack([np.ones_like(xs), xs])).fit()
-        b0, s0 = float(res.params[0]), float(res.bse[0])
+        params, ncov, rss = least_squares(np.column_stack([np.ones_like(xs), xs]), ys)
+        b0, s0 = float(params[0]), float(math.sqrt(ncov[0, 0] * rss / (len(idx) - 2)))
         half = sps.t.ppf(1 - alpha, len(idx) - 2) * s0
         const["limit_estimate"] = b0
         const["limit_ci"] = [b0 - half, b0 + half]
@@ -1128,6 +1127,8 @@ def check_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResu
     points: dict[str, list[FalseKnown]] = {mg: [] for mg in MARGINS}
     excess: dict[str, list[float]] = {mg: [] for mg in MARGINS}  # FK* - delta, with its CI
     cis: dict[str, list[tuple[float, float]]] = {mg: [] for mg in MARGINS}
+    alphas = {delta: float(sps.norm.isf(delta)) for delta in case.deltas}  # Phi^-1(1 - delta)
+    nominal = {al: float(sps.norm.cdf(al)) for al in COVERAGE_ALPHAS}
     for n in case.n:
         s = cache.get(n)
         if case.is_dirichlet:
@@ -1149,7 +1150,7 @@ def check_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResu
             sq = np.sqrt(s.nu)
         bad = np.isnan(absz) | np.isnan(sq)
         for delta in case.deltas:
-            al = float(sps.norm.isf(delta))
+            al = alphas[delta]
             for mg, fac in MARGINS.items():
                 undefined = not math.isfinite(eps)
                 with np.errstate(invalid="ignore"):
@@ -1201,7 +1202,7 @@ def check_lemma3(case: Case, *, budget: Budget, cache: SampleCache) -> CheckResu
                         "coverage": cov,
                         "ci_low": lo,
                         "ci_high": hi,
-                        "nominal": float(sps.norm.cdf(al)),
+                        "nominal": nominal[al],
                     }
                 )
     details: dict[str, Any] = {

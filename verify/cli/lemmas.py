@@ -69,8 +69,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--all-plots",
         action="store_true",
-        help="draw every figure (default: only the figures of the checks that fail or are inconclusive; "
-        "zeta-verify plot RUN_DIR draws the others later)",
+        help="draw every figure (default: only the figures of the checks that fail or are inconclusive, "
+        "a built-in case's expected failures aside; zeta-verify plot RUN_DIR draws the others later)",
     )
     parser.add_argument(
         "--format",

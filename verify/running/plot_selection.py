@@ -3,9 +3,11 @@
 Drawing is most of a quick run's cost (a figure costs about ten times what its check costs), and a
 researcher opens the figures of the checks that failed or could not decide first. With
 ``plot_selection="attention"`` (the default of ``zeta-verify lemmas``) a case draws only the
-figures of its checks whose verdict is ``fails`` or ``inconclusive`` (each the same picture, in the
-same file, as with ``"all"``); every other figure is left to ``zeta-verify plot RUN_DIR``, which
-draws them all from results.json, and the run says how many it left.
+figures of its checks that need a look (:func:`needs_a_look`: verdict ``fails`` or
+``inconclusive``, except a built-in case's expected failure, a known result that
+docs/verdicts.md lists) (each the same picture, in the same file, as with ``"all"``); every other
+figure is left to ``zeta-verify plot RUN_DIR``, which draws them all from results.json, and the
+run says how many it left.
 
 Which figure a claim's check belongs to is read from what its ``figures`` function declares
 (:func:`verify.figures.render.draws_kinds`: the built-in claims' do), so that only the figures drawn
@@ -18,11 +20,19 @@ of the case shows which claim draws which kind.
 
 from __future__ import annotations
 
+from verify.cases import expected_failure
 from verify.claims.registry import all_claims
 from verify.figures.render import declared_kinds, figures_not_rendered, pyplot, render_settings
 from verify.reporting.plots import render_case
 
-__all__ = ["ATTENTION_VERDICTS", "PLOT_SELECTIONS", "check_plot_selection", "on_demand_note", "render_selected"]
+__all__ = [
+    "ATTENTION_VERDICTS",
+    "PLOT_SELECTIONS",
+    "check_plot_selection",
+    "needs_a_look",
+    "on_demand_note",
+    "render_selected",
+]
 
 #: ``all``: every figure; ``attention``: only the figures of the checks with a verdict in :data:`ATTENTION_VERDICTS`
 PLOT_SELECTIONS = ("all", "attention")
@@ -35,6 +45,16 @@ def check_plot_selection(selection, name: str = "plot_selection") -> str:
     if not isinstance(selection, str) or selection not in PLOT_SELECTIONS:
         raise ValueError(f"{name}={selection!r} must be one of {', '.join(PLOT_SELECTIONS)}")
     return selection
+
+
+def needs_a_look(check: dict) -> bool:
+    """Whether ``attention`` draws the figures of ``check`` (a check record): its verdict is in
+    :data:`ATTENTION_VERDICTS` and it is not a ``fails`` that a built-in case expects
+    (:func:`verify.cases.expected_failure`: a case file's own cases never are)."""
+    verdict = check.get("verdict")
+    if verdict not in ATTENTION_VERDICTS:
+        return False
+    return not (verdict == "fails" and expected_failure(check.get("case") or {}, check.get("claim", "")) is not None)
 
 
 def _kinds(figures, by: dict) -> set[str]:
@@ -63,9 +83,11 @@ def render_selected(
     kinds = {cl.name: _kinds(cl.figures, by) for cl in drawing}
     wanted: set[str] = set()
     for cl in drawing:
-        if by[cl.name].get("verdict") in ATTENTION_VERDICTS:
+        if needs_a_look(by[cl.name]):
             wanted |= _kinds(cl.figures, {cl.name: by[cl.name]})
     out: dict[str, bytes | str] = {}
+    if not wanted:  # nothing to draw: matplotlib is not even imported
+        return out, len(set().union(*kinds.values()))
     with render_settings(plot_format, dpi):
         for cl in drawing:
             if cl.figures is None or not kinds[cl.name] & wanted:

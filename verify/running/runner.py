@@ -182,8 +182,8 @@ def run(
     default 150): how the figures under ``out/plots`` are rendered. ``overlay`` (prior, k, p or
     case; needs ``plots``): also one convergence figure per group of Lemma 1 cases differing only in
     that field (:func:`verify.reporting.plots.write_overlays`). ``plot_selection``: ``all`` figures,
-    or (``attention``) only those of the checks that fail or are inconclusive, the others left to
-    ``zeta-verify plot`` (:mod:`verify.running.plot_selection`; ``RunSummary.figures_left``). Raises ValueError/TypeError on bad input before writing
+    or (``attention``) only those of the checks that need a look (fail or are inconclusive; a built-in
+    case's expected failure does not), the others left to ``zeta-verify plot`` (:mod:`verify.running.plot_selection`; ``RunSummary.figures_left``). Raises ValueError/TypeError on bad input before writing
     anything; KeyboardInterrupt after saving every finished case.
     """
     t_start = time.time()
