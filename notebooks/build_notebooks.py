@@ -359,11 +359,11 @@ for reading in ("swapped", "literal"):
         md("""## 2. Figure 1 and the claims
 
 `zeta-verify experiments` runs the three experiments for all five agents (runs in lockstep), writes
-`results.json`, CSVs, the figures and `report.md`. The claims table scores each of the paper's claims
+`results.json`, CSVs, the figures (`--all-plots`: the secondary ones too) and `report.md`. The claims table scores each of the paper's claims
 from the data (final error against 2% of $V^*(s_I)$, with a 95% bootstrap interval across runs)."""),
         code("""out = pathlib.Path(tempfile.mkdtemp(prefix="zeta-experiments-"))
 status = zeta_verify(["experiments", "--runs", str(runs), "--steps", str(steps), "--seed", "0", "--out", str(out),
-                      "--no-progress"])
+                      "--all-plots", "--no-progress"])
 results = json.loads((out / "results.json").read_text())
 print("exit status", status, "| files:", ", ".join(sorted(p.name for p in out.iterdir())))
 for e, exp in results["experiments"].items():

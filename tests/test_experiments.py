@@ -458,8 +458,8 @@ def test_interrupted_experiments_keep_finished_tasks(tmp_path, sig):
 
     root = Path(__file__).resolve().parents[1]
     out = tmp_path / "out"
-    # long enough (15 tasks of 3 x 2000 steps) that a loaded machine cannot finish before the signal
-    cmd = [sys.executable, "-m", "verify", "experiments", "--runs", "3", "--steps", "2000", "--out", str(out)]
+    # long enough (15 tasks of 3 x 8000 steps) that a loaded machine cannot finish before the signal
+    cmd = [sys.executable, "-m", "verify", "experiments", "--runs", "3", "--steps", "8000", "--out", str(out)]
     env = dict(os.environ, PYTHONPATH=str(root))
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120

@@ -793,7 +793,7 @@ def _critical_factor(rows) -> dict:
 
 
 #: The published replication's code re-run as its main.py's first evaluation runs it (its article's
-#: Figure 2: environment 'Lopes' = its Environments/Transitions_-0.1_1.npy and Rewards_-0.1.npy,
+#: Figure 2: environment 'Lopes' = its ``Environments/Transitions_-0.1_1.npy`` and ``Rewards_-0.1.npy``,
 #: parameters agent_param_opt, 100 trials of 30 steps, the metric every 50 steps; 20 iterations per
 #: agent, seeds 100-119 R-MAX, 120-139 zeta-R-MAX, 140-159 BEB, 160-179 zeta-EB, 180-199
 #: epsilon-greedy, NumPy's legacy global generator as its play_with_params seeds it; main.py at
