@@ -21,6 +21,7 @@ __all__ = [
     "Fit",
     "binom_p_greater",
     "clopper_pearson",
+    "expanded_percentile_level",
     "holm",
     "ks_normal",
     "least_squares",
@@ -186,6 +187,17 @@ def p_greater(est: Estimate, bound: float) -> float:
     if est.se <= 0:
         return 0.0 if est.value > bound else 1.0
     return float(_sps.norm.sf((est.value - bound) / est.se))
+
+
+def expanded_percentile_level(a: float, n: float) -> float:
+    """The two-sided level of Hesterberg's expanded percentile interval (2015, "What teachers should
+    know about the bootstrap") for a mean of ``n`` values (``n`` may be an effective number, not a
+    whole one): quantiles at half of ``2 Phi(-sqrt(n / (n - 1)) t_{n-1, 1 - a/2})`` and one minus it,
+    instead of ``a / 2``. A percentile interval of a mean of few skewed values is too narrow (its
+    coverage is below nominal); the expansion restores it."""
+    from scipy.special import ndtr, stdtrit  # lazy: scipy is heavy; import verify.stats stays light
+
+    return float(2 * ndtr(-math.sqrt(n / (n - 1)) * stdtrit(n - 1, 1 - a / 2)))
 
 
 def binom_p_greater(count: int, total: int, p0: float) -> float:

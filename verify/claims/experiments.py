@@ -29,10 +29,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.special import betaincinv, ndtr, stdtrit
+from scipy.special import betaincinv, stdtrit
 
 from verify.claims.api import CalibrationFamily
 from verify.claims.registry import Claim, claim_names, get_claim
+from verify.stats import expanded_percentile_level
 from zeta_theory.rl.experiments import ExperimentConfig
 from zeta_theory.rl.gridworld import DEFAULT_READING, GAMMA, has_property, make_gridworld
 from zeta_theory.validation import check_choice, check_int, check_real
@@ -157,27 +158,18 @@ def _adjusted(x, confidence, bootstrap, rng, k):
     refuted by *any* one of its ``k`` agents uses (Bonferroni), so that its rate of wrong refusals
     stays at the rule's level."""
     x = np.asarray(x, dtype=np.float64)
-    state = rng.bit_generator.state
-    m, lo, hi = _boot_mean_ci(x, confidence, bootstrap, rng)
-    if x.size < 2 or np.all(x == x[0]):
+    if x.size < 2 or np.all(x == x[0]):  # no resampling: the interval is nan or degenerate
+        m, lo, hi = _boot_mean_ci(x, confidence, bootstrap, rng)
         return m, lo, hi, lo, hi
-    after = rng.bit_generator.state
-    rng.bit_generator.state = state  # the same draws as the interval's
-    means = x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1)
-    rng.bit_generator.state = after
-    a = _expanded_level((1 - confidence) / max(k, 1), x.size)
-    lo_k, hi_k = np.quantile(means, [a / 2, 1 - a / 2])
-    return m, lo, hi, float(lo_k), float(hi_k)
+    a = expanded_percentile_level((1 - confidence) / max(k, 1), x.size)
+    qs = [(1 - confidence) / 2, (1 + confidence) / 2, a / 2, 1 - a / 2]  # both from the same draws
+    lo, hi, lo_k, hi_k = np.quantile(_resample_means(x, bootstrap, rng), qs)
+    return float(x.mean()), float(lo), float(hi), float(lo_k), float(hi_k)
 
 
-def _expanded_level(a: float, n: int) -> float:
-    """The two-sided level of Hesterberg's expanded percentile interval (2015, "What teachers should
-    know about the bootstrap"): quantiles at ``Phi(-sqrt(n / (n - 1)) t_{n-1, 1 - a/2})`` instead of
-    ``a / 2``. A percentile interval of a mean of few skewed values is too narrow (its coverage
-    is below nominal: the calibration measured 23/400 false refutations of experiment 3a at a
-    nominal 5 % with 20 runs); the expansion restores it. It widens only the bounds that refute a
-    claim."""
-    return float(2 * ndtr(-math.sqrt(n / (n - 1)) * stdtrit(n - 1, 1 - a / 2)))
+def _resample_means(x: np.ndarray, bootstrap: int, rng) -> np.ndarray:
+    """The means of ``bootstrap`` resamples of the runs ``x`` (with replacement), drawn from ``rng``."""
+    return x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1)
 
 
 def _boot_mean_ci(x, confidence, bootstrap, rng):
@@ -191,8 +183,7 @@ def _boot_mean_ci(x, confidence, bootstrap, rng):
         return m, float("nan"), float("nan")
     if np.all(x == x[0]):
         return m, m, m
-    means = x[rng.integers(x.size, size=(bootstrap, x.size))].mean(axis=1)
-    lo, hi = np.quantile(means, [(1 - confidence) / 2, (1 + confidence) / 2])
+    lo, hi = np.quantile(_resample_means(x, bootstrap, rng), [(1 - confidence) / 2, (1 + confidence) / 2])
     return m, float(lo), float(hi)
 
 

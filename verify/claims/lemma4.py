@@ -116,7 +116,7 @@ from verify.reporting.numbers import format_number
 from verify.running.execution import SerialExecutor, root_seed, run_tasks
 from verify.running.progress import track
 from verify.running.store import TaskStore, from_jsonable, run_stored, to_jsonable
-from verify.stats import clopper_pearson, holm, wls_fit
+from verify.stats import clopper_pearson, expanded_percentile_level, holm, wls_fit
 from verify.stats import scipy_stats as sps  # scipy.stats on first use
 from zeta_theory.rl import pac
 from zeta_theory.validation import check_choice, check_int, check_real
@@ -718,7 +718,7 @@ def premise_interval(above, total, *, n_boot: int = N_BOOT, rng: np.random.Gener
         share_b = above[idx].sum(1) / total[idx].sum(1)
     share_b = share_b[np.isfinite(share_b)]
     n_e = float((total**2).sum() ** 2 / (total**4).sum())
-    q = float(sps.norm.cdf(-math.sqrt(n_e / (n_e - 1.0)) * sps.t.ppf(0.975, n_e - 1.0)))
+    q = expanded_percentile_level(0.05, n_e) / 2
     return [float(v) for v in np.quantile(share_b, [q, 1.0 - q])]
 
 
